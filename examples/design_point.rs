@@ -1,0 +1,42 @@
+//! One design point through the library API: the paper's vehicle and fins at 6 Hz,
+//! d_cg = 0.15 m, n_s = 4. Run with `cargo run --example design_point`.
+
+use bauv::analysis::DesignSpec;
+use bauv::control::lqr::LqrController;
+use bauv::metrics::StepMetrics;
+use bauv::sim::HybridPlant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let spec = DesignSpec {
+        freq: 6.0,
+        d_cg: 0.15,
+        n_s: 4,
+        ..DesignSpec::default()
+    };
+    let point = spec.analyze()?;
+    let m = &point.model;
+    println!("T* = {:.4} s", m.period);
+    println!("A_d = {:.6}", m.A_d);
+    println!("B_d = {:.6}", m.B_d.transpose());
+    println!("d   = {:.6}", m.d.transpose());
+    for z in &point.transfer.zeros {
+        println!("zero {:.4}{:+.4}i  |z| = {:.4}", z.re, z.im, z.norm());
+    }
+    println!("minimum phase: {}", point.transfer.is_minimum_phase());
+    let design = point.lqr.as_ref().map_err(|e| e.to_string())?;
+    println!("K = {:.6}", design.gain);
+    println!("Riccati residual = {:.2e}", design.riccati_residual);
+
+    // Close the loop on the continuous plant for a 15° set point.
+    let setpoint = 15f64.to_radians();
+    let plant = HybridPlant::new(&spec.plant()?, &spec.fins, spec.freq, spec.n_s, spec.d_cg, 50)?;
+    let response = plant.simulate(&mut LqrController::new(design, setpoint), 20.0)?;
+    let metrics = StepMetrics::measure(&response, setpoint, 0.02, 5.0);
+    println!(
+        "settling (±2%): {:?} s, max |β| = {:.3}°, wrong-way swing = {:.3}°",
+        metrics.settling_time,
+        metrics.max_abs_bias.to_degrees(),
+        metrics.wrong_way.to_degrees()
+    );
+    Ok(())
+}

@@ -1,0 +1,294 @@
+//! One design point: discretization, zeros, LQR gain, closed-loop poles and C_a, as typed
+//! results ([`DesignPoint`]) and as plain serializable data ([`DesignSummary`]).
+
+use nalgebra::Complex;
+use serde::{Deserialize, Serialize};
+
+use crate::control::{inverse, lqr};
+use crate::discretize::{DiscreteModel, PeriodMap};
+use crate::error::Result;
+use crate::fin::FinData;
+use crate::riccati::DareFailure;
+use crate::transfer::{PulseTransfer, ZeroKind, ZeroLocation};
+use crate::vehicle::{Vehicle, YawModel};
+
+/// What defines a design point. Defaults are the paper's (8 Hz, d_cg = 0, n_s = 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DesignSpec {
+    /// Vehicle parameters.
+    pub vehicle: Vehicle,
+    /// Fin Fourier data.
+    pub fins: FinData,
+    /// Fin frequency f [Hz].
+    pub freq: f64,
+    /// Fin position d_cg [m].
+    pub d_cg: f64,
+    /// Fin periods per sample, n_s.
+    pub n_s: u32,
+    /// LQR weights.
+    pub weights: lqr::LqrWeights,
+    /// Tracking-error polynomial [p_{r−1}, …, p₀]; empty = deadbeat.
+    pub tracking: Vec<f64>,
+}
+
+impl Default for DesignSpec {
+    fn default() -> Self {
+        DesignSpec {
+            vehicle: Vehicle::default(),
+            fins: FinData::default(),
+            freq: 8.0,
+            d_cg: 0.0,
+            n_s: 4,
+            weights: lqr::LqrWeights::default(),
+            tracking: Vec::new(),
+        }
+    }
+}
+
+/// Typed results at one design point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignPoint {
+    /// The discrete model.
+    pub model: DiscreteModel,
+    /// G(z).
+    pub transfer: PulseTransfer,
+    /// The LQR design, or why there is none.
+    pub lqr: std::result::Result<lqr::LqrDesign, DareFailure>,
+    /// The inverse design, or why there is none.
+    pub inverse: std::result::Result<inverse::InverseDesign, inverse::InverseFailure>,
+}
+
+impl DesignSpec {
+    /// Validates the spec and analyses the design point.
+    pub fn analyze(&self) -> Result<DesignPoint> {
+        self.weights.validate()?;
+        let plant = self.vehicle.model()?;
+        let map = PeriodMap::new(&plant, &self.fins, self.freq)?;
+        let model = map.discrete(self.n_s, self.d_cg)?;
+        Ok(analyze_model(&model, &self.weights, &self.tracking))
+    }
+
+    /// The continuous model of the vehicle.
+    pub fn plant(&self) -> Result<YawModel> {
+        self.vehicle.model()
+    }
+}
+
+/// Analyses a discrete model (no validation; for sweeps and callers holding a model).
+pub fn analyze_model(
+    model: &DiscreteModel,
+    weights: &lqr::LqrWeights,
+    tracking: &[f64],
+) -> DesignPoint {
+    let transfer = PulseTransfer::new(model);
+    let lqr = lqr::design(model, weights);
+    let inverse = inverse::design(model, &transfer, tracking);
+    DesignPoint {
+        model: *model,
+        transfer,
+        lqr,
+        inverse,
+    }
+}
+
+/// A complex number as `{"re": .., "im": ..}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Cx {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+}
+
+impl From<Complex<f64>> for Cx {
+    fn from(z: Complex<f64>) -> Self {
+        Cx { re: z.re, im: z.im }
+    }
+}
+
+fn cxs(v: &[Complex<f64>]) -> Vec<Cx> {
+    v.iter().map(|&z| z.into()).collect()
+}
+
+/// A zero with its classification.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ZeroInfo {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+    /// |z|.
+    pub modulus: f64,
+    /// Inside, on or outside the unit circle.
+    pub location: ZeroLocation,
+    /// Negative real, positive real or complex pair.
+    pub kind: ZeroKind,
+}
+
+/// A_d, B_d, d as nested lists.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DiscreteSummary {
+    /// A_d, row by row.
+    pub a: [[f64; 3]; 3],
+    /// B_d.
+    pub b: [f64; 3],
+    /// d.
+    pub d: [f64; 3],
+}
+
+/// LQR results as plain data.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LqrSummary {
+    /// `stabilizing` or `no_stabilizing_solution`.
+    pub status: &'static str,
+    /// Why there is no solution.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Diagonal of Q.
+    pub q: [f64; 4],
+    /// μ.
+    pub mu: f64,
+    /// K (β = −K x_a).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gain: Option<[f64; 4]>,
+    /// Eigenvalues of A_a − B_a K.
+    pub closed_loop_poles: Vec<Cx>,
+    /// Largest closed-loop pole modulus.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spectral_radius: Option<f64>,
+    /// Relative Riccati residual.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub riccati_residual: Option<f64>,
+}
+
+/// Inverse-design results as plain data.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InverseSummary {
+    /// `ok` or the failure status.
+    pub status: &'static str,
+    /// Why there is no design.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Zeros replaced by (1 − z_u).
+    pub removed_zeros: Vec<Cx>,
+    /// Zeros kept.
+    pub kept_zeros: Vec<Cx>,
+    /// C_a.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c_a: Option<[f64; 3]>,
+    /// Relative degree of G_a.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub relative_degree: Option<usize>,
+    /// Tracking polynomial [p_{r−1}, …, p₀].
+    pub tracking: Vec<f64>,
+}
+
+/// Everything about a design point as plain data (the `analyze --json` object).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignSummary {
+    /// f [Hz].
+    pub freq: f64,
+    /// d_cg [m].
+    pub d_cg: f64,
+    /// n_s.
+    pub n_s: u32,
+    /// T* [s].
+    pub sample_period_s: f64,
+    /// A_d, B_d, d.
+    pub discrete: DiscreteSummary,
+    /// Numerator of G(z), descending.
+    pub numerator: Vec<f64>,
+    /// Denominator of G(z), descending, monic.
+    pub denominator: [f64; 4],
+    /// Zeros of G(z), largest modulus first.
+    pub zeros: Vec<ZeroInfo>,
+    /// Poles of G(z) (eigenvalues of A_d).
+    pub poles: Vec<Cx>,
+    /// True when some zero is on or outside the unit circle.
+    pub nonminimum_phase: bool,
+    /// LQR results.
+    pub lqr: LqrSummary,
+    /// Inverse-design results.
+    pub inverse: InverseSummary,
+}
+
+impl DesignPoint {
+    /// Plain-data view.
+    pub fn summary(&self, weights: &lqr::LqrWeights) -> DesignSummary {
+        let m = &self.model;
+        let row = |i: usize| [m.A_d[(i, 0)], m.A_d[(i, 1)], m.A_d[(i, 2)]];
+        let v3 = |v: &nalgebra::Vector3<f64>| [v[0], v[1], v[2]];
+        let lqr = match &self.lqr {
+            Ok(d) => LqrSummary {
+                status: "stabilizing",
+                reason: None,
+                q: weights.q,
+                mu: weights.mu,
+                gain: Some([d.gain[0], d.gain[1], d.gain[2], d.gain[3]]),
+                closed_loop_poles: cxs(&d.closed_loop_poles),
+                spectral_radius: Some(d.spectral_radius()),
+                riccati_residual: Some(d.riccati_residual),
+            },
+            Err(e) => LqrSummary {
+                status: "no_stabilizing_solution",
+                reason: Some(e.to_string()),
+                q: weights.q,
+                mu: weights.mu,
+                gain: None,
+                closed_loop_poles: Vec::new(),
+                spectral_radius: None,
+                riccati_residual: None,
+            },
+        };
+        let inverse = match &self.inverse {
+            Ok(d) => InverseSummary {
+                status: "ok",
+                reason: None,
+                removed_zeros: cxs(&d.removed_zeros),
+                kept_zeros: cxs(&d.kept_zeros),
+                c_a: Some([d.c_a[0], d.c_a[1], d.c_a[2]]),
+                relative_degree: Some(d.relative_degree),
+                tracking: d.tracking.clone(),
+            },
+            Err(e) => InverseSummary {
+                status: "failed",
+                reason: Some(e.to_string()),
+                removed_zeros: Vec::new(),
+                kept_zeros: Vec::new(),
+                c_a: None,
+                relative_degree: None,
+                tracking: Vec::new(),
+            },
+        };
+        DesignSummary {
+            freq: m.freq,
+            d_cg: m.d_cg,
+            n_s: m.n_s,
+            sample_period_s: m.period,
+            discrete: DiscreteSummary {
+                a: [row(0), row(1), row(2)],
+                b: v3(&m.B_d),
+                d: v3(&m.d),
+            },
+            numerator: self.transfer.numerator.clone(),
+            denominator: self.transfer.denominator,
+            zeros: self
+                .transfer
+                .zeros
+                .iter()
+                .map(|&z| ZeroInfo {
+                    re: z.re,
+                    im: z.im,
+                    modulus: z.norm(),
+                    location: ZeroLocation::of(z),
+                    kind: ZeroKind::of(z),
+                })
+                .collect(),
+            poles: cxs(&self.transfer.poles),
+            nonminimum_phase: !self.transfer.is_minimum_phase(),
+            lqr,
+            inverse,
+        }
+    }
+}

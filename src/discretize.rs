@@ -1,0 +1,287 @@
+//! Exact discretization with the periodic fin forcing (paper Eqs. 10–13).
+//!
+//! β is held over T* = n_s/f (n_s whole fin periods):
+//!
+//! ```text
+//! x[k+1] = A_d x[k] + B_d β_k + d,   A_d = e^{A T*}
+//! B_d = ∫₀^{T*} e^{A(T*−s)} B0 P_b φ(s) ds,   d = the same with P_c
+//! ```
+//!
+//! φ obeys φ̇ = Ω φ, so every integral is a block of a matrix exponential (Van Loan):
+//! `exp([[A, G], [0, H]] τ) = [[e^{Aτ}, ∫₀^τ e^{A(τ−s)} G e^{Hs} ds], [0, e^{Hτ}]]`.
+//!
+//! The fast route works one harmonic at a time over one fin period T_f (a 5×5 and N 7×7
+//! exponentials), which gives L_j = ∫₀^{T_f} e^{A(T_f−s)} b_j φ(s)ᵀ ds for the two columns b_j
+//! of B0. B_d and d are then affine in d_cg, and n_s periods follow from powers of the
+//! one-period map Φ = e^{A T_f}, because φ is T_f-periodic:
+//! `A_d = Φ^{n_s}`, `B_d = (Σ_{m<n_s} Φ^m) B_d⁽¹⁾`.
+//! [`discretize_direct`] is the plain route, one exponential over T*, kept as a cross-check.
+#![allow(non_snake_case)]
+
+use std::f64::consts::PI;
+
+use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
+use serde::Serialize;
+
+use crate::error::{Error, Result, check_finite, check_positive};
+use crate::expm::{expm, expm_dyn};
+use crate::fin::{FinData, PairCoefficients};
+use crate::vehicle::YawModel;
+
+/// The discrete-time design model x[k+1] = A_d x[k] + B_d β_k + d.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DiscreteModel {
+    /// Fin frequency f [Hz].
+    pub freq: f64,
+    /// Fin periods per sample, n_s.
+    pub n_s: u32,
+    /// Fin position d_cg [m].
+    pub d_cg: f64,
+    /// Sample period T* = n_s / f [s].
+    pub period: f64,
+    /// A_d = e^{A T*}.
+    pub A_d: Matrix3<f64>,
+    /// Input vector B_d (per radian of bias).
+    pub B_d: Vector3<f64>,
+    /// Drift d from the zero-bias fin forcing.
+    pub d: Vector3<f64>,
+}
+
+/// A vector affine in d_cg: `base + d_cg · slope`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AffineInDcg {
+    /// Value at d_cg = 0.
+    pub base: Vector3<f64>,
+    /// Derivative with respect to d_cg.
+    pub slope: Vector3<f64>,
+}
+
+impl AffineInDcg {
+    /// Value at `d_cg`.
+    pub fn at(&self, d_cg: f64) -> Vector3<f64> {
+        self.base + self.slope * d_cg
+    }
+}
+
+/// The exact response over one fin period, for a vehicle, fin data and frequency; independent
+/// of d_cg and n_s, so a sweep computes it once per frequency.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PeriodMap {
+    /// Fin frequency f [Hz].
+    pub freq: f64,
+    /// Φ = e^{A T_f}, T_f = 1/f.
+    pub Phi: Matrix3<f64>,
+    /// One-period B_d as a function of d_cg.
+    pub B: AffineInDcg,
+    /// One-period d as a function of d_cg.
+    pub d: AffineInDcg,
+}
+
+/// Powers of the one-period map for n_s periods: A_d = Φ^{n_s}, S = Σ_{m<n_s} Φ^m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MultiPeriod {
+    /// n_s.
+    pub n_s: u32,
+    /// Φ^{n_s}.
+    pub A_d: Matrix3<f64>,
+    /// Σ_{m<n_s} Φ^m.
+    pub S: Matrix3<f64>,
+}
+
+fn check_design(freq: f64, n_s: u32, d_cg: f64) -> Result<()> {
+    check_positive("freq", freq)?;
+    if n_s == 0 {
+        return Err(Error::invalid("n_s", n_s, "must be a whole number ≥ 1"));
+    }
+    check_finite("d_cg", d_cg)
+}
+
+impl PeriodMap {
+    /// Computes the one-period map exactly (a 5×5 and N 7×7 block exponentials).
+    pub fn new(model: &YawModel, fins: &FinData, freq: f64) -> Result<Self> {
+        check_positive("freq", freq)?;
+        fins.validate()?;
+        let tf = 1.0 / freq;
+        let omega = 2.0 * PI * freq;
+        let (A, B0) = (model.A, model.B0);
+        let n = fins.harmonics();
+
+        // Constant term: exp([[A, B0], [0, 0]] T_f).
+        let mut m0 = SMatrix::<f64, 5, 5>::zeros();
+        m0.fixed_view_mut::<3, 3>(0, 0).copy_from(&A);
+        m0.fixed_view_mut::<3, 2>(0, 3).copy_from(&B0);
+        let e0 = expm(&(m0 * tf)).ok_or_else(|| Error::invalid("vehicle", "A", "not finite"))?;
+        let Phi: Matrix3<f64> = e0.fixed_view::<3, 3>(0, 0).into_owned();
+
+        // L[j] column h: ∫ e^{A(T_f−s)} b_j φ_h(s) ds.
+        let mut l1 = vec![Vector3::zeros(); 2 * n + 1];
+        let mut l2 = vec![Vector3::zeros(); 2 * n + 1];
+        l1[0] = e0.fixed_view::<3, 1>(0, 3).into_owned();
+        l2[0] = e0.fixed_view::<3, 1>(0, 4).into_owned();
+
+        // Harmonic h: exp([[A, b1 ρ0ᵀ, b2 ρ0ᵀ], [0, Ω_hᵀ, 0], [0, 0, Ω_hᵀ]] T_f), ρ = (sin, cos),
+        // ρ0 = (0, 1), Ω_h = [[0, hω], [−hω, 0]]; the upper-right block is ∫ e^{A(T_f−s)} b_j ρ(s)ᵀ ds.
+        for h in 1..=n {
+            let w = h as f64 * omega;
+            let mut m = SMatrix::<f64, 7, 7>::zeros();
+            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&A);
+            for j in 0..2 {
+                let c = 3 + 2 * j;
+                // b_j ρ0ᵀ has b_j in the cos column.
+                m.fixed_view_mut::<3, 1>(0, c + 1).copy_from(&B0.column(j));
+                m[(c, c + 1)] = -w;
+                m[(c + 1, c)] = w;
+            }
+            let e = expm(&(m * tf)).ok_or_else(|| Error::invalid("freq", freq, "not finite"))?;
+            l1[2 * h - 1] = e.fixed_view::<3, 1>(0, 3).into_owned();
+            l1[2 * h] = e.fixed_view::<3, 1>(0, 4).into_owned();
+            l2[2 * h - 1] = e.fixed_view::<3, 1>(0, 5).into_owned();
+            l2[2 * h] = e.fixed_view::<3, 1>(0, 6).into_owned();
+        }
+        let dot = |l: &[Vector3<f64>], w: &[f64]| -> Vector3<f64> {
+            l.iter().zip(w).map(|(l, w)| l * *w).sum()
+        };
+        // B_d = 2 L1 f_b + 2 L2 (d_cg f_b + m_b); d likewise with f_c, m_c.
+        let B = AffineInDcg {
+            base: 2.0 * (dot(&l1, &fins.f_b) + dot(&l2, &fins.m_b)),
+            slope: 2.0 * dot(&l2, &fins.f_b),
+        };
+        let d = AffineInDcg {
+            base: 2.0 * (dot(&l1, &fins.f_c) + dot(&l2, &fins.m_c)),
+            slope: 2.0 * dot(&l2, &fins.f_c),
+        };
+        Ok(PeriodMap { freq, Phi, B, d })
+    }
+
+    /// Φ^{n_s} and Σ_{m<n_s} Φ^m, by binary powering (O(log n_s) products).
+    pub fn multi(&self, n_s: u32) -> MultiPeriod {
+        // Doubling: (P_{2k}, S_{2k}) = (P_k², S_k + P_k S_k); adding one period:
+        // (P_{k+1}, S_{k+1}) = (Φ P_k, I + Φ S_k).
+        let mut p = Matrix3::identity();
+        let mut s = Matrix3::zeros();
+        for bit in (0..32 - n_s.leading_zeros()).rev() {
+            s += p * s;
+            p *= p;
+            if n_s >> bit & 1 == 1 {
+                s = Matrix3::identity() + self.Phi * s;
+                p = self.Phi * p;
+            }
+        }
+        MultiPeriod { n_s, A_d: p, S: s }
+    }
+
+    /// The discrete model for `n_s` periods per sample and fins at `d_cg`.
+    pub fn discrete(&self, n_s: u32, d_cg: f64) -> Result<DiscreteModel> {
+        check_design(self.freq, n_s, d_cg)?;
+        Ok(self.discrete_with(&self.multi(n_s), d_cg))
+    }
+
+    /// The discrete model from precomputed powers (no validation; for sweeps).
+    pub fn discrete_with(&self, mp: &MultiPeriod, d_cg: f64) -> DiscreteModel {
+        DiscreteModel {
+            freq: self.freq,
+            n_s: mp.n_s,
+            d_cg,
+            period: mp.n_s as f64 / self.freq,
+            A_d: mp.A_d,
+            B_d: mp.S * self.B.at(d_cg),
+            d: mp.S * self.d.at(d_cg),
+        }
+    }
+}
+
+/// The discrete model at one design point (fast route).
+pub fn discretize(
+    model: &YawModel,
+    fins: &FinData,
+    freq: f64,
+    n_s: u32,
+    d_cg: f64,
+) -> Result<DiscreteModel> {
+    check_design(freq, n_s, d_cg)?;
+    PeriodMap::new(model, fins, freq)?.discrete(n_s, d_cg)
+}
+
+/// The generator Ω of φ̇ = Ω φ for `n` harmonics at `omega` [rad/s].
+pub fn basis_generator(n: usize, omega: f64) -> DMatrix<f64> {
+    let mut om = DMatrix::zeros(2 * n + 1, 2 * n + 1);
+    for h in 1..=n {
+        let (s, c) = (2 * h - 1, 2 * h);
+        om[(s, c)] = h as f64 * omega;
+        om[(c, s)] = -(h as f64) * omega;
+    }
+    om
+}
+
+/// Exact propagation over an interval τ under the fin forcing with β held:
+/// `x(t+τ) = E x(t) + (F_c + β F_b) φ(t)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForcedStep {
+    /// e^{Aτ}.
+    pub E: Matrix3<f64>,
+    /// ∫₀^τ e^{A(τ−s)} B0 P_c e^{Ωs} ds, 3 × (2N+1).
+    pub F_c: DMatrix<f64>,
+    /// ∫₀^τ e^{A(τ−s)} B0 P_b e^{Ωs} ds, 3 × (2N+1).
+    pub F_b: DMatrix<f64>,
+}
+
+impl ForcedStep {
+    /// Computes the step by two Van Loan exponentials of size 3 + 2N + 1.
+    pub fn new(model: &YawModel, pair: &PairCoefficients, freq: f64, tau: f64) -> Result<Self> {
+        check_positive("freq", freq)?;
+        check_positive("tau", tau)?;
+        let k = pair.force_c.len();
+        let n = k / 2;
+        let om = basis_generator(n, 2.0 * PI * freq);
+        let b0 = DMatrix::from_column_slice(3, 2, model.B0.as_slice());
+        let p = |f: &[f64], m: &[f64]| {
+            let mut p = DMatrix::zeros(2, k);
+            for i in 0..k {
+                p[(0, i)] = f[i];
+                p[(1, i)] = m[i];
+            }
+            &b0 * p
+        };
+        let block = |g: DMatrix<f64>| -> Result<(Matrix3<f64>, DMatrix<f64>)> {
+            let mut m = DMatrix::zeros(3 + k, 3 + k);
+            m.view_mut((0, 0), (3, 3)).copy_from(&model.A);
+            m.view_mut((0, 3), (3, k)).copy_from(&g);
+            m.view_mut((3, 3), (k, k)).copy_from(&om);
+            let e = expm_dyn(&(m * tau)).ok_or_else(|| Error::invalid("tau", tau, "not finite"))?;
+            Ok((e.fixed_view::<3, 3>(0, 0).into_owned(), e.view((0, 3), (3, k)).into_owned()))
+        };
+        let (E, F_c) = block(p(&pair.force_c, &pair.moment_c))?;
+        let (_, F_b) = block(p(&pair.force_b, &pair.moment_b))?;
+        Ok(ForcedStep { E, F_c, F_b })
+    }
+}
+
+/// The discrete model by one Van Loan exponential over the whole T* (reference route).
+pub fn discretize_direct(
+    model: &YawModel,
+    fins: &FinData,
+    freq: f64,
+    n_s: u32,
+    d_cg: f64,
+) -> Result<DiscreteModel> {
+    check_design(freq, n_s, d_cg)?;
+    fins.validate()?;
+    let period = n_s as f64 / freq;
+    let step = ForcedStep::new(model, &fins.pair(d_cg), freq, period)?;
+    let phi0 = DMatrix::from_iterator(
+        fins.len(),
+        1,
+        (0..fins.len()).map(|i| if i == 0 || i % 2 == 0 { 1.0 } else { 0.0 }),
+    );
+    let b = &step.F_b * &phi0;
+    let d = &step.F_c * &phi0;
+    Ok(DiscreteModel {
+        freq,
+        n_s,
+        d_cg,
+        period,
+        A_d: step.E,
+        B_d: Vector3::new(b[0], b[1], b[2]),
+        d: Vector3::new(d[0], d[1], d[2]),
+    })
+}

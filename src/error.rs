@@ -1,0 +1,55 @@
+//! Errors for misuse and bad input.
+//!
+//! Numerical outcomes (no stabilizing Riccati solution, a zero on the unit circle) are not
+//! errors: they are status values returned by the solvers ([`crate::riccati::DareFailure`],
+//! [`crate::control::inverse::InverseFailure`]). An [`Error`] means the input itself is wrong.
+
+use thiserror::Error;
+
+/// Bad input to the library: a parameter out of range, a shape mismatch.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// A named parameter has a value the model cannot use.
+    #[error("invalid value {value} for `{field}`: {reason}")]
+    InvalidParameter {
+        /// Path of the parameter, e.g. `vehicle.mass` or `fins.f_b`.
+        field: String,
+        /// The offending value, formatted for people.
+        value: String,
+        /// Why the value is rejected.
+        reason: String,
+    },
+}
+
+impl Error {
+    /// Shorthand for [`Error::InvalidParameter`].
+    pub fn invalid(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// Result alias for the library.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that `value` is finite, naming `field` otherwise.
+pub fn check_finite(field: &str, value: f64) -> Result<()> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, value, "must be a finite number"))
+    }
+}
+
+/// Checks that `value` is finite and strictly positive, naming `field` otherwise.
+pub fn check_positive(field: &str, value: f64) -> Result<()> {
+    check_finite(field, value)?;
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, value, "must be positive"))
+    }
+}

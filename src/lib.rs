@@ -1,0 +1,47 @@
+//! # bauv — yaw-plane control design for a biorobotic AUV with flapping pectoral fins
+//!
+//! The fins flap at a fixed frequency f; their bias angle β, held over T* = n_s/f, steers the
+//! vehicle. This crate turns the CFD-based Fourier fin model into an exact discrete-time
+//! design model, finds the zeros of its pulse transfer function, designs the optimal (LQR
+//! with integral action) and inverse (trajectory-tracking) controllers, and simulates them
+//! with the true intersample motion.
+//!
+//! Layers, bottom up: [`expm`] and [`riccati`] work on bare matrices; [`vehicle`] and [`fin`]
+//! hold the paper's model (Eqs. 1–9); [`discretize`] (Eqs. 10–13) and [`transfer`] (Eq. 21)
+//! build the design model; [`control`] designs controllers (Eqs. 14–33); [`sim`] closes the
+//! loop on the continuous plant and [`metrics`] measures the result; [`analysis`] bundles one
+//! design point.
+//!
+//! ```
+//! use bauv::analysis::DesignSpec;
+//!
+//! let spec = DesignSpec { freq: 6.0, d_cg: 0.0, n_s: 4, ..DesignSpec::default() };
+//! let point = spec.analyze().unwrap();
+//! let mut zeros: Vec<f64> = point.transfer.zeros.iter().map(|z| z.re).collect();
+//! zeros.sort_by(f64::total_cmp);
+//! assert!((zeros[0] + 1.6813).abs() < 1e-4 && (zeros[1] - 0.0331).abs() < 1e-4);
+//! assert!(!point.transfer.is_minimum_phase());
+//! let k = point.lqr.unwrap().gain;
+//! assert!((k[0] - 0.284009).abs() < 1e-5);
+//! ```
+#![warn(missing_docs)]
+
+pub mod analysis;
+pub mod control;
+pub mod discretize;
+pub mod error;
+pub mod expm;
+pub mod fin;
+pub mod metrics;
+pub mod poly;
+pub mod riccati;
+pub mod sim;
+pub mod transfer;
+pub mod vehicle;
+
+pub use analysis::{DesignPoint, DesignSpec, DesignSummary};
+pub use discretize::{DiscreteModel, PeriodMap, discretize};
+pub use error::{Error, Result};
+pub use fin::FinData;
+pub use transfer::PulseTransfer;
+pub use vehicle::{Vehicle, YawModel};

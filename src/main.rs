@@ -1,0 +1,443 @@
+//! The `bauv` command line: a thin layer over the library.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use bauv::analysis::{DesignSpec, DesignSummary};
+use bauv::control::inverse::{self, InverseController};
+use bauv::control::lqr::{LqrController, LqrWeights};
+use bauv::control::reference::CommandGenerator;
+use bauv::metrics::{StepMetrics, TrackingMetrics};
+use bauv::sim::{HybridPlant, TimeResponse};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Yaw-plane control design for a biorobotic AUV steered by flapping pectoral fins.
+///
+/// SI units throughout; angles in degrees where an option says so.
+#[derive(Parser, Debug)]
+#[command(name = "bauv", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Analyse one design point: discrete model, zeros, poles, LQR gain, inverse design.
+    Analyze(AnalyzeArgs),
+    /// Simulate a closed loop on the continuous plant, intersample motion included (CSV).
+    Simulate(SimulateArgs),
+}
+
+#[derive(Args, Debug)]
+struct DesignArgs {
+    /// Fin flapping frequency f [Hz]
+    #[arg(long, value_name = "HZ", default_value = "8", value_parser = positive, allow_negative_numbers = true)]
+    freq: f64,
+    /// Fin position d_cg from the centre of gravity, positive forward [m]
+    #[arg(long, value_name = "M", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    dcg: f64,
+    /// Fin periods per sample n_s (T* = n_s / f) [whole number ≥ 1]
+    #[arg(long, value_name = "N", default_value = "4", value_parser = whole)]
+    ns: u32,
+    /// Diagonal of the LQR state weight Q on (v, r, ψ, x_I) [four non-negative numbers]
+    #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4)]
+    q: Weights4,
+    /// LQR weight μ on β² [positive]
+    #[arg(long, value_name = "MU", default_value = "1.5", value_parser = positive, allow_negative_numbers = true)]
+    mu: f64,
+    /// Tracking-error polynomial coefficients p_{r−1},…,p₀ of the inverse controller
+    /// [comma-separated; default deadbeat]
+    #[arg(long, value_name = "P1,P0", value_parser = number_list, allow_hyphen_values = true)]
+    tracking: Option<NumberList>,
+}
+
+#[derive(Args, Debug)]
+struct AnalyzeArgs {
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Print one JSON object instead of a table
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ControllerKind {
+    /// LQR with integral action, heading set point
+    Optimal,
+    /// Inverse controller tracking a sinusoidal heading reference
+    Inverse,
+}
+
+#[derive(Args, Debug)]
+struct SimulateArgs {
+    /// Controller to close the loop with
+    #[arg(long, value_enum, default_value = "optimal")]
+    controller: ControllerKind,
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Simulated time [s]
+    #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_negative_numbers = true)]
+    duration: f64,
+    /// Heading set point ψ* of the optimal controller [deg]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    setpoint_deg: f64,
+    /// Amplitude d* of the inverse controller's sinusoidal reference [deg]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    amplitude_deg: f64,
+    /// Frequency ω_r of the sinusoidal reference [rad/s]
+    #[arg(long, value_name = "RAD_PER_S", default_value = "0.2", value_parser = finite, allow_negative_numbers = true)]
+    omega_r: f64,
+    /// Output points per fin period [whole number ≥ 1]
+    #[arg(long, value_name = "N", default_value = "50", value_parser = whole_usize)]
+    points_per_period: usize,
+    /// Write the CSV to FILE instead of standard output
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Weights4([f64; 4]);
+
+#[derive(Clone, Debug)]
+struct NumberList(Vec<f64>);
+
+fn finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("'{s}' is not a finite number"))
+    }
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("'{s}' must be positive"))
+    }
+}
+
+fn whole(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<u32>() {
+        Ok(v) if v >= 1 => Ok(v),
+        _ => Err(format!("'{s}' must be a whole number ≥ 1")),
+    }
+}
+
+fn whole_usize(s: &str) -> Result<usize, String> {
+    whole(s).map(|v| v as usize)
+}
+
+fn number_list(s: &str) -> Result<NumberList, String> {
+    s.split(',')
+        .map(finite)
+        .collect::<Result<Vec<_>, _>>()
+        .map(NumberList)
+}
+
+fn weights4(s: &str) -> Result<Weights4, String> {
+    let v = number_list(s)?.0;
+    let q: [f64; 4] = v
+        .try_into()
+        .map_err(|v: Vec<f64>| format!("'{s}' has {} numbers, Q needs 4", v.len()))?;
+    if let Some(x) = q.iter().find(|x| **x < 0.0) {
+        return Err(format!("'{s}' has a negative weight {x}"));
+    }
+    Ok(Weights4(q))
+}
+
+impl DesignArgs {
+    fn spec(&self) -> DesignSpec {
+        DesignSpec {
+            freq: self.freq,
+            d_cg: self.dcg,
+            n_s: self.ns,
+            weights: LqrWeights {
+                q: self.q.0,
+                mu: self.mu,
+            },
+            tracking: self.tracking.clone().map(|t| t.0).unwrap_or_default(),
+            ..DesignSpec::default()
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
+                || e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            {
+                let _ = e.print();
+                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                    ExitCode::from(2)
+                } else {
+                    ExitCode::SUCCESS
+                };
+            }
+            // One line: clap's first line names the option and the bad value.
+            let text = e.render().to_string();
+            eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
+            return ExitCode::from(2);
+        }
+    };
+    let result = match cli.command {
+        Command::Analyze(args) => analyze(&args),
+        Command::Simulate(args) => simulate(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn analyze(args: &AnalyzeArgs) -> Result<(), String> {
+    let spec = args.design.spec();
+    let point = spec.analyze().map_err(|e| e.to_string())?;
+    let summary = point.summary(&spec.weights);
+    let text = if args.json {
+        serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n"
+    } else {
+        table(&summary)
+    };
+    std::io::stdout()
+        .write_all(text.as_bytes())
+        .map_err(|e| format!("writing to standard output: {e}"))
+}
+
+fn cx(re: f64, im: f64) -> String {
+    if im == 0.0 {
+        format!("{re:.6}")
+    } else {
+        format!("{re:.6} {} {:.6}i", if im < 0.0 { "−" } else { "+" }, im.abs())
+    }
+}
+
+fn table(s: &DesignSummary) -> String {
+    let mut o = String::new();
+    let mut line = |l: String| {
+        o.push_str(&l);
+        o.push('\n');
+    };
+    line(format!(
+        "design point   f = {} Hz, d_cg = {} m, n_s = {}, T* = {:.6} s",
+        s.freq, s.d_cg, s.n_s, s.sample_period_s
+    ));
+    line(String::new());
+    line("discrete model x[k+1] = A_d x[k] + B_d β_k + d   (x = v [m/s], r [rad/s], ψ [rad])".into());
+    for i in 0..3 {
+        let a = s.discrete.a[i];
+        line(format!(
+            "  A_d │ {:>11.6} {:>11.6} {:>11.6} │   B_d {:>11.6}   d {:>11.6}",
+            a[0], a[1], a[2], s.discrete.b[i], s.discrete.d[i]
+        ));
+    }
+    line(String::new());
+    line("pulse transfer function G(z) = C (zI − A_d)⁻¹ B_d".into());
+    for z in &s.zeros {
+        line(format!(
+            "  zero  {:<28} |z| = {:.6}  {}, {}",
+            cx(z.re, z.im),
+            z.modulus,
+            z.location.describe(),
+            z.kind.describe()
+        ));
+    }
+    for p in &s.poles {
+        line(format!("  pole  {:<28} |z| = {:.6}", cx(p.re, p.im), p.re.hypot(p.im)));
+    }
+    line(format!(
+        "  {}",
+        if s.nonminimum_phase {
+            "nonminimum phase: a zero lies on or outside the unit circle"
+        } else {
+            "minimum phase: every zero lies inside the unit circle"
+        }
+    ));
+    line(String::new());
+    let l = &s.lqr;
+    line(format!(
+        "LQR with integral action   Q = diag({}, {}, {}, {}), μ = {}",
+        l.q[0], l.q[1], l.q[2], l.q[3], l.mu
+    ));
+    match (&l.gain, &l.reason) {
+        (Some(k), _) => {
+            line(format!(
+                "  K = [{:.6}, {:.6}, {:.6}, {:.6}]   (β = −K x_a, β in rad)",
+                k[0], k[1], k[2], k[3]
+            ));
+            for p in &l.closed_loop_poles {
+                line(format!(
+                    "  closed-loop pole  {:<28} |z| = {:.6}",
+                    cx(p.re, p.im),
+                    p.re.hypot(p.im)
+                ));
+            }
+            line(format!(
+                "  Riccati residual (relative) {:.2e}",
+                l.riccati_residual.unwrap_or(f64::NAN)
+            ));
+        }
+        (None, reason) => line(format!("  {}", reason.as_deref().unwrap_or(l.status))),
+    }
+    line(String::new());
+    let inv = &s.inverse;
+    line("inverse controller".into());
+    match (&inv.c_a, &inv.reason) {
+        (Some(c), _) => {
+            let removed: Vec<_> = inv.removed_zeros.iter().map(|z| cx(z.re, z.im)).collect();
+            line(format!(
+                "  removed zeros: {}",
+                if removed.is_empty() {
+                    "none (C_a = C)".to_string()
+                } else {
+                    removed.join(", ")
+                }
+            ));
+            line(format!("  C_a = [{:.6}, {:.6}, {:.6}]", c[0], c[1], c[2]));
+            line(format!(
+                "  relative degree {}, tracking polynomial {:?}",
+                inv.relative_degree.unwrap_or(0),
+                inv.tracking
+            ));
+        }
+        (None, reason) => line(format!("  {}", reason.as_deref().unwrap_or(inv.status))),
+    }
+    o
+}
+
+fn simulate(args: &SimulateArgs) -> Result<(), String> {
+    let spec = args.design.spec();
+    let point = spec.analyze().map_err(|e| e.to_string())?;
+    let plant_model = spec.plant().map_err(|e| e.to_string())?;
+    let plant = HybridPlant::new(
+        &plant_model,
+        &spec.fins,
+        spec.freq,
+        spec.n_s,
+        spec.d_cg,
+        args.points_per_period,
+    )
+    .map_err(|e| e.to_string())?;
+    let (response, summary) = match args.controller {
+        ControllerKind::Optimal => {
+            let design = point
+                .lqr
+                .as_ref()
+                .map_err(|e| format!("optimal controller: {e}"))?;
+            let setpoint = args.setpoint_deg.to_radians();
+            let mut ctrl = LqrController::new(design, setpoint);
+            let resp = plant
+                .simulate(&mut ctrl, args.duration)
+                .map_err(|e| e.to_string())?;
+            let m = StepMetrics::measure(&resp, setpoint, 0.02, 5.0);
+            let settle = m
+                .settling_time
+                .map_or("not within the run".to_string(), |t| format!("{t:.3} s"));
+            let summary = format!(
+                "optimal: settling (±2%, intersample) {settle}, max |β| {:.3}°, wrong-way swing {:.3}°, overshoot {:.3}°, ripple {:.4}° p-p",
+                m.max_abs_bias.to_degrees(),
+                m.wrong_way.to_degrees(),
+                m.overshoot.to_degrees(),
+                m.ripple.to_degrees()
+            );
+            (resp, summary)
+        }
+        ControllerKind::Inverse => {
+            let design = point
+                .inverse
+                .as_ref()
+                .map_err(|e| format!("inverse controller: {e}"))?;
+            let generator = CommandGenerator {
+                amplitude: args.amplitude_deg.to_radians(),
+                omega_r: args.omega_r,
+                ..CommandGenerator::default()
+            };
+            let samples = (args.duration / point.model.period).ceil() as usize + 1;
+            let mut ctrl = InverseController::with_generator(&point.model, design, &generator, samples);
+            let resp = plant
+                .simulate(&mut ctrl, args.duration)
+                .map_err(|e| e.to_string())?;
+            let m = TrackingMetrics::measure(&resp, inverse_settle(design)).expect("tracking response");
+            let summary = format!(
+                "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
+                m.from_sample,
+                m.sample_error.to_degrees(),
+                m.heading_error.to_degrees(),
+                m.max_abs_bias.to_degrees()
+            );
+            (resp, summary)
+        }
+    };
+    let csv = to_csv(&response);
+    match &args.csv {
+        Some(path) => {
+            write_atomic(path, csv.as_bytes())?;
+            eprintln!("{summary}");
+            eprintln!("wrote {} ({} rows)", path.display(), response.t.len());
+            Ok(())
+        }
+        None => std::io::stdout()
+            .write_all(csv.as_bytes())
+            .map_err(|e| format!("writing to standard output: {e}")),
+    }
+}
+
+fn inverse_settle(design: &inverse::InverseDesign) -> usize {
+    design.relative_degree
+}
+
+fn to_csv(r: &TimeResponse) -> String {
+    use std::fmt::Write as _;
+    let tracking = r.y_a.is_some();
+    let mut s = String::from("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps");
+    if tracking {
+        s.push_str(",y_a_deg,y_r_deg");
+    }
+    s.push('\n');
+    for i in 0..r.t.len() {
+        let _ = write!(
+            s,
+            "{:.6},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9}",
+            r.t[i],
+            r.psi[i].to_degrees(),
+            r.beta[i].to_degrees(),
+            r.f_y[i],
+            r.m_z[i],
+            r.v[i],
+            r.r[i].to_degrees()
+        );
+        if let (Some(ya), Some(yr)) = (&r.y_a, &r.y_r) {
+            let _ = write!(s, ",{:.9},{:.9}", ya[i].to_degrees(), yr[i].to_degrees());
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes to a temporary file beside `path`, then renames it into place.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| format!("{}: not a file name", path.display()))?;
+    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    std::fs::write(&tmp, bytes)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            format!("{}: {e}", path.display())
+        })
+}

@@ -1,0 +1,139 @@
+//! Real polynomials in descending powers: evaluation, products, roots.
+
+use nalgebra::{Complex, DMatrix};
+
+/// Relative size below which a leading coefficient counts as zero.
+pub const LEADING_TOL: f64 = 1e-12;
+
+/// Drops leading coefficients that are zero relative to the largest one.
+pub fn trim(coeffs: &[f64]) -> &[f64] {
+    let scale = coeffs.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    let first = coeffs
+        .iter()
+        .position(|c| c.abs() > LEADING_TOL * scale)
+        .unwrap_or(coeffs.len());
+    &coeffs[first..]
+}
+
+/// Evaluates the polynomial at a complex point (Horner).
+pub fn eval(coeffs: &[f64], z: Complex<f64>) -> Complex<f64> {
+    coeffs
+        .iter()
+        .fold(Complex::new(0.0, 0.0), |acc, &c| acc * z + c)
+}
+
+/// Product of two polynomials.
+pub fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    if a.is_empty() || b.is_empty() {
+        return Vec::new();
+    }
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+/// Monic polynomial with the given roots; conjugate pairs give real coefficients
+/// (imaginary rounding residue is dropped).
+pub fn from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
+    let mut c = vec![Complex::new(1.0, 0.0)];
+    for &r in roots {
+        let mut next = vec![Complex::new(0.0, 0.0); c.len() + 1];
+        for (i, &x) in c.iter().enumerate() {
+            next[i] += x;
+            next[i + 1] -= x * r;
+        }
+        c = next;
+    }
+    c.into_iter().map(|x| x.re).collect()
+}
+
+/// Roots of a real polynomial (descending coefficients), after trimming vanishing leading
+/// coefficients: closed forms up to degree 2 (a cancellation-free quadratic formula), the
+/// eigenvalues of the companion matrix above. Conjugate pairs come out exactly conjugate.
+pub fn roots(coeffs: &[f64]) -> Vec<Complex<f64>> {
+    let c = trim(coeffs);
+    match c.len() {
+        0 | 1 => Vec::new(),
+        2 => vec![Complex::new(-c[1] / c[0], 0.0)],
+        3 => quadratic(c[0], c[1], c[2]),
+        n => {
+            let deg = n - 1;
+            let mut m = DMatrix::zeros(deg, deg);
+            for j in 0..deg {
+                m[(0, j)] = -c[j + 1] / c[0];
+            }
+            for i in 1..deg {
+                m[(i, i - 1)] = 1.0;
+            }
+            let mut r: Vec<_> = m.complex_eigenvalues().iter().copied().collect();
+            r.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+            r
+        }
+    }
+}
+
+fn quadratic(a: f64, b: f64, c: f64) -> Vec<Complex<f64>> {
+    let disc = b * b - 4.0 * a * c;
+    if disc >= 0.0 {
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        if q == 0.0 {
+            // b = 0 and c = 0: a double root at zero.
+            return vec![Complex::new(0.0, 0.0); 2];
+        }
+        let (r1, r2) = (q / a, c / q);
+        let mut r = [r1, r2];
+        r.sort_by(|x, y| y.abs().total_cmp(&x.abs()));
+        r.iter().map(|&x| Complex::new(x, 0.0)).collect()
+    } else {
+        let re = -b / (2.0 * a);
+        let im = (-disc).sqrt() / (2.0 * a.abs());
+        vec![Complex::new(re, im), Complex::new(re, -im)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quadratic_cases() {
+        // (z − 2)(z + 0.5)
+        let r = roots(&[1.0, -1.5, -1.0]);
+        assert!((r[0].re - 2.0).abs() < 1e-15 && (r[1].re + 0.5).abs() < 1e-15);
+        // double root
+        let r = roots(&[1.0, -2.0, 1.0]);
+        assert!(r.iter().all(|z| (z - Complex::new(1.0, 0.0)).norm() < 1e-7));
+        // complex pair 0.3 ± 0.4i
+        let r = roots(&[2.0, -1.2, 0.5]);
+        assert!((r[0] - Complex::new(0.3, 0.4)).norm() < 1e-15);
+        assert_eq!(r[0], r[1].conj());
+        // vanishing leading coefficient → degree 1
+        let r = roots(&[1e-30, 1.0, -0.25]);
+        assert_eq!(r.len(), 1);
+        assert!((r[0].re - 0.25).abs() < 1e-15);
+        // tiny but non-negligible leading coefficient: a far zero, kept
+        let r = roots(&[1e-6, 1.0, -0.25]);
+        assert_eq!(r.len(), 2);
+        assert!(r[0].norm() > 1e5);
+    }
+
+    #[test]
+    fn companion_roots_and_from_roots() {
+        let want = [
+            Complex::new(1.5, 0.0),
+            Complex::new(-0.2, 0.7),
+            Complex::new(-0.2, -0.7),
+            Complex::new(0.1, 0.0),
+        ];
+        let p = mul(&[3.0], &from_roots(&want));
+        let r = roots(&p);
+        for w in want {
+            assert!(r.iter().any(|z| (z - w).norm() < 1e-12), "{w} not in {r:?}");
+            assert!(eval(&p, w).norm() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,272 @@
+//! Hybrid simulation: the continuous plant under the periodic fin forces, with β held over
+//! each T* and chosen by a sampled controller.
+//!
+//! Between output points, spaced h = T_f / points_per_period, the state is propagated exactly,
+//! `x(t+h) = e^{Ah} x(t) + (F_c + β F_b) φ(t)` (see [`crate::discretize::ForcedStep`]); the
+//! sample instants are output points, so the samples equal the discrete model.
+#![allow(non_snake_case)]
+
+use std::f64::consts::PI;
+
+use nalgebra::{DVector, RowVector3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::discretize::ForcedStep;
+use crate::error::{Error, Result, check_positive};
+use crate::fin::{FinData, PairCoefficients, basis};
+use crate::vehicle::YawModel;
+
+/// A sampled controller: picks β_k from the state at sample k.
+pub trait Controller {
+    /// Bias angle β_k [rad] from x[k]; called once per sample, in order.
+    fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64;
+    /// The modified output row C_a of a tracking controller.
+    fn modified_output(&self) -> Option<RowVector3<f64>> {
+        None
+    }
+    /// The reference y_r[k] of a tracking controller [rad].
+    fn reference(&self, _k: usize) -> Option<f64> {
+        None
+    }
+    /// The heading set point of a regulator [rad].
+    fn setpoint(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// A fixed bias sequence (open loop); the last value is held.
+#[derive(Debug, Clone)]
+pub struct OpenLoop(pub Vec<f64>);
+
+impl Controller for OpenLoop {
+    fn bias(&mut self, k: usize, _x: &Vector3<f64>) -> f64 {
+        self.0.get(k).or(self.0.last()).copied().unwrap_or(0.0)
+    }
+}
+
+/// Length and resolution of a simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimSpec {
+    /// Simulated time [s], rounded up to whole samples.
+    pub duration: f64,
+    /// Output points per fin period (≥ 1).
+    pub points_per_period: usize,
+}
+
+impl Default for SimSpec {
+    fn default() -> Self {
+        SimSpec {
+            duration: 30.0,
+            points_per_period: 50,
+        }
+    }
+}
+
+impl SimSpec {
+    /// Checks a positive duration and at least one point per period.
+    pub fn validate(&self) -> Result<()> {
+        check_positive("duration", self.duration)?;
+        if self.points_per_period == 0 {
+            return Err(Error::invalid(
+                "points_per_period",
+                0,
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Values at the sample instants t = k T*.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Samples {
+    /// Time [s].
+    pub t: Vec<f64>,
+    /// Lateral velocity v [m/s].
+    pub v: Vec<f64>,
+    /// Yaw rate r [rad/s].
+    pub r: Vec<f64>,
+    /// Heading ψ [rad].
+    pub psi: Vec<f64>,
+    /// Bias β_k chosen at the sample [rad].
+    pub beta: Vec<f64>,
+    /// Modified output y_a = C_a x [rad] (tracking controllers).
+    pub y_a: Option<Vec<f64>>,
+    /// Reference y_r[k] [rad] (tracking controllers).
+    pub y_r: Option<Vec<f64>>,
+}
+
+/// The intersample time response.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct TimeResponse {
+    /// Time [s].
+    pub t: Vec<f64>,
+    /// Lateral velocity v [m/s].
+    pub v: Vec<f64>,
+    /// Yaw rate r [rad/s].
+    pub r: Vec<f64>,
+    /// Heading ψ [rad].
+    pub psi: Vec<f64>,
+    /// Bias in effect [rad] (held over each T*).
+    pub beta: Vec<f64>,
+    /// Net sway force of the fin pair F_y [N].
+    pub f_y: Vec<f64>,
+    /// Net yaw moment of the fin pair M_z [N·m].
+    pub m_z: Vec<f64>,
+    /// Modified output y_a = C_a x(t) [rad] (tracking controllers).
+    pub y_a: Option<Vec<f64>>,
+    /// Reference of the current sample interval, held [rad] (tracking controllers).
+    pub y_r: Option<Vec<f64>>,
+    /// Heading set point [rad] (regulators).
+    pub setpoint: Option<f64>,
+    /// Sample period T* [s].
+    pub period: f64,
+    /// The sample instants.
+    pub samples: Samples,
+}
+
+/// The continuous plant with fins at one design point, ready to simulate.
+#[derive(Debug, Clone)]
+pub struct HybridPlant {
+    freq: f64,
+    n_s: u32,
+    points_per_period: usize,
+    step: ForcedStep,
+    pair: PairCoefficients,
+    /// φ at the output phases of one fin period.
+    phases: Vec<Vec<f64>>,
+    /// (F_c φ_j, F_b φ_j) at those phases.
+    drive: Vec<(Vector3<f64>, Vector3<f64>)>,
+}
+
+impl HybridPlant {
+    /// Prepares exact propagation over h = T_f / points_per_period.
+    pub fn new(
+        model: &YawModel,
+        fins: &FinData,
+        freq: f64,
+        n_s: u32,
+        d_cg: f64,
+        points_per_period: usize,
+    ) -> Result<Self> {
+        check_positive("freq", freq)?;
+        if n_s == 0 {
+            return Err(Error::invalid("n_s", n_s, "must be a whole number ≥ 1"));
+        }
+        if points_per_period == 0 {
+            return Err(Error::invalid("points_per_period", 0, "must be at least 1"));
+        }
+        fins.validate()?;
+        let h = 1.0 / (freq * points_per_period as f64);
+        let pair = fins.pair(d_cg);
+        let step = ForcedStep::new(model, &pair, freq, h)?;
+        let omega = 2.0 * PI * freq;
+        let phases: Vec<Vec<f64>> = (0..points_per_period)
+            .map(|j| basis(fins.harmonics(), omega, j as f64 * h))
+            .collect();
+        let to3 = |v: DVector<f64>| Vector3::new(v[0], v[1], v[2]);
+        let drive = phases
+            .iter()
+            .map(|p| {
+                let p = DVector::from_column_slice(p);
+                (to3(&step.F_c * &p), to3(&step.F_b * &p))
+            })
+            .collect();
+        Ok(HybridPlant {
+            freq,
+            n_s,
+            points_per_period,
+            step,
+            pair,
+            phases,
+            drive,
+        })
+    }
+
+    /// Sample period T* [s].
+    pub fn period(&self) -> f64 {
+        self.n_s as f64 / self.freq
+    }
+
+    /// Simulates from x(0) = 0 for at least `duration` seconds.
+    pub fn simulate(&self, controller: &mut dyn Controller, duration: f64) -> Result<TimeResponse> {
+        self.simulate_from(controller, duration, Vector3::zeros())
+    }
+
+    /// Simulates from `x0` for at least `duration` seconds.
+    pub fn simulate_from(
+        &self,
+        controller: &mut dyn Controller,
+        duration: f64,
+        x0: Vector3<f64>,
+    ) -> Result<TimeResponse> {
+        check_positive("duration", duration)?;
+        let period = self.period();
+        let samples = (duration / period - 1e-9).ceil().max(1.0) as usize;
+        let ppp = self.points_per_period;
+        let per_sample = self.n_s as usize * ppp;
+        let h = period / per_sample as f64;
+        let points = samples * per_sample + 1;
+        let c_a = controller.modified_output();
+        let tracking = c_a.is_some();
+        let mut out = TimeResponse {
+            period,
+            setpoint: controller.setpoint(),
+            y_a: tracking.then(|| Vec::with_capacity(points)),
+            y_r: tracking.then(|| Vec::with_capacity(points)),
+            samples: Samples {
+                y_a: tracking.then(Vec::new),
+                y_r: tracking.then(Vec::new),
+                ..Samples::default()
+            },
+            ..TimeResponse::default()
+        };
+        let mut x = x0;
+        let mut beta = 0.0;
+        let mut y_r = 0.0;
+        for i in 0..points {
+            let t = i as f64 * h;
+            if i % per_sample == 0 {
+                let k = i / per_sample;
+                beta = controller.bias(k, &x);
+                if !beta.is_finite() {
+                    return Err(Error::invalid(
+                        "controller",
+                        beta,
+                        format!("produced a non-finite bias at sample {k}"),
+                    ));
+                }
+                let s = &mut out.samples;
+                s.t.push(t);
+                s.v.push(x[0]);
+                s.r.push(x[1]);
+                s.psi.push(x[2]);
+                s.beta.push(beta);
+                if let Some(c) = c_a {
+                    y_r = controller.reference(k).unwrap_or(0.0);
+                    s.y_a.as_mut().unwrap().push((c * x)[0]);
+                    s.y_r.as_mut().unwrap().push(y_r);
+                }
+            }
+            let phase = i % ppp;
+            let (f_y, m_z) = self.pair.inputs(&self.phases[phase], beta);
+            out.t.push(t);
+            out.v.push(x[0]);
+            out.r.push(x[1]);
+            out.psi.push(x[2]);
+            out.beta.push(beta);
+            out.f_y.push(f_y);
+            out.m_z.push(m_z);
+            if let Some(c) = c_a {
+                out.y_a.as_mut().unwrap().push((c * x)[0]);
+                out.y_r.as_mut().unwrap().push(y_r);
+            }
+            if i + 1 < points {
+                let (dc, db) = &self.drive[phase];
+                x = self.step.E * x + dc + db * beta;
+            }
+        }
+        Ok(out)
+    }
+}

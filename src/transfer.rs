@@ -1,0 +1,178 @@
+//! Pulse transfer function of the design model (paper Eq. 21).
+//!
+//! ```text
+//! G(z) = C (zI − A_d)⁻¹ B_d = n(z) / A(z),   A(z) = det(zI − A_d) = z³ + a₂z² + a₁z + a₀
+//! ```
+//!
+//! The numerator follows from the Leverrier (Faddeev) expansion of the adjugate,
+//! adj(zI − A) = N₀z² + N₁z + N₂ with N₀ = I, N₁ = A + a₂I, N₂ = A² + a₂A + a₁I, so
+//! n(z) = (C N₀ B) z² + (C N₁ B) z + C N₂ B. Its leading coefficients may vanish (relative
+//! degree above one); zeros are the roots of what remains.
+#![allow(non_snake_case)]
+
+use nalgebra::{Complex, Matrix3, RowVector3, Vector3};
+use serde::Serialize;
+
+use crate::discretize::DiscreteModel;
+use crate::poly;
+use crate::vehicle::C;
+
+/// Distance from the unit circle below which a zero counts as on it.
+pub const UNIT_CIRCLE_TOL: f64 = 1e-9;
+
+/// Where a zero lies, for the minimum-phase verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZeroLocation {
+    /// Strictly inside the unit disk.
+    Inside,
+    /// Within [`UNIT_CIRCLE_TOL`] of the unit circle.
+    OnCircle,
+    /// Outside the unit disk (nonminimum phase).
+    Outside,
+}
+
+/// The kind of a zero on the real line or off it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ZeroKind {
+    /// Real and negative (an oscillating, sign-alternating mode).
+    NegativeReal,
+    /// Real and non-negative (wrong-way response when outside the disk).
+    PositiveReal,
+    /// One of a complex-conjugate pair.
+    ComplexPair,
+}
+
+impl ZeroLocation {
+    /// A phrase for people.
+    pub fn describe(self) -> &'static str {
+        match self {
+            ZeroLocation::Inside => "inside the unit disk",
+            ZeroLocation::OnCircle => "on the unit circle",
+            ZeroLocation::Outside => "outside the unit disk",
+        }
+    }
+
+    /// Location of `z` relative to the unit circle.
+    pub fn of(z: Complex<f64>) -> Self {
+        let m = z.norm();
+        if (m - 1.0).abs() <= UNIT_CIRCLE_TOL {
+            ZeroLocation::OnCircle
+        } else if m < 1.0 {
+            ZeroLocation::Inside
+        } else {
+            ZeroLocation::Outside
+        }
+    }
+}
+
+impl ZeroKind {
+    /// A phrase for people.
+    pub fn describe(self) -> &'static str {
+        match self {
+            ZeroKind::NegativeReal => "negative real",
+            ZeroKind::PositiveReal => "positive real",
+            ZeroKind::ComplexPair => "complex pair",
+        }
+    }
+
+    /// Kind of `z`.
+    pub fn of(z: Complex<f64>) -> Self {
+        if z.im.abs() > 1e-12 * z.norm().max(1e-300) {
+            ZeroKind::ComplexPair
+        } else if z.re < 0.0 {
+            ZeroKind::NegativeReal
+        } else {
+            ZeroKind::PositiveReal
+        }
+    }
+}
+
+/// Numerator, denominator, zeros and poles of G(z).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PulseTransfer {
+    /// Numerator coefficients, descending powers of z, leading vanishing terms removed.
+    pub numerator: Vec<f64>,
+    /// Monic denominator [1, a₂, a₁, a₀].
+    pub denominator: [f64; 4],
+    /// Roots of the numerator, largest modulus first.
+    pub zeros: Vec<Complex<f64>>,
+    /// Eigenvalues of A_d.
+    pub poles: Vec<Complex<f64>>,
+}
+
+/// Characteristic polynomial [1, a₂, a₁, a₀] of a 3×3 matrix.
+pub fn characteristic(A: &Matrix3<f64>) -> [f64; 4] {
+    let minors = A[(0, 0)] * A[(1, 1)] - A[(0, 1)] * A[(1, 0)] + A[(0, 0)] * A[(2, 2)]
+        - A[(0, 2)] * A[(2, 0)]
+        + A[(1, 1)] * A[(2, 2)]
+        - A[(1, 2)] * A[(2, 1)];
+    [1.0, -A.trace(), minors, -A.determinant()]
+}
+
+/// The Leverrier vectors [N₀B, N₁B, N₂B]: the numerator of c (zI − A)⁻¹ B is c times them.
+pub fn leverrier_columns(A: &Matrix3<f64>, B: &Vector3<f64>, den: &[f64; 4]) -> Matrix3<f64> {
+    let ab = A * B;
+    let n1 = ab + B * den[1];
+    let n2 = A * ab + ab * den[1] + B * den[2];
+    Matrix3::from_columns(&[*B, n1, n2])
+}
+
+/// Numerator coefficients [c N₀B, c N₁B, c N₂B] of c (zI − A)⁻¹ B (untrimmed).
+pub fn numerator_of(c: &RowVector3<f64>, A: &Matrix3<f64>, B: &Vector3<f64>) -> [f64; 3] {
+    let cols = leverrier_columns(A, B, &characteristic(A));
+    let n = c * cols;
+    [n[0], n[1], n[2]]
+}
+
+impl PulseTransfer {
+    /// G(z) of the heading output y = ψ.
+    pub fn new(model: &DiscreteModel) -> Self {
+        Self::with_output(model, &C)
+    }
+
+    /// G(z) for an output row `c`.
+    pub fn with_output(model: &DiscreteModel, c: &RowVector3<f64>) -> Self {
+        let denominator = characteristic(&model.A_d);
+        let cols = leverrier_columns(&model.A_d, &model.B_d, &denominator);
+        let n = c * cols;
+        let numerator = poly::trim(&[n[0], n[1], n[2]]).to_vec();
+        let zeros = poly::roots(&numerator);
+        let mut poles: Vec<_> = model.A_d.complex_eigenvalues().iter().copied().collect();
+        poles.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+        PulseTransfer {
+            numerator,
+            denominator,
+            zeros,
+            poles,
+        }
+    }
+
+    /// Leading numerator coefficient k_p (0 for G ≡ 0).
+    pub fn gain(&self) -> f64 {
+        self.numerator.first().copied().unwrap_or(0.0)
+    }
+
+    /// Relative degree: denominator degree minus numerator degree (4 for G ≡ 0).
+    pub fn relative_degree(&self) -> usize {
+        4 - self.numerator.len()
+    }
+
+    /// G evaluated at z.
+    pub fn eval(&self, z: Complex<f64>) -> Complex<f64> {
+        poly::eval(&self.numerator, z) / poly::eval(&self.denominator, z)
+    }
+
+    /// True when every zero lies strictly inside the unit disk.
+    pub fn is_minimum_phase(&self) -> bool {
+        self.zeros
+            .iter()
+            .all(|&z| ZeroLocation::of(z) == ZeroLocation::Inside)
+    }
+
+    /// Largest zero modulus (0 without zeros).
+    pub fn max_zero_modulus(&self) -> f64 {
+        self.zeros.iter().map(|z| z.norm()).fold(0.0, f64::max)
+    }
+}
