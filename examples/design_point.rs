@@ -29,7 +29,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // Close the loop on the continuous plant for a 15° set point.
     let setpoint = 15f64.to_radians();
-    let plant = HybridPlant::new(&spec.plant()?, &spec.fins, spec.freq, spec.n_s, spec.d_cg, 50)?;
+    let plant = HybridPlant::new(
+        &spec.plant()?,
+        &spec.fins,
+        spec.freq,
+        spec.n_s,
+        spec.d_cg,
+        50,
+    )?;
     let response = plant.simulate(&mut LqrController::new(design, setpoint), 20.0)?;
     let metrics = StepMetrics::measure(&response, setpoint, 0.02, 5.0);
     println!(

@@ -20,15 +20,15 @@ pub struct DesignSpec {
     pub vehicle: Vehicle,
     /// Fin Fourier data.
     pub fins: FinData,
-    /// Fin frequency f [Hz].
+    /// Fin frequency f \[Hz\].
     pub freq: f64,
-    /// Fin position d_cg [m].
+    /// Fin position d_cg \[m\].
     pub d_cg: f64,
     /// Fin periods per sample, n_s.
     pub n_s: u32,
     /// LQR weights.
     pub weights: lqr::LqrWeights,
-    /// Tracking-error polynomial [p_{r−1}, …, p₀]; empty = deadbeat.
+    /// Tracking-error polynomial \[p_{r−1}, …, p₀\]; empty = deadbeat.
     pub tracking: Vec<f64>,
 }
 
@@ -180,20 +180,20 @@ pub struct InverseSummary {
     /// Relative degree of G_a.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub relative_degree: Option<usize>,
-    /// Tracking polynomial [p_{r−1}, …, p₀].
+    /// Tracking polynomial \[p_{r−1}, …, p₀\].
     pub tracking: Vec<f64>,
 }
 
 /// Everything about a design point as plain data (the `analyze --json` object).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DesignSummary {
-    /// f [Hz].
+    /// f \[Hz\].
     pub freq: f64,
-    /// d_cg [m].
+    /// d_cg \[m\].
     pub d_cg: f64,
     /// n_s.
     pub n_s: u32,
-    /// T* [s].
+    /// T* \[s\].
     pub sample_period_s: f64,
     /// A_d, B_d, d.
     pub discrete: DiscreteSummary,

@@ -10,9 +10,10 @@
 //! φ obeys φ̇ = Ω φ, so every integral is a block of a matrix exponential (Van Loan):
 //! `exp([[A, G], [0, H]] τ) = [[e^{Aτ}, ∫₀^τ e^{A(τ−s)} G e^{Hs} ds], [0, e^{Hτ}]]`.
 //!
-//! The fast route works one harmonic at a time over one fin period T_f (a 5×5 and N 7×7
-//! exponentials), which gives L_j = ∫₀^{T_f} e^{A(T_f−s)} b_j φ(s)ᵀ ds for the two columns b_j
-//! of B0. B_d and d are then affine in d_cg, and n_s periods follow from powers of the
+//! The fast route works one harmonic at a time over one fin period T_f, which gives
+//! L_j = ∫₀^{T_f} e^{A(T_f−s)} b_j φ(s)ᵀ ds for the two columns b_j of B0: the constant term
+//! and Φ from one 5×5 block exponential, each harmonic from the exact resolvent formula
+//! (with a 7×7 block exponential near a resonance; see `harmonic_response`). B_d and d are then affine in d_cg, and n_s periods follow from powers of the
 //! one-period map Φ = e^{A T_f}, because φ is T_f-periodic:
 //! `A_d = Φ^{n_s}`, `B_d = (Σ_{m<n_s} Φ^m) B_d⁽¹⁾`.
 //! [`discretize_direct`] is the plain route, one exponential over T*, kept as a cross-check.
@@ -28,16 +29,16 @@ use crate::expm::{expm, expm_dyn};
 use crate::fin::{FinData, PairCoefficients};
 use crate::vehicle::YawModel;
 
-/// The discrete-time design model x[k+1] = A_d x[k] + B_d β_k + d.
+/// The discrete-time design model x\[k+1\] = A_d x\[k\] + B_d β_k + d.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DiscreteModel {
-    /// Fin frequency f [Hz].
+    /// Fin frequency f \[Hz\].
     pub freq: f64,
     /// Fin periods per sample, n_s.
     pub n_s: u32,
-    /// Fin position d_cg [m].
+    /// Fin position d_cg \[m\].
     pub d_cg: f64,
-    /// Sample period T* = n_s / f [s].
+    /// Sample period T* = n_s / f \[s\].
     pub period: f64,
     /// A_d = e^{A T*}.
     pub A_d: Matrix3<f64>,
@@ -67,7 +68,7 @@ impl AffineInDcg {
 /// of d_cg and n_s, so a sweep computes it once per frequency.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PeriodMap {
-    /// Fin frequency f [Hz].
+    /// Fin frequency f \[Hz\].
     pub freq: f64,
     /// Φ = e^{A T_f}, T_f = 1/f.
     pub Phi: Matrix3<f64>,
@@ -97,7 +98,7 @@ fn check_design(freq: f64, n_s: u32, d_cg: f64) -> Result<()> {
 }
 
 impl PeriodMap {
-    /// Computes the one-period map exactly (a 5×5 and N 7×7 block exponentials).
+    /// Computes the one-period map exactly.
     pub fn new(model: &YawModel, fins: &FinData, freq: f64) -> Result<Self> {
         check_positive("freq", freq)?;
         fins.validate()?;
@@ -119,24 +120,11 @@ impl PeriodMap {
         l1[0] = e0.fixed_view::<3, 1>(0, 3).into_owned();
         l2[0] = e0.fixed_view::<3, 1>(0, 4).into_owned();
 
-        // Harmonic h: exp([[A, b1 ρ0ᵀ, b2 ρ0ᵀ], [0, Ω_hᵀ, 0], [0, 0, Ω_hᵀ]] T_f), ρ = (sin, cos),
-        // ρ0 = (0, 1), Ω_h = [[0, hω], [−hω, 0]]; the upper-right block is ∫ e^{A(T_f−s)} b_j ρ(s)ᵀ ds.
         for h in 1..=n {
             let w = h as f64 * omega;
-            let mut m = SMatrix::<f64, 7, 7>::zeros();
-            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&A);
-            for j in 0..2 {
-                let c = 3 + 2 * j;
-                // b_j ρ0ᵀ has b_j in the cos column.
-                m.fixed_view_mut::<3, 1>(0, c + 1).copy_from(&B0.column(j));
-                m[(c, c + 1)] = -w;
-                m[(c + 1, c)] = w;
-            }
-            let e = expm(&(m * tf)).ok_or_else(|| Error::invalid("freq", freq, "not finite"))?;
-            l1[2 * h - 1] = e.fixed_view::<3, 1>(0, 3).into_owned();
-            l1[2 * h] = e.fixed_view::<3, 1>(0, 4).into_owned();
-            l2[2 * h - 1] = e.fixed_view::<3, 1>(0, 5).into_owned();
-            l2[2 * h] = e.fixed_view::<3, 1>(0, 6).into_owned();
+            let [(s1, c1), (s2, c2)] = harmonic_response(model, &Phi, w, tf)
+                .ok_or_else(|| Error::invalid("freq", freq, "matrix exponential not finite"))?;
+            (l1[2 * h - 1], l1[2 * h], l2[2 * h - 1], l2[2 * h]) = (s1, c1, s2, c2);
         }
         let dot = |l: &[Vector3<f64>], w: &[f64]| -> Vector3<f64> {
             l.iter().zip(w).map(|(l, w)| l * *w).sum()
@@ -190,6 +178,65 @@ impl PeriodMap {
     }
 }
 
+/// Sine and cosine responses of both input columns over one fin period (see
+/// [`harmonic_by_resolvent`]).
+pub type HarmonicResponse = [(Vector3<f64>, Vector3<f64>); 2];
+
+/// The resolvent route, falling back to the block exponential near a resonance.
+fn harmonic_response(
+    model: &YawModel,
+    Phi: &Matrix3<f64>,
+    w: f64,
+    tf: f64,
+) -> Option<HarmonicResponse> {
+    harmonic_by_resolvent(model, Phi, w).or_else(|| harmonic_by_exponential(model, w, tf))
+}
+
+/// ∫₀^{T_f} e^{A(T_f−s)} b_j (sin ws, cos ws) ds for both columns b_j of B0, with w a
+/// multiple of 2π/T_f and Φ = e^{A T_f}.
+///
+/// Because e^{iwT_f} = 1, the integral of e^{A(T_f−s)} e^{iws} is (iwI − A)⁻¹(I − Φ) exactly;
+/// its imaginary and real parts are the sine and cosine columns. `None` when iw is close to
+/// an eigenvalue of A (a resonance), where this solve is ill-conditioned.
+pub fn harmonic_by_resolvent(
+    model: &YawModel,
+    Phi: &Matrix3<f64>,
+    w: f64,
+) -> Option<HarmonicResponse> {
+    use nalgebra::Complex;
+    let shifted: Matrix3<Complex<f64>> =
+        Matrix3::from_fn(|i, j| Complex::new(-model.A[(i, j)], if i == j { w } else { 0.0 }));
+    let rhs = (Matrix3::identity() - Phi) * model.B0;
+    let z = shifted.lu().solve(&rhs.map(|x| Complex::new(x, 0.0)))?;
+    // ‖(iwI − A)⁻¹‖ ≈ 1/w away from resonance; a much larger growth means one is near.
+    let growth = z.norm() / rhs.norm().max(1e-300);
+    if !(z.iter().all(|v| v.re.is_finite() && v.im.is_finite()) && growth * w < 1e6) {
+        return None;
+    }
+    let col =
+        |j: usize, im: bool| Vector3::from_fn(|i, _| if im { z[(i, j)].im } else { z[(i, j)].re });
+    Some([(col(0, true), col(0, false)), (col(1, true), col(1, false))])
+}
+
+/// The same integrals as [`harmonic_by_resolvent`] from the block exponential
+/// exp([[A, b₁ρ₀ᵀ, b₂ρ₀ᵀ], \[0, Ω_wᵀ, 0\], \[0, 0, Ω_wᵀ\]] T_f), ρ = (sin, cos), ρ₀ = (0, 1),
+/// Ω_w = [[0, w], \[−w, 0\]]; valid at any w, resonant or not.
+pub fn harmonic_by_exponential(model: &YawModel, w: f64, tf: f64) -> Option<HarmonicResponse> {
+    let mut m = SMatrix::<f64, 7, 7>::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&model.A);
+    for j in 0..2 {
+        let c = 3 + 2 * j;
+        // b_j ρ0ᵀ has b_j in the cos column.
+        m.fixed_view_mut::<3, 1>(0, c + 1)
+            .copy_from(&model.B0.column(j));
+        m[(c, c + 1)] = -w;
+        m[(c + 1, c)] = w;
+    }
+    let e = expm(&(m * tf))?;
+    let v = |c: usize| e.fixed_view::<3, 1>(0, c).into_owned();
+    Some([(v(3), v(4)), (v(5), v(6))])
+}
+
 /// The discrete model at one design point (fast route).
 pub fn discretize(
     model: &YawModel,
@@ -202,7 +249,7 @@ pub fn discretize(
     PeriodMap::new(model, fins, freq)?.discrete(n_s, d_cg)
 }
 
-/// The generator Ω of φ̇ = Ω φ for `n` harmonics at `omega` [rad/s].
+/// The generator Ω of φ̇ = Ω φ for `n` harmonics at `omega` \[rad/s\].
 pub fn basis_generator(n: usize, omega: f64) -> DMatrix<f64> {
     let mut om = DMatrix::zeros(2 * n + 1, 2 * n + 1);
     for h in 1..=n {
@@ -248,7 +295,10 @@ impl ForcedStep {
             m.view_mut((0, 3), (3, k)).copy_from(&g);
             m.view_mut((3, 3), (k, k)).copy_from(&om);
             let e = expm_dyn(&(m * tau)).ok_or_else(|| Error::invalid("tau", tau, "not finite"))?;
-            Ok((e.fixed_view::<3, 3>(0, 0).into_owned(), e.view((0, 3), (3, k)).into_owned()))
+            Ok((
+                e.fixed_view::<3, 3>(0, 0).into_owned(),
+                e.view((0, 3), (3, k)).into_owned(),
+            ))
         };
         let (E, F_c) = block(p(&pair.force_c, &pair.moment_c))?;
         let (_, F_b) = block(p(&pair.force_b, &pair.moment_b))?;

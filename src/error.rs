@@ -2,7 +2,7 @@
 //!
 //! Numerical outcomes (no stabilizing Riccati solution, a zero on the unit circle) are not
 //! errors: they are status values returned by the solvers ([`crate::riccati::DareFailure`],
-//! [`crate::control::inverse::InverseFailure`]). An [`Error`] means the input itself is wrong.
+//! [`crate::control::inverse::InverseFailure`]). An [`enum@Error`] means the input itself is wrong.
 
 use thiserror::Error;
 
@@ -23,7 +23,11 @@ pub enum Error {
 
 impl Error {
     /// Shorthand for [`Error::InvalidParameter`].
-    pub fn invalid(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+    pub fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
         Error::InvalidParameter {
             field: field.into(),
             value: value.to_string(),

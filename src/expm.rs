@@ -1,7 +1,7 @@
 //! Matrix exponential by scaling and squaring with Padé approximants (Higham 2005), on
 //! fixed-size and dynamic nalgebra matrices.
 //!
-//! The block exponentials of the Van Loan construction (see [`crate::discretize`]) are all
+//! The block exponentials of the Van Loan construction (see [`mod@crate::discretize`]) are all
 //! computed here; nalgebra has no matrix exponential of its own.
 
 use nalgebra::{Const, DMatrix, DimMin, SMatrix};
@@ -10,7 +10,7 @@ use nalgebra::{Const, DMatrix, DimMin, SMatrix};
 /// double precision (Higham 2005, Table 2.3).
 const THETA: [(usize, f64); 5] = [
     (3, 1.495585217958292e-2),
-    (5, 2.539398330063230e-1),
+    (5, 2.539_398_330_063_23e-1),
     (7, 9.504178996162932e-1),
     (9, 2.097847961257068e0),
     (13, 5.371920351148152e0),
@@ -226,7 +226,10 @@ mod tests {
         let m = SMatrix::<f64, 4, 4>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
         let fixed = expm(&m).unwrap();
         let dynamic = expm_dyn(&DMatrix::from_column_slice(4, 4, m.as_slice())).unwrap();
-        assert!((DMatrix::from_column_slice(4, 4, fixed.as_slice()) - dynamic).norm() < 1e-12 * fixed.norm());
+        assert!(
+            (DMatrix::from_column_slice(4, 4, fixed.as_slice()) - dynamic).norm()
+                < 1e-12 * fixed.norm()
+        );
         // e^M e^{-M} = I
         let inv = expm(&(-m)).unwrap();
         assert!((fixed * inv - SMatrix::<f64, 4, 4>::identity()).norm() < 1e-11);

@@ -20,13 +20,13 @@ use crate::error::{Error, Result, check_finite};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FinData {
-    /// Force coefficients at zero bias, f_c [N].
+    /// Force coefficients at zero bias, f_c \[N\].
     pub f_c: Vec<f64>,
-    /// Force coefficients per radian of bias, f_b [N/rad].
+    /// Force coefficients per radian of bias, f_b \[N/rad\].
     pub f_b: Vec<f64>,
-    /// Moment coefficients at zero bias, m_c [N·m].
+    /// Moment coefficients at zero bias, m_c \[N·m\].
     pub m_c: Vec<f64>,
-    /// Moment coefficients per radian of bias, m_b [N·m/rad].
+    /// Moment coefficients per radian of bias, m_b \[N·m/rad\].
     pub m_b: Vec<f64>,
 }
 
@@ -83,7 +83,7 @@ impl FinData {
     /// Checks the four vectors have the same odd length and finite entries.
     pub fn validate(&self) -> Result<()> {
         let n = self.f_c.len();
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             return Err(Error::invalid(
                 "fins.f_c",
                 format!("a vector of length {n}"),
@@ -114,19 +114,19 @@ impl FinData {
         ]
     }
 
-    /// Sway force of one fin at time `t` [s], flapping at `freq` [Hz], bias `beta` [rad].
+    /// Sway force of one fin at time `t` \[s\], flapping at `freq` \[Hz\], bias `beta` \[rad\].
     pub fn force(&self, freq: f64, t: f64, beta: f64) -> f64 {
         let phi = basis(self.harmonics(), 2.0 * PI * freq, t);
         combine(&phi, &self.f_c, &self.f_b, beta)
     }
 
-    /// Yaw moment of one fin at time `t` [s], flapping at `freq` [Hz], bias `beta` [rad].
+    /// Yaw moment of one fin at time `t` \[s\], flapping at `freq` \[Hz\], bias `beta` \[rad\].
     pub fn moment(&self, freq: f64, t: f64, beta: f64) -> f64 {
         let phi = basis(self.harmonics(), 2.0 * PI * freq, t);
         combine(&phi, &self.m_c, &self.m_b, beta)
     }
 
-    /// The pair's input rows for fins at `d_cg` [m] from the centre of gravity.
+    /// The pair's input rows for fins at `d_cg` \[m\] from the centre of gravity.
     pub fn pair(&self, d_cg: f64) -> PairCoefficients {
         let two = |v: &[f64]| v.iter().map(|x| 2.0 * x).collect::<Vec<_>>();
         let moment = |f: &[f64], m: &[f64]| {
@@ -145,7 +145,7 @@ impl FinData {
 }
 
 impl PairCoefficients {
-    /// Net sway force F_y [N] and yaw moment M_z [N·m] for basis values `phi` and bias `beta`.
+    /// Net sway force F_y \[N\] and yaw moment M_z \[N·m\] for basis values `phi` and bias `beta`.
     pub fn inputs(&self, phi: &[f64], beta: f64) -> (f64, f64) {
         (
             combine(phi, &self.force_c, &self.force_b, beta),
@@ -154,7 +154,7 @@ impl PairCoefficients {
     }
 }
 
-/// φ(t) with `n` harmonics at angular frequency `omega` [rad/s], interleaved sin/cos.
+/// φ(t) with `n` harmonics at angular frequency `omega` \[rad/s\], interleaved sin/cos.
 pub fn basis(n: usize, omega: f64, t: f64) -> Vec<f64> {
     let mut phi = Vec::with_capacity(2 * n + 1);
     phi.push(1.0);

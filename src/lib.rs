@@ -7,7 +7,7 @@
 //! with the true intersample motion.
 //!
 //! Layers, bottom up: [`expm`] and [`riccati`] work on bare matrices; [`vehicle`] and [`fin`]
-//! hold the paper's model (Eqs. 1–9); [`discretize`] (Eqs. 10–13) and [`transfer`] (Eq. 21)
+//! hold the paper's model (Eqs. 1–9); [`mod@discretize`] (Eqs. 10–13) and [`transfer`] (Eq. 21)
 //! build the design model; [`control`] designs controllers (Eqs. 14–33); [`sim`] closes the
 //! loop on the continuous plant and [`metrics`] measures the result; [`analysis`] bundles one
 //! design point.
@@ -29,6 +29,7 @@
 pub mod analysis;
 pub mod control;
 pub mod discretize;
+pub mod eig;
 pub mod error;
 pub mod expm;
 pub mod fin;

@@ -1,4 +1,5 @@
 //! The `bauv` command line: a thin layer over the library.
+#![allow(rustdoc::broken_intra_doc_links)] // doc comments double as --help text, units in brackets
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -221,7 +222,11 @@ fn cx(re: f64, im: f64) -> String {
     if im == 0.0 {
         format!("{re:.6}")
     } else {
-        format!("{re:.6} {} {:.6}i", if im < 0.0 { "−" } else { "+" }, im.abs())
+        format!(
+            "{re:.6} {} {:.6}i",
+            if im < 0.0 { "−" } else { "+" },
+            im.abs()
+        )
     }
 }
 
@@ -236,7 +241,9 @@ fn table(s: &DesignSummary) -> String {
         s.freq, s.d_cg, s.n_s, s.sample_period_s
     ));
     line(String::new());
-    line("discrete model x[k+1] = A_d x[k] + B_d β_k + d   (x = v [m/s], r [rad/s], ψ [rad])".into());
+    line(
+        "discrete model x[k+1] = A_d x[k] + B_d β_k + d   (x = v [m/s], r [rad/s], ψ [rad])".into(),
+    );
     for i in 0..3 {
         let a = s.discrete.a[i];
         line(format!(
@@ -256,7 +263,11 @@ fn table(s: &DesignSummary) -> String {
         ));
     }
     for p in &s.poles {
-        line(format!("  pole  {:<28} |z| = {:.6}", cx(p.re, p.im), p.re.hypot(p.im)));
+        line(format!(
+            "  pole  {:<28} |z| = {:.6}",
+            cx(p.re, p.im),
+            p.re.hypot(p.im)
+        ));
     }
     line(format!(
         "  {}",
@@ -366,11 +377,13 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
                 ..CommandGenerator::default()
             };
             let samples = (args.duration / point.model.period).ceil() as usize + 1;
-            let mut ctrl = InverseController::with_generator(&point.model, design, &generator, samples);
+            let mut ctrl =
+                InverseController::with_generator(&point.model, design, &generator, samples);
             let resp = plant
                 .simulate(&mut ctrl, args.duration)
                 .map_err(|e| e.to_string())?;
-            let m = TrackingMetrics::measure(&resp, inverse_settle(design)).expect("tracking response");
+            let m =
+                TrackingMetrics::measure(&resp, inverse_settle(design)).expect("tracking response");
             let summary = format!(
                 "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
                 m.from_sample,
@@ -429,11 +442,18 @@ fn to_csv(r: &TimeResponse) -> String {
 
 /// Writes to a temporary file beside `path`, then renames it into place.
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let name = path
         .file_name()
         .ok_or_else(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     std::fs::write(&tmp, bytes)
         .and_then(|_| std::fs::rename(&tmp, path))
         .map_err(|e| {

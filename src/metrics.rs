@@ -7,46 +7,46 @@ use crate::sim::TimeResponse;
 /// Step-response figures for a heading set point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StepMetrics {
-    /// Set point ψ* [rad].
+    /// Set point ψ* \[rad\].
     pub setpoint: f64,
-    /// First time after which the intersample heading stays within ±`band`·|ψ*| of ψ* [s];
+    /// First time after which the intersample heading stays within ±`band`·|ψ*| of ψ* \[s\];
     /// `None` if it is outside the band at the end of the run.
     pub settling_time: Option<f64>,
     /// Band used for the settling time (fraction of |ψ*|).
     pub band: f64,
-    /// Largest |β| [rad].
+    /// Largest |β| \[rad\].
     pub max_abs_bias: f64,
-    /// Largest heading excursion opposite to ψ* [rad] (0 if none).
+    /// Largest heading excursion opposite to ψ* \[rad\] (0 if none).
     pub wrong_way: f64,
-    /// Largest heading beyond ψ* [rad] (0 if none).
+    /// Largest heading beyond ψ* \[rad\] (0 if none).
     pub overshoot: f64,
-    /// Peak-to-peak heading over the last `ripple_window` seconds [rad].
+    /// Peak-to-peak heading over the last `ripple_window` seconds \[rad\].
     pub ripple: f64,
-    /// Window for the ripple [s].
+    /// Window for the ripple \[s\].
     pub ripple_window: f64,
-    /// Largest |F_y| [N] and |M_z| [N·m] of the fin pair.
+    /// Largest |F_y| \[N\] and |M_z| \[N·m\] of the fin pair.
     pub max_abs_force: f64,
-    /// Largest |M_z| [N·m] of the fin pair.
+    /// Largest |M_z| \[N·m\] of the fin pair.
     pub max_abs_moment: f64,
-    /// Largest |ψ[k] − ψ*| over the samples in the last `ripple_window` seconds [rad].
+    /// Largest |ψ\[k\] − ψ*| over the samples in the last `ripple_window` seconds \[rad\].
     pub terminal_sample_error: f64,
 }
 
 /// Tracking figures for a reference trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TrackingMetrics {
-    /// max |y_a[k] − y_r[k]| over samples k ≥ `from_sample` [rad].
+    /// max |y_a\[k\] − y_r\[k\]| over samples k ≥ `from_sample` \[rad\].
     pub sample_error: f64,
     /// max |ψ(t) − y_r(t)| over t ≥ `from_sample`·T*, with y_r interpolated linearly between
-    /// samples [rad].
+    /// samples \[rad\].
     pub heading_error: f64,
     /// First sample counted.
     pub from_sample: usize,
-    /// Largest |β| [rad].
+    /// Largest |β| \[rad\].
     pub max_abs_bias: f64,
-    /// Largest |F_y| [N].
+    /// Largest |F_y| \[N\].
     pub max_abs_force: f64,
-    /// Largest |M_z| [N·m].
+    /// Largest |M_z| \[N·m\].
     pub max_abs_moment: f64,
 }
 
@@ -89,12 +89,11 @@ impl StepMetrics {
         let t_end = resp.t.last().copied().unwrap_or(0.0);
         let t_from = t_end - ripple_window;
         let s = &resp.samples;
-        let terminal_sample_error = s
-            .t
-            .iter()
-            .zip(&s.psi)
-            .filter(|(t, _)| **t >= t_from)
-            .fold(0.0f64, |m, (_, p)| m.max((p - setpoint).abs()));
+        let terminal_sample_error =
+            s.t.iter()
+                .zip(&s.psi)
+                .filter(|(t, _)| **t >= t_from)
+                .fold(0.0f64, |m, (_, p)| m.max((p - setpoint).abs()));
         StepMetrics {
             setpoint,
             settling_time: settling_time(&resp.t, &resp.psi, setpoint, band * setpoint.abs()),

@@ -53,7 +53,8 @@ pub fn from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
 
 /// Roots of a real polynomial (descending coefficients), after trimming vanishing leading
 /// coefficients: closed forms up to degree 2 (a cancellation-free quadratic formula), the
-/// eigenvalues of the companion matrix above. Conjugate pairs come out exactly conjugate.
+/// eigenvalues of the companion matrix above (NaN if that iteration fails). Conjugate pairs
+/// come out exactly conjugate.
 pub fn roots(coeffs: &[f64]) -> Vec<Complex<f64>> {
     let c = trim(coeffs);
     match c.len() {
@@ -69,9 +70,8 @@ pub fn roots(coeffs: &[f64]) -> Vec<Complex<f64>> {
             for i in 1..deg {
                 m[(i, i - 1)] = 1.0;
             }
-            let mut r: Vec<_> = m.complex_eigenvalues().iter().copied().collect();
-            r.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
-            r
+            crate::eig::eigenvalues(&m)
+                .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); deg])
         }
     }
 }

@@ -15,7 +15,9 @@
 //! ```
 //!
 //! H_k → P. The answer is accepted only if A − BK is stable; otherwise a [`DareFailure`] says
-//! why (an unstable mode that B cannot reach, one that Q cannot see, no convergence).
+//! why (an unstable mode that B cannot reach, a unit-circle mode that Q cannot see, no
+//! convergence). When doubling stalls (Q blind to an unstable mode), Newton's method (Hewer)
+//! from the solution for Q + εI finds the stabilizing solution if one exists.
 #![allow(non_snake_case)]
 
 use nalgebra::{Complex, Const, DMatrix, DimMin, SMatrix};
@@ -48,26 +50,34 @@ pub enum DareFailure {
     #[error("R is not positive definite")]
     IndefiniteR,
     /// A mode with |λ| ≥ 1 that the input cannot reach (PBH rank test).
-    #[error("no stabilizing solution: the mode λ = {re:.6}{im:+.6}i (|λ| ≥ 1) is not reachable from the input")]
+    #[error(
+        "no stabilizing solution: the mode λ = {re:.6}{im:+.6}i (|λ| ≥ 1) is not reachable from the input"
+    )]
     NotStabilizable {
         /// Real part of λ.
         re: f64,
         /// Imaginary part of λ.
         im: f64,
     },
-    /// A mode with |λ| ≥ 1 that Q does not weight (the cost cannot see it).
-    #[error("no stabilizing solution: the mode λ = {re:.6}{im:+.6}i (|λ| ≥ 1) is not observable through Q")]
+    /// A mode on the unit circle that Q does not weight: the optimal loop leaves it there.
+    #[error(
+        "no stabilizing solution: the mode λ = {re:.6}{im:+.6}i on the unit circle is not observable through Q"
+    )]
     NotDetectable {
         /// Real part of λ.
         re: f64,
         /// Imaginary part of λ.
         im: f64,
     },
-    /// The iteration did not converge, or its answer does not stabilize.
-    #[error("no stabilizing solution: the doubling iteration did not converge (closed-loop spectral radius {spectral_radius:.6})")]
+    /// No iterate both stabilizes and solves the equation to 1e-8 (relative residual).
+    #[error(
+        "no stabilizing solution found: best iterate has relative residual {residual:.2e} and closed-loop spectral radius {spectral_radius:.6}"
+    )]
     NoConvergence {
-        /// Spectral radius of A − BK at the last iterate (∞ when it diverged).
+        /// Spectral radius of A − BK at the best iterate (∞ when all diverged).
         spectral_radius: f64,
+        /// Relative residual at the best iterate (∞ when all diverged).
+        residual: f64,
     },
 }
 
@@ -76,13 +86,8 @@ fn fro<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
 }
 
 fn eigenvalues<const N: usize>(m: &SMatrix<f64, N, N>) -> Vec<Complex<f64>> {
-    let mut e: Vec<_> = DMatrix::from_column_slice(N, N, m.as_slice())
-        .complex_eigenvalues()
-        .iter()
-        .copied()
-        .collect();
-    e.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
-    e
+    crate::eig::eigenvalues(&DMatrix::from_column_slice(N, N, m.as_slice()))
+        .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); N])
 }
 
 /// Spectral radius of a square matrix.
@@ -102,20 +107,158 @@ where
     Const<M>: DimMin<Const<M>, Output = Const<M>>,
 {
     let R = (R + R.transpose()) * 0.5;
+    let Q = (Q + Q.transpose()) * 0.5;
     let Rchol = R.cholesky().ok_or(DareFailure::IndefiniteR)?;
-    let id = SMatrix::<f64, N, N>::identity();
-    let mut a = *A;
-    let mut g = B * Rchol.solve(&B.transpose());
-    g = (g + g.transpose()) * 0.5;
-    let mut h = (Q + Q.transpose()) * 0.5;
-    let mut converged = false;
+    let mut G = B * Rchol.solve(&B.transpose());
+    G = (G + G.transpose()) * 0.5;
+    let problem = Problem { A, B, Q: &Q, R: &R };
+
+    // Doubling, then Newton steps: a few to polish a converged answer, or more from an
+    // iterate that stalled at the rounding floor (ill-conditioned I + GH).
     let mut iterations = 0;
+    let mut best: Option<DareSolution<N, M>> = None;
+    if let Some(run) = doubling(A, &G, &Q) {
+        iterations = run.iterations;
+        let steps = if run.converged { 3 } else { 60 };
+        if let Some(sol) = problem.newton(run.H, steps, run.converged, iterations) {
+            if sol.is_stabilizing() {
+                return Ok(sol);
+            }
+            best = Some(sol);
+        }
+    }
+    // Doubling converges to the stabilizing solution when Q sees every unstable mode; it can
+    // stall otherwise (H stays on the unstable subspace's null space). If B reaches every
+    // unstable mode, a solution for Q + εI gives a stabilizing gain, and Newton's method
+    // (Hewer) from there converges to the stabilizing solution for Q whenever one exists.
+    if let Some(f) = unreachable_mode(A, B) {
+        return Err(f);
+    }
+    let eps = 1e-6 * (fro(&Q) + 1.0);
+    let regularized = Q + SMatrix::<f64, N, N>::identity() * eps;
+    if let Some(run) = doubling(A, &G, &regularized) {
+        iterations += run.iterations;
+        if let Some(sol) = problem.newton(run.H, 60, false, iterations) {
+            if sol.is_stabilizing() {
+                return Ok(sol);
+            }
+            if best.as_ref().is_none_or(|b| sol.residual < b.residual) {
+                best = Some(sol);
+            }
+        }
+    }
+    Err(
+        unobservable_circle_mode(A, &Q).unwrap_or(DareFailure::NoConvergence {
+            spectral_radius: best.as_ref().map_or(f64::INFINITY, |b| b.spectral_radius()),
+            residual: best.as_ref().map_or(f64::INFINITY, |b| b.residual),
+        }),
+    )
+}
+
+struct Problem<'a, const N: usize, const M: usize> {
+    A: &'a SMatrix<f64, N, N>,
+    B: &'a SMatrix<f64, N, M>,
+    Q: &'a SMatrix<f64, N, N>,
+    R: &'a SMatrix<f64, M, M>,
+}
+
+impl<const N: usize, const M: usize> Problem<'_, N, M>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Const<M>: DimMin<Const<M>, Output = Const<M>>,
+{
+    fn gain(&self, P: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, M, N>> {
+        let btp = self.B.transpose() * P;
+        (self.R + btp * self.B).lu().solve(&(btp * self.A))
+    }
+
+    fn residual(&self, P: &SMatrix<f64, N, N>, K: &SMatrix<f64, M, N>) -> SMatrix<f64, N, N> {
+        let (A, B) = (self.A, self.B);
+        A.transpose() * P * A - P - A.transpose() * P * B * K + self.Q
+    }
+
+    /// Newton's method in correction form: X solves A_clᵀ X A_cl − X + Res(P) = 0 and
+    /// P ← P + X. With `guard`, stops as soon as the residual stops shrinking (polishing);
+    /// otherwise runs to convergence of P.
+    fn newton(
+        &self,
+        mut P: SMatrix<f64, N, N>,
+        max_steps: usize,
+        guard: bool,
+        iterations: usize,
+    ) -> Option<DareSolution<N, M>> {
+        if !P.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let mut K = self.gain(&P)?;
+        let mut res = self.residual(&P, &K);
+        for _ in 0..max_steps {
+            let Some(X) = solve_stein(&(self.A - self.B * K), &res) else {
+                break;
+            };
+            let P_next = P + (X + X.transpose()) * 0.5;
+            let Some(K_next) = self.gain(&P_next) else {
+                break;
+            };
+            let res_next = self.residual(&P_next, &K_next);
+            if !res_next.iter().all(|x| x.is_finite()) || (guard && fro(&res_next) >= fro(&res)) {
+                break;
+            }
+            let step = fro(&X);
+            (P, K, res) = (P_next, K_next, res_next);
+            if step <= 1e-15 * fro(&P) {
+                break;
+            }
+        }
+        Some(DareSolution {
+            P,
+            K,
+            residual: fro(&res) / fro(&P).max(1.0),
+            closed_loop_poles: eigenvalues(&(self.A - self.B * K)),
+            iterations,
+        })
+    }
+}
+
+impl<const N: usize, const M: usize> DareSolution<N, M> {
+    /// Largest closed-loop pole modulus.
+    pub fn spectral_radius(&self) -> f64 {
+        self.closed_loop_poles.first().map_or(0.0, |z| z.norm())
+    }
+
+    fn is_stabilizing(&self) -> bool {
+        self.spectral_radius() < 1.0 - 1e-10 && self.residual < 1e-8
+    }
+}
+
+/// Outcome of the doubling iteration.
+struct DoublingRun<const N: usize> {
+    /// Last iterate H_k.
+    H: SMatrix<f64, N, N>,
+    /// Steps taken.
+    iterations: usize,
+    /// True when the step fell below 1e-14 ‖H‖; false when it stalled above that (rounding)
+    /// or hit the iteration limit.
+    converged: bool,
+}
+
+/// The doubling iteration; `None` if it diverged or broke down.
+fn doubling<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    G: &SMatrix<f64, N, N>,
+    Q: &SMatrix<f64, N, N>,
+) -> Option<DoublingRun<N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let id = SMatrix::<f64, N, N>::identity();
+    let (mut a, mut g, mut h) = (*A, *G, *Q);
+    let mut last_step = f64::INFINITY;
+    let mut stalls = 0;
     for it in 1..=MAX_ITERATIONS {
-        iterations = it;
         let lu = (id + g * h).lu();
-        let (Some(wa), Some(wg)) = (lu.solve(&a), lu.solve(&g)) else {
-            break;
-        };
+        let wa = lu.solve(&a)?;
+        let wg = lu.solve(&g)?;
         let h_next = h + a.transpose() * h * wa;
         let g_next = g + a * wg * a.transpose();
         a *= wa;
@@ -123,130 +266,121 @@ where
         g = (g_next + g_next.transpose()) * 0.5;
         let step = fro(&(h_next - h));
         h = h_next;
-        if !h.iter().all(|x| x.is_finite()) {
-            break;
+        if !(h.iter().all(|x| x.is_finite()) && g.iter().all(|x| x.is_finite())) {
+            return None;
         }
-        if step <= 1e-14 * fro(&h).max(1e-300) || fro(&a) <= 1e-300 {
-            converged = true;
-            break;
+        let size = fro(&h).max(1e-300);
+        if step <= 1e-14 * size || fro(&a) <= 1e-300 {
+            return Some(DoublingRun {
+                H: h,
+                iterations: it,
+                converged: true,
+            });
         }
+        // Quadratic convergence means the step shrinks; once it stops shrinking near the
+        // rounding floor, more doubling only adds noise.
+        stalls = if step >= last_step && step <= 1e-6 * size {
+            stalls + 1
+        } else {
+            0
+        };
+        if stalls >= 3 {
+            return Some(DoublingRun {
+                H: h,
+                iterations: it,
+                converged: false,
+            });
+        }
+        last_step = step;
     }
-    let gain = |P: &SMatrix<f64, N, N>| -> Option<SMatrix<f64, M, N>> {
-        let btp = B.transpose() * P;
-        (R + btp * B).lu().solve(&(btp * A))
-    };
-    let residual_of = |P: &SMatrix<f64, N, N>, K: &SMatrix<f64, M, N>| {
-        A.transpose() * P * A - P - A.transpose() * P * B * K + Q
-    };
-    let finish = |mut P: SMatrix<f64, N, N>| -> Option<DareSolution<N, M>> {
-        let mut K = gain(&P)?;
-        let mut res = residual_of(&P, &K);
-        // Newton (Hewer) refinement in correction form: the doubling step solves with
-        // I + GH, whose conditioning grows with ‖P‖; a Stein solve with the stable
-        // closed loop recovers the digits lost there.
-        for _ in 0..3 {
-            let Some(X) = solve_stein(&(A - B * K), &res) else {
-                break;
-            };
-            let P_next = P + (X + X.transpose()) * 0.5;
-            let Some(K_next) = gain(&P_next) else { break };
-            let res_next = residual_of(&P_next, &K_next);
-            if fro(&res_next) >= fro(&res) {
-                break;
-            }
-            (P, K, res) = (P_next, K_next, res_next);
-        }
-        let closed_loop_poles = eigenvalues(&(A - B * K));
-        Some(DareSolution {
-            P,
-            K,
-            residual: fro(&res) / fro(&P).max(1.0),
-            closed_loop_poles,
-            iterations,
-        })
-    };
-    let candidate = if h.iter().all(|x| x.is_finite()) {
-        finish(h)
-    } else {
-        None
-    };
-    let radius = candidate
-        .as_ref()
-        .and_then(|s| s.closed_loop_poles.first())
-        .map_or(f64::INFINITY, |z| z.norm());
-    match candidate {
-        Some(sol) if converged && radius < 1.0 - 1e-12 && sol.residual < 1e-8 => Ok(sol),
-        _ => Err(diagnose(A, B, Q, radius)),
-    }
+    Some(DoublingRun {
+        H: h,
+        iterations: MAX_ITERATIONS,
+        converged: false,
+    })
 }
 
-/// Solves the Stein equation Fᵀ X F − X + W = 0 (F stable) by its Kronecker form.
+/// Solves the Stein equation Fᵀ X F − X + W = 0 for a stable F by Smith's doubling:
+/// X = Σ_k (Fᵀ)^k W F^k, summed 2^j terms at a time. `None` if F is not stable enough for the
+/// sum to converge within 64 doublings.
 fn solve_stein<const N: usize>(
     F: &SMatrix<f64, N, N>,
     W: &SMatrix<f64, N, N>,
 ) -> Option<SMatrix<f64, N, N>> {
-    let n2 = N * N;
-    // vec(Fᵀ X F) = (Fᵀ ⊗ Fᵀ) vec(X), column-major vec.
-    let mut m = DMatrix::<f64>::identity(n2, n2);
-    for j in 0..N {
-        for i in 0..N {
-            for l in 0..N {
-                for k in 0..N {
-                    // entry ((j,i) row index i + N j; (l,k) column index k + N l)
-                    m[(i + N * j, k + N * l)] -= F[(k, i)] * F[(l, j)];
-                }
-            }
+    let (mut f, mut x) = (*F, *W);
+    for _ in 0..64 {
+        let term = f.transpose() * x * f;
+        x += term;
+        f *= f;
+        if !x.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        if fro(&term) <= 1e-17 * fro(&x) || fro(&f) <= 1e-17 {
+            return Some(x);
         }
     }
-    let x = m.lu().solve(&nalgebra::DVector::from_column_slice(W.as_slice()))?;
-    Some(SMatrix::<f64, N, N>::from_column_slice(x.as_slice()))
+    None
 }
 
-/// Names the obstruction: an unstable mode unreachable from B, or invisible to Q.
-fn diagnose<const N: usize, const M: usize>(
+/// An eigenvalue |λ| ≥ 1 of A with rank \[λI − A, B\] < n (PBH): not stabilizable.
+fn unreachable_mode<const N: usize, const M: usize>(
     A: &SMatrix<f64, N, N>,
     B: &SMatrix<f64, N, M>,
-    Q: &SMatrix<f64, N, N>,
-    spectral_radius: f64,
-) -> DareFailure {
+) -> Option<DareFailure> {
     let scale = fro(A) + fro(B) + 1.0;
-    let qscale = fro(A) + fro(Q) + 1.0;
-    for lam in eigenvalues(A) {
-        if lam.norm() < 1.0 - 1e-12 {
-            continue;
-        }
-        let shifted = DMatrix::from_fn(N, N, |i, j| {
-            let d = if i == j { lam } else { Complex::new(0.0, 0.0) };
-            d - Complex::new(A[(i, j)], 0.0)
-        });
-        let pbh_b = DMatrix::from_fn(N, N + M, |i, j| {
-            if j < N {
-                shifted[(i, j)]
-            } else {
-                Complex::new(B[(i, j - N)], 0.0)
-            }
-        });
-        if smallest_singular(pbh_b) <= 1e-8 * scale {
-            return DareFailure::NotStabilizable {
-                re: lam.re,
-                im: lam.im,
-            };
-        }
-        let pbh_q = DMatrix::from_fn(2 * N, N, |i, j| {
-            if i < N {
-                shifted[(i, j)]
-            } else {
-                Complex::new(Q[(i - N, j)], 0.0)
-            }
-        });
-        if smallest_singular(pbh_q) <= 1e-8 * qscale {
-            return DareFailure::NotDetectable {
-                re: lam.re,
-                im: lam.im,
-            };
-        }
-    }
-    DareFailure::NoConvergence { spectral_radius }
+    eigenvalues(A)
+        .into_iter()
+        .filter(|l| l.norm() >= 1.0 - 1e-10)
+        .find(|&lam| {
+            let m = DMatrix::from_fn(N, N + M, |i, j| {
+                if j < N {
+                    shifted(A, lam, i, j)
+                } else {
+                    Complex::new(B[(i, j - N)], 0.0)
+                }
+            });
+            smallest_singular(m) <= 1e-8 * scale
+        })
+        .map(|lam| DareFailure::NotStabilizable {
+            re: lam.re,
+            im: lam.im,
+        })
+}
+
+/// An eigenvalue on the unit circle that Q cannot see: the optimal closed loop keeps it.
+fn unobservable_circle_mode<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    Q: &SMatrix<f64, N, N>,
+) -> Option<DareFailure> {
+    let scale = fro(A) + fro(Q) + 1.0;
+    eigenvalues(A)
+        .into_iter()
+        .filter(|l| (l.norm() - 1.0).abs() <= 1e-8)
+        .find(|&lam| {
+            let m = DMatrix::from_fn(2 * N, N, |i, j| {
+                if i < N {
+                    shifted(A, lam, i, j)
+                } else {
+                    Complex::new(Q[(i - N, j)], 0.0)
+                }
+            });
+            smallest_singular(m) <= 1e-8 * scale
+        })
+        .map(|lam| DareFailure::NotDetectable {
+            re: lam.re,
+            im: lam.im,
+        })
+}
+
+/// Entry (i, j) of λI − A.
+fn shifted<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    lam: Complex<f64>,
+    i: usize,
+    j: usize,
+) -> Complex<f64> {
+    let d = if i == j { lam } else { Complex::new(0.0, 0.0) };
+    d - Complex::new(A[(i, j)], 0.0)
 }
 
 fn smallest_singular(m: DMatrix<Complex<f64>>) -> f64 {

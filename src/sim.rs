@@ -18,17 +18,17 @@ use crate::vehicle::YawModel;
 
 /// A sampled controller: picks β_k from the state at sample k.
 pub trait Controller {
-    /// Bias angle β_k [rad] from x[k]; called once per sample, in order.
+    /// Bias angle β_k \[rad\] from x\[k\]; called once per sample, in order.
     fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64;
     /// The modified output row C_a of a tracking controller.
     fn modified_output(&self) -> Option<RowVector3<f64>> {
         None
     }
-    /// The reference y_r[k] of a tracking controller [rad].
+    /// The reference y_r\[k\] of a tracking controller \[rad\].
     fn reference(&self, _k: usize) -> Option<f64> {
         None
     }
-    /// The heading set point of a regulator [rad].
+    /// The heading set point of a regulator \[rad\].
     fn setpoint(&self) -> Option<f64> {
         None
     }
@@ -48,7 +48,7 @@ impl Controller for OpenLoop {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimSpec {
-    /// Simulated time [s], rounded up to whole samples.
+    /// Simulated time \[s\], rounded up to whole samples.
     pub duration: f64,
     /// Output points per fin period (≥ 1).
     pub points_per_period: usize,
@@ -68,11 +68,7 @@ impl SimSpec {
     pub fn validate(&self) -> Result<()> {
         check_positive("duration", self.duration)?;
         if self.points_per_period == 0 {
-            return Err(Error::invalid(
-                "points_per_period",
-                0,
-                "must be at least 1",
-            ));
+            return Err(Error::invalid("points_per_period", 0, "must be at least 1"));
         }
         Ok(())
     }
@@ -81,46 +77,46 @@ impl SimSpec {
 /// Values at the sample instants t = k T*.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Samples {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
-    /// Lateral velocity v [m/s].
+    /// Lateral velocity v \[m/s\].
     pub v: Vec<f64>,
-    /// Yaw rate r [rad/s].
+    /// Yaw rate r \[rad/s\].
     pub r: Vec<f64>,
-    /// Heading ψ [rad].
+    /// Heading ψ \[rad\].
     pub psi: Vec<f64>,
-    /// Bias β_k chosen at the sample [rad].
+    /// Bias β_k chosen at the sample \[rad\].
     pub beta: Vec<f64>,
-    /// Modified output y_a = C_a x [rad] (tracking controllers).
+    /// Modified output y_a = C_a x \[rad\] (tracking controllers).
     pub y_a: Option<Vec<f64>>,
-    /// Reference y_r[k] [rad] (tracking controllers).
+    /// Reference y_r\[k\] \[rad\] (tracking controllers).
     pub y_r: Option<Vec<f64>>,
 }
 
 /// The intersample time response.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct TimeResponse {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
-    /// Lateral velocity v [m/s].
+    /// Lateral velocity v \[m/s\].
     pub v: Vec<f64>,
-    /// Yaw rate r [rad/s].
+    /// Yaw rate r \[rad/s\].
     pub r: Vec<f64>,
-    /// Heading ψ [rad].
+    /// Heading ψ \[rad\].
     pub psi: Vec<f64>,
-    /// Bias in effect [rad] (held over each T*).
+    /// Bias in effect \[rad\] (held over each T*).
     pub beta: Vec<f64>,
-    /// Net sway force of the fin pair F_y [N].
+    /// Net sway force of the fin pair F_y \[N\].
     pub f_y: Vec<f64>,
-    /// Net yaw moment of the fin pair M_z [N·m].
+    /// Net yaw moment of the fin pair M_z \[N·m\].
     pub m_z: Vec<f64>,
-    /// Modified output y_a = C_a x(t) [rad] (tracking controllers).
+    /// Modified output y_a = C_a x(t) \[rad\] (tracking controllers).
     pub y_a: Option<Vec<f64>>,
-    /// Reference of the current sample interval, held [rad] (tracking controllers).
+    /// Reference of the current sample interval, held \[rad\] (tracking controllers).
     pub y_r: Option<Vec<f64>>,
-    /// Heading set point [rad] (regulators).
+    /// Heading set point \[rad\] (regulators).
     pub setpoint: Option<f64>,
-    /// Sample period T* [s].
+    /// Sample period T* \[s\].
     pub period: f64,
     /// The sample instants.
     pub samples: Samples,
@@ -184,7 +180,7 @@ impl HybridPlant {
         })
     }
 
-    /// Sample period T* [s].
+    /// Sample period T* \[s\].
     pub fn period(&self) -> f64 {
         self.n_s as f64 / self.freq
     }

@@ -10,7 +10,7 @@
 //! degree above one); zeros are the roots of what remains.
 #![allow(non_snake_case)]
 
-use nalgebra::{Complex, Matrix3, RowVector3, Vector3};
+use nalgebra::{Complex, DMatrix, Matrix3, RowVector3, Vector3};
 use serde::Serialize;
 
 use crate::discretize::DiscreteModel;
@@ -94,15 +94,15 @@ impl ZeroKind {
 pub struct PulseTransfer {
     /// Numerator coefficients, descending powers of z, leading vanishing terms removed.
     pub numerator: Vec<f64>,
-    /// Monic denominator [1, a₂, a₁, a₀].
+    /// Monic denominator \[1, a₂, a₁, a₀\].
     pub denominator: [f64; 4],
     /// Roots of the numerator, largest modulus first.
     pub zeros: Vec<Complex<f64>>,
-    /// Eigenvalues of A_d.
+    /// Eigenvalues of A_d, largest modulus first.
     pub poles: Vec<Complex<f64>>,
 }
 
-/// Characteristic polynomial [1, a₂, a₁, a₀] of a 3×3 matrix.
+/// Characteristic polynomial \[1, a₂, a₁, a₀\] of a 3×3 matrix.
 pub fn characteristic(A: &Matrix3<f64>) -> [f64; 4] {
     let minors = A[(0, 0)] * A[(1, 1)] - A[(0, 1)] * A[(1, 0)] + A[(0, 0)] * A[(2, 2)]
         - A[(0, 2)] * A[(2, 0)]
@@ -111,7 +111,7 @@ pub fn characteristic(A: &Matrix3<f64>) -> [f64; 4] {
     [1.0, -A.trace(), minors, -A.determinant()]
 }
 
-/// The Leverrier vectors [N₀B, N₁B, N₂B]: the numerator of c (zI − A)⁻¹ B is c times them.
+/// The Leverrier vectors \[N₀B, N₁B, N₂B\]: the numerator of c (zI − A)⁻¹ B is c times them.
 pub fn leverrier_columns(A: &Matrix3<f64>, B: &Vector3<f64>, den: &[f64; 4]) -> Matrix3<f64> {
     let ab = A * B;
     let n1 = ab + B * den[1];
@@ -119,7 +119,7 @@ pub fn leverrier_columns(A: &Matrix3<f64>, B: &Vector3<f64>, den: &[f64; 4]) -> 
     Matrix3::from_columns(&[*B, n1, n2])
 }
 
-/// Numerator coefficients [c N₀B, c N₁B, c N₂B] of c (zI − A)⁻¹ B (untrimmed).
+/// Numerator coefficients \[c N₀B, c N₁B, c N₂B\] of c (zI − A)⁻¹ B (untrimmed).
 pub fn numerator_of(c: &RowVector3<f64>, A: &Matrix3<f64>, B: &Vector3<f64>) -> [f64; 3] {
     let cols = leverrier_columns(A, B, &characteristic(A));
     let n = c * cols;
@@ -139,8 +139,9 @@ impl PulseTransfer {
         let n = c * cols;
         let numerator = poly::trim(&[n[0], n[1], n[2]]).to_vec();
         let zeros = poly::roots(&numerator);
-        let mut poles: Vec<_> = model.A_d.complex_eigenvalues().iter().copied().collect();
-        poles.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+        let poles =
+            crate::eig::eigenvalues(&DMatrix::from_column_slice(3, 3, model.A_d.as_slice()))
+                .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); 3]);
         PulseTransfer {
             numerator,
             denominator,

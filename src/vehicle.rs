@@ -1,6 +1,6 @@
 //! The vehicle in the yaw plane (paper Eqs. 1–3).
 //!
-//! State x = (v, r, ψ): lateral velocity [m/s], yaw rate [rad/s], heading [rad], at a constant
+//! State x = (v, r, ψ): lateral velocity \[m/s\], yaw rate \[rad/s\], heading \[rad\], at a constant
 //! forward speed U:
 //!
 //! ```text
@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, check_finite, check_positive};
 
-/// Output row C = [0 0 1]: the heading.
+/// Output row C = \[0 0 1\]: the heading.
 pub const C: RowVector3<f64> = RowVector3::new(0.0, 0.0, 1.0);
 
 /// Rigid-body and hydrodynamic parameters (SI, dimensional, at forward speed `u`).
@@ -23,33 +23,33 @@ pub const C: RowVector3<f64> = RowVector3::new(0.0, 0.0, 1.0);
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Vehicle {
-    /// Forward speed U [m/s].
+    /// Forward speed U \[m/s\].
     pub u: f64,
-    /// Length l [m] (reported only; the yaw-plane model does not use it).
+    /// Length l \[m\] (reported only; the yaw-plane model does not use it).
     pub length: f64,
-    /// Mass m [kg].
+    /// Mass m \[kg\].
     pub mass: f64,
-    /// Yaw moment of inertia I_z [kg·m²].
+    /// Yaw moment of inertia I_z \[kg·m²\].
     pub iz: f64,
-    /// Longitudinal position of the centre of gravity x_G [m].
+    /// Longitudinal position of the centre of gravity x_G \[m\].
     pub xg: f64,
-    /// Lateral position of the centre of gravity y_G [m] (zero in the yaw-plane model).
+    /// Lateral position of the centre of gravity y_G \[m\] (zero in the yaw-plane model).
     pub yg: f64,
-    /// Added mass Y_v̇ [kg].
+    /// Added mass Y_v̇ \[kg\].
     pub y_vdot: f64,
-    /// Added mass Y_ṙ [kg·m].
+    /// Added mass Y_ṙ \[kg·m\].
     pub y_rdot: f64,
-    /// Sway damping Y_v [kg/m] (multiplied by U in A0).
+    /// Sway damping Y_v \[kg/m\] (multiplied by U in A0).
     pub y_v: f64,
-    /// Sway coupling Y_r [kg] (multiplied by U in A0).
+    /// Sway coupling Y_r \[kg\] (multiplied by U in A0).
     pub y_r: f64,
-    /// Added inertia N_v̇ [kg·m].
+    /// Added inertia N_v̇ \[kg·m\].
     pub n_vdot: f64,
-    /// Added inertia N_ṙ [kg·m²].
+    /// Added inertia N_ṙ \[kg·m²\].
     pub n_rdot: f64,
-    /// Yaw coupling N_v [kg] (multiplied by U in A0).
+    /// Yaw coupling N_v \[kg\] (multiplied by U in A0).
     pub n_v: f64,
-    /// Yaw damping N_r [kg·m] (multiplied by U in A0).
+    /// Yaw damping N_r \[kg·m\] (multiplied by U in A0).
     pub n_r: f64,
 }
 
@@ -74,7 +74,7 @@ impl Default for Vehicle {
     }
 }
 
-/// The continuous-time yaw-plane model ẋ = A x + B0 [F_y, M_z]ᵀ.
+/// The continuous-time yaw-plane model ẋ = A x + B0 \[F_y, M_z\]ᵀ.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct YawModel {
     /// State matrix A = M⁻¹A0.
@@ -123,7 +123,8 @@ impl Vehicle {
                 format!("inertia after added inertia I_z − N_ṙ = {m22} must be positive"),
             ));
         }
-        let det = m11 * m22 - (self.mass * self.xg - self.y_rdot) * (self.mass * self.xg - self.n_vdot);
+        let det =
+            m11 * m22 - (self.mass * self.xg - self.y_rdot) * (self.mass * self.xg - self.n_vdot);
         if det.abs() <= 1e-12 * (m11 * m22).abs() {
             return Err(Error::invalid(
                 "vehicle",

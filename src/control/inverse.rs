@@ -4,7 +4,7 @@
 //! (z − z_u) → (1 − z_u), which keeps the DC gain:
 //! G_a(z) = k_p Π_u (1 − z_u) Π_s (z − z_s) / A(z). The modified output y_a = C_a x realises it,
 //! C_a (zI − A_d)⁻¹ B_d = G_a(z), found from the Leverrier expansion (Eq. 25):
-//! C_a [N₀B_d, N₁B_d, N₂B_d] = numerator coefficients of G_a.
+//! C_a \[N₀B_d, N₁B_d, N₂B_d\] = numerator coefficients of G_a.
 //!
 //! With relative degree r (C_a A_d^j B_d = 0 for j < r − 1) the control
 //!
@@ -13,7 +13,7 @@
 //! v_k = y_r[k+r] − Σ_{i<r} p_i (ŷ_a[k+i] − y_r[k+i]),  ŷ_a[k+i] = C_a A_d^i x_k + C_a Σ_{j<i} A_d^j d
 //! ```
 //!
-//! makes e = y_a − y_r obey e[k+r] + p_{r−1} e[k+r−1] + … + p₀ e[k] = 0 (Eq. 32 for r = 2).
+//! makes e = y_a − y_r obey e\[k+r\] + p_{r−1} e\[k+r−1\] + … + p₀ e\[k\] = 0 (Eq. 32 for r = 2).
 //! A minimum-phase G needs no approximation: C_a = C.
 #![allow(non_snake_case)]
 
@@ -47,7 +47,9 @@ pub enum InverseFailure {
     #[error("the pulse transfer function is identically zero")]
     ZeroTransfer,
     /// The tracking polynomial does not match the relative degree.
-    #[error("the tracking polynomial needs {expected} coefficients for relative degree {expected}, got {got}")]
+    #[error(
+        "the tracking polynomial needs {expected} coefficients for relative degree {expected}, got {got}"
+    )]
     TrackingLength {
         /// Relative degree r.
         expected: usize,
@@ -75,13 +77,13 @@ pub struct InverseDesign {
     pub numerator: Vec<f64>,
     /// Relative degree r of G_a.
     pub relative_degree: usize,
-    /// Tracking-error polynomial coefficients [p_{r−1}, …, p₀].
+    /// Tracking-error polynomial coefficients \[p_{r−1}, …, p₀\].
     pub tracking: Vec<f64>,
     /// C_a A_d^{r−1} B_d, the first nonzero Markov parameter.
     pub markov: f64,
 }
 
-/// Designs C_a and the tracking law. `tracking` = [p_{r−1}, …, p₀]; empty means deadbeat.
+/// Designs C_a and the tracking law. `tracking` = \[p_{r−1}, …, p₀\]; empty means deadbeat.
 pub fn design(
     model: &DiscreteModel,
     tf: &PulseTransfer,
@@ -117,7 +119,7 @@ pub fn design(
         let lu = cols.transpose().lu();
         let det = cols.determinant().abs();
         let scale: f64 = cols.column_iter().map(|c| c.norm()).product();
-        if !(det > 1e-12 * scale) {
+        if det.is_nan() || det <= 1e-12 * scale {
             return Err(InverseFailure::Uncontrollable);
         }
         let c = lu
@@ -139,7 +141,10 @@ pub fn design(
     }
     let mut monic = vec![1.0];
     monic.extend_from_slice(&tracking);
-    let modulus = poly::roots(&monic).iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let modulus = poly::roots(&monic)
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
     if modulus >= 1.0 {
         return Err(InverseFailure::TrackingUnstable { modulus });
     }
@@ -167,14 +172,14 @@ pub struct InverseController {
     rows: Vec<RowVector3<f64>>,
     /// C_a Σ_{j<i} A_d^j d, i = 0..=r.
     drift: Vec<f64>,
-    /// [p₀, …, p_{r−1}].
+    /// \[p₀, …, p_{r−1}\].
     p: Vec<f64>,
     markov: f64,
     reference: Vec<f64>,
 }
 
 impl InverseController {
-    /// Controller tracking `reference` (y_r[k], k = 0, 1, …; extended by its last value).
+    /// Controller tracking `reference` (y_r\[k\], k = 0, 1, …; extended by its last value).
     pub fn new(model: &DiscreteModel, design: &InverseDesign, reference: Vec<f64>) -> Self {
         let r = design.relative_degree;
         let mut rows = vec![design.c_a];

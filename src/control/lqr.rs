@@ -91,7 +91,10 @@ impl LqrDesign {
 }
 
 /// Designs the gain; a missing stabilizing solution is returned as a [`DareFailure`].
-pub fn design(model: &DiscreteModel, weights: &LqrWeights) -> std::result::Result<LqrDesign, DareFailure> {
+pub fn design(
+    model: &DiscreteModel,
+    weights: &LqrWeights,
+) -> std::result::Result<LqrDesign, DareFailure> {
     let (A_a, B_a) = augment(model);
     let Q = Matrix4::from_diagonal(&Vector4::from(weights.q));
     let R = Matrix1::new(weights.mu);
@@ -106,7 +109,7 @@ pub fn design(model: &DiscreteModel, weights: &LqrWeights) -> std::result::Resul
     })
 }
 
-/// The set-point controller β_k = −K x_a[k] with its integral state.
+/// The set-point controller β_k = −K x_a\[k\] with its integral state.
 #[derive(Debug, Clone)]
 pub struct LqrController {
     gain: RowVector4<f64>,
@@ -115,7 +118,7 @@ pub struct LqrController {
 }
 
 impl LqrController {
-    /// Controller for heading set point `setpoint` [rad], integral state starting at zero.
+    /// Controller for heading set point `setpoint` \[rad\], integral state starting at zero.
     pub fn new(design: &LqrDesign, setpoint: f64) -> Self {
         LqrController {
             gain: design.gain,

@@ -5,7 +5,7 @@
 //! ```
 //!
 //! with E the advance operator and zero initial state. With p_ci = 0 (the paper's choice,
-//! poles at z = 0), y_r[k] = d* sin(ω_r (k − 3) T*) from k = 3.
+//! poles at z = 0), y_r\[k\] = d* sin(ω_r (k − 3) T*) from k = 3.
 
 use serde::{Deserialize, Serialize};
 
@@ -15,11 +15,11 @@ use crate::error::{Error, Result, check_finite};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CommandGenerator {
-    /// Amplitude d* [rad].
+    /// Amplitude d* \[rad\].
     pub amplitude: f64,
-    /// Reference frequency ω_r [rad/s].
+    /// Reference frequency ω_r \[rad/s\].
     pub omega_r: f64,
-    /// Generator coefficients [p_c2, p_c1, p_c0].
+    /// Generator coefficients \[p_c2, p_c1, p_c0\].
     pub p_c: [f64; 3],
 }
 
@@ -53,7 +53,7 @@ impl CommandGenerator {
         Ok(())
     }
 
-    /// y_r[0], …, y_r[len − 1] for sample period `period` [s].
+    /// y_r\[0\], …, y_r\[len − 1\] for sample period `period` \[s\].
     pub fn sequence(&self, len: usize, period: f64) -> Vec<f64> {
         let [p2, p1, p0] = self.p_c;
         let gain = (1.0 + p0 + p1 + p2) * self.amplitude;

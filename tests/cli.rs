@@ -1,0 +1,195 @@
+//! The `bauv` command line: JSON shape, CSV output, help, and bad input.
+
+use std::process::{Command, Output};
+
+fn bauv(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bauv"))
+        .args(args)
+        .output()
+        .expect("run bauv")
+}
+
+#[test]
+fn analyze_json_has_the_documented_fields() {
+    let out = bauv(&[
+        "analyze", "--freq", "6", "--dcg", "0.15", "--ns", "4", "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((j["sample_period_s"].as_f64().unwrap() - 2.0 / 3.0).abs() < 1e-15);
+    assert_eq!(j["discrete"]["a"].as_array().unwrap().len(), 3);
+    assert_eq!(j["discrete"]["a"][0].as_array().unwrap().len(), 3);
+    assert_eq!(j["discrete"]["b"].as_array().unwrap().len(), 3);
+    assert_eq!(j["discrete"]["d"].as_array().unwrap().len(), 3);
+    let zeros: Vec<f64> = j["zeros"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|z| z["re"].as_f64().unwrap())
+        .collect();
+    assert!(
+        (zeros[0] - 1.7138).abs() < 1e-4 && (zeros[1] + 0.7058).abs() < 1e-4,
+        "{zeros:?}"
+    );
+    assert!(j["zeros"][0]["im"].is_number());
+    assert_eq!(j["poles"].as_array().unwrap().len(), 3);
+    assert_eq!(j["nonminimum_phase"], serde_json::json!(true));
+    assert_eq!(
+        j["lqr"]["q"],
+        serde_json::json!([1000.0, 1000.0, 1000.0, 1000.0])
+    );
+    assert_eq!(j["lqr"]["mu"], serde_json::json!(1.5));
+    assert_eq!(j["lqr"]["gain"].as_array().unwrap().len(), 4);
+    assert_eq!(j["lqr"]["closed_loop_poles"].as_array().unwrap().len(), 4);
+    assert!(j["lqr"]["riccati_residual"].as_f64().unwrap() < 1e-12);
+    assert!((j["inverse"]["removed_zeros"][0]["re"].as_f64().unwrap() - 1.7138).abs() < 1e-4);
+    assert_eq!(j["inverse"]["c_a"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn analyze_weights_are_used() {
+    let out = bauv(&["analyze", "--q", "1,2,3,4", "--mu", "0.5", "--json"]);
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["lqr"]["q"], serde_json::json!([1.0, 2.0, 3.0, 4.0]));
+    assert_eq!(j["lqr"]["mu"], serde_json::json!(0.5));
+    let default = bauv(&["analyze", "--json"]);
+    let d: serde_json::Value = serde_json::from_slice(&default.stdout).unwrap();
+    assert_ne!(j["lqr"]["gain"], d["lqr"]["gain"]);
+}
+
+#[test]
+fn analyze_table_is_readable() {
+    let out = bauv(&["analyze", "--freq", "6"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("-1.681320") && text.contains("nonminimum phase"),
+        "{text}"
+    );
+    assert!(
+        text.contains("K = [0.284009, -0.384639, -0.395810, 0.099261]"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bad_input_gives_one_clear_line_and_nonzero_exit() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["analyze", "--ns", "0"], "'0'"),
+        (&["analyze", "--freq", "-1"], "'-1'"),
+        (&["analyze", "--freq", "nan"], "'nan'"),
+        (&["analyze", "--freq", "inf"], "'inf'"),
+        (&["analyze", "--dcg", "abc"], "'abc'"),
+        (&["analyze", "--ns", "2.5"], "'2.5'"),
+        (&["analyze", "--q", "1,2,3"], "'1,2,3'"),
+        (&["analyze", "--mu", "0"], "'0'"),
+        (&["analyze", "--bogus"], "'--bogus'"),
+        (&["simulate", "--controller", "fuzzy"], "'fuzzy'"),
+        (&["simulate", "--duration", "-3"], "'-3'"),
+        (&["frobnicate"], "'frobnicate'"),
+    ];
+    for (args, needle) in cases {
+        let out = bauv(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.contains(needle) && err.starts_with("error:"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"));
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn simulate_writes_csv_with_header_and_fine_resolution() {
+    let out = bauv(&[
+        "simulate",
+        "--controller",
+        "optimal",
+        "--freq",
+        "8",
+        "--duration",
+        "5",
+    ]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps"
+    );
+    // 5 s at 8 Hz, 50 points per fin period, plus the end point.
+    assert_eq!(lines.count(), 5 * 8 * 50 + 1);
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("inv.csv");
+    let out = bauv(&[
+        "simulate",
+        "--controller",
+        "inverse",
+        "--freq",
+        "8",
+        "--dcg",
+        "0",
+        "--ns",
+        "4",
+        "--duration",
+        "10",
+        "--csv",
+        path.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(&path).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.ends_with(",y_a_deg,y_r_deg"), "{header}");
+    // At the sample instants from k = 2 (t = 1 s on) y_a equals y_r.
+    for line in csv.lines().skip(1).step_by(200).skip(2) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        assert!((f[7] - f[8]).abs() < 1e-7, "{line}");
+    }
+    // No temporary file left behind.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn csv_to_an_unwritable_place_is_a_clear_error() {
+    let out = bauv(&[
+        "simulate",
+        "--duration",
+        "1",
+        "--csv",
+        "/nonexistent-dir/x.csv",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("/nonexistent-dir/x.csv") && err.lines().count() == 1,
+        "{err}"
+    );
+}
+
+#[test]
+fn help_lists_options_with_units() {
+    let top = String::from_utf8(bauv(&["--help"]).stdout).unwrap();
+    assert!(top.contains("analyze") && top.contains("simulate"));
+    let h = String::from_utf8(bauv(&["analyze", "--help"]).stdout).unwrap();
+    for s in [
+        "--freq", "[Hz]", "--dcg", "[m]", "--ns", "--q", "--mu", "--json",
+    ] {
+        assert!(h.contains(s), "analyze help lacks {s}: {h}");
+    }
+    let h = String::from_utf8(bauv(&["simulate", "--help"]).stdout).unwrap();
+    for s in ["--controller", "--duration", "[s]", "--csv", "[deg]"] {
+        assert!(h.contains(s), "simulate help lacks {s}: {h}");
+    }
+}

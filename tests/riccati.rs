@@ -1,0 +1,173 @@
+//! The DARE solver: residuals, stability, agreement with value iteration, failure statuses.
+
+mod common;
+
+use bauv::riccati::{DareFailure, solve_dare, spectral_radius};
+use nalgebra::{Const, DimMin, Matrix1, Matrix2, SMatrix, Vector2};
+use proptest::prelude::*;
+
+/// The Riccati difference equation iterated to its fixed point: an independent route to the
+/// stabilizing solution when Q > 0.
+fn value_iteration<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+) -> SMatrix<f64, N, N> {
+    let mut p = *q;
+    for _ in 0..200_000 {
+        let btp = b.transpose() * p;
+        let k = (r + btp * b).try_inverse().unwrap() * btp * a;
+        let next = a.transpose() * p * a - a.transpose() * p * b * k + q;
+        let next = (next + next.transpose()) * 0.5;
+        if (next - p).norm() <= 1e-15 * next.norm() {
+            return next;
+        }
+        p = next;
+    }
+    p
+}
+
+#[test]
+fn paper_cases_have_tiny_residuals_and_stable_loops() {
+    for (f, d) in [(6.0, 0.0), (6.0, 0.15), (8.0, 0.0), (8.0, 0.15)] {
+        let p = common::point(f, d, 4);
+        let lqr = p.lqr.as_ref().unwrap();
+        assert!(
+            lqr.riccati_residual < 1e-12,
+            "{f} Hz {d} m: residual {}",
+            lqr.riccati_residual
+        );
+        assert!(lqr.spectral_radius() < 1.0);
+        // Closed-loop poles are those of A_a − B_a K, recomputed here.
+        let (aa, ba) = bauv::control::lqr::augment(&p.model);
+        let rho = spectral_radius(&(aa - ba * lqr.gain));
+        assert!((rho - lqr.spectral_radius()).abs() < 1e-9);
+    }
+    // MODEL.md §4 check value at 6 Hz, d_cg = 0.
+    let k = common::point(6.0, 0.0, 4).lqr.unwrap().gain;
+    for (got, want) in k.iter().zip([0.284009, -0.384639, -0.395810, 0.099261]) {
+        assert!((got - want).abs() < 1e-6, "K = {k}");
+    }
+}
+
+fn random_system<const N: usize, const M: usize>(
+    seed: &[f64],
+) -> (
+    SMatrix<f64, N, N>,
+    SMatrix<f64, N, M>,
+    SMatrix<f64, N, N>,
+    SMatrix<f64, M, M>,
+) {
+    let mut it = seed.iter().copied().cycle();
+    let mut next = || it.next().unwrap();
+    // Spectral radius up to ~1.8: often unstable.
+    let a = SMatrix::<f64, N, N>::from_fn(|_, _| next() * 1.8 / (N as f64).sqrt());
+    let b = SMatrix::<f64, N, M>::from_fn(|_, _| next());
+    let lq = SMatrix::<f64, N, N>::from_fn(|_, _| next());
+    let q = lq * lq.transpose() + SMatrix::<f64, N, N>::identity() * 0.05;
+    let lr = SMatrix::<f64, M, M>::from_fn(|_, _| next());
+    let r = lr * lr.transpose() + SMatrix::<f64, M, M>::identity() * 0.1;
+    (a, b, q, r)
+}
+
+fn check_random<const N: usize, const M: usize>(seed: &[f64])
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Const<M>: DimMin<Const<M>, Output = Const<M>>,
+{
+    let (a, b, q, r) = random_system::<N, M>(seed);
+    let sol = solve_dare(&a, &b, &q, &r).expect("random systems are stabilizable");
+    assert!(sol.residual < 1e-10, "residual {}", sol.residual);
+    assert!(sol.spectral_radius() < 1.0);
+    let vi = value_iteration(&a, &b, &q, &r);
+    assert!(
+        (sol.P - vi).norm() <= 1e-7 * vi.norm(),
+        "P {} vs {}",
+        sol.P,
+        vi
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    #[test]
+    fn random_stabilizable_systems(seed in prop::collection::vec(-1.0f64..1.0, 40)) {
+        check_random::<2, 1>(&seed);
+        check_random::<3, 1>(&seed);
+        check_random::<4, 2>(&seed);
+        check_random::<5, 2>(&seed);
+    }
+}
+
+#[test]
+fn unreachable_unstable_mode_is_reported() {
+    let a = Matrix2::new(1.5, 0.0, 0.0, 0.5);
+    let b = Vector2::new(0.0, 1.0);
+    let err = solve_dare(&a, &b, &Matrix2::identity(), &Matrix1::new(1.0)).unwrap_err();
+    assert!(
+        matches!(err, DareFailure::NotStabilizable { re, .. } if (re - 1.5).abs() < 1e-12),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("not reachable"));
+}
+
+#[test]
+fn the_paper_plant_with_a_zero_at_one_cannot_hold_a_set_point() {
+    // A plant zero at z = 1 cancels the integrator: the augmented pair loses stabilizability.
+    let mut m = common::model(8.0, 0.0, 4);
+    // adj(I − A_d) = v wᵀ with wᵀ(I − A_d) = 0, so B_d = (I − A_d) u gives n(1) = 0.
+    let u = nalgebra::Vector3::new(0.3, -0.2, 0.0);
+    m.B_d = (nalgebra::Matrix3::identity() - m.A_d) * u;
+    let tf = bauv::PulseTransfer::new(&m);
+    let n1 = bauv::poly::eval(&tf.numerator, nalgebra::Complex::new(1.0, 0.0)).norm();
+    assert!(n1 < 1e-12, "numerator at z = 1: {n1}");
+    let err = bauv::control::lqr::design(&m, &Default::default()).unwrap_err();
+    assert!(
+        matches!(err, DareFailure::NotStabilizable { re, .. } if (re - 1.0).abs() < 1e-6),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn weights_blind_to_an_unstable_mode_still_give_the_stabilizing_solution() {
+    // Scalar a = 2, b = 1, q = 0, r = 1: p = 0 and p = 3 both solve; only p = 3 stabilizes.
+    let sol = solve_dare(
+        &Matrix1::new(2.0),
+        &Matrix1::new(1.0),
+        &Matrix1::new(0.0),
+        &Matrix1::new(1.0),
+    )
+    .unwrap();
+    assert!((sol.P[0] - 3.0).abs() < 1e-12, "P = {}", sol.P);
+    assert!((sol.K[0] - 1.5).abs() < 1e-12);
+    // The paper plant with Q weighting only x_I still has a stabilizing design.
+    let m = common::model(8.0, 0.0, 4);
+    let w = bauv::control::lqr::LqrWeights {
+        q: [0.0, 0.0, 0.0, 1.0],
+        mu: 1.0,
+    };
+    let d = bauv::control::lqr::design(&m, &w).unwrap();
+    assert!(d.spectral_radius() < 1.0 && d.riccati_residual < 1e-10);
+}
+
+#[test]
+fn unweighted_mode_on_the_unit_circle_is_reported() {
+    // a = 1 (on the circle), q = 0: the optimal gain is zero and leaves the pole at 1.
+    let err = solve_dare(
+        &Matrix1::new(1.0),
+        &Matrix1::new(1.0),
+        &Matrix1::new(0.0),
+        &Matrix1::new(1.0),
+    )
+    .unwrap_err();
+    assert!(matches!(err, DareFailure::NotDetectable { .. }), "{err:?}");
+    let err = solve_dare(
+        &Matrix1::new(2.0),
+        &Matrix1::new(1.0),
+        &Matrix1::new(1.0),
+        &Matrix1::new(-1.0),
+    )
+    .unwrap_err();
+    assert_eq!(err, DareFailure::IndefiniteR);
+}
