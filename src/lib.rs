@@ -32,11 +32,15 @@ pub mod discretize;
 pub mod eig;
 pub mod error;
 pub mod expm;
+pub mod figures;
 pub mod fin;
 pub mod metrics;
 pub mod poly;
+pub mod report;
 pub mod riccati;
 pub mod sim;
+pub mod studies;
+pub mod study;
 pub mod transfer;
 pub mod vehicle;
 

@@ -29,6 +29,17 @@ enum Command {
     Analyze(AnalyzeArgs),
     /// Simulate a closed loop on the continuous plant, intersample motion included (CSV).
     Simulate(SimulateArgs),
+    /// Run a study file and write its HTML report with SVG figures.
+    Report(ReportArgs),
+}
+
+#[derive(Args, Debug)]
+struct ReportArgs {
+    /// The study file (JSON; see studies/README.md)
+    study: PathBuf,
+    /// Output folder [default: reports/<study name>/]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -194,6 +205,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(args) => analyze(&args),
         Command::Simulate(args) => simulate(&args),
+        Command::Report(args) => report(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -406,6 +418,25 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
             .write_all(csv.as_bytes())
             .map_err(|e| format!("writing to standard output: {e}")),
     }
+}
+
+fn report(args: &ReportArgs) -> Result<(), String> {
+    let study = bauv::study::Study::load(&args.study).map_err(|e| e.to_string())?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&study.name));
+    let results = match study.kind {
+        bauv::study::StudyKind::Paper => bauv::studies::paper::run(&study),
+    }
+    .map_err(|e| format!("{}: {e}", args.study.display()))?;
+    let written = bauv::report::write_paper_report(&results, &out).map_err(|e| e.to_string())?;
+    eprintln!(
+        "wrote {} ({} figures)",
+        written.dir.join("index.html").display(),
+        written.figures
+    );
+    Ok(())
 }
 
 fn inverse_settle(design: &inverse::InverseDesign) -> usize {

@@ -143,3 +143,58 @@ impl TrackingMetrics {
         })
     }
 }
+
+/// Largest |ψ(t) − ψ_lin(t)| for t ≥ `t_from`, where ψ_lin interpolates the sampled headings
+/// linearly: the size of the intersample oscillation [rad].
+pub fn intersample_deviation(resp: &TimeResponse, t_from: f64) -> f64 {
+    let s = &resp.samples;
+    let mut worst = 0.0f64;
+    for (&t, &psi) in resp.t.iter().zip(&resp.psi) {
+        if t < t_from - 1e-12 {
+            continue;
+        }
+        let x = t / resp.period;
+        let k = (x.floor() as usize).min(s.psi.len().saturating_sub(1));
+        let next = s.psi.get(k + 1).copied().unwrap_or(s.psi[k]);
+        let lin = s.psi[k] + (x - k as f64) * (next - s.psi[k]);
+        worst = worst.max((psi - lin).abs());
+    }
+    worst
+}
+
+/// Coefficient of determination R² of the least-squares fit a + b sin ωt + c cos ωt to
+/// (t, y) over t ≥ `t_from`: 1 for a pure sinusoid of frequency ω (0 if y is constant).
+pub fn sinusoid_fit_r2(t: &[f64], y: &[f64], omega: f64, t_from: f64) -> f64 {
+    use nalgebra::{Matrix3, Vector3};
+    let pts: Vec<(f64, f64)> = t
+        .iter()
+        .zip(y)
+        .filter(|(t, _)| **t >= t_from)
+        .map(|(&t, &y)| (t, y))
+        .collect();
+    if pts.len() < 4 {
+        return 0.0;
+    }
+    let mut ata = Matrix3::zeros();
+    let mut aty = Vector3::zeros();
+    for &(t, y) in &pts {
+        let row = Vector3::new(1.0, (omega * t).sin(), (omega * t).cos());
+        ata += row * row.transpose();
+        aty += row * y;
+    }
+    let Some(coef) = ata.lu().solve(&aty) else {
+        return 0.0;
+    };
+    let mean = pts.iter().map(|p| p.1).sum::<f64>() / pts.len() as f64;
+    let (mut ss_res, mut ss_tot) = (0.0, 0.0);
+    for &(t, y) in &pts {
+        let fit = coef[0] + coef[1] * (omega * t).sin() + coef[2] * (omega * t).cos();
+        ss_res += (y - fit).powi(2);
+        ss_tot += (y - mean).powi(2);
+    }
+    if ss_tot > 0.0 {
+        1.0 - ss_res / ss_tot
+    } else {
+        0.0
+    }
+}

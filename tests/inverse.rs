@@ -185,3 +185,18 @@ fn zero_on_the_unit_circle_is_reported() {
     let err = inverse::design(&m, &tf, &[0.0, 1.5]).unwrap_err();
     assert!(matches!(err, InverseFailure::TrackingUnstable { .. }));
 }
+
+#[test]
+fn inverse_closed_loop_poles_are_tracking_roots_and_kept_zeros() {
+    let p = point(6.0, 0.15, 4);
+    let d = inverse::design(&p.model, &p.transfer, &[-0.5, 0.06]).unwrap();
+    let poles = d.closed_loop_poles(&p.model);
+    let mut want = vec![Complex::new(0.3, 0.0), Complex::new(0.2, 0.0)];
+    want.extend(d.kept_zeros.iter().copied());
+    for w in want {
+        assert!(
+            poles.iter().any(|z| (z - w).norm() < 1e-8),
+            "{w} not in {poles:?}"
+        );
+    }
+}

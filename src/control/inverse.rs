@@ -164,6 +164,32 @@ pub fn design(
     })
 }
 
+impl InverseDesign {
+    /// The state-feedback part of the law, β_k = −K x_k + (reference terms):
+    /// K = (C_a A_d^r + Σ_{i<r} p_i C_a A_d^i) / (C_a A_d^{r−1} B_d).
+    pub fn feedback_gain(&self, model: &DiscreteModel) -> RowVector3<f64> {
+        let r = self.relative_degree;
+        let mut rows = vec![self.c_a];
+        for i in 0..r {
+            rows.push(rows[i] * model.A_d);
+        }
+        // tracking = [p_{r−1}, …, p₀]; p_i multiplies C_a A^i.
+        let mut k = rows[r];
+        for (i, p) in self.tracking.iter().rev().enumerate() {
+            k += rows[i] * *p;
+        }
+        k / self.markov
+    }
+
+    /// Eigenvalues of A_d − B_d K: the roots of the tracking polynomial and the kept zeros
+    /// (the zero dynamics), largest modulus first.
+    pub fn closed_loop_poles(&self, model: &DiscreteModel) -> Vec<Complex<f64>> {
+        let a = model.A_d - model.B_d * self.feedback_gain(model);
+        crate::eig::eigenvalues(&nalgebra::DMatrix::from_column_slice(3, 3, a.as_slice()))
+            .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); 3])
+    }
+}
+
 /// The tracking controller for a reference sequence y_r.
 #[derive(Debug, Clone)]
 pub struct InverseController {

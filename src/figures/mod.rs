@@ -1,0 +1,229 @@
+//! Figures: one file per figure kind, each a plain function `*_figure(data, path)` drawing
+//! with plotters' SVG backend. The data types are what is drawn; they are written beside each
+//! figure as JSON so a figure can be checked or redrawn without recomputing.
+
+pub mod fin_forcing;
+pub mod pole_zero;
+pub mod response;
+
+use plotters::style::RGBColor;
+use serde::Serialize;
+
+pub use fin_forcing::fin_forcing_figure;
+pub use pole_zero::{PoleZeroData, pole_zero_figure};
+pub use response::{ResponseData, response_figure};
+
+/// Error while drawing or writing a figure.
+#[derive(Debug, thiserror::Error)]
+#[error("figure {path}: {message}")]
+pub struct FigureError {
+    /// The figure file.
+    pub path: String,
+    /// What went wrong.
+    pub message: String,
+}
+
+/// Result alias for figures.
+pub type FigureResult<T> = std::result::Result<T, FigureError>;
+
+/// One colour per signal, the same in every figure.
+pub mod palette {
+    use plotters::style::RGBColor;
+    /// Heading ψ.
+    pub const HEADING: RGBColor = RGBColor(31, 119, 180);
+    /// Bias angle β.
+    pub const BIAS: RGBColor = RGBColor(255, 127, 14);
+    /// Sway force F_y.
+    pub const FORCE: RGBColor = RGBColor(44, 160, 44);
+    /// Yaw moment M_z.
+    pub const MOMENT: RGBColor = RGBColor(148, 103, 189);
+    /// Lateral velocity v.
+    pub const SWAY: RGBColor = RGBColor(140, 86, 75);
+    /// Yaw rate r.
+    pub const YAW_RATE: RGBColor = RGBColor(23, 190, 207);
+    /// Set point or reference.
+    pub const TARGET: RGBColor = RGBColor(90, 90, 90);
+    /// Sample instants.
+    pub const SAMPLES: RGBColor = RGBColor(0, 0, 0);
+    /// Modified output y_a.
+    pub const MODIFIED: RGBColor = RGBColor(214, 39, 40);
+    /// Zeros in pole–zero maps.
+    pub const ZERO: RGBColor = RGBColor(214, 39, 40);
+    /// Open-loop poles.
+    pub const POLE: RGBColor = RGBColor(31, 119, 180);
+    /// Closed-loop poles.
+    pub const CLOSED_LOOP: RGBColor = RGBColor(44, 160, 44);
+    /// Curves that differ by a parameter (e.g. bias angles), in order.
+    pub const SEQUENCE: [RGBColor; 5] = [
+        RGBColor(27, 158, 119),
+        RGBColor(217, 95, 2),
+        RGBColor(117, 112, 179),
+        RGBColor(231, 41, 138),
+        RGBColor(102, 166, 30),
+    ];
+}
+
+/// A named curve, as drawn.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates.
+    pub y: Vec<f64>,
+}
+
+impl Series {
+    /// A series from points.
+    pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Series {
+            label: label.into(),
+            x,
+            y,
+        }
+    }
+
+    fn points(&self) -> Vec<(f64, f64)> {
+        self.x.iter().copied().zip(self.y.iter().copied()).collect()
+    }
+}
+
+/// Keeps, in each of `buckets` equal spans of x, the first, smallest, largest and last
+/// points: a curve with far more points than pixels keeps its envelope and its shape.
+pub fn decimate(x: &[f64], y: &[f64], buckets: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = x.len().min(y.len());
+    if n <= 4 * buckets || n < 2 {
+        return (x[..n].to_vec(), y[..n].to_vec());
+    }
+    let (x0, x1) = (x[0], x[n - 1]);
+    let width = (x1 - x0) / buckets as f64;
+    let mut keep: Vec<usize> = Vec::with_capacity(4 * buckets);
+    let mut start = 0;
+    while start < n {
+        let b = (((x[start] - x0) / width) as usize).min(buckets - 1);
+        let mut end = start + 1;
+        while end < n && ((((x[end] - x0) / width) as usize).min(buckets - 1)) == b {
+            end += 1;
+        }
+        let (mut lo, mut hi) = (start, start);
+        for i in start..end {
+            if y[i] < y[lo] {
+                lo = i;
+            }
+            if y[i] > y[hi] {
+                hi = i;
+            }
+        }
+        let mut idx = [start, lo, hi, end - 1];
+        idx.sort_unstable();
+        for i in idx {
+            if keep.last() != Some(&i) {
+                keep.push(i);
+            }
+        }
+        start = end;
+    }
+    (
+        keep.iter().map(|&i| x[i]).collect(),
+        keep.iter().map(|&i| y[i]).collect(),
+    )
+}
+
+/// A padded axis range covering every value (and `must` values such as zero).
+fn range(values: impl Iterator<Item = f64>, must: &[f64]) -> std::ops::Range<f64> {
+    let (mut lo, mut hi) = must
+        .iter()
+        .copied()
+        .chain(values)
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        (lo, hi) = (-1.0, 1.0);
+    }
+    if hi - lo < 1e-9 * (1.0 + hi.abs().max(lo.abs())) {
+        let pad = 0.5 * (1.0 + lo.abs());
+        return (lo - pad)..(hi + pad);
+    }
+    let pad = 0.06 * (hi - lo);
+    (lo - pad)..(hi + pad)
+}
+
+fn err(path: &std::path::Path) -> impl Fn(String) -> FigureError + '_ {
+    move |message| FigureError {
+        path: path.display().to_string(),
+        message,
+    }
+}
+
+/// Draws into an SVG string with `draw`, then writes it to `path`.
+fn write_svg(
+    path: &std::path::Path,
+    size: (u32, u32),
+    draw: impl for<'a> FnOnce(
+        &plotters::drawing::DrawingArea<plotters::backend::SVGBackend<'a>, plotters::coord::Shift>,
+    ) -> Result<(), Box<dyn std::error::Error>>,
+) -> FigureResult<()> {
+    use plotters::prelude::*;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(path)(e.to_string()))?;
+        draw(&root).map_err(|e| err(path)(e.to_string()))?;
+        root.present().map_err(|e| err(path)(e.to_string()))?;
+    }
+    std::fs::write(path, svg).map_err(|e| err(path)(e.to_string()))
+}
+
+/// Writes the data beside a figure as JSON (compact: these are long arrays).
+pub fn write_data<T: Serialize>(data: &T, path: &std::path::Path) -> FigureResult<()> {
+    let text = serde_json::to_string(data).map_err(|e| err(path)(e.to_string()))?;
+    std::fs::write(path, text + "\n").map_err(|e| err(path)(e.to_string()))
+}
+
+const FONT: &str = "sans-serif";
+
+/// Tick labels with as many decimals as the axis span needs, and no "−0".
+fn tick_formatter(span: f64) -> impl Fn(&f64) -> String {
+    let digits = if span > 0.0 {
+        (1.0 - (span / 2.0).log10().floor()).clamp(0.0, 6.0) as usize
+    } else {
+        2
+    };
+    move |v: &f64| {
+        let s = format!("{v:.digits$}");
+        if s.trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            s.trim_start_matches('-').to_string()
+        } else {
+            s
+        }
+    }
+}
+
+fn line_style(c: RGBColor) -> plotters::style::ShapeStyle {
+    plotters::style::ShapeStyle::from(c).stroke_width(2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_envelope_and_ends() {
+        let x: Vec<f64> = (0..10_000).map(|i| i as f64 * 1e-3).collect();
+        let y: Vec<f64> = x.iter().map(|t| (t * 300.0).sin() + t).collect();
+        let (dx, dy) = decimate(&x, &y, 100);
+        assert!(dx.len() <= 400 && dx.len() >= 200);
+        assert_eq!((dx[0], *dx.last().unwrap()), (x[0], *x.last().unwrap()));
+        let max = y.iter().cloned().fold(f64::MIN, f64::max);
+        let min = y.iter().cloned().fold(f64::MAX, f64::min);
+        assert_eq!(dy.iter().cloned().fold(f64::MIN, f64::max), max);
+        assert_eq!(dy.iter().cloned().fold(f64::MAX, f64::min), min);
+        assert!(dx.windows(2).all(|w| w[0] < w[1]));
+    }
+}

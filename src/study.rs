@@ -1,0 +1,400 @@
+//! Study files: JSON descriptions of what to compute and what to draw.
+//!
+//! The format is documented in `studies/README.md`. Unknown fields are rejected with their
+//! path; malformed JSON is reported with its line and column; values the model cannot use
+//! are reported with their path and value.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::control::lqr::LqrWeights;
+use crate::control::reference::CommandGenerator;
+use crate::fin::FinData;
+use crate::vehicle::Vehicle;
+
+/// A study file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    /// Short name; the default output folder is `reports/<name>/`.
+    pub name: String,
+    /// Title of the report.
+    #[serde(default)]
+    pub title: String,
+    /// What kind of study this is.
+    pub kind: StudyKind,
+    /// Vehicle parameters (defaults: the paper's; any field may be overridden).
+    #[serde(default)]
+    pub vehicle: Vehicle,
+    /// Fin Fourier vectors (defaults: the paper's).
+    #[serde(default)]
+    pub fins: FinData,
+    /// Default LQR weights for the cases.
+    #[serde(default)]
+    pub weights: LqrWeights,
+    /// Heading set point of the optimal cases [deg].
+    #[serde(default = "default_setpoint_deg")]
+    pub setpoint_deg: f64,
+    /// Sinusoidal reference of the inverse cases.
+    #[serde(default)]
+    pub reference: ReferenceSpec,
+    /// Simulation resolution.
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+    /// The fin-forcing figure (like the paper's Fig. 5).
+    #[serde(default)]
+    pub fin_forcing: FinForcingSpec,
+    /// Sections to draw, in order.
+    #[serde(default = "default_sections")]
+    pub sections: Vec<Section>,
+    /// The design points and controllers to simulate.
+    pub cases: Vec<CaseSpec>,
+}
+
+/// The kinds of study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StudyKind {
+    /// Reproduction of the paper's figures and tables.
+    Paper,
+}
+
+/// Report sections.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Section {
+    /// Parameters, A, B0, open-loop poles.
+    Model,
+    /// Fin force and moment over one period, per fin and for the pair.
+    FinForcing,
+    /// The paper's CFD tables 1–3.
+    CfdTables,
+    /// Zeros, paper against toolbox, with the minimum-phase verdict.
+    Zeros,
+    /// Pole–zero maps with the unit circle.
+    PoleZero,
+    /// Per-case time responses, gains and poles.
+    Cases,
+    /// The paper's Sec. 6 claims against what the toolbox measures.
+    Claims,
+}
+
+/// Sinusoidal reference of the inverse cases, in degrees where people write it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReferenceSpec {
+    /// Amplitude d* [deg].
+    pub amplitude_deg: f64,
+    /// Frequency ω_r [rad/s].
+    pub omega_r: f64,
+    /// Command-generator coefficients [p_c2, p_c1, p_c0].
+    pub p_c: [f64; 3],
+}
+
+impl Default for ReferenceSpec {
+    fn default() -> Self {
+        ReferenceSpec {
+            amplitude_deg: 15.0,
+            omega_r: 0.2,
+            p_c: [0.0; 3],
+        }
+    }
+}
+
+impl ReferenceSpec {
+    /// The command generator (radians).
+    pub fn generator(&self) -> CommandGenerator {
+        CommandGenerator {
+            amplitude: self.amplitude_deg.to_radians(),
+            omega_r: self.omega_r,
+            p_c: self.p_c,
+        }
+    }
+}
+
+/// Simulation resolution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Output points per fin period.
+    pub points_per_period: usize,
+}
+
+impl Default for SimulationSpec {
+    fn default() -> Self {
+        SimulationSpec {
+            points_per_period: 50,
+        }
+    }
+}
+
+/// The fin-forcing figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FinForcingSpec {
+    /// Flapping frequency [Hz].
+    pub freq: f64,
+    /// Fin position for the pair's moment [m].
+    pub d_cg: f64,
+    /// Bias angles to draw [deg].
+    pub bias_deg: Vec<f64>,
+}
+
+impl Default for FinForcingSpec {
+    fn default() -> Self {
+        FinForcingSpec {
+            freq: 8.0,
+            d_cg: 0.15,
+            bias_deg: vec![0.0, 10.0, 20.0],
+        }
+    }
+}
+
+/// Controller of a case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// LQR with integral action to the heading set point.
+    Optimal,
+    /// Inverse controller tracking the sinusoidal reference.
+    Inverse,
+}
+
+impl ControllerKind {
+    /// A word for people.
+    pub fn label(self) -> &'static str {
+        match self {
+            ControllerKind::Optimal => "optimal",
+            ControllerKind::Inverse => "inverse",
+        }
+    }
+}
+
+/// One case: a design point, a controller and a simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSpec {
+    /// Short name, used for file names (letters, digits, `-`, `_`).
+    pub name: String,
+    /// The paper's figure this case reproduces, e.g. "Fig. 6".
+    #[serde(default)]
+    pub figure: String,
+    /// Controller.
+    pub controller: ControllerKind,
+    /// Fin frequency [Hz].
+    pub freq: f64,
+    /// Fin position d_cg [m].
+    pub d_cg: f64,
+    /// Fin periods per sample.
+    #[serde(default = "default_ns")]
+    pub n_s: u32,
+    /// Simulated time [s].
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// LQR weights for this case (default: the study's).
+    #[serde(default)]
+    pub weights: Option<LqrWeights>,
+    /// Tracking-error polynomial [p_{r−1}, …, p₀] (default deadbeat).
+    #[serde(default)]
+    pub tracking: Vec<f64>,
+    /// The zeros the paper prints for this design point.
+    #[serde(default)]
+    pub paper_zeros: Vec<f64>,
+}
+
+fn default_setpoint_deg() -> f64 {
+    15.0
+}
+fn default_ns() -> u32 {
+    4
+}
+fn default_duration() -> f64 {
+    20.0
+}
+fn default_sections() -> Vec<Section> {
+    vec![
+        Section::Model,
+        Section::FinForcing,
+        Section::CfdTables,
+        Section::Zeros,
+        Section::PoleZero,
+        Section::Cases,
+        Section::Claims,
+    ]
+}
+
+/// A study file that cannot be used: where, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyError {
+    /// The file.
+    pub file: PathBuf,
+    /// Line and column (1-based) where known.
+    pub position: Option<(usize, usize)>,
+    /// Path of the offending field, e.g. `cases[3].n_s`, where known.
+    pub path: Option<String>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for StudyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some((line, col)) = self.position {
+            write!(f, ":{line}:{col}")?;
+        }
+        if let Some(path) = &self.path {
+            write!(f, ": {path}")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for StudyError {}
+
+impl Study {
+    /// Reads and validates a study file.
+    pub fn load(path: &Path) -> Result<Study, StudyError> {
+        let text = std::fs::read_to_string(path).map_err(|e| StudyError {
+            file: path.to_path_buf(),
+            position: None,
+            path: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        Study::parse(&text, path)
+    }
+
+    /// Parses and validates study text; `file` names it in errors.
+    pub fn parse(text: &str, file: &Path) -> Result<Study, StudyError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let study: Study = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let message = inner.to_string();
+            // serde_json appends " at line L column C"; the position is printed up front.
+            let message = match message.rfind(" at line ") {
+                Some(i) => message[..i].to_string(),
+                None => message,
+            };
+            StudyError {
+                file: file.to_path_buf(),
+                position: (inner.line() > 0).then(|| (inner.line(), inner.column())),
+                path: (path != "." && !path.is_empty()).then_some(path),
+                message,
+            }
+        })?;
+        study.validate().map_err(|(path, message)| StudyError {
+            file: file.to_path_buf(),
+            position: None,
+            path: Some(path),
+            message,
+        })?;
+        Ok(study)
+    }
+
+    /// Checks every value the model will use; `Err((path, message))`.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let lib = |prefix: &str, e: crate::Error| {
+            let crate::Error::InvalidParameter {
+                field,
+                value,
+                reason,
+            } = e;
+            let field = if field.starts_with(prefix) || prefix.is_empty() {
+                field
+            } else {
+                format!("{prefix}.{field}")
+            };
+            (field, format!("invalid value {value}: {reason}"))
+        };
+        check_name("name", &self.name)?;
+        self.vehicle.validate().map_err(|e| lib("vehicle", e))?;
+        self.vehicle.model().map_err(|e| lib("vehicle", e))?;
+        self.fins.validate().map_err(|e| lib("fins", e))?;
+        self.weights.validate().map_err(|e| lib("weights", e))?;
+        finite("setpoint_deg", self.setpoint_deg)?;
+        self.reference
+            .generator()
+            .validate()
+            .map_err(|e| lib("", e))?;
+        if self.simulation.points_per_period == 0 {
+            return Err(bad("simulation.points_per_period", 0, "must be at least 1"));
+        }
+        positive("fin_forcing.freq", self.fin_forcing.freq)?;
+        finite("fin_forcing.d_cg", self.fin_forcing.d_cg)?;
+        for (i, b) in self.fin_forcing.bias_deg.iter().enumerate() {
+            finite(&format!("fin_forcing.bias_deg[{i}]"), *b)?;
+        }
+        if self.cases.is_empty() {
+            return Err(("cases".into(), "needs at least one case".into()));
+        }
+        for (i, c) in self.cases.iter().enumerate() {
+            let p = |f: &str| format!("cases[{i}].{f}");
+            check_name(&p("name"), &c.name)?;
+            if self.cases[..i].iter().any(|o| o.name == c.name) {
+                return Err((p("name"), format!("duplicate case name \"{}\"", c.name)));
+            }
+            positive(&p("freq"), c.freq)?;
+            finite(&p("d_cg"), c.d_cg)?;
+            if c.n_s == 0 {
+                return Err(bad(&p("n_s"), 0, "must be a whole number ≥ 1"));
+            }
+            positive(&p("duration"), c.duration)?;
+            if c.duration * c.freq * self.simulation.points_per_period as f64 > 5e6 {
+                return Err(bad(
+                    &p("duration"),
+                    c.duration,
+                    "too many output points (over 5 million)",
+                ));
+            }
+            if let Some(w) = &c.weights {
+                w.validate().map_err(|e| lib(&p("weights"), e))?;
+            }
+            for (j, x) in c.tracking.iter().enumerate() {
+                finite(&format!("cases[{i}].tracking[{j}]"), *x)?;
+            }
+            for (j, x) in c.paper_zeros.iter().enumerate() {
+                finite(&format!("cases[{i}].paper_zeros[{j}]"), *x)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn bad(path: &str, value: impl fmt::Display, reason: &str) -> (String, String) {
+    (path.to_string(), format!("invalid value {value}: {reason}"))
+}
+
+fn finite(path: &str, v: f64) -> Result<(), (String, String)> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(bad(path, v, "must be a finite number"))
+    }
+}
+
+fn positive(path: &str, v: f64) -> Result<(), (String, String)> {
+    finite(path, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(path, v, "must be positive"))
+    }
+}
+
+fn check_name(path: &str, name: &str) -> Result<(), (String, String)> {
+    let ok = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if ok {
+        Ok(())
+    } else {
+        Err(bad(
+            path,
+            format!("\"{name}\""),
+            "must be non-empty letters, digits, '-' or '_'",
+        ))
+    }
+}
