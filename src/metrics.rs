@@ -145,7 +145,7 @@ impl TrackingMetrics {
 }
 
 /// Largest |ψ(t) − ψ_lin(t)| for t ≥ `t_from`, where ψ_lin interpolates the sampled headings
-/// linearly: the size of the intersample oscillation [rad].
+/// linearly: the size of the intersample oscillation \[rad\].
 pub fn intersample_deviation(resp: &TimeResponse, t_from: f64) -> f64 {
     let s = &resp.samples;
     let mut worst = 0.0f64;

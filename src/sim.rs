@@ -8,7 +8,7 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{DVector, RowVector3, Vector3};
+use nalgebra::{DVector, Matrix3, RowVector3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::discretize::ForcedStep;
@@ -178,6 +178,28 @@ impl HybridPlant {
             phases,
             drive,
         })
+    }
+
+    /// Affine maps from a sample instant to every output point of its interval:
+    /// x(kT* + j h) = M_j x\[k\] + c_j + b_j β_k for j = 0, …, n_s·points_per_period − 1.
+    /// T* is a whole number of fin periods, so the maps are the same for every k.
+    pub fn interval_maps(&self) -> Vec<(Matrix3<f64>, Vector3<f64>, Vector3<f64>)> {
+        let per_sample = self.n_s as usize * self.points_per_period;
+        let mut maps = Vec::with_capacity(per_sample);
+        let (mut m, mut c, mut b) = (Matrix3::identity(), Vector3::zeros(), Vector3::zeros());
+        for j in 0..per_sample {
+            maps.push((m, c, b));
+            let (dc, db) = &self.drive[j % self.points_per_period];
+            m = self.step.E * m;
+            c = self.step.E * c + dc;
+            b = self.step.E * b + db;
+        }
+        maps
+    }
+
+    /// Output points per fin period.
+    pub fn points_per_period(&self) -> usize {
+        self.points_per_period
     }
 
     /// Sample period T* \[s\].

@@ -34,7 +34,7 @@ pub struct Study {
     /// Default LQR weights for the cases.
     #[serde(default)]
     pub weights: LqrWeights,
-    /// Heading set point of the optimal cases [deg].
+    /// Heading set point of the optimal cases \[deg\].
     #[serde(default = "default_setpoint_deg")]
     pub setpoint_deg: f64,
     /// Sinusoidal reference of the inverse cases.
@@ -85,11 +85,11 @@ pub enum Section {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReferenceSpec {
-    /// Amplitude d* [deg].
+    /// Amplitude d* \[deg\].
     pub amplitude_deg: f64,
-    /// Frequency ω_r [rad/s].
+    /// Frequency ω_r \[rad/s\].
     pub omega_r: f64,
-    /// Command-generator coefficients [p_c2, p_c1, p_c0].
+    /// Command-generator coefficients \[p_c2, p_c1, p_c0\].
     pub p_c: [f64; 3],
 }
 
@@ -134,11 +134,11 @@ impl Default for SimulationSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FinForcingSpec {
-    /// Flapping frequency [Hz].
+    /// Flapping frequency \[Hz\].
     pub freq: f64,
-    /// Fin position for the pair's moment [m].
+    /// Fin position for the pair's moment \[m\].
     pub d_cg: f64,
-    /// Bias angles to draw [deg].
+    /// Bias angles to draw \[deg\].
     pub bias_deg: Vec<f64>,
 }
 
@@ -183,20 +183,20 @@ pub struct CaseSpec {
     pub figure: String,
     /// Controller.
     pub controller: ControllerKind,
-    /// Fin frequency [Hz].
+    /// Fin frequency \[Hz\].
     pub freq: f64,
-    /// Fin position d_cg [m].
+    /// Fin position d_cg \[m\].
     pub d_cg: f64,
     /// Fin periods per sample.
     #[serde(default = "default_ns")]
     pub n_s: u32,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     #[serde(default = "default_duration")]
     pub duration: f64,
     /// LQR weights for this case (default: the study's).
     #[serde(default)]
     pub weights: Option<LqrWeights>,
-    /// Tracking-error polynomial [p_{r−1}, …, p₀] (default deadbeat).
+    /// Tracking-error polynomial \[p_{r−1}, …, p₀\] (default deadbeat).
     #[serde(default)]
     pub tracking: Vec<f64>,
     /// The zeros the paper prints for this design point.

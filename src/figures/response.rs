@@ -16,23 +16,23 @@ use crate::sim::TimeResponse;
 pub struct ResponseData {
     /// Figure title.
     pub title: String,
-    /// Intersample heading ψ(t) [deg] (decimated to the figure's resolution).
+    /// Intersample heading ψ(t) \[deg\] (decimated to the figure's resolution).
     pub heading: Series,
-    /// Heading at the samples ψ[k] [deg].
+    /// Heading at the samples ψ\[k\] \[deg\].
     pub heading_samples: Series,
-    /// Set point (a constant) or reference y_r[k] [deg].
+    /// Set point (a constant) or reference y_r\[k\] \[deg\].
     pub target: Series,
-    /// Modified output y_a[k] at the samples [deg] (inverse control).
+    /// Modified output y_a\[k\] at the samples \[deg\] (inverse control).
     pub modified_output: Option<Series>,
-    /// Bias angle β, a staircase [deg].
+    /// Bias angle β, a staircase \[deg\].
     pub bias: Series,
-    /// Net sway force of the fin pair F_y [N].
+    /// Net sway force of the fin pair F_y \[N\].
     pub force: Series,
-    /// Net yaw moment of the fin pair M_z [N·m].
+    /// Net yaw moment of the fin pair M_z \[N·m\].
     pub moment: Series,
-    /// Lateral velocity v [m/s].
+    /// Lateral velocity v \[m/s\].
     pub sway: Series,
-    /// Yaw rate r [deg/s].
+    /// Yaw rate r \[deg/s\].
     pub yaw_rate: Series,
 }
 

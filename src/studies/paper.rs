@@ -53,32 +53,32 @@ pub struct ModelData {
 /// Fin force and moment over one fin period.
 #[derive(Debug, Clone, Serialize)]
 pub struct FinForcingData {
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub freq: f64,
-    /// Fin position for the pair's moment [m].
+    /// Fin position for the pair's moment \[m\].
     pub d_cg: f64,
-    /// Bias angles [deg].
+    /// Bias angles \[deg\].
     pub bias_deg: Vec<f64>,
     /// Phase t/T_f, 0 to 1.
     pub phase: Vec<f64>,
-    /// One fin's sway force f_y [N], per bias.
+    /// One fin's sway force f_y \[N\], per bias.
     pub fin_force: Vec<Vec<f64>>,
-    /// One fin's yaw moment m_y [N·m], per bias.
+    /// One fin's yaw moment m_y \[N·m\], per bias.
     pub fin_moment: Vec<Vec<f64>>,
-    /// The pair's F_y [N], per bias.
+    /// The pair's F_y \[N\], per bias.
     pub pair_force: Vec<Vec<f64>>,
-    /// The pair's M_z [N·m] at d_cg, per bias.
+    /// The pair's M_z \[N·m\] at d_cg, per bias.
     pub pair_moment: Vec<Vec<f64>>,
-    /// Period means of f_y [N], per bias.
+    /// Period means of f_y \[N\], per bias.
     pub mean_fin_force: Vec<f64>,
-    /// Period means of m_y [N·m], per bias.
+    /// Period means of m_y \[N·m\], per bias.
     pub mean_fin_moment: Vec<f64>,
 }
 
 /// The paper's CFD tables (dimensionless coefficients, as printed).
 #[derive(Debug, Clone, Serialize)]
 pub struct CfdTables {
-    /// Table 1: (bias [deg], mean C_Y, mean C_M).
+    /// Table 1: (bias \[deg\], mean C_Y, mean C_M).
     pub mean_coefficients: Vec<[f64; 3]>,
     /// Table 2: harmonic n and four coefficients (force ×2, moment ×2) at β = 0°.
     pub harmonics_bias_0: Vec<[f64; 5]>,
@@ -111,18 +111,18 @@ impl Default for CfdTables {
 /// Figures of merit of one case.
 #[derive(Debug, Clone, Serialize)]
 pub struct CaseMetrics {
-    /// Largest |β| [deg].
+    /// Largest |β| \[deg\].
     pub max_abs_bias_deg: f64,
-    /// Largest |F_y| of the pair [N].
+    /// Largest |F_y| of the pair \[N\].
     pub max_abs_force_pair: f64,
-    /// Largest |M_z| of the pair [N·m].
+    /// Largest |M_z| of the pair \[N·m\].
     pub max_abs_moment_pair: f64,
-    /// Largest |f_y| of one fin [N].
+    /// Largest |f_y| of one fin \[N\].
     pub max_abs_force_fin: f64,
-    /// Largest |m_y| of one fin [N·m].
+    /// Largest |m_y| of one fin \[N·m\].
     pub max_abs_moment_fin: f64,
     /// Largest distance of the intersample heading from the line through the samples, after
-    /// the first two samples [deg].
+    /// the first two samples \[deg\].
     pub intersample_deg: f64,
     /// Step response (optimal cases).
     pub step: Option<StepFigures>,
@@ -133,19 +133,19 @@ pub struct CaseMetrics {
 /// Step-response figures, in degrees.
 #[derive(Debug, Clone, Serialize)]
 pub struct StepFigures {
-    /// Set point [deg].
+    /// Set point \[deg\].
     pub setpoint_deg: f64,
-    /// ±2 % settling time of the intersample heading [s].
+    /// ±2 % settling time of the intersample heading \[s\].
     pub settling_time: Option<f64>,
-    /// Largest heading opposite to the set point [deg].
+    /// Largest heading opposite to the set point \[deg\].
     pub wrong_way_deg: f64,
-    /// First-sample heading y[1] [deg].
+    /// First-sample heading y\[1\] \[deg\].
     pub first_sample_deg: f64,
-    /// Overshoot [deg].
+    /// Overshoot \[deg\].
     pub overshoot_deg: f64,
-    /// Peak-to-peak heading over the last 5 s [deg].
+    /// Peak-to-peak heading over the last 5 s \[deg\].
     pub ripple_deg: f64,
-    /// Largest |ψ[k] − ψ*| over the samples of the last 5 s [deg].
+    /// Largest |ψ\[k\] − ψ*| over the samples of the last 5 s \[deg\].
     pub terminal_sample_error_deg: f64,
 }
 
@@ -154,9 +154,9 @@ pub struct StepFigures {
 pub struct TrackingFigures {
     /// First sample counted (the relative degree).
     pub from_sample: usize,
-    /// max |y_a[k] − y_r[k]| [deg].
+    /// max |y_a\[k\] − y_r\[k\]| \[deg\].
     pub sample_error_deg: f64,
-    /// max |ψ(t) − y_r(t)| [deg].
+    /// max |ψ(t) − y_r(t)| \[deg\].
     pub heading_error_deg: f64,
     /// R² of a sinusoid at ω_r fitted to the sampled v over the last reference period.
     pub v_sinusoid_r2: f64,
@@ -179,7 +179,7 @@ pub struct CaseResult {
     pub failure: Option<String>,
     /// Figures of merit (absent when the controller failed).
     pub metrics: Option<CaseMetrics>,
-    /// Set point [rad] (optimal cases).
+    /// Set point \[rad\] (optimal cases).
     pub setpoint: Option<f64>,
     /// The time response (not serialized: the figure data holds what is drawn).
     #[serde(skip)]
