@@ -36,6 +36,36 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     Some(e)
 }
 
+/// Eigenvalues of a fixed-size matrix, largest modulus first; 3×3 and 4×4 (the sizes of the
+/// design model and its integral augmentation) run without heap allocation.
+pub fn eigenvalues_of<const N: usize>(
+    m: &nalgebra::SMatrix<f64, N, N>,
+) -> Option<Vec<Complex<f64>>> {
+    macro_rules! fixed {
+        ($t:ty, $k:expr) => {{
+            let a = <$t>::from_column_slice(m.as_slice());
+            if a.iter().all(|x| x.is_finite()) {
+                [4.0 * f64::EPSILON, 1e-14, 1e-12]
+                    .iter()
+                    .find_map(|&eps| Schur::try_new(a, eps, 100 * $k))
+                    .map(|s| {
+                        let mut e: Vec<_> = s.complex_eigenvalues().iter().copied().collect();
+                        e.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+                        e
+                    })
+            } else {
+                None
+            }
+        }};
+    }
+    let fast = match N {
+        3 => fixed!(nalgebra::Matrix3<f64>, 3),
+        4 => fixed!(nalgebra::Matrix4<f64>, 4),
+        _ => None,
+    };
+    fast.or_else(|| eigenvalues(&DMatrix::from_column_slice(N, N, m.as_slice())))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -41,6 +41,7 @@ pub mod riccati;
 pub mod sim;
 pub mod studies;
 pub mod study;
+pub mod sweep;
 pub mod transfer;
 pub mod vehicle;
 

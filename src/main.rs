@@ -31,6 +31,55 @@ enum Command {
     Simulate(SimulateArgs),
     /// Run a study file and write its HTML report with SVG figures.
     Report(ReportArgs),
+    /// Sweep the design space (fin frequency × d_cg × n_s): zeros, poles, gains, step figures.
+    Sweep(SweepArgs),
+}
+
+#[derive(Args, Debug)]
+struct SweepArgs {
+    /// Fin frequencies [Hz]: start:stop:count (inclusive) or a comma-separated list
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value = "2:12:200",
+        allow_hyphen_values = true
+    )]
+    freq: String,
+    /// Fin positions d_cg [m]: start:stop:count or a list
+    #[arg(
+        long,
+        value_name = "M",
+        default_value = "-0.3:0.3:200",
+        allow_hyphen_values = true
+    )]
+    dcg: String,
+    /// Fin periods per sample n_s: a comma-separated list of whole numbers ≥ 1
+    #[arg(long, value_name = "N,..", default_value = "1,2,4,8")]
+    ns: String,
+    /// Diagonal of the LQR state weight Q [four non-negative numbers]
+    #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4)]
+    q: Weights4,
+    /// LQR weight μ on β² [positive]
+    #[arg(long, value_name = "MU", default_value = "1.5", value_parser = positive, allow_negative_numbers = true)]
+    mu: f64,
+    /// Set point of the step [deg]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    setpoint_deg: f64,
+    /// Simulated time of the step [s]
+    #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_negative_numbers = true)]
+    duration: f64,
+    /// Intersample points per fin period for the step figures [whole number ≥ 1]
+    #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
+    points_per_period: usize,
+    /// Write the records as JSON to FILE
+    #[arg(long, value_name = "FILE", conflicts_with = "csv")]
+    json: Option<PathBuf>,
+    /// Write the records as CSV to FILE (default: CSV on standard output)
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// No progress bar and no summary line
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Args, Debug)]
@@ -206,6 +255,7 @@ fn main() -> ExitCode {
         Command::Analyze(args) => analyze(&args),
         Command::Simulate(args) => simulate(&args),
         Command::Report(args) => report(&args),
+        Command::Sweep(args) => sweep(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -437,6 +487,172 @@ fn report(args: &ReportArgs) -> Result<(), String> {
         written.figures
     );
     Ok(())
+}
+
+fn sweep(args: &SweepArgs) -> Result<(), String> {
+    use bauv::sweep::{Grid, SweepSettings, parse_values};
+    use std::io::IsTerminal;
+    let ns = args
+        .ns
+        .split(',')
+        .map(whole)
+        .collect::<Result<Vec<u32>, String>>()
+        .map_err(|e| format!("invalid value '{}' for '--ns': {e}", args.ns))?;
+    let opt = |flag: &str, text: &str| {
+        parse_values(flag, text).map_err(|e| {
+            let bauv::Error::InvalidParameter { reason, .. } = e;
+            format!("invalid value '{text}' for '--{flag}': {reason}")
+        })
+    };
+    let grid = Grid {
+        freq: opt("freq", &args.freq)?,
+        d_cg: opt("dcg", &args.dcg)?,
+        n_s: ns,
+    };
+    if let Some(f) = grid.freq.iter().find(|f| **f <= 0.0) {
+        return Err(format!(
+            "invalid value '{}' for '--freq': {f} is not positive",
+            args.freq
+        ));
+    }
+    let settings = SweepSettings {
+        weights: LqrWeights {
+            q: args.q.0,
+            mu: args.mu,
+        },
+        setpoint: args.setpoint_deg.to_radians(),
+        duration: args.duration,
+        points_per_period: args.points_per_period,
+        ..SweepSettings::default()
+    };
+    let total = grid.len();
+    let show = !args.quiet && std::io::stdout().is_terminal() && std::io::stderr().is_terminal();
+    let started = std::time::Instant::now();
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let progress = |done: usize| {
+        // Only for work that lasts: the bar appears once a second has passed.
+        if show && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 && done < total {
+            let b = indicatif::ProgressBar::new(total as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, {eta} left")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar = Some(b);
+        }
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+        }
+    };
+    let target = args.json.as_ref().or(args.csv.as_ref());
+    let summary = match target {
+        Some(path) => {
+            let json = args.json.is_some();
+            write_stream(path, |w| run_sweep(&grid, &settings, json, w, progress))?
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut w = std::io::BufWriter::new(stdout.lock());
+            let s = run_sweep(&grid, &settings, false, &mut w, progress)?;
+            w.flush()
+                .map_err(|e| format!("writing to standard output: {e}"))?;
+            s
+        }
+    };
+    if !args.quiet {
+        eprintln!(
+            "{} points in {:.2} s: {} ok, {} failed (reason recorded), {} nonminimum phase",
+            summary.points,
+            started.elapsed().as_secs_f64(),
+            summary.ok,
+            summary.failed,
+            summary.nonminimum_phase
+        );
+    }
+    Ok(())
+}
+
+fn run_sweep(
+    grid: &bauv::sweep::Grid,
+    settings: &bauv::sweep::SweepSettings,
+    json: bool,
+    w: &mut dyn std::io::Write,
+    progress: impl FnMut(usize),
+) -> Result<bauv::sweep::SweepSummary, String> {
+    let io = |e: std::io::Error| e.to_string();
+    if json {
+        write!(
+            w,
+            "{{\"grid\":{},\"records\":[",
+            serde_json::to_string(grid).map_err(|e| e.to_string())?
+        )
+        .map_err(io)?;
+    } else {
+        writeln!(w, "{}", bauv::sweep::CSV_HEADER).map_err(io)?;
+    }
+    let mut first = true;
+    let summary = bauv::sweep::run_mapped(
+        grid,
+        settings,
+        |r| {
+            if json {
+                serde_json::to_string(&r).unwrap_or_default()
+            } else {
+                bauv::sweep::csv_row(&r)
+            }
+        },
+        |text| {
+            if json && !first {
+                w.write_all(b",\n")?;
+            }
+            first = false;
+            w.write_all(text.as_bytes())?;
+            if !json {
+                w.write_all(b"\n")?;
+            }
+            Ok(())
+        },
+        progress,
+    )
+    .map_err(|e| e.to_string())?;
+    if json {
+        writeln!(
+            w,
+            "],\"summary\":{}}}",
+            serde_json::to_string(&summary).map_err(|e| e.to_string())?
+        )
+        .map_err(io)?;
+    }
+    Ok(summary)
+}
+
+/// Streams into a temporary file beside `path`, then renames it into place.
+fn write_stream<T>(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn std::io::Write) -> Result<T, String>,
+) -> Result<T, String> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| format!("{}: not a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    let result = fill(&mut w).and_then(|v| {
+        w.flush().map_err(|e| format!("{}: {e}", path.display()))?;
+        std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(v)
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 fn inverse_settle(design: &inverse::InverseDesign) -> usize {

@@ -86,8 +86,7 @@ fn fro<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
 }
 
 fn eigenvalues<const N: usize>(m: &SMatrix<f64, N, N>) -> Vec<Complex<f64>> {
-    crate::eig::eigenvalues(&DMatrix::from_column_slice(N, N, m.as_slice()))
-        .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); N])
+    crate::eig::eigenvalues_of(m).unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); N])
 }
 
 /// Spectral radius of a square matrix.
@@ -193,6 +192,10 @@ where
         let mut K = self.gain(&P)?;
         let mut res = self.residual(&P, &K);
         for _ in 0..max_steps {
+            // Already at the rounding floor: polishing cannot improve it.
+            if guard && fro(&res) <= 1e-14 * fro(&P).max(1.0) {
+                break;
+            }
             let Some(X) = solve_stein(&(self.A - self.B * K), &res) else {
                 break;
             };

@@ -10,7 +10,7 @@
 //! degree above one); zeros are the roots of what remains.
 #![allow(non_snake_case)]
 
-use nalgebra::{Complex, DMatrix, Matrix3, RowVector3, Vector3};
+use nalgebra::{Complex, Matrix3, RowVector3, Vector3};
 use serde::Serialize;
 
 use crate::discretize::DiscreteModel;
@@ -139,9 +139,8 @@ impl PulseTransfer {
         let n = c * cols;
         let numerator = poly::trim(&[n[0], n[1], n[2]]).to_vec();
         let zeros = poly::roots(&numerator);
-        let poles =
-            crate::eig::eigenvalues(&DMatrix::from_column_slice(3, 3, model.A_d.as_slice()))
-                .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); 3]);
+        let poles = crate::eig::eigenvalues_of(&model.A_d)
+            .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); 3]);
         PulseTransfer {
             numerator,
             denominator,

@@ -1,0 +1,537 @@
+//! Design-space sweeps over fin frequency, d_cg and n_s.
+//!
+//! The structure is used: one [`PeriodMap`] (the exponentials) per frequency, powers of the
+//! one-period map per n_s, and B_d, d affine in d_cg; likewise the intersample maps of the
+//! hybrid plant are computed once per (frequency, n_s) and are affine in d_cg. Each point then
+//! costs one analysis (zeros, DARE, K, poles, C_a) and a sampled closed-loop recursion with the
+//! intersample heading evaluated from those maps.
+
+use nalgebra::{RowVector4, Vector4};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::analysis::{Cx, analyze_model};
+use crate::control::lqr::{LqrWeights, augment};
+use crate::discretize::{DiscreteModel, PeriodMap};
+use crate::error::{Error, Result};
+use crate::fin::FinData;
+use crate::sim::HybridPlant;
+use crate::transfer::{ZeroKind, ZeroLocation};
+use crate::vehicle::Vehicle;
+
+/// Parses `start:stop:count` (inclusive, evenly spaced) or a comma-separated list.
+pub fn parse_values(field: &str, text: &str) -> Result<Vec<f64>> {
+    let bad = |why: &str| Error::invalid(field, format!("'{text}'"), why);
+    let number = |s: &str| -> Result<f64> {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| bad(&format!("'{s}' is not a number")))?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(bad(&format!("'{s}' is not finite")))
+        }
+    };
+    let parts: Vec<&str> = text.split(':').collect();
+    match parts.len() {
+        1 => text.split(',').map(number).collect(),
+        3 => {
+            let (a, b) = (number(parts[0])?, number(parts[1])?);
+            let n: usize = parts[2]
+                .trim()
+                .parse()
+                .map_err(|_| bad("the count after the second ':' must be a whole number"))?;
+            match n {
+                0 => Err(bad("the count must be at least 1")),
+                1 => Ok(vec![a]),
+                _ if n > 1_000_000 => Err(bad("the count must be at most 1000000")),
+                _ => Ok((0..n)
+                    .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                    .collect()),
+            }
+        }
+        _ => Err(bad("expected start:stop:count or a comma-separated list")),
+    }
+}
+
+/// The grid of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Grid {
+    /// Fin frequencies \[Hz\].
+    pub freq: Vec<f64>,
+    /// Fin positions \[m\].
+    pub d_cg: Vec<f64>,
+    /// Fin periods per sample.
+    pub n_s: Vec<u32>,
+}
+
+impl Grid {
+    /// Checks positive frequencies, finite d_cg, n_s ≥ 1, non-empty axes.
+    pub fn validate(&self) -> Result<()> {
+        for (name, len) in [
+            ("freq", self.freq.len()),
+            ("d_cg", self.d_cg.len()),
+            ("n_s", self.n_s.len()),
+        ] {
+            if len == 0 {
+                return Err(Error::invalid(
+                    name,
+                    "an empty list",
+                    "needs at least one value",
+                ));
+            }
+        }
+        for &f in &self.freq {
+            crate::error::check_positive("freq", f)?;
+        }
+        for &d in &self.d_cg {
+            crate::error::check_finite("d_cg", d)?;
+        }
+        if let Some(&n) = self.n_s.iter().find(|&&n| n == 0) {
+            return Err(Error::invalid("n_s", n, "must be a whole number ≥ 1"));
+        }
+        Ok(())
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.freq.len() * self.d_cg.len() * self.n_s.len()
+    }
+
+    /// True for an empty grid.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What every point is evaluated with.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepSettings {
+    /// Vehicle.
+    pub vehicle: Vehicle,
+    /// Fins.
+    pub fins: FinData,
+    /// LQR weights.
+    pub weights: LqrWeights,
+    /// Set point of the step \[rad\].
+    pub setpoint: f64,
+    /// Simulated time of the step \[s\].
+    pub duration: f64,
+    /// Output points per fin period for the intersample heading.
+    pub points_per_period: usize,
+    /// Window at the end of the run for the steady-state ripple \[s\].
+    pub ripple_window: f64,
+}
+
+impl Default for SweepSettings {
+    fn default() -> Self {
+        SweepSettings {
+            vehicle: Vehicle::default(),
+            fins: FinData::default(),
+            weights: LqrWeights::default(),
+            setpoint: 15f64.to_radians(),
+            duration: 30.0,
+            points_per_period: 20,
+            ripple_window: 5.0,
+        }
+    }
+}
+
+/// A zero of G(z) in a record.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RecordZero {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+    /// Kind.
+    pub kind: ZeroKind,
+    /// Location.
+    pub location: ZeroLocation,
+}
+
+/// The 15° step under the LQR, judged on the intersample heading.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepRecord {
+    /// ±2 % settling time \[s\]; `None` if not settled within the run.
+    pub settling_time: Option<f64>,
+    /// max |β| \[deg\].
+    pub max_abs_bias_deg: f64,
+    /// Largest heading opposite to the set point \[deg\].
+    pub wrong_way_deg: f64,
+    /// Peak-to-peak heading over the ripple window \[deg\].
+    pub ripple_deg: f64,
+}
+
+/// One design point of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepRecord {
+    /// f \[Hz\].
+    pub freq: f64,
+    /// d_cg \[m\].
+    pub d_cg: f64,
+    /// n_s.
+    pub n_s: u32,
+    /// `ok`, or `failed` with a reason.
+    pub status: &'static str,
+    /// Why the point failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Zeros of G(z), largest modulus first.
+    pub zeros: Vec<RecordZero>,
+    /// Largest zero modulus.
+    pub max_zero_modulus: f64,
+    /// Some zero on or outside the unit circle.
+    pub nonminimum_phase: bool,
+    /// Kind of the largest zero outside the disk.
+    pub offending_zero: Option<ZeroKind>,
+    /// Open-loop poles.
+    pub open_loop_poles: Vec<Cx>,
+    /// LQR closed-loop poles.
+    pub closed_loop_poles: Vec<Cx>,
+    /// K.
+    pub gain: Option<[f64; 4]>,
+    /// Closed-loop spectral radius.
+    pub spectral_radius: Option<f64>,
+    /// C_a of the inverse design.
+    pub c_a: Option<[f64; 3]>,
+    /// Step response.
+    pub step: Option<StepRecord>,
+}
+
+/// Counts over a sweep.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct SweepSummary {
+    /// Points evaluated.
+    pub points: usize,
+    /// Points with every field.
+    pub ok: usize,
+    /// Points that failed (no stabilizing solution, zero on the unit circle).
+    pub failed: usize,
+    /// Nonminimum-phase points.
+    pub nonminimum_phase: usize,
+}
+
+/// The heading at every output point of a sample interval, affine in x\[k\], β_k and d_cg:
+/// ψ_j = m_j·x\[k\] + (γ0_j + d_cg γ1_j) + (η0_j + d_cg η1_j) β_k, stored by component so the
+/// evaluation over an interval vectorizes.
+struct HeadingMaps {
+    m: [Vec<f64>; 3],
+    gamma: [Vec<f64>; 2],
+    eta: [Vec<f64>; 2],
+}
+
+impl HeadingMaps {
+    fn new(
+        s: &SweepSettings,
+        plant: &crate::vehicle::YawModel,
+        freq: f64,
+        n_s: u32,
+    ) -> Result<Self> {
+        let at = |d| {
+            HybridPlant::new(plant, &s.fins, freq, n_s, d, s.points_per_period)
+                .map(|p| p.interval_maps())
+        };
+        let (a, b) = (at(0.0)?, at(1.0)?);
+        let col = |f: &dyn Fn(usize) -> f64| (0..a.len()).map(f).collect::<Vec<f64>>();
+        Ok(HeadingMaps {
+            m: [
+                col(&|j| a[j].0[(2, 0)]),
+                col(&|j| a[j].0[(2, 1)]),
+                col(&|j| a[j].0[(2, 2)]),
+            ],
+            gamma: [col(&|j| a[j].1[2]), col(&|j| b[j].1[2] - a[j].1[2])],
+            eta: [col(&|j| a[j].2[2]), col(&|j| b[j].2[2] - a[j].2[2])],
+        })
+    }
+}
+
+/// The set-point step of the LQR loop from x(0) = 0, with the same definitions as
+/// [`crate::metrics::StepMetrics`] on the hybrid simulation, judged at the same points.
+fn step(
+    model: &DiscreteModel,
+    gain: &RowVector4<f64>,
+    maps: &HeadingMaps,
+    s: &SweepSettings,
+) -> StepRecord {
+    let (a_a, b_a) = augment(model);
+    let d_a = Vector4::new(model.d[0], model.d[1], model.d[2], s.setpoint);
+    let n = maps.m[0].len();
+    // The same time grid as the hybrid simulation: t_i = i · T*/(n_s · points per period).
+    let h = model.period / n as f64;
+    let samples = (s.duration / model.period - 1e-9).ceil().max(1.0) as usize;
+    let points = samples * n + 1;
+    let t_ripple = (points - 1) as f64 * h - s.ripple_window;
+    // First index in the ripple window, by the simulation's own comparison t_i ≥ t_end − window.
+    let mut ripple_from = (t_ripple / h).floor().max(0.0) as usize;
+    while ripple_from > 0 && (ripple_from - 1) as f64 * h >= t_ripple {
+        ripple_from -= 1;
+    }
+    while (ripple_from as f64) * h < t_ripple {
+        ripple_from += 1;
+    }
+    let (sp, tol) = (s.setpoint, 0.02 * s.setpoint.abs());
+    let sign = if sp >= 0.0 { 1.0 } else { -1.0 };
+    let dcg = model.d_cg;
+    let gam: Vec<f64> = maps.gamma[0]
+        .iter()
+        .zip(&maps.gamma[1])
+        .map(|(g0, g1)| g0 + dcg * g1)
+        .collect();
+    let eta: Vec<f64> = maps.eta[0]
+        .iter()
+        .zip(&maps.eta[1])
+        .map(|(e0, e1)| e0 + dcg * e1)
+        .collect();
+    let [m0, m1, m2] = &maps.m;
+    let mut psi = vec![0.0; n];
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut wrong, mut max_beta) = (0.0f64, 0.0f64);
+    let mut last_out: Option<usize> = None;
+    let mut x_a = Vector4::zeros();
+    for k in 0..samples {
+        let beta = -(gain * x_a)[0];
+        max_beta = max_beta.max(beta.abs());
+        let (x0, x1, x2) = (x_a[0], x_a[1], x_a[2]);
+        for ((((p, a), b), c), (g, e)) in psi
+            .iter_mut()
+            .zip(m0)
+            .zip(m1)
+            .zip(m2)
+            .zip(gam.iter().zip(&eta))
+        {
+            *p = a * x0 + b * x1 + c * x2 + g + e * beta;
+        }
+        let (mn, mx) = psi
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        wrong = wrong.max(-sign * mn).max(-sign * mx);
+        let base = k * n;
+        let outside = mx - sp > tol || sp - mn > tol;
+        if let Some(j) = psi.iter().rposition(|v| outside && (v - sp).abs() > tol) {
+            last_out = Some(base + j);
+        }
+        if base >= ripple_from {
+            (lo, hi) = (lo.min(mn), hi.max(mx));
+        } else if base + n > ripple_from {
+            for &v in &psi[ripple_from - base..] {
+                (lo, hi) = (lo.min(v), hi.max(v));
+            }
+        }
+        x_a = a_a * x_a + b_a * beta + d_a;
+    }
+    // The final output point, at the last sample.
+    let last = x_a[2];
+    if (last - sp).abs() > tol {
+        last_out = Some(points - 1);
+    }
+    wrong = wrong.max(-sign * last);
+    (lo, hi) = (lo.min(last), hi.max(last));
+    // The controller's choice at the final sample counts for max |β|, as in the simulation.
+    max_beta = max_beta.max((gain * x_a)[0].abs());
+    let settling_time = match last_out {
+        None => Some(0.0),
+        Some(i) if i + 1 < points => Some((i + 1) as f64 * h),
+        Some(_) => None,
+    };
+    StepRecord {
+        settling_time,
+        max_abs_bias_deg: max_beta.to_degrees(),
+        wrong_way_deg: wrong.to_degrees(),
+        ripple_deg: if hi >= lo {
+            (hi - lo).to_degrees()
+        } else {
+            0.0
+        },
+    }
+}
+
+fn cxs(v: &[nalgebra::Complex<f64>]) -> Vec<Cx> {
+    v.iter().map(|&z| z.into()).collect()
+}
+
+/// Evaluates one point from its model (and the heading maps of its (f, n_s)).
+fn record(model: &DiscreteModel, maps: &HeadingMaps, s: &SweepSettings) -> SweepRecord {
+    let p = analyze_model(model, &s.weights, &[]);
+    let zeros: Vec<RecordZero> = p
+        .transfer
+        .zeros
+        .iter()
+        .map(|&z| RecordZero {
+            re: z.re,
+            im: z.im,
+            kind: ZeroKind::of(z),
+            location: ZeroLocation::of(z),
+        })
+        .collect();
+    let offending_zero = zeros
+        .iter()
+        .find(|z| z.location != ZeroLocation::Inside)
+        .map(|z| z.kind);
+    let mut reasons = Vec::new();
+    let (gain, spectral_radius, closed_loop_poles, step_rec) = match &p.lqr {
+        Ok(d) => (
+            Some([d.gain[0], d.gain[1], d.gain[2], d.gain[3]]),
+            Some(d.spectral_radius()),
+            cxs(&d.closed_loop_poles),
+            Some(step(model, &d.gain, maps, s)),
+        ),
+        Err(e) => {
+            reasons.push(format!("LQR: {e}"));
+            (None, None, Vec::new(), None)
+        }
+    };
+    let c_a = match &p.inverse {
+        Ok(d) => Some([d.c_a[0], d.c_a[1], d.c_a[2]]),
+        Err(e) => {
+            reasons.push(format!("inverse: {e}"));
+            None
+        }
+    };
+    SweepRecord {
+        freq: model.freq,
+        d_cg: model.d_cg,
+        n_s: model.n_s,
+        status: if reasons.is_empty() { "ok" } else { "failed" },
+        reason: (!reasons.is_empty()).then(|| reasons.join("; ")),
+        max_zero_modulus: p.transfer.max_zero_modulus(),
+        nonminimum_phase: !p.transfer.is_minimum_phase(),
+        offending_zero,
+        zeros,
+        open_loop_poles: cxs(&p.transfer.poles),
+        closed_loop_poles,
+        gain,
+        spectral_radius,
+        c_a,
+        step: step_rec,
+    }
+}
+
+/// Runs the sweep on all cores, handing records to `sink` in grid order (frequency, then
+/// n_s, then d_cg) one block of frequencies at a time, so memory stays bounded by a block.
+/// `progress` is called with the number of points done after each block.
+pub fn run(
+    grid: &Grid,
+    s: &SweepSettings,
+    mut sink: impl FnMut(&SweepRecord) -> std::io::Result<()>,
+    progress: impl FnMut(usize),
+) -> Result<SweepSummary> {
+    run_mapped(grid, s, |r| r, |r| sink(&r), progress)
+}
+
+/// As [`run`], with each record turned into `T` by `map` on the worker threads (formatting
+/// output in parallel), and `sink` receiving the `T`s in grid order.
+pub fn run_mapped<T: Send>(
+    grid: &Grid,
+    s: &SweepSettings,
+    map: impl Fn(SweepRecord) -> T + Sync,
+    mut sink: impl FnMut(T) -> std::io::Result<()>,
+    mut progress: impl FnMut(usize),
+) -> Result<SweepSummary> {
+    grid.validate()?;
+    s.weights.validate()?;
+    let plant = s.vehicle.model()?;
+    s.fins.validate()?;
+    let mut summary = SweepSummary::default();
+    // Work items are (frequency, n_s) pairs; a block holds a few per thread.
+    let items: Vec<(f64, u32)> = grid
+        .freq
+        .iter()
+        .flat_map(|&f| grid.n_s.iter().map(move |&n| (f, n)))
+        .collect();
+    let block = rayon::current_num_threads().max(1) * 4;
+    for chunk in items.chunks(block) {
+        let blocks: Vec<Result<Vec<(T, bool, bool)>>> = chunk
+            .par_iter()
+            .map(|&(f, ns)| {
+                let period_map = PeriodMap::new(&plant, &s.fins, f)?;
+                let mp = period_map.multi(ns);
+                let maps = HeadingMaps::new(s, &plant, f, ns)?;
+                Ok(grid
+                    .d_cg
+                    .iter()
+                    .map(|&d| {
+                        let r = record(&period_map.discrete_with(&mp, d), &maps, s);
+                        let (ok, nmp) = (r.status == "ok", r.nonminimum_phase);
+                        (map(r), ok, nmp)
+                    })
+                    .collect())
+            })
+            .collect();
+        for b in blocks {
+            for (t, ok, nmp) in b? {
+                summary.points += 1;
+                if ok {
+                    summary.ok += 1;
+                } else {
+                    summary.failed += 1;
+                }
+                summary.nonminimum_phase += usize::from(nmp);
+                sink(t).map_err(|e| Error::invalid("output", "stream", e.to_string()))?;
+            }
+        }
+        progress(summary.points);
+    }
+    Ok(summary)
+}
+
+/// Column names of [`csv_row`].
+pub const CSV_HEADER: &str = "freq_hz,d_cg_m,n_s,status,max_zero_modulus,nonminimum_phase,offending_zero,\
+zero1_re,zero1_im,zero2_re,zero2_im,ol_pole1_re,ol_pole1_im,ol_pole2_re,ol_pole2_im,ol_pole3_re,ol_pole3_im,\
+k1,k2,k3,k4,spectral_radius,cl_pole1_re,cl_pole1_im,cl_pole2_re,cl_pole2_im,cl_pole3_re,cl_pole3_im,\
+cl_pole4_re,cl_pole4_im,c_a1,c_a2,c_a3,settling_time_s,max_abs_bias_deg,wrong_way_deg,ripple_deg,reason";
+
+/// One CSV row (empty cells where a value does not exist).
+pub fn csv_row(r: &SweepRecord) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::with_capacity(640);
+    fn cell(o: &mut String, v: Option<f64>) {
+        if let Some(v) = v {
+            let _ = write!(o, "{v}");
+        }
+        o.push(',');
+    }
+    cell(&mut o, Some(r.freq));
+    cell(&mut o, Some(r.d_cg));
+    cell(&mut o, Some(r.n_s as f64));
+    let _ = write!(o, "{},", r.status);
+    cell(&mut o, Some(r.max_zero_modulus));
+    let _ = write!(o, "{},", r.nonminimum_phase);
+    if let Some(k) = r.offending_zero {
+        o.push_str(&k.describe().replace(' ', "_"));
+    }
+    o.push(',');
+    for i in 0..2 {
+        let z = r.zeros.get(i);
+        cell(&mut o, z.map(|z| z.re));
+        cell(&mut o, z.map(|z| z.im));
+    }
+    for i in 0..3 {
+        let p = r.open_loop_poles.get(i);
+        cell(&mut o, p.map(|p| p.re));
+        cell(&mut o, p.map(|p| p.im));
+    }
+    for i in 0..4 {
+        cell(&mut o, r.gain.map(|k| k[i]));
+    }
+    cell(&mut o, r.spectral_radius);
+    for i in 0..4 {
+        let p = r.closed_loop_poles.get(i);
+        cell(&mut o, p.map(|p| p.re));
+        cell(&mut o, p.map(|p| p.im));
+    }
+    for i in 0..3 {
+        cell(&mut o, r.c_a.map(|c| c[i]));
+    }
+    cell(&mut o, r.step.and_then(|s| s.settling_time));
+    cell(&mut o, r.step.map(|s| s.max_abs_bias_deg));
+    cell(&mut o, r.step.map(|s| s.wrong_way_deg));
+    cell(&mut o, r.step.map(|s| s.ripple_deg));
+    if let Some(reason) = &r.reason {
+        let _ = write!(o, "\"{}\"", reason.replace('"', "'"));
+    }
+    o
+}

@@ -1,0 +1,239 @@
+//! Design-space sweeps: records agree with single-point analysis and the hybrid simulation;
+//! failing points are recorded and counted.
+
+mod common;
+
+use bauv::FinData;
+use bauv::control::lqr::LqrController;
+use bauv::discretize::PeriodMap;
+use bauv::metrics::StepMetrics;
+use bauv::sim::HybridPlant;
+use bauv::sweep::{Grid, SweepRecord, SweepSettings, parse_values, run};
+use bauv::transfer::{characteristic, leverrier_columns};
+
+fn collect(grid: &Grid, s: &SweepSettings) -> (Vec<SweepRecord>, bauv::sweep::SweepSummary) {
+    let mut out = Vec::new();
+    let summary = run(
+        grid,
+        s,
+        |r| {
+            out.push(r.clone());
+            Ok(())
+        },
+        |_| {},
+    )
+    .unwrap();
+    (out, summary)
+}
+
+#[test]
+fn ranges_and_lists_parse() {
+    assert_eq!(parse_values("freq", "2:4:3").unwrap(), vec![2.0, 3.0, 4.0]);
+    assert_eq!(parse_values("freq", "6,8").unwrap(), vec![6.0, 8.0]);
+    assert_eq!(parse_values("dcg", "-0.3:0.3:1").unwrap(), vec![-0.3]);
+    let v = parse_values("dcg", "-0.3:0.3:200").unwrap();
+    assert_eq!((v.len(), v[0], v[199]), (200, -0.3, 0.3));
+    for bad in ["2:4", "2:4:0", "a:4:3", "2:4:x", "1,,2", "nan"] {
+        assert!(parse_values("freq", bad).is_err(), "{bad}");
+    }
+}
+
+#[test]
+fn records_equal_single_point_analysis() {
+    let grid = Grid {
+        freq: vec![3.0, 6.0, 8.0, 11.5],
+        d_cg: vec![-0.25, 0.0, 0.15, 0.3],
+        n_s: vec![1, 4, 8],
+    };
+    let (records, summary) = collect(
+        &grid,
+        &SweepSettings {
+            duration: 10.0,
+            ..SweepSettings::default()
+        },
+    );
+    assert_eq!(records.len(), 48);
+    assert_eq!(summary.points, 48);
+    // Grid order: frequency, then n_s, then d_cg.
+    assert_eq!(
+        (records[5].freq, records[5].n_s, records[5].d_cg),
+        (3.0, 4, 0.0)
+    );
+    for r in records.iter().step_by(5) {
+        let p = common::point(r.freq, r.d_cg, r.n_s);
+        let lqr = p.lqr.as_ref().unwrap();
+        let k = r.gain.unwrap();
+        for (got, want) in k.iter().zip(lqr.gain.iter()) {
+            assert!((got - want).abs() <= 1e-12 * (1.0 + want.abs()), "{r:?}");
+        }
+        assert!((r.spectral_radius.unwrap() - lqr.spectral_radius()).abs() < 1e-12);
+        for (z, w) in r.zeros.iter().zip(&p.transfer.zeros) {
+            assert!(
+                (z.re - w.re).abs() <= 1e-12 * (1.0 + w.re.abs()) && (z.im - w.im).abs() <= 1e-12
+            );
+        }
+        assert_eq!(r.nonminimum_phase, !p.transfer.is_minimum_phase());
+        let ca = p.inverse.as_ref().unwrap().c_a;
+        for i in 0..3 {
+            assert!((r.c_a.unwrap()[i] - ca[i]).abs() <= 1e-12 * (1.0 + ca[i].abs()));
+        }
+    }
+}
+
+#[test]
+fn step_figures_equal_the_hybrid_simulation() {
+    let s = SweepSettings {
+        duration: 20.0,
+        points_per_period: 20,
+        ..SweepSettings::default()
+    };
+    for (f, d, ns) in [
+        (8.0, 0.0, 4),
+        (8.0, 0.15, 4),
+        (6.0, 0.15, 4),
+        (5.0, -0.2, 2),
+        (10.0, 0.1, 1),
+    ] {
+        let grid = Grid {
+            freq: vec![f],
+            d_cg: vec![d],
+            n_s: vec![ns],
+        };
+        let (records, _) = collect(&grid, &s);
+        let step = records[0].step.unwrap();
+        let p = common::point(f, d, ns);
+        let hp = HybridPlant::new(&common::plant(), &FinData::default(), f, ns, d, 20).unwrap();
+        let resp = hp
+            .simulate(
+                &mut LqrController::new(p.lqr.as_ref().unwrap(), s.setpoint),
+                20.0,
+            )
+            .unwrap();
+        let m = StepMetrics::measure(&resp, s.setpoint, 0.02, 5.0);
+        assert_eq!(
+            step.settling_time.is_some(),
+            m.settling_time.is_some(),
+            "{f} Hz {d} m"
+        );
+        if let (Some(a), Some(b)) = (step.settling_time, m.settling_time) {
+            assert!((a - b).abs() < 1e-9, "{f} Hz {d} m: {a} vs {b}");
+        }
+        assert!((step.max_abs_bias_deg - m.max_abs_bias.to_degrees()).abs() < 1e-9);
+        assert!((step.wrong_way_deg - m.wrong_way.to_degrees()).abs() < 1e-9);
+        assert!(
+            (step.ripple_deg - m.ripple.to_degrees()).abs() < 1e-9,
+            "{} vs {}",
+            step.ripple_deg,
+            m.ripple.to_degrees()
+        );
+    }
+}
+
+#[test]
+fn a_failing_point_is_recorded_and_counted() {
+    // B_d is affine in d_cg, so the numerator at z = 1 is too: solve for the d_cg that puts
+    // a zero exactly at z = 1 (6 Hz, n_s = 4), where the integrator cannot be stabilized.
+    let map = PeriodMap::new(&common::plant(), &FinData::default(), 6.0).unwrap();
+    let mp = map.multi(4);
+    let n_at_1 = |b: nalgebra::Vector3<f64>| {
+        let den = characteristic(&mp.A_d);
+        let n = bauv::vehicle::C * leverrier_columns(&mp.A_d, &b, &den);
+        n[0] + n[1] + n[2]
+    };
+    let (n0, n1) = (n_at_1(mp.S * map.B.base), n_at_1(mp.S * map.B.slope));
+    let d_star = -n0 / n1;
+    assert!((d_star - 0.41793456).abs() < 1e-6, "{d_star}");
+    let grid = Grid {
+        freq: vec![6.0],
+        d_cg: vec![0.0, d_star, 0.3],
+        n_s: vec![4],
+    };
+    let (records, summary) = collect(
+        &grid,
+        &SweepSettings {
+            duration: 10.0,
+            ..SweepSettings::default()
+        },
+    );
+    assert_eq!(summary.points, 3);
+    assert_eq!(summary.failed, 1, "{records:?}");
+    assert_eq!(summary.ok, 2);
+    let bad = &records[1];
+    assert_eq!(bad.status, "failed");
+    let reason = bad.reason.as_deref().unwrap();
+    assert!(
+        reason.contains("LQR") && reason.contains("not reachable"),
+        "{reason}"
+    );
+    assert!(bad.gain.is_none() && bad.step.is_none());
+    assert!(bad.zeros.iter().any(|z| (z.re - 1.0).abs() < 1e-9));
+}
+
+#[test]
+fn sweep_cli_writes_csv_and_json_and_rejects_bad_ranges() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("s.json");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bauv"))
+        .args([
+            "sweep",
+            "--freq",
+            "6,8",
+            "--dcg",
+            "0:0.15:2",
+            "--ns",
+            "4",
+            "--duration",
+            "10",
+            "--quiet",
+            "--json",
+            json.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["records"].as_array().unwrap().len(), 4);
+    assert_eq!(v["summary"]["points"], 4);
+    let z = v["records"][0]["zeros"][0]["re"].as_f64().unwrap();
+    assert!((z + 1.6813).abs() < 1e-4);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bauv"))
+        .args([
+            "sweep",
+            "--freq",
+            "6",
+            "--dcg",
+            "0",
+            "--ns",
+            "4",
+            "--duration",
+            "5",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let csv = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(csv.lines().count(), 2);
+    assert!(csv.starts_with("freq_hz,d_cg_m,n_s,status"));
+    for (flag, value) in [
+        ("--freq", "2:12"),
+        ("--freq", "-1,2"),
+        ("--dcg", "a:b:3"),
+        ("--ns", "0,4"),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bauv"))
+            .args(["sweep", flag, value, "--quiet"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.trim_end().lines().count() == 1,
+            "{flag} {value}: {err}"
+        );
+        assert!(err.contains(value), "{err}");
+    }
+}
