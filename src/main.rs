@@ -77,6 +77,10 @@ struct SweepArgs {
     /// Write the records as CSV to FILE (default: CSV on standard output)
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// Also write the minimum-phase boundary (d_cg where the largest zero crosses |z| = 1,
+    /// located by bisection to 1e-10 in |z|) as JSON to FILE
+    #[arg(long, value_name = "FILE")]
+    boundary: Option<PathBuf>,
     /// No progress bar and no summary line
     #[arg(long)]
     quiet: bool,
@@ -558,6 +562,20 @@ fn sweep(args: &SweepArgs) -> Result<(), String> {
             s
         }
     };
+    if let Some(path) = &args.boundary {
+        let points = bauv::sweep::boundary(&grid, &settings).map_err(|e| e.to_string())?;
+        write_stream(path, |w| {
+            serde_json::to_writer_pretty(&mut *w, &points).map_err(|e| e.to_string())?;
+            writeln!(w).map_err(|e| e.to_string())
+        })?;
+        if !args.quiet {
+            eprintln!(
+                "wrote {} boundary points to {}",
+                points.len(),
+                path.display()
+            );
+        }
+    }
     if !args.quiet {
         eprintln!(
             "{} points in {:.2} s: {} ok, {} failed (reason recorded), {} nonminimum phase",

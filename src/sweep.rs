@@ -535,3 +535,97 @@ pub fn csv_row(r: &SweepRecord) -> String {
     }
     o
 }
+
+/// A point of the minimum-phase boundary: at this (f, n_s, d_cg) the largest zero of G(z)
+/// lies on the unit circle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BoundaryPoint {
+    /// f \[Hz\].
+    pub freq: f64,
+    /// n_s.
+    pub n_s: u32,
+    /// d_cg \[m\] where the largest zero modulus crosses 1.
+    pub d_cg: f64,
+    /// The zero on the circle.
+    pub zero: Cx,
+    /// Its modulus (1 within 1e-9).
+    pub modulus: f64,
+    /// Whether the plant is minimum phase just above this d_cg.
+    pub minimum_phase_above: bool,
+}
+
+/// Largest zero modulus of G(z) at one d_cg, from precomputed one-period data.
+fn max_zero_modulus(map: &PeriodMap, mp: &crate::discretize::MultiPeriod, d_cg: f64) -> (f64, Cx) {
+    let tf = crate::transfer::PulseTransfer::new(&map.discrete_with(mp, d_cg));
+    let z = tf
+        .zeros
+        .iter()
+        .copied()
+        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+        .unwrap_or_default();
+    (z.norm(), z.into())
+}
+
+/// Locates, for each (f, n_s) of the grid, every d_cg between grid neighbours where the
+/// largest zero modulus crosses 1, by bisection to |max |z| − 1| ≤ 1e-10 (or the interval to
+/// 1e-14 m). The boundary is where the design model changes between minimum and
+/// nonminimum phase.
+pub fn boundary(grid: &Grid, s: &SweepSettings) -> Result<Vec<BoundaryPoint>> {
+    grid.validate()?;
+    let plant = s.vehicle.model()?;
+    s.fins.validate()?;
+    let items: Vec<(f64, u32)> = grid
+        .freq
+        .iter()
+        .flat_map(|&f| grid.n_s.iter().map(move |&n| (f, n)))
+        .collect();
+    let mut d_sorted = grid.d_cg.clone();
+    d_sorted.sort_by(f64::total_cmp);
+    d_sorted.dedup();
+    let blocks: Vec<Result<Vec<BoundaryPoint>>> = items
+        .par_iter()
+        .map(|&(f, ns)| {
+            let map = PeriodMap::new(&plant, &s.fins, f)?;
+            let mp = map.multi(ns);
+            let g = |d: f64| max_zero_modulus(&map, &mp, d).0 - 1.0;
+            let mut out = Vec::new();
+            for w in d_sorted.windows(2) {
+                let (mut a, mut b) = (w[0], w[1]);
+                let (mut ga, gb) = (g(a), g(b));
+                if !(ga.is_finite() && gb.is_finite()) || (ga < 0.0) == (gb < 0.0) {
+                    continue;
+                }
+                let below_inside = ga < 0.0;
+                for _ in 0..200 {
+                    let m = 0.5 * (a + b);
+                    let gm = g(m);
+                    if gm.abs() <= 1e-10 || (b - a).abs() <= 1e-14 {
+                        (a, b) = (m, m);
+                        break;
+                    }
+                    if (gm < 0.0) == (ga < 0.0) {
+                        (a, ga) = (m, gm);
+                    } else {
+                        b = m;
+                    }
+                }
+                let d = 0.5 * (a + b);
+                let (modulus, zero) = max_zero_modulus(&map, &mp, d);
+                out.push(BoundaryPoint {
+                    freq: f,
+                    n_s: ns,
+                    d_cg: d,
+                    zero,
+                    modulus,
+                    minimum_phase_above: !below_inside,
+                });
+            }
+            Ok(out)
+        })
+        .collect();
+    let mut all = Vec::new();
+    for b in blocks {
+        all.extend(b?);
+    }
+    Ok(all)
+}

@@ -237,3 +237,29 @@ fn sweep_cli_writes_csv_and_json_and_rejects_bad_ranges() {
         assert!(err.contains(value), "{err}");
     }
 }
+
+#[test]
+fn boundary_points_have_a_zero_on_the_unit_circle() {
+    let grid = Grid {
+        freq: parse_values("freq", "2:12:11").unwrap(),
+        d_cg: parse_values("dcg", "-0.3:0.3:25").unwrap(),
+        n_s: vec![1, 2, 4],
+    };
+    let s = SweepSettings::default();
+    let b = bauv::sweep::boundary(&grid, &s).unwrap();
+    assert!(
+        !b.is_empty(),
+        "the minimum-phase region has an edge in this range"
+    );
+    for p in &b {
+        assert!((p.modulus - 1.0).abs() <= 1e-9, "{p:?}");
+        // Independently: the zeros at that design point, from a fresh analysis.
+        let point = common::point(p.freq, p.d_cg, p.n_s);
+        let m = point.transfer.max_zero_modulus();
+        assert!((m - 1.0).abs() <= 1e-9, "{p:?}: {m}");
+        // The side flips across the boundary.
+        let mp = |d: f64| common::point(p.freq, d, p.n_s).transfer.is_minimum_phase();
+        assert_eq!(mp(p.d_cg + 1e-6), p.minimum_phase_above, "{p:?}");
+        assert_eq!(mp(p.d_cg - 1e-6), !p.minimum_phase_above, "{p:?}");
+    }
+}
