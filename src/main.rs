@@ -480,11 +480,14 @@ fn report(args: &ReportArgs) -> Result<(), String> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&study.name));
-    let results = match study.kind {
-        bauv::study::StudyKind::Paper => bauv::studies::paper::run(&study),
-    }
-    .map_err(|e| format!("{}: {e}", args.study.display()))?;
-    let written = bauv::report::write_paper_report(&results, &out).map_err(|e| e.to_string())?;
+    let written = match study.kind {
+        bauv::study::StudyKind::Paper => bauv::studies::paper::run(&study)
+            .map_err(|e| format!("{}: {e}", args.study.display()))
+            .and_then(|r| bauv::report::write_paper_report(&r, &out).map_err(|e| e.to_string())),
+        bauv::study::StudyKind::Sweep => bauv::studies::atlas::run(&study)
+            .map_err(|e| format!("{}: {e}", args.study.display()))
+            .and_then(|r| bauv::report::write_atlas_report(&r, &out).map_err(|e| e.to_string())),
+    }?;
     eprintln!(
         "wrote {} ({} figures)",
         written.dir.join("index.html").display(),

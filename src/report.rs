@@ -44,6 +44,7 @@ pub fn templates() -> Result<Tera, ReportError> {
     tera.add_raw_templates(vec![
         ("base.html", include_str!("../templates/base.html")),
         ("paper.html", include_str!("../templates/paper.html")),
+        ("atlas.html", include_str!("../templates/atlas.html")),
     ])
     .map_err(|e| ReportError::Template(format!("{e:?}")))?;
     Ok(tera)
@@ -731,4 +732,325 @@ pub fn atomic_dir<T>(
     }
     let _ = std::fs::remove_dir_all(&old);
     Ok(value)
+}
+
+/// A figure on the atlas page.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FigureContext {
+    /// SVG file.
+    pub file: String,
+    /// Data file beside it.
+    pub data: String,
+    /// Caption.
+    pub caption: String,
+    /// Width and height in px.
+    pub size: [u32; 2],
+}
+
+/// Everything the atlas template shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AtlasContext {
+    /// Title.
+    pub title: String,
+    /// Number of figures.
+    pub figure_count: usize,
+    /// Summary sentence.
+    pub summary: String,
+    /// One map per n_s.
+    pub maps: Vec<FigureContext>,
+    /// Boundary table: (n_s, points, d_cg range, kinds).
+    pub boundary_rows: Vec<Row>,
+    /// Zero trajectories.
+    pub trajectories: Vec<FigureContext>,
+    /// Gains and spectral radius.
+    pub gains: Vec<FigureContext>,
+    /// The n_s trade-off.
+    pub tradeoff: FigureContext,
+    /// Trade-off table rows.
+    pub tradeoff_rows: Vec<Row>,
+}
+
+fn atlas_panels(
+    trajectories: &[crate::studies::atlas::Trajectory],
+    x_desc: &str,
+    scale: f64,
+) -> Vec<crate::figures::atlas::Panel> {
+    use crate::figures::{Series, atlas::Panel};
+    let curve = |t: &crate::studies::atlas::Trajectory, f: &dyn Fn(usize) -> Option<f64>| {
+        let (x, y): (Vec<f64>, Vec<f64>) = (0..t.values.len())
+            .filter_map(|i| f(i).map(|y| (t.values[i] * scale, y)))
+            .unzip();
+        Series::new(t.label.clone(), x, y)
+    };
+    let mut panels: Vec<Panel> = (0..4)
+        .map(|k| Panel {
+            caption: format!("LQR gain K{} ({})", k + 1, ["v", "r", "ψ", "x_I"][k]),
+            x_desc: x_desc.into(),
+            y_desc: format!("K{} [{}]", k + 1, ["rad·s/m", "s", "1", "1"][k]),
+            series: trajectories
+                .iter()
+                .map(|t| curve(t, &|i| t.gain[i].map(|g| g[k])))
+                .collect(),
+            markers: false,
+        })
+        .collect();
+    panels.push(Panel {
+        caption: "Closed-loop spectral radius".into(),
+        x_desc: x_desc.into(),
+        y_desc: "max |λ(A_a − B_a K)|".into(),
+        series: trajectories
+            .iter()
+            .map(|t| curve(t, &|i| t.spectral_radius[i]))
+            .collect(),
+        markers: false,
+    });
+    panels.push(Panel {
+        caption: "Largest zero modulus".into(),
+        x_desc: x_desc.into(),
+        y_desc: "max |z|".into(),
+        series: trajectories
+            .iter()
+            .map(|t| {
+                curve(t, &|i| {
+                    t.zeros[i].iter().map(|z| z.re.hypot(z.im)).reduce(f64::max)
+                })
+            })
+            .collect(),
+        markers: false,
+    });
+    panels
+}
+
+/// Writes the atlas report into `out` (created or replaced as a whole).
+pub fn write_atlas_report(
+    r: &crate::studies::atlas::AtlasResults,
+    out: &Path,
+) -> Result<Written, ReportError> {
+    use crate::figures::{
+        Series,
+        atlas::{self, Panel},
+    };
+    let fig = |file: &str, caption: String, size: [u32; 2]| FigureContext {
+        file: format!("{file}.svg"),
+        data: format!("{file}.json"),
+        caption,
+        size,
+    };
+    let maps: Vec<FigureContext> = r
+        .maps
+        .iter()
+        .map(|m| {
+            fig(
+                &format!("map-ns{}", m.n_s),
+                format!(
+                    "n_s = {}: max |z| over {} frequencies × {} fin positions; {} boundary points ({} points without a stabilizing LQR solution).",
+                    m.n_s,
+                    r.freq.len(),
+                    r.d_cg.len(),
+                    m.boundary.len(),
+                    m.failed
+                ),
+                [820, 620],
+            )
+        })
+        .collect();
+    let boundary_rows = r
+        .maps
+        .iter()
+        .map(|m| {
+            let worst = m
+                .boundary
+                .iter()
+                .map(|b| (b.modulus - 1.0).abs())
+                .fold(0.0, f64::max);
+            let (neg, pos) = m.boundary.iter().fold((0, 0), |(n, p), b| {
+                if b.zero.re < 0.0 {
+                    (n + 1, p)
+                } else {
+                    (n, p + 1)
+                }
+            });
+            vec![
+                m.n_s.to_string(),
+                m.boundary.len().to_string(),
+                format!("{:.0} %", 100.0 * m.nonminimum_fraction),
+                format!("{neg} at z = −1 side, {pos} at z = +1 side"),
+                format!("{worst:.1e}"),
+            ]
+        })
+        .collect();
+    let ns = r.trajectory_n_s;
+    let trajectories = vec![
+        fig(
+            "zeros-dcg",
+            format!("Zeros of G(z) as d_cg varies (n_s = {ns}); squares mark the first d_cg."),
+            [620, 620],
+        ),
+        fig(
+            "zeros-freq",
+            format!(
+                "Zeros of G(z) as the fin frequency varies (n_s = {ns}); squares mark the lowest frequency."
+            ),
+            [620, 620],
+        ),
+    ];
+    let gains = vec![
+        fig(
+            "gains-dcg",
+            format!(
+                "LQR gain, closed-loop spectral radius and largest zero modulus against d_cg (n_s = {ns})."
+            ),
+            [1200, 1026],
+        ),
+        fig(
+            "gains-freq",
+            format!("The same against the fin frequency (n_s = {ns})."),
+            [1200, 1026],
+        ),
+    ];
+    let t = &r.tradeoff;
+    let tradeoff = fig(
+        "tradeoff",
+        format!(
+            "The n_s trade-off at f = {} Hz, d_cg = {} m: the 15° step, judged on the intersample heading.",
+            t.freq, t.d_cg
+        ),
+        [1200, 696],
+    );
+    let opt = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |x| num(x, d));
+    let tradeoff_rows = (0..t.n_s.len())
+        .map(|i| {
+            vec![
+                t.n_s[i].to_string(),
+                num(t.period[i], 4),
+                opt(t.settling_time[i], 2),
+                opt(t.max_abs_bias_deg[i], 3),
+                opt(t.ripple_deg[i], 4),
+                opt(t.intersample_deg[i], 4),
+                opt(t.wrong_way_deg[i], 3),
+            ]
+        })
+        .collect();
+    let context = AtlasContext {
+        title: r.title.clone(),
+        figure_count: maps.len() + trajectories.len() + gains.len() + 1,
+        summary: format!(
+            "{} design points (f from {} to {} Hz, d_cg from {} to {} m, n_s ∈ {{{}}}): {} nonminimum phase, {} without a stabilizing LQR solution or with a zero on the unit circle.",
+            r.summary.points,
+            r.freq.first().copied().unwrap_or(0.0),
+            r.freq.last().copied().unwrap_or(0.0),
+            r.d_cg.first().copied().unwrap_or(0.0),
+            r.d_cg.last().copied().unwrap_or(0.0),
+            r.maps
+                .iter()
+                .map(|m| m.n_s.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            r.summary.nonminimum_phase,
+            r.summary.failed
+        ),
+        maps,
+        boundary_rows,
+        trajectories,
+        gains,
+        tradeoff,
+        tradeoff_rows,
+    };
+    let tera = templates()?;
+    let html = tera
+        .render(
+            "atlas.html",
+            &tera::Context::from_serialize(&context)
+                .map_err(|e| ReportError::Template(e.to_string()))?,
+        )
+        .map_err(|e| ReportError::Template(format!("{e:?}")))?;
+    let ns_x: Vec<f64> = t.n_s.iter().map(|&n| n as f64).collect();
+    let nscurve = |label: &str, v: &[Option<f64>]| {
+        let (x, y): (Vec<f64>, Vec<f64>) = ns_x
+            .iter()
+            .zip(v)
+            .filter_map(|(x, y)| y.map(|y| (*x, y)))
+            .unzip();
+        Series::new(label, x, y)
+    };
+    let tradeoff_panels = vec![
+        Panel {
+            caption: "Settling time (±2 %)".into(),
+            x_desc: "n_s".into(),
+            y_desc: "time [s]".into(),
+            series: vec![nscurve("settling time", &t.settling_time)],
+            markers: true,
+        },
+        Panel {
+            caption: "Largest bias angle".into(),
+            x_desc: "n_s".into(),
+            y_desc: "max |β| [deg]".into(),
+            series: vec![nscurve("max |β|", &t.max_abs_bias_deg)],
+            markers: true,
+        },
+        Panel {
+            caption: "Steady-state intersample ripple".into(),
+            x_desc: "n_s".into(),
+            y_desc: "ψ peak to peak [deg]".into(),
+            series: vec![nscurve("ripple", &t.ripple_deg)],
+            markers: true,
+        },
+        Panel {
+            caption: "Oscillation between switches".into(),
+            x_desc: "n_s".into(),
+            y_desc: "max |ψ − sampled line| [deg]".into(),
+            series: vec![nscurve("intersample deviation", &t.intersample_deg)],
+            markers: true,
+        },
+    ];
+    atomic_dir(out, |dir| {
+        let mut n = 0;
+        for m in &r.maps {
+            let name = format!("map-ns{}", m.n_s);
+            atlas::zero_map_figure(m, &r.freq, &r.d_cg, &dir.join(format!("{name}.svg")))?;
+            figures::write_data(&(m, &r.freq, &r.d_cg), &dir.join(format!("{name}.json")))?;
+            n += 1;
+        }
+        atlas::trajectory_figure(
+            &format!("Zeros against d_cg, n_s = {ns}"),
+            &r.trajectories_dcg,
+            &dir.join("zeros-dcg.svg"),
+        )?;
+        figures::write_data(&r.trajectories_dcg, &dir.join("zeros-dcg.json"))?;
+        atlas::trajectory_figure(
+            &format!("Zeros against frequency, n_s = {ns}"),
+            &r.trajectories_freq,
+            &dir.join("zeros-freq.svg"),
+        )?;
+        figures::write_data(&r.trajectories_freq, &dir.join("zeros-freq.json"))?;
+        let pd = atlas_panels(&r.trajectories_dcg, "d_cg [m]", 1.0);
+        atlas::curves_figure(
+            "Gains against the fin position",
+            &pd,
+            &dir.join("gains-dcg.svg"),
+        )?;
+        figures::write_data(&pd, &dir.join("gains-dcg.json"))?;
+        let pf = atlas_panels(&r.trajectories_freq, "f [Hz]", 1.0);
+        atlas::curves_figure(
+            "Gains against the fin frequency",
+            &pf,
+            &dir.join("gains-freq.svg"),
+        )?;
+        figures::write_data(&pf, &dir.join("gains-freq.json"))?;
+        atlas::curves_figure(
+            "Switching transients against intersample ripple",
+            &tradeoff_panels,
+            &dir.join("tradeoff.svg"),
+        )?;
+        figures::write_data(&tradeoff_panels, &dir.join("tradeoff.json"))?;
+        n += 5;
+        let json = serde_json::to_string(r).map_err(|e| ReportError::Template(e.to_string()))?;
+        write(&dir.join("results.json"), (json + "\n").as_bytes())?;
+        write(&dir.join("index.html"), html.as_bytes())?;
+        Ok(n)
+    })
+    .map(|figures| Written {
+        dir: out.to_path_buf(),
+        figures,
+    })
 }

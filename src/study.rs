@@ -49,8 +49,102 @@ pub struct Study {
     /// Sections to draw, in order.
     #[serde(default = "default_sections")]
     pub sections: Vec<Section>,
-    /// The design points and controllers to simulate.
+    /// The design points and controllers to simulate (paper studies).
+    #[serde(default)]
     pub cases: Vec<CaseSpec>,
+    /// The design-space atlas (sweep studies).
+    #[serde(default)]
+    pub sweep: Option<AtlasSpec>,
+}
+
+/// An axis of a sweep: evenly spaced `{"start", "stop", "count"}` (inclusive) or a list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Axis {
+    /// Evenly spaced values, both ends included.
+    Range {
+        /// First value.
+        start: f64,
+        /// Last value.
+        stop: f64,
+        /// Number of values (≥ 1).
+        count: usize,
+    },
+    /// Explicit values.
+    List(Vec<f64>),
+}
+
+impl Axis {
+    /// The values.
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            Axis::List(v) => v.clone(),
+            Axis::Range { start, stop, count } => match *count {
+                0 => Vec::new(),
+                1 => vec![*start],
+                n => (0..n)
+                    .map(|i| start + (stop - start) * i as f64 / (n - 1) as f64)
+                    .collect(),
+            },
+        }
+    }
+}
+
+/// The design-space atlas: where the zeros leave the unit disk and what that costs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AtlasSpec {
+    /// Fin frequencies of the maps \[Hz\].
+    pub freq: Axis,
+    /// Fin positions of the maps \[m\].
+    pub d_cg: Axis,
+    /// Sampling multiples, one map each.
+    pub n_s: Vec<u32>,
+    /// Frequencies at which the minimum-phase boundary is located (finer than the map).
+    pub boundary_freq_count: usize,
+    /// n_s of the zero trajectories and gain curves.
+    pub trajectory_n_s: u32,
+    /// Frequencies of the zero trajectories against d_cg \[Hz\].
+    pub trajectory_freqs: Vec<f64>,
+    /// Fin positions of the zero trajectories against frequency \[m\].
+    pub trajectory_dcgs: Vec<f64>,
+    /// Design point of the n_s trade-off: frequency \[Hz\].
+    pub tradeoff_freq: f64,
+    /// Design point of the n_s trade-off: fin position \[m\].
+    pub tradeoff_d_cg: f64,
+    /// n_s values of the trade-off.
+    pub tradeoff_n_s: Vec<u32>,
+    /// Simulated time of the set-point steps \[s\].
+    pub duration: f64,
+    /// Intersample points per fin period of the step figures.
+    pub points_per_period: usize,
+}
+
+impl Default for AtlasSpec {
+    fn default() -> Self {
+        AtlasSpec {
+            freq: Axis::Range {
+                start: 2.0,
+                stop: 12.0,
+                count: 41,
+            },
+            d_cg: Axis::Range {
+                start: -0.3,
+                stop: 0.3,
+                count: 41,
+            },
+            n_s: vec![1, 2, 4, 8],
+            boundary_freq_count: 201,
+            trajectory_n_s: 4,
+            trajectory_freqs: vec![6.0, 8.0],
+            trajectory_dcgs: vec![0.0, 0.15],
+            tradeoff_freq: 8.0,
+            tradeoff_d_cg: 0.0,
+            tradeoff_n_s: vec![1, 2, 3, 4, 5, 6, 7, 8],
+            duration: 30.0,
+            points_per_period: 20,
+        }
+    }
 }
 
 /// The kinds of study.
@@ -59,6 +153,8 @@ pub struct Study {
 pub enum StudyKind {
     /// Reproduction of the paper's figures and tables.
     Paper,
+    /// Design-space atlas: zeros, gains and step figures over f, d_cg and n_s.
+    Sweep,
 }
 
 /// Report sections.
@@ -325,6 +421,64 @@ impl Study {
         finite("fin_forcing.d_cg", self.fin_forcing.d_cg)?;
         for (i, b) in self.fin_forcing.bias_deg.iter().enumerate() {
             finite(&format!("fin_forcing.bias_deg[{i}]"), *b)?;
+        }
+        if self.kind == StudyKind::Sweep {
+            let a = self.sweep.as_ref().ok_or_else(|| {
+                (
+                    "sweep".to_string(),
+                    "a sweep study needs a \"sweep\" section".to_string(),
+                )
+            })?;
+            for (name, axis) in [("sweep.freq", &a.freq), ("sweep.d_cg", &a.d_cg)] {
+                let v = axis.values();
+                if v.len() < 2 {
+                    return Err(bad(name, v.len(), "needs at least two values"));
+                }
+                for x in v {
+                    finite(name, x)?;
+                    if name == "sweep.freq" {
+                        positive(name, x)?;
+                    }
+                }
+            }
+            for (name, list) in [
+                ("sweep.n_s", &a.n_s),
+                ("sweep.tradeoff_n_s", &a.tradeoff_n_s),
+            ] {
+                if list.is_empty() {
+                    return Err(bad(name, "[]", "needs at least one value"));
+                }
+                if let Some(i) = list.iter().position(|&n| n == 0) {
+                    return Err(bad(
+                        &format!("{name}[{i}]"),
+                        0,
+                        "must be a whole number ≥ 1",
+                    ));
+                }
+            }
+            if a.trajectory_n_s == 0 {
+                return Err(bad("sweep.trajectory_n_s", 0, "must be a whole number ≥ 1"));
+            }
+            if a.boundary_freq_count < 2 {
+                return Err(bad(
+                    "sweep.boundary_freq_count",
+                    a.boundary_freq_count,
+                    "must be at least 2",
+                ));
+            }
+            for (i, f) in a.trajectory_freqs.iter().enumerate() {
+                positive(&format!("sweep.trajectory_freqs[{i}]"), *f)?;
+            }
+            for (i, d) in a.trajectory_dcgs.iter().enumerate() {
+                finite(&format!("sweep.trajectory_dcgs[{i}]"), *d)?;
+            }
+            positive("sweep.tradeoff_freq", a.tradeoff_freq)?;
+            finite("sweep.tradeoff_d_cg", a.tradeoff_d_cg)?;
+            positive("sweep.duration", a.duration)?;
+            if a.points_per_period == 0 {
+                return Err(bad("sweep.points_per_period", 0, "must be at least 1"));
+            }
+            return Ok(());
         }
         if self.cases.is_empty() {
             return Err(("cases".into(), "needs at least one case".into()));

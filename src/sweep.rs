@@ -162,6 +162,9 @@ pub struct StepRecord {
     pub wrong_way_deg: f64,
     /// Peak-to-peak heading over the ripple window \[deg\].
     pub ripple_deg: f64,
+    /// Largest distance of the intersample heading from the straight line through the
+    /// samples, over the whole run \[deg\]: the oscillation between switches.
+    pub intersample_deg: f64,
 }
 
 /// One design point of a sweep.
@@ -290,6 +293,7 @@ fn step(
     let (mut wrong, mut max_beta) = (0.0f64, 0.0f64);
     let mut last_out: Option<usize> = None;
     let mut x_a = Vector4::zeros();
+    let mut deviation = 0.0f64;
     for k in 0..samples {
         let beta = -(gain * x_a)[0];
         max_beta = max_beta.max(beta.abs());
@@ -322,6 +326,10 @@ fn step(
             }
         }
         x_a = a_a * x_a + b_a * beta + d_a;
+        let (start, slope) = (x2, (x_a[2] - x2) / n as f64);
+        for (j, v) in psi.iter().enumerate() {
+            deviation = deviation.max((v - start - slope * j as f64).abs());
+        }
     }
     // The final output point, at the last sample.
     let last = x_a[2];
@@ -346,6 +354,7 @@ fn step(
         } else {
             0.0
         },
+        intersample_deg: deviation.to_degrees(),
     }
 }
 
@@ -482,7 +491,8 @@ pub fn run_mapped<T: Send>(
 pub const CSV_HEADER: &str = "freq_hz,d_cg_m,n_s,status,max_zero_modulus,nonminimum_phase,offending_zero,\
 zero1_re,zero1_im,zero2_re,zero2_im,ol_pole1_re,ol_pole1_im,ol_pole2_re,ol_pole2_im,ol_pole3_re,ol_pole3_im,\
 k1,k2,k3,k4,spectral_radius,cl_pole1_re,cl_pole1_im,cl_pole2_re,cl_pole2_im,cl_pole3_re,cl_pole3_im,\
-cl_pole4_re,cl_pole4_im,c_a1,c_a2,c_a3,settling_time_s,max_abs_bias_deg,wrong_way_deg,ripple_deg,reason";
+cl_pole4_re,cl_pole4_im,c_a1,c_a2,c_a3,settling_time_s,max_abs_bias_deg,wrong_way_deg,ripple_deg,\
+intersample_deg,reason";
 
 /// One CSV row (empty cells where a value does not exist).
 pub fn csv_row(r: &SweepRecord) -> String {
@@ -530,6 +540,7 @@ pub fn csv_row(r: &SweepRecord) -> String {
     cell(&mut o, r.step.map(|s| s.max_abs_bias_deg));
     cell(&mut o, r.step.map(|s| s.wrong_way_deg));
     cell(&mut o, r.step.map(|s| s.ripple_deg));
+    cell(&mut o, r.step.map(|s| s.intersample_deg));
     if let Some(reason) = &r.reason {
         let _ = write!(o, "\"{}\"", reason.replace('"', "'"));
     }

@@ -1,4 +1,4 @@
-//! Opens the paper report in a real headless browser (Debian's chromium): the page loads
+//! Opens the paper report and the zero atlas in a real headless browser (Debian's chromium): the page loads
 //! without errors and every figure is displayed.
 //!
 //! Needs chromium (`.ci/run` installs it). Without it the test says so and passes, unless
@@ -29,6 +29,15 @@ fn attribute(tag: &str, name: &str) -> Option<String> {
 
 #[test]
 fn paper_report_renders_every_figure_in_chromium() {
+    check_report("paper.json");
+}
+
+#[test]
+fn zero_atlas_renders_every_figure_in_chromium() {
+    check_report("zero-atlas.json");
+}
+
+fn check_report(study_file: &str) {
     let Some(browser) = chromium() else {
         assert!(
             std::env::var_os("BAUV_REQUIRE_BROWSER").is_none(),
@@ -38,8 +47,10 @@ fn paper_report_renders_every_figure_in_chromium() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("paper");
-    let study = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper.json");
+    let out = dir.path().join("report");
+    let study = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("studies")
+        .join(study_file);
     let status = Command::new(env!("CARGO_BIN_EXE_bauv"))
         .args([
             "report",

@@ -65,8 +65,8 @@ fn unknown_fields_and_kinds_are_named() {
         e.contains("cases[0].controller") && e.contains("fuzzy"),
         "{e}"
     );
-    let e = parse_err(r#"{"name": "x", "kind": "sweep", "cases": []}"#);
-    assert!(e.contains("kind") && e.contains("sweep"), "{e}");
+    let e = parse_err(r#"{"name": "x", "kind": "survey", "cases": []}"#);
+    assert!(e.contains("kind") && e.contains("survey"), "{e}");
     let e = parse_err(r#"{"name": "x", "kind": "paper", "vehicle": {"mas": 3}, "cases": []}"#);
     assert!(e.contains("vehicle") && e.contains("mas"), "{e}");
 }
@@ -277,4 +277,90 @@ fn cli_report_errors_are_one_line_and_write_nothing() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing.json"));
+}
+
+fn small_atlas() -> Study {
+    let text = r#"{
+        "name": "atlas", "kind": "sweep",
+        "sweep": {
+            "freq": {"start": 4, "stop": 10, "count": 7},
+            "d_cg": [-0.3, -0.2, -0.1, 0.0, 0.1],
+            "n_s": [1, 4],
+            "boundary_freq_count": 13,
+            "trajectory_freqs": [8], "trajectory_dcgs": [0],
+            "tradeoff_n_s": [1, 2, 4],
+            "duration": 10
+        }
+    }"#;
+    Study::parse(text, Path::new("atlas.json")).unwrap()
+}
+
+#[test]
+fn atlas_study_runs_and_writes_its_report() {
+    let r = bauv::studies::atlas::run(&small_atlas()).unwrap();
+    assert_eq!(r.maps.len(), 2);
+    assert_eq!(r.summary.points, 7 * 5 * 2);
+    assert_eq!(r.maps[0].max_modulus.len(), 7);
+    assert_eq!(r.maps[0].max_modulus[0].len(), 5);
+    // The map agrees with single-point analysis.
+    let direct = common_point(6.0, -0.1, 4).transfer.max_zero_modulus();
+    assert!((r.maps[1].max_modulus[2][2] - direct).abs() < 1e-12);
+    assert!(r.maps.iter().any(|m| !m.boundary.is_empty()));
+    for b in r.maps.iter().flat_map(|m| &m.boundary) {
+        assert!((b.modulus - 1.0).abs() <= 1e-9, "{b:?}");
+    }
+    assert_eq!(r.tradeoff.n_s, vec![1, 2, 4]);
+    assert!(r.tradeoff.intersample_deg.iter().all(|x| x.is_some()));
+    let dir = tempfile::tempdir().unwrap();
+    let w = bauv::report::write_atlas_report(&r, &dir.path().join("a")).unwrap();
+    assert_eq!(w.figures, 2 + 5);
+    let html = std::fs::read_to_string(dir.path().join("a/index.html")).unwrap();
+    assert_eq!(html.matches("class=\"figure\"").count(), w.figures);
+    assert!(html.contains("data-figures-expected=\"7\""));
+    for src in html
+        .split("src=\"")
+        .skip(1)
+        .map(|s| &s[..s.find('"').unwrap()])
+    {
+        assert!(dir.path().join("a").join(src).exists(), "missing {src}");
+    }
+    let svg = std::fs::read_to_string(dir.path().join("a/map-ns4.svg")).unwrap();
+    assert!(svg.contains("fin position d_cg [m]") && svg.contains("max |z|"));
+}
+
+fn common_point(freq: f64, d_cg: f64, n_s: u32) -> bauv::DesignPoint {
+    bauv::DesignSpec {
+        freq,
+        d_cg,
+        n_s,
+        ..bauv::DesignSpec::default()
+    }
+    .analyze()
+    .unwrap()
+}
+
+#[test]
+fn sweep_study_errors_name_the_field() {
+    let e = parse_err(r#"{"name": "x", "kind": "sweep"}"#);
+    assert!(e.contains("sweep") && e.contains("needs"), "{e}");
+    let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"n_s": [1, 0]}}"#);
+    assert!(
+        e.contains("sweep.n_s[1]") && e.contains("invalid value 0"),
+        "{e}"
+    );
+    let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"freq": [0, 2]}}"#);
+    assert!(e.contains("sweep.freq") && e.contains('0'), "{e}");
+    let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"dcg": [0, 2]}}"#);
+    assert!(e.contains("dcg"), "{e}");
+}
+
+#[test]
+fn zero_atlas_study_file_is_valid() {
+    let s = Study::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/zero-atlas.json"
+    )))
+    .unwrap();
+    assert_eq!(s.kind, bauv::study::StudyKind::Sweep);
+    assert_eq!(s.sweep.unwrap().n_s, vec![1, 2, 4, 8]);
 }

@@ -263,3 +263,31 @@ fn boundary_points_have_a_zero_on_the_unit_circle() {
         assert_eq!(mp(p.d_cg - 1e-6), !p.minimum_phase_above, "{p:?}");
     }
 }
+
+#[test]
+fn intersample_deviation_equals_the_hybrid_simulation() {
+    let s = SweepSettings {
+        duration: 15.0,
+        points_per_period: 20,
+        ..SweepSettings::default()
+    };
+    for (f, d, ns) in [(8.0, 0.0, 8), (6.0, 0.15, 2)] {
+        let grid = Grid {
+            freq: vec![f],
+            d_cg: vec![d],
+            n_s: vec![ns],
+        };
+        let (records, _) = collect(&grid, &s);
+        let p = common::point(f, d, ns);
+        let hp = HybridPlant::new(&common::plant(), &FinData::default(), f, ns, d, 20).unwrap();
+        let resp = hp
+            .simulate(
+                &mut LqrController::new(p.lqr.as_ref().unwrap(), s.setpoint),
+                15.0,
+            )
+            .unwrap();
+        let want = bauv::metrics::intersample_deviation(&resp, 0.0).to_degrees();
+        let got = records[0].step.unwrap().intersample_deg;
+        assert!((got - want).abs() < 1e-9, "{f} Hz: {got} vs {want}");
+    }
+}

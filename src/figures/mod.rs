@@ -2,6 +2,7 @@
 //! with plotters' SVG backend. The data types are what is drawn; they are written beside each
 //! figure as JSON so a figure can be checked or redrawn without recomputing.
 
+pub mod atlas;
 pub mod fin_forcing;
 pub mod pole_zero;
 pub mod response;
@@ -143,7 +144,7 @@ fn range(values: impl Iterator<Item = f64>, must: &[f64]) -> std::ops::Range<f64
     if !lo.is_finite() {
         (lo, hi) = (-1.0, 1.0);
     }
-    if hi - lo < 1e-9 * (1.0 + hi.abs().max(lo.abs())) {
+    if hi - lo < 1e-6 * (1.0 + hi.abs().max(lo.abs())) {
         let pad = 0.5 * (1.0 + lo.abs());
         return (lo - pad)..(hi + pad);
     }
