@@ -6,7 +6,9 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use super::{FONT, FigureResult, Series, line_style, palette, range, tick_formatter, write_svg};
+use super::{
+    FONT, FigureResult, Series, legend, line_style, palette, range, tick_formatter, write_svg,
+};
 use crate::studies::atlas::{Trajectory, ZeroMap};
 
 /// Colour of a cell by max |z|: blues inside the unit disk, reds outside, white at |z| = 1.
@@ -93,13 +95,7 @@ pub fn zero_map_figure(map: &ZeroMap, freq: &[f64], d_cg: &[f64], path: &Path) -
             )?
             .label("|z| = 1, located by bisection")
             .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         // Colour bar for max |z| from 0 to 3.
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(40)
@@ -197,13 +193,7 @@ pub fn trajectory_figure(
                 )?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FONT, 12))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft, 12)?;
         Ok(())
     })
 }
@@ -271,13 +261,7 @@ pub fn curves_figure(title: &str, panels: &[Panel], path: &Path) -> FigureResult
                 }
             }
             if p.series.len() > 1 {
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
-                    .label_font((FONT, 13))
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK.mix(0.4))
-                    .draw()?;
+                legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
             }
         }
         Ok(())

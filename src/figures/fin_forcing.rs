@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{FONT, FigureResult, line_style, palette, range, tick_formatter, write_svg};
+use super::{FONT, FigureResult, legend, line_style, palette, range, tick_formatter, write_svg};
 use crate::studies::paper::FinForcingData;
 
 /// Draws the four-panel figure (1200 × 720 px) to `path`.
@@ -57,13 +57,7 @@ pub fn fin_forcing_figure(data: &FinForcingData, path: &Path) -> FigureResult<()
                         PathElement::new(vec![(x, y), (x + 20, y)], line_style(c))
                     });
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font((FONT, 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.4))
-                .draw()?;
+            legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         }
         Ok(())
     })

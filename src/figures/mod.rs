@@ -206,6 +206,28 @@ fn tick_formatter(span: f64) -> impl Fn(&f64) -> String {
     }
 }
 
+/// The legend box every figure uses, at `position`.
+fn legend<'a, DB, CT>(
+    chart: &mut plotters::chart::ChartContext<'a, DB, CT>,
+    position: plotters::chart::SeriesLabelPosition,
+    font_size: u32,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB: plotters::prelude::DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    CT: plotters::coord::CoordTranslate,
+{
+    use plotters::prelude::*;
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT, font_size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .draw()?;
+    Ok(())
+}
+
 fn line_style(c: RGBColor) -> plotters::style::ShapeStyle {
     plotters::style::ShapeStyle::from(c).stroke_width(2)
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use super::{FONT, FigureResult, palette, write_svg};
+use super::{FONT, FigureResult, legend, palette, write_svg};
 use crate::analysis::Cx;
 
 /// What a pole–zero map draws.
@@ -85,13 +85,7 @@ pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
             )?
             .label("closed-loop poles")
             .legend(move |(x, y)| Circle::new((x + 10, y), 4, cl));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
         Ok(())
     })
 }

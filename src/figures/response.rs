@@ -7,7 +7,8 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use super::{
-    FONT, FigureResult, Series, decimate, line_style, palette, range, tick_formatter, write_svg,
+    FONT, FigureResult, Series, decimate, legend, line_style, palette, range, tick_formatter,
+    write_svg,
 };
 use crate::sim::TimeResponse;
 
@@ -157,13 +158,7 @@ fn panel(
         };
     }
     if curves.len() > 1 {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 13)?;
     }
     Ok(())
 }
