@@ -193,7 +193,7 @@ where
         let mut res = self.residual(&P, &K);
         for _ in 0..max_steps {
             // Already at the rounding floor: polishing cannot improve it.
-            if guard && fro(&res) <= 1e-14 * fro(&P).max(1.0) {
+            if guard && fro(&res) <= 1e-13 * fro(&P).max(1.0) {
                 break;
             }
             let Some(X) = solve_stein(&(self.A - self.B * K), &res) else {
