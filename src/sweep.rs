@@ -289,6 +289,8 @@ fn step(
         .collect();
     let [m0, m1, m2] = &maps.m;
     let mut psi = vec![0.0; n];
+    let mut dev = vec![0.0; n];
+    let ramp: Vec<f64> = (0..n).map(|j| j as f64 / n as f64).collect();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut wrong, mut max_beta) = (0.0f64, 0.0f64);
     let mut last_out: Option<usize> = None;
@@ -307,11 +309,7 @@ fn step(
         {
             *p = a * x0 + b * x1 + c * x2 + g + e * beta;
         }
-        let (mn, mx) = psi
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        let (mn, mx) = min_max(&psi);
         wrong = wrong.max(-sign * mn).max(-sign * mx);
         let base = k * n;
         let outside = mx - sp > tol || sp - mn > tol;
@@ -326,10 +324,13 @@ fn step(
             }
         }
         x_a = a_a * x_a + b_a * beta + d_a;
-        let (start, slope) = (x2, (x_a[2] - x2) / n as f64);
-        for (j, v) in psi.iter().enumerate() {
-            deviation = deviation.max((v - start - slope * j as f64).abs());
+        // Distance from the straight line through this sample and the next.
+        let rise = x_a[2] - x2;
+        for ((d, p), r) in dev.iter_mut().zip(&psi).zip(&ramp) {
+            *d = p - x2 - r * rise;
         }
+        let (dmin, dmax) = min_max(&dev);
+        deviation = deviation.max(dmax).max(-dmin);
     }
     // The final output point, at the last sample.
     let last = x_a[2];
@@ -356,6 +357,28 @@ fn step(
         },
         intersample_deg: deviation.to_degrees(),
     }
+}
+
+/// Smallest and largest value, with four independent lanes so the reduction vectorizes.
+fn min_max(v: &[f64]) -> (f64, f64) {
+    let mut lo = [f64::INFINITY; 4];
+    let mut hi = [f64::NEG_INFINITY; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for i in 0..4 {
+            lo[i] = lo[i].min(c[i]);
+            hi[i] = hi[i].max(c[i]);
+        }
+    }
+    for &x in rest {
+        lo[0] = lo[0].min(x);
+        hi[0] = hi[0].max(x);
+    }
+    (
+        lo.iter().copied().fold(f64::INFINITY, f64::min),
+        hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    )
 }
 
 fn cxs(v: &[nalgebra::Complex<f64>]) -> Vec<Cx> {
