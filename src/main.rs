@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use bauv::analysis::{DesignSpec, DesignSummary};
-use bauv::control::inverse::{self, InverseController};
+use bauv::control::inverse::InverseController;
 use bauv::control::lqr::{LqrController, LqrWeights};
 use bauv::control::reference::CommandGenerator;
 use bauv::metrics::{StepMetrics, TrackingMetrics};
@@ -448,8 +448,8 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
             let resp = plant
                 .simulate(&mut ctrl, args.duration)
                 .map_err(|e| e.to_string())?;
-            let m =
-                TrackingMetrics::measure(&resp, inverse_settle(design)).expect("tracking response");
+            let m = TrackingMetrics::measure(&resp, design.relative_degree)
+                .ok_or("the inverse simulation recorded no tracking output")?;
             let summary = format!(
                 "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
                 m.from_sample,
@@ -674,10 +674,6 @@ fn write_stream<T>(
         let _ = std::fs::remove_file(&tmp);
     }
     result
-}
-
-fn inverse_settle(design: &inverse::InverseDesign) -> usize {
-    design.relative_degree
 }
 
 fn to_csv(r: &TimeResponse) -> String {
