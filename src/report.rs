@@ -199,6 +199,16 @@ fn num(x: f64, digits: usize) -> String {
     }
 }
 
+/// A tracking error in degrees; values at the rounding floor are machine noise, so they are
+/// given as a bound.
+pub fn tiny_deg(x: f64) -> String {
+    if x < 1e-10 {
+        "below 1e-10°".to_string()
+    } else {
+        format!("{x:.1e}°")
+    }
+}
+
 fn cx(z: &Cx, digits: usize) -> String {
     if z.im.abs() < 1e-12 {
         num(z.re, digits)
@@ -497,7 +507,12 @@ fn case_context(c: &CaseResult, files: [String; 4], ok: bool) -> CaseContext {
                 )
             });
                 if let Some(res) = d.lqr.riccati_residual {
-                    design_lines.push(format!("Riccati residual (relative): {res:.1e}"));
+                    // Residuals at the rounding floor differ from machine to machine.
+                    design_lines.push(if res < 1e-12 {
+                        "Riccati residual (relative): below 1e-12".to_string()
+                    } else {
+                        format!("Riccati residual (relative): {res:.1e}")
+                    });
                 }
                 (g.unwrap_or_default(), d.lqr.reason.clone())
             }
@@ -559,7 +574,7 @@ fn case_context(c: &CaseResult, files: [String; 4], ok: bool) -> CaseContext {
         if let Some(t) = &m.tracking {
             row(
                 &format!("max |y_a[k] − y_r[k]|, k ≥ {}", t.from_sample),
-                format!("{:.1e}°", t.sample_error_deg),
+                tiny_deg(t.sample_error_deg),
             );
             row(
                 "max |ψ(t) − y_r(t)|",
@@ -669,7 +684,7 @@ pub fn write_paper_report(results: &PaperResults, out: &Path) -> Result<Written,
                 figures += 1;
             }
         }
-        let json = serde_json::to_string_pretty(results)
+        let json = figures::to_rounded_json(results, true)
             .map_err(|e| ReportError::Template(e.to_string()))?;
         write(&dir.join("results.json"), (json + "\n").as_bytes())?;
         write(&dir.join("index.html"), html.as_bytes())?;
@@ -1044,7 +1059,8 @@ pub fn write_atlas_report(
         )?;
         figures::write_data(&tradeoff_panels, &dir.join("tradeoff.json"))?;
         n += 5;
-        let json = serde_json::to_string(r).map_err(|e| ReportError::Template(e.to_string()))?;
+        let json =
+            figures::to_rounded_json(r, false).map_err(|e| ReportError::Template(e.to_string()))?;
         write(&dir.join("results.json"), (json + "\n").as_bytes())?;
         write(&dir.join("index.html"), html.as_bytes())?;
         Ok(n)

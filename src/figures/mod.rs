@@ -178,9 +178,38 @@ fn write_svg(
     std::fs::write(path, svg).map_err(|e| err(path)(e.to_string()))
 }
 
-/// Writes the data beside a figure as JSON (compact: these are long arrays).
+/// Serializes `data` as JSON with every number rounded to 12 significant digits: far beyond
+/// what a figure or a table needs, and short of the last bits, which depend on the floating-
+/// point kernels of the machine (so committed reports compare byte for byte).
+pub fn to_rounded_json<T: Serialize>(data: &T, pretty: bool) -> serde_json::Result<String> {
+    fn round(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Number(n) => {
+                if let Some(x) = n.as_f64().filter(|_| n.is_f64()) {
+                    let r: f64 = format!("{x:.11e}").parse().unwrap_or(x);
+                    if let Some(m) = serde_json::Number::from_f64(if r == 0.0 { 0.0 } else { r }) {
+                        *n = m;
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(round),
+            serde_json::Value::Object(o) => o.values_mut().for_each(round),
+            _ => {}
+        }
+    }
+    let mut value = serde_json::to_value(data)?;
+    round(&mut value);
+    if pretty {
+        serde_json::to_string_pretty(&value)
+    } else {
+        serde_json::to_string(&value)
+    }
+}
+
+/// Writes the data beside a figure as JSON (compact: these are long arrays), rounded as by
+/// [`to_rounded_json`].
 pub fn write_data<T: Serialize>(data: &T, path: &std::path::Path) -> FigureResult<()> {
-    let text = serde_json::to_string(data).map_err(|e| err(path)(e.to_string()))?;
+    let text = to_rounded_json(data, false).map_err(|e| err(path)(e.to_string()))?;
     std::fs::write(path, text + "\n").map_err(|e| err(path)(e.to_string()))
 }
 

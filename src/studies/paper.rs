@@ -678,8 +678,9 @@ pub fn claims(cases: &[CaseResult]) -> Vec<Claim> {
             let t = track(c).unwrap();
             (
                 format!(
-                    "max |y_a[k] − y_r[k]|, k ≥ {}: {:.1e}°",
-                    t.from_sample, t.sample_error_deg
+                    "max |y_a[k] − y_r[k]|, k ≥ {}: {}",
+                    t.from_sample,
+                    crate::report::tiny_deg(t.sample_error_deg)
                 ),
                 t.sample_error_deg < 1e-6,
             )
