@@ -430,6 +430,11 @@ impl Study {
                 )
             })?;
             for (name, axis) in [("sweep.freq", &a.freq), ("sweep.d_cg", &a.d_cg)] {
+                if let Axis::Range { count, .. } = axis {
+                    if *count > 10_000 {
+                        return Err(bad(name, count, "at most 10000 values per axis"));
+                    }
+                }
                 let v = axis.values();
                 if v.len() < 2 {
                     return Err(bad(name, v.len(), "needs at least two values"));
@@ -458,6 +463,13 @@ impl Study {
             }
             if a.trajectory_n_s == 0 {
                 return Err(bad("sweep.trajectory_n_s", 0, "must be a whole number ≥ 1"));
+            }
+            if a.boundary_freq_count > 100_000 {
+                return Err(bad(
+                    "sweep.boundary_freq_count",
+                    a.boundary_freq_count,
+                    "must be at most 100000",
+                ));
             }
             if a.boundary_freq_count < 2 {
                 return Err(bad(

@@ -350,6 +350,10 @@ fn sweep_study_errors_name_the_field() {
     );
     let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"freq": [0, 2]}}"#);
     assert!(e.contains("sweep.freq") && e.contains('0'), "{e}");
+    let e = parse_err(
+        r#"{"name": "x", "kind": "sweep", "sweep": {"freq": {"start": 1, "stop": 2, "count": 99999999}}}"#,
+    );
+    assert!(e.contains("sweep.freq") && e.contains("99999999"), "{e}");
     let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"dcg": [0, 2]}}"#);
     assert!(e.contains("dcg"), "{e}");
 }
