@@ -430,10 +430,10 @@ impl Study {
                 )
             })?;
             for (name, axis) in [("sweep.freq", &a.freq), ("sweep.d_cg", &a.d_cg)] {
-                if let Axis::Range { count, .. } = axis {
-                    if *count > 10_000 {
-                        return Err(bad(name, count, "at most 10000 values per axis"));
-                    }
+                if let Axis::Range { count, .. } = axis
+                    && *count > 10_000
+                {
+                    return Err(bad(name, count, "at most 10000 values per axis"));
                 }
                 let v = axis.values();
                 if v.len() < 2 {
