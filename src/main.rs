@@ -646,11 +646,24 @@ fn run_sweep(
     Ok(summary)
 }
 
-/// Streams into a temporary file beside `path`, then renames it into place.
+/// Streams into a temporary file beside `path`, then renames it into place, so a failed run
+/// leaves no half-written file. A path that exists and is not a regular file (a device such
+/// as /dev/null or /dev/stdout, a pipe) is written directly: renaming over it would replace it.
 fn write_stream<T>(
     path: &Path,
     fill: impl FnOnce(&mut dyn std::io::Write) -> Result<T, String>,
 ) -> Result<T, String> {
+    let fail = |e: std::io::Error| format!("{}: {e}", path.display());
+    if std::fs::metadata(path).is_ok_and(|m| !m.file_type().is_file()) {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(fail)?;
+        let mut w = std::io::BufWriter::new(file);
+        let v = fill(&mut w)?;
+        w.flush().map_err(fail)?;
+        return Ok(v);
+    }
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -663,11 +676,11 @@ fn write_stream<T>(
         name.to_string_lossy(),
         std::process::id()
     ));
-    let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", path.display()))?;
+    let file = std::fs::File::create(&tmp).map_err(fail)?;
     let mut w = std::io::BufWriter::new(file);
     let result = fill(&mut w).and_then(|v| {
-        w.flush().map_err(|e| format!("{}: {e}", path.display()))?;
-        std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))?;
+        w.flush().map_err(fail)?;
+        std::fs::rename(&tmp, path).map_err(fail)?;
         Ok(v)
     });
     if result.is_err() {
@@ -704,24 +717,10 @@ fn to_csv(r: &TimeResponse) -> String {
     s
 }
 
-/// Writes to a temporary file beside `path`, then renames it into place.
+/// Writes `bytes` as [`write_stream`] does.
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            format!("{}: {e}", path.display())
-        })
+    write_stream(path, |w| {
+        w.write_all(bytes)
+            .map_err(|e| format!("{}: {e}", path.display()))
+    })
 }

@@ -193,3 +193,56 @@ fn help_lists_options_with_units() {
         assert!(h.contains(s), "simulate help lacks {s}: {h}");
     }
 }
+
+#[test]
+fn output_to_a_pipe_or_device_is_written_in_place_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let out = bauv(&[
+        "sweep",
+        "--freq",
+        "6",
+        "--dcg",
+        "0",
+        "--ns",
+        "4",
+        "--duration",
+        "5",
+        "--quiet",
+        "--json",
+        fifo.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = reader.join().unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["summary"]["points"], 1);
+    assert!(
+        std::fs::metadata(&fifo).unwrap().file_type().is_fifo(),
+        "the pipe was replaced"
+    );
+    // And the null device stays a device.
+    let out = bauv(&["simulate", "--duration", "1", "--csv", "/dev/null"]);
+    assert!(out.status.success());
+    assert!(
+        std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device()
+    );
+}
