@@ -128,34 +128,7 @@ pub fn trajectory_figure(
 ) -> FigureResult<()> {
     write_svg(path, (620, 620), |root| {
         let r = 3.0;
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 16))
-            .margin(12)
-            .margin_right(22)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(-r..r, -r..r)?;
-        chart
-            .configure_mesh()
-            .max_light_lines(1)
-            .x_desc("Re z")
-            .y_desc("Im z")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .draw()?;
-        let circle: Vec<(f64, f64)> = (0..=360)
-            .map(|i| (i as f64).to_radians())
-            .map(|a| (a.cos(), a.sin()))
-            .collect();
-        chart
-            .draw_series(DashedLineSeries::new(
-                circle,
-                6,
-                4,
-                ShapeStyle::from(palette::TARGET).stroke_width(1),
-            ))?
-            .label("unit circle")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], palette::TARGET));
+        let mut chart = super::pole_zero::zplane(root, title, r)?;
         for (k, t) in trajectories.iter().enumerate() {
             let c = palette::SEQUENCE[k % palette::SEQUENCE.len()];
             let pts: Vec<(f64, f64)> = t

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use serde::Serialize;
 
@@ -21,6 +22,46 @@ pub struct PoleZeroData {
     pub closed_loop_poles: Vec<Cx>,
 }
 
+/// A z-plane chart over [−r, r]² with axes, captions and the dashed unit circle drawn.
+pub(super) fn zplane<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+    r: f64,
+) -> Result<
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    Box<dyn std::error::Error>,
+> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 16))
+        .margin(12)
+        .margin_right(22)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-r..r, -r..r)?;
+    chart
+        .configure_mesh()
+        .max_light_lines(1)
+        .x_desc("Re z")
+        .y_desc("Im z")
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .draw()?;
+    let circle: Vec<(f64, f64)> = (0..=360)
+        .map(|i| (i as f64).to_radians())
+        .map(|a| (a.cos(), a.sin()))
+        .collect();
+    chart
+        .draw_series(DashedLineSeries::new(
+            circle,
+            6,
+            4,
+            ShapeStyle::from(palette::TARGET).stroke_width(1),
+        ))?
+        .label("unit circle")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], palette::TARGET));
+    Ok(chart)
+}
+
 /// Draws the map (560 × 560 px) to `path`.
 pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
     let all = data
@@ -33,34 +74,7 @@ pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
         .fold(1.0f64, |m, z| m.max(z.re.abs()).max(z.im.abs()));
     let r = (reach * 1.15).max(1.25);
     write_svg(path, (560, 560), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(&data.title, (FONT, 16))
-            .margin(12)
-            .margin_right(22)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(-r..r, -r..r)?;
-        chart
-            .configure_mesh()
-            .max_light_lines(1)
-            .x_desc("Re z")
-            .y_desc("Im z")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .draw()?;
-        let circle: Vec<(f64, f64)> = (0..=360)
-            .map(|i| (i as f64).to_radians())
-            .map(|a| (a.cos(), a.sin()))
-            .collect();
-        chart
-            .draw_series(DashedLineSeries::new(
-                circle,
-                6,
-                4,
-                ShapeStyle::from(palette::TARGET).stroke_width(1),
-            ))?
-            .label("unit circle")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], palette::TARGET));
+        let mut chart = zplane(root, &data.title, r)?;
         let pts = |v: &[Cx]| v.iter().map(|z| (z.re, z.im)).collect::<Vec<_>>();
         let pole = ShapeStyle::from(palette::POLE).stroke_width(2);
         chart

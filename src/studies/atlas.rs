@@ -116,7 +116,8 @@ pub fn run(study: &Study) -> crate::Result<AtlasResults> {
     let summary = sweep::run_mapped(
         &grid,
         &SweepSettings {
-            duration: 0.0f64.max(1e-9),
+            // The maps need no step response: one sample is the least the sweep simulates.
+            duration: 1e-9,
             ..settings.clone()
         },
         |r| (r.max_zero_modulus, r.gain.is_none()),
