@@ -28,6 +28,7 @@
 
 pub mod analysis;
 pub mod control;
+pub mod convex;
 pub mod discretize;
 pub mod eig;
 pub mod error;
@@ -43,6 +44,7 @@ pub mod studies;
 pub mod study;
 pub mod sweep;
 pub mod transfer;
+pub mod tune;
 pub mod vehicle;
 
 pub use analysis::{DesignPoint, DesignSpec, DesignSummary};

@@ -33,6 +33,45 @@ enum Command {
     Report(ReportArgs),
     /// Sweep the design space (fin frequency × d_cg × n_s): zeros, poles, gains, step figures.
     Sweep(SweepArgs),
+    /// Tune the LQR weights (diagonal Q, μ) to meet step-response specs, or say why none can.
+    Tune(TuneArgs),
+}
+
+#[derive(Args, Debug)]
+struct TuneArgs {
+    /// Fin flapping frequency f [Hz]
+    #[arg(long, value_name = "HZ", default_value = "8", value_parser = positive, allow_negative_numbers = true)]
+    freq: f64,
+    /// Fin position d_cg from the centre of gravity, positive forward [m]
+    #[arg(long, value_name = "M", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    dcg: f64,
+    /// Fin periods per sample n_s (T* = n_s / f) [whole number ≥ 1]
+    #[arg(long, value_name = "N", default_value = "4", value_parser = whole)]
+    ns: u32,
+    /// Largest |β| allowed [deg]
+    #[arg(long, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
+    max_bias_deg: Option<f64>,
+    /// Settle within ±2 % of the step by this time, judged on the intersample heading [s]
+    #[arg(long, value_name = "S", value_parser = finite, allow_negative_numbers = true)]
+    settle_s: Option<f64>,
+    /// Largest heading swing opposite to the step [deg]
+    #[arg(long, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
+    max_undershoot_deg: Option<f64>,
+    /// Largest closed-loop pole modulus [below 1]
+    #[arg(long, value_name = "R", value_parser = finite, allow_negative_numbers = true)]
+    pole_radius: Option<f64>,
+    /// Heading step [deg]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    step_deg: f64,
+    /// Simulated time over which the specs are judged [s]
+    #[arg(long, value_name = "S", default_value = "30", value_parser = finite, allow_negative_numbers = true)]
+    duration: f64,
+    /// Intersample points per fin period [whole number ≥ 1]
+    #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
+    points_per_period: usize,
+    /// Print one JSON object instead of a table
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -260,6 +299,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate(&args),
         Command::Report(args) => report(&args),
         Command::Sweep(args) => sweep(&args),
+        Command::Tune(args) => tune(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -723,4 +763,92 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
         w.write_all(bytes)
             .map_err(|e| format!("{}: {e}", path.display()))
     })
+}
+
+fn tune(args: &TuneArgs) -> Result<(), String> {
+    use bauv::tune::{TuneSettings, TuneSpecs, TuneStatus};
+    let specs = TuneSpecs {
+        step_deg: args.step_deg,
+        settle_s: args.settle_s,
+        max_bias_deg: args.max_bias_deg,
+        max_undershoot_deg: args.max_undershoot_deg,
+        pole_radius: args.pole_radius,
+        ..TuneSpecs::default()
+    };
+    let settings = TuneSettings {
+        duration: args.duration,
+        points_per_period: args.points_per_period,
+        ..TuneSettings::default()
+    };
+    let arg_name = |e: bauv::Error| {
+        let bauv::Error::InvalidParameter {
+            field,
+            value,
+            reason,
+        } = e;
+        format!(
+            "invalid value {value} for `--{}`: {reason}",
+            field.replace('_', "-")
+        )
+    };
+    specs.validate("").map_err(arg_name)?;
+    settings.validate("").map_err(arg_name)?;
+    let model = bauv::Vehicle::default()
+        .model()
+        .map_err(|e| e.to_string())?;
+    let fins = bauv::FinData::default();
+    let outcome = bauv::tune::tune(
+        &model,
+        &fins,
+        args.freq,
+        args.dcg,
+        args.ns,
+        &specs,
+        &settings,
+        &LqrWeights::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    let text = if args.json {
+        serde_json::to_string_pretty(&outcome).map_err(|e| e.to_string())? + "\n"
+    } else {
+        tune_table(&outcome)
+    };
+    std::io::stdout()
+        .write_all(text.as_bytes())
+        .map_err(|e| format!("writing to standard output: {e}"))?;
+    match outcome.status {
+        TuneStatus::Met => Ok(()),
+        _ => Err(outcome.diagnosis()),
+    }
+}
+
+fn tune_table(o: &bauv::tune::TuneOutcome) -> String {
+    let mut s = String::new();
+    let status = match o.status {
+        bauv::tune::TuneStatus::Met => "all specs met",
+        bauv::tune::TuneStatus::NotMet => "specs not met",
+        bauv::tune::TuneStatus::Infeasible => "infeasible",
+    };
+    s.push_str(&format!("status         {status}\n"));
+    s.push_str(&format!(
+        "weights        q = ({:.6e}, {:.6e}, {:.6e}, {:.6e}), μ = {}\n",
+        o.q[0], o.q[1], o.q[2], o.q[3], o.mu
+    ));
+    s.push_str(&format!(
+        "gain           K = ({:.6}, {:.6}, {:.6}, {:.6})\n",
+        o.gain[0], o.gain[1], o.gain[2], o.gain[3]
+    ));
+    let poles: Vec<String> = o.closed_loop_poles.iter().map(|z| cx(z.re, z.im)).collect();
+    s.push_str(&format!("poles          {}\n", poles.join(", ")));
+    s.push_str("spec                 required     achieved  met\n");
+    for (name, c) in o.specs.entries() {
+        s.push_str(&format!(
+            "{name:<20} {:>8.4} {:>12} {}\n",
+            c.required,
+            c.achieved
+                .map_or("never".to_string(), |a| format!("{a:.4}")),
+            if c.met { "yes" } else { "no" }
+        ));
+    }
+    s
 }

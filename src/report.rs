@@ -8,9 +8,10 @@ use serde::Serialize;
 use tera::Tera;
 
 use crate::analysis::Cx;
-use crate::figures::{self, PoleZeroData, ResponseData};
-use crate::studies::paper::{CaseResult, PaperResults, Verdict};
+use crate::figures::{self, PoleZeroData, ResponseData, TuningData};
+use crate::studies::paper::{CaseResult, PaperResults, TuningResult, Verdict};
 use crate::study::{ControllerKind, Section};
+use crate::tune::TuneStatus;
 
 /// Why a report could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -184,6 +185,158 @@ pub struct PaperContext {
     pub claims: Vec<ClaimRow>,
     /// Claims summary line.
     pub claims_summary: String,
+    /// Tuned against the study's weights.
+    pub tuning: Vec<TuningContext>,
+}
+
+/// One tuning, tuned and reference weights side by side.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TuningContext {
+    /// Name (anchor).
+    pub name: String,
+    /// Design point and specs, one line.
+    pub heading: String,
+    /// "all specs met", "not met", "infeasible".
+    pub status: String,
+    /// CSS class of the status.
+    pub class: String,
+    /// The one-line diagnosis when not met.
+    pub diagnosis: String,
+    /// Rows: (quantity, required, tuned, reference).
+    pub rows: Vec<[String; 4]>,
+    /// Figure file.
+    pub figure: String,
+    /// Figure data file.
+    pub data: String,
+    /// Caption.
+    pub caption: String,
+}
+
+/// File names of a tuning's figure and its data.
+pub fn tuning_files(t: &TuningResult) -> [String; 2] {
+    let n = &t.spec.name;
+    [format!("tune-{n}.svg"), format!("tune-{n}.json")]
+}
+
+fn tuning_context(t: &TuningResult) -> TuningContext {
+    let o = &t.outcome;
+    let sp = &t.spec.specs;
+    let mut specs = Vec::new();
+    if let Some(v) = sp.settle_s {
+        specs.push(format!("settle within ±{}% by {v} s", sp.band * 100.0));
+    }
+    if let Some(v) = sp.max_bias_deg {
+        specs.push(format!("|β| ≤ {v}°"));
+    }
+    if let Some(v) = sp.max_undershoot_deg {
+        specs.push(format!("wrong-way swing ≤ {v}°"));
+    }
+    if let Some(v) = sp.pole_radius {
+        specs.push(format!("pole radius ≤ {v}"));
+    }
+    let heading = format!(
+        "{}: {} Hz, d_cg = {} m, n_s = {}, {}° step; {}",
+        t.spec.name,
+        t.spec.freq,
+        t.spec.d_cg,
+        t.spec.n_s,
+        sp.step_deg,
+        specs.join(", ")
+    );
+    let (status, class) = match o.status {
+        TuneStatus::Met => ("all specs met", "holds"),
+        TuneStatus::NotMet => ("specs not met", "fails"),
+        TuneStatus::Infeasible => ("infeasible", "fails"),
+    };
+    let r = &t.reference_weights;
+    let settle = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{} s", num(v, 3)));
+    let mut rows = Vec::new();
+    let row = |a: &str, b: String, c: String, d: String| [a.to_string(), b, c, d];
+    for i in 0..4 {
+        rows.push(row(
+            &format!("q{} / μ", i + 1),
+            String::new(),
+            format!("{:.4e}", o.q[i] / o.mu),
+            format!("{:.4e}", r.q[i] / r.mu),
+        ));
+    }
+    rows.push(row(
+        "K",
+        String::new(),
+        o.gain
+            .iter()
+            .map(|k| num(*k, 6))
+            .collect::<Vec<_>>()
+            .join(", "),
+        t.reference_gain
+            .iter()
+            .map(|k| num(*k, 6))
+            .collect::<Vec<_>>()
+            .join(", "),
+    ));
+    rows.push(row(
+        "closed-loop poles",
+        String::new(),
+        list(&o.closed_loop_poles, 4),
+        list(&t.reference_poles, 4),
+    ));
+    let req = |v: Option<f64>, unit: &str, digits: usize| {
+        v.map_or("—".to_string(), |v| format!("≤ {}{unit}", num(v, digits)))
+    };
+    rows.push(row(
+        "settling time (±band, intersample)",
+        req(sp.settle_s, " s", 3),
+        settle(o.response.settle_s),
+        settle(t.reference.settle_s),
+    ));
+    rows.push(row(
+        "max |β|",
+        req(sp.max_bias_deg, "°", 3),
+        format!("{}°", num(o.response.max_bias_deg, 3)),
+        format!("{}°", num(t.reference.max_bias_deg, 3)),
+    ));
+    rows.push(row(
+        "wrong-way swing",
+        req(sp.max_undershoot_deg, "°", 3),
+        format!("{}°", num(o.response.max_undershoot_deg, 3)),
+        format!("{}°", num(t.reference.max_undershoot_deg, 3)),
+    ));
+    rows.push(row(
+        "overshoot",
+        "—".to_string(),
+        format!("{}°", num(o.response.overshoot_deg, 3)),
+        format!("{}°", num(t.reference.overshoot_deg, 3)),
+    ));
+    rows.push(row(
+        "closed-loop pole radius",
+        req(sp.pole_radius, "", 4),
+        num(o.response.pole_radius, 4),
+        num(t.reference.pole_radius, 4),
+    ));
+    let [figure, data] = tuning_files(t);
+    TuningContext {
+        name: t.spec.name.clone(),
+        heading,
+        status: status.into(),
+        class: class.into(),
+        diagnosis: t.diagnosis.clone(),
+        rows,
+        figure,
+        data,
+        caption: format!(
+            "{}° heading step with the tuned weights (blue) and the study's weights (orange), on \
+             the continuous plant with {} points per fin period; dashed: the set point, the \
+             ±{}% band{}.",
+            sp.step_deg,
+            t.spec.settings.points_per_period,
+            sp.band * 100.0,
+            if sp.max_bias_deg.is_some() {
+                " and the bias limit"
+            } else {
+                ""
+            }
+        ),
+    }
 }
 
 fn num(x: f64, digits: usize) -> String {
@@ -425,7 +578,7 @@ pub fn paper_context(r: &PaperResults) -> PaperContext {
         usual definition (every zero strictly inside) every case here is nonminimum phase."
         .to_string();
 
-    let mut figure_count = usize::from(r.sections.contains(&Section::FinForcing));
+    let mut figure_count = usize::from(r.sections.contains(&Section::FinForcing)) + r.tuning.len();
     let cases: Vec<CaseContext> = r
         .cases
         .iter()
@@ -489,6 +642,7 @@ pub fn paper_context(r: &PaperResults) -> PaperContext {
         cases,
         claims,
         claims_summary,
+        tuning: r.tuning.iter().map(tuning_context).collect(),
     }
 }
 
@@ -683,6 +837,20 @@ pub fn write_paper_report(results: &PaperResults, out: &Path) -> Result<Written,
                 figures::write_data(&data, &dir.join(&pz_json))?;
                 figures += 1;
             }
+        }
+        for t in &results.tuning {
+            let [svg, json] = tuning_files(t);
+            let data = TuningData::new(
+                format!("{}: tuned and study weights", t.spec.name),
+                &t.tuned_response,
+                &t.reference_response,
+                ["tuned", "study"],
+                t.spec.specs.band,
+                t.spec.specs.max_bias_deg,
+            );
+            figures::tuning_figure(&data, &dir.join(&svg))?;
+            figures::write_data(&data, &dir.join(&json))?;
+            figures += 1;
         }
         let json = figures::to_rounded_json(results, true)
             .map_err(|e| ReportError::Template(e.to_string()))?;

@@ -55,6 +55,30 @@ pub struct Study {
     /// The design-space atlas (sweep studies).
     #[serde(default)]
     pub sweep: Option<AtlasSpec>,
+    /// Constrained tunings of the LQR weights, shown against the study's weights (paper
+    /// studies).
+    #[serde(default)]
+    pub tune: Vec<TuneSpec>,
+}
+
+/// A constrained tuning of the LQR weights at one design point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneSpec {
+    /// Short name, used for file names (letters, digits, `-`, `_`).
+    pub name: String,
+    /// Fin frequency \[Hz\].
+    pub freq: f64,
+    /// Fin position d_cg \[m\].
+    pub d_cg: f64,
+    /// Fin periods per sample.
+    #[serde(default = "default_ns")]
+    pub n_s: u32,
+    /// The specs (step, settling time, bias limit, wrong-way swing, pole radius).
+    pub specs: crate::tune::TuneSpecs,
+    /// Numerical settings (horizon, intersample points, margin, iterations).
+    #[serde(default)]
+    pub settings: crate::tune::TuneSettings,
 }
 
 /// An axis of a sweep: evenly spaced `{"start", "stop", "count"}` (inclusive) or a list.
@@ -175,6 +199,8 @@ pub enum Section {
     Cases,
     /// The paper's Sec. 6 claims against what the toolbox measures.
     Claims,
+    /// Tuned LQR weights against the study's, for the `tune` entries.
+    Tuning,
 }
 
 /// Sinusoidal reference of the inverse cases, in degrees where people write it.
@@ -318,6 +344,7 @@ fn default_sections() -> Vec<Section> {
         Section::PoleZero,
         Section::Cases,
         Section::Claims,
+        Section::Tuning,
     ]
 }
 
@@ -523,6 +550,24 @@ impl Study {
             for (j, x) in c.paper_zeros.iter().enumerate() {
                 finite(&format!("cases[{i}].paper_zeros[{j}]"), *x)?;
             }
+        }
+        for (i, t) in self.tune.iter().enumerate() {
+            let p = |f: &str| format!("tune[{i}].{f}");
+            check_name(&p("name"), &t.name)?;
+            if self.tune[..i].iter().any(|o| o.name == t.name) {
+                return Err((p("name"), format!("duplicate tune name \"{}\"", t.name)));
+            }
+            positive(&p("freq"), t.freq)?;
+            finite(&p("d_cg"), t.d_cg)?;
+            if t.n_s == 0 {
+                return Err(bad(&p("n_s"), 0, "must be a whole number ≥ 1"));
+            }
+            t.specs
+                .validate(&p("specs"))
+                .map_err(|e| lib(&p("specs"), e))?;
+            t.settings
+                .validate(&p("settings"))
+                .map_err(|e| lib(&p("settings"), e))?;
         }
         Ok(())
     }

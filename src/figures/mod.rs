@@ -6,6 +6,7 @@ pub mod atlas;
 pub mod fin_forcing;
 pub mod pole_zero;
 pub mod response;
+pub mod tuning;
 
 use plotters::style::RGBColor;
 use serde::Serialize;
@@ -13,6 +14,7 @@ use serde::Serialize;
 pub use fin_forcing::fin_forcing_figure;
 pub use pole_zero::{PoleZeroData, pole_zero_figure};
 pub use response::{ResponseData, response_figure};
+pub use tuning::{TuningData, tuning_figure};
 
 /// Error while drawing or writing a figure.
 #[derive(Debug, thiserror::Error)]

@@ -86,7 +86,7 @@ impl ResponseData {
     }
 }
 
-enum Kind {
+pub(crate) enum Kind {
     Line,
     Dashed,
     Markers,
@@ -95,7 +95,7 @@ enum Kind {
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
 
-fn panel(
+pub(crate) fn panel(
     area: &Area,
     caption: &str,
     x: std::ops::Range<f64>,

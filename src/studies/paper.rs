@@ -9,9 +9,11 @@ use serde::Serialize;
 use crate::analysis::{Cx, DesignSpec, DesignSummary};
 use crate::control::inverse::InverseController;
 use crate::control::lqr::LqrController;
+use crate::control::lqr::{self, LqrWeights};
 use crate::metrics::{self, StepMetrics, TrackingMetrics};
 use crate::sim::{HybridPlant, TimeResponse};
-use crate::study::{CaseSpec, ControllerKind, Section, Study};
+use crate::study::{CaseSpec, ControllerKind, Section, Study, TuneSpec};
+use crate::tune::{self, TuneOutcome};
 use crate::vehicle::Vehicle;
 
 /// Everything the paper report shows, as plain data.
@@ -33,6 +35,33 @@ pub struct PaperResults {
     pub cases: Vec<CaseResult>,
     /// The paper's claims against the measurements.
     pub claims: Vec<Claim>,
+    /// Tuned weights against the study's, one per `tune` entry.
+    pub tuning: Vec<TuningResult>,
+}
+
+/// One constrained tuning, with the study's weights at the same design point for comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct TuningResult {
+    /// What was asked.
+    pub spec: TuneSpec,
+    /// What the tuner returned.
+    pub outcome: TuneOutcome,
+    /// One line when the specs are not met (empty when met).
+    pub diagnosis: String,
+    /// The study's weights at this design point.
+    pub reference_weights: LqrWeights,
+    /// Their gain.
+    pub reference_gain: [f64; 4],
+    /// Their closed-loop poles, largest modulus first.
+    pub reference_poles: Vec<Cx>,
+    /// Their step figures, judged like the tuned ones.
+    pub reference: tune::StepFigures,
+    /// The tuned step (not serialized: the figure data holds what is drawn).
+    #[serde(skip)]
+    pub tuned_response: TimeResponse,
+    /// The step with the study's weights (not serialized).
+    #[serde(skip)]
+    pub reference_response: TimeResponse,
 }
 
 /// The vehicle model.
@@ -237,6 +266,15 @@ pub fn run(study: &Study) -> crate::Result<PaperResults> {
         .map(|c| run_case(study, c))
         .collect::<crate::Result<Vec<_>>>()?;
     let claims = claims(&cases);
+    let tuning = if study.sections.contains(&Section::Tuning) {
+        study
+            .tune
+            .iter()
+            .map(|t| run_tuning(study, t))
+            .collect::<crate::Result<Vec<_>>>()?
+    } else {
+        Vec::new()
+    };
     Ok(PaperResults {
         name: study.name.clone(),
         title: if study.title.is_empty() {
@@ -250,6 +288,54 @@ pub fn run(study: &Study) -> crate::Result<PaperResults> {
         cfd_tables: CfdTables::default(),
         cases,
         claims,
+        tuning,
+    })
+}
+
+fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
+    let plant = study.vehicle.model()?;
+    let fins = &study.fins;
+    let outcome = tune::tune(
+        &plant,
+        fins,
+        t.freq,
+        t.d_cg,
+        t.n_s,
+        &t.specs,
+        &t.settings,
+        &study.weights,
+    )?;
+    let hybrid = HybridPlant::new(
+        &plant,
+        fins,
+        t.freq,
+        t.n_s,
+        t.d_cg,
+        t.settings.points_per_period,
+    )?;
+    let discrete = crate::discretize::discretize(&plant, fins, t.freq, t.n_s, t.d_cg)?;
+    let no_design = |e: crate::riccati::DareFailure| {
+        crate::Error::invalid("weights", format!("{:?}", study.weights.q), e.to_string())
+    };
+    let reference = lqr::design(&discrete, &study.weights).map_err(no_design)?;
+    let tuned = lqr::design(&discrete, &outcome.weights()).map_err(no_design)?;
+    let (ref_figures, reference_response) =
+        tune::step_response(&hybrid, &reference, &t.specs, &t.settings)?;
+    let (_, tuned_response) = tune::step_response(&hybrid, &tuned, &t.specs, &t.settings)?;
+    Ok(TuningResult {
+        spec: t.clone(),
+        diagnosis: outcome.diagnosis(),
+        outcome,
+        reference_weights: study.weights,
+        reference_gain: std::array::from_fn(|i| reference.gain[i]),
+        reference_poles: reference
+            .closed_loop_poles
+            .iter()
+            .map(|&z| z.into())
+            .collect(),
+        reference: ref_figures,
+        tuned_response,
+        reference_response,
     })
 }
 
