@@ -10,7 +10,8 @@
 //! hold the paper's model (Eqs. 1–9); [`mod@discretize`] (Eqs. 10–13) and [`transfer`] (Eq. 21)
 //! build the design model; [`control`] designs controllers (Eqs. 14–33); [`sim`] closes the
 //! loop on the continuous plant and [`metrics`] measures the result; [`analysis`] bundles one
-//! design point.
+//! design point; [`tune`] finds LQR weights that meet step-response specs, with the LPs and
+//! QPs of [`convex`].
 //!
 //! ```
 //! use bauv::analysis::DesignSpec;

@@ -855,10 +855,10 @@ fn lp_step(
     let mut qp = Qp::new(5);
     qp.add_linear(4, 1.0);
     // A light pull towards the current point keeps the step unique.
-    for i in 0..4 {
+    for (i, th) in theta.iter().enumerate() {
         qp.add_quadratic(i, i, 1e-6);
-        let lo = (LOG_Q_MIN - theta[i]).max(-radius);
-        let hi = (LOG_Q_MAX - theta[i]).min(radius);
+        let lo = (LOG_Q_MIN - th).max(-radius);
+        let hi = (LOG_Q_MAX - th).min(radius);
         qp.bound(i, lo, hi);
     }
     qp.bound(4, -margin, f64::INFINITY);
@@ -944,10 +944,10 @@ impl<'a> Trajectory<'a> {
                 terms.push((col, mrow[i]));
             }
         }
-        if let Some(col) = self.beta(k) {
-            if k < self.grid.samples {
-                terms.push((col, *b));
-            }
+        if let Some(col) = self.beta(k)
+            && k < self.grid.samples
+        {
+            terms.push((col, *b));
         }
         (terms, c * DEG)
     }
