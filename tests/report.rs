@@ -115,7 +115,12 @@ fn invalid_values_are_named_with_their_path_and_value() {
 fn context_holds_formatted_values() {
     let r = paper::run(&paper_study()).unwrap();
     let ctx = paper_context(&r);
-    assert_eq!(ctx.figure_count, 17);
+    // 8 responses, 8 pole–zero maps, the fin forcing and two tunings.
+    assert_eq!(ctx.figure_count, 19);
+    assert_eq!(ctx.tuning.len(), 2);
+    assert_eq!(ctx.tuning[0].status, "all specs met");
+    assert_eq!(ctx.tuning[1].status, "infeasible");
+    assert!(ctx.tuning[1].diagnosis.contains("max_undershoot_deg"));
     assert_eq!(ctx.zeros.len(), 4);
     let z8 = &ctx.zeros[0];
     assert_eq!(z8.toolbox, "−1.5197, 0.1118");
