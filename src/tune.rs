@@ -426,7 +426,8 @@ struct Response {
     psi: Vec<f64>,
     /// Bias at every sample (k = 0..=samples).
     beta: Vec<f64>,
-    radius: f64,
+    /// Closed-loop pole moduli, largest first.
+    moduli: [f64; 4],
 }
 
 impl Grid {
@@ -491,9 +492,9 @@ impl Limits {
         }
     }
 
-    /// Every normalized violation of a response, with the quantity it came from:
-    /// (index into the linearized quantities, σ, limit, scale).
-    fn rows(&self, grid: &Grid, resp: &Response) -> Vec<(Quantity, f64, f64, f64)> {
+    /// Every constraint row of a response, family by family in time order: (the quantity,
+    /// σ, limit, scale); the normalized violation is (σ·value − limit)/scale.
+    fn rows(&self, grid: &Grid, resp: &Response) -> Vec<Row> {
         let mut out = Vec::new();
         if let Some(t_s) = self.settle {
             for (p, &psi) in resp.psi.iter().enumerate() {
@@ -521,17 +522,23 @@ impl Limits {
             }
         }
         if let Some((r, scale)) = self.radius {
-            out.push((Quantity::Radius, 1.0, r, scale));
+            // Every pole modulus (largest first), so a step that shrinks one cannot hide
+            // another growing past the bound.
+            for i in 0..4 {
+                out.push((Quantity::Modulus(i), 1.0, r, scale));
+            }
         }
         out
     }
 }
 
+type Row = (Quantity, f64, f64, f64);
+
 #[derive(Debug, Clone, Copy)]
 enum Quantity {
     Psi(usize),
     Beta(usize),
-    Radius,
+    Modulus(usize),
 }
 
 impl Response {
@@ -539,12 +546,12 @@ impl Response {
         match q {
             Quantity::Psi(p) => self.psi[p],
             Quantity::Beta(k) => self.beta[k],
-            Quantity::Radius => self.radius,
+            Quantity::Modulus(i) => self.moduli[i],
         }
     }
 }
 
-fn worst(rows: &[(Quantity, f64, f64, f64)], resp: &Response) -> f64 {
+fn worst(rows: &[Row], resp: &Response) -> f64 {
     rows.iter()
         .map(|&(q, s, lim, scale)| (s * resp.value(q) - lim) / scale)
         .fold(f64::NEG_INFINITY, f64::max)
@@ -568,8 +575,11 @@ impl Evaluator<'_> {
     fn response(&self, theta: &[f64; 4]) -> Option<(LqrDesign, Response)> {
         let design = self.design(theta).ok()?;
         let (psi, beta) = self.grid.simulate(&design.gain);
-        let radius = design.spectral_radius();
-        Some((design, Response { psi, beta, radius }))
+        let mut moduli = [0.0; 4];
+        for (m, z) in moduli.iter_mut().zip(&design.closed_loop_poles) {
+            *m = z.norm();
+        }
+        Some((design, Response { psi, beta, moduli }))
     }
 
     /// Largest normalized violation over all rows (∞ if the design fails).
@@ -657,55 +667,35 @@ pub fn tune(
             fit_gain(&grid, &beta, last)
         })
         .and_then(|k| inverse_lqr(&discrete, &k));
-    let scale = start.mu;
-    let mut theta = start.q.map(|q| (q / scale).max(1e-6).ln().min(LOG_Q_MAX));
-    let mut best = eval.response(&theta);
-    let mut merit = best.as_ref().map_or(f64::INFINITY, |(_, r)| eval.merit(r));
-    if let Some(w) = &inverse {
-        let t = w.q.map(|q| (q / w.mu).max(1e-6).ln().min(LOG_Q_MAX));
-        if let Some((d, r)) = eval.response(&t) {
-            let m = eval.merit(&r);
-            if m < merit {
-                (theta, best, merit) = (t, Some((d, r)), m);
-            }
-        }
-    }
-
-    // 3. Trust-region LPs on the true closed loop.
-    let mut radius = 1.0;
+    // 3. Trust-region LPs on the true closed loop, from each start, better start first; the
+    //    second runs only when the first falls short of the margin.
+    let log_q = |w: &LqrWeights| w.q.map(|q| (q / w.mu).max(1e-6).ln().min(LOG_Q_MAX));
+    let mut starts: Vec<([f64; 4], f64)> = std::iter::once(*start)
+        .chain(inverse)
+        .map(|w| {
+            let t = log_q(&w);
+            let m = eval
+                .response(&t)
+                .map_or(f64::INFINITY, |(_, r)| eval.merit(&r));
+            (t, m)
+        })
+        .collect();
+    starts.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut result: Option<Refined> = None;
     let mut iterations = 0;
-    while iterations < settings.max_iterations && merit > -settings.margin && radius > 1e-4 {
-        let Some((_, resp)) = &best else { break };
-        iterations += 1;
-        let Some(step) = lp_step(&eval, &theta, resp, merit, radius, settings.margin) else {
-            radius *= 0.25;
-            continue;
-        };
-        let mut trial = theta;
-        for i in 0..4 {
-            trial[i] = (theta[i] + step.delta[i]).clamp(LOG_Q_MIN, LOG_Q_MAX);
+    for (t, _) in starts {
+        if result.as_ref().is_some_and(|r| r.merit <= -settings.margin) {
+            break;
         }
-        let candidate = eval.response(&trial);
-        let m = candidate
-            .as_ref()
-            .map_or(f64::INFINITY, |(_, r)| eval.merit(r));
-        let predicted = merit - step.predicted;
-        if m < merit - 1e-9 {
-            let ratio = if predicted > 0.0 {
-                (merit - m) / predicted
-            } else {
-                1.0
-            };
-            (theta, best, merit) = (trial, candidate, m);
-            if ratio > 0.75 && step.at_boundary {
-                radius = (radius * 2.0).min(8.0);
-            } else if ratio < 0.25 {
-                radius *= 0.5;
-            }
-        } else {
-            radius *= 0.35;
+        let r = refine(&eval, t, settings);
+        iterations += r.iterations;
+        if result.as_ref().is_none_or(|b| r.merit < b.merit) {
+            result = Some(r);
         }
     }
+    let Refined {
+        theta, best, merit, ..
+    } = result.expect("at least the starting weights");
 
     let weights = LqrWeights {
         q: theta.map(f64::exp),
@@ -725,6 +715,59 @@ pub fn tune(
         iterations,
         merit,
     )
+}
+
+struct Refined {
+    theta: [f64; 4],
+    best: Option<(LqrDesign, Response)>,
+    merit: f64,
+    iterations: usize,
+}
+
+/// Trust-region LP steps from `theta` until the margin is reached or no step improves.
+fn refine(eval: &Evaluator, mut theta: [f64; 4], settings: &TuneSettings) -> Refined {
+    let mut best = eval.response(&theta);
+    let mut merit = best.as_ref().map_or(f64::INFINITY, |(_, r)| eval.merit(r));
+    let mut radius = 1.0;
+    let mut iterations = 0;
+    while iterations < settings.max_iterations && merit > -settings.margin && radius > 1e-4 {
+        let Some((_, resp)) = &best else { break };
+        iterations += 1;
+        let Some(step) = lp_step(eval, &theta, resp, merit, radius, settings.margin) else {
+            radius *= 0.25;
+            continue;
+        };
+        let mut trial = theta;
+        for (t, d) in trial.iter_mut().zip(step.delta) {
+            *t = (*t + d).clamp(LOG_Q_MIN, LOG_Q_MAX);
+        }
+        let candidate = eval.response(&trial);
+        let m = candidate
+            .as_ref()
+            .map_or(f64::INFINITY, |(_, r)| eval.merit(r));
+        if m < merit - 1e-9 {
+            // Actual against predicted decrease of the merit.
+            let ratio = if step.predicted > 0.0 {
+                (merit - m) / step.predicted
+            } else {
+                1.0
+            };
+            (theta, best, merit) = (trial, candidate, m);
+            if ratio > 0.75 && step.at_boundary {
+                radius = (radius * 2.0).min(8.0);
+            } else if ratio < 0.25 {
+                radius *= 0.5;
+            }
+        } else {
+            radius *= 0.35;
+        }
+    }
+    Refined {
+        theta,
+        best,
+        merit,
+        iterations,
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -838,11 +881,37 @@ fn lp_step(
     margin: f64,
 ) -> Option<Step> {
     let rows = eval.limits.rows(eval.grid, resp);
-    // Rows far from the worst cannot become the worst within the trust region; keep those
-    // within one scale of it (and always the violated ones).
-    let keep: Vec<_> = rows
-        .into_iter()
-        .filter(|&(q, s, lim, scale)| (s * resp.value(q) - lim) / scale > merit.min(0.0) - 1.0)
+    // The headings form curves over time: what matters are their peaks. Keep the rows that
+    // are a local maximum of the violation along their family (and their neighbours, as
+    // peaks move), and only those near the worst.
+    let v: Vec<f64> = rows
+        .iter()
+        .map(|&(q, s, lim, scale)| (s * resp.value(q) - lim) / scale)
+        .collect();
+    let same = |a: usize, b: usize| {
+        let (qa, qb) = (rows[a].0, rows[b].0);
+        let kind = |q: Quantity| match q {
+            Quantity::Psi(p) => (0, p as i64),
+            Quantity::Beta(k) => (1, k as i64),
+            Quantity::Modulus(i) => (2, i as i64),
+        };
+        let ((ka, ia), (kb, ib)) = (kind(qa), kind(qb));
+        ka == kb && (ia - ib).abs() == 1 && rows[a].3 == rows[b].3
+    };
+    let n = rows.len();
+    let peak = |i: usize| {
+        (i == 0 || !same(i, i - 1) || v[i] >= v[i - 1])
+            && (i + 1 == n || !same(i, i + 1) || v[i] >= v[i + 1])
+    };
+    let threshold = merit - 0.75;
+    let keep: Vec<Row> = (0..n)
+        .filter(|&i| {
+            v[i] > threshold
+                && (peak(i)
+                    || (i > 0 && same(i, i - 1) && peak(i - 1))
+                    || (i + 1 < n && same(i, i + 1) && peak(i + 1)))
+        })
+        .map(|i| rows[i])
         .collect();
     const H: f64 = 1e-6;
     let mut sens = Vec::with_capacity(4);
