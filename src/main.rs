@@ -828,16 +828,19 @@ fn tune_table(o: &bauv::tune::TuneOutcome) -> String {
         bauv::tune::TuneStatus::Met => "all specs met",
         bauv::tune::TuneStatus::NotMet => "specs not met",
         bauv::tune::TuneStatus::Infeasible => "infeasible",
+        bauv::tune::TuneStatus::NoStabilizingDesign => "no stabilizing design",
     };
     s.push_str(&format!("status         {status}\n"));
     s.push_str(&format!(
         "weights        q = ({:.6e}, {:.6e}, {:.6e}, {:.6e}), μ = {}\n",
         o.q[0], o.q[1], o.q[2], o.q[3], o.mu
     ));
-    s.push_str(&format!(
-        "gain           K = ({:.6}, {:.6}, {:.6}, {:.6})\n",
-        o.gain[0], o.gain[1], o.gain[2], o.gain[3]
-    ));
+    if let Some(k) = o.gain {
+        s.push_str(&format!(
+            "gain           K = ({:.6}, {:.6}, {:.6}, {:.6})\n",
+            k[0], k[1], k[2], k[3]
+        ));
+    }
     let poles: Vec<String> = o.closed_loop_poles.iter().map(|z| cx(z.re, z.im)).collect();
     s.push_str(&format!("poles          {}\n", poles.join(", ")));
     s.push_str("spec                 required     achieved  met\n");

@@ -204,7 +204,7 @@ pub struct TuningContext {
     pub diagnosis: String,
     /// Rows: (quantity, required, tuned, reference).
     pub rows: Vec<[String; 4]>,
-    /// Figure file.
+    /// Figure file (empty when there is nothing to draw).
     pub figure: String,
     /// Figure data file.
     pub data: String,
@@ -247,6 +247,7 @@ fn tuning_context(t: &TuningResult) -> TuningContext {
         TuneStatus::Met => ("all specs met", "holds"),
         TuneStatus::NotMet => ("specs not met", "fails"),
         TuneStatus::Infeasible => ("infeasible", "fails"),
+        TuneStatus::NoStabilizingDesign => ("no stabilizing design", "fails"),
     };
     let r = &t.reference_weights;
     let settle = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{} s", num(v, 3)));
@@ -260,60 +261,75 @@ fn tuning_context(t: &TuningResult) -> TuningContext {
             format!("{:.4e}", r.q[i] / r.mu),
         ));
     }
+    let gains = |g: Option<[f64; 4]>| {
+        g.map_or("—".to_string(), |g| {
+            g.iter().map(|k| num(*k, 6)).collect::<Vec<_>>().join(", ")
+        })
+    };
     rows.push(row(
         "K",
         String::new(),
-        o.gain
-            .iter()
-            .map(|k| num(*k, 6))
-            .collect::<Vec<_>>()
-            .join(", "),
-        t.reference_gain
-            .iter()
-            .map(|k| num(*k, 6))
-            .collect::<Vec<_>>()
-            .join(", "),
+        gains(o.gain),
+        gains(t.reference_gain),
     ));
+    let poles = |p: &[Cx]| {
+        if p.is_empty() {
+            "—".to_string()
+        } else {
+            list(p, 4)
+        }
+    };
     rows.push(row(
         "closed-loop poles",
         String::new(),
-        list(&o.closed_loop_poles, 4),
-        list(&t.reference_poles, 4),
+        poles(&o.closed_loop_poles),
+        poles(&t.reference_poles),
     ));
     let req = |v: Option<f64>, unit: &str, digits: usize| {
         v.map_or("—".to_string(), |v| format!("≤ {}{unit}", num(v, digits)))
     };
+    let (a, b) = (o.response.as_ref(), t.reference.as_ref());
+    let deg = |f: Option<&crate::tune::StepFigures>, g: fn(&crate::tune::StepFigures) -> f64| {
+        f.map_or("—".to_string(), |f| format!("{}°", num(g(f), 3)))
+    };
     rows.push(row(
         "settling time (±band, intersample)",
         req(sp.settle_s, " s", 3),
-        settle(o.response.settle_s),
-        settle(t.reference.settle_s),
+        a.map_or("—".to_string(), |f| settle(f.settle_s)),
+        b.map_or("—".to_string(), |f| settle(f.settle_s)),
     ));
     rows.push(row(
         "max |β|",
         req(sp.max_bias_deg, "°", 3),
-        format!("{}°", num(o.response.max_bias_deg, 3)),
-        format!("{}°", num(t.reference.max_bias_deg, 3)),
+        deg(a, |f| f.max_bias_deg),
+        deg(b, |f| f.max_bias_deg),
     ));
     rows.push(row(
         "wrong-way swing",
         req(sp.max_undershoot_deg, "°", 3),
-        format!("{}°", num(o.response.max_undershoot_deg, 3)),
-        format!("{}°", num(t.reference.max_undershoot_deg, 3)),
+        deg(a, |f| f.max_undershoot_deg),
+        deg(b, |f| f.max_undershoot_deg),
     ));
     rows.push(row(
         "overshoot",
         "—".to_string(),
-        format!("{}°", num(o.response.overshoot_deg, 3)),
-        format!("{}°", num(t.reference.overshoot_deg, 3)),
+        deg(a, |f| f.overshoot_deg),
+        deg(b, |f| f.overshoot_deg),
     ));
+    let radius = |f: Option<&crate::tune::StepFigures>| {
+        f.map_or("—".to_string(), |f| num(f.pole_radius, 4))
+    };
     rows.push(row(
         "closed-loop pole radius",
         req(sp.pole_radius, "", 4),
-        num(o.response.pole_radius, 4),
-        num(t.reference.pole_radius, 4),
+        radius(a),
+        radius(b),
     ));
-    let [figure, data] = tuning_files(t);
+    let [figure, data] = if t.has_figure() {
+        tuning_files(t)
+    } else {
+        [String::new(), String::new()]
+    };
     TuningContext {
         name: t.spec.name.clone(),
         heading,
@@ -578,7 +594,8 @@ pub fn paper_context(r: &PaperResults) -> PaperContext {
         usual definition (every zero strictly inside) every case here is nonminimum phase."
         .to_string();
 
-    let mut figure_count = usize::from(r.sections.contains(&Section::FinForcing)) + r.tuning.len();
+    let mut figure_count = usize::from(r.sections.contains(&Section::FinForcing))
+        + r.tuning.iter().filter(|t| t.has_figure()).count();
     let cases: Vec<CaseContext> = r
         .cases
         .iter()
@@ -839,11 +856,14 @@ pub fn write_paper_report(results: &PaperResults, out: &Path) -> Result<Written,
             }
         }
         for t in &results.tuning {
+            let (Some(tuned), Some(reference)) = (&t.tuned_response, &t.reference_response) else {
+                continue;
+            };
             let [svg, json] = tuning_files(t);
             let data = TuningData::new(
                 format!("{}: tuned and study weights", t.spec.name),
-                &t.tuned_response,
-                &t.reference_response,
+                tuned,
+                reference,
                 ["tuned", "study"],
                 t.spec.specs.band,
                 t.spec.specs.max_bias_deg,

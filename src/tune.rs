@@ -310,6 +310,8 @@ pub enum TuneStatus {
     NotMet,
     /// No bias sequence switching every T* meets the specs on the simulated horizon.
     Infeasible,
+    /// No weights tried give a stabilizing Riccati solution at this design point.
+    NoStabilizingDesign,
 }
 
 /// The outcome of [`tune`].
@@ -317,20 +319,23 @@ pub enum TuneStatus {
 pub struct TuneOutcome {
     /// How it ended.
     pub status: TuneStatus,
+    /// Why there is no design (with [`TuneStatus::NoStabilizingDesign`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     /// Diagonal of Q on x_a = (v, r, ψ, x_I).
     pub q: [f64; 4],
     /// Weight μ on β².
     pub mu: f64,
-    /// K = the DARE gain of (q, μ), β = −K x_a.
-    pub gain: [f64; 4],
+    /// K = the DARE gain of (q, μ), β = −K x_a (`None` without a stabilizing solution).
+    pub gain: Option<[f64; 4]>,
     /// Closed-loop poles, largest modulus first.
     pub closed_loop_poles: Vec<Cx>,
     /// Relative Riccati residual of the returned design.
-    pub riccati_residual: f64,
+    pub riccati_residual: Option<f64>,
     /// The imposed specs, required and achieved.
     pub specs: SpecReport,
     /// Every step figure of the returned weights.
-    pub response: StepFigures,
+    pub response: Option<StepFigures>,
     /// Specs no bias sequence can meet (infeasible runs).
     pub binding: Vec<BindingSpec>,
     /// Weights recovered by inverse LQR from the constrained trajectory, if that step ran.
@@ -354,6 +359,12 @@ impl TuneOutcome {
     pub fn diagnosis(&self) -> String {
         match self.status {
             TuneStatus::Met => String::new(),
+            TuneStatus::NoStabilizingDesign => format!(
+                "no stabilizing LQR design at this point: {}",
+                self.reason
+                    .as_deref()
+                    .unwrap_or("the Riccati equation has no solution")
+            ),
             TuneStatus::Infeasible => {
                 let parts: Vec<String> = self.binding.iter().map(describe_binding).collect();
                 format!(
@@ -785,9 +796,36 @@ fn finish(
     worst_violation: f64,
 ) -> Result<TuneOutcome> {
     let design = match design {
-        Some(d) => d,
-        None => lqr::design(discrete, &weights)
-            .map_err(|e| Error::invalid("weights", format!("{:?}", weights.q), e.to_string()))?,
+        Some(d) => Ok(d),
+        None => lqr::design(discrete, &weights),
+    };
+    let design = match design {
+        Ok(d) => d,
+        Err(e) => {
+            // No stabilizing LQR at all here (e.g. a zero on the unit circle at z = 1 cancels
+            // the integrator): a status, with the specs unmet.
+            let unmet = |r: Option<f64>| r.map(|r| SpecCheck::new(r, None));
+            return Ok(TuneOutcome {
+                status: TuneStatus::NoStabilizingDesign,
+                reason: Some(e.to_string()),
+                q: weights.q,
+                mu: weights.mu,
+                gain: None,
+                closed_loop_poles: Vec::new(),
+                riccati_residual: None,
+                specs: SpecReport {
+                    settle_s: unmet(specs.settle_s),
+                    max_bias_deg: unmet(specs.max_bias_deg),
+                    max_undershoot_deg: unmet(specs.max_undershoot_deg),
+                    pole_radius: unmet(specs.pole_radius),
+                },
+                response: None,
+                binding,
+                inverse_lqr,
+                iterations,
+                worst_violation,
+            });
+        }
     };
     let figures = judge(plant, &design, specs, settings)?;
     let report = SpecReport {
@@ -809,22 +847,18 @@ fn finish(
     };
     Ok(TuneOutcome {
         status,
+        reason: None,
         q: weights.q,
         mu: weights.mu,
-        gain: [
-            design.gain[0],
-            design.gain[1],
-            design.gain[2],
-            design.gain[3],
-        ],
+        gain: Some(std::array::from_fn(|i| design.gain[i])),
         closed_loop_poles: design
             .closed_loop_poles
             .iter()
             .map(|&z| Cx::from(z))
             .collect(),
-        riccati_residual: design.riccati_residual,
+        riccati_residual: Some(design.riccati_residual),
         specs: report,
-        response: figures,
+        response: Some(figures),
         binding,
         inverse_lqr,
         iterations,

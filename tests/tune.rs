@@ -53,12 +53,11 @@ fn specs_the_paper_weights_break_are_met_between_the_samples() {
 
     // The returned weights give the returned gain through the DARE.
     let design = lqr::design(&discrete, &out.weights()).unwrap();
-    for i in 0..4 {
+    let gain = out.gain.unwrap();
+    for (i, (&k, &back)) in gain.iter().zip(design.gain.iter()).enumerate() {
         assert!(
-            (design.gain[i] - out.gain[i]).abs() <= 1e-8 * out.gain[i].abs().max(1.0),
-            "K[{i}]: {} vs {}",
-            design.gain[i],
-            out.gain[i]
+            (back - k).abs() <= 1e-8 * k.abs().max(1.0),
+            "K[{i}]: {back} vs {k}"
         );
     }
     assert!(design.riccati_residual < 1e-10);
@@ -229,4 +228,28 @@ fn study_tune_entries_are_validated_with_their_path() {
         "tune": [ { "name": "x", "freq": 8, "d_cg": 0, "specs": { "max_bias": 1 } } ] }"#;
     let e = bauv::study::Study::parse(text, std::path::Path::new("s.json")).unwrap_err();
     assert!(e.to_string().contains("max_bias"), "{e}");
+}
+
+#[test]
+fn a_point_without_any_stabilizing_lqr_is_a_status() {
+    // 6 Hz, d_cg ≈ 0.4178 m: a zero sits at z ≈ 1 and cancels the integral action.
+    let out = tune(
+        &common::plant(),
+        &FinData::default(),
+        6.0,
+        0.4178,
+        4,
+        &specs(4.0, 1.5),
+        &TuneSettings::default(),
+        &LqrWeights::default(),
+    )
+    .unwrap();
+    assert_eq!(out.status, TuneStatus::NoStabilizingDesign);
+    assert!(out.gain.is_none() && out.reason.is_some());
+    assert!(
+        out.diagnosis().contains("no stabilizing"),
+        "{}",
+        out.diagnosis()
+    );
+    assert!(out.specs.entries().iter().all(|(_, s)| !s.met));
 }

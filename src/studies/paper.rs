@@ -50,18 +50,25 @@ pub struct TuningResult {
     pub diagnosis: String,
     /// The study's weights at this design point.
     pub reference_weights: LqrWeights,
-    /// Their gain.
-    pub reference_gain: [f64; 4],
+    /// Their gain (`None` without a stabilizing solution).
+    pub reference_gain: Option<[f64; 4]>,
     /// Their closed-loop poles, largest modulus first.
     pub reference_poles: Vec<Cx>,
     /// Their step figures, judged like the tuned ones.
-    pub reference: tune::StepFigures,
+    pub reference: Option<tune::StepFigures>,
     /// The tuned step (not serialized: the figure data holds what is drawn).
     #[serde(skip)]
-    pub tuned_response: TimeResponse,
+    pub tuned_response: Option<TimeResponse>,
     /// The step with the study's weights (not serialized).
     #[serde(skip)]
-    pub reference_response: TimeResponse,
+    pub reference_response: Option<TimeResponse>,
+}
+
+impl TuningResult {
+    /// Whether both steps exist to be drawn.
+    pub fn has_figure(&self) -> bool {
+        self.tuned_response.is_some() && self.reference_response.is_some()
+    }
 }
 
 /// The vehicle model.
@@ -314,28 +321,31 @@ fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
         t.settings.points_per_period,
     )?;
     let discrete = crate::discretize::discretize(&plant, fins, t.freq, t.n_s, t.d_cg)?;
-    let no_design = |e: crate::riccati::DareFailure| {
-        crate::Error::invalid("weights", format!("{:?}", study.weights.q), e.to_string())
+    let step = |w: &LqrWeights| -> crate::Result<Option<(lqr::LqrDesign, tune::StepFigures, TimeResponse)>> {
+        match lqr::design(&discrete, w) {
+            Ok(d) => {
+                let (f, r) = tune::step_response(&hybrid, &d, &t.specs, &t.settings)?;
+                Ok(Some((d, f, r)))
+            }
+            Err(_) => Ok(None),
+        }
     };
-    let reference = lqr::design(&discrete, &study.weights).map_err(no_design)?;
-    let tuned = lqr::design(&discrete, &outcome.weights()).map_err(no_design)?;
-    let (ref_figures, reference_response) =
-        tune::step_response(&hybrid, &reference, &t.specs, &t.settings)?;
-    let (_, tuned_response) = tune::step_response(&hybrid, &tuned, &t.specs, &t.settings)?;
+    let reference = step(&study.weights)?;
+    let tuned = step(&outcome.weights())?;
     Ok(TuningResult {
         spec: t.clone(),
         diagnosis: outcome.diagnosis(),
         outcome,
         reference_weights: study.weights,
-        reference_gain: std::array::from_fn(|i| reference.gain[i]),
-        reference_poles: reference
-            .closed_loop_poles
-            .iter()
-            .map(|&z| z.into())
-            .collect(),
-        reference: ref_figures,
-        tuned_response,
-        reference_response,
+        reference_gain: reference
+            .as_ref()
+            .map(|(d, _, _)| std::array::from_fn(|i| d.gain[i])),
+        reference_poles: reference.as_ref().map_or(Vec::new(), |(d, _, _)| {
+            d.closed_loop_poles.iter().map(|&z| z.into()).collect()
+        }),
+        reference: reference.as_ref().map(|(_, f, _)| *f),
+        tuned_response: tuned.map(|(_, _, r)| r),
+        reference_response: reference.map(|(_, _, r)| r),
     })
 }
 
