@@ -325,6 +325,12 @@ fn tuning_context(t: &TuningResult) -> TuningContext {
         radius(a),
         radius(b),
     ));
+    if o.status == TuneStatus::Infeasible {
+        // Nothing was tuned: the outcome holds the study's weights unchanged.
+        for r in &mut rows {
+            r[2] = "—".to_string();
+        }
+    }
     let [figure, data] = if t.has_figure() {
         tuning_files(t)
     } else {
@@ -855,7 +861,7 @@ pub fn write_paper_report(results: &PaperResults, out: &Path) -> Result<Written,
                 figures += 1;
             }
         }
-        for t in &results.tuning {
+        for t in results.tuning.iter().filter(|t| t.has_figure()) {
             let (Some(tuned), Some(reference)) = (&t.tuned_response, &t.reference_response) else {
                 continue;
             };

@@ -115,8 +115,10 @@ fn invalid_values_are_named_with_their_path_and_value() {
 fn context_holds_formatted_values() {
     let r = paper::run(&paper_study()).unwrap();
     let ctx = paper_context(&r);
-    // 8 responses, 8 pole–zero maps, the fin forcing and two tunings.
-    assert_eq!(ctx.figure_count, 19);
+    // 8 responses, 8 pole–zero maps, the fin forcing and the feasible tuning (the
+    // infeasible one has nothing tuned to draw).
+    assert_eq!(ctx.figure_count, 18);
+    assert!(ctx.tuning[1].figure.is_empty());
     assert_eq!(ctx.tuning.len(), 2);
     assert_eq!(ctx.tuning[0].status, "all specs met");
     assert_eq!(ctx.tuning[1].status, "infeasible");

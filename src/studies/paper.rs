@@ -13,7 +13,7 @@ use crate::control::lqr::{self, LqrWeights};
 use crate::metrics::{self, StepMetrics, TrackingMetrics};
 use crate::sim::{HybridPlant, TimeResponse};
 use crate::study::{CaseSpec, ControllerKind, Section, Study, TuneSpec};
-use crate::tune::{self, TuneOutcome};
+use crate::tune::{self, TuneOutcome, TuneStatus};
 use crate::vehicle::Vehicle;
 
 /// Everything the paper report shows, as plain data.
@@ -65,9 +65,12 @@ pub struct TuningResult {
 }
 
 impl TuningResult {
-    /// Whether both steps exist to be drawn.
+    /// Whether there is a tuned step to draw against the study's (not for infeasible specs,
+    /// where nothing was tuned).
     pub fn has_figure(&self) -> bool {
-        self.tuned_response.is_some() && self.reference_response.is_some()
+        self.outcome.status != TuneStatus::Infeasible
+            && self.tuned_response.is_some()
+            && self.reference_response.is_some()
     }
 }
 
