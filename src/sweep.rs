@@ -6,7 +6,7 @@
 //! costs one analysis (zeros, DARE, K, poles, C_a) and a sampled closed-loop recursion with the
 //! intersample heading evaluated from those maps.
 
-use nalgebra::{RowVector4, Vector4};
+use nalgebra::{Matrix4, RowVector4, Vector4};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -223,6 +223,10 @@ struct HeadingMaps {
     m: [Vec<f64>; 3],
     gamma: [Vec<f64>; 2],
     eta: [Vec<f64>; 2],
+    /// j / n: where each output point lies in its interval.
+    ramp: Vec<f64>,
+    /// max_j |m_j| by component.
+    m_max: [f64; 3],
 }
 
 impl HeadingMaps {
@@ -237,26 +241,139 @@ impl HeadingMaps {
                 .map(|p| p.interval_maps())
         };
         let (a, b) = (at(0.0)?, at(1.0)?);
-        let col = |f: &dyn Fn(usize) -> f64| (0..a.len()).map(f).collect::<Vec<f64>>();
+        let n = a.len();
+        let col = |f: &dyn Fn(usize) -> f64| (0..n).map(f).collect::<Vec<f64>>();
+        let m = [
+            col(&|j| a[j].0[(2, 0)]),
+            col(&|j| a[j].0[(2, 1)]),
+            col(&|j| a[j].0[(2, 2)]),
+        ];
+        let m_max = [0, 1, 2].map(|i| m[i].iter().fold(0.0f64, |acc, v| acc.max(v.abs())));
         Ok(HeadingMaps {
-            m: [
-                col(&|j| a[j].0[(2, 0)]),
-                col(&|j| a[j].0[(2, 1)]),
-                col(&|j| a[j].0[(2, 2)]),
-            ],
+            m,
             gamma: [col(&|j| a[j].1[2]), col(&|j| b[j].1[2] - a[j].1[2])],
             eta: [col(&|j| a[j].2[2]), col(&|j| b[j].2[2] - a[j].2[2])],
+            ramp: col(&|j| j as f64 / n as f64),
+            m_max,
         })
+    }
+}
+
+/// Buffers of the step evaluation, reused from point to point.
+#[derive(Default)]
+struct StepScratch {
+    gam: Vec<f64>,
+    eta: Vec<f64>,
+    psi: Vec<f64>,
+    dev: Vec<f64>,
+    states: Vec<Vector4<f64>>,
+    betas: Vec<f64>,
+    evaluated: Vec<bool>,
+}
+
+/// The headings of one sample interval: ψ_j = m_j·x + γ_j + η_j β into `psi`, returning the
+/// smallest and largest.
+fn heading(
+    psi: &mut [f64],
+    m: &[Vec<f64>; 3],
+    gam: &[f64],
+    eta: &[f64],
+    x: [f64; 3],
+    beta: f64,
+) -> (f64, f64) {
+    let [x0, x1, x2] = x;
+    for ((((p, a), b), c), (g, e)) in psi
+        .iter_mut()
+        .zip(&m[0])
+        .zip(&m[1])
+        .zip(&m[2])
+        .zip(gam.iter().zip(eta))
+    {
+        *p = a * x0 + b * x1 + c * x2 + g + e * beta;
+    }
+    min_max(psi)
+}
+
+/// Smallest and largest distance ψ_j − x2 − (j/n)·rise of the headings from the straight line
+/// through this sample and the next; `dev` is scratch space.
+fn line_distance(dev: &mut [f64], psi: &[f64], ramp: &[f64], x2: f64, rise: f64) -> (f64, f64) {
+    for ((d, p), r) in dev.iter_mut().zip(psi).zip(ramp) {
+        *d = p - x2 - r * rise;
+    }
+    min_max(dev)
+}
+
+/// Smallest and largest value, with four independent lanes so the reduction vectorizes.
+fn min_max(v: &[f64]) -> (f64, f64) {
+    let mut lo = [f64::INFINITY; 4];
+    let mut hi = [f64::NEG_INFINITY; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for i in 0..4 {
+            lo[i] = lo[i].min(c[i]);
+            hi[i] = hi[i].max(c[i]);
+        }
+    }
+    for &x in rest {
+        lo[0] = lo[0].min(x);
+        hi[0] = hi[0].max(x);
+    }
+    fold_lanes(lo, hi)
+}
+
+fn fold_lanes(lo: [f64; 4], hi: [f64; 4]) -> (f64, f64) {
+    (
+        lo.iter().copied().fold(f64::INFINITY, f64::min),
+        hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    )
+}
+
+/// The closed loop's fixed point x̂ (with β̂ = −K x̂) and what its periodic heading orbit ψ̂
+/// gives; with it, |ψ_j(k) − ψ̂_j| ≤ Σ_i max_j |m_ji| |x_i\[k\] − x̂_i| + max_j |η_j| |β_k − β̂|
+/// bounds how far an interval can lie from the orbit without evaluating it.
+struct Orbit {
+    x: Vector4<f64>,
+    beta: f64,
+    /// max_j |m_j| by component, and max_j |η_j|.
+    weights: [f64; 4],
+    /// Allowance for the rounding of ψ, the orbit and the bound itself.
+    slack: f64,
+    /// max_j −sign(ψ*) ψ̂_j.
+    wrong: f64,
+    /// max_j |ψ̂_j − ψ*|.
+    band: f64,
+    /// max_j |ψ̂_j − x̂_2|.
+    line: f64,
+}
+
+impl Orbit {
+    /// Bound on max_j |ψ_j(k) − ψ̂_j| for the interval starting at `x`, `beta`.
+    fn bound(&self, x: &Vector4<f64>, beta: f64) -> f64 {
+        let w = &self.weights;
+        let e = w[0] * (x[0] - self.x[0]).abs()
+            + w[1] * (x[1] - self.x[1]).abs()
+            + w[2] * (x[2] - self.x[2]).abs()
+            + w[3] * (beta - self.beta).abs();
+        e * (1.0 + 1e-9) + self.slack
     }
 }
 
 /// The set-point step of the LQR loop from x(0) = 0, with the same definitions as
 /// [`crate::metrics::StepMetrics`] on the hybrid simulation, judged at the same points.
+///
+/// The sampled loop is run first; an interval's headings are then evaluated only where they
+/// can matter: in the ripple window, where a bound from the fixed point's periodic orbit
+/// ([`Orbit`]) does not rule out a larger wrong-way swing or line distance than found so far,
+/// and, scanning back from the end, until the last point outside the settling band is found
+/// or the bound shows an interval inside the band. Every figure equals the one from
+/// evaluating every interval.
 fn step(
     model: &DiscreteModel,
     gain: &RowVector4<f64>,
     maps: &HeadingMaps,
     s: &SweepSettings,
+    w: &mut StepScratch,
 ) -> StepRecord {
     let (a_a, b_a) = augment(model);
     let d_a = Vector4::new(model.d[0], model.d[1], model.d[2], s.setpoint);
@@ -277,70 +394,124 @@ fn step(
     let (sp, tol) = (s.setpoint, 0.02 * s.setpoint.abs());
     let sign = if sp >= 0.0 { 1.0 } else { -1.0 };
     let dcg = model.d_cg;
-    let gam: Vec<f64> = maps.gamma[0]
-        .iter()
-        .zip(&maps.gamma[1])
-        .map(|(g0, g1)| g0 + dcg * g1)
-        .collect();
-    let eta: Vec<f64> = maps.eta[0]
-        .iter()
-        .zip(&maps.eta[1])
-        .map(|(e0, e1)| e0 + dcg * e1)
-        .collect();
-    let [m0, m1, m2] = &maps.m;
-    let mut psi = vec![0.0; n];
-    let mut dev = vec![0.0; n];
-    let ramp: Vec<f64> = (0..n).map(|j| j as f64 / n as f64).collect();
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut wrong, mut max_beta) = (0.0f64, 0.0f64);
-    let mut last_out: Option<usize> = None;
+    w.gam.clear();
+    w.gam.extend(
+        maps.gamma[0]
+            .iter()
+            .zip(&maps.gamma[1])
+            .map(|(g0, g1)| g0 + dcg * g1),
+    );
+    w.eta.clear();
+    w.eta
+        .extend(maps.eta[0].iter().zip(&maps.eta[1]).map(|(e0, e1)| e0 + dcg * e1));
+    w.psi.clear();
+    w.psi.resize(n, 0.0);
+    w.dev.clear();
+    w.dev.resize(n, 0.0);
+
+    // The sampled closed loop.
+    w.states.clear();
+    w.betas.clear();
+    let mut max_beta = 0.0f64;
     let mut x_a = Vector4::zeros();
-    let mut deviation = 0.0f64;
-    for k in 0..samples {
+    for _ in 0..samples {
         let beta = -(gain * x_a)[0];
         max_beta = max_beta.max(beta.abs());
-        let (x0, x1, x2) = (x_a[0], x_a[1], x_a[2]);
-        for ((((p, a), b), c), (g, e)) in psi
-            .iter_mut()
-            .zip(m0)
-            .zip(m1)
-            .zip(m2)
-            .zip(gam.iter().zip(&eta))
-        {
-            *p = a * x0 + b * x1 + c * x2 + g + e * beta;
-        }
-        let (mn, mx) = min_max(&psi);
-        wrong = wrong.max(-sign * mn).max(-sign * mx);
+        w.states.push(x_a);
+        w.betas.push(beta);
+        x_a = a_a * x_a + b_a * beta + d_a;
+    }
+    w.states.push(x_a);
+    // The controller's choice at the final sample counts for max |β|, as in the simulation.
+    max_beta = max_beta.max((gain * x_a)[0].abs());
+
+    let orbit = orbit(&a_a, &b_a, &d_a, gain, maps, w, sp, sign);
+    let StepScratch {
+        gam,
+        eta,
+        psi,
+        dev,
+        states,
+        betas,
+        evaluated,
+    } = w;
+    let (states, betas) = (&*states, &*betas);
+    let bound = |k: usize| {
+        orbit
+            .as_ref()
+            .map_or(f64::INFINITY, |o| o.bound(&states[k], betas[k]))
+    };
+    evaluated.clear();
+    evaluated.resize(samples, false);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut wrong = 0.0f64;
+    let mut last_out: Option<usize> = None;
+    let mut deviation = 0.0f64;
+    let (o_wrong, o_line, o_x2) = orbit
+        .as_ref()
+        .map_or((0.0, 0.0, 0.0), |o| (o.wrong, o.line, o.x[2]));
+    for k in 0..samples {
         let base = k * n;
-        let outside = mx - sp > tol || sp - mn > tol;
-        if let Some(j) = psi.iter().rposition(|v| outside && (v - sp).abs() > tol) {
-            last_out = Some(base + j);
+        let x = &states[k];
+        let b = bound(k);
+        let in_window = base + n > ripple_from;
+        let wants_wrong = o_wrong + b > wrong;
+        let e2 = (x[2] - o_x2).abs().max((states[k + 1][2] - o_x2).abs());
+        let wants_line = o_line + b + e2 * (1.0 + 1e-9) > deviation;
+        if !(in_window || wants_wrong || wants_line) {
+            continue;
+        }
+        evaluated[k] = true;
+        let x2 = x[2];
+        let (mn, mx) = heading(psi, &maps.m, gam, eta, [x[0], x[1], x2], betas[k]);
+        wrong = wrong.max(-sign * mn).max(-sign * mx);
+        if mx - sp > tol || sp - mn > tol {
+            if let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol) {
+                last_out = Some(base + j);
+            }
         }
         if base >= ripple_from {
             (lo, hi) = (lo.min(mn), hi.max(mx));
-        } else if base + n > ripple_from {
+        } else if in_window {
             for &v in &psi[ripple_from - base..] {
                 (lo, hi) = (lo.min(v), hi.max(v));
             }
         }
-        x_a = a_a * x_a + b_a * beta + d_a;
-        // Distance from the straight line through this sample and the next.
-        let rise = x_a[2] - x2;
-        for ((d, p), r) in dev.iter_mut().zip(&psi).zip(&ramp) {
-            *d = p - x2 - r * rise;
+        if wants_line {
+            // Distance from the straight line through this sample and the next.
+            let rise = states[k + 1][2] - x2;
+            let (dmin, dmax) = line_distance(dev, psi, &maps.ramp, x2, rise);
+            deviation = deviation.max(dmax).max(-dmin);
         }
-        let (dmin, dmax) = min_max(&dev);
-        deviation = deviation.max(dmax).max(-dmin);
     }
     // The final output point, at the last sample.
     let last = x_a[2];
     if (last - sp).abs() > tol {
         last_out = Some(points - 1);
+    } else {
+        // The last point outside the band: back from the end, past intervals the bound
+        // shows inside, to the first one with a point outside.
+        let o_band = orbit.as_ref().map_or(f64::INFINITY, |o| o.band);
+        for k in (0..samples).rev() {
+            let base = k * n;
+            if last_out.is_some_and(|i| i >= base) {
+                break;
+            }
+            if evaluated[k] || o_band + bound(k) <= tol {
+                continue;
+            }
+            let x = &states[k];
+            let (mn, mx) = heading(psi, &maps.m, gam, eta, [x[0], x[1], x[2]], betas[k]);
+            if mx - sp > tol || sp - mn > tol {
+                if let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol) {
+                    last_out = Some(base + j);
+                    break;
+                }
+            }
+        }
     }
     wrong = wrong.max(-sign * last);
     (lo, hi) = (lo.min(last), hi.max(last));
-    // The controller's choice at the final sample counts for max |β|, as in the simulation.
-    max_beta = max_beta.max((gain * x_a)[0].abs());
     let settling_time = match last_out {
         None => Some(0.0),
         Some(i) if i + 1 < points => Some((i + 1) as f64 * h),
@@ -359,26 +530,44 @@ fn step(
     }
 }
 
-/// Smallest and largest value, with four independent lanes so the reduction vectorizes.
-fn min_max(v: &[f64]) -> (f64, f64) {
-    let mut lo = [f64::INFINITY; 4];
-    let mut hi = [f64::NEG_INFINITY; 4];
-    let chunks = v.chunks_exact(4);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for i in 0..4 {
-            lo[i] = lo[i].min(c[i]);
-            hi[i] = hi[i].max(c[i]);
-        }
-    }
-    for &x in rest {
-        lo[0] = lo[0].min(x);
-        hi[0] = hi[0].max(x);
-    }
-    (
-        lo.iter().copied().fold(f64::INFINITY, f64::min),
-        hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    )
+/// The fixed point of x_a ← A_a x_a + B_a β + d_a, β = −K x_a, and its heading orbit; `None`
+/// if it cannot be computed (then every interval is evaluated).
+#[allow(clippy::too_many_arguments)]
+fn orbit(
+    a_a: &Matrix4<f64>,
+    b_a: &Vector4<f64>,
+    d_a: &Vector4<f64>,
+    gain: &RowVector4<f64>,
+    maps: &HeadingMaps,
+    w: &mut StepScratch,
+    sp: f64,
+    sign: f64,
+) -> Option<Orbit> {
+    let x = (Matrix4::identity() - (a_a - b_a * gain))
+        .lu()
+        .solve(d_a)
+        .filter(|x| x.iter().all(|v| v.is_finite()))?;
+    let beta = -(gain * x)[0];
+    let (mn, mx) = heading(&mut w.psi, &maps.m, &w.gam, &w.eta, [x[0], x[1], x[2]], beta);
+    let e_max = w.eta.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let g_max = w.gam.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let [m0, m1, m2] = maps.m_max;
+    let size = m0 * x[0].abs() + m1 * x[1].abs() + m2 * x[2].abs() + x[2].abs() + g_max
+        + e_max * beta.abs()
+        + sp.abs();
+    let o = Orbit {
+        x,
+        beta,
+        weights: [m0, m1, m2, e_max],
+        slack: 1e-12 * (1.0 + size),
+        wrong: (-sign * mn).max(-sign * mx),
+        band: (mx - sp).abs().max((mn - sp).abs()),
+        line: (mx - x[2]).abs().max((mn - x[2]).abs()),
+    };
+    [o.slack, o.wrong, o.band, o.line]
+        .iter()
+        .all(|v| v.is_finite())
+        .then_some(o)
 }
 
 fn cxs(v: &[nalgebra::Complex<f64>]) -> Vec<Cx> {
@@ -386,7 +575,12 @@ fn cxs(v: &[nalgebra::Complex<f64>]) -> Vec<Cx> {
 }
 
 /// Evaluates one point from its model (and the heading maps of its (f, n_s)).
-fn record(model: &DiscreteModel, maps: &HeadingMaps, s: &SweepSettings) -> SweepRecord {
+fn record(
+    model: &DiscreteModel,
+    maps: &HeadingMaps,
+    s: &SweepSettings,
+    scratch: &mut StepScratch,
+) -> SweepRecord {
     let p = analyze_model(model, &s.weights, &[]);
     let zeros: Vec<RecordZero> = p
         .transfer
@@ -409,7 +603,7 @@ fn record(model: &DiscreteModel, maps: &HeadingMaps, s: &SweepSettings) -> Sweep
             Some([d.gain[0], d.gain[1], d.gain[2], d.gain[3]]),
             Some(d.spectral_radius()),
             cxs(&d.closed_loop_poles),
-            Some(step(model, &d.gain, maps, s)),
+            Some(step(model, &d.gain, maps, s, scratch)),
         ),
         Err(e) => {
             reasons.push(format!("LQR: {e}"));
@@ -482,11 +676,12 @@ pub fn run_mapped<T: Send>(
                 let period_map = PeriodMap::new(&plant, &s.fins, f)?;
                 let mp = period_map.multi(ns);
                 let maps = HeadingMaps::new(s, &plant, f, ns)?;
+                let mut scratch = StepScratch::default();
                 Ok(grid
                     .d_cg
                     .iter()
                     .map(|&d| {
-                        let r = record(&period_map.discrete_with(&mp, d), &maps, s);
+                        let r = record(&period_map.discrete_with(&mp, d), &maps, s, &mut scratch);
                         let (ok, nmp) = (r.status == "ok", r.nonminimum_phase);
                         (map(r), ok, nmp)
                     })
