@@ -36,26 +36,35 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     Some(e)
 }
 
-/// Eigenvalues of a fixed-size matrix, largest modulus first; 3×3 and 4×4 (the sizes of the
-/// design model and its integral augmentation) run without heap allocation.
+/// Eigenvalues of a fixed-size matrix, largest modulus first. Up to 4×4 (the sizes of the
+/// design model and its integral augmentation) a reduction to Hessenberg form and the Francis
+/// double-shift QR iteration run on stack arrays ([`hessenberg_qr`]); should that not converge,
+/// or for larger sizes, the bounded Schur iteration runs instead.
 pub fn eigenvalues_of<const N: usize>(
     m: &nalgebra::SMatrix<f64, N, N>,
 ) -> Option<Vec<Complex<f64>>> {
+    if !m.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    if N <= 4 {
+        let a: [[f64; N]; N] = std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
+        if let Some(e) = hessenberg_qr(a) {
+            let mut e = e.to_vec();
+            e.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+            return Some(e);
+        }
+    }
     macro_rules! fixed {
         ($t:ty, $k:expr) => {{
             let a = <$t>::from_column_slice(m.as_slice());
-            if a.iter().all(|x| x.is_finite()) {
-                [4.0 * f64::EPSILON, 1e-14, 1e-12]
-                    .iter()
-                    .find_map(|&eps| Schur::try_new(a, eps, 100 * $k))
-                    .map(|s| {
-                        let mut e: Vec<_> = s.complex_eigenvalues().iter().copied().collect();
-                        e.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
-                        e
-                    })
-            } else {
-                None
-            }
+            [4.0 * f64::EPSILON, 1e-14, 1e-12]
+                .iter()
+                .find_map(|&eps| Schur::try_new(a, eps, 100 * $k))
+                .map(|s| {
+                    let mut e: Vec<_> = s.complex_eigenvalues().iter().copied().collect();
+                    e.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+                    e
+                })
         }};
     }
     let fast = match N {
@@ -64,6 +73,245 @@ pub fn eigenvalues_of<const N: usize>(
         _ => None,
     };
     fast.or_else(|| eigenvalues(&DMatrix::from_column_slice(N, N, m.as_slice())))
+}
+
+/// Eigenvalues of a small dense matrix (row-major) by balancing, reduction to upper Hessenberg form
+/// (Gaussian elimination with partial pivoting) and the Francis double-shift QR iteration with
+/// exceptional shifts (the EISPACK `balanc`/`elmhes`/`hqr` sequence). Complex pairs come out exactly
+/// conjugate, the one with positive imaginary part first. `None` if some eigenvalue takes more
+/// than 30 iterations or the input is not finite.
+pub fn hessenberg_qr<const N: usize>(mut a: [[f64; N]; N]) -> Option<[Complex<f64>; N]> {
+    if !a.iter().flatten().all(|x| x.is_finite()) {
+        return None;
+    }
+    // Balancing: a diagonal similarity by powers of two (exact) that evens out row and column
+    // norms, so that rounding is relative to the balanced matrix's smaller norm.
+    for _ in 0..64 {
+        let mut done = true;
+        for i in 0..N {
+            let (mut c, mut r) = (0.0f64, 0.0f64);
+            for j in (0..N).filter(|&j| j != i) {
+                c += a[j][i].abs();
+                r += a[i][j].abs();
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            while c < r / 2.0 {
+                f *= 2.0;
+                c *= 4.0;
+            }
+            while c > r * 2.0 {
+                f /= 2.0;
+                c /= 4.0;
+            }
+            if (c + r) / f < 0.95 * s {
+                done = false;
+                for v in a[i].iter_mut() {
+                    *v /= f;
+                }
+                for row in a.iter_mut() {
+                    row[i] *= f;
+                }
+            }
+        }
+        if done {
+            break;
+        }
+    }
+    // Reduction to Hessenberg form by stabilized elementary similarity transformations.
+    for m in 1..N.saturating_sub(1) {
+        let mut x = 0.0f64;
+        let mut piv = m;
+        for (j, row) in a.iter().enumerate().skip(m) {
+            if row[m - 1].abs() > x.abs() {
+                x = row[m - 1];
+                piv = j;
+            }
+        }
+        if piv != m {
+            a.swap(piv, m);
+            for row in a.iter_mut() {
+                row.swap(piv, m);
+            }
+        }
+        if x != 0.0 {
+            for i in m + 1..N {
+                let y = a[i][m - 1] / x;
+                if y != 0.0 {
+                    a[i][m - 1] = 0.0;
+                    for j in m..N {
+                        a[i][j] -= y * a[m][j];
+                    }
+                    for row in a.iter_mut() {
+                        row[m] += y * row[i];
+                    }
+                }
+            }
+        }
+    }
+    let mut out = [Complex::new(0.0, 0.0); N];
+    let mut found = 0usize;
+    let mut anorm = 0.0;
+    for (i, row) in a.iter().enumerate() {
+        for v in &row[i.saturating_sub(1)..] {
+            anorm += v.abs();
+        }
+    }
+    let sign = |a: f64, b: f64| if b >= 0.0 { a.abs() } else { -a.abs() };
+    let mut nn = N as isize - 1;
+    let mut t = 0.0;
+    while nn >= 0 {
+        let mut its = 0;
+        loop {
+            let n = nn as usize;
+            // Look for a single small subdiagonal element.
+            let mut l = 0usize;
+            for ll in (1..=n).rev() {
+                let mut s = a[ll - 1][ll - 1].abs() + a[ll][ll].abs();
+                if s == 0.0 {
+                    s = anorm;
+                }
+                if a[ll][ll - 1].abs() + s == s {
+                    a[ll][ll - 1] = 0.0;
+                    l = ll;
+                    break;
+                }
+            }
+            let mut x = a[n][n];
+            if l == n {
+                out[found] = Complex::new(x + t, 0.0);
+                found += 1;
+                nn -= 1;
+            } else {
+                let mut y = a[n - 1][n - 1];
+                let mut w = a[n][n - 1] * a[n - 1][n];
+                if l == n - 1 {
+                    // A 2×2 block: two real roots or a complex pair.
+                    let p = 0.5 * (y - x);
+                    let q = p * p + w;
+                    let z = q.abs().sqrt();
+                    x += t;
+                    if q >= 0.0 {
+                        let z = p + sign(z, p);
+                        let lo = if z != 0.0 { x - w / z } else { x + z };
+                        out[found] = Complex::new(x + z, 0.0);
+                        out[found + 1] = Complex::new(lo, 0.0);
+                    } else {
+                        out[found] = Complex::new(x + p, z);
+                        out[found + 1] = Complex::new(x + p, -z);
+                    }
+                    found += 2;
+                    nn -= 2;
+                } else {
+                    if its == 30 {
+                        return None;
+                    }
+                    if its == 10 || its == 20 {
+                        // Exceptional shift.
+                        t += x;
+                        for (i, row) in a.iter_mut().enumerate().take(n + 1) {
+                            row[i] -= x;
+                        }
+                        let s = a[n][n - 1].abs() + a[n - 1][n - 2].abs();
+                        x = 0.75 * s;
+                        y = x;
+                        w = -0.4375 * s * s;
+                    }
+                    its += 1;
+                    // Look for two consecutive small subdiagonal elements.
+                    let (mut p, mut q, mut r): (f64, f64, f64);
+                    let mut m = n - 2;
+                    loop {
+                        let z = a[m][m];
+                        let rr = x - z;
+                        let ss = y - z;
+                        p = (rr * ss - w) / a[m + 1][m] + a[m][m + 1];
+                        q = a[m + 1][m + 1] - z - rr - ss;
+                        r = a[m + 2][m + 1];
+                        let inv = 1.0 / (p.abs() + q.abs() + r.abs());
+                        p *= inv;
+                        q *= inv;
+                        r *= inv;
+                        if m == l {
+                            break;
+                        }
+                        let u = a[m][m - 1].abs() * (q.abs() + r.abs());
+                        let v = p.abs() * (a[m - 1][m - 1].abs() + z.abs() + a[m + 1][m + 1].abs());
+                        if u + v == v {
+                            break;
+                        }
+                        m -= 1;
+                    }
+                    for i in m + 2..=n {
+                        a[i][i - 2] = 0.0;
+                        if i != m + 2 {
+                            a[i][i - 3] = 0.0;
+                        }
+                    }
+                    // The double QR step on rows l..=n and columns m..=n.
+                    for k in m..n {
+                        if k != m {
+                            p = a[k][k - 1];
+                            q = a[k + 1][k - 1];
+                            r = if k != n - 1 { a[k + 2][k - 1] } else { 0.0 };
+                            x = p.abs() + q.abs() + r.abs();
+                            if x != 0.0 {
+                                let inv = 1.0 / x;
+                                p *= inv;
+                                q *= inv;
+                                r *= inv;
+                            }
+                        }
+                        let s = sign((p * p + q * q + r * r).sqrt(), p);
+                        if s != 0.0 {
+                            if k == m {
+                                if l != m {
+                                    a[k][k - 1] = -a[k][k - 1];
+                                }
+                            } else {
+                                a[k][k - 1] = -s * x;
+                            }
+                            p += s;
+                            let (inv_s, inv_p) = (1.0 / s, 1.0 / p);
+                            x = p * inv_s;
+                            y = q * inv_s;
+                            let z = r * inv_s;
+                            q *= inv_p;
+                            r *= inv_p;
+                            for j in k..=n {
+                                let mut p = a[k][j] + q * a[k + 1][j];
+                                if k != n - 1 {
+                                    p += r * a[k + 2][j];
+                                    a[k + 2][j] -= p * z;
+                                }
+                                a[k + 1][j] -= p * y;
+                                a[k][j] -= p * x;
+                            }
+                            let mmin = n.min(k + 3);
+                            for row in a.iter_mut().take(mmin + 1).skip(l) {
+                                let mut p = x * row[k] + y * row[k + 1];
+                                if k != n - 1 {
+                                    p += z * row[k + 2];
+                                    row[k + 2] -= p * r;
+                                }
+                                row[k + 1] -= p * q;
+                                row[k] -= p;
+                            }
+                        }
+                    }
+                }
+            }
+            if nn < 0 || l as isize >= nn - 1 {
+                break;
+            }
+        }
+    }
+    out.iter()
+        .all(|z| z.re.is_finite() && z.im.is_finite())
+        .then_some(out)
 }
 
 #[cfg(test)]
@@ -96,5 +344,63 @@ mod tests {
                 .all(|z| (z - 1.0).norm() < 1e-5)
         );
         assert!(eigenvalues(&DMatrix::from_element(2, 2, f64::NAN)).is_none());
+    }
+
+    #[test]
+    fn hessenberg_qr_on_small_matrices() {
+        // A closed loop A_a − B_a K of the sweep (2 Hz, n_s = 5), far from normal; reference
+        // eigenvalues to 20 digits from a 50-digit computation.
+        let a = [
+            [
+                -23.455337311437116,
+                15.660138334182275,
+                0.14948377336156776,
+                -0.03545862414199003,
+            ],
+            [
+                -32.44623372139256,
+                21.63835966129094,
+                0.16251862680905052,
+                -0.0385505849531629,
+            ],
+            [
+                -63.22130961654361,
+                42.903952138283756,
+                1.3392419850200736,
+                -0.08047063416651799,
+            ],
+            [0.0, 0.0, -1.0, 1.0],
+        ];
+        let m = nalgebra::Matrix4::from_fn(|i, j| a[i][j]);
+        let e = eigenvalues_of(&m).unwrap();
+        let want = [
+            0.34400811621049835491,
+            0.16324006470677092222,
+            0.014987299553334975135,
+            0.000028854403294642167467,
+        ];
+        for (got, want) in e.iter().zip(want) {
+            assert!(got.im == 0.0 && (got.re - want).abs() < 1e-9, "{e:?}");
+        }
+        // A rotation-like pair and a real root: exact conjugates, positive part first.
+        let r = hessenberg_qr([[0.5, -0.8, 0.0], [0.8, 0.5, 0.0], [0.0, 0.3, -0.25]]).unwrap();
+        let pair: Vec<_> = r.iter().filter(|z| z.im != 0.0).collect();
+        assert_eq!(pair.len(), 2);
+        assert!(pair[0].im > 0.0 && *pair[1] == pair[0].conj());
+        assert!((pair[0] - Complex::new(0.5, 0.8)).norm() < 1e-14);
+        assert!(
+            r.iter()
+                .any(|z| (z - Complex::new(-0.25, 0.0)).norm() < 1e-14)
+        );
+        // The companion matrix that stalls the unbounded iteration, and non-finite input.
+        let c = hessenberg_qr([[0.0, 0.0, 0.1], [1.0, 0.0, -0.8], [0.0, 1.0, 1.7]]).unwrap();
+        for want in [1.0, 0.5, 0.2] {
+            assert!(
+                c.iter()
+                    .any(|z| (z - Complex::new(want, 0.0)).norm() < 1e-12)
+            );
+        }
+        assert!(hessenberg_qr([[f64::NAN, 0.0], [0.0, 1.0]]).is_none());
+        assert_eq!(hessenberg_qr([[2.0]]).unwrap(), [Complex::new(2.0, 0.0)]);
     }
 }

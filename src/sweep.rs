@@ -402,8 +402,12 @@ fn step(
             .map(|(g0, g1)| g0 + dcg * g1),
     );
     w.eta.clear();
-    w.eta
-        .extend(maps.eta[0].iter().zip(&maps.eta[1]).map(|(e0, e1)| e0 + dcg * e1));
+    w.eta.extend(
+        maps.eta[0]
+            .iter()
+            .zip(&maps.eta[1])
+            .map(|(e0, e1)| e0 + dcg * e1),
+    );
     w.psi.clear();
     w.psi.resize(n, 0.0);
     w.dev.clear();
@@ -548,11 +552,22 @@ fn orbit(
         .solve(d_a)
         .filter(|x| x.iter().all(|v| v.is_finite()))?;
     let beta = -(gain * x)[0];
-    let (mn, mx) = heading(&mut w.psi, &maps.m, &w.gam, &w.eta, [x[0], x[1], x[2]], beta);
+    let (mn, mx) = heading(
+        &mut w.psi,
+        &maps.m,
+        &w.gam,
+        &w.eta,
+        [x[0], x[1], x[2]],
+        beta,
+    );
     let e_max = w.eta.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let g_max = w.gam.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let [m0, m1, m2] = maps.m_max;
-    let size = m0 * x[0].abs() + m1 * x[1].abs() + m2 * x[2].abs() + x[2].abs() + g_max
+    let size = m0 * x[0].abs()
+        + m1 * x[1].abs()
+        + m2 * x[2].abs()
+        + x[2].abs()
+        + g_max
         + e_max * beta.abs()
         + sp.abs();
     let o = Orbit {
