@@ -273,7 +273,15 @@ where
             return None;
         }
         let size = fro(&h).max(1e-300);
-        if step <= 1e-14 * size || fro(&a) <= 1e-300 {
+        // Quadratic convergence: the step after this one is about step·(step/last)². Once
+        // that is below 1e-15‖H‖ (the rounding floor) the iterate is final; the Newton polish
+        // checks the residual either way.
+        let ratio = step / last_step;
+        let quadratic = ratio < 1e-2 && step <= 1e-6 * size;
+        if step <= 1e-14 * size
+            || (quadratic && step * ratio * ratio <= 1e-15 * size)
+            || fro(&a) <= 1e-300
+        {
             return Some(DoublingRun {
                 H: h,
                 iterations: it,
