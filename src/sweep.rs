@@ -677,13 +677,16 @@ pub fn run_mapped<T: Send>(
     let plant = s.vehicle.model()?;
     s.fins.validate()?;
     let mut summary = SweepSummary::default();
-    // Work items are (frequency, n_s) pairs; a block holds a few per thread.
+    // Work items are (frequency, n_s) pairs. A block holds at least a few per thread and,
+    // for short d_cg axes, up to about 2^16 points, so that threads seldom wait for the
+    // slowest item of a block and the serial hand-over to `sink` happens rarely.
     let items: Vec<(f64, u32)> = grid
         .freq
         .iter()
         .flat_map(|&f| grid.n_s.iter().map(move |&n| (f, n)))
         .collect();
-    let block = rayon::current_num_threads().max(1) * 4;
+    let threads = rayon::current_num_threads().max(1);
+    let block = ((1 << 16) / grid.d_cg.len().max(1)).clamp(threads * 4, threads * 64);
     for chunk in items.chunks(block) {
         let blocks: Vec<Result<Vec<(T, bool, bool)>>> = chunk
             .par_iter()
