@@ -259,12 +259,11 @@ where
     let mut last_step = f64::INFINITY;
     let mut stalls = 0;
     for it in 1..=MAX_ITERATIONS {
-        let lu = (id + g * h).lu();
-        let wa = lu.solve(&a)?;
-        let wg = lu.solve(&g)?;
-        let h_next = h + a.transpose() * h * wa;
-        let g_next = g + a * wg * a.transpose();
-        a *= wa;
+        let (wa, wg) = solve_two(&(id + mm(&g, &h)), &a, &g)?;
+        let at = a.transpose();
+        let h_next = h + mm(&mm(&at, &h), &wa);
+        let g_next = g + mm(&mm(&a, &wg), &at);
+        a = mm(&a, &wa);
         let h_next = (h_next + h_next.transpose()) * 0.5;
         g = (g_next + g_next.transpose()) * 0.5;
         let step = fro(&(h_next - h));
@@ -309,6 +308,88 @@ where
         iterations: MAX_ITERATIONS,
         converged: false,
     })
+}
+
+/// The product of two small matrices, written out so that it unrolls.
+#[inline(always)]
+fn mm<const R: usize, const K: usize, const C: usize>(
+    a: &SMatrix<f64, R, K>,
+    b: &SMatrix<f64, K, C>,
+) -> SMatrix<f64, R, C> {
+    let mut out = SMatrix::<f64, R, C>::zeros();
+    for j in 0..C {
+        for i in 0..R {
+            let mut s = 0.0;
+            for k in 0..K {
+                s += a[(i, k)] * b[(k, j)];
+            }
+            out[(i, j)] = s;
+        }
+    }
+    out
+}
+
+/// Solves W X = A and W Y = G by Gaussian elimination with partial pivoting, on stack arrays;
+/// `None` if a pivot vanishes or the result is not finite.
+fn solve_two<const N: usize>(
+    W: &SMatrix<f64, N, N>,
+    A: &SMatrix<f64, N, N>,
+    G: &SMatrix<f64, N, N>,
+) -> Option<(SMatrix<f64, N, N>, SMatrix<f64, N, N>)> {
+    let rows = |m: &SMatrix<f64, N, N>| {
+        let mut r = [[0.0; N]; N];
+        for (i, row) in r.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = m[(i, j)];
+            }
+        }
+        r
+    };
+    let (mut w, mut x, mut y) = (rows(W), rows(A), rows(G));
+    for c in 0..N {
+        let mut p = c;
+        for r in c + 1..N {
+            if w[r][c].abs() > w[p][c].abs() {
+                p = r;
+            }
+        }
+        if w[p][c] == 0.0 {
+            return None;
+        }
+        w.swap(c, p);
+        x.swap(c, p);
+        y.swap(c, p);
+        let inv = 1.0 / w[c][c];
+        for r in c + 1..N {
+            let f = w[r][c] * inv;
+            for k in c + 1..N {
+                w[r][k] -= f * w[c][k];
+            }
+            for k in 0..N {
+                x[r][k] -= f * x[c][k];
+                y[r][k] -= f * y[c][k];
+            }
+        }
+    }
+    for c in (0..N).rev() {
+        for k in 0..N {
+            let (mut sx, mut sy) = (x[c][k], y[c][k]);
+            for j in c + 1..N {
+                sx -= w[c][j] * x[j][k];
+                sy -= w[c][j] * y[j][k];
+            }
+            x[c][k] = sx / w[c][c];
+            y[c][k] = sy / w[c][c];
+        }
+    }
+    let (mut X, mut Y) = (SMatrix::<f64, N, N>::zeros(), SMatrix::<f64, N, N>::zeros());
+    for i in 0..N {
+        for j in 0..N {
+            X[(i, j)] = x[i][j];
+            Y[(i, j)] = y[i][j];
+        }
+    }
+    (X.iter().chain(Y.iter()).all(|v| v.is_finite())).then_some((X, Y))
 }
 
 /// Solves the Stein equation Fᵀ X F − X + W = 0 for a stable F by Smith's doubling:
