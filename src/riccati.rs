@@ -167,13 +167,14 @@ where
     Const<M>: DimMin<Const<M>, Output = Const<M>>,
 {
     fn gain(&self, P: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, M, N>> {
-        let btp = self.B.transpose() * P;
-        (self.R + btp * self.B).lu().solve(&(btp * self.A))
+        let btp = mm(&self.B.transpose(), P);
+        (self.R + mm(&btp, self.B)).lu().solve(&mm(&btp, self.A))
     }
 
     fn residual(&self, P: &SMatrix<f64, N, N>, K: &SMatrix<f64, M, N>) -> SMatrix<f64, N, N> {
         let (A, B) = (self.A, self.B);
-        A.transpose() * P * A - P - A.transpose() * P * B * K + self.Q
+        let atp = mm(&A.transpose(), P);
+        mm(&atp, A) - P - mm(&mm(&atp, B), K) + self.Q
     }
 
     /// Newton's method in correction form: X solves A_clᵀ X A_cl − X + Res(P) = 0 and
@@ -217,7 +218,7 @@ where
             P,
             K,
             residual: fro(&res) / fro(&P).max(1.0),
-            closed_loop_poles: eigenvalues(&(self.A - self.B * K)),
+            closed_loop_poles: eigenvalues(&(self.A - mm(self.B, &K))),
             iterations,
         })
     }
@@ -372,14 +373,15 @@ fn solve_two<const N: usize>(
         }
     }
     for c in (0..N).rev() {
+        let inv = 1.0 / w[c][c];
         for k in 0..N {
             let (mut sx, mut sy) = (x[c][k], y[c][k]);
             for j in c + 1..N {
                 sx -= w[c][j] * x[j][k];
                 sy -= w[c][j] * y[j][k];
             }
-            x[c][k] = sx / w[c][c];
-            y[c][k] = sy / w[c][c];
+            x[c][k] = sx * inv;
+            y[c][k] = sy * inv;
         }
     }
     let (mut X, mut Y) = (SMatrix::<f64, N, N>::zeros(), SMatrix::<f64, N, N>::zeros());
