@@ -49,8 +49,9 @@ pub fn eigenvalues_of<const N: usize>(
     if N <= 4 {
         let a: [[f64; N]; N] = std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
         if let Some(e) = hessenberg_qr(a) {
+            // Largest modulus first; the squared modulus orders the same and needs no hypot.
             let mut e = e.to_vec();
-            e.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+            e.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
             return Some(e);
         }
     }

@@ -317,14 +317,15 @@ fn mm<const R: usize, const K: usize, const C: usize>(
     a: &SMatrix<f64, R, K>,
     b: &SMatrix<f64, K, C>,
 ) -> SMatrix<f64, R, C> {
+    // Column by column, as sums of columns of `a` (contiguous, so the inner loop vectorizes);
+    // each entry still sums over k in order.
     let mut out = SMatrix::<f64, R, C>::zeros();
     for j in 0..C {
-        for i in 0..R {
-            let mut s = 0.0;
-            for k in 0..K {
-                s += a[(i, k)] * b[(k, j)];
+        for k in 0..K {
+            let f = b[(k, j)];
+            for i in 0..R {
+                out[(i, j)] += a[(i, k)] * f;
             }
-            out[(i, j)] = s;
         }
     }
     out
