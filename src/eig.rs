@@ -81,6 +81,7 @@ pub fn eigenvalues_of<const N: usize>(
 /// exceptional shifts (the EISPACK `balanc`/`elmhes`/`hqr` sequence). Complex pairs come out exactly
 /// conjugate, the one with positive imaginary part first. `None` if some eigenvalue takes more
 /// than 30 iterations or the input is not finite.
+#[allow(clippy::needless_range_loop)] // rows k, k+1, k+2 are updated together
 pub fn hessenberg_qr<const N: usize>(mut a: [[f64; N]; N]) -> Option<[Complex<f64>; N]> {
     if !a.iter().flatten().all(|x| x.is_finite()) {
         return None;
@@ -143,8 +144,9 @@ pub fn hessenberg_qr<const N: usize>(mut a: [[f64; N]; N]) -> Option<[Complex<f6
                 let y = a[i][m - 1] / x;
                 if y != 0.0 {
                     a[i][m - 1] = 0.0;
-                    for j in m..N {
-                        a[i][j] -= y * a[m][j];
+                    let (upper, lower) = a.split_at_mut(i);
+                    for (t, s) in lower[0][m..].iter_mut().zip(&upper[m][m..]) {
+                        *t -= y * s;
                     }
                     for row in a.iter_mut() {
                         row[m] += y * row[i];
@@ -350,7 +352,7 @@ mod tests {
     #[test]
     fn hessenberg_qr_on_small_matrices() {
         // A closed loop A_a − B_a K of the sweep (2 Hz, n_s = 5), far from normal; reference
-        // eigenvalues to 20 digits from a 50-digit computation.
+        // eigenvalues (rounded to double) from a 50-digit computation.
         let a = [
             [
                 -23.455337311437116,
@@ -375,10 +377,10 @@ mod tests {
         let m = nalgebra::Matrix4::from_fn(|i, j| a[i][j]);
         let e = eigenvalues_of(&m).unwrap();
         let want = [
-            0.34400811621049835491,
-            0.16324006470677092222,
-            0.014987299553334975135,
-            0.000028854403294642167467,
+            0.344_008_116_210_498_35,
+            0.163_240_064_706_770_9,
+            0.014_987_299_553_334_976,
+            0.000_028_854_403_294_642_167,
         ];
         for (got, want) in e.iter().zip(want) {
             assert!(got.im == 0.0 && (got.re - want).abs() < 1e-9, "{e:?}");

@@ -333,6 +333,7 @@ fn mm<const R: usize, const K: usize, const C: usize>(
 
 /// Solves W X = A and W Y = G by Gaussian elimination with partial pivoting, on stack arrays;
 /// `None` if a pivot vanishes or the result is not finite.
+#[allow(clippy::needless_range_loop)] // rows c and r are updated together
 fn solve_two<const N: usize>(
     W: &SMatrix<f64, N, N>,
     A: &SMatrix<f64, N, N>,

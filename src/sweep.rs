@@ -469,10 +469,10 @@ fn step(
         let x2 = x[2];
         let (mn, mx) = heading(psi, &maps.m, gam, eta, [x[0], x[1], x2], betas[k]);
         wrong = wrong.max(-sign * mn).max(-sign * mx);
-        if mx - sp > tol || sp - mn > tol {
-            if let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol) {
-                last_out = Some(base + j);
-            }
+        if (mx - sp > tol || sp - mn > tol)
+            && let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol)
+        {
+            last_out = Some(base + j);
         }
         if base >= ripple_from {
             (lo, hi) = (lo.min(mn), hi.max(mx));
@@ -506,11 +506,11 @@ fn step(
             }
             let x = &states[k];
             let (mn, mx) = heading(psi, &maps.m, gam, eta, [x[0], x[1], x[2]], betas[k]);
-            if mx - sp > tol || sp - mn > tol {
-                if let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol) {
-                    last_out = Some(base + j);
-                    break;
-                }
+            if (mx - sp > tol || sp - mn > tol)
+                && let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol)
+            {
+                last_out = Some(base + j);
+                break;
             }
         }
     }
