@@ -167,13 +167,14 @@ where
     Const<M>: DimMin<Const<M>, Output = Const<M>>,
 {
     fn gain(&self, P: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, M, N>> {
-        let btp = self.B.transpose() * P;
-        (self.R + btp * self.B).lu().solve(&(btp * self.A))
+        let btp = mm(&self.B.transpose(), P);
+        (self.R + mm(&btp, self.B)).lu().solve(&mm(&btp, self.A))
     }
 
     fn residual(&self, P: &SMatrix<f64, N, N>, K: &SMatrix<f64, M, N>) -> SMatrix<f64, N, N> {
         let (A, B) = (self.A, self.B);
-        A.transpose() * P * A - P - A.transpose() * P * B * K + self.Q
+        let atp = mm(&A.transpose(), P);
+        mm(&atp, A) - P - mm(&mm(&atp, B), K) + self.Q
     }
 
     /// Newton's method in correction form: X solves A_clᵀ X A_cl − X + Res(P) = 0 and
@@ -217,7 +218,7 @@ where
             P,
             K,
             residual: fro(&res) / fro(&P).max(1.0),
-            closed_loop_poles: eigenvalues(&(self.A - self.B * K)),
+            closed_loop_poles: eigenvalues(&(self.A - mm(self.B, &K))),
             iterations,
         })
     }
@@ -259,12 +260,11 @@ where
     let mut last_step = f64::INFINITY;
     let mut stalls = 0;
     for it in 1..=MAX_ITERATIONS {
-        let lu = (id + g * h).lu();
-        let wa = lu.solve(&a)?;
-        let wg = lu.solve(&g)?;
-        let h_next = h + a.transpose() * h * wa;
-        let g_next = g + a * wg * a.transpose();
-        a *= wa;
+        let (wa, wg) = solve_two(&(id + mm(&g, &h)), &a, &g)?;
+        let at = a.transpose();
+        let h_next = h + mm(&mm(&at, &h), &wa);
+        let g_next = g + mm(&mm(&a, &wg), &at);
+        a = mm(&a, &wa);
         let h_next = (h_next + h_next.transpose()) * 0.5;
         g = (g_next + g_next.transpose()) * 0.5;
         let step = fro(&(h_next - h));
@@ -273,7 +273,15 @@ where
             return None;
         }
         let size = fro(&h).max(1e-300);
-        if step <= 1e-14 * size || fro(&a) <= 1e-300 {
+        // Quadratic convergence: the step after this one is about step·(step/last)². Once
+        // that is below 1e-15‖H‖ (the rounding floor) the iterate is final; the Newton polish
+        // checks the residual either way.
+        let ratio = step / last_step;
+        let quadratic = ratio < 1e-2 && step <= 1e-6 * size;
+        if step <= 1e-14 * size
+            || (quadratic && step * ratio * ratio <= 1e-15 * size)
+            || fro(&a) <= 1e-300
+        {
             return Some(DoublingRun {
                 H: h,
                 iterations: it,
@@ -301,6 +309,91 @@ where
         iterations: MAX_ITERATIONS,
         converged: false,
     })
+}
+
+/// The product of two small matrices, written out so that it unrolls.
+#[inline(always)]
+fn mm<const R: usize, const K: usize, const C: usize>(
+    a: &SMatrix<f64, R, K>,
+    b: &SMatrix<f64, K, C>,
+) -> SMatrix<f64, R, C> {
+    // Column by column, as sums of columns of `a` (contiguous, so the inner loop vectorizes);
+    // each entry still sums over k in order.
+    let mut out = SMatrix::<f64, R, C>::zeros();
+    for j in 0..C {
+        for k in 0..K {
+            let f = b[(k, j)];
+            for i in 0..R {
+                out[(i, j)] += a[(i, k)] * f;
+            }
+        }
+    }
+    out
+}
+
+/// Solves W X = A and W Y = G by Gaussian elimination with partial pivoting, on stack arrays;
+/// `None` if a pivot vanishes or the result is not finite.
+#[allow(clippy::needless_range_loop)] // rows c and r are updated together
+fn solve_two<const N: usize>(
+    W: &SMatrix<f64, N, N>,
+    A: &SMatrix<f64, N, N>,
+    G: &SMatrix<f64, N, N>,
+) -> Option<(SMatrix<f64, N, N>, SMatrix<f64, N, N>)> {
+    let rows = |m: &SMatrix<f64, N, N>| {
+        let mut r = [[0.0; N]; N];
+        for (i, row) in r.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = m[(i, j)];
+            }
+        }
+        r
+    };
+    let (mut w, mut x, mut y) = (rows(W), rows(A), rows(G));
+    for c in 0..N {
+        let mut p = c;
+        for r in c + 1..N {
+            if w[r][c].abs() > w[p][c].abs() {
+                p = r;
+            }
+        }
+        if w[p][c] == 0.0 {
+            return None;
+        }
+        w.swap(c, p);
+        x.swap(c, p);
+        y.swap(c, p);
+        let inv = 1.0 / w[c][c];
+        for r in c + 1..N {
+            let f = w[r][c] * inv;
+            for k in c + 1..N {
+                w[r][k] -= f * w[c][k];
+            }
+            for k in 0..N {
+                x[r][k] -= f * x[c][k];
+                y[r][k] -= f * y[c][k];
+            }
+        }
+    }
+    for c in (0..N).rev() {
+        let inv = 1.0 / w[c][c];
+        for k in 0..N {
+            let (mut sx, mut sy) = (x[c][k], y[c][k]);
+            for j in c + 1..N {
+                sx -= w[c][j] * x[j][k];
+                sy -= w[c][j] * y[j][k];
+            }
+            x[c][k] = sx * inv;
+            y[c][k] = sy * inv;
+        }
+    }
+    let (mut X, mut Y) = (SMatrix::<f64, N, N>::zeros(), SMatrix::<f64, N, N>::zeros());
+    for i in 0..N {
+        for j in 0..N {
+            X[(i, j)] = x[i][j];
+            Y[(i, j)] = y[i][j];
+        }
+    }
+    (X.iter().chain(Y.iter()).all(|v| v.is_finite())).then_some((X, Y))
 }
 
 /// Solves the Stein equation Fᵀ X F − X + W = 0 for a stable F by Smith's doubling:
