@@ -126,6 +126,38 @@ pub fn numerator_of(c: &RowVector3<f64>, A: &Matrix3<f64>, B: &Vector3<f64>) -> 
     [n[0], n[1], n[2]]
 }
 
+/// The eigenvalues of A_d, largest modulus first, when its third column is exactly e₃: the
+/// heading integrates the yaw rate and feeds back into nothing, so A_d = [[A₂, 0], [c, 1]] and
+/// the poles are 1 and the eigenvalues of the 2×2 block A₂ (a quadratic, solved without
+/// cancellation). `None` for any other structure.
+fn integrator_poles(A: &Matrix3<f64>) -> Option<Vec<Complex<f64>>> {
+    if A[(0, 2)] != 0.0 || A[(1, 2)] != 0.0 || A[(2, 2)] != 1.0 {
+        return None;
+    }
+    let (a, b, c, d) = (A[(0, 0)], A[(0, 1)], A[(1, 0)], A[(1, 1)]);
+    if ![a, b, c, d].iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let m = 0.5 * (a + d);
+    let h = 0.5 * (a - d);
+    let disc = h * h + b * c;
+    let mut out = Vec::with_capacity(3);
+    out.push(Complex::new(1.0, 0.0));
+    if disc >= 0.0 {
+        let r1 = m + disc.sqrt().copysign(m);
+        let det = a * d - b * c;
+        let r2 = if r1 != 0.0 { det / r1 } else { m - disc.sqrt() };
+        out.push(Complex::new(r1, 0.0));
+        out.push(Complex::new(r2, 0.0));
+    } else {
+        let w = (-disc).sqrt();
+        out.push(Complex::new(m, w));
+        out.push(Complex::new(m, -w));
+    }
+    out.sort_by(|x, y| y.norm_sqr().total_cmp(&x.norm_sqr()));
+    Some(out)
+}
+
 impl PulseTransfer {
     /// G(z) of the heading output y = ψ.
     pub fn new(model: &DiscreteModel) -> Self {
@@ -139,8 +171,10 @@ impl PulseTransfer {
         let n = c * cols;
         let numerator = poly::trim(&[n[0], n[1], n[2]]).to_vec();
         let zeros = poly::roots(&numerator);
-        let poles = crate::eig::eigenvalues_of(&model.A_d)
-            .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); 3]);
+        let poles = integrator_poles(&model.A_d).unwrap_or_else(|| {
+            crate::eig::eigenvalues_of(&model.A_d)
+                .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); 3])
+        });
         PulseTransfer {
             numerator,
             denominator,
@@ -174,5 +208,28 @@ impl PulseTransfer {
     /// Largest zero modulus (0 without zeros).
     pub fn max_zero_modulus(&self) -> f64 {
         self.zeros.iter().map(|z| z.norm()).fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integrator_poles_agree_with_the_general_eigenvalues() {
+        let plant = crate::vehicle::Vehicle::default().model().unwrap();
+        let fins = crate::fin::FinData::default();
+        for (f, n_s) in [(2.0, 1), (6.0, 4), (8.0, 4), (11.3, 8), (4.4, 3)] {
+            let d = crate::discretize::discretize(&plant, &fins, f, n_s, 0.1).unwrap();
+            let fast = integrator_poles(&d.A_d).expect("third column e3");
+            let general = crate::eig::eigenvalues_of(&d.A_d).unwrap();
+            for (a, b) in fast.iter().zip(&general) {
+                assert!((a - b).norm() <= 1e-12, "{f} Hz, n_s {n_s}: {a} vs {b}");
+            }
+        }
+        // Any other structure takes the general route.
+        let mut m = Matrix3::identity();
+        m[(0, 2)] = 1e-300;
+        assert!(integrator_poles(&m).is_none());
     }
 }
