@@ -19,8 +19,9 @@
 //!    reproduces K come from the optimality condition B_aᵀ P (A_a − B_a K) = μ K, linear in
 //!    (q, μ) once P = Σ qᵢ Pᵢ + μ P_K is written with the Stein solutions Pᵢ
 //!    (a non-negative least-squares QP, μ = 1).
-//! 3. **Refinement on the true response.** From the better of those weights and the starting
-//!    weights, a trust-region sequence of LPs in log q lowers the largest normalized spec
+//! 3. **Refinement on the true response.** From those weights, the starting weights and the
+//!    starting weights scaled by 10⁻³ and 10³ (best first, the others only while the margin is
+//!    not reached), a trust-region sequence of LPs in log q lowers the largest normalized spec
 //!    violation of the LQR closed loop (heading at every intersample point, every bias, the
 //!    pole radius), linearized by finite differences, until every spec holds with the
 //!    requested margin or no step improves.
@@ -678,11 +679,23 @@ pub fn tune(
             fit_gain(&grid, &beta, last)
         })
         .and_then(|k| inverse_lqr(&discrete, &k));
-    // 3. Trust-region LPs on the true closed loop, from each start, better start first; the
-    //    second runs only when the first falls short of the margin.
-    let log_q = |w: &LqrWeights| w.q.map(|q| (q / w.mu).max(1e-6).ln().min(LOG_Q_MAX));
+    // 3. Trust-region LPs on the true closed loop, from each start, best start first; the
+    //    others run only while the result falls short of the margin.
+    // Each start weights every state at least 10⁻³ of the largest weight: in log q a weight at
+    // the floor has no influence, hence no gradient, and the refinement could not raise it.
+    let log_q = |w: &LqrWeights| {
+        let top = w.q.iter().fold(0.0f64, |m, &q| m.max(q)) / w.mu;
+        w.q.map(|q| (q / w.mu).max(1e-3 * top).max(1e-6).ln().min(LOG_Q_MAX))
+    };
+    // Cheaper and costlier control than the study's (all of Q scaled by 10⁻³ and 10³) as
+    // further starts: the refinement is local and the spec set is not convex in q.
+    let scaled = |f: f64| LqrWeights {
+        q: start.q.map(|q| q * f),
+        mu: start.mu,
+    };
     let mut starts: Vec<([f64; 4], f64)> = std::iter::once(*start)
         .chain(inverse)
+        .chain([scaled(1e-3), scaled(1e3)])
         .map(|w| {
             let t = log_q(&w);
             let m = eval
