@@ -29,7 +29,7 @@
 //! The returned gain is always the DARE gain of the returned weights.
 #![allow(non_snake_case)]
 
-use nalgebra::{Matrix4, RowVector3, RowVector4, SMatrix, Vector3, Vector4};
+use nalgebra::{Matrix4, RowVector3, RowVector4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::Cx;
@@ -77,13 +77,7 @@ impl Default for TuneSpecs {
 impl TuneSpecs {
     /// Checks the values; `prefix` names the fields in messages (e.g. `tune[0].specs`).
     pub fn validate(&self, prefix: &str) -> Result<()> {
-        let field = |name: &str| {
-            if prefix.is_empty() {
-                name.to_string()
-            } else {
-                format!("{prefix}.{name}")
-            }
-        };
+        let field = |name: &str| field_path(prefix, name);
         check_finite(&field("step_deg"), self.step_deg)?;
         if self.step_deg == 0.0 {
             return Err(Error::invalid(field("step_deg"), 0, "must not be zero"));
@@ -133,6 +127,15 @@ impl TuneSpecs {
     }
 }
 
+/// `prefix.name`, or `name` without a prefix.
+fn field_path(prefix: &str, name: &str) -> String {
+    if prefix.is_empty() {
+        name.to_string()
+    } else {
+        format!("{prefix}.{name}")
+    }
+}
+
 /// Numerical settings of the tuner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -162,13 +165,7 @@ impl Default for TuneSettings {
 impl TuneSettings {
     /// Checks the values; `prefix` names the fields in messages.
     pub fn validate(&self, prefix: &str) -> Result<()> {
-        let field = |name: &str| {
-            if prefix.is_empty() {
-                name.to_string()
-            } else {
-                format!("{prefix}.{name}")
-            }
-        };
+        let field = |name: &str| field_path(prefix, name);
         check_positive(&field("duration"), self.duration)?;
         if self.duration > 600.0 {
             return Err(Error::invalid(
@@ -1253,13 +1250,9 @@ fn fit_gain(grid: &Grid, beta: &[f64], last: usize) -> Option<RowVector4<f64>> {
     Some(k.component_div(&d).transpose())
 }
 
-/// The Stein solution P = A_cᵀ P A_c + W, through the Kronecker form.
+/// The symmetric Stein solution P = A_cᵀ P A_c + W.
 fn stein(Ac: &Matrix4<f64>, W: &Matrix4<f64>) -> Option<Matrix4<f64>> {
-    let kron: SMatrix<f64, 16, 16> = Ac.transpose().kronecker(&Ac.transpose());
-    let lhs = SMatrix::<f64, 16, 16>::identity() - kron;
-    let vec_w = SMatrix::<f64, 16, 1>::from_column_slice(W.as_slice());
-    let p = lhs.lu().solve(&vec_w)?;
-    let P = Matrix4::from_column_slice(p.as_slice());
+    let P = crate::riccati::solve_stein(Ac, W)?;
     Some((P + P.transpose()) * 0.5)
 }
 

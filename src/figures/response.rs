@@ -57,17 +57,6 @@ impl ResponseData {
             }
             (None, None) => Series::new("", Vec::new(), Vec::new()),
         };
-        // β_k held over [kT*, (k+1)T*): a staircase ending at the last output time.
-        let mut bx = Vec::with_capacity(2 * s.t.len());
-        let mut by = Vec::with_capacity(2 * s.t.len());
-        for (k, (&t, &b)) in s.t.iter().zip(&s.beta).enumerate() {
-            let next = s.t.get(k + 1).copied().unwrap_or(t_end);
-            if next <= t && k + 1 == s.t.len() && k > 0 {
-                break;
-            }
-            bx.extend([t, next]);
-            by.extend([b.to_degrees(); 2]);
-        }
         ResponseData {
             title: title.into(),
             heading: curve("ψ(t)", deg(&r.psi)),
@@ -77,13 +66,30 @@ impl ResponseData {
                 .y_a
                 .as_ref()
                 .map(|ya| Series::new("y_a[k] = C_a x[k]", s.t.clone(), deg(ya))),
-            bias: Series::new("β", bx, by),
+            bias: bias_staircase("β", r),
             force: curve("F_y (fin pair)", r.f_y.clone()),
             moment: curve("M_z (fin pair)", r.m_z.clone()),
             sway: curve("v", r.v.clone()),
             yaw_rate: curve("r", deg(&r.r)),
         }
     }
+}
+
+/// β_k held over \[kT*, (k+1)T*): a staircase in degrees ending at the last output time.
+pub(crate) fn bias_staircase(label: &str, r: &TimeResponse) -> Series {
+    let s = &r.samples;
+    let t_end = r.t.last().copied().unwrap_or(0.0);
+    let mut x = Vec::with_capacity(2 * s.t.len());
+    let mut y = Vec::with_capacity(2 * s.t.len());
+    for (k, (&t, &b)) in s.t.iter().zip(&s.beta).enumerate() {
+        let next = s.t.get(k + 1).copied().unwrap_or(t_end);
+        if next <= t && k + 1 == s.t.len() && k > 0 {
+            break;
+        }
+        x.extend([t, next]);
+        y.extend([b.to_degrees(); 2]);
+    }
+    Series::new(label, x, y)
 }
 
 pub(crate) enum Kind {

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::response::{Kind, panel};
+use super::response::{Kind, bias_staircase, panel};
 use super::{FONT, FigureResult, Series, decimate, palette, write_svg};
 use crate::sim::TimeResponse;
 
@@ -25,21 +25,6 @@ pub struct TuningData {
 }
 
 const BUCKETS: usize = 500;
-
-fn staircase(label: &str, r: &TimeResponse) -> Series {
-    let s = &r.samples;
-    let t_end = r.t.last().copied().unwrap_or(0.0);
-    let (mut x, mut y) = (Vec::new(), Vec::new());
-    for (k, (&t, &b)) in s.t.iter().zip(&s.beta).enumerate() {
-        let next = s.t.get(k + 1).copied().unwrap_or(t_end);
-        if next <= t {
-            break;
-        }
-        x.extend([t, next]);
-        y.extend([b.to_degrees(); 2]);
-    }
-    Series::new(label, x, y)
-}
 
 impl TuningData {
     /// The figure data of two step responses to the same set point.
@@ -69,8 +54,8 @@ impl TuningData {
                 flat(&format!("ψ* − {}%", band * 100.0), sp - width),
             ],
             bias: [
-                staircase(&format!("β, {}", labels[0]), tuned),
-                staircase(&format!("β, {}", labels[1]), reference),
+                bias_staircase(&format!("β, {}", labels[0]), tuned),
+                bias_staircase(&format!("β, {}", labels[1]), reference),
             ],
             bias_limit: bias_limit_deg.map(|b| [flat("+B", b), flat("−B", -b)]),
         }
