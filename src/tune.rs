@@ -1285,7 +1285,15 @@ fn inverse_lqr(model: &DiscreteModel, k: &RowVector4<f64>) -> Option<LqrWeights>
         qp.bound(i, 0.0, f64::INFINITY);
     }
     let sol = qp.solve().ok()?;
-    let q = [0, 1, 2, 3].map(|i| (sol.x[i] / norms[i]).max(0.0));
+    // An interior-point answer sits a hair inside an active bound q ≥ 0: those are zeros.
+    let top = sol.x[..4].iter().fold(0.0f64, |m, &x| m.max(x));
+    let q = [0, 1, 2, 3].map(|i| {
+        if sol.x[i] <= 1e-7 * top {
+            0.0
+        } else {
+            sol.x[i] / norms[i]
+        }
+    });
     LqrWeights::new(q, 1.0).ok()
 }
 
