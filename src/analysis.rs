@@ -112,7 +112,7 @@ fn cxs(v: &[Complex<f64>]) -> Vec<Cx> {
 }
 
 /// A zero with its classification.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ZeroInfo {
     /// Real part.
     pub re: f64,
@@ -127,7 +127,7 @@ pub struct ZeroInfo {
 }
 
 /// A_d, B_d, d as nested lists.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DiscreteSummary {
     /// A_d, row by row.
     pub a: [[f64; 3]; 3],
@@ -138,10 +138,10 @@ pub struct DiscreteSummary {
 }
 
 /// LQR results as plain data.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LqrSummary {
     /// `stabilizing` or `no_stabilizing_solution`.
-    pub status: &'static str,
+    pub status: String,
     /// Why there is no solution.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
@@ -163,10 +163,10 @@ pub struct LqrSummary {
 }
 
 /// Inverse-design results as plain data.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InverseSummary {
     /// `ok` or the failure status.
-    pub status: &'static str,
+    pub status: String,
     /// Why there is no design.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
@@ -185,7 +185,7 @@ pub struct InverseSummary {
 }
 
 /// Everything about a design point as plain data (the `analyze --json` object).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DesignSummary {
     /// f \[Hz\].
     pub freq: f64,
@@ -221,7 +221,7 @@ impl DesignPoint {
         let v3 = |v: &nalgebra::Vector3<f64>| [v[0], v[1], v[2]];
         let lqr = match &self.lqr {
             Ok(d) => LqrSummary {
-                status: "stabilizing",
+                status: "stabilizing".into(),
                 reason: None,
                 q: weights.q,
                 mu: weights.mu,
@@ -231,7 +231,7 @@ impl DesignPoint {
                 riccati_residual: Some(d.riccati_residual),
             },
             Err(e) => LqrSummary {
-                status: "no_stabilizing_solution",
+                status: "no_stabilizing_solution".into(),
                 reason: Some(e.to_string()),
                 q: weights.q,
                 mu: weights.mu,
@@ -243,7 +243,7 @@ impl DesignPoint {
         };
         let inverse = match &self.inverse {
             Ok(d) => InverseSummary {
-                status: "ok",
+                status: "ok".into(),
                 reason: None,
                 removed_zeros: cxs(&d.removed_zeros),
                 kept_zeros: cxs(&d.kept_zeros),
@@ -252,7 +252,7 @@ impl DesignPoint {
                 tracking: d.tracking.clone(),
             },
             Err(e) => InverseSummary {
-                status: "failed",
+                status: "failed".into(),
                 reason: Some(e.to_string()),
                 removed_zeros: Vec::new(),
                 kept_zeros: Vec::new(),

@@ -13,6 +13,12 @@
 //! design point; [`tune`] finds LQR weights that meet step-response specs, with the LPs and
 //! QPs of [`convex`].
 //!
+//! Above them, studies run as compute → store → render ([`run_study`] → [`store`] →
+//! [`write_report`]): a [`Study`] (a validated study file) becomes [`Results`] (plain numbers,
+//! one variant per kind, computed in [`studies`]), which [`report`] and [`figures`] present;
+//! [`redraw`] re-renders a report from its stored results. [`commands`] holds the command
+//! line's commands as library calls. `ARCHITECTURE.md` maps where each concern lives.
+//!
 //! ```
 //! use bauv::analysis::DesignSpec;
 //!
@@ -28,6 +34,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod commands;
 pub mod control;
 pub mod convex;
 pub mod discretize;
@@ -41,9 +48,11 @@ pub mod poly;
 pub mod report;
 pub mod riccati;
 pub mod sim;
+pub mod store;
 pub mod studies;
 pub mod study;
 pub mod sweep;
+pub mod trace;
 pub mod transfer;
 pub mod tune;
 pub mod vehicle;
@@ -52,5 +61,8 @@ pub use analysis::{DesignPoint, DesignSpec, DesignSummary};
 pub use discretize::{DiscreteModel, PeriodMap, discretize};
 pub use error::{Error, Result};
 pub use fin::FinData;
+pub use report::{redraw, write_report};
+pub use studies::{Results, run_study};
+pub use study::Study;
 pub use transfer::PulseTransfer;
 pub use vehicle::{Vehicle, YawModel};

@@ -1,16 +1,14 @@
-//! The `bauv` command line: a thin layer over the library.
+//! The `bauv` command line: clap arguments and one library call per command
+//! ([`bauv::commands`]); errors stay typed until they are printed here.
 #![allow(rustdoc::broken_intra_doc_links)] // doc comments double as --help text, units in brackets
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use bauv::analysis::{DesignSpec, DesignSummary};
-use bauv::control::inverse::InverseController;
-use bauv::control::lqr::{LqrController, LqrWeights};
-use bauv::control::reference::CommandGenerator;
-use bauv::metrics::{StepMetrics, TrackingMetrics};
-use bauv::sim::{HybridPlant, TimeResponse};
+use bauv::analysis::DesignSpec;
+use bauv::commands::{self, CommandError, Controller, SimulateRequest, SweepRequest, TuneRequest};
+use bauv::control::lqr::LqrWeights;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// Yaw-plane control design for a biorobotic AUV steered by flapping pectoral fins.
@@ -35,6 +33,8 @@ enum Command {
     Sweep(SweepArgs),
     /// Tune the LQR weights (diagonal Q, μ) to meet step-response specs, or say why none can.
     Tune(TuneArgs),
+    /// Re-render a report folder from its results.json, computing nothing.
+    Redraw(RedrawArgs),
 }
 
 #[derive(Args, Debug)]
@@ -130,6 +130,15 @@ struct ReportArgs {
     /// The study file (JSON; see studies/README.md)
     study: PathBuf,
     /// Output folder [default: reports/<study name>/]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct RedrawArgs {
+    /// A report folder written by `bauv report` (it holds results.json)
+    report: PathBuf,
+    /// Output folder [default: the report folder itself]
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -257,6 +266,105 @@ fn weights4(s: &str) -> Result<Weights4, String> {
     Ok(Weights4(q))
 }
 
+/// Prints one line to standard error; a failing standard error cannot be reported anywhere.
+fn note(line: &str) {
+    let _ = writeln!(std::io::stderr(), "{line}");
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                return match e.print() {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(_) => ExitCode::FAILURE,
+                };
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                let _ = e.print();
+                return ExitCode::from(2);
+            }
+            // One line: clap's first line names the option and the bad value.
+            let text = e.render().to_string();
+            note(text.lines().next().unwrap_or("error: bad arguments"));
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            note(&format!("error: {e}"));
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn run(command: Command) -> Result<(), CommandError> {
+    let stdout = &mut std::io::stdout().lock();
+    match command {
+        Command::Analyze(a) => commands::analyze(&a.design.spec(), a.json, stdout),
+        Command::Simulate(a) => {
+            let req = SimulateRequest {
+                design: a.design.spec(),
+                controller: match a.controller {
+                    ControllerKind::Optimal => Controller::Optimal {
+                        setpoint_deg: a.setpoint_deg,
+                    },
+                    ControllerKind::Inverse => Controller::Inverse {
+                        amplitude_deg: a.amplitude_deg,
+                        omega_r: a.omega_r,
+                    },
+                },
+                duration: a.duration,
+                points_per_period: a.points_per_period,
+                csv: a.csv,
+            };
+            if let Some(summary) = commands::simulate(&req, stdout)? {
+                note(&summary);
+            }
+            Ok(())
+        }
+        Command::Report(a) => {
+            let (dir, figures) = commands::report(&a.study, a.out.as_deref())?;
+            note(&format!(
+                "wrote {} ({figures} figures)",
+                dir.join("index.html").display()
+            ));
+            Ok(())
+        }
+        Command::Redraw(a) => {
+            let (dir, figures) = commands::redraw(&a.report, a.out.as_deref())?;
+            note(&format!(
+                "wrote {} ({figures} figures)",
+                dir.join("index.html").display()
+            ));
+            Ok(())
+        }
+        Command::Sweep(a) => {
+            let started = std::time::Instant::now();
+            let req = a.request()?;
+            let (summary, boundary) = commands::sweep(&req, stdout)?;
+            if !a.quiet {
+                if let (Some(n), Some(path)) = (boundary, &a.boundary) {
+                    note(&format!("wrote {n} boundary points to {}", path.display()));
+                }
+                note(&format!(
+                    "{} points in {:.2} s: {} ok, {} failed (reason recorded), {} nonminimum phase",
+                    summary.points,
+                    started.elapsed().as_secs_f64(),
+                    summary.ok,
+                    summary.failed,
+                    summary.nonminimum_phase
+                ));
+            }
+            Ok(())
+        }
+        Command::Tune(a) => commands::tune(&a.request(), stdout),
+    }
+}
+
 impl DesignArgs {
     fn spec(&self) -> DesignSpec {
         DesignSpec {
@@ -273,585 +381,78 @@ impl DesignArgs {
     }
 }
 
-fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
-        Err(e) => {
-            use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
-                || e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-            {
-                let _ = e.print();
-                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                    ExitCode::from(2)
-                } else {
-                    ExitCode::SUCCESS
-                };
-            }
-            // One line: clap's first line names the option and the bad value.
-            let text = e.render().to_string();
-            eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
-            return ExitCode::from(2);
-        }
-    };
-    let result = match cli.command {
-        Command::Analyze(args) => analyze(&args),
-        Command::Simulate(args) => simulate(&args),
-        Command::Report(args) => report(&args),
-        Command::Sweep(args) => sweep(&args),
-        Command::Tune(args) => tune(&args),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(msg) => {
-            eprintln!("error: {msg}");
-            ExitCode::FAILURE
-        }
-    }
-}
-
-fn analyze(args: &AnalyzeArgs) -> Result<(), String> {
-    let spec = args.design.spec();
-    let point = spec.analyze().map_err(|e| e.to_string())?;
-    let summary = point.summary(&spec.weights);
-    let text = if args.json {
-        serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n"
-    } else {
-        table(&summary)
-    };
-    std::io::stdout()
-        .write_all(text.as_bytes())
-        .map_err(|e| format!("writing to standard output: {e}"))
-}
-
-fn cx(re: f64, im: f64) -> String {
-    if im == 0.0 {
-        format!("{re:.6}")
-    } else {
-        format!(
-            "{re:.6} {} {:.6}i",
-            if im < 0.0 { "−" } else { "+" },
-            im.abs()
-        )
-    }
-}
-
-fn table(s: &DesignSummary) -> String {
-    let mut o = String::new();
-    let mut line = |l: String| {
-        o.push_str(&l);
-        o.push('\n');
-    };
-    line(format!(
-        "design point   f = {} Hz, d_cg = {} m, n_s = {}, T* = {:.6} s",
-        s.freq, s.d_cg, s.n_s, s.sample_period_s
-    ));
-    line(String::new());
-    line(
-        "discrete model x[k+1] = A_d x[k] + B_d β_k + d   (x = v [m/s], r [rad/s], ψ [rad])".into(),
-    );
-    for i in 0..3 {
-        let a = s.discrete.a[i];
-        line(format!(
-            "  A_d │ {:>11.6} {:>11.6} {:>11.6} │   B_d {:>11.6}   d {:>11.6}",
-            a[0], a[1], a[2], s.discrete.b[i], s.discrete.d[i]
-        ));
-    }
-    line(String::new());
-    line("pulse transfer function G(z) = C (zI − A_d)⁻¹ B_d".into());
-    for z in &s.zeros {
-        line(format!(
-            "  zero  {:<28} |z| = {:.6}  {}, {}",
-            cx(z.re, z.im),
-            z.modulus,
-            z.location.describe(),
-            z.kind.describe()
-        ));
-    }
-    for p in &s.poles {
-        line(format!(
-            "  pole  {:<28} |z| = {:.6}",
-            cx(p.re, p.im),
-            p.re.hypot(p.im)
-        ));
-    }
-    line(format!(
-        "  {}",
-        if s.nonminimum_phase {
-            "nonminimum phase: a zero lies on or outside the unit circle"
-        } else {
-            "minimum phase: every zero lies inside the unit circle"
-        }
-    ));
-    line(String::new());
-    let l = &s.lqr;
-    line(format!(
-        "LQR with integral action   Q = diag({}, {}, {}, {}), μ = {}",
-        l.q[0], l.q[1], l.q[2], l.q[3], l.mu
-    ));
-    match (&l.gain, &l.reason) {
-        (Some(k), _) => {
-            line(format!(
-                "  K = [{:.6}, {:.6}, {:.6}, {:.6}]   (β = −K x_a, β in rad)",
-                k[0], k[1], k[2], k[3]
-            ));
-            for p in &l.closed_loop_poles {
-                line(format!(
-                    "  closed-loop pole  {:<28} |z| = {:.6}",
-                    cx(p.re, p.im),
-                    p.re.hypot(p.im)
-                ));
-            }
-            line(format!(
-                "  Riccati residual (relative) {:.2e}",
-                l.riccati_residual.unwrap_or(f64::NAN)
-            ));
-        }
-        (None, reason) => line(format!("  {}", reason.as_deref().unwrap_or(l.status))),
-    }
-    line(String::new());
-    let inv = &s.inverse;
-    line("inverse controller".into());
-    match (&inv.c_a, &inv.reason) {
-        (Some(c), _) => {
-            let removed: Vec<_> = inv.removed_zeros.iter().map(|z| cx(z.re, z.im)).collect();
-            line(format!(
-                "  removed zeros: {}",
-                if removed.is_empty() {
-                    "none (C_a = C)".to_string()
-                } else {
-                    removed.join(", ")
-                }
-            ));
-            line(format!("  C_a = [{:.6}, {:.6}, {:.6}]", c[0], c[1], c[2]));
-            line(format!(
-                "  relative degree {}, tracking polynomial {:?}",
-                inv.relative_degree.unwrap_or(0),
-                inv.tracking
-            ));
-        }
-        (None, reason) => line(format!("  {}", reason.as_deref().unwrap_or(inv.status))),
-    }
-    o
-}
-
-fn simulate(args: &SimulateArgs) -> Result<(), String> {
-    let spec = args.design.spec();
-    let point = spec.analyze().map_err(|e| e.to_string())?;
-    let plant_model = spec.plant().map_err(|e| e.to_string())?;
-    let plant = HybridPlant::new(
-        &plant_model,
-        &spec.fins,
-        spec.freq,
-        spec.n_s,
-        spec.d_cg,
-        args.points_per_period,
-    )
-    .map_err(|e| e.to_string())?;
-    let (response, summary) = match args.controller {
-        ControllerKind::Optimal => {
-            let design = point
-                .lqr
-                .as_ref()
-                .map_err(|e| format!("optimal controller: {e}"))?;
-            let setpoint = args.setpoint_deg.to_radians();
-            let mut ctrl = LqrController::new(design, setpoint);
-            let resp = plant
-                .simulate(&mut ctrl, args.duration)
-                .map_err(|e| e.to_string())?;
-            let m = StepMetrics::measure(&resp, setpoint, 0.02, 5.0);
-            let settle = m
-                .settling_time
-                .map_or("not within the run".to_string(), |t| format!("{t:.3} s"));
-            let summary = format!(
-                "optimal: settling (±2%, intersample) {settle}, max |β| {:.3}°, wrong-way swing {:.3}°, overshoot {:.3}°, ripple {:.4}° p-p",
-                m.max_abs_bias.to_degrees(),
-                m.wrong_way.to_degrees(),
-                m.overshoot.to_degrees(),
-                m.ripple.to_degrees()
-            );
-            (resp, summary)
-        }
-        ControllerKind::Inverse => {
-            let design = point
-                .inverse
-                .as_ref()
-                .map_err(|e| format!("inverse controller: {e}"))?;
-            let generator = CommandGenerator {
-                amplitude: args.amplitude_deg.to_radians(),
-                omega_r: args.omega_r,
-                ..CommandGenerator::default()
-            };
-            let samples = (args.duration / point.model.period).ceil() as usize + 1;
-            let mut ctrl =
-                InverseController::with_generator(&point.model, design, &generator, samples);
-            let resp = plant
-                .simulate(&mut ctrl, args.duration)
-                .map_err(|e| e.to_string())?;
-            let m = TrackingMetrics::measure(&resp, design.relative_degree)
-                .ok_or("the inverse simulation recorded no tracking output")?;
-            let summary = format!(
-                "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
-                m.from_sample,
-                m.sample_error.to_degrees(),
-                m.heading_error.to_degrees(),
-                m.max_abs_bias.to_degrees()
-            );
-            (resp, summary)
-        }
-    };
-    let csv = to_csv(&response);
-    match &args.csv {
-        Some(path) => {
-            write_atomic(path, csv.as_bytes())?;
-            eprintln!("{summary}");
-            eprintln!("wrote {} ({} rows)", path.display(), response.t.len());
-            Ok(())
-        }
-        None => std::io::stdout()
-            .write_all(csv.as_bytes())
-            .map_err(|e| format!("writing to standard output: {e}")),
-    }
-}
-
-fn report(args: &ReportArgs) -> Result<(), String> {
-    let study = bauv::study::Study::load(&args.study).map_err(|e| e.to_string())?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&study.name));
-    let written = match study.kind {
-        bauv::study::StudyKind::Paper => bauv::studies::paper::run(&study)
-            .map_err(|e| format!("{}: {e}", args.study.display()))
-            .and_then(|r| bauv::report::write_paper_report(&r, &out).map_err(|e| e.to_string())),
-        bauv::study::StudyKind::Sweep => bauv::studies::atlas::run(&study)
-            .map_err(|e| format!("{}: {e}", args.study.display()))
-            .and_then(|r| bauv::report::write_atlas_report(&r, &out).map_err(|e| e.to_string())),
-    }?;
-    eprintln!(
-        "wrote {} ({} figures)",
-        written.dir.join("index.html").display(),
-        written.figures
-    );
-    Ok(())
-}
-
-fn sweep(args: &SweepArgs) -> Result<(), String> {
-    use bauv::sweep::{Grid, SweepSettings, parse_values};
-    use std::io::IsTerminal;
-    let ns = args
-        .ns
-        .split(',')
-        .map(whole)
-        .collect::<Result<Vec<u32>, String>>()
-        .map_err(|e| format!("invalid value '{}' for '--ns': {e}", args.ns))?;
-    let opt = |flag: &str, text: &str| {
-        parse_values(flag, text).map_err(|e| {
-            let bauv::Error::InvalidParameter { reason, .. } = e;
-            format!("invalid value '{text}' for '--{flag}': {reason}")
-        })
-    };
-    let grid = Grid {
-        freq: opt("freq", &args.freq)?,
-        d_cg: opt("dcg", &args.dcg)?,
-        n_s: ns,
-    };
-    if let Some(f) = grid.freq.iter().find(|f| **f <= 0.0) {
-        return Err(format!(
-            "invalid value '{}' for '--freq': {f} is not positive",
-            args.freq
-        ));
-    }
-    let settings = SweepSettings {
-        weights: LqrWeights {
-            q: args.q.0,
-            mu: args.mu,
-        },
-        setpoint: args.setpoint_deg.to_radians(),
-        duration: args.duration,
-        points_per_period: args.points_per_period,
-        ..SweepSettings::default()
-    };
-    let total = grid.len();
-    let show = !args.quiet && std::io::stdout().is_terminal() && std::io::stderr().is_terminal();
-    let started = std::time::Instant::now();
-    let mut bar: Option<indicatif::ProgressBar> = None;
-    let progress = |done: usize| {
-        // Only for work that lasts: the bar appears once a second has passed.
-        if show && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 && done < total {
-            let b = indicatif::ProgressBar::new(total as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, {eta} left")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            bar = Some(b);
-        }
-        if let Some(b) = &bar {
-            b.set_position(done as u64);
-        }
-    };
-    let target = args.json.as_ref().or(args.csv.as_ref());
-    let summary = match target {
-        Some(path) => {
-            let json = args.json.is_some();
-            write_stream(path, |w| run_sweep(&grid, &settings, json, w, progress))?
-        }
-        None => {
-            let stdout = std::io::stdout();
-            let mut w = std::io::BufWriter::new(stdout.lock());
-            let s = run_sweep(&grid, &settings, false, &mut w, progress)?;
-            w.flush()
-                .map_err(|e| format!("writing to standard output: {e}"))?;
-            s
-        }
-    };
-    if let Some(path) = &args.boundary {
-        let points = bauv::sweep::boundary(&grid, &settings).map_err(|e| e.to_string())?;
-        write_stream(path, |w| {
-            serde_json::to_writer_pretty(&mut *w, &points).map_err(|e| e.to_string())?;
-            writeln!(w).map_err(|e| e.to_string())
-        })?;
-        if !args.quiet {
-            eprintln!(
-                "wrote {} boundary points to {}",
-                points.len(),
-                path.display()
-            );
-        }
-    }
-    if !args.quiet {
-        eprintln!(
-            "{} points in {:.2} s: {} ok, {} failed (reason recorded), {} nonminimum phase",
-            summary.points,
-            started.elapsed().as_secs_f64(),
-            summary.ok,
-            summary.failed,
-            summary.nonminimum_phase
-        );
-    }
-    Ok(())
-}
-
-fn run_sweep(
-    grid: &bauv::sweep::Grid,
-    settings: &bauv::sweep::SweepSettings,
-    json: bool,
-    w: &mut dyn std::io::Write,
-    progress: impl FnMut(usize),
-) -> Result<bauv::sweep::SweepSummary, String> {
-    let io = |e: std::io::Error| e.to_string();
-    if json {
-        write!(
-            w,
-            "{{\"grid\":{},\"records\":[",
-            serde_json::to_string(grid).map_err(|e| e.to_string())?
-        )
-        .map_err(io)?;
-    } else {
-        writeln!(w, "{}", bauv::sweep::CSV_HEADER).map_err(io)?;
-    }
-    let mut first = true;
-    let summary = bauv::sweep::run_mapped(
-        grid,
-        settings,
-        |r| {
-            if json {
-                serde_json::to_string(&r).unwrap_or_default()
-            } else {
-                bauv::sweep::csv_row(&r)
-            }
-        },
-        |text| {
-            if json && !first {
-                w.write_all(b",\n")?;
-            }
-            first = false;
-            w.write_all(text.as_bytes())?;
-            if !json {
-                w.write_all(b"\n")?;
-            }
-            Ok(())
-        },
-        progress,
-    )
-    .map_err(|e| e.to_string())?;
-    if json {
-        writeln!(
-            w,
-            "],\"summary\":{}}}",
-            serde_json::to_string(&summary).map_err(|e| e.to_string())?
-        )
-        .map_err(io)?;
-    }
-    Ok(summary)
-}
-
-/// Streams into a temporary file beside `path`, then renames it into place, so a failed run
-/// leaves no half-written file. A path that exists and is not a regular file (a device such
-/// as /dev/null or /dev/stdout, a pipe) is written directly: renaming over it would replace it.
-fn write_stream<T>(
-    path: &Path,
-    fill: impl FnOnce(&mut dyn std::io::Write) -> Result<T, String>,
-) -> Result<T, String> {
-    let fail = |e: std::io::Error| format!("{}: {e}", path.display());
-    if std::fs::metadata(path).is_ok_and(|m| !m.file_type().is_file()) {
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(fail)?;
-        let mut w = std::io::BufWriter::new(file);
-        let v = fill(&mut w)?;
-        w.flush().map_err(fail)?;
-        return Ok(v);
-    }
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let file = std::fs::File::create(&tmp).map_err(fail)?;
-    let mut w = std::io::BufWriter::new(file);
-    let result = fill(&mut w).and_then(|v| {
-        w.flush().map_err(fail)?;
-        std::fs::rename(&tmp, path).map_err(fail)?;
-        Ok(v)
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-fn to_csv(r: &TimeResponse) -> String {
-    use std::fmt::Write as _;
-    let tracking = r.y_a.is_some();
-    let mut s = String::from("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps");
-    if tracking {
-        s.push_str(",y_a_deg,y_r_deg");
-    }
-    s.push('\n');
-    for i in 0..r.t.len() {
-        let _ = write!(
-            s,
-            "{:.6},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9}",
-            r.t[i],
-            r.psi[i].to_degrees(),
-            r.beta[i].to_degrees(),
-            r.f_y[i],
-            r.m_z[i],
-            r.v[i],
-            r.r[i].to_degrees()
-        );
-        if let (Some(ya), Some(yr)) = (&r.y_a, &r.y_r) {
-            let _ = write!(s, ",{:.9},{:.9}", ya[i].to_degrees(), yr[i].to_degrees());
-        }
-        s.push('\n');
-    }
-    s
-}
-
-/// Writes `bytes` as [`write_stream`] does.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    write_stream(path, |w| {
-        w.write_all(bytes)
-            .map_err(|e| format!("{}: {e}", path.display()))
-    })
-}
-
-fn tune(args: &TuneArgs) -> Result<(), String> {
-    use bauv::tune::{TuneSettings, TuneSpecs, TuneStatus};
-    let specs = TuneSpecs {
-        step_deg: args.step_deg,
-        settle_s: args.settle_s,
-        max_bias_deg: args.max_bias_deg,
-        max_undershoot_deg: args.max_undershoot_deg,
-        pole_radius: args.pole_radius,
-        ..TuneSpecs::default()
-    };
-    let settings = TuneSettings {
-        duration: args.duration,
-        points_per_period: args.points_per_period,
-        ..TuneSettings::default()
-    };
-    let arg_name = |e: bauv::Error| {
-        let bauv::Error::InvalidParameter {
-            field,
-            value,
+impl SweepArgs {
+    fn request(&self) -> Result<SweepRequest, CommandError> {
+        use bauv::sweep::{Grid, SweepSettings, parse_values};
+        use std::io::IsTerminal;
+        let bad = |option: &str, value: &str, reason: String| CommandError::Option {
+            option: option.into(),
+            value: format!("'{value}'"),
             reason,
-        } = e;
-        format!(
-            "invalid value {value} for `--{}`: {reason}",
-            field.replace('_', "-")
-        )
-    };
-    specs.validate("").map_err(arg_name)?;
-    settings.validate("").map_err(arg_name)?;
-    let model = bauv::Vehicle::default()
-        .model()
-        .map_err(|e| e.to_string())?;
-    let fins = bauv::FinData::default();
-    let outcome = bauv::tune::tune(
-        &model,
-        &fins,
-        args.freq,
-        args.dcg,
-        args.ns,
-        &specs,
-        &settings,
-        &LqrWeights::default(),
-    )
-    .map_err(|e| e.to_string())?;
-    let text = if args.json {
-        serde_json::to_string_pretty(&outcome).map_err(|e| e.to_string())? + "\n"
-    } else {
-        tune_table(&outcome)
-    };
-    std::io::stdout()
-        .write_all(text.as_bytes())
-        .map_err(|e| format!("writing to standard output: {e}"))?;
-    match outcome.status {
-        TuneStatus::Met => Ok(()),
-        _ => Err(outcome.diagnosis()),
+        };
+        let ns = self
+            .ns
+            .split(',')
+            .map(whole)
+            .collect::<Result<Vec<u32>, String>>()
+            .map_err(|e| bad("ns", &self.ns, e))?;
+        let values = |option: &str, text: &str| {
+            parse_values(option, text).map_err(|e| {
+                let bauv::Error::InvalidParameter { reason, .. } = e;
+                bad(option, text, reason)
+            })
+        };
+        let grid = Grid {
+            freq: values("freq", &self.freq)?,
+            d_cg: values("dcg", &self.dcg)?,
+            n_s: ns,
+        };
+        if let Some(f) = grid.freq.iter().find(|f| **f <= 0.0) {
+            return Err(bad("freq", &self.freq, format!("{f} is not positive")));
+        }
+        Ok(SweepRequest {
+            grid,
+            settings: SweepSettings {
+                weights: LqrWeights {
+                    q: self.q.0,
+                    mu: self.mu,
+                },
+                setpoint: self.setpoint_deg.to_radians(),
+                duration: self.duration,
+                points_per_period: self.points_per_period,
+                ..SweepSettings::default()
+            },
+            json: self.json.clone(),
+            csv: self.csv.clone(),
+            boundary: self.boundary.clone(),
+            progress: !self.quiet
+                && std::io::stdout().is_terminal()
+                && std::io::stderr().is_terminal(),
+        })
     }
 }
 
-fn tune_table(o: &bauv::tune::TuneOutcome) -> String {
-    let mut s = String::new();
-    let status = match o.status {
-        bauv::tune::TuneStatus::Met => "all specs met",
-        bauv::tune::TuneStatus::NotMet => "specs not met",
-        bauv::tune::TuneStatus::Infeasible => "infeasible",
-        bauv::tune::TuneStatus::NoStabilizingDesign => "no stabilizing design",
-    };
-    s.push_str(&format!("status         {status}\n"));
-    s.push_str(&format!(
-        "weights        q = ({:.6e}, {:.6e}, {:.6e}, {:.6e}), μ = {}\n",
-        o.q[0], o.q[1], o.q[2], o.q[3], o.mu
-    ));
-    if let Some(k) = o.gain {
-        s.push_str(&format!(
-            "gain           K = ({:.6}, {:.6}, {:.6}, {:.6})\n",
-            k[0], k[1], k[2], k[3]
-        ));
+impl TuneArgs {
+    fn request(&self) -> TuneRequest {
+        use bauv::tune::{TuneSettings, TuneSpecs};
+        TuneRequest {
+            freq: self.freq,
+            d_cg: self.dcg,
+            n_s: self.ns,
+            specs: TuneSpecs {
+                step_deg: self.step_deg,
+                settle_s: self.settle_s,
+                max_bias_deg: self.max_bias_deg,
+                max_undershoot_deg: self.max_undershoot_deg,
+                pole_radius: self.pole_radius,
+                ..TuneSpecs::default()
+            },
+            settings: TuneSettings {
+                duration: self.duration,
+                points_per_period: self.points_per_period,
+                ..TuneSettings::default()
+            },
+            json: self.json,
+        }
     }
-    let poles: Vec<String> = o.closed_loop_poles.iter().map(|z| cx(z.re, z.im)).collect();
-    s.push_str(&format!("poles          {}\n", poles.join(", ")));
-    s.push_str("spec                 required     achieved  met\n");
-    for (name, c) in o.specs.entries() {
-        s.push_str(&format!(
-            "{name:<20} {:>8.4} {:>12} {}\n",
-            c.required,
-            c.achieved
-                .map_or("never".to_string(), |a| format!("{a:.4}")),
-            if c.met { "yes" } else { "no" }
-        ));
-    }
-    s
 }

@@ -8,7 +8,7 @@
 
 use nalgebra::{Matrix4, RowVector4, Vector4};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::analysis::{Cx, analyze_model};
 use crate::control::lqr::{LqrWeights, augment};
@@ -56,7 +56,7 @@ pub fn parse_values(field: &str, text: &str) -> Result<Vec<f64>> {
 }
 
 /// The grid of a sweep.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Grid {
     /// Fin frequencies \[Hz\].
     pub freq: Vec<f64>,
@@ -204,7 +204,7 @@ pub struct SweepRecord {
 }
 
 /// Counts over a sweep.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SweepSummary {
     /// Points evaluated.
     pub points: usize,
@@ -785,7 +785,7 @@ pub fn csv_row(r: &SweepRecord) -> String {
 
 /// A point of the minimum-phase boundary: at this (f, n_s, d_cg) the largest zero of G(z)
 /// lies on the unit circle.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BoundaryPoint {
     /// f \[Hz\].
     pub freq: f64,

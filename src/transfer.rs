@@ -11,7 +11,7 @@
 #![allow(non_snake_case)]
 
 use nalgebra::{Complex, Matrix3, RowVector3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::discretize::DiscreteModel;
 use crate::poly;
@@ -21,7 +21,7 @@ use crate::vehicle::C;
 pub const UNIT_CIRCLE_TOL: f64 = 1e-9;
 
 /// Where a zero lies, for the minimum-phase verdict.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ZeroLocation {
     /// Strictly inside the unit disk.
@@ -33,7 +33,7 @@ pub enum ZeroLocation {
 }
 
 /// The kind of a zero on the real line or off it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ZeroKind {
     /// Real and negative (an oscillating, sign-alternating mode).

@@ -201,7 +201,7 @@ impl TuneSettings {
 }
 
 /// One spec as required and as achieved in the hybrid simulation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SpecCheck {
     /// The requirement (an upper bound).
     pub required: f64,
@@ -223,7 +223,7 @@ impl SpecCheck {
 }
 
 /// The imposed specs, each as required and achieved.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct SpecReport {
     /// Settling time \[s\].
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -271,7 +271,7 @@ impl SpecReport {
 }
 
 /// The step response of one set of weights, as the hybrid simulation measures it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StepFigures {
     /// Settling time into the band \[s\] (`None`: not settled at the end).
     pub settle_s: Option<f64>,
@@ -286,10 +286,10 @@ pub struct StepFigures {
 }
 
 /// A spec that no bias sequence can meet, with the nearest achievable value.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BindingSpec {
     /// Which spec (`settle_s`, `max_bias_deg`, `max_undershoot_deg`).
-    pub spec: &'static str,
+    pub spec: String,
     /// The requirement.
     pub required: f64,
     /// The best value any bias sequence reaches with the other specs held; `None` when the
@@ -298,7 +298,7 @@ pub struct BindingSpec {
 }
 
 /// How a tuning run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TuneStatus {
     /// The returned weights meet every spec in the hybrid simulation.
@@ -313,7 +313,7 @@ pub enum TuneStatus {
 }
 
 /// The outcome of [`tune`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TuneOutcome {
     /// How it ended.
     pub status: TuneStatus,
@@ -341,6 +341,7 @@ pub struct TuneOutcome {
     /// Trust-region LP steps taken.
     pub iterations: usize,
     /// Largest normalized spec violation at the end (≤ 0: all met; −margin: met with margin).
+    #[serde(deserialize_with = "crate::store::f64_or_nan")]
     pub worst_violation: f64,
 }
 
@@ -395,7 +396,7 @@ impl TuneOutcome {
 }
 
 fn describe_binding(b: &BindingSpec) -> String {
-    let (what, unit) = match b.spec {
+    let (what, unit) = match b.spec.as_str() {
         "settle_s" => ("settling time", " s"),
         "max_bias_deg" => ("max |β|", "°"),
         _ => ("wrong-way swing", "°"),
@@ -638,7 +639,7 @@ pub fn tune(
     let mut binding = affine.binding_specs(&limits);
     for b in &mut binding {
         // The requirement as written, not through a degree–radian round trip.
-        b.required = match b.spec {
+        b.required = match b.spec.as_str() {
             "settle_s" => specs.settle_s,
             "max_bias_deg" => specs.max_bias_deg,
             _ => specs.max_undershoot_deg,
@@ -1163,7 +1164,7 @@ impl<'a> Trajectory<'a> {
             let v = self.fastest_settling(limits);
             if v.is_none_or(|v| v > t_s) {
                 out.push(BindingSpec {
-                    spec: "settle_s",
+                    spec: "settle_s".into(),
                     required: t_s,
                     nearest_achievable: v,
                 });
@@ -1173,7 +1174,7 @@ impl<'a> Trajectory<'a> {
             let v = self.minimize(limits, Free::Bias);
             if v.is_none_or(|v| v > b) {
                 out.push(BindingSpec {
-                    spec: "max_bias_deg",
+                    spec: "max_bias_deg".into(),
                     required: b.to_degrees(),
                     nearest_achievable: v.map(f64::to_degrees),
                 });
@@ -1183,7 +1184,7 @@ impl<'a> Trajectory<'a> {
             let v = self.minimize(limits, Free::Undershoot);
             if v.is_none_or(|v| v > u) {
                 out.push(BindingSpec {
-                    spec: "max_undershoot_deg",
+                    spec: "max_undershoot_deg".into(),
                     required: u.to_degrees(),
                     nearest_achievable: v.map(f64::to_degrees),
                 });

@@ -5,20 +5,37 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{FONT, FigureResult, legend, line_style, palette, range, tick_formatter, write_svg};
-use crate::studies::paper::FinForcingData;
+use serde::{Deserialize, Serialize};
 
-/// Draws the four-panel figure (1200 × 720 px) to `path`.
-pub fn fin_forcing_figure(data: &FinForcingData, path: &Path) -> FigureResult<()> {
-    write_svg(path, (1200, 720), |root| {
+use super::{FONT, FigureResult, legend, line_style, palette, range, tick_formatter, write_svg};
+
+/// Size of the fin-forcing figure \[px\].
+pub const SIZE: (u32, u32) = (1200, 720);
+
+/// What the fin-forcing figure draws: one curve per bias angle in each of four panels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FinForcingPlot {
+    /// Figure title.
+    pub title: String,
+    /// Bias angles, one curve each \[deg\].
+    pub bias_deg: Vec<f64>,
+    /// Phase t/T_f, 0 to 1.
+    pub phase: Vec<f64>,
+    /// One fin's sway force f_y \[N\], per bias.
+    pub fin_force: Vec<Vec<f64>>,
+    /// One fin's yaw moment m_y \[N·m\], per bias.
+    pub fin_moment: Vec<Vec<f64>>,
+    /// The pair's F_y \[N\], per bias.
+    pub pair_force: Vec<Vec<f64>>,
+    /// The pair's M_z \[N·m\], per bias.
+    pub pair_moment: Vec<Vec<f64>>,
+}
+
+/// Draws the four-panel figure ([`SIZE`]) to `path`.
+pub fn fin_forcing_figure(data: &FinForcingPlot, path: &Path) -> FigureResult<()> {
+    write_svg(path, SIZE, |root| {
         let (title, body) = root.split_vertically(36);
-        title.titled(
-            &format!(
-                "Fin forcing over one period, f = {} Hz (pair moment at d_cg = {} m)",
-                data.freq, data.d_cg
-            ),
-            (FONT, 20),
-        )?;
+        title.titled(&data.title, (FONT, 20))?;
         let panels = body.split_evenly((2, 2));
         let sets: [(&str, &str, &Vec<Vec<f64>>); 4] = [
             ("One fin: sway force", "f_y [N]", &data.fin_force),

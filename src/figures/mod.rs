@@ -1,20 +1,26 @@
-//! Figures: one file per figure kind, each a plain function `*_figure(data, path)` drawing
-//! with plotters' SVG backend. The data types are what is drawn; they are written beside each
-//! figure as JSON so a figure can be checked or redrawn without recomputing.
+//! RENDER SVG: one file per figure kind, each a plain function `*_figure(data, path)` drawing
+//! with plotters' SVG backend, its data type (what is drawn, built by the report from a
+//! study's results) and its size beside it. Figures know nothing of studies; the data is
+//! written beside each figure as JSON so a figure can be checked without recomputing.
 
-pub mod atlas;
+pub mod curves;
 pub mod fin_forcing;
 pub mod pole_zero;
 pub mod response;
+pub mod trajectory;
 pub mod tuning;
+pub mod zero_map;
 
 use plotters::style::RGBColor;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-pub use fin_forcing::fin_forcing_figure;
+pub use curves::{CurvesData, Panel, curves_figure};
+pub use fin_forcing::{FinForcingPlot, fin_forcing_figure};
 pub use pole_zero::{PoleZeroData, pole_zero_figure};
 pub use response::{ResponseData, response_figure};
+pub use trajectory::{TrajectoryData, ZeroPath, trajectory_figure};
 pub use tuning::{TuningData, tuning_figure};
+pub use zero_map::{ZeroMapData, zero_map_figure};
 
 /// Error while drawing or writing a figure.
 #[derive(Debug, thiserror::Error)]
@@ -67,7 +73,7 @@ pub mod palette {
 }
 
 /// A named curve, as drawn.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Series {
     /// Legend label.
     pub label: String,
@@ -87,51 +93,17 @@ impl Series {
         }
     }
 
+    /// A series from a stored curve.
+    pub fn from_curve(label: impl Into<String>, c: &crate::trace::Curve) -> Self {
+        Series::new(label, c.x.clone(), c.y.clone())
+    }
+
     fn points(&self) -> Vec<(f64, f64)> {
         self.x.iter().copied().zip(self.y.iter().copied()).collect()
     }
 }
 
-/// Keeps, in each of `buckets` equal spans of x, the first, smallest, largest and last
-/// points: a curve with far more points than pixels keeps its envelope and its shape.
-pub fn decimate(x: &[f64], y: &[f64], buckets: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = x.len().min(y.len());
-    if n <= 4 * buckets || n < 2 {
-        return (x[..n].to_vec(), y[..n].to_vec());
-    }
-    let (x0, x1) = (x[0], x[n - 1]);
-    let width = (x1 - x0) / buckets as f64;
-    let mut keep: Vec<usize> = Vec::with_capacity(4 * buckets);
-    let mut start = 0;
-    while start < n {
-        let b = (((x[start] - x0) / width) as usize).min(buckets - 1);
-        let mut end = start + 1;
-        while end < n && ((((x[end] - x0) / width) as usize).min(buckets - 1)) == b {
-            end += 1;
-        }
-        let (mut lo, mut hi) = (start, start);
-        for i in start..end {
-            if y[i] < y[lo] {
-                lo = i;
-            }
-            if y[i] > y[hi] {
-                hi = i;
-            }
-        }
-        let mut idx = [start, lo, hi, end - 1];
-        idx.sort_unstable();
-        for i in idx {
-            if keep.last() != Some(&i) {
-                keep.push(i);
-            }
-        }
-        start = end;
-    }
-    (
-        keep.iter().map(|&i| x[i]).collect(),
-        keep.iter().map(|&i| y[i]).collect(),
-    )
-}
+pub use crate::trace::decimate;
 
 /// A padded axis range covering every value (and `must` values such as zero).
 fn range(values: impl Iterator<Item = f64>, must: &[f64]) -> std::ops::Range<f64> {
@@ -180,41 +152,6 @@ fn write_svg(
     std::fs::write(path, svg).map_err(|e| err(path)(e.to_string()))
 }
 
-/// Serializes `data` as JSON with every number rounded to 12 significant digits: far beyond
-/// what a figure or a table needs, and short of the last bits, which depend on the floating-
-/// point kernels of the machine (so committed reports compare byte for byte).
-pub fn to_rounded_json<T: Serialize>(data: &T, pretty: bool) -> serde_json::Result<String> {
-    fn round(v: &mut serde_json::Value) {
-        match v {
-            serde_json::Value::Number(n) => {
-                if let Some(x) = n.as_f64().filter(|_| n.is_f64()) {
-                    let r: f64 = format!("{x:.11e}").parse().unwrap_or(x);
-                    if let Some(m) = serde_json::Number::from_f64(if r == 0.0 { 0.0 } else { r }) {
-                        *n = m;
-                    }
-                }
-            }
-            serde_json::Value::Array(a) => a.iter_mut().for_each(round),
-            serde_json::Value::Object(o) => o.values_mut().for_each(round),
-            _ => {}
-        }
-    }
-    let mut value = serde_json::to_value(data)?;
-    round(&mut value);
-    if pretty {
-        serde_json::to_string_pretty(&value)
-    } else {
-        serde_json::to_string(&value)
-    }
-}
-
-/// Writes the data beside a figure as JSON (compact: these are long arrays), rounded as by
-/// [`to_rounded_json`].
-pub fn write_data<T: Serialize>(data: &T, path: &std::path::Path) -> FigureResult<()> {
-    let text = to_rounded_json(data, false).map_err(|e| err(path)(e.to_string()))?;
-    std::fs::write(path, text + "\n").map_err(|e| err(path)(e.to_string()))
-}
-
 const FONT: &str = "sans-serif";
 
 /// Tick labels with as many decimals as the axis span needs, and no "−0".
@@ -261,23 +198,4 @@ where
 
 fn line_style(c: RGBColor) -> plotters::style::ShapeStyle {
     plotters::style::ShapeStyle::from(c).stroke_width(2)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn decimation_keeps_envelope_and_ends() {
-        let x: Vec<f64> = (0..10_000).map(|i| i as f64 * 1e-3).collect();
-        let y: Vec<f64> = x.iter().map(|t| (t * 300.0).sin() + t).collect();
-        let (dx, dy) = decimate(&x, &y, 100);
-        assert!(dx.len() <= 400 && dx.len() >= 200);
-        assert_eq!((dx[0], *dx.last().unwrap()), (x[0], *x.last().unwrap()));
-        let max = y.iter().cloned().fold(f64::MIN, f64::max);
-        let min = y.iter().cloned().fold(f64::MAX, f64::min);
-        assert_eq!(dy.iter().cloned().fold(f64::MIN, f64::max), max);
-        assert_eq!(dy.iter().cloned().fold(f64::MAX, f64::min), min);
-        assert!(dx.windows(2).all(|w| w[0] < w[1]));
-    }
 }

@@ -4,13 +4,16 @@ use std::path::Path;
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{FONT, FigureResult, legend, palette, write_svg};
 use crate::analysis::Cx;
 
+/// Size of a pole–zero map \[px\].
+pub const SIZE: (u32, u32) = (560, 560);
+
 /// What a pole–zero map draws.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PoleZeroData {
     /// Figure title.
     pub title: String,
@@ -62,7 +65,7 @@ pub(super) fn zplane<'a, 'b>(
     Ok(chart)
 }
 
-/// Draws the map (560 × 560 px) to `path`.
+/// Draws the map ([`SIZE`]) to `path`.
 pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
     let all = data
         .zeros
@@ -73,7 +76,7 @@ pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
         .filter(|z| z.re.is_finite() && z.im.is_finite())
         .fold(1.0f64, |m, z| m.max(z.re.abs()).max(z.im.abs()));
     let r = (reach * 1.15).max(1.25);
-    write_svg(path, (560, 560), |root| {
+    write_svg(path, SIZE, |root| {
         let mut chart = zplane(root, &data.title, r)?;
         let pts = |v: &[Cx]| v.iter().map(|z| (z.re, z.im)).collect::<Vec<_>>();
         let pole = ShapeStyle::from(palette::POLE).stroke_width(2);

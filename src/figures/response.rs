@@ -4,16 +4,18 @@
 use std::path::Path;
 
 use plotters::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{
-    FONT, FigureResult, Series, decimate, legend, line_style, palette, range, tick_formatter,
-    write_svg,
+    FONT, FigureResult, Series, legend, line_style, palette, range, tick_formatter, write_svg,
 };
-use crate::sim::TimeResponse;
+use crate::trace::Trace;
+
+/// Size of a response figure \[px\].
+pub const SIZE: (u32, u32) = (1200, 1020);
 
 /// What a response figure draws (angles in degrees, rates in deg/s).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResponseData {
     /// Figure title.
     pub title: String,
@@ -37,59 +39,34 @@ pub struct ResponseData {
     pub yaw_rate: Series,
 }
 
-/// Horizontal resolution the curves are decimated to (about one bucket per pixel column).
-const BUCKETS: usize = 500;
-
 impl ResponseData {
-    /// The figure data of a response.
-    pub fn from_response(title: impl Into<String>, r: &TimeResponse) -> Self {
-        let deg = |v: &[f64]| v.iter().map(|x| x.to_degrees()).collect::<Vec<_>>();
-        let curve = |label: &str, y: Vec<f64>| {
-            let (x, y) = decimate(&r.t, &y, BUCKETS);
-            Series::new(label, x, y)
-        };
-        let s = &r.samples;
-        let t_end = r.t.last().copied().unwrap_or(0.0);
-        let target = match (&s.y_r, r.setpoint) {
-            (Some(yr), _) => Series::new("reference y_r[k]", s.t.clone(), deg(yr)),
-            (None, Some(sp)) => {
-                Series::new("set point ψ*", vec![0.0, t_end], vec![sp.to_degrees(); 2])
-            }
+    /// The figure data of a stored response.
+    pub fn new(title: impl Into<String>, r: &Trace) -> Self {
+        let target = match (&r.reference_deg, r.setpoint_deg) {
+            (Some(yr), _) => Series::new("reference y_r[k]", r.sample_t.clone(), yr.clone()),
+            (None, Some(sp)) => Series::new("set point ψ*", vec![0.0, r.t_end], vec![sp; 2]),
             (None, None) => Series::new("", Vec::new(), Vec::new()),
         };
         ResponseData {
             title: title.into(),
-            heading: curve("ψ(t)", deg(&r.psi)),
-            heading_samples: Series::new("ψ[k] at the samples", s.t.clone(), deg(&s.psi)),
+            heading: Series::from_curve("ψ(t)", &r.heading_deg),
+            heading_samples: Series::new(
+                "ψ[k] at the samples",
+                r.sample_t.clone(),
+                r.sample_heading_deg.clone(),
+            ),
             target,
-            modified_output: s
-                .y_a
+            modified_output: r
+                .modified_output_deg
                 .as_ref()
-                .map(|ya| Series::new("y_a[k] = C_a x[k]", s.t.clone(), deg(ya))),
-            bias: bias_staircase("β", r),
-            force: curve("F_y (fin pair)", r.f_y.clone()),
-            moment: curve("M_z (fin pair)", r.m_z.clone()),
-            sway: curve("v", r.v.clone()),
-            yaw_rate: curve("r", deg(&r.r)),
+                .map(|ya| Series::new("y_a[k] = C_a x[k]", r.sample_t.clone(), ya.clone())),
+            bias: Series::from_curve("β", &r.bias_deg),
+            force: Series::from_curve("F_y (fin pair)", &r.force),
+            moment: Series::from_curve("M_z (fin pair)", &r.moment),
+            sway: Series::from_curve("v", &r.sway),
+            yaw_rate: Series::from_curve("r", &r.yaw_rate_degps),
         }
     }
-}
-
-/// β_k held over \[kT*, (k+1)T*): a staircase in degrees ending at the last output time.
-pub(crate) fn bias_staircase(label: &str, r: &TimeResponse) -> Series {
-    let s = &r.samples;
-    let t_end = r.t.last().copied().unwrap_or(0.0);
-    let mut x = Vec::with_capacity(2 * s.t.len());
-    let mut y = Vec::with_capacity(2 * s.t.len());
-    for (k, (&t, &b)) in s.t.iter().zip(&s.beta).enumerate() {
-        let next = s.t.get(k + 1).copied().unwrap_or(t_end);
-        if next <= t && k + 1 == s.t.len() && k > 0 {
-            break;
-        }
-        x.extend([t, next]);
-        y.extend([b.to_degrees(); 2]);
-    }
-    Series::new(label, x, y)
 }
 
 pub(crate) enum Kind {
@@ -169,9 +146,9 @@ pub(crate) fn panel(
     Ok(())
 }
 
-/// Draws the six-panel response figure (1200 × 1020 px) to `path`.
+/// Draws the six-panel response figure ([`SIZE`]) to `path`.
 pub fn response_figure(data: &ResponseData, path: &Path) -> FigureResult<()> {
-    write_svg(path, (1200, 1020), |root| {
+    write_svg(path, SIZE, |root| {
         let (title, body) = root.split_vertically(36);
         title.titled(&data.title, (FONT, 20))?;
         let t_end = data.heading.x.last().copied().unwrap_or(1.0).max(1e-9);

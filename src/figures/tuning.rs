@@ -3,14 +3,17 @@
 
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use super::response::{Kind, bias_staircase, panel};
-use super::{FONT, FigureResult, Series, decimate, palette, write_svg};
-use crate::sim::TimeResponse;
+use super::response::{Kind, panel};
+use super::{FONT, FigureResult, Series, palette, write_svg};
+use crate::trace::Trace;
+
+/// Size of a tuning figure \[px\].
+pub const SIZE: (u32, u32) = (1200, 520);
 
 /// What a tuning figure draws (degrees).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TuningData {
     /// Figure title.
     pub title: String,
@@ -24,47 +27,43 @@ pub struct TuningData {
     pub bias_limit: Option<[Series; 2]>,
 }
 
-const BUCKETS: usize = 500;
-
 impl TuningData {
-    /// The figure data of two step responses to the same set point.
+    /// The figure data of two stored step responses to the same set point.
     pub fn new(
         title: impl Into<String>,
-        tuned: &TimeResponse,
-        reference: &TimeResponse,
+        tuned: &Trace,
+        reference: &Trace,
         labels: [&str; 2],
         band: f64,
         bias_limit_deg: Option<f64>,
     ) -> Self {
-        let heading = |label: &str, r: &TimeResponse| {
-            let deg: Vec<f64> = r.psi.iter().map(|p| p.to_degrees()).collect();
-            let (x, y) = decimate(&r.t, &deg, BUCKETS);
-            Series::new(format!("ψ(t), {label}"), x, y)
-        };
-        let t_end = tuned.t.last().copied().unwrap_or(0.0);
-        let sp = tuned.setpoint.unwrap_or(0.0).to_degrees();
+        let t_end = tuned.t_end;
+        let sp = tuned.setpoint_deg.unwrap_or(0.0);
         let flat = |label: &str, v: f64| Series::new(label, vec![0.0, t_end], vec![v; 2]);
         let width = band * sp.abs();
         TuningData {
             title: title.into(),
-            heading: [heading(labels[0], tuned), heading(labels[1], reference)],
+            heading: [
+                Series::from_curve(format!("ψ(t), {}", labels[0]), &tuned.heading_deg),
+                Series::from_curve(format!("ψ(t), {}", labels[1]), &reference.heading_deg),
+            ],
             band: [
                 flat("set point ψ*", sp),
                 flat(&format!("ψ* + {}%", band * 100.0), sp + width),
                 flat(&format!("ψ* − {}%", band * 100.0), sp - width),
             ],
             bias: [
-                bias_staircase(&format!("β, {}", labels[0]), tuned),
-                bias_staircase(&format!("β, {}", labels[1]), reference),
+                Series::from_curve(format!("β, {}", labels[0]), &tuned.bias_deg),
+                Series::from_curve(format!("β, {}", labels[1]), &reference.bias_deg),
             ],
             bias_limit: bias_limit_deg.map(|b| [flat("+B", b), flat("−B", -b)]),
         }
     }
 }
 
-/// Draws the two-panel figure (1200 × 520 px) to `path`.
+/// Draws the two-panel figure ([`SIZE`]) to `path`.
 pub fn tuning_figure(data: &TuningData, path: &Path) -> FigureResult<()> {
-    write_svg(path, (1200, 520), |root| {
+    write_svg(path, SIZE, |root| {
         let (title, body) = root.split_vertically(36);
         title.titled(&data.title, (FONT, 20))?;
         let t_end = data.heading[0].x.last().copied().unwrap_or(1.0).max(1e-9);

@@ -1,16 +1,231 @@
 //! The design-space atlas: where the pulse transfer function becomes nonminimum phase as the
 //! fin frequency, the fin position d_cg and the sampling multiple n_s vary, and what the
 //! choice costs in gains, closed-loop speed, bias and intersample ripple.
+//!
+//! COMPUTE only: [`run`] turns an [`AtlasStudy`] into [`AtlasResults`], plain numbers that
+//! serialize both ways; `report::atlas` presents them.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::analysis::{Cx, analyze_model};
 use crate::discretize::PeriodMap;
-use crate::study::{AtlasSpec, Study};
+use crate::study::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::sweep::{self, BoundaryPoint, Grid, SweepSettings, SweepSummary};
 
+/// Most values per map axis.
+pub const MAX_AXIS: usize = 400;
+/// Most frequencies at which the boundary is located.
+pub const MAX_BOUNDARY_FREQS: usize = 100_000;
+/// Longest simulated step of the trade-off \[s\].
+pub const MAX_DURATION: f64 = 600.0;
+
+/// The payload of a `"kind": "sweep"` study file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AtlasStudy {
+    /// Heading set point of the steps \[deg\].
+    #[serde(default = "default_setpoint_deg")]
+    pub setpoint_deg: f64,
+    /// The atlas.
+    pub sweep: AtlasSpec,
+}
+
+fn default_setpoint_deg() -> f64 {
+    15.0
+}
+
+/// An axis of a sweep: evenly spaced `{"start", "stop", "count"}` (inclusive) or a list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, deny_unknown_fields)]
+pub enum Axis {
+    /// Evenly spaced values, both ends included.
+    Range {
+        /// First value.
+        start: f64,
+        /// Last value.
+        stop: f64,
+        /// Number of values (≥ 1).
+        count: usize,
+    },
+    /// Explicit values.
+    List(Vec<f64>),
+}
+
+impl Axis {
+    /// The values.
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            Axis::List(v) => v.clone(),
+            Axis::Range { start, stop, count } => match *count {
+                0 => Vec::new(),
+                1 => vec![*start],
+                n => (0..n)
+                    .map(|i| start + (stop - start) * i as f64 / (n - 1) as f64)
+                    .collect(),
+            },
+        }
+    }
+}
+
+/// The design-space atlas: where the zeros leave the unit disk and what that costs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AtlasSpec {
+    /// Fin frequencies of the maps \[Hz\].
+    pub freq: Axis,
+    /// Fin positions of the maps \[m\].
+    pub d_cg: Axis,
+    /// Sampling multiples, one map each.
+    pub n_s: Vec<u32>,
+    /// Frequencies at which the minimum-phase boundary is located (finer than the map).
+    pub boundary_freq_count: usize,
+    /// n_s of the zero trajectories and gain curves.
+    pub trajectory_n_s: u32,
+    /// Frequencies of the zero trajectories against d_cg \[Hz\].
+    pub trajectory_freqs: Vec<f64>,
+    /// Fin positions of the zero trajectories against frequency \[m\].
+    pub trajectory_dcgs: Vec<f64>,
+    /// Design point of the n_s trade-off: frequency \[Hz\].
+    pub tradeoff_freq: f64,
+    /// Design point of the n_s trade-off: fin position \[m\].
+    pub tradeoff_d_cg: f64,
+    /// n_s values of the trade-off.
+    pub tradeoff_n_s: Vec<u32>,
+    /// Simulated time of the set-point steps \[s\].
+    pub duration: f64,
+    /// Intersample points per fin period of the step figures.
+    pub points_per_period: usize,
+}
+
+impl Default for AtlasSpec {
+    fn default() -> Self {
+        AtlasSpec {
+            freq: Axis::Range {
+                start: 2.0,
+                stop: 12.0,
+                count: 41,
+            },
+            d_cg: Axis::Range {
+                start: -0.3,
+                stop: 0.3,
+                count: 41,
+            },
+            n_s: vec![1, 2, 4, 8],
+            boundary_freq_count: 201,
+            trajectory_n_s: 4,
+            trajectory_freqs: vec![6.0, 8.0],
+            trajectory_dcgs: vec![0.0, 0.15],
+            tradeoff_freq: 8.0,
+            tradeoff_d_cg: 0.0,
+            tradeoff_n_s: vec![1, 2, 3, 4, 5, 6, 7, 8],
+            duration: 30.0,
+            points_per_period: 20,
+        }
+    }
+}
+
+impl AtlasStudy {
+    /// Checks every value the atlas will use, before anything is computed.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let a = &self.sweep;
+        finite("setpoint_deg", self.setpoint_deg)?;
+        for (name, axis) in [("sweep.freq", &a.freq), ("sweep.d_cg", &a.d_cg)] {
+            let n = match axis {
+                Axis::Range { count, .. } => *count,
+                Axis::List(v) => v.len(),
+            };
+            if n > MAX_AXIS {
+                return Err(FieldError::bad(
+                    name,
+                    format!("{n} values"),
+                    &format!("at most {MAX_AXIS} values per axis"),
+                ));
+            }
+            if let Axis::Range { start, stop, .. } = axis {
+                finite(&format!("{name}.start"), *start)?;
+                finite(&format!("{name}.stop"), *stop)?;
+            }
+            let v = axis.values();
+            if v.len() < 2 {
+                return Err(FieldError::bad(name, v.len(), "needs at least two values"));
+            }
+            for x in v {
+                finite(name, x)?;
+                if name == "sweep.freq" {
+                    positive(name, x)?;
+                }
+            }
+        }
+        for (name, list) in [
+            ("sweep.n_s", &a.n_s),
+            ("sweep.tradeoff_n_s", &a.tradeoff_n_s),
+        ] {
+            if list.is_empty() {
+                return Err(FieldError::bad(name, "[]", "needs at least one value"));
+            }
+            if list.len() > 64 {
+                return Err(FieldError::bad(
+                    name,
+                    format!("a list of {}", list.len()),
+                    "at most 64 values",
+                ));
+            }
+            for (i, &n) in list.iter().enumerate() {
+                at_least_one(&format!("{name}[{i}]"), n)?;
+                if n > 1000 {
+                    return Err(FieldError::bad(&format!("{name}[{i}]"), n, "at most 1000"));
+                }
+            }
+        }
+        at_least_one("sweep.trajectory_n_s", a.trajectory_n_s)?;
+        if !(2..=MAX_BOUNDARY_FREQS).contains(&a.boundary_freq_count) {
+            return Err(FieldError::bad(
+                "sweep.boundary_freq_count",
+                a.boundary_freq_count,
+                &format!("must be 2 to {MAX_BOUNDARY_FREQS}"),
+            ));
+        }
+        for (name, list) in [
+            ("sweep.trajectory_freqs", &a.trajectory_freqs),
+            ("sweep.trajectory_dcgs", &a.trajectory_dcgs),
+        ] {
+            if list.len() > 10 {
+                return Err(FieldError::bad(
+                    name,
+                    format!("a list of {}", list.len()),
+                    "at most 10 values",
+                ));
+            }
+        }
+        for (i, f) in a.trajectory_freqs.iter().enumerate() {
+            positive(&format!("sweep.trajectory_freqs[{i}]"), *f)?;
+        }
+        for (i, d) in a.trajectory_dcgs.iter().enumerate() {
+            finite(&format!("sweep.trajectory_dcgs[{i}]"), *d)?;
+        }
+        positive("sweep.tradeoff_freq", a.tradeoff_freq)?;
+        finite("sweep.tradeoff_d_cg", a.tradeoff_d_cg)?;
+        positive("sweep.duration", a.duration)?;
+        if a.duration > MAX_DURATION {
+            return Err(FieldError::bad(
+                "sweep.duration",
+                a.duration,
+                &format!("at most {MAX_DURATION} s"),
+            ));
+        }
+        if a.points_per_period == 0 || a.points_per_period > 1000 {
+            return Err(FieldError::bad(
+                "sweep.points_per_period",
+                a.points_per_period,
+                "must be 1 to 1000",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Everything the atlas report shows, as plain data.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AtlasResults {
     /// Study name.
     pub name: String,
@@ -35,7 +250,7 @@ pub struct AtlasResults {
 }
 
 /// Largest zero modulus over (f, d_cg) at one n_s, with the located boundary.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ZeroMap {
     /// n_s.
     pub n_s: u32,
@@ -47,15 +262,31 @@ pub struct ZeroMap {
     pub nonminimum_fraction: f64,
     /// Points of the map without a stabilizing LQR solution.
     pub failed: usize,
+    /// Largest ||z| − 1| over the located boundary points.
+    pub boundary_error: f64,
+    /// Boundary points where the crossing zero is on the z = −1 side.
+    pub crossings_negative: usize,
+    /// Boundary points where the crossing zero is on the z = +1 side.
+    pub crossings_positive: usize,
+}
+
+/// The parameter a trajectory varies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parameter {
+    /// Fin position d_cg, at a fixed frequency.
+    DCg,
+    /// Fin frequency f, at a fixed d_cg.
+    Freq,
 }
 
 /// Zeros, gains and closed-loop spectral radius along one parameter.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
-    /// Legend label, e.g. "f = 8 Hz".
-    pub label: String,
-    /// What varies: "d_cg" or "freq".
-    pub parameter: String,
+    /// What varies.
+    pub parameter: Parameter,
+    /// The value of the other parameter, held fixed (d_cg \[m\] or f \[Hz\]).
+    pub fixed: f64,
     /// Its values.
     pub values: Vec<f64>,
     /// Zeros at each value.
@@ -67,7 +298,7 @@ pub struct Trajectory {
 }
 
 /// Switching rate against intersample ripple at one design point.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Tradeoff {
     /// f \[Hz\].
     pub freq: f64,
@@ -90,13 +321,17 @@ pub struct Tradeoff {
 }
 
 /// Runs the atlas study.
-pub fn run(study: &Study) -> crate::Result<AtlasResults> {
-    let default = AtlasSpec::default();
-    let a = study.sweep.as_ref().unwrap_or(&default);
+pub fn run(
+    name: &str,
+    title: &str,
+    model: &ModelSpec,
+    study: &AtlasStudy,
+) -> crate::Result<AtlasResults> {
+    let a = &study.sweep;
     let settings = SweepSettings {
-        vehicle: study.vehicle.clone(),
-        fins: study.fins.clone(),
-        weights: study.weights,
+        vehicle: model.vehicle.clone(),
+        fins: model.fins.clone(),
+        weights: model.weights,
         setpoint: study.setpoint_deg.to_radians(),
         duration: a.duration,
         points_per_period: a.points_per_period,
@@ -153,19 +388,27 @@ pub fn run(study: &Study) -> crate::Result<AtlasResults> {
         .enumerate()
         .map(|(n, &ns)| {
             let cells = (freq.len() * d_cg.len()) as f64;
+            let bnd: Vec<BoundaryPoint> =
+                boundary.iter().filter(|b| b.n_s == ns).copied().collect();
             ZeroMap {
                 n_s: ns,
                 nonminimum_fraction: modulus[n].iter().flatten().filter(|m| **m >= 1.0).count()
                     as f64
                     / cells,
                 max_modulus: modulus[n].clone(),
-                boundary: boundary.iter().filter(|b| b.n_s == ns).copied().collect(),
+                boundary_error: bnd
+                    .iter()
+                    .map(|b| (b.modulus - 1.0).abs())
+                    .fold(0.0, f64::max),
+                crossings_negative: bnd.iter().filter(|b| b.zero.re < 0.0).count(),
+                crossings_positive: bnd.iter().filter(|b| b.zero.re >= 0.0).count(),
+                boundary: bnd,
                 failed: failed[n],
             }
         })
         .collect();
 
-    let plant = study.vehicle.model()?;
+    let plant = model.vehicle.model()?;
     let fine = |lo: f64, hi: f64| -> Vec<f64> {
         (0..=160)
             .map(|i| lo + (hi - lo) * i as f64 / 160.0)
@@ -175,21 +418,21 @@ pub fn run(study: &Study) -> crate::Result<AtlasResults> {
         d_cg.iter().cloned().fold(f64::INFINITY, f64::min),
         d_cg.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
     );
-    let trajectory = |label: String,
-                      parameter: &str,
+    let trajectory = |parameter: Parameter,
+                      fixed: f64,
                       values: Vec<f64>,
                       at: &dyn Fn(f64) -> crate::Result<crate::DiscreteModel>|
      -> crate::Result<Trajectory> {
         let mut t = Trajectory {
-            label,
-            parameter: parameter.into(),
+            parameter,
+            fixed,
             values: values.clone(),
             zeros: Vec::new(),
             gain: Vec::new(),
             spectral_radius: Vec::new(),
         };
         for v in values {
-            let p = analyze_model(&at(v)?, &study.weights, &[]);
+            let p = analyze_model(&at(v)?, &model.weights, &[]);
             t.zeros
                 .push(p.transfer.zeros.iter().map(|&z| z.into()).collect());
             t.gain.push(
@@ -206,23 +449,17 @@ pub fn run(study: &Study) -> crate::Result<AtlasResults> {
     let ns = a.trajectory_n_s;
     let mut trajectories_dcg = Vec::new();
     for &f in &a.trajectory_freqs {
-        let map = PeriodMap::new(&plant, &study.fins, f)?;
+        let map = PeriodMap::new(&plant, &model.fins, f)?;
         let mp = map.multi(ns);
-        trajectories_dcg.push(trajectory(
-            format!("f = {f} Hz"),
-            "d_cg",
-            fine(dmin, dmax),
-            &|d| Ok(map.discrete_with(&mp, d)),
-        )?);
+        trajectories_dcg.push(trajectory(Parameter::DCg, f, fine(dmin, dmax), &|d| {
+            Ok(map.discrete_with(&mp, d))
+        })?);
     }
     let mut trajectories_freq = Vec::new();
     for &d in &a.trajectory_dcgs {
-        trajectories_freq.push(trajectory(
-            format!("d_cg = {d} m"),
-            "freq",
-            fine(fmin, fmax),
-            &|f| PeriodMap::new(&plant, &study.fins, f)?.discrete(ns, d),
-        )?);
+        trajectories_freq.push(trajectory(Parameter::Freq, d, fine(fmin, fmax), &|f| {
+            PeriodMap::new(&plant, &model.fins, f)?.discrete(ns, d)
+        })?);
     }
 
     let mut tradeoff = Tradeoff {
@@ -266,12 +503,8 @@ pub fn run(study: &Study) -> crate::Result<AtlasResults> {
     )?;
 
     Ok(AtlasResults {
-        name: study.name.clone(),
-        title: if study.title.is_empty() {
-            study.name.clone()
-        } else {
-            study.title.clone()
-        },
+        name: name.to_string(),
+        title: title.to_string(),
         freq,
         d_cg,
         maps,

@@ -1,5 +1,43 @@
-//! Study kinds: each turns a [`crate::study::Study`] into plain result data. Figures and
-//! templates only present that data.
+//! COMPUTE: one module per study kind, each turning its payload of a [`crate::study::Study`]
+//! into plain result data (numbers only, `Serialize + Deserialize`). Figures and reports
+//! present that data and never compute it.
 
 pub mod atlas;
+pub mod claims;
 pub mod paper;
+
+use serde::{Deserialize, Serialize};
+
+use crate::study::{Study, StudyKind};
+
+/// The results of a study, one variant per kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Results {
+    /// A paper reproduction.
+    Paper(Box<paper::PaperResults>),
+    /// A design-space atlas.
+    Sweep(Box<atlas::AtlasResults>),
+}
+
+impl Results {
+    /// The study's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Results::Paper(r) => &r.name,
+            Results::Sweep(r) => &r.name,
+        }
+    }
+}
+
+/// Runs a study: validates it (a `Study` built by hand may not be) and computes its results.
+pub fn run_study(study: &Study) -> crate::Result<Results> {
+    study
+        .validate()
+        .map_err(|e| crate::Error::invalid(e.path, "", e.message))?;
+    let (name, title, model) = (&study.name, &study.title, &study.model);
+    Ok(match &study.kind {
+        StudyKind::Paper(p) => Results::Paper(Box::new(paper::run(name, title, model, p)?)),
+        StudyKind::Sweep(a) => Results::Sweep(Box::new(atlas::run(name, title, model, a)?)),
+    })
+}

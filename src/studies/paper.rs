@@ -1,23 +1,367 @@
 //! The paper reproduction: the model, the fin forcing, the zeros, and the eight cases of the
 //! paper's Sec. 6 (optimal and inverse control × 8 and 6 Hz × d_cg = 0 and 0.15 m), each
-//! simulated with the intersample motion, and the paper's claims checked against them.
+//! simulated with the intersample motion, the paper's claims checked against them
+//! ([`super::claims`]), and constrained tunings of the LQR weights.
+//!
+//! COMPUTE only: [`run`] turns a [`PaperStudy`] into [`PaperResults`], plain numbers that
+//! serialize both ways; `report::paper` presents them.
 
 use std::f64::consts::PI;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
+use super::claims::{self, ClaimResult};
 use crate::analysis::{Cx, DesignSpec, DesignSummary};
 use crate::control::inverse::InverseController;
-use crate::control::lqr::LqrController;
-use crate::control::lqr::{self, LqrWeights};
+use crate::control::lqr::{self, LqrController, LqrWeights};
+use crate::control::reference::CommandGenerator;
 use crate::metrics::{self, StepMetrics, TrackingMetrics};
 use crate::sim::{HybridPlant, TimeResponse};
-use crate::study::{CaseSpec, ControllerKind, Section, Study, TuneSpec};
-use crate::tune::{self, TuneOutcome, TuneStatus};
+use crate::study::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
+use crate::trace::Trace;
+use crate::tune::{self, TuneOutcome};
 use crate::vehicle::Vehicle;
 
+/// Most output points a case may simulate.
+pub const MAX_CASE_POINTS: f64 = 5e6;
+/// Most cases, tunings or fin-forcing curves a study may ask for.
+pub const MAX_ENTRIES: usize = 100;
+
+/// The payload of a `"kind": "paper"` study file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperStudy {
+    /// Heading set point of the optimal cases \[deg\].
+    #[serde(default = "default_setpoint_deg")]
+    pub setpoint_deg: f64,
+    /// Sinusoidal reference of the inverse cases.
+    #[serde(default)]
+    pub reference: ReferenceSpec,
+    /// Simulation resolution.
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+    /// The fin-forcing figure (like the paper's Fig. 5).
+    #[serde(default)]
+    pub fin_forcing: FinForcingSpec,
+    /// Sections to draw, in order.
+    #[serde(default = "default_sections")]
+    pub sections: Vec<Section>,
+    /// The design points and controllers to simulate.
+    pub cases: Vec<CaseSpec>,
+    /// Constrained tunings of the LQR weights, shown against the study's weights.
+    #[serde(default)]
+    pub tune: Vec<TuneSpec>,
+}
+
+/// A constrained tuning of the LQR weights at one design point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneSpec {
+    /// Short name, used for file names (letters, digits, `-`, `_`).
+    pub name: String,
+    /// Fin frequency \[Hz\].
+    pub freq: f64,
+    /// Fin position d_cg \[m\].
+    pub d_cg: f64,
+    /// Fin periods per sample.
+    #[serde(default = "default_ns")]
+    pub n_s: u32,
+    /// The specs (step, settling time, bias limit, wrong-way swing, pole radius).
+    pub specs: tune::TuneSpecs,
+    /// Numerical settings (horizon, intersample points, margin, iterations).
+    #[serde(default)]
+    pub settings: tune::TuneSettings,
+}
+
+/// Report sections.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Section {
+    /// Parameters, A, B0, open-loop poles.
+    Model,
+    /// Fin force and moment over one period, per fin and for the pair.
+    FinForcing,
+    /// The paper's CFD tables 1–3.
+    CfdTables,
+    /// Zeros, paper against toolbox, with the minimum-phase verdict.
+    Zeros,
+    /// Pole–zero maps with the unit circle.
+    PoleZero,
+    /// Per-case time responses, gains and poles.
+    Cases,
+    /// The paper's Sec. 6 claims against what the toolbox measures.
+    Claims,
+    /// Tuned LQR weights against the study's, for the `tune` entries.
+    Tuning,
+}
+
+/// Sinusoidal reference of the inverse cases, in degrees where people write it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReferenceSpec {
+    /// Amplitude d* \[deg\].
+    pub amplitude_deg: f64,
+    /// Frequency ω_r \[rad/s\].
+    pub omega_r: f64,
+    /// Command-generator coefficients \[p_c2, p_c1, p_c0\].
+    pub p_c: [f64; 3],
+}
+
+impl Default for ReferenceSpec {
+    fn default() -> Self {
+        ReferenceSpec {
+            amplitude_deg: 15.0,
+            omega_r: 0.2,
+            p_c: [0.0; 3],
+        }
+    }
+}
+
+impl ReferenceSpec {
+    /// The command generator (radians).
+    pub fn generator(&self) -> CommandGenerator {
+        CommandGenerator {
+            amplitude: self.amplitude_deg.to_radians(),
+            omega_r: self.omega_r,
+            p_c: self.p_c,
+        }
+    }
+}
+
+/// Simulation resolution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Output points per fin period.
+    pub points_per_period: usize,
+}
+
+impl Default for SimulationSpec {
+    fn default() -> Self {
+        SimulationSpec {
+            points_per_period: 50,
+        }
+    }
+}
+
+/// The fin-forcing figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FinForcingSpec {
+    /// Flapping frequency \[Hz\].
+    pub freq: f64,
+    /// Fin position for the pair's moment \[m\].
+    pub d_cg: f64,
+    /// Bias angles to draw \[deg\].
+    pub bias_deg: Vec<f64>,
+}
+
+impl Default for FinForcingSpec {
+    fn default() -> Self {
+        FinForcingSpec {
+            freq: 8.0,
+            d_cg: 0.15,
+            bias_deg: vec![0.0, 10.0, 20.0],
+        }
+    }
+}
+
+/// Controller of a case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// LQR with integral action to the heading set point.
+    Optimal,
+    /// Inverse controller tracking the sinusoidal reference.
+    Inverse,
+}
+
+impl ControllerKind {
+    /// The file's name for it.
+    pub fn label(self) -> &'static str {
+        match self {
+            ControllerKind::Optimal => "optimal",
+            ControllerKind::Inverse => "inverse",
+        }
+    }
+}
+
+/// One case: a design point, a controller and a simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSpec {
+    /// Short name, used for file names (letters, digits, `-`, `_`).
+    pub name: String,
+    /// The paper's figure this case reproduces, e.g. "Fig. 6".
+    #[serde(default)]
+    pub figure: String,
+    /// Controller.
+    pub controller: ControllerKind,
+    /// Fin frequency \[Hz\].
+    pub freq: f64,
+    /// Fin position d_cg \[m\].
+    pub d_cg: f64,
+    /// Fin periods per sample.
+    #[serde(default = "default_ns")]
+    pub n_s: u32,
+    /// Simulated time \[s\].
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// LQR weights for this case (default: the study's).
+    #[serde(default)]
+    pub weights: Option<LqrWeights>,
+    /// Tracking-error polynomial \[p_{r−1}, …, p₀\] (default deadbeat).
+    #[serde(default)]
+    pub tracking: Vec<f64>,
+    /// The zeros the paper prints for this design point.
+    #[serde(default)]
+    pub paper_zeros: Vec<f64>,
+}
+
+fn default_setpoint_deg() -> f64 {
+    15.0
+}
+fn default_ns() -> u32 {
+    4
+}
+fn default_duration() -> f64 {
+    20.0
+}
+fn default_sections() -> Vec<Section> {
+    vec![
+        Section::Model,
+        Section::FinForcing,
+        Section::CfdTables,
+        Section::Zeros,
+        Section::PoleZero,
+        Section::Cases,
+        Section::Claims,
+        Section::Tuning,
+    ]
+}
+
+fn too_many(path: &str, n: usize) -> Result<(), FieldError> {
+    if n > MAX_ENTRIES {
+        Err(FieldError::bad(
+            path,
+            format!("a list of {n}"),
+            &format!("at most {MAX_ENTRIES} entries"),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+impl PaperStudy {
+    /// Checks every value the study will use, before anything is computed.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let lib = FieldError::from_lib;
+        finite("setpoint_deg", self.setpoint_deg)?;
+        self.reference
+            .generator()
+            .validate()
+            .map_err(|e| lib("reference", e))?;
+        let ppp = self.simulation.points_per_period;
+        if ppp == 0 || ppp > 10_000 {
+            return Err(FieldError::bad(
+                "simulation.points_per_period",
+                ppp,
+                "must be 1 to 10000",
+            ));
+        }
+        let ff = &self.fin_forcing;
+        positive("fin_forcing.freq", ff.freq)?;
+        finite("fin_forcing.d_cg", ff.d_cg)?;
+        if ff.bias_deg.len() > 10 {
+            return Err(FieldError::bad(
+                "fin_forcing.bias_deg",
+                format!("a list of {}", ff.bias_deg.len()),
+                "at most 10 bias angles",
+            ));
+        }
+        for (i, b) in ff.bias_deg.iter().enumerate() {
+            let p = format!("fin_forcing.bias_deg[{i}]");
+            finite(&p, *b)?;
+            if b.abs() > 90.0 {
+                return Err(FieldError::bad(&p, b, "must be within ±90°"));
+            }
+        }
+        for (i, s) in self.sections.iter().enumerate() {
+            if self.sections[..i].contains(s) {
+                return Err(FieldError::bad(
+                    &format!("sections[{i}]"),
+                    serde_json::to_string(s).unwrap_or_default(),
+                    "is listed twice",
+                ));
+            }
+        }
+        if self.cases.is_empty() {
+            return Err(FieldError {
+                path: "cases".into(),
+                message: "needs at least one case".into(),
+            });
+        }
+        too_many("cases", self.cases.len())?;
+        too_many("tune", self.tune.len())?;
+        for (i, c) in self.cases.iter().enumerate() {
+            let p = |f: &str| format!("cases[{i}].{f}");
+            check_name(&p("name"), &c.name)?;
+            if self.cases[..i].iter().any(|o| o.name == c.name) {
+                return Err(FieldError {
+                    path: p("name"),
+                    message: format!("duplicate case name \"{}\"", c.name),
+                });
+            }
+            positive(&p("freq"), c.freq)?;
+            finite(&p("d_cg"), c.d_cg)?;
+            at_least_one(&p("n_s"), c.n_s)?;
+            positive(&p("duration"), c.duration)?;
+            if c.duration * c.freq * ppp as f64 > MAX_CASE_POINTS {
+                return Err(FieldError::bad(
+                    &p("duration"),
+                    c.duration,
+                    &format!(
+                        "too many output points (duration × freq × points_per_period over {MAX_CASE_POINTS:.0})"
+                    ),
+                ));
+            }
+            if let Some(w) = &c.weights {
+                w.validate().map_err(|e| lib(&p("weights"), e))?;
+            }
+            too_many(&p("tracking"), c.tracking.len())?;
+            for (j, x) in c.tracking.iter().enumerate() {
+                finite(&format!("cases[{i}].tracking[{j}]"), *x)?;
+            }
+            too_many(&p("paper_zeros"), c.paper_zeros.len())?;
+            for (j, x) in c.paper_zeros.iter().enumerate() {
+                finite(&format!("cases[{i}].paper_zeros[{j}]"), *x)?;
+            }
+        }
+        for (i, t) in self.tune.iter().enumerate() {
+            let p = |f: &str| format!("tune[{i}].{f}");
+            check_name(&p("name"), &t.name)?;
+            if self.tune[..i].iter().any(|o| o.name == t.name) {
+                return Err(FieldError {
+                    path: p("name"),
+                    message: format!("duplicate tune name \"{}\"", t.name),
+                });
+            }
+            positive(&p("freq"), t.freq)?;
+            finite(&p("d_cg"), t.d_cg)?;
+            at_least_one(&p("n_s"), t.n_s)?;
+            t.specs
+                .validate(&p("specs"))
+                .map_err(|e| lib(&p("specs"), e))?;
+            t.settings
+                .validate(&p("settings"))
+                .map_err(|e| lib(&p("settings"), e))?;
+        }
+        Ok(())
+    }
+}
+
 /// Everything the paper report shows, as plain data.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PaperResults {
     /// Study name.
     pub name: String,
@@ -25,6 +369,8 @@ pub struct PaperResults {
     pub title: String,
     /// Sections to draw, in order.
     pub sections: Vec<Section>,
+    /// Output points per fin period of the simulations.
+    pub points_per_period: usize,
     /// The continuous model.
     pub model: ModelData,
     /// Fin forcing over one period.
@@ -34,20 +380,18 @@ pub struct PaperResults {
     /// The cases, in study order.
     pub cases: Vec<CaseResult>,
     /// The paper's claims against the measurements.
-    pub claims: Vec<Claim>,
+    pub claims: Vec<ClaimResult>,
     /// Tuned weights against the study's, one per `tune` entry.
     pub tuning: Vec<TuningResult>,
 }
 
 /// One constrained tuning, with the study's weights at the same design point for comparison.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TuningResult {
     /// What was asked.
     pub spec: TuneSpec,
     /// What the tuner returned.
     pub outcome: TuneOutcome,
-    /// One line when the specs are not met (empty when met).
-    pub diagnosis: String,
     /// The study's weights at this design point.
     pub reference_weights: LqrWeights,
     /// Their gain (`None` without a stabilizing solution).
@@ -56,26 +400,14 @@ pub struct TuningResult {
     pub reference_poles: Vec<Cx>,
     /// Their step figures, judged like the tuned ones.
     pub reference: Option<tune::StepFigures>,
-    /// The tuned step (not serialized: the figure data holds what is drawn).
-    #[serde(skip)]
-    pub tuned_response: Option<TimeResponse>,
-    /// The step with the study's weights (not serialized).
-    #[serde(skip)]
-    pub reference_response: Option<TimeResponse>,
-}
-
-impl TuningResult {
-    /// Whether there is a tuned step to draw against the study's (not for infeasible specs,
-    /// where nothing was tuned).
-    pub fn has_figure(&self) -> bool {
-        self.outcome.status != TuneStatus::Infeasible
-            && self.tuned_response.is_some()
-            && self.reference_response.is_some()
-    }
+    /// The tuned step, as drawn (not for infeasible specs, where nothing was tuned).
+    pub tuned_trace: Option<Trace>,
+    /// The step with the study's weights, as drawn.
+    pub reference_trace: Option<Trace>,
 }
 
 /// The vehicle model.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelData {
     /// Parameters.
     pub vehicle: Vehicle,
@@ -85,12 +417,14 @@ pub struct ModelData {
     pub b0: [[f64; 2]; 3],
     /// Eigenvalues of A, largest real part first.
     pub open_loop_poles: Vec<Cx>,
+    /// Those in the right half-plane.
+    pub unstable_poles: Vec<Cx>,
     /// True when some pole has a positive real part.
     pub directionally_unstable: bool,
 }
 
 /// Fin force and moment over one fin period.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FinForcingData {
     /// Frequency \[Hz\].
     pub freq: f64,
@@ -115,7 +449,7 @@ pub struct FinForcingData {
 }
 
 /// The paper's CFD tables (dimensionless coefficients, as printed).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CfdTables {
     /// Table 1: (bias \[deg\], mean C_Y, mean C_M).
     pub mean_coefficients: Vec<[f64; 3]>,
@@ -148,7 +482,7 @@ impl Default for CfdTables {
 }
 
 /// Figures of merit of one case.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CaseMetrics {
     /// Largest |β| \[deg\].
     pub max_abs_bias_deg: f64,
@@ -170,7 +504,7 @@ pub struct CaseMetrics {
 }
 
 /// Step-response figures, in degrees.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StepFigures {
     /// Set point \[deg\].
     pub setpoint_deg: f64,
@@ -189,7 +523,7 @@ pub struct StepFigures {
 }
 
 /// Tracking figures, in degrees.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrackingFigures {
     /// First sample counted (the relative degree).
     pub from_sample: usize,
@@ -204,57 +538,37 @@ pub struct TrackingFigures {
 }
 
 /// One simulated case.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CaseResult {
     /// The case as specified.
     pub spec: CaseSpec,
-    /// Title for people.
-    pub title: String,
+    /// T* \[s\].
+    pub sample_period_s: f64,
     /// The design point.
     pub design: DesignSummary,
+    /// Largest zero modulus.
+    pub max_zero_modulus: f64,
+    /// Largest distance from a zero the paper prints to the nearest zero computed here
+    /// (`None` when the case gives none).
+    pub paper_zero_error: Option<f64>,
     /// Closed-loop poles of this case's controller.
     pub closed_loop_poles: Vec<Cx>,
     /// Why the controller could not be designed, if so.
     pub failure: Option<String>,
     /// Figures of merit (absent when the controller failed).
     pub metrics: Option<CaseMetrics>,
-    /// Set point \[rad\] (optimal cases).
-    pub setpoint: Option<f64>,
-    /// The time response (not serialized: the figure data holds what is drawn).
-    #[serde(skip)]
-    pub response: Option<TimeResponse>,
+    /// The time response as drawn (absent when the controller failed).
+    pub trace: Option<Trace>,
 }
 
-/// Whether a claim holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Verdict {
-    /// Measured and true.
-    Holds,
-    /// Measured and false.
-    Fails,
-    /// A case it needs is missing or failed.
-    NotEvaluated,
-}
-
-/// One statement of the paper's Sec. 6 and what the toolbox measured.
-#[derive(Debug, Clone, Serialize)]
-pub struct Claim {
-    /// The paper's case.
-    pub case: String,
-    /// The statement.
-    pub statement: String,
-    /// How it is judged here.
-    pub criterion: String,
-    /// What was measured.
-    pub measured: String,
-    /// Holds or not.
-    pub verdict: Verdict,
-}
-
-/// Runs the study.
-pub fn run(study: &Study) -> crate::Result<PaperResults> {
-    let plant = study.vehicle.model()?;
+/// Runs a paper study.
+pub fn run(
+    name: &str,
+    title: &str,
+    model: &ModelSpec,
+    study: &PaperStudy,
+) -> crate::Result<PaperResults> {
+    let plant = model.vehicle.model()?;
     let eig = crate::eig::eigenvalues(&nalgebra::DMatrix::from_column_slice(
         3,
         3,
@@ -263,38 +577,36 @@ pub fn run(study: &Study) -> crate::Result<PaperResults> {
     .unwrap_or_default();
     let mut poles: Vec<Cx> = eig.iter().map(|&z| z.into()).collect();
     poles.sort_by(|a, b| b.re.total_cmp(&a.re));
-    let model = ModelData {
-        vehicle: study.vehicle.clone(),
+    let model_data = ModelData {
+        vehicle: model.vehicle.clone(),
         a: std::array::from_fn(|i| std::array::from_fn(|j| plant.A[(i, j)])),
         b0: std::array::from_fn(|i| std::array::from_fn(|j| plant.B0[(i, j)])),
         directionally_unstable: poles.iter().any(|p| p.re > 1e-12),
+        unstable_poles: poles.iter().filter(|p| p.re > 1e-12).copied().collect(),
         open_loop_poles: poles,
     };
     let cases = study
         .cases
         .iter()
-        .map(|c| run_case(study, c))
+        .map(|c| run_case(model, study, c))
         .collect::<crate::Result<Vec<_>>>()?;
-    let claims = claims(&cases);
+    let claims = claims::evaluate(&cases);
     let tuning = if study.sections.contains(&Section::Tuning) {
         study
             .tune
             .iter()
-            .map(|t| run_tuning(study, t))
+            .map(|t| run_tuning(model, t))
             .collect::<crate::Result<Vec<_>>>()?
     } else {
         Vec::new()
     };
     Ok(PaperResults {
-        name: study.name.clone(),
-        title: if study.title.is_empty() {
-            study.name.clone()
-        } else {
-            study.title.clone()
-        },
+        name: name.to_string(),
+        title: title.to_string(),
         sections: study.sections.clone(),
-        model,
-        fin_forcing: fin_forcing(study),
+        points_per_period: study.simulation.points_per_period,
+        model: model_data,
+        fin_forcing: fin_forcing(model, &study.fin_forcing),
         cfd_tables: CfdTables::default(),
         cases,
         claims,
@@ -302,9 +614,9 @@ pub fn run(study: &Study) -> crate::Result<PaperResults> {
     })
 }
 
-fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
-    let plant = study.vehicle.model()?;
-    let fins = &study.fins;
+fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
+    let plant = model.vehicle.model()?;
+    let fins = &model.fins;
     let outcome = tune::tune(
         &plant,
         fins,
@@ -313,7 +625,7 @@ fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
         t.n_s,
         &t.specs,
         &t.settings,
-        &study.weights,
+        &model.weights,
     )?;
     let hybrid = HybridPlant::new(
         &plant,
@@ -324,7 +636,8 @@ fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
         t.settings.points_per_period,
     )?;
     let discrete = crate::discretize::discretize(&plant, fins, t.freq, t.n_s, t.d_cg)?;
-    let step = |w: &LqrWeights| -> crate::Result<Option<(lqr::LqrDesign, tune::StepFigures, TimeResponse)>> {
+    type Step = Option<(lqr::LqrDesign, tune::StepFigures, TimeResponse)>;
+    let step = |w: &LqrWeights| -> crate::Result<Step> {
         match lqr::design(&discrete, w) {
             Ok(d) => {
                 let (f, r) = tune::step_response(&hybrid, &d, &t.specs, &t.settings)?;
@@ -333,13 +646,18 @@ fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
             Err(_) => Ok(None),
         }
     };
-    let reference = step(&study.weights)?;
-    let tuned = step(&outcome.weights())?;
+    let reference = step(&model.weights)?;
+    // Infeasible specs: nothing was tuned, so there is no tuned step to draw.
+    let tuned = if outcome.status == tune::TuneStatus::Infeasible {
+        None
+    } else {
+        step(&outcome.weights())?
+    };
+    let drawn = tuned.is_some() && reference.is_some();
     Ok(TuningResult {
         spec: t.clone(),
-        diagnosis: outcome.diagnosis(),
         outcome,
-        reference_weights: study.weights,
+        reference_weights: model.weights,
         reference_gain: reference
             .as_ref()
             .map(|(d, _, _)| std::array::from_fn(|i| d.gain[i])),
@@ -347,14 +665,13 @@ fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
             d.closed_loop_poles.iter().map(|&z| z.into()).collect()
         }),
         reference: reference.as_ref().map(|(_, f, _)| *f),
-        tuned_response: tuned.map(|(_, _, r)| r),
-        reference_response: reference.map(|(_, _, r)| r),
+        tuned_trace: tuned.filter(|_| drawn).map(|(_, _, r)| Trace::of(&r)),
+        reference_trace: reference.filter(|_| drawn).map(|(_, _, r)| Trace::of(&r)),
     })
 }
 
-fn fin_forcing(study: &Study) -> FinForcingData {
-    let spec = &study.fin_forcing;
-    let fins = &study.fins;
+fn fin_forcing(model: &ModelSpec, spec: &FinForcingSpec) -> FinForcingData {
+    let fins = &model.fins;
     let n = 200;
     let phase: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
     let tf = 1.0 / spec.freq;
@@ -396,11 +713,11 @@ fn fin_forcing(study: &Study) -> FinForcingData {
     out
 }
 
-fn run_case(study: &Study, c: &CaseSpec) -> crate::Result<CaseResult> {
-    let weights = c.weights.unwrap_or(study.weights);
+fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Result<CaseResult> {
+    let weights = c.weights.unwrap_or(model.weights);
     let spec = DesignSpec {
-        vehicle: study.vehicle.clone(),
-        fins: study.fins.clone(),
+        vehicle: model.vehicle.clone(),
+        fins: model.fins.clone(),
         freq: c.freq,
         d_cg: c.d_cg,
         n_s: c.n_s,
@@ -417,37 +734,38 @@ fn run_case(study: &Study, c: &CaseSpec) -> crate::Result<CaseResult> {
         c.d_cg,
         study.simulation.points_per_period,
     )?;
-    let title = format!(
-        "{}{} control, f = {} Hz, d_cg = {} m, n_s = {} (T* = {:.4} s)",
-        if c.figure.is_empty() {
-            String::new()
-        } else {
-            format!("{}: ", c.figure)
-        },
-        capitalize(c.controller.label()),
-        c.freq,
-        c.d_cg,
-        c.n_s,
-        point.model.period
-    );
+    let zeros = &design.zeros;
+    let paper_zero_error = (!c.paper_zeros.is_empty()).then(|| {
+        c.paper_zeros
+            .iter()
+            .map(|p| {
+                zeros
+                    .iter()
+                    .map(|z| ((z.re - p).powi(2) + z.im.powi(2)).sqrt())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0f64, f64::max)
+    });
     let mut result = CaseResult {
         spec: c.clone(),
-        title,
+        sample_period_s: point.model.period,
+        max_zero_modulus: zeros.iter().map(|z| z.modulus).fold(0.0, f64::max),
+        paper_zero_error,
         design,
         closed_loop_poles: Vec::new(),
         failure: None,
         metrics: None,
-        setpoint: None,
-        response: None,
+        trace: None,
     };
+    let mut setpoint = None;
     let response = match c.controller {
         ControllerKind::Optimal => match &point.lqr {
             Ok(lqr) => {
-                let setpoint = study.setpoint_deg.to_radians();
-                result.setpoint = Some(setpoint);
+                let sp = study.setpoint_deg.to_radians();
+                setpoint = Some(sp);
                 result.closed_loop_poles =
                     lqr.closed_loop_poles.iter().map(|&z| z.into()).collect();
-                let mut ctrl = LqrController::new(lqr, setpoint);
+                let mut ctrl = LqrController::new(lqr, sp);
                 Some(plant.simulate(&mut ctrl, c.duration)?)
             }
             Err(e) => {
@@ -479,21 +797,15 @@ fn run_case(study: &Study, c: &CaseSpec) -> crate::Result<CaseResult> {
     };
     if let Some(resp) = &response {
         let from = result.design.inverse.relative_degree.unwrap_or(1);
-        result.metrics = Some(case_metrics(study, c, resp, result.setpoint, from));
+        result.metrics = Some(case_metrics(study, c, resp, setpoint, from));
+        result.trace = Some(Trace::of(resp));
     }
-    result.response = response;
     Ok(result)
-}
-
-fn capitalize(s: &str) -> String {
-    let mut c = s.chars();
-    c.next()
-        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
 }
 
 /// Figures of merit; tracking errors count from sample `tracking_from` (the relative degree).
 fn case_metrics(
-    study: &Study,
+    study: &PaperStudy,
     c: &CaseSpec,
     resp: &TimeResponse,
     setpoint: Option<f64>,
@@ -541,365 +853,5 @@ fn case_metrics(
             r_sinusoid_r2: metrics::sinusoid_fit_r2(st, sr, omega, t_from),
         });
     }
-    out
-}
-
-/// The paper's Sec. 6 statements (MODEL.md §7) against the measured cases.
-pub fn claims(cases: &[CaseResult]) -> Vec<Claim> {
-    let find = |ctrl: ControllerKind, f: f64, d: f64| {
-        cases.iter().find(|c| {
-            c.spec.controller == ctrl
-                && (c.spec.freq - f).abs() < 1e-9
-                && (c.spec.d_cg - d).abs() < 1e-9
-                && c.metrics.is_some()
-        })
-    };
-    let step = |c: &CaseResult| c.metrics.as_ref().and_then(|m| m.step.clone());
-    let track = |c: &CaseResult| c.metrics.as_ref().and_then(|m| m.tracking.clone());
-    let m = |c: &CaseResult| c.metrics.clone().unwrap();
-    let zeros = |c: &CaseResult| {
-        c.design
-            .zeros
-            .iter()
-            .map(|z| format!("{:.4}", z.re))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let mut out = Vec::new();
-    let mut claim = |case: &str, statement: &str, criterion: &str, eval: Option<(String, bool)>| {
-        let (measured, verdict) = match eval {
-            Some((m, true)) => (m, Verdict::Holds),
-            Some((m, false)) => (m, Verdict::Fails),
-            None => (
-                "needs a case this study does not have".into(),
-                Verdict::NotEvaluated,
-            ),
-        };
-        out.push(Claim {
-            case: case.into(),
-            statement: statement.into(),
-            criterion: criterion.into(),
-            measured,
-            verdict,
-        });
-    };
-    use ControllerKind::{Inverse, Optimal};
-    let (o80, o815, o60, o615) = (
-        find(Optimal, 8.0, 0.0),
-        find(Optimal, 8.0, 0.15),
-        find(Optimal, 6.0, 0.0),
-        find(Optimal, 6.0, 0.15),
-    );
-    let (i80, i815, i60, i615) = (
-        find(Inverse, 8.0, 0.0),
-        find(Inverse, 8.0, 0.15),
-        find(Inverse, 6.0, 0.0),
-        find(Inverse, 6.0, 0.15),
-    );
-    let ts = |c: &CaseResult| step(c).and_then(|s| s.settling_time);
-    let fmt_ts = |t: Option<f64>| t.map_or("not settled".to_string(), |t| format!("{t:.2} s"));
-
-    let c1 = "Case 1 (optimal, 8 Hz, d_cg = 0)";
-    claim(
-        c1,
-        "set point reached in about 5 s",
-        "±2 % settling time of the intersample heading in 4–6 s",
-        o80.map(|c| {
-            let t = ts(c);
-            (
-                format!("±2 % settling time {}", fmt_ts(t)),
-                t.is_some_and(|t| (4.0..=6.0).contains(&t)),
-            )
-        }),
-    );
-    claim(
-        c1,
-        "bias angle below 3°",
-        "max |β| < 3°",
-        o80.map(|c| {
-            let b = m(c).max_abs_bias_deg;
-            (format!("max |β| = {b:.2}°"), b < 3.0)
-        }),
-    );
-    claim(
-        c1,
-        "intersample oscillation of tiny amplitude",
-        "steady-state ripple < 0.5° peak to peak",
-        o80.map(|c| {
-            let r = step(c).unwrap().ripple_deg;
-            (
-                format!("steady-state heading ripple {r:.3}° peak to peak"),
-                r < 0.5,
-            )
-        }),
-    );
-    claim(
-        c1,
-        "in the terminal phase the samples equal ψ*",
-        "samples within 0.001° of ψ* over the last 5 s",
-        o80.map(|c| {
-            let e = step(c).unwrap().terminal_sample_error_deg;
-            (
-                format!("max |ψ[k] − ψ*| over the last 5 s: {e:.1e}°"),
-                e < 1e-3,
-            )
-        }),
-    );
-    let c1b = "Case 1 (optimal, 8 Hz, d_cg = 0.15 m)";
-    claim(
-        c1b,
-        "zeros at 1.48 and −0.75",
-        "within 0.02 and 0.01",
-        o815.map(|c| {
-            let z: Vec<f64> = c.design.zeros.iter().map(|z| z.re).collect();
-            let ok = z.iter().any(|z| (z - 1.48).abs() < 0.02)
-                && z.iter().any(|z| (z + 0.75).abs() < 0.01);
-            (format!("zeros {} (to 0.02)", zeros(c)), ok)
-        }),
-    );
-    claim(
-        c1b,
-        "heading first swings the wrong way",
-        "heading opposite to ψ* by more than 0.1°",
-        o815.map(|c| {
-            let s = step(c).unwrap();
-            (
-                format!(
-                    "y[1] = {:.2}°, largest wrong-way heading {:.2}°",
-                    s.first_sample_deg, s.wrong_way_deg
-                ),
-                s.wrong_way_deg > 0.1,
-            )
-        }),
-    );
-    claim(
-        c1b,
-        "settling takes longer than with d_cg = 0",
-        "larger ±2 % settling time",
-        o815.zip(o80).map(|(c, c0)| {
-            let (t, t0) = (ts(c), ts(c0));
-            (
-                format!("{} against {}", fmt_ts(t), fmt_ts(t0)),
-                matches!((t, t0), (Some(t), Some(t0)) if t > t0) || (t.is_none() && t0.is_some()),
-            )
-        }),
-    );
-    let c2 = "Case 2 (optimal, 6 Hz, d_cg = 0)";
-    claim(
-        c2,
-        "zeros at −1.6813 and 0.0331",
-        "within 1e-4",
-        o60.map(|c| {
-            let z: Vec<f64> = c.design.zeros.iter().map(|z| z.re).collect();
-            let ok = z.iter().any(|z| (z + 1.6813).abs() < 1e-4)
-                && z.iter().any(|z| (z - 0.0331).abs() < 1e-4);
-            (format!("zeros {}", zeros(c)), ok)
-        }),
-    );
-    claim(
-        c2,
-        "larger intersample oscillation than at 8 Hz",
-        "larger ripple (optimal) or intersample deviation (inverse)",
-        o60.zip(o80).map(|(c, c8)| {
-            let (r, r8) = (step(c).unwrap().ripple_deg, step(c8).unwrap().ripple_deg);
-            (format!("ripple {r:.3}° against {r8:.3}°"), r > r8)
-        }),
-    );
-    claim(
-        c2,
-        "convergence time almost the same as at 8 Hz",
-        "settling times within 1.5 s",
-        o60.zip(o80).map(|(c, c8)| {
-            let (t, t8) = (ts(c), ts(c8));
-            (
-                format!("{} against {}", fmt_ts(t), fmt_ts(t8)),
-                matches!((t, t8), (Some(t), Some(t8)) if (t - t8).abs() <= 1.5),
-            )
-        }),
-    );
-    claim(
-        c2,
-        "larger bias angle than at 8 Hz",
-        "larger max |β|",
-        o60.zip(o80).map(|(c, c8)| {
-            let (b, b8) = (m(c).max_abs_bias_deg, m(c8).max_abs_bias_deg);
-            (format!("max |β| {b:.2}° against {b8:.2}°"), b > b8)
-        }),
-    );
-    claim(
-        c2,
-        "|F_y| < 60 N and |M_z| < 1 N·m",
-        "per fin",
-        o60.map(|c| {
-            let x = m(c);
-            (
-                format!(
-                    "one fin: {:.1} N, {:.2} N·m; the pair: {:.1} N, {:.2} N·m",
-                    x.max_abs_force_fin,
-                    x.max_abs_moment_fin,
-                    x.max_abs_force_pair,
-                    x.max_abs_moment_pair
-                ),
-                x.max_abs_force_fin < 60.0 && x.max_abs_moment_fin < 1.0,
-            )
-        }),
-    );
-    let c2b = "Case 2 (optimal, 6 Hz, d_cg = 0.15 m)";
-    claim(
-        c2b,
-        "zeros at 1.7138 and −0.7058",
-        "within 1e-4",
-        o615.map(|c| {
-            let z: Vec<f64> = c.design.zeros.iter().map(|z| z.re).collect();
-            let ok = z.iter().any(|z| (z - 1.7138).abs() < 1e-4)
-                && z.iter().any(|z| (z + 0.7058).abs() < 1e-4);
-            (format!("zeros {}", zeros(c)), ok)
-        }),
-    );
-    claim(
-        c2b,
-        "larger intersample oscillation than with d_cg = 0",
-        "larger intersample deviation",
-        o615.zip(o60).map(|(c, c0)| {
-            let (a, a0) = (m(c).intersample_deg, m(c0).intersample_deg);
-            (
-                format!("intersample deviation {a:.3}° against {a0:.3}°"),
-                a > a0,
-            )
-        }),
-    );
-    let c3 = "Case 3 (inverse, 8 Hz, d_cg = 0)";
-    claim(
-        c3,
-        "modified output equals the reference at the samples",
-        "|y_a[k] − y_r[k]| < 1e-6° from k = r",
-        i80.map(|c| {
-            let t = track(c).unwrap();
-            (
-                format!(
-                    "max |y_a[k] − y_r[k]|, k ≥ {}: {}",
-                    t.from_sample,
-                    crate::report::tiny_deg(t.sample_error_deg)
-                ),
-                t.sample_error_deg < 1e-6,
-            )
-        }),
-    );
-    claim(
-        c3,
-        "maximum bias angle about 3°",
-        "max |β| within 0.5° of 3°",
-        i80.map(|c| {
-            let b = m(c).max_abs_bias_deg;
-            (format!("max |β| = {b:.2}°"), (b - 3.0).abs() <= 0.5)
-        }),
-    );
-    claim(
-        c3,
-        "force below 40 N and moment below 0.4 N·m",
-        "per fin",
-        i80.map(|c| {
-            let x = m(c);
-            (
-                format!(
-                    "one fin: {:.1} N, {:.2} N·m; the pair: {:.1} N, {:.2} N·m",
-                    x.max_abs_force_fin,
-                    x.max_abs_moment_fin,
-                    x.max_abs_force_pair,
-                    x.max_abs_moment_pair
-                ),
-                x.max_abs_force_fin < 40.0 && x.max_abs_moment_fin < 0.4,
-            )
-        }),
-    );
-    claim(
-        c3,
-        "yaw rate and lateral velocity are sinusoidal",
-        "R² > 0.9 for a sinusoid at ω_r fitted to the samples over the last reference period",
-        i80.map(|c| {
-            let t = track(c).unwrap();
-            (
-                format!(
-                    "R² at the samples: v {:.3}, r {:.3}",
-                    t.v_sinusoid_r2, t.r_sinusoid_r2
-                ),
-                t.v_sinusoid_r2 > 0.9 && t.r_sinusoid_r2 > 0.9,
-            )
-        }),
-    );
-    let c3b = "Case 3 (inverse, 8 Hz, d_cg = 0.15 m)";
-    claim(
-        c3b,
-        "larger tracking error than with d_cg = 0",
-        "larger max |ψ − y_r|",
-        i815.zip(i80).map(|(c, c0)| {
-            let (e, e0) = (
-                track(c).unwrap().heading_error_deg,
-                track(c0).unwrap().heading_error_deg,
-            );
-            (format!("max |ψ − y_r| {e:.2}° against {e0:.2}°"), e > e0)
-        }),
-    );
-    let c4 = "Case 4 (inverse, 6 Hz, d_cg = 0)";
-    claim(
-        c4,
-        "larger intersample oscillation than at 8 Hz",
-        "larger ripple (optimal) or intersample deviation (inverse)",
-        i60.zip(i80).map(|(c, c8)| {
-            let (a, a8) = (m(c).intersample_deg, m(c8).intersample_deg);
-            (
-                format!("intersample deviation {a:.3}° against {a8:.3}°"),
-                a > a8,
-            )
-        }),
-    );
-    claim(
-        c4,
-        "bias angle below 3°",
-        "max |β| < 3°",
-        i60.map(|c| {
-            let b = m(c).max_abs_bias_deg;
-            (format!("max |β| = {b:.2}°"), b < 3.0)
-        }),
-    );
-    let c4b = "Case 4 (inverse, 6 Hz, d_cg = 0.15 m)";
-    claim(
-        c4b,
-        "approximate tracking with larger intersample oscillation",
-        "larger intersample deviation than with d_cg = 0",
-        i615.zip(i60).map(|(c, c0)| {
-            let (a, a0) = (m(c).intersample_deg, m(c0).intersample_deg);
-            let e = track(c).unwrap().heading_error_deg;
-            (
-                format!("max |ψ − y_r| {e:.2}°; intersample deviation {a:.3}° against {a0:.3}°"),
-                a > a0,
-            )
-        }),
-    );
-    let cc = "Conclusions";
-    let all = [o80, o60, i80, i60, o815, o615, i815, i615];
-    claim(cc, "higher fin frequency performs better", "smaller intersample deviation at 8 Hz for both controllers, and max |β| no more than 5 % larger", (all.iter().all(|c| c.is_some())).then(|| {
-        let b = |c: Option<&CaseResult>| m(c.unwrap()).max_abs_bias_deg;
-        let a = |c: Option<&CaseResult>| m(c.unwrap()).intersample_deg;
-        let better = b(o80) <= 1.05 * b(o60) && b(i80) <= 1.05 * b(i60) && a(o80) < a(o60) && a(i80) < a(i60);
-        (
-            format!(
-                "8 Hz against 6 Hz, d_cg = 0: max |β| {:.2}° / {:.2}° (optimal), {:.2}° / {:.2}° (inverse); intersample {:.3}° / {:.3}°, {:.3}° / {:.3}°",
-                b(o80), b(o60), b(i80), b(i60), a(o80), a(o60), a(i80), a(i60)
-            ),
-            better,
-        )
-    }));
-    claim(cc, "fins near the cg give better manoeuvrability", "smaller max |β| at d_cg = 0 in all four pairs", (all.iter().all(|c| c.is_some())).then(|| {
-        let b = |c: Option<&CaseResult>| m(c.unwrap()).max_abs_bias_deg;
-        let better = b(o80) < b(o815) && b(o60) < b(o615) && b(i80) < b(i815) && b(i60) < b(i615);
-        (
-            format!(
-                "max |β| at d_cg = 0 against 0.15 m: {:.2}° / {:.2}°, {:.2}° / {:.2}° (optimal); {:.2}° / {:.2}°, {:.2}° / {:.2}° (inverse)",
-                b(o80), b(o815), b(o60), b(o615), b(i80), b(i815), b(i60), b(i615)
-            ),
-            better,
-        )
-    }));
     out
 }

@@ -1,9 +1,114 @@
-//! Shared fixtures: the paper's design points.
-#![allow(dead_code)]
+//! Fixtures shared by the integration tests (the paper's design points, small studies), and
+//! the one way they run the binary.
+#![allow(dead_code)] // each test file uses a part
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+use bauv::study::Study;
 
 use bauv::analysis::{DesignPoint, DesignSpec};
 use bauv::discretize::DiscreteModel;
 use bauv::vehicle::YawModel;
+
+/// Runs `bauv` with `args`, standard input closed; the output.
+pub fn bauv(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bauv"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("the bauv binary runs")
+}
+
+/// Standard error as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Standard output as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The exit status (−1 when killed by a signal).
+pub fn code(o: &Output) -> i32 {
+    o.status.code().unwrap_or(-1)
+}
+
+/// A committed study file.
+pub fn committed_study(file: &str) -> Study {
+    Study::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("studies")
+            .join(file),
+    )
+    .unwrap()
+}
+
+/// Parses study text named `test.json`.
+pub fn study(text: &str) -> Study {
+    Study::parse(text, Path::new("test.json")).unwrap()
+}
+
+/// A study-file error as its one-line message.
+pub fn parse_err(text: &str) -> String {
+    Study::parse(text, Path::new("bad.json"))
+        .unwrap_err()
+        .to_string()
+}
+
+/// A small paper study: two cases, short runs.
+pub fn small_paper() -> Study {
+    study(
+        r#"{
+        "name": "small", "kind": "paper",
+        "sections": ["model", "fin_forcing", "zeros", "pole_zero", "cases", "claims"],
+        "cases": [
+            {"name": "a", "figure": "Fig. 6", "controller": "optimal", "freq": 8, "d_cg": 0, "duration": 6, "paper_zeros": [0.0965, -1.5548]},
+            {"name": "b", "controller": "inverse", "freq": 6, "d_cg": 0, "duration": 8, "paper_zeros": [-1.6813, 0.0331]}
+        ]
+    }"#,
+    )
+}
+
+/// A small atlas study.
+pub fn small_atlas() -> Study {
+    study(
+        r#"{
+        "name": "atlas", "kind": "sweep",
+        "sweep": {
+            "freq": {"start": 4, "stop": 10, "count": 7},
+            "d_cg": [-0.3, -0.2, -0.1, 0.0, 0.1],
+            "n_s": [1, 4],
+            "boundary_freq_count": 13,
+            "trajectory_freqs": [8], "trajectory_dcgs": [0],
+            "tradeoff_n_s": [1, 2, 4],
+            "duration": 10
+        }
+    }"#,
+    )
+}
+
+/// Every `src="…"` of a page exists in `dir`.
+pub fn assert_sources_exist(html: &str, dir: &Path) {
+    for src in html
+        .split("src=\"")
+        .skip(1)
+        .map(|s| &s[..s.find('"').unwrap()])
+    {
+        assert!(dir.join(src).exists(), "missing {src}");
+    }
+}
+
+/// The files of a folder, sorted.
+pub fn files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
 
 /// The paper's spec at (f, d_cg, n_s), default weights.
 pub fn spec(freq: f64, d_cg: f64, n_s: u32) -> DesignSpec {

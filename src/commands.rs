@@ -1,0 +1,455 @@
+//! The commands of the `bauv` binary as library calls: each takes its request (plain data
+//! that the command line parsed) and a writer for standard output, and returns what it did
+//! or a typed [`CommandError`], whose [`CommandError::exit_code`] the binary exits with.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::analysis::DesignSpec;
+use crate::control::inverse::InverseController;
+use crate::control::lqr::{LqrController, LqrWeights};
+use crate::control::reference::CommandGenerator;
+use crate::metrics::{StepMetrics, TrackingMetrics};
+use crate::report::{self, ReportError, text};
+use crate::sim::HybridPlant;
+use crate::store::{self, StoreError};
+use crate::study::{Study, StudyError};
+use crate::sweep::{Grid, SweepSettings, SweepSummary};
+use crate::tune::{TuneSettings, TuneSpecs, TuneStatus};
+
+/// Why a command did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum CommandError {
+    /// An option has a value the model cannot use (exit status 2).
+    #[error("invalid value {value} for `--{option}`: {reason}")]
+    Option {
+        /// The option, without dashes.
+        option: String,
+        /// The value, shortened when long.
+        value: String,
+        /// What is allowed.
+        reason: String,
+    },
+    /// A study file cannot be used (exit status 2).
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    /// Bad input to the library (exit status 2).
+    #[error(transparent)]
+    Invalid(#[from] crate::Error),
+    /// Two outputs of one run share a path (exit status 2).
+    #[error("`--{first}` and `--{second}` name the same file {path}; give each its own")]
+    SameOutput {
+        /// One option.
+        first: &'static str,
+        /// The other.
+        second: &'static str,
+        /// The path.
+        path: String,
+    },
+    /// Writing or reading a report failed (exit status 1; 2 for a folder bauv did not write).
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    /// Writing an output file failed (exit status 1).
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// Writing to standard output failed (exit status 1).
+    #[error("writing to standard output: {0}")]
+    Stdout(std::io::Error),
+    /// The computation has no answer for this input, or a spec is not met (exit status 1).
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl CommandError {
+    /// 2 for a usage or validation error, 1 for a computation or output that failed.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CommandError::Option { .. }
+            | CommandError::Study(_)
+            | CommandError::Invalid(_)
+            | CommandError::SameOutput { .. }
+            | CommandError::Report(ReportError::Store(StoreError::NotAReport { .. }))
+            | CommandError::Store(StoreError::NotAReport { .. }) => 2,
+            _ => 1,
+        }
+    }
+
+    /// A library error about `field`, named as the command-line option `option`.
+    fn option(option: &str, e: crate::Error) -> Self {
+        let crate::Error::InvalidParameter { value, reason, .. } = e;
+        CommandError::Option {
+            option: option.to_string(),
+            value,
+            reason,
+        }
+    }
+}
+
+/// Result alias for commands.
+pub type CommandResult<T> = std::result::Result<T, CommandError>;
+
+fn out(w: &mut dyn Write, text: &str) -> CommandResult<()> {
+    w.write_all(text.as_bytes())
+        .and_then(|_| w.flush())
+        .map_err(CommandError::Stdout)
+}
+
+/// `bauv analyze`: the table (or JSON object) of one design point.
+pub fn analyze(spec: &DesignSpec, json: bool, stdout: &mut dyn Write) -> CommandResult<()> {
+    let point = spec.analyze()?;
+    let summary = point.summary(&spec.weights);
+    let text = if json {
+        serde_json::to_string_pretty(&summary).map_err(|e| CommandError::Failed(e.to_string()))?
+            + "\n"
+    } else {
+        text::design_table(&summary)
+    };
+    out(stdout, &text)
+}
+
+/// The controller `bauv simulate` closes the loop with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Controller {
+    /// LQR with integral action to a heading set point.
+    Optimal {
+        /// ψ* \[deg\].
+        setpoint_deg: f64,
+    },
+    /// Inverse controller tracking a sinusoidal heading reference.
+    Inverse {
+        /// d* \[deg\].
+        amplitude_deg: f64,
+        /// ω_r \[rad/s\].
+        omega_r: f64,
+    },
+}
+
+/// What `bauv simulate` runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulateRequest {
+    /// The design point.
+    pub design: DesignSpec,
+    /// The controller.
+    pub controller: Controller,
+    /// Simulated time \[s\].
+    pub duration: f64,
+    /// Output points per fin period.
+    pub points_per_period: usize,
+    /// Write the CSV here instead of standard output.
+    pub csv: Option<PathBuf>,
+}
+
+/// Most output points `simulate` writes.
+pub const MAX_SIMULATE_POINTS: f64 = 2e7;
+
+/// `bauv simulate`: the closed loop on the continuous plant, as CSV; with `--csv` a
+/// one-line summary is returned for standard error.
+pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
+    let spec = &req.design;
+    let points = req.duration * spec.freq * req.points_per_period as f64;
+    if points > MAX_SIMULATE_POINTS {
+        return Err(CommandError::Option {
+            option: "duration".into(),
+            value: format!("{}", req.duration),
+            reason: format!(
+                "duration × freq × points-per-period is {points:.3e} output points, over the limit of {MAX_SIMULATE_POINTS:.0e}"
+            ),
+        });
+    }
+    let point = spec.analyze()?;
+    let plant = HybridPlant::new(
+        &spec.plant()?,
+        &spec.fins,
+        spec.freq,
+        spec.n_s,
+        spec.d_cg,
+        req.points_per_period,
+    )?;
+    let (response, summary) = match req.controller {
+        Controller::Optimal { setpoint_deg } => {
+            let design = point
+                .lqr
+                .as_ref()
+                .map_err(|e| CommandError::Failed(format!("optimal controller: {e}")))?;
+            let setpoint = setpoint_deg.to_radians();
+            let mut ctrl = LqrController::new(design, setpoint);
+            let resp = plant.simulate(&mut ctrl, req.duration)?;
+            let m = StepMetrics::measure(&resp, setpoint, 0.02, 5.0);
+            let settle = m
+                .settling_time
+                .map_or("not within the run".to_string(), |t| format!("{t:.3} s"));
+            let summary = format!(
+                "optimal: settling (±2%, intersample) {settle}, max |β| {:.3}°, wrong-way swing {:.3}°, overshoot {:.3}°, ripple {:.4}° p-p",
+                m.max_abs_bias.to_degrees(),
+                m.wrong_way.to_degrees(),
+                m.overshoot.to_degrees(),
+                m.ripple.to_degrees()
+            );
+            (resp, summary)
+        }
+        Controller::Inverse {
+            amplitude_deg,
+            omega_r,
+        } => {
+            let design = point
+                .inverse
+                .as_ref()
+                .map_err(|e| CommandError::Failed(format!("inverse controller: {e}")))?;
+            let generator = CommandGenerator {
+                amplitude: amplitude_deg.to_radians(),
+                omega_r,
+                ..CommandGenerator::default()
+            };
+            let samples = (req.duration / point.model.period).ceil() as usize + 1;
+            let mut ctrl =
+                InverseController::with_generator(&point.model, design, &generator, samples);
+            let resp = plant.simulate(&mut ctrl, req.duration)?;
+            let m = TrackingMetrics::measure(&resp, design.relative_degree).ok_or_else(|| {
+                CommandError::Failed("the inverse simulation recorded no tracking output".into())
+            })?;
+            let summary = format!(
+                "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
+                m.from_sample,
+                m.sample_error.to_degrees(),
+                m.heading_error.to_degrees(),
+                m.max_abs_bias.to_degrees()
+            );
+            (resp, summary)
+        }
+    };
+    let csv = text::response_csv(&response);
+    match &req.csv {
+        Some(path) => {
+            store::write_file_atomic(path, csv.as_bytes())?;
+            Ok(Some(format!(
+                "{summary}\nwrote {} ({} rows)",
+                path.display(),
+                response.t.len()
+            )))
+        }
+        None => out(stdout, &csv).map(|_| None),
+    }
+}
+
+/// `bauv report`: runs a study file and writes its report; the folder and the figure count.
+pub fn report(study: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, usize)> {
+    let study_file = study;
+    let study = Study::load(study_file)?;
+    let dir = out.map_or_else(
+        || PathBuf::from("reports").join(&study.name),
+        Path::to_path_buf,
+    );
+    // Refuse before computing: the folder must be one bauv may replace.
+    store::may_replace(&dir)?;
+    let results = crate::studies::run_study(&study)
+        .map_err(|e| CommandError::Failed(format!("{}: {e}", study_file.display())))?;
+    let written = report::write_report(&results, &dir)?;
+    Ok((written.dir, written.figures.len()))
+}
+
+/// `bauv redraw`: re-renders a report from its `results.json`, computing nothing.
+pub fn redraw(report_dir: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, usize)> {
+    let written = report::redraw(report_dir, out)?;
+    Ok((written.dir, written.figures.len()))
+}
+
+/// What `bauv sweep` runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRequest {
+    /// The grid.
+    pub grid: Grid,
+    /// What every point is evaluated with.
+    pub settings: SweepSettings,
+    /// Write the records as JSON here.
+    pub json: Option<PathBuf>,
+    /// Write the records as CSV here (default: CSV on standard output).
+    pub csv: Option<PathBuf>,
+    /// Also write the minimum-phase boundary here.
+    pub boundary: Option<PathBuf>,
+    /// Show a progress bar (on a terminal, after a second).
+    pub progress: bool,
+}
+
+/// `bauv sweep`: records streamed in grid order; the summary, and the number of boundary
+/// points when asked for.
+pub fn sweep(
+    req: &SweepRequest,
+    stdout: &mut dyn Write,
+) -> CommandResult<(SweepSummary, Option<usize>)> {
+    req.grid.validate()?;
+    let target = req.json.as_ref().or(req.csv.as_ref());
+    if let (Some(a), Some(b)) = (target, &req.boundary)
+        && same_file(a, b)
+    {
+        return Err(CommandError::SameOutput {
+            first: if req.json.is_some() { "json" } else { "csv" },
+            second: "boundary",
+            path: b.display().to_string(),
+        });
+    }
+    let total = req.grid.len();
+    let started = std::time::Instant::now();
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let show = req.progress;
+    let progress = |done: usize| {
+        // Only for work that lasts: the bar appears once a second has passed.
+        if show && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 && done < total {
+            let b = indicatif::ProgressBar::new(total as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, {eta} left")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar = Some(b);
+        }
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+        }
+    };
+    let summary = match target {
+        Some(path) => {
+            let json = req.json.is_some();
+            store::atomic_file(path, |w| -> CommandResult<_> {
+                write_records(&req.grid, &req.settings, json, w, progress)
+            })?
+        }
+        None => {
+            let mut w = std::io::BufWriter::new(stdout);
+            let s = write_records(&req.grid, &req.settings, false, &mut w, progress)?;
+            w.flush().map_err(CommandError::Stdout)?;
+            s
+        }
+    };
+    let boundary = match &req.boundary {
+        Some(path) => {
+            let points = crate::sweep::boundary(&req.grid, &req.settings)?;
+            store::atomic_file(path, |w| -> CommandResult<()> {
+                let io = |e: std::io::Error| CommandError::Store(store::io_error(path)(e));
+                serde_json::to_writer_pretty(&mut *w, &points)
+                    .map_err(|e| CommandError::Failed(e.to_string()))?;
+                writeln!(w).map_err(io)
+            })?;
+            Some(points.len())
+        }
+        None => None,
+    };
+    Ok((summary, boundary))
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    let canon = |p: &Path| {
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        std::fs::canonicalize(dir)
+            .ok()
+            .map(|d| d.join(p.file_name().unwrap_or_default()))
+    };
+    a == b || (canon(a).is_some() && canon(a) == canon(b))
+}
+
+/// The sweep's records as CSV or as one JSON object `{"grid", "records", "summary"}`.
+fn write_records(
+    grid: &Grid,
+    settings: &SweepSettings,
+    json: bool,
+    w: &mut dyn Write,
+    progress: impl FnMut(usize),
+) -> CommandResult<SweepSummary> {
+    let io = |e: std::io::Error| CommandError::Failed(format!("writing the records: {e}"));
+    if json {
+        write!(
+            w,
+            "{{\"grid\":{},\"records\":[",
+            serde_json::to_string(grid).map_err(|e| CommandError::Failed(e.to_string()))?
+        )
+        .map_err(io)?;
+    } else {
+        writeln!(w, "{}", crate::sweep::CSV_HEADER).map_err(io)?;
+    }
+    let mut first = true;
+    let summary = crate::sweep::run_mapped(
+        grid,
+        settings,
+        |r| {
+            if json {
+                serde_json::to_string(&r).unwrap_or_default()
+            } else {
+                crate::sweep::csv_row(&r)
+            }
+        },
+        |text| {
+            if json && !first {
+                w.write_all(b",\n")?;
+            }
+            first = false;
+            w.write_all(text.as_bytes())?;
+            if !json {
+                w.write_all(b"\n")?;
+            }
+            Ok(())
+        },
+        progress,
+    )?;
+    if json {
+        writeln!(
+            w,
+            "],\"summary\":{}}}",
+            serde_json::to_string(&summary).map_err(|e| CommandError::Failed(e.to_string()))?
+        )
+        .map_err(io)?;
+    }
+    Ok(summary)
+}
+
+/// What `bauv tune` runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneRequest {
+    /// Fin frequency \[Hz\].
+    pub freq: f64,
+    /// Fin position \[m\].
+    pub d_cg: f64,
+    /// Fin periods per sample.
+    pub n_s: u32,
+    /// The specs.
+    pub specs: TuneSpecs,
+    /// Horizon and resolution.
+    pub settings: TuneSettings,
+    /// Print JSON instead of a table.
+    pub json: bool,
+}
+
+/// `bauv tune`: the table or JSON of the outcome; a spec not met is an error after the
+/// outcome is printed.
+pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
+    let option = |e: crate::Error| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        let name = field.replace('_', "-");
+        CommandError::option(&name, e)
+    };
+    req.specs.validate("").map_err(option)?;
+    req.settings.validate("").map_err(option)?;
+    let model = crate::Vehicle::default().model()?;
+    let fins = crate::FinData::default();
+    let outcome = crate::tune::tune(
+        &model,
+        &fins,
+        req.freq,
+        req.d_cg,
+        req.n_s,
+        &req.specs,
+        &req.settings,
+        &LqrWeights::default(),
+    )?;
+    let text = if req.json {
+        serde_json::to_string_pretty(&outcome).map_err(|e| CommandError::Failed(e.to_string()))?
+            + "\n"
+    } else {
+        text::tune_table(&outcome)
+    };
+    out(stdout, &text)?;
+    match outcome.status {
+        TuneStatus::Met => Ok(()),
+        _ => Err(CommandError::Failed(outcome.diagnosis())),
+    }
+}

@@ -1,0 +1,362 @@
+//! The atlas report: template context and figure data from [`AtlasResults`], formatting only.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::format::{num, opt};
+use super::{FigureFile, ReportError, write_page};
+use crate::figures::{
+    self, CurvesData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves, trajectory,
+    zero_map,
+};
+use crate::studies::atlas::{AtlasResults, Parameter, Trajectory};
+
+/// A table row of formatted values.
+pub type Row = Vec<String>;
+
+/// Everything the atlas template shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AtlasContext {
+    /// Title.
+    pub title: String,
+    /// Number of figures.
+    pub figure_count: usize,
+    /// Summary sentence.
+    pub summary: String,
+    /// One map per n_s.
+    pub maps: Vec<FigureFile>,
+    /// Boundary table: (n_s, points, nonminimum fraction, sides, worst error).
+    pub boundary_rows: Vec<Row>,
+    /// Zero trajectories.
+    pub trajectories: Vec<FigureFile>,
+    /// Gains and spectral radius.
+    pub gains: Vec<FigureFile>,
+    /// The n_s trade-off.
+    pub tradeoff: FigureFile,
+    /// Trade-off table rows.
+    pub tradeoff_rows: Vec<Row>,
+}
+
+enum Figure {
+    Map(ZeroMapData),
+    Trajectory(TrajectoryData),
+    Curves(CurvesData),
+}
+
+fn label(t: &Trajectory) -> String {
+    match t.parameter {
+        Parameter::DCg => format!("f = {} Hz", t.fixed),
+        Parameter::Freq => format!("d_cg = {} m", t.fixed),
+    }
+}
+
+fn path_label(t: &Trajectory) -> String {
+    let (name, unit) = match t.parameter {
+        Parameter::DCg => ("d_cg", ""),
+        Parameter::Freq => ("freq", ""),
+    };
+    format!(
+        "{}, {name} from {}{unit} to {}{unit}",
+        label(t),
+        t.values.first().copied().unwrap_or(0.0),
+        t.values.last().copied().unwrap_or(0.0)
+    )
+}
+
+fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
+    let curve = |t: &Trajectory, f: &dyn Fn(usize) -> Option<f64>| {
+        let (x, y): (Vec<f64>, Vec<f64>) = (0..t.values.len())
+            .filter_map(|i| f(i).map(|y| (t.values[i], y)))
+            .unzip();
+        Series::new(label(t), x, y)
+    };
+    let mut panels: Vec<Panel> = (0..4)
+        .map(|k| Panel {
+            caption: format!("LQR gain K{} ({})", k + 1, ["v", "r", "ψ", "x_I"][k]),
+            x_desc: x_desc.into(),
+            y_desc: format!("K{} [{}]", k + 1, ["rad·s/m", "s", "1", "1"][k]),
+            series: trajectories
+                .iter()
+                .map(|t| curve(t, &|i| t.gain[i].map(|g| g[k])))
+                .collect(),
+            markers: false,
+        })
+        .collect();
+    panels.push(Panel {
+        caption: "Closed-loop spectral radius".into(),
+        x_desc: x_desc.into(),
+        y_desc: "max |λ(A_a − B_a K)|".into(),
+        series: trajectories
+            .iter()
+            .map(|t| curve(t, &|i| t.spectral_radius[i]))
+            .collect(),
+        markers: false,
+    });
+    panels.push(Panel {
+        caption: "Largest zero modulus".into(),
+        x_desc: x_desc.into(),
+        y_desc: "max |z|".into(),
+        series: trajectories
+            .iter()
+            .map(|t| {
+                curve(t, &|i| {
+                    t.zeros[i].iter().map(|z| z.re.hypot(z.im)).reduce(f64::max)
+                })
+            })
+            .collect(),
+        markers: false,
+    });
+    panels
+}
+
+fn paths(title: String, trajectories: &[Trajectory]) -> TrajectoryData {
+    TrajectoryData {
+        title,
+        paths: trajectories
+            .iter()
+            .map(|t| ZeroPath {
+                label: path_label(t),
+                zeros: t.zeros.clone(),
+            })
+            .collect(),
+    }
+}
+
+/// The template context of the atlas report.
+pub fn context(r: &AtlasResults) -> AtlasContext {
+    build(r).0
+}
+
+/// Writes the atlas report's figures and page into `dir`; the figures, as listed.
+pub fn render(r: &AtlasResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
+    let (context, figures) = build(r);
+    for (file, fig) in &figures {
+        draw(fig, file, dir)?;
+    }
+    write_page(dir, "atlas.html", &context)?;
+    Ok(figures.into_iter().map(|(f, _)| f).collect())
+}
+
+/// The context and the figures, each with the data it draws.
+fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
+    let mut figures: Vec<(FigureFile, Figure)> = Vec::new();
+    let mut add = |file: FigureFile, fig: Figure| {
+        figures.push((file.clone(), fig));
+        file
+    };
+    let maps: Vec<FigureFile> = r
+        .maps
+        .iter()
+        .map(|m| {
+            add(
+                FigureFile::new(
+                    &format!("map-ns{}", m.n_s),
+                    format!(
+                        "n_s = {}: max |z| over {} frequencies × {} fin positions; {} boundary points ({} points without a stabilizing LQR solution).",
+                        m.n_s,
+                        r.freq.len(),
+                        r.d_cg.len(),
+                        m.boundary.len(),
+                        m.failed
+                    ),
+                    zero_map::SIZE,
+                ),
+                Figure::Map(ZeroMapData {
+                    title: format!(
+                        "Largest zero modulus of G(z), n_s = {} ({:.0} % nonminimum phase)",
+                        m.n_s,
+                        100.0 * m.nonminimum_fraction
+                    ),
+                    freq: r.freq.clone(),
+                    d_cg: r.d_cg.clone(),
+                    max_modulus: m.max_modulus.clone(),
+                    boundary: m.boundary.iter().map(|b| [b.d_cg, b.freq]).collect(),
+                }),
+            )
+        })
+        .collect();
+    let boundary_rows = r
+        .maps
+        .iter()
+        .map(|m| {
+            vec![
+                m.n_s.to_string(),
+                m.boundary.len().to_string(),
+                format!("{:.0} %", 100.0 * m.nonminimum_fraction),
+                format!(
+                    "{} at z = −1 side, {} at z = +1 side",
+                    m.crossings_negative, m.crossings_positive
+                ),
+                format!("{:.1e}", m.boundary_error),
+            ]
+        })
+        .collect();
+    let ns = r.trajectory_n_s;
+    let trajectories = vec![
+        add(
+            FigureFile::new(
+                "zeros-dcg",
+                format!("Zeros of G(z) as d_cg varies (n_s = {ns}); squares mark the first d_cg."),
+                trajectory::SIZE,
+            ),
+            Figure::Trajectory(paths(
+                format!("Zeros against d_cg, n_s = {ns}"),
+                &r.trajectories_dcg,
+            )),
+        ),
+        add(
+            FigureFile::new(
+                "zeros-freq",
+                format!(
+                    "Zeros of G(z) as the fin frequency varies (n_s = {ns}); squares mark the lowest frequency."
+                ),
+                trajectory::SIZE,
+            ),
+            Figure::Trajectory(paths(
+                format!("Zeros against frequency, n_s = {ns}"),
+                &r.trajectories_freq,
+            )),
+        ),
+    ];
+    let pd = gain_panels(&r.trajectories_dcg, "d_cg [m]");
+    let pf = gain_panels(&r.trajectories_freq, "f [Hz]");
+    let gains = vec![
+        add(
+            FigureFile::new(
+                "gains-dcg",
+                format!(
+                    "LQR gain, closed-loop spectral radius and largest zero modulus against d_cg (n_s = {ns})."
+                ),
+                curves::size(pd.len()),
+            ),
+            Figure::Curves(CurvesData {
+                title: "Gains against the fin position".into(),
+                panels: pd,
+            }),
+        ),
+        add(
+            FigureFile::new(
+                "gains-freq",
+                format!("The same against the fin frequency (n_s = {ns})."),
+                curves::size(pf.len()),
+            ),
+            Figure::Curves(CurvesData {
+                title: "Gains against the fin frequency".into(),
+                panels: pf,
+            }),
+        ),
+    ];
+    let t = &r.tradeoff;
+    let ns_x: Vec<f64> = t.n_s.iter().map(|&n| n as f64).collect();
+    let nscurve = |label: &str, v: &[Option<f64>]| {
+        let (x, y): (Vec<f64>, Vec<f64>) = ns_x
+            .iter()
+            .zip(v)
+            .filter_map(|(x, y)| y.map(|y| (*x, y)))
+            .unzip();
+        Series::new(label, x, y)
+    };
+    let panel = |caption: &str, y_desc: &str, series: Series| Panel {
+        caption: caption.into(),
+        x_desc: "n_s".into(),
+        y_desc: y_desc.into(),
+        series: vec![series],
+        markers: true,
+    };
+    let tradeoff_panels = vec![
+        panel(
+            "Settling time (±2 %)",
+            "time [s]",
+            nscurve("settling time", &t.settling_time),
+        ),
+        panel(
+            "Largest bias angle",
+            "max |β| [deg]",
+            nscurve("max |β|", &t.max_abs_bias_deg),
+        ),
+        panel(
+            "Steady-state intersample ripple",
+            "ψ peak to peak [deg]",
+            nscurve("ripple", &t.ripple_deg),
+        ),
+        panel(
+            "Oscillation between switches",
+            "max |ψ − sampled line| [deg]",
+            nscurve("intersample deviation", &t.intersample_deg),
+        ),
+    ];
+    let tradeoff = add(
+        FigureFile::new(
+            "tradeoff",
+            format!(
+                "The n_s trade-off at f = {} Hz, d_cg = {} m: the 15° step, judged on the intersample heading.",
+                t.freq, t.d_cg
+            ),
+            curves::size(tradeoff_panels.len()),
+        ),
+        Figure::Curves(CurvesData {
+            title: "Switching transients against intersample ripple".into(),
+            panels: tradeoff_panels,
+        }),
+    );
+    let tradeoff_rows = (0..t.n_s.len())
+        .map(|i| {
+            vec![
+                t.n_s[i].to_string(),
+                num(t.period[i], 4),
+                opt(t.settling_time[i], 2),
+                opt(t.max_abs_bias_deg[i], 3),
+                opt(t.ripple_deg[i], 4),
+                opt(t.intersample_deg[i], 4),
+                opt(t.wrong_way_deg[i], 3),
+            ]
+        })
+        .collect();
+    let context = AtlasContext {
+        title: r.title.clone(),
+        figure_count: figures.len(),
+        summary: format!(
+            "{} design points (f from {} to {} Hz, d_cg from {} to {} m, n_s ∈ {{{}}}): {} nonminimum phase, {} without a stabilizing LQR solution or with a zero on the unit circle.",
+            r.summary.points,
+            r.freq.first().copied().unwrap_or(0.0),
+            r.freq.last().copied().unwrap_or(0.0),
+            r.d_cg.first().copied().unwrap_or(0.0),
+            r.d_cg.last().copied().unwrap_or(0.0),
+            r.maps
+                .iter()
+                .map(|m| m.n_s.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            r.summary.nonminimum_phase,
+            r.summary.failed
+        ),
+        maps,
+        boundary_rows,
+        trajectories,
+        gains,
+        tradeoff,
+        tradeoff_rows,
+    };
+    (context, figures)
+}
+
+/// Draws one figure and writes its data beside it.
+fn draw(fig: &Figure, file: &FigureFile, dir: &Path) -> Result<(), ReportError> {
+    let svg = dir.join(&file.file);
+    match fig {
+        Figure::Map(d) => {
+            figures::zero_map_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::Trajectory(d) => {
+            figures::trajectory_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::Curves(d) => {
+            figures::curves_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+    }
+    Ok(())
+}

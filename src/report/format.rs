@@ -1,0 +1,85 @@
+//! The one place numbers become text, for reports and terminal tables alike.
+
+use crate::analysis::Cx;
+
+/// `x` with `digits` decimals, a true minus sign, and no sign on zero ("−0.0000" reads as a
+/// sign error).
+pub fn num(x: f64, digits: usize) -> String {
+    let s = format!("{x:.digits$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s.replace('-', "−")
+    }
+}
+
+/// A tracking error in degrees; values at the rounding floor are machine noise, so they are
+/// given as a bound.
+pub fn tiny_deg(x: f64) -> String {
+    if x < 1e-10 {
+        "below 1e-10°".to_string()
+    } else {
+        format!("{x:.1e}°")
+    }
+}
+
+/// A relative Riccati residual; residuals at the rounding floor differ from machine to
+/// machine, so they are given as a bound.
+pub fn residual(x: f64) -> String {
+    if x < 1e-12 {
+        "below 1e-12".to_string()
+    } else {
+        format!("{x:.1e}")
+    }
+}
+
+/// A complex number with `digits` decimals, the imaginary part left out when it is zero.
+pub fn cx(z: &Cx, digits: usize) -> String {
+    if z.im.abs() < 1e-12 {
+        num(z.re, digits)
+    } else {
+        format!(
+            "{} {} {}i",
+            num(z.re, digits),
+            if z.im < 0.0 { "−" } else { "+" },
+            num(z.im.abs(), digits)
+        )
+    }
+}
+
+/// Complex numbers, comma-separated.
+pub fn list(v: &[Cx], digits: usize) -> String {
+    v.iter()
+        .map(|z| cx(z, digits))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Real numbers, comma-separated.
+pub fn reals(v: &[f64], digits: usize) -> String {
+    v.iter()
+        .map(|x| num(*x, digits))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A complex number for terminal tables: six decimals, ASCII minus on the real part.
+pub fn cx_plain(re: f64, im: f64) -> String {
+    if im == 0.0 {
+        format!("{re:.6}")
+    } else {
+        format!(
+            "{re:.6} {} {:.6}i",
+            if im < 0.0 { "−" } else { "+" },
+            im.abs()
+        )
+    }
+}
+
+/// An optional value, "—" when absent.
+pub fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("—".to_string(), |x| num(x, digits))
+}

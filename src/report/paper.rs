@@ -1,0 +1,940 @@
+//! The paper report: template context and figure data from [`PaperResults`], formatting only.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::format::{cx, list, num, opt, reals, residual, tiny_deg};
+use super::{FigureFile, ReportError, write_page};
+use crate::analysis::Cx;
+use crate::figures::{
+    self, FinForcingPlot, PoleZeroData, ResponseData, TuningData, fin_forcing, pole_zero, response,
+    tuning,
+};
+use crate::studies::claims::{CaseKey, ClaimResult, Comparison, Metric, Quantity};
+use crate::studies::paper::{CaseResult, ControllerKind, PaperResults, Section, TuningResult};
+use crate::tune::{StepFigures, TuneStatus};
+
+/// A table row of formatted values.
+pub type Row = Vec<String>;
+
+/// A parameter of the model section.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParamRow {
+    /// Symbol.
+    pub symbol: String,
+    /// Value.
+    pub value: String,
+    /// Unit.
+    pub unit: String,
+}
+
+/// The model section.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelContext {
+    /// Parameters.
+    pub params: Vec<ParamRow>,
+    /// A, formatted.
+    pub a: Vec<Row>,
+    /// B0, formatted.
+    pub b0: Vec<Row>,
+    /// Open-loop poles, formatted.
+    pub poles: Vec<String>,
+    /// Stability statement.
+    pub stability: String,
+}
+
+/// The fin-forcing section.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FinContext {
+    /// The figure.
+    pub figure: FigureFile,
+    /// (bias, mean f_y, mean m_y) rows.
+    pub means: Vec<Row>,
+}
+
+/// The zeros table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ZeroRow {
+    /// Design point.
+    pub design: String,
+    /// Cases at this design point.
+    pub cases: String,
+    /// Zeros printed in the paper.
+    pub paper: String,
+    /// Zeros computed here.
+    pub toolbox: String,
+    /// Largest |z|.
+    pub max_modulus: String,
+    /// Verdict.
+    pub verdict: String,
+    /// Agreement with the paper.
+    pub agreement: String,
+}
+
+/// One case section.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseContext {
+    /// Anchor name.
+    pub name: String,
+    /// Title.
+    pub title: String,
+    /// Controller label.
+    pub controller: String,
+    /// Response figure (absent when the controller failed or cases are not drawn).
+    pub figure: Option<FigureFile>,
+    /// Pole–zero figure (absent when pole–zero maps are not drawn).
+    pub pole_zero: Option<FigureFile>,
+    /// Controller gain line.
+    pub gain: String,
+    /// Closed-loop poles.
+    pub closed_loop_poles: String,
+    /// Extra design lines (C_a, removed zeros, Riccati residual).
+    pub design_lines: Vec<String>,
+    /// (label, value) figures of merit.
+    pub metrics: Vec<Row>,
+    /// Why the controller could not be designed.
+    pub failure: Option<String>,
+    /// Command reproducing the full-resolution time series.
+    pub command: String,
+}
+
+/// One claim row.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClaimRow {
+    /// Paper case.
+    pub case: String,
+    /// Statement.
+    pub statement: String,
+    /// How it is judged.
+    pub criterion: String,
+    /// Measured.
+    pub measured: String,
+    /// "holds", "does not hold", "not evaluated".
+    pub verdict: String,
+    /// CSS class.
+    pub class: String,
+}
+
+/// One tuning, tuned and reference weights side by side.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TuningContext {
+    /// Name (anchor).
+    pub name: String,
+    /// Design point and specs, one line.
+    pub heading: String,
+    /// "all specs met", "not met", "infeasible".
+    pub status: String,
+    /// CSS class of the status.
+    pub class: String,
+    /// The one-line diagnosis when not met.
+    pub diagnosis: String,
+    /// Rows: (quantity, required, tuned, reference).
+    pub rows: Vec<[String; 4]>,
+    /// The figure (absent when there is nothing to draw).
+    pub figure: Option<FigureFile>,
+}
+
+/// Everything the paper template shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PaperContext {
+    /// Title.
+    pub title: String,
+    /// Sections, in order (snake_case names).
+    pub sections: Vec<String>,
+    /// Number of figures on the page.
+    pub figure_count: usize,
+    /// Output points per fin period of the simulations.
+    pub points_per_period: usize,
+    /// Model.
+    pub model: ModelContext,
+    /// Fin forcing (absent when not drawn).
+    pub fin: Option<FinContext>,
+    /// CFD tables 1–3.
+    pub cfd: [Vec<Row>; 3],
+    /// Zeros.
+    pub zeros: Vec<ZeroRow>,
+    /// Statement about the 8 Hz zeros.
+    pub zeros_note: String,
+    /// Cases.
+    pub cases: Vec<CaseContext>,
+    /// Claims.
+    pub claims: Vec<ClaimRow>,
+    /// Claims summary line.
+    pub claims_summary: String,
+    /// Tuned against the study's weights.
+    pub tuning: Vec<TuningContext>,
+}
+
+/// A figure of the paper report with the data it draws.
+enum Figure {
+    FinForcing(FinForcingPlot),
+    Response(ResponseData),
+    PoleZero(PoleZeroData),
+    Tuning(TuningData),
+}
+
+fn capitalize(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
+}
+
+fn case_title(c: &CaseResult) -> String {
+    format!(
+        "{}{} control, f = {} Hz, d_cg = {} m, n_s = {} (T* = {:.4} s)",
+        if c.spec.figure.is_empty() {
+            String::new()
+        } else {
+            format!("{}: ", c.spec.figure)
+        },
+        capitalize(c.spec.controller.label()),
+        c.spec.freq,
+        c.spec.d_cg,
+        c.spec.n_s,
+        c.sample_period_s
+    )
+}
+
+/// The template context of the paper report.
+pub fn context(r: &PaperResults) -> PaperContext {
+    build(r).0
+}
+
+/// Writes the paper report's figures and page into `dir`; the figures, as listed.
+pub fn render(r: &PaperResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
+    let (context, figures) = build(r);
+    for (file, fig) in &figures {
+        draw(fig, file, dir)?;
+    }
+    write_page(dir, "paper.html", &context)?;
+    Ok(figures.into_iter().map(|(f, _)| f).collect())
+}
+
+/// The context and the figures, each with the data it draws.
+fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
+    let mut figures: Vec<(FigureFile, Figure)> = Vec::new();
+    let has = |s: Section| r.sections.contains(&s);
+    let fin = has(Section::FinForcing).then(|| {
+        let f = &r.fin_forcing;
+        let file = FigureFile::new(
+            "fin-forcing",
+            format!(
+                "One fin and the fin pair over one period at {} Hz for β = {}; the pair's moment at d_cg = {} m.",
+                f.freq,
+                f.bias_deg
+                    .iter()
+                    .map(|b| format!("{b}°"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                f.d_cg
+            ),
+            fin_forcing::SIZE,
+        );
+        figures.push((
+            file.clone(),
+            Figure::FinForcing(FinForcingPlot {
+                title: format!(
+                    "Fin forcing over one period, f = {} Hz (pair moment at d_cg = {} m)",
+                    f.freq, f.d_cg
+                ),
+                bias_deg: f.bias_deg.clone(),
+                phase: f.phase.clone(),
+                fin_force: f.fin_force.clone(),
+                fin_moment: f.fin_moment.clone(),
+                pair_force: f.pair_force.clone(),
+                pair_moment: f.pair_moment.clone(),
+            }),
+        ));
+        FinContext {
+            figure: file,
+            means: f
+                .bias_deg
+                .iter()
+                .enumerate()
+                .map(|(i, b)| {
+                    vec![
+                        format!("{b}°"),
+                        num(f.mean_fin_force[i], 3),
+                        num(f.mean_fin_moment[i], 4),
+                    ]
+                })
+                .collect(),
+        }
+    });
+    let cases: Vec<CaseContext> = r
+        .cases
+        .iter()
+        .map(|c| {
+            let title = case_title(c);
+            let n = &c.spec.name;
+            let figure = match (&c.trace, has(Section::Cases)) {
+                (Some(trace), true) => {
+                    let file = FigureFile::new(n, String::new(), response::SIZE);
+                    figures.push((
+                        file.clone(),
+                        Figure::Response(ResponseData::new(&title, trace)),
+                    ));
+                    Some(file)
+                }
+                _ => None,
+            };
+            let pole_zero = has(Section::PoleZero).then(|| {
+                let file = FigureFile::new(&format!("{n}-pz"), title.clone(), pole_zero::SIZE);
+                figures.push((
+                    file.clone(),
+                    Figure::PoleZero(PoleZeroData {
+                        title: format!(
+                            "{}: {} Hz, d_cg = {} m, n_s = {}",
+                            n, c.spec.freq, c.spec.d_cg, c.spec.n_s
+                        ),
+                        zeros: c
+                            .design
+                            .zeros
+                            .iter()
+                            .map(|z| Cx { re: z.re, im: z.im })
+                            .collect(),
+                        poles: c.design.poles.clone(),
+                        closed_loop_poles: c.closed_loop_poles.clone(),
+                    }),
+                ));
+                file
+            });
+            case_context(c, title, figure, pole_zero)
+        })
+        .collect();
+    let tuning: Vec<TuningContext> = r
+        .tuning
+        .iter()
+        .map(|t| {
+            let figure = match (&t.tuned_trace, &t.reference_trace) {
+                (Some(tuned), Some(reference)) => {
+                    let sp = &t.spec.specs;
+                    let file = FigureFile::new(
+                        &format!("tune-{}", t.spec.name),
+                        format!(
+                            "{}° heading step with the tuned weights (blue) and the study's weights (orange), on \
+                             the continuous plant with {} points per fin period; dashed: the set point, the \
+                             ±{}% band{}.",
+                            sp.step_deg,
+                            t.spec.settings.points_per_period,
+                            sp.band * 100.0,
+                            if sp.max_bias_deg.is_some() {
+                                " and the bias limit"
+                            } else {
+                                ""
+                            }
+                        ),
+                        tuning::SIZE,
+                    );
+                    figures.push((
+                        file.clone(),
+                        Figure::Tuning(TuningData::new(
+                            format!("{}: tuned and study weights", t.spec.name),
+                            tuned,
+                            reference,
+                            ["tuned", "study"],
+                            sp.band,
+                            sp.max_bias_deg,
+                        )),
+                    ));
+                    Some(file)
+                }
+                _ => None,
+            };
+            tuning_context(t, figure)
+        })
+        .collect();
+    let context = PaperContext {
+        title: r.title.clone(),
+        sections: r
+            .sections
+            .iter()
+            .map(|s| {
+                serde_json::to_value(s)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default()
+            })
+            .collect(),
+        figure_count: figures.len(),
+        points_per_period: r.points_per_period,
+        model: model_context(r),
+        fin,
+        cfd: cfd_tables(r),
+        zeros: zero_rows(r),
+        zeros_note: ZEROS_NOTE.to_string(),
+        cases,
+        claims: r.claims.iter().map(claim_row).collect(),
+        claims_summary: claims_summary(&r.claims),
+        tuning,
+    };
+    (context, figures)
+}
+
+const ZEROS_NOTE: &str = "At 6 Hz the zeros agree with the paper to four decimals. The 8 Hz zeros printed in the paper \
+    (0.0965, −1.5548 at d_cg = 0; 1.48, −0.75 at d_cg = 0.15 m) are not reproduced by the paper's published \
+    Fourier vectors under any reading tried (orderings of φ, coefficient assignments, time reversal, truncation, \
+    speed, frequency); the table shows what those vectors give. The sign pattern and the side of the unit circle \
+    agree. The paper calls the d_cg = 0 model minimum phase although one zero lies outside the unit disk: by the \
+    usual definition (every zero strictly inside) every case here is nonminimum phase.";
+
+fn model_context(r: &PaperResults) -> ModelContext {
+    let v = &r.model.vehicle;
+    let p = |symbol: &str, value: f64, unit: &str| ParamRow {
+        symbol: symbol.into(),
+        value: num(value, 4),
+        unit: unit.into(),
+    };
+    let matrix = |rows: &[Vec<f64>]| -> Vec<Row> {
+        rows.iter()
+            .map(|row| row.iter().map(|x| num(*x, 6)).collect())
+            .collect()
+    };
+    ModelContext {
+        params: vec![
+            p("U", v.u, "m/s"),
+            p("l", v.length, "m"),
+            p("m", v.mass, "kg"),
+            p("I_z", v.iz, "kg·m²"),
+            p("x_G", v.xg, "m"),
+            p("y_G", v.yg, "m"),
+            p("Y_v̇", v.y_vdot, "kg"),
+            p("Y_ṙ", v.y_rdot, "kg·m"),
+            p("Y_v", v.y_v, "kg/m"),
+            p("Y_r", v.y_r, "kg"),
+            p("N_v̇", v.n_vdot, "kg·m"),
+            p("N_ṙ", v.n_rdot, "kg·m²"),
+            p("N_v", v.n_v, "kg"),
+            p("N_r", v.n_r, "kg·m"),
+        ],
+        a: matrix(&r.model.a.iter().map(|x| x.to_vec()).collect::<Vec<_>>()),
+        b0: matrix(&r.model.b0.iter().map(|x| x.to_vec()).collect::<Vec<_>>()),
+        poles: r.model.open_loop_poles.iter().map(|z| cx(z, 4)).collect(),
+        stability: if r.model.directionally_unstable {
+            format!(
+                "The vehicle is directionally unstable: the open-loop pole at {} lies in the right half-plane, so without control a small yaw disturbance grows.",
+                list(&r.model.unstable_poles, 4)
+            )
+        } else {
+            "The vehicle is directionally stable (no open-loop pole in the right half-plane)."
+                .into()
+        },
+    }
+}
+
+fn cfd_tables(r: &PaperResults) -> [Vec<Row>; 3] {
+    let fmt_rows = |rows: &[[f64; 5]]| -> Vec<Row> {
+        rows.iter()
+            .map(|row| {
+                let mut out = vec![format!("{}", row[0] as i64)];
+                out.extend(row[1..].iter().map(|x| num(*x, 2)));
+                out
+            })
+            .collect()
+    };
+    [
+        r.cfd_tables
+            .mean_coefficients
+            .iter()
+            .map(|row| vec![format!("{}", row[0] as i64), num(row[1], 2), num(row[2], 2)])
+            .collect(),
+        fmt_rows(&r.cfd_tables.harmonics_bias_0),
+        fmt_rows(&r.cfd_tables.harmonics_bias_20),
+    ]
+}
+
+/// One row per design point, in case order.
+fn zero_rows(r: &PaperResults) -> Vec<ZeroRow> {
+    let mut rows: Vec<ZeroRow> = Vec::new();
+    let mut seen: Vec<(f64, f64, u32)> = Vec::new();
+    for c in &r.cases {
+        let key = (c.spec.freq, c.spec.d_cg, c.spec.n_s);
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        let names: Vec<&str> = r
+            .cases
+            .iter()
+            .filter(|o| (o.spec.freq, o.spec.d_cg, o.spec.n_s) == key)
+            .map(|o| {
+                if o.spec.figure.is_empty() {
+                    o.spec.name.as_str()
+                } else {
+                    o.spec.figure.as_str()
+                }
+            })
+            .collect();
+        let z: Vec<Cx> = c
+            .design
+            .zeros
+            .iter()
+            .map(|z| Cx { re: z.re, im: z.im })
+            .collect();
+        let paper = &c.spec.paper_zeros;
+        rows.push(ZeroRow {
+            design: format!(
+                "{} Hz, d_cg = {} m, n_s = {}",
+                c.spec.freq, c.spec.d_cg, c.spec.n_s
+            ),
+            cases: names.join(", "),
+            paper: if paper.is_empty() {
+                "—".into()
+            } else {
+                reals(paper, 4)
+            },
+            toolbox: list(&z, 4),
+            max_modulus: num(c.max_zero_modulus, 4),
+            verdict: if c.design.nonminimum_phase {
+                "nonminimum phase".into()
+            } else {
+                "minimum phase".into()
+            },
+            agreement: match c.paper_zero_error {
+                None => "—".to_string(),
+                Some(e) if e < 5e-4 => "agrees to four decimals".to_string(),
+                Some(e) => format!("differs by up to {}", num(e, 4)),
+            },
+        });
+    }
+    rows
+}
+
+fn case_context(
+    c: &CaseResult,
+    title: String,
+    figure: Option<FigureFile>,
+    pole_zero: Option<FigureFile>,
+) -> CaseContext {
+    let d = &c.design;
+    let mut design_lines = Vec::new();
+    let (gain, failure) =
+        match c.spec.controller {
+            ControllerKind::Optimal => {
+                let g = d.lqr.gain.map(|k| {
+                format!(
+                    "K = [{}]  (β = −K x_a, x_a = (v, r, ψ, x_I), β in rad), Q = diag({}), μ = {}",
+                    k.iter().map(|x| num(*x, 6)).collect::<Vec<_>>().join(", "),
+                    d.lqr.q.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", "),
+                    d.lqr.mu
+                )
+            });
+                if let Some(res) = d.lqr.riccati_residual {
+                    design_lines.push(format!("Riccati residual (relative): {}", residual(res)));
+                }
+                (g.unwrap_or_default(), d.lqr.reason.clone())
+            }
+            ControllerKind::Inverse => {
+                if let Some(ca) = d.inverse.c_a {
+                    let zeros = |v: &[Cx]| {
+                        if v.is_empty() {
+                            "none".to_string()
+                        } else {
+                            list(v, 4)
+                        }
+                    };
+                    design_lines.push(format!(
+                        "removed zeros: {}; kept zeros: {}; relative degree {}",
+                        zeros(&d.inverse.removed_zeros),
+                        zeros(&d.inverse.kept_zeros),
+                        d.inverse.relative_degree.unwrap_or(0)
+                    ));
+                    (
+                        format!("C_a = [{}]  (y_a = C_a x)", reals(&ca, 6)),
+                        d.inverse.reason.clone(),
+                    )
+                } else {
+                    (String::new(), d.inverse.reason.clone())
+                }
+            }
+        };
+    CaseContext {
+        name: c.spec.name.clone(),
+        title,
+        controller: c.spec.controller.label().into(),
+        figure,
+        pole_zero,
+        gain,
+        closed_loop_poles: list(&c.closed_loop_poles, 4),
+        design_lines,
+        metrics: case_metrics(c),
+        failure,
+        command: format!(
+            "bauv simulate --controller {} --freq {} --dcg {} --ns {} --duration {}",
+            c.spec.controller.label(),
+            c.spec.freq,
+            c.spec.d_cg,
+            c.spec.n_s,
+            c.spec.duration
+        ),
+    }
+}
+
+fn case_metrics(c: &CaseResult) -> Vec<Row> {
+    let mut rows: Vec<Row> = Vec::new();
+    let Some(m) = &c.metrics else {
+        return rows;
+    };
+    let mut row = |k: &str, v: String| rows.push(vec![k.to_string(), v]);
+    if let Some(s) = &m.step {
+        row(
+            "±2 % settling time (intersample heading)",
+            s.settling_time
+                .map_or("not within the run".into(), |t| format!("{t:.2} s")),
+        );
+        row(
+            "first-sample heading y[1]",
+            format!("{}°", num(s.first_sample_deg, 3)),
+        );
+        row(
+            "largest wrong-way heading",
+            format!("{}°", num(s.wrong_way_deg, 3)),
+        );
+        row("overshoot", format!("{}°", num(s.overshoot_deg, 3)));
+        row(
+            "heading ripple, last 5 s (peak to peak)",
+            format!("{}°", num(s.ripple_deg, 4)),
+        );
+        row(
+            "largest |ψ[k] − ψ*| over the samples of the last 5 s",
+            format!("{:.1e}°", s.terminal_sample_error_deg),
+        );
+    }
+    if let Some(t) = &m.tracking {
+        row(
+            &format!("max |y_a[k] − y_r[k]|, k ≥ {}", t.from_sample),
+            tiny_deg(t.sample_error_deg),
+        );
+        row(
+            "max |ψ(t) − y_r(t)|",
+            format!("{}°", num(t.heading_error_deg, 3)),
+        );
+    }
+    row("max |β|", format!("{}°", num(m.max_abs_bias_deg, 3)));
+    row(
+        "intersample deviation of ψ from the sampled line",
+        format!("{}°", num(m.intersample_deg, 4)),
+    );
+    row(
+        "max |F_y|, |M_z| of the fin pair",
+        format!(
+            "{} N, {} N·m",
+            num(m.max_abs_force_pair, 1),
+            num(m.max_abs_moment_pair, 3)
+        ),
+    );
+    row(
+        "max |f_y|, |m_y| of one fin",
+        format!(
+            "{} N, {} N·m",
+            num(m.max_abs_force_fin, 1),
+            num(m.max_abs_moment_fin, 3)
+        ),
+    );
+    rows
+}
+
+/// The name of a figure of a claim, its unit and how to print a value of it.
+fn metric_words(m: &Metric) -> (String, &'static str, fn(f64) -> String) {
+    fn d1(x: f64) -> String {
+        num(x, 1)
+    }
+    fn d2(x: f64) -> String {
+        num(x, 2)
+    }
+    fn d3(x: f64) -> String {
+        num(x, 3)
+    }
+    fn sci(x: f64) -> String {
+        format!("{x:.1e}")
+    }
+    fn tiny(x: f64) -> String {
+        tiny_deg(x).trim_end_matches('°').to_string()
+    }
+    match m {
+        Metric::SettlingTime => (
+            "±2 % settling time of the intersample heading".into(),
+            " s",
+            d2,
+        ),
+        Metric::MaxBias => ("max |β|".into(), "°", d2),
+        Metric::Ripple => (
+            "steady-state heading ripple (peak to peak, last 5 s)".into(),
+            "°",
+            d3,
+        ),
+        Metric::TerminalSampleError => (
+            "max |ψ[k] − ψ*| over the samples of the last 5 s".into(),
+            "°",
+            sci,
+        ),
+        Metric::WrongWay => ("largest wrong-way heading".into(), "°", d2),
+        Metric::Intersample => (
+            "intersample deviation of ψ from the sampled line".into(),
+            "°",
+            d3,
+        ),
+        Metric::FinForce => ("max |f_y| of one fin".into(), " N", d1),
+        Metric::FinMoment => ("max |m_y| of one fin".into(), " N·m", d2),
+        Metric::SampleTrackingError => (
+            "max |y_a[k] − y_r[k]| from the relative degree on".into(),
+            "°",
+            tiny,
+        ),
+        Metric::HeadingTrackingError => {
+            ("max |ψ − y_r| from the relative degree on".into(), "°", d2)
+        }
+        Metric::SwaySinusoidR2 => (
+            "R² of a sinusoid at ω_r fitted to the sampled v over the last reference period".into(),
+            "",
+            d3,
+        ),
+        Metric::YawRateSinusoidR2 => (
+            "R² of a sinusoid at ω_r fitted to the sampled r over the last reference period".into(),
+            "",
+            d3,
+        ),
+        Metric::ZeroDistance { target } => (
+            format!("distance of the nearest zero from {}", num(*target, 4)),
+            "",
+            sci,
+        ),
+    }
+}
+
+fn case_words(k: &CaseKey) -> String {
+    format!(
+        "{}, {} Hz, d_cg = {} m",
+        k.controller.label(),
+        k.freq,
+        k.d_cg
+    )
+}
+
+fn claim_row(c: &ClaimResult) -> ClaimRow {
+    let (metric, case, against, op) = match &c.quantity {
+        Quantity::Value { metric, case } => (metric, case, None, ""),
+        Quantity::Difference {
+            metric,
+            case,
+            against,
+        } => (metric, case, Some(against), "minus"),
+        Quantity::Ratio {
+            metric,
+            case,
+            against,
+        } => (metric, case, Some(against), "divided by"),
+    };
+    let (name, unit, show) = metric_words(metric);
+    let value = |v: Option<f64>| match v {
+        Some(v) => format!("{}{unit}", show(v)),
+        None if matches!(metric, Metric::SettlingTime) => "not settled".into(),
+        None => "—".into(),
+    };
+    let ratio = op == "divided by";
+    let bound = |b: f64| {
+        if ratio {
+            num(b, 2)
+        } else {
+            format!("{}{unit}", show(b))
+        }
+    };
+    let test = match c.comparison {
+        Comparison::Below(b) => format!("< {}", bound(b)),
+        Comparison::Above(b) => format!("> {}", bound(b)),
+        Comparison::AbsAtMost(b) => format!("within ±{}", bound(b)),
+        Comparison::Within(t, tol) => format!("within {} of {}", bound(tol), bound(t)),
+    };
+    let (criterion, measured) = match against {
+        None => (
+            format!("{name} {test} ({})", case_words(case)),
+            value(c.measured),
+        ),
+        Some(other) => (
+            format!(
+                "{name}: {} {op} {} {test}",
+                case_words(case),
+                case_words(other)
+            ),
+            format!(
+                "{} against {}",
+                value(c.operands.first().copied().flatten()),
+                value(c.operands.get(1).copied().flatten())
+            ),
+        ),
+    };
+    let (verdict, class) = match c.holds {
+        Some(true) => ("holds", "holds"),
+        Some(false) => ("does not hold", "fails"),
+        None => ("not evaluated", "na"),
+    };
+    ClaimRow {
+        case: c.case.clone(),
+        statement: c.statement.clone(),
+        criterion,
+        measured: if c.holds.is_none() {
+            "needs a case this study does not have".into()
+        } else {
+            measured
+        },
+        verdict: verdict.into(),
+        class: class.into(),
+    }
+}
+
+fn claims_summary(claims: &[ClaimResult]) -> String {
+    let count = |v: Option<bool>| claims.iter().filter(|c| c.holds == v).count();
+    format!(
+        "{} of {} checks hold in this model, {} do not, {} could not be evaluated.",
+        count(Some(true)),
+        claims.len(),
+        count(Some(false)),
+        count(None)
+    )
+}
+
+fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext {
+    let o = &t.outcome;
+    let sp = &t.spec.specs;
+    let mut specs = Vec::new();
+    if let Some(v) = sp.settle_s {
+        specs.push(format!("settle within ±{}% by {v} s", sp.band * 100.0));
+    }
+    if let Some(v) = sp.max_bias_deg {
+        specs.push(format!("|β| ≤ {v}°"));
+    }
+    if let Some(v) = sp.max_undershoot_deg {
+        specs.push(format!("wrong-way swing ≤ {v}°"));
+    }
+    if let Some(v) = sp.pole_radius {
+        specs.push(format!("pole radius ≤ {v}"));
+    }
+    let heading = format!(
+        "{}: {} Hz, d_cg = {} m, n_s = {}, {}° step; {}",
+        t.spec.name,
+        t.spec.freq,
+        t.spec.d_cg,
+        t.spec.n_s,
+        sp.step_deg,
+        specs.join(", ")
+    );
+    let (status, class) = match o.status {
+        TuneStatus::Met => ("all specs met", "holds"),
+        TuneStatus::NotMet => ("specs not met", "fails"),
+        TuneStatus::Infeasible => ("infeasible", "fails"),
+        TuneStatus::NoStabilizingDesign => ("no stabilizing design", "fails"),
+    };
+    let r = &t.reference_weights;
+    let settle = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{} s", num(v, 3)));
+    let mut rows = Vec::new();
+    let row = |a: &str, b: String, c: String, d: String| [a.to_string(), b, c, d];
+    for i in 0..4 {
+        rows.push(row(
+            &format!("q{} / μ", i + 1),
+            String::new(),
+            format!("{:.4e}", o.q[i] / o.mu),
+            format!("{:.4e}", r.q[i] / r.mu),
+        ));
+    }
+    let gains = |g: Option<[f64; 4]>| {
+        g.map_or("—".to_string(), |g| {
+            g.iter().map(|k| num(*k, 6)).collect::<Vec<_>>().join(", ")
+        })
+    };
+    rows.push(row(
+        "K",
+        String::new(),
+        gains(o.gain),
+        gains(t.reference_gain),
+    ));
+    let poles = |p: &[Cx]| {
+        if p.is_empty() {
+            "—".to_string()
+        } else {
+            list(p, 4)
+        }
+    };
+    rows.push(row(
+        "closed-loop poles",
+        String::new(),
+        poles(&o.closed_loop_poles),
+        poles(&t.reference_poles),
+    ));
+    let req = |v: Option<f64>, unit: &str, digits: usize| {
+        v.map_or("—".to_string(), |v| format!("≤ {}{unit}", num(v, digits)))
+    };
+    let (a, b) = (o.response.as_ref(), t.reference.as_ref());
+    let deg = |f: Option<&StepFigures>, g: fn(&StepFigures) -> f64| {
+        f.map_or("—".to_string(), |f| format!("{}°", num(g(f), 3)))
+    };
+    rows.push(row(
+        "settling time (±band, intersample)",
+        req(sp.settle_s, " s", 3),
+        a.map_or("—".to_string(), |f| settle(f.settle_s)),
+        b.map_or("—".to_string(), |f| settle(f.settle_s)),
+    ));
+    rows.push(row(
+        "max |β|",
+        req(sp.max_bias_deg, "°", 3),
+        deg(a, |f| f.max_bias_deg),
+        deg(b, |f| f.max_bias_deg),
+    ));
+    rows.push(row(
+        "wrong-way swing",
+        req(sp.max_undershoot_deg, "°", 3),
+        deg(a, |f| f.max_undershoot_deg),
+        deg(b, |f| f.max_undershoot_deg),
+    ));
+    rows.push(row(
+        "overshoot",
+        "—".to_string(),
+        deg(a, |f| f.overshoot_deg),
+        deg(b, |f| f.overshoot_deg),
+    ));
+    rows.push(row(
+        "closed-loop pole radius",
+        req(sp.pole_radius, "", 4),
+        a.map_or("—".to_string(), |f| num(f.pole_radius, 4)),
+        opt(b.map(|f| f.pole_radius), 4),
+    ));
+    if o.status == TuneStatus::Infeasible {
+        // Nothing was tuned: the outcome holds the study's weights unchanged.
+        for r in &mut rows {
+            r[2] = "—".to_string();
+        }
+    }
+    TuningContext {
+        name: t.spec.name.clone(),
+        heading,
+        status: status.into(),
+        class: class.into(),
+        diagnosis: o.diagnosis(),
+        rows,
+        figure,
+    }
+}
+
+/// Draws one figure and writes its data beside it.
+fn draw(fig: &Figure, file: &FigureFile, dir: &Path) -> Result<(), ReportError> {
+    let svg = dir.join(&file.file);
+    match fig {
+        Figure::FinForcing(d) => {
+            figures::fin_forcing_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::Response(d) => {
+            figures::response_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::PoleZero(d) => {
+            figures::pole_zero_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::Tuning(d) => {
+            figures::tuning_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,53 @@
+//! Redraw: a report re-rendered from its results.json equals the report that stored them.
+
+mod common;
+
+use common::{bauv, code, files, small_atlas, small_paper, stderr};
+
+fn assert_same_folders(a: &std::path::Path, b: &std::path::Path) {
+    assert_eq!(files(a), files(b));
+    for n in files(a) {
+        assert!(
+            std::fs::read(a.join(&n)).unwrap() == std::fs::read(b.join(&n)).unwrap(),
+            "{n} differs"
+        );
+    }
+}
+
+#[test]
+fn redraw_is_byte_identical_for_both_kinds() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, study) in [("paper", small_paper()), ("atlas", small_atlas())] {
+        let first = dir.path().join(name);
+        let results = bauv::run_study(&study).unwrap();
+        bauv::write_report(&results, &first).unwrap();
+        let again = dir.path().join(format!("{name}-again"));
+        let w = bauv::redraw(&first, Some(&again)).unwrap();
+        assert!(!w.figures.is_empty());
+        assert_same_folders(&first, &again);
+        // In place, too.
+        bauv::redraw(&first, None).unwrap();
+        assert_same_folders(&first, &again);
+    }
+}
+
+#[test]
+fn cli_redraw_writes_the_same_report_and_names_a_missing_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = dir.path().join("r");
+    bauv::write_report(&bauv::run_study(&small_paper()).unwrap(), &first).unwrap();
+    let out = dir.path().join("r2");
+    let o = bauv(&[
+        "redraw",
+        first.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(stderr(&o).contains("figures"));
+    assert_same_folders(&first, &out);
+    let o = bauv(&["redraw", dir.path().join("nothing").to_str().unwrap()]);
+    assert_ne!(code(&o), 0);
+    assert!(stderr(&o).contains("results.json"), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim_end().lines().count(), 1);
+}

@@ -1,0 +1,50 @@
+//! The atlas study and its report.
+
+mod common;
+
+use bauv::studies::{Results, run_study};
+use common::{assert_sources_exist, point, small_atlas};
+
+#[test]
+fn atlas_study_runs_and_writes_its_report() {
+    let results = run_study(&small_atlas()).unwrap();
+    let Results::Sweep(r) = &results else {
+        panic!("an atlas study")
+    };
+    assert_eq!(r.maps.len(), 2);
+    assert_eq!(r.summary.points, 7 * 5 * 2);
+    assert_eq!(r.maps[0].max_modulus.len(), 7);
+    assert_eq!(r.maps[0].max_modulus[0].len(), 5);
+    // The map agrees with single-point analysis.
+    let direct = point(6.0, -0.1, 4).transfer.max_zero_modulus();
+    assert!((r.maps[1].max_modulus[2][2] - direct).abs() < 1e-12);
+    assert!(r.maps.iter().any(|m| !m.boundary.is_empty()));
+    for m in &r.maps {
+        for b in &m.boundary {
+            assert!((b.modulus - 1.0).abs() <= 1e-9, "{b:?}");
+        }
+        assert!(m.boundary_error <= 1e-9);
+        assert_eq!(
+            m.crossings_negative + m.crossings_positive,
+            m.boundary.len()
+        );
+    }
+    assert_eq!(r.tradeoff.n_s, vec![1, 2, 4]);
+    assert!(r.tradeoff.intersample_deg.iter().all(|x| x.is_some()));
+    let dir = tempfile::tempdir().unwrap();
+    let w = bauv::write_report(&results, &dir.path().join("a")).unwrap();
+    assert_eq!(w.figures.len(), 2 + 5);
+    let html = std::fs::read_to_string(dir.path().join("a/index.html")).unwrap();
+    assert_eq!(html.matches("class=\"figure\"").count(), w.figures.len());
+    assert!(html.contains("data-figures-expected=\"7\""));
+    assert_sources_exist(&html, &dir.path().join("a"));
+    let svg = std::fs::read_to_string(dir.path().join("a/map-ns4.svg")).unwrap();
+    assert!(svg.contains("fin position d_cg [m]") && svg.contains("max |z|"));
+    // The gains figure is as tall as its panels need.
+    let gains = w
+        .figures
+        .iter()
+        .find(|f| f.file == "gains-dcg.svg")
+        .unwrap();
+    assert_eq!((gains.width, gains.height), bauv::figures::curves::size(6));
+}

@@ -1,0 +1,163 @@
+//! Study files: parsing as a tagged kind, positioned errors, validation before computing.
+
+mod common;
+
+use bauv::studies::paper::ControllerKind;
+use bauv::study::StudyKind;
+use common::{committed_study, parse_err};
+
+#[test]
+fn paper_study_has_the_eight_cases() {
+    let s = committed_study("paper.json");
+    let StudyKind::Paper(p) = &s.kind else {
+        panic!("paper.json is a paper study")
+    };
+    assert_eq!(p.cases.len(), 8);
+    let optimal = p
+        .cases
+        .iter()
+        .filter(|c| c.controller == ControllerKind::Optimal)
+        .count();
+    assert_eq!(optimal, 4);
+    assert!(p.cases.iter().all(|c| c.n_s == 4));
+    assert_eq!(p.tune.len(), 2);
+    assert_eq!(s.model.weights.q, [1000.0; 4]);
+}
+
+#[test]
+fn zero_atlas_study_file_is_valid() {
+    let s = committed_study("zero-atlas.json");
+    let StudyKind::Sweep(a) = &s.kind else {
+        panic!("zero-atlas.json is a sweep study")
+    };
+    assert_eq!(a.sweep.n_s, vec![1, 2, 4, 8]);
+    assert_eq!(s.kind.tag(), "sweep");
+    assert_eq!(
+        s.title,
+        "Zero atlas: where the fin-steered BAUV's design model is nonminimum phase"
+    );
+}
+
+#[test]
+fn malformed_json_names_file_line_and_column() {
+    let e = parse_err("{\n  \"name\": \"x\",\n  \"kind\": \"paper\"\n  \"cases\": []\n}");
+    assert!(e.starts_with("bad.json:4:3"), "{e}");
+    assert_eq!(e.lines().count(), 1);
+}
+
+#[test]
+fn unknown_fields_and_kinds_are_named() {
+    let e = parse_err(r#"{"name": "x", "kind": "paper", "cases": [], "colour": 1}"#);
+    assert!(e.contains("colour") && e.starts_with("bad.json:1:"), "{e}");
+    let e = parse_err(
+        r#"{"name": "x", "kind": "paper", "cases": [{"name": "a", "controller": "fuzzy", "freq": 8, "d_cg": 0}]}"#,
+    );
+    assert!(
+        e.contains("cases[0].controller") && e.contains("fuzzy") && e.starts_with("bad.json:1:"),
+        "{e}"
+    );
+    let e = parse_err(r#"{"name": "x", "kind": "survey", "cases": []}"#);
+    assert!(e.contains("kind") && e.contains("survey"), "{e}");
+    let e = parse_err(r#"{"name": "x", "kind": "paper", "vehicle": {"mas": 3}, "cases": []}"#);
+    assert!(e.contains("vehicle") && e.contains("mas"), "{e}");
+    // A field of one kind in a study of another is unknown there.
+    let e = parse_err(
+        r#"{"name": "x", "kind": "paper", "sweep": {}, "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
+    );
+    assert!(e.contains("unknown field `sweep`"), "{e}");
+    let e = parse_err(r#"{"name": "x", "kind": "sweep", "cases": [], "sweep": {}}"#);
+    assert!(e.contains("unknown field `cases`"), "{e}");
+    // Unknown keys inside an axis.
+    let e = parse_err(
+        r#"{"name": "x", "kind": "sweep", "sweep": {"freq": {"start": 1, "stop": 2, "count": 3, "step": 1}}}"#,
+    );
+    assert!(e.contains("sweep.freq"), "{e}");
+    let e = parse_err(r#"{"name": "x", "cases": []}"#);
+    assert!(e.contains("kind") && e.contains("missing"), "{e}");
+}
+
+#[test]
+fn invalid_values_are_named_with_their_path_and_value() {
+    let case = |extra: &str| {
+        format!(
+            r#"{{"name": "x", "kind": "paper", "cases": [{{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0{extra}}}]}}"#
+        )
+    };
+    let e = parse_err(&case(r#", "n_s": 0"#));
+    assert!(
+        e.contains("cases[0].n_s") && e.contains("invalid value 0"),
+        "{e}"
+    );
+    let e = parse_err(
+        r#"{"name": "x", "kind": "paper", "cases": [{"name": "a", "controller": "optimal", "freq": -2, "d_cg": 0}]}"#,
+    );
+    assert!(e.contains("cases[0].freq") && e.contains("-2"), "{e}");
+    let e = parse_err(
+        r#"{"name": "x", "kind": "paper", "vehicle": {"mass": -1}, "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
+    );
+    assert!(e.contains("vehicle.mass") && e.contains("-1"), "{e}");
+    let e = parse_err(
+        r#"{"name": "x", "kind": "paper", "weights": {"mu": 0}, "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
+    );
+    assert!(e.contains("weights.mu"), "{e}");
+    let e = parse_err(
+        r#"{"name": "../x", "kind": "paper", "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
+    );
+    assert!(e.contains("name") && e.contains("../x"), "{e}");
+    // Names become file names: a long one is refused before anything is computed, shortened.
+    let long = "n".repeat(300);
+    let e = parse_err(&format!(
+        r#"{{"name": "x", "kind": "paper", "cases": [{{"name": "{long}", "controller": "optimal", "freq": 8, "d_cg": 0}}]}}"#
+    ));
+    assert!(
+        e.contains("cases[0].name") && e.contains("300 characters") && e.len() < 200,
+        "{e}"
+    );
+    let e = parse_err(
+        r#"{"name": "x", "kind": "paper", "sections": ["model", "model"], "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
+    );
+    assert!(e.contains("sections[1]") && e.contains("twice"), "{e}");
+    let e = parse_err(
+        r#"{"name": "x", "kind": "paper", "fin_forcing": {"bias_deg": [0, 10, 1e308]}, "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
+    );
+    assert!(e.contains("fin_forcing.bias_deg[2]"), "{e}");
+}
+
+#[test]
+fn sweep_study_errors_name_the_field() {
+    let e = parse_err(r#"{"name": "x", "kind": "sweep"}"#);
+    assert!(e.contains("sweep") && e.contains("missing"), "{e}");
+    let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"n_s": [1, 0]}}"#);
+    assert!(
+        e.contains("sweep.n_s[1]") && e.contains("invalid value 0"),
+        "{e}"
+    );
+    let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"freq": [0, 2]}}"#);
+    assert!(e.contains("sweep.freq") && e.contains('0'), "{e}");
+    let e = parse_err(
+        r#"{"name": "x", "kind": "sweep", "sweep": {"freq": {"start": 1, "stop": 2, "count": 99999999}}}"#,
+    );
+    assert!(e.contains("sweep.freq") && e.contains("99999999"), "{e}");
+    let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"dcg": [0, 2]}}"#);
+    assert!(e.contains("dcg"), "{e}");
+    let e = parse_err(r#"{"name": "x", "kind": "sweep", "sweep": {"duration": 1e9}}"#);
+    assert!(e.contains("sweep.duration") && e.contains("at most"), "{e}");
+}
+
+#[test]
+fn non_utf8_files_get_a_position() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("latin1.json");
+    std::fs::write(&path, b"{\n  \"name\": \"caf\xe9\"\n}").unwrap();
+    let e = bauv::Study::load(&path).unwrap_err().to_string();
+    assert!(e.contains("latin1.json:2:15") && e.contains("UTF-8"), "{e}");
+}
+
+#[test]
+fn a_study_round_trips_through_serde() {
+    let s = committed_study("paper.json");
+    let json = serde_json::to_string(&s).unwrap();
+    let back: bauv::Study = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, s);
+    assert!(back.validate().is_ok());
+}
