@@ -1,5 +1,11 @@
 //! One design point: discretization, zeros, LQR gain, closed-loop poles and C_a, as typed
 //! results ([`DesignPoint`]) and as plain serializable data ([`DesignSummary`]).
+//!
+//! The summary carries the loop margins ([`crate::margins`]) of both controllers, each loop
+//! broken at the fin input β: `margins` is the optimal controller's loop
+//! L(z) = K_a (zI − A_a)⁻¹ B_a (`null` without a stabilizing design), and `inverse.margins`
+//! the inverse controller's state-feedback loop L(z) = K (zI − A_d)⁻¹ B_d (`null` without an
+//! inverse design).
 
 use nalgebra::Complex;
 use serde::{Deserialize, Serialize};
@@ -8,6 +14,7 @@ use crate::control::{inverse, lqr};
 use crate::discretize::{DiscreteModel, PeriodMap};
 use crate::error::Result;
 use crate::fin::FinData;
+use crate::margins::{self, Margins};
 use crate::riccati::DareFailure;
 use crate::transfer::{PulseTransfer, ZeroKind, ZeroLocation};
 use crate::vehicle::{Vehicle, YawModel};
@@ -182,6 +189,9 @@ pub struct InverseSummary {
     pub relative_degree: Option<usize>,
     /// Tracking polynomial \[p_{r−1}, …, p₀\].
     pub tracking: Vec<f64>,
+    /// Margins of the state-feedback part β = −K x of the law, broken at β (see
+    /// [`margins::of_inverse`]).
+    pub margins: Option<Margins>,
 }
 
 /// Everything about a design point as plain data (the `analyze --json` object).
@@ -211,9 +221,28 @@ pub struct DesignSummary {
     pub lqr: LqrSummary,
     /// Inverse-design results.
     pub inverse: InverseSummary,
+    /// Margins of the optimal controller's loop broken at β, L(z) = K_a (zI − A_a)⁻¹ B_a
+    /// (see [`margins::of_lqr`]); `None` without a stabilizing design.
+    pub margins: Option<Margins>,
 }
 
 impl DesignPoint {
+    /// Margins of the optimal controller's loop, broken at β ([`margins::of_lqr`]).
+    pub fn lqr_margins(&self) -> Option<Margins> {
+        self.lqr
+            .as_ref()
+            .ok()
+            .map(|d| margins::of_lqr(d, &self.model))
+    }
+
+    /// Margins of the inverse controller's state-feedback loop ([`margins::of_inverse`]).
+    pub fn inverse_margins(&self) -> Option<Margins> {
+        self.inverse
+            .as_ref()
+            .ok()
+            .map(|d| margins::of_inverse(d, &self.model))
+    }
+
     /// Plain-data view.
     pub fn summary(&self, weights: &lqr::LqrWeights) -> DesignSummary {
         let m = &self.model;
@@ -250,6 +279,7 @@ impl DesignPoint {
                 c_a: Some([d.c_a[0], d.c_a[1], d.c_a[2]]),
                 relative_degree: Some(d.relative_degree),
                 tracking: d.tracking.clone(),
+                margins: Some(margins::of_inverse(d, m)),
             },
             Err(e) => InverseSummary {
                 status: "failed",
@@ -259,6 +289,7 @@ impl DesignPoint {
                 c_a: None,
                 relative_degree: None,
                 tracking: Vec::new(),
+                margins: None,
             },
         };
         DesignSummary {
@@ -289,6 +320,7 @@ impl DesignPoint {
             nonminimum_phase: !self.transfer.is_minimum_phase(),
             lqr,
             inverse,
+            margins: self.lqr_margins(),
         }
     }
 }

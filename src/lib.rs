@@ -36,6 +36,7 @@ pub mod error;
 pub mod expm;
 pub mod figures;
 pub mod fin;
+pub mod margins;
 pub mod metrics;
 pub mod poly;
 pub mod report;

@@ -1,0 +1,612 @@
+//! Loop margins of the sampled loops, broken at the fin input β, checked against routes that
+//! do not use the margins code: the state-space resolvent on a dense grid, closed-form
+//! textbook loops, and closed-loop eigenvalues.
+#![allow(non_snake_case)]
+
+mod common;
+
+use std::f64::consts::PI;
+
+use bauv::analysis::DesignSpec;
+use bauv::control::lqr::{self, LqrWeights, augment};
+use bauv::discretize::DiscreteModel;
+use bauv::eig::eigenvalues;
+use bauv::margins::{self, LoopTransfer, Margins};
+use common::point;
+use nalgebra::{Complex, DMatrix, Matrix4, RowVector4, Vector4};
+
+type C64 = Complex<f64>;
+
+/// The integral-augmented loop of the paper's LQR at (f, d_cg, n_s = 4).
+struct Loop {
+    model: DiscreteModel,
+    A: Matrix4<f64>,
+    B: Vector4<f64>,
+    K: RowVector4<f64>,
+}
+
+fn paper_loop(freq: f64, d_cg: f64) -> Loop {
+    let p = point(freq, d_cg, 4);
+    with_weights(p.model, &LqrWeights::default())
+}
+
+fn with_weights(model: DiscreteModel, w: &LqrWeights) -> Loop {
+    let design = lqr::design(&model, w).unwrap();
+    let (A, B) = augment(&model);
+    Loop {
+        model,
+        A,
+        B,
+        K: design.gain,
+    }
+}
+
+impl Loop {
+    fn transfer(&self) -> LoopTransfer {
+        LoopTransfer::state_feedback(&self.A, &self.B, &self.K, self.model.period).unwrap()
+    }
+
+    /// L(e^{jθ}) = K (e^{jθ} I − A)⁻¹ B by a complex linear solve (no polynomials).
+    fn resolvent(&self, theta: f64) -> C64 {
+        let z = C64::from_polar(1.0, theta);
+        let m = DMatrix::from_fn(4, 4, |i, j| {
+            let d = if i == j { z } else { C64::new(0.0, 0.0) };
+            d - C64::new(self.A[(i, j)], 0.0)
+        });
+        let b = DMatrix::from_fn(4, 1, |i, _| C64::new(self.B[i], 0.0));
+        let x = m.lu().solve(&b).unwrap();
+        (0..4).map(|i| x[i] * self.K[i]).sum()
+    }
+
+    /// Spectral radius and eigenvalues of A − g B K.
+    fn closed_loop(&self, g: f64) -> (f64, Vec<C64>) {
+        let a = self.A - self.B * self.K * g;
+        let e = eigenvalues(&DMatrix::from_column_slice(4, 4, a.as_slice())).unwrap();
+        (e[0].norm(), e)
+    }
+
+    /// Eigenvalues of the loop with m whole samples of input delay, gain g: the state is
+    /// (x_a, β_{k−1}, …, β_{k−m}), β_k = −g K x_a.
+    fn delayed(&self, g: f64, m: usize) -> Vec<C64> {
+        let n = 4 + m;
+        let mut a = DMatrix::zeros(n, n);
+        for i in 0..4 {
+            for j in 0..4 {
+                a[(i, j)] = self.A[(i, j)];
+            }
+            a[(i, n - 1)] = self.B[i]; // the oldest bias drives the plant
+        }
+        for j in 0..4 {
+            a[(4, j)] = -g * self.K[j];
+        }
+        for i in 5..n {
+            a[(i, i - 1)] = 1.0;
+        }
+        eigenvalues(&a).unwrap()
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+/// Refines a root of f in [a, b] (opposite signs) by bisection to 1e-14.
+fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    let fa = f(a);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if (f(m) < 0.0) == (fa < 0.0) {
+            a = m;
+        } else {
+            b = m;
+        }
+        if b - a < 1e-14 {
+            break;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Golden-section maximum of f on [a, b].
+fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..200 {
+        let (c, d) = (b - r * (b - a), a + r * (b - a));
+        if f(c) > f(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+        if b - a < 1e-13 {
+            break;
+        }
+    }
+    let x = 0.5 * (a + b);
+    (x, f(x))
+}
+
+/// Margins found on a dense grid of θ = ωT* (20 000 points over (0, π]) of the resolvent and
+/// refined by bisection or golden section: an independent route to every margin.
+struct GridMargins {
+    pm_deg: f64,
+    wc: f64,
+    dm_s: f64,
+    gm_lower: Option<(f64, f64)>,
+    gm_upper: Option<(f64, f64)>,
+    s_peak: f64,
+    t_peak: f64,
+    disk: f64,
+}
+
+fn grid_margins(l: &Loop) -> GridMargins {
+    let t = l.model.period;
+    let n = 20_000;
+    let th: Vec<f64> = (1..=n).map(|i| PI * i as f64 / n as f64).collect();
+    let mag = |x: f64| l.resolvent(x).norm() - 1.0;
+    let im = |x: f64| l.resolvent(x).im;
+    let (mut pm, mut wc, mut dm) = (f64::INFINITY, 0.0, f64::INFINITY);
+    let mut lower: Option<(f64, f64)> = None;
+    let mut upper: Option<(f64, f64)> = None;
+    for w in th.windows(2) {
+        if mag(w[0]) * mag(w[1]) < 0.0 {
+            let x = bisect(mag, w[0], w[1]);
+            let phi = (PI + l.resolvent(x).arg()).rem_euclid(2.0 * PI);
+            let phi = if phi > PI { phi - 2.0 * PI } else { phi };
+            if phi.abs() < pm.abs() {
+                pm = phi;
+                wc = x / t;
+            }
+            let lag = if phi >= 0.0 { phi } else { phi + 2.0 * PI };
+            dm = dm.min(lag / x * t);
+        }
+        if im(w[0]) * im(w[1]) < 0.0 {
+            let x = bisect(im, w[0], w[1]);
+            let v = l.resolvent(x);
+            if v.re < 0.0 {
+                let g = 1.0 / v.norm();
+                if g < 1.0 && lower.is_none_or(|(f, _)| g > f) {
+                    lower = Some((g, x / t));
+                }
+                if g > 1.0 && upper.is_none_or(|(f, _)| g < f) {
+                    upper = Some((g, x / t));
+                }
+            }
+        }
+    }
+    let v = l.resolvent(PI);
+    if v.re < 0.0 {
+        let g = 1.0 / v.norm();
+        if g > 1.0 && upper.is_none_or(|(f, _)| g < f) {
+            upper = Some((g, PI / t));
+        }
+    }
+    let peak = |f: &dyn Fn(C64) -> f64| {
+        let vals: Vec<f64> = th.iter().map(|&x| f(l.resolvent(x))).collect();
+        let i = (0..n).max_by(|&a, &b| vals[a].total_cmp(&vals[b])).unwrap();
+        let (a, b) = (th[i.saturating_sub(1)], th[(i + 1).min(n - 1)]);
+        golden_max(|x| f(l.resolvent(x)), a, b).1.max(vals[i])
+    };
+    GridMargins {
+        pm_deg: pm.to_degrees(),
+        wc,
+        dm_s: dm,
+        gm_lower: lower,
+        gm_upper: upper,
+        s_peak: peak(&|v| 1.0 / (1.0 + v).norm()),
+        t_peak: peak(&|v| (v / (1.0 + v)).norm()),
+        disk: 1.0 / peak(&|v| ((1.0 - v) / (2.0 * (1.0 + v))).norm()),
+    }
+}
+
+const CASES: [(f64, f64); 4] = [(8.0, 0.0), (8.0, 0.15), (6.0, 0.0), (6.0, 0.15)];
+
+#[test]
+fn transfer_agrees_with_the_state_space_resolvent() {
+    for (f, d) in CASES {
+        let l = paper_loop(f, d);
+        let tf = l.transfer();
+        let fr =
+            margins::frequency_response(&tf, &margins::log_grid(1e-3, tf.nyquist_rad_s(), 400));
+        for (i, &w) in fr.omega_rad_s.iter().enumerate() {
+            let want = l.resolvent(w * l.model.period);
+            let got = C64::new(fr.re[i], fr.im[i]);
+            // The polynomial form loses digits near the double pole at z = 1 (the heading and
+            // the integral state), relative error about ε/(ωT*)².
+            let th = w * l.model.period;
+            let tol = 1e-11 + 1e-14 / (th * th);
+            let err = (got - want).norm() / want.norm();
+            assert!(err < tol, "{f} Hz {d}: ω {w}: {err:e}");
+            assert!(rel(fr.magnitude[i], want.norm()) < tol);
+            assert!(rel(fr.sensitivity[i], 1.0 / (1.0 + want).norm()) < tol);
+            assert!(
+                rel(
+                    fr.complementary_sensitivity[i],
+                    (want / (1.0 + want)).norm()
+                ) < tol
+            );
+            // Unwrapped phase: the wrapped angle plus whole turns, continuous along the grid.
+            let turns = (fr.phase_deg[i] - want.arg().to_degrees()) / 360.0;
+            assert!((turns - turns.round()).abs() < 1e-9);
+            if i > 0 {
+                assert!((fr.phase_deg[i] - fr.phase_deg[i - 1]).abs() < 90.0);
+            }
+        }
+        // 1 + L = det(zI − A + BK)/det(zI − A): D + N has the closed-loop poles as roots.
+        let (_, poles) = l.closed_loop(1.0);
+        let cl = tf.closed_loop_polynomial();
+        for p in poles {
+            let v = bauv::poly::eval(&cl, p);
+            assert!(v.norm() < 1e-10, "{f} Hz {d}: D + N at {p} = {v}");
+        }
+    }
+}
+
+#[test]
+fn exact_margins_agree_with_a_dense_grid() {
+    for (f, d) in CASES {
+        let l = paper_loop(f, d);
+        let m = margins::margins(&l.transfer());
+        let g = grid_margins(&l);
+        assert!(m.closed_loop_stable);
+        let tag = format!("{f} Hz, d_cg {d}");
+        assert!(
+            (m.phase_margin_deg.unwrap() - g.pm_deg).abs() < 1e-9,
+            "{tag}"
+        );
+        assert!(rel(m.gain_crossover_rad_s.unwrap(), g.wc) < 1e-10, "{tag}");
+        assert!(rel(m.delay_margin_s.unwrap(), g.dm_s) < 1e-9, "{tag}");
+        let (gl, wl) = g.gm_lower.unwrap();
+        assert!(rel(m.gain_margin_lower.unwrap(), gl) < 1e-9, "{tag}");
+        assert!(
+            rel(m.phase_crossover_lower_rad_s.unwrap(), wl) < 1e-10,
+            "{tag}"
+        );
+        let (gu, wu) = g.gm_upper.unwrap();
+        assert!(rel(m.gain_margin_upper.unwrap(), gu) < 1e-9, "{tag}");
+        assert!(
+            rel(m.phase_crossover_upper_rad_s.unwrap(), wu) < 1e-10,
+            "{tag}"
+        );
+        // Peaks: the exact ones are maxima, never below what the grid found.
+        assert!(rel(m.sensitivity_peak, g.s_peak) < 1e-9, "{tag}");
+        assert!(
+            rel(m.complementary_sensitivity_peak, g.t_peak) < 1e-9,
+            "{tag}"
+        );
+        assert!(rel(m.disk_margin, g.disk) < 1e-9, "{tag}");
+        // Their frequencies: the resolvent there gives the peak value.
+        let t = l.model.period;
+        let s_at = 1.0 / (1.0 + l.resolvent(m.sensitivity_peak_rad_s * t)).norm();
+        assert!(rel(s_at, m.sensitivity_peak) < 1e-12, "{tag}");
+        let v = l.resolvent(m.complementary_sensitivity_peak_rad_s * t);
+        assert!(rel((v / (1.0 + v)).norm(), m.complementary_sensitivity_peak) < 1e-12);
+    }
+}
+
+#[test]
+fn magnitude_at_the_phase_crossover_is_the_inverse_gain_margin() {
+    for (f, d) in CASES {
+        let l = paper_loop(f, d);
+        let m = margins::margins(&l.transfer());
+        let t = l.model.period;
+        for (gm, w) in [
+            (m.gain_margin_lower, m.phase_crossover_lower_rad_s),
+            (m.gain_margin_upper, m.phase_crossover_upper_rad_s),
+        ] {
+            let v = l.resolvent(w.unwrap() * t);
+            assert!(v.re < 0.0);
+            assert!(v.im.abs() < 1e-11 * v.norm(), "{f} Hz {d}: L = {v}");
+            assert!((v.norm() * gm.unwrap() - 1.0).abs() < 1e-11, "{f} Hz {d}");
+        }
+        // |L| = 1 at the gain crossover and ∠L = −180° + PM there.
+        let v = l.resolvent(m.gain_crossover_rad_s.unwrap() * t);
+        assert!((v.norm() - 1.0).abs() < 1e-12);
+        let want = C64::from_polar(1.0, m.phase_margin_deg.unwrap().to_radians() + PI);
+        assert!((v - want).norm() < 1e-10);
+    }
+}
+
+#[test]
+fn the_gain_margin_factors_put_a_closed_loop_pole_on_the_unit_circle() {
+    for (f, d) in CASES {
+        let l = paper_loop(f, d);
+        let m = margins::margins(&l.transfer());
+        let t = l.model.period;
+        let (r1, _) = l.closed_loop(1.0);
+        assert!(r1 < 1.0);
+        for (gm, w, inside, outside) in [
+            (
+                m.gain_margin_lower,
+                m.phase_crossover_lower_rad_s,
+                1.01,
+                0.99,
+            ),
+            (
+                m.gain_margin_upper,
+                m.phase_crossover_upper_rad_s,
+                0.99,
+                1.01,
+            ),
+        ] {
+            let (gm, w) = (gm.unwrap(), w.unwrap());
+            let (r, poles) = l.closed_loop(gm);
+            assert!((r - 1.0).abs() < 1e-9, "{f} Hz {d}: ρ = {r} at g = {gm}");
+            let z = C64::from_polar(1.0, w * t);
+            let near = poles
+                .iter()
+                .map(|p| (p - z).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(near < 1e-6, "{f} Hz {d}: no pole at e^(jωT), {poles:?}");
+            // The nearest boundary: stable just inside the margin, unstable just beyond.
+            assert!(l.closed_loop(gm * inside).0 < 1.0);
+            assert!(l.closed_loop(gm * outside).0 > 1.0);
+        }
+    }
+}
+
+#[test]
+fn a_delay_of_the_delay_margin_makes_the_sampled_loop_marginal() {
+    // A slow design whose loop tolerates more than one sample: scale its gain until the
+    // delay margin is exactly one sample; with z⁻¹ in the loop a pole is then on the circle
+    // at the delay crossover.
+    let model = point(8.0, 0.0, 4).model;
+    let w = LqrWeights {
+        q: [1e-7, 1e-7, 1e-4, 1e-7],
+        mu: 1.0,
+    };
+    let mut l = with_weights(model, &w);
+    let base = l.K;
+    let dm = |g: f64| {
+        let lg = Loop { K: base * g, ..l };
+        margins::margins(&lg.transfer())
+            .delay_margin_samples
+            .unwrap()
+            - 1.0
+    };
+    assert!(dm(1.0) > 0.2, "the slow design tolerates over one sample");
+    let g = bisect(dm, 1.0, 2.0);
+    l.K = base * g;
+    let m = margins::margins(&l.transfer());
+    assert!((m.delay_margin_samples.unwrap() - 1.0).abs() < 1e-9);
+    assert!(rel(m.delay_margin_s.unwrap(), model.period) < 1e-9);
+    let poles = l.delayed(1.0, 1);
+    assert!(
+        (poles[0].norm() - 1.0).abs() < 1e-9,
+        "ρ = {}",
+        poles[0].norm()
+    );
+    let z = C64::from_polar(1.0, m.delay_crossover_rad_s.unwrap() * model.period);
+    let near = poles
+        .iter()
+        .map(|p| (p - z).norm())
+        .fold(f64::INFINITY, f64::min);
+    assert!(near < 1e-6);
+    // A little less gain tolerates the sample, a little more does not.
+    assert!(l.delayed(0.99, 1)[0].norm() < 1.0);
+    assert!(l.delayed(1.01, 1)[0].norm() > 1.0);
+
+    // The frequency-domain identity on the paper's loops: e^{−jω_c τ} L(e^{jω_c T*}) = −1.
+    for (f, d) in CASES {
+        let l = paper_loop(f, d);
+        let m = margins::margins(&l.transfer());
+        let wc = m.delay_crossover_rad_s.unwrap();
+        let v = l.resolvent(wc * l.model.period)
+            * C64::from_polar(1.0, -wc * m.delay_margin_s.unwrap());
+        assert!((v + 1.0).norm() < 1e-10, "{f} Hz {d}: {v}");
+        // Less than a sample: one whole sample of delay destabilizes the paper's loops.
+        assert!(m.delay_margin_samples.unwrap() < 1.0);
+        assert!(l.delayed(1.0, 1)[0].norm() > 1.0);
+    }
+}
+
+fn textbook(num: &[f64], den: &[f64], t: f64) -> Margins {
+    margins::margins(&LoopTransfer::new(num, den, t).unwrap())
+}
+
+#[test]
+fn integrator_loops() {
+    // L = k/(z − 1): closed-loop pole 1 − k. |L| = 1 at θ_c = 2 asin(k/2), where
+    // ∠L = −90° − θ_c/2, so PM = 90° − θ_c/2 and the delay margin is PM/θ_c samples;
+    // L(−1) = −k/2 gives the upper gain margin 2/k at ω = π/T*.
+    let t = 0.1;
+    for k in [0.5, 1.0, 2.0 * (PI / 10.0).sin(), 1.5] {
+        let m = textbook(&[k], &[1.0, -1.0], t);
+        let th = 2.0 * (k / 2.0).asin();
+        let pm = PI / 2.0 - th / 2.0;
+        assert!(m.closed_loop_stable);
+        assert!(
+            (m.phase_margin_deg.unwrap() - pm.to_degrees()).abs() < 1e-10,
+            "k {k}"
+        );
+        assert!(rel(m.gain_crossover_rad_s.unwrap(), th / t) < 1e-12);
+        assert!(rel(m.delay_margin_samples.unwrap(), pm / th) < 1e-12);
+        assert!(rel(m.gain_margin_upper.unwrap(), 2.0 / k) < 1e-12);
+        assert!(rel(m.phase_crossover_upper_rad_s.unwrap(), PI / t) < 1e-15);
+        assert_eq!(m.gain_margin_lower, None);
+        // S = (z − 1)/(z − 1 + k): |S| peaks at z = −1.
+        assert!(rel(m.sensitivity_peak, 2.0 / (2.0 - k)) < 1e-12);
+        assert!(rel(m.sensitivity_peak_rad_s, PI / t) < 1e-15);
+        // S − ½ = (z − 1 − k/2 ... ) peaks at z = −1 too: |S(−1) − ½| = (2 + k)/(2(2 − k)).
+        let alpha = 2.0 * (2.0 - k) / (2.0 + k);
+        assert!(rel(m.disk_margin, alpha) < 1e-12, "k {k}");
+        let h = alpha / 2.0;
+        assert!(rel(m.disk_gain_range.0, (1.0 - h) / (1.0 + h)) < 1e-12);
+        assert!(rel(m.disk_gain_range.1.unwrap(), (1.0 + h) / (1.0 - h)) < 1e-12);
+        assert!(rel(m.disk_phase_margin_deg, (2.0 * h.atan()).to_degrees()) < 1e-12);
+    }
+    // k = 1: one sample of delay, L = 1/(z(z − 1)), closed loop z² − z + 1: poles e^{±jπ/3}.
+    let m = textbook(&[1.0], &[1.0, -1.0], t);
+    assert!((m.delay_margin_samples.unwrap() - 1.0).abs() < 1e-12);
+    assert!((m.phase_margin_deg.unwrap() - 60.0).abs() < 1e-10);
+    for p in bauv::poly::roots(&[1.0, -1.0, 1.0]) {
+        assert!((p.norm() - 1.0).abs() < 1e-12 && (p.arg().abs() - PI / 3.0).abs() < 1e-12);
+    }
+    // k = 2 sin(π/10): two samples, θ_c = π/5; z²(z − 1) + k has a root at e^{jπ/5}.
+    let k = 2.0 * (PI / 10.0).sin();
+    let m = textbook(&[k], &[1.0, -1.0], t);
+    assert!((m.delay_margin_samples.unwrap() - 2.0).abs() < 1e-12);
+    let v = bauv::poly::eval(&[1.0, -1.0, 0.0, k], C64::from_polar(1.0, PI / 5.0));
+    assert!(v.norm() < 1e-12);
+    // k = 0.5: |T| = 0.5/|z − 0.5| peaks at the limit ω → 0 (|T| → 1), reported at 0.
+    let m = textbook(&[0.5], &[1.0, -1.0], t);
+    assert!(rel(m.complementary_sensitivity_peak, 1.0) < 1e-12);
+    assert_eq!(m.complementary_sensitivity_peak_rad_s, 0.0);
+}
+
+#[test]
+fn open_loop_unstable_first_order_loop() {
+    // L = 1.5/(z − 1.5): closed-loop pole 1.5 − 1.5 g, stable for 1/3 < g < 5/3, the ends at
+    // z = 1 (ω = 0) and z = −1 (ω = π/T*). |L| = 1 at cos θ = 1/3.
+    let t = 0.25;
+    let m = textbook(&[1.5], &[1.0, -1.5], t);
+    assert!(m.closed_loop_stable);
+    assert!(rel(m.gain_margin_lower.unwrap(), 1.0 / 3.0) < 1e-12);
+    assert_eq!(m.phase_crossover_lower_rad_s, Some(0.0));
+    assert!(rel(m.gain_margin_upper.unwrap(), 5.0 / 3.0) < 1e-12);
+    assert!(rel(m.phase_crossover_upper_rad_s.unwrap(), PI / t) < 1e-15);
+    let th = (1.0f64 / 3.0).acos();
+    let pm = th.sin().atan2(1.5 - th.cos());
+    assert!((m.phase_margin_deg.unwrap() - pm.to_degrees()).abs() < 1e-10);
+    assert!(rel(m.gain_crossover_rad_s.unwrap(), th / t) < 1e-12);
+    assert!(rel(m.delay_margin_s.unwrap(), pm / th * t) < 1e-12);
+    // S = (z − 1.5)/z: |S| = |z − 1.5|, largest at z = −1.
+    assert!(rel(m.sensitivity_peak, 2.5) < 1e-12);
+    // An unstable closed loop is flagged and has no disk margin.
+    let m = textbook(&[0.2], &[1.0, -1.5], t);
+    assert!(!m.closed_loop_stable);
+    assert_eq!(m.disk_margin, 0.0);
+}
+
+#[test]
+fn pure_delay_loop() {
+    // L = k z⁻²: no gain crossover; L = −k at θ = π/2, so the upper gain margin is 1/k there
+    // and no lower one (any smaller gain is stable). S peaks at 1/(1 − k), T at k/(1 − k), and
+    // the disk margin is 2(1 − k)/(1 + k) with the gain range [k, 1/k].
+    let (t, k) = (0.5, 0.4);
+    let m = textbook(&[k], &[1.0, 0.0, 0.0], t);
+    assert!(m.closed_loop_stable);
+    assert_eq!(m.phase_margin_deg, None);
+    assert_eq!(m.gain_crossover_rad_s, None);
+    assert_eq!(m.delay_margin_s, None);
+    assert_eq!(m.delay_margin_samples, None);
+    assert_eq!(m.gain_margin_lower, None);
+    assert!(rel(m.gain_margin_upper.unwrap(), 1.0 / k) < 1e-12);
+    assert!(rel(m.phase_crossover_upper_rad_s.unwrap(), PI / 2.0 / t) < 1e-12);
+    assert!(rel(m.sensitivity_peak, 1.0 / (1.0 - k)) < 1e-12);
+    assert!(rel(m.sensitivity_peak_rad_s, PI / 2.0 / t) < 1e-12);
+    assert!(rel(m.complementary_sensitivity_peak, k / (1.0 - k)) < 1e-12);
+    assert!(rel(m.disk_margin, 2.0 * (1.0 - k) / (1.0 + k)) < 1e-12);
+    assert!(rel(m.disk_gain_range.0, k) < 1e-12);
+    assert!(rel(m.disk_gain_range.1.unwrap(), 1.0 / k) < 1e-12);
+    assert!(rel(m.disk_margin_rad_s, PI / 2.0 / t) < 1e-12);
+}
+
+#[test]
+fn paper_lqr_is_fragile_at_8_hz() {
+    // The paper's weights at 8 Hz, d_cg = 0, n_s = 4 (the crate's defaults).
+    let spec = DesignSpec::default();
+    let p = spec.analyze().unwrap();
+    let m = p.lqr_margins().unwrap();
+    assert!(m.closed_loop_stable);
+    let near = |x: f64, want: f64| rel(x, want) < 1e-5;
+    assert!(near(m.phase_margin_deg.unwrap(), 18.5837), "{m:?}");
+    assert!(m.phase_margin_deg.unwrap() < 20.0);
+    assert!(near(m.gain_crossover_rad_s.unwrap(), 3.39905));
+    assert!(near(m.gain_margin_lower.unwrap(), 0.534373));
+    assert!(near(m.phase_crossover_lower_rad_s.unwrap(), 1.51089));
+    assert!(near(m.gain_margin_upper.unwrap(), 1.30972));
+    assert!(near(m.phase_crossover_upper_rad_s.unwrap(), 4.0 * PI / 2.0));
+    assert!(near(m.delay_margin_s.unwrap(), 0.0954231));
+    assert!(near(m.delay_margin_samples.unwrap(), 0.190846));
+    assert!(near(m.disk_margin, 0.268191));
+    assert!(near(m.disk_phase_margin_deg, 15.2751));
+    assert!(near(m.sensitivity_peak, 4.22868));
+    assert!(m.sensitivity_peak > 4.0);
+    assert!(near(m.complementary_sensitivity_peak, 3.22868));
+    // Every peak is at the Nyquist frequency π/T* = 2π rad/s, where L is real and negative:
+    // the disk's gain range then ends at the upper gain margin.
+    for w in [
+        m.sensitivity_peak_rad_s,
+        m.complementary_sensitivity_peak_rad_s,
+        m.disk_margin_rad_s,
+    ] {
+        assert!(rel(w, 2.0 * PI) < 1e-12);
+    }
+    assert!(rel(m.disk_gain_range.1.unwrap(), m.gain_margin_upper.unwrap()) < 1e-10);
+}
+
+#[test]
+fn design_summary_carries_both_loops_margins() {
+    let spec = DesignSpec::default();
+    let p = spec.analyze().unwrap();
+    let s = p.summary(&spec.weights);
+    let json = serde_json::to_value(&s).unwrap();
+    let m = &json["margins"];
+    for field in [
+        "phase_margin_deg",
+        "gain_crossover_rad_s",
+        "gain_margin_lower",
+        "gain_margin_upper",
+        "delay_margin_s",
+        "delay_margin_samples",
+        "phase_crossover_lower_rad_s",
+        "phase_crossover_upper_rad_s",
+        "disk_margin",
+        "disk_phase_margin_deg",
+        "sensitivity_peak",
+        "sensitivity_peak_rad_s",
+        "complementary_sensitivity_peak",
+        "complementary_sensitivity_peak_rad_s",
+    ] {
+        assert!(m[field].is_number(), "margins.{field} = {}", m[field]);
+    }
+    assert!((m["phase_margin_deg"].as_f64().unwrap() - 18.5837).abs() < 1e-3);
+    let range = m["disk_gain_range"].as_array().unwrap();
+    assert_eq!(range.len(), 2);
+    assert!(range[0].as_f64().unwrap() < 1.0 && range[1].as_f64().unwrap() > 1.0);
+    // Round trip.
+    let back: Margins = serde_json::from_value(m.clone()).unwrap();
+    assert_eq!(Some(back), s.margins);
+
+    // The inverse controller's feedback loop, L = K (zI − A_d)⁻¹ B_d: its closed loop has the
+    // tracking roots and the kept zeros as poles.
+    let inv = p.inverse.as_ref().unwrap();
+    let mi = s.inverse.margins.unwrap();
+    assert!(mi.closed_loop_stable);
+    assert!(json["inverse"]["margins"]["phase_margin_deg"].is_number());
+    let K = inv.feedback_gain(&p.model);
+    let l = margins::inverse_loop(inv, &p.model);
+    let cl = l.closed_loop_polynomial();
+    for z in inv.closed_loop_poles(&p.model) {
+        assert!(bauv::poly::eval(&cl, z).norm() < 1e-9);
+    }
+    let a = p.model.A_d - p.model.B_d * K * mi.gain_margin_upper.unwrap();
+    let e = eigenvalues(&DMatrix::from_column_slice(3, 3, a.as_slice())).unwrap();
+    assert!((e[0].norm() - 1.0).abs() < 1e-9);
+
+    // No stabilizing design: no margins.
+    let bad = DesignSpec {
+        weights: LqrWeights {
+            q: [0.0; 4],
+            mu: 1.0,
+        },
+        ..DesignSpec::default()
+    };
+    let pb = bad.analyze().unwrap();
+    assert!(pb.lqr.is_err());
+    assert!(pb.summary(&bad.weights).margins.is_none());
+    assert!(pb.lqr_margins().is_none());
+}
+
+#[test]
+fn loop_transfer_rejects_bad_input() {
+    assert!(LoopTransfer::new(&[1.0], &[0.0, 0.0], 0.1).is_err());
+    assert!(LoopTransfer::new(&[1.0, 0.0, 0.0], &[1.0, -1.0], 0.1).is_err());
+    assert!(LoopTransfer::new(&[1.0], &[1.0, -1.0], 0.0).is_err());
+    assert!(LoopTransfer::new(&[f64::NAN], &[1.0, -1.0], 0.1).is_err());
+    assert!(LoopTransfer::new(&[1.0], &[1.0; 9], 0.1).is_err());
+    // A non-monic denominator is normalized.
+    let l = LoopTransfer::new(&[2.0], &[2.0, -1.0], 0.1).unwrap();
+    assert_eq!(l.numerator(), &[1.0]);
+    assert_eq!(l.denominator(), &[1.0, -0.5]);
+}
