@@ -149,16 +149,9 @@ impl LoopTransfer {
                 format!("the loop order must be 1 to {MAX_ORDER}"),
             ));
         }
-        let mut den = vec![1.0; N + 1];
-        let mut num = vec![0.0; N];
-        let mut M = SMatrix::<f64, N, N>::identity();
-        for k in 1..=N {
-            if k > 1 {
-                M = A * M + SMatrix::<f64, N, N>::identity() * den[k - 1];
-            }
-            num[k - 1] = (K * M * B)[0];
-            den[k] = -(A * M).trace() / k as f64;
-        }
+        let (d, b) = feedback_coefficients(A, B, K);
+        let den: Vec<f64> = d[..=N].iter().rev().copied().collect();
+        let num: Vec<f64> = b[..N].iter().rev().copied().collect();
         Self::new(&num, &den, sample_period_s)
     }
 
@@ -221,6 +214,41 @@ impl LoopTransfer {
     }
 }
 
+/// Ascending coefficients of D = det(zI − A) and N = K adj(zI − A) B (Faddeev–LeVerrier),
+/// for N ≤ MAX_ORDER.
+fn feedback_coefficients<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SVector<f64, N>,
+    K: &SMatrix<f64, 1, N>,
+) -> ([f64; MAX_ORDER + 1], [f64; MAX_ORDER + 1]) {
+    let mut d = [0.0; MAX_ORDER + 1];
+    let mut b = [0.0; MAX_ORDER + 1];
+    d[N] = 1.0;
+    let mut M = SMatrix::<f64, N, N>::identity();
+    for k in 1..=N {
+        if k > 1 {
+            M = A * M;
+            for i in 0..N {
+                M[(i, i)] += d[N - k + 1];
+            }
+        }
+        b[N - k] = (K * (M * B))[0];
+        d[N - k] = -(A * M).trace() / k as f64;
+    }
+    (d, b)
+}
+
+/// Margins straight from a state feedback of order N ≤ MAX_ORDER (no allocation).
+fn feedback_margins<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SVector<f64, N>,
+    K: &SMatrix<f64, 1, N>,
+    sample_period_s: f64,
+) -> Margins {
+    let (d, b) = feedback_coefficients(A, B, K);
+    margins_of(&d, &b, N, sample_period_s)
+}
+
 /// The loop of the optimal controller, broken at β: L(z) = K_a (zI − A_a)⁻¹ B_a.
 pub fn lqr_loop(design: &LqrDesign, model: &DiscreteModel) -> LoopTransfer {
     let (A_a, B_a) = augment(model);
@@ -238,12 +266,14 @@ pub fn inverse_loop(design: &InverseDesign, model: &DiscreteModel) -> LoopTransf
 
 /// Margins of the optimal controller's loop (see [`lqr_loop`]).
 pub fn of_lqr(design: &LqrDesign, model: &DiscreteModel) -> Margins {
-    margins(&lqr_loop(design, model))
+    let (A_a, B_a) = augment(model);
+    feedback_margins(&A_a, &B_a, &design.gain, model.period)
 }
 
 /// Margins of the inverse controller's feedback loop (see [`inverse_loop`]).
 pub fn of_inverse(design: &InverseDesign, model: &DiscreteModel) -> Margins {
-    margins(&inverse_loop(design, model))
+    let K = design.feedback_gain(model);
+    feedback_margins(&model.A_d, &model.B_d, &K, model.period)
 }
 
 /// Stability margins of one loop (frequencies in rad/s, 0 < ω ≤ π/T*; see the module docs
@@ -363,9 +393,19 @@ pub fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 
 /// Stability margins of L (see the module docs).
 pub fn margins(l: &LoopTransfer) -> Margins {
-    let n = l.order();
-    let t = l.sample_period_s;
     let (d, b) = l.ascending();
+    margins_of(&d, &b, l.order(), l.sample_period_s)
+}
+
+/// The point e^{jθ} with cos θ = x (0 ≤ θ ≤ π), without trigonometric calls: sin θ =
+/// √((1 − x)(1 + x)), and θ = atan2(sin θ, x) only where a frequency is reported.
+fn on_circle(x: f64) -> Complex<f64> {
+    let x = x.clamp(-1.0, 1.0);
+    Complex::new(x, ((1.0 - x) * (1.0 + x)).sqrt())
+}
+
+/// Margins from ascending coefficients of D (monic, degree n) and N (degree ≤ n).
+fn margins_of(d: &[f64; MAX_ORDER + 1], b: &[f64; MAX_ORDER + 1], n: usize, t: f64) -> Margins {
     let (d, b) = (&d[..=n], &b[..=n]);
 
     // Cosine and sine series on the unit circle (index k multiplies cos kθ or sin kθ).
@@ -375,21 +415,25 @@ pub fn margins(l: &LoopTransfer) -> Margins {
     let mut gain_series = [0.0; MAX_ORDER + 1];
     let mut closed = [0.0; MAX_ORDER + 1]; // |D + N|²
     let mut diff = [0.0; MAX_ORDER + 1]; // |D − N|²
+    let mut cl = [0.0; MAX_ORDER + 1];
     for k in 0..=n {
         gain_series[k] = bb[k] - dd[k];
         closed[k] = dd[k] + bb[k] + 2.0 * re_bd[k];
         diff[k] = dd[k] + bb[k] - 2.0 * re_bd[k];
-    }
-
-    let mut cl = [0.0; MAX_ORDER + 1];
-    for k in 0..=n {
         cl[k] = d[k] + b[k];
     }
     let closed_loop_stable = schur_stable(&cl[..=n]);
 
-    let eval = |theta: f64| {
-        let z = Complex::from_polar(1.0, theta);
-        (horner_asc(b, z), horner_asc(d, z))
+    let eval = |z: Complex<f64>| (horner_asc(b, z), horner_asc(d, z));
+    // Near θ = 0 and π, x = cos θ fixes θ poorly: one Newton step in θ restores it.
+    let refine = |x: f64, polish: &dyn Fn(f64) -> f64| {
+        let z = on_circle(x);
+        if z.im > 0.1 {
+            (z, z.im.atan2(z.re))
+        } else {
+            let theta = polish(z.im.atan2(z.re));
+            (Complex::from_polar(1.0, theta), theta)
+        }
     };
 
     // Gain crossovers: |N|² − |D|² = 0.
@@ -399,11 +443,11 @@ pub fn margins(l: &LoopTransfer) -> Margins {
     let g = cos_to_x(&gain_series[..=n]);
     let count = real_roots(&g[..=n], -1.0, 1.0, &mut roots);
     for &x in &roots[..count] {
-        let theta = polish_cos(&gain_series[..=n], x.clamp(-1.0, 1.0).acos());
+        let (z, theta) = refine(x, &|th| polish_cos(&gain_series[..=n], th));
         if theta <= 0.0 {
             continue;
         }
-        let (nz, dz) = eval(theta);
+        let (nz, dz) = eval(z);
         let phi = wrap(PI + (nz / dz).arg());
         if pm.is_none_or(|(p, _)| phi.abs() < p.abs()) {
             pm = Some((phi, theta));
@@ -436,16 +480,16 @@ pub fn margins(l: &LoopTransfer) -> Margins {
         if x.abs() >= 1.0 - end_tol {
             continue; // the ends are taken below
         }
-        let theta = polish_sin(&im_bd[..=n], x.acos());
-        let (nz, dz) = eval(theta);
+        let (z, theta) = refine(x, &|th| polish_sin(&im_bd[..=n], th));
+        let (nz, dz) = eval(z);
         consider(nz, dz, theta);
     }
     let scale: f64 = d.iter().map(|c| c.abs()).sum();
-    for theta in [PI, 0.0] {
-        let (nz, dz) = eval(theta);
+    for (x, theta) in [(-1.0, PI), (1.0, 0.0)] {
+        let (nz, dz) = eval(Complex::new(x, 0.0));
         // At z = 1 only a finite L(1) is a crossover (D(1) = 0 is a pole there).
-        if theta == PI || dz.norm() > 1e-9 * scale {
-            consider(Complex::new(nz.re, 0.0), Complex::new(dz.re, 0.0), theta);
+        if x < 0.0 || dz.norm() > 1e-9 * scale {
+            consider(nz, dz, theta);
         }
     }
 
@@ -455,20 +499,20 @@ pub fn margins(l: &LoopTransfer) -> Margins {
         let p = cos_to_x(p_series);
         let w = extremum_polynomial(&p[..=n], &q[..=n]);
         let mut r = [0.0; CAP];
-        let count = real_roots(&w[..2 * n], -1.0, 1.0, &mut r);
-        let mut best = (f64::NEG_INFINITY, 0.0);
-        for theta in r[..count]
+        let count = roots_where(&w[..2 * n], -1.0, 1.0, &mut r, true);
+        let mut best = (f64::NEG_INFINITY, Complex::new(1.0, 0.0));
+        for z in r[..count]
             .iter()
-            .map(|x| x.clamp(-1.0, 1.0).acos())
-            .chain([0.0, PI])
+            .map(|&x| on_circle(x))
+            .chain([Complex::new(1.0, 0.0), Complex::new(-1.0, 0.0)])
         {
-            let (nz, dz) = eval(theta);
+            let (nz, dz) = eval(z);
             let v = value(nz, dz);
             if v > best.0 || v.is_nan() {
-                best = (v, theta);
+                best = (v, z);
             }
         }
-        best
+        (best.0, best.1.im.atan2(best.1.re))
     };
     let s_peak = peak(&dd[..=n], &|nz, dz| (dz / (dz + nz)).norm());
     let t_peak = peak(&bb[..=n], &|nz, dz| (nz / (dz + nz)).norm());
@@ -648,6 +692,12 @@ fn eval_with_derivative(p: &[f64], x: f64) -> (f64, f64) {
 /// (bisection otherwise). A root where p touches zero without changing sign (even
 /// multiplicity) is found only if p vanishes exactly there.
 fn real_roots(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP]) -> usize {
+    roots_where(p, lo, hi, out, false)
+}
+
+/// As [`real_roots`]; with `falling`, only the roots where p changes from positive to
+/// negative as x increases (the maxima in x of a ratio whose derivative's numerator is p).
+fn roots_where(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP], falling: bool) -> usize {
     let scale = p.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     if scale == 0.0 || !scale.is_finite() {
         return 0;
@@ -661,12 +711,33 @@ fn real_roots(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP]) -> usize {
         0 | 1 => 0,
         2 => {
             let x = -p[0] / p[1];
-            if (lo..=hi).contains(&x) {
+            if (lo..=hi).contains(&x) && !(falling && p[1] > 0.0) {
                 out[0] = x;
                 1
             } else {
                 0
             }
+        }
+        3 if !falling => {
+            // c₀ + c₁x + c₂x²: the cancellation-free quadratic formula.
+            let (c0, c1, c2) = (p[0], p[1], p[2]);
+            let disc = c1 * c1 - 4.0 * c2 * c0;
+            if disc < 0.0 {
+                return 0;
+            }
+            let q = -0.5 * (c1 + disc.sqrt().copysign(c1));
+            let (mut r1, mut r2) = (q / c2, if q != 0.0 { c0 / q } else { q / c2 });
+            if r1 > r2 {
+                std::mem::swap(&mut r1, &mut r2);
+            }
+            let mut count = 0;
+            for r in [r1, r2] {
+                if (lo..=hi).contains(&r) && (count == 0 || r > out[0]) {
+                    out[count] = r;
+                    count += 1;
+                }
+            }
+            count
         }
         _ => {
             let mut dp = [0.0; CAP];
@@ -686,14 +757,16 @@ fn real_roots(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP]) -> usize {
             for &bnd in crit[..m].iter().chain(std::iter::once(&hi)) {
                 let fb = eval_with_derivative(p, bnd).0;
                 if fa == 0.0 {
-                    push(a, &mut count);
-                } else if fa * fb < 0.0 {
-                    push(bracketed_root(p, a, bnd, fa), &mut count);
+                    if !falling {
+                        push(a, &mut count);
+                    }
+                } else if fa * fb < 0.0 && !(falling && fa < 0.0) {
+                    push(bracketed_root(p, a, bnd, fa, fb), &mut count);
                 }
                 a = bnd;
                 fa = fb;
             }
-            if fa == 0.0 {
+            if fa == 0.0 && !falling {
                 push(hi, &mut count);
             }
             count
@@ -701,11 +774,15 @@ fn real_roots(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP]) -> usize {
     }
 }
 
-/// The root of p in (a, b), where p(a) = fa and p(b) have opposite signs.
-fn bracketed_root(p: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
+/// The root of p in (a, b), where p(a) = fa and p(b) = fb have opposite signs: Newton steps
+/// from the regula-falsi point, kept inside the shrinking bracket (bisection otherwise).
+fn bracketed_root(p: &[f64], mut a: f64, mut b: f64, fa: f64, fb: f64) -> f64 {
     let neg_at_a = fa < 0.0;
-    let mut x = 0.5 * (a + b);
-    for _ in 0..200 {
+    let mut x = a - fa * (b - a) / (fb - fa);
+    if !(x > a && x < b) {
+        x = 0.5 * (a + b);
+    }
+    for _ in 0..100 {
         let (f, df) = eval_with_derivative(p, x);
         if f == 0.0 {
             return x;
@@ -719,7 +796,7 @@ fn bracketed_root(p: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
         if !(next > a && next < b) {
             next = 0.5 * (a + b);
         }
-        if next == x || b - a <= f64::EPSILON * a.abs().max(b.abs()).max(f64::MIN_POSITIVE) {
+        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(1e-3) || b - a <= f64::EPSILON {
             return next;
         }
         x = next;
