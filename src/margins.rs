@@ -1,9 +1,9 @@
 //! Loop margins and frequency response of a sampled state-feedback loop.
 //!
-//! The loop is broken at the fin input β. With the plant x[k+1] = A x[k] + B β_k and the
-//! feedback β_k = −K x[k] (negative feedback), the loop transfer is
+//! The loop is broken at the fin input β. With the plant and the (negative) feedback
 //!
 //! ```text
+//! x[k+1] = A x[k] + B β_k,   β_k = −K x[k]
 //! L(z) = K (zI − A)⁻¹ B = N(z) / D(z),   D(z) = det(zI − A),   z = e^{jωT*},  0 < ω ≤ π/T*
 //! 1 + L(z) = det(zI − A + BK) / D(z),   S = 1/(1 + L),   T = L/(1 + L)
 //! ```
