@@ -6,18 +6,33 @@
 //! P = AᵀPA − AᵀPB (R + BᵀPB)⁻¹ BᵀPA + Q
 //! ```
 //!
-//! by the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin 2005), which needs no
-//! invertible A and converges quadratically when the stabilizing solution exists:
+//! Fast path: the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin 2005), which
+//! needs no invertible A and converges quadratically when the stabilizing solution exists,
+//! polished by Newton steps:
 //!
 //! ```text
 //! A₀ = A, G₀ = B R⁻¹ Bᵀ, H₀ = Q,  W = I + G_k H_k
 //! A_{k+1} = A_k W⁻¹ A_k,  G_{k+1} = G_k + A_k W⁻¹ G_k A_kᵀ,  H_{k+1} = H_k + A_kᵀ H_k W⁻¹ A_k
 //! ```
 //!
-//! H_k → P. The answer is accepted only if A − BK is stable; otherwise a [`DareFailure`] says
-//! why (an unstable mode that B cannot reach, a unit-circle mode that Q cannot see, no
-//! convergence). When doubling stalls (Q blind to an unstable mode), Newton's method (Hewer)
-//! from the solution for Q + εI finds the stabilizing solution if one exists.
+//! H_k → P. Its answer is returned only when it certifies itself: a backward error (the
+//! residual relative to the size of the equation's terms) at the rounding level and a
+//! closed-loop spectral radius clearly below one.
+//!
+//! Careful path, run only when the fast one cannot certify its answer:
+//! 1. existence is decided by the structure, PBH rank tests with tolerances relative to the
+//!    data: every mode with |λ| ≥ 1 reachable, every mode on the unit circle observable
+//!    through Q. A refusal names the mode and its modulus.
+//! 2. from a stabilizing gain (the fast path's, a pole placement, or the solution for
+//!    Q + εI), Newton's method in Hewer's form (each step a Stein equation, solved directly
+//!    by its Kronecker form) converges monotonically to the stabilizing solution.
+//! 3. iterative refinement with the residual in double-double arithmetic, and acceptance by
+//!    the backward error: at most [`BACKWARD_TOL`], or the floor that the closed-loop Stein
+//!    operator's conditioning allows (64 ε κ, at most 1e-6); the solution states an estimate
+//!    of its condition number.
+//!
+//! The weights are scaled by a power of two first (exact), so the size of Q and R does not
+//! matter, only their ratio.
 #![allow(non_snake_case)]
 
 use nalgebra::{Complex, Const, DMatrix, DimMin, SMatrix};
@@ -26,6 +41,20 @@ use thiserror::Error;
 
 /// Iteration limit of the doubling algorithm.
 pub const MAX_ITERATIONS: usize = 100;
+
+/// Backward error at or below which an answer is accepted (the residual relative to the sum
+/// of the sizes of the equation's terms; rounding alone gives about 1e-16).
+pub const BACKWARD_TOL: f64 = 1e-12;
+
+/// Distance below one that the fast path needs of the closed-loop spectral radius before it
+/// vouches for stability without the structural tests (about √ε: the error of an eigenvalue
+/// in a 2×2 Jordan block).
+pub const FAST_STABILITY_MARGIN: f64 = 1e-6;
+
+/// Relative PBH distance (smallest singular value of \[λI − A, B\] or \[λI − A; Q\] over the
+/// norm of the block) at or below which a mode counts as unreachable or unobservable: the
+/// rank deficiency is then within the rounding of the data.
+pub const PBH_TOL: f64 = 1e-13;
 
 /// The stabilizing solution of the DARE.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,10 +65,25 @@ pub struct DareSolution<const N: usize, const M: usize> {
     pub K: SMatrix<f64, M, N>,
     /// Eigenvalues of A − BK, largest modulus first.
     pub closed_loop_poles: Vec<Complex<f64>>,
-    /// ‖AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q‖_F / max(1, ‖P‖_F).
+    /// ‖AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q‖_F / max(‖P‖_F, ‖Q‖_F).
     pub residual: f64,
-    /// Doubling steps taken.
+    /// Backward error: ‖Res‖_F / (‖Q‖_F + ‖P‖_F + ‖AᵀPA‖_F + ‖AᵀPBK‖_F).
+    pub backward_error: f64,
+    /// Estimate of the relative condition number of P (first order, Frobenius norms), from
+    /// the inverse of the closed-loop Stein operator; computed on the careful path only.
+    pub condition: Option<f64>,
+    /// Doubling steps taken (plus Newton–Hewer steps on the careful path).
     pub iterations: usize,
+}
+
+/// Which structural property fails, for [`DareFailure::IllConditioned`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NearlyLost {
+    /// The mode is nearly unreachable from the input.
+    Reachability,
+    /// The unit-circle mode is nearly unobservable through Q.
+    Observability,
 }
 
 /// Why no stabilizing solution was returned: a numerical status, not a misuse error.
@@ -51,47 +95,101 @@ pub enum DareFailure {
     IndefiniteR,
     /// A mode with |λ| ≥ 1 that the input cannot reach (PBH rank test).
     #[error(
-        "no stabilizing solution: the mode λ = {re:.6}{im:+.6}i (|λ| ≥ 1) is not reachable from the input"
+        "no stabilizing solution: the mode λ = {re:.6}{im:+.6}i (|λ| = {modulus:.9}) is not reachable from the input"
     )]
     NotStabilizable {
         /// Real part of λ.
         re: f64,
         /// Imaginary part of λ.
         im: f64,
+        /// |λ|.
+        modulus: f64,
     },
     /// A mode on the unit circle that Q does not weight: the optimal loop leaves it there.
     #[error(
-        "no stabilizing solution: the mode λ = {re:.6}{im:+.6}i on the unit circle is not observable through Q"
+        "no stabilizing solution: the mode λ = {re:.6}{im:+.6}i on the unit circle (|λ| = {modulus:.9}) is not observable through Q"
     )]
     NotDetectable {
         /// Real part of λ.
         re: f64,
         /// Imaginary part of λ.
         im: f64,
+        /// |λ|.
+        modulus: f64,
     },
-    /// No iterate both stabilizes and solves the equation to 1e-8 (relative residual).
-    #[error(
-        "no stabilizing solution found: best iterate has relative residual {residual:.2e} and closed-loop spectral radius {spectral_radius:.6}"
-    )]
+    /// No iterate both stabilizes and solves the equation to [`BACKWARD_TOL`].
+    #[error("{}", no_convergence_text(*spectral_radius, *residual))]
     NoConvergence {
-        /// Spectral radius of A − BK at the best iterate (∞ when all diverged).
+        /// Spectral radius of A − BK at the best iterate (∞ when none was computed).
         spectral_radius: f64,
-        /// Relative residual at the best iterate (∞ when all diverged).
+        /// Backward error at the best iterate (∞ when none was computed).
         residual: f64,
     },
+    /// A matrix has a non-finite entry, or the scaled problem overflows.
+    #[error("the matrix {matrix} of the Riccati equation is not finite")]
+    NonFinite {
+        /// Which matrix: `A`, `B`, `Q`, `R` or `B R⁻¹ Bᵀ`.
+        matrix: &'static str,
+    },
+    /// The structure admits a stabilizing solution, but a mode is so nearly unreachable (or,
+    /// on the unit circle, unobservable) that none could be certified in double precision.
+    #[error(
+        "no stabilizing solution could be certified: the mode λ = {re:.6}{im:+.6}i (|λ| = {modulus:.9}) is nearly {} (relative PBH distance {distance:.2e})",
+        match lost { NearlyLost::Reachability => "unreachable from the input", NearlyLost::Observability => "unobservable through Q" }
+    )]
+    IllConditioned {
+        /// Real part of λ.
+        re: f64,
+        /// Imaginary part of λ.
+        im: f64,
+        /// |λ|.
+        modulus: f64,
+        /// Which property is nearly lost.
+        lost: NearlyLost,
+        /// Relative PBH distance of that mode.
+        distance: f64,
+    },
+}
+
+/// Reason text for [`DareFailure::NoConvergence`], with no NaN or ∞ in it.
+fn no_convergence_text(spectral_radius: f64, residual: f64) -> String {
+    if spectral_radius.is_finite() && residual.is_finite() {
+        format!(
+            "no stabilizing solution found: best iterate has backward error {residual:.2e} and closed-loop spectral radius {spectral_radius:.6}"
+        )
+    } else if spectral_radius.is_finite() {
+        format!(
+            "no stabilizing solution found: the best gain gives closed-loop spectral radius {spectral_radius:.6}, and its residual could not be evaluated"
+        )
+    } else {
+        "no stabilizing solution found: every iteration diverged or broke down".to_string()
+    }
 }
 
 fn fro<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
     m.norm()
 }
 
-fn eigenvalues<const N: usize>(m: &SMatrix<f64, N, N>) -> Vec<Complex<f64>> {
-    crate::eig::eigenvalues_of(m).unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); N])
+fn finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> bool {
+    m.iter().all(|x| x.is_finite())
 }
 
-/// Spectral radius of a square matrix.
+fn eigenvalues<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<Vec<Complex<f64>>> {
+    crate::eig::eigenvalues_of(m)
+}
+
+/// Spectral radius of a square matrix (∞ when it is not finite or its eigenvalues fail).
 pub fn spectral_radius<const N: usize>(m: &SMatrix<f64, N, N>) -> f64 {
-    eigenvalues(m).first().map_or(0.0, |z| z.norm())
+    eigenvalues(m).map_or(f64::INFINITY, |e| e.first().map_or(0.0, |z| z.norm()))
+}
+
+/// The power of two nearest 1/x (1 for x = 0 or non-finite x): an exact scale factor.
+fn pow2_inverse(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let e = x.log2().round().clamp(-1000.0, 1000.0) as i32;
+    2f64.powi(-e)
 }
 
 /// Solves the DARE for the stabilizing solution, with residual and closed-loop poles.
@@ -105,12 +203,38 @@ where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
     Const<M>: DimMin<Const<M>, Output = Const<M>>,
 {
-    let R = (R + R.transpose()) * 0.5;
-    let Q = (Q + Q.transpose()) * 0.5;
+    for (name, ok) in [
+        ("A", finite(A)),
+        ("B", finite(B)),
+        ("Q", finite(Q)),
+        ("R", finite(R)),
+    ] {
+        if !ok {
+            return Err(DareFailure::NonFinite { matrix: name });
+        }
+    }
+    // P(sQ, sR) = s P(Q, R): with s a power of two the scaled problem rounds exactly alike.
+    let amax = |m: &[f64]| m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let s = pow2_inverse(amax(Q.as_slice()).max(amax(R.as_slice())));
+    let R = (R + R.transpose()) * (0.5 * s);
+    let Q = (Q + Q.transpose()) * (0.5 * s);
     let Rchol = R.cholesky().ok_or(DareFailure::IndefiniteR)?;
     let mut G = B * Rchol.solve(&B.transpose());
     G = (G + G.transpose()) * 0.5;
+    if !finite(&G) {
+        return Err(DareFailure::NonFinite {
+            matrix: "B R⁻¹ Bᵀ"
+        });
+    }
     let problem = Problem { A, B, Q: &Q, R: &R };
+    let unscale = |mut sol: DareSolution<N, M>| {
+        sol.P /= s;
+        if finite(&sol.P) {
+            Ok(sol)
+        } else {
+            Err(DareFailure::NonFinite { matrix: "P" })
+        }
+    };
 
     // Doubling, then Newton steps: a few to polish a converged answer, or more from an
     // iterate that stalled at the rounding floor (ill-conditioned I + GH).
@@ -120,38 +244,15 @@ where
         iterations = run.iterations;
         let steps = if run.converged { 3 } else { 60 };
         if let Some(sol) = problem.newton(run.H, steps, run.converged, iterations) {
-            if sol.is_stabilizing() {
-                return Ok(sol);
+            if sol.backward_error <= BACKWARD_TOL
+                && sol.spectral_radius() < 1.0 - FAST_STABILITY_MARGIN
+            {
+                return unscale(sol);
             }
             best = Some(sol);
         }
     }
-    // Doubling converges to the stabilizing solution when Q sees every unstable mode; it can
-    // stall otherwise (H stays on the unstable subspace's null space). If B reaches every
-    // unstable mode, a solution for Q + εI gives a stabilizing gain, and Newton's method
-    // (Hewer) from there converges to the stabilizing solution for Q whenever one exists.
-    if let Some(f) = unreachable_mode(A, B) {
-        return Err(f);
-    }
-    let eps = 1e-6 * (fro(&Q) + 1.0);
-    let regularized = Q + SMatrix::<f64, N, N>::identity() * eps;
-    if let Some(run) = doubling(A, &G, &regularized) {
-        iterations += run.iterations;
-        if let Some(sol) = problem.newton(run.H, 60, false, iterations) {
-            if sol.is_stabilizing() {
-                return Ok(sol);
-            }
-            if best.as_ref().is_none_or(|b| sol.residual < b.residual) {
-                best = Some(sol);
-            }
-        }
-    }
-    Err(
-        unobservable_circle_mode(A, &Q).unwrap_or(DareFailure::NoConvergence {
-            spectral_radius: best.as_ref().map_or(f64::INFINITY, |b| b.spectral_radius()),
-            residual: best.as_ref().map_or(f64::INFINITY, |b| b.residual),
-        }),
-    )
+    problem.careful(&G, best, iterations).and_then(unscale)
 }
 
 struct Problem<'a, const N: usize, const M: usize> {
@@ -168,13 +269,49 @@ where
 {
     fn gain(&self, P: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, M, N>> {
         let btp = mm(&self.B.transpose(), P);
-        (self.R + mm(&btp, self.B)).lu().solve(&mm(&btp, self.A))
+        (self.R + mm(&btp, self.B))
+            .lu()
+            .solve(&mm(&btp, self.A))
+            .filter(finite)
     }
 
+    /// The residual and the sum of the sizes of its terms (the backward-error scale).
     fn residual(&self, P: &SMatrix<f64, N, N>, K: &SMatrix<f64, M, N>) -> SMatrix<f64, N, N> {
         let (A, B) = (self.A, self.B);
         let atp = mm(&A.transpose(), P);
         mm(&atp, A) - P - mm(&mm(&atp, B), K) + self.Q
+    }
+
+    fn term_scale(&self, P: &SMatrix<f64, N, N>, K: &SMatrix<f64, M, N>) -> f64 {
+        let (A, B) = (self.A, self.B);
+        let atp = mm(&A.transpose(), P);
+        fro(self.Q) + fro(P) + fro(&mm(&atp, A)) + fro(&mm(&mm(&atp, B), K))
+    }
+
+    fn solution(
+        &self,
+        P: SMatrix<f64, N, N>,
+        K: SMatrix<f64, M, N>,
+        res: f64,
+        iterations: usize,
+    ) -> DareSolution<N, M> {
+        let scale = self.term_scale(&P, &K);
+        let backward_error = if res == 0.0 { 0.0 } else { res / scale };
+        let norm = fro(&P).max(fro(self.Q));
+        DareSolution {
+            P,
+            K,
+            residual: if res == 0.0 { 0.0 } else { res / norm },
+            backward_error: if backward_error.is_nan() {
+                f64::INFINITY
+            } else {
+                backward_error
+            },
+            condition: None,
+            closed_loop_poles: eigenvalues(&(self.A - mm(self.B, &K)))
+                .unwrap_or_else(|| vec![Complex::new(f64::INFINITY, 0.0); N]),
+            iterations,
+        }
     }
 
     /// Newton's method in correction form: X solves A_clᵀ X A_cl − X + Res(P) = 0 and
@@ -187,14 +324,14 @@ where
         guard: bool,
         iterations: usize,
     ) -> Option<DareSolution<N, M>> {
-        if !P.iter().all(|x| x.is_finite()) {
+        if !finite(&P) {
             return None;
         }
         let mut K = self.gain(&P)?;
         let mut res = self.residual(&P, &K);
         for _ in 0..max_steps {
             // Already at the rounding floor: polishing cannot improve it.
-            if guard && fro(&res) <= 1e-13 * fro(&P).max(1.0) {
+            if guard && fro(&res) <= 1e-13 * fro(&P).max(fro(self.Q)) {
                 break;
             }
             let Some(X) = solve_stein(&(self.A - self.B * K), &res) else {
@@ -205,7 +342,7 @@ where
                 break;
             };
             let res_next = self.residual(&P_next, &K_next);
-            if !res_next.iter().all(|x| x.is_finite()) || (guard && fro(&res_next) >= fro(&res)) {
+            if !finite(&res_next) || (guard && fro(&res_next) >= fro(&res)) {
                 break;
             }
             let step = fro(&X);
@@ -214,13 +351,142 @@ where
                 break;
             }
         }
-        Some(DareSolution {
-            P,
-            K,
-            residual: fro(&res) / fro(&P).max(1.0),
-            closed_loop_poles: eigenvalues(&(self.A - mm(self.B, &K))),
-            iterations,
+        Some(self.solution(P, K, fro(&res), iterations))
+    }
+
+    /// The careful path: structure first, then Newton–Hewer from stabilizing starts and
+    /// refinement in double-double arithmetic.
+    fn careful(
+        &self,
+        G: &SMatrix<f64, N, N>,
+        best: Option<DareSolution<N, M>>,
+        mut iterations: usize,
+    ) -> Result<DareSolution<N, M>, DareFailure> {
+        let (A, B, Q) = (self.A, self.B, self.Q);
+        let Some(modes) = eigenvalues(A) else {
+            return Err(DareFailure::NoConvergence {
+                spectral_radius: f64::INFINITY,
+                residual: f64::INFINITY,
+            });
+        };
+        let structure = Structure::of(A, B, Q, &modes);
+        if let Some(f) = structure.failure() {
+            return Err(f);
+        }
+        let mut best_radius = f64::INFINITY;
+        let mut best_backward = f64::INFINITY;
+        let mut note = |sol: &DareSolution<N, M>| {
+            if sol.spectral_radius() < best_radius
+                || (sol.spectral_radius() < 1.0 && sol.backward_error < best_backward)
+            {
+                best_radius = sol.spectral_radius();
+                best_backward = sol.backward_error;
+            }
+        };
+        let mut starts: Vec<SMatrix<f64, M, N>> = Vec::new();
+        if let Some(b) = &best {
+            note(b);
+            if b.spectral_radius() < 1.0 {
+                starts.push(b.K);
+            }
+        }
+        if let Some(K) = pole_placement(A, B, &modes) {
+            starts.push(K);
+        }
+        let mut tried_regularized = false;
+        let mut k = 0;
+        loop {
+            if k == starts.len() {
+                if tried_regularized {
+                    break;
+                }
+                tried_regularized = true;
+                // Q + εI sees every mode: doubling then converges whenever B reaches the
+                // unstable ones, and its gain stabilizes.
+                let eps = 1e-6 * (fro(Q) + 1.0);
+                let regularized = Q + SMatrix::<f64, N, N>::identity() * eps;
+                if let Some(run) = doubling(A, G, &regularized) {
+                    iterations += run.iterations;
+                    let reg = Problem {
+                        Q: &regularized,
+                        ..*self
+                    };
+                    if let Some(sol) = reg.newton(run.H, 60, false, iterations)
+                        && sol.spectral_radius() < 1.0
+                    {
+                        starts.push(sol.K);
+                    }
+                }
+                continue;
+            }
+            let K0 = starts[k];
+            k += 1;
+            let Some((sol, tol)) = self.hewer(K0, G, &mut iterations) else {
+                continue;
+            };
+            note(&sol);
+            let margin = closed_loop_margin(&sol.closed_loop_poles);
+            if sol.backward_error <= tol && sol.spectral_radius() < 1.0 - margin {
+                return Ok(sol);
+            }
+        }
+        Err(match structure.weakest() {
+            Some(f) if structure.weakest_distance() < 1e-8 => f,
+            _ => DareFailure::NoConvergence {
+                spectral_radius: best_radius,
+                residual: best_backward,
+            },
         })
+    }
+
+    /// Newton's method in Hewer's form from a stabilizing gain, P_k from the Stein equation
+    /// (A − BK_k)ᵀ P_k (A − BK_k) − P_k + Q + K_kᵀ R K_k = 0 and K_{k+1} = gain(P_k); then
+    /// refinement steps with the residual in double-double arithmetic.
+    fn hewer(
+        &self,
+        K: SMatrix<f64, M, N>,
+        G: &SMatrix<f64, N, N>,
+        iterations: &mut usize,
+    ) -> Option<(DareSolution<N, M>, f64)> {
+        let (A, B, Q, R) = (self.A, self.B, self.Q, self.R);
+        let (mut P, mut K) = hewer_dd(A, B, Q, R, &K, iterations)?;
+        // Refinement: Newton correction with an accurate residual.
+        let mut res = residual_dd(A, B, Q, R, &P, &K);
+        for _ in 0..4 {
+            if !finite(&res) {
+                return None;
+            }
+            if fro(&res) == 0.0 {
+                break;
+            }
+            let F = A - mm(B, &K);
+            let Some((X, _)) = stein_direct(&F, &res) else {
+                break;
+            };
+            let P_next = P + (X + X.transpose()) * 0.5;
+            let Some(K_next) = self.gain(&P_next) else {
+                break;
+            };
+            let res_next = residual_dd(A, B, Q, R, &P_next, &K_next);
+            if fro(&res_next).is_nan() || fro(&res_next) >= fro(&res) {
+                break;
+            }
+            (P, K, res) = (P_next, K_next, res_next);
+            *iterations += 1;
+        }
+        let mut sol = self.solution(P, K, fro(&res), *iterations);
+        let F = A - mm(B, &K);
+        let mut tol = BACKWARD_TOL;
+        if let Some((_, fact)) = stein_direct(&F, Q) {
+            sol.condition = condition_estimate(&fact, A, &F, G, Q, &P);
+            if let Some(inv) = fact.try_inverse() {
+                // The Stein operator's condition number bounds how far any correction step
+                // can push the residual down.
+                let omega = (N as f64) + fro(&F).powi(2);
+                tol = (64.0 * f64::EPSILON * omega * inv.norm()).clamp(BACKWARD_TOL, 1e-6);
+            }
+        }
+        Some((sol, tol))
     }
 }
 
@@ -229,12 +495,19 @@ impl<const N: usize, const M: usize> DareSolution<N, M> {
     pub fn spectral_radius(&self) -> f64 {
         self.closed_loop_poles.first().map_or(0.0, |z| z.norm())
     }
-
-    fn is_stabilizing(&self) -> bool {
-        self.spectral_radius() < 1.0 - 1e-10 && self.residual < 1e-8
-    }
 }
 
+/// How far below one the spectral radius must be before stability is certain: 1e-10, or √ε
+/// times the pole when two closed-loop poles cluster near the circle (a nearly defective
+/// pair, whose computed eigenvalues may be off by about √ε).
+fn closed_loop_margin(poles: &[Complex<f64>]) -> f64 {
+    let near: Vec<_> = poles.iter().filter(|z| z.norm() > 1.0 - 1e-4).collect();
+    let clustered = near
+        .iter()
+        .enumerate()
+        .any(|(i, a)| near[i + 1..].iter().any(|b| (*a - *b).norm() < 1e-6));
+    if clustered { 1e-7 } else { 1e-10 }
+}
 /// Outcome of the doubling iteration.
 struct DoublingRun<const N: usize> {
     /// Last iterate H_k.
@@ -418,69 +691,455 @@ pub(crate) fn solve_stein<const N: usize>(
     None
 }
 
-/// An eigenvalue |λ| ≥ 1 of A with rank \[λI − A, B\] < n (PBH): not stabilizable.
-fn unreachable_mode<const N: usize, const M: usize>(
+/// Solves the Stein equation Fᵀ X F − X + W = 0 directly, by Gaussian elimination on its
+/// Kronecker form (I − Fᵀ⊗Fᵀ) vec X = vec W (N² unknowns), with the factorization for a
+/// condition estimate. Valid for any F with no two eigenvalues λᵢλⱼ = 1; `None` otherwise.
+fn stein_direct<const N: usize>(
+    F: &SMatrix<f64, N, N>,
+    W: &SMatrix<f64, N, N>,
+) -> Option<(
+    SMatrix<f64, N, N>,
+    nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+)> {
+    let n2 = N * N;
+    let m = DMatrix::from_fn(n2, n2, |r, c| {
+        let (i, j) = (r % N, r / N);
+        let (k, l) = (c % N, c / N);
+        f64::from(u8::from(r == c)) - F[(k, i)] * F[(l, j)]
+    });
+    let lu = m.clone().lu();
+    let rhs = nalgebra::DVector::from_column_slice(W.as_slice());
+    let mut x = lu.solve(&rhs)?;
+    // One step of iterative refinement.
+    let r = &rhs - &m * &x;
+    if let Some(dx) = lu.solve(&r) {
+        x += dx;
+    }
+    let X = SMatrix::<f64, N, N>::from_column_slice(x.as_slice());
+    finite(&X).then_some((X, lu))
+}
+
+/// First-order relative condition estimate of P:
+/// ‖Ω⁻¹‖ (‖Q‖ + 2‖A‖‖A_cl‖‖P‖ + ‖A_cl‖²‖P‖²‖G‖) / ‖P‖, Ω the closed-loop Stein operator.
+fn condition_estimate<const N: usize>(
+    lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    A: &SMatrix<f64, N, N>,
+    F: &SMatrix<f64, N, N>,
+    G: &SMatrix<f64, N, N>,
+    Q: &SMatrix<f64, N, N>,
+    P: &SMatrix<f64, N, N>,
+) -> Option<f64> {
+    let inv = lu.try_inverse()?;
+    let p = fro(P);
+    if p == 0.0 {
+        return None;
+    }
+    let (a, f) = (fro(A), fro(F));
+    let k = inv.norm() * (fro(Q) + 2.0 * a * f * p + f * f * p * p * fro(G)) / p;
+    k.is_finite().then_some(k)
+}
+
+/// A stabilizing gain by pole placement (Ackermann's formula on the input direction B v):
+/// unstable modes mirrored into the disk (λ → 1/λ̄), every pole then at most 0.9 in modulus.
+/// `None` when the placement fails or does not stabilize.
+fn pole_placement<const N: usize, const M: usize>(
     A: &SMatrix<f64, N, N>,
     B: &SMatrix<f64, N, M>,
-) -> Option<DareFailure> {
-    let scale = fro(A) + fro(B) + 1.0;
-    eigenvalues(A)
-        .into_iter()
-        .filter(|l| l.norm() >= 1.0 - 1e-10)
-        .find(|&lam| {
-            let m = DMatrix::from_fn(N, N + M, |i, j| {
-                if j < N {
-                    shifted(A, lam, i, j)
-                } else {
-                    Complex::new(B[(i, j - N)], 0.0)
-                }
-            });
-            smallest_singular(m) <= 1e-8 * scale
-        })
-        .map(|lam| DareFailure::NotStabilizable {
-            re: lam.re,
-            im: lam.im,
-        })
-}
-
-/// An eigenvalue on the unit circle that Q cannot see: the optimal closed loop keeps it.
-fn unobservable_circle_mode<const N: usize>(
-    A: &SMatrix<f64, N, N>,
-    Q: &SMatrix<f64, N, N>,
-) -> Option<DareFailure> {
-    let scale = fro(A) + fro(Q) + 1.0;
-    eigenvalues(A)
-        .into_iter()
-        .filter(|l| (l.norm() - 1.0).abs() <= 1e-8)
-        .find(|&lam| {
-            let m = DMatrix::from_fn(2 * N, N, |i, j| {
-                if i < N {
-                    shifted(A, lam, i, j)
-                } else {
-                    Complex::new(Q[(i - N, j)], 0.0)
-                }
-            });
-            smallest_singular(m) <= 1e-8 * scale
-        })
-        .map(|lam| DareFailure::NotDetectable {
-            re: lam.re,
-            im: lam.im,
-        })
-}
-
-/// Entry (i, j) of λI − A.
-fn shifted<const N: usize>(
-    A: &SMatrix<f64, N, N>,
-    lam: Complex<f64>,
-    i: usize,
-    j: usize,
-) -> Complex<f64> {
-    let d = if i == j { lam } else { Complex::new(0.0, 0.0) };
-    d - Complex::new(A[(i, j)], 0.0)
-}
-
-fn smallest_singular(m: DMatrix<Complex<f64>>) -> f64 {
-    m.singular_values()
+    modes: &[Complex<f64>],
+) -> Option<SMatrix<f64, M, N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let v = nalgebra::SVector::<f64, M>::from_element(1.0 / (M as f64).sqrt());
+    let b = B * v;
+    let targets: Vec<Complex<f64>> = modes
         .iter()
-        .fold(f64::INFINITY, |acc, &x| acc.min(x))
+        .map(|&l| {
+            let mu = if l.norm() > 1.0 { 1.0 / l.conj() } else { l };
+            if mu.norm() > 0.9 {
+                mu * (0.9 / mu.norm())
+            } else {
+                mu
+            }
+        })
+        .collect();
+    let coeffs = crate::poly::from_roots(&targets);
+    let mut phi = SMatrix::<f64, N, N>::identity();
+    for &c in &coeffs[1..] {
+        phi = phi * A + SMatrix::<f64, N, N>::identity() * c;
+    }
+    let mut ctrb = SMatrix::<f64, N, N>::zeros();
+    let mut col = b;
+    for j in 0..N {
+        ctrb.set_column(j, &col);
+        col = A * col;
+    }
+    let mut e = nalgebra::SVector::<f64, N>::zeros();
+    e[N - 1] = 1.0;
+    let y = ctrb.transpose().lu().solve(&e)?;
+    let kb = y.transpose() * phi;
+    let K = v * kb;
+    (finite(&K) && spectral_radius(&(A - B * K)) < 1.0).then_some(K)
+}
+
+/// A double-double number hi + lo (|lo| ≤ ulp(hi)/2), for accurate residuals.
+#[derive(Debug, Clone, Copy, Default)]
+struct Dd(f64, f64);
+
+impl Dd {
+    fn new(x: f64) -> Self {
+        Dd(x, 0.0)
+    }
+
+    fn add(self, o: Dd) -> Dd {
+        let s = self.0 + o.0;
+        let bb = s - self.0;
+        let e = (self.0 - (s - bb)) + (o.0 - bb) + self.1 + o.1;
+        let hi = s + e;
+        Dd(hi, e - (hi - s))
+    }
+
+    fn mul(self, o: Dd) -> Dd {
+        let p = self.0 * o.0;
+        let e = self.0.mul_add(o.0, -p) + (self.0 * o.1 + self.1 * o.0);
+        let hi = p + e;
+        Dd(hi, e - (hi - p))
+    }
+
+    fn neg(self) -> Dd {
+        Dd(-self.0, -self.1)
+    }
+}
+
+/// The residual Q − P + FᵀPF + KᵀRK, F = A − BK, in double-double arithmetic. At the
+/// optimal K it equals the Riccati residual, and it is stationary in K there, so a K with
+/// rounding errors changes it only to second order.
+fn residual_dd<const N: usize, const M: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SMatrix<f64, N, M>,
+    Q: &SMatrix<f64, N, N>,
+    R: &SMatrix<f64, M, M>,
+    P: &SMatrix<f64, N, N>,
+    K: &SMatrix<f64, M, N>,
+) -> SMatrix<f64, N, N> {
+    let F: [[Dd; N]; N] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            (0..M).fold(Dd::new(A[(i, j)]), |s, k| {
+                s.add(Dd::new(B[(i, k)]).mul(Dd::new(K[(k, j)])).neg())
+            })
+        })
+    });
+    let T: [[Dd; N]; N] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            (0..N).fold(Dd::default(), |s, k| s.add(Dd::new(P[(i, k)]).mul(F[k][j])))
+        })
+    });
+    let RK: [[Dd; N]; M] = std::array::from_fn(|a| {
+        std::array::from_fn(|j| {
+            (0..M).fold(Dd::default(), |s, b| {
+                s.add(Dd::new(R[(a, b)]).mul(Dd::new(K[(b, j)])))
+            })
+        })
+    });
+    let out = SMatrix::<f64, N, N>::from_fn(|i, j| {
+        let mut s = Dd::new(Q[(i, j)]).add(Dd::new(-P[(i, j)]));
+        for k in 0..N {
+            s = s.add(F[k][i].mul(T[k][j]));
+        }
+        for a in 0..M {
+            s = s.add(Dd::new(K[(a, i)]).mul(RK[a][j]));
+        }
+        s.0 + s.1
+    });
+    (out + out.transpose()) * 0.5
+}
+
+/// The result of the PBH tests on the modes that matter.
+struct Structure {
+    /// The first failing mode, as the refusal.
+    failure: Option<DareFailure>,
+    /// The passing mode with the smallest relative PBH distance.
+    weakest: Option<(Complex<f64>, f64, NearlyLost)>,
+}
+
+impl Structure {
+    fn of<const N: usize, const M: usize>(
+        A: &SMatrix<f64, N, N>,
+        B: &SMatrix<f64, N, M>,
+        Q: &SMatrix<f64, N, N>,
+        modes: &[Complex<f64>],
+    ) -> Self {
+        let mut s = Structure {
+            failure: None,
+            weakest: None,
+        };
+        for &lam in modes.iter().filter(|l| l.im >= 0.0) {
+            let m = lam.norm();
+            // A computed eigenvalue on the circle may be off it by up to √ε (a Jordan
+            // block); test at its projection onto the circle.
+            let on_circle = (m - 1.0).abs() <= 1e-6;
+            let at = if on_circle {
+                if lam.im.abs() <= 1e-7 {
+                    Complex::new(lam.re.signum(), 0.0)
+                } else {
+                    lam / m
+                }
+            } else {
+                lam
+            };
+            if m >= 1.0 - 1e-6 {
+                let d = pbh_distance(A, B.as_slice(), M, at, false);
+                if d <= PBH_TOL {
+                    s.failure.get_or_insert(DareFailure::NotStabilizable {
+                        re: lam.re,
+                        im: lam.im,
+                        modulus: m,
+                    });
+                } else {
+                    s.note(lam, d, NearlyLost::Reachability);
+                }
+            }
+            if on_circle {
+                let d = pbh_distance(A, Q.as_slice(), N, at, true);
+                if d <= PBH_TOL {
+                    s.failure.get_or_insert(DareFailure::NotDetectable {
+                        re: lam.re,
+                        im: lam.im,
+                        modulus: m,
+                    });
+                } else {
+                    s.note(lam, d, NearlyLost::Observability);
+                }
+            }
+        }
+        s
+    }
+
+    fn note(&mut self, lam: Complex<f64>, d: f64, lost: NearlyLost) {
+        if self.weakest.is_none_or(|(_, w, _)| d < w) {
+            self.weakest = Some((lam, d, lost));
+        }
+    }
+
+    fn failure(&self) -> Option<DareFailure> {
+        self.failure.clone()
+    }
+
+    fn weakest_distance(&self) -> f64 {
+        self.weakest.map_or(f64::INFINITY, |(_, d, _)| d)
+    }
+
+    fn weakest(&self) -> Option<DareFailure> {
+        self.weakest
+            .map(|(lam, distance, lost)| DareFailure::IllConditioned {
+                re: lam.re,
+                im: lam.im,
+                modulus: lam.norm(),
+                lost,
+                distance,
+            })
+    }
+}
+
+/// Smallest singular value of \[λI − A, βX\] (or of \[λI − A; βX\] when `stacked`), X with
+/// `cols` columns (column-major slice), β = ‖A‖/‖X‖ so that both blocks weigh alike,
+/// relative to ‖A‖ + |λ|. Finite input only (checked by the caller).
+fn pbh_distance<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    X: &[f64],
+    cols: usize,
+    lam: Complex<f64>,
+    stacked: bool,
+) -> f64 {
+    let xn = X.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let an = fro(A);
+    let beta = if xn > 0.0 { an.max(1.0) / xn } else { 0.0 };
+    let scale = an + lam.norm();
+    if scale == 0.0 {
+        return 0.0;
+    }
+    let x = |i: usize, j: usize| X[i + N * j] * beta;
+    let (r, c) = if stacked { (2 * N, N) } else { (N, N + cols) };
+    let entry = |i: usize, j: usize| -> Complex<f64> {
+        if i < N && j < N {
+            let d = if i == j { lam } else { Complex::new(0.0, 0.0) };
+            (d - Complex::new(A[(i, j)], 0.0)) / scale
+        } else if stacked {
+            // X is N × N here, rows N.. of the stacked block.
+            Complex::new(x(i - N, j) / scale, 0.0)
+        } else {
+            Complex::new(x(i, j - N) / scale, 0.0)
+        }
+    };
+    let smallest = if lam.im == 0.0 {
+        DMatrix::from_fn(r, c, |i, j| entry(i, j).re)
+            .singular_values()
+            .iter()
+            .fold(f64::INFINITY, |a, &s| a.min(s))
+    } else {
+        DMatrix::from_fn(r, c, entry)
+            .singular_values()
+            .iter()
+            .fold(f64::INFINITY, |a, &s| a.min(s))
+    };
+    // A wide block has N singular values, a tall one N: the smallest is the rank test.
+    smallest
+}
+
+impl Dd {
+    fn sub(self, o: Dd) -> Dd {
+        self.add(o.neg())
+    }
+
+    fn div(self, o: Dd) -> Dd {
+        let q1 = self.0 / o.0;
+        let r = self.sub(o.mul(Dd::new(q1)));
+        let q2 = r.0 / o.0;
+        let r = r.sub(o.mul(Dd::new(q2)));
+        let q3 = r.0 / o.0;
+        Dd::new(q1).add(Dd::new(q2)).add(Dd::new(q3))
+    }
+
+    fn abs(self) -> f64 {
+        self.0.abs()
+    }
+}
+
+/// Solves the dense system `a` x = b (n × n, row-major, with `k` right-hand sides in
+/// row-major `b`) in double-double arithmetic by Gaussian elimination with partial pivoting.
+fn solve_dd(mut a: Vec<Dd>, mut b: Vec<Dd>, n: usize, k: usize) -> Option<Vec<Dd>> {
+    for c in 0..n {
+        let p = (c..n).max_by(|&x, &y| a[x * n + c].abs().total_cmp(&a[y * n + c].abs()))?;
+        if a[p * n + c].0 == 0.0 || !a[p * n + c].0.is_finite() {
+            return None;
+        }
+        if p != c {
+            for j in 0..n {
+                a.swap(p * n + j, c * n + j);
+            }
+            for j in 0..k {
+                b.swap(p * k + j, c * k + j);
+            }
+        }
+        let piv = a[c * n + c];
+        for r in c + 1..n {
+            let f = a[r * n + c].div(piv);
+            if f.0 == 0.0 {
+                continue;
+            }
+            for j in c + 1..n {
+                a[r * n + j] = a[r * n + j].sub(f.mul(a[c * n + j]));
+            }
+            for j in 0..k {
+                b[r * k + j] = b[r * k + j].sub(f.mul(b[c * k + j]));
+            }
+        }
+    }
+    for c in (0..n).rev() {
+        for j in 0..k {
+            let mut s = b[c * k + j];
+            for i in c + 1..n {
+                s = s.sub(a[c * n + i].mul(b[i * k + j]));
+            }
+            b[c * k + j] = s.div(a[c * n + c]);
+        }
+    }
+    b.iter().all(|x| x.0.is_finite()).then_some(b)
+}
+
+/// Hewer's iteration in double-double arithmetic from a stabilizing gain K₀: each step solves
+/// the Stein equation (A − BK)ᵀ P (A − BK) − P + Q + KᵀRK = 0 (Kronecker form) and sets
+/// K ← (R + BᵀPB)⁻¹BᵀPA. In exact arithmetic every iterate stabilizes and P decreases
+/// monotonically to the stabilizing solution; in double precision a nearly unreachable mode
+/// can make the gain's cancellation flip an iterate to the wrong side of the circle, which
+/// the extra precision prevents. `None` if a solve breaks down or the iterates diverge.
+fn hewer_dd<const N: usize, const M: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SMatrix<f64, N, M>,
+    Q: &SMatrix<f64, N, N>,
+    R: &SMatrix<f64, M, M>,
+    K0: &SMatrix<f64, M, N>,
+    iterations: &mut usize,
+) -> Option<(SMatrix<f64, N, N>, SMatrix<f64, M, N>)> {
+    let d = Dd::new;
+    // K row-major M × N.
+    let mut K: Vec<Dd> = (0..M * N).map(|i| d(K0[(i / N, i % N)])).collect();
+    let mut P: Vec<Dd> = vec![Dd::default(); N * N];
+    for _ in 0..100 {
+        *iterations += 1;
+        // F = A − BK (row-major N × N), W = Q + KᵀRK.
+        let F: Vec<Dd> = (0..N * N)
+            .map(|x| {
+                let (i, j) = (x / N, x % N);
+                (0..M).fold(d(A[(i, j)]), |s, k| s.sub(d(B[(i, k)]).mul(K[k * N + j])))
+            })
+            .collect();
+        let W: Vec<Dd> = (0..N * N)
+            .map(|x| {
+                let (i, j) = (x / N, x % N);
+                let mut s = d(Q[(i, j)]);
+                for a in 0..M {
+                    for b in 0..M {
+                        s = s.add(K[a * N + i].mul(d(R[(a, b)])).mul(K[b * N + j]));
+                    }
+                }
+                s
+            })
+            .collect();
+        // (I − Fᵀ⊗Fᵀ) vec P = vec W, vec by columns: unknown (k, l) at k + N l.
+        let n2 = N * N;
+        let mut kron = vec![Dd::default(); n2 * n2];
+        for r in 0..n2 {
+            let (i, j) = (r % N, r / N);
+            for c in 0..n2 {
+                let (k, l) = (c % N, c / N);
+                let v = F[k * N + i].mul(F[l * N + j]).neg();
+                kron[r * n2 + c] = if r == c { v.add(d(1.0)) } else { v };
+            }
+        }
+        let rhs: Vec<Dd> = (0..n2).map(|r| W[(r % N) * N + r / N]).collect();
+        let x = solve_dd(kron, rhs, n2, 1)?;
+        // Row-major P, symmetrized.
+        for i in 0..N {
+            for j in 0..N {
+                let (a, b) = (x[i + N * j], x[j + N * i]);
+                P[i * N + j] = a.add(b).mul(d(0.5));
+            }
+        }
+        // K_next = (R + BᵀPB)⁻¹ BᵀPA.
+        let BtP: Vec<Dd> = (0..M * N)
+            .map(|x| {
+                let (a, j) = (x / N, x % N);
+                (0..N).fold(Dd::default(), |s, i| s.add(d(B[(i, a)]).mul(P[i * N + j])))
+            })
+            .collect();
+        let S: Vec<Dd> = (0..M * M)
+            .map(|x| {
+                let (a, b) = (x / M, x % M);
+                (0..N).fold(d(R[(a, b)]), |s, j| s.add(BtP[a * N + j].mul(d(B[(j, b)]))))
+            })
+            .collect();
+        let T: Vec<Dd> = (0..M * N)
+            .map(|x| {
+                let (a, j) = (x / N, x % N);
+                (0..N).fold(Dd::default(), |s, k| {
+                    s.add(BtP[a * N + k].mul(d(A[(k, j)])))
+                })
+            })
+            .collect();
+        let K_next = solve_dd(S, T, M, N)?;
+        let (mut step, mut size) = (0.0f64, 0.0f64);
+        for (a, b) in K_next.iter().zip(&K) {
+            let diff = a.sub(*b);
+            step = step.max(diff.0.abs());
+            size = size.max(a.0.abs());
+        }
+        K = K_next;
+        if step <= 1e-30 * size {
+            break;
+        }
+    }
+    let Pm = SMatrix::<f64, N, N>::from_fn(|i, j| P[i * N + j].0 + P[i * N + j].1);
+    let Km = SMatrix::<f64, M, N>::from_fn(|a, j| K[a * N + j].0 + K[a * N + j].1);
+    (finite(&Pm) && finite(&Km)).then_some((Pm, Km))
 }
