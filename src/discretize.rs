@@ -89,12 +89,53 @@ pub struct MultiPeriod {
     pub S: Matrix3<f64>,
 }
 
+/// Largest |d_cg| accepted \[m\]: far beyond any fin placement on the 1.391 m vehicle, and
+/// small enough that B_d and the Riccati equation's B R⁻¹ Bᵀ stay well inside double range.
+pub const MAX_DCG: f64 = 1e3;
+
+/// Largest ‖e^{A T}‖_F accepted over one fin period or one sample period. Beyond it the
+/// rounding of A_d (about 2e-16 ‖A_d‖ absolute) approaches the unit-circle tolerance of the
+/// zeros and swamps the stable pole: the model has lost the accuracy a verdict needs.
+pub const MAX_GROWTH: f64 = 1e6;
+
 fn check_design(freq: f64, n_s: u32, d_cg: f64) -> Result<()> {
     check_positive("freq", freq)?;
     if n_s == 0 {
         return Err(Error::invalid("n_s", n_s, "must be a whole number ≥ 1"));
     }
-    check_finite("d_cg", d_cg)
+    check_finite("d_cg", d_cg)?;
+    if d_cg.abs() > MAX_DCG {
+        return Err(Error::invalid(
+            "d_cg",
+            crate::error::format_value(d_cg),
+            format!("must lie within ±{MAX_DCG} m"),
+        ));
+    }
+    Ok(())
+}
+
+/// Rejects a transition matrix that overflowed or grew past [`MAX_GROWTH`], naming `field`.
+fn check_growth(field: &str, value: impl ToString, span_s: f64, m: &Matrix3<f64>) -> Result<()> {
+    let growth = m.norm();
+    if !growth.is_finite() {
+        return Err(Error::invalid(
+            field,
+            value,
+            format!(
+                "e^(A·{span_s:.6e} s) overflows: the unstable vehicle mode grows past double range"
+            ),
+        ));
+    }
+    if growth > MAX_GROWTH {
+        return Err(Error::invalid(
+            field,
+            value,
+            format!(
+                "‖e^(A·{span_s:.6e} s)‖ = {growth:.3e} exceeds {MAX_GROWTH:e}: rounding swamps the poles and zeros near the unit circle"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 impl PeriodMap {
@@ -111,8 +152,17 @@ impl PeriodMap {
         let mut m0 = SMatrix::<f64, 5, 5>::zeros();
         m0.fixed_view_mut::<3, 3>(0, 0).copy_from(&A);
         m0.fixed_view_mut::<3, 2>(0, 3).copy_from(&B0);
-        let e0 = expm(&(m0 * tf)).ok_or_else(|| Error::invalid("vehicle", "A", "not finite"))?;
+        let e0 = expm(&(m0 * tf)).ok_or_else(|| {
+            Error::invalid(
+                "freq",
+                freq,
+                format!(
+                    "e^(A·{tf:.6e} s) overflows: the unstable vehicle mode grows past double range"
+                ),
+            )
+        })?;
         let Phi: Matrix3<f64> = e0.fixed_view::<3, 3>(0, 0).into_owned();
+        check_growth("freq", freq, tf, &Phi)?;
 
         // L[j] column h: ∫ e^{A(T_f−s)} b_j φ_h(s) ds.
         let mut l1 = vec![Vector3::zeros(); 2 * n + 1];
@@ -138,6 +188,14 @@ impl PeriodMap {
             base: 2.0 * (dot(&l1, &fins.f_c) + dot(&l2, &fins.m_c)),
             slope: 2.0 * dot(&l2, &fins.f_c),
         };
+        let all = B.base.iter().chain(&B.slope).chain(&d.base).chain(&d.slope);
+        if !all.into_iter().all(|x| x.is_finite()) {
+            return Err(Error::invalid(
+                "freq",
+                freq,
+                "the one-period input integrals are not finite",
+            ));
+        }
         Ok(PeriodMap { freq, Phi, B, d })
     }
 
@@ -161,7 +219,13 @@ impl PeriodMap {
     /// The discrete model for `n_s` periods per sample and fins at `d_cg`.
     pub fn discrete(&self, n_s: u32, d_cg: f64) -> Result<DiscreteModel> {
         check_design(self.freq, n_s, d_cg)?;
-        Ok(self.discrete_with(&self.multi(n_s), d_cg))
+        let mp = self.multi(n_s);
+        check_growth("n_s", n_s, n_s as f64 / self.freq, &mp.A_d)?;
+        let model = self.discrete_with(&mp, d_cg);
+        if !model.B_d.iter().chain(&model.d).all(|x| x.is_finite()) {
+            return Err(Error::invalid("d_cg", d_cg, "B_d or d is not finite"));
+        }
+        Ok(model)
     }
 
     /// The discrete model from precomputed powers (no validation; for sweeps).
@@ -318,6 +382,7 @@ pub fn discretize_direct(
     fins.validate()?;
     let period = n_s as f64 / freq;
     let step = ForcedStep::new(model, &fins.pair(d_cg), freq, period)?;
+    check_growth("n_s", n_s, period, &step.E)?;
     let phi0 = DMatrix::from_iterator(
         fins.len(),
         1,

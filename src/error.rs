@@ -57,3 +57,14 @@ pub fn check_positive(field: &str, value: f64) -> Result<()> {
         Err(Error::invalid(field, value, "must be positive"))
     }
 }
+
+/// A number for an error message: plain when moderate, in exponent form when very large or
+/// very small (so 1e308 prints as `1e308`, not as 309 digits).
+pub fn format_value(value: f64) -> String {
+    let a = value.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
+        format!("{value:e}")
+    } else {
+        value.to_string()
+    }
+}

@@ -216,8 +216,13 @@ where
     // P(sQ, sR) = s P(Q, R): with s a power of two the scaled problem rounds exactly alike.
     let amax = |m: &[f64]| m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     let s = pow2_inverse(amax(Q.as_slice()).max(amax(R.as_slice())));
-    let R = (R + R.transpose()) * (0.5 * s);
-    let Q = (Q + Q.transpose()) * (0.5 * s);
+    let (R, Q) = (R * s, Q * s);
+    let R = (R + R.transpose()) * 0.5;
+    let Q = (Q + Q.transpose()) * 0.5;
+    if !(finite(&Q) && finite(&R)) {
+        return Err(DareFailure::NonFinite { matrix: "Q" });
+    }
+    // R and Q differ by more than the range of double precision: R is lost against Q.
     let Rchol = R.cholesky().ok_or(DareFailure::IndefiniteR)?;
     let mut G = B * Rchol.solve(&B.transpose());
     G = (G + G.transpose()) * 0.5;

@@ -44,17 +44,39 @@ impl LqrWeights {
         Ok(w)
     }
 
-    /// Checks q ≥ 0 (finite) and μ > 0.
+    /// Checks 0 ≤ q ≤ [`MAX_WEIGHT`] and [`MIN_MU`] ≤ μ ≤ [`MAX_WEIGHT`].
     pub fn validate(&self) -> Result<()> {
         for (i, &q) in self.q.iter().enumerate() {
             check_finite(&format!("q[{i}]"), q)?;
             if q < 0.0 {
                 return Err(Error::invalid(format!("q[{i}]"), q, "must be non-negative"));
             }
+            if q > MAX_WEIGHT {
+                return Err(Error::invalid(
+                    format!("q[{i}]"),
+                    crate::error::format_value(q),
+                    format!("must be at most {MAX_WEIGHT:e} (only the ratio q/μ matters)"),
+                ));
+            }
         }
-        check_positive("mu", self.mu)
+        check_positive("mu", self.mu)?;
+        if !(MIN_MU..=MAX_WEIGHT).contains(&self.mu) {
+            return Err(Error::invalid(
+                "mu",
+                crate::error::format_value(self.mu),
+                format!("must lie in [{MIN_MU:e}, {MAX_WEIGHT:e}] (only the ratio q/μ matters)"),
+            ));
+        }
+        Ok(())
     }
 }
+
+/// Largest accepted weight q_i or μ: far beyond any design (only q/μ matters), and small
+/// enough that P and the products in the Riccati equation stay finite.
+pub const MAX_WEIGHT: f64 = 1e100;
+
+/// Smallest accepted μ.
+pub const MIN_MU: f64 = 1e-100;
 
 /// The integral-augmented model (A_a, B_a).
 pub fn augment(model: &DiscreteModel) -> (Matrix4<f64>, Vector4<f64>) {
