@@ -120,8 +120,10 @@ pub struct ZeroInfo {
     pub im: f64,
     /// |z|.
     pub modulus: f64,
-    /// Inside, on or outside the unit circle.
+    /// Inside, on or outside the unit circle, or undecided within its error bound.
     pub location: ZeroLocation,
+    /// First-order error bound of the zero (absolute).
+    pub error_bound: f64,
     /// Negative real, positive real or complex pair.
     pub kind: ZeroKind,
 }
@@ -205,8 +207,11 @@ pub struct DesignSummary {
     pub zeros: Vec<ZeroInfo>,
     /// Poles of G(z) (eigenvalues of A_d).
     pub poles: Vec<Cx>,
-    /// True when some zero is on or outside the unit circle.
+    /// True when some zero is on or outside the unit circle, or undecided.
     pub nonminimum_phase: bool,
+    /// `minimum_phase`, `nonminimum_phase`, or `undecided` (a zero within its error bound
+    /// of the unit circle, with every other zero inside).
+    pub phase_verdict: &'static str,
     /// LQR results.
     pub lqr: LqrSummary,
     /// Inverse-design results.
@@ -277,16 +282,32 @@ impl DesignPoint {
                 .transfer
                 .zeros
                 .iter()
-                .map(|&z| ZeroInfo {
+                .zip(self.transfer.locations())
+                .zip(&self.transfer.zero_bounds)
+                .map(|((&z, location), &bound)| ZeroInfo {
                     re: z.re,
                     im: z.im,
                     modulus: z.norm(),
-                    location: ZeroLocation::of(z),
+                    location,
+                    error_bound: if bound.is_finite() { bound } else { f64::MAX },
                     kind: ZeroKind::of(z),
                 })
                 .collect(),
             poles: cxs(&self.transfer.poles),
             nonminimum_phase: !self.transfer.is_minimum_phase(),
+            phase_verdict: {
+                let locs = self.transfer.locations();
+                if locs.iter().all(|&l| l == ZeroLocation::Inside) {
+                    "minimum_phase"
+                } else if locs
+                    .iter()
+                    .any(|&l| l == ZeroLocation::Outside || l == ZeroLocation::OnCircle)
+                {
+                    "nonminimum_phase"
+                } else {
+                    "undecided"
+                }
+            },
             lqr,
             inverse,
         }

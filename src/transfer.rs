@@ -30,6 +30,9 @@ pub enum ZeroLocation {
     OnCircle,
     /// Outside the unit disk (nonminimum phase).
     Outside,
+    /// So close to the unit circle that the zero's error bound straddles the boundary of the
+    /// [`UNIT_CIRCLE_TOL`] band: the side cannot be decided in double precision.
+    Undecided,
 }
 
 /// The kind of a zero on the real line or off it.
@@ -51,18 +54,30 @@ impl ZeroLocation {
             ZeroLocation::Inside => "inside the unit disk",
             ZeroLocation::OnCircle => "on the unit circle",
             ZeroLocation::Outside => "outside the unit disk",
+            ZeroLocation::Undecided => "undecided: within its error bound of the unit circle",
         }
     }
 
-    /// Location of `z` relative to the unit circle.
+    /// Location of `z` relative to the unit circle, taking `z` as exact.
     pub fn of(z: Complex<f64>) -> Self {
-        let m = z.norm();
-        if (m - 1.0).abs() <= UNIT_CIRCLE_TOL {
+        Self::with_bound(z, 0.0)
+    }
+
+    /// Location of a zero known to within `bound` (absolute): decided only when every point
+    /// within the bound falls on the same side of the [`UNIT_CIRCLE_TOL`] band, or inside it.
+    pub fn with_bound(z: Complex<f64>, bound: f64) -> Self {
+        let d = z.norm() - 1.0;
+        let bound = if bound.is_nan() { f64::INFINITY } else { bound };
+        if d.abs() + bound <= UNIT_CIRCLE_TOL {
             ZeroLocation::OnCircle
-        } else if m < 1.0 {
+        } else if d + bound < -UNIT_CIRCLE_TOL {
             ZeroLocation::Inside
-        } else {
+        } else if d - bound > UNIT_CIRCLE_TOL {
             ZeroLocation::Outside
+        } else if bound <= UNIT_CIRCLE_TOL && d.abs() <= UNIT_CIRCLE_TOL {
+            ZeroLocation::OnCircle
+        } else {
+            ZeroLocation::Undecided
         }
     }
 }
@@ -98,6 +113,9 @@ pub struct PulseTransfer {
     pub denominator: [f64; 4],
     /// Roots of the numerator, largest modulus first.
     pub zeros: Vec<Complex<f64>>,
+    /// First-order error bound of each zero (absolute), from the rounding of A_d, B_d and of
+    /// the Leverrier coefficients; see [`zero_error_bound`].
+    pub zero_bounds: Vec<f64>,
     /// Eigenvalues of A_d, largest modulus first.
     pub poles: Vec<Complex<f64>>,
 }
@@ -171,6 +189,10 @@ impl PulseTransfer {
         let n = c * cols;
         let numerator = poly::trim(&[n[0], n[1], n[2]]).to_vec();
         let zeros = poly::roots(&numerator);
+        let zero_bounds = zeros
+            .iter()
+            .map(|&z| zero_error_bound(&model.A_d, &model.B_d, c, &numerator, z))
+            .collect();
         let poles = integrator_poles(&model.A_d).unwrap_or_else(|| {
             crate::eig::eigenvalues_of(&model.A_d)
                 .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); 3])
@@ -179,6 +201,7 @@ impl PulseTransfer {
             numerator,
             denominator,
             zeros,
+            zero_bounds,
             poles,
         }
     }
@@ -198,17 +221,84 @@ impl PulseTransfer {
         poly::eval(&self.numerator, z) / poly::eval(&self.denominator, z)
     }
 
-    /// True when every zero lies strictly inside the unit disk.
-    pub fn is_minimum_phase(&self) -> bool {
+    /// Location of each zero, judged with its error bound.
+    pub fn locations(&self) -> Vec<ZeroLocation> {
         self.zeros
             .iter()
-            .all(|&z| ZeroLocation::of(z) == ZeroLocation::Inside)
+            .enumerate()
+            .map(|(i, &z)| {
+                ZeroLocation::with_bound(z, self.zero_bounds.get(i).copied().unwrap_or(0.0))
+            })
+            .collect()
+    }
+
+    /// True when every zero lies certainly inside the unit disk (an undecided zero is not).
+    pub fn is_minimum_phase(&self) -> bool {
+        self.locations().iter().all(|&l| l == ZeroLocation::Inside)
+    }
+
+    /// True when some zero's side of the unit circle cannot be decided.
+    pub fn is_undecided(&self) -> bool {
+        self.locations().contains(&ZeroLocation::Undecided)
     }
 
     /// Largest zero modulus (0 without zeros).
     pub fn max_zero_modulus(&self) -> f64 {
         self.zeros.iter().map(|z| z.norm()).fold(0.0, f64::max)
     }
+}
+
+fn derivative(num: &[f64]) -> Vec<f64> {
+    let deg = num.len() - 1;
+    num[..deg]
+        .iter()
+        .enumerate()
+        .map(|(i, c)| c * (deg - i) as f64)
+        .collect()
+}
+
+/// First-order error bound of a zero z of n(z) = c adj(zI − A) B: each coefficient of the
+/// Leverrier expansion is c N_k B with N₁ = A + a₂I, N₂ = A² + a₂A + a₁I, and carries an error
+/// up to a small multiple of ε · |c| |N|_k |B|, with |N|₁ = |A| + (Σ|aᵢᵢ|) I and
+/// |N|₂ = |A|² + (Σ|aᵢᵢ|)|A| + (Σ|aᵢᵢaⱼⱼ| + |aᵢⱼaⱼᵢ|) I the sums of the magnitudes of the
+/// terms (the cancellation a long T* brings shows up here), which also covers A_d and B_d
+/// rounded to a few ulps. The bound is Σ_k δn_k |z|^{deg−k} / |n′(z)| (∞ at a double zero).
+pub fn zero_error_bound(
+    A: &Matrix3<f64>,
+    B: &Vector3<f64>,
+    c: &RowVector3<f64>,
+    num: &[f64],
+    z: Complex<f64>,
+) -> f64 {
+    const GAMMA: f64 = 32.0 * f64::EPSILON;
+    if num.len() < 2 {
+        return 0.0;
+    }
+    let a = A.abs();
+    let tr: f64 = (0..3).map(|i| a[(i, i)]).sum();
+    let mut minors = 0.0;
+    for i in 0..3 {
+        for j in i + 1..3 {
+            minors += a[(i, i)] * a[(j, j)] + a[(i, j)] * a[(j, i)];
+        }
+    }
+    let (ca, ba) = (c.abs(), B.abs());
+    let ab = a * ba;
+    let e = [
+        (ca * ba)[0],
+        (ca * (ab + ba * tr))[0],
+        (ca * (a * ab + ab * tr + ba * minors))[0],
+    ];
+    let deg = num.len() - 1;
+    let m = z.norm();
+    let dn: f64 = e[3 - num.len()..]
+        .iter()
+        .enumerate()
+        .map(|(k, ek)| ek * m.powi((deg - k) as i32))
+        .sum();
+    let d = poly::eval(&derivative(num), z).norm();
+    let b = GAMMA * dn / d;
+    if b.is_finite() { b } else { f64::INFINITY }
 }
 
 #[cfg(test)]

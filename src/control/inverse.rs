@@ -40,6 +40,19 @@ pub enum InverseFailure {
         /// Imaginary part.
         im: f64,
     },
+    /// A zero so close to the unit circle that its side cannot be decided: removing or keeping
+    /// it would rest on rounding.
+    #[error(
+        "the zero z = {re:.9}{im:+.9}i lies within its error bound ({bound:.1e}) of the unit circle: no inverse controller can be certified"
+    )]
+    ZeroUndecided {
+        /// Real part.
+        re: f64,
+        /// Imaginary part.
+        im: f64,
+        /// Error bound of the zero.
+        bound: f64,
+    },
     /// (A_d, B_d) is not controllable, so C_a is not determined.
     #[error("(A_d, B_d) is not controllable: the modified output C_a is not determined")]
     Uncontrollable,
@@ -92,17 +105,32 @@ pub fn design(
     if tf.numerator.is_empty() {
         return Err(InverseFailure::ZeroTransfer);
     }
-    if let Some(z) = tf
-        .zeros
-        .iter()
-        .find(|&&z| ZeroLocation::of(z) == ZeroLocation::OnCircle)
-    {
-        return Err(InverseFailure::ZeroOnUnitCircle { re: z.re, im: z.im });
+    let locations = tf.locations();
+    for (i, (&z, &l)) in tf.zeros.iter().zip(&locations).enumerate() {
+        match l {
+            ZeroLocation::OnCircle => {
+                return Err(InverseFailure::ZeroOnUnitCircle { re: z.re, im: z.im });
+            }
+            ZeroLocation::Undecided => {
+                let bound = tf.zero_bounds.get(i).copied().unwrap_or(0.0);
+                return Err(InverseFailure::ZeroUndecided {
+                    re: z.re,
+                    im: z.im,
+                    bound: if bound.is_finite() { bound } else { f64::MAX },
+                });
+            }
+            _ => {}
+        }
     }
-    let (removed, kept): (Vec<_>, Vec<_>) = tf
-        .zeros
-        .iter()
-        .partition(|&&z| ZeroLocation::of(z) == ZeroLocation::Outside);
+    let pick = |want: ZeroLocation| -> Vec<Complex<f64>> {
+        tf.zeros
+            .iter()
+            .zip(&locations)
+            .filter(|(_, l)| **l == want)
+            .map(|(z, _)| *z)
+            .collect()
+    };
+    let (removed, kept) = (pick(ZeroLocation::Outside), pick(ZeroLocation::Inside));
     let (c_a, numerator) = if removed.is_empty() {
         (C, tf.numerator.clone())
     } else {
