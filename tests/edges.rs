@@ -1,0 +1,322 @@
+//! The edges of the design space (issue 10): every design point that was refused, accepted
+//! wrongly or analysed from a broken model, with its expected status and, where a stabilizing
+//! solution exists, the gain checked by the Riccati residual and closed-loop stability.
+
+use bauv::analysis::{DesignPoint, DesignSpec};
+use bauv::control::inverse::InverseFailure;
+use bauv::control::lqr::{self, LqrWeights};
+use bauv::riccati::{DareFailure, solve_dare, spectral_radius};
+use bauv::transfer::ZeroLocation;
+use nalgebra::{Matrix1, Matrix4, SMatrix, Vector4};
+use proptest::prelude::*;
+
+fn spec(freq: f64, d_cg: f64, n_s: u32, q: Option<[f64; 4]>, mu: Option<f64>) -> DesignSpec {
+    let d = LqrWeights::default();
+    DesignSpec {
+        freq,
+        d_cg,
+        n_s,
+        weights: LqrWeights {
+            q: q.unwrap_or(d.q),
+            mu: mu.unwrap_or(d.mu),
+        },
+        ..DesignSpec::default()
+    }
+}
+
+/// Backward error of P for (A, B, Q, R), recomputed here from the plain formula.
+fn backward_error<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, 1>,
+    q: &SMatrix<f64, N, N>,
+    r: f64,
+    p: &SMatrix<f64, N, N>,
+) -> f64 {
+    let btp = b.transpose() * p;
+    let k = (btp * a) / (r + (btp * b)[0]);
+    let atpa = a.transpose() * p * a;
+    let atpbk = a.transpose() * p * b * k;
+    let res = atpa - p - atpbk + q;
+    res.norm() / (q.norm() + p.norm() + atpa.norm() + atpbk.norm())
+}
+
+/// Asserts a certified stabilizing design and returns its spectral radius.
+fn stabilizing(point: &DesignPoint, spec: &DesignSpec) -> f64 {
+    let d = point
+        .lqr
+        .as_ref()
+        .unwrap_or_else(|e| panic!("{spec:?}: {e}"));
+    let (aa, ba) = lqr::augment(&point.model);
+    let rho = spectral_radius(&(aa - ba * d.gain));
+    assert!(rho < 1.0, "closed-loop spectral radius {rho}");
+    assert!((rho - d.spectral_radius()).abs() < 1e-9);
+    let q = Matrix4::from_diagonal(&Vector4::from(spec.weights.q));
+    let be = backward_error(&aa, &ba, &q, spec.weights.mu, &d.P);
+    assert!(be < 1e-7, "backward error {be:e}");
+    // The gain is the one of P.
+    let btp = ba.transpose() * d.P;
+    let k = (btp * aa) / (spec.weights.mu + (btp * ba)[0]);
+    assert!(
+        (k - d.gain).norm() <= 1e-6 * d.gain.norm(),
+        "{k} vs {}",
+        d.gain
+    );
+    rho
+}
+
+fn analyze(s: &DesignSpec) -> DesignPoint {
+    s.analyze().expect("valid design point")
+}
+
+#[test]
+fn zero_just_outside_one_at_long_sample_period() {
+    let s = spec(1.0, 0.4079345607096842, 12, None, None);
+    let p = analyze(&s);
+    assert!((p.transfer.max_zero_modulus() - 1.117).abs() < 1e-3);
+    let rho = stabilizing(&p, &s);
+    assert!((rho - 0.895).abs() < 1e-3, "ρ = {rho}");
+}
+
+#[test]
+fn zero_at_1_053_with_spread_weights() {
+    let s = spec(1.0, 0.41, 7, Some([0.01, 5.0, 300.0, 2000.0]), Some(0.07));
+    let p = analyze(&s);
+    stabilizing(&p, &s);
+}
+
+#[test]
+fn nearly_unreachable_integrator_is_not_called_unreachable() {
+    let s = spec(
+        1.0,
+        0.4179,
+        12,
+        Some([0.01, 5.0, 300.0, 2000.0]),
+        Some(0.07),
+    );
+    let p = analyze(&s);
+    let z = p.transfer.max_zero_modulus();
+    let rho = stabilizing(&p, &s);
+    // The optimal loop mirrors the zero just outside the circle: a pole at 1/z.
+    assert!((rho - 1.0 / z).abs() < 1e-6, "ρ = {rho}, 1/z = {}", 1.0 / z);
+}
+
+#[test]
+fn zero_within_5e_5_of_one_at_the_paper_frequency() {
+    let s = spec(8.0, 0.4178345607096842, 4, None, None);
+    let p = analyze(&s);
+    let z = p.transfer.max_zero_modulus();
+    assert!((z - 1.0000452).abs() < 1e-7, "zero {z}");
+    let rho = stabilizing(&p, &s);
+    assert!((rho - 0.999955).abs() < 1e-6, "ρ = {rho}");
+}
+
+#[test]
+fn cheap_control_and_long_sample_period() {
+    for s in [
+        spec(1.0, -0.5, 12, None, Some(1e-4)),
+        spec(8.0, 0.15, 4, None, Some(1e-12)),
+    ] {
+        let p = analyze(&s);
+        stabilizing(&p, &s);
+    }
+}
+
+#[test]
+fn residual_relative_to_p_is_not_the_acceptance_test() {
+    // ‖Res‖/‖P‖ is about 4e-8 here (P spans many orders), the backward error is tiny.
+    let s = spec(1.0, 0.16655116949627974, 12, None, None);
+    let p = analyze(&s);
+    stabilizing(&p, &s);
+}
+
+#[test]
+fn weights_blind_to_the_unit_circle_modes_are_refused_with_the_mode() {
+    let s = spec(1.0, -0.5, 12, Some([0.0; 4]), None);
+    let p = analyze(&s);
+    let err = p.lqr.unwrap_err();
+    assert!(
+        matches!(err, DareFailure::NotDetectable { re, modulus, .. }
+            if (re - 1.0).abs() < 1e-6 && (modulus - 1.0).abs() < 1e-6),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("not observable through Q"));
+}
+
+#[test]
+fn zero_within_rounding_of_minus_one_is_undecided() {
+    // True zero −1.0000000000000002; double precision gives −0.99999999867, whose error
+    // exceeds the 1e-9 unit-circle tolerance.
+    let p = analyze(&spec(1.0, 0.5080226799846833, 12, None, None));
+    let locs = p.transfer.locations();
+    let i = p
+        .transfer
+        .zeros
+        .iter()
+        .position(|z| (z.re + 1.0).abs() < 1e-6)
+        .unwrap();
+    let bound = p.transfer.zero_bounds[i];
+    let err = (p.transfer.zeros[i].norm() - 1.0).abs();
+    assert!(
+        bound >= err && bound.is_finite(),
+        "bound {bound:e}, error {err:e}"
+    );
+    assert_eq!(locs[i], ZeroLocation::Undecided);
+    assert!(!p.transfer.is_minimum_phase());
+    assert!(matches!(
+        p.inverse,
+        Err(InverseFailure::ZeroUndecided { .. })
+    ));
+    let summary = p.summary(&LqrWeights::default());
+    assert_eq!(summary.phase_verdict, "undecided");
+}
+
+#[test]
+fn zero_bounds_are_tiny_at_the_paper_points_and_verdicts_unchanged() {
+    for (f, d) in [(6.0, 0.0), (6.0, 0.15), (8.0, 0.0), (8.0, 0.15)] {
+        let p = analyze(&spec(f, d, 4, None, None));
+        for (z, b) in p.transfer.zeros.iter().zip(&p.transfer.zero_bounds) {
+            assert!(*b < 1e-12, "{f} Hz {d} m: zero {z} bound {b:e}");
+            // G vanishes at the zero to within its bound.
+            let n = bauv::poly::eval(&p.transfer.numerator, *z).norm();
+            assert!(n < 1e-12, "n({z}) = {n:e}");
+        }
+        assert_eq!(
+            p.summary(&LqrWeights::default()).phase_verdict,
+            "nonminimum_phase"
+        );
+    }
+}
+
+#[test]
+fn broken_models_are_errors_that_name_the_input() {
+    for (s, field) in [
+        (spec(0.001, 0.0, 4, None, None), "`freq`"),
+        (spec(8.0, 0.0, 99999, None, None), "`n_s`"),
+        (spec(8.0, 0.0, 1000, None, None), "`n_s`"),
+        (spec(8.0, 1e160, 4, None, None), "`d_cg`"),
+        (spec(8.0, 1e308, 4, None, None), "`d_cg`"),
+        (spec(8.0, 0.0, 4, Some([1e308; 4]), None), "`q[0]`"),
+    ] {
+        let e = s.analyze().unwrap_err().to_string();
+        assert!(e.contains(field), "{e}");
+        assert!(!e.contains("NaN") && !e.contains("inf "), "{e}");
+        assert!(e.len() < 200, "{e}");
+    }
+}
+
+#[test]
+fn non_finite_data_is_a_status_and_nothing_hangs() {
+    let a = Matrix4::<f64>::identity() * 2.0;
+    let b = Vector4::new(1.0, f64::INFINITY, 0.0, 0.0);
+    let err = solve_dare(&a, &b, &Matrix4::identity(), &Matrix1::new(1.0)).unwrap_err();
+    assert_eq!(err, DareFailure::NonFinite { matrix: "B" });
+    let q = Matrix4::identity() * 1e308;
+    let b = Vector4::new(1.0, 1.0, 1.0, 1.0);
+    // Huge but finite weights: scaled, never overflow into the PBH tests.
+    let a = Matrix4::from_diagonal(&Vector4::new(0.5, 0.6, 0.7, 1.5));
+    let r = solve_dare(&a, &b, &q, &Matrix1::new(1e300));
+    match r {
+        Ok(sol) => assert!(sol.spectral_radius() < 1.0),
+        Err(e) => assert_eq!(e, DareFailure::NonFinite { matrix: "P" }),
+    }
+    // Ratios in range: P is finite.
+    let sol = solve_dare(&a, &b, &(q * 1e-200), &Matrix1::new(1e100)).unwrap();
+    assert!(sol.spectral_radius() < 1.0);
+}
+
+#[test]
+fn failure_reasons_never_print_nan_or_inf() {
+    let texts = [
+        DareFailure::NoConvergence {
+            spectral_radius: f64::INFINITY,
+            residual: f64::INFINITY,
+        }
+        .to_string(),
+        DareFailure::NoConvergence {
+            spectral_radius: 1.2,
+            residual: f64::NAN,
+        }
+        .to_string(),
+    ];
+    for t in texts {
+        assert!(!t.contains("NaN") && !t.contains("inf"), "{t}");
+    }
+}
+
+#[test]
+fn walking_the_zero_through_one_from_both_sides() {
+    // 8 Hz, n_s = 4: the positive zero crosses z = 1 near d_cg = 0.41783; locate it.
+    let zero = |d: f64| {
+        analyze(&spec(8.0, d, 4, None, None))
+            .transfer
+            .zeros
+            .iter()
+            .filter(|z| z.re > 0.0)
+            .map(|z| z.re)
+            .fold(f64::NAN, f64::max)
+    };
+    let (mut lo, mut hi) = (0.40, 0.43);
+    assert!(zero(lo) > 1.0 && zero(hi) < 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if zero(mid) > 1.0 { lo = mid } else { hi = mid }
+    }
+    let crossing = 0.5 * (lo + hi);
+    for k in [2, 3, 4, 5, 6] {
+        for side in [-1.0, 1.0] {
+            let d = crossing + side * 10f64.powi(-k);
+            let s = spec(8.0, d, 4, None, None);
+            let p = analyze(&s);
+            if k >= 5 {
+                // Within ~1e-5 of the crossing the careful path may not certify the gain;
+                // it then says so, and never returns a gain that does not stabilize.
+                match &p.lqr {
+                    Ok(d) => assert!(d.spectral_radius() < 1.0),
+                    Err(e) => assert!(!e.to_string().contains("NaN")),
+                }
+                continue;
+            }
+            let z = p.transfer.max_zero_modulus();
+            let rho = stabilizing(&p, &s);
+            if side < 0.0 {
+                // Outside: the loop keeps the mirror image 1/z, the slowest pole.
+                assert!(
+                    (rho - 1.0 / z).abs() < 1e-6,
+                    "d_cg {d}: ρ {rho}, 1/z {}",
+                    1.0 / z
+                );
+            }
+        }
+    }
+}
+
+fn random_problem(
+    seed: &[f64],
+    log_q: &[f64; 4],
+    log_mu: f64,
+) -> (Matrix4<f64>, Vector4<f64>, Matrix4<f64>, Matrix1<f64>) {
+    let mut it = seed.iter().copied().cycle();
+    let a = Matrix4::from_fn(|_, _| it.next().unwrap() * 0.9);
+    let b = Vector4::from_fn(|_, _| it.next().unwrap() + 0.1);
+    let q = Matrix4::from_diagonal(&Vector4::from_fn(|i, _| 10f64.powf(log_q[i])));
+    (a, b, q, Matrix1::new(10f64.powf(log_mu)))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+    #[test]
+    fn random_stabilizable_systems_with_spread_weights(
+        seed in prop::collection::vec(-1.0f64..1.0, 20),
+        log_q in prop::array::uniform4(-8.0f64..8.0),
+        log_mu in -12.0f64..16.0,
+    ) {
+        let (a, b, q, r) = random_problem(&seed, &log_q, log_mu);
+        // Generic B reaches every mode; Q > 0 sees every mode.
+        let sol = solve_dare(&a, &b, &q, &r).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let rho = spectral_radius(&(a - b * sol.K));
+        prop_assert!(rho < 1.0, "ρ = {}", rho);
+        let be = backward_error(&a, &b, &q, r[0], &sol.P);
+        prop_assert!(be < 1e-9, "backward error {:e}", be);
+        prop_assert!(sol.backward_error < 1e-9);
+    }
+}
