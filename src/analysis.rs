@@ -221,7 +221,7 @@ pub struct DesignSummary {
     pub nonminimum_phase: bool,
     /// `minimum_phase`, `nonminimum_phase`, or `undecided` (a zero within its error bound
     /// of the unit circle, with every other zero inside).
-    pub phase_verdict: &'static str,
+    pub phase_verdict: String,
     /// LQR results.
     pub lqr: LqrSummary,
     /// Inverse-design results.
@@ -338,6 +338,7 @@ impl DesignPoint {
                 } else {
                     "undecided"
                 }
+                .to_string()
             },
             lqr,
             inverse,
