@@ -232,12 +232,14 @@ fn study_tune_entries_are_validated_with_their_path() {
 
 #[test]
 fn a_point_without_any_stabilizing_lqr_is_a_status() {
-    // 6 Hz, d_cg ≈ 0.4178 m: a zero sits at z ≈ 1 and cancels the integral action.
+    // 6 Hz, d_cg = 0.41793456 m: a zero sits on z = 1 (within 5e-10) and cancels the
+    // integral action, so no gain can be certified. (At 0.4178 the zero is 1.00008 and a
+    // stabilizing gain exists, with spectral radius 1/1.00008.)
     let out = tune(
         &common::plant(),
         &FinData::default(),
         6.0,
-        0.4178,
+        0.41793456,
         4,
         &specs(4.0, 1.5),
         &TuneSettings::default(),
