@@ -85,6 +85,54 @@ impl CommandError {
     }
 }
 
+/// A writer for a standard output that is closed: every write fails with `EBADF`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ClosedOutput;
+
+impl Write for ClosedOutput {
+    fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+        Err(std::io::Error::new(
+            std::io::ErrorKind::BrokenPipe,
+            "standard output is closed",
+        ))
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Whether standard descriptor `fd` was open when the process started (Unix); `true`
+/// elsewhere. The Rust runtime reopens a closed standard descriptor on /dev/null for reading
+/// and writing before `main`; a shell redirect to /dev/null opens it for writing only, so a
+/// read-write /dev/null on 1 or 2 means the caller had closed it.
+pub fn descriptor_open(fd: i32) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        // SAFETY: fcntl only queries the descriptor; fstat fills a zeroed struct.
+        unsafe {
+            let flags = libc::fcntl(fd, libc::F_GETFL);
+            if flags == -1 {
+                return false;
+            }
+            let mut st: libc::stat = std::mem::zeroed();
+            if libc::fstat(fd, &mut st) != 0 {
+                return false;
+            }
+            let null = std::fs::metadata("/dev/null").ok();
+            let is_null = null.is_some_and(|m| m.rdev() == st.st_rdev as u64)
+                && (st.st_mode & libc::S_IFMT) == libc::S_IFCHR;
+            !(is_null && fd != 0 && (flags & libc::O_ACCMODE) == libc::O_RDWR)
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = fd;
+        true
+    }
+}
+
 /// Result alias for commands.
 pub type CommandResult<T> = std::result::Result<T, CommandError>;
 
@@ -270,6 +318,9 @@ pub struct SweepRequest {
     pub progress: bool,
 }
 
+/// Most points one `bauv sweep` evaluates.
+pub const MAX_SWEEP_POINTS: usize = 50_000_000;
+
 /// `bauv sweep`: records streamed in grid order; the summary, and the number of boundary
 /// points when asked for.
 pub fn sweep(
@@ -424,6 +475,13 @@ pub struct TuneRequest {
 pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
     let option = |e: crate::Error| {
         let crate::Error::InvalidParameter { ref field, .. } = e;
+        if field == "specs" {
+            return CommandError::Option {
+                option: "settle-s".into(),
+                value: "none".into(),
+                reason: "give at least one spec: --settle-s, --max-bias-deg, --max-undershoot-deg or --pole-radius".into(),
+            };
+        }
         let name = field.replace('_', "-");
         CommandError::option(&name, e)
     };

@@ -28,9 +28,22 @@ impl Error {
         value: impl ToString,
         reason: impl Into<String>,
     ) -> Self {
+        let value = value.to_string();
+        // A number printed in full can run to hundreds of digits: show it in short form.
+        let value = match value.parse::<f64>() {
+            Ok(x) if value.len() > 24 => format_value(x),
+            _ if value.chars().count() > 60 => {
+                format!(
+                    "{}… ({} characters)",
+                    value.chars().take(40).collect::<String>(),
+                    value.chars().count()
+                )
+            }
+            _ => value,
+        };
         Error::InvalidParameter {
             field: field.into(),
-            value: value.to_string(),
+            value,
             reason: reason.into(),
         }
     }

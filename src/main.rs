@@ -40,31 +40,31 @@ enum Command {
 #[derive(Args, Debug)]
 struct TuneArgs {
     /// Fin flapping frequency f [Hz]
-    #[arg(long, value_name = "HZ", default_value = "8", value_parser = positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "HZ", default_value = "8", value_parser = positive, allow_hyphen_values = true)]
     freq: f64,
     /// Fin position d_cg from the centre of gravity, positive forward [m]
-    #[arg(long, value_name = "M", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", default_value = "0", value_parser = finite, allow_hyphen_values = true)]
     dcg: f64,
     /// Fin periods per sample n_s (T* = n_s / f) [whole number ≥ 1]
     #[arg(long, value_name = "N", default_value = "4", value_parser = whole)]
     ns: u32,
     /// Largest |β| allowed [deg]
-    #[arg(long, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", value_parser = finite, allow_hyphen_values = true)]
     max_bias_deg: Option<f64>,
     /// Settle within ±2 % of the step by this time, judged on the intersample heading [s]
-    #[arg(long, value_name = "S", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", value_parser = finite, allow_hyphen_values = true)]
     settle_s: Option<f64>,
     /// Largest heading swing opposite to the step [deg]
-    #[arg(long, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", value_parser = finite, allow_hyphen_values = true)]
     max_undershoot_deg: Option<f64>,
     /// Largest closed-loop pole modulus [below 1]
-    #[arg(long, value_name = "R", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "R", value_parser = finite, allow_hyphen_values = true)]
     pole_radius: Option<f64>,
     /// Heading step [deg]
-    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_hyphen_values = true)]
     step_deg: f64,
     /// Simulated time over which the specs are judged [s]
-    #[arg(long, value_name = "S", default_value = "30", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", default_value = "30", value_parser = finite, allow_hyphen_values = true)]
     duration: f64,
     /// Intersample points per fin period [whole number ≥ 1]
     #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
@@ -96,16 +96,16 @@ struct SweepArgs {
     #[arg(long, value_name = "N,..", default_value = "1,2,4,8")]
     ns: String,
     /// Diagonal of the LQR state weight Q [four non-negative numbers]
-    #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4)]
+    #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4, allow_hyphen_values = true)]
     q: Weights4,
     /// LQR weight μ on β² [positive]
-    #[arg(long, value_name = "MU", default_value = "1.5", value_parser = positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "MU", default_value = "1.5", value_parser = positive, allow_hyphen_values = true)]
     mu: f64,
     /// Set point of the step [deg]
-    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_hyphen_values = true)]
     setpoint_deg: f64,
     /// Simulated time of the step [s]
-    #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_hyphen_values = true)]
     duration: f64,
     /// Intersample points per fin period for the step figures [whole number ≥ 1]
     #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
@@ -146,19 +146,19 @@ struct RedrawArgs {
 #[derive(Args, Debug)]
 struct DesignArgs {
     /// Fin flapping frequency f [Hz]
-    #[arg(long, value_name = "HZ", default_value = "8", value_parser = positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "HZ", default_value = "8", value_parser = positive, allow_hyphen_values = true)]
     freq: f64,
     /// Fin position d_cg from the centre of gravity, positive forward [m]
-    #[arg(long, value_name = "M", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", default_value = "0", value_parser = finite, allow_hyphen_values = true)]
     dcg: f64,
     /// Fin periods per sample n_s (T* = n_s / f) [whole number ≥ 1]
     #[arg(long, value_name = "N", default_value = "4", value_parser = whole)]
     ns: u32,
     /// Diagonal of the LQR state weight Q on (v, r, ψ, x_I) [four non-negative numbers]
-    #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4)]
+    #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4, allow_hyphen_values = true)]
     q: Weights4,
     /// LQR weight μ on β² [positive]
-    #[arg(long, value_name = "MU", default_value = "1.5", value_parser = positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "MU", default_value = "1.5", value_parser = positive, allow_hyphen_values = true)]
     mu: f64,
     /// Tracking-error polynomial coefficients p_{r−1},…,p₀ of the inverse controller
     /// [comma-separated; default deadbeat]
@@ -191,16 +191,16 @@ struct SimulateArgs {
     #[command(flatten)]
     design: DesignArgs,
     /// Simulated time [s]
-    #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_hyphen_values = true)]
     duration: f64,
     /// Heading set point ψ* of the optimal controller [deg]
-    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_hyphen_values = true)]
     setpoint_deg: f64,
     /// Amplitude d* of the inverse controller's sinusoidal reference [deg]
-    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_hyphen_values = true)]
     amplitude_deg: f64,
     /// Frequency ω_r of the sinusoidal reference [rad/s]
-    #[arg(long, value_name = "RAD_PER_S", default_value = "0.2", value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "RAD_PER_S", default_value = "0.2", value_parser = finite, allow_hyphen_values = true)]
     omega_r: f64,
     /// Output points per fin period [whole number ≥ 1]
     #[arg(long, value_name = "N", default_value = "50", value_parser = whole_usize)]
@@ -216,15 +216,28 @@ struct Weights4([f64; 4]);
 #[derive(Clone, Debug)]
 struct NumberList(Vec<f64>);
 
+/// A value as shown in a message: cut short when long.
+fn shown(s: &str) -> String {
+    if s.chars().count() <= 40 {
+        s.to_string()
+    } else {
+        format!(
+            "{}… ({} characters)",
+            s.chars().take(24).collect::<String>(),
+            s.chars().count()
+        )
+    }
+}
+
 fn finite(s: &str) -> Result<f64, String> {
     let v: f64 = s
         .trim()
         .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
+        .map_err(|_| format!("'{}' is not a number", shown(s)))?;
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(format!("'{s}' is not a finite number"))
+        Err(format!("'{}' is not a finite number", shown(s)))
     }
 }
 
@@ -233,14 +246,17 @@ fn positive(s: &str) -> Result<f64, String> {
     if v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("'{s}' must be positive"))
+        Err(format!("'{}' must be positive", shown(s)))
     }
 }
 
 fn whole(s: &str) -> Result<u32, String> {
     match s.trim().parse::<u32>() {
         Ok(v) if v >= 1 => Ok(v),
-        _ => Err(format!("'{s}' must be a whole number ≥ 1")),
+        _ => Err(format!(
+            "'{}' must be a whole number from 1 to 4294967295",
+            shown(s)
+        )),
     }
 }
 
@@ -259,9 +275,12 @@ fn weights4(s: &str) -> Result<Weights4, String> {
     let v = number_list(s)?.0;
     let q: [f64; 4] = v
         .try_into()
-        .map_err(|v: Vec<f64>| format!("'{s}' has {} numbers, Q needs 4", v.len()))?;
+        .map_err(|v: Vec<f64>| format!("'{}' has {} numbers, Q needs 4", shown(s), v.len()))?;
     if let Some(x) = q.iter().find(|x| **x < 0.0) {
-        return Err(format!("'{s}' has a negative weight {x}"));
+        return Err(format!(
+            "'{}' has a negative weight {x}; weights are non-negative",
+            shown(s)
+        ));
     }
     Ok(Weights4(q))
 }
@@ -272,6 +291,9 @@ fn note(line: &str) {
 }
 
 fn main() -> ExitCode {
+    // A closed standard output must fail the command, not swallow its output.
+    let stdout_closed = !commands::descriptor_open(1);
+    bauv::store::clean_up_on_signal();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -292,7 +314,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match run(cli.command) {
+    match run(cli.command, stdout_closed) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             note(&format!("error: {e}"));
@@ -301,8 +323,14 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(command: Command) -> Result<(), CommandError> {
-    let stdout = &mut std::io::stdout().lock();
+fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
+    let mut lock = std::io::stdout().lock();
+    let mut closed = commands::ClosedOutput;
+    let stdout: &mut dyn Write = if stdout_closed {
+        &mut closed
+    } else {
+        &mut lock
+    };
     match command {
         Command::Analyze(a) => commands::analyze(&a.design.spec(), a.json, stdout),
         Command::Simulate(a) => {
@@ -397,10 +425,18 @@ impl SweepArgs {
             .collect::<Result<Vec<u32>, String>>()
             .map_err(|e| bad("ns", &self.ns, e))?;
         let values = |option: &str, text: &str| {
-            parse_values(option, text).map_err(|e| {
+            let v = parse_values(option, text).map_err(|e| {
                 let bauv::Error::InvalidParameter { reason, .. } = e;
                 bad(option, text, reason)
-            })
+            })?;
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(bad(
+                    option,
+                    text,
+                    "the range overflows: its values are not finite numbers".into(),
+                ));
+            }
+            Ok(v)
         };
         let grid = Grid {
             freq: values("freq", &self.freq)?,

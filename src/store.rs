@@ -12,6 +12,7 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -167,8 +168,99 @@ pub fn write_data<T: Serialize>(data: &T, path: &Path) -> StoreResult<()> {
     std::fs::write(path, text + "\n").map_err(io_error(path))
 }
 
+/// The temporary files and folders this process is writing, so a signal handler can remove
+/// them (process-level bookkeeping of files on disk, not state of any computation).
+static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// A temporary path registered for removal on a signal; removed from the list when dropped.
+struct Registered(PathBuf);
+
+impl Registered {
+    fn new(path: PathBuf) -> Self {
+        if let Ok(mut t) = TEMPORARIES.lock() {
+            t.push(path.clone());
+        }
+        Registered(path)
+    }
+}
+
+impl Drop for Registered {
+    fn drop(&mut self) {
+        if let Ok(mut t) = TEMPORARIES.lock() {
+            t.retain(|p| p != &self.0);
+        }
+    }
+}
+
+/// Removes every temporary output of this process (what a SIGINT or SIGTERM handler
+/// calls before exiting).
+pub fn remove_temporaries() {
+    let paths = TEMPORARIES.lock().map(|t| t.clone()).unwrap_or_default();
+    for p in paths {
+        if p.is_dir() {
+            let _ = std::fs::remove_dir_all(&p);
+        } else {
+            let _ = std::fs::remove_file(&p);
+        }
+    }
+}
+
+/// Installs a handler for SIGINT, SIGTERM and SIGHUP that removes this process's temporary
+/// outputs and exits with status 130. For binaries; a library caller keeps its own handling.
+pub fn clean_up_on_signal() {
+    let _ = ctrlc::set_handler(|| {
+        remove_temporaries();
+        std::process::exit(130);
+    });
+}
+
+/// Whether a process with this id is running (Linux: /proc); elsewhere assume it is.
+fn alive(pid: u32) -> bool {
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
+    }
+}
+
+/// Removes temporaries of `name` in `dir` left by runs that were killed (their process is
+/// gone): `.NAME.tmpPID` and `.NAME.tmp-PID`; a previous report `.NAME.old-PID` is put back
+/// when `NAME` is missing (a run killed between the two renames of a swap), else removed.
+fn remove_stale(dir: &Path, name: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let prefix = format!(".{name}.");
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        let pid = ["tmp-", "old-", "tmp"]
+            .iter()
+            .find_map(|tag| rest.strip_prefix(tag))
+            .and_then(|p| p.parse::<u32>().ok());
+        if let Some(pid) = pid
+            && pid != std::process::id()
+            && !alive(pid)
+        {
+            let p = e.path();
+            let target = dir.join(name);
+            if rest.starts_with("old-") && !target.exists() {
+                let _ = std::fs::rename(&p, &target);
+            } else if p.is_dir() {
+                let _ = std::fs::remove_dir_all(&p);
+            } else {
+                let _ = std::fs::remove_file(&p);
+            }
+        }
+    }
+}
+
 /// Follows symbolic links so that an output given as a link is written through it.
 fn resolve(path: &Path) -> PathBuf {
+    // `rep/.` is `rep`: components drop the trailing `.`.
+    let path = &path.components().collect::<PathBuf>();
     std::fs::canonicalize(path)
         .ok()
         .filter(|_| std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()))
@@ -214,7 +306,9 @@ pub fn atomic_file<T, E: From<StoreError>>(
         return Ok(v);
     }
     let (dir, name) = parent_and_name(path)?;
+    remove_stale(&dir, &name);
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let _registered = Registered::new(tmp.clone());
     let file = std::fs::File::create(&tmp).map_err(fail)?;
     let mut w = std::io::BufWriter::new(file);
     let result = fill(&mut w).and_then(|v| {
@@ -303,7 +397,9 @@ pub fn atomic_dir<T, E: From<StoreError>>(
     may_replace(out)?;
     let (parent, name) = parent_and_name(out)?;
     std::fs::create_dir_all(&parent).map_err(|e| E::from(io_error(&parent)(e)))?;
+    remove_stale(&parent, &name);
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let _registered = Registered::new(tmp.clone());
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir(&tmp).map_err(|e| E::from(io_error(&tmp)(e)))?;
     let cleanup = |e: E| {
@@ -325,6 +421,8 @@ pub fn atomic_dir<T, E: From<StoreError>>(
             Ok(false) => {}
             Err(e) => return Err(cleanup(E::from(io_error(out)(e)))),
         }
+        // Not registered for removal: if the run dies between the two renames, the next run
+        // puts the previous report back (see `remove_stale`).
         let old = parent.join(format!(".{name}.old-{}", std::process::id()));
         std::fs::rename(out, &old).map_err(|e| cleanup(E::from(io_error(out)(e))))?;
         if let Err(e) = std::fs::rename(&tmp, out) {
