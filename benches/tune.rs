@@ -3,31 +3,19 @@
 
 use std::hint::black_box;
 
-use bauv::control::lqr::LqrWeights;
+use bauv::DesignSpec;
 use bauv::tune::{TuneSettings, TuneSpecs, tune};
-use bauv::{FinData, Vehicle};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn bench(c: &mut Criterion) {
-    let model = Vehicle::default().model().unwrap();
-    let fins = FinData::default();
+    let point = DesignSpec::default();
     let run = |settle: f64| {
         let specs = TuneSpecs {
             settle_s: Some(settle),
             max_bias_deg: Some(1.2),
             ..TuneSpecs::default()
         };
-        tune(
-            &model,
-            &fins,
-            8.0,
-            0.0,
-            4,
-            &specs,
-            &TuneSettings::default(),
-            &LqrWeights::default(),
-        )
-        .unwrap()
+        tune(&point, &specs, &TuneSettings::default()).unwrap()
     };
     let mut g = c.benchmark_group("tune");
     g.sample_size(10);

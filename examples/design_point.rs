@@ -3,8 +3,8 @@
 
 use bauv::analysis::DesignSpec;
 use bauv::control::lqr::LqrController;
-use bauv::metrics::StepMetrics;
 use bauv::sim::HybridPlant;
+use bauv::sim::step::StepSpec;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let spec = DesignSpec {
@@ -27,23 +27,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("K = {:.6}", design.gain);
     println!("Riccati residual = {:.2e}", design.riccati_residual);
 
-    // Close the loop on the continuous plant for a 15° set point.
-    let setpoint = 15f64.to_radians();
+    // Close the loop on the continuous plant for a 15° set point, over 20 s.
+    let step = StepSpec {
+        horizon: 20.0,
+        points_per_period: 50,
+        ..StepSpec::default()
+    };
     let plant = HybridPlant::new(
         &spec.plant()?,
         &spec.fins,
         spec.freq,
         spec.n_s,
         spec.d_cg,
-        50,
+        step.points_per_period,
     )?;
-    let response = plant.simulate(&mut LqrController::new(design, setpoint), 20.0)?;
-    let metrics = StepMetrics::measure(&response, setpoint, 0.02, 5.0);
+    let (figures, _response) =
+        step.run(&plant, &mut LqrController::new(design, step.setpoint()))?;
     println!(
         "settling (±2%): {:?} s, max |β| = {:.3}°, wrong-way swing = {:.3}°",
-        metrics.settling_time,
-        metrics.max_abs_bias.to_degrees(),
-        metrics.wrong_way.to_degrees()
+        figures.settling_time, figures.max_abs_bias_deg, figures.wrong_way_deg
     );
     Ok(())
 }

@@ -9,7 +9,8 @@ use bauv::analysis::{DesignSpec, DesignSummary};
 use bauv::control::inverse::InverseController;
 use bauv::control::lqr::{LqrController, LqrWeights};
 use bauv::control::reference::CommandGenerator;
-use bauv::metrics::{StepMetrics, TrackingMetrics};
+use bauv::metrics::TrackingMetrics;
+use bauv::sim::step::StepSpec;
 use bauv::sim::{HybridPlant, TimeResponse};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -454,21 +455,20 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
                 .lqr
                 .as_ref()
                 .map_err(|e| format!("optimal controller: {e}"))?;
-            let setpoint = args.setpoint_deg.to_radians();
-            let mut ctrl = LqrController::new(design, setpoint);
-            let resp = plant
-                .simulate(&mut ctrl, args.duration)
-                .map_err(|e| e.to_string())?;
-            let m = StepMetrics::measure(&resp, setpoint, 0.02, 5.0);
+            let step = StepSpec {
+                setpoint_deg: args.setpoint_deg,
+                horizon: args.duration,
+                points_per_period: args.points_per_period,
+                ..StepSpec::default()
+            };
+            let mut ctrl = LqrController::new(design, step.setpoint());
+            let (m, resp) = step.run(&plant, &mut ctrl).map_err(|e| e.to_string())?;
             let settle = m
                 .settling_time
                 .map_or("not within the run".to_string(), |t| format!("{t:.3} s"));
             let summary = format!(
                 "optimal: settling (±2%, intersample) {settle}, max |β| {:.3}°, wrong-way swing {:.3}°, overshoot {:.3}°, ripple {:.4}° p-p",
-                m.max_abs_bias.to_degrees(),
-                m.wrong_way.to_degrees(),
-                m.overshoot.to_degrees(),
-                m.ripple.to_degrees()
+                m.max_abs_bias_deg, m.wrong_way_deg, m.overshoot_deg, m.ripple_deg
             );
             (resp, summary)
         }
@@ -567,9 +567,12 @@ fn sweep(args: &SweepArgs) -> Result<(), String> {
             q: args.q.0,
             mu: args.mu,
         },
-        setpoint: args.setpoint_deg.to_radians(),
-        duration: args.duration,
-        points_per_period: args.points_per_period,
+        step: StepSpec {
+            setpoint_deg: args.setpoint_deg,
+            horizon: args.duration,
+            points_per_period: args.points_per_period,
+            ..StepSpec::default()
+        },
         ..SweepSettings::default()
     };
     let total = grid.len();
@@ -793,21 +796,13 @@ fn tune(args: &TuneArgs) -> Result<(), String> {
     };
     specs.validate("").map_err(arg_name)?;
     settings.validate("").map_err(arg_name)?;
-    let model = bauv::Vehicle::default()
-        .model()
-        .map_err(|e| e.to_string())?;
-    let fins = bauv::FinData::default();
-    let outcome = bauv::tune::tune(
-        &model,
-        &fins,
-        args.freq,
-        args.dcg,
-        args.ns,
-        &specs,
-        &settings,
-        &LqrWeights::default(),
-    )
-    .map_err(|e| e.to_string())?;
+    let point = bauv::DesignSpec {
+        freq: args.freq,
+        d_cg: args.dcg,
+        n_s: args.ns,
+        ..bauv::DesignSpec::default()
+    };
+    let outcome = bauv::tune::tune(&point, &specs, &settings).map_err(|e| e.to_string())?;
     let text = if args.json {
         serde_json::to_string_pretty(&outcome).map_err(|e| e.to_string())? + "\n"
     } else {

@@ -289,26 +289,27 @@ fn tuning_context(t: &TuningResult) -> TuningContext {
         v.map_or("—".to_string(), |v| format!("≤ {}{unit}", num(v, digits)))
     };
     let (a, b) = (o.response.as_ref(), t.reference.as_ref());
-    let deg = |f: Option<&crate::tune::StepFigures>, g: fn(&crate::tune::StepFigures) -> f64| {
+    let deg = |f: Option<&crate::sim::step::StepFigures>,
+               g: fn(&crate::sim::step::StepFigures) -> f64| {
         f.map_or("—".to_string(), |f| format!("{}°", num(g(f), 3)))
     };
     rows.push(row(
         "settling time (±band, intersample)",
         req(sp.settle_s, " s", 3),
-        a.map_or("—".to_string(), |f| settle(f.settle_s)),
-        b.map_or("—".to_string(), |f| settle(f.settle_s)),
+        a.map_or("—".to_string(), |f| settle(f.settling_time)),
+        b.map_or("—".to_string(), |f| settle(f.settling_time)),
     ));
     rows.push(row(
         "max |β|",
         req(sp.max_bias_deg, "°", 3),
-        deg(a, |f| f.max_bias_deg),
-        deg(b, |f| f.max_bias_deg),
+        deg(a, |f| f.max_abs_bias_deg),
+        deg(b, |f| f.max_abs_bias_deg),
     ));
     rows.push(row(
         "wrong-way swing",
         req(sp.max_undershoot_deg, "°", 3),
-        deg(a, |f| f.max_undershoot_deg),
-        deg(b, |f| f.max_undershoot_deg),
+        deg(a, |f| f.wrong_way_deg),
+        deg(b, |f| f.wrong_way_deg),
     ));
     rows.push(row(
         "overshoot",
@@ -316,14 +317,12 @@ fn tuning_context(t: &TuningResult) -> TuningContext {
         deg(a, |f| f.overshoot_deg),
         deg(b, |f| f.overshoot_deg),
     ));
-    let radius = |f: Option<&crate::tune::StepFigures>| {
-        f.map_or("—".to_string(), |f| num(f.pole_radius, 4))
-    };
+    let radius = |r: Option<f64>| r.map_or("—".to_string(), |r| num(r, 4));
     rows.push(row(
         "closed-loop pole radius",
         req(sp.pole_radius, "", 4),
-        radius(a),
-        radius(b),
+        radius(a.and(o.spectral_radius)),
+        radius(b.and(t.reference_spectral_radius)),
     ));
     if o.status == TuneStatus::Infeasible {
         // Nothing was tuned: the outcome holds the study's weights unchanged.

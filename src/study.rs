@@ -326,6 +326,30 @@ pub struct CaseSpec {
     pub paper_zeros: Vec<f64>,
 }
 
+impl Study {
+    /// The set-point step of an optimal case of this study.
+    pub fn case_step(&self, case: &CaseSpec) -> crate::sim::step::StepSpec {
+        crate::sim::step::StepSpec {
+            setpoint_deg: self.setpoint_deg,
+            horizon: case.duration,
+            points_per_period: self.simulation.points_per_period,
+            ..Default::default()
+        }
+    }
+}
+
+impl AtlasSpec {
+    /// The set-point step at every point of the atlas.
+    pub fn step(&self, setpoint_deg: f64) -> crate::sim::step::StepSpec {
+        crate::sim::step::StepSpec {
+            setpoint_deg,
+            horizon: self.duration,
+            points_per_period: self.points_per_period,
+            ..Default::default()
+        }
+    }
+}
+
 fn default_setpoint_deg() -> f64 {
     15.0
 }

@@ -4,18 +4,18 @@
 //! one-period map per n_s, and B_d, d affine in d_cg; likewise the intersample maps of the
 //! hybrid plant are computed once per (frequency, n_s) and are affine in d_cg. Each point then
 //! costs one analysis (zeros, DARE, K, poles, C_a) and a sampled closed-loop recursion with the
-//! intersample heading evaluated from those maps.
+//! intersample heading evaluated from those maps ([`crate::sim::affine`]).
 
-use nalgebra::{Matrix4, RowVector4, Vector4};
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::analysis::{Cx, analyze_model};
-use crate::control::lqr::{LqrWeights, augment};
+use crate::control::lqr::LqrWeights;
 use crate::discretize::{DiscreteModel, PeriodMap};
 use crate::error::{Error, Result};
 use crate::fin::FinData;
-use crate::sim::HybridPlant;
+use crate::sim::affine::{HeadingMaps, StepEvaluator};
+use crate::sim::step::{StepFigures, StepSpec};
 use crate::transfer::{ZeroKind, ZeroLocation};
 use crate::vehicle::Vehicle;
 
@@ -105,8 +105,9 @@ impl Grid {
     }
 }
 
-/// What every point is evaluated with.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// What every point is evaluated with (defaults: the paper's vehicle, fins and weights, and
+/// [`StepSpec::default`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SweepSettings {
     /// Vehicle.
     pub vehicle: Vehicle,
@@ -114,28 +115,9 @@ pub struct SweepSettings {
     pub fins: FinData,
     /// LQR weights.
     pub weights: LqrWeights,
-    /// Set point of the step \[rad\].
-    pub setpoint: f64,
-    /// Simulated time of the step \[s\].
-    pub duration: f64,
-    /// Output points per fin period for the intersample heading.
-    pub points_per_period: usize,
-    /// Window at the end of the run for the steady-state ripple \[s\].
-    pub ripple_window: f64,
-}
-
-impl Default for SweepSettings {
-    fn default() -> Self {
-        SweepSettings {
-            vehicle: Vehicle::default(),
-            fins: FinData::default(),
-            weights: LqrWeights::default(),
-            setpoint: 15f64.to_radians(),
-            duration: 30.0,
-            points_per_period: 20,
-            ripple_window: 5.0,
-        }
-    }
+    /// The set-point step under the LQR at every point (set point, band, ripple window,
+    /// horizon, intersample points per fin period).
+    pub step: StepSpec,
 }
 
 /// A zero of G(z) in a record.
@@ -149,22 +131,6 @@ pub struct RecordZero {
     pub kind: ZeroKind,
     /// Location.
     pub location: ZeroLocation,
-}
-
-/// The 15° step under the LQR, judged on the intersample heading.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct StepRecord {
-    /// ±2 % settling time \[s\]; `None` if not settled within the run.
-    pub settling_time: Option<f64>,
-    /// max |β| \[deg\].
-    pub max_abs_bias_deg: f64,
-    /// Largest heading opposite to the set point \[deg\].
-    pub wrong_way_deg: f64,
-    /// Peak-to-peak heading over the ripple window \[deg\].
-    pub ripple_deg: f64,
-    /// Largest distance of the intersample heading from the straight line through the
-    /// samples, over the whole run \[deg\]: the oscillation between switches.
-    pub intersample_deg: f64,
 }
 
 /// One design point of a sweep.
@@ -199,8 +165,8 @@ pub struct SweepRecord {
     pub spectral_radius: Option<f64>,
     /// C_a of the inverse design.
     pub c_a: Option<[f64; 3]>,
-    /// Step response.
-    pub step: Option<StepRecord>,
+    /// The set-point step under the LQR (`None` without a stabilizing solution).
+    pub step: Option<StepFigures>,
 }
 
 /// Counts over a sweep.
@@ -216,375 +182,6 @@ pub struct SweepSummary {
     pub nonminimum_phase: usize,
 }
 
-/// The heading at every output point of a sample interval, affine in x\[k\], β_k and d_cg:
-/// ψ_j = m_j·x\[k\] + (γ0_j + d_cg γ1_j) + (η0_j + d_cg η1_j) β_k, stored by component so the
-/// evaluation over an interval vectorizes.
-struct HeadingMaps {
-    m: [Vec<f64>; 3],
-    gamma: [Vec<f64>; 2],
-    eta: [Vec<f64>; 2],
-    /// j / n: where each output point lies in its interval.
-    ramp: Vec<f64>,
-    /// max_j |m_j| by component.
-    m_max: [f64; 3],
-}
-
-impl HeadingMaps {
-    fn new(
-        s: &SweepSettings,
-        plant: &crate::vehicle::YawModel,
-        freq: f64,
-        n_s: u32,
-    ) -> Result<Self> {
-        let at = |d| {
-            HybridPlant::new(plant, &s.fins, freq, n_s, d, s.points_per_period)
-                .map(|p| p.interval_maps())
-        };
-        let (a, b) = (at(0.0)?, at(1.0)?);
-        let n = a.len();
-        let col = |f: &dyn Fn(usize) -> f64| (0..n).map(f).collect::<Vec<f64>>();
-        let m = [
-            col(&|j| a[j].0[(2, 0)]),
-            col(&|j| a[j].0[(2, 1)]),
-            col(&|j| a[j].0[(2, 2)]),
-        ];
-        let m_max = [0, 1, 2].map(|i| m[i].iter().fold(0.0f64, |acc, v| acc.max(v.abs())));
-        Ok(HeadingMaps {
-            m,
-            gamma: [col(&|j| a[j].1[2]), col(&|j| b[j].1[2] - a[j].1[2])],
-            eta: [col(&|j| a[j].2[2]), col(&|j| b[j].2[2] - a[j].2[2])],
-            ramp: col(&|j| j as f64 / n as f64),
-            m_max,
-        })
-    }
-}
-
-/// Buffers of the step evaluation, reused from point to point.
-#[derive(Default)]
-struct StepScratch {
-    gam: Vec<f64>,
-    eta: Vec<f64>,
-    psi: Vec<f64>,
-    dev: Vec<f64>,
-    states: Vec<Vector4<f64>>,
-    betas: Vec<f64>,
-    evaluated: Vec<bool>,
-}
-
-/// The headings of one sample interval: ψ_j = m_j·x + γ_j + η_j β into `psi`, returning the
-/// smallest and largest.
-fn heading(
-    psi: &mut [f64],
-    m: &[Vec<f64>; 3],
-    gam: &[f64],
-    eta: &[f64],
-    x: [f64; 3],
-    beta: f64,
-) -> (f64, f64) {
-    let [x0, x1, x2] = x;
-    for ((((p, a), b), c), (g, e)) in psi
-        .iter_mut()
-        .zip(&m[0])
-        .zip(&m[1])
-        .zip(&m[2])
-        .zip(gam.iter().zip(eta))
-    {
-        *p = a * x0 + b * x1 + c * x2 + g + e * beta;
-    }
-    min_max(psi)
-}
-
-/// Smallest and largest distance ψ_j − x2 − (j/n)·rise of the headings from the straight line
-/// through this sample and the next; `dev` is scratch space.
-fn line_distance(dev: &mut [f64], psi: &[f64], ramp: &[f64], x2: f64, rise: f64) -> (f64, f64) {
-    for ((d, p), r) in dev.iter_mut().zip(psi).zip(ramp) {
-        *d = p - x2 - r * rise;
-    }
-    min_max(dev)
-}
-
-/// Smallest and largest value, with four independent lanes so the reduction vectorizes.
-fn min_max(v: &[f64]) -> (f64, f64) {
-    let mut lo = [f64::INFINITY; 4];
-    let mut hi = [f64::NEG_INFINITY; 4];
-    let chunks = v.chunks_exact(4);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for i in 0..4 {
-            lo[i] = lo[i].min(c[i]);
-            hi[i] = hi[i].max(c[i]);
-        }
-    }
-    for &x in rest {
-        lo[0] = lo[0].min(x);
-        hi[0] = hi[0].max(x);
-    }
-    fold_lanes(lo, hi)
-}
-
-fn fold_lanes(lo: [f64; 4], hi: [f64; 4]) -> (f64, f64) {
-    (
-        lo.iter().copied().fold(f64::INFINITY, f64::min),
-        hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    )
-}
-
-/// The closed loop's fixed point x̂ (with β̂ = −K x̂) and what its periodic heading orbit ψ̂
-/// gives; with it, |ψ_j(k) − ψ̂_j| ≤ Σ_i max_j |m_ji| |x_i\[k\] − x̂_i| + max_j |η_j| |β_k − β̂|
-/// bounds how far an interval can lie from the orbit without evaluating it.
-struct Orbit {
-    x: Vector4<f64>,
-    beta: f64,
-    /// max_j |m_j| by component, and max_j |η_j|.
-    weights: [f64; 4],
-    /// Allowance for the rounding of ψ, the orbit and the bound itself.
-    slack: f64,
-    /// max_j −sign(ψ*) ψ̂_j.
-    wrong: f64,
-    /// max_j |ψ̂_j − ψ*|.
-    band: f64,
-    /// max_j |ψ̂_j − x̂_2|.
-    line: f64,
-}
-
-impl Orbit {
-    /// Bound on max_j |ψ_j(k) − ψ̂_j| for the interval starting at `x`, `beta`.
-    fn bound(&self, x: &Vector4<f64>, beta: f64) -> f64 {
-        let w = &self.weights;
-        let e = w[0] * (x[0] - self.x[0]).abs()
-            + w[1] * (x[1] - self.x[1]).abs()
-            + w[2] * (x[2] - self.x[2]).abs()
-            + w[3] * (beta - self.beta).abs();
-        e * (1.0 + 1e-9) + self.slack
-    }
-}
-
-/// The set-point step of the LQR loop from x(0) = 0, with the same definitions as
-/// [`crate::metrics::StepMetrics`] on the hybrid simulation, judged at the same points.
-///
-/// The sampled loop is run first; an interval's headings are then evaluated only where they
-/// can matter: in the ripple window, where a bound from the fixed point's periodic orbit
-/// ([`Orbit`]) does not rule out a larger wrong-way swing or line distance than found so far,
-/// and, scanning back from the end, until the last point outside the settling band is found
-/// or the bound shows an interval inside the band. Every figure equals the one from
-/// evaluating every interval.
-fn step(
-    model: &DiscreteModel,
-    gain: &RowVector4<f64>,
-    maps: &HeadingMaps,
-    s: &SweepSettings,
-    w: &mut StepScratch,
-) -> StepRecord {
-    let (a_a, b_a) = augment(model);
-    let d_a = Vector4::new(model.d[0], model.d[1], model.d[2], s.setpoint);
-    let n = maps.m[0].len();
-    // The same time grid as the hybrid simulation: t_i = i · T*/(n_s · points per period).
-    let h = model.period / n as f64;
-    let samples = (s.duration / model.period - 1e-9).ceil().max(1.0) as usize;
-    let points = samples * n + 1;
-    let t_ripple = (points - 1) as f64 * h - s.ripple_window;
-    // First index in the ripple window, by the simulation's own comparison t_i ≥ t_end − window.
-    let mut ripple_from = (t_ripple / h).floor().max(0.0) as usize;
-    while ripple_from > 0 && (ripple_from - 1) as f64 * h >= t_ripple {
-        ripple_from -= 1;
-    }
-    while (ripple_from as f64) * h < t_ripple {
-        ripple_from += 1;
-    }
-    let (sp, tol) = (s.setpoint, 0.02 * s.setpoint.abs());
-    let sign = if sp >= 0.0 { 1.0 } else { -1.0 };
-    let dcg = model.d_cg;
-    w.gam.clear();
-    w.gam.extend(
-        maps.gamma[0]
-            .iter()
-            .zip(&maps.gamma[1])
-            .map(|(g0, g1)| g0 + dcg * g1),
-    );
-    w.eta.clear();
-    w.eta.extend(
-        maps.eta[0]
-            .iter()
-            .zip(&maps.eta[1])
-            .map(|(e0, e1)| e0 + dcg * e1),
-    );
-    w.psi.clear();
-    w.psi.resize(n, 0.0);
-    w.dev.clear();
-    w.dev.resize(n, 0.0);
-
-    // The sampled closed loop.
-    w.states.clear();
-    w.betas.clear();
-    let mut max_beta = 0.0f64;
-    let mut x_a = Vector4::zeros();
-    for _ in 0..samples {
-        let beta = -(gain * x_a)[0];
-        max_beta = max_beta.max(beta.abs());
-        w.states.push(x_a);
-        w.betas.push(beta);
-        x_a = a_a * x_a + b_a * beta + d_a;
-    }
-    w.states.push(x_a);
-    // The controller's choice at the final sample counts for max |β|, as in the simulation.
-    max_beta = max_beta.max((gain * x_a)[0].abs());
-
-    let orbit = orbit(&a_a, &b_a, &d_a, gain, maps, w, sp, sign);
-    let StepScratch {
-        gam,
-        eta,
-        psi,
-        dev,
-        states,
-        betas,
-        evaluated,
-    } = w;
-    let (states, betas) = (&*states, &*betas);
-    let bound = |k: usize| {
-        orbit
-            .as_ref()
-            .map_or(f64::INFINITY, |o| o.bound(&states[k], betas[k]))
-    };
-    evaluated.clear();
-    evaluated.resize(samples, false);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut wrong = 0.0f64;
-    let mut last_out: Option<usize> = None;
-    let mut deviation = 0.0f64;
-    let (o_wrong, o_line, o_x2) = orbit
-        .as_ref()
-        .map_or((0.0, 0.0, 0.0), |o| (o.wrong, o.line, o.x[2]));
-    for k in 0..samples {
-        let base = k * n;
-        let x = &states[k];
-        let b = bound(k);
-        let in_window = base + n > ripple_from;
-        let wants_wrong = o_wrong + b > wrong;
-        let e2 = (x[2] - o_x2).abs().max((states[k + 1][2] - o_x2).abs());
-        let wants_line = o_line + b + e2 * (1.0 + 1e-9) > deviation;
-        if !(in_window || wants_wrong || wants_line) {
-            continue;
-        }
-        evaluated[k] = true;
-        let x2 = x[2];
-        let (mn, mx) = heading(psi, &maps.m, gam, eta, [x[0], x[1], x2], betas[k]);
-        wrong = wrong.max(-sign * mn).max(-sign * mx);
-        if (mx - sp > tol || sp - mn > tol)
-            && let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol)
-        {
-            last_out = Some(base + j);
-        }
-        if base >= ripple_from {
-            (lo, hi) = (lo.min(mn), hi.max(mx));
-        } else if in_window {
-            for &v in &psi[ripple_from - base..] {
-                (lo, hi) = (lo.min(v), hi.max(v));
-            }
-        }
-        if wants_line {
-            // Distance from the straight line through this sample and the next.
-            let rise = states[k + 1][2] - x2;
-            let (dmin, dmax) = line_distance(dev, psi, &maps.ramp, x2, rise);
-            deviation = deviation.max(dmax).max(-dmin);
-        }
-    }
-    // The final output point, at the last sample.
-    let last = x_a[2];
-    if (last - sp).abs() > tol {
-        last_out = Some(points - 1);
-    } else {
-        // The last point outside the band: back from the end, past intervals the bound
-        // shows inside, to the first one with a point outside.
-        let o_band = orbit.as_ref().map_or(f64::INFINITY, |o| o.band);
-        for k in (0..samples).rev() {
-            let base = k * n;
-            if last_out.is_some_and(|i| i >= base) {
-                break;
-            }
-            if evaluated[k] || o_band + bound(k) <= tol {
-                continue;
-            }
-            let x = &states[k];
-            let (mn, mx) = heading(psi, &maps.m, gam, eta, [x[0], x[1], x[2]], betas[k]);
-            if (mx - sp > tol || sp - mn > tol)
-                && let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol)
-            {
-                last_out = Some(base + j);
-                break;
-            }
-        }
-    }
-    wrong = wrong.max(-sign * last);
-    (lo, hi) = (lo.min(last), hi.max(last));
-    let settling_time = match last_out {
-        None => Some(0.0),
-        Some(i) if i + 1 < points => Some((i + 1) as f64 * h),
-        Some(_) => None,
-    };
-    StepRecord {
-        settling_time,
-        max_abs_bias_deg: max_beta.to_degrees(),
-        wrong_way_deg: wrong.to_degrees(),
-        ripple_deg: if hi >= lo {
-            (hi - lo).to_degrees()
-        } else {
-            0.0
-        },
-        intersample_deg: deviation.to_degrees(),
-    }
-}
-
-/// The fixed point of x_a ← A_a x_a + B_a β + d_a, β = −K x_a, and its heading orbit; `None`
-/// if it cannot be computed (then every interval is evaluated).
-#[allow(clippy::too_many_arguments)]
-fn orbit(
-    a_a: &Matrix4<f64>,
-    b_a: &Vector4<f64>,
-    d_a: &Vector4<f64>,
-    gain: &RowVector4<f64>,
-    maps: &HeadingMaps,
-    w: &mut StepScratch,
-    sp: f64,
-    sign: f64,
-) -> Option<Orbit> {
-    let x = (Matrix4::identity() - (a_a - b_a * gain))
-        .lu()
-        .solve(d_a)
-        .filter(|x| x.iter().all(|v| v.is_finite()))?;
-    let beta = -(gain * x)[0];
-    let (mn, mx) = heading(
-        &mut w.psi,
-        &maps.m,
-        &w.gam,
-        &w.eta,
-        [x[0], x[1], x[2]],
-        beta,
-    );
-    let e_max = w.eta.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let g_max = w.gam.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let [m0, m1, m2] = maps.m_max;
-    let size = m0 * x[0].abs()
-        + m1 * x[1].abs()
-        + m2 * x[2].abs()
-        + x[2].abs()
-        + g_max
-        + e_max * beta.abs()
-        + sp.abs();
-    let o = Orbit {
-        x,
-        beta,
-        weights: [m0, m1, m2, e_max],
-        slack: 1e-12 * (1.0 + size),
-        wrong: (-sign * mn).max(-sign * mx),
-        band: (mx - sp).abs().max((mn - sp).abs()),
-        line: (mx - x[2]).abs().max((mn - x[2]).abs()),
-    };
-    [o.slack, o.wrong, o.band, o.line]
-        .iter()
-        .all(|v| v.is_finite())
-        .then_some(o)
-}
-
 fn cxs(v: &[nalgebra::Complex<f64>]) -> Vec<Cx> {
     v.iter().map(|&z| z.into()).collect()
 }
@@ -592,9 +189,9 @@ fn cxs(v: &[nalgebra::Complex<f64>]) -> Vec<Cx> {
 /// Evaluates one point from its model (and the heading maps of its (f, n_s)).
 fn record(
     model: &DiscreteModel,
-    maps: &HeadingMaps,
+    maps: &mut HeadingMaps,
     s: &SweepSettings,
-    scratch: &mut StepScratch,
+    eval: &mut StepEvaluator,
 ) -> SweepRecord {
     let p = analyze_model(model, &s.weights, &[]);
     let zeros: Vec<RecordZero> = p
@@ -618,7 +215,7 @@ fn record(
             Some([d.gain[0], d.gain[1], d.gain[2], d.gain[3]]),
             Some(d.spectral_radius()),
             cxs(&d.closed_loop_poles),
-            Some(step(model, &d.gain, maps, s, scratch)),
+            Some(eval.figures(maps.at(model.d_cg), model, &d.gain, &s.step)),
         ),
         Err(e) => {
             reasons.push(format!("LQR: {e}"));
@@ -674,6 +271,7 @@ pub fn run_mapped<T: Send>(
 ) -> Result<SweepSummary> {
     grid.validate()?;
     s.weights.validate()?;
+    s.step.validate("")?;
     let plant = s.vehicle.model()?;
     s.fins.validate()?;
     let mut summary = SweepSummary::default();
@@ -693,13 +291,13 @@ pub fn run_mapped<T: Send>(
             .map(|&(f, ns)| {
                 let period_map = PeriodMap::new(&plant, &s.fins, f)?;
                 let mp = period_map.multi(ns);
-                let maps = HeadingMaps::new(s, &plant, f, ns)?;
-                let mut scratch = StepScratch::default();
+                let mut maps = HeadingMaps::new(&plant, &s.fins, f, ns, s.step.points_per_period)?;
+                let mut eval = StepEvaluator::new();
                 Ok(grid
                     .d_cg
                     .iter()
                     .map(|&d| {
-                        let r = record(&period_map.discrete_with(&mp, d), &maps, s, &mut scratch);
+                        let r = record(&period_map.discrete_with(&mp, d), &mut maps, s, &mut eval);
                         let (ok, nmp) = (r.status == "ok", r.nonminimum_phase);
                         (map(r), ok, nmp)
                     })

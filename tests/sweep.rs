@@ -6,8 +6,8 @@ mod common;
 use bauv::FinData;
 use bauv::control::lqr::LqrController;
 use bauv::discretize::PeriodMap;
-use bauv::metrics::StepMetrics;
 use bauv::sim::HybridPlant;
+use bauv::sim::step::StepSpec;
 use bauv::sweep::{Grid, SweepRecord, SweepSettings, parse_values, run};
 use bauv::transfer::{characteristic, leverrier_columns};
 
@@ -48,7 +48,10 @@ fn records_equal_single_point_analysis() {
     let (records, summary) = collect(
         &grid,
         &SweepSettings {
-            duration: 10.0,
+            step: StepSpec {
+                horizon: 10.0,
+                ..StepSpec::default()
+            },
             ..SweepSettings::default()
         },
     );
@@ -83,16 +86,22 @@ fn records_equal_single_point_analysis() {
 #[test]
 fn step_figures_equal_the_hybrid_simulation() {
     let s = SweepSettings {
-        duration: 20.0,
-        points_per_period: 20,
+        step: StepSpec {
+            horizon: 20.0,
+            points_per_period: 20,
+            ..StepSpec::default()
+        },
         ..SweepSettings::default()
     };
-    for (f, d, ns) in [
-        (8.0, 0.0, 4),
-        (8.0, 0.15, 4),
-        (6.0, 0.15, 4),
-        (5.0, -0.2, 2),
-        (10.0, 0.1, 1),
+    // Whether each settles: 6 Hz at 0.15 m (Fig. 9), 5 Hz at −0.2 m and 2 Hz swing out of the
+    // band in their periodic steady state (0.43°, 1.32°, 1.28° against ±0.3°).
+    for (f, d, ns, settles) in [
+        (8.0, 0.0, 4, true),
+        (8.0, 0.15, 4, true),
+        (6.0, 0.15, 4, false),
+        (5.0, -0.2, 2, false),
+        (10.0, 0.1, 1, true),
+        (2.0, 0.0, 1, false),
     ] {
         let grid = Grid {
             freq: vec![f],
@@ -103,29 +112,69 @@ fn step_figures_equal_the_hybrid_simulation() {
         let step = records[0].step.unwrap();
         let p = common::point(f, d, ns);
         let hp = HybridPlant::new(&common::plant(), &FinData::default(), f, ns, d, 20).unwrap();
-        let resp = hp
-            .simulate(
-                &mut LqrController::new(p.lqr.as_ref().unwrap(), s.setpoint),
-                20.0,
-            )
+        let sp = s.step.setpoint();
+        let (m, _) = s
+            .step
+            .run(&hp, &mut LqrController::new(p.lqr.as_ref().unwrap(), sp))
             .unwrap();
-        let m = StepMetrics::measure(&resp, s.setpoint, 0.02, 5.0);
-        assert_eq!(
-            step.settling_time.is_some(),
-            m.settling_time.is_some(),
-            "{f} Hz {d} m"
-        );
+        let at = format!("{f} Hz {d} m n_s {ns}");
+        assert_eq!((step.settled, m.settled), (settles, settles), "{at}");
+        assert_eq!(step.settling_time.is_some(), settles, "{at}");
         if let (Some(a), Some(b)) = (step.settling_time, m.settling_time) {
-            assert!((a - b).abs() < 1e-9, "{f} Hz {d} m: {a} vs {b}");
+            assert!((a - b).abs() < 1e-9, "{at}: {a} vs {b}");
         }
-        assert!((step.max_abs_bias_deg - m.max_abs_bias.to_degrees()).abs() < 1e-9);
-        assert!((step.wrong_way_deg - m.wrong_way.to_degrees()).abs() < 1e-9);
-        assert!(
-            (step.ripple_deg - m.ripple.to_degrees()).abs() < 1e-9,
-            "{} vs {}",
-            step.ripple_deg,
-            m.ripple.to_degrees()
-        );
+        for (name, a, b) in [
+            ("max |β|", step.max_abs_bias_deg, m.max_abs_bias_deg),
+            ("wrong way", step.wrong_way_deg, m.wrong_way_deg),
+            ("overshoot", step.overshoot_deg, m.overshoot_deg),
+            ("ripple", step.ripple_deg, m.ripple_deg),
+            ("intersample", step.intersample_deg, m.intersample_deg),
+            (
+                "terminal",
+                step.terminal_sample_error_deg,
+                m.terminal_sample_error_deg,
+            ),
+            ("first sample", step.first_sample_deg, m.first_sample_deg),
+            (
+                "steady state",
+                step.steady_state_deviation_deg.unwrap(),
+                m.steady_state_deviation_deg.unwrap(),
+            ),
+        ] {
+            assert!((a - b).abs() < 1e-9, "{at} {name}: {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn records_have_null_settling_times_where_the_heading_does_not_settle() {
+    // 6 Hz, d_cg = 0.15 m: not settled on 20 or 40 s horizons (the settling time used to be
+    // the horizon's end); in JSON a null settling time and `settled: false`, in CSV an empty
+    // cell.
+    for horizon in [20.0, 40.0] {
+        let s = SweepSettings {
+            step: StepSpec {
+                horizon,
+                ..StepSpec::default()
+            },
+            ..SweepSettings::default()
+        };
+        let grid = Grid {
+            freq: vec![6.0, 8.0],
+            d_cg: vec![0.15],
+            n_s: vec![4],
+        };
+        let (records, _) = collect(&grid, &s);
+        let json = serde_json::to_value(records[0].step.unwrap()).unwrap();
+        assert_eq!(json["settled"], false);
+        assert!(json["settling_time"].is_null());
+        let row = bauv::sweep::csv_row(&records[0]);
+        let header: Vec<&str> = bauv::sweep::CSV_HEADER.split(',').collect();
+        let col = header.iter().position(|h| *h == "settling_time_s").unwrap();
+        assert_eq!(row.split(',').nth(col), Some(""), "{row}");
+        // 8 Hz settles at 3.72 s on either horizon.
+        let t = records[1].step.unwrap().settling_time.unwrap();
+        assert!((t - 3.725).abs() < 0.01, "{t}");
     }
 }
 
@@ -151,7 +200,10 @@ fn a_failing_point_is_recorded_and_counted() {
     let (records, summary) = collect(
         &grid,
         &SweepSettings {
-            duration: 10.0,
+            step: StepSpec {
+                horizon: 10.0,
+                ..StepSpec::default()
+            },
             ..SweepSettings::default()
         },
     );
@@ -267,8 +319,11 @@ fn boundary_points_have_a_zero_on_the_unit_circle() {
 #[test]
 fn intersample_deviation_equals_the_hybrid_simulation() {
     let s = SweepSettings {
-        duration: 15.0,
-        points_per_period: 20,
+        step: StepSpec {
+            horizon: 15.0,
+            points_per_period: 20,
+            ..StepSpec::default()
+        },
         ..SweepSettings::default()
     };
     for (f, d, ns) in [(8.0, 0.0, 8), (6.0, 0.15, 2)] {
@@ -282,11 +337,11 @@ fn intersample_deviation_equals_the_hybrid_simulation() {
         let hp = HybridPlant::new(&common::plant(), &FinData::default(), f, ns, d, 20).unwrap();
         let resp = hp
             .simulate(
-                &mut LqrController::new(p.lqr.as_ref().unwrap(), s.setpoint),
+                &mut LqrController::new(p.lqr.as_ref().unwrap(), s.step.setpoint()),
                 15.0,
             )
             .unwrap();
-        let want = bauv::metrics::intersample_deviation(&resp, 0.0).to_degrees();
+        let want = bauv::sim::step::intersample_deviation(&resp, 0.0).to_degrees();
         let got = records[0].step.unwrap().intersample_deg;
         assert!((got - want).abs() < 1e-9, "{f} Hz: {got} vs {want}");
     }

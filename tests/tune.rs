@@ -7,10 +7,10 @@ mod common;
 use std::process::Command;
 
 use bauv::control::lqr::{self, LqrController, LqrWeights};
-use bauv::metrics::StepMetrics;
 use bauv::sim::HybridPlant;
-use bauv::tune::{TuneSettings, TuneSpecs, TuneStatus, judge, tune};
-use bauv::{FinData, discretize};
+use bauv::sim::step::StepSpec;
+use bauv::tune::{TuneSettings, TuneSpecs, TuneStatus, step_response, tune};
+use bauv::{DesignSpec, FinData, discretize};
 
 fn specs(settle: f64, bias: f64) -> TuneSpecs {
     TuneSpecs {
@@ -21,17 +21,16 @@ fn specs(settle: f64, bias: f64) -> TuneSpecs {
 }
 
 fn run(d_cg: f64, specs: &TuneSpecs) -> bauv::tune::TuneOutcome {
-    tune(
-        &common::plant(),
-        &FinData::default(),
-        8.0,
-        d_cg,
-        4,
-        specs,
-        &TuneSettings::default(),
-        &LqrWeights::default(),
-    )
-    .unwrap()
+    run_at(8.0, d_cg, specs, &TuneSettings::default())
+}
+
+fn run_at(
+    freq: f64,
+    d_cg: f64,
+    specs: &TuneSpecs,
+    settings: &TuneSettings,
+) -> bauv::tune::TuneOutcome {
+    tune(&common::spec(freq, d_cg, 4), specs, settings).unwrap()
 }
 
 #[test]
@@ -42,8 +41,8 @@ fn specs_the_paper_weights_break_are_met_between_the_samples() {
     let discrete = discretize(&plant, &fins, 8.0, 4, 0.0).unwrap();
     let hybrid = HybridPlant::new(&plant, &fins, 8.0, 4, 0.0, 20).unwrap();
     let paper = lqr::design(&discrete, &LqrWeights::default()).unwrap();
-    let before = judge(&hybrid, &paper, &s, &TuneSettings::default()).unwrap();
-    assert!(before.settle_s.unwrap() > 4.9 && before.max_bias_deg > 1.4);
+    let (before, _) = step_response(&hybrid, &paper, &s.step(&TuneSettings::default())).unwrap();
+    assert!(before.settling_time.unwrap() > 4.9 && before.max_abs_bias_deg > 1.4);
 
     let out = run(0.0, &s);
     assert_eq!(out.status, TuneStatus::Met, "{}", out.diagnosis());
@@ -64,13 +63,15 @@ fn specs_the_paper_weights_break_are_met_between_the_samples() {
 
     // An independent check on a finer intersample grid than the tuner used.
     let fine = HybridPlant::new(&plant, &fins, 8.0, 4, 0.0, 64).unwrap();
-    let setpoint = 15f64.to_radians();
-    let resp = fine
-        .simulate(&mut LqrController::new(&design, setpoint), 30.0)
+    let step = StepSpec {
+        points_per_period: 64,
+        ..StepSpec::default()
+    };
+    let (m, _) = step
+        .run(&fine, &mut LqrController::new(&design, step.setpoint()))
         .unwrap();
-    let m = StepMetrics::measure(&resp, setpoint, 0.02, 5.0);
     assert!(m.settling_time.unwrap() <= 4.0, "{:?}", m.settling_time);
-    assert!(m.max_abs_bias.to_degrees() <= 1.2);
+    assert!(m.max_abs_bias_deg <= 1.2);
 }
 
 #[test]
@@ -130,17 +131,12 @@ fn the_drift_of_aft_fins_forces_a_wrong_way_swing() {
 #[test]
 fn bad_specs_are_errors_naming_the_field() {
     let e = tune(
-        &common::plant(),
-        &FinData::default(),
-        8.0,
-        0.0,
-        4,
+        &DesignSpec::default(),
         &TuneSpecs {
             pole_radius: Some(1.5),
             ..TuneSpecs::default()
         },
         &TuneSettings::default(),
-        &LqrWeights::default(),
     )
     .unwrap_err();
     assert!(e.to_string().contains("pole_radius"), "{e}");
@@ -233,17 +229,7 @@ fn study_tune_entries_are_validated_with_their_path() {
 #[test]
 fn a_point_without_any_stabilizing_lqr_is_a_status() {
     // 6 Hz, d_cg ≈ 0.4178 m: a zero sits at z ≈ 1 and cancels the integral action.
-    let out = tune(
-        &common::plant(),
-        &FinData::default(),
-        6.0,
-        0.4178,
-        4,
-        &specs(4.0, 1.5),
-        &TuneSettings::default(),
-        &LqrWeights::default(),
-    )
-    .unwrap();
+    let out = run_at(6.0, 0.4178, &specs(4.0, 1.5), &TuneSettings::default());
     assert_eq!(out.status, TuneStatus::NoStabilizingDesign);
     assert!(out.gain.is_none() && out.reason.is_some());
     assert!(
@@ -252,4 +238,72 @@ fn a_point_without_any_stabilizing_lqr_is_a_status() {
         out.diagnosis()
     );
     assert!(out.specs.entries().iter().all(|(_, s)| !s.met));
+}
+
+#[test]
+fn a_steady_state_outside_the_band_is_never_met_however_late_the_settling_spec() {
+    // 6 Hz, d_cg = 0.15 m: with the transient gone the heading still swings 0.43° from the
+    // set point between samples, beyond the ±0.3° band. A heading that happens to lie in the
+    // band near the end of the horizon (a slow transient offsetting that swing) is not
+    // settled, so a settling spec just short of the horizon is not met either.
+    for duration in [30.0, 40.0] {
+        let settings = TuneSettings {
+            duration,
+            ..TuneSettings::default()
+        };
+        let specs = TuneSpecs {
+            settle_s: Some(29.97),
+            ..TuneSpecs::default()
+        };
+        let out = run_at(6.0, 0.15, &specs, &settings);
+        assert_eq!(out.status, TuneStatus::Infeasible, "{}", out.diagnosis());
+        let settle = out.specs.settle_s.unwrap();
+        assert!(!settle.met && settle.achieved.is_none(), "{settle:?}");
+        let b = &out.binding[0];
+        let st = b.steady_state.unwrap();
+        let deviation = st.deviation_deg.unwrap();
+        assert_eq!(b.spec, "settle_s");
+        assert!((st.band_deg - 0.3).abs() < 1e-12);
+        assert!((deviation - 0.432).abs() < 1e-3, "{deviation}");
+        let response = out.response.unwrap();
+        assert!(!response.settled && response.settling_time.is_none());
+        assert_eq!(response.steady_state_deviation_deg, Some(deviation));
+    }
+
+    let out = bauv(&[
+        "tune",
+        "--freq",
+        "6",
+        "--dcg",
+        "0.15",
+        "--settle-s",
+        "29.97",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = text.lines().find(|l| l.starts_with("settle_s")).unwrap();
+    assert!(row.contains("never") && row.ends_with("no"), "{row}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cannot settle") && err.contains("0.4319°") && err.contains("±0.3000°"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_late_settling_spec_is_met_with_an_honest_settling_time() {
+    // 8 Hz, d_cg = 0: over a 30 s horizon a heading only counts as settled if it entered the
+    // band by 25 s (the ripple window before the end); a 29.97 s spec is met by the paper's
+    // weights, whose step settles at 4.96 s, and the met settling time is honest.
+    let out = run(
+        0.0,
+        &TuneSpecs {
+            settle_s: Some(29.97),
+            ..TuneSpecs::default()
+        },
+    );
+    assert_eq!(out.status, TuneStatus::Met, "{}", out.diagnosis());
+    let achieved = out.specs.settle_s.unwrap().achieved.unwrap();
+    assert!(achieved <= 25.0, "{achieved}");
+    assert!(out.response.unwrap().settled);
 }

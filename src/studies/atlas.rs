@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use crate::analysis::{Cx, analyze_model};
 use crate::discretize::PeriodMap;
+use crate::sim::step::StepSpec;
 use crate::study::{AtlasSpec, Study};
 use crate::sweep::{self, BoundaryPoint, Grid, SweepSettings, SweepSummary};
 
@@ -97,10 +98,7 @@ pub fn run(study: &Study) -> crate::Result<AtlasResults> {
         vehicle: study.vehicle.clone(),
         fins: study.fins.clone(),
         weights: study.weights,
-        setpoint: study.setpoint_deg.to_radians(),
-        duration: a.duration,
-        points_per_period: a.points_per_period,
-        ripple_window: 5.0,
+        step: a.step(study.setpoint_deg),
     };
     let freq = a.freq.values();
     let d_cg = a.d_cg.values();
@@ -117,7 +115,10 @@ pub fn run(study: &Study) -> crate::Result<AtlasResults> {
         &grid,
         &SweepSettings {
             // The maps need no step response: one sample is the least the sweep simulates.
-            duration: 1e-9,
+            step: StepSpec {
+                horizon: 1e-9,
+                ..settings.step
+            },
             ..settings.clone()
         },
         |r| (r.max_zero_modulus, r.gain.is_none()),

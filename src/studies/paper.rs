@@ -10,7 +10,8 @@ use crate::analysis::{Cx, DesignSpec, DesignSummary};
 use crate::control::inverse::InverseController;
 use crate::control::lqr::LqrController;
 use crate::control::lqr::{self, LqrWeights};
-use crate::metrics::{self, StepMetrics, TrackingMetrics};
+use crate::metrics::{self, TrackingMetrics};
+use crate::sim::step::{self, StepFigures};
 use crate::sim::{HybridPlant, TimeResponse};
 use crate::study::{CaseSpec, ControllerKind, Section, Study, TuneSpec};
 use crate::tune::{self, TuneOutcome, TuneStatus};
@@ -55,7 +56,9 @@ pub struct TuningResult {
     /// Their closed-loop poles, largest modulus first.
     pub reference_poles: Vec<Cx>,
     /// Their step figures, judged like the tuned ones.
-    pub reference: Option<tune::StepFigures>,
+    pub reference: Option<StepFigures>,
+    /// Their closed-loop spectral radius.
+    pub reference_spectral_radius: Option<f64>,
     /// The tuned step (not serialized: the figure data holds what is drawn).
     #[serde(skip)]
     pub tuned_response: Option<TimeResponse>,
@@ -167,25 +170,6 @@ pub struct CaseMetrics {
     pub step: Option<StepFigures>,
     /// Tracking (inverse cases).
     pub tracking: Option<TrackingFigures>,
-}
-
-/// Step-response figures, in degrees.
-#[derive(Debug, Clone, Serialize)]
-pub struct StepFigures {
-    /// Set point \[deg\].
-    pub setpoint_deg: f64,
-    /// ±2 % settling time of the intersample heading \[s\].
-    pub settling_time: Option<f64>,
-    /// Largest heading opposite to the set point \[deg\].
-    pub wrong_way_deg: f64,
-    /// First-sample heading y\[1\] \[deg\].
-    pub first_sample_deg: f64,
-    /// Overshoot \[deg\].
-    pub overshoot_deg: f64,
-    /// Peak-to-peak heading over the last 5 s \[deg\].
-    pub ripple_deg: f64,
-    /// Largest |ψ\[k\] − ψ*| over the samples of the last 5 s \[deg\].
-    pub terminal_sample_error_deg: f64,
 }
 
 /// Tracking figures, in degrees.
@@ -305,16 +289,16 @@ pub fn run(study: &Study) -> crate::Result<PaperResults> {
 fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
     let plant = study.vehicle.model()?;
     let fins = &study.fins;
-    let outcome = tune::tune(
-        &plant,
-        fins,
-        t.freq,
-        t.d_cg,
-        t.n_s,
-        &t.specs,
-        &t.settings,
-        &study.weights,
-    )?;
+    let point = crate::analysis::DesignSpec {
+        vehicle: study.vehicle.clone(),
+        fins: fins.clone(),
+        freq: t.freq,
+        d_cg: t.d_cg,
+        n_s: t.n_s,
+        weights: study.weights,
+        tracking: Vec::new(),
+    };
+    let outcome = tune::tune(&point, &t.specs, &t.settings)?;
     let hybrid = HybridPlant::new(
         &plant,
         fins,
@@ -324,15 +308,17 @@ fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
         t.settings.points_per_period,
     )?;
     let discrete = crate::discretize::discretize(&plant, fins, t.freq, t.n_s, t.d_cg)?;
-    let step = |w: &LqrWeights| -> crate::Result<Option<(lqr::LqrDesign, tune::StepFigures, TimeResponse)>> {
-        match lqr::design(&discrete, w) {
-            Ok(d) => {
-                let (f, r) = tune::step_response(&hybrid, &d, &t.specs, &t.settings)?;
-                Ok(Some((d, f, r)))
+    let step_spec = t.specs.step(&t.settings);
+    let step =
+        |w: &LqrWeights| -> crate::Result<Option<(lqr::LqrDesign, StepFigures, TimeResponse)>> {
+            match lqr::design(&discrete, w) {
+                Ok(d) => {
+                    let (f, r) = tune::step_response(&hybrid, &d, &step_spec)?;
+                    Ok(Some((d, f, r)))
+                }
+                Err(_) => Ok(None),
             }
-            Err(_) => Ok(None),
-        }
-    };
+        };
     let reference = step(&study.weights)?;
     let tuned = step(&outcome.weights())?;
     Ok(TuningResult {
@@ -347,6 +333,7 @@ fn run_tuning(study: &Study, t: &TuneSpec) -> crate::Result<TuningResult> {
             d.closed_loop_poles.iter().map(|&z| z.into()).collect()
         }),
         reference: reference.as_ref().map(|(_, f, _)| *f),
+        reference_spectral_radius: reference.as_ref().map(|(d, _, _)| d.spectral_radius()),
         tuned_response: tuned.map(|(_, _, r)| r),
         reference_response: reference.map(|(_, _, r)| r),
     })
@@ -443,12 +430,12 @@ fn run_case(study: &Study, c: &CaseSpec) -> crate::Result<CaseResult> {
     let response = match c.controller {
         ControllerKind::Optimal => match &point.lqr {
             Ok(lqr) => {
-                let setpoint = study.setpoint_deg.to_radians();
-                result.setpoint = Some(setpoint);
+                let step = study.case_step(c);
+                result.setpoint = Some(step.setpoint());
                 result.closed_loop_poles =
                     lqr.closed_loop_poles.iter().map(|&z| z.into()).collect();
-                let mut ctrl = LqrController::new(lqr, setpoint);
-                Some(plant.simulate(&mut ctrl, c.duration)?)
+                let mut ctrl = LqrController::new(lqr, step.setpoint());
+                Some(plant.simulate(&mut ctrl, step.horizon)?)
             }
             Err(e) => {
                 result.failure = Some(e.to_string());
@@ -479,7 +466,7 @@ fn run_case(study: &Study, c: &CaseSpec) -> crate::Result<CaseResult> {
     };
     if let Some(resp) = &response {
         let from = result.design.inverse.relative_degree.unwrap_or(1);
-        result.metrics = Some(case_metrics(study, c, resp, result.setpoint, from));
+        result.metrics = Some(case_metrics(study, c, &plant, resp, result.setpoint, from));
     }
     result.response = response;
     Ok(result)
@@ -495,6 +482,7 @@ fn capitalize(s: &str) -> String {
 fn case_metrics(
     study: &Study,
     c: &CaseSpec,
+    plant: &HybridPlant,
     resp: &TimeResponse,
     setpoint: Option<f64>,
     tracking_from: usize,
@@ -510,21 +498,12 @@ fn case_metrics(
         max_abs_moment_pair: max_abs(&resp.m_z),
         max_abs_force_fin: max_abs(&resp.f_y) / 2.0,
         max_abs_moment_fin: fin_moment,
-        intersample_deg: metrics::intersample_deviation(resp, 2.0 * resp.period).to_degrees(),
+        intersample_deg: step::intersample_deviation(resp, 2.0 * resp.period).to_degrees(),
         step: None,
         tracking: None,
     };
-    if let Some(sp) = setpoint {
-        let m = StepMetrics::measure(resp, sp, 0.02, 5.0);
-        out.step = Some(StepFigures {
-            setpoint_deg: sp.to_degrees(),
-            settling_time: m.settling_time,
-            wrong_way_deg: m.wrong_way.to_degrees(),
-            first_sample_deg: resp.samples.psi.get(1).copied().unwrap_or(0.0).to_degrees(),
-            overshoot_deg: m.overshoot.to_degrees(),
-            ripple_deg: m.ripple.to_degrees(),
-            terminal_sample_error_deg: m.terminal_sample_error.to_degrees(),
-        });
+    if setpoint.is_some() {
+        out.step = Some(study.case_step(c).measure(plant, resp));
     } else if let Some(m) = TrackingMetrics::measure(resp, tracking_from) {
         let omega = study.reference.omega_r;
         let t_end = resp.t.last().copied().unwrap_or(0.0);
@@ -554,7 +533,7 @@ pub fn claims(cases: &[CaseResult]) -> Vec<Claim> {
                 && c.metrics.is_some()
         })
     };
-    let step = |c: &CaseResult| c.metrics.as_ref().and_then(|m| m.step.clone());
+    let step = |c: &CaseResult| c.metrics.as_ref().and_then(|m| m.step);
     let track = |c: &CaseResult| c.metrics.as_ref().and_then(|m| m.tracking.clone());
     let m = |c: &CaseResult| c.metrics.clone().unwrap();
     let zeros = |c: &CaseResult| {

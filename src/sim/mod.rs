@@ -4,7 +4,14 @@
 //! Between output points, spaced h = T_f / points_per_period, the state is propagated exactly,
 //! `x(t+h) = e^{Ah} x(t) + (F_c + β F_b) φ(t)` (see [`crate::discretize::ForcedStep`]); the
 //! sample instants are output points, so the samples equal the discrete model.
+//!
+//! [`step`] defines the set-point step and its figures for every command and study;
+//! [`affine`] measures the same figures from the sampled loop without the per-point
+//! propagation, for sweeps and tuning.
 #![allow(non_snake_case)]
+
+pub mod affine;
+pub mod step;
 
 use std::f64::consts::PI;
 
@@ -44,38 +51,8 @@ impl Controller for OpenLoop {
     }
 }
 
-/// Length and resolution of a simulation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SimSpec {
-    /// Simulated time \[s\], rounded up to whole samples.
-    pub duration: f64,
-    /// Output points per fin period (≥ 1).
-    pub points_per_period: usize,
-}
-
-impl Default for SimSpec {
-    fn default() -> Self {
-        SimSpec {
-            duration: 30.0,
-            points_per_period: 50,
-        }
-    }
-}
-
-impl SimSpec {
-    /// Checks a positive duration and at least one point per period.
-    pub fn validate(&self) -> Result<()> {
-        check_positive("duration", self.duration)?;
-        if self.points_per_period == 0 {
-            return Err(Error::invalid("points_per_period", 0, "must be at least 1"));
-        }
-        Ok(())
-    }
-}
-
 /// Values at the sample instants t = k T*.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Samples {
     /// Time \[s\].
     pub t: Vec<f64>,
@@ -94,7 +71,7 @@ pub struct Samples {
 }
 
 /// The intersample time response.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TimeResponse {
     /// Time \[s\].
     pub t: Vec<f64>,
@@ -120,6 +97,18 @@ pub struct TimeResponse {
     pub period: f64,
     /// The sample instants.
     pub samples: Samples,
+}
+
+/// The state at one output point of a sample interval as an affine map of the sample state
+/// and the held bias: x(kT* + j h) = `state`·x\[k\] + `drift` + `bias`·β_k.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntervalMap {
+    /// M_j: how the sample state propagates to the point.
+    pub state: Matrix3<f64>,
+    /// c_j: the response to the zero-bias fin forcing (F_c).
+    pub drift: Vector3<f64>,
+    /// b_j: the response to a unit bias (F_b).
+    pub bias: Vector3<f64>,
 }
 
 /// The continuous plant with fins at one design point, ready to simulate.
@@ -183,16 +172,36 @@ impl HybridPlant {
     /// Affine maps from a sample instant to every output point of its interval:
     /// x(kT* + j h) = M_j x\[k\] + c_j + b_j β_k for j = 0, …, n_s·points_per_period − 1.
     /// T* is a whole number of fin periods, so the maps are the same for every k.
-    pub fn interval_maps(&self) -> Vec<(Matrix3<f64>, Vector3<f64>, Vector3<f64>)> {
+    pub fn interval_maps(&self) -> Vec<IntervalMap> {
         let per_sample = self.n_s as usize * self.points_per_period;
-        let mut maps = Vec::with_capacity(per_sample);
-        let (mut m, mut c, mut b) = (Matrix3::identity(), Vector3::zeros(), Vector3::zeros());
-        for j in 0..per_sample {
-            maps.push((m, c, b));
+        let mut maps = self.maps_through(per_sample);
+        maps.pop();
+        maps
+    }
+
+    /// The map over a whole sample interval, x\[k+1\] = M x\[k\] + c + b β_k, by the same
+    /// intersample steps as the simulation (A_d, d and B_d of the discrete model, to rounding).
+    pub fn sample_map(&self) -> IntervalMap {
+        let per_sample = self.n_s as usize * self.points_per_period;
+        self.maps_through(per_sample)[per_sample]
+    }
+
+    /// The maps to output points j = 0, …, `last` of an interval.
+    fn maps_through(&self, last: usize) -> Vec<IntervalMap> {
+        let mut maps = Vec::with_capacity(last + 1);
+        let mut map = IntervalMap {
+            state: Matrix3::identity(),
+            drift: Vector3::zeros(),
+            bias: Vector3::zeros(),
+        };
+        for j in 0..=last {
+            maps.push(map);
             let (dc, db) = &self.drive[j % self.points_per_period];
-            m = self.step.E * m;
-            c = self.step.E * c + dc;
-            b = self.step.E * b + db;
+            map = IntervalMap {
+                state: self.step.E * map.state,
+                drift: self.step.E * map.drift + dc,
+                bias: self.step.E * map.bias + db,
+            };
         }
         maps
     }

@@ -1,0 +1,672 @@
+//! Constrained tuning of the LQR weights (diagonal Q, μ) from step-response specs.
+//!
+//! A designer states specs for the heading set-point step: settle within ±`band` of the set
+//! point by T seconds, keep |β| ≤ B, swing the wrong way by at most U, keep the closed-loop
+//! pole radius ≤ R. Every spec is judged on the intersample heading of the hybrid
+//! simulation, with the step and the settling rule of [`crate::sim::step`]: a settling time
+//! counts only if the heading then stays in the band for at least the ripple window before
+//! the horizon ends, so `settle_s` is imposed from the earlier of T and that latest time.
+//!
+//! The method is convex optimization, in three steps, each a Clarabel LP or QP:
+//!
+//! 1. **What any controller can do.** The heading at every intersample point is affine in the
+//!    bias sequence β₁, β₂, … (β₀ = 0: the integral controller starts from rest). The specs on
+//!    the simulated horizon are then linear constraints on that sequence. If the LP is
+//!    infeasible no controller switching every T* can meet them; the LPs with one spec freed
+//!    give the nearest achievable value of each (the smallest max |β| for the requested
+//!    settling time, the fastest settling for the requested |β|, …), which names the binding
+//!    spec.
+//! 2. **Inverse LQR.** A smooth bias sequence meeting the specs with margin (a QP) is fitted
+//!    by a gain K (least squares on β_k = −K x_a\[k\]); the weights whose LQR gain best
+//!    reproduces K come from the optimality condition B_aᵀ P (A_a − B_a K) = μ K, linear in
+//!    (q, μ) once P = Σ qᵢ Pᵢ + μ P_K is written with the Stein solutions Pᵢ
+//!    (a non-negative least-squares QP, μ = 1).
+//! 3. **Refinement on the true response.** From those weights, the starting weights and the
+//!    starting weights scaled by 10⁻³ and 10³ (best first, the others only while the margin is
+//!    not reached), a trust-region sequence of LPs in log q lowers the largest normalized spec
+//!    violation of the LQR closed loop (heading at every intersample point, every bias, the
+//!    pole radius), linearized by finite differences, until every spec holds with the
+//!    requested margin or no step improves.
+//!
+//! Before step 1, a settling spec is checked against the periodic steady state at ψ*
+//! ([`SteadyState`]): if the heading swings out of the band there even with the transient
+//! gone, no loop with integral action settles and `settle_s` is binding with that reason.
+//!
+//! The returned gain is always the DARE gain of the returned weights.
+mod bias_lp;
+mod grid;
+mod inverse_lqr;
+mod limits;
+mod refine;
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::{Cx, DesignSpec};
+use crate::control::lqr::{self, LqrController, LqrDesign, LqrWeights};
+use crate::discretize::{DiscreteModel, discretize};
+use crate::error::{Error, Result, check_finite, check_positive};
+use crate::sim::affine::SteadyState;
+use crate::sim::step::{DEFAULT_RIPPLE_WINDOW, StepFigures, StepSpec, field_path};
+use crate::sim::{HybridPlant, TimeResponse};
+use bias_lp::BiasLp;
+use grid::Grid;
+use inverse_lqr::{fit_gain, inverse_lqr};
+use limits::Limits;
+use refine::{Evaluator, Refined};
+
+/// The specs of a tuning problem; a spec left out is not imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TuneSpecs {
+    /// Heading step ψ* \[deg\].
+    pub step_deg: f64,
+    /// Settling band, a fraction of |ψ*| (0.02 is ±2 %).
+    pub band: f64,
+    /// Settle into the band by this time \[s\].
+    pub settle_s: Option<f64>,
+    /// Largest |β| \[deg\].
+    pub max_bias_deg: Option<f64>,
+    /// Largest heading excursion opposite to the step \[deg\].
+    pub max_undershoot_deg: Option<f64>,
+    /// Largest closed-loop pole modulus.
+    pub pole_radius: Option<f64>,
+}
+
+impl Default for TuneSpecs {
+    fn default() -> Self {
+        TuneSpecs {
+            step_deg: 15.0,
+            band: 0.02,
+            settle_s: None,
+            max_bias_deg: None,
+            max_undershoot_deg: None,
+            pole_radius: None,
+        }
+    }
+}
+
+impl TuneSpecs {
+    /// The step these specs are judged on, over the horizon and resolution of `settings`.
+    pub fn step(&self, settings: &TuneSettings) -> StepSpec {
+        StepSpec {
+            setpoint_deg: self.step_deg,
+            band: self.band,
+            ripple_window: DEFAULT_RIPPLE_WINDOW,
+            horizon: settings.duration,
+            points_per_period: settings.points_per_period,
+        }
+    }
+
+    /// Checks the values; `prefix` names the fields in messages (e.g. `tune[0].specs`).
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        let field = |name: &str| field_path(prefix, name);
+        check_finite(&field("step_deg"), self.step_deg)?;
+        if self.step_deg == 0.0 {
+            return Err(Error::invalid(field("step_deg"), 0, "must not be zero"));
+        }
+        check_positive(&field("band"), self.band)?;
+        if self.band >= 1.0 {
+            return Err(Error::invalid(field("band"), self.band, "must be below 1"));
+        }
+        if let Some(t) = self.settle_s {
+            check_positive(&field("settle_s"), t)?;
+        }
+        if let Some(b) = self.max_bias_deg {
+            check_positive(&field("max_bias_deg"), b)?;
+        }
+        if let Some(u) = self.max_undershoot_deg {
+            check_finite(&field("max_undershoot_deg"), u)?;
+            if u < 0.0 {
+                return Err(Error::invalid(
+                    field("max_undershoot_deg"),
+                    u,
+                    "must be non-negative",
+                ));
+            }
+        }
+        if let Some(r) = self.pole_radius {
+            check_positive(&field("pole_radius"), r)?;
+            if r >= 1.0 {
+                return Err(Error::invalid(
+                    field("pole_radius"),
+                    r,
+                    "must be below 1 (a stable loop)",
+                ));
+            }
+        }
+        if self.settle_s.is_none()
+            && self.max_bias_deg.is_none()
+            && self.max_undershoot_deg.is_none()
+            && self.pole_radius.is_none()
+        {
+            return Err(Error::invalid(
+                field("specs"),
+                "none",
+                "give at least one of settle_s, max_bias_deg, max_undershoot_deg, pole_radius",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Numerical settings of the tuner.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TuneSettings {
+    /// Simulated time of the step \[s\]; the specs are judged over it.
+    pub duration: f64,
+    /// Intersample points per fin period.
+    pub points_per_period: usize,
+    /// Margin the refinement aims for on every spec, as a fraction of its scale (0.05: a
+    /// bias limit of 1.2° is aimed at 1.14°).
+    pub margin: f64,
+    /// Trust-region LP steps at most.
+    pub max_iterations: usize,
+}
+
+impl Default for TuneSettings {
+    fn default() -> Self {
+        TuneSettings {
+            duration: 30.0,
+            points_per_period: 20,
+            margin: 0.05,
+            max_iterations: 60,
+        }
+    }
+}
+
+impl TuneSettings {
+    /// Checks the values; `prefix` names the fields in messages.
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        let field = |name: &str| field_path(prefix, name);
+        check_positive(&field("duration"), self.duration)?;
+        if self.duration > 600.0 {
+            return Err(Error::invalid(
+                field("duration"),
+                self.duration,
+                "must be at most 600 s",
+            ));
+        }
+        if !(1..=200).contains(&self.points_per_period) {
+            return Err(Error::invalid(
+                field("points_per_period"),
+                self.points_per_period,
+                "must be between 1 and 200",
+            ));
+        }
+        check_finite(&field("margin"), self.margin)?;
+        if !(0.0..0.5).contains(&self.margin) {
+            return Err(Error::invalid(
+                field("margin"),
+                self.margin,
+                "must be in [0, 0.5)",
+            ));
+        }
+        if self.max_iterations == 0 || self.max_iterations > 1000 {
+            return Err(Error::invalid(
+                field("max_iterations"),
+                self.max_iterations,
+                "must be between 1 and 1000",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One spec as required and as achieved in the hybrid simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SpecCheck {
+    /// The requirement (an upper bound).
+    pub required: f64,
+    /// The value in the simulation; `None` for a settling time when the heading never
+    /// settles.
+    pub achieved: Option<f64>,
+    /// Whether the requirement holds.
+    pub met: bool,
+}
+
+impl SpecCheck {
+    fn new(required: f64, achieved: Option<f64>) -> Self {
+        SpecCheck {
+            required,
+            achieved,
+            met: achieved.is_some_and(|a| a <= required),
+        }
+    }
+}
+
+/// The imposed specs, each as required and achieved.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SpecReport {
+    /// Settling time \[s\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub settle_s: Option<SpecCheck>,
+    /// Largest |β| \[deg\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_bias_deg: Option<SpecCheck>,
+    /// Wrong-way swing \[deg\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_undershoot_deg: Option<SpecCheck>,
+    /// Closed-loop pole radius.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pole_radius: Option<SpecCheck>,
+}
+
+impl SpecReport {
+    /// All imposed specs hold.
+    pub fn all_met(&self) -> bool {
+        [
+            self.settle_s,
+            self.max_bias_deg,
+            self.max_undershoot_deg,
+            self.pole_radius,
+        ]
+        .iter()
+        .flatten()
+        .all(|s| s.met)
+    }
+
+    /// (name, check) of the imposed specs, in a fixed order.
+    pub fn entries(&self) -> Vec<(&'static str, SpecCheck)> {
+        let mut out = Vec::new();
+        for (name, s) in [
+            ("settle_s", self.settle_s),
+            ("max_bias_deg", self.max_bias_deg),
+            ("max_undershoot_deg", self.max_undershoot_deg),
+            ("pole_radius", self.pole_radius),
+        ] {
+            if let Some(s) = s {
+                out.push((name, s));
+            }
+        }
+        out
+    }
+}
+
+/// A spec that no bias sequence can meet, with the nearest achievable value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BindingSpec {
+    /// Which spec (`settle_s`, `max_bias_deg`, `max_undershoot_deg`).
+    pub spec: &'static str,
+    /// The requirement.
+    pub required: f64,
+    /// The best value any bias sequence reaches with the other specs held; `None` when the
+    /// other specs cannot be met together even with this one free.
+    pub nearest_achievable: Option<f64>,
+    /// For `settle_s` when the periodic steady state at ψ* leaves the band (no loop with
+    /// integral action then settles): that state's largest |ψ̂ − ψ*| and the band, both \[deg\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steady_state: Option<SteadyStateLimit>,
+}
+
+/// The periodic steady state at ψ* against the settling band \[deg\].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SteadyStateLimit {
+    /// Largest |ψ̂ − ψ*| between samples in the steady state (`None`: no constant bias
+    /// holds ψ*).
+    pub deviation_deg: Option<f64>,
+    /// Half-width of the band, band·|ψ*|.
+    pub band_deg: f64,
+}
+
+/// How a tuning run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TuneStatus {
+    /// The returned weights meet every spec in the hybrid simulation.
+    Met,
+    /// Some bias sequence meets the specs, but no LQR weights were found that do; the
+    /// returned weights are the best found.
+    NotMet,
+    /// No bias sequence switching every T* meets the specs on the simulated horizon, or
+    /// settling is asked for where the periodic steady state at ψ* leaves the band.
+    Infeasible,
+    /// No weights tried give a stabilizing Riccati solution at this design point.
+    NoStabilizingDesign,
+}
+
+/// The outcome of [`tune`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TuneOutcome {
+    /// How it ended.
+    pub status: TuneStatus,
+    /// Why there is no design (with [`TuneStatus::NoStabilizingDesign`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Diagonal of Q on x_a = (v, r, ψ, x_I).
+    pub q: [f64; 4],
+    /// Weight μ on β².
+    pub mu: f64,
+    /// K = the DARE gain of (q, μ), β = −K x_a (`None` without a stabilizing solution).
+    pub gain: Option<[f64; 4]>,
+    /// Closed-loop poles, largest modulus first.
+    pub closed_loop_poles: Vec<Cx>,
+    /// Closed-loop spectral radius (`None` without a stabilizing solution).
+    pub spectral_radius: Option<f64>,
+    /// Relative Riccati residual of the returned design.
+    pub riccati_residual: Option<f64>,
+    /// The imposed specs, required and achieved.
+    pub specs: SpecReport,
+    /// Every step figure of the returned weights, from the hybrid simulation.
+    pub response: Option<StepFigures>,
+    /// Specs no bias sequence can meet (infeasible runs).
+    pub binding: Vec<BindingSpec>,
+    /// Weights recovered by inverse LQR from the constrained trajectory, if that step ran.
+    pub inverse_lqr: Option<LqrWeights>,
+    /// Trust-region LP steps taken.
+    pub iterations: usize,
+    /// Largest normalized spec violation at the end (≤ 0: all met; −margin: met with margin).
+    pub worst_violation: f64,
+}
+
+impl TuneOutcome {
+    /// The returned weights.
+    pub fn weights(&self) -> LqrWeights {
+        LqrWeights {
+            q: self.q,
+            mu: self.mu,
+        }
+    }
+
+    /// A one-line account of an infeasible or unmet run (empty when met).
+    pub fn diagnosis(&self) -> String {
+        match self.status {
+            TuneStatus::Met => String::new(),
+            TuneStatus::NoStabilizingDesign => format!(
+                "no stabilizing LQR design at this point: {}",
+                self.reason
+                    .as_deref()
+                    .unwrap_or("the Riccati equation has no solution")
+            ),
+            TuneStatus::Infeasible => {
+                let parts: Vec<String> = self.binding.iter().map(describe_binding).collect();
+                let why = if self.binding.iter().any(|b| b.steady_state.is_some()) {
+                    "the heading cannot settle into the band"
+                } else {
+                    "no bias sequence switching every T* meets the specs"
+                };
+                format!("infeasible: {why}; {}", parts.join("; "))
+            }
+            TuneStatus::NotMet => {
+                let broken: Vec<String> = self
+                    .specs
+                    .entries()
+                    .into_iter()
+                    .filter(|(_, s)| !s.met)
+                    .map(|(name, s)| {
+                        format!(
+                            "{name} reaches {} (required ≤ {})",
+                            s.achieved
+                                .map_or("never settles".to_string(), |a| format!("{a:.4}")),
+                            s.required
+                        )
+                    })
+                    .collect();
+                format!(
+                    "not met: a bias sequence meeting the specs exists, but the best LQR weights found miss: {}",
+                    broken.join(", ")
+                )
+            }
+        }
+    }
+}
+
+fn describe_binding(b: &BindingSpec) -> String {
+    let (what, unit) = match b.spec {
+        "settle_s" => ("settling time", " s"),
+        "max_bias_deg" => ("max |β|", "°"),
+        _ => ("wrong-way swing", "°"),
+    };
+    if let Some(st) = b.steady_state {
+        return match st.deviation_deg {
+            Some(d) => format!(
+                "binding spec {} ({what} ≤ {}{unit}): in the periodic steady state at the set point the heading swings {d:.4}° from it between samples, beyond the ±{:.4}° band, so no loop with integral action settles",
+                b.spec, b.required, st.band_deg
+            ),
+            None => format!(
+                "binding spec {} ({what} ≤ {}{unit}): no constant bias holds the set point, so no loop with integral action settles",
+                b.spec, b.required
+            ),
+        };
+    }
+    match b.nearest_achievable {
+        Some(v) => format!(
+            "binding spec {} ({what} ≤ {}{unit}): the nearest achievable is {v:.4}{unit}",
+            b.spec, b.required
+        ),
+        None if b.spec == "settle_s" => format!(
+            "binding spec {} ({what} ≤ {}{unit}): with the other specs held the heading cannot settle within the simulated horizon",
+            b.spec, b.required
+        ),
+        None => format!(
+            "binding spec {} ({what} ≤ {}{unit}): the other specs cannot be met even with it free",
+            b.spec, b.required
+        ),
+    }
+}
+
+/// Tunes diagonal Q and μ for the set-point step at one design point.
+///
+/// `point.weights` seed the refinement (the paper's weights are a good default); its
+/// `tracking` is not used. Bad specs or settings are an [`Error`]; an infeasible or unmet
+/// design is a [`TuneStatus`].
+pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> Result<TuneOutcome> {
+    specs.validate("")?;
+    settings.validate("")?;
+    let start = &point.weights;
+    start.validate()?;
+    let step = specs.step(settings);
+    let model = point.plant()?;
+    let (freq, d_cg, n_s) = (point.freq, point.d_cg, point.n_s);
+    let discrete = discretize(&model, &point.fins, freq, n_s, d_cg)?;
+    let plant = HybridPlant::new(&model, &point.fins, freq, n_s, d_cg, step.points_per_period)?;
+    let grid = Grid::new(discrete, &plant, &step);
+    let limits = Limits::new(specs, &grid);
+    let judged = Judged {
+        plant: &plant,
+        discrete: &discrete,
+        specs,
+        step: &step,
+    };
+
+    // 0. Settling needs the periodic steady state at ψ* inside the band.
+    // 1. What any bias sequence can do.
+    let lp = BiasLp::new(&grid);
+    let binding = match unsettleable(specs, &grid, &discrete, &step) {
+        Some(b) => vec![b],
+        None => lp.binding_specs(&limits),
+    };
+    if !binding.is_empty() {
+        return judged.finish(Ending {
+            status: TuneStatus::Infeasible,
+            weights: *start,
+            design: lqr::design(&discrete, start).ok(),
+            binding: as_written(binding, specs),
+            inverse_lqr: None,
+            iterations: 0,
+            worst_violation: f64::NAN,
+        });
+    }
+
+    // 2. Inverse LQR from a smooth sequence that meets the specs with margin.
+    let inverse = lp
+        .smooth_sequence(&limits, settings.margin)
+        .and_then(|beta| {
+            let settle = specs.settle_s.unwrap_or(settings.duration / 3.0);
+            let last = (settle / discrete.period).ceil() as usize + 4;
+            fit_gain(&grid, &beta, last)
+        })
+        .and_then(|k| inverse_lqr(&discrete, &k));
+
+    // 3. Trust-region LPs on the true closed loop, from each start.
+    let eval = Evaluator {
+        grid: &grid,
+        limits,
+    };
+    let (refined, iterations) = refine::from_starts(&eval, start, inverse, settings);
+    let Refined {
+        theta, best, merit, ..
+    } = refined;
+    judged.finish(Ending {
+        status: TuneStatus::Met,
+        weights: LqrWeights {
+            q: theta.map(f64::exp),
+            mu: 1.0,
+        },
+        design: best.map(|(d, _)| d),
+        binding: Vec::new(),
+        inverse_lqr: inverse,
+        iterations,
+        worst_violation: merit,
+    })
+}
+
+/// The `settle_s` spec when the periodic steady state at ψ* leaves the band (or there is
+/// none): no loop with integral action settles, however it is tuned.
+fn unsettleable(
+    specs: &TuneSpecs,
+    grid: &Grid,
+    discrete: &DiscreteModel,
+    step: &StepSpec,
+) -> Option<BindingSpec> {
+    let settle = specs.settle_s?;
+    let mut psi = vec![0.0; grid.rows.len()];
+    let steady = SteadyState::of_model(&grid.rows, discrete, step.setpoint(), &mut psi);
+    let deviation = steady.map(|s| s.deviation);
+    if deviation.is_some_and(|d| d <= step.tolerance()) {
+        return None;
+    }
+    Some(BindingSpec {
+        spec: "settle_s",
+        required: settle,
+        nearest_achievable: None,
+        steady_state: Some(SteadyStateLimit {
+            deviation_deg: deviation.map(f64::to_degrees),
+            band_deg: step.tolerance().to_degrees(),
+        }),
+    })
+}
+
+/// The binding specs with each requirement as written, not through a degree–radian round
+/// trip.
+fn as_written(mut binding: Vec<BindingSpec>, specs: &TuneSpecs) -> Vec<BindingSpec> {
+    for b in &mut binding {
+        b.required = match b.spec {
+            "settle_s" => specs.settle_s,
+            "max_bias_deg" => specs.max_bias_deg,
+            _ => specs.max_undershoot_deg,
+        }
+        .unwrap_or(b.required);
+    }
+    binding
+}
+
+/// How the search ended, before the returned weights are judged.
+struct Ending {
+    /// `Met` for a finished refinement (judged below), or `Infeasible`.
+    status: TuneStatus,
+    weights: LqrWeights,
+    /// The design of `weights`, if already computed.
+    design: Option<LqrDesign>,
+    binding: Vec<BindingSpec>,
+    inverse_lqr: Option<LqrWeights>,
+    iterations: usize,
+    worst_violation: f64,
+}
+
+/// What the returned weights are judged on: the hybrid simulation of the step.
+struct Judged<'a> {
+    plant: &'a HybridPlant,
+    discrete: &'a DiscreteModel,
+    specs: &'a TuneSpecs,
+    step: &'a StepSpec,
+}
+
+impl Judged<'_> {
+    /// The outcome: the design of the returned weights judged on the hybrid simulation.
+    fn finish(&self, end: Ending) -> Result<TuneOutcome> {
+        let specs = self.specs;
+        let design = match end.design {
+            Some(d) => d,
+            None => match lqr::design(self.discrete, &end.weights) {
+                Ok(d) => d,
+                Err(e) => return Ok(no_stabilizing_design(specs, end, e.to_string())),
+            },
+        };
+        let (figures, _) = step_response(self.plant, &design, self.step)?;
+        let radius = design.spectral_radius();
+        let report = SpecReport {
+            settle_s: specs
+                .settle_s
+                .map(|t| SpecCheck::new(t, figures.settling_time)),
+            max_bias_deg: specs
+                .max_bias_deg
+                .map(|b| SpecCheck::new(b, Some(figures.max_abs_bias_deg))),
+            max_undershoot_deg: specs
+                .max_undershoot_deg
+                .map(|u| SpecCheck::new(u, Some(figures.wrong_way_deg))),
+            pole_radius: specs.pole_radius.map(|r| SpecCheck::new(r, Some(radius))),
+        };
+        let status = match end.status {
+            TuneStatus::Infeasible => TuneStatus::Infeasible,
+            _ if report.all_met() => TuneStatus::Met,
+            _ => TuneStatus::NotMet,
+        };
+        Ok(TuneOutcome {
+            status,
+            reason: None,
+            q: end.weights.q,
+            mu: end.weights.mu,
+            gain: Some(std::array::from_fn(|i| design.gain[i])),
+            closed_loop_poles: design
+                .closed_loop_poles
+                .iter()
+                .map(|&z| Cx::from(z))
+                .collect(),
+            spectral_radius: Some(radius),
+            riccati_residual: Some(design.riccati_residual),
+            specs: report,
+            response: Some(figures),
+            binding: end.binding,
+            inverse_lqr: end.inverse_lqr,
+            iterations: end.iterations,
+            worst_violation: end.worst_violation,
+        })
+    }
+}
+
+/// No stabilizing LQR at all here (e.g. a zero on the unit circle at z = 1 cancels the
+/// integrator): a status, with the specs unmet.
+fn no_stabilizing_design(specs: &TuneSpecs, end: Ending, reason: String) -> TuneOutcome {
+    let unmet = |r: Option<f64>| r.map(|r| SpecCheck::new(r, None));
+    TuneOutcome {
+        status: TuneStatus::NoStabilizingDesign,
+        reason: Some(reason),
+        q: end.weights.q,
+        mu: end.weights.mu,
+        gain: None,
+        closed_loop_poles: Vec::new(),
+        spectral_radius: None,
+        riccati_residual: None,
+        specs: SpecReport {
+            settle_s: unmet(specs.settle_s),
+            max_bias_deg: unmet(specs.max_bias_deg),
+            max_undershoot_deg: unmet(specs.max_undershoot_deg),
+            pole_radius: unmet(specs.pole_radius),
+        },
+        response: None,
+        binding: end.binding,
+        inverse_lqr: end.inverse_lqr,
+        iterations: end.iterations,
+        worst_violation: end.worst_violation,
+    }
+}
+
+/// The simulated step of a design and its figures, as [`tune`] judges them.
+pub fn step_response(
+    plant: &HybridPlant,
+    design: &LqrDesign,
+    step: &StepSpec,
+) -> Result<(StepFigures, TimeResponse)> {
+    step.run(plant, &mut LqrController::new(design, step.setpoint()))
+}
