@@ -249,8 +249,9 @@ fn record(
 }
 
 /// Runs the sweep on all cores, handing records to `sink` in grid order (frequency, then
-/// n_s, then d_cg) one block of frequencies at a time, so memory stays bounded by a block.
-/// `progress` is called with the number of points done after each block.
+/// n_s, then d_cg) as each window of work completes, so memory stays bounded by a window
+/// whatever the grid size. `progress` is called with the number of points done after each
+/// window.
 pub fn run(
     grid: &Grid,
     s: &SweepSettings,
@@ -259,6 +260,10 @@ pub fn run(
 ) -> Result<SweepSummary> {
     run_mapped(grid, s, |r| r, |r| sink(&r), progress)
 }
+
+/// Most d_cg values one worker evaluates together: a longer d_cg axis is split into chunks
+/// of at most this many points, so a window of chunks is bounded whatever the grid.
+pub const CHUNK_POINTS: usize = 512;
 
 /// As [`run`], with each record turned into `T` by `map` on the worker threads (formatting
 /// output in parallel), and `sink` receiving the `T`s in grid order.
@@ -275,37 +280,35 @@ pub fn run_mapped<T: Send>(
     let plant = s.vehicle.model()?;
     s.fins.validate()?;
     let mut summary = SweepSummary::default();
-    // Work items are (frequency, n_s) pairs. A block holds at least a few per thread and,
-    // for short d_cg axes, up to about 2^16 points, so that threads seldom wait for the
-    // slowest item of a block and the serial hand-over to `sink` happens rarely.
+    // Work is (frequency, n_s) pairs, each with its d_cg axis in even chunks of at most
+    // CHUNK_POINTS. A window holds at least a few chunks per thread and, for short chunks, up
+    // to about 2^15 points (some 70 MB of JSON records), so that threads seldom wait for the
+    // slowest chunk of a window and the serial hand-over to `sink` happens rarely; at most one
+    // window of records is held at a time.
     let items: Vec<(f64, u32)> = grid
         .freq
         .iter()
         .flat_map(|&f| grid.n_s.iter().map(move |&n| (f, n)))
         .collect();
     let threads = rayon::current_num_threads().max(1);
-    let block = ((1 << 16) / grid.d_cg.len().max(1)).clamp(threads * 4, threads * 64);
-    for chunk in items.chunks(block) {
-        let blocks: Vec<Result<Vec<(T, bool, bool)>>> = chunk
-            .par_iter()
-            .map(|&(f, ns)| {
-                let period_map = PeriodMap::new(&plant, &s.fins, f)?;
-                let mp = period_map.multi(ns);
-                let mut maps = HeadingMaps::new(&plant, &s.fins, f, ns, s.step.points_per_period)?;
-                let mut eval = StepEvaluator::new();
-                Ok(grid
-                    .d_cg
-                    .iter()
-                    .map(|&d| {
-                        let r = record(&period_map.discrete_with(&mp, d), &mut maps, s, &mut eval);
-                        let (ok, nmp) = (r.status == "ok", r.nonminimum_phase);
-                        (map(r), ok, nmp)
-                    })
-                    .collect())
+    let Plan {
+        per_item,
+        chunk_len,
+        window,
+    } = Plan::new(grid.d_cg.len(), threads);
+    let chunks = items.len() * per_item;
+    for start in (0..chunks).step_by(window) {
+        let done: Vec<Result<Vec<(T, bool, bool)>>> = (start..(start + window).min(chunks))
+            .into_par_iter()
+            .map(|c| {
+                let (f, ns) = items[c / per_item];
+                let from = (c % per_item) * chunk_len;
+                let d_cg = &grid.d_cg[from..(from + chunk_len).min(grid.d_cg.len())];
+                chunk(&plant, s, f, ns, d_cg, &map)
             })
             .collect();
-        for b in blocks {
-            for (t, ok, nmp) in b? {
+        for records in done {
+            for (t, ok, nmp) in records? {
                 summary.points += 1;
                 if ok {
                     summary.ok += 1;
@@ -319,6 +322,52 @@ pub fn run_mapped<T: Send>(
         progress(summary.points);
     }
     Ok(summary)
+}
+
+/// How a sweep's work is cut: each d_cg axis into `per_item` even chunks of at most
+/// `chunk_len` ≤ [`CHUNK_POINTS`] points, evaluated `window` chunks at a time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Plan {
+    per_item: usize,
+    chunk_len: usize,
+    window: usize,
+}
+
+impl Plan {
+    fn new(d_len: usize, threads: usize) -> Self {
+        let per_item = d_len.max(1).div_ceil(CHUNK_POINTS);
+        let chunk_len = d_len.max(1).div_ceil(per_item);
+        let window = ((1 << 15) / chunk_len).clamp(threads * 4, threads * 64);
+        Plan {
+            per_item,
+            chunk_len,
+            window,
+        }
+    }
+}
+
+/// The records of one (f, n_s) at the fin positions `d_cg`, mapped, with (ok, nonminimum
+/// phase) for the summary.
+fn chunk<T>(
+    plant: &crate::vehicle::YawModel,
+    s: &SweepSettings,
+    freq: f64,
+    n_s: u32,
+    d_cg: &[f64],
+    map: &impl Fn(SweepRecord) -> T,
+) -> Result<Vec<(T, bool, bool)>> {
+    let period_map = PeriodMap::new(plant, &s.fins, freq)?;
+    let mp = period_map.multi(n_s);
+    let mut maps = HeadingMaps::new(plant, &s.fins, freq, n_s, s.step.points_per_period)?;
+    let mut eval = StepEvaluator::new();
+    Ok(d_cg
+        .iter()
+        .map(|&d| {
+            let r = record(&period_map.discrete_with(&mp, d), &mut maps, s, &mut eval);
+            let (ok, nmp) = (r.status == "ok", r.nonminimum_phase);
+            (map(r), ok, nmp)
+        })
+        .collect())
 }
 
 /// Column names of [`csv_row`].
@@ -473,4 +522,44 @@ pub fn boundary(grid: &Grid, s: &SweepSettings) -> Result<Vec<BoundaryPoint>> {
         all.extend(b?);
     }
     Ok(all)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn work_is_cut_so_a_window_is_bounded_whatever_the_grid() {
+        for threads in [1, 2, 8, 64] {
+            for d_len in [1, 7, 200, 512, 513, 1000, 40_000, 1_000_000] {
+                let p = Plan::new(d_len, threads);
+                // Every d_cg is covered once, in chunks of at most CHUNK_POINTS.
+                assert!(p.chunk_len <= CHUNK_POINTS && p.chunk_len * p.per_item >= d_len);
+                assert!(p.chunk_len * (p.per_item - 1) < d_len);
+                // A window holds a few chunks per thread, and at most
+                // max(2^15, 4 · threads · CHUNK_POINTS) points, however long the axis.
+                assert!(p.window >= 4 * threads);
+                let held = p.window * p.chunk_len;
+                assert!(held <= (1 << 15).max(4 * threads * CHUNK_POINTS), "{p:?}");
+            }
+        }
+        // The 200 × 200 × 8 sweep on 2 cores: 128 whole d_cg axes per window, as before.
+        assert_eq!(
+            Plan::new(200, 2),
+            Plan {
+                per_item: 1,
+                chunk_len: 200,
+                window: 128
+            }
+        );
+        // A million fin positions: 1954 chunks of 512, 64 at a time (32 768 records held).
+        assert_eq!(
+            Plan::new(1_000_000, 2),
+            Plan {
+                per_item: 1954,
+                chunk_len: 512,
+                window: 64
+            }
+        );
+    }
 }

@@ -346,3 +346,50 @@ fn intersample_deviation_equals_the_hybrid_simulation() {
         assert!((got - want).abs() < 1e-9, "{f} Hz: {got} vs {want}");
     }
 }
+
+#[test]
+fn records_stream_out_in_grid_order_window_by_window() {
+    // 300 frequencies × 2 n_s × 3 d_cg: several windows of work. The sink receives every
+    // record in grid order, and the first window's records before the rest are computed.
+    let grid = Grid {
+        freq: parse_values("freq", "2:12:300").unwrap(),
+        d_cg: vec![-0.1, 0.0, 0.1],
+        n_s: vec![1, 2],
+    };
+    let s = SweepSettings {
+        step: StepSpec {
+            horizon: 1e-9,
+            ..StepSpec::default()
+        },
+        ..SweepSettings::default()
+    };
+    let mut order = Vec::new();
+    let mut at_progress = Vec::new();
+    let summary = bauv::sweep::run_mapped(
+        &grid,
+        &s,
+        |r| (r.freq, r.n_s, r.d_cg),
+        |key| {
+            order.push(key);
+            Ok(())
+        },
+        |done| at_progress.push(done),
+    )
+    .unwrap();
+    let want: Vec<(f64, u32, f64)> = grid
+        .freq
+        .iter()
+        .flat_map(|&f| {
+            grid.n_s
+                .iter()
+                .flat_map(move |&n| [-0.1, 0.0, 0.1].map(|d| (f, n, d)))
+        })
+        .collect();
+    assert_eq!(order, want);
+    assert_eq!(summary.points, 1800);
+    assert!(
+        at_progress.len() >= 2 && at_progress[0] < 1800,
+        "{at_progress:?}"
+    );
+    assert_eq!(*at_progress.last().unwrap(), 1800);
+}
