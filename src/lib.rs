@@ -9,7 +9,8 @@
 //! Layers, bottom up: [`expm`] and [`riccati`] work on bare matrices; [`vehicle`] and [`fin`]
 //! hold the paper's model (Eqs. 1–9); [`mod@discretize`] (Eqs. 10–13) and [`transfer`] (Eq. 21)
 //! build the design model; [`control`] designs controllers (Eqs. 14–33); [`sim`] closes the
-//! loop on the continuous plant and [`metrics`] measures the result; [`analysis`] bundles one
+//! loop on the continuous plant and measures the set-point step ([`sim::step`], with the fast
+//! sampled-loop evaluator [`sim::affine`]), [`metrics`] the tracking; [`analysis`] bundles one
 //! design point; [`tune`] finds LQR weights that meet step-response specs, with the LPs and
 //! QPs of [`convex`].
 //!

@@ -33,6 +33,11 @@
 //! gone, no loop with integral action settles and `settle_s` is binding with that reason.
 //!
 //! The returned gain is always the DARE gain of the returned weights.
+//!
+//! Here: the specs, settings, outcome and the entry point [`tune`]. `grid` holds the step on
+//! the output-point grid (the shared evaluator of [`crate::sim::affine`]), `limits` the specs
+//! as constraint rows, `bias_lp` step 1, `inverse_lqr` step 2, `refine` step 3.
+
 mod bias_lp;
 mod grid;
 mod inverse_lqr;
@@ -46,7 +51,7 @@ use crate::control::lqr::{self, LqrController, LqrDesign, LqrWeights};
 use crate::discretize::{DiscreteModel, discretize};
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::sim::affine::SteadyState;
-use crate::sim::step::{DEFAULT_RIPPLE_WINDOW, StepFigures, StepSpec, field_path};
+use crate::sim::step::{DEFAULT_BAND, DEFAULT_RIPPLE_WINDOW, StepFigures, StepSpec, field_path};
 use crate::sim::{HybridPlant, TimeResponse};
 use bias_lp::BiasLp;
 use grid::Grid;
@@ -75,8 +80,8 @@ pub struct TuneSpecs {
 impl Default for TuneSpecs {
     fn default() -> Self {
         TuneSpecs {
-            step_deg: 15.0,
-            band: 0.02,
+            step_deg: StepSpec::default().setpoint_deg,
+            band: DEFAULT_BAND,
             settle_s: None,
             max_bias_deg: None,
             max_undershoot_deg: None,
