@@ -9,9 +9,10 @@ use crate::analysis::DesignSpec;
 use crate::control::inverse::InverseController;
 use crate::control::lqr::{LqrController, LqrWeights};
 use crate::control::reference::CommandGenerator;
-use crate::metrics::{StepMetrics, TrackingMetrics};
+use crate::metrics::TrackingMetrics;
 use crate::report::{self, ReportError, text};
 use crate::sim::HybridPlant;
+use crate::sim::step::StepSpec;
 use crate::store::{self, StoreError};
 use crate::study::{Study, StudyError};
 use crate::sweep::{Grid, SweepSettings, SweepSummary};
@@ -219,20 +220,15 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
                 .lqr
                 .as_ref()
                 .map_err(|e| CommandError::Failed(format!("optimal controller: {e}")))?;
-            let setpoint = setpoint_deg.to_radians();
-            let mut ctrl = LqrController::new(design, setpoint);
-            let resp = plant.simulate(&mut ctrl, req.duration)?;
-            let m = StepMetrics::measure(&resp, setpoint, 0.02, 5.0);
-            let settle = m
-                .settling_time
-                .map_or("not within the run".to_string(), |t| format!("{t:.3} s"));
-            let summary = format!(
-                "optimal: settling (±2%, intersample) {settle}, max |β| {:.3}°, wrong-way swing {:.3}°, overshoot {:.3}°, ripple {:.4}° p-p",
-                m.max_abs_bias.to_degrees(),
-                m.wrong_way.to_degrees(),
-                m.overshoot.to_degrees(),
-                m.ripple.to_degrees()
-            );
+            let step = StepSpec {
+                setpoint_deg,
+                horizon: req.duration,
+                points_per_period: req.points_per_period,
+                ..StepSpec::default()
+            };
+            let mut ctrl = LqrController::new(design, step.setpoint());
+            let (m, resp) = step.run(&plant, &mut ctrl)?;
+            let summary = text::step_summary(&m);
             (resp, summary)
         }
         Controller::Inverse {
@@ -487,18 +483,14 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
     };
     req.specs.validate("").map_err(option)?;
     req.settings.validate("").map_err(option)?;
-    let model = crate::Vehicle::default().model()?;
-    let fins = crate::FinData::default();
-    let outcome = crate::tune::tune(
-        &model,
-        &fins,
-        req.freq,
-        req.d_cg,
-        req.n_s,
-        &req.specs,
-        &req.settings,
-        &LqrWeights::default(),
-    )?;
+    let point = DesignSpec {
+        freq: req.freq,
+        d_cg: req.d_cg,
+        n_s: req.n_s,
+        weights: LqrWeights::default(),
+        ..DesignSpec::default()
+    };
+    let outcome = crate::tune::tune(&point, &req.specs, &req.settings)?;
     let text = if req.json {
         serde_json::to_string_pretty(&outcome).map_err(|e| CommandError::Failed(e.to_string()))?
             + "\n"

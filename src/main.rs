@@ -453,9 +453,12 @@ impl SweepArgs {
                     q: self.q.0,
                     mu: self.mu,
                 },
-                setpoint: self.setpoint_deg.to_radians(),
-                duration: self.duration,
-                points_per_period: self.points_per_period,
+                step: bauv::sim::step::StepSpec {
+                    setpoint_deg: self.setpoint_deg,
+                    horizon: self.duration,
+                    points_per_period: self.points_per_period,
+                    ..Default::default()
+                },
                 ..SweepSettings::default()
             },
             json: self.json.clone(),

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::{Cx, analyze_model};
 use crate::discretize::PeriodMap;
+use crate::sim::step::StepSpec;
 use crate::study::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::sweep::{self, BoundaryPoint, Grid, SweepSettings, SweepSummary};
 
@@ -120,6 +121,18 @@ impl Default for AtlasSpec {
             tradeoff_n_s: vec![1, 2, 3, 4, 5, 6, 7, 8],
             duration: 30.0,
             points_per_period: 20,
+        }
+    }
+}
+
+impl AtlasSpec {
+    /// The set-point step at every point of the atlas.
+    pub fn step(&self, setpoint_deg: f64) -> StepSpec {
+        StepSpec {
+            setpoint_deg,
+            horizon: self.duration,
+            points_per_period: self.points_per_period,
+            ..StepSpec::default()
         }
     }
 }
@@ -332,10 +345,7 @@ pub fn run(
         vehicle: model.vehicle.clone(),
         fins: model.fins.clone(),
         weights: model.weights,
-        setpoint: study.setpoint_deg.to_radians(),
-        duration: a.duration,
-        points_per_period: a.points_per_period,
-        ripple_window: 5.0,
+        step: a.step(study.setpoint_deg),
     };
     let freq = a.freq.values();
     let d_cg = a.d_cg.values();
@@ -352,7 +362,10 @@ pub fn run(
         &grid,
         &SweepSettings {
             // The maps need no step response: one sample is the least the sweep simulates.
-            duration: 1e-9,
+            step: StepSpec {
+                horizon: 1e-9,
+                ..settings.step
+            },
             ..settings.clone()
         },
         |r| (r.max_zero_modulus, r.gain.is_none()),

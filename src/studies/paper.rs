@@ -15,7 +15,8 @@ use crate::analysis::{Cx, DesignSpec, DesignSummary};
 use crate::control::inverse::InverseController;
 use crate::control::lqr::{self, LqrController, LqrWeights};
 use crate::control::reference::CommandGenerator;
-use crate::metrics::{self, StepMetrics, TrackingMetrics};
+use crate::metrics::{self, TrackingMetrics};
+use crate::sim::step::{self, StepFigures, StepSpec};
 use crate::sim::{HybridPlant, TimeResponse};
 use crate::study::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
 use crate::trace::Trace;
@@ -253,6 +254,16 @@ fn too_many(path: &str, n: usize) -> Result<(), FieldError> {
 }
 
 impl PaperStudy {
+    /// The set-point step of an optimal case of this study.
+    pub fn case_step(&self, case: &CaseSpec) -> StepSpec {
+        StepSpec {
+            setpoint_deg: self.setpoint_deg,
+            horizon: case.duration,
+            points_per_period: self.simulation.points_per_period,
+            ..StepSpec::default()
+        }
+    }
+
     /// Checks every value the study will use, before anything is computed.
     pub fn validate(&self) -> Result<(), FieldError> {
         let lib = FieldError::from_lib;
@@ -399,7 +410,9 @@ pub struct TuningResult {
     /// Their closed-loop poles, largest modulus first.
     pub reference_poles: Vec<Cx>,
     /// Their step figures, judged like the tuned ones.
-    pub reference: Option<tune::StepFigures>,
+    pub reference: Option<StepFigures>,
+    /// Their closed-loop spectral radius.
+    pub reference_spectral_radius: Option<f64>,
     /// The tuned step, as drawn (not for infeasible specs, where nothing was tuned).
     pub tuned_trace: Option<Trace>,
     /// The step with the study's weights, as drawn.
@@ -503,25 +516,6 @@ pub struct CaseMetrics {
     pub tracking: Option<TrackingFigures>,
 }
 
-/// Step-response figures, in degrees.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StepFigures {
-    /// Set point \[deg\].
-    pub setpoint_deg: f64,
-    /// ±2 % settling time of the intersample heading \[s\].
-    pub settling_time: Option<f64>,
-    /// Largest heading opposite to the set point \[deg\].
-    pub wrong_way_deg: f64,
-    /// First-sample heading y\[1\] \[deg\].
-    pub first_sample_deg: f64,
-    /// Overshoot \[deg\].
-    pub overshoot_deg: f64,
-    /// Peak-to-peak heading over the last 5 s \[deg\].
-    pub ripple_deg: f64,
-    /// Largest |ψ\[k\] − ψ*| over the samples of the last 5 s \[deg\].
-    pub terminal_sample_error_deg: f64,
-}
-
 /// Tracking figures, in degrees.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrackingFigures {
@@ -617,16 +611,16 @@ pub fn run(
 fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
     let plant = model.vehicle.model()?;
     let fins = &model.fins;
-    let outcome = tune::tune(
-        &plant,
-        fins,
-        t.freq,
-        t.d_cg,
-        t.n_s,
-        &t.specs,
-        &t.settings,
-        &model.weights,
-    )?;
+    let point = DesignSpec {
+        vehicle: model.vehicle.clone(),
+        fins: fins.clone(),
+        freq: t.freq,
+        d_cg: t.d_cg,
+        n_s: t.n_s,
+        weights: model.weights,
+        tracking: Vec::new(),
+    };
+    let outcome = tune::tune(&point, &t.specs, &t.settings)?;
     let hybrid = HybridPlant::new(
         &plant,
         fins,
@@ -636,11 +630,12 @@ fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
         t.settings.points_per_period,
     )?;
     let discrete = crate::discretize::discretize(&plant, fins, t.freq, t.n_s, t.d_cg)?;
-    type Step = Option<(lqr::LqrDesign, tune::StepFigures, TimeResponse)>;
+    type Step = Option<(lqr::LqrDesign, StepFigures, TimeResponse)>;
+    let step_spec = t.specs.step(&t.settings);
     let step = |w: &LqrWeights| -> crate::Result<Step> {
         match lqr::design(&discrete, w) {
             Ok(d) => {
-                let (f, r) = tune::step_response(&hybrid, &d, &t.specs, &t.settings)?;
+                let (f, r) = tune::step_response(&hybrid, &d, &step_spec)?;
                 Ok(Some((d, f, r)))
             }
             Err(_) => Ok(None),
@@ -665,6 +660,7 @@ fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
             d.closed_loop_poles.iter().map(|&z| z.into()).collect()
         }),
         reference: reference.as_ref().map(|(_, f, _)| *f),
+        reference_spectral_radius: reference.as_ref().map(|(d, _, _)| d.spectral_radius()),
         tuned_trace: tuned.filter(|_| drawn).map(|(_, _, r)| Trace::of(&r)),
         reference_trace: reference.filter(|_| drawn).map(|(_, _, r)| Trace::of(&r)),
     })
@@ -761,12 +757,12 @@ fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Resul
     let response = match c.controller {
         ControllerKind::Optimal => match &point.lqr {
             Ok(lqr) => {
-                let sp = study.setpoint_deg.to_radians();
-                setpoint = Some(sp);
+                let step = study.case_step(c);
+                setpoint = Some(step.setpoint());
                 result.closed_loop_poles =
                     lqr.closed_loop_poles.iter().map(|&z| z.into()).collect();
-                let mut ctrl = LqrController::new(lqr, sp);
-                Some(plant.simulate(&mut ctrl, c.duration)?)
+                let mut ctrl = LqrController::new(lqr, step.setpoint());
+                Some(plant.simulate(&mut ctrl, step.horizon)?)
             }
             Err(e) => {
                 result.failure = Some(e.to_string());
@@ -797,7 +793,7 @@ fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Resul
     };
     if let Some(resp) = &response {
         let from = result.design.inverse.relative_degree.unwrap_or(1);
-        result.metrics = Some(case_metrics(study, c, resp, setpoint, from));
+        result.metrics = Some(case_metrics(study, c, &plant, resp, setpoint, from));
         result.trace = Some(Trace::of(resp));
     }
     Ok(result)
@@ -807,6 +803,7 @@ fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Resul
 fn case_metrics(
     study: &PaperStudy,
     c: &CaseSpec,
+    plant: &HybridPlant,
     resp: &TimeResponse,
     setpoint: Option<f64>,
     tracking_from: usize,
@@ -822,21 +819,12 @@ fn case_metrics(
         max_abs_moment_pair: max_abs(&resp.m_z),
         max_abs_force_fin: max_abs(&resp.f_y) / 2.0,
         max_abs_moment_fin: fin_moment,
-        intersample_deg: metrics::intersample_deviation(resp, 2.0 * resp.period).to_degrees(),
+        intersample_deg: step::intersample_deviation(resp, 2.0 * resp.period).to_degrees(),
         step: None,
         tracking: None,
     };
-    if let Some(sp) = setpoint {
-        let m = StepMetrics::measure(resp, sp, 0.02, 5.0);
-        out.step = Some(StepFigures {
-            setpoint_deg: sp.to_degrees(),
-            settling_time: m.settling_time,
-            wrong_way_deg: m.wrong_way.to_degrees(),
-            first_sample_deg: resp.samples.psi.get(1).copied().unwrap_or(0.0).to_degrees(),
-            overshoot_deg: m.overshoot.to_degrees(),
-            ripple_deg: m.ripple.to_degrees(),
-            terminal_sample_error_deg: m.terminal_sample_error.to_degrees(),
-        });
+    if setpoint.is_some() {
+        out.step = Some(study.case_step(c).measure(plant, resp));
     } else if let Some(m) = TrackingMetrics::measure(resp, tracking_from) {
         let omega = study.reference.omega_r;
         let t_end = resp.t.last().copied().unwrap_or(0.0);
