@@ -205,6 +205,11 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
             ),
         });
     }
+    crate::sizing::step(spec.freq, spec.n_s, req.duration, req.points_per_period).map_err(|e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        let option = if field == "n_s" { "ns" } else { "duration" };
+        CommandError::option(option, e)
+    })?;
     let point = spec.analyze()?;
     let plant = HybridPlant::new(
         &spec.plant()?,
@@ -323,7 +328,38 @@ pub fn sweep(
     req: &SweepRequest,
     stdout: &mut dyn Write,
 ) -> CommandResult<(SweepSummary, Option<usize>)> {
+    // Everything is checked, and the work sized, before the first byte is written.
     req.grid.validate()?;
+    req.settings
+        .weights
+        .validate()
+        .map_err(|e| CommandError::option("q", e))?;
+    req.settings.step.validate("").map_err(|e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        let o = match field.as_str() {
+            "horizon" => "duration",
+            "setpoint_deg" => "setpoint-deg",
+            other => other,
+        }
+        .replace('_', "-");
+        CommandError::option(&o, e)
+    })?;
+    let step = &req.settings.step;
+    let fmax = req.grid.freq.iter().copied().fold(0.0, f64::max);
+    for &n in &req.grid.n_s {
+        crate::sizing::step(fmax, n, step.horizon, step.points_per_period).map_err(|e| {
+            let crate::Error::InvalidParameter { ref field, .. } = e;
+            let o = if field == "n_s" { "ns" } else { "duration" };
+            CommandError::option(o, e)
+        })?;
+    }
+    if req.grid.len() > MAX_SWEEP_POINTS {
+        return Err(CommandError::Option {
+            option: "dcg".into(),
+            value: format!("a grid of {} points", req.grid.len()),
+            reason: format!("a sweep holds at most {MAX_SWEEP_POINTS} points (freq × dcg × ns)"),
+        });
+    }
     let target = req.json.as_ref().or(req.csv.as_ref());
     if let (Some(a), Some(b)) = (target, &req.boundary)
         && same_file(a, b)
@@ -483,6 +519,17 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
     };
     req.specs.validate("").map_err(option)?;
     req.settings.validate("").map_err(option)?;
+    crate::sizing::tune(
+        req.freq,
+        req.n_s,
+        req.settings.duration,
+        req.settings.points_per_period,
+    )
+    .map_err(|e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        let o = if field == "n_s" { "ns" } else { "duration" };
+        CommandError::option(o, e)
+    })?;
     let point = DesignSpec {
         freq: req.freq,
         d_cg: req.d_cg,

@@ -50,6 +50,7 @@ pub mod poly;
 pub mod report;
 pub mod riccati;
 pub mod sim;
+pub mod sizing;
 pub mod store;
 pub mod studies;
 pub mod study;

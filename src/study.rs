@@ -296,6 +296,18 @@ impl ModelSpec {
     pub fn validate(&self) -> Result<(), FieldError> {
         let lib = FieldError::from_lib;
         self.vehicle.validate().map_err(|e| lib("vehicle", e))?;
+        for (name, v) in [
+            ("fins.f_c", &self.fins.f_c),
+            ("fins.f_b", &self.fins.f_b),
+            ("fins.m_c", &self.fins.m_c),
+            ("fins.m_b", &self.fins.m_b),
+        ] {
+            crate::sizing::harmonics(v.len()).map_err(|e| {
+                let mut e = lib("", e);
+                e.path = name.to_string();
+                e
+            })?;
+        }
         self.vehicle.model().map_err(|e| lib("vehicle", e))?;
         self.fins.validate().map_err(|e| lib("fins", e))?;
         self.weights.validate().map_err(|e| lib("weights", e))

@@ -55,6 +55,24 @@ fn bad_option_values_are_one_line_usage_errors_naming_the_option() {
 }
 
 #[test]
+fn study_files_asking_for_too_much_are_refused_before_computing() {
+    let base = r#"{"name": "x", "kind": "paper", "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]"#;
+    let e = common::parse_err(&format!(
+        r#"{base}, "fins": {{"f_c": [{}]}}}}"#,
+        vec!["0"; 20_001].join(",")
+    ));
+    assert!(e.contains("fins.f_c") && e.contains("at most 129"), "{e}");
+    let e = common::parse_err(&format!(
+        r#"{base}, "tune": [{{"name": "t", "freq": 10000, "d_cg": 0, "specs": {{"settle_s": 6}}}}]}}"#
+    ));
+    assert!(e.contains("tune[0].settings.duration"), "{e}");
+    let e = common::parse_err(
+        r#"{"name": "x", "kind": "paper", "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0, "duration": 1e6}]}"#,
+    );
+    assert!(e.contains("cases[0].duration"), "{e}");
+}
+
+#[test]
 fn sweep_validation_writes_nothing_to_standard_output() {
     let o = bauv(&[
         "sweep", "--freq", "8", "--dcg", "0", "--ns", "1", "--mu", "0",

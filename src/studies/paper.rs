@@ -327,6 +327,11 @@ impl PaperStudy {
             finite(&p("d_cg"), c.d_cg)?;
             at_least_one(&p("n_s"), c.n_s)?;
             positive(&p("duration"), c.duration)?;
+            crate::sizing::period_maps(c.n_s, ppp).map_err(|e| {
+                let mut e = lib("", e);
+                e.path = p("n_s");
+                e
+            })?;
             if c.duration * c.freq * ppp as f64 > MAX_CASE_POINTS {
                 return Err(FieldError::bad(
                     &p("duration"),
@@ -366,6 +371,21 @@ impl PaperStudy {
             t.settings
                 .validate(&p("settings"))
                 .map_err(|e| lib(&p("settings"), e))?;
+            crate::sizing::tune(
+                t.freq,
+                t.n_s,
+                t.settings.duration,
+                t.settings.points_per_period,
+            )
+            .map_err(|e| {
+                let mut e = lib("", e);
+                e.path = if e.path == "n_s" {
+                    p("n_s")
+                } else {
+                    p("settings.duration")
+                };
+                e
+            })?;
         }
         Ok(())
     }
