@@ -107,6 +107,10 @@ impl Vehicle {
         }
         check_positive("vehicle.mass", self.mass)?;
         check_positive("vehicle.iz", self.iz)?;
+        // The linearization is about forward motion at u > 0; the length scales the
+        // dimensionless CFD coefficients.
+        check_positive("vehicle.u", self.u)?;
+        check_positive("vehicle.length", self.length)?;
         let m11 = self.mass - self.y_vdot;
         if m11 <= 0.0 {
             return Err(Error::invalid(

@@ -1,13 +1,9 @@
 //! The `bauv` command line: JSON shape, CSV output, help, and bad input.
 
-use std::process::{Command, Output};
+mod common;
 
-fn bauv(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bauv"))
-        .args(args)
-        .output()
-        .expect("run bauv")
-}
+use common::bauv;
+use std::process::Command;
 
 #[test]
 fn analyze_json_has_the_documented_fields() {

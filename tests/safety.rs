@@ -83,8 +83,7 @@ fn sweep_validation_writes_nothing_to_standard_output() {
 
 #[test]
 fn a_closed_or_full_standard_output_is_an_error() {
-    let closed = Command::new(env!("CARGO_BIN_EXE_bauv"))
-        .arg("analyze")
+    let closed = common::bauv_command(&["analyze"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .output()
@@ -179,21 +178,20 @@ fn a_killed_sweep_leaves_nothing_and_an_earlier_output_intact() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("s.json");
     std::fs::write(&out, "earlier").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_bauv"))
-        .args([
-            "sweep",
-            "--freq",
-            "2:12:400",
-            "--dcg",
-            "-0.3:0.3:400",
-            "--ns",
-            "1,2,4,8",
-            "--quiet",
-            "--json",
-            out.to_str().unwrap(),
-        ])
-        .spawn()
-        .unwrap();
+    let mut child = common::bauv_command(&[
+        "sweep",
+        "--freq",
+        "2:12:400",
+        "--dcg",
+        "-0.3:0.3:400",
+        "--ns",
+        "1,2,4,8",
+        "--quiet",
+        "--json",
+        out.to_str().unwrap(),
+    ])
+    .spawn()
+    .unwrap();
     std::thread::sleep(Duration::from_millis(300));
     let _ = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])

@@ -301,10 +301,7 @@ fn cli_simulate_says_when_the_heading_does_not_settle() {
     let summary = |extra: &[&str]| {
         let mut args = vec!["simulate", "--csv", csv.to_str().unwrap()];
         args.extend_from_slice(extra);
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bauv"))
-            .args(&args)
-            .output()
-            .unwrap();
+        let out = common::bauv(&args);
         assert!(
             out.status.success(),
             "{}",

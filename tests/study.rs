@@ -96,6 +96,15 @@ fn invalid_values_are_named_with_their_path_and_value() {
         r#"{"name": "x", "kind": "paper", "vehicle": {"mass": -1}, "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
     );
     assert!(e.contains("vehicle.mass") && e.contains("-1"), "{e}");
+    for (field, v) in [("length", "-1"), ("u", "0")] {
+        let e = parse_err(&format!(
+            r#"{{"name": "x", "kind": "paper", "vehicle": {{"{field}": {v}}}, "cases": [{{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}}]}}"#
+        ));
+        assert!(
+            e.contains(&format!("vehicle.{field}")) && e.contains("positive"),
+            "{e}"
+        );
+    }
     let e = parse_err(
         r#"{"name": "x", "kind": "paper", "weights": {"mu": 0}, "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
     );

@@ -225,23 +225,22 @@ fn a_failing_point_is_recorded_and_counted() {
 fn sweep_cli_writes_csv_and_json_and_rejects_bad_ranges() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("s.json");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bauv"))
-        .args([
-            "sweep",
-            "--freq",
-            "6,8",
-            "--dcg",
-            "0:0.15:2",
-            "--ns",
-            "4",
-            "--duration",
-            "10",
-            "--quiet",
-            "--json",
-            json.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let out = common::bauv_command(&[
+        "sweep",
+        "--freq",
+        "6,8",
+        "--dcg",
+        "0:0.15:2",
+        "--ns",
+        "4",
+        "--duration",
+        "10",
+        "--quiet",
+        "--json",
+        json.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
     assert!(
         out.status.success(),
         "{}",
@@ -253,21 +252,20 @@ fn sweep_cli_writes_csv_and_json_and_rejects_bad_ranges() {
     assert_eq!(v["summary"]["points"], 4);
     let z = v["records"][0]["zeros"][0]["re"].as_f64().unwrap();
     assert!((z + 1.6813).abs() < 1e-4);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bauv"))
-        .args([
-            "sweep",
-            "--freq",
-            "6",
-            "--dcg",
-            "0",
-            "--ns",
-            "4",
-            "--duration",
-            "5",
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
+    let out = common::bauv_command(&[
+        "sweep",
+        "--freq",
+        "6",
+        "--dcg",
+        "0",
+        "--ns",
+        "4",
+        "--duration",
+        "5",
+        "--quiet",
+    ])
+    .output()
+    .unwrap();
     let csv = String::from_utf8(out.stdout).unwrap();
     assert_eq!(csv.lines().count(), 2);
     assert!(csv.starts_with("freq_hz,d_cg_m,n_s,status"));
@@ -277,8 +275,7 @@ fn sweep_cli_writes_csv_and_json_and_rejects_bad_ranges() {
         ("--dcg", "a:b:3"),
         ("--ns", "0,4"),
     ] {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bauv"))
-            .args(["sweep", flag, value, "--quiet"])
+        let out = common::bauv_command(&["sweep", flag, value, "--quiet"])
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);

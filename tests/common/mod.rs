@@ -11,13 +11,17 @@ use bauv::analysis::{DesignPoint, DesignSpec};
 use bauv::discretize::DiscreteModel;
 use bauv::vehicle::YawModel;
 
+/// The `bauv` binary with `args`, standard input closed, for tests that spawn it, wait on
+/// it or redirect its output.
+pub fn bauv_command<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bauv"));
+    c.args(args).stdin(Stdio::null());
+    c
+}
+
 /// Runs `bauv` with `args`, standard input closed; the output.
 pub fn bauv(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bauv"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the bauv binary runs")
+    bauv_command(args).output().expect("the bauv binary runs")
 }
 
 /// Standard error as text.
