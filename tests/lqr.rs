@@ -19,21 +19,13 @@ fn the_paper_gains_at_6_and_8_hz() {
     let w = LqrWeights::default();
     let (d6, _, _) = design(6.0, 0.0, &w);
     let k6 = [0.284009, -0.384639, -0.395810, 0.099261];
-    for i in 0..4 {
-        assert!(
-            (d6.gain[i] - k6[i]).abs() < 5e-6,
-            "K6[{i}] = {}",
-            d6.gain[i]
-        );
+    for (i, k) in k6.iter().enumerate() {
+        assert!((d6.gain[i] - k).abs() < 5e-6, "K6[{i}] = {}", d6.gain[i]);
     }
     let (d8, _, _) = design(8.0, 0.0, &w);
     let k8 = [0.335937, -0.535156, -0.674929, 0.156258];
-    for i in 0..4 {
-        assert!(
-            (d8.gain[i] - k8[i]).abs() < 5e-6,
-            "K8[{i}] = {}",
-            d8.gain[i]
-        );
+    for (i, k) in k8.iter().enumerate() {
+        assert!((d8.gain[i] - k).abs() < 5e-6, "K8[{i}] = {}", d8.gain[i]);
     }
 }
 
