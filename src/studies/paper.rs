@@ -314,6 +314,13 @@ impl PaperStudy {
         }
         too_many("cases", self.cases.len())?;
         too_many("tune", self.tune.len())?;
+        self.validate_cases()?;
+        self.validate_tunings()
+    }
+
+    fn validate_cases(&self) -> Result<(), FieldError> {
+        let lib = FieldError::from_lib;
+        let ppp = self.simulation.points_per_period;
         for (i, c) in self.cases.iter().enumerate() {
             let p = |f: &str| format!("cases[{i}].{f}");
             check_name(&p("name"), &c.name)?;
@@ -353,6 +360,11 @@ impl PaperStudy {
                 finite(&format!("cases[{i}].paper_zeros[{j}]"), *x)?;
             }
         }
+        Ok(())
+    }
+
+    fn validate_tunings(&self) -> Result<(), FieldError> {
+        let lib = FieldError::from_lib;
         for (i, t) in self.tune.iter().enumerate() {
             let p = |f: &str| format!("tune[{i}].{f}");
             check_name(&p("name"), &t.name)?;
