@@ -356,9 +356,11 @@ impl StepEvaluator {
         let last = run.states[samples][2];
         if (last - sp).abs() > target.tol {
             scan.last_out = Some(points - 1);
-        } else if scan.last_out.is_none_or(|i| i < ripple_from) {
-            // A point outside the band in the ripple window already rules settling out;
-            // otherwise find the last one before it.
+        } else if scan.last_out.is_none_or(|i| i < ripple_from)
+            && steady.is_some_and(|s| s.deviation <= target.tol)
+        {
+            // A point outside the band in the ripple window, or a steady state outside it,
+            // already rules settling out; otherwise find the last point outside before it.
             scan.last_out = self.backward(rows, orbit.as_ref(), &target, scan.last_out);
         }
         let run = &self.run;
