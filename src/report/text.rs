@@ -48,10 +48,10 @@ pub fn design_table(s: &DesignSummary) -> String {
     }
     line(format!(
         "  {}",
-        if s.nonminimum_phase {
-            "nonminimum phase: a zero lies on or outside the unit circle"
-        } else {
-            "minimum phase: every zero lies inside the unit circle"
+        match s.phase_verdict.as_str() {
+            "undecided" => "undecided: a zero lies within its error bound of the unit circle",
+            "minimum_phase" => "minimum phase: every zero lies inside the unit circle",
+            _ => "nonminimum phase: a zero lies on or outside the unit circle",
         }
     ));
     line(String::new());
