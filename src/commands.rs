@@ -453,3 +453,94 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
         _ => Err(CommandError::Failed(outcome.diagnosis())),
     }
 }
+
+/// What `bauv robust` runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustCommand {
+    /// The Monte Carlo request.
+    pub request: crate::robust::RobustRequest,
+    /// Print the summary as one JSON object instead of a table.
+    pub json: bool,
+    /// Evaluate only this shard and write its samples to the file.
+    pub shard: Option<(crate::robust::Shard, PathBuf)>,
+}
+
+/// The command-line option of a field of a Monte Carlo request.
+fn robust_option(field: &str) -> Option<&'static str> {
+    use crate::robust::{Param, montecarlo::Figure};
+    Some(match field {
+        "samples" => "samples",
+        "seed" => "seed",
+        "freq" => "freq",
+        "d_cg" => "dcg",
+        "n_s" => "ns",
+        "mu" => "mu",
+        "shard" => "shard",
+        "duration" => "duration",
+        "points_per_period" => "points-per-period",
+        "setpoint_deg" => "setpoint-deg",
+        "max_bias_deg" => "max-bias-deg",
+        "rate_limit_deg" => "rate-limit-deg",
+        "noise_deg" => "noise-deg",
+        "quantization_deg" => "quantization-deg",
+        f if f.starts_with("q[") => "q",
+        f if Figure::parse(f).is_some() => "spec",
+        f if Param::parse(f).is_some() || f == "uncertainty" => "uniform/--normal",
+        _ => return None,
+    })
+}
+
+fn robust_error(e: crate::Error) -> CommandError {
+    let crate::Error::InvalidParameter { ref field, .. } = e;
+    match robust_option(field) {
+        Some(option) => CommandError::option(option, e),
+        None => CommandError::Invalid(e),
+    }
+}
+
+fn summary_text(s: &crate::robust::RobustSummary, json: bool) -> CommandResult<String> {
+    Ok(if json {
+        serde_json::to_string_pretty(s).map_err(|e| CommandError::Failed(e.to_string()))? + "\n"
+    } else {
+        text::robust_table(s)
+    })
+}
+
+/// `bauv robust`: the Monte Carlo summary (table or JSON); with a shard, its samples are
+/// written to the file instead and a one-line note is returned for standard error.
+pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
+    req.request.validate().map_err(robust_error)?;
+    match &req.shard {
+        Some((shard, path)) => {
+            shard.validate().map_err(robust_error)?;
+            let file = crate::robust::run_shard(&req.request, *shard).map_err(robust_error)?;
+            let bytes =
+                serde_json::to_vec(&file).map_err(|e| CommandError::Failed(e.to_string()))?;
+            store::write_file_atomic(path, &bytes)?;
+            let r = shard.range(req.request.samples);
+            Ok(Some(format!(
+                "wrote samples {}..{} (shard {}/{}) to {}",
+                r.start,
+                r.end,
+                shard.k,
+                shard.m,
+                path.display()
+            )))
+        }
+        None => {
+            let s = crate::robust::run(&req.request).map_err(robust_error)?;
+            out(stdout, &summary_text(&s, req.json)?).map(|_| None)
+        }
+    }
+}
+
+/// `bauv merge`: the summary of a sharded run from its shard files, the same bytes as the
+/// whole run's.
+pub fn merge(files: &[PathBuf], json: bool, stdout: &mut dyn Write) -> CommandResult<()> {
+    let shards = files
+        .iter()
+        .map(|p| store::read_json::<crate::robust::ShardFile>(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let s = crate::robust::merge(&shards)?;
+    out(stdout, &summary_text(&s, json)?)
+}

@@ -48,6 +48,7 @@ pub mod metrics;
 pub mod poly;
 pub mod report;
 pub mod riccati;
+pub mod robust;
 pub mod sim;
 pub mod store;
 pub mod studies;

@@ -35,6 +35,85 @@ enum Command {
     Tune(TuneArgs),
     /// Re-render a report folder from its results.json, computing nothing.
     Redraw(RedrawArgs),
+    /// Monte Carlo of one design point under parameter uncertainty: the nominal LQR gain on
+    /// every sampled plant (stability with its 95 % interval, step figures, margins).
+    Robust(RobustArgs),
+    /// Merge the shard files of a `bauv robust --shard` run into the whole run's summary.
+    Merge(MergeArgs),
+}
+
+#[derive(Args, Debug)]
+struct RobustArgs {
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Uniform uncertainties NAME=H,...: relative half-width H (below 1), in metres for d_cg.
+    /// Names: u, mass, iz, xg, y_vdot, y_rdot, y_v, y_r, n_vdot, n_rdot, n_v, n_r, f_c, f_b,
+    /// m_c, m_b (a Fourier vector scaled as a whole), d_cg
+    #[arg(long, value_name = "NAME=H,..")]
+    uniform: Option<String>,
+    /// Normal uncertainties NAME=S,...: relative σ (at most 0.3), in metres for d_cg;
+    /// truncated at 3σ
+    #[arg(long, value_name = "NAME=S,..")]
+    normal: Option<String>,
+    /// Number of samples [whole number, at most 1000000 per run]
+    #[arg(long, value_name = "N", default_value = "1000")]
+    samples: usize,
+    /// Seed of the sample streams (each sample's stream depends on the seed and its index)
+    #[arg(long, value_name = "S", default_value = "1")]
+    seed: u64,
+    /// Specs whose probability is estimated, FIGURE=BOUND,...: upper bounds on
+    /// spectral_radius, settling_s, max_bias_deg, wrong_way_deg, ripple_deg,
+    /// gain_margin_lower; lower bounds on gain_margin_upper, phase_margin_deg,
+    /// delay_margin_s, disk_margin
+    #[arg(long, value_name = "FIGURE=BOUND,..")]
+    spec: Option<String>,
+    /// Set point of the step [deg]
+    #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_negative_numbers = true)]
+    setpoint_deg: f64,
+    /// Simulated time of the step [s]
+    #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_negative_numbers = true)]
+    duration: f64,
+    /// Intersample points per fin period for the step figures [whole number ≥ 1]
+    #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
+    points_per_period: usize,
+    /// Fin bias saturation |β| ≤ B in the step [deg]
+    #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true)]
+    max_bias_deg: Option<f64>,
+    /// Largest change of β per switch in the step [deg]
+    #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true)]
+    rate_limit_deg: Option<f64>,
+    /// Anti-windup of the integral state (conditional integration) when a limit binds
+    #[arg(long)]
+    anti_windup: bool,
+    /// Heading sensor noise σ [deg]
+    #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    noise_deg: f64,
+    /// Heading quantization step [deg]
+    #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    quantization_deg: f64,
+    /// One sample of computation delay in the step
+    #[arg(long)]
+    delay: bool,
+    /// Print one JSON object instead of a table
+    #[arg(long)]
+    json: bool,
+    /// Evaluate only shard K of M (0 ≤ K < M: samples ⌊K·N/M⌋ to ⌊(K+1)·N/M⌋) and write
+    /// them to --out for `bauv merge`
+    #[arg(long, value_name = "K/M", requires = "out")]
+    shard: Option<String>,
+    /// The shard file to write
+    #[arg(long, value_name = "FILE", requires = "shard")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct MergeArgs {
+    /// The shard files written by `bauv robust --shard K/M --out FILE`, every K once
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Print one JSON object instead of a table
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -362,6 +441,13 @@ fn run(command: Command) -> Result<(), CommandError> {
             Ok(())
         }
         Command::Tune(a) => commands::tune(&a.request(), stdout),
+        Command::Robust(a) => {
+            if let Some(line) = commands::robust(&a.request()?, stdout)? {
+                note(&line);
+            }
+            Ok(())
+        }
+        Command::Merge(a) => commands::merge(&a.files, a.json, stdout),
     }
 }
 
@@ -454,5 +540,97 @@ impl TuneArgs {
             },
             json: self.json,
         }
+    }
+}
+
+impl RobustArgs {
+    fn request(&self) -> Result<commands::RobustCommand, CommandError> {
+        use bauv::robust::montecarlo::{Figure, Spec};
+        use bauv::robust::{Distribution, Realism, RobustRequest, Shard, Uncertainty};
+        let bad = |option: &str, value: &str, reason: String| CommandError::Option {
+            option: option.into(),
+            value: format!("'{value}'"),
+            reason,
+        };
+        let mut uncertainty = Uncertainty::none();
+        for (option, dist, text) in [
+            ("uniform", Distribution::Uniform, &self.uniform),
+            ("normal", Distribution::Normal, &self.normal),
+        ] {
+            if let Some(text) = text {
+                uncertainty.push_list(dist, text).map_err(|e| {
+                    let bauv::Error::InvalidParameter { field, reason, .. } = e;
+                    bad(option, text, format!("{field}: {reason}"))
+                })?;
+            }
+        }
+        let mut specs = Vec::new();
+        for item in self.spec.iter().flat_map(|s| s.split(',')) {
+            let (name, bound) = item.split_once('=').ok_or_else(|| {
+                bad(
+                    "spec",
+                    item,
+                    "expected FIGURE=BOUND, e.g. settling_s=6".into(),
+                )
+            })?;
+            let figure = Figure::parse(name.trim()).ok_or_else(|| {
+                bad(
+                    "spec",
+                    item,
+                    format!(
+                        "unknown figure; one of {}",
+                        Figure::ALL.map(Figure::name).join(", ")
+                    ),
+                )
+            })?;
+            let bound = finite(bound).map_err(|e| bad("spec", item, e))?;
+            specs.push(Spec { figure, bound });
+        }
+        let shard = match (&self.shard, &self.out) {
+            (Some(text), Some(out)) => {
+                let parse = || -> Option<Shard> {
+                    let (k, m) = text.split_once('/')?;
+                    Some(Shard {
+                        k: k.trim().parse().ok()?,
+                        m: m.trim().parse().ok()?,
+                    })
+                };
+                let shard = parse().ok_or_else(|| {
+                    bad(
+                        "shard",
+                        text,
+                        "expected K/M with 0 ≤ K < M, e.g. 0/4".into(),
+                    )
+                })?;
+                Some((shard, out.clone()))
+            }
+            _ => None,
+        };
+        Ok(commands::RobustCommand {
+            request: RobustRequest {
+                design: self.design.spec(),
+                uncertainty,
+                samples: self.samples,
+                seed: self.seed,
+                step: bauv::robust::step::StepSettings {
+                    setpoint_deg: self.setpoint_deg,
+                    duration: self.duration,
+                    points_per_period: self.points_per_period,
+                    ..Default::default()
+                },
+                realism: Realism {
+                    max_bias_deg: self.max_bias_deg,
+                    rate_limit_deg: self.rate_limit_deg,
+                    anti_windup: self.anti_windup,
+                    noise_deg: self.noise_deg,
+                    quantization_deg: self.quantization_deg,
+                    delay: self.delay,
+                },
+                specs,
+                ..RobustRequest::default()
+            },
+            json: self.json,
+            shard,
+        })
     }
 }

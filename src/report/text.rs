@@ -176,3 +176,159 @@ pub fn tune_table(o: &TuneOutcome) -> String {
     }
     s
 }
+
+/// The `bauv robust` table of a Monte Carlo summary.
+pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
+    use crate::robust::stats::Quantiles;
+    let mut o = String::new();
+    let mut line = |l: String| {
+        o.push_str(&l);
+        o.push('\n');
+    };
+    let names: Vec<&str> = s.params.iter().map(|p| p.name()).collect();
+    line(format!(
+        "design point   f = {} Hz, d_cg = {} m, n_s = {}; K = [{:.6}, {:.6}, {:.6}, {:.6}] designed on the nominal model",
+        s.freq, s.d_cg, s.n_s, s.gain[0], s.gain[1], s.gain[2], s.gain[3]
+    ));
+    line(format!(
+        "samples        {} (seed {}), uncertain: {}; {} redraws to stay physical",
+        s.samples,
+        s.seed,
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        },
+        s.redraws
+    ));
+    line(format!(
+        "stable         {:.4}  (95 % Wilson interval {:.4} to {:.4}; {} of {})",
+        s.stable_fraction, s.stable_ci95[0], s.stable_ci95[1], s.stable_count, s.samples
+    ));
+    line(format!(
+        "nonmin. phase  {:.4}  (95 % Wilson interval {:.4} to {:.4})",
+        s.nonminimum_phase_fraction, s.nonminimum_phase_ci95[0], s.nonminimum_phase_ci95[1]
+    ));
+    line(String::new());
+    line(format!(
+        "{:<24} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8}",
+        "figure", "nominal", "5 %", "50 %", "95 %", "max", "count"
+    ));
+    let cell = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.4}"));
+    let q = &s.quantiles;
+    let n = &s.nominal;
+    let rows: [(&str, Option<f64>, &Quantiles); 10] = [
+        (
+            "spectral radius",
+            Some(n.spectral_radius),
+            &q.spectral_radius,
+        ),
+        (
+            "settling time [s]",
+            n.step.and_then(|x| x.settling_s),
+            &q.settling_s,
+        ),
+        (
+            "max |β| [deg]",
+            n.step.map(|x| x.max_bias_deg),
+            &q.max_bias_deg,
+        ),
+        (
+            "wrong-way swing [deg]",
+            n.step.map(|x| x.wrong_way_deg),
+            &q.wrong_way_deg,
+        ),
+        ("ripple [deg]", n.step.map(|x| x.ripple_deg), &q.ripple_deg),
+        (
+            "gain margin, upper",
+            n.margins.and_then(|m| m.gain_margin_upper),
+            &q.gain_margin_upper,
+        ),
+        (
+            "gain margin, lower",
+            n.margins.and_then(|m| m.gain_margin_lower),
+            &q.gain_margin_lower,
+        ),
+        (
+            "phase margin [deg]",
+            n.margins.and_then(|m| m.phase_margin_deg),
+            &q.phase_margin_deg,
+        ),
+        (
+            "delay margin [s]",
+            n.margins.and_then(|m| m.delay_margin_s),
+            &q.delay_margin_s,
+        ),
+        (
+            "disk margin",
+            n.margins.map(|m| m.disk_margin),
+            &q.disk_margin,
+        ),
+    ];
+    for (name, nominal, x) in rows {
+        line(format!(
+            "{name:<24} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8}",
+            cell(nominal),
+            cell(x.p5),
+            cell(x.p50),
+            cell(x.p95),
+            cell(x.max),
+            x.count
+        ));
+    }
+    line(format!(
+        "(step figures and margins over the stable samples; {} stable samples did not settle within the run)",
+        s.not_settled
+    ));
+    if !s.specs.is_empty() {
+        line(String::new());
+        line("spec                            P(holds)   95 % interval".into());
+        for sp in &s.specs {
+            let f = sp.spec.figure;
+            line(format!(
+                "{:<20} {} {:<8} {:>8.4}   {:.4} to {:.4}",
+                f.name(),
+                if f.is_lower_bound() { "≥" } else { "≤" },
+                sp.spec.bound,
+                sp.holds.fraction,
+                sp.holds.ci95[0],
+                sp.holds.ci95[1]
+            ));
+        }
+    }
+    let params = |e: &crate::robust::montecarlo::Extreme| {
+        e.parameters
+            .iter()
+            .map(|p| format!("{} = {:.6} (δ {:+.4})", p.param.name(), p.value, p.delta))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if let Some(w) = &s.worst {
+        line(String::new());
+        line(format!(
+            "worst sample   #{}: spectral radius {:.6}; {}",
+            w.index.unwrap_or(0),
+            w.figures.spectral_radius,
+            params(w)
+        ));
+    }
+    if let Some(w) = &s.worst_found {
+        line(format!(
+            "worst found    spectral radius {:.6} after {} evaluations from samples {:?} (a search, not a bound); {}",
+            w.point.figures.spectral_radius,
+            w.evaluations,
+            w.starts,
+            params(&w.point)
+        ));
+    }
+    if !s.sensitivity.is_empty() {
+        line(String::new());
+        line(
+            "sensitivity    Spearman ρ_s of δ with the stability margin 1 − spectral radius".into(),
+        );
+        for x in &s.sensitivity {
+            line(format!("  {:<10} {:+.4}", x.param.name(), x.spearman));
+        }
+    }
+    o
+}

@@ -1,0 +1,171 @@
+//! Actuator and sensor realism around the LQR set-point law (paper Eqs. 14–20), as a sampled
+//! controller ([`crate::sim::Controller`]); every effect is off by default, and with all of
+//! them off [`RealisticLqr`] chooses exactly the biases of
+//! [`crate::control::lqr::LqrController`].
+//!
+//! At sample k, with the measured heading y_k:
+//!
+//! ```text
+//! y_k   = q · round((ψ_k + σ n_k) / q)          heading sensor: noise σ, quantization step q
+//! u_k   = −K (v_k, r_k, y_k, x_I[k])            the LQR law on the measured heading
+//! β_k   = clamp(u_k, β_{k−1} ± Δ_max)           rate limit per switch
+//! β_k   = clamp(β_k, ±β_max)                    fin bias saturation
+//! x_I[k+1] = x_I[k] + (ψ* − y_k)                unless the anti-windup holds it (below)
+//! ```
+//!
+//! Anti-windup is **conditional integration** (clamping): when the bias is limited (by the
+//! saturation or the rate limit) and the integration step would drive the unlimited command
+//! u further beyond the limit, x_I is held for that sample. With a one-sample computation
+//! delay the bias applied at sample k is the one computed at sample k − 1 (β₀ = 0).
+//!
+//! The noise n_k is standard normal from the counter-based stream of
+//! [`crate::robust::uncertainty::Stream`] keyed by (`noise_seed`, k), so a run is
+//! reproducible. A first-order fin servo lag and wave or current disturbances act on the
+//! continuous plant and are not modelled here.
+
+use nalgebra::{RowVector4, Vector3, Vector4};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result, check_finite};
+use crate::robust::uncertainty::Stream;
+use crate::sim::Controller;
+
+/// The actuator and sensor effects; all off by default.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Realism {
+    /// Fin bias saturation |β| ≤ β_max \[deg\] (`None`: no limit). The CFD data end at 20°.
+    pub max_bias_deg: Option<f64>,
+    /// Largest change of β from one switch to the next \[deg\] (`None`: no limit).
+    pub rate_limit_deg: Option<f64>,
+    /// Integral anti-windup (conditional integration) when a limit binds.
+    pub anti_windup: bool,
+    /// Heading sensor noise σ \[deg\] (0: none).
+    pub noise_deg: f64,
+    /// Heading quantization step \[deg\] (0: none).
+    pub quantization_deg: f64,
+    /// One sample of computation delay.
+    pub delay: bool,
+}
+
+impl Realism {
+    /// Checks positive limits and non-negative noise and quantization.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("max_bias_deg", self.max_bias_deg),
+            ("rate_limit_deg", self.rate_limit_deg),
+        ] {
+            if let Some(v) = v {
+                crate::error::check_positive(name, v)?;
+            }
+        }
+        for (name, v) in [
+            ("noise_deg", self.noise_deg),
+            ("quantization_deg", self.quantization_deg),
+        ] {
+            check_finite(name, v)?;
+            if v < 0.0 {
+                return Err(Error::invalid(name, v, "must be ≥ 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// True when every effect is off.
+    pub fn is_off(&self) -> bool {
+        self.max_bias_deg.is_none()
+            && self.rate_limit_deg.is_none()
+            && self.noise_deg == 0.0
+            && self.quantization_deg == 0.0
+            && !self.delay
+    }
+}
+
+/// The LQR set-point law with the effects of a [`Realism`].
+#[derive(Debug, Clone)]
+pub struct RealisticLqr {
+    gain: RowVector4<f64>,
+    setpoint: f64,
+    realism: Realism,
+    noise: u64,
+    x_i: f64,
+    last: f64,
+    pending: f64,
+    largest_x_i: f64,
+}
+
+impl RealisticLqr {
+    /// The law β = −K x_a to `setpoint` \[rad\] with `realism`; `noise_seed` keys the sensor
+    /// noise stream.
+    pub fn new(gain: RowVector4<f64>, setpoint: f64, realism: Realism, noise_seed: u64) -> Self {
+        RealisticLqr {
+            gain,
+            setpoint,
+            realism,
+            noise: noise_seed,
+            x_i: 0.0,
+            last: 0.0,
+            pending: 0.0,
+            largest_x_i: 0.0,
+        }
+    }
+
+    /// The integral state x_I now.
+    pub fn integral(&self) -> f64 {
+        self.x_i
+    }
+
+    /// The largest |x_I| so far.
+    pub fn largest_integral(&self) -> f64 {
+        self.largest_x_i
+    }
+
+    fn measure(&self, k: usize, psi: f64) -> f64 {
+        let r = &self.realism;
+        let mut y = psi;
+        if r.noise_deg > 0.0 {
+            y += r.noise_deg.to_radians() * Stream::new(self.noise, k as u64).normal();
+        }
+        if r.quantization_deg > 0.0 {
+            let q = r.quantization_deg.to_radians();
+            y = q * (y / q).round();
+        }
+        y
+    }
+}
+
+impl Controller for RealisticLqr {
+    fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64 {
+        let r = self.realism;
+        let y = self.measure(k, x[2]);
+        let u = -(self.gain * Vector4::new(x[0], x[1], y, self.x_i))[0];
+        let mut beta = u;
+        if let Some(d) = r.rate_limit_deg {
+            let d = d.to_radians();
+            beta = beta.clamp(self.last - d, self.last + d);
+        }
+        if let Some(m) = r.max_bias_deg {
+            let m = m.to_radians();
+            beta = beta.clamp(-m, m);
+        }
+        let step = self.setpoint - y;
+        // The integration step changes u by −K₄ · step; hold it when that pushes u further
+        // past the limit that binds.
+        let push = -self.gain[3] * step;
+        let hold = r.anti_windup && ((u > beta && push > 0.0) || (u < beta && push < 0.0));
+        if !hold {
+            self.x_i += step;
+        }
+        self.largest_x_i = self.largest_x_i.max(self.x_i.abs());
+        self.last = beta;
+        if r.delay {
+            std::mem::replace(&mut self.pending, beta)
+        } else {
+            beta
+        }
+    }
+
+    fn setpoint(&self) -> Option<f64> {
+        Some(self.setpoint)
+    }
+}
