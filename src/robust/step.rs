@@ -8,10 +8,12 @@
 //! outside), max |β| (including the choice at the final sample), the largest heading opposite
 //! to the set point, and the peak-to-peak heading over the last `ripple_window` seconds. The
 //! intersample heading is evaluated from the exact affine maps of each sample interval
-//! ([`crate::sim::HybridPlant::interval_maps`]), the samples from the exact discrete model,
-//! without allocating a time response.
+//! ([`heading_maps`], equal to those of [`crate::sim::HybridPlant::interval_maps`]), the
+//! samples from the exact discrete model, without allocating a time response.
 
-use nalgebra::Vector3;
+use std::f64::consts::PI;
+
+use nalgebra::{Complex, Matrix3, RowVector3, SMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::discretize::DiscreteModel;
@@ -122,22 +124,23 @@ pub fn step_figures(
     s: &StepSettings,
     mut record: Option<&mut StepRecord>,
 ) -> Result<StepFigures> {
-    let hybrid = HybridPlant::new(
-        plant,
-        fins,
-        model.freq,
-        model.n_s,
-        model.d_cg,
-        s.points_per_period,
-    )?;
-    // Heading rows of the interval maps: ψ_j = m_j·x + c_j + b_j β.
-    let maps: Vec<(Vector3<f64>, f64, f64)> = hybrid
+    let maps = match heading_maps(plant, fins, model, s.points_per_period) {
+        Some(maps) => maps,
+        None => HybridPlant::new(
+            plant,
+            fins,
+            model.freq,
+            model.n_s,
+            model.d_cg,
+            s.points_per_period,
+        )?
         .interval_maps()
         .iter()
         .map(|(m, c, b)| (m.row(2).transpose(), c[2], b[2]))
-        .collect();
+        .collect(),
+    };
     let per_sample = maps.len();
-    let period = hybrid.period();
+    let period = model.period;
     let samples = (s.duration / period - 1e-9).ceil().max(1.0) as usize;
     let points = samples * per_sample + 1;
     let h = period / per_sample as f64;
@@ -147,25 +150,15 @@ pub fn step_figures(
     let t_end = (points - 1) as f64 * h;
     let t_from = t_end - s.ripple_window;
 
+    // The ripple window starts at the first output point with t ≥ t_from.
+    let ripple_from = (0..points)
+        .find(|&i| i as f64 * h >= t_from)
+        .unwrap_or(points);
     let mut last_out: Option<usize> = None;
     let mut wrong = 0.0f64;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut max_beta = 0.0f64;
-    let mut visit = |i: usize, psi: f64, rec: &mut Option<&mut StepRecord>| {
-        let t = i as f64 * h;
-        if (psi - sp).abs() > tol {
-            last_out = Some(i);
-        }
-        wrong = wrong.max(-sign * psi);
-        if t >= t_from {
-            lo = lo.min(psi);
-            hi = hi.max(psi);
-        }
-        if let Some(r) = rec.as_deref_mut() {
-            r.t.push(t);
-            r.psi.push(psi);
-        }
-    };
+    let mut psi = vec![0.0; per_sample];
     let mut x = Vector3::zeros();
     for k in 0..samples {
         let beta = controller.bias(k, &x);
@@ -177,22 +170,47 @@ pub fn step_figures(
             ));
         }
         max_beta = max_beta.max(beta.abs());
+        let base = k * per_sample;
+        let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (p, (m, c, b)) in psi.iter_mut().zip(&maps) {
+            *p = m[0] * x[0] + m[1] * x[1] + m[2] * x[2] + c + b * beta;
+            mn = mn.min(*p);
+            mx = mx.max(*p);
+        }
+        wrong = wrong.max(-sign * mn).max(-sign * mx);
+        if (mx - sp > tol || sp - mn > tol)
+            && let Some(j) = psi.iter().rposition(|v| (v - sp).abs() > tol)
+        {
+            last_out = Some(base + j);
+        }
+        if base + per_sample > ripple_from {
+            for &v in &psi[ripple_from.saturating_sub(base)..] {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
         if let Some(r) = record.as_deref_mut() {
             r.beta.push(beta);
-        }
-        let base = k * per_sample;
-        for (j, (m, c, b)) in maps.iter().enumerate() {
-            visit(base + j, m.dot(&x) + c + b * beta, &mut record);
+            r.t.extend((0..per_sample).map(|j| (base + j) as f64 * h));
+            r.psi.extend_from_slice(&psi);
         }
         x = model.A_d * x + model.B_d * beta + model.d;
     }
     // The final output point is a sample: the controller chooses once more.
     let beta = controller.bias(samples, &x);
     max_beta = max_beta.max(beta.abs());
-    if let Some(r) = record.as_deref_mut() {
-        r.beta.push(beta);
+    let last = x[2];
+    if (last - sp).abs() > tol {
+        last_out = Some(points - 1);
     }
-    visit(points - 1, x[2], &mut record);
+    wrong = wrong.max(-sign * last);
+    lo = lo.min(last);
+    hi = hi.max(last);
+    if let Some(r) = record {
+        r.beta.push(beta);
+        r.t.push((points - 1) as f64 * h);
+        r.psi.push(last);
+    }
     let settling_s = match last_out {
         None => Some(0.0),
         Some(i) if i + 1 < points => Some((i + 1) as f64 * h),
@@ -208,4 +226,89 @@ pub fn step_figures(
             0.0
         },
     })
+}
+
+/// The heading at every output point of a sample interval as an affine map of the state and
+/// the bias at its start, ψ(kT* + jh) = m_j·x\[k\] + c_j + b_j β_k, j = 0, …, n_s·P − 1,
+/// h = T_f/P (the same for every k, since T* is a whole number of fin periods).
+///
+/// With E = e^{Ah} and Γ = ∫₀^h e^{A(h−s)} ds B0 from one 5×5 block exponential, the
+/// constant term's response obeys G₀(t + h) = E G₀(t) + Γ; harmonic w of φ gives exactly
+/// ∫₀^t e^{A(t−s)} e^{iws} ds B0 = (iwI − A)⁻¹ (e^{iwt} I − e^{At}) B0, of which only the heading
+/// row is formed. `None` near a resonance (iw close to an eigenvalue of A), where the
+/// caller falls back to the hybrid plant's maps.
+pub fn heading_maps(
+    plant: &YawModel,
+    fins: &FinData,
+    model: &DiscreteModel,
+    points_per_period: usize,
+) -> Option<Vec<(Vector3<f64>, f64, f64)>> {
+    let (a, b0) = (plant.A, plant.B0);
+    let h = 1.0 / (model.freq * points_per_period as f64);
+    let mut m0 = SMatrix::<f64, 5, 5>::zeros();
+    m0.fixed_view_mut::<3, 3>(0, 0).copy_from(&a);
+    m0.fixed_view_mut::<3, 2>(0, 3).copy_from(&b0);
+    let e0 = crate::expm::expm(&(m0 * h))?;
+    let e: Matrix3<f64> = e0.fixed_view::<3, 3>(0, 0).into_owned();
+    let gamma = e0.fixed_view::<3, 2>(0, 3).into_owned();
+    let n_h = fins.harmonics();
+    let omega = 2.0 * PI * model.freq;
+    // Heading rows r_w = e₃ᵀ (iwI − A)⁻¹ of the resolvents.
+    let mut rows = Vec::with_capacity(n_h);
+    for k in 1..=n_h {
+        let w = k as f64 * omega;
+        let shifted: Matrix3<Complex<f64>> =
+            Matrix3::from_fn(|i, j| Complex::new(-a[(j, i)], if i == j { w } else { 0.0 }));
+        let r = shifted
+            .lu()
+            .solve(&Vector3::new(
+                Complex::new(0.0, 0.0),
+                Complex::new(0.0, 0.0),
+                Complex::new(1.0, 0.0),
+            ))?
+            .transpose();
+        let growth = r.norm();
+        if !(r.iter().all(|v| v.re.is_finite() && v.im.is_finite()) && growth * w < 1e6) {
+            return None;
+        }
+        rows.push((w, r));
+    }
+    // e^{iw·phase} at the output phases of one fin period, per harmonic.
+    let turns: Vec<Complex<f64>> = (0..points_per_period)
+        .flat_map(|j| {
+            rows.iter().map(move |(w, _)| {
+                let (sn, cs) = (w * j as f64 * h).sin_cos();
+                Complex::new(cs, sn)
+            })
+        })
+        .collect();
+    let pair = fins.pair(model.d_cg);
+    let n = model.n_s as usize * points_per_period;
+    let mut out = Vec::with_capacity(n);
+    let mut resp_v = vec![[0.0f64; 2]; 2 * n_h + 1];
+    let mut ej = Matrix3::<f64>::identity();
+    let mut g0 = nalgebra::Matrix3x2::<f64>::zeros();
+    let b0c = b0.map(|x| Complex::new(x, 0.0));
+    for j in 0..n {
+        let turn = &turns[(j % points_per_period) * n_h..][..n_h];
+        // Heading responses (to F_y, to M_z) of each basis function of φ.
+        resp_v[0] = [g0[(2, 0)], g0[(2, 1)]];
+        let ejb = (ej * b0).map(|x| Complex::new(x, 0.0));
+        for (k, (_, r)) in rows.iter().enumerate() {
+            let v: RowVector3<Complex<f64>> = *r;
+            let rhs = b0c * turn[k] - ejb;
+            let val = v * rhs;
+            resp_v[2 * k + 1] = [val[0].im, val[1].im];
+            resp_v[2 * k + 2] = [val[0].re, val[1].re];
+        }
+        let (mut c, mut bb) = (0.0, 0.0);
+        for (i, rv) in resp_v.iter().enumerate() {
+            c += rv[0] * pair.force_c[i] + rv[1] * pair.moment_c[i];
+            bb += rv[0] * pair.force_b[i] + rv[1] * pair.moment_b[i];
+        }
+        out.push((ej.row(2).transpose(), c, bb));
+        g0 = e * g0 + gamma;
+        ej = e * ej;
+    }
+    Some(out)
 }
