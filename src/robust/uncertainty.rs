@@ -359,8 +359,10 @@ impl Uncertainty {
         Ok(p)
     }
 
-    /// Parses the command line's `NAME=W,NAME=W` for one distribution, appending.
+    /// Parses the command line's `NAME=W,NAME=W` for one distribution, appending; on an
+    /// error nothing is appended.
     pub fn push_list(&mut self, distribution: Distribution, text: &str) -> Result<()> {
+        let mut next = self.clone();
         for item in text.split(',').filter(|s| !s.trim().is_empty()) {
             let (name, w) = item.split_once('=').ok_or_else(|| {
                 Error::invalid(
@@ -383,12 +385,14 @@ impl Uncertainty {
             let width: f64 = w.trim().parse().map_err(|_| {
                 Error::invalid(name, format!("'{}'", w.trim()), "the width is not a number")
             })?;
-            self.0.push(Uncertain {
+            next.0.push(Uncertain {
                 param,
                 distribution,
                 width,
             });
         }
-        self.validate()
+        next.validate()?;
+        *self = next;
+        Ok(())
     }
 }
