@@ -19,6 +19,7 @@ use crate::control::lqr::LqrWeights;
 use crate::fin::FinData;
 use crate::studies::atlas::AtlasStudy;
 use crate::studies::paper::PaperStudy;
+use crate::studies::robustness::RobustnessStudy;
 use crate::vehicle::Vehicle;
 
 /// A validated study.
@@ -54,6 +55,8 @@ pub enum StudyKind {
     Paper(PaperStudy),
     /// Design-space atlas: zeros, gains and step figures over f, d_cg and n_s.
     Sweep(AtlasStudy),
+    /// Monte Carlo of design points under parameter uncertainty, with the robust atlas.
+    Robustness(RobustnessStudy),
 }
 
 impl StudyKind {
@@ -62,6 +65,7 @@ impl StudyKind {
         match self {
             StudyKind::Paper(_) => "paper",
             StudyKind::Sweep(_) => "sweep",
+            StudyKind::Robustness(_) => "robustness",
         }
     }
 }
@@ -246,11 +250,12 @@ impl Study {
         let kind = match header.kind.as_deref() {
             Some("paper") => StudyKind::Paper(deserialize(text, file, &HEADER_KEYS)?),
             Some("sweep") => StudyKind::Sweep(deserialize(text, file, &HEADER_KEYS)?),
+            Some("robustness") => StudyKind::Robustness(deserialize(text, file, &HEADER_KEYS)?),
             Some(other) => {
                 return Err(at(
                     "kind",
                     format!(
-                        "unknown variant `{}`, expected `paper` or `sweep`",
+                        "unknown variant `{}`, expected `paper`, `sweep` or `robustness`",
                         shorten(other)
                     ),
                 ));
@@ -258,7 +263,7 @@ impl Study {
             None => {
                 return Err(at(
                     "kind",
-                    "missing field `kind` (\"paper\" or \"sweep\")".into(),
+                    "missing field `kind` (\"paper\", \"sweep\" or \"robustness\")".into(),
                 ));
             }
         };
@@ -287,6 +292,7 @@ impl Study {
         match &self.kind {
             StudyKind::Paper(p) => p.validate(),
             StudyKind::Sweep(a) => a.validate(),
+            StudyKind::Robustness(r) => r.validate(),
         }
     }
 }

@@ -1,4 +1,4 @@
-//! Opens the paper report and the zero atlas in a real headless browser (Debian's chromium): the page loads
+//! Opens the paper report, the zero atlas and the robustness report in a real headless browser (Debian's chromium): the page loads
 //! without errors and every figure is displayed.
 //!
 //! Needs chromium (`.ci/run` installs it). Without it the test says so and passes, unless
@@ -35,6 +35,11 @@ fn paper_report_renders_every_figure_in_chromium() {
 #[test]
 fn zero_atlas_renders_every_figure_in_chromium() {
     check_report("zero-atlas.json");
+}
+
+#[test]
+fn robustness_report_renders_every_figure_in_chromium() {
+    check_report("robustness.json");
 }
 
 fn check_report(study_file: &str) {

@@ -32,6 +32,28 @@ fn redraw_is_byte_identical_for_both_kinds() {
 }
 
 #[test]
+fn redraw_of_a_robustness_report_is_byte_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = common::study(
+        r#"{
+        "name": "robust", "kind": "robustness",
+        "uncertainty": [{"param": "n_r", "distribution": "uniform", "width": 0.1},
+                        {"param": "d_cg", "distribution": "normal", "width": 0.002}],
+        "points": [{"name": "a", "freq": 8, "d_cg": 0}, {"name": "b", "freq": 6, "d_cg": 0.15}],
+        "samples": 40, "fan": 4,
+        "specs": [{"figure": "settling_s", "bound": 8}],
+        "atlas": {"freq": [6, 8], "d_cg": [0, 0.15], "samples": 10}
+    }"#,
+    );
+    let first = dir.path().join("r");
+    let w = bauv::write_report(&bauv::run_study(&study).unwrap(), &first).unwrap();
+    assert_eq!(w.figures.len(), 6);
+    let again = dir.path().join("r2");
+    bauv::redraw(&first, Some(&again)).unwrap();
+    assert_same_folders(&first, &again);
+}
+
+#[test]
 fn cli_redraw_writes_the_same_report_and_names_a_missing_one() {
     let dir = tempfile::tempdir().unwrap();
     let first = dir.path().join("r");

@@ -3,9 +3,12 @@
 //! study's results) and its size beside it. Figures know nothing of studies; the data is
 //! written beside each figure as JSON so a figure can be checked without recomputing.
 
+pub mod bars;
 pub mod curves;
+pub mod fan;
 pub mod fin_forcing;
 pub mod pole_zero;
+pub mod probability_map;
 pub mod response;
 pub mod trajectory;
 pub mod tuning;
@@ -14,9 +17,12 @@ pub mod zero_map;
 use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
 
+pub use bars::{BarPanel, BarsData, bars_figure};
 pub use curves::{CurvesData, Panel, curves_figure};
+pub use fan::{FanData, fan_figure};
 pub use fin_forcing::{FinForcingPlot, fin_forcing_figure};
 pub use pole_zero::{PoleZeroData, pole_zero_figure};
+pub use probability_map::{ProbabilityMapData, probability_map_figure};
 pub use response::{ResponseData, response_figure};
 pub use trajectory::{TrajectoryData, ZeroPath, trajectory_figure};
 pub use tuning::{TuningData, tuning_figure};

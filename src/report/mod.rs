@@ -10,6 +10,7 @@
 pub mod atlas;
 pub mod format;
 pub mod paper;
+pub mod robustness;
 pub mod text;
 
 use std::path::{Path, PathBuf};
@@ -42,6 +43,10 @@ pub fn templates() -> Result<Tera, ReportError> {
         ("base.html", include_str!("../../templates/base.html")),
         ("paper.html", include_str!("../../templates/paper.html")),
         ("atlas.html", include_str!("../../templates/atlas.html")),
+        (
+            "robustness.html",
+            include_str!("../../templates/robustness.html"),
+        ),
     ])
     .map_err(|e| ReportError::Template(format!("{e:?}")))?;
     Ok(tera)
@@ -112,6 +117,7 @@ pub fn write_report(results: &Results, out: &Path) -> Result<Written, ReportErro
         let figures = match &stored {
             Results::Paper(r) => paper::render(r, dir)?,
             Results::Sweep(r) => atlas::render(r, dir)?,
+            Results::Robustness(r) => robustness::render(r, dir)?,
         };
         let path = dir.join("results.json");
         std::fs::write(&path, &json).map_err(store::io_error(&path))?;

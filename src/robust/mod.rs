@@ -10,6 +10,7 @@
 //!   one-sample delay, as a sampled controller;
 //! - [`step`]: the step figures of one sampled plant; [`stats`]: intervals and quantiles.
 
+pub mod atlas;
 pub mod montecarlo;
 pub mod realism;
 pub mod stats;

@@ -5,6 +5,7 @@
 pub mod atlas;
 pub mod claims;
 pub mod paper;
+pub mod robustness;
 
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +19,8 @@ pub enum Results {
     Paper(Box<paper::PaperResults>),
     /// A design-space atlas.
     Sweep(Box<atlas::AtlasResults>),
+    /// A robustness study.
+    Robustness(Box<robustness::RobustnessResults>),
 }
 
 impl Results {
@@ -26,6 +29,7 @@ impl Results {
         match self {
             Results::Paper(r) => &r.name,
             Results::Sweep(r) => &r.name,
+            Results::Robustness(r) => &r.name,
         }
     }
 }
@@ -39,5 +43,8 @@ pub fn run_study(study: &Study) -> crate::Result<Results> {
     Ok(match &study.kind {
         StudyKind::Paper(p) => Results::Paper(Box::new(paper::run(name, title, model, p)?)),
         StudyKind::Sweep(a) => Results::Sweep(Box::new(atlas::run(name, title, model, a)?)),
+        StudyKind::Robustness(r) => {
+            Results::Robustness(Box::new(robustness::run(name, title, model, r)?))
+        }
     })
 }

@@ -1,0 +1,120 @@
+//! A map of a probability over (d_cg, f): cells coloured from 0 (red) to 1 (blue), grey where
+//! the value does not exist.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{FONT, FigureResult, tick_formatter, write_svg};
+
+/// Size of a probability map \[px\].
+pub const SIZE: (u32, u32) = (820, 620);
+
+/// What a probability map draws.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProbabilityMapData {
+    /// Figure title.
+    pub title: String,
+    /// Colour-bar caption.
+    pub bar: String,
+    /// Frequencies, one row each \[Hz\].
+    pub freq: Vec<f64>,
+    /// Fin positions, one column each \[m\].
+    pub d_cg: Vec<f64>,
+    /// The probability per (frequency, d_cg); `None` where it does not exist.
+    pub probability: Vec<Vec<Option<f64>>>,
+}
+
+fn colour(p: Option<f64>) -> RGBColor {
+    let Some(p) = p.filter(|p| p.is_finite()) else {
+        return RGBColor(150, 150, 150);
+    };
+    let mix = |a: (f64, f64, f64), b: (f64, f64, f64), t: f64| {
+        let t = t.clamp(0.0, 1.0);
+        RGBColor(
+            (a.0 + (b.0 - a.0) * t) as u8,
+            (a.1 + (b.1 - a.1) * t) as u8,
+            (a.2 + (b.2 - a.2) * t) as u8,
+        )
+    };
+    let (red, white, blue) = (
+        (178.0, 24.0, 43.0),
+        (247.0, 247.0, 247.0),
+        (33.0, 102.0, 172.0),
+    );
+    if p < 0.5 {
+        mix(red, white, 2.0 * p)
+    } else {
+        mix(white, blue, 2.0 * p - 1.0)
+    }
+}
+
+/// Draws one map ([`SIZE`]) with its colour bar.
+pub fn probability_map_figure(map: &ProbabilityMapData, path: &Path) -> FigureResult<()> {
+    let edges = |v: &[f64]| -> Vec<f64> {
+        if v.len() < 2 {
+            return vec![v[0] - 0.5, v[0] + 0.5];
+        }
+        let mut e = vec![v[0] - 0.5 * (v[1] - v[0])];
+        e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+        e.push(v[v.len() - 1] + 0.5 * (v[v.len() - 1] - v[v.len() - 2]));
+        e
+    };
+    let (fe, de) = (edges(&map.freq), edges(&map.d_cg));
+    write_svg(path, SIZE, |root| {
+        let (plot, bar) = root.split_horizontally(700);
+        let x = de[0]..de[de.len() - 1];
+        let y = fe[0]..fe[fe.len() - 1];
+        let (xf, yf) = (
+            tick_formatter(x.end - x.start),
+            tick_formatter(y.end - y.start),
+        );
+        let mut chart = ChartBuilder::on(&plot)
+            .caption(map.title.as_str(), (FONT, 17))
+            .margin(10)
+            .margin_right(16)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x, y)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("fin position d_cg [m]")
+            .y_desc("fin frequency f [Hz]")
+            .x_label_formatter(&xf)
+            .y_label_formatter(&yf)
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
+            .draw()?;
+        let mut cells = Vec::new();
+        for (i, row) in map.probability.iter().enumerate() {
+            for (j, &p) in row.iter().enumerate() {
+                cells.push(Rectangle::new(
+                    [(de[j], fe[i]), (de[j + 1], fe[i + 1])],
+                    colour(p).filled(),
+                ));
+            }
+        }
+        chart.draw_series(cells)?;
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(40)
+            .margin_bottom(50)
+            .margin_right(40)
+            .y_label_area_size(40)
+            .caption(map.bar.as_str(), (FONT, 13))
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{v:.1}"))
+            .label_style((FONT, 12))
+            .draw()?;
+        cb.draw_series((0..50).map(|k| {
+            let (a, b) = (k as f64 * 0.02, (k + 1) as f64 * 0.02);
+            Rectangle::new([(0.0, a), (1.0, b)], colour(Some(0.5 * (a + b))).filled())
+        }))?;
+        Ok(())
+    })
+}

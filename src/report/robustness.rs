@@ -1,0 +1,441 @@
+//! The robustness report: template context and figure data from [`RobustnessResults`],
+//! formatting only.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::format::{num, opt};
+use super::{FigureFile, ReportError, write_page};
+use crate::figures::{
+    self, BarPanel, BarsData, CurvesData, FanData, Panel, ProbabilityMapData, Series, bars, curves,
+    fan, probability_map,
+};
+use crate::robust::Distribution;
+use crate::robust::stats::Quantiles;
+use crate::studies::robustness::RobustnessResults;
+
+/// A table row of formatted values.
+pub type Row = Vec<String>;
+
+/// Everything the robustness template shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobustnessContext {
+    /// Title.
+    pub title: String,
+    /// Number of figures.
+    pub figure_count: usize,
+    /// What is sampled, one row per parameter.
+    pub uncertainty_rows: Vec<Row>,
+    /// Samples and seed.
+    pub sampling: String,
+    /// Per point: stability, nonminimum phase, redraws.
+    pub stability_rows: Vec<Row>,
+    /// Per point and figure: nominal and quantiles.
+    pub quantile_rows: Vec<Row>,
+    /// Per point and spec.
+    pub spec_rows: Vec<Row>,
+    /// Worst sample and worst found per point.
+    pub worst_rows: Vec<Row>,
+    /// The CDFs.
+    pub cdfs: FigureFile,
+    /// The fans.
+    pub fans: Vec<FigureFile>,
+    /// The sensitivity bars.
+    pub sensitivity: FigureFile,
+    /// The robust atlas maps.
+    pub atlas: Vec<FigureFile>,
+    /// The atlas sentence.
+    pub atlas_note: String,
+}
+
+enum Figure {
+    Curves(CurvesData),
+    Fan(FanData),
+    Bars(BarsData),
+    Map(ProbabilityMapData),
+}
+
+/// The template context of the robustness report.
+pub fn context(r: &RobustnessResults) -> RobustnessContext {
+    build(r).0
+}
+
+/// Writes the report's figures and page into `dir`; the figures, as listed.
+pub fn render(r: &RobustnessResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
+    let (context, figures) = build(r);
+    for (file, fig) in &figures {
+        let svg = dir.join(&file.file);
+        match fig {
+            Figure::Curves(d) => {
+                figures::curves_figure(d, &svg)?;
+                file.write_data(dir, d)?;
+            }
+            Figure::Fan(d) => {
+                figures::fan_figure(d, &svg)?;
+                file.write_data(dir, d)?;
+            }
+            Figure::Bars(d) => {
+                figures::bars_figure(d, &svg)?;
+                file.write_data(dir, d)?;
+            }
+            Figure::Map(d) => {
+                figures::probability_map_figure(d, &svg)?;
+                file.write_data(dir, d)?;
+            }
+        }
+    }
+    write_page(dir, "robustness.html", &context)?;
+    Ok(figures.into_iter().map(|(f, _)| f).collect())
+}
+
+fn interval(ci: [f64; 2]) -> String {
+    format!("{} to {}", num(ci[0], 4), num(ci[1], 4))
+}
+
+fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>) {
+    let mut figures: Vec<(FigureFile, Figure)> = Vec::new();
+    let mut add = |file: FigureFile, fig: Figure| {
+        figures.push((file.clone(), fig));
+        file
+    };
+    let uncertainty_rows = r
+        .uncertainty
+        .0
+        .iter()
+        .map(|u| {
+            let unit = if u.param.is_absolute() { " m" } else { "" };
+            vec![
+                u.param.name().to_string(),
+                match u.distribution {
+                    Distribution::Uniform => format!("uniform, ±{}{unit}", u.width),
+                    Distribution::Normal => {
+                        format!("normal, σ = {}{unit}, truncated at ±3σ", u.width)
+                    }
+                },
+                if u.param.is_absolute() {
+                    "d_cg₀ + δ".to_string()
+                } else {
+                    "p₀ (1 + δ)".to_string()
+                },
+            ]
+        })
+        .collect();
+    let mut stability_rows = Vec::new();
+    let mut quantile_rows = Vec::new();
+    let mut spec_rows = Vec::new();
+    let mut worst_rows = Vec::new();
+    for p in &r.points {
+        let s = &p.summary;
+        stability_rows.push(vec![
+            p.name.clone(),
+            format!("{} Hz, d_cg = {} m, n_s = {}", s.freq, s.d_cg, s.n_s),
+            num(s.nominal.spectral_radius, 4),
+            format!("{} of {}", s.stable_count, s.samples),
+            num(s.stable_fraction, 4),
+            interval(s.stable_ci95),
+            num(s.nonminimum_phase_fraction, 4),
+            s.redraws.to_string(),
+        ]);
+        let q = &s.quantiles;
+        let n = &s.nominal;
+        let rows: [(&str, Option<f64>, &Quantiles, usize); 8] = [
+            (
+                "spectral radius",
+                Some(n.spectral_radius),
+                &q.spectral_radius,
+                4,
+            ),
+            (
+                "settling time [s]",
+                n.step.and_then(|x| x.settling_s),
+                &q.settling_s,
+                2,
+            ),
+            (
+                "max |β| [deg]",
+                n.step.map(|x| x.max_bias_deg),
+                &q.max_bias_deg,
+                3,
+            ),
+            (
+                "wrong-way swing [deg]",
+                n.step.map(|x| x.wrong_way_deg),
+                &q.wrong_way_deg,
+                3,
+            ),
+            (
+                "ripple [deg]",
+                n.step.map(|x| x.ripple_deg),
+                &q.ripple_deg,
+                4,
+            ),
+            (
+                "upper gain margin",
+                n.margins.and_then(|m| m.gain_margin_upper),
+                &q.gain_margin_upper,
+                3,
+            ),
+            (
+                "phase margin [deg]",
+                n.margins.and_then(|m| m.phase_margin_deg),
+                &q.phase_margin_deg,
+                2,
+            ),
+            (
+                "disk margin",
+                n.margins.map(|m| m.disk_margin),
+                &q.disk_margin,
+                3,
+            ),
+        ];
+        for (name, nominal, x, d) in rows {
+            quantile_rows.push(vec![
+                p.name.clone(),
+                name.to_string(),
+                opt(nominal, d),
+                opt(x.p5, d),
+                opt(x.p50, d),
+                opt(x.p95, d),
+                opt(x.max, d),
+                x.count.to_string(),
+            ]);
+        }
+        for o in &s.specs {
+            let f = o.spec.figure;
+            spec_rows.push(vec![
+                p.name.clone(),
+                format!(
+                    "{} {} {}",
+                    f.name(),
+                    if f.is_lower_bound() { "≥" } else { "≤" },
+                    o.spec.bound
+                ),
+                num(o.holds.fraction, 4),
+                interval(o.holds.ci95),
+            ]);
+        }
+        let params = |e: &crate::robust::montecarlo::Extreme| {
+            e.parameters
+                .iter()
+                .map(|v| format!("{} δ = {}", v.param.name(), num(v.delta, 4)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        if let Some(w) = &s.worst {
+            worst_rows.push(vec![
+                p.name.clone(),
+                format!("sample {}", w.index.unwrap_or(0)),
+                num(w.figures.spectral_radius, 4),
+                params(w),
+            ]);
+        }
+        if let Some(w) = &s.worst_found {
+            worst_rows.push(vec![
+                p.name.clone(),
+                format!(
+                    "worst found ({} evaluations from samples {})",
+                    w.evaluations,
+                    w.starts
+                        .iter()
+                        .map(|i| i.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                num(w.point.figures.spectral_radius, 4),
+                params(&w.point),
+            ]);
+        }
+    }
+    // CDFs, one panel per figure, one curve per point.
+    let figure_names = [
+        (
+            "Closed-loop spectral radius (all samples)",
+            "spectral radius",
+        ),
+        ("Settling time (stable, settled)", "time [s]"),
+        ("Largest bias (stable)", "max |β| [deg]"),
+        ("Wrong-way swing (stable)", "swing [deg]"),
+        ("Steady-state ripple (stable)", "ψ peak to peak [deg]"),
+        ("Disk margin (stable)", "α"),
+        ("Upper gain margin (stable)", "gain factor"),
+        ("Phase margin (stable)", "phase margin [deg]"),
+    ];
+    let panels: Vec<Panel> = figure_names
+        .iter()
+        .enumerate()
+        .map(|(k, (caption, x_desc))| Panel {
+            caption: caption.to_string(),
+            x_desc: x_desc.to_string(),
+            y_desc: "fraction of samples ≤ x".into(),
+            series: r
+                .points
+                .iter()
+                .filter_map(|p| {
+                    let c = p.cdfs.get(k)?;
+                    let n = c.values.len();
+                    (n > 1).then(|| {
+                        Series::new(
+                            p.name.clone(),
+                            c.values.clone(),
+                            (0..n).map(|i| i as f64 / (n - 1) as f64).collect(),
+                        )
+                    })
+                })
+                .collect(),
+            markers: false,
+        })
+        .collect();
+    let cdfs = add(
+        FigureFile::new(
+            "cdfs",
+            format!(
+                "Empirical CDFs over {} samples per design point (step figures and margins over the stable samples only).",
+                r.samples
+            ),
+            curves::size(panels.len()),
+        ),
+        Figure::Curves(CurvesData {
+            title: "Distribution of each figure under the uncertainty".into(),
+            panels,
+        }),
+    );
+    let fans = r
+        .points
+        .iter()
+        .map(|p| {
+            let unstable = p.fan.iter().filter(|f| !f.stable).count();
+            add(
+                FigureFile::new(
+                    &format!("fan-{}", p.name),
+                    format!(
+                        "{}: the first {} samples under the nominal gain ({} unstable, in red, clipped at ±3 ψ*).",
+                        p.name,
+                        p.fan.len(),
+                        unstable
+                    ),
+                    fan::SIZE,
+                ),
+                Figure::Fan(FanData {
+                    title: format!("Sampled responses, {}", p.name),
+                    headings: p
+                        .fan
+                        .iter()
+                        .map(|f| Series::new(f.index.to_string(), f.t.clone(), f.psi_deg.clone()))
+                        .collect(),
+                    biases: p
+                        .fan
+                        .iter()
+                        .map(|f| {
+                            Series::new(
+                                f.index.to_string(),
+                                (0..f.beta_deg.len()).map(|k| k as f64 * p.period).collect(),
+                                f.beta_deg.clone(),
+                            )
+                        })
+                        .collect(),
+                    stable: p.fan.iter().map(|f| f.stable).collect(),
+                    setpoint_deg: r.setpoint_deg,
+                    clip: 3.0,
+                }),
+            )
+        })
+        .collect();
+    let bar_panels: Vec<BarPanel> = r
+        .points
+        .iter()
+        .map(|p| BarPanel {
+            caption: p.name.clone(),
+            labels: p
+                .summary
+                .sensitivity
+                .iter()
+                .map(|s| s.param.name().to_string())
+                .collect(),
+            values: p.summary.sensitivity.iter().map(|s| s.spearman).collect(),
+        })
+        .collect();
+    let most = bar_panels.iter().map(|p| p.labels.len()).max().unwrap_or(1);
+    let sensitivity = add(
+        FigureFile::new(
+            "sensitivity",
+            "Spearman rank correlation of each parameter's offset δ with the stability margin 1 − spectral radius; negative (red): raising the parameter erodes the margin.".into(),
+            bars::size(bar_panels.len(), most),
+        ),
+        Figure::Bars(BarsData {
+            title: "Sensitivity ranking".into(),
+            x_desc: "Spearman ρ_s with 1 − spectral radius".into(),
+            panels: bar_panels,
+        }),
+    );
+    let (atlas, atlas_note) = match &r.atlas {
+        Some(a) => {
+            let caption = |what: &str| {
+                format!(
+                    "{what} over {} frequencies × {} fin positions, n_s = {}, {} samples per point (the same samples at every point); the LQR gain designed at each point on its nominal model.",
+                    a.freq.len(),
+                    a.d_cg.len(),
+                    a.n_s,
+                    a.samples
+                )
+            };
+            let files = vec![
+                add(
+                    FigureFile::new("atlas-stable", caption("P(stable)"), probability_map::SIZE),
+                    Figure::Map(ProbabilityMapData {
+                        title: format!("P(stable), n_s = {}", a.n_s),
+                        bar: "P(stable)".into(),
+                        freq: a.freq.clone(),
+                        d_cg: a.d_cg.clone(),
+                        probability: a.stable.clone(),
+                    }),
+                ),
+                add(
+                    FigureFile::new(
+                        "atlas-nmp",
+                        caption("P(nonminimum phase)"),
+                        probability_map::SIZE,
+                    ),
+                    Figure::Map(ProbabilityMapData {
+                        title: format!("P(nonminimum phase), n_s = {}", a.n_s),
+                        bar: "P(NMP)".into(),
+                        freq: a.freq.clone(),
+                        d_cg: a.d_cg.clone(),
+                        probability: a
+                            .nonminimum_phase
+                            .iter()
+                            .map(|row| row.iter().map(|&p| Some(p)).collect())
+                            .collect(),
+                    }),
+                ),
+            ];
+            (
+                files,
+                format!(
+                    "{} grid points without a stabilizing nominal design (grey).",
+                    a.no_design
+                ),
+            )
+        }
+        None => (Vec::new(), String::new()),
+    };
+    let context = RobustnessContext {
+        title: r.title.clone(),
+        figure_count: figures.len(),
+        uncertainty_rows,
+        sampling: format!(
+            "{} samples per design point, seed {}; each sample's random stream depends on (seed, sample index) alone.",
+            r.samples, r.seed
+        ),
+        stability_rows,
+        quantile_rows,
+        spec_rows,
+        worst_rows,
+        cdfs,
+        fans,
+        sensitivity,
+        atlas,
+        atlas_note,
+    };
+    (context, figures)
+}

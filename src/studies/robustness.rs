@@ -1,0 +1,361 @@
+//! The robustness study: Monte Carlo of several design points under one stated uncertainty
+//! (each with the nominal LQR gain on every sampled plant), the fan of sampled responses,
+//! the sensitivity ranking, and the robust atlas of P(stable) and P(nonminimum phase) over
+//! (f, d_cg).
+//!
+//! COMPUTE only: [`run`] turns a [`RobustnessStudy`] into [`RobustnessResults`], plain
+//! numbers that serialize both ways; `report::robustness` presents them.
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::DesignSpec;
+use crate::robust::atlas::{RobustAtlas, robust_atlas};
+use crate::robust::montecarlo::{Figure, RobustSummary, SearchSettings, Spec};
+use crate::robust::step::{StepRecord, StepSettings};
+use crate::robust::{Evaluator, Realism, RobustRequest, Uncertainty};
+use crate::studies::atlas::Axis;
+use crate::study::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
+
+/// Most design points of one study.
+pub const MAX_POINTS: usize = 16;
+/// Most samples per design point in a study.
+pub const MAX_STUDY_SAMPLES: usize = 200_000;
+/// Most fan traces per point.
+pub const MAX_FAN: usize = 64;
+/// Probabilities at which each figure's empirical CDF is stored.
+pub const CDF_POINTS: usize = 101;
+
+/// One design point of the study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustPoint {
+    /// Name (unique; names its files).
+    pub name: String,
+    /// f \[Hz\].
+    pub freq: f64,
+    /// Nominal d_cg \[m\].
+    pub d_cg: f64,
+    /// n_s (default 4).
+    #[serde(default = "four")]
+    pub n_s: u32,
+}
+
+fn four() -> u32 {
+    4
+}
+
+/// The robust atlas of the study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustAtlasSpec {
+    /// Frequencies \[Hz\].
+    pub freq: Axis,
+    /// Nominal fin positions \[m\].
+    pub d_cg: Axis,
+    /// n_s (default 4).
+    #[serde(default = "four")]
+    pub n_s: u32,
+    /// Samples per grid point.
+    pub samples: usize,
+}
+
+/// The payload of a `"kind": "robustness"` study file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustnessStudy {
+    /// The uncertain parameters.
+    pub uncertainty: Uncertainty,
+    /// The design points.
+    pub points: Vec<RobustPoint>,
+    /// Samples per design point.
+    pub samples: usize,
+    /// Seed.
+    #[serde(default = "one")]
+    pub seed: u64,
+    /// The set-point step (default: 15°, 30 s, 20 points per fin period).
+    #[serde(default)]
+    pub step: StepSettings,
+    /// Actuator and sensor effects in the step (default: none).
+    #[serde(default)]
+    pub realism: Realism,
+    /// Specs whose probability is estimated.
+    #[serde(default)]
+    pub specs: Vec<Spec>,
+    /// The worst-case search.
+    #[serde(default)]
+    pub search: SearchSettings,
+    /// Sampled responses drawn in each point's fan (default 24).
+    #[serde(default = "fan")]
+    pub fan: usize,
+    /// The robust atlas (none by default).
+    #[serde(default)]
+    pub atlas: Option<RobustAtlasSpec>,
+}
+
+fn one() -> u64 {
+    1
+}
+
+fn fan() -> usize {
+    24
+}
+
+impl RobustnessStudy {
+    fn request(&self, model: &ModelSpec, p: &RobustPoint) -> RobustRequest {
+        RobustRequest {
+            design: DesignSpec {
+                vehicle: model.vehicle.clone(),
+                fins: model.fins.clone(),
+                freq: p.freq,
+                d_cg: p.d_cg,
+                n_s: p.n_s,
+                weights: model.weights,
+                tracking: Vec::new(),
+            },
+            uncertainty: self.uncertainty.clone(),
+            samples: self.samples,
+            seed: self.seed,
+            step: self.step,
+            realism: self.realism,
+            specs: self.specs.clone(),
+            search: self.search,
+        }
+    }
+
+    /// Checks every value and the size of the work.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let lib = FieldError::from_lib;
+        self.uncertainty
+            .validate()
+            .map_err(|e| lib("uncertainty", e))?;
+        if self.points.is_empty() || self.points.len() > MAX_POINTS {
+            return Err(FieldError::bad(
+                "points",
+                format!("{} points", self.points.len()),
+                &format!("needs 1 to {MAX_POINTS} points"),
+            ));
+        }
+        if self.samples == 0 || self.samples > MAX_STUDY_SAMPLES {
+            return Err(FieldError::bad(
+                "samples",
+                self.samples,
+                &format!("must be 1 to {MAX_STUDY_SAMPLES}"),
+            ));
+        }
+        if self.fan > MAX_FAN {
+            return Err(FieldError::bad(
+                "fan",
+                self.fan,
+                &format!("at most {MAX_FAN}"),
+            ));
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            let at = |f: &str| format!("points[{i}].{f}");
+            check_name(&at("name"), &p.name)?;
+            if self.points[..i].iter().any(|q| q.name == p.name) {
+                return Err(FieldError::bad(
+                    &at("name"),
+                    &p.name,
+                    "names must be unique",
+                ));
+            }
+            positive(&at("freq"), p.freq)?;
+            finite(&at("d_cg"), p.d_cg)?;
+            at_least_one(&at("n_s"), p.n_s)?;
+            if p.n_s > 1000 {
+                return Err(FieldError::bad(&at("n_s"), p.n_s, "at most 1000"));
+            }
+            self.step.validate(p.freq).map_err(|e| lib("step", e))?;
+        }
+        self.realism.validate().map_err(|e| lib("realism", e))?;
+        if let Some(a) = &self.atlas {
+            for (name, axis) in [("atlas.freq", &a.freq), ("atlas.d_cg", &a.d_cg)] {
+                let v = axis.values();
+                if v.is_empty() || v.len() > 200 {
+                    return Err(FieldError::bad(name, v.len(), "needs 1 to 200 values"));
+                }
+                for x in v {
+                    finite(name, x)?;
+                    if name == "atlas.freq" {
+                        positive(name, x)?;
+                    }
+                }
+            }
+            at_least_one("atlas.n_s", a.n_s)?;
+            let work = a.freq.values().len() * a.d_cg.values().len() * a.samples;
+            if a.samples == 0 || work > crate::robust::atlas::MAX_EVALUATIONS {
+                return Err(FieldError::bad(
+                    "atlas.samples",
+                    a.samples,
+                    &format!(
+                        "must be at least 1, with frequencies × fin positions × samples at most {}",
+                        crate::robust::atlas::MAX_EVALUATIONS
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A sampled response of the fan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FanTrace {
+    /// Sample index.
+    pub index: u64,
+    /// Stable loop.
+    pub stable: bool,
+    /// Times of the heading \[s\] (decimated to its envelope).
+    pub t: Vec<f64>,
+    /// Heading \[deg\].
+    pub psi_deg: Vec<f64>,
+    /// Bias at each sample \[deg\], at t = kT*.
+    pub beta_deg: Vec<f64>,
+}
+
+/// A figure's empirical CDF: its values at probabilities 0, 1/(CDF_POINTS − 1), …, 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cdf {
+    /// The figure.
+    pub figure: Figure,
+    /// Values (type-7 quantiles); empty when no sample has the figure.
+    pub values: Vec<f64>,
+}
+
+/// One design point's results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointResults {
+    /// Name.
+    pub name: String,
+    /// T* \[s\].
+    pub period: f64,
+    /// The Monte Carlo summary.
+    pub summary: RobustSummary,
+    /// Empirical CDFs of the figures.
+    pub cdfs: Vec<Cdf>,
+    /// The fan.
+    pub fan: Vec<FanTrace>,
+}
+
+/// Everything the robustness report shows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustnessResults {
+    /// Study name.
+    pub name: String,
+    /// Report title.
+    pub title: String,
+    /// The uncertainty.
+    pub uncertainty: Uncertainty,
+    /// Samples per point.
+    pub samples: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Heading set point \[deg\].
+    pub setpoint_deg: f64,
+    /// The design points.
+    pub points: Vec<PointResults>,
+    /// The robust atlas.
+    pub atlas: Option<RobustAtlas>,
+}
+
+/// The figures whose CDFs are stored.
+pub const CDF_FIGURES: [Figure; 8] = [
+    Figure::SpectralRadius,
+    Figure::SettlingS,
+    Figure::MaxBiasDeg,
+    Figure::WrongWayDeg,
+    Figure::RippleDeg,
+    Figure::DiskMargin,
+    Figure::GainMarginUpper,
+    Figure::PhaseMarginDeg,
+];
+
+/// Runs the study.
+pub fn run(
+    name: &str,
+    title: &str,
+    model: &ModelSpec,
+    study: &RobustnessStudy,
+) -> crate::Result<RobustnessResults> {
+    let mut points = Vec::new();
+    for p in &study.points {
+        let req = study.request(model, p);
+        let ev = Evaluator::new(&req)?;
+        let records = ev.samples(0..req.samples as u64)?;
+        let summary = ev.summarize(&records)?;
+        let cdfs = CDF_FIGURES
+            .iter()
+            .map(|&f| {
+                let mut v: Vec<f64> = records
+                    .iter()
+                    .filter(|r| r.figures.stable || f == Figure::SpectralRadius)
+                    .filter_map(|r| r.figures.value(f))
+                    .collect();
+                v.sort_by(f64::total_cmp);
+                Cdf {
+                    figure: f,
+                    values: if v.is_empty() {
+                        Vec::new()
+                    } else {
+                        (0..CDF_POINTS)
+                            .filter_map(|i| {
+                                crate::robust::stats::quantile_sorted(
+                                    &v,
+                                    i as f64 / (CDF_POINTS - 1) as f64,
+                                )
+                            })
+                            .collect()
+                    },
+                }
+            })
+            .collect();
+        let mut fan = Vec::new();
+        for index in 0..study.fan.min(req.samples) as u64 {
+            let mut rec = StepRecord::default();
+            let s = ev.sample_with(index, Some(&mut rec))?;
+            let (t, psi) = crate::trace::decimate(
+                &rec.t,
+                &rec.psi.iter().map(|x| x.to_degrees()).collect::<Vec<_>>(),
+                200,
+            );
+            fan.push(FanTrace {
+                index,
+                stable: s.figures.stable,
+                t,
+                psi_deg: psi,
+                beta_deg: rec.beta.iter().map(|b| b.to_degrees()).collect(),
+            });
+        }
+        points.push(PointResults {
+            name: p.name.clone(),
+            period: p.n_s as f64 / p.freq,
+            summary,
+            cdfs,
+            fan,
+        });
+    }
+    let atlas = match &study.atlas {
+        Some(a) => Some(robust_atlas(
+            &model.vehicle,
+            &model.fins,
+            &model.weights,
+            &study.uncertainty,
+            &a.freq.values(),
+            &a.d_cg.values(),
+            a.n_s,
+            a.samples,
+            study.seed,
+        )?),
+        None => None,
+    };
+    Ok(RobustnessResults {
+        name: name.to_string(),
+        title: title.to_string(),
+        uncertainty: study.uncertainty.clone(),
+        samples: study.samples,
+        seed: study.seed,
+        setpoint_deg: study.step.setpoint_deg,
+        points,
+        atlas,
+    })
+}
