@@ -49,6 +49,7 @@ pub mod metrics;
 pub mod poly;
 pub mod report;
 pub mod riccati;
+pub mod robust;
 pub mod sim;
 pub mod sizing;
 pub mod store;
