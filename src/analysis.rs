@@ -224,6 +224,10 @@ pub struct DesignSummary {
     /// Margins of the optimal controller's loop broken at β, L(z) = K_a (zI − A_a)⁻¹ B_a
     /// (see [`margins::of_lqr`]); `None` without a stabilizing design.
     pub margins: Option<Margins>,
+    /// Where the unstable mode becomes unreachable from β, when it is near this design point
+    /// ([`crate::reachability`]); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stabilizability: Option<crate::reachability::Stabilizability>,
 }
 
 impl DesignPoint {
@@ -321,6 +325,7 @@ impl DesignPoint {
             lqr,
             inverse,
             margins: self.lqr_margins(),
+            stabilizability: None,
         }
     }
 }

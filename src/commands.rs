@@ -94,10 +94,18 @@ fn out(w: &mut dyn Write, text: &str) -> CommandResult<()> {
         .map_err(CommandError::Stdout)
 }
 
-/// `bauv analyze`: the table (or JSON object) of one design point.
+/// Distance from the stabilizability line within which `bauv analyze` reports it \[m\].
+pub const STABILIZABILITY_WITHIN: f64 = 0.05;
+
+/// `bauv analyze`: the table (or JSON object) of one design point; the object carries
+/// `stabilizability` when the point is within [`STABILIZABILITY_WITHIN`] of the line where
+/// the unstable mode becomes unreachable.
 pub fn analyze(spec: &DesignSpec, json: bool, stdout: &mut dyn Write) -> CommandResult<()> {
     let point = spec.analyze()?;
-    let summary = point.summary(&spec.weights);
+    let mut summary = point.summary(&spec.weights);
+    let map = crate::discretize::PeriodMap::new(&spec.plant()?, &spec.fins, spec.freq)?;
+    summary.stabilizability =
+        crate::reachability::near(&map, spec.n_s, spec.d_cg, STABILIZABILITY_WITHIN);
     let text = if json {
         serde_json::to_string_pretty(&summary).map_err(|e| CommandError::Failed(e.to_string()))?
             + "\n"

@@ -46,6 +46,7 @@ pub mod fin;
 pub mod margins;
 pub mod metrics;
 pub mod poly;
+pub mod reachability;
 pub mod report;
 pub mod riccati;
 pub mod sim;

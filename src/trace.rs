@@ -2,6 +2,11 @@
 //! keep its envelope (first, smallest, largest and last point of each of [`BUCKETS`] equal
 //! spans), the samples kept whole. Plain numbers, stored with a study's results so its
 //! figures can be redrawn without simulating again.
+//!
+//! [`Trace::with_cycles`] adds what the decimated curves cannot show, computed from every
+//! simulated point: per fin period the mean, minimum and maximum of ψ, F_y, M_z, v and r
+//! ([`Cycles`]); the last sample intervals of the heading at full resolution ([`Zoom`]); and
+//! the tracking error curves.
 
 use serde::{Deserialize, Serialize};
 
@@ -48,6 +53,102 @@ pub struct Trace {
     pub sway: Curve,
     /// Yaw rate r(t) \[deg/s\].
     pub yaw_rate_degps: Curve,
+    /// Per fin period statistics from the full-resolution response.
+    pub cycles: Option<Cycles>,
+    /// The last sample intervals of the heading at full resolution.
+    pub zoom: Option<Zoom>,
+    /// ψ(t) − ψ* (regulators) or ψ(t) − y_r(t), y_r interpolated linearly between samples
+    /// (tracking controllers) \[deg\].
+    pub error_deg: Option<Curve>,
+    /// ψ(t) − y_a(t): the heading against the modified output (tracking controllers) \[deg\].
+    pub modified_gap_deg: Option<Curve>,
+}
+
+/// Mean, minimum and maximum of a signal over each fin period.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Envelope {
+    /// Period means.
+    pub mean: Vec<f64>,
+    /// Period minima.
+    pub min: Vec<f64>,
+    /// Period maxima.
+    pub max: Vec<f64>,
+}
+
+/// Per fin period statistics of a response (angles in degrees, rates in deg/s).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Cycles {
+    /// Fin period T_f \[s\].
+    pub fin_period: f64,
+    /// Middle of each fin period \[s\].
+    pub t: Vec<f64>,
+    /// Heading ψ \[deg\].
+    pub heading_deg: Envelope,
+    /// Net sway force of the fin pair F_y \[N\].
+    pub force: Envelope,
+    /// Net yaw moment of the fin pair M_z \[N·m\].
+    pub moment: Envelope,
+    /// Lateral velocity v \[m/s\].
+    pub sway: Envelope,
+    /// Yaw rate r \[deg/s\].
+    pub yaw_rate_degps: Envelope,
+}
+
+/// The heading over the last sample intervals, every simulated point kept.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Zoom {
+    /// Start of the window \[s\].
+    pub from: f64,
+    /// ψ(t) \[deg\].
+    pub heading_deg: Curve,
+}
+
+/// Sample intervals shown at full resolution by [`Zoom`].
+pub const ZOOM_SAMPLES: usize = 4;
+
+/// Per fin period of `t` (from `t[0]`): (mean, min, max) of `y` over the points of each
+/// complete period in \[from, to\].
+pub fn period_stats(t: &[f64], y: &[f64], fin_period: f64, from: f64, to: f64) -> Vec<[f64; 3]> {
+    let mut out: Vec<[f64; 3]> = Vec::new();
+    let mut current: Option<(i64, f64, usize, f64, f64)> = None;
+    let flush = |c: Option<(i64, f64, usize, f64, f64)>, out: &mut Vec<[f64; 3]>| {
+        if let Some((_, sum, n, lo, hi)) = c {
+            out.push([sum / n as f64, lo, hi]);
+        }
+    };
+    for (&t, &v) in t.iter().zip(y) {
+        if t < from - 1e-9 || t > to + 1e-9 {
+            continue;
+        }
+        let j = ((t - from) / fin_period + 1e-9).floor() as i64;
+        match &mut current {
+            Some((cj, sum, n, lo, hi)) if *cj == j => {
+                *sum += v;
+                *n += 1;
+                *lo = lo.min(v);
+                *hi = hi.max(v);
+            }
+            _ => {
+                flush(current.take(), &mut out);
+                current = Some((j, v, 1, v, v));
+            }
+        }
+    }
+    // A period that holds only its first point (the end of the run) is left out.
+    if let Some((_, _, n, _, _)) = current
+        && n > 1
+    {
+        flush(current, &mut out);
+    }
+    out
+}
+
+fn envelope(stats: Vec<[f64; 3]>) -> Envelope {
+    Envelope {
+        mean: stats.iter().map(|s| s[0]).collect(),
+        min: stats.iter().map(|s| s[1]).collect(),
+        max: stats.iter().map(|s| s[2]).collect(),
+    }
 }
 
 impl Trace {
@@ -73,7 +174,80 @@ impl Trace {
             moment: curve(&r.m_z),
             sway: curve(&r.v),
             yaw_rate_degps: curve(&deg(&r.r)),
+            cycles: None,
+            zoom: None,
+            error_deg: None,
+            modified_gap_deg: None,
         }
+    }
+
+    /// The trace with the fin-period statistics, the zoom and the error curves, for a
+    /// response whose fin period is `fin_period` \[s\].
+    pub fn with_cycles(r: &TimeResponse, fin_period: f64) -> Self {
+        let mut out = Trace::of(r);
+        let deg = |v: &[f64]| v.iter().map(|x| x.to_degrees()).collect::<Vec<_>>();
+        let t_end = out.t_end;
+        let stats = |y: &[f64]| envelope(period_stats(&r.t, y, fin_period, 0.0, t_end));
+        let psi = deg(&r.psi);
+        let force = stats(&r.f_y);
+        out.cycles = Some(Cycles {
+            fin_period,
+            t: (0..force.mean.len())
+                .map(|j| (j as f64 + 0.5) * fin_period)
+                .collect(),
+            heading_deg: stats(&psi),
+            force,
+            moment: stats(&r.m_z),
+            sway: stats(&r.v),
+            yaw_rate_degps: stats(&deg(&r.r)),
+        });
+        let from = (t_end - ZOOM_SAMPLES as f64 * r.period).max(0.0);
+        let keep: Vec<usize> = (0..r.t.len()).filter(|&i| r.t[i] >= from - 1e-9).collect();
+        out.zoom = Some(Zoom {
+            from,
+            heading_deg: Curve {
+                x: keep.iter().map(|&i| r.t[i]).collect(),
+                y: keep.iter().map(|&i| psi[i]).collect(),
+            },
+        });
+        let s = &r.samples;
+        let target: Option<Vec<f64>> = match (&s.y_r, r.setpoint) {
+            (Some(yr), _) if !yr.is_empty() => Some(
+                r.t.iter()
+                    .map(|&t| {
+                        let x = t / r.period;
+                        let k = (x.floor().max(0.0) as usize).min(yr.len() - 1);
+                        let next = yr.get(k + 1).copied().unwrap_or(yr[k]);
+                        yr[k] + (x - k as f64) * (next - yr[k])
+                    })
+                    .collect(),
+            ),
+            (_, Some(sp)) => Some(vec![sp; r.t.len()]),
+            _ => None,
+        };
+        let curve = |y: Vec<f64>| {
+            let (x, y) = decimate(&r.t, &y, BUCKETS);
+            Curve { x, y }
+        };
+        out.error_deg = target.map(|g| {
+            curve(
+                r.psi
+                    .iter()
+                    .zip(&g)
+                    .map(|(p, g)| (p - g).to_degrees())
+                    .collect(),
+            )
+        });
+        out.modified_gap_deg = r.y_a.as_ref().map(|ya| {
+            curve(
+                r.psi
+                    .iter()
+                    .zip(ya)
+                    .map(|(p, a)| (p - a).to_degrees())
+                    .collect(),
+            )
+        });
+        out
     }
 }
 

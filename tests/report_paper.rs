@@ -57,42 +57,91 @@ fn context_holds_formatted_values() {
     assert!(fig10.gain.starts_with("C_a = ["), "{}", fig10.gain);
     assert_eq!(ctx.claims.len(), r.claims.len());
     assert!(ctx.claims.iter().any(|c| c.verdict == "does not hold"));
+    assert!(
+        ctx.claims
+            .iter()
+            .any(|c| c.margin.starts_with("fails by 0.035"))
+    );
 }
 
 #[test]
 fn claims_are_rows_judged_by_their_numbers() {
+    use bauv::studies::claims::{CLAIMS, COMPARE, SIMILAR, Test};
     let r = paper_results(&committed_study("paper.json"));
-    assert_eq!(r.claims.len(), bauv::studies::claims::CLAIMS.len());
+    assert_eq!(r.claims.len(), CLAIMS.len());
     for c in &r.claims {
-        let v = c
-            .measured
-            .expect("every claim of the paper study is evaluated");
-        let holds = match c.comparison {
-            bauv::studies::claims::Comparison::Below(b) => v < b,
-            bauv::studies::claims::Comparison::Above(b) => v > b,
-            bauv::studies::claims::Comparison::AbsAtMost(b) => v.abs() <= b,
-            bauv::studies::claims::Comparison::Within(t, tol) => (v - t).abs() <= tol,
+        assert!(c.evaluated, "{}", c.id);
+        // One policy: the margin is the distance inside the test, and it decides the verdict.
+        let v = c.measured.unwrap_or(f64::INFINITY);
+        let margin = match c.test {
+            Test::Printed { value, decimals } => {
+                assert_eq!(c.bound, 0.5 * 10f64.powi(-(decimals as i32)));
+                c.bound - (v - value).abs()
+            }
+            Test::Below { bound } => bound - v,
+            Test::Above { bound } => v - bound,
+            Test::Larger => v - (1.0 + COMPARE),
+            Test::Smaller => (1.0 - COMPARE) - v,
+            Test::Similar => SIMILAR - (v - 1.0).abs(),
         };
-        assert_eq!(c.holds, Some(holds), "{}", c.statement);
+        if let Some(m) = c.margin {
+            assert!((m - margin).abs() < 1e-9, "{}", c.id);
+        }
+        assert_eq!(c.holds, margin > 0.0, "{}: {}", c.id, c.statement);
     }
-    // The two statements the model contradicts: settling with the fins forward, and the
-    // Case 3 force and moment bounds.
-    let fails: Vec<&str> = r
-        .claims
-        .iter()
-        .filter(|c| c.holds == Some(false))
-        .map(|c| c.statement.as_str())
-        .collect();
-    assert_eq!(
-        fails,
-        [
-            "settling takes longer than with d_cg = 0",
-            "force below 40 N and moment below 0.4 N·m",
-            "force below 40 N and moment below 0.4 N·m"
-        ]
-    );
-    let settle = &r.claims[0];
-    assert!((settle.measured.unwrap() - 4.96).abs() < 0.01);
+    let get = |id: &str| r.claims.iter().find(|c| c.id == id).unwrap();
+    // The Case 1 zeros the paper prints are 0.0965 and −1.5548; this model gives 0.1118 and
+    // −1.5197, off by 0.035, under the same half-unit rule as the 6 Hz zeros.
+    let z = get("C1.2");
+    assert!(!z.holds && (z.measured.unwrap() + 1.5197).abs() < 1e-4);
+    assert!((z.margin.unwrap() + 0.03501).abs() < 1e-4);
+    assert!(get("C2.1").holds && get("C2B.2").holds);
+    assert!(!get("C1B.1").holds && !get("C1B.2").holds);
+    // "Minimum phase" is false here.
+    assert!(!get("C1.3").holds);
+    // The Conclusion's < 3° bias fails at d_cg = 0.15 m: 4.03°, 16.4° and 11.5°.
+    for (id, deg) in [("C7.9", 4.026), ("C7.11", 16.36), ("C7.13", 11.48)] {
+        let c = get(id);
+        assert!(!c.holds && (c.measured.unwrap() - deg).abs() < 0.01, "{id}");
+    }
+    // Close to their bounds: 59.4 N against 60 N.
+    let f = get("C2.8");
+    assert!(f.holds && f.close && (f.measured.unwrap() - 59.42).abs() < 0.01);
+    // The first interval (β₀ = 0) moves the heading the wrong way with the fins forward and
+    // the right way with the fins at the cg; the first applied bias turns it towards ψ*.
+    assert!((get("C1B.5").measured.unwrap() + 1.461).abs() < 1e-3);
+    assert!((get("C1.11").measured.unwrap() - 1.618).abs() < 1e-3);
+    assert!(get("C1B.6").measured.unwrap() > 0.0);
+    // Slower switching does not enlarge the ripple: the paper's reason fails.
+    let slow = get("C2.5");
+    assert!(!slow.holds && (slow.measured.unwrap() - 1.0).abs() < 0.01);
+    // The tracking error with the fins forward is not confined to the initial period.
+    assert!(get("C3B.2").measured.unwrap() > 0.5);
+    // Every row has a window in seconds unless it is a property of the design model.
+    for c in &r.claims {
+        let design = matches!(
+            c.quantity,
+            bauv::studies::claims::Quantity::Value {
+                window: bauv::studies::claims::Window::Design,
+                ..
+            }
+        );
+        assert_eq!(c.window_s.is_empty(), design, "{}", c.id);
+    }
+    let settle = get("C1.4");
+    assert!((settle.measured.unwrap() - 4.96).abs() < 0.01 && settle.holds);
+}
+
+#[test]
+fn results_json_claims_have_the_documented_fields() {
+    let r = paper_results(&committed_study("paper.json"));
+    let v = serde_json::to_value(&r).unwrap();
+    for c in v["claims"].as_array().unwrap() {
+        assert!(c["statement"].is_string());
+        assert!(c["measured"].is_number() || c["measured"].is_null());
+        assert!(c["bound"].is_number());
+        assert!(c["holds"].is_boolean());
+    }
 }
 
 #[test]

@@ -83,3 +83,23 @@ pub fn cx_plain(re: f64, im: f64) -> String {
 pub fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".to_string(), |x| num(x, digits))
 }
+
+/// A small or large value in scientific notation with a true minus sign ("1.3e−5"), or with
+/// three significant digits in between.
+pub fn sci_num(x: f64) -> String {
+    if x == 0.0 {
+        return "0".to_string();
+    }
+    let a = x.abs();
+    if (1e-3..1e4).contains(&a) {
+        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        return num(x, digits);
+    }
+    let s = format!("{x:.1e}");
+    let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+    format!(
+        "{}e{}",
+        num(m.parse().unwrap_or(0.0), 1),
+        e.replace('-', "−")
+    )
+}

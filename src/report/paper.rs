@@ -4,14 +4,16 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{cx, list, num, opt, reals, residual, tiny_deg};
+use super::format::{cx, list, num, opt, reals, residual, sci_num, tiny_deg};
 use super::{FigureFile, ReportError, write_page};
 use crate::analysis::Cx;
 use crate::figures::{
     self, FinForcingPlot, PoleZeroData, ResponseData, TuningData, fin_forcing, pole_zero, response,
     tuning,
 };
-use crate::studies::claims::{CaseKey, ClaimResult, Comparison, Metric, Quantity};
+use crate::studies::claims::{
+    self, CaseKey, ClaimResult, Kind, Metric, Quantity, Signal, Test, Window,
+};
 use crate::studies::paper::{CaseResult, ControllerKind, PaperResults, Section, TuningResult};
 use crate::tune::{StepFigures, TuneStatus};
 
@@ -102,18 +104,30 @@ pub struct CaseContext {
 /// One claim row.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClaimRow {
+    /// Identifier.
+    pub id: String,
     /// Paper case.
     pub case: String,
     /// Statement.
     pub statement: String,
-    /// How it is judged.
-    pub criterion: String,
+    /// What the row tests, when not a plain statement.
+    pub kind: String,
+    /// The quantity measured.
+    pub quantity: String,
+    /// The window it is measured over.
+    pub window: String,
+    /// The test.
+    pub test: String,
     /// Measured.
     pub measured: String,
+    /// Margin to the test.
+    pub margin: String,
     /// "holds", "does not hold", "not evaluated".
     pub verdict: String,
     /// CSS class.
     pub class: String,
+    /// What the model shows.
+    pub note: String,
 }
 
 /// One tuning, tuned and reference weights side by side.
@@ -162,6 +176,12 @@ pub struct PaperContext {
     pub claims: Vec<ClaimRow>,
     /// Claims summary line.
     pub claims_summary: String,
+    /// The comparison threshold of the tolerance policy \[%\].
+    pub compare_pct: String,
+    /// The "almost the same" band \[%\].
+    pub similar_pct: String,
+    /// The "close to the bound" band \[%\].
+    pub close_pct: String,
     /// Tuned against the study's weights.
     pub tuning: Vec<TuningContext>,
 }
@@ -367,6 +387,9 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         cases,
         claims: r.claims.iter().map(claim_row).collect(),
         claims_summary: claims_summary(&r.claims),
+        compare_pct: num(claims::COMPARE * 100.0, 0),
+        similar_pct: num(claims::SIMILAR * 100.0, 0),
+        close_pct: num(claims::CLOSE * 100.0, 0),
         tuning,
     };
     (context, figures)
@@ -637,94 +660,123 @@ fn case_metrics(c: &CaseResult) -> Vec<Row> {
 
 /// The name of a figure of a claim, its unit and how to print a value of it.
 fn metric_words(m: &Metric) -> (String, &'static str, fn(f64) -> String) {
-    fn d1(x: f64) -> String {
-        num(x, 1)
-    }
     fn d2(x: f64) -> String {
         num(x, 2)
     }
     fn d3(x: f64) -> String {
         num(x, 3)
     }
+    fn d4(x: f64) -> String {
+        num(x, 4)
+    }
     fn sci(x: f64) -> String {
-        format!("{x:.1e}")
+        sci_num(x)
     }
     fn tiny(x: f64) -> String {
         tiny_deg(x).trim_end_matches('°').to_string()
     }
-    match m {
-        Metric::SettlingTime => (
-            "±2 % settling time of the intersample heading".into(),
-            " s",
+    let (name, unit, show): (&str, &'static str, fn(f64) -> String) = match m {
+        Metric::SettlingTime => ("±2 % settling time of the intersample heading", " s", d2),
+        Metric::MaxBias => ("max |β|", "°", d2),
+        Metric::Ripple => ("heading ripple ψ(t), peak to peak", "°", d3),
+        Metric::SampleSetpointError => ("max |ψ[k] − ψ*| over the samples", "°", sci),
+        Metric::WrongWay => ("largest heading opposite to ψ*, ψ(t)", "°", d2),
+        Metric::FirstSampleHeading => ("ψ[1] towards ψ* (β₀ = 0)", "°", d2),
+        Metric::FirstBiasEffect => (
+            "heading change C·B_d·β₁ from the first applied bias, towards ψ*",
+            "°",
             d2,
         ),
-        Metric::MaxBias => ("max |β|".into(), "°", d2),
-        Metric::Ripple => (
-            "steady-state heading ripple (peak to peak, last 5 s)".into(),
-            "°",
-            d3,
-        ),
-        Metric::TerminalSampleError => (
-            "max |ψ[k] − ψ*| over the samples of the last 5 s".into(),
-            "°",
-            sci,
-        ),
-        Metric::WrongWay => ("largest wrong-way heading".into(), "°", d2),
         Metric::Intersample => (
-            "intersample deviation of ψ from the sampled line".into(),
+            "largest distance of ψ(t) from the line through the samples",
             "°",
             d3,
         ),
-        Metric::FinForce => ("max |f_y| of one fin".into(), " N", d1),
-        Metric::FinMoment => ("max |m_y| of one fin".into(), " N·m", d2),
-        Metric::SampleTrackingError => (
-            "max |y_a[k] − y_r[k]| from the relative degree on".into(),
-            "°",
-            tiny,
-        ),
+        Metric::IntersampleMeanOffset => ("|mean of ψ(t) − ψ*| over whole fin periods", "°", d3),
+        Metric::FinForce => ("max |f_y| of one fin", " N", d2),
+        Metric::FinMoment => ("max |m_y| of one fin", " N·m", d3),
+        Metric::SampleTrackingError => ("max |y_a[k] − y_r[k]| over the samples", "°", tiny),
         Metric::HeadingTrackingError => {
-            ("max |ψ − y_r| from the relative degree on".into(), "°", d2)
+            ("max |ψ(t) − y_r(t)| (y_r linear between samples)", "°", d2)
         }
-        Metric::SwaySinusoidR2 => (
-            "R² of a sinusoid at ω_r fitted to the sampled v over the last reference period".into(),
+        Metric::ModifiedOutputGap => ("max |ψ(t) − y_a(t)|", "°", d2),
+        Metric::TrackingErrorShare => (
+            "max |ψ − y_r| in the window over max |ψ − y_r| over the run",
             "",
             d3,
         ),
-        Metric::YawRateSinusoidR2 => (
-            "R² of a sinusoid at ω_r fitted to the sampled r over the last reference period".into(),
-            "",
-            d3,
-        ),
-        Metric::ZeroDistance { target } => (
-            format!("distance of the nearest zero from {}", num(*target, 4)),
+        Metric::SwaySinusoidR2 => ("R² of a sinusoid at ω_r fitted to the sampled v", "", d4),
+        Metric::YawRateSinusoidR2 => ("R² of a sinusoid at ω_r fitted to the sampled r", "", d4),
+        Metric::PeriodVariation { signal } => (
+            match signal {
+                Signal::Force => {
+                    "largest change of the fin-period mean, min or max of F_y, relative to its peak to peak"
+                }
+                Signal::Moment => {
+                    "largest change of the fin-period mean, min or max of M_z, relative to its peak to peak"
+                }
+            },
             "",
             sci,
         ),
-    }
+        Metric::NearestZero { .. } => ("the zero of G(z) nearest to the printed one", "", d4),
+        Metric::MaxZeroModulus => ("largest |z| of the zeros of G(z)", "", d4),
+    };
+    (name.to_string(), unit, show)
 }
 
 fn case_words(k: &CaseKey) -> String {
     format!(
-        "{}, {} Hz, d_cg = {} m",
+        "{}, {} Hz, d_cg = {} m{}",
         k.controller.label(),
         k.freq,
-        k.d_cg
+        k.d_cg,
+        if k.n_s == 4 {
+            String::new()
+        } else {
+            format!(", n_s = {}", k.n_s)
+        }
     )
 }
 
+fn window_words(w: &Window) -> &'static str {
+    match w {
+        Window::Design => "the design model",
+        Window::Run => "the whole run",
+        Window::FirstInterval => "the first interval (β₀ = 0)",
+        Window::SecondInterval => "the second interval",
+        Window::FromSample(0) => "every sample",
+        Window::FromSample(_) => "from the relative degree on",
+        Window::Last(_) => "the last 5 s",
+        Window::SecondHalf => "the second half of the run",
+        Window::LastReferencePeriod => "the last reference period",
+    }
+}
+
+fn span_words(spans: &[[f64; 2]]) -> String {
+    let one = |s: &[f64; 2]| format!("[{}, {}] s", num(s[0], 2), num(s[1], 2));
+    match spans {
+        [] => String::new(),
+        [a] => format!(": t ∈ {}", one(a)),
+        [a, b] if a == b => format!(": t ∈ {}", one(a)),
+        [a, b] => format!(": t ∈ {} and {}", one(a), one(b)),
+        _ => String::new(),
+    }
+}
+
 fn claim_row(c: &ClaimResult) -> ClaimRow {
-    let (metric, case, against, op) = match &c.quantity {
-        Quantity::Value { metric, case } => (metric, case, None, ""),
-        Quantity::Difference {
+    let (metric, window, case, against) = match &c.quantity {
+        Quantity::Value {
             metric,
+            window,
             case,
-            against,
-        } => (metric, case, Some(against), "minus"),
+        } => (metric, window, case, None),
         Quantity::Ratio {
             metric,
+            window,
             case,
             against,
-        } => (metric, case, Some(against), "divided by"),
+        } => (metric, window, case, Some(against)),
     };
     let (name, unit, show) = metric_words(metric);
     let value = |v: Option<f64>| match v {
@@ -732,65 +784,123 @@ fn claim_row(c: &ClaimResult) -> ClaimRow {
         None if matches!(metric, Metric::SettlingTime) => "not settled".into(),
         None => "—".into(),
     };
-    let ratio = op == "divided by";
-    let bound = |b: f64| {
+    let (quantity, measured) = match against {
+        None => (format!("{name} ({})", case_words(case)), value(c.measured)),
+        Some(other) => (
+            format!(
+                "{name}: {} divided by {}",
+                case_words(case),
+                case_words(other)
+            ),
+            format!(
+                "{} ({} against {})",
+                c.measured.map_or("—".into(), |v| num(v, 3)),
+                value(c.operands.first().copied().flatten()),
+                value(c.operands.get(1).copied().flatten())
+            ),
+        ),
+    };
+    let ratio = against.is_some();
+    let limit = |b: f64| {
         if ratio {
             num(b, 2)
         } else {
             format!("{}{unit}", show(b))
         }
     };
-    let test = match c.comparison {
-        Comparison::Below(b) => format!("< {}", bound(b)),
-        Comparison::Above(b) => format!("> {}", bound(b)),
-        Comparison::AbsAtMost(b) => format!("within ±{}", bound(b)),
-        Comparison::Within(t, tol) => format!("within {} of {}", bound(tol), bound(t)),
-    };
-    let (criterion, measured) = match against {
-        None => (
-            format!("{name} {test} ({})", case_words(case)),
-            value(c.measured),
+    let test = match c.test {
+        Test::Printed { value, decimals } => format!(
+            "printed {} (±{})",
+            num(value, decimals as usize),
+            num(c.bound, decimals as usize + 1)
         ),
-        Some(other) => (
-            format!(
-                "{name}: {} {op} {} {test}",
-                case_words(case),
-                case_words(other)
-            ),
-            format!(
-                "{} against {}",
-                value(c.operands.first().copied().flatten()),
-                value(c.operands.get(1).copied().flatten())
-            ),
-        ),
+        Test::Below { bound } => format!("< {}", limit(bound)),
+        Test::Above { bound } => format!("> {}", limit(bound)),
+        Test::Larger => format!("ratio > {}", num(c.bound, 2)),
+        Test::Smaller => format!("ratio < {}", num(c.bound, 2)),
+        Test::Similar => format!("ratio within 1 ± {}", num(c.bound, 2)),
     };
-    let (verdict, class) = match c.holds {
-        Some(true) => ("holds", "holds"),
-        Some(false) => ("does not hold", "fails"),
-        None => ("not evaluated", "na"),
+    let margin_unit = if ratio || matches!(c.test, Test::Printed { .. }) {
+        ""
+    } else {
+        unit
+    };
+    let amount = |m: f64| {
+        if m.abs() < 1e-3 && m != 0.0 {
+            format!("{}{margin_unit}", sci_num(m.abs()))
+        } else {
+            format!("{}{margin_unit}", num(m.abs(), 3))
+        }
+    };
+    let margin = match (c.evaluated, c.margin) {
+        (false, _) => "—".to_string(),
+        (true, Some(m)) if c.holds => format!("inside by {}", amount(m)),
+        (true, Some(m)) => format!("fails by {}", amount(m)),
+        (true, None) if c.holds => "inside".to_string(),
+        (true, None) => "fails (not finite)".to_string(),
+    };
+    let (verdict, class) = match (c.evaluated, c.holds, c.close) {
+        (false, _, _) => ("not evaluated", "na"),
+        (true, true, true) => ("holds, close to the bound", "close"),
+        (true, true, false) => ("holds", "holds"),
+        (true, false, _) => ("does not hold", "fails"),
+    };
+    let kind = match c.kind {
+        Kind::Statement => "",
+        Kind::Reason => "the paper's reason",
+        Kind::Decomposition => "separates the uncontrolled start",
     };
     ClaimRow {
+        id: c.id.clone(),
         case: c.case.clone(),
         statement: c.statement.clone(),
-        criterion,
-        measured: if c.holds.is_none() {
-            "needs a case this study does not have".into()
-        } else {
+        kind: kind.into(),
+        quantity,
+        window: format!("{}{}", window_words(window), span_words(&c.window_s)),
+        test,
+        measured: if c.evaluated {
             measured
+        } else {
+            "needs a case this study does not have".into()
         },
+        margin,
         verdict: verdict.into(),
         class: class.into(),
+        note: c.note.clone(),
     }
 }
 
 fn claims_summary(claims: &[ClaimResult]) -> String {
-    let count = |v: Option<bool>| claims.iter().filter(|c| c.holds == v).count();
+    let statements: Vec<&ClaimResult> = claims
+        .iter()
+        .filter(|c| c.kind == Kind::Statement)
+        .collect();
+    let reasons: Vec<&ClaimResult> = claims.iter().filter(|c| c.kind == Kind::Reason).collect();
+    let held = |v: &[&ClaimResult]| v.iter().filter(|c| c.holds).count();
+    let missing = claims.iter().filter(|c| !c.evaluated).count();
     format!(
-        "{} of {} checks hold in this model, {} do not, {} could not be evaluated.",
-        count(Some(true)),
-        claims.len(),
-        count(Some(false)),
-        count(None)
+        "Every statement of Secs. 6 and 7 is checked, one row per measurable part: {} of {} hold in this model and {} do not{}. \
+         Of the {} reasons the paper gives for an effect, {} {} what the model shows. {} further rows separate the first, \
+         uncontrolled sample interval from the controller's and the zeros' effect.",
+        held(&statements),
+        statements.len(),
+        statements.len() - held(&statements),
+        if missing > 0 {
+            format!(" ({missing} rows could not be evaluated: a case they need is missing)")
+        } else {
+            String::new()
+        },
+        reasons.len(),
+        held(&reasons),
+        if held(&reasons) == 1 {
+            "matches"
+        } else {
+            "match"
+        },
+        claims
+            .iter()
+            .filter(|c| c.kind == Kind::Decomposition)
+            .count()
     )
 }
 

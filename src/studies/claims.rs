@@ -1,56 +1,136 @@
 //! The paper's Sec. 6 and 7 statements (MODEL.md §7) as data: each claim is a row naming the
-//! case(s), the paper's words, the quantity measured and the comparison it must pass, and one
-//! function ([`evaluate`]) judges every row against the simulated cases. A statement with
-//! several parts (a force *and* a moment bound) is several rows with the same words.
+//! case(s), the paper's words, the quantity measured, the exact window it is measured over and
+//! the test it must pass; one function ([`evaluate`]) judges every row on the full-resolution
+//! simulations. A statement with several parts (a force *and* a moment bound) is several rows
+//! with the same words.
+//!
+//! One tolerance policy, applied to every row ([`Test`]):
+//! - a number the paper prints agrees when it is what the measured value rounds to: within half a
+//!   unit of the printed value's last digit ([`Test::Printed`]);
+//! - a bound the paper states is taken as printed, without slack ([`Test::Below`],
+//!   [`Test::Above`]);
+//! - "larger", "smaller", "better" between two cases are judged on the ratio of the two values,
+//!   which must differ from 1 by more than [`COMPARE`] ([`Test::Larger`], [`Test::Smaller`]);
+//! - "almost the same" means a ratio within 1 ± [`SIMILAR`] ([`Test::Similar`]);
+//! - qualitative words ("tiny", "equal", "sinusoidal", "sufficiently close") get the threshold
+//!   written in their row, as a [`Test::Below`] or [`Test::Above`].
+//!
+//! The margin of a row is how far the measured value is inside its test (negative: by how much
+//! it fails). Rows of kind [`Kind::Reason`] test the reason the paper gives for an effect;
+//! when such a row fails, the model shows a different cause and its note says which.
+//! Rows of kind [`Kind::Decomposition`] separate what the first, uncontrolled sample interval
+//! (β₀ = 0, the fin forcing from rest) does from what the controller and the zeros do.
 
 use serde::{Deserialize, Serialize};
 
 use super::paper::{CaseResult, ControllerKind};
+use crate::metrics;
+use crate::sim::TimeResponse;
 
-/// A case of the paper's grid, by controller and design point (n_s = 4 throughout).
+/// Relative difference below which two cases count as equal in a comparison.
+pub const COMPARE: f64 = 0.01;
+/// Relative difference within which two cases are "almost the same".
+pub const SIMILAR: f64 = 0.10;
+/// A holding row whose margin is within this fraction of its bound is flagged as close to it.
+pub const CLOSE: f64 = 0.05;
+
+/// A case of the paper's grid, by controller and design point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CaseKey {
     /// Controller.
     pub controller: ControllerKind,
     /// Fin frequency \[Hz\].
     pub freq: f64,
-    /// Fin position \[m\].
+    /// Fin position \[m\] (positive: fins forward of the cg).
     pub d_cg: f64,
+    /// Fin periods per sample.
+    pub n_s: u32,
 }
 
-/// A figure of one case.
+/// A signal of the fin-period statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Signal {
+    /// Net sway force of the fin pair F_y.
+    Force,
+    /// Net yaw moment of the fin pair M_z.
+    Moment,
+}
+
+/// A figure of one case, measured over a [`Window`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "metric", rename_all = "snake_case")]
 pub enum Metric {
-    /// ±2 % settling time of the intersample heading \[s\] (not settled: +∞).
+    /// ±2 % settling time of the intersample heading \[s\] (the whole run; not settled: +∞).
     SettlingTime,
     /// Largest |β| \[deg\].
     MaxBias,
-    /// Peak-to-peak heading over the last 5 s \[deg\].
+    /// Peak-to-peak intersample heading \[deg\].
     Ripple,
-    /// Largest |ψ\[k\] − ψ*| over the samples of the last 5 s \[deg\].
-    TerminalSampleError,
-    /// Largest heading opposite to the set point \[deg\].
+    /// Largest |ψ\[k\] − ψ*| over the samples \[deg\].
+    SampleSetpointError,
+    /// Largest heading opposite to the set point, intersample \[deg\] (0 if none).
     WrongWay,
+    /// ψ\[1\] signed towards ψ* \[deg\]: set by the fin forcing from rest (β₀ = 0) alone.
+    FirstSampleHeading,
+    /// C B_d β₁ signed towards ψ* \[deg\]: the first move of the heading the controller's bias
+    /// causes; negative when the bias first turns the vehicle the wrong way (the zero's effect).
+    FirstBiasEffect,
     /// Largest distance of ψ(t) from the line through the samples \[deg\].
     Intersample,
+    /// |mean of ψ(t) − ψ*| over whole fin periods \[deg\].
+    IntersampleMeanOffset,
     /// Largest |f_y| of one fin \[N\].
     FinForce,
     /// Largest |m_y| of one fin \[N·m\].
     FinMoment,
-    /// max |y_a\[k\] − y_r\[k\]| from the relative degree on \[deg\].
+    /// Largest |y_a\[k\] − y_r\[k\]| over the samples \[deg\].
     SampleTrackingError,
-    /// max |ψ(t) − y_r(t)| from the relative degree on \[deg\].
+    /// Largest |ψ(t) − y_r(t)|, y_r interpolated linearly between samples \[deg\].
     HeadingTrackingError,
+    /// Largest |ψ(t) − y_a(t)|: the actual against the modified output \[deg\].
+    ModifiedOutputGap,
+    /// Largest |ψ − y_r| over the window divided by its largest over the whole run.
+    TrackingErrorShare,
     /// R² of a sinusoid at ω_r fitted to the sampled v.
     SwaySinusoidR2,
     /// R² of a sinusoid at ω_r fitted to the sampled r.
     YawRateSinusoidR2,
-    /// Distance from `target` to the nearest zero of G(z).
-    ZeroDistance {
+    /// Largest change, from fin period to fin period, of the period's mean, minimum or
+    /// maximum of a signal, relative to its mean peak-to-peak: 0 for a periodic signal.
+    PeriodVariation {
+        /// The signal.
+        signal: Signal,
+    },
+    /// The zero of G(z) nearest to `target` (its real part).
+    NearestZero {
         /// The zero the paper prints.
         target: f64,
     },
+    /// Largest zero modulus of G(z).
+    MaxZeroModulus,
+}
+
+/// The part of a run a figure is measured over.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "window", content = "value", rename_all = "snake_case")]
+pub enum Window {
+    /// A property of the design model, not of a run.
+    Design,
+    /// The whole run, t ∈ \[0, t_end\].
+    Run,
+    /// The first sample interval t ∈ \[0, T*\], where β₀ = 0.
+    FirstInterval,
+    /// The second sample interval t ∈ \[T*, 2T*\], under the first bias β₁ the state asks for.
+    SecondInterval,
+    /// From sample k on, t ∈ \[kT*, t_end\].
+    FromSample(u32),
+    /// The last seconds of the run, t ∈ \[t_end − s, t_end\].
+    Last(f64),
+    /// The second half of the run, t ∈ \[t_end/2, t_end\].
+    SecondHalf,
+    /// The last period of the reference, t ∈ \[t_end − 2π/ω_r, t_end\].
+    LastReferencePeriod,
 }
 
 /// What a claim measures.
@@ -61,6 +141,8 @@ pub enum Quantity {
     Value {
         /// The figure.
         metric: Metric,
+        /// Over what.
+        window: Window,
         /// The case.
         case: CaseKey,
     },
@@ -68,15 +150,8 @@ pub enum Quantity {
     Ratio {
         /// The figure.
         metric: Metric,
-        /// The case measured.
-        case: CaseKey,
-        /// The case it is compared with.
-        against: CaseKey,
-    },
-    /// A figure of one case minus the same figure of another.
-    Difference {
-        /// The figure.
-        metric: Metric,
+        /// Over what (in each case).
+        window: Window,
         /// The case measured.
         case: CaseKey,
         /// The case it is compared with.
@@ -84,52 +159,102 @@ pub enum Quantity {
     },
 }
 
-/// The test a quantity must pass.
+/// The test a quantity must pass (see the module docs for the policy).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "test", content = "bound", rename_all = "snake_case")]
-pub enum Comparison {
-    /// quantity < bound.
-    Below(f64),
-    /// quantity > bound.
-    Above(f64),
-    /// |quantity| ≤ bound.
-    AbsAtMost(f64),
-    /// |quantity − target| ≤ tolerance: (target, tolerance).
-    Within(f64, f64),
+#[serde(tag = "test", rename_all = "snake_case")]
+pub enum Test {
+    /// The paper prints `value` with `decimals` decimals: |measured − value| ≤ ½·10^−decimals.
+    Printed {
+        /// The printed value.
+        value: f64,
+        /// Its decimals.
+        decimals: u32,
+    },
+    /// measured < bound.
+    Below {
+        /// The bound.
+        bound: f64,
+    },
+    /// measured > bound.
+    Above {
+        /// The bound.
+        bound: f64,
+    },
+    /// A ratio above 1 + [`COMPARE`].
+    Larger,
+    /// A ratio below 1 − [`COMPARE`].
+    Smaller,
+    /// A ratio within 1 ± [`SIMILAR`].
+    Similar,
+}
+
+/// What a row tests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// An effect the paper states.
+    Statement,
+    /// The reason the paper gives for an effect.
+    Reason,
+    /// What the first, uncontrolled interval does, apart from the controller and the zeros.
+    Decomposition,
 }
 
 /// One claim: the paper's case, its words and how they are judged.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Claim {
+    /// Short identifier, e.g. "C1.3".
+    pub id: &'static str,
     /// The paper's case, e.g. "Case 1 (optimal, 8 Hz, d_cg = 0)".
     pub case: &'static str,
     /// The paper's statement.
     pub statement: &'static str,
+    /// What the row tests.
+    pub kind: Kind,
     /// What is measured.
     pub quantity: Quantity,
     /// The test.
-    pub comparison: Comparison,
+    pub test: Test,
+    /// What the model shows, where the words alone would mislead (empty: nothing to add).
+    pub note: &'static str,
 }
 
 /// A claim with what was measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClaimResult {
+    /// Short identifier.
+    pub id: String,
     /// The paper's case.
     pub case: String,
     /// The paper's statement.
     pub statement: String,
+    /// What the row tests.
+    pub kind: Kind,
     /// What is measured.
     pub quantity: Quantity,
     /// The test.
-    pub comparison: Comparison,
+    pub test: Test,
+    /// The window in seconds \[from, to\] of each operand (empty for design quantities).
+    pub window_s: Vec<[f64; 2]>,
     /// The measured value (`null` when not evaluated or not finite, e.g. never settled).
     pub measured: Option<f64>,
-    /// The operands of a difference or ratio: the case's value, then the other's.
+    /// The operands of a ratio: the case's value, then the other's.
     pub operands: Vec<Option<f64>>,
-    /// The bound of the test (the tolerance of [`Comparison::Within`]).
+    /// The limit the value is held against: the bound, the ratio limit, or for a printed
+    /// value the tolerance ½·10^−decimals.
     pub bound: f64,
-    /// Whether the claim holds (`null`: a case it needs is missing or failed).
-    pub holds: Option<bool>,
+    /// The printed value of a [`Test::Printed`] row.
+    pub target: Option<f64>,
+    /// How far inside its test the value is (negative: by how much it fails).
+    pub margin: Option<f64>,
+    /// Whether the claim holds in this model (false when not evaluated).
+    pub holds: bool,
+    /// Whether the cases it needs were simulated.
+    pub evaluated: bool,
+    /// A holding row within [`CLOSE`] of its bound.
+    pub close: bool,
+    /// What the model shows.
+    pub note: String,
 }
 
 use ControllerKind::{Inverse, Optimal};
@@ -139,6 +264,7 @@ const fn key(controller: ControllerKind, freq: f64, d_cg: f64) -> CaseKey {
         controller,
         freq,
         d_cg,
+        n_s: 4,
     }
 }
 
@@ -150,349 +276,474 @@ const I80: CaseKey = key(Inverse, 8.0, 0.0);
 const I815: CaseKey = key(Inverse, 8.0, 0.15);
 const I60: CaseKey = key(Inverse, 6.0, 0.0);
 const I615: CaseKey = key(Inverse, 6.0, 0.15);
+/// 8 Hz, d_cg = 0 switched every eight fin periods (T* = 1 s, slower than 6 Hz's 2/3 s): the
+/// counterfactual that tests "slower switching gives larger ripple".
+pub const O80_SLOW: CaseKey = CaseKey {
+    controller: Optimal,
+    freq: 8.0,
+    d_cg: 0.0,
+    n_s: 8,
+};
 
-const fn value(metric: Metric, case: CaseKey) -> Quantity {
-    Quantity::Value { metric, case }
-}
+/// Cases the claims need beyond the paper's eight, with their simulated time \[s\].
+pub const PROBES: &[(CaseKey, f64)] = &[(O80_SLOW, 20.0)];
 
-const fn diff(metric: Metric, case: CaseKey, against: CaseKey) -> Quantity {
-    Quantity::Difference {
+const fn value(metric: Metric, window: Window, case: CaseKey) -> Quantity {
+    Quantity::Value {
         metric,
+        window,
         case,
-        against,
     }
 }
 
-const fn ratio(metric: Metric, case: CaseKey, against: CaseKey) -> Quantity {
+const fn ratio(metric: Metric, window: Window, case: CaseKey, against: CaseKey) -> Quantity {
     Quantity::Ratio {
         metric,
+        window,
         case,
         against,
     }
 }
 
-const fn claim(
+const fn row(
+    id: &'static str,
     case: &'static str,
     statement: &'static str,
     quantity: Quantity,
-    comparison: Comparison,
+    test: Test,
 ) -> Claim {
     Claim {
+        id,
         case,
         statement,
+        kind: Kind::Statement,
         quantity,
-        comparison,
+        test,
+        note: "",
+    }
+}
+
+impl Claim {
+    const fn kind(mut self, kind: Kind) -> Self {
+        self.kind = kind;
+        self
+    }
+    const fn note(mut self, note: &'static str) -> Self {
+        self.note = note;
+        self
     }
 }
 
 const C1: &str = "Case 1 (optimal, 8 Hz, d_cg = 0)";
-const C1B: &str = "Case 1 (optimal, 8 Hz, d_cg = 0.15 m)";
+const C1B: &str = "Case 1 (optimal, 8 Hz, d_cg = 0.15 m, fins forward)";
 const C2: &str = "Case 2 (optimal, 6 Hz, d_cg = 0)";
-const C2B: &str = "Case 2 (optimal, 6 Hz, d_cg = 0.15 m)";
+const C2B: &str = "Case 2 (optimal, 6 Hz, d_cg = 0.15 m, fins forward)";
 const C3: &str = "Case 3 (inverse, 8 Hz, d_cg = 0)";
-const C3B: &str = "Case 3 (inverse, 8 Hz, d_cg = 0.15 m)";
+const C3B: &str = "Case 3 (inverse, 8 Hz, d_cg = 0.15 m, fins forward)";
 const C4: &str = "Case 4 (inverse, 6 Hz, d_cg = 0)";
-const C4B: &str = "Case 4 (inverse, 6 Hz, d_cg = 0.15 m)";
-const CC: &str = "Conclusions";
+const C4B: &str = "Case 4 (inverse, 6 Hz, d_cg = 0.15 m, fins forward)";
+const CC: &str = "Sec. 7 (Conclusion)";
 
-use Comparison::{Above, AbsAtMost, Below, Within};
+const fn printed(value: f64, decimals: u32) -> Test {
+    Test::Printed { value, decimals }
+}
+const fn below(bound: f64) -> Test {
+    Test::Below { bound }
+}
+const fn above(bound: f64) -> Test {
+    Test::Above { bound }
+}
+
 use Metric::*;
+use Test::{Larger, Similar};
+use Window::{
+    Design, FirstInterval, FromSample, Last, LastReferencePeriod, Run, SecondHalf, SecondInterval,
+};
+
+/// 2 % of the 15° set point: the band of "reached", "attained" and "controlled" \[deg\].
+const BAND_DEG: f64 = 0.3;
+/// "Sufficiently close" to the heading commands: 10 % of the 15° reference amplitude \[deg\].
+const CLOSE_DEG: f64 = 1.5;
+
+const ZERO_NOTE_8HZ: &str = "The paper's 8 Hz zeros are not reproduced by its published Fourier vectors (see the zeros section).";
+const BIAS_LIMIT_NOTE: &str = "The 3° is the Conclusion's \"overall\" bias, checked in every case.";
+const RIPPLE_NOTE: &str = "The steady-state ripple is the fin-period oscillation of the heading, which integrates the fin forcing twice, so its size scales as 1/f² ((8/6)² = 1.78); at a fixed frequency it does not depend on how often β switches (the 8 Hz ripple with n_s = 8 equals that with n_s = 4).";
+const TRACKING_REASON_NOTE: &str = "A transient of the kept zero at −0.75 would decay as 0.75^k and be gone after a few seconds; the error persists to the end of the run. It is the gap between the heading and the modified output, (C − C_a)x, that follows the reference itself: the price of removing the zero at 1.50, which lies 0.1 from the unstable open-loop pole (the design point is 1.6 cm from where the unstable mode becomes unreachable).";
 
 /// The claims checked, in the paper's order.
 pub const CLAIMS: &[Claim] = &[
-    claim(
-        C1,
-        "set point reached in about 5 s",
-        value(SettlingTime, O80),
-        Within(5.0, 1.0),
-    ),
-    claim(C1, "bias angle below 3°", value(MaxBias, O80), Below(3.0)),
-    claim(
-        C1,
-        "intersample oscillation of tiny amplitude",
-        value(Ripple, O80),
-        Below(0.5),
-    ),
-    claim(
-        C1,
-        "in the terminal phase the samples equal ψ*",
-        value(TerminalSampleError, O80),
-        Below(1e-3),
-    ),
-    claim(
-        C1B,
-        "zeros at 1.48 and −0.75",
-        value(ZeroDistance { target: 1.48 }, O815),
-        Below(0.02),
-    ),
-    claim(
-        C1B,
-        "zeros at 1.48 and −0.75",
-        value(ZeroDistance { target: -0.75 }, O815),
-        Below(0.01),
-    ),
-    claim(
-        C1B,
-        "heading first swings the wrong way",
-        value(WrongWay, O815),
-        Above(0.1),
-    ),
-    claim(
-        C1B,
-        "settling takes longer than with d_cg = 0",
-        diff(SettlingTime, O815, O80),
-        Above(0.0),
-    ),
-    claim(
-        C2,
-        "zeros at −1.6813 and 0.0331",
-        value(ZeroDistance { target: -1.6813 }, O60),
-        Below(1e-4),
-    ),
-    claim(
-        C2,
-        "zeros at −1.6813 and 0.0331",
-        value(ZeroDistance { target: 0.0331 }, O60),
-        Below(1e-4),
-    ),
-    claim(
-        C2,
-        "larger intersample oscillation than at 8 Hz",
-        diff(Ripple, O60, O80),
-        Above(0.0),
-    ),
-    claim(
-        C2,
-        "convergence time almost the same as at 8 Hz",
-        diff(SettlingTime, O60, O80),
-        AbsAtMost(1.5),
-    ),
-    claim(
-        C2,
-        "larger bias angle than at 8 Hz",
-        diff(MaxBias, O60, O80),
-        Above(0.0),
-    ),
-    claim(
-        C2,
-        "|F_y| < 60 N and |M_z| < 1 N·m",
-        value(FinForce, O60),
-        Below(60.0),
-    ),
-    claim(
-        C2,
-        "|F_y| < 60 N and |M_z| < 1 N·m",
-        value(FinMoment, O60),
-        Below(1.0),
-    ),
-    claim(
-        C2B,
-        "zeros at 1.7138 and −0.7058",
-        value(ZeroDistance { target: 1.7138 }, O615),
-        Below(1e-4),
-    ),
-    claim(
-        C2B,
-        "zeros at 1.7138 and −0.7058",
-        value(ZeroDistance { target: -0.7058 }, O615),
-        Below(1e-4),
-    ),
-    claim(
-        C2B,
-        "larger intersample oscillation than with d_cg = 0",
-        diff(Intersample, O615, O60),
-        Above(0.0),
-    ),
-    claim(
-        C3,
-        "modified output equals the reference at the samples",
-        value(SampleTrackingError, I80),
-        Below(1e-6),
-    ),
-    claim(
-        C3,
-        "maximum bias angle about 3°",
-        value(MaxBias, I80),
-        Within(3.0, 0.5),
-    ),
-    claim(
-        C3,
-        "force below 40 N and moment below 0.4 N·m",
-        value(FinForce, I80),
-        Below(40.0),
-    ),
-    claim(
-        C3,
-        "force below 40 N and moment below 0.4 N·m",
-        value(FinMoment, I80),
-        Below(0.4),
-    ),
-    claim(
-        C3,
-        "yaw rate and lateral velocity are sinusoidal",
-        value(SwaySinusoidR2, I80),
-        Above(0.9),
-    ),
-    claim(
-        C3,
-        "yaw rate and lateral velocity are sinusoidal",
-        value(YawRateSinusoidR2, I80),
-        Above(0.9),
-    ),
-    claim(
-        C3B,
-        "larger tracking error than with d_cg = 0",
-        diff(HeadingTrackingError, I815, I80),
-        Above(0.0),
-    ),
-    claim(
-        C4,
-        "larger intersample oscillation than at 8 Hz",
-        diff(Intersample, I60, I80),
-        Above(0.0),
-    ),
-    claim(C4, "bias angle below 3°", value(MaxBias, I60), Below(3.0)),
-    claim(
-        C4B,
-        "approximate tracking with larger intersample oscillation",
-        diff(Intersample, I615, I60),
-        Above(0.0),
-    ),
-    claim(
-        CC,
-        "higher fin frequency performs better",
-        diff(Intersample, O60, O80),
-        Above(0.0),
-    ),
-    claim(
-        CC,
-        "higher fin frequency performs better",
-        diff(Intersample, I60, I80),
-        Above(0.0),
-    ),
-    claim(
-        CC,
-        "higher fin frequency performs better",
-        ratio(MaxBias, O80, O60),
-        Below(1.05),
-    ),
-    claim(
-        CC,
-        "higher fin frequency performs better",
-        ratio(MaxBias, I80, I60),
-        Below(1.05),
-    ),
-    claim(
-        CC,
-        "fins near the cg give better manoeuvrability",
-        diff(MaxBias, O815, O80),
-        Above(0.0),
-    ),
-    claim(
-        CC,
-        "fins near the cg give better manoeuvrability",
-        diff(MaxBias, O615, O60),
-        Above(0.0),
-    ),
-    claim(
-        CC,
-        "fins near the cg give better manoeuvrability",
-        diff(MaxBias, I815, I80),
-        Above(0.0),
-    ),
-    claim(
-        CC,
-        "fins near the cg give better manoeuvrability",
-        diff(MaxBias, I615, I60),
-        Above(0.0),
-    ),
+    // Case 1, d_cg = 0 (Fig. 6).
+    row("C1.1", C1, "G(z) has a stable zero at 0.0965", value(NearestZero { target: 0.0965 }, Design, O80), printed(0.0965, 4)).note(ZERO_NOTE_8HZ),
+    row("C1.2", C1, "G(z) has an unstable zero at −1.5548", value(NearestZero { target: -1.5548 }, Design, O80), printed(-1.5548, 4)).note(ZERO_NOTE_8HZ),
+    row("C1.3", C1, "as such G(z) is minimum phase", value(MaxZeroModulus, Design, O80), below(1.0)).note("A zero at −1.52 (the paper's own −1.5548) lies outside the unit disk: G(z) is nonminimum phase by the usual definition."),
+    row("C1.4", C1, "heading reaches the set point in about 5 s", value(SettlingTime, Run, O80), printed(5.0, 0)),
+    row("C1.5", C1, "bias angle below 3°", value(MaxBias, Run, O80), below(3.0)),
+    row("C1.6", C1, "in steady state the fin force and moment show bounded periodic oscillations", value(PeriodVariation { signal: Signal::Force }, Last(5.0), O80), below(0.01)),
+    row("C1.7", C1, "in steady state the fin force and moment show bounded periodic oscillations", value(PeriodVariation { signal: Signal::Moment }, Last(5.0), O80), below(0.01)),
+    row("C1.8", C1, "intersample oscillation of tiny amplitude", value(Ripple, Last(5.0), O80), below(0.5)),
+    row("C1.9", C1, "in the terminal phase the samples equal ψ*", value(SampleSetpointError, Last(5.0), O80), below(1e-3)),
+    row("C1.10", C1, "(not stated) the intersample heading averages ψ*", value(IntersampleMeanOffset, Last(5.0), O80), below(0.05)).kind(Kind::Decomposition).note("Integral action corrects the sampled heading only; the intersample mean may sit off ψ*."),
+    row("C1.11", C1, "(not stated) first sample, β₀ = 0: the heading moves from rest", value(FirstSampleHeading, FirstInterval, O80), above(0.0)).kind(Kind::Decomposition).note("ψ[1] = C·d is set by the zero-bias fin forcing alone: no controller acts before the first sample."),
+    // Case 1, d_cg = 0.15 m (Fig. 7).
+    row("C1B.1", C1B, "zeros at 1.48 and −0.75", value(NearestZero { target: 1.48 }, Design, O815), printed(1.48, 2)).note(ZERO_NOTE_8HZ),
+    row("C1B.2", C1B, "zeros at 1.48 and −0.75", value(NearestZero { target: -0.75 }, Design, O815), printed(-0.75, 2)).note(ZERO_NOTE_8HZ),
+    row("C1B.3", C1B, "transient not as good, settling time larger than with d_cg = 0", ratio(SettlingTime, Run, O815, O80), Larger).note("Here it settles sooner, with a larger bias and a wrong-way swing."),
+    row("C1B.4", C1B, "initially the heading swings in the wrong direction", value(WrongWay, Run, O815), above(0.1)),
+    row("C1B.5", C1B, "(cause) first interval, β₀ = 0: the fin forcing from rest turns the vehicle the wrong way", value(FirstSampleHeading, FirstInterval, O815), below(0.0)).kind(Kind::Decomposition).note("ψ[1] = C·d with β₀ = 0 for any controller; with the fins at the cg the same forcing turns the vehicle the right way (C1.11)."),
+    row("C1B.6", C1B, "(cause) the first bias the controller applies turns the heading the wrong way (the zero at 1.48)", value(FirstBiasEffect, SecondInterval, O815), below(0.0)).kind(Kind::Reason).note("C B_d β₁ is the heading change the controller's first bias causes over one interval; negative is the nonminimum-phase wrong-way start."),
+    row("C1B.7", C1B, "the target heading is attained in the steady state", value(SampleSetpointError, Last(5.0), O815), below(BAND_DEG)),
+    // Case 2, d_cg = 0 (Fig. 8).
+    row("C2.1", C2, "zeros at −1.6813 and 0.0331", value(NearestZero { target: -1.6813 }, Design, O60), printed(-1.6813, 4)),
+    row("C2.2", C2, "zeros at −1.6813 and 0.0331", value(NearestZero { target: 0.0331 }, Design, O60), printed(0.0331, 4)),
+    row("C2.3", C2, "yaw angle control is accomplished", value(SampleSetpointError, Last(5.0), O60), below(BAND_DEG)),
+    row("C2.4", C2, "intersample oscillations larger than in Fig. 6", ratio(Ripple, Last(5.0), O60, O80), Larger),
+    row("C2.5", C2, "(reason) because the bias switches after a longer period", ratio(Ripple, Last(5.0), O80_SLOW, O80), Larger).kind(Kind::Reason).note(RIPPLE_NOTE),
+    row("C2.6", C2, "convergence time almost the same as at 8 Hz", ratio(SettlingTime, Run, O60, O80), Similar),
+    row("C2.7", C2, "larger maximum bias than at 8 Hz", ratio(MaxBias, Run, O60, O80), Larger),
+    row("C2.8", C2, "sway force less than 60 N", value(FinForce, Run, O60), below(60.0)).note("Per fin; the fin pair's F_y is twice this."),
+    row("C2.9", C2, "moment less than 1 N·m", value(FinMoment, Run, O60), below(1.0)).note("Per fin."),
+    // Case 2, d_cg = 0.15 m (Fig. 9).
+    row("C2B.1", C2B, "zeros at 1.7138 and −0.7058", value(NearestZero { target: 1.7138 }, Design, O615), printed(1.7138, 4)),
+    row("C2B.2", C2B, "zeros at 1.7138 and −0.7058", value(NearestZero { target: -0.7058 }, Design, O615), printed(-0.7058, 4)),
+    row("C2B.3", C2B, "the heading angle is controlled", value(SampleSetpointError, Last(5.0), O615), below(BAND_DEG)),
+    row("C2B.4", C2B, "the heading angle is controlled (settles within the 20 s run)", value(SettlingTime, Run, O615), below(20.0)),
+    row("C2B.5", C2B, "the intersample oscillations have increased (against d_cg = 0)", ratio(Intersample, FromSample(2), O615, O60), Larger),
+    // Case 3, d_cg = 0 (Fig. 10).
+    row("C3.1", C3, "the modified output equals the reference at all sample instants", value(SampleTrackingError, FromSample(0), I80), below(1e-6)).note("y_a[1] = C_a·d is fixed by the forcing from rest (β₀ cannot act on y_a, C_a B_d = 0)."),
+    row("C3.2", C3, "the modified output equals the reference at the samples from the relative degree on", value(SampleTrackingError, FromSample(2), I80), below(1e-6)),
+    row("C3.3", C3, "maximum bias about 3°", value(MaxBias, Run, I80), printed(3.0, 0)),
+    row("C3.4", C3, "lateral force below 40 N", value(FinForce, Run, I80), below(40.0)).note("Per fin; the fin pair's F_y is twice this."),
+    row("C3.5", C3, "moment below 0.4 N·m", value(FinMoment, Run, I80), below(0.4)).note("Per fin."),
+    row("C3.6", C3, "lateral velocity is sinusoidal", value(SwaySinusoidR2, LastReferencePeriod, I80), above(0.99)).note("Judged on the samples, where the fin-period oscillation is aliased to a constant."),
+    row("C3.7", C3, "yaw rate is sinusoidal", value(YawRateSinusoidR2, LastReferencePeriod, I80), above(0.99)).note("Judged on the samples."),
+    // Case 3, d_cg = 0.15 m (Fig. 11).
+    row("C3B.1", C3B, "larger tracking error than with d_cg = 0", ratio(HeadingTrackingError, Run, I815, I80), Larger),
+    row("C3B.2", C3B, "the heading is rough and the error large in the initial period (only)", value(TrackingErrorShare, SecondHalf, I815), below(0.5)).note("The error over the second half of the run against the whole run's: it is not confined to the initial period."),
+    row("C3B.3", C3B, "(reason) because the zero dynamics (kept zero −0.75) are less stable than with d_cg = 0", value(TrackingErrorShare, SecondHalf, I815), below(0.01)).kind(Kind::Reason).note(TRACKING_REASON_NOTE),
+    // Case 4 (Figs. 12, 13).
+    row("C4.1", C4, "intersample oscillations comparatively large (against 8 Hz)", ratio(Intersample, FromSample(2), I60, I80), Larger),
+    row("C4.2", C4, "bias angle below 3°", value(MaxBias, Run, I60), below(3.0)),
+    row("C4B.1", C4B, "larger intersample oscillations (against d_cg = 0)", ratio(Intersample, FromSample(2), I615, I60), Larger),
+    row("C4B.2", C4B, "the controller for d_cg = 0 performs better", ratio(HeadingTrackingError, Run, I615, I60), Larger),
+    row("C4B.3", C4B, "(reason) the same zero dynamics as in Case 3", value(TrackingErrorShare, SecondHalf, I615), below(0.01)).kind(Kind::Reason).note(TRACKING_REASON_NOTE),
+    // Conclusion.
+    row("C7.1", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I80), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
+    row("C7.2", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I815), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
+    row("C7.3", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I60), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
+    row("C7.4", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I615), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
+    row("C7.5", CC, "modified output and actual yaw sufficiently close to each other", value(ModifiedOutputGap, Run, I815), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
+    row("C7.6", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O80), below(3.0)).note(BIAS_LIMIT_NOTE),
+    row("C7.7", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O815), below(3.0)).note(BIAS_LIMIT_NOTE),
+    row("C7.8", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O60), below(3.0)).note(BIAS_LIMIT_NOTE),
+    row("C7.9", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O615), below(3.0)).note(BIAS_LIMIT_NOTE),
+    row("C7.10", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I80), below(3.0)).note(BIAS_LIMIT_NOTE),
+    row("C7.11", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I815), below(3.0)).note(BIAS_LIMIT_NOTE),
+    row("C7.12", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I60), below(3.0)).note(BIAS_LIMIT_NOTE),
+    row("C7.13", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I615), below(3.0)).note(BIAS_LIMIT_NOTE),
+    row("C7.14", CC, "performance improves with the fin frequency (optimal: smaller intersample oscillation at 8 Hz)", ratio(Intersample, FromSample(2), O60, O80), Larger),
+    row("C7.15", CC, "performance improves with the fin frequency (inverse: smaller intersample oscillation at 8 Hz)", ratio(Intersample, FromSample(2), I60, I80), Larger),
+    row("C7.16", CC, "performance improves with the fin frequency (optimal: smaller bias at 8 Hz)", ratio(MaxBias, Run, O60, O80), Larger),
+    row("C7.17", CC, "performance improves with the fin frequency (inverse: smaller bias at 8 Hz)", ratio(MaxBias, Run, I60, I80), Larger),
+    row("C7.18", CC, "performance improves with the fin frequency (inverse: smaller tracking error at 8 Hz)", ratio(HeadingTrackingError, Run, I60, I80), Larger),
+    row("C6.1", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (optimal, 8 Hz: smaller bias)", ratio(MaxBias, Run, O815, O80), Larger),
+    row("C6.2", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (optimal, 6 Hz: smaller bias)", ratio(MaxBias, Run, O615, O60), Larger),
+    row("C6.3", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (inverse, 8 Hz: smaller bias)", ratio(MaxBias, Run, I815, I80), Larger),
+    row("C6.4", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (inverse, 6 Hz: smaller bias)", ratio(MaxBias, Run, I615, I60), Larger),
 ];
 
-fn find(cases: &[CaseResult], k: CaseKey) -> Option<&CaseResult> {
-    cases.iter().find(|c| {
-        c.spec.controller == k.controller
-            && (c.spec.freq - k.freq).abs() < 1e-9
-            && (c.spec.d_cg - k.d_cg).abs() < 1e-9
-            && c.metrics.is_some()
+/// A simulated case as the claims see it: its stored result and its full-resolution response.
+#[derive(Debug, Clone, Copy)]
+pub struct Evidence<'a> {
+    /// The case.
+    pub case: &'a CaseResult,
+    /// Its response at full resolution (`None` when the controller failed).
+    pub response: Option<&'a TimeResponse>,
+    /// Heading set point \[rad\] (optimal cases).
+    pub setpoint: Option<f64>,
+    /// Reference frequency ω_r \[rad/s\] (inverse cases).
+    pub omega_r: f64,
+}
+
+fn find<'a>(cases: &'a [Evidence<'a>], k: CaseKey) -> Option<&'a Evidence<'a>> {
+    cases.iter().find(|e| {
+        let c = &e.case.spec;
+        c.controller == k.controller
+            && (c.freq - k.freq).abs() < 1e-9
+            && (c.d_cg - k.d_cg).abs() < 1e-9
+            && c.n_s == k.n_s
     })
 }
 
-/// The figure `metric` of a case; +∞ for a heading that never settles.
-fn measure(c: &CaseResult, metric: Metric) -> Option<f64> {
-    let m = c.metrics.as_ref()?;
-    let step = m.step.as_ref();
-    let track = m.tracking.as_ref();
+/// The window \[from, to\] in seconds for a response of `t_end` seconds.
+pub fn window_span(w: Window, t_end: f64, period: f64, omega_r: f64) -> Option<[f64; 2]> {
+    let span = match w {
+        Window::Design => return None,
+        Window::Run => [0.0, t_end],
+        Window::FirstInterval => [0.0, period],
+        Window::SecondInterval => [period, 2.0 * period],
+        Window::FromSample(k) => [k as f64 * period, t_end],
+        Window::Last(s) => [(t_end - s).max(0.0), t_end],
+        Window::SecondHalf => [t_end / 2.0, t_end],
+        Window::LastReferencePeriod => {
+            let p = if omega_r > 0.0 {
+                2.0 * std::f64::consts::PI / omega_r
+            } else {
+                t_end
+            };
+            [(t_end - p).max(0.0), t_end]
+        }
+    };
+    Some(span)
+}
+
+fn inside(t: f64, w: [f64; 2]) -> bool {
+    t >= w[0] - 1e-9 && t <= w[1] + 1e-9
+}
+
+fn max_over(t: &[f64], y: impl Iterator<Item = f64>, w: [f64; 2]) -> f64 {
+    t.iter()
+        .zip(y)
+        .filter(|(t, _)| inside(**t, w))
+        .fold(0.0f64, |m, (_, v)| m.max(v))
+}
+
+/// The reference y_r(t) interpolated linearly between the samples.
+fn reference_at(t: f64, period: f64, yr: &[f64]) -> f64 {
+    let x = t / period;
+    let k = (x.floor().max(0.0) as usize).min(yr.len().saturating_sub(1));
+    let next = yr.get(k + 1).copied().unwrap_or(yr[k]);
+    yr[k] + (x - k as f64) * (next - yr[k])
+}
+
+fn period_stats(t: &[f64], y: &[f64], fin_period: f64, w: [f64; 2]) -> Vec<[f64; 3]> {
+    crate::trace::period_stats(t, y, fin_period, w[0], w[1])
+}
+
+/// The figure `metric` of a case over `w`; +∞ for a heading that never settles.
+fn measure(e: &Evidence, metric: Metric, w: Option<[f64; 2]>) -> Option<f64> {
+    let c = e.case;
+    let zeros = &c.design.zeros;
     match metric {
-        SettlingTime => step.map(|s| s.settling_time.unwrap_or(f64::INFINITY)),
-        MaxBias => Some(m.max_abs_bias_deg),
-        Ripple => step.map(|s| s.ripple_deg),
-        TerminalSampleError => step.map(|s| s.terminal_sample_error_deg),
-        WrongWay => step.map(|s| s.wrong_way_deg),
-        Intersample => Some(m.intersample_deg),
-        FinForce => Some(m.max_abs_force_fin),
-        FinMoment => Some(m.max_abs_moment_fin),
-        SampleTrackingError => track.map(|t| t.sample_error_deg),
-        HeadingTrackingError => track.map(|t| t.heading_error_deg),
-        SwaySinusoidR2 => track.map(|t| t.v_sinusoid_r2),
-        YawRateSinusoidR2 => track.map(|t| t.r_sinusoid_r2),
-        ZeroDistance { target } => c
-            .design
-            .zeros
-            .iter()
-            .map(|z| ((z.re - target).powi(2) + z.im.powi(2)).sqrt())
-            .reduce(f64::min),
+        NearestZero { target } => {
+            return zeros
+                .iter()
+                .min_by(|a, b| {
+                    let da = (a.re - target).hypot(a.im);
+                    let db = (b.re - target).hypot(b.im);
+                    da.total_cmp(&db)
+                })
+                .map(|z| z.re);
+        }
+        MaxZeroModulus => return zeros.iter().map(|z| z.modulus).reduce(f64::max),
+        _ => {}
     }
+    let r = e.response?;
+    let w = w?;
+    let deg = f64::to_degrees;
+    let s = &r.samples;
+    let sign = e.setpoint.map(|sp| if sp >= 0.0 { 1.0 } else { -1.0 });
+    let fin_period = r.period / c.spec.n_s as f64;
+    let value = match metric {
+        SettlingTime => c
+            .metrics
+            .as_ref()?
+            .step
+            .as_ref()
+            .map(|s| s.settling_time.unwrap_or(f64::INFINITY))?,
+        MaxBias => deg(max_over(&r.t, r.beta.iter().map(|b| b.abs()), w)),
+        Ripple => deg(metrics::peak_to_peak(
+            &r.t[..r.t.iter().rposition(|t| *t <= w[1] + 1e-9)? + 1],
+            &r.psi,
+            w[0],
+        )),
+        SampleSetpointError => {
+            let sp = e.setpoint?;
+            deg(max_over(&s.t, s.psi.iter().map(|p| (p - sp).abs()), w))
+        }
+        WrongWay => {
+            let sign = sign?;
+            deg(max_over(&r.t, r.psi.iter().map(|p| -sign * p), w).max(0.0))
+        }
+        FirstSampleHeading => deg(sign? * s.psi.get(1)?),
+        FirstBiasEffect => deg(sign? * c.design.discrete.b[2] * s.beta.get(1)?),
+        Intersample => {
+            let mut worst = 0.0f64;
+            for (&t, &psi) in r.t.iter().zip(&r.psi) {
+                if !inside(t, w) {
+                    continue;
+                }
+                let x = t / r.period;
+                let k = (x.floor() as usize).min(s.psi.len().saturating_sub(1));
+                let next = s.psi.get(k + 1).copied().unwrap_or(s.psi[k]);
+                worst = worst.max((psi - (s.psi[k] + (x - k as f64) * (next - s.psi[k]))).abs());
+            }
+            deg(worst)
+        }
+        IntersampleMeanOffset => {
+            let sp = e.setpoint?;
+            let stats = period_stats(&r.t, &r.psi, fin_period, w);
+            if stats.is_empty() {
+                return None;
+            }
+            let mean = stats.iter().map(|p| p[0]).sum::<f64>() / stats.len() as f64;
+            deg((mean - sp).abs())
+        }
+        FinForce => max_over(&r.t, r.f_y.iter().map(|f| f.abs() / 2.0), w),
+        FinMoment => max_over(
+            &r.t,
+            r.m_z
+                .iter()
+                .zip(&r.f_y)
+                .map(|(m, f)| (m / 2.0 - c.spec.d_cg * f / 2.0).abs()),
+            w,
+        ),
+        SampleTrackingError => {
+            let (ya, yr) = (s.y_a.as_ref()?, s.y_r.as_ref()?);
+            deg(max_over(
+                &s.t,
+                ya.iter().zip(yr).map(|(a, r)| (a - r).abs()),
+                w,
+            ))
+        }
+        HeadingTrackingError => {
+            let yr = s.y_r.as_ref()?;
+            deg(max_over(
+                &r.t,
+                r.t.iter()
+                    .zip(&r.psi)
+                    .map(|(t, p)| (p - reference_at(*t, r.period, yr)).abs()),
+                w,
+            ))
+        }
+        ModifiedOutputGap => {
+            let ya = r.y_a.as_ref()?;
+            deg(max_over(
+                &r.t,
+                r.psi.iter().zip(ya).map(|(p, a)| (p - a).abs()),
+                w,
+            ))
+        }
+        TrackingErrorShare => {
+            let run = window_span(Window::Run, *r.t.last()?, r.period, e.omega_r)?;
+            let part = measure(e, HeadingTrackingError, Some(w))?;
+            let all = measure(e, HeadingTrackingError, Some(run))?;
+            if all > 0.0 { part / all } else { 0.0 }
+        }
+        SwaySinusoidR2 => metrics::sinusoid_fit_r2(&s.t, &s.v, e.omega_r, w[0]),
+        YawRateSinusoidR2 => metrics::sinusoid_fit_r2(&s.t, &s.r, e.omega_r, w[0]),
+        PeriodVariation { signal } => {
+            let y = match signal {
+                Signal::Force => &r.f_y,
+                Signal::Moment => &r.m_z,
+            };
+            let stats = period_stats(&r.t, y, fin_period, w);
+            let first = stats.first()?;
+            let ptp = stats.iter().map(|p| p[2] - p[1]).sum::<f64>() / stats.len() as f64;
+            let change = stats.iter().fold(0.0f64, |m, p| {
+                m.max((p[0] - first[0]).abs())
+                    .max((p[1] - first[1]).abs())
+                    .max((p[2] - first[2]).abs())
+            });
+            if ptp > 0.0 { change / ptp } else { 0.0 }
+        }
+        NearestZero { .. } | MaxZeroModulus => unreachable!("design metrics return above"),
+    };
+    Some(value)
 }
 
 /// Judges every claim of [`CLAIMS`] against the cases.
-pub fn evaluate(cases: &[CaseResult]) -> Vec<ClaimResult> {
-    CLAIMS
-        .iter()
-        .map(|c| {
-            let (value, operands) = match c.quantity {
-                Quantity::Value { metric, case } => {
-                    let v = find(cases, case).and_then(|x| measure(x, metric));
-                    (v, Vec::new())
+pub fn evaluate(cases: &[Evidence]) -> Vec<ClaimResult> {
+    CLAIMS.iter().map(|c| judge(c, cases)).collect()
+}
+
+fn span_of(e: &Evidence, w: Window) -> Option<[f64; 2]> {
+    let r = e.response?;
+    window_span(w, *r.t.last()?, r.period, e.omega_r)
+}
+
+fn judge(c: &Claim, cases: &[Evidence]) -> ClaimResult {
+    let (value, operands, spans, evaluated) = match c.quantity {
+        Quantity::Value {
+            metric,
+            window,
+            case,
+        } => {
+            let e = find(cases, case);
+            let span = e.and_then(|e| span_of(e, window));
+            let v = e.and_then(|e| measure(e, metric, span));
+            (v, Vec::new(), span.into_iter().collect(), e.is_some())
+        }
+        Quantity::Ratio {
+            metric,
+            window,
+            case,
+            against,
+        } => {
+            let (ea, eb) = (find(cases, case), find(cases, against));
+            let (sa, sb) = (
+                ea.and_then(|e| span_of(e, window)),
+                eb.and_then(|e| span_of(e, window)),
+            );
+            let a = ea.and_then(|e| measure(e, metric, sa));
+            let b = eb.and_then(|e| measure(e, metric, sb));
+            let v = a.zip(b).map(|(a, b)| {
+                if a == b {
+                    // Equal values, ∞/∞ (neither settles) included.
+                    1.0
+                } else {
+                    a / b
                 }
-                Quantity::Difference {
-                    metric,
-                    case,
-                    against,
-                }
-                | Quantity::Ratio {
-                    metric,
-                    case,
-                    against,
-                } => {
-                    let a = find(cases, case).and_then(|x| measure(x, metric));
-                    let b = find(cases, against).and_then(|x| measure(x, metric));
-                    let ratio = matches!(c.quantity, Quantity::Ratio { .. });
-                    let v = a.zip(b).map(|(a, b)| match (ratio, a == b) {
-                        // ∞ − ∞ (neither settles) compares as equal.
-                        (false, true) => 0.0,
-                        (false, false) => a - b,
-                        (true, _) => a / b,
-                    });
-                    let finite = |x: Option<f64>| x.filter(|v| v.is_finite());
-                    (v, vec![finite(a), finite(b)])
-                }
-            };
-            let (bound, holds) = match c.comparison {
-                Below(b) => (b, value.map(|v| v < b)),
-                Above(b) => (b, value.map(|v| v > b)),
-                AbsAtMost(b) => (b, value.map(|v| v.abs() <= b)),
-                Within(t, tol) => (tol, value.map(|v| (v - t).abs() <= tol)),
-            };
-            ClaimResult {
-                case: c.case.to_string(),
-                statement: c.statement.to_string(),
-                quantity: c.quantity,
-                comparison: c.comparison,
-                measured: value.filter(|v| v.is_finite()),
-                operands,
-                bound,
-                holds,
-            }
-        })
-        .collect()
+            });
+            let finite = |x: Option<f64>| x.filter(|v| v.is_finite());
+            (
+                v,
+                vec![finite(a), finite(b)],
+                sa.into_iter().chain(sb).collect(),
+                ea.is_some() && eb.is_some(),
+            )
+        }
+    };
+    let (bound, target, margin) = match c.test {
+        Test::Printed { value: p, decimals } => {
+            let tol = 0.5 * 10f64.powi(-(decimals as i32));
+            (tol, Some(p), value.map(|v| tol - (v - p).abs()))
+        }
+        Test::Below { bound } => (bound, None, value.map(|v| bound - v)),
+        Test::Above { bound } => (bound, None, value.map(|v| v - bound)),
+        Test::Larger => (1.0 + COMPARE, None, value.map(|v| v - (1.0 + COMPARE))),
+        Test::Smaller => (1.0 - COMPARE, None, value.map(|v| (1.0 - COMPARE) - v)),
+        Test::Similar => (SIMILAR, None, value.map(|v| SIMILAR - (v - 1.0).abs())),
+    };
+    // A margin of +∞ (a value of ∞ against a finite bound) holds only for tests it passes.
+    let margin = margin.filter(|m| !m.is_nan());
+    let holds = evaluated && margin.is_some_and(|m| m >= 0.0 && !(m == 0.0 && is_strict(c.test)));
+    let scale = match c.test {
+        Test::Below { bound } | Test::Above { bound } if bound != 0.0 => bound.abs(),
+        Test::Larger | Test::Smaller | Test::Similar => 1.0,
+        _ => f64::INFINITY,
+    };
+    let close =
+        holds && scale.is_finite() && margin.is_some_and(|m| m.is_finite() && m <= CLOSE * scale);
+    ClaimResult {
+        id: c.id.to_string(),
+        case: c.case.to_string(),
+        statement: c.statement.to_string(),
+        kind: c.kind,
+        quantity: c.quantity,
+        test: c.test,
+        window_s: spans,
+        measured: value.filter(|v| v.is_finite()),
+        operands,
+        bound,
+        target,
+        margin: margin.filter(|m| m.is_finite()),
+        holds,
+        evaluated,
+        close,
+        note: c.note.to_string(),
+    }
+}
+
+fn is_strict(t: Test) -> bool {
+    !matches!(t, Test::Printed { .. } | Test::Similar)
 }

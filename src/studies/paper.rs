@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use super::claims::{self, ClaimResult};
+use super::claims::{self, CaseKey, ClaimResult, Evidence};
 use crate::analysis::{Cx, DesignSpec, DesignSummary};
 use crate::control::inverse::InverseController;
 use crate::control::lqr::{self, LqrController, LqrWeights};
@@ -379,6 +379,8 @@ pub struct PaperResults {
     pub cfd_tables: CfdTables,
     /// The cases, in study order.
     pub cases: Vec<CaseResult>,
+    /// Cases the claims need beyond the study's ([`claims::PROBES`]), simulated but not drawn.
+    pub probes: Vec<CaseResult>,
     /// The paper's claims against the measurements.
     pub claims: Vec<ClaimResult>,
     /// Tuned weights against the study's, one per `tune` entry.
@@ -497,6 +499,10 @@ pub struct CaseMetrics {
     /// Largest distance of the intersample heading from the line through the samples, after
     /// the first two samples \[deg\].
     pub intersample_deg: f64,
+    /// Largest sideslip angle |atan(v/U)| \[deg\].
+    pub max_sideslip_deg: f64,
+    /// Largest |r| \[deg/s\].
+    pub max_abs_yaw_rate_degps: f64,
     /// Step response (optimal cases).
     pub step: Option<StepFigures>,
     /// Tracking (inverse cases).
@@ -520,6 +526,8 @@ pub struct StepFigures {
     pub ripple_deg: f64,
     /// Largest |ψ\[k\] − ψ*| over the samples of the last 5 s \[deg\].
     pub terminal_sample_error_deg: f64,
+    /// Mean of the intersample heading over the whole fin periods of the last 5 s \[deg\].
+    pub intersample_mean_deg: f64,
 }
 
 /// Tracking figures, in degrees.
@@ -529,8 +537,12 @@ pub struct TrackingFigures {
     pub from_sample: usize,
     /// max |y_a\[k\] − y_r\[k\]| \[deg\].
     pub sample_error_deg: f64,
-    /// max |ψ(t) − y_r(t)| \[deg\].
+    /// max |ψ(t) − y_r(t)| over t ≥ `from_sample`·T* \[deg\].
     pub heading_error_deg: f64,
+    /// max |ψ(t) − y_r(t)| over the whole run, the initial intervals included \[deg\].
+    pub heading_error_run_deg: f64,
+    /// max |ψ(t) − y_a(t)| over the whole run \[deg\].
+    pub modified_output_gap_deg: f64,
     /// R² of a sinusoid at ω_r fitted to the sampled v over the last reference period.
     pub v_sinusoid_r2: f64,
     /// R² of a sinusoid at ω_r fitted to the sampled r over the last reference period.
@@ -557,8 +569,55 @@ pub struct CaseResult {
     pub failure: Option<String>,
     /// Figures of merit (absent when the controller failed).
     pub metrics: Option<CaseMetrics>,
+    /// Where the case leaves the model's validity or hides something, as numbers.
+    pub flags: Vec<Flag>,
     /// The time response as drawn (absent when the controller failed).
     pub trace: Option<Trace>,
+}
+
+/// Sideslip above which the linear small-motion model is in doubt \[deg\].
+pub const SIDESLIP_LIMIT_DEG: f64 = 10.0;
+/// Largest bias of the CFD data the fin model is fitted to \[deg\].
+pub const CFD_BIAS_LIMIT_DEG: f64 = 20.0;
+/// Fraction of [`CFD_BIAS_LIMIT_DEG`] from which a bias is near the edge of the data.
+pub const CFD_NEAR: f64 = 0.75;
+/// Offset of the intersample mean from the set point worth saying \[deg\].
+pub const MEAN_OFFSET_DEG: f64 = 0.05;
+/// Distance from the stabilizability line worth saying \[m\].
+pub const STABILIZABILITY_NEAR_M: f64 = 0.05;
+
+/// Something a reader of a case must know, with its numbers (the report words it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "flag", rename_all = "snake_case")]
+pub enum Flag {
+    /// The sideslip leaves the small-motion model.
+    Sideslip {
+        /// Largest |atan(v/U)| \[deg\].
+        max_deg: f64,
+        /// The limit \[deg\].
+        limit_deg: f64,
+    },
+    /// |β| near or beyond the CFD data's largest bias.
+    BiasOutsideData {
+        /// Largest |β| \[deg\].
+        max_deg: f64,
+        /// The data's largest bias \[deg\].
+        limit_deg: f64,
+    },
+    /// The intersample heading's mean sits off the set point while the samples are on it.
+    MeanOffset {
+        /// The intersample mean over the last 5 s \[deg\].
+        mean_deg: f64,
+        /// The set point \[deg\].
+        setpoint_deg: f64,
+    },
+    /// The design point is near where the unstable mode becomes unreachable.
+    NearUnreachable {
+        /// d_cg of the line \[m\].
+        line_m: f64,
+        /// The design point's distance from it \[m\].
+        distance_m: f64,
+    },
 }
 
 /// Runs a paper study.
@@ -585,12 +644,55 @@ pub fn run(
         unstable_poles: poles.iter().filter(|p| p.re > 1e-12).copied().collect(),
         open_loop_poles: poles,
     };
-    let cases = study
+    let simulated = study
         .cases
         .iter()
-        .map(|c| run_case(model, study, c))
+        .map(|c| run_case(model, study, c, true))
         .collect::<crate::Result<Vec<_>>>()?;
-    let claims = claims::evaluate(&cases);
+    let probe_specs: Vec<CaseSpec> = if study.sections.contains(&Section::Claims) {
+        claims::PROBES
+            .iter()
+            .filter(|(k, _)| !study.cases.iter().any(|c| same_case(c, k)))
+            .map(|(k, duration)| CaseSpec {
+                name: format!(
+                    "probe-{}-{}hz-dcg{}-ns{}",
+                    k.controller.label(),
+                    k.freq,
+                    k.d_cg,
+                    k.n_s
+                ),
+                figure: String::new(),
+                controller: k.controller,
+                freq: k.freq,
+                d_cg: k.d_cg,
+                n_s: k.n_s,
+                duration: *duration,
+                weights: None,
+                tracking: Vec::new(),
+                paper_zeros: Vec::new(),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let probed = probe_specs
+        .iter()
+        .map(|c| run_case(model, study, c, false))
+        .collect::<crate::Result<Vec<_>>>()?;
+    let evidence: Vec<Evidence> = simulated
+        .iter()
+        .chain(&probed)
+        .map(|(case, resp, setpoint)| Evidence {
+            case,
+            response: resp.as_ref(),
+            setpoint: *setpoint,
+            omega_r: study.reference.omega_r,
+        })
+        .collect();
+    let claims = claims::evaluate(&evidence);
+    drop(evidence);
+    let cases: Vec<CaseResult> = simulated.into_iter().map(|(c, _, _)| c).collect();
+    let probes: Vec<CaseResult> = probed.into_iter().map(|(c, _, _)| c).collect();
     let tuning = if study.sections.contains(&Section::Tuning) {
         study
             .tune
@@ -609,9 +711,17 @@ pub fn run(
         fin_forcing: fin_forcing(model, &study.fin_forcing),
         cfd_tables: CfdTables::default(),
         cases,
+        probes,
         claims,
         tuning,
     })
+}
+
+fn same_case(c: &CaseSpec, k: &CaseKey) -> bool {
+    c.controller == k.controller
+        && (c.freq - k.freq).abs() < 1e-9
+        && (c.d_cg - k.d_cg).abs() < 1e-9
+        && c.n_s == k.n_s
 }
 
 fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
@@ -713,7 +823,13 @@ fn fin_forcing(model: &ModelSpec, spec: &FinForcingSpec) -> FinForcingData {
     out
 }
 
-fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Result<CaseResult> {
+/// A case, its full-resolution response and its set point \[rad\]; `draw` keeps its trace.
+fn run_case(
+    model: &ModelSpec,
+    study: &PaperStudy,
+    c: &CaseSpec,
+    draw: bool,
+) -> crate::Result<(CaseResult, Option<TimeResponse>, Option<f64>)> {
     let weights = c.weights.unwrap_or(model.weights);
     let spec = DesignSpec {
         vehicle: model.vehicle.clone(),
@@ -725,7 +841,9 @@ fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Resul
         tracking: c.tracking.clone(),
     };
     let point = spec.analyze()?;
-    let design = point.summary(&weights);
+    let mut design = point.summary(&weights);
+    let map = crate::discretize::PeriodMap::new(&spec.plant()?, &spec.fins, c.freq)?;
+    design.stabilizability = crate::reachability::near(&map, c.n_s, c.d_cg, STABILIZABILITY_NEAR_M);
     let plant = HybridPlant::new(
         &spec.plant()?,
         &spec.fins,
@@ -755,6 +873,7 @@ fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Resul
         closed_loop_poles: Vec::new(),
         failure: None,
         metrics: None,
+        flags: Vec::new(),
         trace: None,
     };
     let mut setpoint = None;
@@ -797,16 +916,52 @@ fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Resul
     };
     if let Some(resp) = &response {
         let from = result.design.inverse.relative_degree.unwrap_or(1);
-        result.metrics = Some(case_metrics(study, c, resp, setpoint, from));
-        result.trace = Some(Trace::of(resp));
+        let m = case_metrics(study, c, model.vehicle.u, resp, setpoint, from);
+        result.flags = flags(&m, &result.design);
+        result.metrics = Some(m);
+        if draw {
+            result.trace = Some(Trace::with_cycles(resp, 1.0 / c.freq));
+        }
     }
-    Ok(result)
+    Ok((result, response, setpoint))
+}
+
+fn flags(m: &CaseMetrics, design: &DesignSummary) -> Vec<Flag> {
+    let mut out = Vec::new();
+    if m.max_sideslip_deg > SIDESLIP_LIMIT_DEG {
+        out.push(Flag::Sideslip {
+            max_deg: m.max_sideslip_deg,
+            limit_deg: SIDESLIP_LIMIT_DEG,
+        });
+    }
+    if m.max_abs_bias_deg > CFD_NEAR * CFD_BIAS_LIMIT_DEG {
+        out.push(Flag::BiasOutsideData {
+            max_deg: m.max_abs_bias_deg,
+            limit_deg: CFD_BIAS_LIMIT_DEG,
+        });
+    }
+    if let Some(s) = &m.step
+        && (s.intersample_mean_deg - s.setpoint_deg).abs() > MEAN_OFFSET_DEG
+    {
+        out.push(Flag::MeanOffset {
+            mean_deg: s.intersample_mean_deg,
+            setpoint_deg: s.setpoint_deg,
+        });
+    }
+    if let Some(st) = &design.stabilizability {
+        out.push(Flag::NearUnreachable {
+            line_m: st.unreachable_d_cg_m,
+            distance_m: st.distance_m,
+        });
+    }
+    out
 }
 
 /// Figures of merit; tracking errors count from sample `tracking_from` (the relative degree).
 fn case_metrics(
     study: &PaperStudy,
     c: &CaseSpec,
+    u: f64,
     resp: &TimeResponse,
     setpoint: Option<f64>,
     tracking_from: usize,
@@ -823,11 +978,21 @@ fn case_metrics(
         max_abs_force_fin: max_abs(&resp.f_y) / 2.0,
         max_abs_moment_fin: fin_moment,
         intersample_deg: metrics::intersample_deviation(resp, 2.0 * resp.period).to_degrees(),
+        max_sideslip_deg: resp
+            .v
+            .iter()
+            .fold(0.0f64, |m, v| m.max((v.abs() / u).atan()))
+            .to_degrees(),
+        max_abs_yaw_rate_degps: max_abs(&resp.r).to_degrees(),
         step: None,
         tracking: None,
     };
     if let Some(sp) = setpoint {
         let m = StepMetrics::measure(resp, sp, 0.02, 5.0);
+        let t_end = resp.t.last().copied().unwrap_or(0.0);
+        let stats =
+            crate::trace::period_stats(&resp.t, &resp.psi, 1.0 / c.freq, t_end - 5.0, t_end);
+        let mean = stats.iter().map(|s| s[0]).sum::<f64>() / stats.len().max(1) as f64;
         out.step = Some(StepFigures {
             setpoint_deg: sp.to_degrees(),
             settling_time: m.settling_time,
@@ -836,6 +1001,7 @@ fn case_metrics(
             overshoot_deg: m.overshoot.to_degrees(),
             ripple_deg: m.ripple.to_degrees(),
             terminal_sample_error_deg: m.terminal_sample_error.to_degrees(),
+            intersample_mean_deg: mean.to_degrees(),
         });
     } else if let Some(m) = TrackingMetrics::measure(resp, tracking_from) {
         let omega = study.reference.omega_r;
@@ -845,10 +1011,19 @@ fn case_metrics(
         // At the samples the fin-period oscillation is aliased to a constant: the fit judges
         // the slow motion the paper describes.
         let (st, sv, sr) = (&resp.samples.t, &resp.samples.v, &resp.samples.r);
+        let whole = TrackingMetrics::measure(resp, 0).map_or(0.0, |w| w.heading_error);
+        let gap = resp.y_a.as_ref().map_or(0.0, |ya| {
+            resp.psi
+                .iter()
+                .zip(ya)
+                .fold(0.0f64, |m, (p, a)| m.max((p - a).abs()))
+        });
         out.tracking = Some(TrackingFigures {
             from_sample: m.from_sample,
             sample_error_deg: m.sample_error.to_degrees(),
             heading_error_deg: m.heading_error.to_degrees(),
+            heading_error_run_deg: whole.to_degrees(),
+            modified_output_gap_deg: gap.to_degrees(),
             v_sinusoid_r2: metrics::sinusoid_fit_r2(st, sv, omega, t_from),
             r_sinusoid_r2: metrics::sinusoid_fit_r2(st, sr, omega, t_from),
         });
