@@ -48,3 +48,29 @@ fn atlas_study_runs_and_writes_its_report() {
         .unwrap();
     assert_eq!((gains.width, gains.height), bauv::figures::curves::size(6));
 }
+
+#[test]
+fn atlas_lists_the_stabilizability_line_and_states_its_answer() {
+    let r = match bauv::run_study(&common::committed_study("zero-atlas.json")).unwrap() {
+        bauv::Results::Sweep(r) => *r,
+        _ => panic!("not an atlas"),
+    };
+    let m4 = r.maps.iter().find(|m| m.n_s == 4).unwrap();
+    let at = |f: f64| {
+        m4.stabilizability
+            .iter()
+            .find(|p| (p.freq_hz - f).abs() < 1e-9)
+            .and_then(|p| p.unreachable_d_cg_m)
+            .unwrap()
+    };
+    assert!((at(8.0) - 0.166495).abs() < 1e-6);
+    assert!((at(6.0) - 0.166509).abs() < 1e-6);
+    assert_eq!(r.paper_points.len(), 4);
+    // With the fins at or forward of the cg only n_s = 1 has minimum-phase designs.
+    assert!(r.maps[0].forward_minimum_phase > 0);
+    assert!(r.maps[1..].iter().all(|m| m.forward_minimum_phase == 0));
+    let ctx = bauv::report::atlas::context(&r);
+    assert_eq!(ctx.answer.len(), r.maps.len() + 1);
+    assert!(ctx.answer[2].contains("no grid point is minimum phase"));
+    assert!(ctx.answer.last().unwrap().contains("0.1665 m"));
+}

@@ -5,7 +5,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, legend, tick_formatter, write_svg};
+use super::{FONT, FigureResult, tick_formatter, write_svg};
 
 /// Size of a zero map \[px\].
 pub const SIZE: (u32, u32) = (820, 620);
@@ -23,7 +23,16 @@ pub struct ZeroMapData {
     pub max_modulus: Vec<Vec<f64>>,
     /// Boundary points (d_cg \[m\], f \[Hz\]).
     pub boundary: Vec<[f64; 2]>,
+    /// The stabilizability line: where the unstable mode is unreachable (d_cg \[m\], f \[Hz\]).
+    pub line: Vec<[f64; 2]>,
+    /// Design points to mark (d_cg \[m\], f \[Hz\]).
+    pub points: Vec<[f64; 2]>,
+    /// The n_s of the marked design points.
+    pub points_n_s: u32,
 }
+
+/// Top of the colour scale; larger moduli are drawn in its colour and the bar says "≥".
+pub const CLIP: f64 = 3.0;
 
 /// Colour of a cell by max |z|: blues inside the unit disk, reds outside, white at |z| = 1.
 fn modulus_colour(m: f64) -> RGBColor {
@@ -35,14 +44,19 @@ fn modulus_colour(m: f64) -> RGBColor {
             (a.2 + (b.2 - a.2) * t) as u8,
         )
     };
-    let white = (247.0, 247.0, 247.0);
     if !m.is_finite() {
         RGBColor(120, 120, 120)
     } else if m < 1.0 {
-        mix((33.0, 102.0, 172.0), white, m)
+        // 0 → dark blue, just inside the circle → light blue: never white, so a
+        // minimum-phase cell is told apart from the red side at a glance.
+        mix((33.0, 82.0, 160.0), (150.0, 196.0, 230.0), m)
     } else {
-        // 1 → white, 3 and beyond → dark red.
-        mix(white, (178.0, 24.0, 43.0), (m - 1.0) / 2.0)
+        // 1 → light red, CLIP and beyond → dark red.
+        mix(
+            (253.0, 212.0, 192.0),
+            (165.0, 15.0, 21.0),
+            (m - 1.0) / (CLIP - 1.0),
+        )
     }
 }
 
@@ -62,7 +76,8 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
     let (fe, de) = (edges(freq), edges(d_cg));
     let _ = (freq.len(), d_cg.len());
     write_svg(path, SIZE, |root| {
-        let (plot, bar) = root.split_horizontally(700);
+        let (main, legend_area) = root.split_vertically(SIZE.1 - 64);
+        let (plot, bar) = main.split_horizontally(SIZE.0 - 130);
         let x = de[0]..de[de.len() - 1];
         let y = fe[0]..fe[fe.len() - 1];
         let (xf, yf) = (
@@ -70,21 +85,21 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
             tick_formatter(y.end - y.start),
         );
         let mut chart = ChartBuilder::on(&plot)
-            .caption(map.title.as_str(), (FONT, 17))
+            .caption(map.title.as_str(), (FONT, 20))
             .margin(10)
             .margin_right(16)
-            .x_label_area_size(40)
-            .y_label_area_size(55)
+            .x_label_area_size(48)
+            .y_label_area_size(64)
             .build_cartesian_2d(x, y)?;
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc("fin position d_cg [m]")
+            .x_desc("fin position d_cg [m] (positive: fins forward of the cg)")
             .y_desc("fin frequency f [Hz]")
             .x_label_formatter(&xf)
             .y_label_formatter(&yf)
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
+            .label_style((FONT, 16))
+            .axis_desc_style((FONT, 17))
             .draw()?;
         let mut cells = Vec::with_capacity(freq.len() * d_cg.len());
         for (i, row) in map.max_modulus.iter().enumerate() {
@@ -96,34 +111,106 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
             }
         }
         chart.draw_series(cells)?;
-        chart
-            .draw_series(
-                map.boundary
-                    .iter()
-                    .map(|b| Circle::new((b[0], b[1]), 2, BLACK.filled())),
-            )?
-            .label("|z| = 1, located by bisection")
-            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
-        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
-        // Colour bar for max |z| from 0 to 3.
+        chart.draw_series(
+            map.boundary
+                .iter()
+                .map(|b| Circle::new((b[0], b[1]), 2, BLACK.filled())),
+        )?;
+        // The line, split where consecutive frequencies have no crossing.
+        let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+        let step = if freq.len() > 1 {
+            (freq[1] - freq[0]).abs()
+        } else {
+            1.0
+        };
+        for p in &map.line {
+            match runs.last_mut() {
+                Some(run) if run.last().is_some_and(|l| (p[1] - l.1).abs() <= step) => {
+                    run.push((p[0], p[1]))
+                }
+                _ => runs.push(vec![(p[0], p[1])]),
+            }
+        }
+        for run in runs {
+            chart.draw_series(DashedLineSeries::new(
+                run,
+                8,
+                5,
+                ShapeStyle::from(BLACK).stroke_width(3),
+            ))?;
+        }
+        let mark = |(x, y): (f64, f64)| {
+            EmptyElement::at((x, y))
+                + TriangleMarker::new((0, 0), 9, ShapeStyle::from(WHITE).filled())
+                + TriangleMarker::new((0, 0), 9, ShapeStyle::from(BLACK).stroke_width(2))
+        };
+        chart.draw_series(map.points.iter().map(|p| mark((p[0], p[1]))))?;
+        // Legend below the map, outside the data, swatches as drawn.
+        let font = (FONT, 16).into_font();
+        let y0 = 20;
+        legend_area.draw(&Circle::new((80, y0), 3, BLACK.filled()))?;
+        legend_area.draw(&Text::new(
+            "|z| = 1 (bisection)",
+            (92, y0 - 9),
+            font.clone(),
+        ))?;
+        let dash: Vec<(i32, i32)> = vec![(270, y0), (282, y0)];
+        legend_area.draw(&PathElement::new(
+            dash,
+            ShapeStyle::from(BLACK).stroke_width(3),
+        ))?;
+        legend_area.draw(&PathElement::new(
+            vec![(288, y0), (300, y0)],
+            ShapeStyle::from(BLACK).stroke_width(3),
+        ))?;
+        legend_area.draw(&Text::new(
+            "unstable mode unreachable from β",
+            (308, y0 - 9),
+            font.clone(),
+        ))?;
+        legend_area.draw(
+            &(EmptyElement::at((80, y0 + 26))
+                + TriangleMarker::new((0, 0), 9, ShapeStyle::from(WHITE).filled())
+                + TriangleMarker::new((0, 0), 9, ShapeStyle::from(BLACK).stroke_width(2))),
+        )?;
+        legend_area.draw(&Text::new(
+            format!(
+                "the paper's design points (6 and 8 Hz × d_cg = 0, 0.15 m; n_s = {})",
+                map.points_n_s
+            ),
+            (92, y0 + 17),
+            font,
+        ))?;
+        // Colour bar for max |z| from 0 to CLIP, labelled as clipped.
         let mut cb = ChartBuilder::on(&bar)
-            .margin_top(40)
-            .margin_bottom(50)
-            .margin_right(40)
-            .y_label_area_size(40)
-            .caption("max |z|", (FONT, 13))
-            .build_cartesian_2d(0.0..1.0, 0.0..3.0)?;
+            .margin_top(44)
+            .margin_bottom(58)
+            .margin_right(52)
+            .y_label_area_size(52)
+            .caption("max |z|", (FONT, 16))
+            .build_cartesian_2d(0.0..1.0, 0.0..CLIP)?;
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
             .y_labels(7)
-            .y_label_formatter(&|v| format!("{v:.1}"))
-            .label_style((FONT, 12))
+            .y_label_formatter(&|v| {
+                if *v >= CLIP - 1e-9 {
+                    format!("≥ {v:.0}")
+                } else {
+                    format!("{v:.1}")
+                }
+            })
+            .label_style((FONT, 15))
             .draw()?;
-        cb.draw_series((0..60).map(|k| {
-            let (a, b) = (k as f64 * 0.05, (k + 1) as f64 * 0.05);
+        let n = 120;
+        cb.draw_series((0..n).map(|k| {
+            let (a, b) = (k as f64 * CLIP / n as f64, (k + 1) as f64 * CLIP / n as f64);
             Rectangle::new([(0.0, a), (1.0, b)], modulus_colour(0.5 * (a + b)).filled())
         }))?;
+        cb.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, 1.0), (1.0, 1.0)],
+            ShapeStyle::from(BLACK).stroke_width(2),
+        )))?;
         Ok(())
     })
 }

@@ -24,6 +24,10 @@ pub struct AtlasContext {
     pub figure_count: usize,
     /// Summary sentence.
     pub summary: String,
+    /// The atlas's answer, one sentence per n_s and one for the stabilizability line.
+    pub answer: Vec<String>,
+    /// Stabilizability line at the paper's design points: (point, line, distance).
+    pub line_rows: Vec<Row>,
     /// One map per n_s.
     pub maps: Vec<FigureFile>,
     /// Boundary table: (n_s, points, nonminimum fraction, sides, worst error).
@@ -123,6 +127,63 @@ fn paths(title: String, trajectories: &[Trajectory]) -> TrajectoryData {
     }
 }
 
+/// The atlas's answer in words, from the maps and the line.
+fn answer(r: &AtlasResults) -> Vec<String> {
+    let mut out: Vec<String> = r
+        .maps
+        .iter()
+        .map(|m| match (m.forward_minimum_phase_freq, m.forward_minimum_phase_max_d_cg) {
+            (Some([lo, hi]), Some(d)) => format!(
+                "n_s = {}: with the fins at or forward of the cg (d_cg ≥ 0) a minimum-phase design exists at {} of {} grid points, for f from {} to {} Hz and d_cg up to {} m.",
+                m.n_s,
+                m.forward_minimum_phase,
+                m.forward_cells,
+                num(lo, 2),
+                num(hi, 2),
+                num(d, 3)
+            ),
+            _ => format!(
+                "n_s = {}: with the fins at or forward of the cg (d_cg ≥ 0) no grid point is minimum phase.",
+                m.n_s
+            ),
+        })
+        .collect();
+    let at = |f: f64| {
+        r.maps
+            .iter()
+            .find(|m| m.n_s == 4)
+            .and_then(|m| {
+                m.stabilizability
+                    .iter()
+                    .min_by(|a, b| (a.freq_hz - f).abs().total_cmp(&(b.freq_hz - f).abs()))
+            })
+            .and_then(|p| p.unreachable_d_cg_m.map(|d| (p.freq_hz, d)))
+    };
+    let paper: Vec<String> = r
+        .paper_points
+        .iter()
+        .filter(|p| p.d_cg_m > 0.0)
+        .filter_map(|p| {
+            p.unreachable_d_cg_m.map(|d| {
+                format!(
+                    "{} Hz: d_cg = {} m, {} cm from the paper's {} m",
+                    p.freq_hz,
+                    num(d, 4),
+                    num((p.d_cg_m - d).abs() * 100.0, 1),
+                    p.d_cg_m
+                )
+            })
+        })
+        .collect();
+    if !paper.is_empty() || at(8.0).is_some() {
+        out.push(format!(
+            "The unstable yaw mode becomes unreachable from β on the dashed line (n_s = 4 at the paper's frequencies: {}). There a zero of G(z) cancels the unstable pole, the LQR gain goes through ±∞ and the closed-loop spectral radius tends to the unstable pole's modulus: the paper's fins-forward cases sit next to it, which is why their LQR gains are far larger than with the fins at the cg.",
+            paper.join("; ")
+        ));
+    }
+    out
+}
+
 /// The template context of the atlas report.
 pub fn context(r: &AtlasResults) -> AtlasContext {
     build(r).0
@@ -172,6 +233,17 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                     d_cg: r.d_cg.clone(),
                     max_modulus: m.max_modulus.clone(),
                     boundary: m.boundary.iter().map(|b| [b.d_cg, b.freq]).collect(),
+                    line: m
+                        .stabilizability
+                        .iter()
+                        .filter_map(|p| p.unreachable_d_cg_m.map(|d| [d, p.freq_hz]))
+                        .collect(),
+                    points: r
+                        .paper_points
+                        .iter()
+                        .map(|p| [p.d_cg_m, p.freq_hz])
+                        .collect(),
+                    points_n_s: 4,
                 }),
             )
         })
@@ -316,6 +388,24 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
     let context = AtlasContext {
         title: r.title.clone(),
         figure_count: figures.len(),
+        answer: answer(r),
+        line_rows: r
+            .paper_points
+            .iter()
+            .map(|p| {
+                vec![
+                    format!("{} Hz, d_cg = {} m, n_s = {}", p.freq_hz, p.d_cg_m, p.n_s),
+                    num(p.max_zero_modulus, 4),
+                    p.unreachable_d_cg_m
+                        .map_or("not in the map's range".into(), |d| {
+                            format!("{} m", num(d, 6))
+                        }),
+                    p.unreachable_d_cg_m.map_or("—".into(), |d| {
+                        format!("{} cm", num((p.d_cg_m - d).abs() * 100.0, 2))
+                    }),
+                ]
+            })
+            .collect(),
         summary: format!(
             "{} design points (f from {} to {} Hz, d_cg from {} to {} m, n_s ∈ {{{}}}): {} nonminimum phase, {} without a stabilizing LQR solution or with a zero on the unit circle.",
             r.summary.points,

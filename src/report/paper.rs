@@ -14,7 +14,9 @@ use crate::figures::{
 use crate::studies::claims::{
     self, CaseKey, ClaimResult, Kind, Metric, Quantity, Signal, Test, Window,
 };
-use crate::studies::paper::{CaseResult, ControllerKind, PaperResults, Section, TuningResult};
+use crate::studies::paper::{
+    CaseResult, ControllerKind, Flag, PaperResults, Section, TuningResult,
+};
 use crate::tune::{StepFigures, TuneStatus};
 
 /// A table row of formatted values.
@@ -99,6 +101,8 @@ pub struct CaseContext {
     pub failure: Option<String>,
     /// Command reproducing the full-resolution time series.
     pub command: String,
+    /// What a reader must know about this case, in words.
+    pub flags: Vec<String>,
 }
 
 /// One claim row.
@@ -176,6 +180,8 @@ pub struct PaperContext {
     pub claims: Vec<ClaimRow>,
     /// Claims summary line.
     pub claims_summary: String,
+    /// The one-table summary of the cases.
+    pub summary: Vec<SummaryRow>,
     /// The comparison threshold of the tolerance policy \[%\].
     pub compare_pct: String,
     /// The "almost the same" band \[%\].
@@ -200,9 +206,20 @@ fn capitalize(s: &str) -> String {
         .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
 }
 
+/// Where the fins are, in words (d_cg positive forward).
+pub fn position_words(d_cg: f64) -> &'static str {
+    if d_cg > 0.0 {
+        "fins forward of the cg"
+    } else if d_cg < 0.0 {
+        "fins aft of the cg"
+    } else {
+        "fins at the cg"
+    }
+}
+
 fn case_title(c: &CaseResult) -> String {
     format!(
-        "{}{} control, f = {} Hz, d_cg = {} m, n_s = {} (T* = {:.4} s)",
+        "{}{} control, f = {} Hz, d_cg = {} m ({}), n_s = {} (T* = {:.4} s)",
         if c.spec.figure.is_empty() {
             String::new()
         } else {
@@ -211,9 +228,187 @@ fn case_title(c: &CaseResult) -> String {
         capitalize(c.spec.controller.label()),
         c.spec.freq,
         c.spec.d_cg,
+        position_words(c.spec.d_cg),
         c.spec.n_s,
         c.sample_period_s
     )
+}
+
+/// One row of the summary table at the top of the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SummaryRow {
+    /// Anchor of the case.
+    pub name: String,
+    /// The paper's figure.
+    pub figure: String,
+    /// Controller.
+    pub controller: String,
+    /// Design point in words.
+    pub design: String,
+    /// Zeros of G(z).
+    pub zeros: String,
+    /// The case's main figure: settling time or tracking error.
+    pub key: String,
+    /// max |β|.
+    pub bias: String,
+    /// max |f_y| of one fin.
+    pub force: String,
+    /// Steady-state ripple or intersample deviation.
+    pub ripple: String,
+    /// Claims about this case: held of checked.
+    pub claims: String,
+    /// CSS class of the claims cell.
+    pub class: String,
+    /// Flags, in words.
+    pub flags: Vec<String>,
+}
+
+fn key_of(c: &CaseResult) -> CaseKey {
+    CaseKey {
+        controller: c.spec.controller,
+        freq: c.spec.freq,
+        d_cg: c.spec.d_cg,
+        n_s: c.spec.n_s,
+    }
+}
+
+fn primary_case(q: &Quantity) -> &CaseKey {
+    match q {
+        Quantity::Value { case, .. } | Quantity::Ratio { case, .. } => case,
+    }
+}
+
+fn same_key(a: &CaseKey, b: &CaseKey) -> bool {
+    a.controller == b.controller
+        && (a.freq - b.freq).abs() < 1e-9
+        && (a.d_cg - b.d_cg).abs() < 1e-9
+        && a.n_s == b.n_s
+}
+
+/// The case's flags in words, and the claims about it that hold close to their bound.
+fn flag_words(c: &CaseResult, claims: &[ClaimResult]) -> Vec<String> {
+    let mut out: Vec<String> = c
+        .flags
+        .iter()
+        .map(|f| match *f {
+            Flag::Sideslip { max_deg, limit_deg } => format!(
+                "sideslip atan(|v|/U) reaches {}° (fin-period oscillation included), beyond the {}° of a small-motion model",
+                num(max_deg, 1),
+                num(limit_deg, 0)
+            ),
+            Flag::BiasOutsideData { max_deg, limit_deg } if max_deg > limit_deg => format!(
+                "|β| reaches {}°, beyond the {}° of the CFD data the fin model is fitted to",
+                num(max_deg, 1),
+                num(limit_deg, 0)
+            ),
+            Flag::BiasOutsideData { max_deg, limit_deg } => format!(
+                "|β| reaches {}°, near the {}° edge of the CFD data the fin model is fitted to",
+                num(max_deg, 1),
+                num(limit_deg, 0)
+            ),
+            Flag::MeanOffset {
+                mean_deg,
+                setpoint_deg,
+            } => format!(
+                "the intersample heading averages {}° over the last 5 s while the samples sit at {}°: integral action corrects only the sampled value",
+                num(mean_deg, 2),
+                num(setpoint_deg, 0)
+            ),
+            Flag::NearUnreachable { line_m, distance_m } => format!(
+                "{} cm from d_cg = {} m, where the unstable yaw mode becomes unreachable from β (the gain grows without bound there)",
+                num(distance_m.abs() * 100.0, 1),
+                num(line_m, 4)
+            ),
+        })
+        .collect();
+    let key = key_of(c);
+    for cl in claims
+        .iter()
+        .filter(|cl| cl.close && same_key(primary_case(&cl.quantity), &key))
+    {
+        out.push(format!(
+            "{} holds close to its bound: {} against {}",
+            cl.id,
+            cl.measured.map_or("—".into(), |v| num(v, 3)),
+            num(cl.bound, 3)
+        ));
+    }
+    out
+}
+
+fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
+    r.cases
+        .iter()
+        .map(|c| {
+            let key = key_of(c);
+            let mine: Vec<&ClaimResult> = r
+                .claims
+                .iter()
+                .filter(|cl| same_key(primary_case(&cl.quantity), &key))
+                .collect();
+            let held = mine.iter().filter(|cl| cl.holds).count();
+            let m = c.metrics.as_ref();
+            let key_figure = match m {
+                None => "no controller".to_string(),
+                Some(m) => match (&m.step, &m.tracking) {
+                    (Some(s), _) => s
+                        .settling_time
+                        .map_or("not settled within the run".to_string(), |t| {
+                            format!("settles in {} s", num(t, 2))
+                        }),
+                    (None, Some(t)) => {
+                        format!("max |ψ − y_r| {}°", num(t.heading_error_run_deg, 2))
+                    }
+                    _ => "—".to_string(),
+                },
+            };
+            let ripple = m.map_or("—".to_string(), |m| match &m.step {
+                Some(s) => format!("{}° p-p", num(s.ripple_deg, 3)),
+                None => format!("{}° off the sampled line", num(m.intersample_deg, 3)),
+            });
+            let failed: Vec<&str> = mine
+                .iter()
+                .filter(|cl| cl.evaluated && !cl.holds)
+                .map(|cl| cl.id.as_str())
+                .collect();
+            SummaryRow {
+                name: c.spec.name.clone(),
+                figure: if c.spec.figure.is_empty() {
+                    c.spec.name.clone()
+                } else {
+                    c.spec.figure.clone()
+                },
+                controller: c.spec.controller.label().into(),
+                design: format!(
+                    "{} Hz, d_cg = {} m ({})",
+                    c.spec.freq,
+                    c.spec.d_cg,
+                    position_words(c.spec.d_cg)
+                ),
+                zeros: list(
+                    &c.design
+                        .zeros
+                        .iter()
+                        .map(|z| Cx { re: z.re, im: z.im })
+                        .collect::<Vec<_>>(),
+                    4,
+                ),
+                key: key_figure,
+                bias: m.map_or("—".into(), |m| format!("{}°", num(m.max_abs_bias_deg, 2))),
+                force: m.map_or("—".into(), |m| {
+                    format!("{} N", num(m.max_abs_force_fin, 1))
+                }),
+                ripple,
+                claims: if failed.is_empty() {
+                    format!("{held} of {} hold", mine.len())
+                } else {
+                    format!("{held} of {} hold; fail: {}", mine.len(), failed.join(", "))
+                },
+                class: if failed.is_empty() { "holds" } else { "fails" }.into(),
+                flags: flag_words(c, &r.claims),
+            }
+        })
+        .collect()
 }
 
 /// The template context of the paper report.
@@ -320,7 +515,9 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                 ));
                 file
             });
-            case_context(c, title, figure, pole_zero)
+            let mut ctx = case_context(c, title, figure, pole_zero);
+            ctx.flags = flag_words(c, &r.claims);
+            ctx
         })
         .collect();
     let tuning: Vec<TuningContext> = r
@@ -387,6 +584,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         cases,
         claims: r.claims.iter().map(claim_row).collect(),
         claims_summary: claims_summary(&r.claims),
+        summary: summary_rows(r),
         compare_pct: num(claims::COMPARE * 100.0, 0),
         similar_pct: num(claims::SIMILAR * 100.0, 0),
         close_pct: num(claims::CLOSE * 100.0, 0),
@@ -591,6 +789,7 @@ fn case_context(
             c.spec.n_s,
             c.spec.duration
         ),
+        flags: Vec::new(),
     }
 }
 

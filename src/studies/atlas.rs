@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::{Cx, analyze_model};
 use crate::discretize::PeriodMap;
+use crate::reachability;
 use crate::study::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::sweep::{self, BoundaryPoint, Grid, SweepSettings, SweepSummary};
 
@@ -247,6 +248,8 @@ pub struct AtlasResults {
     pub trajectory_n_s: u32,
     /// The n_s trade-off.
     pub tradeoff: Tradeoff,
+    /// The paper's design points.
+    pub paper_points: Vec<PaperPoint>,
 }
 
 /// Largest zero modulus over (f, d_cg) at one n_s, with the located boundary.
@@ -268,7 +271,46 @@ pub struct ZeroMap {
     pub crossings_negative: usize,
     /// Boundary points where the crossing zero is on the z = +1 side.
     pub crossings_positive: usize,
+    /// Where the unstable open-loop mode becomes unreachable from β, per frequency of the
+    /// boundary grid ([`crate::reachability`]).
+    pub stabilizability: Vec<StabilizabilityPoint>,
+    /// Map cells with d_cg ≥ 0 (fins at or forward of the cg).
+    pub forward_cells: usize,
+    /// Of those, the minimum-phase ones (max |z| < 1).
+    pub forward_minimum_phase: usize,
+    /// Lowest and highest frequency of a minimum-phase cell with d_cg ≥ 0 \[Hz\].
+    pub forward_minimum_phase_freq: Option<[f64; 2]>,
+    /// Largest d_cg of a minimum-phase cell \[m\].
+    pub forward_minimum_phase_max_d_cg: Option<f64>,
 }
+
+/// The stabilizability line at one frequency.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StabilizabilityPoint {
+    /// f \[Hz\].
+    pub freq_hz: f64,
+    /// The d_cg in the map's range where the unstable mode cannot be reached from β \[m\]
+    /// (`None`: nowhere in the range).
+    pub unreachable_d_cg_m: Option<f64>,
+}
+
+/// One of the paper's design points (n_s = 4), as the atlas sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PaperPoint {
+    /// f \[Hz\].
+    pub freq_hz: f64,
+    /// d_cg \[m\].
+    pub d_cg_m: f64,
+    /// n_s.
+    pub n_s: u32,
+    /// Largest zero modulus there.
+    pub max_zero_modulus: f64,
+    /// Where the unstable mode becomes unreachable at this frequency and n_s \[m\].
+    pub unreachable_d_cg_m: Option<f64>,
+}
+
+/// The paper's four design points (f \[Hz\], d_cg \[m\]), all at n_s = 4.
+pub const PAPER_POINTS: [(f64, f64); 4] = [(8.0, 0.0), (8.0, 0.15), (6.0, 0.0), (6.0, 0.15)];
 
 /// The parameter a trajectory varies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -376,17 +418,58 @@ pub fn run(
         .collect();
     let boundary = sweep::boundary(
         &Grid {
-            freq: fine_freq,
+            freq: fine_freq.clone(),
             d_cg: d_cg.clone(),
             n_s: a.n_s.clone(),
         },
         &settings,
     )?;
+    let plant = model.vehicle.model()?;
+    let (dmin, dmax) = (
+        d_cg.iter().cloned().fold(f64::INFINITY, f64::min),
+        d_cg.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    );
+    let mut sorted_dcg = d_cg.clone();
+    sorted_dcg.sort_by(f64::total_cmp);
+    let line_maps = fine_freq
+        .iter()
+        .map(|&f| PeriodMap::new(&plant, &model.fins, f))
+        .collect::<crate::Result<Vec<_>>>()?;
+    let line_of = |map: &PeriodMap, ns: u32| -> Option<f64> {
+        reachability::lines(map, ns, &sorted_dcg)
+            .into_iter()
+            .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+    };
     let maps = a
         .n_s
         .iter()
         .enumerate()
         .map(|(n, &ns)| {
+            let stabilizability = fine_freq
+                .iter()
+                .zip(&line_maps)
+                .map(|(&f, map)| StabilizabilityPoint {
+                    freq_hz: f,
+                    unreachable_d_cg_m: line_of(map, ns),
+                })
+                .collect();
+            let grid = &modulus[n];
+            let mut forward: Vec<(f64, f64, f64)> = Vec::new();
+            for (i, &f) in freq.iter().enumerate() {
+                for (j, &d) in d_cg.iter().enumerate() {
+                    if d >= 0.0 {
+                        forward.push((f, d, grid[i][j]));
+                    }
+                }
+            }
+            let mp: Vec<&(f64, f64, f64)> = forward.iter().filter(|c| c.2 < 1.0).collect();
+            let fold = |v: &mut Option<[f64; 2]>, f: f64| {
+                *v = Some(v.map_or([f, f], |[lo, hi]| [lo.min(f), hi.max(f)]));
+            };
+            let mut range = None;
+            for c in &mp {
+                fold(&mut range, c.0);
+            }
             let cells = (freq.len() * d_cg.len()) as f64;
             let bnd: Vec<BoundaryPoint> =
                 boundary.iter().filter(|b| b.n_s == ns).copied().collect();
@@ -404,20 +487,39 @@ pub fn run(
                 crossings_positive: bnd.iter().filter(|b| b.zero.re >= 0.0).count(),
                 boundary: bnd,
                 failed: failed[n],
+                stabilizability,
+                forward_cells: forward.len(),
+                forward_minimum_phase: mp.len(),
+                forward_minimum_phase_freq: range,
+                forward_minimum_phase_max_d_cg: mp.iter().map(|c| c.1).reduce(f64::max),
             }
         })
         .collect();
 
-    let plant = model.vehicle.model()?;
+    let paper_points = PAPER_POINTS
+        .iter()
+        .map(|&(f, d)| -> crate::Result<PaperPoint> {
+            let map = PeriodMap::new(&plant, &model.fins, f)?;
+            let p = analyze_model(&map.discrete(4, d)?, &model.weights, &[]);
+            Ok(PaperPoint {
+                freq_hz: f,
+                d_cg_m: d,
+                n_s: 4,
+                max_zero_modulus: p
+                    .transfer
+                    .zeros
+                    .iter()
+                    .map(|z| z.norm())
+                    .fold(0.0, f64::max),
+                unreachable_d_cg_m: line_of(&map, 4),
+            })
+        })
+        .collect::<crate::Result<Vec<_>>>()?;
     let fine = |lo: f64, hi: f64| -> Vec<f64> {
         (0..=160)
             .map(|i| lo + (hi - lo) * i as f64 / 160.0)
             .collect()
     };
-    let (dmin, dmax) = (
-        d_cg.iter().cloned().fold(f64::INFINITY, f64::min),
-        d_cg.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-    );
     let trajectory = |parameter: Parameter,
                       fixed: f64,
                       values: Vec<f64>,
@@ -513,5 +615,6 @@ pub fn run(
         trajectories_freq,
         trajectory_n_s: ns,
         tradeoff,
+        paper_points,
     })
 }
