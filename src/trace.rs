@@ -60,7 +60,8 @@ pub struct Trace {
     /// ψ(t) − ψ* (regulators) or ψ(t) − y_r(t), y_r interpolated linearly between samples
     /// (tracking controllers) \[deg\].
     pub error_deg: Option<Curve>,
-    /// ψ(t) − y_a(t): the heading against the modified output (tracking controllers) \[deg\].
+    /// ψ\[k\] − y_a\[k\] at the samples: the heading against the modified output (tracking
+    /// controllers) \[deg\].
     pub modified_gap_deg: Option<Curve>,
 }
 
@@ -238,14 +239,14 @@ impl Trace {
                     .collect(),
             )
         });
-        out.modified_gap_deg = r.y_a.as_ref().map(|ya| {
-            curve(
-                r.psi
-                    .iter()
-                    .zip(ya)
-                    .map(|(p, a)| (p - a).to_degrees())
-                    .collect(),
-            )
+        // At the samples: between them y_a = C_a x carries the fin-period oscillation of v and r.
+        out.modified_gap_deg = s.y_a.as_ref().map(|ya| Curve {
+            x: s.t.clone(),
+            y: s.psi
+                .iter()
+                .zip(ya)
+                .map(|(p, a)| (p - a).to_degrees())
+                .collect(),
         });
         out
     }

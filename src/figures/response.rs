@@ -1,24 +1,41 @@
-//! A closed-loop time response like the paper's Figs. 6–13: heading, bias, fin force and
-//! moment, lateral velocity and yaw rate, with the intersample motion and the samples.
+//! A closed-loop time response like the paper's Figs. 6–13: the heading over the run with the
+//! uncontrolled first interval shaded, the steady-state heading zoomed to its intersample
+//! ripple, the error, the bias, and the fin force and moment, lateral velocity and yaw rate
+//! as the mean of each fin period with its min–max envelope (from every simulated point).
 
 use std::path::Path;
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{
-    FONT, FigureResult, Series, legend, line_style, palette, range, tick_formatter, write_svg,
-};
-use crate::trace::Trace;
+use super::{FONT, FigureResult, Series, line_style, palette, range, tick_formatter, write_svg};
+use crate::trace::{Envelope, Trace};
 
 /// Size of a response figure \[px\].
-pub const SIZE: (u32, u32) = (1200, 1020);
+pub const SIZE: (u32, u32) = (1200, 1480);
+
+/// Font sizes of figure text \[px\]: at least 19 px so that a 1200-px figure printed across
+/// an A4 text width (≈ 680 CSS px) keeps its text at 8 pt or more.
+pub const TEXT_PX: u32 = 19;
+
+/// A per fin period envelope as drawn.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Band {
+    /// Legend label of the mean.
+    pub label: String,
+    /// Middle of each fin period \[s\].
+    pub t: Vec<f64>,
+    /// Period means, minima and maxima.
+    pub envelope: Envelope,
+}
 
 /// What a response figure draws (angles in degrees, rates in deg/s).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResponseData {
     /// Figure title.
     pub title: String,
+    /// Sample period T* \[s\]: the first interval, where β₀ = 0, is shaded.
+    pub period: f64,
     /// Intersample heading ψ(t) \[deg\] (decimated to the figure's resolution).
     pub heading: Series,
     /// Heading at the samples ψ\[k\] \[deg\].
@@ -27,48 +44,89 @@ pub struct ResponseData {
     pub target: Series,
     /// Modified output y_a\[k\] at the samples \[deg\] (inverse control).
     pub modified_output: Option<Series>,
+    /// The last sample intervals of ψ(t) at full resolution \[deg\].
+    pub zoom: Option<Series>,
+    /// The fin-period means of ψ over the zoom window \[deg\].
+    pub zoom_mean: Option<Series>,
+    /// ψ − ψ* or ψ − y_r \[deg\].
+    pub error: Option<Series>,
+    /// ψ\[k\] − y_a\[k\] at the samples \[deg\] (inverse control).
+    pub modified_gap: Option<Series>,
     /// Bias angle β, a staircase \[deg\].
     pub bias: Series,
-    /// Net sway force of the fin pair F_y \[N\].
-    pub force: Series,
-    /// Net yaw moment of the fin pair M_z \[N·m\].
-    pub moment: Series,
-    /// Lateral velocity v \[m/s\].
-    pub sway: Series,
-    /// Yaw rate r \[deg/s\].
-    pub yaw_rate: Series,
+    /// Net sway force of the fin pair F_y \[N\] per fin period.
+    pub force: Band,
+    /// Net yaw moment of the fin pair M_z \[N·m\] per fin period.
+    pub moment: Band,
+    /// Lateral velocity v \[m/s\] per fin period.
+    pub sway: Band,
+    /// Yaw rate r \[deg/s\] per fin period.
+    pub yaw_rate: Band,
 }
 
 impl ResponseData {
     /// The figure data of a stored response.
     pub fn new(title: impl Into<String>, r: &Trace) -> Self {
         let target = match (&r.reference_deg, r.setpoint_deg) {
-            (Some(yr), _) => Series::new("reference y_r[k]", r.sample_t.clone(), yr.clone()),
-            (None, Some(sp)) => Series::new("set point ψ*", vec![0.0, r.t_end], vec![sp; 2]),
+            (Some(yr), _) => Series::new("y_r[k]", r.sample_t.clone(), yr.clone()),
+            (None, Some(sp)) => Series::new("ψ*", vec![0.0, r.t_end], vec![sp; 2]),
             (None, None) => Series::new("", Vec::new(), Vec::new()),
         };
+        let cycles = r.cycles.clone().unwrap_or_default();
+        let band = |label: &str, e: &Envelope| Band {
+            label: label.to_string(),
+            t: cycles.t.clone(),
+            envelope: e.clone(),
+        };
+        let zoom_mean = r.zoom.as_ref().map(|z| {
+            let (t, y): (Vec<f64>, Vec<f64>) = cycles
+                .t
+                .iter()
+                .zip(&cycles.heading_deg.mean)
+                .filter(|(t, _)| **t >= z.from)
+                .map(|(t, y)| (*t, *y))
+                .unzip();
+            Series::new("fin-period mean", t, y)
+        });
         ResponseData {
             title: title.into(),
+            period: r.period,
             heading: Series::from_curve("ψ(t)", &r.heading_deg),
-            heading_samples: Series::new(
-                "ψ[k] at the samples",
-                r.sample_t.clone(),
-                r.sample_heading_deg.clone(),
-            ),
+            heading_samples: Series::new("ψ[k]", r.sample_t.clone(), r.sample_heading_deg.clone()),
             target,
             modified_output: r
                 .modified_output_deg
                 .as_ref()
-                .map(|ya| Series::new("y_a[k] = C_a x[k]", r.sample_t.clone(), ya.clone())),
+                .map(|ya| Series::new("y_a[k]", r.sample_t.clone(), ya.clone())),
+            zoom: r
+                .zoom
+                .as_ref()
+                .map(|z| Series::from_curve("ψ(t), full resolution", &z.heading_deg)),
+            zoom_mean,
+            error: r.error_deg.as_ref().map(|e| {
+                Series::from_curve(
+                    if r.reference_deg.is_some() {
+                        "ψ(t) − y_r(t)"
+                    } else {
+                        "ψ(t) − ψ*"
+                    },
+                    e,
+                )
+            }),
+            modified_gap: r
+                .modified_gap_deg
+                .as_ref()
+                .map(|e| Series::from_curve("ψ[k] − y_a[k]", e)),
             bias: Series::from_curve("β", &r.bias_deg),
-            force: Series::from_curve("F_y (fin pair)", &r.force),
-            moment: Series::from_curve("M_z (fin pair)", &r.moment),
-            sway: Series::from_curve("v", &r.sway),
-            yaw_rate: Series::from_curve("r", &r.yaw_rate_degps),
+            force: band("F_y (fin pair)", &cycles.force),
+            moment: band("M_z (fin pair)", &cycles.moment),
+            sway: band("v", &cycles.sway),
+            yaw_rate: band("r", &cycles.yaw_rate_degps),
         }
     }
 }
 
+/// How a series is drawn.
 pub(crate) enum Kind {
     Line,
     Dashed,
@@ -78,24 +136,75 @@ pub(crate) enum Kind {
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
 
-pub(crate) fn panel(
+/// Height of the legend strip above a panel's plot \[px\].
+const LEGEND_PX: u32 = 30;
+
+/// Draws the legend entries in a strip above the plot, outside the data; each swatch is
+/// drawn as its series is (dashed, markers, crosses, lines, bands).
+fn legend_strip(
     area: &Area,
+    entries: &[(String, RGBColor, Option<&Kind>)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let font = (FONT, TEXT_PX - 2).into_font();
+    let mut x = 70;
+    let y = (LEGEND_PX / 2) as i32 + 2;
+    for (label, c, kind) in entries {
+        let c = *c;
+        match kind {
+            Some(Kind::Markers) => {
+                area.draw(&Circle::new((x + 12, y), 4, ShapeStyle::from(c).filled()))?
+            }
+            Some(Kind::Crosses) => area.draw(&Cross::new(
+                (x + 12, y),
+                5,
+                ShapeStyle::from(c).stroke_width(2),
+            ))?,
+            Some(Kind::Dashed) => {
+                for k in 0..3 {
+                    area.draw(&PathElement::new(
+                        vec![(x + k * 9, y), (x + k * 9 + 5, y)],
+                        line_style(c),
+                    ))?;
+                }
+            }
+            Some(Kind::Line) => {
+                area.draw(&PathElement::new(vec![(x, y), (x + 24, y)], line_style(c)))?
+            }
+            None => area.draw(&Rectangle::new(
+                [(x, y - 6), (x + 24, y + 6)],
+                ShapeStyle::from(c.mix(0.3)).filled(),
+            ))?,
+        }
+        area.draw(&Text::new(label.clone(), (x + 30, y - 10), font.clone()))?;
+        x += 30 + (label.chars().count() as i32) * (TEXT_PX as i32 - 2) * 11 / 20 + 26;
+    }
+    Ok(())
+}
+
+fn chart<'a, 'b>(
+    area: &'a Area<'b>,
     caption: &str,
     x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
     y_desc: &str,
-    curves: &[(&Series, RGBColor, Kind)],
-) -> Result<(), Box<dyn std::error::Error>> {
-    let y = range(curves.iter().flat_map(|(s, _, _)| s.y.iter().copied()), &[]);
+) -> Result<
+    ChartContext<
+        'a,
+        SVGBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    Box<dyn std::error::Error>,
+> {
     let (xf, yf) = (
         tick_formatter(x.end - x.start),
         tick_formatter(y.end - y.start),
     );
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT, 17))
+        .caption(caption, (FONT, TEXT_PX + 2))
         .margin(8)
         .margin_right(22)
-        .x_label_area_size(38)
-        .y_label_area_size(62)
+        .x_label_area_size(46)
+        .y_label_area_size(78)
         .build_cartesian_2d(x, y)?;
     chart
         .configure_mesh()
@@ -104,99 +213,237 @@ pub(crate) fn panel(
         .y_desc(y_desc)
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
+        .label_style((FONT, TEXT_PX - 1))
+        .axis_desc_style((FONT, TEXT_PX))
         .draw()?;
+    Ok(chart)
+}
+
+/// One panel: a legend strip (when there is more than one series) and the chart.
+pub(crate) fn panel(
+    area: &Area,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    y_desc: &str,
+    curves: &[(&Series, RGBColor, Kind)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    shaded_panel(area, caption, x, y_desc, curves, None)
+}
+
+fn shaded_panel(
+    area: &Area,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    y_desc: &str,
+    curves: &[(&Series, RGBColor, Kind)],
+    shade: Option<(f64, &str)>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let (strip, plot) = area.split_vertically(LEGEND_PX);
+    let mut entries: Vec<(String, RGBColor, Option<&Kind>)> = curves
+        .iter()
+        .filter(|(s, _, _)| !s.label.is_empty())
+        .map(|(s, c, k)| (s.label.clone(), *c, Some(k)))
+        .collect();
+    if let Some((_, label)) = shade {
+        entries.push((label.to_string(), palette::TARGET, None));
+    }
+    if entries.len() > 1 {
+        legend_strip(&strip, &entries)?;
+    }
+    let xs = x.clone();
+    let xs_all = x.clone();
+    let y = range(
+        curves.iter().flat_map(|(s, _, _)| {
+            s.x.iter()
+                .zip(&s.y)
+                .filter(move |(t, _)| **t >= xs.start && **t <= xs.end)
+                .map(|(_, y)| *y)
+        }),
+        &[],
+    );
+    let mut chart = chart(&plot, caption, x, y.clone(), y_desc)?;
+    if let Some((t, _)) = shade {
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, y.start), (t, y.end)],
+            ShapeStyle::from(palette::TARGET.mix(0.15)).filled(),
+        )))?;
+    }
+    let (x0, x1) = (xs_all.start - 1e-9, xs_all.end + 1e-9);
     for (s, color, kind) in curves {
         let c = *color;
-        let anno = match kind {
-            Kind::Line => chart.draw_series(LineSeries::new(s.points(), line_style(c)))?,
-            Kind::Dashed => chart.draw_series(DashedLineSeries::new(
-                s.points(),
-                7,
-                5,
-                ShapeStyle::from(c).stroke_width(2),
-            ))?,
-            Kind::Markers => chart.draw_series(
-                s.points()
-                    .into_iter()
-                    .map(|p| Circle::new(p, 3, ShapeStyle::from(c).filled())),
-            )?,
-            Kind::Crosses => chart.draw_series(
-                s.points()
-                    .into_iter()
-                    .map(|p| Cross::new(p, 4, ShapeStyle::from(c).stroke_width(2))),
-            )?,
-        };
+        let pts: Vec<(f64, f64)> = s
+            .points()
+            .into_iter()
+            .filter(|p| p.0 >= x0 && p.0 <= x1)
+            .collect();
+        let s = Series::new(
+            "",
+            pts.iter().map(|p| p.0).collect(),
+            pts.iter().map(|p| p.1).collect(),
+        );
         match kind {
-            Kind::Markers => anno
-                .label(s.label.as_str())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 3, ShapeStyle::from(c).filled())),
-            Kind::Crosses => anno.label(s.label.as_str()).legend(move |(x, y)| {
-                Cross::new((x + 10, y), 4, ShapeStyle::from(c).stroke_width(2))
-            }),
-            _ => anno
-                .label(s.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line_style(c))),
-        };
-    }
-    if curves.len() > 1 {
-        legend(&mut chart, SeriesLabelPosition::LowerRight, 13)?;
+            Kind::Line => {
+                chart.draw_series(LineSeries::new(s.points(), line_style(c)))?;
+            }
+            Kind::Dashed => {
+                chart.draw_series(DashedLineSeries::new(
+                    s.points(),
+                    7,
+                    5,
+                    ShapeStyle::from(c).stroke_width(2),
+                ))?;
+            }
+            Kind::Markers => {
+                chart.draw_series(
+                    s.points()
+                        .into_iter()
+                        .map(|p| Circle::new(p, 4, ShapeStyle::from(c).filled())),
+                )?;
+            }
+            Kind::Crosses => {
+                chart.draw_series(
+                    s.points()
+                        .into_iter()
+                        .map(|p| Cross::new(p, 5, ShapeStyle::from(c).stroke_width(2))),
+                )?;
+            }
+        }
     }
     Ok(())
 }
 
-/// Draws the six-panel response figure ([`SIZE`]) to `path`.
+/// A fin-period band: the min–max envelope filled, the period mean as a line.
+fn band_panel(
+    area: &Area,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    y_desc: &str,
+    b: &Band,
+    c: RGBColor,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let (strip, plot) = area.split_vertically(LEGEND_PX);
+    legend_strip(
+        &strip,
+        &[
+            (
+                format!("{}: fin-period mean", b.label),
+                c,
+                Some(&Kind::Line),
+            ),
+            ("min–max per fin period".to_string(), c, None),
+        ],
+    )?;
+    let e = &b.envelope;
+    let y = range(e.min.iter().chain(&e.max).copied(), &[]);
+    let mut chart = chart(&plot, caption, x, y, y_desc)?;
+    let mut outline: Vec<(f64, f64)> = b.t.iter().copied().zip(e.max.iter().copied()).collect();
+    outline.extend(b.t.iter().copied().zip(e.min.iter().copied()).rev());
+    if !outline.is_empty() {
+        chart.draw_series(std::iter::once(Polygon::new(
+            outline,
+            ShapeStyle::from(c.mix(0.3)).filled(),
+        )))?;
+    }
+    chart.draw_series(LineSeries::new(
+        b.t.iter().copied().zip(e.mean.iter().copied()),
+        line_style(c),
+    ))?;
+    Ok(())
+}
+
+/// Draws the eight-panel response figure ([`SIZE`]) to `path`.
 pub fn response_figure(data: &ResponseData, path: &Path) -> FigureResult<()> {
     write_svg(path, SIZE, |root| {
-        let (title, body) = root.split_vertically(36);
-        title.titled(&data.title, (FONT, 20))?;
+        let (title, body) = root.split_vertically(40);
+        title.titled(&data.title, (FONT, TEXT_PX + 3))?;
         let t_end = data.heading.x.last().copied().unwrap_or(1.0).max(1e-9);
         let x = 0.0..t_end;
-        let p = body.split_evenly((3, 2));
+        let p = body.split_evenly((4, 2));
+        // The reference is drawn last, dashed on top of the y_a crosses, so neither hides.
         let mut heading: Vec<(&Series, RGBColor, Kind)> = vec![
             (&data.heading, palette::HEADING, Kind::Line),
-            (&data.target, palette::TARGET, Kind::Dashed),
             (&data.heading_samples, palette::SAMPLES, Kind::Markers),
         ];
         if let Some(ya) = &data.modified_output {
             heading.push((ya, palette::MODIFIED, Kind::Crosses));
         }
-        panel(&p[0], "Heading", x.clone(), "ψ [deg]", &heading)?;
+        heading.push((&data.target, palette::TARGET, Kind::Dashed));
+        shaded_panel(
+            &p[0],
+            "Heading",
+            x.clone(),
+            "ψ [deg]",
+            &heading,
+            Some((data.period, "β₀ = 0")),
+        )?;
+        if let Some(z) = &data.zoom {
+            let from = z.x.first().copied().unwrap_or(0.0);
+            let mut zc: Vec<(&Series, RGBColor, Kind)> = vec![(z, palette::HEADING, Kind::Line)];
+            if let Some(m) = &data.zoom_mean {
+                zc.push((m, palette::BIAS, Kind::Line));
+            }
+            zc.push((&data.heading_samples, palette::SAMPLES, Kind::Markers));
+            zc.push((&data.target, palette::TARGET, Kind::Dashed));
+            panel(
+                &p[1],
+                "Heading, last sample intervals (intersample ripple)",
+                from..t_end,
+                "ψ [deg]",
+                &zc,
+            )?;
+        }
+        if let Some(e) = &data.error {
+            let mut ec: Vec<(&Series, RGBColor, Kind)> = vec![(e, palette::HEADING, Kind::Line)];
+            if let Some(g) = &data.modified_gap {
+                ec.push((g, palette::MODIFIED, Kind::Crosses));
+            }
+            shaded_panel(
+                &p[2],
+                "Heading error",
+                x.clone(),
+                "error [deg]",
+                &ec,
+                Some((data.period, "β₀ = 0")),
+            )?;
+        }
         panel(
-            &p[1],
+            &p[3],
             "Bias angle (held over each T*)",
             x.clone(),
             "β [deg]",
             &[(&data.bias, palette::BIAS, Kind::Line)],
         )?;
-        panel(
-            &p[2],
+        band_panel(
+            &p[4],
             "Sway force of the fin pair",
             x.clone(),
             "F_y [N]",
-            &[(&data.force, palette::FORCE, Kind::Line)],
+            &data.force,
+            palette::FORCE,
         )?;
-        panel(
-            &p[3],
+        band_panel(
+            &p[5],
             "Yaw moment of the fin pair",
             x.clone(),
             "M_z [N·m]",
-            &[(&data.moment, palette::MOMENT, Kind::Line)],
+            &data.moment,
+            palette::MOMENT,
         )?;
-        panel(
-            &p[4],
+        band_panel(
+            &p[6],
             "Lateral velocity",
             x.clone(),
             "v [m/s]",
-            &[(&data.sway, palette::SWAY, Kind::Line)],
+            &data.sway,
+            palette::SWAY,
         )?;
-        panel(
-            &p[5],
+        band_panel(
+            &p[7],
             "Yaw rate",
             x,
             "r [deg/s]",
-            &[(&data.yaw_rate, palette::YAW_RATE, Kind::Line)],
+            &data.yaw_rate,
+            palette::YAW_RATE,
         )?;
         Ok(())
     })

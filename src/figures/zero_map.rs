@@ -183,7 +183,7 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
         ))?;
         // Colour bar for max |z| from 0 to CLIP, labelled as clipped.
         let mut cb = ChartBuilder::on(&bar)
-            .margin_top(44)
+            .margin_top(64)
             .margin_bottom(58)
             .margin_right(52)
             .y_label_area_size(52)

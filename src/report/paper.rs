@@ -193,6 +193,7 @@ pub struct PaperContext {
 }
 
 /// A figure of the paper report with the data it draws.
+#[allow(clippy::large_enum_variant)]
 enum Figure {
     FinForcing(FinForcingPlot),
     Response(ResponseData),
@@ -583,7 +584,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         zeros_note: ZEROS_NOTE.to_string(),
         cases,
         claims: r.claims.iter().map(claim_row).collect(),
-        claims_summary: claims_summary(&r.claims),
+        claims_summary: claims_summary(&r.claims, r.claims_left_out),
         summary: summary_rows(r),
         compare_pct: num(claims::COMPARE * 100.0, 0),
         similar_pct: num(claims::SIMILAR * 100.0, 0),
@@ -1069,14 +1070,14 @@ fn claim_row(c: &ClaimResult) -> ClaimRow {
     }
 }
 
-fn claims_summary(claims: &[ClaimResult]) -> String {
+fn claims_summary(claims: &[ClaimResult], left_out: usize) -> String {
     let statements: Vec<&ClaimResult> = claims
         .iter()
         .filter(|c| c.kind == Kind::Statement)
         .collect();
     let reasons: Vec<&ClaimResult> = claims.iter().filter(|c| c.kind == Kind::Reason).collect();
     let held = |v: &[&ClaimResult]| v.iter().filter(|c| c.holds).count();
-    let missing = claims.iter().filter(|c| !c.evaluated).count();
+    let missing = left_out;
     format!(
         "Every statement of Secs. 6 and 7 is checked, one row per measurable part: {} of {} hold in this model and {} do not{}. \
          Of the {} reasons the paper gives for an effect, {} {} what the model shows. {} further rows separate the first, \
@@ -1085,7 +1086,7 @@ fn claims_summary(claims: &[ClaimResult]) -> String {
         statements.len(),
         statements.len() - held(&statements),
         if missing > 0 {
-            format!(" ({missing} rows could not be evaluated: a case they need is missing)")
+            format!(" ({missing} rows are left out: they need a case this study does not simulate)")
         } else {
             String::new()
         },

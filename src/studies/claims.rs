@@ -651,9 +651,19 @@ fn measure(e: &Evidence, metric: Metric, w: Option<[f64; 2]>) -> Option<f64> {
     Some(value)
 }
 
-/// Judges every claim of [`CLAIMS`] against the cases.
+/// Judges the claims of [`CLAIMS`] whose cases were all simulated; the rows left out are
+/// those needing a case the study does not have (their number is [`left_out`]).
 pub fn evaluate(cases: &[Evidence]) -> Vec<ClaimResult> {
-    CLAIMS.iter().map(|c| judge(c, cases)).collect()
+    CLAIMS
+        .iter()
+        .map(|c| judge(c, cases))
+        .filter(|r| r.evaluated)
+        .collect()
+}
+
+/// How many rows of [`CLAIMS`] need a case missing from `cases`.
+pub fn left_out(cases: &[Evidence]) -> usize {
+    CLAIMS.iter().filter(|c| !judge(c, cases).evaluated).count()
 }
 
 fn span_of(e: &Evidence, w: Window) -> Option<[f64; 2]> {

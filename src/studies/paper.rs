@@ -381,8 +381,10 @@ pub struct PaperResults {
     pub cases: Vec<CaseResult>,
     /// Cases the claims need beyond the study's ([`claims::PROBES`]), simulated but not drawn.
     pub probes: Vec<CaseResult>,
-    /// The paper's claims against the measurements.
+    /// The paper's claims against the measurements (those whose cases the study simulates).
     pub claims: Vec<ClaimResult>,
+    /// Claims left out because they need a case the study does not have.
+    pub claims_left_out: usize,
     /// Tuned weights against the study's, one per `tune` entry.
     pub tuning: Vec<TuningResult>,
 }
@@ -690,6 +692,7 @@ pub fn run(
         })
         .collect();
     let claims = claims::evaluate(&evidence);
+    let claims_left_out = claims::left_out(&evidence);
     drop(evidence);
     let cases: Vec<CaseResult> = simulated.into_iter().map(|(c, _, _)| c).collect();
     let probes: Vec<CaseResult> = probed.into_iter().map(|(c, _, _)| c).collect();
@@ -713,6 +716,7 @@ pub fn run(
         cases,
         probes,
         claims,
+        claims_left_out,
         tuning,
     })
 }
