@@ -47,6 +47,7 @@ pub mod fin;
 pub mod margins;
 pub mod metrics;
 pub mod poly;
+pub mod reachability;
 pub mod report;
 pub mod riccati;
 pub mod robust;
