@@ -610,3 +610,57 @@ fn loop_transfer_rejects_bad_input() {
     assert_eq!(l.numerator(), &[1.0]);
     assert_eq!(l.denominator(), &[1.0, -0.5]);
 }
+
+#[test]
+fn analyze_table_and_json_show_both_loops_margins() {
+    // The table prints what the JSON holds, for each loop, at the paper's 8 Hz point.
+    let o = common::bauv(&["analyze", "--json"]);
+    assert_eq!(common::code(&o), 0, "{}", common::stderr(&o));
+    let j: serde_json::Value = serde_json::from_str(&common::stdout(&o)).unwrap();
+    let (m, mi) = (&j["margins"], &j["inverse"]["margins"]);
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    assert!((f(m, "phase_margin_deg") - 18.5837).abs() < 1e-3);
+    assert!((f(mi, "phase_margin_deg") - 12.4999).abs() < 1e-3);
+    assert!((f(mi, "sensitivity_peak") - 6.78786).abs() < 1e-4);
+    let o = common::bauv(&["analyze"]);
+    let text = common::stdout(&o);
+    let lines: Vec<&str> = text.lines().collect();
+    let lqr = lines
+        .iter()
+        .position(|l| l.contains("LQR loop") && l.contains("K_a (zI − A_a)⁻¹ B_a"))
+        .expect("the LQR loop is named");
+    let inv = lines
+        .iter()
+        .position(|l| l.contains("inverse loop") && l.contains("K (zI − A_d)⁻¹ B_d"))
+        .expect("the inverse loop is named");
+    assert!(text.contains("broken at the fin input β"));
+    let block = |from: usize, to: usize| lines[from..to].join("\n");
+    let (a, b) = (block(lqr, inv), block(inv, lines.len()));
+    for (want, inside) in [
+        ("phase margin         18.58° at 3.3990 rad/s", &a),
+        ("gain margin, lower   0.5344 (-5.44 dB) at 1.5109 rad/s", &a),
+        (
+            "gain margin, upper   1.3097 (+2.34 dB) at 6.2832 rad/s (π/T*)",
+            &a,
+        ),
+        (
+            "delay margin         0.0954 s = 0.1908 samples at 3.3990 rad/s",
+            &a,
+        ),
+        (
+            "disk margin          α = 0.2682 at 6.2832 rad/s (π/T*): gain 0.7635 to 1.3097, phase ±15.28°",
+            &a,
+        ),
+        ("|S| peak             4.2287 (+12.52 dB)", &a),
+        ("|T| peak             3.2287 (+10.18 dB)", &a),
+        ("phase margin         12.50° at 4.1283 rad/s", &b),
+        ("|S| peak             6.7879 (+16.63 dB)", &b),
+        ("delay margin         0.0528 s = 0.1057 samples", &b),
+    ] {
+        assert!(inside.contains(want), "{want:?} not in\n{inside}");
+    }
+    // Without a stabilizing design the LQR loop says so.
+    let o = common::bauv(&["analyze", "--q", "0,0,0,0"]);
+    let text = common::stdout(&o);
+    assert!(text.contains("no stabilizing LQR design"), "{text}");
+}

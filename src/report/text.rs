@@ -2,6 +2,7 @@
 
 use super::format::cx_plain;
 use crate::analysis::DesignSummary;
+use crate::margins::Margins;
 use crate::sim::TimeResponse;
 use crate::tune::{TuneOutcome, TuneStatus};
 
@@ -105,7 +106,121 @@ pub fn design_table(s: &DesignSummary) -> String {
         }
         (None, reason) => line(format!("  {}", reason.as_deref().unwrap_or(&inv.status))),
     }
+    line(String::new());
+    line(
+        "loop margins, each loop broken at the fin input β (negative feedback, 0 < ω ≤ π/T*; \
+         phase margin at the gain crossover, gain margins at the phase crossovers)"
+            .into(),
+    );
+    let loops = [
+        (
+            "LQR loop        L(z) = K_a (zI − A_a)⁻¹ B_a",
+            s.margins.as_ref(),
+            "no stabilizing LQR design",
+        ),
+        (
+            "inverse loop    L(z) = K (zI − A_d)⁻¹ B_d (the state-feedback part of the inverse law)",
+            s.inverse.margins.as_ref(),
+            "no inverse design",
+        ),
+    ];
+    for (name, m, none) in loops {
+        line(format!("  {name}"));
+        match m {
+            Some(m) => {
+                for l in margin_lines(m, std::f64::consts::PI / s.sample_period_s) {
+                    line(format!("    {l}"));
+                }
+            }
+            None => line(format!("    {none}")),
+        }
+    }
     o
+}
+
+/// A gain factor with its value in dB.
+fn factor_db(g: f64) -> String {
+    format!("{g:.4} ({:+.2} dB)", 20.0 * g.log10())
+}
+
+/// A value at a frequency (marked when it is the Nyquist frequency π/T*), or "none".
+fn at(v: Option<String>, w: Option<f64>, nyquist: f64) -> String {
+    match (v, w) {
+        (Some(v), Some(w)) if (w - nyquist).abs() <= 1e-9 * nyquist => {
+            format!("{v} at {w:.4} rad/s (π/T*)")
+        }
+        (Some(v), Some(w)) => format!("{v} at {w:.4} rad/s"),
+        (Some(v), None) => v,
+        _ => "none".into(),
+    }
+}
+
+/// The lines of the margins table of one loop; `nyquist` = π/T* \[rad/s\].
+pub fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
+    let at = |v: Option<String>, w: Option<f64>| at(v, w, nyquist);
+    let mut v = vec![if m.closed_loop_stable {
+        "closed loop stable (every root of D + N inside the unit circle)".to_string()
+    } else {
+        "closed loop unstable at gain 1: the margins below do not apply".to_string()
+    }];
+    v.push(format!(
+        "phase margin         {}",
+        at(
+            m.phase_margin_deg.map(|p| format!("{p:.2}°")),
+            m.gain_crossover_rad_s
+        )
+    ));
+    v.push(format!(
+        "gain margin, lower   {}",
+        at(
+            m.gain_margin_lower.map(factor_db),
+            m.phase_crossover_lower_rad_s
+        )
+    ));
+    v.push(format!(
+        "gain margin, upper   {}",
+        at(
+            m.gain_margin_upper.map(factor_db),
+            m.phase_crossover_upper_rad_s
+        )
+    ));
+    v.push(format!(
+        "delay margin         {}",
+        match (m.delay_margin_s, m.delay_margin_samples) {
+            (Some(s), Some(k)) => at(
+                Some(format!("{s:.4} s = {k:.4} samples")),
+                m.delay_crossover_rad_s
+            ),
+            _ => "none".into(),
+        }
+    ));
+    v.push(format!(
+        "disk margin          {}: gain {:.4} to {}, phase ±{:.2}°",
+        at(
+            Some(format!("α = {:.4}", m.disk_margin)),
+            Some(m.disk_margin_rad_s)
+        ),
+        m.disk_gain_range.0,
+        m.disk_gain_range
+            .1
+            .map_or("unbounded".to_string(), |g| format!("{g:.4}")),
+        m.disk_phase_margin_deg
+    ));
+    v.push(format!(
+        "|S| peak             {}",
+        at(
+            Some(factor_db(m.sensitivity_peak)),
+            Some(m.sensitivity_peak_rad_s)
+        )
+    ));
+    v.push(format!(
+        "|T| peak             {}",
+        at(
+            Some(factor_db(m.complementary_sensitivity_peak)),
+            Some(m.complementary_sensitivity_peak_rad_s)
+        )
+    ));
+    v
 }
 
 /// A time response as CSV (`t_s, psi_deg, beta_deg, f_y_n, m_z_nm, v_mps, r_degps`, plus
