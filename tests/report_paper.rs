@@ -17,9 +17,9 @@ fn paper_results(s: &bauv::Study) -> bauv::studies::paper::PaperResults {
 fn context_holds_formatted_values() {
     let r = paper_results(&committed_study("paper.json"));
     let ctx = context(&r);
-    // 8 responses, 8 pole–zero maps, the fin forcing and the feasible tuning (the
-    // infeasible one has nothing tuned to draw).
-    assert_eq!(ctx.figure_count, 18);
+    // 8 responses, 8 pole–zero maps, the fin forcing, the feasible tuning (the
+    // infeasible one has nothing tuned to draw) and a Bode and a Nyquist figure per case.
+    assert_eq!(ctx.figure_count, 18 + 16);
     assert!(ctx.tuning[1].figure.is_none());
     assert_eq!(ctx.tuning.len(), 2);
     assert_eq!(ctx.tuning[0].status, "all specs met");
@@ -75,8 +75,11 @@ fn claims_are_rows_judged_by_their_numbers() {
         };
         assert_eq!(c.holds, Some(holds), "{}", c.statement);
     }
-    // The two statements the model contradicts: settling with the fins forward, and the
-    // Case 3 force and moment bounds.
+    // The statements the model contradicts: settling with the fins forward, the Case 3
+    // force and moment bounds, and the robustness the paper's LQR weights are taken to have
+    // (phase margin > 30°, |S| peak < 2) at 8 and 6 Hz.
+    const ROBUST: &str = "the paper's weights give a usable, robust regulator (implied; judged against the \
+        conventional bounds phase margin > 30° and |S| peak < 2, i.e. 6 dB, at the fin input β)";
     let fails: Vec<&str> = r
         .claims
         .iter()
@@ -86,7 +89,11 @@ fn claims_are_rows_judged_by_their_numbers() {
     assert_eq!(
         fails,
         [
+            ROBUST,
+            ROBUST,
             "settling takes longer than with d_cg = 0",
+            ROBUST,
+            ROBUST,
             "force below 40 N and moment below 0.4 N·m",
             "force below 40 N and moment below 0.4 N·m"
         ]
@@ -101,7 +108,7 @@ fn report_is_deterministic_and_self_contained() {
     let results = run_study(&small_paper()).unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     let w = bauv::write_report(&results, &a).unwrap();
-    assert_eq!(w.figures.len(), 1 + 2 + 2);
+    assert_eq!(w.figures.len(), 1 + 2 + 2 + 4);
     bauv::write_report(&run_study(&small_paper()).unwrap(), &b).unwrap();
     let names = files(&a);
     assert!(names.iter().any(|n| n == "index.html") && names.iter().any(|n| n == "results.json"));
@@ -130,4 +137,138 @@ fn report_is_deterministic_and_self_contained() {
     assert_sources_exist(&html, &a);
     // Nothing left behind beside the report.
     assert_eq!(files(dir.path()), ["a", "b"]);
+}
+
+#[test]
+fn margins_section_tables_every_case_and_draws_its_loop() {
+    use bauv::studies::claims::Metric;
+    let r = paper_results(&committed_study("paper.json"));
+    let ctx = context(&r);
+    let m = ctx
+        .margins
+        .as_ref()
+        .expect("the paper study draws the margins");
+    assert_eq!(m.rows.len(), 8);
+    assert_eq!(m.cases.len(), 8);
+    // fig06: the paper's LQR at 8 Hz, d_cg = 0; fig10: the inverse loop there.
+    let fig06 = &m.rows[0];
+    assert_eq!(fig06[0], "fig06");
+    assert_eq!(fig06[1], "LQR");
+    assert_eq!(fig06[2], "18.58° at 3.399 rad/s");
+    assert_eq!(fig06[3], "0.534 (−5.44 dB) at 1.511 rad/s");
+    assert_eq!(fig06[4], "1.310 (+2.34 dB) at π/T*");
+    assert_eq!(fig06[5], "0.0954 s (0.191 samples)");
+    assert_eq!(
+        fig06[6],
+        "0.268 at π/T*: gain 0.764 to 1.310, phase ±15.28°"
+    );
+    assert_eq!(fig06[7], "4.229 (+12.52 dB) at π/T*");
+    assert_eq!(fig06[9], "stable");
+    let fig10 = &m.rows[4];
+    assert_eq!((fig10[0].as_str(), fig10[1].as_str()), ("fig10", "inverse"));
+    assert_eq!(fig10[2], "12.50° at 4.128 rad/s");
+    // Captions say which loop each figure is of.
+    assert!(
+        m.cases[0]
+            .bode
+            .caption
+            .contains("LQR loop L(z) = K_a(zI − A_a)⁻¹B_a")
+    );
+    assert!(
+        m.cases[0]
+            .bode
+            .caption
+            .contains("broken at the fin input β")
+    );
+    assert!(
+        m.cases[4]
+            .bode
+            .caption
+            .contains("inverse controller's feedback loop L(z) = K(zI − A_d)⁻¹B_d")
+    );
+    assert!(m.cases[0].nyquist.caption.contains("α = 0.268"));
+    // The stored response is finite, puts the crossovers on the grid, and agrees with the
+    // margins: |L| = 1 at the gain crossover, L = −1/g at the phase crossovers.
+    for c in &r.cases {
+        let resp = c.loop_response.as_ref().unwrap();
+        let mg = c.loop_margins().unwrap();
+        let all = [
+            &resp.omega_rad_s,
+            &resp.re,
+            &resp.im,
+            &resp.magnitude,
+            &resp.phase_deg,
+        ];
+        assert!(all.iter().all(|v| v.iter().all(|x| x.is_finite())));
+        assert!(resp.omega_rad_s.windows(2).all(|w| w[0] < w[1]));
+        let nyquist = std::f64::consts::PI / c.sample_period_s;
+        assert!((resp.omega_rad_s.last().unwrap() - nyquist).abs() < 1e-9 * nyquist);
+        let at = |w: f64| {
+            resp.omega_rad_s
+                .iter()
+                .position(|x| (x - w).abs() <= 1e-9 * w)
+                .unwrap_or_else(|| panic!("{w} not on the grid of {}", c.spec.name))
+        };
+        let i = at(mg.gain_crossover_rad_s.unwrap());
+        assert!(
+            (resp.magnitude[i] - 1.0).abs() < 1e-9,
+            "{}",
+            resp.magnitude[i]
+        );
+        let i = at(mg.phase_crossover_lower_rad_s.unwrap());
+        assert!((resp.re[i] + 1.0 / mg.gain_margin_lower.unwrap()).abs() < 1e-9);
+        assert!(resp.im[i].abs() < 1e-9);
+    }
+    // The claims on margins are judged on the stored margins.
+    for c in &r.claims {
+        let metric = match c.quantity {
+            bauv::studies::claims::Quantity::Value { metric, .. } => metric,
+            _ => continue,
+        };
+        if metric == Metric::PhaseMargin {
+            assert_eq!(c.holds, Some(false));
+            let want = if c.case.contains("8 Hz") {
+                18.5837
+            } else {
+                15.15
+            };
+            assert!(
+                (c.measured.unwrap() - want).abs() < 5e-3,
+                "{:?}",
+                c.measured
+            );
+        }
+        if metric == Metric::SensitivityPeak {
+            assert!(c.measured.unwrap() > 4.0 && c.holds == Some(false));
+        }
+    }
+}
+
+#[test]
+fn margins_figures_are_drawn_with_their_marks() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = run_study(&small_paper()).unwrap();
+    let w = bauv::write_report(&results, dir.path()).unwrap();
+    for stem in ["a-bode", "a-nyquist", "b-bode", "b-nyquist"] {
+        assert!(w.figures.iter().any(|f| f.file == format!("{stem}.svg")));
+    }
+    let bode = std::fs::read_to_string(dir.path().join("a-bode.svg")).unwrap();
+    assert!(
+        bode.contains("|L| [dB]") && bode.contains("∠L [deg]"),
+        "bode labels"
+    );
+    assert!(bode.contains("phase margin 18.58° at 3.399 rad/s"));
+    assert!(bode.contains("gain margin ×0.534"));
+    let nyq = std::fs::read_to_string(dir.path().join("a-nyquist.svg")).unwrap();
+    assert!(nyq.contains("Re L") && nyq.contains("disk of the disk margin α = 0.268"));
+    let data: bauv::figures::NyquistData =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("a-nyquist.json")).unwrap())
+            .unwrap();
+    // The disk spans −g_hi to −g_lo of the disk margin's gain range.
+    let (c, r) = data.disk().unwrap();
+    assert!((c + r + 0.763520).abs() < 1e-5 && (c - r + 1.309724).abs() < 1e-5);
+    let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    assert!(html.contains("id=\"margins\"") && html.contains("broken at the fin input β"));
+    // (Tera escapes "/" in values.)
+    assert!(html.contains("<td class=\"num\">18.58° at 3.399 rad&#x2F;s</td>"));
 }

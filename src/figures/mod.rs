@@ -3,8 +3,10 @@
 //! study's results) and its size beside it. Figures know nothing of studies; the data is
 //! written beside each figure as JSON so a figure can be checked without recomputing.
 
+pub mod bode;
 pub mod curves;
 pub mod fin_forcing;
+pub mod nyquist;
 pub mod pole_zero;
 pub mod response;
 pub mod trajectory;
@@ -14,8 +16,10 @@ pub mod zero_map;
 use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
 
+pub use bode::{BodeData, bode_figure};
 pub use curves::{CurvesData, Panel, curves_figure};
 pub use fin_forcing::{FinForcingPlot, fin_forcing_figure};
+pub use nyquist::{NyquistData, nyquist_figure};
 pub use pole_zero::{PoleZeroData, pole_zero_figure};
 pub use response::{ResponseData, response_figure};
 pub use trajectory::{TrajectoryData, ZeroPath, trajectory_figure};

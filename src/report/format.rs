@@ -83,3 +83,18 @@ pub fn cx_plain(re: f64, im: f64) -> String {
 pub fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".to_string(), |x| num(x, digits))
 }
+
+/// A gain factor with its value in dB, e.g. "0.534 (−5.44 dB)".
+pub fn factor_db(g: f64, digits: usize) -> String {
+    let db = 20.0 * g.log10();
+    format!(
+        "{} ({}{} dB)",
+        num(g, digits),
+        if db > 0.0 && num(db, 2) != "0.00" {
+            "+"
+        } else {
+            ""
+        },
+        num(db, 2)
+    )
+}

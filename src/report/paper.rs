@@ -4,15 +4,19 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{cx, list, num, opt, reals, residual, tiny_deg};
+use super::format::{cx, factor_db, list, num, opt, reals, residual, tiny_deg};
 use super::{FigureFile, ReportError, write_page};
 use crate::analysis::Cx;
 use crate::figures::{
-    self, FinForcingPlot, PoleZeroData, ResponseData, TuningData, fin_forcing, pole_zero, response,
-    tuning,
+    self, BodeData, FinForcingPlot, NyquistData, PoleZeroData, ResponseData, TuningData, bode,
+    fin_forcing, nyquist, pole_zero, response, tuning,
 };
+use crate::margins::Margins;
 use crate::studies::claims::{CaseKey, ClaimResult, Comparison, Metric, Quantity};
-use crate::studies::paper::{CaseResult, ControllerKind, PaperResults, Section, TuningResult};
+use crate::studies::paper::{
+    CaseResult, ControllerKind, LOOP_RESPONSE_DECADES, LOOP_RESPONSE_POINTS, PaperResults, Section,
+    TuningResult,
+};
 use crate::tune::{StepFigures, TuneStatus};
 
 /// A table row of formatted values.
@@ -164,6 +168,32 @@ pub struct PaperContext {
     pub claims_summary: String,
     /// Tuned against the study's weights.
     pub tuning: Vec<TuningContext>,
+    /// Loop margins (absent when the section is not drawn).
+    pub margins: Option<MarginsContext>,
+}
+
+/// The margins section: one table row and two figures per case.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginsContext {
+    /// Rows: case, loop, then the margins (see the template's header).
+    pub rows: Vec<Row>,
+    /// Figures per case.
+    pub cases: Vec<MarginFigures>,
+    /// The drawn frequency grid, in words.
+    pub grid: String,
+}
+
+/// The Bode and Nyquist figures of one case's loop.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginFigures {
+    /// Case name (anchor).
+    pub name: String,
+    /// Case title.
+    pub title: String,
+    /// Bode figure.
+    pub bode: FigureFile,
+    /// Nyquist figure.
+    pub nyquist: FigureFile,
 }
 
 /// A figure of the paper report with the data it draws.
@@ -172,6 +202,8 @@ enum Figure {
     Response(ResponseData),
     PoleZero(PoleZeroData),
     Tuning(TuningData),
+    Bode(BodeData),
+    Nyquist(NyquistData),
 }
 
 fn capitalize(s: &str) -> String {
@@ -345,6 +377,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
             tuning_context(t, figure)
         })
         .collect();
+    let margins = has(Section::Margins).then(|| margins_context(r, &mut figures));
     let context = PaperContext {
         title: r.title.clone(),
         sections: r
@@ -368,6 +401,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         claims: r.claims.iter().map(claim_row).collect(),
         claims_summary: claims_summary(&r.claims),
         tuning,
+        margins,
     };
     (context, figures)
 }
@@ -695,6 +729,9 @@ fn metric_words(m: &Metric) -> (String, &'static str, fn(f64) -> String) {
             "",
             d3,
         ),
+        Metric::PhaseMargin => ("phase margin of the loop broken at β".into(), "°", d2),
+        Metric::DiskMargin => ("disk margin α of the loop broken at β".into(), "", d3),
+        Metric::SensitivityPeak => ("|S| peak of the loop broken at β".into(), "", d2),
         Metric::ZeroDistance { target } => (
             format!("distance of the nearest zero from {}", num(*target, 4)),
             "",
@@ -915,6 +952,145 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
     }
 }
 
+/// Which loop a case's margins refer to, in words.
+fn loop_words(c: &CaseResult) -> &'static str {
+    match c.spec.controller {
+        ControllerKind::Optimal => "LQR loop L(z) = K_a(zI − A_a)⁻¹B_a",
+        ControllerKind::Inverse => "inverse controller's feedback loop L(z) = K(zI − A_d)⁻¹B_d",
+    }
+}
+
+/// One row of the margins table: case, loop, phase margin, lower and upper gain margins,
+/// delay margin, disk margin, |S| and |T| peaks.
+fn margin_row(c: &CaseResult, m: &Margins) -> Row {
+    let nyquist = std::f64::consts::PI / c.sample_period_s;
+    let at = |v: String, w: Option<f64>| match w {
+        Some(w) if (w - nyquist).abs() <= 1e-9 * nyquist => format!("{v} at π/T*"),
+        Some(w) => format!("{v} at {} rad/s", num(w, 3)),
+        None => v,
+    };
+    let or_none = |v: Option<String>, w: Option<f64>| v.map_or("none".into(), |v| at(v, w));
+    vec![
+        c.spec.name.clone(),
+        match c.spec.controller {
+            ControllerKind::Optimal => "LQR".into(),
+            ControllerKind::Inverse => "inverse".into(),
+        },
+        or_none(
+            m.phase_margin_deg.map(|p| format!("{}°", num(p, 2))),
+            m.gain_crossover_rad_s,
+        ),
+        or_none(
+            m.gain_margin_lower.map(|g| factor_db(g, 3)),
+            m.phase_crossover_lower_rad_s,
+        ),
+        or_none(
+            m.gain_margin_upper.map(|g| factor_db(g, 3)),
+            m.phase_crossover_upper_rad_s,
+        ),
+        match (m.delay_margin_s, m.delay_margin_samples) {
+            (Some(s), Some(k)) => format!("{} s ({} samples)", num(s, 4), num(k, 3)),
+            _ => "none".into(),
+        },
+        format!(
+            "{}: gain {} to {}, phase ±{}°",
+            at(num(m.disk_margin, 3), Some(m.disk_margin_rad_s)),
+            num(m.disk_gain_range.0, 3),
+            m.disk_gain_range.1.map_or("∞".into(), |g| num(g, 3)),
+            num(m.disk_phase_margin_deg, 2)
+        ),
+        at(
+            factor_db(m.sensitivity_peak, 3),
+            Some(m.sensitivity_peak_rad_s),
+        ),
+        at(
+            factor_db(m.complementary_sensitivity_peak, 3),
+            Some(m.complementary_sensitivity_peak_rad_s),
+        ),
+        if m.closed_loop_stable {
+            "stable".into()
+        } else {
+            "unstable".into()
+        },
+    ]
+}
+
+/// The margins table and, per case with a loop response, its Bode and Nyquist figures.
+fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) -> MarginsContext {
+    let mut rows = Vec::new();
+    let mut cases = Vec::new();
+    for c in &r.cases {
+        let Some(m) = c.loop_margins() else {
+            continue;
+        };
+        rows.push(margin_row(c, m));
+        let Some(resp) = &c.loop_response else {
+            continue;
+        };
+        let n = &c.spec.name;
+        let point = format!(
+            "{} Hz, d_cg = {} m, n_s = {}",
+            c.spec.freq, c.spec.d_cg, c.spec.n_s
+        );
+        let bode = FigureFile::new(
+            &format!("{n}-bode"),
+            format!(
+                "{n}: Bode plot of the {}, broken at the fin input β ({point}, T* = {} s), up to π/T* = {} rad/s; \
+                 green: the gain crossover and the phase margin; red: the gain margins at the phase crossovers.",
+                loop_words(c),
+                num(c.sample_period_s, 4),
+                num(std::f64::consts::PI / c.sample_period_s, 3)
+            ),
+            bode::SIZE,
+        );
+        figures.push((
+            bode.clone(),
+            Figure::Bode(BodeData::new(
+                format!(
+                    "{n}: {} loop broken at β, {point}",
+                    c.spec.controller.label()
+                ),
+                resp,
+                m,
+                std::f64::consts::PI / c.sample_period_s,
+            )),
+        ));
+        let nyq = FigureFile::new(
+            &format!("{n}-nyquist"),
+            format!(
+                "{n}: Nyquist plot of the same loop near −1, with the unit circle and the disk that the disk \
+                 margin α = {} keeps L out of (gain {} to {}, phase ±{}°).",
+                num(m.disk_margin, 3),
+                num(m.disk_gain_range.0, 3),
+                m.disk_gain_range.1.map_or("∞".into(), |g| num(g, 3)),
+                num(m.disk_phase_margin_deg, 2)
+            ),
+            nyquist::SIZE,
+        );
+        figures.push((
+            nyq.clone(),
+            Figure::Nyquist(NyquistData::new(
+                format!("{n}: {} loop near −1", c.spec.controller.label()),
+                resp,
+                m,
+            )),
+        ));
+        cases.push(MarginFigures {
+            name: n.clone(),
+            title: case_title(c),
+            bode,
+            nyquist: nyq,
+        });
+    }
+    MarginsContext {
+        rows,
+        cases,
+        grid: format!(
+            "{LOOP_RESPONSE_POINTS} log-spaced frequencies over {LOOP_RESPONSE_DECADES} decades below π/T*"
+        ),
+    }
+}
+
 /// Draws one figure and writes its data beside it.
 fn draw(fig: &Figure, file: &FigureFile, dir: &Path) -> Result<(), ReportError> {
     let svg = dir.join(&file.file);
@@ -933,6 +1109,14 @@ fn draw(fig: &Figure, file: &FigureFile, dir: &Path) -> Result<(), ReportError> 
         }
         Figure::Tuning(d) => {
             figures::tuning_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::Bode(d) => {
+            figures::bode_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::Nyquist(d) => {
+            figures::nyquist_figure(d, &svg)?;
             file.write_data(dir, d)?;
         }
     }

@@ -46,6 +46,14 @@ pub enum Metric {
     SwaySinusoidR2,
     /// R² of a sinusoid at ω_r fitted to the sampled r.
     YawRateSinusoidR2,
+    /// Phase margin of the case's loop broken at β \[deg\] (the LQR loop for an optimal case,
+    /// the inverse controller's feedback loop for an inverse one; see
+    /// [`CaseResult::loop_margins`]).
+    PhaseMargin,
+    /// Symmetric disk margin α of the case's loop broken at β.
+    DiskMargin,
+    /// Peak of |S| = |1/(1 + L)| of the case's loop broken at β.
+    SensitivityPeak,
     /// Distance from `target` to the nearest zero of G(z).
     ZeroDistance {
         /// The zero the paper prints.
@@ -195,6 +203,11 @@ const C4: &str = "Case 4 (inverse, 6 Hz, d_cg = 0)";
 const C4B: &str = "Case 4 (inverse, 6 Hz, d_cg = 0.15 m)";
 const CC: &str = "Conclusions";
 
+/// The paper offers its weights as a working design without a robustness check; the rows
+/// with these words judge that against conventional bounds at the fin input.
+const ROBUST: &str = "the paper's weights give a usable, robust regulator (implied; judged against the \
+    conventional bounds phase margin > 30° and |S| peak < 2, i.e. 6 dB, at the fin input β)";
+
 use Comparison::{Above, AbsAtMost, Below, Within};
 use Metric::*;
 
@@ -219,6 +232,8 @@ pub const CLAIMS: &[Claim] = &[
         value(TerminalSampleError, O80),
         Below(1e-3),
     ),
+    claim(C1, ROBUST, value(PhaseMargin, O80), Above(30.0)),
+    claim(C1, ROBUST, value(SensitivityPeak, O80), Below(2.0)),
     claim(
         C1B,
         "zeros at 1.48 and −0.75",
@@ -285,6 +300,8 @@ pub const CLAIMS: &[Claim] = &[
         value(FinMoment, O60),
         Below(1.0),
     ),
+    claim(C2, ROBUST, value(PhaseMargin, O60), Above(30.0)),
+    claim(C2, ROBUST, value(SensitivityPeak, O60), Below(2.0)),
     claim(
         C2B,
         "zeros at 1.7138 and −0.7058",
@@ -384,6 +401,18 @@ pub const CLAIMS: &[Claim] = &[
     ),
     claim(
         CC,
+        "higher fin frequency performs better",
+        diff(DiskMargin, O80, O60),
+        Above(0.0),
+    ),
+    claim(
+        CC,
+        "higher fin frequency performs better",
+        diff(DiskMargin, I80, I60),
+        Above(0.0),
+    ),
+    claim(
+        CC,
         "fins near the cg give better manoeuvrability",
         diff(MaxBias, O815, O80),
         Above(0.0),
@@ -435,6 +464,9 @@ fn measure(c: &CaseResult, metric: Metric) -> Option<f64> {
         HeadingTrackingError => track.map(|t| t.heading_error_deg),
         SwaySinusoidR2 => track.map(|t| t.v_sinusoid_r2),
         YawRateSinusoidR2 => track.map(|t| t.r_sinusoid_r2),
+        PhaseMargin => c.loop_margins().and_then(|m| m.phase_margin_deg),
+        DiskMargin => c.loop_margins().map(|m| m.disk_margin),
+        SensitivityPeak => c.loop_margins().map(|m| m.sensitivity_peak),
         ZeroDistance { target } => c
             .design
             .zeros

@@ -15,6 +15,7 @@ use crate::analysis::{Cx, DesignSpec, DesignSummary};
 use crate::control::inverse::InverseController;
 use crate::control::lqr::{self, LqrController, LqrWeights};
 use crate::control::reference::CommandGenerator;
+use crate::margins::{self, FrequencyResponse, LoopTransfer, Margins};
 use crate::metrics::{self, StepMetrics, TrackingMetrics};
 use crate::sim::{HybridPlant, TimeResponse};
 use crate::study::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
@@ -93,6 +94,8 @@ pub enum Section {
     Claims,
     /// Tuned LQR weights against the study's, for the `tune` entries.
     Tuning,
+    /// Loop margins of every case's controller, with a Bode and a Nyquist figure per case.
+    Margins,
 }
 
 /// Sinusoidal reference of the inverse cases, in degrees where people write it.
@@ -237,6 +240,7 @@ fn default_sections() -> Vec<Section> {
         Section::Cases,
         Section::Claims,
         Section::Tuning,
+        Section::Margins,
     ]
 }
 
@@ -559,6 +563,89 @@ pub struct CaseResult {
     pub metrics: Option<CaseMetrics>,
     /// The time response as drawn (absent when the controller failed).
     pub trace: Option<Trace>,
+    /// Frequency response of this case's loop, broken at the fin input β (the LQR loop
+    /// L = K_a (zI − A_a)⁻¹ B_a for optimal cases, the inverse controller's feedback loop
+    /// L = K (zI − A_d)⁻¹ B_d for inverse cases), on [`LOOP_RESPONSE_POINTS`] log-spaced
+    /// frequencies up to π/T* plus the margins' frequencies; absent when the controller failed
+    /// or the `margins` section is not drawn. Its margins are [`CaseResult::loop_margins`].
+    #[serde(default)]
+    pub loop_response: Option<FrequencyResponse>,
+}
+
+/// Log-spaced frequencies of a case's loop response, over [`LOOP_RESPONSE_DECADES`] decades
+/// below π/T*.
+pub const LOOP_RESPONSE_POINTS: usize = 300;
+/// Decades below π/T* where a case's loop response starts.
+pub const LOOP_RESPONSE_DECADES: f64 = 2.5;
+
+impl CaseResult {
+    /// The margins of this case's loop, broken at β: `design.margins` (LQR) for an optimal
+    /// case, `design.inverse.margins` for an inverse one.
+    pub fn loop_margins(&self) -> Option<&Margins> {
+        match self.spec.controller {
+            ControllerKind::Optimal => self.design.margins.as_ref(),
+            ControllerKind::Inverse => self.design.inverse.margins.as_ref(),
+        }
+    }
+}
+
+/// L(e^{jωT*}) on a log grid up to π/T* with every finite margin frequency in (0, π/T*]
+/// added, so that the crossovers and peaks lie on the drawn curve; points where L is not
+/// finite are left out (stored results hold no NaN or ∞).
+fn loop_response(l: &LoopTransfer, m: &Margins) -> FrequencyResponse {
+    let nyquist = l.nyquist_rad_s();
+    let mut omega = margins::log_grid(
+        nyquist * 10f64.powf(-LOOP_RESPONSE_DECADES),
+        nyquist,
+        LOOP_RESPONSE_POINTS,
+    );
+    let lowest = omega[0];
+    omega.extend(
+        [
+            m.gain_crossover_rad_s,
+            m.phase_crossover_lower_rad_s,
+            m.phase_crossover_upper_rad_s,
+            m.delay_crossover_rad_s,
+            Some(m.disk_margin_rad_s),
+            Some(m.sensitivity_peak_rad_s),
+            Some(m.complementary_sensitivity_peak_rad_s),
+        ]
+        .into_iter()
+        .flatten()
+        .filter(|w| *w > lowest && *w <= nyquist),
+    );
+    omega.sort_by(f64::total_cmp);
+    omega.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * *b);
+    let r = margins::frequency_response(l, &omega);
+    let keep: Vec<bool> = (0..r.omega_rad_s.len())
+        .map(|i| {
+            [
+                r.re[i],
+                r.im[i],
+                r.magnitude[i],
+                r.phase_deg[i],
+                r.sensitivity[i],
+                r.complementary_sensitivity[i],
+            ]
+            .iter()
+            .all(|v| v.is_finite())
+        })
+        .collect();
+    let pick = |v: &[f64]| -> Vec<f64> {
+        v.iter()
+            .zip(&keep)
+            .filter_map(|(x, k)| k.then_some(*x))
+            .collect()
+    };
+    FrequencyResponse {
+        omega_rad_s: pick(&r.omega_rad_s),
+        re: pick(&r.re),
+        im: pick(&r.im),
+        magnitude: pick(&r.magnitude),
+        phase_deg: pick(&r.phase_deg),
+        sensitivity: pick(&r.sensitivity),
+        complementary_sensitivity: pick(&r.complementary_sensitivity),
+    }
 }
 
 /// Runs a paper study.
@@ -756,7 +843,25 @@ fn run_case(model: &ModelSpec, study: &PaperStudy, c: &CaseSpec) -> crate::Resul
         failure: None,
         metrics: None,
         trace: None,
+        loop_response: None,
     };
+    if study.sections.contains(&Section::Margins) {
+        let l = match c.controller {
+            ControllerKind::Optimal => point
+                .lqr
+                .as_ref()
+                .ok()
+                .map(|d| margins::lqr_loop(d, &point.model)),
+            ControllerKind::Inverse => point
+                .inverse
+                .as_ref()
+                .ok()
+                .map(|d| margins::inverse_loop(d, &point.model)),
+        };
+        if let (Some(l), Some(m)) = (l, result.loop_margins()) {
+            result.loop_response = Some(loop_response(&l, m));
+        }
+    }
     let mut setpoint = None;
     let response = match c.controller {
         ControllerKind::Optimal => match &point.lqr {

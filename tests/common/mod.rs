@@ -62,7 +62,7 @@ pub fn small_paper() -> Study {
     study(
         r#"{
         "name": "small", "kind": "paper",
-        "sections": ["model", "fin_forcing", "zeros", "pole_zero", "cases", "claims"],
+        "sections": ["model", "fin_forcing", "zeros", "pole_zero", "cases", "claims", "margins"],
         "cases": [
             {"name": "a", "figure": "Fig. 6", "controller": "optimal", "freq": 8, "d_cg": 0, "duration": 6, "paper_zeros": [0.0965, -1.5548]},
             {"name": "b", "controller": "inverse", "freq": 6, "d_cg": 0, "duration": 8, "paper_zeros": [-1.6813, 0.0331]}

@@ -1,0 +1,289 @@
+//! Bode figure of a sampled loop L(e^{jωT*}): magnitude in dB and phase over a log grid up
+//! to the Nyquist frequency π/T*, with the phase margin at the gain crossover and the gain
+//! margins at the phase crossovers marked.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{FONT, FigureResult, legend, line_style, palette, range, tick_formatter, write_svg};
+use crate::margins::{FrequencyResponse, Margins};
+
+/// Size of a Bode figure \[px\].
+pub const SIZE: (u32, u32) = (900, 700);
+
+/// The phase margin as drawn: at the gain crossover, from the −180° line of the drawn phase
+/// branch to the phase.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PhaseMark {
+    /// Gain crossover \[rad/s\].
+    pub omega_rad_s: f64,
+    /// ∠L there, on the drawn (unwrapped) branch \[deg\].
+    pub phase_deg: f64,
+    /// Phase margin \[deg\].
+    pub margin_deg: f64,
+}
+
+/// A gain margin as drawn: at its phase crossover, from |L| to 0 dB.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GainMark {
+    /// Phase crossover \[rad/s\].
+    pub omega_rad_s: f64,
+    /// |L| there \[dB\] (−20 log₁₀ of the factor).
+    pub magnitude_db: f64,
+    /// The gain margin factor.
+    pub factor: f64,
+}
+
+/// What a Bode figure draws.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BodeData {
+    /// Figure title.
+    pub title: String,
+    /// ω \[rad/s\], ascending, positive.
+    pub omega_rad_s: Vec<f64>,
+    /// 20 log₁₀ |L| \[dB\].
+    pub magnitude_db: Vec<f64>,
+    /// ∠L \[deg\], unwrapped.
+    pub phase_deg: Vec<f64>,
+    /// π/T* \[rad/s\], the right end of the axis.
+    pub nyquist_rad_s: f64,
+    /// The phase margin (absent without a gain crossover).
+    pub phase_margin: Option<PhaseMark>,
+    /// The lower and upper gain margins that exist.
+    pub gain_margins: Vec<GainMark>,
+}
+
+/// Index of the grid frequency nearest to `w` (in log ω).
+fn nearest(omega: &[f64], w: f64) -> Option<usize> {
+    omega
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 / w).ln().abs().total_cmp(&(b.1 / w).ln().abs()))
+        .map(|(i, _)| i)
+}
+
+impl BodeData {
+    /// The figure data of a loop's response and margins (the crossovers are read at the
+    /// grid point nearest to each; the compute stage puts them on the grid).
+    pub fn new(
+        title: impl Into<String>,
+        response: &FrequencyResponse,
+        margins: &Margins,
+        nyquist_rad_s: f64,
+    ) -> Self {
+        let omega = &response.omega_rad_s;
+        let phase_margin = match (margins.phase_margin_deg, margins.gain_crossover_rad_s) {
+            (Some(pm), Some(w)) => nearest(omega, w).map(|i| PhaseMark {
+                omega_rad_s: w,
+                phase_deg: response.phase_deg[i],
+                margin_deg: pm,
+            }),
+            _ => None,
+        };
+        let gain_margins = [
+            (
+                margins.gain_margin_lower,
+                margins.phase_crossover_lower_rad_s,
+            ),
+            (
+                margins.gain_margin_upper,
+                margins.phase_crossover_upper_rad_s,
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(g, w)| {
+            let (g, w) = (g?, w?);
+            (w > 0.0).then_some(GainMark {
+                omega_rad_s: w,
+                magnitude_db: -20.0 * g.log10(),
+                factor: g,
+            })
+        })
+        .collect();
+        BodeData {
+            title: title.into(),
+            omega_rad_s: omega.clone(),
+            magnitude_db: response
+                .magnitude
+                .iter()
+                .map(|m| 20.0 * m.log10())
+                .collect(),
+            phase_deg: response.phase_deg.clone(),
+            nyquist_rad_s,
+            phase_margin,
+            gain_margins,
+        }
+    }
+}
+
+/// Odd multiples of 180° within `lo..hi`.
+fn critical_phases(lo: f64, hi: f64) -> Vec<f64> {
+    let first = ((lo - 180.0) / 360.0).ceil() as i64;
+    let last = ((hi - 180.0) / 360.0).floor() as i64;
+    (first..=last).map(|k| 180.0 + 360.0 * k as f64).collect()
+}
+
+/// Draws the two-panel Bode figure ([`SIZE`]) to `path`.
+pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
+    let pts = |y: &[f64]| -> Vec<(f64, f64)> {
+        data.omega_rad_s
+            .iter()
+            .copied()
+            .zip(y.iter().copied())
+            .filter(|(x, y)| *x > 0.0 && x.is_finite() && y.is_finite())
+            .collect()
+    };
+    let (mag, phase) = (pts(&data.magnitude_db), pts(&data.phase_deg));
+    let lo = mag.first().map_or(1e-2, |p| p.0);
+    let hi = data.nyquist_rad_s.max(lo * 10.0);
+    let marks_db: Vec<f64> = data.gain_margins.iter().map(|g| g.magnitude_db).collect();
+    let y_mag = range(mag.iter().map(|p| p.1).chain(marks_db), &[0.0]);
+    let y_phase = {
+        let r = range(phase.iter().map(|p| p.1), &[]);
+        // Show the −180° line of the phase margin's branch.
+        let line = data.phase_margin.map(|p| p.phase_deg - p.margin_deg);
+        let (a, b) = line.map_or((r.start, r.end), |l| {
+            (r.start.min(l - 10.0), r.end.max(l + 10.0))
+        });
+        a..b
+    };
+    write_svg(path, SIZE, |root| {
+        let (title, body) = root.split_vertically(36);
+        title.titled(&data.title, (FONT, 18))?;
+        let (top, bottom) = body.split_vertically((SIZE.1 - 36) / 2);
+        let grey = ShapeStyle::from(palette::TARGET).stroke_width(1);
+        let mark = ShapeStyle::from(palette::ZERO).stroke_width(2);
+        let cross = ShapeStyle::from(palette::CLOSED_LOOP).stroke_width(2);
+        let vertical = |w: f64, r: &std::ops::Range<f64>| vec![(w, r.start), (w, r.end)];
+
+        // Magnitude.
+        let yf = tick_formatter(y_mag.end - y_mag.start);
+        let mut chart = ChartBuilder::on(&top)
+            .caption("Magnitude |L(e^{jωT*})|", (FONT, 15))
+            .margin(8)
+            .margin_right(22)
+            .x_label_area_size(34)
+            .y_label_area_size(62)
+            .build_cartesian_2d((lo..hi).log_scale(), y_mag.clone())?;
+        chart
+            .configure_mesh()
+            .max_light_lines(1)
+            .x_desc("ω [rad/s]")
+            .y_desc("|L| [dB]")
+            .y_label_formatter(&yf)
+            .label_style((FONT, 12))
+            .axis_desc_style((FONT, 13))
+            .draw()?;
+        chart.draw_series(DashedLineSeries::new(
+            vec![(lo, 0.0), (hi, 0.0)],
+            6,
+            4,
+            grey,
+        ))?;
+        chart
+            .draw_series(LineSeries::new(mag, line_style(palette::HEADING)))?
+            .label("|L| [dB]")
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], line_style(palette::HEADING))
+            });
+        if let Some(p) = data.phase_margin {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vertical(p.omega_rad_s, &y_mag),
+                    3,
+                    3,
+                    cross,
+                ))?
+                .label(format!("gain crossover {:.3} rad/s", p.omega_rad_s))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], cross));
+        }
+        for g in &data.gain_margins {
+            chart.draw_series(std::iter::once(Circle::new(
+                (g.omega_rad_s, g.magnitude_db),
+                4,
+                mark.filled(),
+            )))?;
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(g.omega_rad_s, g.magnitude_db), (g.omega_rad_s, 0.0)],
+                    mark,
+                ))?
+                .label(format!(
+                    "gain margin ×{:.3} ({:+.2} dB) at {:.3} rad/s",
+                    g.factor, -g.magnitude_db, g.omega_rad_s
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x + 10, y - 6), (x + 10, y + 6)], mark)
+                });
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
+
+        // Phase.
+        let yf = tick_formatter(y_phase.end - y_phase.start);
+        let mut chart = ChartBuilder::on(&bottom)
+            .caption("Phase ∠L(e^{jωT*})", (FONT, 15))
+            .margin(8)
+            .margin_right(22)
+            .x_label_area_size(34)
+            .y_label_area_size(62)
+            .build_cartesian_2d((lo..hi).log_scale(), y_phase.clone())?;
+        chart
+            .configure_mesh()
+            .max_light_lines(1)
+            .x_desc("ω [rad/s]")
+            .y_desc("∠L [deg]")
+            .y_label_formatter(&yf)
+            .label_style((FONT, 12))
+            .axis_desc_style((FONT, 13))
+            .draw()?;
+        for c in critical_phases(y_phase.start, y_phase.end) {
+            chart.draw_series(DashedLineSeries::new(vec![(lo, c), (hi, c)], 6, 4, grey))?;
+        }
+        chart
+            .draw_series(LineSeries::new(phase, line_style(palette::BIAS)))?
+            .label("∠L [deg]")
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], line_style(palette::BIAS))
+            });
+        for g in &data.gain_margins {
+            chart.draw_series(DashedLineSeries::new(
+                vertical(g.omega_rad_s, &y_phase),
+                3,
+                3,
+                ShapeStyle::from(palette::ZERO).stroke_width(1),
+            ))?;
+        }
+        if let Some(p) = data.phase_margin {
+            chart.draw_series(DashedLineSeries::new(
+                vertical(p.omega_rad_s, &y_phase),
+                3,
+                3,
+                ShapeStyle::from(palette::CLOSED_LOOP).stroke_width(1),
+            ))?;
+        }
+        if let Some(p) = data.phase_margin {
+            let base = p.phase_deg - p.margin_deg;
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(p.omega_rad_s, base), (p.omega_rad_s, p.phase_deg)],
+                    cross,
+                ))?
+                .label(format!(
+                    "phase margin {:.2}° at {:.3} rad/s",
+                    p.margin_deg, p.omega_rad_s
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x + 10, y - 6), (x + 10, y + 6)], cross)
+                });
+            chart.draw_series(std::iter::once(Circle::new(
+                (p.omega_rad_s, p.phase_deg),
+                4,
+                cross.filled(),
+            )))?;
+        }
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 12)?;
+        Ok(())
+    })
+}
