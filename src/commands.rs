@@ -9,9 +9,10 @@ use crate::analysis::DesignSpec;
 use crate::control::inverse::InverseController;
 use crate::control::lqr::{LqrController, LqrWeights};
 use crate::control::reference::CommandGenerator;
-use crate::metrics::{StepMetrics, TrackingMetrics};
+use crate::metrics::TrackingMetrics;
 use crate::report::{self, ReportError, text};
 use crate::sim::HybridPlant;
+use crate::sim::step::StepSpec;
 use crate::store::{self, StoreError};
 use crate::study::{Study, StudyError};
 use crate::sweep::{Grid, SweepSettings, SweepSummary};
@@ -82,6 +83,54 @@ impl CommandError {
             value,
             reason,
         }
+    }
+}
+
+/// A writer for a standard output that is closed: every write fails with `EBADF`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ClosedOutput;
+
+impl Write for ClosedOutput {
+    fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+        Err(std::io::Error::new(
+            std::io::ErrorKind::BrokenPipe,
+            "standard output is closed",
+        ))
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Whether standard descriptor `fd` was open when the process started (Unix); `true`
+/// elsewhere. The Rust runtime reopens a closed standard descriptor on /dev/null for reading
+/// and writing before `main`; a shell redirect to /dev/null opens it for writing only, so a
+/// read-write /dev/null on 1 or 2 means the caller had closed it.
+pub fn descriptor_open(fd: i32) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        // SAFETY: fcntl only queries the descriptor; fstat fills a zeroed struct.
+        unsafe {
+            let flags = libc::fcntl(fd, libc::F_GETFL);
+            if flags == -1 {
+                return false;
+            }
+            let mut st: libc::stat = std::mem::zeroed();
+            if libc::fstat(fd, &mut st) != 0 {
+                return false;
+            }
+            let null = std::fs::metadata("/dev/null").ok();
+            let is_null = null.is_some_and(|m| m.rdev() == st.st_rdev as u64)
+                && (st.st_mode & libc::S_IFMT) == libc::S_IFCHR;
+            !(is_null && fd != 0 && (flags & libc::O_ACCMODE) == libc::O_RDWR)
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = fd;
+        true
     }
 }
 
@@ -156,6 +205,11 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
             ),
         });
     }
+    crate::sizing::step(spec.freq, spec.n_s, req.duration, req.points_per_period).map_err(|e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        let option = if field == "n_s" { "ns" } else { "duration" };
+        CommandError::option(option, e)
+    })?;
     let point = spec.analyze()?;
     let plant = HybridPlant::new(
         &spec.plant()?,
@@ -171,20 +225,15 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
                 .lqr
                 .as_ref()
                 .map_err(|e| CommandError::Failed(format!("optimal controller: {e}")))?;
-            let setpoint = setpoint_deg.to_radians();
-            let mut ctrl = LqrController::new(design, setpoint);
-            let resp = plant.simulate(&mut ctrl, req.duration)?;
-            let m = StepMetrics::measure(&resp, setpoint, 0.02, 5.0);
-            let settle = m
-                .settling_time
-                .map_or("not within the run".to_string(), |t| format!("{t:.3} s"));
-            let summary = format!(
-                "optimal: settling (±2%, intersample) {settle}, max |β| {:.3}°, wrong-way swing {:.3}°, overshoot {:.3}°, ripple {:.4}° p-p",
-                m.max_abs_bias.to_degrees(),
-                m.wrong_way.to_degrees(),
-                m.overshoot.to_degrees(),
-                m.ripple.to_degrees()
-            );
+            let step = StepSpec {
+                setpoint_deg,
+                horizon: req.duration,
+                points_per_period: req.points_per_period,
+                ..StepSpec::default()
+            };
+            let mut ctrl = LqrController::new(design, step.setpoint());
+            let (m, resp) = step.run(&plant, &mut ctrl)?;
+            let summary = text::step_summary(&m);
             (resp, summary)
         }
         Controller::Inverse {
@@ -270,13 +319,47 @@ pub struct SweepRequest {
     pub progress: bool,
 }
 
+/// Most points one `bauv sweep` evaluates.
+pub const MAX_SWEEP_POINTS: usize = 50_000_000;
+
 /// `bauv sweep`: records streamed in grid order; the summary, and the number of boundary
 /// points when asked for.
 pub fn sweep(
     req: &SweepRequest,
     stdout: &mut dyn Write,
 ) -> CommandResult<(SweepSummary, Option<usize>)> {
+    // Everything is checked, and the work sized, before the first byte is written.
     req.grid.validate()?;
+    req.settings
+        .weights
+        .validate()
+        .map_err(|e| CommandError::option("q", e))?;
+    req.settings.step.validate("").map_err(|e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        let o = match field.as_str() {
+            "horizon" => "duration",
+            "setpoint_deg" => "setpoint-deg",
+            other => other,
+        }
+        .replace('_', "-");
+        CommandError::option(&o, e)
+    })?;
+    let step = &req.settings.step;
+    let fmax = req.grid.freq.iter().copied().fold(0.0, f64::max);
+    for &n in &req.grid.n_s {
+        crate::sizing::step(fmax, n, step.horizon, step.points_per_period).map_err(|e| {
+            let crate::Error::InvalidParameter { ref field, .. } = e;
+            let o = if field == "n_s" { "ns" } else { "duration" };
+            CommandError::option(o, e)
+        })?;
+    }
+    if req.grid.len() > MAX_SWEEP_POINTS {
+        return Err(CommandError::Option {
+            option: "dcg".into(),
+            value: format!("a grid of {} points", req.grid.len()),
+            reason: format!("a sweep holds at most {MAX_SWEEP_POINTS} points (freq × dcg × ns)"),
+        });
+    }
     let target = req.json.as_ref().or(req.csv.as_ref());
     if let (Some(a), Some(b)) = (target, &req.boundary)
         && same_file(a, b)
@@ -424,23 +507,37 @@ pub struct TuneRequest {
 pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
     let option = |e: crate::Error| {
         let crate::Error::InvalidParameter { ref field, .. } = e;
+        if field == "specs" {
+            return CommandError::Option {
+                option: "settle-s".into(),
+                value: "none".into(),
+                reason: "give at least one spec: --settle-s, --max-bias-deg, --max-undershoot-deg or --pole-radius".into(),
+            };
+        }
         let name = field.replace('_', "-");
         CommandError::option(&name, e)
     };
     req.specs.validate("").map_err(option)?;
     req.settings.validate("").map_err(option)?;
-    let model = crate::Vehicle::default().model()?;
-    let fins = crate::FinData::default();
-    let outcome = crate::tune::tune(
-        &model,
-        &fins,
+    crate::sizing::tune(
         req.freq,
-        req.d_cg,
         req.n_s,
-        &req.specs,
-        &req.settings,
-        &LqrWeights::default(),
-    )?;
+        req.settings.duration,
+        req.settings.points_per_period,
+    )
+    .map_err(|e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        let o = if field == "n_s" { "ns" } else { "duration" };
+        CommandError::option(o, e)
+    })?;
+    let point = DesignSpec {
+        freq: req.freq,
+        d_cg: req.d_cg,
+        n_s: req.n_s,
+        weights: LqrWeights::default(),
+        ..DesignSpec::default()
+    };
+    let outcome = crate::tune::tune(&point, &req.specs, &req.settings)?;
     let text = if req.json {
         serde_json::to_string_pretty(&outcome).map_err(|e| CommandError::Failed(e.to_string()))?
             + "\n"

@@ -12,12 +12,13 @@ use crate::figures::{
     fin_forcing, nyquist, pole_zero, response, tuning,
 };
 use crate::margins::Margins;
+use crate::sim::step::StepFigures;
 use crate::studies::claims::{CaseKey, ClaimResult, Comparison, Metric, Quantity};
 use crate::studies::paper::{
     CaseResult, ControllerKind, LOOP_RESPONSE_DECADES, LOOP_RESPONSE_POINTS, PaperResults, Section,
     TuningResult,
 };
-use crate::tune::{StepFigures, TuneStatus};
+use crate::tune::TuneStatus;
 
 /// A table row of formatted values.
 pub type Row = Vec<String>;
@@ -615,7 +616,9 @@ fn case_metrics(c: &CaseResult) -> Vec<Row> {
         row(
             "±2 % settling time (intersample heading)",
             s.settling_time
-                .map_or("not within the run".into(), |t| format!("{t:.2} s")),
+                .map_or("not settled within the horizon".into(), |t| {
+                    format!("{t:.2} s")
+                }),
         );
         row(
             "first-sample heading y[1]",
@@ -908,20 +911,20 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
     rows.push(row(
         "settling time (±band, intersample)",
         req(sp.settle_s, " s", 3),
-        a.map_or("—".to_string(), |f| settle(f.settle_s)),
-        b.map_or("—".to_string(), |f| settle(f.settle_s)),
+        a.map_or("—".to_string(), |f| settle(f.settling_time)),
+        b.map_or("—".to_string(), |f| settle(f.settling_time)),
     ));
     rows.push(row(
         "max |β|",
         req(sp.max_bias_deg, "°", 3),
-        deg(a, |f| f.max_bias_deg),
-        deg(b, |f| f.max_bias_deg),
+        deg(a, |f| f.max_abs_bias_deg),
+        deg(b, |f| f.max_abs_bias_deg),
     ));
     rows.push(row(
         "wrong-way swing",
         req(sp.max_undershoot_deg, "°", 3),
-        deg(a, |f| f.max_undershoot_deg),
-        deg(b, |f| f.max_undershoot_deg),
+        deg(a, |f| f.wrong_way_deg),
+        deg(b, |f| f.wrong_way_deg),
     ));
     rows.push(row(
         "overshoot",
@@ -932,8 +935,8 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
     rows.push(row(
         "closed-loop pole radius",
         req(sp.pole_radius, "", 4),
-        a.map_or("—".to_string(), |f| num(f.pole_radius, 4)),
-        opt(b.map(|f| f.pole_radius), 4),
+        opt(a.and(o.spectral_radius), 4),
+        opt(b.and(t.reference_spectral_radius), 4),
     ));
     if o.status == TuneStatus::Infeasible {
         // Nothing was tuned: the outcome holds the study's weights unchanged.

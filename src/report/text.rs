@@ -4,6 +4,7 @@ use super::format::cx_plain;
 use crate::analysis::DesignSummary;
 use crate::margins::Margins;
 use crate::sim::TimeResponse;
+use crate::sim::step::StepFigures;
 use crate::tune::{TuneOutcome, TuneStatus};
 
 /// The `bauv analyze` table of a design point.
@@ -290,4 +291,17 @@ pub fn tune_table(o: &TuneOutcome) -> String {
         ));
     }
     s
+}
+
+/// The one-line summary of a set-point step (`bauv simulate --csv` prints it).
+pub fn step_summary(m: &StepFigures) -> String {
+    let settle = m
+        .settling_time
+        .map_or("not settled within the horizon".to_string(), |t| {
+            format!("{t:.3} s")
+        });
+    format!(
+        "optimal: settling (±2%, intersample) {settle}, max |β| {:.3}°, wrong-way swing {:.3}°, overshoot {:.3}°, ripple {:.4}° p-p",
+        m.max_abs_bias_deg, m.wrong_way_deg, m.overshoot_deg, m.ripple_deg
+    )
 }
