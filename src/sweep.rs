@@ -4,7 +4,8 @@
 //! one-period map per n_s, and B_d, d affine in d_cg; likewise the intersample maps of the
 //! hybrid plant are computed once per (frequency, n_s) and are affine in d_cg. Each point then
 //! costs one analysis (zeros, DARE, K, poles, C_a) and a sampled closed-loop recursion with the
-//! intersample heading evaluated from those maps ([`crate::sim::affine`]).
+//! intersample heading evaluated from those maps ([`crate::sim::affine`]), and the loop
+//! margins of both controllers ([`crate::margins`], each loop broken at the fin input β).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -14,6 +15,7 @@ use crate::control::lqr::LqrWeights;
 use crate::discretize::{DiscreteModel, PeriodMap};
 use crate::error::{Error, Result};
 use crate::fin::FinData;
+use crate::margins::{self, Margins};
 use crate::sim::affine::{HeadingMaps, StepEvaluator};
 use crate::sim::step::{StepFigures, StepSpec};
 use crate::transfer::{ZeroKind, ZeroLocation};
@@ -167,6 +169,12 @@ pub struct SweepRecord {
     pub c_a: Option<[f64; 3]>,
     /// The set-point step under the LQR (`None` without a stabilizing solution).
     pub step: Option<StepFigures>,
+    /// Margins of the LQR loop L(z) = K_a (zI − A_a)⁻¹ B_a, broken at β (the `analyze --json`
+    /// `margins`; `None` without a stabilizing solution).
+    pub margins: Option<Margins>,
+    /// Margins of the inverse controller's feedback loop L(z) = K (zI − A_d)⁻¹ B_d, broken at
+    /// β (the `analyze --json` `inverse.margins`; `None` without an inverse design).
+    pub inverse_margins: Option<Margins>,
 }
 
 /// Counts over a sweep.
@@ -229,6 +237,12 @@ fn record(
             None
         }
     };
+    let lqr_margins = p.lqr.as_ref().ok().map(|d| margins::of_lqr(d, model));
+    let inverse_margins = p
+        .inverse
+        .as_ref()
+        .ok()
+        .map(|d| margins::of_inverse(d, model));
     SweepRecord {
         freq: model.freq,
         d_cg: model.d_cg,
@@ -245,6 +259,8 @@ fn record(
         spectral_radius,
         c_a,
         step: step_rec,
+        margins: lqr_margins,
+        inverse_margins,
     }
 }
 
@@ -375,7 +391,33 @@ pub const CSV_HEADER: &str = "freq_hz,d_cg_m,n_s,status,max_zero_modulus,nonmini
 zero1_re,zero1_im,zero2_re,zero2_im,ol_pole1_re,ol_pole1_im,ol_pole2_re,ol_pole2_im,ol_pole3_re,ol_pole3_im,\
 k1,k2,k3,k4,spectral_radius,cl_pole1_re,cl_pole1_im,cl_pole2_re,cl_pole2_im,cl_pole3_re,cl_pole3_im,\
 cl_pole4_re,cl_pole4_im,c_a1,c_a2,c_a3,settling_time_s,max_abs_bias_deg,wrong_way_deg,ripple_deg,\
-intersample_deg,reason";
+intersample_deg,\
+phase_margin_deg,gain_crossover_rad_s,gain_margin_lower,gain_margin_upper,delay_margin_s,disk_margin,\
+disk_gain_low,disk_gain_high,disk_phase_margin_deg,sensitivity_peak,complementary_sensitivity_peak,\
+inv_phase_margin_deg,inv_gain_crossover_rad_s,inv_gain_margin_lower,inv_gain_margin_upper,inv_delay_margin_s,\
+inv_disk_margin,inv_disk_gain_low,inv_disk_gain_high,inv_disk_phase_margin_deg,inv_sensitivity_peak,\
+inv_complementary_sensitivity_peak,reason";
+
+/// The margins columns of one loop, in [`CSV_HEADER`] order (empty where absent; an
+/// unbounded disk gain range has an empty `disk_gain_high`).
+fn margin_cells(m: Option<&Margins>) -> [Option<f64>; 11] {
+    let Some(m) = m else {
+        return [None; 11];
+    };
+    [
+        m.phase_margin_deg,
+        m.gain_crossover_rad_s,
+        m.gain_margin_lower,
+        m.gain_margin_upper,
+        m.delay_margin_s,
+        Some(m.disk_margin),
+        Some(m.disk_gain_range.0),
+        m.disk_gain_range.1,
+        Some(m.disk_phase_margin_deg),
+        Some(m.sensitivity_peak),
+        Some(m.complementary_sensitivity_peak),
+    ]
+}
 
 /// One CSV row (empty cells where a value does not exist).
 pub fn csv_row(r: &SweepRecord) -> String {
@@ -424,6 +466,11 @@ pub fn csv_row(r: &SweepRecord) -> String {
     cell(&mut o, r.step.map(|s| s.wrong_way_deg));
     cell(&mut o, r.step.map(|s| s.ripple_deg));
     cell(&mut o, r.step.map(|s| s.intersample_deg));
+    for m in [r.margins.as_ref(), r.inverse_margins.as_ref()] {
+        for v in margin_cells(m) {
+            cell(&mut o, v);
+        }
+    }
     if let Some(reason) = &r.reason {
         let _ = write!(o, "\"{}\"", reason.replace('"', "'"));
     }

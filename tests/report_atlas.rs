@@ -33,10 +33,12 @@ fn atlas_study_runs_and_writes_its_report() {
     assert!(r.tradeoff.intersample_deg.iter().all(|x| x.is_some()));
     let dir = tempfile::tempdir().unwrap();
     let w = bauv::write_report(&results, &dir.path().join("a")).unwrap();
-    assert_eq!(w.figures.len(), 2 + 5);
+    // Two zero maps, five curves figures, a disk- and a phase-margin map per n_s and the
+    // margins against n_s.
+    assert_eq!(w.figures.len(), 2 + 5 + 2 * 2 + 1);
     let html = std::fs::read_to_string(dir.path().join("a/index.html")).unwrap();
     assert_eq!(html.matches("class=\"figure\"").count(), w.figures.len());
-    assert!(html.contains("data-figures-expected=\"7\""));
+    assert!(html.contains("data-figures-expected=\"12\""));
     assert_sources_exist(&html, &dir.path().join("a"));
     let svg = std::fs::read_to_string(dir.path().join("a/map-ns4.svg")).unwrap();
     assert!(svg.contains("fin position d_cg [m]") && svg.contains("max |z|"));
@@ -47,4 +49,47 @@ fn atlas_study_runs_and_writes_its_report() {
         .find(|f| f.file == "gains-dcg.svg")
         .unwrap();
     assert_eq!((gains.width, gains.height), bauv::figures::curves::size(6));
+}
+
+#[test]
+fn atlas_margin_maps_and_tradeoff_agree_with_single_point_analysis() {
+    let Results::Sweep(r) = run_study(&small_atlas()).unwrap() else {
+        panic!("an atlas study")
+    };
+    assert_eq!(r.margin_maps.len(), 2);
+    for (n, ns) in [(0, 1), (1, 4)] {
+        let m = &r.margin_maps[n];
+        assert_eq!(m.n_s, ns);
+        assert_eq!(m.disk_margin.len(), 7);
+        for (i, &f) in r.freq.iter().enumerate() {
+            for (j, &d) in r.d_cg.iter().enumerate() {
+                let p = point(f, d, ns);
+                let direct = p.lqr_margins();
+                assert_eq!(m.disk_margin[i][j], direct.map(|x| x.disk_margin));
+                assert_eq!(
+                    m.phase_margin_deg[i][j],
+                    direct.and_then(|x| x.phase_margin_deg)
+                );
+            }
+        }
+        let best = m.best_disk_margin.unwrap();
+        let all = m.disk_margin.iter().flatten().flatten();
+        assert_eq!(best[0], all.fold(0.0, |a: f64, b| a.max(*b)));
+    }
+    // At 8 Hz, d_cg = 0, n_s = 4: the paper's LQR loop, 18.58° and α = 0.268.
+    let t = &r.tradeoff;
+    let k = t.n_s.iter().position(|&n| n == 4).unwrap();
+    assert!((t.phase_margin_deg[k].unwrap() - 18.5837).abs() < 1e-3);
+    assert!((t.disk_margin[k].unwrap() - 0.268191).abs() < 1e-5);
+    // Longer holds cost margin here.
+    let pm: Vec<f64> = t.phase_margin_deg.iter().map(|x| x.unwrap()).collect();
+    assert!(pm.windows(2).all(|w| w[1] < w[0]), "{pm:?}");
+    let ctx = bauv::report::atlas::context(&r);
+    assert_eq!(ctx.margin_rows.len(), 2);
+    assert_eq!(ctx.tradeoff_margin_rows[k][1], "18.58");
+    assert!(
+        ctx.margin_maps[0]
+            .caption
+            .contains("broken at the fin input β")
+    );
 }

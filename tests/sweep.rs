@@ -393,3 +393,90 @@ fn records_stream_out_in_grid_order_window_by_window() {
     );
     assert_eq!(*at_progress.last().unwrap(), 1800);
 }
+
+#[test]
+fn records_carry_both_loops_margins_as_analyze_gives_them() {
+    let grid = Grid {
+        freq: vec![6.0, 8.0],
+        d_cg: vec![0.0, 0.15],
+        n_s: vec![1, 4],
+    };
+    let s = SweepSettings {
+        step: StepSpec {
+            horizon: 1e-9,
+            ..StepSpec::default()
+        },
+        ..SweepSettings::default()
+    };
+    let (records, _) = collect(&grid, &s);
+    assert_eq!(records.len(), 8);
+    let header: Vec<&str> = bauv::sweep::CSV_HEADER.split(',').collect();
+    assert_eq!(header.last(), Some(&"reason"));
+    for r in &records {
+        let o = common::bauv(&[
+            "analyze",
+            "--freq",
+            &r.freq.to_string(),
+            "--dcg",
+            &r.d_cg.to_string(),
+            "--ns",
+            &r.n_s.to_string(),
+            "--json",
+        ]);
+        let j: serde_json::Value = serde_json::from_str(&common::stdout(&o)).unwrap();
+        let rec = serde_json::to_value(r).unwrap();
+        for (loop_key, from_analyze) in [
+            ("margins", &j["margins"]),
+            ("inverse_margins", &j["inverse"]["margins"]),
+        ] {
+            for field in [
+                "phase_margin_deg",
+                "gain_crossover_rad_s",
+                "gain_margin_lower",
+                "gain_margin_upper",
+                "delay_margin_s",
+                "disk_margin",
+                "disk_phase_margin_deg",
+                "sensitivity_peak",
+                "complementary_sensitivity_peak",
+            ] {
+                let (a, b) = (
+                    rec[loop_key][field].as_f64().unwrap(),
+                    from_analyze[field].as_f64().unwrap(),
+                );
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs(),
+                    "{loop_key}.{field} at {} Hz, {} m, n_s = {}: {a} vs {b}",
+                    r.freq,
+                    r.d_cg,
+                    r.n_s
+                );
+            }
+            assert_eq!(
+                rec[loop_key]["disk_gain_range"],
+                from_analyze["disk_gain_range"]
+            );
+        }
+        // The CSV columns hold the same numbers.
+        let row = bauv::sweep::csv_row(r);
+        let cells: Vec<&str> = row.split(',').collect();
+        let cell = |name: &str| -> f64 {
+            let i = header.iter().position(|h| *h == name).unwrap();
+            cells[i].parse().unwrap()
+        };
+        let m = r.margins.unwrap();
+        assert_eq!(cell("phase_margin_deg"), m.phase_margin_deg.unwrap());
+        assert_eq!(cell("disk_margin"), m.disk_margin);
+        assert_eq!(cell("disk_gain_low"), m.disk_gain_range.0);
+        assert_eq!(
+            cell("inv_sensitivity_peak"),
+            r.inverse_margins.unwrap().sensitivity_peak
+        );
+    }
+    // The paper's point: 18.58° for the LQR loop.
+    let p = records
+        .iter()
+        .find(|r| r.freq == 8.0 && r.d_cg == 0.0 && r.n_s == 4)
+        .unwrap();
+    assert!((p.margins.unwrap().phase_margin_deg.unwrap() - 18.5837).abs() < 1e-3);
+}

@@ -6,6 +6,7 @@
 pub mod bode;
 pub mod curves;
 pub mod fin_forcing;
+pub mod margin_map;
 pub mod nyquist;
 pub mod pole_zero;
 pub mod response;
@@ -19,6 +20,7 @@ use serde::{Deserialize, Serialize};
 pub use bode::{BodeData, bode_figure};
 pub use curves::{CurvesData, Panel, curves_figure};
 pub use fin_forcing::{FinForcingPlot, fin_forcing_figure};
+pub use margin_map::{MarginMapData, margin_map_figure};
 pub use nyquist::{NyquistData, nyquist_figure};
 pub use pole_zero::{PoleZeroData, pole_zero_figure};
 pub use response::{ResponseData, response_figure};

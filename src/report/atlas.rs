@@ -7,8 +7,8 @@ use serde::Serialize;
 use super::format::{num, opt};
 use super::{FigureFile, ReportError, write_page};
 use crate::figures::{
-    self, CurvesData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves, trajectory,
-    zero_map,
+    self, CurvesData, MarginMapData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves,
+    margin_map, trajectory, zero_map,
 };
 use crate::studies::atlas::{AtlasResults, Parameter, Trajectory};
 
@@ -36,12 +36,21 @@ pub struct AtlasContext {
     pub tradeoff: FigureFile,
     /// Trade-off table rows.
     pub tradeoff_rows: Vec<Row>,
+    /// Disk-margin and phase-margin maps, one pair per n_s (empty for results without them).
+    pub margin_maps: Vec<FigureFile>,
+    /// Margin maps table: (n_s, best disk margin and where, share with PM > 30°).
+    pub margin_rows: Vec<Row>,
+    /// The margins against n_s (absent for results without them).
+    pub tradeoff_margins: Option<FigureFile>,
+    /// Trade-off margins table rows: (n_s, PM, α, delay margin, |S| peak).
+    pub tradeoff_margin_rows: Vec<Row>,
 }
 
 enum Figure {
     Map(ZeroMapData),
     Trajectory(TrajectoryData),
     Curves(CurvesData),
+    MarginMap(MarginMapData),
 }
 
 fn label(t: &Trajectory) -> String {
@@ -313,6 +322,121 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
             ]
         })
         .collect();
+    let mut margin_maps = Vec::new();
+    for m in &r.margin_maps {
+        for (stem, what, label, values, scale, reference) in [
+            (
+                "disk",
+                "Disk margin α",
+                "α",
+                &m.disk_margin,
+                [0.0, 1.0],
+                0.5,
+            ),
+            (
+                "phase",
+                "Phase margin",
+                "PM [deg]",
+                &m.phase_margin_deg,
+                [0.0, 60.0],
+                30.0,
+            ),
+        ] {
+            margin_maps.push(add(
+                FigureFile::new(
+                    &format!("{stem}-margin-ns{}", m.n_s),
+                    format!(
+                        "n_s = {}: {} of the LQR loop L(z) = K_a(zI − A_a)⁻¹B_a, broken at the fin input β, over {} \
+                         frequencies × {} fin positions; white at {}, red below, blue above; grey: no stabilizing LQR \
+                         design (or no gain crossover).",
+                        m.n_s,
+                        what.to_lowercase(),
+                        r.freq.len(),
+                        r.d_cg.len(),
+                        if stem == "disk" { "α = 0.5 (gain 0.6 to 1.67, phase ±28°)" } else { "30°" }
+                    ),
+                    margin_map::SIZE,
+                ),
+                Figure::MarginMap(MarginMapData {
+                    title: format!("{what} of the LQR loop at β, n_s = {}", m.n_s),
+                    freq: r.freq.clone(),
+                    d_cg: r.d_cg.clone(),
+                    values: values.clone(),
+                    label: label.into(),
+                    scale,
+                    reference,
+                }),
+            ));
+        }
+    }
+    let margin_rows = r
+        .margin_maps
+        .iter()
+        .map(|m| {
+            vec![
+                m.n_s.to_string(),
+                m.best_disk_margin.map_or("—".into(), |b| {
+                    format!(
+                        "{} at {} Hz, d_cg = {} m",
+                        num(b[0], 3),
+                        num(b[1], 2),
+                        num(b[2], 3)
+                    )
+                }),
+                format!("{:.0} %", 100.0 * m.phase_margin_over_30),
+            ]
+        })
+        .collect();
+    let margin_panels = vec![
+        panel(
+            "Phase margin (LQR loop at β)",
+            "PM [deg]",
+            nscurve("phase margin", &t.phase_margin_deg),
+        ),
+        panel(
+            "Disk margin (LQR loop at β)",
+            "α",
+            nscurve("disk margin", &t.disk_margin),
+        ),
+        panel(
+            "Delay margin (LQR loop at β)",
+            "delay [s]",
+            nscurve("delay margin", &t.delay_margin_s),
+        ),
+        panel(
+            "Sensitivity peak (LQR loop at β)",
+            "max |S|",
+            nscurve("|S| peak", &t.sensitivity_peak),
+        ),
+    ];
+    let tradeoff_margins = (!t.phase_margin_deg.is_empty()).then(|| {
+        add(
+            FigureFile::new(
+                "tradeoff-margins",
+                format!(
+                    "Loop margins against n_s at f = {} Hz, d_cg = {} m: the LQR loop L(z) = K_a(zI − A_a)⁻¹B_a, \
+                     broken at the fin input β, with the study's weights.",
+                    t.freq, t.d_cg
+                ),
+                curves::size(margin_panels.len()),
+            ),
+            Figure::Curves(CurvesData {
+                title: "Loop margins against the sampling multiple".into(),
+                panels: margin_panels,
+            }),
+        )
+    });
+    let tradeoff_margin_rows = (0..t.phase_margin_deg.len())
+        .map(|i| {
+            vec![
+                t.n_s[i].to_string(),
+                opt(t.phase_margin_deg[i], 2),
+                opt(t.disk_margin[i], 3),
+                opt(t.delay_margin_s[i], 4),
+                opt(t.sensitivity_peak[i], 3),
+            ]
+        })
+        .collect();
     let context = AtlasContext {
         title: r.title.clone(),
         figure_count: figures.len(),
@@ -337,6 +461,10 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         gains,
         tradeoff,
         tradeoff_rows,
+        margin_maps,
+        margin_rows,
+        tradeoff_margins,
+        tradeoff_margin_rows,
     };
     (context, figures)
 }
@@ -355,6 +483,10 @@ fn draw(fig: &Figure, file: &FigureFile, dir: &Path) -> Result<(), ReportError> 
         }
         Figure::Curves(d) => {
             figures::curves_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::MarginMap(d) => {
+            figures::margin_map_figure(d, &svg)?;
             file.write_data(dir, d)?;
         }
     }

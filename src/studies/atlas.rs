@@ -1,6 +1,7 @@
 //! The design-space atlas: where the pulse transfer function becomes nonminimum phase as the
 //! fin frequency, the fin position d_cg and the sampling multiple n_s vary, and what the
-//! choice costs in gains, closed-loop speed, bias and intersample ripple.
+//! choice costs in gains, closed-loop speed, bias, intersample ripple and loop margins (the
+//! LQR loop broken at the fin input β, from the sweep records).
 //!
 //! COMPUTE only: [`run`] turns an [`AtlasStudy`] into [`AtlasResults`], plain numbers that
 //! serialize both ways; `report::atlas` presents them.
@@ -260,6 +261,25 @@ pub struct AtlasResults {
     pub trajectory_n_s: u32,
     /// The n_s trade-off.
     pub tradeoff: Tradeoff,
+    /// Loop margins of the LQR loop (broken at β) over the map, one per n_s.
+    #[serde(default)]
+    pub margin_maps: Vec<MarginMap>,
+}
+
+/// The LQR loop's margins, L(z) = K_a (zI − A_a)⁻¹ B_a broken at the fin input β, over
+/// (f, d_cg) at one n_s (`None` where there is no stabilizing LQR design or no gain crossover).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MarginMap {
+    /// n_s.
+    pub n_s: u32,
+    /// Symmetric disk margin α, one row per frequency, one column per d_cg.
+    pub disk_margin: Vec<Vec<Option<f64>>>,
+    /// Phase margin \[deg\], one row per frequency, one column per d_cg.
+    pub phase_margin_deg: Vec<Vec<Option<f64>>>,
+    /// The largest disk margin over the map and where: (α, f \[Hz\], d_cg \[m\]).
+    pub best_disk_margin: Option<[f64; 3]>,
+    /// Fraction of the map's points with a stabilizing design whose phase margin exceeds 30°.
+    pub phase_margin_over_30: f64,
 }
 
 /// Largest zero modulus over (f, d_cg) at one n_s, with the located boundary.
@@ -331,6 +351,18 @@ pub struct Tradeoff {
     pub wrong_way_deg: Vec<Option<f64>>,
     /// Largest intersample deviation from the sampled line \[deg\].
     pub intersample_deg: Vec<Option<f64>>,
+    /// Phase margin of the LQR loop broken at β \[deg\].
+    #[serde(default)]
+    pub phase_margin_deg: Vec<Option<f64>>,
+    /// Symmetric disk margin α of the LQR loop.
+    #[serde(default)]
+    pub disk_margin: Vec<Option<f64>>,
+    /// Delay margin of the LQR loop \[s\].
+    #[serde(default)]
+    pub delay_margin_s: Vec<Option<f64>>,
+    /// Peak of |S| of the LQR loop.
+    #[serde(default)]
+    pub sensitivity_peak: Vec<Option<f64>>,
 }
 
 /// Runs the atlas study.
@@ -357,6 +389,9 @@ pub fn run(
     // Records arrive in grid order: frequency, then n_s, then d_cg.
     let mut modulus = vec![vec![vec![0.0; d_cg.len()]; freq.len()]; a.n_s.len()];
     let mut failed = vec![0usize; a.n_s.len()];
+    type Cells = Vec<Vec<Vec<Option<f64>>>>;
+    let mut disk: Cells = vec![vec![vec![None; d_cg.len()]; freq.len()]; a.n_s.len()];
+    let mut phase: Cells = disk.clone();
     let mut index = 0usize;
     let summary = sweep::run_mapped(
         &grid,
@@ -368,13 +403,23 @@ pub fn run(
             },
             ..settings.clone()
         },
-        |r| (r.max_zero_modulus, r.gain.is_none()),
-        |(m, fail)| {
+        |r| {
+            (
+                r.max_zero_modulus,
+                r.gain.is_none(),
+                r.margins.map(|m| (m.disk_margin, m.phase_margin_deg)),
+            )
+        },
+        |(m, fail, margins)| {
             let j = index % d_cg.len();
             let n = (index / d_cg.len()) % a.n_s.len();
             let i = index / (d_cg.len() * a.n_s.len());
             modulus[n][i][j] = m;
             failed[n] += usize::from(fail);
+            if let Some((alpha, pm)) = margins {
+                disk[n][i][j] = Some(alpha);
+                phase[n][i][j] = pm;
+            }
             index += 1;
             Ok(())
         },
@@ -417,6 +462,37 @@ pub fn run(
                 crossings_positive: bnd.iter().filter(|b| b.zero.re >= 0.0).count(),
                 boundary: bnd,
                 failed: failed[n],
+            }
+        })
+        .collect();
+    let margin_maps = a
+        .n_s
+        .iter()
+        .enumerate()
+        .map(|(n, &ns)| {
+            let mut best: Option<[f64; 3]> = None;
+            let (mut designs, mut over) = (0usize, 0usize);
+            for (i, row) in disk[n].iter().enumerate() {
+                for (j, alpha) in row.iter().enumerate() {
+                    if let Some(alpha) = *alpha {
+                        designs += 1;
+                        over += usize::from(phase[n][i][j].is_some_and(|p| p > 30.0));
+                        if best.is_none_or(|b| alpha > b[0]) {
+                            best = Some([alpha, freq[i], d_cg[j]]);
+                        }
+                    }
+                }
+            }
+            MarginMap {
+                n_s: ns,
+                disk_margin: disk[n].clone(),
+                phase_margin_deg: phase[n].clone(),
+                best_disk_margin: best,
+                phase_margin_over_30: if designs > 0 {
+                    over as f64 / designs as f64
+                } else {
+                    0.0
+                },
             }
         })
         .collect();
@@ -489,6 +565,10 @@ pub fn run(
         ripple_deg: Vec::new(),
         wrong_way_deg: Vec::new(),
         intersample_deg: Vec::new(),
+        phase_margin_deg: Vec::new(),
+        disk_margin: Vec::new(),
+        delay_margin_s: Vec::new(),
+        sensitivity_peak: Vec::new(),
     };
     let grid = Grid {
         freq: vec![a.tradeoff_freq],
@@ -510,6 +590,17 @@ pub fn run(
             tradeoff
                 .intersample_deg
                 .push(r.step.map(|s| s.intersample_deg));
+            let m = r.margins.as_ref();
+            tradeoff
+                .phase_margin_deg
+                .push(m.and_then(|m| m.phase_margin_deg));
+            tradeoff.disk_margin.push(m.map(|m| m.disk_margin));
+            tradeoff
+                .delay_margin_s
+                .push(m.and_then(|m| m.delay_margin_s));
+            tradeoff
+                .sensitivity_peak
+                .push(m.map(|m| m.sensitivity_peak));
             Ok(())
         },
         |_| {},
@@ -526,5 +617,6 @@ pub fn run(
         trajectories_freq,
         trajectory_n_s: ns,
         tradeoff,
+        margin_maps,
     })
 }
