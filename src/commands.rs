@@ -511,7 +511,7 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
             return CommandError::Option {
                 option: "settle-s".into(),
                 value: "none".into(),
-                reason: "give at least one spec: --settle-s, --max-bias-deg, --max-undershoot-deg or --pole-radius".into(),
+                reason: "give at least one spec: --settle-s, --max-bias-deg, --max-undershoot-deg, --pole-radius, --min-phase-margin-deg or --min-disk-margin".into(),
             };
         }
         let name = field.replace('_', "-");

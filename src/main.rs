@@ -60,6 +60,12 @@ struct TuneArgs {
     /// Largest closed-loop pole modulus [below 1]
     #[arg(long, value_name = "R", value_parser = finite, allow_hyphen_values = true)]
     pole_radius: Option<f64>,
+    /// Smallest phase margin of the LQR loop broken at the fin input β [deg]
+    #[arg(long, value_name = "DEG", value_parser = finite, allow_hyphen_values = true)]
+    min_phase_margin_deg: Option<f64>,
+    /// Smallest symmetric disk margin α of the LQR loop broken at β [0 < α < 2]
+    #[arg(long, value_name = "ALPHA", value_parser = finite, allow_hyphen_values = true)]
+    min_disk_margin: Option<f64>,
     /// Heading step [deg]
     #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_hyphen_values = true)]
     step_deg: f64,
@@ -484,6 +490,8 @@ impl TuneArgs {
                 max_bias_deg: self.max_bias_deg,
                 max_undershoot_deg: self.max_undershoot_deg,
                 pole_radius: self.pole_radius,
+                min_phase_margin_deg: self.min_phase_margin_deg,
+                min_disk_margin: self.min_disk_margin,
                 ..TuneSpecs::default()
             },
             settings: TuneSettings {

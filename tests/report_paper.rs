@@ -17,14 +17,25 @@ fn paper_results(s: &bauv::Study) -> bauv::studies::paper::PaperResults {
 fn context_holds_formatted_values() {
     let r = paper_results(&committed_study("paper.json"));
     let ctx = context(&r);
-    // 8 responses, 8 pole–zero maps, the fin forcing, the feasible tuning (the
+    // 8 responses, 8 pole–zero maps, the fin forcing, the two feasible tunings (the
     // infeasible one has nothing tuned to draw) and a Bode and a Nyquist figure per case.
-    assert_eq!(ctx.figure_count, 18 + 16);
-    assert!(ctx.tuning[1].figure.is_none());
-    assert_eq!(ctx.tuning.len(), 2);
+    assert_eq!(ctx.figure_count, 19 + 16);
+    assert!(ctx.tuning[2].figure.is_none());
+    assert_eq!(ctx.tuning.len(), 3);
     assert_eq!(ctx.tuning[0].status, "all specs met");
-    assert_eq!(ctx.tuning[1].status, "infeasible");
-    assert!(ctx.tuning[1].diagnosis.contains("max_undershoot_deg"));
+    assert_eq!(ctx.tuning[2].status, "infeasible");
+    assert!(ctx.tuning[2].diagnosis.contains("max_undershoot_deg"));
+    // The robust tuning: margins required and met, against the paper's weights' 18.58°.
+    let robust = &ctx.tuning[1];
+    assert_eq!(robust.status, "all specs met");
+    let pm = robust
+        .rows
+        .iter()
+        .find(|r| r[0] == "phase margin (LQR loop broken at β)")
+        .unwrap();
+    assert_eq!((pm[1].as_str(), pm[3].as_str()), ("≥ 30.00°", "18.58°"));
+    let achieved: f64 = pm[2].trim_end_matches('°').parse().unwrap();
+    assert!(achieved >= 30.0, "{achieved}");
     assert_eq!(ctx.zeros.len(), 4);
     let z8 = &ctx.zeros[0];
     assert_eq!(z8.toolbox, "−1.5197, 0.1118");

@@ -20,7 +20,14 @@ fn paper_study_has_the_eight_cases() {
         .count();
     assert_eq!(optimal, 4);
     assert!(p.cases.iter().all(|c| c.n_s == 4));
-    assert_eq!(p.tune.len(), 2);
+    assert_eq!(p.tune.len(), 3);
+    // One tuning asks for loop margins as well.
+    let robust = &p.tune[1].specs;
+    assert_eq!(
+        (robust.min_phase_margin_deg, robust.min_disk_margin),
+        (Some(30.0), Some(0.4))
+    );
+    assert!(p.sections.contains(&bauv::studies::paper::Section::Margins));
     assert_eq!(s.model.weights.q, [1000.0; 4]);
 }
 

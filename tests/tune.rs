@@ -309,3 +309,74 @@ fn a_late_settling_spec_is_met_with_an_honest_settling_time() {
     assert!(achieved <= 25.0, "{achieved}");
     assert!(out.response.unwrap().settled);
 }
+
+#[test]
+fn margin_specs_are_met_on_the_returned_design() {
+    use bauv::control::lqr::augment;
+    use bauv::margins::{LoopTransfer, margins};
+    // The paper's weights give 18.58° and α = 0.268 at 8 Hz, d_cg = 0; asked for 30° and
+    // α ≥ 0.4 with the step specs, the tuner returns weights that meet all four.
+    let o = common::bauv(&[
+        "tune",
+        "--settle-s",
+        "4",
+        "--max-bias-deg",
+        "1.2",
+        "--min-phase-margin-deg",
+        "30",
+        "--min-disk-margin",
+        "0.4",
+        "--json",
+    ]);
+    assert_eq!(common::code(&o), 0, "{}", common::stderr(&o));
+    let j: serde_json::Value = serde_json::from_str(&common::stdout(&o)).unwrap();
+    assert_eq!(j["status"], "met");
+    let pm = &j["specs"]["min_phase_margin_deg"];
+    let dm = &j["specs"]["min_disk_margin"];
+    assert_eq!(
+        (pm["required"].as_f64(), pm["met"].as_bool()),
+        (Some(30.0), Some(true))
+    );
+    assert_eq!(
+        (dm["required"].as_f64(), dm["met"].as_bool()),
+        (Some(0.4), Some(true))
+    );
+    // Independently: the loop of the returned gain on the exact model.
+    let k: Vec<f64> = j["gain"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let model = common::model(8.0, 0.0, 4);
+    let (a, b) = augment(&model);
+    let gain = nalgebra::RowVector4::from_row_slice(&k);
+    let m = margins(&LoopTransfer::state_feedback(&a, &b, &gain, model.period).unwrap());
+    assert!(m.closed_loop_stable);
+    let (p, alpha) = (m.phase_margin_deg.unwrap(), m.disk_margin);
+    assert!(p >= 30.0 && alpha >= 0.4, "{p}, {alpha}");
+    assert!((p - pm["achieved"].as_f64().unwrap()).abs() < 1e-9);
+    assert!((alpha - dm["achieved"].as_f64().unwrap()).abs() < 1e-9);
+    assert!((j["margins"]["phase_margin_deg"].as_f64().unwrap() - p).abs() < 1e-9);
+    for spec in ["settle_s", "max_bias_deg"] {
+        assert_eq!(j["specs"][spec]["met"], true, "{spec}");
+    }
+
+    // A margin no weights reach is reported as not met, with the bound's direction.
+    let o = common::bauv(&["tune", "--min-phase-margin-deg", "89"]);
+    assert_eq!(common::code(&o), 1, "{}", common::stderr(&o));
+    let e = common::stderr(&o);
+    assert!(
+        e.contains("min_phase_margin_deg reaches") && e.contains("required ≥ 89"),
+        "{e}"
+    );
+
+    // Out of range: one line naming the option, exit 2.
+    let o = common::bauv(&["tune", "--min-disk-margin", "2.5"]);
+    assert_eq!(common::code(&o), 2);
+    assert!(
+        common::stderr(&o).contains("--min-disk-margin"),
+        "{}",
+        common::stderr(&o)
+    );
+}

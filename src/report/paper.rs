@@ -850,6 +850,12 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
     if let Some(v) = sp.pole_radius {
         specs.push(format!("pole radius ≤ {v}"));
     }
+    if let Some(v) = sp.min_phase_margin_deg {
+        specs.push(format!("phase margin ≥ {v}°"));
+    }
+    if let Some(v) = sp.min_disk_margin {
+        specs.push(format!("disk margin ≥ {v}"));
+    }
     let heading = format!(
         "{}: {} Hz, d_cg = {} m, n_s = {}, {}° step; {}",
         t.spec.name,
@@ -937,6 +943,25 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
         req(sp.pole_radius, "", 4),
         opt(a.and(o.spectral_radius), 4),
         opt(b.and(t.reference_spectral_radius), 4),
+    ));
+    let at_least = |v: Option<f64>, unit: &str, digits: usize| {
+        v.map_or("—".to_string(), |v| format!("≥ {}{unit}", num(v, digits)))
+    };
+    let margin = |m: Option<&Margins>, f: fn(&Margins) -> Option<f64>, unit: &str, digits| {
+        m.and_then(f)
+            .map_or("—".to_string(), |v| format!("{}{unit}", num(v, digits)))
+    };
+    rows.push(row(
+        "phase margin (LQR loop broken at β)",
+        at_least(sp.min_phase_margin_deg, "°", 2),
+        margin(o.margins.as_ref(), |m| m.phase_margin_deg, "°", 2),
+        margin(t.reference_margins.as_ref(), |m| m.phase_margin_deg, "°", 2),
+    ));
+    rows.push(row(
+        "disk margin α (LQR loop broken at β)",
+        at_least(sp.min_disk_margin, "", 3),
+        margin(o.margins.as_ref(), |m| Some(m.disk_margin), "", 3),
+        margin(t.reference_margins.as_ref(), |m| Some(m.disk_margin), "", 3),
     ));
     if o.status == TuneStatus::Infeasible {
         // Nothing was tuned: the outcome holds the study's weights unchanged.

@@ -437,6 +437,9 @@ pub struct TuningResult {
     pub reference: Option<StepFigures>,
     /// Their closed-loop spectral radius.
     pub reference_spectral_radius: Option<f64>,
+    /// Margins of their LQR loop, broken at β.
+    #[serde(default)]
+    pub reference_margins: Option<Margins>,
     /// The tuned step, as drawn (not for infeasible specs, where nothing was tuned).
     pub tuned_trace: Option<Trace>,
     /// The step with the study's weights, as drawn.
@@ -768,6 +771,9 @@ fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
         }),
         reference: reference.as_ref().map(|(_, f, _)| *f),
         reference_spectral_radius: reference.as_ref().map(|(d, _, _)| d.spectral_radius()),
+        reference_margins: reference
+            .as_ref()
+            .map(|(d, _, _)| margins::of_lqr(d, &discrete)),
         tuned_trace: tuned.filter(|_| drawn).map(|(_, _, r)| Trace::of(&r)),
         reference_trace: reference.filter(|_| drawn).map(|(_, _, r)| Trace::of(&r)),
     })

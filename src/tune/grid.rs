@@ -32,6 +32,9 @@ pub(super) struct Response {
     pub(super) beta: Vec<f64>,
     /// Closed-loop pole moduli, largest first.
     pub(super) moduli: [f64; 4],
+    /// Phase margin \[deg\] (180° without a gain crossover) and disk margin α of the LQR
+    /// loop broken at β.
+    pub(super) margins: [f64; 2],
 }
 
 impl Grid {

@@ -16,6 +16,10 @@ pub(super) struct Limits {
     pub(super) bias: Option<f64>,
     pub(super) undershoot: Option<(f64, f64)>,
     pub(super) radius: Option<(f64, f64)>,
+    /// (smallest phase margin \[deg\], scale), of the LQR loop broken at β.
+    pub(super) phase_margin: Option<(f64, f64)>,
+    /// (smallest disk margin α, scale).
+    pub(super) disk_margin: Option<(f64, f64)>,
 }
 
 impl Limits {
@@ -33,6 +37,8 @@ impl Limits {
                 .max_undershoot_deg
                 .map(|u| (u.to_radians(), u.to_radians().max(band))),
             radius: specs.pole_radius.map(|r| (r, (1.0 - r).max(0.01))),
+            phase_margin: specs.min_phase_margin_deg.map(|p| (p, p.max(1.0))),
+            disk_margin: specs.min_disk_margin.map(|a| (a, a.max(0.05))),
         }
     }
 
@@ -72,6 +78,13 @@ impl Limits {
                 out.push((Quantity::Modulus(i), 1.0, r, scale));
             }
         }
+        // Lower bounds: −margin ≤ −required.
+        if let Some((p, scale)) = self.phase_margin {
+            out.push((Quantity::PhaseMargin, -1.0, -p, scale));
+        }
+        if let Some((a, scale)) = self.disk_margin {
+            out.push((Quantity::DiskMargin, -1.0, -a, scale));
+        }
         out
     }
 }
@@ -83,6 +96,10 @@ pub(super) enum Quantity {
     Psi(usize),
     Beta(usize),
     Modulus(usize),
+    /// Phase margin of the LQR loop \[deg\].
+    PhaseMargin,
+    /// Disk margin α of the LQR loop.
+    DiskMargin,
 }
 
 pub(super) fn worst(rows: &[Row], resp: &Response) -> f64 {
@@ -97,6 +114,8 @@ impl Response {
             Quantity::Psi(p) => self.psi[p],
             Quantity::Beta(k) => self.beta[k],
             Quantity::Modulus(i) => self.moduli[i],
+            Quantity::PhaseMargin => self.margins[0],
+            Quantity::DiskMargin => self.margins[1],
         }
     }
 }

@@ -50,6 +50,7 @@ use crate::analysis::{Cx, DesignSpec};
 use crate::control::lqr::{self, LqrController, LqrDesign, LqrWeights};
 use crate::discretize::{DiscreteModel, discretize};
 use crate::error::{Error, Result, check_finite, check_positive};
+use crate::margins::{self, Margins};
 use crate::sim::affine::SteadyState;
 use crate::sim::step::{DEFAULT_BAND, DEFAULT_RIPPLE_WINDOW, StepFigures, StepSpec, field_path};
 use crate::sim::{HybridPlant, TimeResponse};
@@ -75,6 +76,11 @@ pub struct TuneSpecs {
     pub max_undershoot_deg: Option<f64>,
     /// Largest closed-loop pole modulus.
     pub pole_radius: Option<f64>,
+    /// Smallest phase margin of the LQR loop L(z) = K_a (zI − A_a)⁻¹ B_a, broken at the fin
+    /// input β \[deg\] ([`crate::margins`]).
+    pub min_phase_margin_deg: Option<f64>,
+    /// Smallest symmetric disk margin α of that loop.
+    pub min_disk_margin: Option<f64>,
 }
 
 impl Default for TuneSpecs {
@@ -86,6 +92,8 @@ impl Default for TuneSpecs {
             max_bias_deg: None,
             max_undershoot_deg: None,
             pole_radius: None,
+            min_phase_margin_deg: None,
+            min_disk_margin: None,
         }
     }
 }
@@ -139,15 +147,38 @@ impl TuneSpecs {
                 ));
             }
         }
+        if let Some(p) = self.min_phase_margin_deg {
+            check_positive(&field("min_phase_margin_deg"), p)?;
+            if p >= 180.0 {
+                return Err(Error::invalid(
+                    field("min_phase_margin_deg"),
+                    p,
+                    "must be below 180°",
+                ));
+            }
+        }
+        if let Some(a) = self.min_disk_margin {
+            check_positive(&field("min_disk_margin"), a)?;
+            if a >= 2.0 {
+                return Err(Error::invalid(
+                    field("min_disk_margin"),
+                    a,
+                    "must be below 2 (α = 2 already tolerates any gain increase)",
+                ));
+            }
+        }
         if self.settle_s.is_none()
             && self.max_bias_deg.is_none()
             && self.max_undershoot_deg.is_none()
             && self.pole_radius.is_none()
+            && self.min_phase_margin_deg.is_none()
+            && self.min_disk_margin.is_none()
         {
             return Err(Error::invalid(
                 field("specs"),
                 "none",
-                "give at least one of settle_s, max_bias_deg, max_undershoot_deg, pole_radius",
+                "give at least one of settle_s, max_bias_deg, max_undershoot_deg, pole_radius, \
+                 min_phase_margin_deg, min_disk_margin",
             ));
         }
         Ok(())
@@ -218,10 +249,11 @@ impl TuneSettings {
     }
 }
 
-/// One spec as required and as achieved in the hybrid simulation.
+/// One spec as required and as achieved in the hybrid simulation (the margins: on the
+/// returned design's loop).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SpecCheck {
-    /// The requirement (an upper bound).
+    /// The requirement: an upper bound, or a lower bound for the `min_*` margin specs.
     pub required: f64,
     /// The value in the simulation; `None` for a settling time when the heading never
     /// settles.
@@ -236,6 +268,15 @@ impl SpecCheck {
             required,
             achieved,
             met: achieved.is_some_and(|a| a <= required),
+        }
+    }
+
+    /// A lower bound: met when the achieved value is at least the requirement.
+    fn at_least(required: f64, achieved: Option<f64>) -> Self {
+        SpecCheck {
+            required,
+            achieved,
+            met: achieved.is_some_and(|a| a >= required),
         }
     }
 }
@@ -255,6 +296,12 @@ pub struct SpecReport {
     /// Closed-loop pole radius.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pole_radius: Option<SpecCheck>,
+    /// Phase margin of the LQR loop broken at β \[deg\] (a lower bound).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_phase_margin_deg: Option<SpecCheck>,
+    /// Disk margin α of the LQR loop broken at β (a lower bound).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_disk_margin: Option<SpecCheck>,
 }
 
 impl SpecReport {
@@ -265,6 +312,8 @@ impl SpecReport {
             self.max_bias_deg,
             self.max_undershoot_deg,
             self.pole_radius,
+            self.min_phase_margin_deg,
+            self.min_disk_margin,
         ]
         .iter()
         .flatten()
@@ -279,6 +328,8 @@ impl SpecReport {
             ("max_bias_deg", self.max_bias_deg),
             ("max_undershoot_deg", self.max_undershoot_deg),
             ("pole_radius", self.pole_radius),
+            ("min_phase_margin_deg", self.min_phase_margin_deg),
+            ("min_disk_margin", self.min_disk_margin),
         ] {
             if let Some(s) = s {
                 out.push((name, s));
@@ -350,6 +401,10 @@ pub struct TuneOutcome {
     pub spectral_radius: Option<f64>,
     /// Relative Riccati residual of the returned design.
     pub riccati_residual: Option<f64>,
+    /// Margins of the returned design's loop L(z) = K_a (zI − A_a)⁻¹ B_a, broken at β
+    /// (`None` without a stabilizing solution).
+    #[serde(default)]
+    pub margins: Option<Margins>,
     /// The imposed specs, required and achieved.
     pub specs: SpecReport,
     /// Every step figure of the returned weights, from the hybrid simulation.
@@ -401,9 +456,14 @@ impl TuneOutcome {
                     .filter(|(_, s)| !s.met)
                     .map(|(name, s)| {
                         format!(
-                            "{name} reaches {} (required ≤ {})",
+                            "{name} reaches {} (required {} {})",
                             s.achieved
                                 .map_or("never settles".to_string(), |a| format!("{a:.4}")),
+                            if name.starts_with("min_") {
+                                "≥"
+                            } else {
+                                "≤"
+                            },
                             s.required
                         )
                     })
@@ -601,6 +661,7 @@ impl Judged<'_> {
         };
         let (figures, _) = step_response(self.plant, &design, self.step)?;
         let radius = design.spectral_radius();
+        let margins = margins::of_lqr(&design, self.discrete);
         let report = SpecReport {
             settle_s: specs
                 .settle_s
@@ -612,6 +673,12 @@ impl Judged<'_> {
                 .max_undershoot_deg
                 .map(|u| SpecCheck::new(u, Some(figures.wrong_way_deg))),
             pole_radius: specs.pole_radius.map(|r| SpecCheck::new(r, Some(radius))),
+            min_phase_margin_deg: specs
+                .min_phase_margin_deg
+                .map(|p| SpecCheck::at_least(p, margins.phase_margin_deg)),
+            min_disk_margin: specs
+                .min_disk_margin
+                .map(|a| SpecCheck::at_least(a, Some(margins.disk_margin))),
         };
         let status = match end.status {
             TuneStatus::Infeasible => TuneStatus::Infeasible,
@@ -631,6 +698,7 @@ impl Judged<'_> {
                 .collect(),
             spectral_radius: Some(radius),
             riccati_residual: Some(design.riccati_residual),
+            margins: Some(margins),
             specs: report,
             response: Some(figures),
             binding: end.binding,
@@ -654,11 +722,16 @@ fn no_stabilizing_design(specs: &TuneSpecs, end: Ending, reason: String) -> Tune
         closed_loop_poles: Vec::new(),
         spectral_radius: None,
         riccati_residual: None,
+        margins: None,
         specs: SpecReport {
             settle_s: unmet(specs.settle_s),
             max_bias_deg: unmet(specs.max_bias_deg),
             max_undershoot_deg: unmet(specs.max_undershoot_deg),
             pole_radius: unmet(specs.pole_radius),
+            min_phase_margin_deg: specs
+                .min_phase_margin_deg
+                .map(|p| SpecCheck::at_least(p, None)),
+            min_disk_margin: specs.min_disk_margin.map(|a| SpecCheck::at_least(a, None)),
         },
         response: None,
         binding: end.binding,

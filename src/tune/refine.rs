@@ -33,7 +33,17 @@ impl Evaluator<'_> {
         for (m, z) in moduli.iter_mut().zip(&design.closed_loop_poles) {
             *m = z.norm();
         }
-        Some((design, Response { psi, beta, moduli }))
+        let m = crate::margins::of_lqr(&design, &self.grid.model);
+        let margins = [m.phase_margin_deg.unwrap_or(180.0), m.disk_margin];
+        Some((
+            design,
+            Response {
+                psi,
+                beta,
+                moduli,
+                margins,
+            },
+        ))
     }
 
     /// Largest normalized violation over all rows (∞ if the design fails).
@@ -175,6 +185,8 @@ fn lp_step(
             Quantity::Psi(p) => (0, p as i64),
             Quantity::Beta(k) => (1, k as i64),
             Quantity::Modulus(i) => (2, i as i64),
+            Quantity::PhaseMargin => (3, 0),
+            Quantity::DiskMargin => (4, 0),
         };
         let ((ka, ia), (kb, ib)) = (kind(qa), kind(qb));
         ka == kb && (ia - ib).abs() == 1 && rows[a].3 == rows[b].3
