@@ -4,9 +4,12 @@
 //! written beside each figure as JSON so a figure can be checked without recomputing.
 
 pub mod bars;
+pub mod bode;
 pub mod curves;
 pub mod fan;
 pub mod fin_forcing;
+pub mod margin_map;
+pub mod nyquist;
 pub mod pole_zero;
 pub mod probability_map;
 pub mod response;
@@ -18,9 +21,12 @@ use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
 
 pub use bars::{BarPanel, BarsData, bars_figure};
+pub use bode::{BodeData, bode_figure};
 pub use curves::{CurvesData, Panel, curves_figure};
 pub use fan::{FanData, fan_figure};
 pub use fin_forcing::{FinForcingPlot, fin_forcing_figure};
+pub use margin_map::{MarginMapData, margin_map_figure};
+pub use nyquist::{NyquistData, nyquist_figure};
 pub use pole_zero::{PoleZeroData, pole_zero_figure};
 pub use probability_map::{ProbabilityMapData, probability_map_figure};
 pub use response::{ResponseData, response_figure};

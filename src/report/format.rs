@@ -103,3 +103,18 @@ pub fn sci_num(x: f64) -> String {
         e.replace('-', "−")
     )
 }
+
+/// A gain factor with its value in dB, e.g. "0.534 (−5.44 dB)".
+pub fn factor_db(g: f64, digits: usize) -> String {
+    let db = 20.0 * g.log10();
+    format!(
+        "{} ({}{} dB)",
+        num(g, digits),
+        if db > 0.0 && num(db, 2) != "0.00" {
+            "+"
+        } else {
+            ""
+        },
+        num(db, 2)
+    )
+}

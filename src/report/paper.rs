@@ -4,19 +4,21 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{cx, list, num, opt, reals, residual, sci_num, tiny_deg};
+use super::format::{cx, factor_db, list, num, opt, reals, residual, sci_num, tiny_deg};
 use super::{FigureFile, ReportError, write_page};
 use crate::analysis::Cx;
 use crate::figures::{
-    self, FinForcingPlot, PoleZeroData, ResponseData, TuningData, fin_forcing, pole_zero, response,
-    tuning,
+    self, BodeData, FinForcingPlot, NyquistData, PoleZeroData, ResponseData, TuningData, bode,
+    fin_forcing, nyquist, pole_zero, response, tuning,
 };
+use crate::margins::Margins;
 use crate::sim::step::StepFigures;
 use crate::studies::claims::{
     self, CaseKey, ClaimResult, Kind, Metric, Quantity, Signal, Test, Window,
 };
 use crate::studies::paper::{
-    CaseResult, ControllerKind, Flag, PaperResults, Section, TuningResult,
+    CaseResult, ControllerKind, Flag, LOOP_RESPONSE_DECADES, LOOP_RESPONSE_POINTS, PaperResults,
+    Section, TuningResult,
 };
 use crate::tune::TuneStatus;
 
@@ -191,6 +193,32 @@ pub struct PaperContext {
     pub close_pct: String,
     /// Tuned against the study's weights.
     pub tuning: Vec<TuningContext>,
+    /// Loop margins (absent when the section is not drawn).
+    pub margins: Option<MarginsContext>,
+}
+
+/// The margins section: one table row and two figures per case.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginsContext {
+    /// Rows: case, loop, then the margins (see the template's header).
+    pub rows: Vec<Row>,
+    /// Figures per case.
+    pub cases: Vec<MarginFigures>,
+    /// The drawn frequency grid, in words.
+    pub grid: String,
+}
+
+/// The Bode and Nyquist figures of one case's loop.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginFigures {
+    /// Case name (anchor).
+    pub name: String,
+    /// Case title.
+    pub title: String,
+    /// Bode figure.
+    pub bode: FigureFile,
+    /// Nyquist figure.
+    pub nyquist: FigureFile,
 }
 
 /// A figure of the paper report with the data it draws.
@@ -200,6 +228,8 @@ enum Figure {
     Response(ResponseData),
     PoleZero(PoleZeroData),
     Tuning(TuningData),
+    Bode(BodeData),
+    Nyquist(NyquistData),
 }
 
 fn capitalize(s: &str) -> String {
@@ -564,6 +594,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
             tuning_context(t, figure)
         })
         .collect();
+    let margins = has(Section::Margins).then(|| margins_context(r, &mut figures));
     let context = PaperContext {
         title: r.title.clone(),
         sections: r
@@ -591,6 +622,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         similar_pct: num(claims::SIMILAR * 100.0, 0),
         close_pct: num(claims::CLOSE * 100.0, 0),
         tuning,
+        margins,
     };
     (context, figures)
 }
@@ -908,6 +940,9 @@ fn metric_words(m: &Metric) -> (String, &'static str, fn(f64) -> String) {
             "",
             d3,
         ),
+        Metric::PhaseMargin => ("phase margin of the loop broken at β", "°", d2),
+        Metric::DiskMargin => ("disk margin α of the loop broken at β", "", d3),
+        Metric::SensitivityPeak => ("|S| peak of the loop broken at β", "", d2),
         Metric::SwaySinusoidR2 => ("R² of a sinusoid at ω_r fitted to the sampled v", "", d4),
         Metric::YawRateSinusoidR2 => ("R² of a sinusoid at ω_r fitted to the sampled r", "", d4),
         Metric::PeriodVariation { signal } => (
@@ -1052,6 +1087,7 @@ fn claim_row(c: &ClaimResult) -> ClaimRow {
         Kind::Statement => "",
         Kind::Reason => "the paper's reason",
         Kind::Decomposition => "separates the uncontrolled start",
+        Kind::Implied => "implied by the paper, judged against a conventional bound",
     };
     ClaimRow {
         id: c.id.clone(),
@@ -1122,6 +1158,12 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
     }
     if let Some(v) = sp.pole_radius {
         specs.push(format!("pole radius ≤ {v}"));
+    }
+    if let Some(v) = sp.min_phase_margin_deg {
+        specs.push(format!("phase margin ≥ {v}°"));
+    }
+    if let Some(v) = sp.min_disk_margin {
+        specs.push(format!("disk margin ≥ {v}"));
     }
     let heading = format!(
         "{}: {} Hz, d_cg = {} m, n_s = {}, {}° step; {}",
@@ -1211,6 +1253,25 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
         opt(a.and(o.spectral_radius), 4),
         opt(b.and(t.reference_spectral_radius), 4),
     ));
+    let at_least = |v: Option<f64>, unit: &str, digits: usize| {
+        v.map_or("—".to_string(), |v| format!("≥ {}{unit}", num(v, digits)))
+    };
+    let margin = |m: Option<&Margins>, f: fn(&Margins) -> Option<f64>, unit: &str, digits| {
+        m.and_then(f)
+            .map_or("—".to_string(), |v| format!("{}{unit}", num(v, digits)))
+    };
+    rows.push(row(
+        "phase margin (LQR loop broken at β)",
+        at_least(sp.min_phase_margin_deg, "°", 2),
+        margin(o.margins.as_ref(), |m| m.phase_margin_deg, "°", 2),
+        margin(t.reference_margins.as_ref(), |m| m.phase_margin_deg, "°", 2),
+    ));
+    rows.push(row(
+        "disk margin α (LQR loop broken at β)",
+        at_least(sp.min_disk_margin, "", 3),
+        margin(o.margins.as_ref(), |m| Some(m.disk_margin), "", 3),
+        margin(t.reference_margins.as_ref(), |m| Some(m.disk_margin), "", 3),
+    ));
     if o.status == TuneStatus::Infeasible {
         // Nothing was tuned: the outcome holds the study's weights unchanged.
         for r in &mut rows {
@@ -1225,6 +1286,145 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
         diagnosis: o.diagnosis(),
         rows,
         figure,
+    }
+}
+
+/// Which loop a case's margins refer to, in words.
+fn loop_words(c: &CaseResult) -> &'static str {
+    match c.spec.controller {
+        ControllerKind::Optimal => "LQR loop L(z) = K_a(zI − A_a)⁻¹B_a",
+        ControllerKind::Inverse => "inverse controller's feedback loop L(z) = K(zI − A_d)⁻¹B_d",
+    }
+}
+
+/// One row of the margins table: case, loop, phase margin, lower and upper gain margins,
+/// delay margin, disk margin, |S| and |T| peaks.
+fn margin_row(c: &CaseResult, m: &Margins) -> Row {
+    let nyquist = std::f64::consts::PI / c.sample_period_s;
+    let at = |v: String, w: Option<f64>| match w {
+        Some(w) if (w - nyquist).abs() <= 1e-9 * nyquist => format!("{v} at π/T*"),
+        Some(w) => format!("{v} at {} rad/s", num(w, 3)),
+        None => v,
+    };
+    let or_none = |v: Option<String>, w: Option<f64>| v.map_or("none".into(), |v| at(v, w));
+    vec![
+        c.spec.name.clone(),
+        match c.spec.controller {
+            ControllerKind::Optimal => "LQR".into(),
+            ControllerKind::Inverse => "inverse".into(),
+        },
+        or_none(
+            m.phase_margin_deg.map(|p| format!("{}°", num(p, 2))),
+            m.gain_crossover_rad_s,
+        ),
+        or_none(
+            m.gain_margin_lower.map(|g| factor_db(g, 3)),
+            m.phase_crossover_lower_rad_s,
+        ),
+        or_none(
+            m.gain_margin_upper.map(|g| factor_db(g, 3)),
+            m.phase_crossover_upper_rad_s,
+        ),
+        match (m.delay_margin_s, m.delay_margin_samples) {
+            (Some(s), Some(k)) => format!("{} s ({} samples)", num(s, 4), num(k, 3)),
+            _ => "none".into(),
+        },
+        format!(
+            "{}: gain {} to {}, phase ±{}°",
+            at(num(m.disk_margin, 3), Some(m.disk_margin_rad_s)),
+            num(m.disk_gain_range.0, 3),
+            m.disk_gain_range.1.map_or("∞".into(), |g| num(g, 3)),
+            num(m.disk_phase_margin_deg, 2)
+        ),
+        at(
+            factor_db(m.sensitivity_peak, 3),
+            Some(m.sensitivity_peak_rad_s),
+        ),
+        at(
+            factor_db(m.complementary_sensitivity_peak, 3),
+            Some(m.complementary_sensitivity_peak_rad_s),
+        ),
+        if m.closed_loop_stable {
+            "stable".into()
+        } else {
+            "unstable".into()
+        },
+    ]
+}
+
+/// The margins table and, per case with a loop response, its Bode and Nyquist figures.
+fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) -> MarginsContext {
+    let mut rows = Vec::new();
+    let mut cases = Vec::new();
+    for c in &r.cases {
+        let Some(m) = c.loop_margins() else {
+            continue;
+        };
+        rows.push(margin_row(c, m));
+        let Some(resp) = &c.loop_response else {
+            continue;
+        };
+        let n = &c.spec.name;
+        let point = format!(
+            "{} Hz, d_cg = {} m, n_s = {}",
+            c.spec.freq, c.spec.d_cg, c.spec.n_s
+        );
+        let bode = FigureFile::new(
+            &format!("{n}-bode"),
+            format!(
+                "{n}: Bode plot of the {}, broken at the fin input β ({point}, T* = {} s), up to π/T* = {} rad/s; \
+                 green: the gain crossover and the phase margin; red: the gain margins at the phase crossovers.",
+                loop_words(c),
+                num(c.sample_period_s, 4),
+                num(std::f64::consts::PI / c.sample_period_s, 3)
+            ),
+            bode::SIZE,
+        );
+        figures.push((
+            bode.clone(),
+            Figure::Bode(BodeData::new(
+                format!(
+                    "{n}: {} loop broken at β, {point}",
+                    c.spec.controller.label()
+                ),
+                resp,
+                m,
+                std::f64::consts::PI / c.sample_period_s,
+            )),
+        ));
+        let nyq = FigureFile::new(
+            &format!("{n}-nyquist"),
+            format!(
+                "{n}: Nyquist plot of the same loop near −1, with the unit circle and the disk that the disk \
+                 margin α = {} keeps L out of (gain {} to {}, phase ±{}°).",
+                num(m.disk_margin, 3),
+                num(m.disk_gain_range.0, 3),
+                m.disk_gain_range.1.map_or("∞".into(), |g| num(g, 3)),
+                num(m.disk_phase_margin_deg, 2)
+            ),
+            nyquist::SIZE,
+        );
+        figures.push((
+            nyq.clone(),
+            Figure::Nyquist(NyquistData::new(
+                format!("{n}: {} loop near −1", c.spec.controller.label()),
+                resp,
+                m,
+            )),
+        ));
+        cases.push(MarginFigures {
+            name: n.clone(),
+            title: case_title(c),
+            bode,
+            nyquist: nyq,
+        });
+    }
+    MarginsContext {
+        rows,
+        cases,
+        grid: format!(
+            "{LOOP_RESPONSE_POINTS} log-spaced frequencies over {LOOP_RESPONSE_DECADES} decades below π/T*"
+        ),
     }
 }
 
@@ -1246,6 +1446,14 @@ fn draw(fig: &Figure, file: &FigureFile, dir: &Path) -> Result<(), ReportError> 
         }
         Figure::Tuning(d) => {
             figures::tuning_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::Bode(d) => {
+            figures::bode_figure(d, &svg)?;
+            file.write_data(dir, d)?;
+        }
+        Figure::Nyquist(d) => {
+            figures::nyquist_figure(d, &svg)?;
             file.write_data(dir, d)?;
         }
     }

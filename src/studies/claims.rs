@@ -109,6 +109,14 @@ pub enum Metric {
     },
     /// Largest zero modulus of G(z).
     MaxZeroModulus,
+    /// Phase margin of the case's loop broken at β \[deg\] (the LQR loop for an optimal case,
+    /// the inverse controller's feedback loop for an inverse one; see
+    /// [`CaseResult::loop_margins`]).
+    PhaseMargin,
+    /// Symmetric disk margin α of the case's loop broken at β.
+    DiskMargin,
+    /// Peak of |S| = |1/(1 + L)| of the case's loop broken at β.
+    SensitivityPeak,
 }
 
 /// The part of a run a figure is measured over.
@@ -198,6 +206,9 @@ pub enum Kind {
     Reason,
     /// What the first, uncontrolled interval does, apart from the controller and the zeros.
     Decomposition,
+    /// What the paper's text implies without stating it (a robust design), judged against a
+    /// conventional bound given in the row's note.
+    Implied,
 }
 
 /// One claim: the paper's case, its words and how they are judged.
@@ -334,6 +345,11 @@ impl Claim {
     }
 }
 
+/// The paper offers its weights as a working design without a robustness check; these rows
+/// judge that against conventional bounds at the fin input.
+const ROBUST: &str = "the paper's weights give a usable, robust regulator (implied)";
+const ROBUST_NOTE: &str = "Judged against the conventional bounds phase margin > 30° and |S| peak < 2 (6 dB) of the LQR loop broken at the fin input β.";
+
 const C1: &str = "Case 1 (optimal, 8 Hz, d_cg = 0)";
 const C1B: &str = "Case 1 (optimal, 8 Hz, d_cg = 0.15 m, fins forward)";
 const C2: &str = "Case 2 (optimal, 6 Hz, d_cg = 0)";
@@ -445,6 +461,12 @@ pub const CLAIMS: &[Claim] = &[
     row("C7.16", CC, "performance improves with the fin frequency (optimal: smaller bias at 8 Hz)", ratio(MaxBias, Run, O60, O80), Larger),
     row("C7.17", CC, "performance improves with the fin frequency (inverse: smaller bias at 8 Hz)", ratio(MaxBias, Run, I60, I80), Larger),
     row("C7.18", CC, "performance improves with the fin frequency (inverse: smaller tracking error at 8 Hz)", ratio(HeadingTrackingError, Run, I60, I80), Larger),
+    row("C7.19", CC, "performance improves with the fin frequency (optimal: larger disk margin at 8 Hz)", ratio(DiskMargin, Design, O80, O60), Larger),
+    row("C7.20", CC, "performance improves with the fin frequency (inverse: larger disk margin at 8 Hz)", ratio(DiskMargin, Design, I80, I60), Larger),
+    row("M.1", C1, ROBUST, value(PhaseMargin, Design, O80), above(30.0)).kind(Kind::Implied).note(ROBUST_NOTE),
+    row("M.2", C1, ROBUST, value(SensitivityPeak, Design, O80), below(2.0)).kind(Kind::Implied).note(ROBUST_NOTE),
+    row("M.3", C2, ROBUST, value(PhaseMargin, Design, O60), above(30.0)).kind(Kind::Implied).note(ROBUST_NOTE),
+    row("M.4", C2, ROBUST, value(SensitivityPeak, Design, O60), below(2.0)).kind(Kind::Implied).note(ROBUST_NOTE),
     row("C6.1", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (optimal, 8 Hz: smaller bias)", ratio(MaxBias, Run, O815, O80), Larger),
     row("C6.2", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (optimal, 6 Hz: smaller bias)", ratio(MaxBias, Run, O615, O60), Larger),
     row("C6.3", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (inverse, 8 Hz: smaller bias)", ratio(MaxBias, Run, I815, I80), Larger),
@@ -535,6 +557,9 @@ fn measure(e: &Evidence, metric: Metric, w: Option<[f64; 2]>) -> Option<f64> {
                 .map(|z| z.re);
         }
         MaxZeroModulus => return zeros.iter().map(|z| z.modulus).reduce(f64::max),
+        PhaseMargin => return c.loop_margins().and_then(|m| m.phase_margin_deg),
+        DiskMargin => return c.loop_margins().map(|m| m.disk_margin),
+        SensitivityPeak => return c.loop_margins().map(|m| m.sensitivity_peak),
         _ => {}
     }
     let r = e.response?;
@@ -646,7 +671,9 @@ fn measure(e: &Evidence, metric: Metric, w: Option<[f64; 2]>) -> Option<f64> {
             });
             if ptp > 0.0 { change / ptp } else { 0.0 }
         }
-        NearestZero { .. } | MaxZeroModulus => unreachable!("design metrics return above"),
+        NearestZero { .. } | MaxZeroModulus | PhaseMargin | DiskMargin | SensitivityPeak => {
+            unreachable!("design metrics return above")
+        }
     };
     Some(value)
 }
