@@ -179,39 +179,43 @@ impl<'a> BiasLp<'a> {
         if self.n == 0 || self.feasible(limits, limits.settle).is_ok() {
             return Vec::new();
         }
+        self.nearest_values(limits)
+            .into_iter()
+            .filter(|b| b.nearest_achievable.is_none_or(|v| v > b.required))
+            .collect()
+    }
+
+    /// The nearest achievable value of every imposed spec (settling time, max |β|, wrong-way
+    /// swing) with the others held, in the units of the specs (s, rad).
+    pub(super) fn nearest_values(&self, limits: &Limits) -> Vec<BindingSpec> {
         let mut out = Vec::new();
+        if self.n == 0 {
+            return out;
+        }
+        let entry = |spec: &str, required: f64, v: Option<f64>| BindingSpec {
+            spec: spec.into(),
+            required,
+            nearest_achievable: v,
+            steady_state: None,
+        };
         if let Some(t_s) = limits.settle {
-            let v = self.fastest_settling(limits);
-            if v.is_none_or(|v| v > t_s) {
-                out.push(BindingSpec {
-                    spec: "settle_s".into(),
-                    required: t_s,
-                    nearest_achievable: v,
-                    steady_state: None,
-                });
-            }
+            out.push(entry("settle_s", t_s, self.fastest_settling(limits)));
         }
         if let Some(b) = limits.bias {
             let v = self.minimize(limits, Free::Bias);
-            if v.is_none_or(|v| v > b) {
-                out.push(BindingSpec {
-                    spec: "max_bias_deg".into(),
-                    required: b.to_degrees(),
-                    nearest_achievable: v.map(f64::to_degrees),
-                    steady_state: None,
-                });
-            }
+            out.push(entry(
+                "max_bias_deg",
+                b.to_degrees(),
+                v.map(f64::to_degrees),
+            ));
         }
         if let Some((u, _)) = limits.undershoot {
             let v = self.minimize(limits, Free::Undershoot);
-            if v.is_none_or(|v| v > u) {
-                out.push(BindingSpec {
-                    spec: "max_undershoot_deg".into(),
-                    required: u.to_degrees(),
-                    nearest_achievable: v.map(f64::to_degrees),
-                    steady_state: None,
-                });
-            }
+            out.push(entry(
+                "max_undershoot_deg",
+                u.to_degrees(),
+                v.map(f64::to_degrees),
+            ));
         }
         out
     }

@@ -39,10 +39,15 @@
 //! as constraint rows, `bias_lp` step 1, `inverse_lqr` step 2, `refine` step 3.
 
 mod bias_lp;
+mod global;
 mod grid;
 mod inverse_lqr;
 mod limits;
 mod refine;
+mod sobol;
+mod verdict;
+
+pub use verdict::MET_TOLERANCE;
 
 use serde::{Deserialize, Serialize};
 
@@ -54,10 +59,12 @@ use crate::sim::affine::SteadyState;
 use crate::sim::step::{DEFAULT_BAND, DEFAULT_RIPPLE_WINDOW, StepFigures, StepSpec, field_path};
 use crate::sim::{HybridPlant, TimeResponse};
 use bias_lp::BiasLp;
+use global::{Candidate, Judge};
 use grid::Grid;
 use inverse_lqr::{fit_gain, inverse_lqr};
 use limits::Limits;
-use refine::{Evaluator, Refined};
+use refine::Evaluator;
+use verdict::{Achieved, Merit, judge, meets};
 
 /// The specs of a tuning problem; a spec left out is not imposed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -165,8 +172,16 @@ pub struct TuneSettings {
     /// Margin the refinement aims for on every spec, as a fraction of its scale (0.05: a
     /// bias limit of 1.2° is aimed at 1.14°).
     pub margin: f64,
-    /// Trust-region LP steps at most.
+    /// Trust-region LP steps at most, per start.
     pub max_iterations: usize,
+    /// Points of the global stage over the whole weight space (a Sobol sequence in log q).
+    pub global_points: usize,
+    /// Points of the global stage around each of its best few points.
+    pub zoom_points: usize,
+    /// Points of each of the four shrinking boxes of the final polish (0: none).
+    pub polish_points: usize,
+    /// The LQR weight family searched: diagonal Q, or also a full positive definite Q.
+    pub family: Family,
 }
 
 impl Default for TuneSettings {
@@ -176,8 +191,25 @@ impl Default for TuneSettings {
             points_per_period: 20,
             margin: 0.05,
             max_iterations: 60,
+            global_points: 2048,
+            zoom_points: 256,
+            polish_points: 256,
+            family: Family::Diagonal,
         }
     }
+}
+
+/// The family of LQR weights, Q on x_a = (v, r, ψ, x_I) with μ = 1 (the gain depends on Q/μ
+/// only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    /// Diagonal Q = diag(q).
+    #[default]
+    Diagonal,
+    /// Any positive definite Q = S M Mᵀ S (S = diag(√q), M unit lower triangular): the
+    /// diagonal family first, then a refinement in all ten parameters from its best designs.
+    Full,
 }
 
 impl TuneSettings {
@@ -207,6 +239,15 @@ impl TuneSettings {
                 "must be in [0, 0.5)",
             ));
         }
+        for (name, n) in [
+            ("global_points", self.global_points),
+            ("zoom_points", self.zoom_points),
+            ("polish_points", self.polish_points),
+        ] {
+            if n > 1 << 20 {
+                return Err(Error::invalid(field(name), n, "must be at most 1048576"));
+            }
+        }
         if self.max_iterations == 0 || self.max_iterations > 1000 {
             return Err(Error::invalid(
                 field("max_iterations"),
@@ -226,8 +267,15 @@ pub struct SpecCheck {
     /// The value in the simulation; `None` for a settling time when the heading never
     /// settles.
     pub achieved: Option<f64>,
-    /// Whether the requirement holds.
+    /// Whether the requirement holds: achieved ≤ required + [`MET_TOLERANCE`]·max(1,
+    /// |required|), so a value exactly at its bound is met.
     pub met: bool,
+    /// Normalized distance from the requirement (≤ 0 where met): (achieved − required) /
+    /// scale, the scale being the required settling time or |β|, max(U, band·|ψ*|) for the
+    /// wrong-way swing and 1 − R for the pole radius; for a heading that never settles, the
+    /// distance of settling at the end of the run plus one.
+    #[serde(deserialize_with = "crate::store::f64_or_nan")]
+    pub violation: f64,
 }
 
 impl SpecCheck {
@@ -235,7 +283,8 @@ impl SpecCheck {
         SpecCheck {
             required,
             achieved,
-            met: achieved.is_some_and(|a| a <= required),
+            met: achieved.is_some_and(|a| meets(a, required)),
+            violation: f64::NAN,
         }
     }
 }
@@ -340,6 +389,12 @@ pub struct TuneOutcome {
     pub reason: Option<String>,
     /// Diagonal of Q on x_a = (v, r, ψ, x_I).
     pub q: [f64; 4],
+    /// The family of the returned weights (diagonal unless a full Q did better).
+    pub family: Family,
+    /// The whole of Q, row by row, when the returned weights are of the full family (then
+    /// [`TuneOutcome::weights`] holds only its diagonal).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub q_matrix: Option<[[f64; 4]; 4]>,
     /// Weight μ on β².
     pub mu: f64,
     /// K = the DARE gain of (q, μ), β = −K x_a (`None` without a stabilizing solution).
@@ -356,17 +411,27 @@ pub struct TuneOutcome {
     pub response: Option<StepFigures>,
     /// Specs no bias sequence can meet (infeasible runs).
     pub binding: Vec<BindingSpec>,
+    /// For a run not met: every imposed spec's nearest achievable value over all bias
+    /// sequences with the other specs held (the feasibility LP), to set against the best
+    /// design's figures in `specs`.
+    #[serde(default)]
+    pub nearest_achievable: Vec<BindingSpec>,
     /// Weights recovered by inverse LQR from the constrained trajectory, if that step ran.
     pub inverse_lqr: Option<LqrWeights>,
     /// Trust-region LP steps taken.
     pub iterations: usize,
-    /// Largest normalized spec violation at the end (≤ 0: all met; −margin: met with margin).
+    /// Closed-loop evaluations of the search (global stage and refinement, finite
+    /// differences included).
+    #[serde(default)]
+    pub evaluations: usize,
+    /// Largest normalized spec violation of the returned design, the largest `violation` of
+    /// `specs` (≤ 0: all met; −m: met with margin m); NaN when infeasible.
     #[serde(deserialize_with = "crate::store::f64_or_nan")]
     pub worst_violation: f64,
 }
 
 impl TuneOutcome {
-    /// The returned weights.
+    /// The returned weights (for the full family, the diagonal of Q only: see `q_matrix`).
     pub fn weights(&self) -> LqrWeights {
         LqrWeights {
             q: self.q,
@@ -408,8 +473,26 @@ impl TuneOutcome {
                         )
                     })
                     .collect();
+                let nearest: Vec<String> = self
+                    .nearest_achievable
+                    .iter()
+                    .filter_map(|b| {
+                        let unit = if b.spec == "settle_s" { " s" } else { "°" };
+                        b.nearest_achievable
+                            .map(|v| format!("{} {v:.4}{unit}", b.spec))
+                    })
+                    .collect();
+                let lp = if nearest.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; over all bias sequences the nearest achievable are {}",
+                        nearest.join(", ")
+                    )
+                };
                 format!(
-                    "not met: a bias sequence meeting the specs exists, but the best LQR weights found miss: {}",
+                    "not met: a bias sequence meeting the specs exists, but the best LQR weights found (largest normalized violation {:.4}) miss: {}{lp}",
+                    self.worst_violation,
                     broken.join(", ")
                 )
             }
@@ -504,27 +587,126 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
         })
         .and_then(|k| inverse_lqr(&discrete, &k));
 
-    // 3. Trust-region LPs on the true closed loop, from each start.
-    let eval = Evaluator {
+    // 3. The global stage over the whole weight space, on the fast evaluator.
+    let judge = Judge {
         grid: &grid,
-        limits,
+        step: &step,
+        specs,
+        duration: settings.duration,
     };
-    let (refined, iterations) = refine::from_starts(&eval, start, inverse, settings);
-    let Refined {
-        theta, best, merit, ..
-    } = refined;
-    judged.finish(Ending {
-        status: TuneStatus::Met,
-        weights: LqrWeights {
-            q: theta.map(f64::exp),
+    let (global, global_evaluations) = global::search(&judge, settings);
+
+    // 4. Trust-region LPs on the true closed loop from the best few of the global stage, the
+    //    starting weights and the inverse-LQR weights, unless the global stage already meets
+    //    every spec with the margin.
+    let eval = Evaluator::new(&grid, limits);
+    let mut candidates: Vec<Candidate> = global.iter().take(1).cloned().collect();
+    let mut iterations = 0;
+    let with_margin = |m: &Merit| m.met && m.worst <= -settings.margin;
+    if !candidates.first().is_some_and(|c| with_margin(&c.merit)) {
+        let mut starts: Vec<Vec<f64>> = distinct(&global, REFINE_STARTS);
+        starts.push(refine::log_q(start));
+        starts.extend(inverse.as_ref().map(refine::log_q));
+        let refined = refine::from_starts(&eval, &starts, settings);
+        iterations += refined.iter().map(|r| r.iterations).sum::<usize>();
+        let thetas: Vec<Vec<f64>> = refined.into_iter().map(|r| r.theta).collect();
+        candidates.extend(with_merits(&judge, thetas));
+    }
+    global::rank(&mut candidates);
+
+    // 5. Polish the best on the merit itself, derivative-free.
+    let mut polish_evaluations = 0;
+    if !with_margin(&candidates[0].merit) && settings.polish_points > 0 {
+        let (more, n) = global::polish(&judge, &candidates[0], settings.polish_points);
+        polish_evaluations += n;
+        candidates.extend(more);
+        global::rank(&mut candidates);
+    }
+
+    // 6. The full family, from the best diagonal designs.
+    if settings.family == Family::Full && !with_margin(&candidates[0].merit) {
+        let starts: Vec<Vec<f64>> = distinct(&candidates, 2)
+            .into_iter()
+            .map(|mut t| {
+                t.resize(10, 0.0);
+                t
+            })
+            .collect();
+        let refined = refine::from_starts(&eval, &starts, settings);
+        iterations += refined.iter().map(|r| r.iterations).sum::<usize>();
+        let thetas: Vec<Vec<f64>> = refined.into_iter().map(|r| r.theta).collect();
+        candidates.extend(with_merits(&judge, thetas));
+        global::rank(&mut candidates);
+        if candidates[0].theta.len() > 4 && !with_margin(&candidates[0].merit) {
+            let (more, n) = global::polish(&judge, &candidates[0], settings.polish_points);
+            polish_evaluations += n;
+            candidates.extend(more);
+            global::rank(&mut candidates);
+        }
+    }
+    let evaluations = global_evaluations
+        + polish_evaluations
+        + eval.count.load(std::sync::atomic::Ordering::Relaxed)
+        + candidates.len();
+    let best = &candidates[0].theta;
+    let design = refine::design(&discrete, best).ok();
+    let full = best.len() > 4;
+    let weights = match &design {
+        Some(d) => d.weights,
+        None => LqrWeights {
+            q: [0, 1, 2, 3].map(|i| best[i].exp()),
             mu: 1.0,
         },
-        design: best.map(|(d, _)| d),
+    };
+    let q_matrix = full.then(|| {
+        let q = refine::q_matrix(best);
+        std::array::from_fn(|i| std::array::from_fn(|j| q[(i, j)]))
+    });
+    let mut outcome = judged.finish(Ending {
+        status: TuneStatus::Met,
+        weights,
+        design,
         binding: Vec::new(),
         inverse_lqr: inverse,
         iterations,
-        worst_violation: merit,
-    })
+        worst_violation: f64::NAN,
+    })?;
+    outcome.family = if full { Family::Full } else { Family::Diagonal };
+    outcome.q_matrix = q_matrix;
+    outcome.evaluations = evaluations;
+    if outcome.status == TuneStatus::NotMet {
+        outcome.nearest_achievable = as_written(lp.nearest_values(&limits), specs);
+    }
+    Ok(outcome)
+}
+
+/// Refinement starts from the global stage.
+const REFINE_STARTS: usize = 3;
+
+/// The first `n` candidates' θ that differ from every earlier one by a tenth of a decade in
+/// some weight.
+fn distinct(c: &[Candidate], n: usize) -> Vec<Vec<f64>> {
+    let mut out: Vec<Vec<f64>> = Vec::new();
+    for cand in c {
+        if out.len() == n || !cand.merit.worst.is_finite() {
+            break;
+        }
+        let far = |o: &Vec<f64>| o.iter().zip(&cand.theta).any(|(a, b)| (a - b).abs() > 0.23);
+        if out.iter().all(far) {
+            out.push(cand.theta.clone());
+        }
+    }
+    out
+}
+
+/// θs with their merit on the fast evaluator.
+fn with_merits(judge: &Judge, thetas: Vec<Vec<f64>>) -> Vec<Candidate> {
+    let merits = judge.merits(&thetas);
+    thetas
+        .into_iter()
+        .zip(merits)
+        .map(|(theta, merit)| Candidate { theta, merit })
+        .collect()
 }
 
 /// The `settle_s` spec when the periodic steady state at ψ* leaves the band (or there is
@@ -601,7 +783,7 @@ impl Judged<'_> {
         };
         let (figures, _) = step_response(self.plant, &design, self.step)?;
         let radius = design.spectral_radius();
-        let report = SpecReport {
+        let mut report = SpecReport {
             settle_s: specs
                 .settle_s
                 .map(|t| SpecCheck::new(t, figures.settling_time)),
@@ -613,10 +795,26 @@ impl Judged<'_> {
                 .map(|u| SpecCheck::new(u, Some(figures.wrong_way_deg))),
             pole_radius: specs.pole_radius.map(|r| SpecCheck::new(r, Some(radius))),
         };
+        let judgements = judge(specs, self.step.horizon, &Achieved::new(&figures, radius));
+        for j in &judgements {
+            let check = match j.spec {
+                "settle_s" => &mut report.settle_s,
+                "max_bias_deg" => &mut report.max_bias_deg,
+                "max_undershoot_deg" => &mut report.max_undershoot_deg,
+                _ => &mut report.pole_radius,
+            };
+            if let Some(c) = check {
+                c.violation = j.violation;
+            }
+        }
         let status = match end.status {
             TuneStatus::Infeasible => TuneStatus::Infeasible,
             _ if report.all_met() => TuneStatus::Met,
             _ => TuneStatus::NotMet,
+        };
+        let worst_violation = match end.status {
+            TuneStatus::Infeasible => f64::NAN,
+            _ => Merit::of(&judgements).worst,
         };
         Ok(TuneOutcome {
             status,
@@ -634,9 +832,13 @@ impl Judged<'_> {
             specs: report,
             response: Some(figures),
             binding: end.binding,
+            nearest_achievable: Vec::new(),
             inverse_lqr: end.inverse_lqr,
             iterations: end.iterations,
-            worst_violation: end.worst_violation,
+            evaluations: 0,
+            worst_violation,
+            family: Family::Diagonal,
+            q_matrix: None,
         })
     }
 }
@@ -662,9 +864,13 @@ fn no_stabilizing_design(specs: &TuneSpecs, end: Ending, reason: String) -> Tune
         },
         response: None,
         binding: end.binding,
+        nearest_achievable: Vec::new(),
         inverse_lqr: end.inverse_lqr,
         iterations: end.iterations,
+        evaluations: 0,
         worst_violation: end.worst_violation,
+        family: Family::Diagonal,
+        q_matrix: None,
     }
 }
 

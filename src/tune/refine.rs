@@ -1,33 +1,52 @@
 //! Refinement on the true response: a trust-region sequence of LPs in log q that lowers the
 //! largest normalized spec violation of the LQR closed loop (heading at every intersample
 //! point, every bias, the pole radius), linearized by finite differences, from several
-//! starting weights.
+//! starting weights, in the diagonal family (log q) or the full one (log q and the factors
+//! of a unit lower-triangular M, Q = S M Mᵀ S).
+
+#![allow(non_snake_case)]
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nalgebra::{Matrix1, Matrix4, Vector4};
+use rayon::prelude::*;
 
 use super::TuneSettings;
 use super::grid::{Grid, Response};
 use super::limits::{Limits, Quantity, Row, worst};
 use crate::control::lqr::{self, LqrDesign, LqrWeights};
 use crate::convex::Qp;
-use crate::riccati::DareFailure;
+use crate::discretize::DiscreteModel;
+use crate::riccati::{DareFailure, solve_dare};
 
 /// Bounds of log q (q relative to μ = 1).
-const LOG_Q_MIN: f64 = -13.815510557964274; // ln 1e-6
-const LOG_Q_MAX: f64 = 20.72326583694641; // ln 1e9
+pub(super) const LOG_Q_MIN: f64 = -13.815510557964274; // ln 1e-6
+pub(super) const LOG_Q_MAX: f64 = 20.72326583694641; // ln 1e9
+/// Bound on the off-diagonal factors of the full family.
+const FACTOR_MAX: f64 = 10.0;
 
-/// The closed-loop step of weights θ = log q (μ = 1) on the grid, judged by the limits.
+/// The closed-loop step of weights θ on the grid, judged by the limits. θ is log q (μ = 1)
+/// for the diagonal family, and log q followed by the six factors c of
+/// Q = S M Mᵀ S (S = diag(√q), M unit lower triangular) for the full one.
 pub(super) struct Evaluator<'a> {
     pub(super) grid: &'a Grid,
     pub(super) limits: Limits,
+    /// Closed-loop evaluations so far.
+    pub(super) count: AtomicUsize,
 }
 
 impl Evaluator<'_> {
-    fn design(&self, theta: &[f64; 4]) -> std::result::Result<LqrDesign, DareFailure> {
-        let q = theta.map(f64::exp);
-        lqr::design(&self.grid.model, &LqrWeights { q, mu: 1.0 })
+    pub(super) fn new(grid: &Grid, limits: Limits) -> Evaluator<'_> {
+        Evaluator {
+            grid,
+            limits,
+            count: AtomicUsize::new(0),
+        }
     }
 
-    pub(super) fn response(&self, theta: &[f64; 4]) -> Option<(LqrDesign, Response)> {
-        let design = self.design(theta).ok()?;
+    pub(super) fn response(&self, theta: &[f64]) -> Option<(LqrDesign, Response)> {
+        self.count.fetch_add(1, Ordering::Relaxed);
+        let design = design(&self.grid.model, theta).ok()?;
         let (psi, beta) = self.grid.simulate(&design.gain);
         let mut moduli = [0.0; 4];
         for (m, z) in moduli.iter_mut().zip(&design.closed_loop_poles) {
@@ -43,63 +62,88 @@ impl Evaluator<'_> {
     }
 }
 
+/// The weight matrix of parameters θ (see [`Evaluator`]).
+pub(super) fn q_matrix(theta: &[f64]) -> Matrix4<f64> {
+    let s = Vector4::from_fn(|i, _| (0.5 * theta[i]).exp());
+    if theta.len() == 4 {
+        return Matrix4::from_diagonal(&s.component_mul(&s));
+    }
+    let mut m = Matrix4::identity();
+    let mut c = theta[4..].iter();
+    for i in 1..4 {
+        for j in 0..i {
+            m[(i, j)] = *c.next().expect("six factors");
+        }
+    }
+    let f = Matrix4::from_diagonal(&s) * m;
+    f * f.transpose()
+}
+
+/// The LQR design of parameters θ: for the diagonal family exactly [`lqr::design`].
+pub(super) fn design(
+    model: &DiscreteModel,
+    theta: &[f64],
+) -> std::result::Result<LqrDesign, DareFailure> {
+    if theta.len() == 4 {
+        let q = [0, 1, 2, 3].map(|i| theta[i].exp());
+        return lqr::design(model, &LqrWeights { q, mu: 1.0 });
+    }
+    let (A_a, B_a) = lqr::augment(model);
+    let Q = q_matrix(theta);
+    let sol = solve_dare(&A_a, &B_a, &Q, &Matrix1::new(1.0))?;
+    Ok(LqrDesign {
+        weights: LqrWeights {
+            q: [0, 1, 2, 3].map(|i| Q[(i, i)]),
+            mu: 1.0,
+        },
+        gain: sol.K,
+        P: sol.P,
+        closed_loop_poles: sol.closed_loop_poles,
+        riccati_residual: sol.residual,
+        iterations: sol.iterations,
+    })
+}
+
+fn bounds(i: usize) -> (f64, f64) {
+    if i < 4 {
+        (LOG_Q_MIN, LOG_Q_MAX)
+    } else {
+        (-FACTOR_MAX, FACTOR_MAX)
+    }
+}
+
 /// Where a refinement ended.
 pub(super) struct Refined {
-    pub(super) theta: [f64; 4],
-    pub(super) best: Option<(LqrDesign, Response)>,
-    pub(super) merit: f64,
+    pub(super) theta: Vec<f64>,
+    /// Trust-region LP steps taken.
     pub(super) iterations: usize,
 }
 
-/// Refines from each start, best start first; the others run only while the result falls
-/// short of the margin. Returns the best end point and the LP steps taken in all.
+/// The log q of weights (relative to μ), each weight at least 10⁻³ of the largest: in log q
+/// a weight at the floor has no influence, hence no gradient, and the refinement could not
+/// raise it.
+pub(super) fn log_q(w: &LqrWeights) -> Vec<f64> {
+    let top = w.q.iter().fold(0.0f64, |m, &q| m.max(q)) / w.mu;
+    w.q.iter()
+        .map(|&q| (q / w.mu).max(1e-3 * top).max(1e-6).ln().min(LOG_Q_MAX))
+        .collect()
+}
+
+/// Refines from each start, in parallel (each start's run is independent, so the results do
+/// not depend on the thread count), in the order given.
 pub(super) fn from_starts(
     eval: &Evaluator,
-    start: &LqrWeights,
-    inverse: Option<LqrWeights>,
+    starts: &[Vec<f64>],
     settings: &TuneSettings,
-) -> (Refined, usize) {
-    // Each start weights every state at least 10⁻³ of the largest weight: in log q a weight at
-    // the floor has no influence, hence no gradient, and the refinement could not raise it.
-    let log_q = |w: &LqrWeights| {
-        let top = w.q.iter().fold(0.0f64, |m, &q| m.max(q)) / w.mu;
-        w.q.map(|q| (q / w.mu).max(1e-3 * top).max(1e-6).ln().min(LOG_Q_MAX))
-    };
-    // Cheaper and costlier control than the study's (all of Q scaled by 10⁻³ and 10³) as
-    // further starts: the refinement is local and the spec set is not convex in q.
-    let scaled = |f: f64| LqrWeights {
-        q: start.q.map(|q| q * f),
-        mu: start.mu,
-    };
-    let mut starts: Vec<([f64; 4], f64)> = std::iter::once(*start)
-        .chain(inverse)
-        .chain([scaled(1e-3), scaled(1e3)])
-        .map(|w| {
-            let t = log_q(&w);
-            let m = eval
-                .response(&t)
-                .map_or(f64::INFINITY, |(_, r)| eval.merit(&r));
-            (t, m)
-        })
-        .collect();
-    starts.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let mut result: Option<Refined> = None;
-    let mut iterations = 0;
-    for (t, _) in starts {
-        if result.as_ref().is_some_and(|r| r.merit <= -settings.margin) {
-            break;
-        }
-        let r = refine(eval, t, settings);
-        iterations += r.iterations;
-        if result.as_ref().is_none_or(|b| r.merit < b.merit) {
-            result = Some(r);
-        }
-    }
-    (result.expect("at least the starting weights"), iterations)
+) -> Vec<Refined> {
+    starts
+        .par_iter()
+        .map(|t| refine(eval, t.clone(), settings))
+        .collect()
 }
 
 /// Trust-region LP steps from `theta` until the margin is reached or no step improves.
-fn refine(eval: &Evaluator, mut theta: [f64; 4], settings: &TuneSettings) -> Refined {
+fn refine(eval: &Evaluator, mut theta: Vec<f64>, settings: &TuneSettings) -> Refined {
     let mut best = eval.response(&theta);
     let mut merit = best.as_ref().map_or(f64::INFINITY, |(_, r)| eval.merit(r));
     let mut radius = 1.0;
@@ -111,10 +155,15 @@ fn refine(eval: &Evaluator, mut theta: [f64; 4], settings: &TuneSettings) -> Ref
             radius *= 0.25;
             continue;
         };
-        let mut trial = theta;
-        for (t, d) in trial.iter_mut().zip(step.delta) {
-            *t = (*t + d).clamp(LOG_Q_MIN, LOG_Q_MAX);
-        }
+        let trial: Vec<f64> = theta
+            .iter()
+            .zip(&step.delta)
+            .enumerate()
+            .map(|(i, (t, d))| {
+                let (lo, hi) = bounds(i);
+                (t + d).clamp(lo, hi)
+            })
+            .collect();
         let candidate = eval.response(&trial);
         let m = candidate
             .as_ref()
@@ -136,16 +185,11 @@ fn refine(eval: &Evaluator, mut theta: [f64; 4], settings: &TuneSettings) -> Ref
             radius *= 0.35;
         }
     }
-    Refined {
-        theta,
-        best,
-        merit,
-        iterations,
-    }
+    Refined { theta, iterations }
 }
 
 struct Step {
-    delta: [f64; 4],
+    delta: Vec<f64>,
     /// Predicted decrease of the merit.
     predicted: f64,
     at_boundary: bool,
@@ -155,7 +199,7 @@ struct Step {
 /// |Δθ| ≤ radius, t ≥ −margin.
 fn lp_step(
     eval: &Evaluator,
-    theta: &[f64; 4],
+    theta: &[f64],
     resp: &Response,
     merit: f64,
     radius: f64,
@@ -195,38 +239,38 @@ fn lp_step(
         .map(|i| rows[i])
         .collect();
     const H: f64 = 1e-6;
-    let mut sens = Vec::with_capacity(4);
-    for i in 0..4 {
-        let mut t = *theta;
+    let n = theta.len();
+    let mut sens = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut t = theta.to_vec();
         t[i] += H;
         let (_, r) = eval.response(&t)?;
         sens.push(r);
     }
-    let mut qp = Qp::new(5);
-    qp.add_linear(4, 1.0);
+    let mut qp = Qp::new(n + 1);
+    qp.add_linear(n, 1.0);
     // A light pull towards the current point keeps the step unique.
     for (i, th) in theta.iter().enumerate() {
+        let (lo, hi) = bounds(i);
         qp.add_quadratic(i, i, 1e-6);
-        let lo = (LOG_Q_MIN - th).max(-radius);
-        let hi = (LOG_Q_MAX - th).min(radius);
-        qp.bound(i, lo, hi);
+        qp.bound(i, (lo - th).max(-radius), (hi - th).min(radius));
     }
-    qp.bound(4, -margin, f64::INFINITY);
+    qp.bound(n, -margin, f64::INFINITY);
     for &(q, s, lim, scale) in &keep {
         let v0 = resp.value(q);
-        let mut a = vec![0.0; 5];
-        for i in 0..4 {
+        let mut a = vec![0.0; n + 1];
+        for i in 0..n {
             a[i] = s * (sens[i].value(q) - v0) / H / scale;
         }
-        a[4] = -1.0;
+        a[n] = -1.0;
         qp.leq(a, (lim - s * v0) / scale);
     }
     let sol = qp.solve().ok()?;
-    let delta = [sol.x[0], sol.x[1], sol.x[2], sol.x[3]];
+    let delta = sol.x[..n].to_vec();
     let at_boundary = delta.iter().any(|d| d.abs() > 0.99 * radius);
     Some(Step {
         delta,
-        predicted: merit - sol.x[4],
+        predicted: merit - sol.x[n],
         at_boundary,
     })
 }

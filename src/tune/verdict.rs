@@ -1,0 +1,126 @@
+//! How a design is judged against the specs: each imposed spec's achieved value, its
+//! normalized distance from the requirement, and whether it is met.
+//!
+//! A spec is an upper bound r on a figure a. It is **met** when
+//! a ≤ r + [`MET_TOLERANCE`]·max(1, |r|): a figure exactly at its bound counts as met, and
+//! so does one above it by rounding only. Its normalized violation is (a − r)/scale, with the
+//! scale r for the settling time and max |β|, max(U, band·|ψ*|) for the wrong-way swing and
+//! 1 − R for the pole radius; ≤ 0 where met, and the distance to go where not. A heading that
+//! never settles within the horizon has the violation of settling at the end of the run plus
+//! one. The largest violation over the imposed specs is the design's merit (lower is
+//! better; −m: every spec met with margin m), the one number every stage of the tuner and
+//! the brute-force comparison rank designs by.
+
+use super::TuneSpecs;
+use crate::sim::step::StepFigures;
+
+/// Relative tolerance of the met comparison a ≤ r + tol·max(1, |r|).
+pub const MET_TOLERANCE: f64 = 1e-9;
+
+/// The figures a spec can bound, as a design achieves them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Achieved {
+    pub(super) settling_time: Option<f64>,
+    pub(super) max_bias_deg: f64,
+    pub(super) wrong_way_deg: f64,
+    pub(super) radius: f64,
+}
+
+impl Achieved {
+    pub(super) fn new(figures: &StepFigures, radius: f64) -> Self {
+        Achieved {
+            settling_time: figures.settling_time,
+            max_bias_deg: figures.max_abs_bias_deg,
+            wrong_way_deg: figures.wrong_way_deg,
+            radius,
+        }
+    }
+}
+
+/// One imposed spec judged: name, requirement, achieved value, normalized violation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Judgement {
+    pub(super) spec: &'static str,
+    pub(super) required: f64,
+    pub(super) achieved: Option<f64>,
+    pub(super) violation: f64,
+    pub(super) met: bool,
+}
+
+/// Whether `achieved` meets the upper bound `required` (see the module docs).
+pub(super) fn meets(achieved: f64, required: f64) -> bool {
+    achieved <= required + MET_TOLERANCE * required.abs().max(1.0)
+}
+
+/// Every imposed spec judged, in the order of [`super::SpecReport::entries`]; `duration` is
+/// the simulated horizon.
+pub(super) fn judge(specs: &TuneSpecs, duration: f64, a: &Achieved) -> Vec<Judgement> {
+    let band_deg = specs.band * specs.step_deg.abs();
+    let one = |spec, required: f64, achieved: Option<f64>, scale: f64, never: f64| Judgement {
+        spec,
+        required,
+        achieved,
+        violation: achieved.map_or(never, |v| (v - required) / scale),
+        met: achieved.is_some_and(|v| meets(v, required)),
+    };
+    let mut out = Vec::with_capacity(4);
+    if let Some(t) = specs.settle_s {
+        out.push(one(
+            "settle_s",
+            t,
+            a.settling_time,
+            t,
+            (duration - t) / t + 1.0,
+        ));
+    }
+    if let Some(b) = specs.max_bias_deg {
+        out.push(one("max_bias_deg", b, Some(a.max_bias_deg), b, 0.0));
+    }
+    if let Some(u) = specs.max_undershoot_deg {
+        let scale = u.max(band_deg);
+        out.push(one(
+            "max_undershoot_deg",
+            u,
+            Some(a.wrong_way_deg),
+            scale,
+            0.0,
+        ));
+    }
+    if let Some(r) = specs.pole_radius {
+        out.push(one("pole_radius", r, Some(a.radius), 1.0 - r, 0.0));
+    }
+    out
+}
+
+/// A design's standing: all met first, then the largest normalized violation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Merit {
+    pub(super) met: bool,
+    pub(super) worst: f64,
+}
+
+impl Merit {
+    pub(super) fn of(judged: &[Judgement]) -> Self {
+        Merit {
+            met: judged.iter().all(|j| j.met),
+            worst: judged
+                .iter()
+                .map(|j| j.violation)
+                .fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+
+    /// No design at all (no stabilizing Riccati solution).
+    pub(super) const NONE: Merit = Merit {
+        met: false,
+        worst: f64::INFINITY,
+    };
+
+    /// The ranking: met before not met, then the smaller largest violation.
+    pub(super) fn cmp(&self, other: &Merit) -> std::cmp::Ordering {
+        other
+            .met
+            .cmp(&self.met)
+            .then(self.worst.total_cmp(&other.worst))
+    }
+}
