@@ -69,6 +69,9 @@ struct TuneArgs {
     /// Intersample points per fin period [whole number ≥ 1]
     #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
     points_per_period: usize,
+    /// LQR weight family: diagonal Q, or also a full positive definite Q
+    #[arg(long, value_name = "FAMILY", default_value = "diagonal", value_parser = ["diagonal", "full"])]
+    family: String,
     /// Print one JSON object instead of a table
     #[arg(long)]
     json: bool,
@@ -489,6 +492,11 @@ impl TuneArgs {
             settings: TuneSettings {
                 duration: self.duration,
                 points_per_period: self.points_per_period,
+                family: if self.family == "full" {
+                    bauv::tune::Family::Full
+                } else {
+                    bauv::tune::Family::Diagonal
+                },
                 ..TuneSettings::default()
             },
             json: self.json,

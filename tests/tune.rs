@@ -309,3 +309,138 @@ fn a_late_settling_spec_is_met_with_an_honest_settling_time() {
     assert!(achieved <= 25.0, "{achieved}");
     assert!(out.response.unwrap().settled);
 }
+
+fn met(o: &bauv::tune::TuneOutcome) -> bool {
+    o.status == TuneStatus::Met
+}
+
+#[test]
+fn the_issue_reproducers_are_met_or_beat_the_random_search() {
+    let a = run(0.0, &specs(3.1, 1.25));
+    assert!(met(&a), "{}", a.diagnosis());
+    let (s, b) = (
+        a.specs.settle_s.unwrap().achieved.unwrap(),
+        a.specs.max_bias_deg.unwrap().achieved.unwrap(),
+    );
+    assert!(s <= 3.1 && b <= 1.25, "{s} {b}");
+    // A looser spec than one met is met.
+    let looser = run(0.0, &specs(3.3, 1.2));
+    assert!(met(&looser), "{}", looser.diagnosis());
+    // A random search finds 2.769 s with 1.719°: the spec is met.
+    let c = run(0.0, &specs(2.8, 1.75));
+    assert!(met(&c), "{}", c.diagnosis());
+    // A 200 000-point random search found 3.06 s / 1.23°: normalized violation
+    // max(0.06/3, 0.03/1.2) = 0.025; tune does at least as well.
+    let d = run(0.0, &specs(3.0, 1.2));
+    assert!(met(&d) || d.worst_violation <= 0.025, "{}", d.diagnosis());
+    if !met(&d) {
+        assert_eq!(d.status, TuneStatus::NotMet);
+        // The unmet report: each spec's distance and the LP's nearest achievable values.
+        let settle = d.specs.settle_s.unwrap();
+        assert!((settle.violation - (settle.achieved.unwrap() - 3.0) / 3.0).abs() < 1e-12);
+        let names: Vec<&str> = d
+            .nearest_achievable
+            .iter()
+            .map(|b| b.spec.as_str())
+            .collect();
+        assert_eq!(names, ["settle_s", "max_bias_deg"]);
+        let lp_settle = d.nearest_achievable[0].nearest_achievable.unwrap();
+        assert!((lp_settle - 2.675).abs() < 1e-3, "{lp_settle}");
+        assert!(
+            d.diagnosis().contains("nearest achievable"),
+            "{}",
+            d.diagnosis()
+        );
+    }
+    // Deterministic: the same input gives the same outcome.
+    assert_eq!(run(0.0, &specs(3.1, 1.25)), a);
+}
+
+#[test]
+fn a_spec_met_at_its_bound_counts_as_met_and_looser_specs_stay_met() {
+    // Ask for exactly what a met run achieved: it is met again, at its bound or better.
+    let a = run(0.0, &specs(3.5, 1.2));
+    assert!(met(&a), "{}", a.diagnosis());
+    let s = a.specs.settle_s.unwrap().achieved.unwrap();
+    let b = a.specs.max_bias_deg.unwrap().achieved.unwrap();
+    let again = run(0.0, &specs(s, b));
+    assert!(met(&again), "{}", again.diagnosis());
+    assert!(again.worst_violation <= bauv::tune::MET_TOLERANCE);
+}
+
+#[test]
+fn verdicts_are_monotone_over_a_grid_of_spec_pairs() {
+    // If (s, b) is met, every looser pair of the grid is met.
+    let settles = [2.9, 3.2, 3.6];
+    let biases = [1.15, 1.3, 1.6];
+    let mut verdict = Vec::new();
+    for &s in &settles {
+        for &b in &biases {
+            verdict.push(((s, b), met(&run(0.0, &specs(s, b)))));
+        }
+    }
+    for &((s, b), m) in &verdict {
+        if !m {
+            continue;
+        }
+        for &((s2, b2), m2) in &verdict {
+            if s2 >= s && b2 >= b {
+                assert!(
+                    m2,
+                    "({s}, {b}) met but looser ({s2}, {b2}) not: {verdict:?}"
+                );
+            }
+        }
+    }
+    assert!(
+        verdict.iter().any(|v| v.1) && verdict.iter().any(|v| !v.1),
+        "{verdict:?}"
+    );
+}
+
+#[test]
+fn a_random_search_with_the_same_evaluations_does_no_better() {
+    let point = common::spec(8.0, 0.0, 4);
+    let settings = TuneSettings::default();
+    for s in [specs(3.0, 1.2), specs(4.0, 1.2)] {
+        let t = tune(&point, &s, &settings).unwrap();
+        assert!(t.evaluations > 2000, "{}", t.evaluations);
+        for seed in [1, 2, 3] {
+            let r = bauv::tune::random_search(&point, &s, &settings, t.evaluations, seed).unwrap();
+            assert_eq!(r.evaluations, t.evaluations);
+            assert!(
+                t.worst_violation <= r.worst_violation,
+                "{s:?} seed {seed}: tune {} vs random {}",
+                t.worst_violation,
+                r.worst_violation
+            );
+        }
+    }
+}
+
+#[test]
+fn the_full_family_is_never_worse_and_says_which_family_met() {
+    let settings = TuneSettings {
+        family: bauv::tune::Family::Full,
+        ..TuneSettings::default()
+    };
+    let diagonal = run(0.0, &specs(3.0, 1.2));
+    let full = run_at(8.0, 0.0, &specs(3.0, 1.2), &settings);
+    assert!(full.worst_violation <= diagonal.worst_violation + 1e-12);
+    match full.family {
+        bauv::tune::Family::Full => {
+            let q = full.q_matrix.unwrap();
+            for i in 0..4 {
+                assert_eq!(q[i][i], full.q[i]);
+                for j in 0..4 {
+                    assert_eq!(q[i][j], q[j][i]);
+                }
+            }
+        }
+        bauv::tune::Family::Diagonal => assert!(full.q_matrix.is_none()),
+    }
+    println!(
+        "diagonal {:.5}, full {:.5} ({:?})",
+        diagonal.worst_violation, full.worst_violation, full.family
+    );
+}

@@ -153,6 +153,15 @@ pub fn tune_table(o: &TuneOutcome) -> String {
         "weights        q = ({:.6e}, {:.6e}, {:.6e}, {:.6e}), μ = {}\n",
         o.q[0], o.q[1], o.q[2], o.q[3], o.mu
     ));
+    if let Some(q) = o.q_matrix {
+        s.push_str("family         full Q (the diagonal above is its diagonal)\n");
+        for row in q {
+            s.push_str(&format!(
+                "               ({:.6e}, {:.6e}, {:.6e}, {:.6e})\n",
+                row[0], row[1], row[2], row[3]
+            ));
+        }
+    }
     if let Some(k) = o.gain {
         s.push_str(&format!(
             "gain           K = ({:.6}, {:.6}, {:.6}, {:.6})\n",
@@ -174,6 +183,18 @@ pub fn tune_table(o: &TuneOutcome) -> String {
                 .map_or("never".to_string(), |a| format!("{a:.4}")),
             if c.met { "yes" } else { "no" }
         ));
+    }
+    if o.status == TuneStatus::NotMet {
+        s.push_str("spec            distance  LP nearest achievable\n");
+        for (name, c) in o.specs.entries() {
+            let lp = o
+                .nearest_achievable
+                .iter()
+                .find(|b| b.spec == name)
+                .and_then(|b| b.nearest_achievable)
+                .map_or("-".to_string(), |v| format!("{v:.4}"));
+            s.push_str(&format!("{name:<15} {:>+8.4}  {lp:>10}\n", c.violation));
+        }
     }
     s
 }

@@ -59,7 +59,16 @@ impl Judge<'_> {
         };
         let figures = ev.figures(&self.grid.rows, &self.grid.model, &d.gain, self.step);
         let a = Achieved::new(&figures, d.spectral_radius());
-        Merit::of(&judge(self.specs, self.duration, &a))
+        let merit = Merit::of(&judge(self.specs, self.duration, &a));
+        match self.specs.settle_s {
+            Some(t) if merit.met => {
+                let (psi, _) = self.grid.simulate(&d.gain);
+                let times: Vec<f64> = (0..psi.len()).map(|p| self.grid.time(p)).collect();
+                let a = a.with_tail(&times, &psi, self.specs.step_deg, t);
+                Merit::of(&judge(self.specs, self.duration, &a))
+            }
+            _ => merit,
+        }
     }
 
     /// Points of the unit cube mapped into the box `lo..hi` and judged.

@@ -38,6 +38,7 @@
 //! the output-point grid (the shared evaluator of [`crate::sim::affine`]), `limits` the specs
 //! as constraint rows, `bias_lp` step 1, `inverse_lqr` step 2, `refine` step 3.
 
+mod baseline;
 mod bias_lp;
 mod global;
 mod grid;
@@ -47,6 +48,7 @@ mod refine;
 mod sobol;
 mod verdict;
 
+pub use baseline::{RandomSearch, random_search};
 pub use verdict::MET_TOLERANCE;
 
 use serde::{Deserialize, Serialize};
@@ -600,6 +602,7 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
     //    starting weights and the inverse-LQR weights, unless the global stage already meets
     //    every spec with the margin.
     let eval = Evaluator::new(&grid, limits);
+    let mut relax_evaluations = 0;
     let mut candidates: Vec<Candidate> = global.iter().take(1).cloned().collect();
     let mut iterations = 0;
     let with_margin = |m: &Merit| m.met && m.worst <= -settings.margin;
@@ -614,16 +617,50 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
     }
     global::rank(&mut candidates);
 
-    // 5. Polish the best on the merit itself, derivative-free.
+    // 5. Not met: the smallest relaxation λ of every spec (by λ of its scale) the refinement
+    //    can meet, by bisection; the best design then misses each spec by at most λ.
+    if !candidates[0].merit.met && candidates[0].merit.worst.is_finite() {
+        let (mut lo, mut hi) = (0.0, candidates[0].merit.worst);
+        for _ in 0..RELAX_STEPS {
+            let lambda = 0.5 * (lo + hi);
+            let relaxed = relax(specs, lambda);
+            let eval_relaxed = Evaluator::new(&grid, Limits::new(&relaxed, &grid));
+            let exact = TuneSettings {
+                margin: 0.0,
+                ..*settings
+            };
+            let starts = distinct(&candidates, 2);
+            let refined = refine::from_starts(&eval_relaxed, &starts, &exact);
+            iterations += refined.iter().map(|r| r.iterations).sum::<usize>();
+            relax_evaluations += eval_relaxed
+                .count
+                .load(std::sync::atomic::Ordering::Relaxed);
+            let thetas: Vec<Vec<f64>> = refined.into_iter().map(|r| r.theta).collect();
+            candidates.extend(with_merits(&judge, thetas));
+            global::rank(&mut candidates);
+            let best = candidates[0].merit;
+            if best.met {
+                break;
+            }
+            if best.worst <= lambda {
+                hi = best.worst;
+            } else {
+                lo = lambda;
+                hi = hi.min(best.worst);
+            }
+        }
+    }
+
+    // 6. Polish the best on the merit itself, derivative-free (a met design gains margin).
     let mut polish_evaluations = 0;
-    if !with_margin(&candidates[0].merit) && settings.polish_points > 0 {
+    if settings.polish_points > 0 {
         let (more, n) = global::polish(&judge, &candidates[0], settings.polish_points);
         polish_evaluations += n;
         candidates.extend(more);
         global::rank(&mut candidates);
     }
 
-    // 6. The full family, from the best diagonal designs.
+    // 7. The full family, from the best diagonal designs.
     if settings.family == Family::Full && !with_margin(&candidates[0].merit) {
         let starts: Vec<Vec<f64>> = distinct(&candidates, 2)
             .into_iter()
@@ -646,6 +683,7 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
     }
     let evaluations = global_evaluations
         + polish_evaluations
+        + relax_evaluations
         + eval.count.load(std::sync::atomic::Ordering::Relaxed)
         + candidates.len();
     let best = &candidates[0].theta;
@@ -678,6 +716,26 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
         outcome.nearest_achievable = as_written(lp.nearest_values(&limits), specs);
     }
     Ok(outcome)
+}
+
+/// Bisection steps on the relaxation of specs not met.
+const RELAX_STEPS: usize = 3;
+
+/// Every spec relaxed by λ of its scale (see [`verdict`]): a design's largest normalized
+/// violation is at most λ exactly when it meets these.
+fn relax(specs: &TuneSpecs, lambda: f64) -> TuneSpecs {
+    let band_deg = specs.band * specs.step_deg.abs();
+    TuneSpecs {
+        settle_s: specs.settle_s.map(|t| t * (1.0 + lambda)),
+        max_bias_deg: specs.max_bias_deg.map(|b| b * (1.0 + lambda)),
+        max_undershoot_deg: specs
+            .max_undershoot_deg
+            .map(|u| u + lambda * u.max(band_deg)),
+        pole_radius: specs
+            .pole_radius
+            .map(|r| (r + lambda * (1.0 - r)).min(1.0 - 1e-9)),
+        ..*specs
+    }
 }
 
 /// Refinement starts from the global stage.
@@ -781,7 +839,7 @@ impl Judged<'_> {
                 Err(e) => return Ok(no_stabilizing_design(specs, end, e.to_string())),
             },
         };
-        let (figures, _) = step_response(self.plant, &design, self.step)?;
+        let (figures, resp) = step_response(self.plant, &design, self.step)?;
         let radius = design.spectral_radius();
         let mut report = SpecReport {
             settle_s: specs

@@ -24,6 +24,8 @@ pub(super) struct Achieved {
     pub(super) max_bias_deg: f64,
     pub(super) wrong_way_deg: f64,
     pub(super) radius: f64,
+    /// Largest |ψ − ψ*| from the settling spec's time on \[deg\], where known.
+    pub(super) after_settle_deg: Option<f64>,
 }
 
 impl Achieved {
@@ -33,7 +35,26 @@ impl Achieved {
             max_bias_deg: figures.max_abs_bias_deg,
             wrong_way_deg: figures.wrong_way_deg,
             radius,
+            after_settle_deg: None,
         }
+    }
+
+    /// With the largest |ψ − ψ*| at the output points from time `from` on.
+    pub(super) fn with_tail(
+        mut self,
+        t: &[f64],
+        psi: &[f64],
+        setpoint_deg: f64,
+        from: f64,
+    ) -> Self {
+        let sp = setpoint_deg.to_radians();
+        let dev = t
+            .iter()
+            .zip(psi)
+            .filter(|(t, _)| **t >= from - 1e-12)
+            .fold(0.0f64, |m, (_, p)| m.max((p - sp).abs()));
+        self.after_settle_deg = Some(dev.to_degrees());
+        self
     }
 }
 
@@ -65,13 +86,14 @@ pub(super) fn judge(specs: &TuneSpecs, duration: f64, a: &Achieved) -> Vec<Judge
     };
     let mut out = Vec::with_capacity(4);
     if let Some(t) = specs.settle_s {
-        out.push(one(
-            "settle_s",
-            t,
-            a.settling_time,
-            t,
-            (duration - t) / t + 1.0,
-        ));
+        let mut j = one("settle_s", t, a.settling_time, t, (duration - t) / t + 1.0);
+        // Met: the margin is also how deep in the band the heading stays from T on.
+        if j.met
+            && let Some(d) = a.after_settle_deg
+        {
+            j.violation = j.violation.max((d - band_deg) / band_deg);
+        }
+        out.push(j);
     }
     if let Some(b) = specs.max_bias_deg {
         out.push(one("max_bias_deg", b, Some(a.max_bias_deg), b, 0.0));
