@@ -430,10 +430,10 @@ fn the_full_family_is_never_worse_and_says_which_family_met() {
     match full.family {
         bauv::tune::Family::Full => {
             let q = full.q_matrix.unwrap();
-            for i in 0..4 {
-                assert_eq!(q[i][i], full.q[i]);
-                for j in 0..4 {
-                    assert_eq!(q[i][j], q[j][i]);
+            for (i, row) in q.iter().enumerate() {
+                assert_eq!(row[i], full.q[i]);
+                for (j, v) in row.iter().enumerate() {
+                    assert_eq!(*v, q[j][i]);
                 }
             }
         }

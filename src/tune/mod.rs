@@ -853,7 +853,11 @@ impl Judged<'_> {
                 .map(|u| SpecCheck::new(u, Some(figures.wrong_way_deg))),
             pole_radius: specs.pole_radius.map(|r| SpecCheck::new(r, Some(radius))),
         };
-        let judgements = judge(specs, self.step.horizon, &Achieved::new(&figures, radius));
+        let mut achieved = Achieved::new(&figures, radius);
+        if let Some(t) = specs.settle_s {
+            achieved = achieved.with_tail(&resp.t, &resp.psi, specs.step_deg, t);
+        }
+        let judgements = judge(specs, self.step.horizon, &achieved);
         for j in &judgements {
             let check = match j.spec {
                 "settle_s" => &mut report.settle_s,
