@@ -387,6 +387,14 @@ impl PaperStudy {
             t.settings
                 .validate(&p("settings"))
                 .map_err(|e| lib(&p("settings"), e))?;
+            if t.settings.family != tune::Family::Diagonal {
+                // The report redraws the tuned step from the diagonal weights.
+                return Err(FieldError::bad(
+                    &p("settings.family"),
+                    "\"full\"",
+                    "a paper study shows diagonal-Q tunings only (use `bauv tune --family full`)",
+                ));
+            }
             crate::sizing::tune(
                 t.freq,
                 t.n_s,
