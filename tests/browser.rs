@@ -4,6 +4,8 @@
 //! Needs chromium (`.ci/run` installs it). Without it the test says so and passes, unless
 //! `BAUV_REQUIRE_BROWSER` is set, as CI sets it, in which case a missing browser fails.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -56,15 +58,14 @@ fn check_report(study_file: &str) {
     let study = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("studies")
         .join(study_file);
-    let status = Command::new(env!("CARGO_BIN_EXE_bauv"))
-        .args([
-            "report",
-            study.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .status()
-        .unwrap();
+    let status = common::bauv_command(&[
+        "report",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .status()
+    .unwrap();
     assert!(status.success());
     let svgs = std::fs::read_dir(&out)
         .unwrap()

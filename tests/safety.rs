@@ -122,16 +122,15 @@ fn an_interrupted_report_leaves_no_temporaries_and_the_earlier_report() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let before = std::fs::read(out.join("index.html")).unwrap();
     for signal in ["INT", "TERM"] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_bauv"))
-            .args([
-                "report",
-                study.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
+        let mut child = common::bauv_command(&[
+            "report",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
         // Kill it while it computes (the tunings take a few hundred milliseconds).
         std::thread::sleep(Duration::from_millis(150));
         let _ = Command::new("kill")

@@ -4,8 +4,6 @@
 
 mod common;
 
-use std::process::Command;
-
 use bauv::control::lqr::{self, LqrController, LqrWeights};
 use bauv::sim::HybridPlant;
 use bauv::sim::step::StepSpec;
@@ -143,10 +141,7 @@ fn bad_specs_are_errors_naming_the_field() {
 }
 
 fn bauv(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_bauv"))
-        .args(args)
-        .output()
-        .unwrap()
+    common::bauv(args)
 }
 
 #[test]
