@@ -56,46 +56,13 @@ fn colour(v: Option<f64>, scale: [f64; 2], reference: f64) -> RGBColor {
     }
 }
 
-/// Cell edges: midpoints between values, half a step beyond the ends.
-fn edges(v: &[f64]) -> Vec<f64> {
-    let mut e = Vec::with_capacity(v.len() + 1);
-    e.push(v[0] - 0.5 * (v[1] - v[0]));
-    for w in v.windows(2) {
-        e.push(0.5 * (w[0] + w[1]));
-    }
-    e.push(v[v.len() - 1] + 0.5 * (v[v.len() - 1] - v[v.len() - 2]));
-    e
-}
-
 /// Draws one map ([`SIZE`]): cells coloured by the margin over (d_cg, f), and a colour bar.
 /// Both axes need at least two values.
 pub fn margin_map_figure(map: &MarginMapData, path: &Path) -> FigureResult<()> {
-    let (fe, de) = (edges(&map.freq), edges(&map.d_cg));
+    let (fe, de) = (super::cell_edges(&map.freq), super::cell_edges(&map.d_cg));
     write_svg(path, SIZE, |root| {
         let (plot, bar) = root.split_horizontally(700);
-        let x = de[0]..de[de.len() - 1];
-        let y = fe[0]..fe[fe.len() - 1];
-        let (xf, yf) = (
-            tick_formatter(x.end - x.start),
-            tick_formatter(y.end - y.start),
-        );
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(map.title.as_str(), (FONT, 17))
-            .margin(10)
-            .margin_right(16)
-            .x_label_area_size(40)
-            .y_label_area_size(55)
-            .build_cartesian_2d(x, y)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("fin position d_cg [m]")
-            .y_desc("fin frequency f [Hz]")
-            .x_label_formatter(&xf)
-            .y_label_formatter(&yf)
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .draw()?;
+        let mut chart = super::map_chart(&plot, &map.title, &de, &fe)?;
         let mut cells = Vec::with_capacity(map.freq.len() * map.d_cg.len());
         for (i, row) in map.values.iter().enumerate() {
             for (j, &v) in row.iter().enumerate() {

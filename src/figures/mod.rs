@@ -117,6 +117,66 @@ impl Series {
 
 pub use crate::trace::decimate;
 
+/// Cell edges of a map axis: midpoints between the values, and half a step beyond each end
+/// (one value: ±0.5 around it).
+fn cell_edges(v: &[f64]) -> Vec<f64> {
+    if v.len() < 2 {
+        return vec![v[0] - 0.5, v[0] + 0.5];
+    }
+    let mut e = Vec::with_capacity(v.len() + 1);
+    e.push(v[0] - 0.5 * (v[1] - v[0]));
+    e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+    e.push(v[v.len() - 1] + 0.5 * (v[v.len() - 1] - v[v.len() - 2]));
+    e
+}
+
+/// The axes of a map over (d_cg, f) with cell edges `de`, `fe`: captioned, labelled, no mesh.
+fn map_chart<'a, 'b>(
+    area: &'a plotters::drawing::DrawingArea<
+        plotters::backend::SVGBackend<'b>,
+        plotters::coord::Shift,
+    >,
+    title: &str,
+    de: &[f64],
+    fe: &[f64],
+) -> Result<
+    plotters::chart::ChartContext<
+        'a,
+        plotters::backend::SVGBackend<'b>,
+        plotters::coord::cartesian::Cartesian2d<
+            plotters::coord::types::RangedCoordf64,
+            plotters::coord::types::RangedCoordf64,
+        >,
+    >,
+    Box<dyn std::error::Error>,
+> {
+    use plotters::prelude::*;
+    let x = de[0]..de[de.len() - 1];
+    let y = fe[0]..fe[fe.len() - 1];
+    let (xf, yf) = (
+        tick_formatter(x.end - x.start),
+        tick_formatter(y.end - y.start),
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 17))
+        .margin(10)
+        .margin_right(16)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(x, y)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("fin position d_cg [m]")
+        .y_desc("fin frequency f [Hz]")
+        .x_label_formatter(&xf)
+        .y_label_formatter(&yf)
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .draw()?;
+    Ok(chart)
+}
+
 /// A padded axis range covering every value (and `must` values such as zero).
 fn range(values: impl Iterator<Item = f64>, must: &[f64]) -> std::ops::Range<f64> {
     let (mut lo, mut hi) = must

@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, tick_formatter, write_svg};
+use super::{FONT, FigureResult, write_svg};
 
 /// Size of a probability map \[px\].
 pub const SIZE: (u32, u32) = (820, 620);
@@ -52,41 +52,10 @@ fn colour(p: Option<f64>) -> RGBColor {
 
 /// Draws one map ([`SIZE`]) with its colour bar.
 pub fn probability_map_figure(map: &ProbabilityMapData, path: &Path) -> FigureResult<()> {
-    let edges = |v: &[f64]| -> Vec<f64> {
-        if v.len() < 2 {
-            return vec![v[0] - 0.5, v[0] + 0.5];
-        }
-        let mut e = vec![v[0] - 0.5 * (v[1] - v[0])];
-        e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
-        e.push(v[v.len() - 1] + 0.5 * (v[v.len() - 1] - v[v.len() - 2]));
-        e
-    };
-    let (fe, de) = (edges(&map.freq), edges(&map.d_cg));
+    let (fe, de) = (super::cell_edges(&map.freq), super::cell_edges(&map.d_cg));
     write_svg(path, SIZE, |root| {
         let (plot, bar) = root.split_horizontally(700);
-        let x = de[0]..de[de.len() - 1];
-        let y = fe[0]..fe[fe.len() - 1];
-        let (xf, yf) = (
-            tick_formatter(x.end - x.start),
-            tick_formatter(y.end - y.start),
-        );
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(map.title.as_str(), (FONT, 17))
-            .margin(10)
-            .margin_right(16)
-            .x_label_area_size(40)
-            .y_label_area_size(55)
-            .build_cartesian_2d(x, y)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("fin position d_cg [m]")
-            .y_desc("fin frequency f [Hz]")
-            .x_label_formatter(&xf)
-            .y_label_formatter(&yf)
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .draw()?;
+        let mut chart = super::map_chart(&plot, &map.title, &de, &fe)?;
         let mut cells = Vec::new();
         for (i, row) in map.probability.iter().enumerate() {
             for (j, &p) in row.iter().enumerate() {

@@ -64,17 +64,7 @@ fn modulus_colour(m: f64) -> RGBColor {
 /// points, and a colour bar.
 pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
     let (freq, d_cg) = (&map.freq, &map.d_cg);
-    let edges = |v: &[f64]| -> Vec<f64> {
-        let mut e = Vec::with_capacity(v.len() + 1);
-        e.push(v[0] - 0.5 * (v[1] - v[0]));
-        for w in v.windows(2) {
-            e.push(0.5 * (w[0] + w[1]));
-        }
-        e.push(v[v.len() - 1] + 0.5 * (v[v.len() - 1] - v[v.len() - 2]));
-        e
-    };
-    let (fe, de) = (edges(freq), edges(d_cg));
-    let _ = (freq.len(), d_cg.len());
+    let (fe, de) = (super::cell_edges(freq), super::cell_edges(d_cg));
     write_svg(path, SIZE, |root| {
         let (main, legend_area) = root.split_vertically(SIZE.1 - 64);
         let (plot, bar) = main.split_horizontally(SIZE.0 - 130);
