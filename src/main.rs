@@ -680,6 +680,7 @@ impl RobustArgs {
                     noise_deg: self.noise_deg,
                     quantization_deg: self.quantization_deg,
                     delay: self.delay,
+                    ..Realism::default()
                 },
                 specs,
                 ..RobustRequest::default()

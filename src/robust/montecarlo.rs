@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::realism::{Realism, RealisticLqr};
 use super::stats::{Proportion, Quantiles, spearman};
-use super::step::{StepFigures, StepRecord, StepSettings, step_figures};
+use super::step::{StepFigures, StepRecord, StepSettings, step_figures, step_figures_on};
 use super::uncertainty::{Param, Perturbed, Stream, Uncertainty};
 use crate::analysis::DesignSpec;
 use crate::control::lqr::{LqrDesign, augment};
@@ -510,10 +510,23 @@ impl Evaluator {
             let mut ctrl = RealisticLqr::new(
                 self.lqr.gain,
                 self.req.step.setpoint_deg.to_radians(),
-                self.req.realism,
+                self.req.realism.clone(),
                 noise,
             );
-            let step = step_figures(&plant, &p.fins, &model, &mut ctrl, &self.req.step, record)?;
+            let step = if self.req.realism.acts_on_plant() {
+                let hybrid = self.req.realism.plant(
+                    &plant,
+                    &p.fins,
+                    model.freq,
+                    model.n_s,
+                    p.d_cg,
+                    self.req.step.points_per_period,
+                    noise,
+                )?;
+                step_figures_on(&hybrid, &model, &mut ctrl, &self.req.step, record)?
+            } else {
+                step_figures(&plant, &p.fins, &model, &mut ctrl, &self.req.step, record)?
+            };
             let m = margins::of_lqr(&self.lqr, &model);
             (
                 Some(step),

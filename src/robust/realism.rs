@@ -20,18 +20,26 @@
 //!
 //! The noise n_k is standard normal from the counter-based stream of
 //! [`crate::robust::uncertainty::Stream`] keyed by (`noise_seed`, k), so a run is
-//! reproducible. A first-order fin servo lag and wave or current disturbances act on the
-//! continuous plant and are not modelled here.
+//! reproducible.
+//!
+//! A first-order fin servo lag (`servo_tau_s`) and wave and current disturbances
+//! (`disturbance`) act on the continuous plant, not on the sampled law: they are part of the
+//! plant a [`Realism`] builds ([`Realism::plant`], see [`crate::sim::effects`] for what is
+//! modelled and how it is propagated exactly). The rate limit and the saturation apply to the
+//! command β_c; with a lag the fin bias follows it continuously.
 
 use nalgebra::{RowVector4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, check_finite};
+use crate::fin::FinData;
 use crate::robust::uncertainty::Stream;
-use crate::sim::Controller;
+use crate::sim::effects::Disturbance;
+use crate::sim::{Controller, HybridPlant};
+use crate::vehicle::YawModel;
 
 /// The actuator and sensor effects; all off by default.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Realism {
     /// Fin bias saturation |β| ≤ β_max \[deg\] (`None`: no limit). The CFD data end at 20°.
@@ -46,6 +54,11 @@ pub struct Realism {
     pub quantization_deg: f64,
     /// One sample of computation delay.
     pub delay: bool,
+    /// First-order fin servo lag: time constant τ \[s\] of β̇ = (β_c − β)/τ (`None`: β
+    /// follows its command at once).
+    pub servo_tau_s: Option<f64>,
+    /// Wave and current disturbances on the sway force and the yaw moment (none by default).
+    pub disturbance: Disturbance,
 }
 
 impl Realism {
@@ -59,6 +72,10 @@ impl Realism {
                 crate::error::check_positive(name, v)?;
             }
         }
+        if let Some(tau) = self.servo_tau_s {
+            crate::error::check_positive("servo_tau_s", tau)?;
+        }
+        self.disturbance.validate("disturbance")?;
         for (name, v) in [
             ("noise_deg", self.noise_deg),
             ("quantization_deg", self.quantization_deg),
@@ -78,6 +95,39 @@ impl Realism {
             && self.noise_deg == 0.0
             && self.quantization_deg == 0.0
             && !self.delay
+            && self.servo_tau_s.is_none()
+            && self.disturbance.is_off()
+    }
+
+    /// True when an effect on the continuous plant is on (servo lag or disturbance).
+    pub fn acts_on_plant(&self) -> bool {
+        self.servo_tau_s.is_some() || !self.disturbance.is_off()
+    }
+
+    /// The hybrid plant with this servo lag and disturbance; `seed` keys the disturbance
+    /// noise phases.
+    #[allow(clippy::too_many_arguments)]
+    pub fn plant(
+        &self,
+        model: &YawModel,
+        fins: &FinData,
+        freq: f64,
+        n_s: u32,
+        d_cg: f64,
+        points_per_period: usize,
+        seed: u64,
+    ) -> Result<HybridPlant> {
+        HybridPlant::with_effects(
+            model,
+            fins,
+            freq,
+            n_s,
+            d_cg,
+            points_per_period,
+            self.servo_tau_s,
+            &self.disturbance,
+            seed,
+        )
     }
 }
 
@@ -136,7 +186,7 @@ impl RealisticLqr {
 
 impl Controller for RealisticLqr {
     fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64 {
-        let r = self.realism;
+        let r = &self.realism;
         let y = self.measure(k, x[2]);
         let u = -(self.gain * Vector4::new(x[0], x[1], y, self.x_i))[0];
         let mut beta = u;

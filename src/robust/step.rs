@@ -123,7 +123,7 @@ pub fn step_figures(
     model: &DiscreteModel,
     controller: &mut dyn Controller,
     s: &StepSettings,
-    mut record: Option<&mut StepRecord>,
+    record: Option<&mut StepRecord>,
 ) -> Result<StepFigures> {
     let maps = match heading_maps(plant, fins, model, s.points_per_period) {
         Some(maps) => maps,
@@ -140,6 +140,67 @@ pub fn step_figures(
         .map(|m| (m.state.row(2).transpose(), m.drift[2], m.bias[2]))
         .collect(),
     };
+    let interval = |_: usize, x: &Vector3<f64>, beta: f64, psi: &mut [f64]| {
+        for (p, (m, c, b)) in psi.iter_mut().zip(&maps) {
+            *p = m[0] * x[0] + m[1] * x[1] + m[2] * x[2] + c + b * beta;
+        }
+        model.A_d * x + model.B_d * beta + model.d
+    };
+    measure(model, &maps, controller, s, record, interval)
+}
+
+/// [`step_figures`] on a hybrid plant with a servo lag or disturbances
+/// ([`crate::sim::HybridPlant::with_effects`]), propagated output point by output point
+/// (every interval differs); `model` is the plant's nominal design point (frequency, n_s,
+/// d_cg). The settling rule's periodic steady state is that of the plant with its constant
+/// current and without the time-varying disturbance (the lag does not move it: the bias is
+/// constant there); the band condition over the run judges the rest.
+pub fn step_figures_on(
+    hybrid: &HybridPlant,
+    model: &DiscreteModel,
+    controller: &mut dyn Controller,
+    s: &StepSettings,
+    record: Option<&mut StepRecord>,
+) -> Result<StepFigures> {
+    let maps: Vec<(Vector3<f64>, f64, f64)> = hybrid
+        .interval_maps()
+        .iter()
+        .map(|m| (m.state.row(2).transpose(), m.drift[2], m.bias[2]))
+        .collect();
+    let end = hybrid.sample_map();
+    let steady_model = DiscreteModel {
+        A_d: end.state,
+        B_d: end.bias,
+        d: end.drift,
+        ..*model
+    };
+    let mut beta_actual = 0.0;
+    let mut osc = Vec::new();
+    let interval = |k: usize, x: &Vector3<f64>, command: f64, psi: &mut [f64]| {
+        let mut next = *x;
+        hybrid.advance_interval(
+            k,
+            &mut next,
+            &mut beta_actual,
+            command,
+            &mut osc,
+            |j, x, _, _| psi[j] = x[2],
+        );
+        next
+    };
+    measure(&steady_model, &maps, controller, s, record, interval)
+}
+
+/// The step's bookkeeping around `interval(k, x[k], β_k, ψ at the interval's output
+/// points) -> x[k+1]`.
+fn measure(
+    model: &DiscreteModel,
+    maps: &[(Vector3<f64>, f64, f64)],
+    controller: &mut dyn Controller,
+    s: &StepSettings,
+    mut record: Option<&mut StepRecord>,
+    mut interval: impl FnMut(usize, &Vector3<f64>, f64, &mut [f64]) -> Vector3<f64>,
+) -> Result<StepFigures> {
     let per_sample = maps.len();
     let period = model.period;
     let samples = (s.duration / period - 1e-9).ceil().max(1.0) as usize;
@@ -172,9 +233,9 @@ pub fn step_figures(
         }
         max_beta = max_beta.max(beta.abs());
         let base = k * per_sample;
+        let next = interval(k, &x, beta, &mut psi);
         let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (p, (m, c, b)) in psi.iter_mut().zip(&maps) {
-            *p = m[0] * x[0] + m[1] * x[1] + m[2] * x[2] + c + b * beta;
+        for p in &psi {
             mn = mn.min(*p);
             mx = mx.max(*p);
         }
@@ -195,7 +256,7 @@ pub fn step_figures(
             r.t.extend((0..per_sample).map(|j| (base + j) as f64 * h));
             r.psi.extend_from_slice(&psi);
         }
-        x = model.A_d * x + model.B_d * beta + model.d;
+        x = next;
     }
     // The final output point is a sample: the controller chooses once more.
     let beta = controller.bias(samples, &x);
@@ -220,7 +281,7 @@ pub fn step_figures(
     // The settling rule of `sim::step` (the crate's one definition): an entry counts only if
     // it leaves the ripple window before the end and the periodic steady state at ψ* stays
     // in the band between samples.
-    let steady = steady_deviation(model, &maps, sp);
+    let steady = steady_deviation(model, maps, sp);
     let latest = t_end - s.ripple_window.min(t_end);
     let settling_s = entry.filter(|&t| t <= latest && steady.is_some_and(|d| d <= tol));
     Ok(StepFigures {

@@ -5,22 +5,28 @@
 //! `x(t+h) = e^{Ah} x(t) + (F_c + β F_b) φ(t)` (see [`crate::discretize::ForcedStep`]); the
 //! sample instants are output points, so the samples equal the discrete model.
 //!
+//! A plant built with [`HybridPlant::with_effects`] adds a first-order fin servo lag and wave
+//! and current disturbances, propagated exactly too ([`effects`]); [`HybridPlant::new`] is
+//! the plant without them.
+//!
 //! [`step`] defines the set-point step and its figures for every command and study;
 //! [`affine`] measures the same figures from the sampled loop without the per-point
 //! propagation, for sweeps and tuning.
 #![allow(non_snake_case)]
 
 pub mod affine;
+pub mod effects;
 pub mod step;
 
 use std::f64::consts::PI;
 
-use nalgebra::{DVector, Matrix3, RowVector3, Vector3};
+use nalgebra::{DVector, Matrix3, RowVector3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::discretize::ForcedStep;
 use crate::error::{Error, Result, check_positive};
 use crate::fin::{FinData, PairCoefficients, basis};
+use crate::sim::effects::{Disturbance, EffectStep};
 use crate::vehicle::YawModel;
 
 /// A sampled controller: picks β_k from the state at sample k.
@@ -62,7 +68,7 @@ pub struct Samples {
     pub r: Vec<f64>,
     /// Heading ψ \[rad\].
     pub psi: Vec<f64>,
-    /// Bias β_k chosen at the sample \[rad\].
+    /// Bias β_k chosen at the sample \[rad\] (the command, with a servo lag).
     pub beta: Vec<f64>,
     /// Modified output y_a = C_a x \[rad\] (tracking controllers).
     pub y_a: Option<Vec<f64>>,
@@ -81,8 +87,15 @@ pub struct TimeResponse {
     pub r: Vec<f64>,
     /// Heading ψ \[rad\].
     pub psi: Vec<f64>,
-    /// Bias in effect \[rad\] (held over each T*).
+    /// Bias in effect \[rad\]: held over each T*, or the lagged fin bias β(t) with a servo
+    /// lag.
     pub beta: Vec<f64>,
+    /// The commanded bias β_c, held over each T* \[rad\] (with a servo lag only).
+    pub beta_command: Option<Vec<f64>>,
+    /// Disturbance sway force Y_d \[N\] (with a disturbance only).
+    pub y_d: Option<Vec<f64>>,
+    /// Disturbance yaw moment N_d \[N·m\] (with a disturbance only).
+    pub n_d: Option<Vec<f64>>,
     /// Net sway force of the fin pair F_y \[N\].
     pub f_y: Vec<f64>,
     /// Net yaw moment of the fin pair M_z \[N·m\].
@@ -121,8 +134,19 @@ pub struct HybridPlant {
     pair: PairCoefficients,
     /// φ at the output phases of one fin period.
     phases: Vec<Vec<f64>>,
-    /// (F_c φ_j, F_b φ_j) at those phases.
+    /// (F_c φ_j, F_b φ_j) at those phases (F_c with the constant current, if any).
     drive: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Servo lag and disturbances (`None`: the plant of the paper).
+    effects: Option<Box<Effects>>,
+}
+
+/// The plant effects of a [`HybridPlant::with_effects`].
+#[derive(Debug, Clone)]
+struct Effects {
+    step: EffectStep,
+    current: (f64, f64),
+    lag: bool,
+    disturbed: bool,
 }
 
 impl HybridPlant {
@@ -143,9 +167,29 @@ impl HybridPlant {
             return Err(Error::invalid("points_per_period", 0, "must be at least 1"));
         }
         fins.validate()?;
-        let h = 1.0 / (freq * points_per_period as f64);
         let pair = fins.pair(d_cg);
-        let step = ForcedStep::new(model, &pair, freq, h)?;
+        Self::build(
+            model,
+            fins,
+            freq,
+            n_s,
+            points_per_period,
+            pair.clone(),
+            pair,
+        )
+    }
+
+    fn build(
+        model: &YawModel,
+        fins: &FinData,
+        freq: f64,
+        n_s: u32,
+        points_per_period: usize,
+        pair: PairCoefficients,
+        driving: PairCoefficients,
+    ) -> Result<Self> {
+        let h = 1.0 / (freq * points_per_period as f64);
+        let step = ForcedStep::new(model, &driving, freq, h)?;
         let omega = 2.0 * PI * freq;
         let phases: Vec<Vec<f64>> = (0..points_per_period)
             .map(|j| basis(fins.harmonics(), omega, j as f64 * h))
@@ -166,7 +210,113 @@ impl HybridPlant {
             pair,
             phases,
             drive,
+            effects: None,
         })
+    }
+
+    /// The plant with a fin servo lag of time constant `servo_tau` \[s\] (`None`: none) and
+    /// the `disturbance`, whose noise phases `seed` keys (see [`effects`]). With neither, the
+    /// same plant as [`HybridPlant::new`].
+    ///
+    /// Its [`HybridPlant::interval_maps`] and [`HybridPlant::sample_map`] include the
+    /// constant current, not the lag or the time-varying disturbance.
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_effects(
+        model: &YawModel,
+        fins: &FinData,
+        freq: f64,
+        n_s: u32,
+        d_cg: f64,
+        points_per_period: usize,
+        servo_tau: Option<f64>,
+        disturbance: &Disturbance,
+        seed: u64,
+    ) -> Result<Self> {
+        if let Some(tau) = servo_tau {
+            check_positive("servo_tau_s", tau)?;
+        }
+        disturbance.validate("disturbance")?;
+        let mut plant = Self::new(model, fins, freq, n_s, d_cg, points_per_period)?;
+        if servo_tau.is_none() && disturbance.is_off() {
+            return Ok(plant);
+        }
+        let driving = disturbance.with_current(&plant.pair);
+        if !disturbance.is_off() {
+            plant = Self::build(
+                model,
+                fins,
+                freq,
+                n_s,
+                points_per_period,
+                plant.pair.clone(),
+                driving.clone(),
+            )?;
+        }
+        let h = 1.0 / (freq * points_per_period as f64);
+        let step = EffectStep::new(
+            model,
+            &driving,
+            freq,
+            h,
+            &plant.phases,
+            servo_tau,
+            &disturbance.components(seed),
+        )?;
+        plant.effects = Some(Box::new(Effects {
+            step,
+            current: (disturbance.current_y, disturbance.current_n),
+            lag: servo_tau.is_some(),
+            disturbed: !disturbance.is_off(),
+        }));
+        Ok(plant)
+    }
+
+    /// True when the plant has a servo lag or a time-varying disturbance, so that its
+    /// sample intervals differ from the [`HybridPlant::interval_maps`].
+    pub fn has_dynamic_effects(&self) -> bool {
+        self.effects
+            .as_ref()
+            .is_some_and(|e| e.lag || !e.step.sinusoids.is_empty())
+    }
+
+    /// Propagates one sample interval k from the state `x` and the actual fin bias `beta`
+    /// at t = kT* under the command `command`, calling `visit(j, x, β, (Y_d, N_d))` at the
+    /// output points j = 0, …, n_s·points_per_period − 1; leaves `x` and `beta` at
+    /// (k+1)T*. `osc` is scratch for the oscillator states.
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance_interval(
+        &self,
+        k: usize,
+        x: &mut Vector3<f64>,
+        beta: &mut f64,
+        command: f64,
+        osc: &mut Vec<Vector2<f64>>,
+        mut visit: impl FnMut(usize, &Vector3<f64>, f64, (f64, f64)),
+    ) {
+        let per_sample = self.n_s as usize * self.points_per_period;
+        let fx = self.effects.as_deref();
+        match fx {
+            Some(fx) => fx.step.oscillators(k as f64 * self.period(), osc),
+            None => osc.clear(),
+        }
+        for j in 0..per_sample {
+            let phase = j % self.points_per_period;
+            let dist = match fx {
+                Some(fx) => {
+                    let (y, n) = fx.step.value(osc);
+                    (y + fx.current.0, n + fx.current.1)
+                }
+                None => (0.0, 0.0),
+            };
+            visit(j, x, *beta, dist);
+            let (dc, db) = &self.drive[phase];
+            let mut next = self.step.E * *x + dc + db * command;
+            *beta = match fx {
+                Some(fx) => fx.step.advance(phase, *beta, command, osc, &mut next),
+                None => command,
+            };
+            *x = next;
+        }
     }
 
     /// Affine maps from a sample instant to every output point of its interval:
@@ -229,6 +379,9 @@ impl HybridPlant {
         x0: Vector3<f64>,
     ) -> Result<TimeResponse> {
         check_positive("duration", duration)?;
+        if let Some(fx) = self.effects.as_deref() {
+            return self.simulate_effects(controller, duration, x0, fx);
+        }
         let period = self.period();
         let samples = (duration / period - 1e-9).ceil().max(1.0) as usize;
         let ppp = self.points_per_period;
@@ -293,6 +446,116 @@ impl HybridPlant {
                 let (dc, db) = &self.drive[phase];
                 x = self.step.E * x + dc + db * beta;
             }
+        }
+        Ok(out)
+    }
+
+    /// [`HybridPlant::simulate_from`] with the plant effects, interval by interval.
+    fn simulate_effects(
+        &self,
+        controller: &mut dyn Controller,
+        duration: f64,
+        x0: Vector3<f64>,
+        fx: &Effects,
+    ) -> Result<TimeResponse> {
+        let period = self.period();
+        let samples = (duration / period - 1e-9).ceil().max(1.0) as usize;
+        let ppp = self.points_per_period;
+        let per_sample = self.n_s as usize * ppp;
+        let h = period / per_sample as f64;
+        let points = samples * per_sample + 1;
+        let c_a = controller.modified_output();
+        let tracking = c_a.is_some();
+        let mut out = TimeResponse {
+            period,
+            setpoint: controller.setpoint(),
+            y_a: tracking.then(|| Vec::with_capacity(points)),
+            y_r: tracking.then(|| Vec::with_capacity(points)),
+            beta_command: fx.lag.then(|| Vec::with_capacity(points)),
+            y_d: fx.disturbed.then(|| Vec::with_capacity(points)),
+            n_d: fx.disturbed.then(|| Vec::with_capacity(points)),
+            samples: Samples {
+                y_a: tracking.then(Vec::new),
+                y_r: tracking.then(Vec::new),
+                ..Samples::default()
+            },
+            ..TimeResponse::default()
+        };
+        let mut x = x0;
+        let mut beta = 0.0;
+        let mut osc = Vec::new();
+        let record = |out: &mut TimeResponse,
+                      i: usize,
+                      x: &Vector3<f64>,
+                      beta: f64,
+                      command: f64,
+                      y_r: f64,
+                      (y_d, n_d): (f64, f64)| {
+            let (f_y, m_z) = self.pair.inputs(&self.phases[i % ppp], beta);
+            out.t.push(i as f64 * h);
+            out.v.push(x[0]);
+            out.r.push(x[1]);
+            out.psi.push(x[2]);
+            out.beta.push(beta);
+            out.f_y.push(f_y);
+            out.m_z.push(m_z);
+            if let Some(c) = c_a {
+                out.y_a.as_mut().unwrap().push((c * x)[0]);
+                out.y_r.as_mut().unwrap().push(y_r);
+            }
+            if let Some(b) = out.beta_command.as_mut() {
+                b.push(command);
+            }
+            if let (Some(y), Some(n)) = (out.y_d.as_mut(), out.n_d.as_mut()) {
+                y.push(y_d);
+                n.push(n_d);
+            }
+        };
+        for k in 0..=samples {
+            let command = controller.bias(k, &x);
+            if !command.is_finite() {
+                return Err(Error::invalid(
+                    "controller",
+                    command,
+                    format!("produced a non-finite bias at sample {k}"),
+                ));
+            }
+            let s = &mut out.samples;
+            s.t.push(k as f64 * period);
+            s.v.push(x[0]);
+            s.r.push(x[1]);
+            s.psi.push(x[2]);
+            s.beta.push(command);
+            let mut y_r = 0.0;
+            if let Some(c) = c_a {
+                y_r = controller.reference(k).unwrap_or(0.0);
+                s.y_a.as_mut().unwrap().push((c * x)[0]);
+                s.y_r.as_mut().unwrap().push(y_r);
+            }
+            if k == samples {
+                // The final output point, as in the plain simulation: the command chosen
+                // there, and the lagged bias arriving there.
+                let mut last = Vec::new();
+                fx.step.oscillators(k as f64 * period, &mut last);
+                let (y, n) = fx.step.value(&last);
+                let shown = if fx.lag { beta } else { command };
+                record(
+                    &mut out,
+                    k * per_sample,
+                    &x,
+                    shown,
+                    command,
+                    y_r,
+                    (y + fx.current.0, n + fx.current.1),
+                );
+                break;
+            }
+            let base = k * per_sample;
+            let (mut xs, mut bs) = (x, beta);
+            self.advance_interval(k, &mut xs, &mut bs, command, &mut osc, |j, x, b, d| {
+                record(&mut out, base + j, x, b, command, y_r, d)
+            });
+            (x, beta) = (xs, bs);
         }
         Ok(out)
     }

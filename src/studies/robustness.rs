@@ -116,7 +116,7 @@ impl RobustnessStudy {
             samples: self.samples,
             seed: self.seed,
             step: self.step,
-            realism: self.realism,
+            realism: self.realism.clone(),
             specs: self.specs.clone(),
             search: self.search,
         }
