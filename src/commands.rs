@@ -194,6 +194,34 @@ pub struct SimulateRequest {
     pub points_per_period: usize,
     /// Write the CSV here instead of standard output.
     pub csv: Option<PathBuf>,
+    /// Actuator, sensor and plant effects (all off: the paper's loop).
+    pub realism: crate::robust::Realism,
+    /// Key of the sensor noise and of the disturbance noise phases.
+    pub noise_seed: u64,
+}
+
+/// The command-line option of a field of a [`crate::robust::Realism`].
+fn realism_option(field: &str) -> Option<&'static str> {
+    Some(match field {
+        "max_bias_deg" => "max-bias-deg",
+        "rate_limit_deg" => "rate-limit-deg",
+        "noise_deg" => "noise-deg",
+        "quantization_deg" => "quantization-deg",
+        "servo_tau_s" => "servo-tau",
+        "disturbance.current_y" => "current-y",
+        "disturbance.current_n" => "current-n",
+        f if f.starts_with("disturbance.waves") => "wave-y/--wave-n",
+        f if f.starts_with("disturbance.noise") => "noise-y/--noise-n/--pm-y/--pm-n",
+        _ => return None,
+    })
+}
+
+fn realism_error(e: crate::Error) -> CommandError {
+    let crate::Error::InvalidParameter { ref field, .. } = e;
+    match realism_option(field) {
+        Some(option) => CommandError::option(option, e),
+        None => CommandError::Invalid(e),
+    }
 }
 
 /// Most output points `simulate` writes.
@@ -219,6 +247,121 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
         CommandError::option(option, e)
     })?;
     let point = spec.analyze()?;
+    let realism = &req.realism;
+    realism.validate().map_err(realism_error)?;
+    if realism.is_off() {
+        return simulate_plain(req, &point, stdout);
+    }
+    if let Controller::Inverse { .. } = req.controller
+        && let Some((option, value)) = realism.sampled_option()
+    {
+        return Err(CommandError::Option {
+            option: option.into(),
+            value,
+            reason: "applies to the optimal controller; the inverse controller takes the plant effects (--servo-tau and the disturbances) only".into(),
+        });
+    }
+    let plant = realism
+        .plant(
+            &spec.plant()?,
+            &spec.fins,
+            spec.freq,
+            spec.n_s,
+            spec.d_cg,
+            req.points_per_period,
+            req.noise_seed,
+        )
+        .map_err(realism_error)?;
+    let (response, summary) = match req.controller {
+        Controller::Optimal { setpoint_deg } => {
+            let design = point
+                .lqr
+                .as_ref()
+                .map_err(|e| CommandError::Failed(format!("optimal controller: {e}")))?;
+            let step = StepSpec {
+                setpoint_deg,
+                horizon: req.duration,
+                points_per_period: req.points_per_period,
+                ..StepSpec::default()
+            };
+            let mut ctrl = crate::robust::RealisticLqr::new(
+                design.gain,
+                step.setpoint(),
+                realism.clone(),
+                req.noise_seed,
+            );
+            let (m, resp) = step.run(&plant, &mut ctrl)?;
+            (resp, text::step_summary(&m))
+        }
+        Controller::Inverse {
+            amplitude_deg,
+            omega_r,
+        } => simulate_inverse(req, &point, &plant, amplitude_deg, omega_r)?,
+    };
+    write_response(req, &response, &summary, stdout)
+}
+
+/// The inverse controller's run on `plant` and its one-line summary.
+fn simulate_inverse(
+    req: &SimulateRequest,
+    point: &crate::analysis::DesignPoint,
+    plant: &HybridPlant,
+    amplitude_deg: f64,
+    omega_r: f64,
+) -> CommandResult<(crate::sim::TimeResponse, String)> {
+    let design = point
+        .inverse
+        .as_ref()
+        .map_err(|e| CommandError::Failed(format!("inverse controller: {e}")))?;
+    let generator = CommandGenerator {
+        amplitude: amplitude_deg.to_radians(),
+        omega_r,
+        ..CommandGenerator::default()
+    };
+    let samples = (req.duration / point.model.period).ceil() as usize + 1;
+    let mut ctrl = InverseController::with_generator(&point.model, design, &generator, samples);
+    let resp = plant.simulate(&mut ctrl, req.duration)?;
+    let m = TrackingMetrics::measure(&resp, design.relative_degree).ok_or_else(|| {
+        CommandError::Failed("the inverse simulation recorded no tracking output".into())
+    })?;
+    let summary = format!(
+        "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
+        m.from_sample,
+        m.sample_error.to_degrees(),
+        m.heading_error.to_degrees(),
+        m.max_abs_bias.to_degrees()
+    );
+    Ok((resp, summary))
+}
+
+/// Writes the CSV to the file or standard output.
+fn write_response(
+    req: &SimulateRequest,
+    response: &crate::sim::TimeResponse,
+    summary: &str,
+    stdout: &mut dyn Write,
+) -> CommandResult<Option<String>> {
+    let csv = text::response_csv(response);
+    match &req.csv {
+        Some(path) => {
+            store::write_file_atomic(path, csv.as_bytes())?;
+            Ok(Some(format!(
+                "{summary}\nwrote {} ({} rows)",
+                path.display(),
+                response.t.len()
+            )))
+        }
+        None => out(stdout, &csv).map(|_| None),
+    }
+}
+
+/// The paper's loop, every effect off.
+fn simulate_plain(
+    req: &SimulateRequest,
+    point: &crate::analysis::DesignPoint,
+    stdout: &mut dyn Write,
+) -> CommandResult<Option<String>> {
+    let spec = &req.design;
     let plant = HybridPlant::new(
         &spec.plant()?,
         &spec.fins,
@@ -247,45 +390,9 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
         Controller::Inverse {
             amplitude_deg,
             omega_r,
-        } => {
-            let design = point
-                .inverse
-                .as_ref()
-                .map_err(|e| CommandError::Failed(format!("inverse controller: {e}")))?;
-            let generator = CommandGenerator {
-                amplitude: amplitude_deg.to_radians(),
-                omega_r,
-                ..CommandGenerator::default()
-            };
-            let samples = (req.duration / point.model.period).ceil() as usize + 1;
-            let mut ctrl =
-                InverseController::with_generator(&point.model, design, &generator, samples);
-            let resp = plant.simulate(&mut ctrl, req.duration)?;
-            let m = TrackingMetrics::measure(&resp, design.relative_degree).ok_or_else(|| {
-                CommandError::Failed("the inverse simulation recorded no tracking output".into())
-            })?;
-            let summary = format!(
-                "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
-                m.from_sample,
-                m.sample_error.to_degrees(),
-                m.heading_error.to_degrees(),
-                m.max_abs_bias.to_degrees()
-            );
-            (resp, summary)
-        }
+        } => simulate_inverse(req, point, &plant, amplitude_deg, omega_r)?,
     };
-    let csv = text::response_csv(&response);
-    match &req.csv {
-        Some(path) => {
-            store::write_file_atomic(path, csv.as_bytes())?;
-            Ok(Some(format!(
-                "{summary}\nwrote {} ({} rows)",
-                path.display(),
-                response.t.len()
-            )))
-        }
-        None => out(stdout, &csv).map(|_| None),
-    }
+    write_response(req, &response, &summary, stdout)
 }
 
 /// `bauv report`: runs a study file and writes its report; the folder and the figure count.
@@ -588,6 +695,7 @@ fn robust_option(field: &str) -> Option<&'static str> {
         "rate_limit_deg" => "rate-limit-deg",
         "noise_deg" => "noise-deg",
         "quantization_deg" => "quantization-deg",
+        f if realism_option(f).is_some() => return realism_option(f),
         f if f.starts_with("q[") => "q",
         f if Figure::parse(f).is_some() => "spec",
         f if Param::parse(f).is_some() || f == "uncertainty" => "uniform/--normal",

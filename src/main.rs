@@ -94,6 +94,8 @@ struct RobustArgs {
     /// One sample of computation delay in the step
     #[arg(long)]
     delay: bool,
+    #[command(flatten)]
+    effects: PlantEffectArgs,
     /// Print one JSON object instead of a table
     #[arg(long)]
     json: bool,
@@ -296,6 +298,107 @@ struct SimulateArgs {
     /// Write the CSV to FILE instead of standard output
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// Fin bias saturation |β| ≤ B of the optimal controller [deg]
+    #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true)]
+    max_bias_deg: Option<f64>,
+    /// Largest change of β per switch of the optimal controller [deg]
+    #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true)]
+    rate_limit_deg: Option<f64>,
+    /// Anti-windup of the integral state (conditional integration) when a limit binds
+    #[arg(long)]
+    anti_windup: bool,
+    /// Heading sensor noise σ [deg]
+    #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    noise_deg: f64,
+    /// Heading quantization step [deg]
+    #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    quantization_deg: f64,
+    /// One sample of computation delay
+    #[arg(long)]
+    delay: bool,
+    #[command(flatten)]
+    effects: PlantEffectArgs,
+    /// Seed of the sensor noise and of the disturbance noise phases
+    #[arg(long, value_name = "S", default_value = "1")]
+    noise_seed: u64,
+}
+
+/// The effects on the continuous plant, shared by `simulate` and `robust`.
+#[derive(Args, Debug)]
+struct PlantEffectArgs {
+    /// First-order fin servo lag: time constant τ of β̇ = (β_c − β)/τ [s]
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
+    servo_tau: Option<f64>,
+    /// Constant current sway force, added to the fins' F_y [N]
+    #[arg(long, value_name = "N", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    current_y: f64,
+    /// Constant current yaw moment, added to the fins' M_z [N·m]
+    #[arg(long, value_name = "NM", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    current_n: f64,
+    /// Sinusoidal sway force AMP@FREQ[@PHASE]: amplitude [N], frequency [Hz], phase [deg]
+    /// (repeatable)
+    #[arg(long, value_name = "AMP@HZ[@DEG]", allow_hyphen_values = true)]
+    wave_y: Vec<String>,
+    /// Sinusoidal yaw moment AMP@FREQ[@PHASE]: amplitude [N·m], frequency [Hz], phase [deg]
+    /// (repeatable)
+    #[arg(long, value_name = "AMP@HZ[@DEG]", allow_hyphen_values = true)]
+    wave_n: Vec<String>,
+    /// Band-limited sway force noise, flat spectrum RMS@LO:HI[@M]: RMS [N], band [Hz], M
+    /// random-phase sinusoids (default 32) (repeatable)
+    #[arg(long, value_name = "RMS@LO:HI[@M]", allow_hyphen_values = true)]
+    noise_y: Vec<String>,
+    /// Band-limited yaw moment noise, flat spectrum RMS@LO:HI[@M]: RMS [N·m], band [Hz], M
+    /// sinusoids (default 32) (repeatable)
+    #[arg(long, value_name = "RMS@LO:HI[@M]", allow_hyphen_values = true)]
+    noise_n: Vec<String>,
+    /// Pierson–Moskowitz sway force HS@TP@GAIN@LO:HI[@M]: significant height [m], peak
+    /// period [s], force per metre of elevation [N/m], band [Hz], M sinusoids (repeatable)
+    #[arg(long, value_name = "HS@TP@GAIN@LO:HI[@M]", allow_hyphen_values = true)]
+    pm_y: Vec<String>,
+    /// Pierson–Moskowitz yaw moment HS@TP@GAIN@LO:HI[@M]: as --pm-y, GAIN in N·m/m
+    /// (repeatable)
+    #[arg(long, value_name = "HS@TP@GAIN@LO:HI[@M]", allow_hyphen_values = true)]
+    pm_n: Vec<String>,
+}
+
+impl PlantEffectArgs {
+    fn disturbance(&self) -> Result<bauv::sim::effects::Disturbance, CommandError> {
+        use bauv::sim::effects::{Axis, BandNoise, Disturbance, Wave};
+        let bad = |option: &str, value: &str, reason: String| CommandError::Option {
+            option: option.into(),
+            value: format!("'{value}'"),
+            reason,
+        };
+        let mut d = Disturbance {
+            current_y: self.current_y,
+            current_n: self.current_n,
+            ..Disturbance::default()
+        };
+        for (option, axis, items) in [
+            ("wave-y", Axis::Y, &self.wave_y),
+            ("wave-n", Axis::N, &self.wave_n),
+        ] {
+            for text in items {
+                d.waves
+                    .push(Wave::parse(axis, text).map_err(|e| bad(option, text, e))?);
+            }
+        }
+        type Parse = fn(Axis, &str) -> Result<BandNoise, String>;
+        let flat: Parse = BandNoise::parse_flat;
+        let pm: Parse = BandNoise::parse_pierson_moskowitz;
+        for (option, axis, items, parse) in [
+            ("noise-y", Axis::Y, &self.noise_y, flat),
+            ("noise-n", Axis::N, &self.noise_n, flat),
+            ("pm-y", Axis::Y, &self.pm_y, pm),
+            ("pm-n", Axis::N, &self.pm_n, pm),
+        ] {
+            for text in items {
+                d.noise
+                    .push(parse(axis, text).map_err(|e| bad(option, text, e))?);
+            }
+        }
+        Ok(d)
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -435,6 +538,17 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
                 },
                 duration: a.duration,
                 points_per_period: a.points_per_period,
+                realism: bauv::robust::Realism {
+                    max_bias_deg: a.max_bias_deg,
+                    rate_limit_deg: a.rate_limit_deg,
+                    anti_windup: a.anti_windup,
+                    noise_deg: a.noise_deg,
+                    quantization_deg: a.quantization_deg,
+                    delay: a.delay,
+                    servo_tau_s: a.effects.servo_tau,
+                    disturbance: a.effects.disturbance()?,
+                },
+                noise_seed: a.noise_seed,
                 csv: a.csv,
             };
             if let Some(summary) = commands::simulate(&req, stdout)? {
@@ -680,7 +794,8 @@ impl RobustArgs {
                     noise_deg: self.noise_deg,
                     quantization_deg: self.quantization_deg,
                     delay: self.delay,
-                    ..Realism::default()
+                    servo_tau_s: self.effects.servo_tau,
+                    disturbance: self.effects.disturbance()?,
                 },
                 specs,
                 ..RobustRequest::default()

@@ -16,6 +16,27 @@ pub const MAX_PERIOD_MAPS: f64 = 1e6;
 /// per period).
 pub const MAX_STEP_POINTS: f64 = 2e7;
 
+/// Most sinusoid-steps of one Monte Carlo run with a time-varying disturbance (samples ×
+/// output points per step × sinusoids): each sample propagates its disturbance point by
+/// point (about 10 flops per sinusoid and point).
+pub const MAX_DISTURBED_WORK: f64 = 2e11;
+
+/// Checks a Monte Carlo run of `samples` steps of `points` output points each under a
+/// disturbance of `sinusoids` sinusoids.
+pub fn disturbed_run(samples: usize, points: f64, sinusoids: usize) -> Result<()> {
+    let work = samples as f64 * points * sinusoids as f64;
+    if work.is_nan() || work > MAX_DISTURBED_WORK {
+        return Err(Error::invalid(
+            "samples",
+            samples,
+            format!(
+                "samples × output points × disturbance sinusoids is {work:.3e}, over the limit of {MAX_DISTURBED_WORK:.0e} (fewer samples or components, or split with --shard)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Most harmonics of the fin's Fourier vectors (length 2N + 1).
 pub const MAX_HARMONICS: usize = 64;
 

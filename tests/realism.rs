@@ -5,8 +5,10 @@
 mod common;
 
 use bauv::FinData;
+use bauv::analysis::DesignSpec;
 use bauv::control::lqr::LqrController;
 use bauv::fin::basis;
+use bauv::robust::{Distribution, Evaluator, RobustRequest, Uncertainty, run};
 use bauv::robust::{Realism, RealisticLqr};
 use bauv::sim::effects::{Axis, BandNoise, Disturbance, Spectrum, Wave};
 use bauv::sim::step::StepSpec;
@@ -404,7 +406,266 @@ fn flat_band_noise_has_its_rms_and_pierson_moskowitz_its_peak() {
     assert!((var / (100.0 * 0.25 / 16.0) - 1.0).abs() < 0.05, "{var}");
 }
 
+fn plant_effects() -> Realism {
+    Realism {
+        servo_tau_s: Some(0.03),
+        disturbance: Disturbance {
+            current_y: 0.5,
+            current_n: -0.02,
+            waves: vec![
+                Wave {
+                    axis: Axis::N,
+                    amplitude: 0.005,
+                    freq_hz: 0.3,
+                    phase_deg: 10.0,
+                },
+                Wave {
+                    axis: Axis::Y,
+                    amplitude: 1.0,
+                    freq_hz: FREQ,
+                    phase_deg: 0.0,
+                },
+            ],
+            noise: Vec::new(),
+        },
+        ..Realism::default()
+    }
+}
+
 #[test]
-fn cli_unused_so_far() {
-    let _ = (bauv, code, stderr, stdout);
+fn a_monte_carlo_sample_with_plant_effects_equals_the_hybrid_simulation() {
+    let mut u = Uncertainty::none();
+    u.push_list(Distribution::Uniform, "n_r=0.1,f_b=0.1")
+        .unwrap();
+    let req = RobustRequest {
+        design: DesignSpec {
+            freq: FREQ,
+            d_cg: 0.0,
+            ..DesignSpec::default()
+        },
+        uncertainty: u,
+        samples: 6,
+        seed: 3,
+        realism: plant_effects(),
+        ..RobustRequest::default()
+    };
+    let ev = Evaluator::new(&req).unwrap();
+    let s = &req.step;
+    let spec = StepSpec {
+        setpoint_deg: s.setpoint_deg,
+        band: s.band,
+        ripple_window: s.ripple_window,
+        horizon: s.duration,
+        points_per_period: s.points_per_period,
+    };
+    let mut settled = 0;
+    for i in 0..6 {
+        let rec = ev.sample(i).unwrap();
+        let p = ev.perturb(&rec.delta).unwrap();
+        let plant = p.vehicle.model().unwrap();
+        let hybrid = req
+            .realism
+            .plant(&plant, &p.fins, FREQ, 4, p.d_cg, s.points_per_period, 0)
+            .unwrap();
+        let mut c = RealisticLqr::new(ev.design().gain, spec.setpoint(), req.realism.clone(), 0);
+        let (sim, _) = spec.run(&hybrid, &mut c).unwrap();
+        let step = rec.figures.step.unwrap();
+        assert_eq!(step.settling_s, sim.settling_time);
+        assert!((step.max_bias_deg - sim.max_abs_bias_deg).abs() < 1e-9);
+        assert!((step.wrong_way_deg - sim.wrong_way_deg).abs() < 1e-9);
+        assert!((step.ripple_deg - sim.ripple_deg).abs() < 1e-9);
+        settled += usize::from(step.settling_s.is_some());
+    }
+    assert!(settled > 0);
+    // Every effect off: the run is the plain one.
+    let plain = RobustRequest {
+        realism: Realism::default(),
+        ..req.clone()
+    };
+    let off = RobustRequest {
+        realism: Realism {
+            disturbance: Disturbance::default(),
+            servo_tau_s: None,
+            ..plant_effects()
+        },
+        ..req
+    };
+    assert_eq!(run(&plain).unwrap(), run(&off).unwrap());
+}
+
+#[test]
+fn the_documented_realism_example_parses() {
+    let readme = std::fs::read_to_string("studies/README.md").unwrap();
+    let start = readme.find("\"realism\": {\n").unwrap() + "\"realism\": ".len();
+    let end = start + readme[start..].find("\n}\n").unwrap() + 2;
+    let r: Realism = serde_json::from_str(&readme[start..end]).unwrap();
+    r.validate().unwrap();
+    assert_eq!(r.servo_tau_s, Some(0.03));
+    assert_eq!(r.disturbance.noise[0].spectrum, Spectrum::PiersonMoskowitz);
+}
+
+const DESIGN: [&str; 8] = [
+    "simulate",
+    "--freq",
+    "8",
+    "--dcg",
+    "0",
+    "--ns",
+    "4",
+    "--duration",
+];
+
+fn simulate(extra: &[&str]) -> std::process::Output {
+    let mut args: Vec<&str> = DESIGN.to_vec();
+    args.push("6");
+    args.extend_from_slice(extra);
+    bauv(&args)
+}
+
+#[test]
+fn cli_simulate_with_every_effect_off_is_the_plain_loop() {
+    let plain = simulate(&[]);
+    assert_eq!(code(&plain), 0);
+    let off = simulate(&[
+        "--noise-deg",
+        "0",
+        "--quantization-deg",
+        "0",
+        "--current-y",
+        "0",
+    ]);
+    assert_eq!(stdout(&plain), stdout(&off));
+    // The library's plain loop, row for row.
+    let p = point(FREQ, 0.0, 4);
+    let hybrid = HybridPlant::new(&plant(), &FinData::default(), FREQ, 4, 0.0, 50).unwrap();
+    let mut c = LqrController::new(p.lqr.as_ref().unwrap(), setpoint());
+    let r = hybrid.simulate(&mut c, 6.0).unwrap();
+    assert_eq!(stdout(&plain), bauv::report::text::response_csv(&r));
+    assert!(stdout(&plain).starts_with("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps\n"));
+}
+
+#[test]
+fn cli_simulate_with_effects_writes_the_lagged_bias_and_the_disturbance() {
+    let args = [
+        "--servo-tau",
+        "0.03",
+        "--current-y",
+        "0.5",
+        "--wave-n",
+        "0.03@0.3@10",
+        "--noise-y",
+        "0.5@0.05:1@16",
+        "--pm-n",
+        "0.2@4@0.1@0.05:1",
+        "--max-bias-deg",
+        "20",
+        "--anti-windup",
+        "--noise-deg",
+        "0.05",
+        "--noise-seed",
+        "5",
+    ];
+    let a = simulate(&args);
+    assert_eq!(code(&a), 0, "{}", stderr(&a));
+    let csv = stdout(&a);
+    assert!(csv.starts_with(
+        "t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps,beta_cmd_deg,y_d_n,n_d_nm\n"
+    ));
+    assert_eq!(
+        csv,
+        stdout(&simulate(&args)),
+        "the same seed gives the same bytes"
+    );
+    let mut other = args.to_vec();
+    *other.last_mut().unwrap() = "6";
+    assert_ne!(csv, stdout(&simulate(&other)));
+    // Only a disturbance: no command column.
+    let d = stdout(&simulate(&["--current-n", "0.01"]));
+    assert!(d.starts_with("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps,y_d_n,n_d_nm\n"));
+    // The inverse controller takes the plant effects.
+    let inv = simulate(&[
+        "--controller",
+        "inverse",
+        "--servo-tau",
+        "0.02",
+        "--wave-y",
+        "1@0.5",
+    ]);
+    assert_eq!(code(&inv), 0, "{}", stderr(&inv));
+}
+
+#[test]
+fn cli_bad_realism_values_exit_2_naming_the_option() {
+    for (args, option) in [
+        (&["--wave-y", "1@-2"][..], "--wave-y"),
+        (&["--wave-n", "1"], "--wave-n"),
+        (&["--wave-y", "x@1"], "--wave-y"),
+        (&["--noise-y", "1@2:1"], "--noise-y"),
+        (&["--noise-n", "-1@0.1:1"], "--noise-n"),
+        (&["--noise-y", "1@0.1:1@0"], "--noise-y"),
+        (&["--pm-y", "0@4@1@0.1:1"], "--pm-y"),
+        (&["--pm-n", "1@4"], "--pm-n"),
+        (&["--servo-tau", "0"], "--servo-tau"),
+        (&["--servo-tau", "-0.1"], "--servo-tau"),
+        (&["--current-y", "nan"], "--current-y"),
+        (&["--noise-deg", "-1"], "--noise-deg"),
+        (&["--max-bias-deg", "0"], "--max-bias-deg"),
+        (
+            &["--controller", "inverse", "--max-bias-deg", "5"],
+            "--max-bias-deg",
+        ),
+    ] {
+        let o = simulate(args);
+        let e = stderr(&o);
+        assert_eq!(code(&o), 2, "{args:?}: {e}");
+        assert_eq!(e.trim().lines().count(), 1, "{args:?}: {e}");
+        assert!(e.contains(option), "{args:?}: {e}");
+    }
+    for (args, option) in [
+        (&["--servo-tau", "-1"][..], "--servo-tau"),
+        (&["--wave-n", "1@0"], "--wave-n"),
+        (&["--noise-y", "1@0.1:0.2@99999"], "--noise-y"),
+    ] {
+        let mut a = vec!["robust", "--samples", "10"];
+        a.extend_from_slice(args);
+        let o = bauv(&a);
+        let e = stderr(&o);
+        assert_eq!(code(&o), 2, "{args:?}: {e}");
+        assert!(e.contains(option), "{args:?}: {e}");
+    }
+    // Too much disturbed work is refused before it is done.
+    let o = bauv(&[
+        "robust",
+        "--samples",
+        "1000000",
+        "--noise-y",
+        "1@0.1:1@4000",
+        "--duration",
+        "60",
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("--samples"), "{}", stderr(&o));
+}
+
+#[test]
+fn cli_robust_with_plant_effects_is_reproducible() {
+    let args = [
+        "robust",
+        "--samples",
+        "40",
+        "--uniform",
+        "n_r=0.1",
+        "--servo-tau",
+        "0.02",
+        "--current-y",
+        "0.3",
+        "--noise-n",
+        "0.01@0.05:0.5@8",
+        "--json",
+    ];
+    let a = bauv(&args);
+    assert_eq!(code(&a), 0, "{}", stderr(&a));
+    assert_eq!(stdout(&a), stdout(&bauv(&args)));
+    let plain = bauv(&args[..5]);
+    assert_ne!(stdout(&a), stdout(&plain));
 }

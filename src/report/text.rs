@@ -225,13 +225,21 @@ pub fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
 }
 
 /// A time response as CSV (`t_s, psi_deg, beta_deg, f_y_n, m_z_nm, v_mps, r_degps`, plus
-/// `y_a_deg, y_r_deg` for a tracking controller), one row per output point.
+/// `y_a_deg, y_r_deg` for a tracking controller, `beta_cmd_deg` with a servo lag (then
+/// `beta_deg` is the lagged fin bias and `f_y_n, m_z_nm` the fins' forcing with it) and
+/// `y_d_n, n_d_nm` with a disturbance), one row per output point.
 pub fn response_csv(r: &TimeResponse) -> String {
     use std::fmt::Write as _;
     let tracking = r.y_a.is_some();
     let mut s = String::from("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps");
     if tracking {
         s.push_str(",y_a_deg,y_r_deg");
+    }
+    if r.beta_command.is_some() {
+        s.push_str(",beta_cmd_deg");
+    }
+    if r.y_d.is_some() {
+        s.push_str(",y_d_n,n_d_nm");
     }
     s.push('\n');
     for i in 0..r.t.len() {
@@ -248,6 +256,12 @@ pub fn response_csv(r: &TimeResponse) -> String {
         );
         if let (Some(ya), Some(yr)) = (&r.y_a, &r.y_r) {
             let _ = write!(s, ",{:.9},{:.9}", ya[i].to_degrees(), yr[i].to_degrees());
+        }
+        if let Some(b) = &r.beta_command {
+            let _ = write!(s, ",{:.9}", b[i].to_degrees());
+        }
+        if let (Some(y), Some(n)) = (&r.y_d, &r.n_d) {
+            let _ = write!(s, ",{:.9},{:.9}", y[i], n[i]);
         }
         s.push('\n');
     }

@@ -199,6 +199,14 @@ impl RobustRequest {
         }
         self.step.validate(self.design.freq)?;
         self.realism.validate()?;
+        if self.realism.disturbance.varies() {
+            let points = self.step.duration * self.design.freq * self.step.points_per_period as f64;
+            crate::sizing::disturbed_run(
+                self.samples,
+                points,
+                self.realism.disturbance.component_count(),
+            )?;
+        }
         if self.specs.len() > MAX_SPECS {
             return Err(Error::invalid(
                 "specs",

@@ -99,6 +99,24 @@ impl Realism {
             && self.disturbance.is_off()
     }
 
+    /// The command-line option and value of the first effect on the sampled law that is on
+    /// (the saturation, rate limit, anti-windup, sensor noise, quantization, delay), if any.
+    pub fn sampled_option(&self) -> Option<(&'static str, String)> {
+        let some = |v: Option<f64>| v.map(|v| v.to_string());
+        let nonzero = |v: f64| (v != 0.0).then(|| v.to_string());
+        let flag = |b: bool| b.then(|| "given".to_string());
+        [
+            ("max-bias-deg", some(self.max_bias_deg)),
+            ("rate-limit-deg", some(self.rate_limit_deg)),
+            ("anti-windup", flag(self.anti_windup)),
+            ("noise-deg", nonzero(self.noise_deg)),
+            ("quantization-deg", nonzero(self.quantization_deg)),
+            ("delay", flag(self.delay)),
+        ]
+        .into_iter()
+        .find_map(|(name, v)| v.map(|v| (name, v)))
+    }
+
     /// True when an effect on the continuous plant is on (servo lag or disturbance).
     pub fn acts_on_plant(&self) -> bool {
         self.servo_tau_s.is_some() || !self.disturbance.is_off()

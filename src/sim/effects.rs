@@ -133,6 +133,122 @@ fn default_components() -> usize {
     32
 }
 
+fn parse_number(what: &str, text: &str) -> std::result::Result<f64, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{what} `{text}` is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("{what} must be finite"));
+    }
+    Ok(v)
+}
+
+fn parse_positive(what: &str, text: &str) -> std::result::Result<f64, String> {
+    let v = parse_number(what, text)?;
+    if v <= 0.0 {
+        return Err(format!("{what} must be > 0"));
+    }
+    Ok(v)
+}
+
+/// `LO:HI[@M]` of a band, in hertz, and its component count (default 32).
+fn parse_band(parts: &[&str]) -> std::result::Result<(f64, f64, usize), String> {
+    let (lo, hi) = parts
+        .first()
+        .and_then(|b| b.split_once(':'))
+        .ok_or("expected a band LO:HI in hertz")?;
+    let (lo, hi) = (
+        parse_positive("lower band edge", lo)?,
+        parse_positive("upper band edge", hi)?,
+    );
+    if hi <= lo {
+        return Err("the upper band edge must be above the lower".into());
+    }
+    let m = match parts.get(1) {
+        Some(m) => m
+            .trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&m| (1..=MAX_COMPONENTS).contains(&m))
+            .ok_or(format!("the component count must be 1 to {MAX_COMPONENTS}"))?,
+        None => default_components(),
+    };
+    if parts.len() > 2 {
+        return Err("too many fields".into());
+    }
+    Ok((lo, hi, m))
+}
+
+impl Wave {
+    /// Parses `AMP@FREQ_HZ[@PHASE_DEG]` (the command line's `--wave-y`, `--wave-n`).
+    pub fn parse(axis: Axis, text: &str) -> std::result::Result<Wave, String> {
+        let parts: Vec<&str> = text.split('@').collect();
+        if !(2..=3).contains(&parts.len()) {
+            return Err("expected AMP@FREQ_HZ[@PHASE_DEG], e.g. 2@0.2@90".into());
+        }
+        Ok(Wave {
+            axis,
+            amplitude: parse_number("amplitude", parts[0])?,
+            freq_hz: parse_positive("frequency", parts[1])?,
+            phase_deg: match parts.get(2) {
+                Some(p) => parse_number("phase", p)?,
+                None => 0.0,
+            },
+        })
+    }
+}
+
+impl BandNoise {
+    /// Parses the flat band `RMS@LO:HI[@M]` (the command line's `--noise-y`, `--noise-n`).
+    pub fn parse_flat(axis: Axis, text: &str) -> std::result::Result<BandNoise, String> {
+        let parts: Vec<&str> = text.split('@').collect();
+        if parts.len() < 2 {
+            return Err("expected RMS@LO_HZ:HI_HZ[@M], e.g. 0.5@0.05:1@32".into());
+        }
+        let rms = parse_number("RMS", parts[0])?;
+        if rms < 0.0 {
+            return Err("RMS must be ≥ 0".into());
+        }
+        let (lo_hz, hi_hz, components) = parse_band(&parts[1..])?;
+        Ok(BandNoise {
+            axis,
+            spectrum: Spectrum::Flat,
+            rms,
+            height_m: 0.0,
+            period_s: 0.0,
+            gain: 0.0,
+            lo_hz,
+            hi_hz,
+            components,
+        })
+    }
+
+    /// Parses the Pierson–Moskowitz band `HS@TP@GAIN@LO:HI[@M]` (the command line's
+    /// `--pm-y`, `--pm-n`).
+    pub fn parse_pierson_moskowitz(
+        axis: Axis,
+        text: &str,
+    ) -> std::result::Result<BandNoise, String> {
+        let parts: Vec<&str> = text.split('@').collect();
+        if parts.len() < 4 {
+            return Err("expected HS_M@TP_S@GAIN@LO_HZ:HI_HZ[@M], e.g. 0.3@4@20@0.05:1".into());
+        }
+        let (lo_hz, hi_hz, components) = parse_band(&parts[3..])?;
+        Ok(BandNoise {
+            axis,
+            spectrum: Spectrum::PiersonMoskowitz,
+            rms: 0.0,
+            height_m: parse_positive("significant height", parts[0])?,
+            period_s: parse_positive("peak period", parts[1])?,
+            gain: parse_number("gain", parts[2])?,
+            lo_hz,
+            hi_hz,
+            components,
+        })
+    }
+}
+
 /// Wave and current disturbances; none by default.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -164,7 +164,8 @@ impl StepSpec {
         StepFigures {
             settled: settling_time.is_some(),
             settling_time,
-            max_abs_bias_deg: max_abs(&resp.beta).to_degrees(),
+            max_abs_bias_deg: max_abs(resp.beta_command.as_ref().unwrap_or(&resp.beta))
+                .to_degrees(),
             wrong_way_deg: wrong_way.to_degrees(),
             overshoot_deg: overshoot.to_degrees(),
             ripple_deg: peak_to_peak(&resp.t, &resp.psi, t_from).to_degrees(),
@@ -184,7 +185,8 @@ pub struct StepFigures {
     pub settled: bool,
     /// Settling time into the band \[s\]; `None` when not settled within the horizon.
     pub settling_time: Option<f64>,
-    /// Largest |β| \[deg\], the controller's choice at the final sample included.
+    /// Largest |β| \[deg\], the controller's choice at the final sample included (the
+    /// commanded bias β_c with a servo lag; the lagged fin bias stays within it).
     pub max_abs_bias_deg: f64,
     /// Largest heading excursion opposite to ψ* \[deg\] (0 if none).
     pub wrong_way_deg: f64,

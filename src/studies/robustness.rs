@@ -168,6 +168,17 @@ impl RobustnessStudy {
             self.step.validate(p.freq).map_err(|e| lib("step", e))?;
         }
         self.realism.validate().map_err(|e| lib("realism", e))?;
+        if self.realism.disturbance.varies() {
+            for p in &self.points {
+                let points = self.step.duration * p.freq * self.step.points_per_period as f64;
+                crate::sizing::disturbed_run(
+                    self.samples,
+                    points,
+                    self.realism.disturbance.component_count(),
+                )
+                .map_err(|e| lib("", e))?;
+            }
+        }
         if let Some(a) = &self.atlas {
             for (name, axis) in [("atlas.freq", &a.freq), ("atlas.d_cg", &a.d_cg)] {
                 let v = axis.values();
