@@ -54,6 +54,7 @@ pub mod robust;
 pub mod sim;
 pub mod sizing;
 pub mod store;
+pub mod stream;
 pub mod studies;
 pub mod study;
 pub mod sweep;

@@ -432,64 +432,75 @@ fn plant_effects() -> Realism {
     }
 }
 
-#[test]
-fn a_monte_carlo_sample_with_plant_effects_equals_the_hybrid_simulation() {
+fn effects_request(realism: Realism) -> RobustRequest {
     let mut u = Uncertainty::none();
     u.push_list(Distribution::Uniform, "n_r=0.1,f_b=0.1")
         .unwrap();
-    let req = RobustRequest {
+    RobustRequest {
         design: DesignSpec {
             freq: FREQ,
-            d_cg: 0.0,
+            d_cg: 0.05,
             ..DesignSpec::default()
         },
         uncertainty: u,
         samples: 6,
         seed: 3,
-        realism: plant_effects(),
+        realism,
         ..RobustRequest::default()
-    };
-    let ev = Evaluator::new(&req).unwrap();
-    let s = &req.step;
-    let spec = StepSpec {
-        setpoint_deg: s.setpoint_deg,
-        band: s.band,
-        ripple_window: s.ripple_window,
-        horizon: s.duration,
-        points_per_period: s.points_per_period,
-    };
-    let mut settled = 0;
-    for i in 0..6 {
-        let rec = ev.sample(i).unwrap();
-        let p = ev.perturb(&rec.delta).unwrap();
-        let plant = p.vehicle.model().unwrap();
-        let hybrid = req
-            .realism
-            .plant(&plant, &p.fins, FREQ, 4, p.d_cg, s.points_per_period, 0)
-            .unwrap();
-        let mut c = RealisticLqr::new(ev.design().gain, spec.setpoint(), req.realism.clone(), 0);
-        let (sim, _) = spec.run(&hybrid, &mut c).unwrap();
-        let step = rec.figures.step.unwrap();
-        assert_eq!(step.settling_s, sim.settling_time);
-        assert!((step.max_bias_deg - sim.max_abs_bias_deg).abs() < 1e-9);
-        assert!((step.wrong_way_deg - sim.wrong_way_deg).abs() < 1e-9);
-        assert!((step.ripple_deg - sim.ripple_deg).abs() < 1e-9);
-        settled += usize::from(step.settling_s.is_some());
     }
-    assert!(settled > 0);
-    // Every effect off: the run is the plain one.
-    let plain = RobustRequest {
-        realism: Realism::default(),
-        ..req.clone()
-    };
-    let off = RobustRequest {
-        realism: Realism {
-            disturbance: Disturbance::default(),
-            servo_tau_s: None,
-            ..plant_effects()
+}
+
+#[test]
+fn a_monte_carlo_sample_with_plant_effects_equals_the_hybrid_simulation() {
+    let current = Realism {
+        disturbance: Disturbance {
+            current_y: 1.5,
+            current_n: -0.05,
+            ..Disturbance::default()
         },
-        ..req
+        ..Realism::default()
     };
+    // Point by point (lag and waves), and the fast path (a constant current only).
+    for realism in [plant_effects(), current] {
+        let req = effects_request(realism);
+        let ev = Evaluator::new(&req).unwrap();
+        let s = &req.step;
+        let spec = StepSpec {
+            setpoint_deg: s.setpoint_deg,
+            band: s.band,
+            ripple_window: s.ripple_window,
+            horizon: s.duration,
+            points_per_period: s.points_per_period,
+        };
+        let mut settled = 0;
+        for i in 0..6 {
+            let rec = ev.sample(i).unwrap();
+            let p = ev.perturb(&rec.delta).unwrap();
+            let plant = p.vehicle.model().unwrap();
+            let hybrid = req
+                .realism
+                .plant(&plant, &p.fins, FREQ, 4, p.d_cg, s.points_per_period, 0)
+                .unwrap();
+            let mut c =
+                RealisticLqr::new(ev.design().gain, spec.setpoint(), req.realism.clone(), 0);
+            let (sim, _) = spec.run(&hybrid, &mut c).unwrap();
+            let step = rec.figures.step.unwrap();
+            let t = |v: Option<f64>| v.unwrap_or(-1.0);
+            assert!((t(step.settling_s) - t(sim.settling_time)).abs() < 1e-9);
+            assert!((step.max_bias_deg - sim.max_abs_bias_deg).abs() < 1e-9);
+            assert!((step.wrong_way_deg - sim.wrong_way_deg).abs() < 1e-9);
+            assert!((step.ripple_deg - sim.ripple_deg).abs() < 1e-9);
+            settled += usize::from(step.settling_s.is_some());
+        }
+        assert!(settled > 0);
+    }
+    // Every effect off: the run is the plain one.
+    let plain = effects_request(Realism::default());
+    let off = effects_request(Realism {
+        disturbance: Disturbance::default(),
+        servo_tau_s: None,
+        ..plant_effects()
+    });
     assert_eq!(run(&plain).unwrap(), run(&off).unwrap());
 }
 

@@ -7,7 +7,8 @@
 //!   exactly): stability, nonminimum phase, step figures, loop margins, spec probabilities,
 //!   the worst sample and a worst-case search, a sensitivity ranking; sharding and merging;
 //! - [`realism`]: saturation with anti-windup, rate limit, sensor noise, quantization and a
-//!   one-sample delay, as a sampled controller;
+//!   one-sample delay, as a sampled controller, and the plant effects it builds (a fin servo
+//!   lag, wave and current disturbances: [`crate::sim::effects`]);
 //! - [`step`]: the step figures of one sampled plant; [`stats`]: intervals and quantiles.
 
 pub mod atlas;

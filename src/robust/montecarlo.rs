@@ -521,7 +521,18 @@ impl Evaluator {
                 self.req.realism.clone(),
                 noise,
             );
-            let step = if self.req.realism.acts_on_plant() {
+            let realism = &self.req.realism;
+            let step = if realism.servo_tau_s.is_none() && !realism.disturbance.varies() {
+                if realism.disturbance.is_off() {
+                    step_figures(&plant, &p.fins, &model, &mut ctrl, &self.req.step, record)?
+                } else {
+                    // A constant current only: every interval is the same, the fast path holds.
+                    let fins = realism.disturbance.fins_with_current(&p.fins, p.d_cg);
+                    let current =
+                        PeriodMap::new(&plant, &fins, model.freq)?.discrete(model.n_s, p.d_cg)?;
+                    step_figures(&plant, &fins, &current, &mut ctrl, &self.req.step, record)?
+                }
+            } else {
                 let hybrid = self.req.realism.plant(
                     &plant,
                     &p.fins,
@@ -532,8 +543,6 @@ impl Evaluator {
                     noise,
                 )?;
                 step_figures_on(&hybrid, &model, &mut ctrl, &self.req.step, record)?
-            } else {
-                step_figures(&plant, &p.fins, &model, &mut ctrl, &self.req.step, record)?
             };
             let m = margins::of_lqr(&self.lqr, &model);
             (

@@ -26,7 +26,7 @@
 //!   a_m sin(ω_m t + p_m), at the midpoints ω_m of M equal bins over \[2π f_lo, 2π f_hi\], with
 //!   a_m = √(2 S(ω_m) Δω) for a one-sided spectrum S; for the flat spectrum of RMS σ,
 //!   S = σ²/(ω_hi − ω_lo) and a_m = σ √(2/M). The phases p_m are uniform on \[0, 2π) from the
-//!   counter-based stream [`crate::robust::uncertainty::Stream`] keyed by the run's noise
+//!   counter-based stream [`crate::stream::Stream`] keyed by the run's noise
 //!   seed, so a run is reproducible. The Pierson–Moskowitz spectrum (`spectrum:
 //!   "pierson_moskowitz"`) is the wave elevation spectrum of significant height H_s \[m\] and
 //!   peak period T_p \[s\], S_η(ω) = (5/16) H_s² ω_p⁴ ω⁻⁵ exp(−(5/4)(ω_p/ω)⁴), ω_p = 2π/T_p,
@@ -382,7 +382,7 @@ impl Disturbance {
                     }
                 };
                 let index = ((i as u64) << 32) | j as u64;
-                let mut stream = crate::robust::uncertainty::Stream::new(phase_key(seed), index);
+                let mut stream = crate::stream::Stream::new(phase_key(seed), index);
                 out.push(Component {
                     axis: b.axis,
                     amplitude: (2.0 * s * dw).sqrt(),
@@ -392,6 +392,16 @@ impl Disturbance {
             }
         }
         out
+    }
+
+    /// Fin data whose pair at `d_cg` carries the constant current in its constant terms
+    /// (f_c₀ += Y/2, m_c₀ += (N − d_cg·Y)/2), so that the discrete model and the fast step
+    /// evaluators of those fins include the current exactly.
+    pub fn fins_with_current(&self, fins: &crate::fin::FinData, d_cg: f64) -> crate::fin::FinData {
+        let mut f = fins.clone();
+        f.f_c[0] += self.current_y / 2.0;
+        f.m_c[0] += (self.current_n - d_cg * self.current_y) / 2.0;
+        f
     }
 
     /// The fin pair's coefficients with the constant current added to their constant terms.
