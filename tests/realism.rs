@@ -680,3 +680,41 @@ fn cli_robust_with_plant_effects_is_reproducible() {
     let plain = bauv(&args[..5]);
     assert_ne!(stdout(&a), stdout(&plain));
 }
+
+fn robustness_study(realism: &str, samples: usize) -> String {
+    format!(
+        r#"{{"name": "r", "kind": "robustness",
+            "uncertainty": [{{"param": "n_r", "distribution": "uniform", "width": 0.1}}],
+            "points": [{{"name": "a", "freq": 8, "d_cg": 0}}],
+            "samples": {samples}, "realism": {realism}}}"#
+    )
+}
+
+#[test]
+fn a_robustness_study_takes_the_plant_effects_and_names_a_bad_field() {
+    let ok = robustness_study(
+        r#"{"servo_tau_s": 0.02, "disturbance": {"current_y": 0.5,
+            "waves": [{"axis": "n", "amplitude": 0.005, "freq_hz": 0.3}]}}"#,
+        20,
+    );
+    common::study(&ok);
+    let e = common::parse_err(&robustness_study(
+        r#"{"disturbance": {"waves": [{"axis": "n", "amplitude": 1, "freq_hz": -1}]}}"#,
+        20,
+    ));
+    assert!(e.contains("realism.disturbance.waves[0].freq_hz"), "{e}");
+    let e = common::parse_err(&robustness_study(r#"{"servo_tau_s": 0}"#, 20));
+    assert!(e.contains("realism.servo_tau_s"), "{e}");
+    let e = common::parse_err(&robustness_study(
+        r#"{"disturbance": {"noise": [{"axis": "z", "lo_hz": 0.1, "hi_hz": 1}]}}"#,
+        20,
+    ));
+    assert!(e.contains("realism"), "{e}");
+    // Disturbed work over the limit is refused with the field.
+    let e = common::parse_err(&robustness_study(
+        r#"{"disturbance": {"noise": [{"axis": "y", "rms": 1, "lo_hz": 0.1, "hi_hz": 1,
+            "components": 4000}]}}"#,
+        200000,
+    ));
+    assert!(e.contains("samples"), "{e}");
+}
