@@ -11,6 +11,7 @@ use crate::control::lqr::{LqrController, LqrWeights};
 use crate::control::reference::CommandGenerator;
 use crate::metrics::TrackingMetrics;
 use crate::report::{self, ReportError, text};
+use crate::shard::{Shard, ShardHeader, ShardKind};
 use crate::sim::HybridPlant;
 use crate::sim::step::StepSpec;
 use crate::store::{self, StoreError};
@@ -56,6 +57,14 @@ pub enum CommandError {
     /// Writing to standard output failed (exit status 1).
     #[error("writing to standard output: {0}")]
     Stdout(std::io::Error),
+    /// Shard files that are not one whole run (exit status 2).
+    #[error("{path}: {reason}")]
+    Shards {
+        /// The offending file (or the set, for a missing shard).
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// The computation has no answer for this input, or a spec is not met (exit status 1).
     #[error("{0}")]
     Failed(String),
@@ -69,6 +78,7 @@ impl CommandError {
             | CommandError::Study(_)
             | CommandError::Invalid(_)
             | CommandError::SameOutput { .. }
+            | CommandError::Shards { .. }
             | CommandError::Report(ReportError::Store(StoreError::NotAReport { .. }))
             | CommandError::Store(StoreError::NotAReport { .. }) => 2,
             _ => 1,
@@ -325,6 +335,9 @@ pub struct SweepRequest {
     pub boundary: Option<PathBuf>,
     /// Show a progress bar (on a terminal, after a second).
     pub progress: bool,
+    /// Evaluate only this shard of the grid points and write it to the file (for
+    /// `bauv merge`); `json`, `csv` and `boundary` must then be `None`.
+    pub shard: Option<(Shard, PathBuf)>,
 }
 
 /// Most points one `bauv sweep` evaluates.
@@ -368,6 +381,26 @@ pub fn sweep(
             reason: format!("a sweep holds at most {MAX_SWEEP_POINTS} points (freq × dcg × ns)"),
         });
     }
+    if let Some((shard, path)) = &req.shard {
+        shard
+            .validate()
+            .map_err(|e| CommandError::option("shard", e))?;
+        if req.json.is_some() || req.csv.is_some() || req.boundary.is_some() {
+            return Err(CommandError::Option {
+                option: "shard".into(),
+                value: format!("{}/{}", shard.k, shard.m),
+                reason: "a shard writes its records to --out only; --json, --csv and --boundary are for `bauv merge`".into(),
+            });
+        }
+        let run = crate::sweep::SweepRun {
+            grid: req.grid.clone(),
+            settings: req.settings.clone(),
+        };
+        let summary = store::atomic_file(path, |w| -> CommandResult<_> {
+            write_records(&run, Records::Shard(*shard), w, |_| {})
+        })?;
+        return Ok((summary, None));
+    }
     let target = req.json.as_ref().or(req.csv.as_ref());
     if let (Some(a), Some(b)) = (target, &req.boundary)
         && same_file(a, b)
@@ -396,34 +429,45 @@ pub fn sweep(
             b.set_position(done as u64);
         }
     };
+    let run = crate::sweep::SweepRun {
+        grid: req.grid.clone(),
+        settings: req.settings.clone(),
+    };
     let summary = match target {
         Some(path) => {
-            let json = req.json.is_some();
+            let format = if req.json.is_some() {
+                Records::Json
+            } else {
+                Records::Csv
+            };
             store::atomic_file(path, |w| -> CommandResult<_> {
-                write_records(&req.grid, &req.settings, json, w, progress)
+                write_records(&run, format, w, progress)
             })?
         }
         None => {
             let mut w = std::io::BufWriter::new(stdout);
-            let s = write_records(&req.grid, &req.settings, false, &mut w, progress)?;
+            let s = write_records(&run, Records::Csv, &mut w, progress)?;
             w.flush().map_err(CommandError::Stdout)?;
             s
         }
     };
     let boundary = match &req.boundary {
-        Some(path) => {
-            let points = crate::sweep::boundary(&req.grid, &req.settings)?;
-            store::atomic_file(path, |w| -> CommandResult<()> {
-                let io = |e: std::io::Error| CommandError::Store(store::io_error(path)(e));
-                serde_json::to_writer_pretty(&mut *w, &points)
-                    .map_err(|e| CommandError::Failed(e.to_string()))?;
-                writeln!(w).map_err(io)
-            })?;
-            Some(points.len())
-        }
+        Some(path) => Some(write_boundary(&run, path)?),
         None => None,
     };
     Ok((summary, boundary))
+}
+
+/// Writes the minimum-phase boundary of a sweep as JSON; the number of points.
+fn write_boundary(run: &crate::sweep::SweepRun, path: &Path) -> CommandResult<usize> {
+    let points = crate::sweep::boundary(&run.grid, &run.settings)?;
+    store::atomic_file(path, |w| -> CommandResult<()> {
+        let io = |e: std::io::Error| CommandError::Store(store::io_error(path)(e));
+        serde_json::to_writer_pretty(&mut *w, &points)
+            .map_err(|e| CommandError::Failed(e.to_string()))?;
+        writeln!(w).map_err(io)
+    })?;
+    Ok(points.len())
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -439,57 +483,93 @@ fn same_file(a: &Path, b: &Path) -> bool {
     a == b || (canon(a).is_some() && canon(a) == canon(b))
 }
 
-/// The sweep's records as CSV or as one JSON object `{"grid", "records", "summary"}`.
+/// How a sweep's records are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Records {
+    /// CSV: the header line, then one row per record.
+    Csv,
+    /// One JSON object `{"grid", "records", "summary"}`.
+    Json,
+    /// A shard file: `{"kind", "request", "shard", "records", "summary"}` with the records of
+    /// the shard's slice, each the same text as in [`Records::Json`].
+    Shard(Shard),
+}
+
+fn to_json<T: serde::Serialize + ?Sized>(v: &T) -> CommandResult<String> {
+    serde_json::to_string(v).map_err(|e| CommandError::Failed(e.to_string()))
+}
+
+/// What goes before the first record.
+fn records_head(run: &crate::sweep::SweepRun, format: Records) -> CommandResult<String> {
+    Ok(match format {
+        Records::Csv => format!("{}\n", crate::sweep::CSV_HEADER),
+        Records::Json => format!("{{\"grid\":{},\"records\":[", to_json(&run.grid)?),
+        Records::Shard(shard) => format!(
+            "{{\"kind\":{},\"request\":{},\"shard\":{},\"records\":[",
+            to_json(&ShardKind::Sweep)?,
+            to_json(run)?,
+            to_json(&shard)?
+        ),
+    })
+}
+
+/// What goes after the last record.
+fn records_tail(summary: &SweepSummary, format: Records) -> CommandResult<String> {
+    Ok(match format {
+        Records::Csv => String::new(),
+        Records::Json | Records::Shard(_) => format!("],\"summary\":{}}}\n", to_json(summary)?),
+    })
+}
+
+/// Writes one record's text after `first` or the ones before it.
+fn record_text(w: &mut dyn Write, text: &str, csv: bool, first: &mut bool) -> std::io::Result<()> {
+    if !csv && !*first {
+        w.write_all(b",\n")?;
+    }
+    *first = false;
+    w.write_all(text.as_bytes())?;
+    if csv {
+        w.write_all(b"\n")?;
+    }
+    Ok(())
+}
+
+/// The sweep's records (of the whole grid, or of a shard's slice) in `format`.
 fn write_records(
-    grid: &Grid,
-    settings: &SweepSettings,
-    json: bool,
+    run: &crate::sweep::SweepRun,
+    format: Records,
     w: &mut dyn Write,
     progress: impl FnMut(usize),
 ) -> CommandResult<SweepSummary> {
     let io = |e: std::io::Error| CommandError::Failed(format!("writing the records: {e}"));
-    if json {
-        write!(
-            w,
-            "{{\"grid\":{},\"records\":[",
-            serde_json::to_string(grid).map_err(|e| CommandError::Failed(e.to_string()))?
-        )
+    let (grid, settings) = (&run.grid, &run.settings);
+    let range = match format {
+        Records::Shard(shard) => {
+            let r = shard.range(grid.len());
+            r.start as usize..r.end as usize
+        }
+        _ => 0..grid.len(),
+    };
+    let csv = format == Records::Csv;
+    w.write_all(records_head(run, format)?.as_bytes())
         .map_err(io)?;
-    } else {
-        writeln!(w, "{}", crate::sweep::CSV_HEADER).map_err(io)?;
-    }
     let mut first = true;
-    let summary = crate::sweep::run_mapped(
+    let summary = crate::sweep::run_slice(
         grid,
         settings,
+        range,
         |r| {
-            if json {
-                serde_json::to_string(&r).unwrap_or_default()
-            } else {
+            if csv {
                 crate::sweep::csv_row(&r)
+            } else {
+                serde_json::to_string(&r).unwrap_or_default()
             }
         },
-        |text| {
-            if json && !first {
-                w.write_all(b",\n")?;
-            }
-            first = false;
-            w.write_all(text.as_bytes())?;
-            if !json {
-                w.write_all(b"\n")?;
-            }
-            Ok(())
-        },
+        |text| record_text(w, &text, csv, &mut first),
         progress,
     )?;
-    if json {
-        writeln!(
-            w,
-            "],\"summary\":{}}}",
-            serde_json::to_string(&summary).map_err(|e| CommandError::Failed(e.to_string()))?
-        )
+    w.write_all(records_tail(&summary, format)?.as_bytes())
         .map_err(io)?;
-    }
     Ok(summary)
 }
 
@@ -567,7 +647,7 @@ pub struct RobustCommand {
     /// Print the summary as one JSON object instead of a table.
     pub json: bool,
     /// Evaluate only this shard and write its samples to the file.
-    pub shard: Option<(crate::robust::Shard, PathBuf)>,
+    pub shard: Option<(Shard, PathBuf)>,
 }
 
 /// The command-line option of a field of a Monte Carlo request.
@@ -639,13 +719,209 @@ pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Opti
     }
 }
 
-/// `bauv merge`: the summary of a sharded run from its shard files, the same bytes as the
-/// whole run's.
-pub fn merge(files: &[PathBuf], json: bool, stdout: &mut dyn Write) -> CommandResult<()> {
-    let shards = files
+/// What `bauv merge` writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MergeRequest {
+    /// The shard files, in any order.
+    pub files: Vec<PathBuf>,
+    /// JSON instead of a table (robust, robust atlas) or of CSV (sweep).
+    pub json: bool,
+    /// For sweep shards: also write the minimum-phase boundary here.
+    pub boundary: Option<PathBuf>,
+}
+
+fn shard_error(path: &Path, reason: impl std::fmt::Display) -> CommandError {
+    CommandError::Shards {
+        path: path.display().to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// Reads a shard file as `T`; a file that is not one is named with the reason.
+fn read_shard<T: serde::de::DeserializeOwned>(path: &Path) -> CommandResult<T> {
+    let text = std::fs::read_to_string(path).map_err(store::io_error(path))?;
+    serde_json::from_str(&text).map_err(|e| {
+        let what = e.to_string();
+        shard_error(
+            path,
+            format!(
+                "not a bauv shard file ({})",
+                what.lines().next().unwrap_or("")
+            ),
+        )
+    })
+}
+
+/// `bauv merge`: the output of a sharded run (`bauv robust`, `bauv sweep` or
+/// `bauv robust-atlas` with `--shard K/M --out FILE`) from its shard files, the same bytes as
+/// the whole run's: the robust summary and the atlas as a table or JSON, the sweep's records
+/// as CSV or as the JSON of `bauv sweep --json`. The files must be every shard of one run:
+/// one kind, one request, one M, each K once.
+pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
+    let files = &req.files;
+    let headers = files
         .iter()
-        .map(|p| store::read_json::<crate::robust::ShardFile>(p))
-        .collect::<Result<Vec<_>, _>>()?;
-    let s = crate::robust::merge(&shards)?;
-    out(stdout, &summary_text(&s, json)?)
+        .map(|p| read_shard::<ShardHeader>(p))
+        .collect::<CommandResult<Vec<_>>>()?;
+    let order = crate::shard::check_set(&headers).map_err(|e| {
+        let name = |i: Option<usize>| i.map(|i| files[i].display().to_string());
+        match (name(e.file), name(e.other)) {
+            (Some(f), Some(o)) => shard_error(Path::new(&f), format!("{} {o}", e.reason)),
+            (Some(f), None) => shard_error(Path::new(&f), e.reason),
+            _ => CommandError::Shards {
+                path: "bauv merge".into(),
+                reason: e.reason,
+            },
+        }
+    })?;
+    let kind = headers[0].kind;
+    drop(headers);
+    if req.boundary.is_some() && kind != ShardKind::Sweep {
+        return Err(CommandError::Option {
+            option: "boundary".into(),
+            value: files[0].display().to_string(),
+            reason: format!(
+                "the boundary is a sweep's; these are shards of `{}`",
+                kind.command()
+            ),
+        });
+    }
+    let in_order = || order.iter().map(|&i| files[i].as_path());
+    match kind {
+        ShardKind::Robust => {
+            let shards = in_order()
+                .map(read_shard::<crate::robust::ShardFile>)
+                .collect::<CommandResult<Vec<_>>>()?;
+            let s = crate::robust::merge(&shards).map_err(robust_error)?;
+            out(stdout, &summary_text(&s, req.json)?).map(|_| None)
+        }
+        ShardKind::RobustAtlas => {
+            let shards = in_order()
+                .map(read_shard::<crate::robust::atlas::AtlasShardFile>)
+                .collect::<CommandResult<Vec<_>>>()?;
+            let a = crate::robust::atlas::merge(&shards)?;
+            out(stdout, &atlas_text(&a, req.json)?).map(|_| None)
+        }
+        ShardKind::Sweep => {
+            let mut w = std::io::BufWriter::new(stdout);
+            let format = if req.json {
+                Records::Json
+            } else {
+                Records::Csv
+            };
+            let mut summary = SweepSummary::default();
+            let mut first = true;
+            let mut run = None;
+            for path in in_order() {
+                let shard: crate::sweep::SweepShardFile = read_shard(path)?;
+                let r = shard.shard.range(shard.request.grid.len());
+                let n = (r.end - r.start) as usize;
+                if shard.records.len() != n || shard.summary.points != n {
+                    return Err(shard_error(
+                        path,
+                        format!(
+                            "holds {} records, not the {n} points {}..{} of shard {}/{}",
+                            shard.records.len(),
+                            r.start,
+                            r.end,
+                            shard.shard.k,
+                            shard.shard.m
+                        ),
+                    ));
+                }
+                if run.is_none() {
+                    w.write_all(records_head(&shard.request, format)?.as_bytes())
+                        .map_err(CommandError::Stdout)?;
+                }
+                for raw in &shard.records {
+                    let text = if req.json {
+                        raw.get().to_string()
+                    } else {
+                        let r: crate::sweep::SweepRecord = serde_json::from_str(raw.get())
+                            .map_err(|e| shard_error(path, format!("a record: {e}")))?;
+                        crate::sweep::csv_row(&r)
+                    };
+                    record_text(&mut w, &text, !req.json, &mut first)
+                        .map_err(CommandError::Stdout)?;
+                }
+                summary.points += shard.summary.points;
+                summary.ok += shard.summary.ok;
+                summary.failed += shard.summary.failed;
+                summary.nonminimum_phase += shard.summary.nonminimum_phase;
+                run.get_or_insert(shard.request);
+            }
+            w.write_all(records_tail(&summary, format)?.as_bytes())
+                .and_then(|_| w.flush())
+                .map_err(CommandError::Stdout)?;
+            match (&req.boundary, &run) {
+                (Some(path), Some(run)) => {
+                    let n = write_boundary(run, path)?;
+                    Ok(Some(format!(
+                        "wrote {n} boundary points to {}",
+                        path.display()
+                    )))
+                }
+                _ => Ok(None),
+            }
+        }
+    }
+}
+
+/// What `bauv robust-atlas` runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AtlasCommand {
+    /// The atlas request.
+    pub request: crate::robust::atlas::AtlasRequest,
+    /// Print the atlas as one JSON object instead of a table.
+    pub json: bool,
+    /// Evaluate only this shard of the grid points and write it to the file.
+    pub shard: Option<(Shard, PathBuf)>,
+}
+
+fn atlas_text(a: &crate::robust::atlas::RobustAtlas, json: bool) -> CommandResult<String> {
+    Ok(if json {
+        serde_json::to_string_pretty(a).map_err(|e| CommandError::Failed(e.to_string()))? + "\n"
+    } else {
+        text::robust_atlas_table(a)
+    })
+}
+
+/// `bauv robust-atlas`: P(stable) and P(nonminimum phase) over (f, d_cg) at one n_s (table
+/// or JSON); with a shard, its points are written to the file instead and a one-line note is
+/// returned for standard error.
+pub fn robust_atlas(req: &AtlasCommand, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
+    let atlas_error = |e: crate::Error| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        match field.as_str() {
+            "atlas" => CommandError::option("samples", e),
+            other => match robust_option(other) {
+                Some(option) => CommandError::option(option, e),
+                None => CommandError::Invalid(e),
+            },
+        }
+    };
+    req.request.validate().map_err(atlas_error)?;
+    match &req.shard {
+        Some((shard, path)) => {
+            shard.validate().map_err(atlas_error)?;
+            let file =
+                crate::robust::atlas::run_shard(&req.request, *shard).map_err(atlas_error)?;
+            let bytes =
+                serde_json::to_vec(&file).map_err(|e| CommandError::Failed(e.to_string()))?;
+            store::write_file_atomic(path, &bytes)?;
+            let r = shard.range(req.request.points());
+            Ok(Some(format!(
+                "wrote grid points {}..{} (shard {}/{}) to {}",
+                r.start,
+                r.end,
+                shard.k,
+                shard.m,
+                path.display()
+            )))
+        }
+        None => {
+            let a = crate::robust::atlas::run(&req.request).map_err(atlas_error)?;
+            out(stdout, &atlas_text(&a, req.json)?).map(|_| None)
+        }
+    }
 }

@@ -51,6 +51,7 @@ pub mod reachability;
 pub mod report;
 pub mod riccati;
 pub mod robust;
+pub mod shard;
 pub mod sim;
 pub mod sizing;
 pub mod store;

@@ -38,8 +38,64 @@ enum Command {
     /// Monte Carlo of one design point under parameter uncertainty: the nominal LQR gain on
     /// every sampled plant (stability with its 95 % interval, step figures, margins).
     Robust(RobustArgs),
-    /// Merge the shard files of a `bauv robust --shard` run into the whole run's summary.
+    /// Robust atlas: over (f, d_cg) at one n_s, the probability that the nominal LQR gain
+    /// stabilizes the sampled plants and that a sampled plant is nonminimum phase.
+    RobustAtlas(RobustAtlasArgs),
+    /// Merge the shard files of a `bauv robust`, `bauv sweep` or `bauv robust-atlas` run
+    /// (`--shard K/M --out FILE`) into the whole run's output, byte for byte.
     Merge(MergeArgs),
+}
+
+#[derive(Args, Debug)]
+struct RobustAtlasArgs {
+    /// Fin frequencies, one row each [Hz]: start:stop:count (inclusive) or a comma-separated
+    /// list
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value = "2:12:41",
+        allow_hyphen_values = true
+    )]
+    freq: String,
+    /// Nominal fin positions d_cg, one column each [m]: start:stop:count or a list
+    #[arg(
+        long,
+        value_name = "M",
+        default_value = "-0.3:0.3:41",
+        allow_hyphen_values = true
+    )]
+    dcg: String,
+    /// Fin periods per sample n_s (T* = n_s / f) [whole number ≥ 1]
+    #[arg(long, value_name = "N", default_value = "4", value_parser = whole)]
+    ns: u32,
+    /// Diagonal of the LQR state weight Q on (v, r, ψ, x_I) [four non-negative numbers]
+    #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4, allow_hyphen_values = true)]
+    q: Weights4,
+    /// LQR weight μ on β² [positive]
+    #[arg(long, value_name = "MU", default_value = "1.5", value_parser = positive, allow_hyphen_values = true)]
+    mu: f64,
+    /// Uniform uncertainties NAME=H,... (as for `bauv robust`)
+    #[arg(long, value_name = "NAME=H,..")]
+    uniform: Option<String>,
+    /// Normal uncertainties NAME=S,... (as for `bauv robust`)
+    #[arg(long, value_name = "NAME=S,..")]
+    normal: Option<String>,
+    /// Samples per grid point (every point sees the same samples) [whole number ≥ 1]
+    #[arg(long, value_name = "N", default_value = "500", value_parser = whole_usize)]
+    samples: usize,
+    /// Seed of the sample streams
+    #[arg(long, value_name = "S", default_value = "1")]
+    seed: u64,
+    /// Print one JSON object instead of a table
+    #[arg(long)]
+    json: bool,
+    /// Evaluate only shard K of M (0 ≤ K < M: grid points ⌊K·N/M⌋ to ⌊(K+1)·N/M⌋ in the
+    /// order frequency, then d_cg) and write them to --out for `bauv merge`
+    #[arg(long, value_name = "K/M", requires = "out")]
+    shard: Option<String>,
+    /// The shard file to write
+    #[arg(long, value_name = "FILE", requires = "shard")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -108,12 +164,18 @@ struct RobustArgs {
 
 #[derive(Args, Debug)]
 struct MergeArgs {
-    /// The shard files written by `bauv robust --shard K/M --out FILE`, every K once
+    /// The shard files written by `bauv robust`, `bauv sweep` or `bauv robust-atlas` with
+    /// `--shard K/M --out FILE`, every K once, in any order
     #[arg(required = true)]
     files: Vec<PathBuf>,
-    /// Print one JSON object instead of a table
+    /// Print one JSON object instead of a table; for sweep shards, the JSON of
+    /// `bauv sweep --json` instead of its CSV
     #[arg(long)]
     json: bool,
+    /// For sweep shards: also write the minimum-phase boundary as JSON to FILE (as
+    /// `bauv sweep --boundary`; computed here from the request the shards carry)
+    #[arg(long, value_name = "FILE")]
+    boundary: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -211,6 +273,14 @@ struct SweepArgs {
     /// No progress bar and no summary line
     #[arg(long)]
     quiet: bool,
+    /// Evaluate only shard K of M (0 ≤ K < M: grid points ⌊K·N/M⌋ to ⌊(K+1)·N/M⌋ in the
+    /// order frequency, n_s, d_cg) and write its records to --out for `bauv merge`, which
+    /// writes the CSV, the JSON and the boundary
+    #[arg(long, value_name = "K/M", requires = "out", conflicts_with_all = ["json", "csv", "boundary"])]
+    shard: Option<String>,
+    /// The shard file to write
+    #[arg(long, value_name = "FILE", requires = "shard")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -484,7 +554,23 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
             }
             Ok(())
         }
-        Command::Merge(a) => commands::merge(&a.files, a.json, stdout),
+        Command::RobustAtlas(a) => {
+            if let Some(line) = commands::robust_atlas(&a.request()?, stdout)? {
+                note(&line);
+            }
+            Ok(())
+        }
+        Command::Merge(a) => {
+            let req = commands::MergeRequest {
+                files: a.files,
+                json: a.json,
+                boundary: a.boundary,
+            };
+            if let Some(line) = commands::merge(&req, stdout)? {
+                note(&line);
+            }
+            Ok(())
+        }
     }
 }
 
@@ -504,43 +590,115 @@ impl DesignArgs {
     }
 }
 
+/// A usage error on `option` with its value quoted.
+fn bad(option: &str, value: &str, reason: String) -> CommandError {
+    CommandError::Option {
+        option: option.into(),
+        value: format!("'{value}'"),
+        reason,
+    }
+}
+
+/// One grid axis (`start:stop:count` or a list) of `option`; frequencies must be positive.
+fn axis(option: &str, text: &str) -> Result<Vec<f64>, CommandError> {
+    let v = bauv::sweep::parse_values(option, text).map_err(|e| {
+        let bauv::Error::InvalidParameter { reason, .. } = e;
+        bad(option, text, reason)
+    })?;
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(bad(
+            option,
+            text,
+            "the range overflows: its values are not finite numbers".into(),
+        ));
+    }
+    if option == "freq"
+        && let Some(f) = v.iter().find(|f| **f <= 0.0)
+    {
+        return Err(bad(option, text, format!("{f} is not positive")));
+    }
+    Ok(v)
+}
+
+/// The uncertainty of `--uniform` and `--normal`.
+fn uncertainty(
+    uniform: &Option<String>,
+    normal: &Option<String>,
+) -> Result<bauv::robust::Uncertainty, CommandError> {
+    use bauv::robust::{Distribution, Uncertainty};
+    let mut u = Uncertainty::none();
+    for (option, dist, text) in [
+        ("uniform", Distribution::Uniform, uniform),
+        ("normal", Distribution::Normal, normal),
+    ] {
+        if let Some(text) = text {
+            u.push_list(dist, text).map_err(|e| {
+                let bauv::Error::InvalidParameter { field, reason, .. } = e;
+                bad(option, text, format!("{field}: {reason}"))
+            })?;
+        }
+    }
+    Ok(u)
+}
+
+/// `--shard K/M` with its `--out FILE`.
+fn shard(
+    text: &Option<String>,
+    out: &Option<PathBuf>,
+) -> Result<Option<(bauv::shard::Shard, PathBuf)>, CommandError> {
+    match (text, out) {
+        (Some(text), Some(out)) => {
+            let shard = bauv::shard::Shard::parse(text).ok_or_else(|| {
+                bad(
+                    "shard",
+                    text,
+                    "expected K/M with 0 ≤ K < M, e.g. 0/4".into(),
+                )
+            })?;
+            Ok(Some((shard, out.clone())))
+        }
+        _ => Ok(None),
+    }
+}
+
+impl RobustAtlasArgs {
+    fn request(&self) -> Result<commands::AtlasCommand, CommandError> {
+        Ok(commands::AtlasCommand {
+            request: bauv::robust::atlas::AtlasRequest {
+                vehicle: Default::default(),
+                fins: Default::default(),
+                weights: LqrWeights {
+                    q: self.q.0,
+                    mu: self.mu,
+                },
+                uncertainty: uncertainty(&self.uniform, &self.normal)?,
+                freq: axis("freq", &self.freq)?,
+                d_cg: axis("dcg", &self.dcg)?,
+                n_s: self.ns,
+                samples: self.samples,
+                seed: self.seed,
+            },
+            json: self.json,
+            shard: shard(&self.shard, &self.out)?,
+        })
+    }
+}
+
 impl SweepArgs {
     fn request(&self) -> Result<SweepRequest, CommandError> {
-        use bauv::sweep::{Grid, SweepSettings, parse_values};
+        use bauv::sweep::{Grid, SweepSettings};
         use std::io::IsTerminal;
-        let bad = |option: &str, value: &str, reason: String| CommandError::Option {
-            option: option.into(),
-            value: format!("'{value}'"),
-            reason,
-        };
         let ns = self
             .ns
             .split(',')
             .map(whole)
             .collect::<Result<Vec<u32>, String>>()
             .map_err(|e| bad("ns", &self.ns, e))?;
-        let values = |option: &str, text: &str| {
-            let v = parse_values(option, text).map_err(|e| {
-                let bauv::Error::InvalidParameter { reason, .. } = e;
-                bad(option, text, reason)
-            })?;
-            if v.iter().any(|x| !x.is_finite()) {
-                return Err(bad(
-                    option,
-                    text,
-                    "the range overflows: its values are not finite numbers".into(),
-                ));
-            }
-            Ok(v)
-        };
         let grid = Grid {
-            freq: values("freq", &self.freq)?,
-            d_cg: values("dcg", &self.dcg)?,
+            freq: axis("freq", &self.freq)?,
+            d_cg: axis("dcg", &self.dcg)?,
             n_s: ns,
         };
-        if let Some(f) = grid.freq.iter().find(|f| **f <= 0.0) {
-            return Err(bad("freq", &self.freq, format!("{f} is not positive")));
-        }
         Ok(SweepRequest {
             grid,
             settings: SweepSettings {
@@ -562,6 +720,7 @@ impl SweepArgs {
             progress: !self.quiet
                 && std::io::stdout().is_terminal()
                 && std::io::stderr().is_terminal(),
+            shard: shard(&self.shard, &self.out)?,
         })
     }
 }
@@ -601,24 +760,8 @@ impl TuneArgs {
 impl RobustArgs {
     fn request(&self) -> Result<commands::RobustCommand, CommandError> {
         use bauv::robust::montecarlo::{Figure, Spec};
-        use bauv::robust::{Distribution, Realism, RobustRequest, Shard, Uncertainty};
-        let bad = |option: &str, value: &str, reason: String| CommandError::Option {
-            option: option.into(),
-            value: format!("'{value}'"),
-            reason,
-        };
-        let mut uncertainty = Uncertainty::none();
-        for (option, dist, text) in [
-            ("uniform", Distribution::Uniform, &self.uniform),
-            ("normal", Distribution::Normal, &self.normal),
-        ] {
-            if let Some(text) = text {
-                uncertainty.push_list(dist, text).map_err(|e| {
-                    let bauv::Error::InvalidParameter { field, reason, .. } = e;
-                    bad(option, text, format!("{field}: {reason}"))
-                })?;
-            }
-        }
+        use bauv::robust::{Realism, RobustRequest};
+        let uncertainty = uncertainty(&self.uniform, &self.normal)?;
         let mut specs = Vec::new();
         for item in self.spec.iter().flat_map(|s| s.split(',')) {
             let (name, bound) = item.split_once('=').ok_or_else(|| {
@@ -641,26 +784,7 @@ impl RobustArgs {
             let bound = finite(bound).map_err(|e| bad("spec", item, e))?;
             specs.push(Spec { figure, bound });
         }
-        let shard = match (&self.shard, &self.out) {
-            (Some(text), Some(out)) => {
-                let parse = || -> Option<Shard> {
-                    let (k, m) = text.split_once('/')?;
-                    Some(Shard {
-                        k: k.trim().parse().ok()?,
-                        m: m.trim().parse().ok()?,
-                    })
-                };
-                let shard = parse().ok_or_else(|| {
-                    bad(
-                        "shard",
-                        text,
-                        "expected K/M with 0 ≤ K < M, e.g. 0/4".into(),
-                    )
-                })?;
-                Some((shard, out.clone()))
-            }
-            _ => None,
-        };
+        let shard = shard(&self.shard, &self.out)?;
         Ok(commands::RobustCommand {
             request: RobustRequest {
                 design: self.design.spec(),

@@ -109,7 +109,8 @@ impl Grid {
 
 /// What every point is evaluated with (defaults: the paper's vehicle, fins and weights, and
 /// [`StepSpec::default`]).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SweepSettings {
     /// Vehicle.
     pub vehicle: Vehicle,
@@ -123,7 +124,7 @@ pub struct SweepSettings {
 }
 
 /// A zero of G(z) in a record.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RecordZero {
     /// Real part.
     pub re: f64,
@@ -136,7 +137,7 @@ pub struct RecordZero {
 }
 
 /// One design point of a sweep.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepRecord {
     /// f \[Hz\].
     pub freq: f64,
@@ -145,9 +146,9 @@ pub struct SweepRecord {
     /// n_s.
     pub n_s: u32,
     /// `ok`, or `failed` with a reason.
-    pub status: &'static str,
+    pub status: Status,
     /// Why the point failed.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
     /// Zeros of G(z), largest modulus first.
     pub zeros: Vec<RecordZero>,
@@ -188,6 +189,38 @@ pub struct SweepSummary {
     pub failed: usize,
     /// Nonminimum-phase points.
     pub nonminimum_phase: usize,
+}
+
+/// Whether a sweep point has every field (`"ok"`) or not (`"failed"`, with a reason).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Every field.
+    Ok,
+    /// Some controller design failed; the record says why.
+    Failed,
+}
+
+impl Status {
+    /// `ok` or `failed`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Failed => "failed",
+        }
+    }
+}
+
+impl PartialEq<&str> for Status {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 fn cxs(v: &[nalgebra::Complex<f64>]) -> Vec<Cx> {
@@ -247,7 +280,11 @@ fn record(
         freq: model.freq,
         d_cg: model.d_cg,
         n_s: model.n_s,
-        status: if reasons.is_empty() { "ok" } else { "failed" },
+        status: if reasons.is_empty() {
+            Status::Ok
+        } else {
+            Status::Failed
+        },
         reason: (!reasons.is_empty()).then(|| reasons.join("; ")),
         max_zero_modulus: p.transfer.max_zero_modulus(),
         nonminimum_phase: !p.transfer.is_minimum_phase(),
@@ -287,6 +324,21 @@ pub fn run_mapped<T: Send>(
     grid: &Grid,
     s: &SweepSettings,
     map: impl Fn(SweepRecord) -> T + Sync,
+    sink: impl FnMut(T) -> std::io::Result<()>,
+    progress: impl FnMut(usize),
+) -> Result<SweepSummary> {
+    run_slice(grid, s, 0..grid.len(), map, sink, progress)
+}
+
+/// As [`run_mapped`], for the points of `range` only, by their index in grid order
+/// (frequency, then n_s, then d_cg: index = (i_f · |n_s| + i_n) · |d_cg| + i_d); a shard's
+/// slice ([`crate::shard::Shard::range`]). The records of a range are those of the whole
+/// sweep, value for value.
+pub fn run_slice<T: Send>(
+    grid: &Grid,
+    s: &SweepSettings,
+    range: std::ops::Range<usize>,
+    map: impl Fn(SweepRecord) -> T + Sync,
     mut sink: impl FnMut(T) -> std::io::Result<()>,
     mut progress: impl FnMut(usize),
 ) -> Result<SweepSummary> {
@@ -307,20 +359,31 @@ pub fn run_mapped<T: Send>(
         .flat_map(|&f| grid.n_s.iter().map(move |&n| (f, n)))
         .collect();
     let threads = rayon::current_num_threads().max(1);
+    let nd = grid.d_cg.len();
     let Plan {
         per_item,
         chunk_len,
         window,
-    } = Plan::new(grid.d_cg.len(), threads);
-    let chunks = items.len() * per_item;
-    for start in (0..chunks).step_by(window) {
-        let done: Vec<Result<Vec<(T, bool, bool)>>> = (start..(start + window).min(chunks))
-            .into_par_iter()
-            .map(|c| {
-                let (f, ns) = items[c / per_item];
-                let from = (c % per_item) * chunk_len;
-                let d_cg = &grid.d_cg[from..(from + chunk_len).min(grid.d_cg.len())];
-                chunk(&plant, s, f, ns, d_cg, &map)
+    } = Plan::new(nd, threads);
+    // The chunks, cut to the range: (item, first d_cg, end d_cg), none empty.
+    let chunks: Vec<(usize, usize, usize)> = (0..items.len() * per_item)
+        .filter_map(|c| {
+            let item = c / per_item;
+            let from = (c % per_item) * chunk_len;
+            let to = (from + chunk_len).min(nd);
+            let base = item * nd;
+            let from = from.max(range.start.saturating_sub(base));
+            let to = to.min(range.end.saturating_sub(base));
+            (from < to).then_some((item, from, to))
+        })
+        .collect();
+    for start in (0..chunks.len()).step_by(window) {
+        let done: Vec<Result<Vec<(T, bool, bool)>>> = chunks
+            [start..(start + window).min(chunks.len())]
+            .par_iter()
+            .map(|&(item, from, to)| {
+                let (f, ns) = items[item];
+                chunk(&plant, s, f, ns, &grid.d_cg[from..to], &map)
             })
             .collect();
         for records in done {
@@ -380,10 +443,37 @@ fn chunk<T>(
         .iter()
         .map(|&d| {
             let r = record(&period_map.discrete_with(&mp, d), &mut maps, s, &mut eval);
-            let (ok, nmp) = (r.status == "ok", r.nonminimum_phase);
+            let (ok, nmp) = (r.status == Status::Ok, r.nonminimum_phase);
             (map(r), ok, nmp)
         })
         .collect())
+}
+
+/// The request of a sharded sweep, as its shard files record it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepRun {
+    /// The grid.
+    pub grid: Grid,
+    /// What every point is evaluated with.
+    pub settings: SweepSettings,
+}
+
+/// A sweep shard file (`bauv sweep --shard K/M --out FILE`): the request, the shard, its
+/// records as the JSON text the whole sweep writes for them, and their counts.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepShardFile {
+    /// Always [`crate::shard::ShardKind::Sweep`].
+    pub kind: crate::shard::ShardKind,
+    /// The whole sweep's request.
+    pub request: SweepRun,
+    /// Which shard.
+    pub shard: crate::shard::Shard,
+    /// The records of its slice of the grid, in grid order, as written.
+    pub records: Vec<Box<serde_json::value::RawValue>>,
+    /// Their counts.
+    pub summary: SweepSummary,
 }
 
 /// Column names of [`csv_row`].

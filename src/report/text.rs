@@ -482,3 +482,48 @@ pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
     }
     o
 }
+
+/// The terminal summary of a robust atlas (`bauv robust-atlas` without `--json`).
+pub fn robust_atlas_table(a: &crate::robust::atlas::RobustAtlas) -> String {
+    let span = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        format!("{lo:.3} to {hi:.3}")
+    };
+    let points = a.freq.len() * a.d_cg.len();
+    let stable: Vec<f64> = a.stable.iter().flatten().flatten().copied().collect();
+    let nmp: Vec<f64> = a.nonminimum_phase.iter().flatten().copied().collect();
+    let count = |v: &[f64], p: &dyn Fn(f64) -> bool| v.iter().filter(|x| p(**x)).count();
+    let mut o = String::new();
+    let mut line = |l: String| {
+        o.push_str(&l);
+        o.push('\n');
+    };
+    line(format!(
+        "grid           {} frequencies ({} Hz) × {} fin positions ({} m) at n_s = {}; {} samples per point",
+        a.freq.len(),
+        span(&a.freq),
+        a.d_cg.len(),
+        span(&a.d_cg),
+        a.n_s,
+        a.samples
+    ));
+    line(format!(
+        "designs        {} of {points} points have a nominal LQR design",
+        points - a.no_design
+    ));
+    line(format!(
+        "P(stable)      1 at {}, at least 0.95 at {}, below 0.5 at {} of those points",
+        count(&stable, &|x| x == 1.0),
+        count(&stable, &|x| x >= 0.95),
+        count(&stable, &|x| x < 0.5)
+    ));
+    line(format!(
+        "P(nonmin. ph.) 0 at {}, 1 at {}, between at {} of {points} points",
+        count(&nmp, &|x| x == 0.0),
+        count(&nmp, &|x| x == 1.0),
+        count(&nmp, &|x| x > 0.0 && x < 1.0)
+    ));
+    line("(--json for the probabilities at every point)".to_string());
+    o
+}

@@ -7,6 +7,8 @@
 //! ([`PeriodMap::new`]), each grid point one nominal DARE, and each (point, sample) pair the
 //! affine d_cg evaluation, the zeros and the closed-loop eigenvalues.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +17,7 @@ use crate::control::lqr::{self, LqrWeights, augment};
 use crate::discretize::PeriodMap;
 use crate::error::{Error, Result};
 use crate::fin::FinData;
+use crate::shard::{Shard, ShardKind};
 use crate::transfer::PulseTransfer;
 use crate::vehicle::Vehicle;
 
@@ -40,6 +43,180 @@ pub struct RobustAtlas {
     pub no_design: usize,
 }
 
+/// What a robust atlas evaluates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AtlasRequest {
+    /// The nominal vehicle.
+    pub vehicle: Vehicle,
+    /// The nominal fins.
+    pub fins: FinData,
+    /// LQR weights of the nominal design at each point.
+    pub weights: LqrWeights,
+    /// The uncertain parameters.
+    pub uncertainty: Uncertainty,
+    /// Frequencies, one row each \[Hz\].
+    pub freq: Vec<f64>,
+    /// Nominal fin positions, one column each \[m\].
+    pub d_cg: Vec<f64>,
+    /// n_s.
+    pub n_s: u32,
+    /// Samples per grid point.
+    pub samples: usize,
+    /// Seed of the sample streams.
+    pub seed: u64,
+}
+
+impl AtlasRequest {
+    /// Grid points, in order: frequency, then d_cg (index = i_f · |d_cg| + i_d).
+    pub fn points(&self) -> usize {
+        self.freq.len() * self.d_cg.len()
+    }
+
+    /// Checks every value and sizes the work against [`MAX_EVALUATIONS`] before any is done.
+    pub fn validate(&self) -> Result<()> {
+        self.vehicle.model()?;
+        self.fins.validate()?;
+        self.weights.validate()?;
+        self.uncertainty.validate()?;
+        for (name, len) in [("freq", self.freq.len()), ("d_cg", self.d_cg.len())] {
+            if len == 0 {
+                return Err(Error::invalid(
+                    name,
+                    "an empty list",
+                    "needs at least one value",
+                ));
+            }
+        }
+        for &f in &self.freq {
+            crate::error::check_positive("freq", f)?;
+        }
+        for &d in &self.d_cg {
+            crate::error::check_finite("d_cg", d)?;
+        }
+        if self.n_s == 0 || self.n_s > 1000 {
+            return Err(Error::invalid("n_s", self.n_s, "must be 1 to 1000"));
+        }
+        if self.samples == 0 {
+            return Err(Error::invalid("samples", 0, "must be at least 1"));
+        }
+        let work = self.points() as u128 * self.samples as u128;
+        if work > MAX_EVALUATIONS as u128 {
+            return Err(Error::invalid(
+                "atlas",
+                format!("{work} evaluations"),
+                format!("frequencies × fin positions × samples must be at most {MAX_EVALUATIONS}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The counts of one grid point over the samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PointCounts {
+    /// Samples the nominal gain stabilizes (`None`: no nominal design at the point).
+    pub stable: Option<usize>,
+    /// Sampled plants with a zero on or outside the unit circle.
+    pub nonminimum_phase: usize,
+}
+
+/// The counts of the grid points of `range` (by index in grid order), in order.
+pub fn point_counts(req: &AtlasRequest, range: Range<usize>) -> Result<Vec<PointCounts>> {
+    req.validate()?;
+    let (vehicle, fins, uncertainty) = (&req.vehicle, &req.fins, &req.uncertainty);
+    let nd = req.d_cg.len();
+    let draws = (0..req.samples as u64)
+        .map(|j| {
+            uncertainty
+                .draw(req.seed, j, vehicle, fins, 0.0)
+                .map(|d| d.0)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let perturbed = draws
+        .iter()
+        .map(|d| uncertainty.apply(d, vehicle, fins, 0.0))
+        .collect::<Result<Vec<_>>>()?;
+    let nominal = vehicle.model()?;
+    // The rows the range touches, each cut to its columns in the range.
+    let rows: Vec<(usize, Range<usize>)> = (0..req.freq.len())
+        .filter_map(|i| {
+            let base = i * nd;
+            let from = range.start.saturating_sub(base).min(nd);
+            let to = range.end.saturating_sub(base).min(nd);
+            (from < to).then_some((i, from..to))
+        })
+        .collect();
+    let counts = rows
+        .par_iter()
+        .map(|(i, cols)| -> Result<Vec<PointCounts>> {
+            let f = req.freq[*i];
+            let d_cg = &req.d_cg[cols.clone()];
+            let map = PeriodMap::new(&nominal, fins, f)?;
+            let mp = map.multi(req.n_s);
+            let gains: Vec<Option<_>> = d_cg
+                .iter()
+                .map(|&d| {
+                    lqr::design(&map.discrete_with(&mp, d), &req.weights)
+                        .ok()
+                        .map(|g| g.gain)
+                })
+                .collect();
+            let mut stable = vec![0usize; d_cg.len()];
+            let mut nmp = vec![0usize; d_cg.len()];
+            for p in &perturbed {
+                let sm = PeriodMap::new(&p.vehicle.model()?, &p.fins, f)?;
+                let smp = sm.multi(req.n_s);
+                for (j, &d) in d_cg.iter().enumerate() {
+                    // p.d_cg is the sample's offset from the nominal position (drawn at 0).
+                    let model = sm.discrete_with(&smp, d + p.d_cg);
+                    nmp[j] += usize::from(!PulseTransfer::new(&model).is_minimum_phase());
+                    if let Some(k) = gains[j] {
+                        let (a, b) = augment(&model);
+                        stable[j] +=
+                            usize::from(crate::riccati::spectral_radius(&(a - b * k)) < 1.0);
+                    }
+                }
+            }
+            Ok(gains
+                .iter()
+                .zip(stable.iter().zip(&nmp))
+                .map(|(g, (&s, &n))| PointCounts {
+                    stable: g.map(|_| s),
+                    nonminimum_phase: n,
+                })
+                .collect())
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(counts.into_iter().flatten().collect())
+}
+
+/// The atlas of the counts of every grid point, in grid order.
+pub fn assemble(req: &AtlasRequest, counts: &[PointCounts]) -> RobustAtlas {
+    let n = req.samples.max(1) as f64;
+    let nd = req.d_cg.len().max(1);
+    RobustAtlas {
+        freq: req.freq.clone(),
+        d_cg: req.d_cg.clone(),
+        n_s: req.n_s,
+        samples: req.samples,
+        no_design: counts.iter().filter(|c| c.stable.is_none()).count(),
+        stable: counts
+            .chunks(nd)
+            .map(|row| row.iter().map(|c| c.stable.map(|s| s as f64 / n)).collect())
+            .collect(),
+        nonminimum_phase: counts
+            .chunks(nd)
+            .map(|row| row.iter().map(|c| c.nonminimum_phase as f64 / n).collect())
+            .collect(),
+    }
+}
+
+/// Computes the whole atlas of a request.
+pub fn run(req: &AtlasRequest) -> Result<RobustAtlas> {
+    Ok(assemble(req, &point_counts(req, 0..req.points())?))
+}
+
 /// Computes the atlas; work is sized first against [`MAX_EVALUATIONS`].
 #[allow(clippy::too_many_arguments)]
 pub fn robust_atlas(
@@ -53,72 +230,70 @@ pub fn robust_atlas(
     samples: usize,
     seed: u64,
 ) -> Result<RobustAtlas> {
-    uncertainty.validate()?;
-    weights.validate()?;
-    let work = freq.len() * d_cg.len() * samples;
-    if work > MAX_EVALUATIONS {
-        return Err(Error::invalid(
-            "atlas",
-            format!("{work} evaluations"),
-            format!("frequencies × fin positions × samples must be at most {MAX_EVALUATIONS}"),
-        ));
-    }
-    let draws = (0..samples as u64)
-        .map(|j| uncertainty.draw(seed, j, vehicle, fins, 0.0).map(|d| d.0))
-        .collect::<Result<Vec<_>>>()?;
-    let perturbed = draws
-        .iter()
-        .map(|d| uncertainty.apply(d, vehicle, fins, 0.0))
-        .collect::<Result<Vec<_>>>()?;
-    let nominal = vehicle.model()?;
-    let rows = freq
-        .par_iter()
-        .map(|&f| -> Result<(Vec<Option<f64>>, Vec<f64>, usize)> {
-            let map = PeriodMap::new(&nominal, fins, f)?;
-            let mp = map.multi(n_s);
-            let gains: Vec<Option<_>> = d_cg
-                .iter()
-                .map(|&d| {
-                    lqr::design(&map.discrete_with(&mp, d), weights)
-                        .ok()
-                        .map(|g| g.gain)
-                })
-                .collect();
-            let mut stable = vec![0usize; d_cg.len()];
-            let mut nmp = vec![0usize; d_cg.len()];
-            for p in &perturbed {
-                let sm = PeriodMap::new(&p.vehicle.model()?, &p.fins, f)?;
-                let smp = sm.multi(n_s);
-                for (j, &d) in d_cg.iter().enumerate() {
-                    // p.d_cg is the sample's offset from the nominal position (drawn at 0).
-                    let model = sm.discrete_with(&smp, d + p.d_cg);
-                    nmp[j] += usize::from(!PulseTransfer::new(&model).is_minimum_phase());
-                    if let Some(k) = gains[j] {
-                        let (a, b) = augment(&model);
-                        stable[j] +=
-                            usize::from(crate::riccati::spectral_radius(&(a - b * k)) < 1.0);
-                    }
-                }
-            }
-            let n = samples.max(1) as f64;
-            Ok((
-                gains
-                    .iter()
-                    .zip(&stable)
-                    .map(|(g, &s)| g.map(|_| s as f64 / n))
-                    .collect(),
-                nmp.iter().map(|&c| c as f64 / n).collect(),
-                gains.iter().filter(|g| g.is_none()).count(),
-            ))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok(RobustAtlas {
+    run(&AtlasRequest {
+        vehicle: vehicle.clone(),
+        fins: fins.clone(),
+        weights: *weights,
+        uncertainty: uncertainty.clone(),
         freq: freq.to_vec(),
         d_cg: d_cg.to_vec(),
         n_s,
         samples,
-        no_design: rows.iter().map(|r| r.2).sum(),
-        stable: rows.iter().map(|r| r.0.clone()).collect(),
-        nonminimum_phase: rows.into_iter().map(|r| r.1).collect(),
+        seed,
     })
+}
+
+/// A robust-atlas shard file (`bauv robust-atlas --shard K/M --out FILE`): the request, the
+/// shard, and the counts of its slice of the grid points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AtlasShardFile {
+    /// Always [`ShardKind::RobustAtlas`].
+    pub kind: ShardKind,
+    /// The whole atlas's request.
+    pub request: AtlasRequest,
+    /// Which shard.
+    pub shard: Shard,
+    /// The counts of its grid points, in grid order.
+    pub points: Vec<PointCounts>,
+}
+
+/// Evaluates one shard of the atlas.
+pub fn run_shard(req: &AtlasRequest, shard: Shard) -> Result<AtlasShardFile> {
+    shard.validate()?;
+    let r = shard.range(req.points());
+    Ok(AtlasShardFile {
+        kind: ShardKind::RobustAtlas,
+        request: req.clone(),
+        shard,
+        points: point_counts(req, r.start as usize..r.end as usize)?,
+    })
+}
+
+/// The atlas of shards already in K order, one each of the same request (see
+/// [`crate::shard::check_set`]); each must hold exactly its slice.
+pub fn merge(shards: &[AtlasShardFile]) -> Result<RobustAtlas> {
+    let first = shards
+        .first()
+        .ok_or_else(|| Error::invalid("shards", "none", "needs at least one shard file"))?;
+    let mut counts = Vec::with_capacity(first.request.points());
+    for (k, s) in shards.iter().enumerate() {
+        let r = s.shard.range(first.request.points());
+        if s.request != first.request || s.shard.k != k || s.shard.m != shards.len() {
+            return Err(Error::invalid(
+                "shards",
+                format!("shard {}/{}", s.shard.k, s.shard.m),
+                format!("expected shard {k}/{} of the same request", shards.len()),
+            ));
+        }
+        if s.points.len() as u64 != r.end - r.start {
+            return Err(Error::invalid(
+                "shards",
+                format!("shard {}/{}", s.shard.k, s.shard.m),
+                format!("does not hold exactly points {}..{}", r.start, r.end),
+            ));
+        }
+        counts.extend_from_slice(&s.points);
+    }
+    Ok(assemble(&first.request, &counts))
 }

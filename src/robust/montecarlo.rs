@@ -27,6 +27,7 @@ use crate::control::lqr::{LqrDesign, augment};
 use crate::discretize::{DiscreteModel, PeriodMap};
 use crate::error::{Error, Result};
 use crate::margins;
+use crate::shard::ShardKind;
 use crate::transfer::PulseTransfer;
 
 /// Most samples of one run (each keeps its record until the summary).
@@ -772,44 +773,15 @@ pub fn run(req: &RobustRequest) -> Result<RobustSummary> {
     ev.summarize(&records)
 }
 
-/// Shard `k` of `m` (0 ≤ k < m): the contiguous slice ⌊kN/m⌋ ≤ i < ⌊(k+1)N/m⌋ of the
-/// sample indices.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// Which shard, from 0.
-    pub k: usize,
-    /// How many.
-    pub m: usize,
-}
-
-/// Most shards of one run.
-pub const MAX_SHARDS: usize = 100_000;
-
-impl Shard {
-    /// Checks 0 ≤ k < m ≤ [`MAX_SHARDS`].
-    pub fn validate(&self) -> Result<()> {
-        if self.m == 0 || self.m > MAX_SHARDS || self.k >= self.m {
-            return Err(Error::invalid(
-                "shard",
-                format!("{}/{}", self.k, self.m),
-                format!("must be K/M with 0 ≤ K < M ≤ {MAX_SHARDS}"),
-            ));
-        }
-        Ok(())
-    }
-
-    /// Its sample indices out of `n`.
-    pub fn range(&self, n: usize) -> Range<u64> {
-        let at = |k: usize| (k as u128 * n as u128 / self.m as u128) as u64;
-        at(self.k)..at(self.k + 1)
-    }
-}
+pub use crate::shard::{MAX_SHARDS, Shard};
 
 /// One shard's samples, with the request they belong to (what `--shard K/M --out FILE`
 /// writes and `bauv merge` reads).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShardFile {
+    /// Always [`ShardKind::Robust`].
+    pub kind: ShardKind,
     /// The whole run's request.
     pub request: RobustRequest,
     /// Which shard.
@@ -823,6 +795,7 @@ pub fn run_shard(req: &RobustRequest, shard: Shard) -> Result<ShardFile> {
     shard.validate()?;
     let ev = Evaluator::new(req)?;
     Ok(ShardFile {
+        kind: ShardKind::Robust,
         request: req.clone(),
         shard,
         records: ev.samples(shard.range(req.samples))?,

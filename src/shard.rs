@@ -1,0 +1,165 @@
+//! Splitting one run across machines: shard K of M evaluates the contiguous slice
+//! ⌊K·N/M⌋ ≤ i < ⌊(K+1)·N/M⌋ of the run's N work items (Monte Carlo samples, sweep points in
+//! grid order, robust-atlas points in grid order), and writes them with its request to a
+//! shard file; `bauv merge` checks that a set of shard files is one whole run and combines
+//! them into the output of the unsharded run, byte for byte.
+//!
+//! Every shard file is one JSON object whose first fields are `kind`, `request` and `shard`
+//! ([`ShardHeader`]); what follows depends on the kind. A set is whole when every file has
+//! the kind, the request and the M of the first, and every K from 0 to M − 1 appears once
+//! ([`check_set`]).
+
+use std::ops::Range;
+
+use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
+
+use crate::error::{Error, Result};
+
+/// Most shards of one run.
+pub const MAX_SHARDS: usize = 100_000;
+
+/// Shard `k` of `m` (0 ≤ k < m): the contiguous slice ⌊kN/m⌋ ≤ i < ⌊(k+1)N/m⌋ of a run's
+/// N work items.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which shard, from 0.
+    pub k: usize,
+    /// How many.
+    pub m: usize,
+}
+
+impl Shard {
+    /// Checks 0 ≤ k < m ≤ [`MAX_SHARDS`].
+    pub fn validate(&self) -> Result<()> {
+        if self.m == 0 || self.m > MAX_SHARDS || self.k >= self.m {
+            return Err(Error::invalid(
+                "shard",
+                format!("{}/{}", self.k, self.m),
+                format!("must be K/M with 0 ≤ K < M ≤ {MAX_SHARDS}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Its slice of `n` work items (empty when m > n for some k).
+    pub fn range(&self, n: usize) -> Range<u64> {
+        let at = |k: usize| (k as u128 * n as u128 / self.m as u128) as u64;
+        at(self.k)..at(self.k + 1)
+    }
+
+    /// Parses `K/M` (not yet validated).
+    pub fn parse(text: &str) -> Option<Shard> {
+        let (k, m) = text.split_once('/')?;
+        Some(Shard {
+            k: k.trim().parse().ok()?,
+            m: m.trim().parse().ok()?,
+        })
+    }
+}
+
+/// What a shard file holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShardKind {
+    /// Monte Carlo samples of one design point (`bauv robust --shard`).
+    Robust,
+    /// Sweep records (`bauv sweep --shard`).
+    Sweep,
+    /// Robust-atlas points (`bauv robust-atlas --shard`).
+    RobustAtlas,
+}
+
+impl ShardKind {
+    /// The command that writes it.
+    pub fn command(self) -> &'static str {
+        match self {
+            ShardKind::Robust => "bauv robust",
+            ShardKind::Sweep => "bauv sweep",
+            ShardKind::RobustAtlas => "bauv robust-atlas",
+        }
+    }
+}
+
+/// The fields every shard file starts with; the rest is read by its kind.
+#[derive(Debug, Deserialize)]
+pub struct ShardHeader {
+    /// What the file holds.
+    pub kind: ShardKind,
+    /// The whole run's request, as written (compared as text).
+    pub request: Box<RawValue>,
+    /// Which shard.
+    pub shard: Shard,
+}
+
+/// Why a set of shard files is not one whole run: the offending file (its position in the
+/// set, `None` for a missing shard) and the reason.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SetError {
+    /// The offending file, by position.
+    pub file: Option<usize>,
+    /// Another file it was compared with, by position.
+    pub other: Option<usize>,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// Checks that `headers` are the shards of one run (the kind, request and M of the first;
+/// each K once); the positions of the files in K order.
+pub fn check_set(headers: &[ShardHeader]) -> std::result::Result<Vec<usize>, SetError> {
+    let Some(first) = headers.first() else {
+        return Err(SetError {
+            file: None,
+            other: None,
+            reason: "needs at least one shard file".into(),
+        });
+    };
+    let m = first.shard.m;
+    let mut by_k: Vec<Option<usize>> = vec![None; m.min(MAX_SHARDS)];
+    for (i, h) in headers.iter().enumerate() {
+        let fail = |reason: String| SetError {
+            file: Some(i),
+            other: Some(0),
+            reason,
+        };
+        if let Err(e) = h.shard.validate() {
+            return Err(SetError {
+                other: None,
+                ..fail(e.to_string())
+            });
+        }
+        if h.kind != first.kind {
+            return Err(fail(format!(
+                "is a shard of `{}`, not of `{}` like",
+                h.kind.command(),
+                first.kind.command()
+            )));
+        }
+        if h.request.get() != first.request.get() {
+            return Err(fail(
+                "is a shard of a different request (options or seed) than".into(),
+            ));
+        }
+        if h.shard.m != m {
+            return Err(fail(format!(
+                "is shard {}/{}, not one of the {m} shards of",
+                h.shard.k, h.shard.m
+            )));
+        }
+        if let Some(j) = by_k[h.shard.k].replace(i) {
+            return Err(SetError {
+                file: Some(i),
+                other: Some(j),
+                reason: format!("is shard {}/{m} again, given already as", h.shard.k),
+            });
+        }
+    }
+    if let Some(k) = by_k.iter().position(Option::is_none) {
+        return Err(SetError {
+            file: None,
+            other: None,
+            reason: format!("shard {k}/{m} is missing"),
+        });
+    }
+    Ok(by_k.into_iter().flatten().collect())
+}
