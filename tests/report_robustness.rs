@@ -1,0 +1,177 @@
+//! The robustness study and its report: every figure is drawn and listed, results.json reads
+//! back to the results the page was drawn from, and a study of zero uncertainty reproduces
+//! the nominal design point by point (the Monte Carlo itself is checked in tests/robust.rs,
+//! its redraw in tests/redraw.rs).
+
+mod common;
+
+use bauv::DesignSpec;
+use bauv::studies::Results;
+use bauv::studies::robustness::RobustnessResults;
+use common::{assert_sources_exist, study};
+
+const STUDY: &str = r#"{
+    "name": "robust", "kind": "robustness",
+    "uncertainty": [UNCERTAINTY],
+    "points": [{"name": "a", "freq": 8, "d_cg": 0}, {"name": "b", "freq": 6, "d_cg": 0.15}],
+    "samples": 30, "fan": 3, "seed": 5,
+    "specs": [{"figure": "settling_s", "bound": 8}, {"figure": "disk_margin", "bound": 0.1}],
+    "atlas": {"freq": [6, 8], "d_cg": [-0.2, 0, 0.15], "samples": 12}
+}"#;
+
+fn robustness(uncertainty: &str) -> (Results, RobustnessResults) {
+    let results = bauv::run_study(&study(&STUDY.replace("UNCERTAINTY", uncertainty))).unwrap();
+    let Results::Robustness(r) = &results else {
+        panic!("a robustness study")
+    };
+    let r = (**r).clone();
+    (results, r)
+}
+
+#[test]
+fn the_report_draws_every_figure_and_its_results_read_back() {
+    let (results, r) = robustness(
+        r#"{"param": "n_r", "distribution": "uniform", "width": 0.1},
+           {"param": "f_b", "distribution": "normal", "width": 0.05},
+           {"param": "d_cg", "distribution": "normal", "width": 0.002}"#,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let w = bauv::write_report(&results, &out).unwrap();
+    // The CDFs, the sensitivity ranking, one fan per point, and the two atlas maps.
+    let mut stems: Vec<&str> = w
+        .figures
+        .iter()
+        .map(|f| f.file.trim_end_matches(".svg"))
+        .collect();
+    stems.sort_unstable();
+    assert_eq!(
+        stems,
+        [
+            "atlas-nmp",
+            "atlas-stable",
+            "cdfs",
+            "fan-a",
+            "fan-b",
+            "sensitivity"
+        ]
+    );
+    for f in &w.figures {
+        let svg = std::fs::read_to_string(out.join(&f.file)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("</svg>"),
+            "{}",
+            f.file
+        );
+        let data: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(&f.data)).unwrap()).unwrap();
+        assert!(!data.is_null(), "{}", f.data);
+    }
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert_eq!(html.matches("class=\"figure\"").count(), w.figures.len());
+    assert!(html.contains(&format!("data-figures-expected=\"{}\"", w.figures.len())));
+    assert_sources_exist(&html, &out);
+    // results.json is the results as stored: reading it and storing again gives its bytes.
+    let text = std::fs::read_to_string(out.join("results.json")).unwrap();
+    let back: Results = serde_json::from_str(&text).unwrap();
+    let (again, json) = bauv::store::round_trip(&back).unwrap();
+    assert_eq!(json, text);
+    assert_eq!(again, back);
+    let Results::Robustness(b) = &back else {
+        panic!("a robustness study")
+    };
+    assert_eq!(b.points.len(), 2);
+    assert_eq!(b.points[0].summary.samples, 30);
+    assert_eq!(b.points[1].fan.len(), 3);
+    assert_eq!(b.atlas.as_ref().unwrap().stable.len(), 2);
+    // Stored values are the computed ones to 12 significant digits.
+    let (x, y) = (
+        r.points[1].summary.stable_ci95[0],
+        b.points[1].summary.stable_ci95[0],
+    );
+    assert!(
+        (x - y).abs() <= 1e-11 * x.abs().max(1e-300),
+        "{x} against {y}"
+    );
+    // Without an atlas, no atlas figures.
+    let text = STUDY.replace(
+        "UNCERTAINTY",
+        r#"{"param": "n_r", "distribution": "uniform", "width": 0.1}"#,
+    );
+    let (head, _) = text.split_once(",\n    \"atlas\"").unwrap();
+    let results = bauv::run_study(&study(&format!("{head}\n}}"))).unwrap();
+    let w = bauv::write_report(&results, &dir.path().join("n")).unwrap();
+    assert_eq!(w.figures.len(), 4);
+    assert!(w.figures.iter().all(|f| !f.file.starts_with("atlas")));
+}
+
+#[test]
+fn zero_uncertainty_reproduces_the_nominal_design_at_every_point_and_on_the_atlas() {
+    let (_, r) = robustness(
+        r#"{"param": "n_r", "distribution": "uniform", "width": 0},
+           {"param": "m_b", "distribution": "normal", "width": 0},
+           {"param": "d_cg", "distribution": "normal", "width": 0}"#,
+    );
+    for (p, (freq, d_cg)) in r.points.iter().zip([(8.0, 0.0), (6.0, 0.15)]) {
+        let spec = DesignSpec {
+            freq,
+            d_cg,
+            n_s: 4,
+            ..DesignSpec::default()
+        };
+        let point = spec.analyze().unwrap();
+        let lqr = point.lqr.as_ref().unwrap();
+        let s = &p.summary;
+        assert_eq!(s.stable_fraction, 1.0, "{}", p.name);
+        assert_eq!(s.nominal.spectral_radius, lqr.spectral_radius());
+        assert_eq!(
+            s.nonminimum_phase_fraction,
+            f64::from(u8::from(!point.transfer.is_minimum_phase()))
+        );
+        // Every sample is the nominal plant: each quantile is the nominal figure.
+        let step = s.nominal.step.unwrap();
+        let margins = s.nominal.margins.unwrap();
+        let q = &s.quantiles;
+        for (quantiles, nominal) in [
+            (&q.spectral_radius, Some(s.nominal.spectral_radius)),
+            (&q.settling_s, step.settling_s),
+            (&q.max_bias_deg, Some(step.max_bias_deg)),
+            (&q.wrong_way_deg, Some(step.wrong_way_deg)),
+            (&q.ripple_deg, Some(step.ripple_deg)),
+            (&q.disk_margin, Some(margins.disk_margin)),
+            (&q.phase_margin_deg, margins.phase_margin_deg),
+        ] {
+            assert_eq!(quantiles.p5, nominal, "{}", p.name);
+            assert_eq!(quantiles.p50, nominal, "{}", p.name);
+            assert_eq!(quantiles.max, nominal, "{}", p.name);
+        }
+        assert_eq!(s.worst.as_ref().unwrap().figures, s.nominal);
+        assert!(s.worst_found.is_none(), "no box to search");
+        // The CDFs are steps at the nominal figure, and the fan is one response.
+        for c in &p.cdfs {
+            assert!(c.values.windows(2).all(|w| w[0] == w[1]), "{:?}", c.figure);
+        }
+        assert!(p.fan.windows(2).all(|w| w[0].psi_deg == w[1].psi_deg));
+    }
+    // The atlas: P(stable) is 1 where the nominal model has a design, P(nonminimum phase)
+    // is the nominal plant's, at every grid point.
+    let a = r.atlas.as_ref().unwrap();
+    for (i, &freq) in a.freq.iter().enumerate() {
+        for (j, &d_cg) in a.d_cg.iter().enumerate() {
+            let point = DesignSpec {
+                freq,
+                d_cg,
+                n_s: a.n_s,
+                ..DesignSpec::default()
+            }
+            .analyze()
+            .unwrap();
+            assert_eq!(a.stable[i][j], point.lqr.as_ref().ok().map(|_| 1.0));
+            assert_eq!(
+                a.nonminimum_phase[i][j],
+                f64::from(u8::from(!point.transfer.is_minimum_phase())),
+                "{freq} Hz, {d_cg} m"
+            );
+        }
+    }
+}
