@@ -1,11 +1,16 @@
 //! Monte Carlo of one design point: 10 000 samples with every figure (each sample
 //! re-discretized, its step judged on the intersample heading, its loop margins), on all
-//! cores; and the same run in 4 shards merged.
+//! cores; the same run in 4 shards merged; and, on one thread, the cost of one sample against
+//! one `bauv sweep` point at the same design point (alone, and amortized over 200 fin
+//! positions that share the frequency's maps).
 
 use std::hint::black_box;
 
 use bauv::analysis::DesignSpec;
-use bauv::robust::{Distribution, RobustRequest, Shard, Uncertainty, merge, run, run_shard};
+use bauv::robust::{
+    Distribution, Evaluator, RobustRequest, Shard, Uncertainty, merge, run, run_shard,
+};
+use bauv::sweep::{Grid, SweepSettings};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn request() -> RobustRequest {
@@ -40,6 +45,50 @@ fn robust(c: &mut Criterion) {
             black_box(merge(&shards).unwrap()).stable_count
         })
     });
+    g.finish();
+
+    // One thread: a sample against a sweep point with the same step and margins (the sweep
+    // point also designs the inverse controller and its margins).
+    let ev = Evaluator::new(&req).unwrap();
+    let sweep = |d_cg: Vec<f64>| {
+        let grid = Grid {
+            freq: vec![8.0],
+            d_cg,
+            n_s: vec![4],
+        };
+        move || {
+            let mut n = 0usize;
+            bauv::sweep::run(
+                &grid,
+                &SweepSettings::default(),
+                |r| {
+                    n += black_box(r).n_s as usize;
+                    Ok(())
+                },
+                |_| {},
+            )
+            .unwrap();
+            n
+        }
+    };
+    let one = sweep(vec![0.0]);
+    let many = sweep(bauv::sweep::parse_values("dcg", "-0.3:0.3:200").unwrap());
+    let mut g = c.benchmark_group("per point");
+    g.sample_size(20);
+    let mut i = 0u64;
+    g.bench_function("one Monte Carlo sample, 8 Hz, d_cg 0", |b| {
+        b.iter(|| {
+            i += 1;
+            black_box(ev.sample(i).unwrap()).draws
+        })
+    });
+    g.bench_function("one sweep point, 8 Hz, d_cg 0 (its own maps)", |b| {
+        b.iter(&one)
+    });
+    g.bench_function(
+        "200 sweep points, 8 Hz, d_cg -0.3..0.3 (maps shared)",
+        |b| b.iter(&many),
+    );
     g.finish();
 }
 

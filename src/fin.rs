@@ -98,7 +98,8 @@ impl FinData {
                     format!("must have the length of fins.f_c ({n})"),
                 ));
             }
-            for (i, &x) in v.iter().enumerate() {
+            // The field is named only when a value fails (this runs once per sampled plant).
+            if let Some((i, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
                 check_finite(&format!("fins.{name}[{i}]"), x)?;
             }
         }

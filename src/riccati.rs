@@ -806,7 +806,7 @@ impl Dd {
 
     fn mul(self, o: Dd) -> Dd {
         let p = self.0 * o.0;
-        let e = self.0.mul_add(o.0, -p) + (self.0 * o.1 + self.1 * o.0);
+        let e = two_product_error(self.0, o.0, p) + (self.0 * o.1 + self.1 * o.0);
         let hi = p + e;
         Dd(hi, e - (hi - p))
     }
@@ -814,6 +814,30 @@ impl Dd {
     fn neg(self) -> Dd {
         Dd(-self.0, -self.1)
     }
+}
+
+/// The rounding error a·b − p of the product p = fl(a·b), exactly: the same value as
+/// `a.mul_add(b, -p)`. Without a hardware FMA in the build target `mul_add` is a library
+/// call; Dekker's product with Veltkamp's split is exact whenever neither factor overflows
+/// the split and the product is far from underflow, and is then used instead.
+#[inline]
+fn two_product_error(a: f64, b: f64, p: f64) -> f64 {
+    const SPLIT: f64 = 134_217_729.0; // 2^27 + 1
+    // An exact zero product of finite factors: the error is +0, as FMA gives (p and −p
+    // are zeros of opposite signs).
+    if (a == 0.0 || b == 0.0) && a.is_finite() && b.is_finite() {
+        return 0.0;
+    }
+    if !(p.abs() > 1e-270 && a.abs() < 1e290 && b.abs() < 1e290) {
+        return a.mul_add(b, -p);
+    }
+    let split = |x: f64| {
+        let c = SPLIT * x;
+        let hi = c - (c - x);
+        (hi, x - hi)
+    };
+    let ((ah, al), (bh, bl)) = (split(a), split(b));
+    ((ah * bh - p) + ah * bl + al * bh) + al * bl
 }
 
 /// The residual Q − P + FᵀPF + KᵀRK, F = A − BK, in double-double arithmetic. At the
@@ -1027,16 +1051,21 @@ fn solve_dd(mut a: Vec<Dd>, mut b: Vec<Dd>, n: usize, k: usize) -> Option<Vec<Dd
             }
         }
         let piv = a[c * n + c];
-        for r in c + 1..n {
-            let f = a[r * n + c].div(piv);
+        // Rows below the pivot row, updated element by element (slices: no index checks).
+        let (top, below) = a.split_at_mut((c + 1) * n);
+        let pivot_row = &top[c * n + c + 1..];
+        let (b_top, b_below) = b.split_at_mut((c + 1) * k);
+        let b_pivot = &b_top[c * k..];
+        for (row, b_row) in below.chunks_exact_mut(n).zip(b_below.chunks_exact_mut(k)) {
+            let f = row[c].div(piv);
             if f.0 == 0.0 {
                 continue;
             }
-            for j in c + 1..n {
-                a[r * n + j] = a[r * n + j].sub(f.mul(a[c * n + j]));
+            for (x, &y) in row[c + 1..].iter_mut().zip(pivot_row) {
+                *x = x.sub(f.mul(y));
             }
-            for j in 0..k {
-                b[r * k + j] = b[r * k + j].sub(f.mul(b[c * k + j]));
+            for (x, &y) in b_row.iter_mut().zip(b_pivot) {
+                *x = x.sub(f.mul(y));
             }
         }
     }

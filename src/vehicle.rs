@@ -102,7 +102,8 @@ impl Vehicle {
             ("n_v", self.n_v),
             ("n_r", self.n_r),
         ];
-        for (name, value) in fields {
+        // The field is named only when a value fails (this runs once per sampled plant).
+        if let Some((name, value)) = fields.into_iter().find(|(_, v)| !v.is_finite()) {
             check_finite(&format!("vehicle.{name}"), value)?;
         }
         check_positive("vehicle.mass", self.mass)?;
