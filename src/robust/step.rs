@@ -160,6 +160,11 @@ pub fn step_figures(
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut max_beta = 0.0f64;
     let mut psi = vec![0.0; per_sample];
+    // The maps by component (one array each), so the headings of an interval are computed
+    // in one pass the compiler can vectorize; each heading's arithmetic is unchanged.
+    let col = |f: fn(&(Vector3<f64>, f64, f64)) -> f64| maps.iter().map(f).collect::<Vec<f64>>();
+    let (m0, m1, m2) = (col(|m| m.0[0]), col(|m| m.0[1]), col(|m| m.0[2]));
+    let (cs, bs) = (col(|m| m.1), col(|m| m.2));
     let mut x = Vector3::zeros();
     for k in 0..samples {
         let beta = controller.bias(k, &x);
@@ -172,11 +177,19 @@ pub fn step_figures(
         }
         max_beta = max_beta.max(beta.abs());
         let base = k * per_sample;
+        let (x0, x1, x2) = (x[0], x[1], x[2]);
+        for (((p, (a0, a1)), (a2, c)), b) in psi
+            .iter_mut()
+            .zip(m0.iter().zip(&m1))
+            .zip(m2.iter().zip(&cs))
+            .zip(&bs)
+        {
+            *p = a0 * x0 + a1 * x1 + a2 * x2 + c + b * beta;
+        }
         let (mut mn, mut mx) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (p, (m, c, b)) in psi.iter_mut().zip(&maps) {
-            *p = m[0] * x[0] + m[1] * x[1] + m[2] * x[2] + c + b * beta;
-            mn = mn.min(*p);
-            mx = mx.max(*p);
+        for &p in &psi {
+            mn = mn.min(p);
+            mx = mx.max(p);
         }
         wrong = wrong.max(-sign * mn).max(-sign * mx);
         if (mx - sp > tol || sp - mn > tol)
