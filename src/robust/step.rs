@@ -140,9 +140,20 @@ pub fn step_figures(
         .map(|m| (m.state.row(2).transpose(), m.drift[2], m.bias[2]))
         .collect(),
     };
+    // The maps by component (one array each), so the headings of an interval are computed
+    // in one pass the compiler can vectorize; each heading's arithmetic is unchanged.
+    let col = |f: fn(&(Vector3<f64>, f64, f64)) -> f64| maps.iter().map(f).collect::<Vec<f64>>();
+    let (m0, m1, m2) = (col(|m| m.0[0]), col(|m| m.0[1]), col(|m| m.0[2]));
+    let (cs, bs) = (col(|m| m.1), col(|m| m.2));
     let interval = |_: usize, x: &Vector3<f64>, beta: f64, psi: &mut [f64]| {
-        for (p, (m, c, b)) in psi.iter_mut().zip(&maps) {
-            *p = m[0] * x[0] + m[1] * x[1] + m[2] * x[2] + c + b * beta;
+        let (x0, x1, x2) = (x[0], x[1], x[2]);
+        for (((p, (a0, a1)), (a2, c)), b) in psi
+            .iter_mut()
+            .zip(m0.iter().zip(&m1))
+            .zip(m2.iter().zip(&cs))
+            .zip(&bs)
+        {
+            *p = a0 * x0 + a1 * x1 + a2 * x2 + c + b * beta;
         }
         model.A_d * x + model.B_d * beta + model.d
     };
