@@ -3,9 +3,15 @@
 mod common;
 
 use bauv::analysis::Cx;
-use bauv::figures::{self, FinForcingPlot, PoleZeroData, ResponseData};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use bauv::figures::{
+    self, CurvesData, FinForcingPlot, MarginMapData, Panel, PoleZeroData, ResponseData, Series,
+    TrajectoryData, ZeroPath,
+};
 use bauv::studies::{Results, run_study};
-use common::small_paper;
+use common::{committed_study, small_paper};
 
 #[test]
 fn figure_functions_render_svg_files() {
@@ -32,6 +38,7 @@ fn figure_functions_render_svg_files() {
         zeros: vec![Cx { re: -1.5, im: 0.0 }],
         poles: vec![Cx { re: 1.0, im: 0.0 }],
         closed_loop_poles: vec![Cx { re: 0.3, im: 0.2 }],
+        range: 2.0,
     };
     figures::pole_zero_figure(&pz, &dir.path().join("pz.svg")).unwrap();
     let svg = std::fs::read_to_string(dir.path().join("pz.svg")).unwrap();
@@ -63,4 +70,315 @@ fn decimation_keeps_envelope_and_ends() {
     assert_eq!(dy.iter().cloned().fold(f64::MIN, f64::max), max);
     assert_eq!(dy.iter().cloned().fold(f64::MAX, f64::min), min);
     assert!(dx.windows(2).all(|w| w[0] < w[1]));
+}
+
+/// The three committed reports, written once for the tests of this file.
+fn reports() -> &'static [(String, PathBuf)] {
+    static DIRS: OnceLock<(tempfile::TempDir, Vec<(String, PathBuf)>)> = OnceLock::new();
+    &DIRS
+        .get_or_init(|| {
+            let tmp = tempfile::tempdir().unwrap();
+            let dirs = ["paper", "zero-atlas", "robustness"]
+                .iter()
+                .map(|name| {
+                    let results = run_study(&committed_study(&format!("{name}.json"))).unwrap();
+                    let dir = tmp.path().join(name);
+                    bauv::write_report(&results, &dir).unwrap();
+                    (name.to_string(), dir)
+                })
+                .collect();
+            (tmp, dirs)
+        })
+        .1
+}
+
+fn report(name: &str) -> &'static Path {
+    &reports().iter().find(|(n, _)| n == name).unwrap().1
+}
+
+fn svgs(dir: &Path) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// The value of every `name="…"` attribute in `text`.
+fn attributes(text: &str, name: &str) -> Vec<String> {
+    let key = format!(" {name}=\"");
+    text.split(key.as_str())
+        .skip(1)
+        .map(|rest| rest.split('"').next().unwrap().to_string())
+        .collect()
+}
+
+/// The SVG's width attribute \[px\].
+fn svg_width(svg: &str) -> f64 {
+    let head = &svg[svg.find("<svg").unwrap()..];
+    let head = &head[..head.find('>').unwrap()];
+    attributes(head, "width")[0].parse().unwrap()
+}
+
+/// The contents of every `<text>` element, trimmed.
+fn texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .map(|t| {
+            let body = &t[t.find('>').unwrap() + 1..];
+            body[..body.find("</text>").unwrap()]
+                .trim()
+                .replace("&gt;", ">")
+                .replace("&lt;", "<")
+                .replace("&amp;", "&")
+        })
+        .collect()
+}
+
+#[test]
+fn every_figure_text_prints_at_8_pt_or_more() {
+    // Printed on A4 with 15 mm margins a figure is 180 mm = 680 CSS px wide; a font of f px
+    // in an SVG w px wide prints at f · 680 / w · 0.75 pt.
+    let mut checked = 0;
+    let mut bad = Vec::new();
+    for (name, dir) in reports() {
+        for (file, svg) in svgs(dir) {
+            let w = svg_width(&svg);
+            let sizes = attributes(&svg, "font-size");
+            assert!(!sizes.is_empty(), "{name}/{file} has no text");
+            for s in sizes {
+                let px: f64 = s.parse().unwrap();
+                let pt = px * 680.0 / w * 0.75;
+                if pt < 8.0 - 1e-9 {
+                    bad.push(format!(
+                        "{name}/{file}: font-size {px} px in {w} px prints at {pt:.2} pt"
+                    ));
+                }
+            }
+            assert!(
+                figures::min_text_px(w as u32) * 680.0 / w * 0.75 >= 8.0 - 1e-9,
+                "the library's rule agrees"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 50, "{checked} figures");
+    assert!(
+        bad.is_empty(),
+        "text below 8 pt in print:\n{}",
+        bad.join("\n")
+    );
+}
+
+#[test]
+fn pole_zero_maps_share_one_range_and_show_multiplicities() {
+    let dir = report("paper");
+    let maps: Vec<(String, PoleZeroData)> = (6..=13)
+        .map(|k| {
+            let stem = format!("fig{k:02}-pz");
+            let text = std::fs::read_to_string(dir.join(format!("{stem}.json"))).unwrap();
+            (stem, serde_json::from_str(&text).unwrap())
+        })
+        .collect();
+    let r = maps[0].1.range;
+    for (stem, m) in &maps {
+        assert_eq!(m.range, r, "{stem}");
+        for z in m.zeros.iter().chain(&m.poles).chain(&m.closed_loop_poles) {
+            assert!(
+                z.re.abs() < r && z.im.abs() < r,
+                "{stem}: {z:?} outside ±{r}"
+            );
+        }
+    }
+    assert!(r >= 1.0, "the unit circle is in view");
+    // Titles in words with the controller.
+    let svg = |stem: &str| std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
+    let (_, fig08) = &maps[2];
+    assert_eq!(
+        fig08.title,
+        "Fig. 8: LQR, 6 Hz, fins at the cg (d_cg = 0), n_s = 4"
+    );
+    assert!(
+        maps[5]
+            .1
+            .title
+            .starts_with("Fig. 11: Inverse control, 8 Hz, fins forward (d_cg = 0.15 m)")
+    );
+    // Fig. 8: the zero 0.0331 sits on the integrator's closed-loop pole near 0: both listed.
+    let notes = figures::pole_zero::overlap_notes(fig08);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("zero 0.0331") && n.contains("closed-loop pole 0.0001")),
+        "{notes:?}"
+    );
+    assert!(svg("fig08-pz").contains("overlapping: zero 0.0331"));
+    // Fig. 12, the inverse twin of Fig. 8: the deadbeat double pole at 0 is drawn once with
+    // its multiplicity, and the cancelled zero is listed with its pole.
+    let (_, fig12) = &maps[6];
+    let cl = figures::pole_zero::markers(&fig12.closed_loop_poles);
+    assert!(
+        cl.iter().any(|m| m.count == 2 && m.at.0.abs() < 1e-3),
+        "{cl:?}"
+    );
+    let t = texts(&svg("fig12-pz"));
+    assert!(t.iter().any(|t| t == "×2"), "{t:?}");
+    let notes = figures::pole_zero::overlap_notes(fig12);
+    assert!(
+        notes.iter().any(|n| n.contains("zero 0.0331")
+            && n.contains("closed-loop pole 0.0331")
+            && n.contains("(×2)")),
+        "{notes:?}"
+    );
+}
+
+#[test]
+fn zero_trajectories_show_direction_and_say_what_is_clipped() {
+    let dir = report("zero-atlas");
+    for stem in ["zeros-dcg", "zeros-freq"] {
+        let data: TrajectoryData = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("{stem}.json"))).unwrap(),
+        )
+        .unwrap();
+        assert!(data.all_real(), "{stem}: the zeros are real");
+        // Re z against the swept parameter: the direction of travel is the x axis.
+        for p in &data.paths {
+            assert_eq!(p.values.len(), p.zeros.len());
+            assert!(p.values.windows(2).all(|w| w[0] < w[1]));
+        }
+        let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.contains(&data.parameter), "{stem}: parameter axis");
+        let n = data.beyond();
+        assert!(n > 0, "{stem}: the committed atlas has zeros beyond ±3");
+        let t = texts(&svg);
+        assert!(
+            t.iter()
+                .any(|t| t.starts_with(&format!("{n} zeros beyond |z| > 3"))),
+            "{stem}: {t:?}"
+        );
+    }
+    // A trajectory within the view says nothing about clipping.
+    let inside = TrajectoryData {
+        title: "t".into(),
+        parameter: "p".into(),
+        limit: 3.0,
+        paths: vec![ZeroPath {
+            label: "a".into(),
+            values: vec![0.0, 1.0],
+            zeros: vec![vec![Cx { re: 0.5, im: 0.0 }], vec![Cx { re: 5.0, im: 0.0 }]],
+        }],
+    };
+    assert_eq!(inside.beyond(), 1);
+    assert_eq!(
+        inside.clip_notice().unwrap(),
+        "1 zero beyond |z| > 3 not to scale: pinned at the edge as ▲ / ▼"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    figures::trajectory_figure(&inside, &tmp.path().join("t.svg")).unwrap();
+    assert!(
+        std::fs::read_to_string(tmp.path().join("t.svg"))
+            .unwrap()
+            .contains("1 zero beyond")
+    );
+}
+
+#[test]
+fn count_axes_have_integer_ticks_and_constants_a_tight_range() {
+    let n: Vec<f64> = (1..=8).map(f64::from).collect();
+    let data = CurvesData {
+        title: "trade-off".into(),
+        panels: vec![Panel {
+            caption: "ripple".into(),
+            x_desc: "n_s".into(),
+            y_desc: "ripple [deg]".into(),
+            series: vec![Series::new("ripple", n.clone(), vec![0.1005; 8])],
+            markers: true,
+            integer_x: true,
+        }],
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("c.svg");
+    figures::curves_figure(&data, &path).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    let ticks: Vec<f64> = texts(&svg)
+        .iter()
+        .filter_map(|t| t.replace('−', "-").parse().ok())
+        .collect();
+    let (x, y): (Vec<f64>, Vec<f64>) = ticks.iter().partition(|v| **v >= 1.0);
+    assert_eq!(x, n, "n_s ticks are the integers 1 … 8");
+    for t in texts(&svg)
+        .iter()
+        .filter(|t| t.parse::<f64>().is_ok_and(|v| v >= 1.0))
+    {
+        assert!(!t.contains('.'), "integer tick {t}");
+    }
+    assert!(!y.is_empty());
+    for v in &y {
+        assert!(
+            (0.09..=0.111).contains(v),
+            "ripple tick {v} far from the constant 0.1005"
+        );
+    }
+    // The committed trade-off figures mark n_s as integers, in each of their four panels.
+    let atlas = report("zero-atlas");
+    for stem in ["tradeoff", "tradeoff-margins"] {
+        let data: CurvesData = serde_json::from_str(
+            &std::fs::read_to_string(atlas.join(format!("{stem}.json"))).unwrap(),
+        )
+        .unwrap();
+        assert!(data.panels.iter().all(|p| p.integer_x && p.x_desc == "n_s"));
+        let t = texts(&std::fs::read_to_string(atlas.join(format!("{stem}.svg"))).unwrap());
+        for k in ["1", "2", "4", "8"] {
+            let count = t.iter().filter(|t| *t == k).count();
+            assert!(count >= data.panels.len(), "{stem}: tick {k} {count} times");
+        }
+    }
+}
+
+#[test]
+fn clipped_colour_bars_say_so() {
+    let atlas = report("zero-atlas");
+    let t = texts(&std::fs::read_to_string(atlas.join("map-ns4.svg")).unwrap());
+    assert!(t.iter().any(|t| t == "≥ 3"), "{t:?}");
+    let map = |v: f64| MarginMapData {
+        title: "m".into(),
+        freq: vec![6.0, 8.0],
+        d_cg: vec![0.0, 0.1],
+        values: vec![vec![Some(10.0), Some(v)], vec![Some(20.0), None]],
+        label: "PM [deg]".into(),
+        scale: [0.0, 60.0],
+        reference: 30.0,
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("m.svg");
+    figures::margin_map_figure(&map(75.0), &path).unwrap();
+    let t = texts(&std::fs::read_to_string(&path).unwrap());
+    assert!(t.iter().any(|t| t == "≥ 60"), "{t:?}");
+    figures::margin_map_figure(&map(50.0), &path).unwrap();
+    let t = texts(&std::fs::read_to_string(&path).unwrap());
+    assert!(
+        t.iter().any(|t| t == "60") && !t.iter().any(|t| t.starts_with('≥')),
+        "{t:?}"
+    );
+}
+
+#[test]
+fn legends_name_each_series_as_drawn() {
+    let paper = report("paper");
+    let t = texts(&std::fs::read_to_string(paper.join("tune-robust-8hz.svg")).unwrap());
+    assert!(t.iter().any(|t| t.starts_with("bias limit ±")), "{t:?}");
+    assert!(t.iter().any(|t| t.ends_with("(settling band)")), "{t:?}");
+    assert!(!t.iter().any(|t| t == "+B" || t == "−B"));
+    // The gain curves name the frequencies once, above the panels.
+    let atlas = report("zero-atlas");
+    let svg = std::fs::read_to_string(atlas.join("gains-dcg.svg")).unwrap();
+    assert_eq!(texts(&svg).iter().filter(|t| *t == "f = 6 Hz").count(), 1);
 }

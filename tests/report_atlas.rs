@@ -48,7 +48,15 @@ fn atlas_study_runs_and_writes_its_report() {
         .iter()
         .find(|f| f.file == "gains-dcg.svg")
         .unwrap();
-    assert_eq!((gains.width, gains.height), bauv::figures::curves::size(6));
+    let data: bauv::figures::CurvesData = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("a/gains-dcg.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(data.panels.len(), 6);
+    assert_eq!(
+        (gains.width, gains.height),
+        bauv::figures::curves::size(&data.panels)
+    );
 }
 
 #[test]

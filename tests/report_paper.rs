@@ -63,7 +63,10 @@ fn context_holds_formatted_values() {
             .iter()
             .any(|m| m[0].starts_with("±2 % settling") && m[1] == "4.96 s")
     );
-    assert_eq!(fig6.figure.as_ref().unwrap().width, 1200);
+    assert_eq!(
+        fig6.figure.as_ref().unwrap().width,
+        bauv::figures::response::SIZE.0
+    );
     let fig10 = &ctx.cases[4];
     assert!(fig10.gain.starts_with("C_a = ["), "{}", fig10.gain);
     assert_eq!(ctx.claims.len(), r.claims.len());

@@ -5,15 +5,15 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, palette, write_svg};
+use super::{FONT, FigureResult, Fonts, palette, write_svg};
 
 /// Width of a bars figure \[px\].
-pub const WIDTH: u32 = 1200;
+pub const WIDTH: u32 = 960;
 
 /// The size of a bars figure with `panels` panels of at most `bars` bars each \[px\].
 pub fn size(panels: usize, bars: usize) -> (u32, u32) {
-    let row = 70 + 22 * bars.max(1) as u32;
-    (WIDTH, 36 + row * panels.div_ceil(2).max(1) as u32)
+    let row = 90 + 30 * bars.max(1) as u32;
+    (WIDTH, 40 + row * panels.div_ceil(2).max(1) as u32)
 }
 
 /// One panel: labelled values.
@@ -47,9 +47,10 @@ pub fn bars_figure(data: &BarsData, path: &Path) -> FigureResult<()> {
         .max()
         .unwrap_or(1);
     let rows = data.panels.len().div_ceil(2).max(1);
+    let fonts = Fonts::for_width(WIDTH, 0);
     write_svg(path, size(data.panels.len(), bars), |root| {
-        let (head, body) = root.split_vertically(36);
-        head.titled(&data.title, (FONT, 20))?;
+        let (head, body) = root.split_vertically(40);
+        head.titled(&data.title, (FONT, fonts.title))?;
         for (area, p) in body.split_evenly((rows, 2)).iter().zip(&data.panels) {
             let n = p.labels.len().max(1);
             let labels = p.labels.clone();
@@ -62,11 +63,11 @@ pub fn bars_figure(data: &BarsData, path: &Path) -> FigureResult<()> {
                 }
             };
             let mut chart = ChartBuilder::on(area)
-                .caption(&p.caption, (FONT, 16))
+                .caption(&p.caption, (FONT, fonts.caption))
                 .margin(8)
-                .margin_right(22)
-                .x_label_area_size(36)
-                .y_label_area_size(80)
+                .margin_right(26)
+                .x_label_area_size(fonts.tick * 2 + 10)
+                .y_label_area_size(fonts.tick * 5)
                 .build_cartesian_2d(-1.0..1.0, 0.0..n as f64)?;
             chart
                 .configure_mesh()
@@ -75,8 +76,8 @@ pub fn bars_figure(data: &BarsData, path: &Path) -> FigureResult<()> {
                 .y_label_formatter(&fmt)
                 .x_desc(data.x_desc.as_str())
                 .x_label_formatter(&|v| format!("{v:.1}"))
-                .label_style((FONT, 13))
-                .axis_desc_style((FONT, 14))
+                .label_style((FONT, fonts.tick))
+                .axis_desc_style((FONT, fonts.desc))
                 .draw()?;
             chart.draw_series(p.values.iter().enumerate().map(|(i, &v)| {
                 let y = (n - 1 - i) as f64;

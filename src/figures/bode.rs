@@ -7,11 +7,14 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, legend, line_style, palette, range, tick_formatter, write_svg};
+use super::{
+    Entry, FONT, FigureResult, Fonts, Kind, legend_row_px, legend_rows, legend_strip, line_style,
+    palette, range, tick_formatter, write_svg,
+};
 use crate::margins::{FrequencyResponse, Margins};
 
 /// Size of a Bode figure \[px\].
-pub const SIZE: (u32, u32) = (900, 700);
+pub const SIZE: (u32, u32) = (900, 800);
 
 /// The phase margin as drawn: at the gain crossover, from the −180° line of the drawn phase
 /// branch to the phase.
@@ -149,10 +152,46 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         });
         a..b
     };
+    let fonts = Fonts::for_width(SIZE.0, 0);
+    let mut top_entries: Vec<Entry> = vec![("|L| [dB]".to_string(), palette::HEADING, Kind::Line)];
+    if let Some(p) = data.phase_margin {
+        top_entries.push((
+            format!("gain crossover {:.3} rad/s", p.omega_rad_s),
+            palette::CLOSED_LOOP,
+            Kind::Dashed,
+        ));
+    }
+    for g in &data.gain_margins {
+        top_entries.push((
+            format!(
+                "gain margin ×{:.3} ({:+.2} dB) at {:.3} rad/s",
+                g.factor, -g.magnitude_db, g.omega_rad_s
+            ),
+            palette::ZERO,
+            Kind::Line,
+        ));
+    }
+    let mut bottom_entries: Vec<Entry> = vec![("∠L [deg]".to_string(), palette::BIAS, Kind::Line)];
+    if let Some(p) = data.phase_margin {
+        bottom_entries.push((
+            format!(
+                "phase margin {:.2}° at {:.3} rad/s",
+                p.margin_deg, p.omega_rad_s
+            ),
+            palette::CLOSED_LOOP,
+            Kind::Line,
+        ));
+    }
+    let strip_px =
+        |e: &[Entry]| legend_rows(e, fonts.tick, SIZE.0, 16) * legend_row_px(fonts.tick) + 4;
     write_svg(path, SIZE, |root| {
-        let (title, body) = root.split_vertically(36);
-        title.titled(&data.title, (FONT, 18))?;
-        let (top, bottom) = body.split_vertically((SIZE.1 - 36) / 2);
+        let (title, body) = root.split_vertically(40);
+        title.titled(&data.title, (FONT, fonts.title))?;
+        let (top, bottom) = body.split_vertically((SIZE.1 - 40) / 2);
+        let (top_strip, top) = top.split_vertically(strip_px(&top_entries));
+        legend_strip(&top_strip, &top_entries, fonts.tick, 16)?;
+        let (bottom_strip, bottom) = bottom.split_vertically(strip_px(&bottom_entries));
+        legend_strip(&bottom_strip, &bottom_entries, fonts.tick, 16)?;
         let grey = ShapeStyle::from(palette::TARGET).stroke_width(1);
         let mark = ShapeStyle::from(palette::ZERO).stroke_width(2);
         let cross = ShapeStyle::from(palette::CLOSED_LOOP).stroke_width(2);
@@ -161,11 +200,11 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         // Magnitude.
         let yf = tick_formatter(y_mag.end - y_mag.start);
         let mut chart = ChartBuilder::on(&top)
-            .caption("Magnitude |L(e^{jωT*})|", (FONT, 15))
+            .caption("Magnitude |L(e^{jωT*})|", (FONT, fonts.caption))
             .margin(8)
-            .margin_right(22)
-            .x_label_area_size(34)
-            .y_label_area_size(62)
+            .margin_right(26)
+            .x_label_area_size(fonts.tick * 2 + 10)
+            .y_label_area_size(fonts.tick * 4)
             .build_cartesian_2d((lo..hi).log_scale(), y_mag.clone())?;
         chart
             .configure_mesh()
@@ -173,8 +212,8 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
             .x_desc("ω [rad/s]")
             .y_desc("|L| [dB]")
             .y_label_formatter(&yf)
-            .label_style((FONT, 12))
-            .axis_desc_style((FONT, 13))
+            .label_style((FONT, fonts.tick))
+            .axis_desc_style((FONT, fonts.desc))
             .draw()?;
         chart.draw_series(DashedLineSeries::new(
             vec![(lo, 0.0), (hi, 0.0)],
@@ -182,22 +221,14 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
             4,
             grey,
         ))?;
-        chart
-            .draw_series(LineSeries::new(mag, line_style(palette::HEADING)))?
-            .label("|L| [dB]")
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], line_style(palette::HEADING))
-            });
+        chart.draw_series(LineSeries::new(mag, line_style(palette::HEADING)))?;
         if let Some(p) = data.phase_margin {
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vertical(p.omega_rad_s, &y_mag),
-                    3,
-                    3,
-                    cross,
-                ))?
-                .label(format!("gain crossover {:.3} rad/s", p.omega_rad_s))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], cross));
+            chart.draw_series(DashedLineSeries::new(
+                vertical(p.omega_rad_s, &y_mag),
+                3,
+                3,
+                cross,
+            ))?;
         }
         for g in &data.gain_margins {
             chart.draw_series(std::iter::once(Circle::new(
@@ -205,29 +236,20 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
                 4,
                 mark.filled(),
             )))?;
-            chart
-                .draw_series(LineSeries::new(
-                    vec![(g.omega_rad_s, g.magnitude_db), (g.omega_rad_s, 0.0)],
-                    mark,
-                ))?
-                .label(format!(
-                    "gain margin ×{:.3} ({:+.2} dB) at {:.3} rad/s",
-                    g.factor, -g.magnitude_db, g.omega_rad_s
-                ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x + 10, y - 6), (x + 10, y + 6)], mark)
-                });
+            chart.draw_series(LineSeries::new(
+                vec![(g.omega_rad_s, g.magnitude_db), (g.omega_rad_s, 0.0)],
+                mark,
+            ))?;
         }
-        legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
 
         // Phase.
         let yf = tick_formatter(y_phase.end - y_phase.start);
         let mut chart = ChartBuilder::on(&bottom)
-            .caption("Phase ∠L(e^{jωT*})", (FONT, 15))
+            .caption("Phase ∠L(e^{jωT*})", (FONT, fonts.caption))
             .margin(8)
-            .margin_right(22)
-            .x_label_area_size(34)
-            .y_label_area_size(62)
+            .margin_right(26)
+            .x_label_area_size(fonts.tick * 2 + 10)
+            .y_label_area_size(fonts.tick * 4)
             .build_cartesian_2d((lo..hi).log_scale(), y_phase.clone())?;
         chart
             .configure_mesh()
@@ -235,18 +257,13 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
             .x_desc("ω [rad/s]")
             .y_desc("∠L [deg]")
             .y_label_formatter(&yf)
-            .label_style((FONT, 12))
-            .axis_desc_style((FONT, 13))
+            .label_style((FONT, fonts.tick))
+            .axis_desc_style((FONT, fonts.desc))
             .draw()?;
         for c in critical_phases(y_phase.start, y_phase.end) {
             chart.draw_series(DashedLineSeries::new(vec![(lo, c), (hi, c)], 6, 4, grey))?;
         }
-        chart
-            .draw_series(LineSeries::new(phase, line_style(palette::BIAS)))?
-            .label("∠L [deg]")
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], line_style(palette::BIAS))
-            });
+        chart.draw_series(LineSeries::new(phase, line_style(palette::BIAS)))?;
         for g in &data.gain_margins {
             chart.draw_series(DashedLineSeries::new(
                 vertical(g.omega_rad_s, &y_phase),
@@ -265,25 +282,16 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         }
         if let Some(p) = data.phase_margin {
             let base = p.phase_deg - p.margin_deg;
-            chart
-                .draw_series(LineSeries::new(
-                    vec![(p.omega_rad_s, base), (p.omega_rad_s, p.phase_deg)],
-                    cross,
-                ))?
-                .label(format!(
-                    "phase margin {:.2}° at {:.3} rad/s",
-                    p.margin_deg, p.omega_rad_s
-                ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x + 10, y - 6), (x + 10, y + 6)], cross)
-                });
+            chart.draw_series(LineSeries::new(
+                vec![(p.omega_rad_s, base), (p.omega_rad_s, p.phase_deg)],
+                cross,
+            ))?;
             chart.draw_series(std::iter::once(Circle::new(
                 (p.omega_rad_s, p.phase_deg),
                 4,
                 cross.filled(),
             )))?;
         }
-        legend(&mut chart, SeriesLabelPosition::LowerRight, 12)?;
         Ok(())
     })
 }

@@ -6,21 +6,58 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    FONT, FigureResult, Series, legend, line_style, palette, range, tick_formatter, write_svg,
+    FONT, FigureResult, Fonts, Kind, Series, integer_ticks, legend_row_px, legend_rows,
+    legend_strip, line_style, palette, range, tick_formatter, write_svg,
 };
 
 /// Width of a curves figure \[px\].
-pub const WIDTH: u32 = 1200;
-/// Height of the title strip and of each row of two panels \[px\].
-pub const TITLE_HEIGHT: u32 = 36;
+pub const WIDTH: u32 = 960;
+/// Height of the title strip \[px\].
+pub const TITLE_HEIGHT: u32 = 40;
 /// Height of each row of two panels \[px\].
-pub const ROW_HEIGHT: u32 = 330;
+pub const ROW_HEIGHT: u32 = 340;
 
-/// The size of a curves figure with `panels` panels \[px\].
-pub fn size(panels: usize) -> (u32, u32) {
+/// The legend of a curves figure: one entry per series label, in order of first use; drawn
+/// once under the title, outside the panels.
+fn entries(panels: &[Panel]) -> Vec<super::Entry> {
+    let mut labels: Vec<&str> = Vec::new();
+    for s in panels.iter().flat_map(|p| &p.series) {
+        if !s.label.is_empty() && !labels.contains(&s.label.as_str()) {
+            labels.push(&s.label);
+        }
+    }
+    // A single series per panel is named by the panel's caption: no legend.
+    if panels.iter().all(|p| p.series.len() <= 1) {
+        return Vec::new();
+    }
+    labels
+        .into_iter()
+        .enumerate()
+        .map(|(k, l)| {
+            (
+                l.to_string(),
+                palette::SEQUENCE[k % palette::SEQUENCE.len()],
+                Kind::Line,
+            )
+        })
+        .collect()
+}
+
+fn legend_height(panels: &[Panel]) -> u32 {
+    let e = entries(panels);
+    if e.is_empty() {
+        0
+    } else {
+        let f = Fonts::for_width(WIDTH, 0).tick;
+        legend_rows(&e, f, WIDTH, 16) * legend_row_px(f) + 6
+    }
+}
+
+/// The size of a curves figure with these panels \[px\].
+pub fn size(panels: &[Panel]) -> (u32, u32) {
     (
         WIDTH,
-        TITLE_HEIGHT + ROW_HEIGHT * panels.div_ceil(2).max(1) as u32,
+        TITLE_HEIGHT + legend_height(panels) + ROW_HEIGHT * panels.len().div_ceil(2).max(1) as u32,
     )
 }
 
@@ -46,58 +83,85 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// Draw markers at the points (for few points, e.g. n_s).
     pub markers: bool,
+    /// The abscissa is a count (n_s): integer ticks only.
+    #[serde(default)]
+    pub integer_x: bool,
 }
 
-/// Draws panels of curves against a parameter, two per row ([`size`]).
+/// Draws panels of curves against a parameter, two per row ([`size`]), with one legend
+/// under the title (the series of every panel share their labels and colours). A y axis of
+/// non-negative values does not go below zero.
 pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
     let (title, panels) = (data.title.as_str(), &data.panels);
     let rows = panels.len().div_ceil(2).max(1);
-    write_svg(path, size(panels.len()), |root| {
+    let fonts = Fonts::for_width(WIDTH, 0);
+    let legend = entries(panels);
+    write_svg(path, size(panels), |root| {
         let (head, body) = root.split_vertically(TITLE_HEIGHT);
-        head.titled(title, (FONT, 20))?;
+        head.titled(title, (FONT, fonts.title))?;
+        let (strip, body) = body.split_vertically(legend_height(panels));
+        if !legend.is_empty() {
+            legend_strip(&strip, &legend, fonts.tick, 16)?;
+        }
         let areas = body.split_evenly((rows, 2));
         for (area, p) in areas.iter().zip(panels) {
-            let x = range(p.series.iter().flat_map(|s| s.x.iter().copied()), &[]);
-            let y = range(p.series.iter().flat_map(|s| s.y.iter().copied()), &[]);
+            let xs = || p.series.iter().flat_map(|s| s.x.iter().copied());
+            let x = if p.integer_x {
+                let lo = xs().fold(f64::INFINITY, f64::min);
+                let hi = xs().fold(f64::NEG_INFINITY, f64::max);
+                if lo.is_finite() {
+                    (lo - 0.5)..(hi + 0.5)
+                } else {
+                    0.0..1.0
+                }
+            } else {
+                range(xs(), &[])
+            };
+            let ys = || p.series.iter().flat_map(|s| s.y.iter().copied());
+            let mut y = range(ys(), &[]);
+            if ys().all(|v| v >= 0.0) && y.start < 0.0 {
+                y.start = 0.0;
+            }
             let (xf, yf) = (
                 tick_formatter(x.end - x.start),
                 tick_formatter(y.end - y.start),
             );
+            let count = (x.end - x.start).round() as usize;
             let mut chart = ChartBuilder::on(area)
-                .caption(&p.caption, (FONT, 17))
+                .caption(&p.caption, (FONT, fonts.caption))
                 .margin(8)
-                .margin_right(22)
-                .x_label_area_size(38)
-                .y_label_area_size(62)
+                .margin_right(26)
+                .x_label_area_size(fonts.tick * 2 + 12)
+                .y_label_area_size(fonts.tick * 5)
                 .build_cartesian_2d(x, y)?;
-            chart
-                .configure_mesh()
-                .max_light_lines(1)
+            let mut mesh = chart.configure_mesh();
+            mesh.max_light_lines(1)
                 .x_desc(p.x_desc.as_str())
                 .y_desc(p.y_desc.as_str())
-                .x_label_formatter(&xf)
                 .y_label_formatter(&yf)
-                .label_style((FONT, 13))
-                .axis_desc_style((FONT, 14))
-                .draw()?;
-            for (k, s) in p.series.iter().enumerate() {
+                .label_style((FONT, fonts.tick))
+                .axis_desc_style((FONT, fonts.desc));
+            if p.integer_x {
+                mesh.x_labels(count.min(12))
+                    .x_label_formatter(&integer_ticks);
+            } else {
+                mesh.x_label_formatter(&xf);
+            }
+            mesh.draw()?;
+            for s in &p.series {
+                let k = legend
+                    .iter()
+                    .position(|(l, _, _)| *l == s.label)
+                    .unwrap_or(0);
                 let c = palette::SEQUENCE[k % palette::SEQUENCE.len()];
                 let pts = s.points();
-                chart
-                    .draw_series(LineSeries::new(pts.clone(), line_style(c)))?
-                    .label(s.label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], line_style(c))
-                    });
+                chart.draw_series(LineSeries::new(pts.clone(), line_style(c)))?;
                 if p.markers {
                     chart.draw_series(
                         pts.into_iter()
                             .map(|q| Circle::new(q, 4, ShapeStyle::from(c).filled())),
                     )?;
                 }
-            }
-            if p.series.len() > 1 {
-                legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
             }
         }
         Ok(())

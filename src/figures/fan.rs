@@ -6,10 +6,10 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, Series, palette, range, tick_formatter, write_svg};
+use super::{FONT, FigureResult, Fonts, Series, palette, range, tick_formatter, write_svg};
 
 /// Size of a fan figure \[px\].
-pub const SIZE: (u32, u32) = (1200, 420);
+pub const SIZE: (u32, u32) = (960, 440);
 
 /// What a fan draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,9 +30,10 @@ pub struct FanData {
 
 /// Draws the fan ([`SIZE`]): headings left, biases right.
 pub fn fan_figure(data: &FanData, path: &Path) -> FigureResult<()> {
+    let fonts = Fonts::for_width(SIZE.0, 0);
     write_svg(path, SIZE, |root| {
-        let (head, body) = root.split_vertically(36);
-        head.titled(&data.title, (FONT, 20))?;
+        let (head, body) = root.split_vertically(40);
+        head.titled(&data.title, (FONT, fonts.title))?;
         let areas = body.split_evenly((1, 2));
         let lim = data.clip * data.setpoint_deg.abs();
         let clipped = |s: &Series| -> Vec<(f64, f64)> {
@@ -74,12 +75,12 @@ pub fn fan_figure(data: &FanData, path: &Path) -> FigureResult<()> {
                     } else {
                         "Bias β, held over each T*"
                     },
-                    (FONT, 17),
+                    (FONT, fonts.caption),
                 )
                 .margin(8)
-                .margin_right(22)
-                .x_label_area_size(38)
-                .y_label_area_size(62)
+                .margin_right(26)
+                .x_label_area_size(fonts.tick * 2 + 12)
+                .y_label_area_size(fonts.tick * 4)
                 .build_cartesian_2d(x, y)?;
             chart
                 .configure_mesh()
@@ -88,8 +89,8 @@ pub fn fan_figure(data: &FanData, path: &Path) -> FigureResult<()> {
                 .y_desc(if panel == 0 { "ψ [deg]" } else { "β [deg]" })
                 .x_label_formatter(&xf)
                 .y_label_formatter(&yf)
-                .label_style((FONT, 13))
-                .axis_desc_style((FONT, 14))
+                .label_style((FONT, fonts.tick))
+                .axis_desc_style((FONT, fonts.desc))
                 .draw()?;
             for (s, &ok) in series.iter().zip(&data.stable) {
                 let c = if ok { palette::HEADING } else { palette::ZERO };

@@ -7,10 +7,13 @@ use plotters::prelude::*;
 
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, legend, line_style, palette, range, tick_formatter, write_svg};
+use super::{
+    FONT, FigureResult, Fonts, Kind, legend_row_px, legend_rows, legend_strip, line_style, palette,
+    range, tick_formatter, write_svg,
+};
 
 /// Size of the fin-forcing figure \[px\].
-pub const SIZE: (u32, u32) = (1200, 720);
+pub const SIZE: (u32, u32) = (960, 780);
 
 /// What the fin-forcing figure draws: one curve per bias angle in each of four panels.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,9 +36,25 @@ pub struct FinForcingPlot {
 
 /// Draws the four-panel figure ([`SIZE`]) to `path`.
 pub fn fin_forcing_figure(data: &FinForcingPlot, path: &Path) -> FigureResult<()> {
+    let fonts = Fonts::for_width(SIZE.0, 0);
+    let entries: Vec<super::Entry> = data
+        .bias_deg
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            (
+                format!("β = {b}°"),
+                palette::SEQUENCE[i % palette::SEQUENCE.len()],
+                Kind::Line,
+            )
+        })
+        .collect();
     write_svg(path, SIZE, |root| {
-        let (title, body) = root.split_vertically(36);
-        title.titled(&data.title, (FONT, 20))?;
+        let (title, body) = root.split_vertically(40);
+        title.titled(&data.title, (FONT, fonts.title))?;
+        let rows = legend_rows(&entries, fonts.tick, SIZE.0, 16);
+        let (strip, body) = body.split_vertically(rows * legend_row_px(fonts.tick) + 6);
+        legend_strip(&strip, &entries, fonts.tick, 16)?;
         let panels = body.split_evenly((2, 2));
         let sets: [(&str, &str, &Vec<Vec<f64>>); 4] = [
             ("One fin: sway force", "f_y [N]", &data.fin_force),
@@ -47,11 +66,11 @@ pub fn fin_forcing_figure(data: &FinForcingPlot, path: &Path) -> FigureResult<()
             let y = range(curves.iter().flatten().copied(), &[0.0]);
             let yf = tick_formatter(y.end - y.start);
             let mut chart = ChartBuilder::on(area)
-                .caption(caption, (FONT, 17))
+                .caption(caption, (FONT, fonts.caption))
                 .margin(8)
-                .margin_right(22)
-                .x_label_area_size(38)
-                .y_label_area_size(62)
+                .margin_right(26)
+                .x_label_area_size(fonts.tick * 2 + 12)
+                .y_label_area_size(fonts.tick * 4)
                 .build_cartesian_2d(0.0..1.0, y)?;
             chart
                 .configure_mesh()
@@ -59,22 +78,16 @@ pub fn fin_forcing_figure(data: &FinForcingPlot, path: &Path) -> FigureResult<()
                 .x_desc("phase t / T_f")
                 .y_desc(y_desc)
                 .y_label_formatter(&yf)
-                .label_style((FONT, 13))
-                .axis_desc_style((FONT, 14))
+                .label_style((FONT, fonts.tick))
+                .axis_desc_style((FONT, fonts.desc))
                 .draw()?;
-            for (i, (b, ys)) in data.bias_deg.iter().zip(curves.iter()).enumerate() {
+            for (i, ys) in curves.iter().enumerate() {
                 let c = palette::SEQUENCE[i % palette::SEQUENCE.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        data.phase.iter().copied().zip(ys.iter().copied()),
-                        line_style(c),
-                    ))?
-                    .label(format!("β = {b}°"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], line_style(c))
-                    });
+                chart.draw_series(LineSeries::new(
+                    data.phase.iter().copied().zip(ys.iter().copied()),
+                    line_style(c),
+                ))?;
             }
-            legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         }
         Ok(())
     })

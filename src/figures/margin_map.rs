@@ -6,10 +6,10 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, tick_formatter, write_svg};
+use super::{FONT, FigureResult, Fonts, write_svg};
 
 /// Size of a margin map \[px\].
-pub const SIZE: (u32, u32) = (820, 620);
+pub const SIZE: (u32, u32) = (super::MAP_WIDTH, 620);
 
 /// What a margin map draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -61,7 +61,8 @@ fn colour(v: Option<f64>, scale: [f64; 2], reference: f64) -> RGBColor {
 pub fn margin_map_figure(map: &MarginMapData, path: &Path) -> FigureResult<()> {
     let (fe, de) = (super::cell_edges(&map.freq), super::cell_edges(&map.d_cg));
     write_svg(path, SIZE, |root| {
-        let (plot, bar) = root.split_horizontally(700);
+        let fonts = Fonts::for_width(SIZE.0, 0);
+        let (plot, bar) = root.split_horizontally(SIZE.0 - 150);
         let mut chart = super::map_chart(&plot, &map.title, &de, &fe)?;
         let mut cells = Vec::with_capacity(map.freq.len() * map.d_cg.len());
         for (i, row) in map.values.iter().enumerate() {
@@ -75,20 +76,28 @@ pub fn margin_map_figure(map: &MarginMapData, path: &Path) -> FigureResult<()> {
         chart.draw_series(cells)?;
         let [lo, hi] = map.scale;
         let span = hi - lo;
-        let yf = tick_formatter(span);
+        let finite = || {
+            map.values
+                .iter()
+                .flatten()
+                .flatten()
+                .filter(|v| v.is_finite())
+        };
+        let yf = super::clamped_ticks(lo, hi, finite().any(|v| *v < lo), finite().any(|v| *v > hi));
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(40)
-            .margin_bottom(50)
-            .margin_right(40)
-            .y_label_area_size(40)
-            .caption(map.label.as_str(), (FONT, 13))
+            .margin_bottom(60)
+            .margin_right(50)
+            .y_label_area_size(fonts.tick * 4)
+            .caption(map.label.as_str(), (FONT, fonts.caption))
+            .top_x_label_area_size(fonts.tick)
             .build_cartesian_2d(0.0..1.0, lo..hi)?;
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
             .y_labels(7)
             .y_label_formatter(&yf)
-            .label_style((FONT, 12))
+            .label_style((FONT, fonts.tick))
             .draw()?;
         cb.draw_series((0..60).map(|k| {
             let (a, b) = (

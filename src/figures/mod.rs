@@ -130,6 +130,25 @@ fn cell_edges(v: &[f64]) -> Vec<f64> {
     e
 }
 
+/// Width of the map figures (zero, margin and probability maps) \[px\].
+pub const MAP_WIDTH: u32 = 820;
+
+/// The colour-bar tick labels of a scale from `lo` to `hi` whose values are clamped to it:
+/// "≤ lo" and "≥ hi" at the ends that values go beyond.
+fn clamped_ticks(lo: f64, hi: f64, below: bool, above: bool) -> impl Fn(&f64) -> String {
+    let f = tick_formatter(hi - lo);
+    move |v: &f64| {
+        let eps = 1e-9 * (hi - lo).abs().max(1.0);
+        if above && *v >= hi - eps {
+            format!("≥ {}", f(v))
+        } else if below && *v <= lo + eps {
+            format!("≤ {}", f(v))
+        } else {
+            f(v)
+        }
+    }
+}
+
 /// The axes of a map over (d_cg, f) with cell edges `de`, `fe`: captioned, labelled, no mesh.
 fn map_chart<'a, 'b>(
     area: &'a plotters::drawing::DrawingArea<
@@ -157,12 +176,13 @@ fn map_chart<'a, 'b>(
         tick_formatter(x.end - x.start),
         tick_formatter(y.end - y.start),
     );
+    let fonts = Fonts::for_width(MAP_WIDTH, 0);
     let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 17))
+        .caption(title, (FONT, fonts.caption))
         .margin(10)
         .margin_right(16)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
+        .x_label_area_size(fonts.tick * 2 + 14)
+        .y_label_area_size(fonts.tick * 4)
         .build_cartesian_2d(x, y)?;
     chart
         .configure_mesh()
@@ -171,8 +191,8 @@ fn map_chart<'a, 'b>(
         .y_desc("fin frequency f [Hz]")
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
+        .label_style((FONT, fonts.tick))
+        .axis_desc_style((FONT, fonts.desc))
         .draw()?;
     Ok(chart)
 }
@@ -191,8 +211,14 @@ fn range(values: impl Iterator<Item = f64>, must: &[f64]) -> std::ops::Range<f64
         (lo, hi) = (-1.0, 1.0);
     }
     if hi - lo < 1e-6 * (1.0 + hi.abs().max(lo.abs())) {
-        let pad = 0.5 * (1.0 + lo.abs());
-        return (lo - pad)..(hi + pad);
+        // A constant: centred on its value with a small relative span.
+        let mid = 0.5 * (lo + hi);
+        let pad = if mid.abs() > 1e-12 {
+            0.05 * mid.abs()
+        } else {
+            0.5
+        };
+        return (mid - pad)..(mid + pad);
     }
     let pad = 0.06 * (hi - lo);
     (lo - pad)..(hi + pad)
@@ -246,26 +272,164 @@ fn tick_formatter(span: f64) -> impl Fn(&f64) -> String {
     }
 }
 
-/// The legend box every figure uses, at `position`.
-fn legend<'a, DB, CT>(
-    chart: &mut plotters::chart::ChartContext<'a, DB, CT>,
-    position: plotters::chart::SeriesLabelPosition,
+/// plotters' SVG backend writes a font of requested size `s` as `font-size="s / 1.24"`.
+const SVG_FONT_SCALE: f64 = 1.24;
+
+/// Width at which a printed figure is shown: the A4 text width of 180 mm \[CSS px\].
+pub const PRINT_WIDTH_PX: f64 = 680.0;
+
+/// Smallest printed text \[CSS px\]: 8 pt.
+pub const PRINT_MIN_TEXT_PX: f64 = 8.0 * 4.0 / 3.0;
+
+/// The smallest `font-size` an SVG `width` px wide may use so that, printed across the A4
+/// text width ([`PRINT_WIDTH_PX`]), its text is at least 8 pt \[px\].
+pub fn min_text_px(width: u32) -> f64 {
+    PRINT_MIN_TEXT_PX * f64::from(width) / PRINT_WIDTH_PX
+}
+
+/// The font sizes of one figure (as requested from plotters) \[px\].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Fonts {
+    /// Tick labels, legends and notes: the smallest text of the figure.
+    pub tick: u32,
+    /// Axis descriptions.
+    pub desc: u32,
+    /// Panel captions.
+    pub caption: u32,
+    /// The figure title.
+    pub title: u32,
+}
+
+impl Fonts {
+    /// The fonts of a figure `width` px wide: the smallest text prints at 8 pt or more
+    /// ([`min_text_px`]) and is at least `floor` on screen.
+    pub fn for_width(width: u32, floor: u32) -> Fonts {
+        let least = (min_text_px(width) * SVG_FONT_SCALE - 1e-9).ceil() as u32;
+        let tick = least.max(floor);
+        Fonts {
+            tick,
+            desc: tick + 1,
+            caption: tick + 2,
+            title: tick + 4,
+        }
+    }
+}
+
+/// How a series is drawn, and so how its legend swatch looks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Kind {
+    /// A solid line.
+    Line,
+    /// A dashed line.
+    Dashed,
+    /// Filled dots.
+    Markers,
+    /// Crosses.
+    Crosses,
+    /// Hollow circles.
+    Rings,
+    /// A filled band.
+    Fill,
+}
+
+/// One legend entry: label, colour and how its series is drawn.
+pub(crate) type Entry = (String, RGBColor, Kind);
+
+/// Width of one legend entry at font size `font` \[px\] (a generous estimate of the text).
+fn entry_width(label: &str, font: u32) -> i32 {
+    30 + (label.chars().count() as i32) * (font as i32) * 9 / 20 + 22
+}
+
+/// Height of one legend row at font size `font` \[px\].
+pub(crate) fn legend_row_px(font: u32) -> u32 {
+    font + 9
+}
+
+/// How many rows the entries take in a strip `width` px wide starting at `x0`.
+pub(crate) fn legend_rows(entries: &[Entry], font: u32, width: u32, x0: i32) -> u32 {
+    let mut rows = 1;
+    let mut x = x0;
+    for (label, _, _) in entries {
+        let w = entry_width(label, font);
+        if x > x0 && x + w > width as i32 {
+            rows += 1;
+            x = x0;
+        }
+        x += w;
+    }
+    rows
+}
+
+/// Draws a legend in a strip outside the data (above or below the plot), wrapping to new
+/// rows as needed; each swatch is drawn as its series is (dashed, markers, crosses, lines,
+/// bands).
+pub(crate) fn legend_strip<DB: plotters::prelude::DrawingBackend>(
+    area: &plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[Entry],
     font_size: u32,
+    x0: i32,
 ) -> Result<(), Box<dyn std::error::Error>>
 where
-    DB: plotters::prelude::DrawingBackend + 'a,
     DB::ErrorType: 'static,
-    CT: plotters::coord::CoordTranslate,
 {
     use plotters::prelude::*;
-    chart
-        .configure_series_labels()
-        .position(position)
-        .label_font((FONT, font_size))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .draw()?;
+    let font = (FONT, font_size).into_font();
+    let width = area.dim_in_pixel().0 as i32;
+    let row = legend_row_px(font_size) as i32;
+    let (mut x, mut y) = (x0, row / 2 + 2);
+    for (label, c, kind) in entries {
+        let c = *c;
+        let w = entry_width(label, font_size);
+        if x > x0 && x + w > width {
+            x = x0;
+            y += row;
+        }
+        match kind {
+            Kind::Markers => {
+                area.draw(&Circle::new((x + 12, y), 4, ShapeStyle::from(c).filled()))?
+            }
+            Kind::Rings => area.draw(&Circle::new(
+                (x + 12, y),
+                6,
+                ShapeStyle::from(c).stroke_width(2),
+            ))?,
+            Kind::Crosses => area.draw(&Cross::new(
+                (x + 12, y),
+                5,
+                ShapeStyle::from(c).stroke_width(2),
+            ))?,
+            Kind::Dashed => {
+                for k in 0..3 {
+                    area.draw(&PathElement::new(
+                        vec![(x + k * 9, y), (x + k * 9 + 5, y)],
+                        line_style(c),
+                    ))?;
+                }
+            }
+            Kind::Line => area.draw(&PathElement::new(vec![(x, y), (x + 24, y)], line_style(c)))?,
+            Kind::Fill => area.draw(&Rectangle::new(
+                [(x, y - 6), (x + 24, y + 6)],
+                ShapeStyle::from(c.mix(0.3)).filled(),
+            ))?,
+        }
+        let size = font_size as f64 / SVG_FONT_SCALE;
+        area.draw(&Text::new(
+            label.clone(),
+            (x + 30, y - (0.55 * size) as i32),
+            font.clone(),
+        ))?;
+        x += w;
+    }
     Ok(())
+}
+
+/// Tick labels of a count axis (n_s, a sample index): integers only, none between.
+fn integer_ticks(v: &f64) -> String {
+    if (v - v.round()).abs() < 1e-6 {
+        format!("{:.0}", v.round())
+    } else {
+        String::new()
+    }
 }
 
 fn line_style(c: RGBColor) -> plotters::style::ShapeStyle {

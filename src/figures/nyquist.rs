@@ -13,11 +13,14 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, legend, line_style, palette, write_svg};
+use super::{
+    Entry, FONT, FigureResult, Fonts, Kind, legend_row_px, legend_rows, legend_strip, line_style,
+    palette, write_svg,
+};
 use crate::margins::{FrequencyResponse, Margins};
 
 /// Size of a Nyquist figure \[px\].
-pub const SIZE: (u32, u32) = (640, 640);
+pub const SIZE: (u32, u32) = (640, 760);
 
 /// Half-width of the window around −1 when every mark fits in it.
 const REACH: f64 = 2.0;
@@ -149,21 +152,55 @@ pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
         .zip(data.im.iter().copied())
         .collect();
     let negative: Vec<(f64, f64)> = positive.iter().map(|&(x, y)| (x, -y)).collect();
+    let fonts = Fonts::for_width(SIZE.0, 14);
+    let mut entries: Vec<Entry> = Vec::new();
+    if disk.is_some() {
+        entries.push((
+            format!("disk of the disk margin α = {:.3}", data.disk_margin),
+            palette::ZERO,
+            Kind::Fill,
+        ));
+    }
+    entries.push((
+        "L(e^{jωT*}), 0 < ω ≤ π/T*".to_string(),
+        palette::HEADING,
+        Kind::Line,
+    ));
+    entries.push(("ω < 0".to_string(), palette::HEADING, Kind::Dashed));
+    entries.push(("unit circle".to_string(), palette::TARGET, Kind::Dashed));
+    entries.push(("−1".to_string(), palette::ZERO, Kind::Crosses));
+    if data.gain_crossover.is_some() {
+        entries.push((
+            "gain crossover |L| = 1".to_string(),
+            palette::CLOSED_LOOP,
+            Kind::Markers,
+        ));
+    }
+    if !data.phase_crossovers.is_empty() {
+        entries.push((
+            "phase crossovers: −1/(gain margin)".to_string(),
+            palette::BIAS,
+            Kind::Markers,
+        ));
+    }
+    let strip = legend_rows(&entries, fonts.tick, SIZE.0, 16) * legend_row_px(fonts.tick) + 6;
     write_svg(path, SIZE, |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(data.title.as_str(), (FONT, 16))
+        let (plot, below) = root.split_vertically(SIZE.1 - strip);
+        legend_strip(&below, &entries, fonts.tick, 16)?;
+        let mut chart = ChartBuilder::on(&plot)
+            .caption(data.title.as_str(), (FONT, fonts.caption))
             .margin(12)
-            .margin_right(22)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
+            .margin_right(24)
+            .x_label_area_size(fonts.tick * 2 + 12)
+            .y_label_area_size(fonts.tick * 3 + 10)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
         chart
             .configure_mesh()
             .max_light_lines(1)
             .x_desc("Re L")
             .y_desc("Im L")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
+            .label_style((FONT, fonts.tick))
+            .axis_desc_style((FONT, fonts.desc))
             .draw()?;
         if let Some((c, r)) = disk {
             let ring: Vec<(f64, f64)> = (0..=360)
@@ -171,13 +208,7 @@ pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
                 .map(|t| (c + r * t.cos(), r * t.sin()))
                 .collect();
             let fill = palette::ZERO.mix(0.15).filled();
-            chart
-                .draw_series(std::iter::once(Polygon::new(ring.clone(), fill)))?
-                .label(format!(
-                    "disk of the disk margin α = {:.3}",
-                    data.disk_margin
-                ))
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], fill));
+            chart.draw_series(std::iter::once(Polygon::new(ring.clone(), fill)))?;
             chart.draw_series(std::iter::once(PathElement::new(
                 ring,
                 ShapeStyle::from(palette::ZERO).stroke_width(1),
@@ -199,39 +230,23 @@ pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
         for run in clip(&negative, xr, yr) {
             chart.draw_series(DashedLineSeries::new(run, 5, 4, faint))?;
         }
-        for (k, run) in clip(&positive, xr, yr).into_iter().enumerate() {
-            let anno = chart.draw_series(LineSeries::new(run, line_style(palette::HEADING)))?;
-            if k == 0 {
-                anno.label("L(e^{jωT*}), 0 < ω ≤ π/T* (dashed: ω < 0)")
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], line_style(palette::HEADING))
-                    });
-            }
+        for run in clip(&positive, xr, yr) {
+            chart.draw_series(LineSeries::new(run, line_style(palette::HEADING)))?;
         }
         let red = ShapeStyle::from(palette::ZERO).stroke_width(2);
-        chart
-            .draw_series(std::iter::once(Cross::new((-1.0, 0.0), 7, red)))?
-            .label("−1")
-            .legend(move |(x, y)| Cross::new((x + 10, y), 6, red));
+        chart.draw_series(std::iter::once(Cross::new((-1.0, 0.0), 7, red)))?;
         if let Some(p) = data.gain_crossover {
             let g = ShapeStyle::from(palette::CLOSED_LOOP).filled();
-            chart
-                .draw_series(std::iter::once(Circle::new((p[0], p[1]), 4, g)))?
-                .label("gain crossover |L| = 1")
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, g));
+            chart.draw_series(std::iter::once(Circle::new((p[0], p[1]), 4, g)))?;
         }
         if !data.phase_crossovers.is_empty() {
             let m = ShapeStyle::from(palette::BIAS).filled();
-            chart
-                .draw_series(
-                    data.phase_crossovers
-                        .iter()
-                        .map(|p| Circle::new((p[0], p[1]), 4, m)),
-                )?
-                .label("phase crossovers: −1/(gain margin)")
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, m));
+            chart.draw_series(
+                data.phase_crossovers
+                    .iter()
+                    .map(|p| Circle::new((p[0], p[1]), 4, m)),
+            )?;
         }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft, 12)?;
         Ok(())
     })
 }

@@ -1,4 +1,6 @@
-//! Pole–zero map in the z-plane with the unit circle.
+//! Pole–zero map in the z-plane with the unit circle: one axis range shared by the maps of a
+//! report, coincident markers drawn once with their multiplicity, and near-coincident ones
+//! listed by value under the map.
 
 use std::path::Path;
 
@@ -6,11 +8,22 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, legend, palette, write_svg};
+use super::{FONT, FigureResult, Fonts, Kind, legend_row_px, legend_strip, palette, write_svg};
 use crate::analysis::Cx;
 
-/// Size of a pole–zero map \[px\].
-pub const SIZE: (u32, u32) = (560, 560);
+/// Size of a pole–zero map \[px\]: the square plot, a legend row and up to three note rows
+/// below it.
+pub const SIZE: (u32, u32) = (600, 700);
+
+/// Smallest text of a pole–zero map on screen \[px\] (two maps side by side).
+const SCREEN_TEXT_PX: u32 = 15;
+
+/// Markers closer than this (in z) are the same point, drawn once with its multiplicity.
+pub const SAME: f64 = 1e-3;
+
+/// Markers closer than this fraction of the axis half-width overlap on the map; their values
+/// are listed under it.
+pub const NEAR: f64 = 0.05;
 
 /// What a pole–zero map draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -23,86 +36,248 @@ pub struct PoleZeroData {
     pub poles: Vec<Cx>,
     /// Closed-loop poles of the case's controller.
     pub closed_loop_poles: Vec<Cx>,
+    /// Half-width of the square view, the same for every map of a report ([`common_range`]).
+    pub range: f64,
+}
+
+/// The half-width of one square view holding every finite point of every map, and the unit
+/// circle, with a margin.
+pub fn common_range<'a>(points: impl IntoIterator<Item = &'a Cx>) -> f64 {
+    let reach = points
+        .into_iter()
+        .filter(|z| z.re.is_finite() && z.im.is_finite())
+        .fold(1.0f64, |m, z| m.max(z.re.abs()).max(z.im.abs()));
+    ((reach * 1.12) * 10.0).ceil() / 10.0
+}
+
+/// One drawn marker: where, and how many points it stands for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Marker {
+    /// Position.
+    pub at: (f64, f64),
+    /// Multiplicity.
+    pub count: usize,
+}
+
+/// The points merged into markers: points within [`SAME`] of a marker join it.
+pub fn markers(points: &[Cx]) -> Vec<Marker> {
+    let mut out: Vec<Marker> = Vec::new();
+    for z in points
+        .iter()
+        .filter(|z| z.re.is_finite() && z.im.is_finite())
+    {
+        match out
+            .iter_mut()
+            .find(|m| (m.at.0 - z.re).hypot(m.at.1 - z.im) < SAME)
+        {
+            Some(m) => m.count += 1,
+            None => out.push(Marker {
+                at: (z.re, z.im),
+                count: 1,
+            }),
+        }
+    }
+    out
 }
 
 /// A z-plane chart over [−r, r]² with axes, captions and the dashed unit circle drawn.
 pub(super) fn zplane<'a, 'b>(
     root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
     title: &str,
-    r: f64,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    fonts: Fonts,
 ) -> Result<
     ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     Box<dyn std::error::Error>,
 > {
     let mut chart = ChartBuilder::on(root)
-        .caption(title, (FONT, 16))
+        .caption(title, (FONT, fonts.caption))
         .margin(12)
-        .margin_right(22)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(-r..r, -r..r)?;
+        .margin_right(24)
+        .x_label_area_size(fonts.tick * 2 + 12)
+        .y_label_area_size(fonts.tick * 3 + 10)
+        .build_cartesian_2d(x, y)?;
     chart
         .configure_mesh()
         .max_light_lines(1)
         .x_desc("Re z")
         .y_desc("Im z")
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
+        .label_style((FONT, fonts.tick))
+        .axis_desc_style((FONT, fonts.desc))
         .draw()?;
     let circle: Vec<(f64, f64)> = (0..=360)
         .map(|i| (i as f64).to_radians())
         .map(|a| (a.cos(), a.sin()))
         .collect();
-    chart
-        .draw_series(DashedLineSeries::new(
-            circle,
-            6,
-            4,
-            ShapeStyle::from(palette::TARGET).stroke_width(1),
-        ))?
-        .label("unit circle")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], palette::TARGET));
+    chart.draw_series(DashedLineSeries::new(
+        circle,
+        6,
+        4,
+        ShapeStyle::from(palette::TARGET).stroke_width(1),
+    ))?;
     Ok(chart)
 }
 
-/// Draws the map ([`SIZE`]) to `path`.
-pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
-    let all = data
-        .zeros
+/// A number as the note under a map shows it.
+fn value(z: (f64, f64)) -> String {
+    let clean = |v: f64| if v.abs() < 5e-5 { 0.0 } else { v };
+    let (re, im) = (clean(z.0), clean(z.1));
+    if im == 0.0 {
+        format!("{re:.4}")
+    } else {
+        format!(
+            "{re:.4} {} {:.4}i",
+            if im < 0.0 { "−" } else { "+" },
+            im.abs()
+        )
+    }
+}
+
+/// Splits a note after its commas into lines of at most `room` characters.
+fn wrap(line: &str, room: usize) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for part in line.split_inclusive(", ") {
+        match out.last_mut() {
+            Some(l) if l.chars().count() + part.chars().count() <= room => l.push_str(part),
+            _ => out.push(if out.is_empty() {
+                part.to_string()
+            } else {
+                format!("  {part}")
+            }),
+        }
+    }
+    out
+}
+
+/// The notes under a map: each group of markers that overlap on the map, by value.
+pub fn overlap_notes(data: &PoleZeroData) -> Vec<String> {
+    let kinds: [(&str, &[Cx]); 3] = [
+        ("zero", &data.zeros),
+        ("open-loop pole", &data.poles),
+        ("closed-loop pole", &data.closed_loop_poles),
+    ];
+    let all: Vec<(usize, Marker)> = kinds
         .iter()
-        .chain(&data.poles)
-        .chain(&data.closed_loop_poles);
-    let reach = all
-        .filter(|z| z.re.is_finite() && z.im.is_finite())
-        .fold(1.0f64, |m, z| m.max(z.re.abs()).max(z.im.abs()));
-    let r = (reach * 1.15).max(1.25);
+        .enumerate()
+        .flat_map(|(k, (_, v))| markers(v).into_iter().map(move |m| (k, m)))
+        .collect();
+    let near = NEAR * data.range;
+    let mut group_of = vec![usize::MAX; all.len()];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for i in 0..all.len() {
+        if group_of[i] != usize::MAX {
+            continue;
+        }
+        let g = groups.len();
+        let mut members = vec![i];
+        group_of[i] = g;
+        let mut k = 0;
+        while k < members.len() {
+            let a = all[members[k]].1.at;
+            for (j, (_, m)) in all.iter().enumerate() {
+                if group_of[j] == usize::MAX && (m.at.0 - a.0).hypot(m.at.1 - a.1) < near {
+                    group_of[j] = g;
+                    members.push(j);
+                }
+            }
+            k += 1;
+        }
+        groups.push(members);
+    }
+    groups
+        .into_iter()
+        .filter(|g| g.len() > 1)
+        .map(|mut g| {
+            g.sort_by_key(|&i| all[i].0);
+            let parts: Vec<String> = g
+                .iter()
+                .map(|&i| {
+                    let (k, m) = all[i];
+                    let times = if m.count > 1 {
+                        format!(" (×{})", m.count)
+                    } else {
+                        String::new()
+                    };
+                    format!("{} {}{}", kinds[k].0, value(m.at), times)
+                })
+                .collect();
+            format!("overlapping: {}", parts.join(", "))
+        })
+        .collect()
+}
+
+/// Draws the map ([`SIZE`]) to `path`: open-loop poles as crosses, zeros as rings,
+/// closed-loop poles as dots (so a cancelled zero is a dot in a ring), "×n" beside a marker
+/// that stands for n coincident points, and the overlapping markers listed under the map.
+pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
+    let fonts = Fonts::for_width(SIZE.0, SCREEN_TEXT_PX);
+    let r = data.range;
     write_svg(path, SIZE, |root| {
-        let mut chart = zplane(root, &data.title, r)?;
-        let pts = |v: &[Cx]| v.iter().map(|z| (z.re, z.im)).collect::<Vec<_>>();
+        let (plot, below) = root.split_vertically(SIZE.0 - 24);
+        let (legend, notes) = below.split_vertically(legend_row_px(fonts.tick) + 4);
+        let mut chart = zplane(&plot, &data.title, -r..r, -r..r, fonts)?;
+        let label_font = (FONT, fonts.tick).into_font().color(&BLACK);
         let pole = ShapeStyle::from(palette::POLE).stroke_width(2);
-        chart
-            .draw_series(pts(&data.poles).into_iter().map(|p| Cross::new(p, 6, pole)))?
-            .label("open-loop poles")
-            .legend(move |(x, y)| Cross::new((x + 10, y), 6, pole));
         let zero = ShapeStyle::from(palette::ZERO).stroke_width(2);
-        chart
-            .draw_series(
-                pts(&data.zeros)
-                    .into_iter()
-                    .map(|p| Circle::new(p, 6, zero)),
-            )?
-            .label("zeros of G(z)")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 6, zero));
         let cl = ShapeStyle::from(palette::CLOSED_LOOP).filled();
-        chart
-            .draw_series(
-                pts(&data.closed_loop_poles)
-                    .into_iter()
-                    .map(|p| Circle::new(p, 4, cl)),
-            )?
-            .label("closed-loop poles")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, cl));
-        legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
+        // Multiplicity labels: above-right of a pole, below-right of a zero, left of a
+        // closed-loop pole, so that the labels of a cluster do not share a place.
+        for (points, kind) in [
+            (&data.poles, 0usize),
+            (&data.zeros, 1),
+            (&data.closed_loop_poles, 2),
+        ] {
+            let ms = markers(points);
+            for m in &ms {
+                match kind {
+                    0 => chart.draw_series(std::iter::once(Cross::new(m.at, 7, pole)))?,
+                    1 => chart.draw_series(std::iter::once(Circle::new(m.at, 9, zero)))?,
+                    _ => chart.draw_series(std::iter::once(Circle::new(m.at, 4, cl)))?,
+                };
+                if m.count > 1 {
+                    let dy = match kind {
+                        0 => -(fonts.tick as i32) - 8,
+                        1 => 8,
+                        _ => -(fonts.tick as i32) / 2 - 2,
+                    };
+                    let dx = if kind == 2 {
+                        -(fonts.tick as i32) * 2 - 4
+                    } else {
+                        9
+                    };
+                    chart.draw_series(std::iter::once(
+                        EmptyElement::at(m.at)
+                            + Text::new(format!("×{}", m.count), (dx, dy), label_font.clone()),
+                    ))?;
+                }
+            }
+        }
+        legend_strip(
+            &legend,
+            &[
+                ("open-loop poles".to_string(), palette::POLE, Kind::Crosses),
+                ("zeros of G(z)".to_string(), palette::ZERO, Kind::Rings),
+                (
+                    "closed-loop poles".to_string(),
+                    palette::CLOSED_LOOP,
+                    Kind::Markers,
+                ),
+            ],
+            fonts.tick,
+            16,
+        )?;
+        let note_font = (FONT, fonts.tick).into_font();
+        let mut y = 2;
+        let mut lines = vec!["dashed: unit circle; ×n: n coincident points".to_string()];
+        lines.extend(overlap_notes(data));
+        let room = (SIZE.0 as usize - 32) * 20 / (9 * fonts.tick as usize);
+        for line in lines {
+            for part in wrap(&line, room) {
+                notes.draw(&Text::new(part, (16, y), note_font.clone()))?;
+                y += legend_row_px(fonts.tick) as i32;
+            }
+        }
         Ok(())
     })
 }

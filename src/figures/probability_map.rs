@@ -6,10 +6,10 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, write_svg};
+use super::{FONT, FigureResult, Fonts, write_svg};
 
 /// Size of a probability map \[px\].
-pub const SIZE: (u32, u32) = (820, 620);
+pub const SIZE: (u32, u32) = (super::MAP_WIDTH, 620);
 
 /// What a probability map draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,7 +54,8 @@ fn colour(p: Option<f64>) -> RGBColor {
 pub fn probability_map_figure(map: &ProbabilityMapData, path: &Path) -> FigureResult<()> {
     let (fe, de) = (super::cell_edges(&map.freq), super::cell_edges(&map.d_cg));
     write_svg(path, SIZE, |root| {
-        let (plot, bar) = root.split_horizontally(700);
+        let fonts = Fonts::for_width(SIZE.0, 0);
+        let (plot, bar) = root.split_horizontally(SIZE.0 - 140);
         let mut chart = super::map_chart(&plot, &map.title, &de, &fe)?;
         let mut cells = Vec::new();
         for (i, row) in map.probability.iter().enumerate() {
@@ -68,17 +69,18 @@ pub fn probability_map_figure(map: &ProbabilityMapData, path: &Path) -> FigureRe
         chart.draw_series(cells)?;
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(40)
-            .margin_bottom(50)
-            .margin_right(40)
-            .y_label_area_size(40)
-            .caption(map.bar.as_str(), (FONT, 13))
+            .margin_bottom(60)
+            .margin_right(50)
+            .y_label_area_size(fonts.tick * 3 + 12)
+            .caption(map.bar.as_str(), (FONT, fonts.caption))
+            .top_x_label_area_size(fonts.tick)
             .build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
             .y_labels(6)
             .y_label_formatter(&|v| format!("{v:.1}"))
-            .label_style((FONT, 12))
+            .label_style((FONT, fonts.tick))
             .draw()?;
         cb.draw_series((0..50).map(|k| {
             let (a, b) = (k as f64 * 0.02, (k + 1) as f64 * 0.02);

@@ -8,14 +8,17 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, Series, line_style, palette, range, tick_formatter, write_svg};
+use super::{
+    FONT, FigureResult, Kind, Series, legend_strip, line_style, palette, range, tick_formatter,
+    write_svg,
+};
 use crate::trace::{Envelope, Trace};
 
-/// Size of a response figure \[px\].
-pub const SIZE: (u32, u32) = (1200, 1480);
+/// Size of a response figure \[px\]: 960 wide, so that its 19-px text prints at 8 pt across
+/// the A4 text width.
+pub const SIZE: (u32, u32) = (960, 1480);
 
-/// Font sizes of figure text \[px\]: at least 19 px so that a 1200-px figure printed across
-/// an A4 text width (≈ 680 CSS px) keeps its text at 8 pt or more.
+/// Font size of the smallest figure text (ticks, legends) \[px\].
 pub const TEXT_PX: u32 = 19;
 
 /// A per fin period envelope as drawn.
@@ -126,60 +129,13 @@ impl ResponseData {
     }
 }
 
-/// How a series is drawn.
-pub(crate) enum Kind {
-    Line,
-    Dashed,
-    Markers,
-    Crosses,
-}
-
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
 
-/// Height of the legend strip above a panel's plot \[px\].
-const LEGEND_PX: u32 = 30;
+/// Height of the legend strip above a panel's plot: two rows \[px\].
+const LEGEND_PX: u32 = 2 * 28;
 
-/// Draws the legend entries in a strip above the plot, outside the data; each swatch is
-/// drawn as its series is (dashed, markers, crosses, lines, bands).
-fn legend_strip(
-    area: &Area,
-    entries: &[(String, RGBColor, Option<&Kind>)],
-) -> Result<(), Box<dyn std::error::Error>> {
-    let font = (FONT, TEXT_PX - 2).into_font();
-    let mut x = 70;
-    let y = (LEGEND_PX / 2) as i32 + 2;
-    for (label, c, kind) in entries {
-        let c = *c;
-        match kind {
-            Some(Kind::Markers) => {
-                area.draw(&Circle::new((x + 12, y), 4, ShapeStyle::from(c).filled()))?
-            }
-            Some(Kind::Crosses) => area.draw(&Cross::new(
-                (x + 12, y),
-                5,
-                ShapeStyle::from(c).stroke_width(2),
-            ))?,
-            Some(Kind::Dashed) => {
-                for k in 0..3 {
-                    area.draw(&PathElement::new(
-                        vec![(x + k * 9, y), (x + k * 9 + 5, y)],
-                        line_style(c),
-                    ))?;
-                }
-            }
-            Some(Kind::Line) => {
-                area.draw(&PathElement::new(vec![(x, y), (x + 24, y)], line_style(c)))?
-            }
-            None => area.draw(&Rectangle::new(
-                [(x, y - 6), (x + 24, y + 6)],
-                ShapeStyle::from(c.mix(0.3)).filled(),
-            ))?,
-        }
-        area.draw(&Text::new(label.clone(), (x + 30, y - 10), font.clone()))?;
-        x += 30 + (label.chars().count() as i32) * (TEXT_PX as i32 - 2) * 11 / 20 + 26;
-    }
-    Ok(())
-}
+/// The legend strip starts at the plot's left edge \[px\].
+const LEGEND_X0: i32 = 16;
 
 fn chart<'a, 'b>(
     area: &'a Area<'b>,
@@ -213,8 +169,8 @@ fn chart<'a, 'b>(
         .y_desc(y_desc)
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
-        .label_style((FONT, TEXT_PX - 1))
-        .axis_desc_style((FONT, TEXT_PX))
+        .label_style((FONT, TEXT_PX))
+        .axis_desc_style((FONT, TEXT_PX + 1))
         .draw()?;
     Ok(chart)
 }
@@ -239,16 +195,16 @@ fn shaded_panel(
     shade: Option<(f64, &str)>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let (strip, plot) = area.split_vertically(LEGEND_PX);
-    let mut entries: Vec<(String, RGBColor, Option<&Kind>)> = curves
+    let mut entries: Vec<super::Entry> = curves
         .iter()
         .filter(|(s, _, _)| !s.label.is_empty())
-        .map(|(s, c, k)| (s.label.clone(), *c, Some(k)))
+        .map(|(s, c, k)| (s.label.clone(), *c, *k))
         .collect();
     if let Some((_, label)) = shade {
-        entries.push((label.to_string(), palette::TARGET, None));
+        entries.push((label.to_string(), palette::TARGET, Kind::Fill));
     }
     if entries.len() > 1 {
-        legend_strip(&strip, &entries)?;
+        legend_strip(&strip, &entries, TEXT_PX, LEGEND_X0)?;
     }
     let xs = x.clone();
     let xs_all = x.clone();
@@ -307,6 +263,26 @@ fn shaded_panel(
                         .map(|p| Cross::new(p, 5, ShapeStyle::from(c).stroke_width(2))),
                 )?;
             }
+            Kind::Rings => {
+                chart.draw_series(
+                    s.points()
+                        .into_iter()
+                        .map(|p| Circle::new(p, 6, ShapeStyle::from(c).stroke_width(2))),
+                )?;
+            }
+            Kind::Fill => {
+                let mut outline = s.points();
+                if let (Some(first), Some(last)) =
+                    (outline.first().copied(), outline.last().copied())
+                {
+                    outline.push((last.0, 0.0));
+                    outline.push((first.0, 0.0));
+                }
+                chart.draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    ShapeStyle::from(c.mix(0.3)).filled(),
+                )))?;
+            }
         }
     }
     Ok(())
@@ -325,13 +301,11 @@ fn band_panel(
     legend_strip(
         &strip,
         &[
-            (
-                format!("{}: fin-period mean", b.label),
-                c,
-                Some(&Kind::Line),
-            ),
-            ("min–max per fin period".to_string(), c, None),
+            (format!("{}: fin-period mean", b.label), c, Kind::Line),
+            ("min–max per fin period".to_string(), c, Kind::Fill),
         ],
+        TEXT_PX,
+        LEGEND_X0,
     )?;
     let e = &b.envelope;
     let y = range(e.min.iter().chain(&e.max).copied(), &[]);

@@ -5,12 +5,12 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::response::{Kind, panel};
-use super::{FONT, FigureResult, Series, palette, write_svg};
+use super::response::{TEXT_PX, panel};
+use super::{FONT, FigureResult, Kind, Series, palette, write_svg};
 use crate::trace::Trace;
 
-/// Size of a tuning figure \[px\].
-pub const SIZE: (u32, u32) = (1200, 520);
+/// Size of a tuning figure \[px\]: the response figure's width and text.
+pub const SIZE: (u32, u32) = (960, 520);
 
 /// What a tuning figure draws (degrees).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -19,11 +19,12 @@ pub struct TuningData {
     pub title: String,
     /// Intersample heading with the tuned weights, then with the reference weights.
     pub heading: [Series; 2],
-    /// The set point and the settling band (ψ* and ψ* ± band) over the run.
+    /// The set point and the settling band (ψ* and ψ* ± band) over the run; the legend
+    /// names the band once, on the upper edge.
     pub band: [Series; 3],
     /// Bias staircases, tuned then reference.
     pub bias: [Series; 2],
-    /// ±B when a bias limit is imposed.
+    /// ±β_max when a bias limit is imposed; the legend names it once, on the upper line.
     pub bias_limit: Option<[Series; 2]>,
 }
 
@@ -49,14 +50,18 @@ impl TuningData {
             ],
             band: [
                 flat("set point ψ*", sp),
-                flat(&format!("ψ* + {}%", band * 100.0), sp + width),
-                flat(&format!("ψ* − {}%", band * 100.0), sp - width),
+                flat(
+                    &format!("ψ* ± {}% (settling band)", band * 100.0),
+                    sp + width,
+                ),
+                flat("", sp - width),
             ],
             bias: [
                 Series::from_curve(format!("β, {}", labels[0]), &tuned.bias_deg),
                 Series::from_curve(format!("β, {}", labels[1]), &reference.bias_deg),
             ],
-            bias_limit: bias_limit_deg.map(|b| [flat("+B", b), flat("−B", -b)]),
+            bias_limit: bias_limit_deg
+                .map(|b| [flat(&format!("bias limit ±{b}°"), b), flat("", -b)]),
         }
     }
 }
@@ -65,10 +70,10 @@ impl TuningData {
 pub fn tuning_figure(data: &TuningData, path: &Path) -> FigureResult<()> {
     write_svg(path, SIZE, |root| {
         let (title, body) = root.split_vertically(36);
-        title.titled(&data.title, (FONT, 20))?;
+        title.titled(&data.title, (FONT, TEXT_PX + 3))?;
         let t_end = data.heading[0].x.last().copied().unwrap_or(1.0).max(1e-9);
         let x = 0.0..t_end;
-        let (left, right) = body.split_horizontally(600);
+        let (left, right) = body.split_horizontally(SIZE.0 / 2);
         panel(
             &left,
             "Heading",

@@ -5,10 +5,10 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{FONT, FigureResult, tick_formatter, write_svg};
+use super::{FONT, FigureResult, Fonts, tick_formatter, write_svg};
 
 /// Size of a zero map \[px\].
-pub const SIZE: (u32, u32) = (820, 620);
+pub const SIZE: (u32, u32) = (super::MAP_WIDTH, 640);
 
 /// What a zero map draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,9 +65,10 @@ fn modulus_colour(m: f64) -> RGBColor {
 pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
     let (freq, d_cg) = (&map.freq, &map.d_cg);
     let (fe, de) = (super::cell_edges(freq), super::cell_edges(d_cg));
+    let fonts = Fonts::for_width(SIZE.0, 0);
     write_svg(path, SIZE, |root| {
-        let (main, legend_area) = root.split_vertically(SIZE.1 - 64);
-        let (plot, bar) = main.split_horizontally(SIZE.0 - 130);
+        let (main, legend_area) = root.split_vertically(SIZE.1 - 70);
+        let (plot, bar) = main.split_horizontally(SIZE.0 - 150);
         let x = de[0]..de[de.len() - 1];
         let y = fe[0]..fe[fe.len() - 1];
         let (xf, yf) = (
@@ -75,7 +76,7 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
             tick_formatter(y.end - y.start),
         );
         let mut chart = ChartBuilder::on(&plot)
-            .caption(map.title.as_str(), (FONT, 20))
+            .caption(map.title.as_str(), (FONT, fonts.title))
             .margin(10)
             .margin_right(16)
             .x_label_area_size(48)
@@ -88,8 +89,8 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
             .y_desc("fin frequency f [Hz]")
             .x_label_formatter(&xf)
             .y_label_formatter(&yf)
-            .label_style((FONT, 16))
-            .axis_desc_style((FONT, 17))
+            .label_style((FONT, fonts.tick))
+            .axis_desc_style((FONT, fonts.desc))
             .draw()?;
         let mut cells = Vec::with_capacity(freq.len() * d_cg.len());
         for (i, row) in map.max_modulus.iter().enumerate() {
@@ -136,7 +137,7 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
         };
         chart.draw_series(map.points.iter().map(|p| mark((p[0], p[1]))))?;
         // Legend below the map, outside the data, swatches as drawn.
-        let font = (FONT, 16).into_font();
+        let font = (FONT, fonts.tick).into_font();
         let y0 = 20;
         legend_area.draw(&Circle::new((80, y0), 3, BLACK.filled()))?;
         legend_area.draw(&Text::new(
@@ -175,9 +176,10 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(64)
             .margin_bottom(58)
-            .margin_right(52)
-            .y_label_area_size(52)
-            .caption("max |z|", (FONT, 16))
+            .margin_right(44)
+            .y_label_area_size(fonts.tick * 3 + 12)
+            .caption("max |z|", (FONT, fonts.caption))
+            .top_x_label_area_size(fonts.tick)
             .build_cartesian_2d(0.0..1.0, 0.0..CLIP)?;
         cb.configure_mesh()
             .disable_mesh()
@@ -190,7 +192,7 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
                     format!("{v:.1}")
                 }
             })
-            .label_style((FONT, 15))
+            .label_style((FONT, fonts.tick))
             .draw()?;
         let n = 120;
         cb.draw_series((0..n).map(|k| {

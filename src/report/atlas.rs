@@ -64,19 +64,6 @@ fn label(t: &Trajectory) -> String {
     }
 }
 
-fn path_label(t: &Trajectory) -> String {
-    let (name, unit) = match t.parameter {
-        Parameter::DCg => ("d_cg", ""),
-        Parameter::Freq => ("freq", ""),
-    };
-    format!(
-        "{}, {name} from {}{unit} to {}{unit}",
-        label(t),
-        t.values.first().copied().unwrap_or(0.0),
-        t.values.last().copied().unwrap_or(0.0)
-    )
-}
-
 fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
     let curve = |t: &Trajectory, f: &dyn Fn(usize) -> Option<f64>| {
         let (x, y): (Vec<f64>, Vec<f64>) = (0..t.values.len())
@@ -94,6 +81,7 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
                 .map(|t| curve(t, &|i| t.gain[i].map(|g| g[k])))
                 .collect(),
             markers: false,
+            integer_x: false,
         })
         .collect();
     panels.push(Panel {
@@ -105,6 +93,7 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
             .map(|t| curve(t, &|i| t.spectral_radius[i]))
             .collect(),
         markers: false,
+        integer_x: false,
     });
     panels.push(Panel {
         caption: "Largest zero modulus".into(),
@@ -119,22 +108,29 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
             })
             .collect(),
         markers: false,
+        integer_x: false,
     });
     panels
 }
 
-fn paths(title: String, trajectories: &[Trajectory]) -> TrajectoryData {
+fn paths(title: String, parameter: &str, trajectories: &[Trajectory]) -> TrajectoryData {
     TrajectoryData {
         title,
+        parameter: parameter.to_string(),
+        limit: ZERO_VIEW,
         paths: trajectories
             .iter()
             .map(|t| ZeroPath {
-                label: path_label(t),
+                label: label(t),
+                values: t.values.clone(),
                 zeros: t.zeros.clone(),
             })
             .collect(),
     }
 }
+
+/// The zero trajectories show |z| up to this; zeros beyond are pinned at the edge.
+const ZERO_VIEW: f64 = 3.0;
 
 /// The atlas's answer in words, from the maps and the line.
 fn answer(r: &AtlasResults) -> Vec<String> {
@@ -274,30 +270,50 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         })
         .collect();
     let ns = r.trajectory_n_s;
+    let zeros_dcg = paths(
+        format!("Zeros of G(z) against the fin position, n_s = {ns}"),
+        "fin position d_cg [m] (positive: fins forward of the cg)",
+        &r.trajectories_dcg,
+    );
+    let zeros_freq = paths(
+        format!("Zeros of G(z) against the fin frequency, n_s = {ns}"),
+        "fin frequency f [Hz]",
+        &r.trajectories_freq,
+    );
+    let trajectory_caption = |d: &TrajectoryData, against: &str| {
+        let clipped = match d.beyond() {
+            0 => String::new(),
+            n => format!(" {n} zeros beyond ±{ZERO_VIEW} are pinned at the edge as triangles."),
+        };
+        if d.all_real() {
+            format!(
+                "The zeros of G(z), all real, against {against} (n_s = {ns}): between the dashed lines z = ±1 a zero \
+                 is minimum phase. A zero leaving through one edge and returning through the other passes through \
+                 infinity; it does not cross the unit circle.{clipped}"
+            )
+        } else {
+            format!(
+                "The zeros of G(z) in the z-plane as {against} varies (n_s = {ns}); squares mark the first value, \
+                 diamonds the last.{clipped}"
+            )
+        }
+    };
     let trajectories = vec![
         add(
             FigureFile::new(
                 "zeros-dcg",
-                format!("Zeros of G(z) as d_cg varies (n_s = {ns}); squares mark the first d_cg."),
+                trajectory_caption(&zeros_dcg, "d_cg"),
                 trajectory::SIZE,
             ),
-            Figure::Trajectory(paths(
-                format!("Zeros against d_cg, n_s = {ns}"),
-                &r.trajectories_dcg,
-            )),
+            Figure::Trajectory(zeros_dcg),
         ),
         add(
             FigureFile::new(
                 "zeros-freq",
-                format!(
-                    "Zeros of G(z) as the fin frequency varies (n_s = {ns}); squares mark the lowest frequency."
-                ),
+                trajectory_caption(&zeros_freq, "the fin frequency"),
                 trajectory::SIZE,
             ),
-            Figure::Trajectory(paths(
-                format!("Zeros against frequency, n_s = {ns}"),
-                &r.trajectories_freq,
-            )),
+            Figure::Trajectory(zeros_freq),
         ),
     ];
     let pd = gain_panels(&r.trajectories_dcg, "d_cg [m]");
@@ -309,7 +325,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                 format!(
                     "LQR gain, closed-loop spectral radius and largest zero modulus against d_cg (n_s = {ns})."
                 ),
-                curves::size(pd.len()),
+                curves::size(&pd),
             ),
             Figure::Curves(CurvesData {
                 title: "Gains against the fin position".into(),
@@ -320,7 +336,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
             FigureFile::new(
                 "gains-freq",
                 format!("The same against the fin frequency (n_s = {ns})."),
-                curves::size(pf.len()),
+                curves::size(&pf),
             ),
             Figure::Curves(CurvesData {
                 title: "Gains against the fin frequency".into(),
@@ -344,6 +360,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         y_desc: y_desc.into(),
         series: vec![series],
         markers: true,
+        integer_x: true,
     };
     let tradeoff_panels = vec![
         panel(
@@ -374,7 +391,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                 "The n_s trade-off at f = {} Hz, d_cg = {} m: the 15° step, judged on the intersample heading.",
                 t.freq, t.d_cg
             ),
-            curves::size(tradeoff_panels.len()),
+            curves::size(&tradeoff_panels),
         ),
         Figure::Curves(CurvesData {
             title: "Switching transients against intersample ripple".into(),
@@ -490,7 +507,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                      broken at the fin input β, with the study's weights.",
                     t.freq, t.d_cg
                 ),
-                curves::size(margin_panels.len()),
+                curves::size(&margin_panels),
             ),
             Figure::Curves(CurvesData {
                 title: "Loop margins against the sampling multiple".into(),

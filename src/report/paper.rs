@@ -249,6 +249,33 @@ pub fn position_words(d_cg: f64) -> &'static str {
     }
 }
 
+/// A pole–zero map's title in words: "Fig. 8: LQR, 6 Hz, fins at the cg (d_cg = 0), n_s = 4".
+fn pole_zero_title(c: &CaseResult) -> String {
+    let controller = match c.spec.controller {
+        ControllerKind::Optimal => "LQR",
+        ControllerKind::Inverse => "Inverse control",
+    };
+    let d = c.spec.d_cg;
+    let position = if d == 0.0 {
+        "fins at the cg (d_cg = 0)".to_string()
+    } else {
+        format!(
+            "fins {} (d_cg = {d} m)",
+            if d > 0.0 { "forward" } else { "aft" }
+        )
+    };
+    format!(
+        "{}{controller}, {} Hz, {position}, n_s = {}",
+        if c.spec.figure.is_empty() {
+            String::new()
+        } else {
+            format!("{}: ", c.spec.figure)
+        },
+        c.spec.freq,
+        c.spec.n_s
+    )
+}
+
 fn case_title(c: &CaseResult) -> String {
     format!(
         "{}{} control, f = {} Hz, d_cg = {} m ({}), n_s = {} (T* = {:.4} s)",
@@ -509,6 +536,19 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                 .collect(),
         }
     });
+    // One view for every pole–zero map of the report, so that the maps compare.
+    let pz_points: Vec<Cx> = r
+        .cases
+        .iter()
+        .flat_map(|c| {
+            let zeros = c.design.zeros.iter().map(|z| Cx { re: z.re, im: z.im });
+            zeros
+                .chain(c.design.poles.iter().copied())
+                .chain(c.closed_loop_poles.iter().copied())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let pz_range = pole_zero::common_range(&pz_points);
     let cases: Vec<CaseContext> = r
         .cases
         .iter()
@@ -531,10 +571,8 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                 figures.push((
                     file.clone(),
                     Figure::PoleZero(PoleZeroData {
-                        title: format!(
-                            "{}: {} Hz, d_cg = {} m, n_s = {}",
-                            n, c.spec.freq, c.spec.d_cg, c.spec.n_s
-                        ),
+                        title: pole_zero_title(c),
+                        range: pz_range,
                         zeros: c
                             .design
                             .zeros

@@ -284,6 +284,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                 })
                 .collect(),
             markers: false,
+            integer_x: false,
         })
         .collect();
     let cdfs = add(
@@ -293,7 +294,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                 "Empirical CDFs over {} samples per design point (step figures and margins over the stable samples only).",
                 r.samples
             ),
-            curves::size(panels.len()),
+            curves::size(&panels),
         ),
         Figure::Curves(CurvesData {
             title: "Distribution of each figure under the uncertainty".into(),
