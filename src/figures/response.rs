@@ -158,7 +158,7 @@ fn chart<'a, 'b>(
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, TEXT_PX + 2))
         .margin(8)
-        .margin_right(22)
+        .margin_right(30)
         .x_label_area_size(46)
         .y_label_area_size(78)
         .build_cartesian_2d(x, y)?;

@@ -249,8 +249,9 @@ pub fn position_words(d_cg: f64) -> &'static str {
     }
 }
 
-/// A pole–zero map's title in words: "Fig. 8: LQR, 6 Hz, fins at the cg (d_cg = 0), n_s = 4".
-fn pole_zero_title(c: &CaseResult) -> String {
+/// A case in words, as the titles of its pole–zero, Bode and Nyquist figures name it:
+/// "Fig. 8: LQR, 6 Hz, fins at the cg (d_cg = 0), n_s = 4".
+fn case_heading(c: &CaseResult) -> String {
     let controller = match c.spec.controller {
         ControllerKind::Optimal => "LQR",
         ControllerKind::Inverse => "Inverse control",
@@ -571,7 +572,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                 figures.push((
                     file.clone(),
                     Figure::PoleZero(PoleZeroData {
-                        title: pole_zero_title(c),
+                        title: case_heading(c),
                         range: pz_range,
                         zeros: c
                             .design
@@ -1421,10 +1422,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
         figures.push((
             bode.clone(),
             Figure::Bode(BodeData::new(
-                format!(
-                    "{n}: {} loop broken at β, {point}",
-                    c.spec.controller.label()
-                ),
+                format!("{}, loop broken at β", case_heading(c)),
                 resp,
                 m,
                 std::f64::consts::PI / c.sample_period_s,
@@ -1445,7 +1443,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
         figures.push((
             nyq.clone(),
             Figure::Nyquist(NyquistData::new(
-                format!("{n}: {} loop near −1", c.spec.controller.label()),
+                format!("{}, near −1", case_heading(c)),
                 resp,
                 m,
             )),
