@@ -221,6 +221,13 @@ fn pole_zero_maps_share_one_range_and_show_multiplicities() {
         "{notes:?}"
     );
     assert!(svg("fig08-pz").contains("overlapping: zero 0.0331"));
+    // … and drawn apart in a zoom; a map without overlapping markers has none.
+    assert!(texts(&svg("fig08-pz")).iter().any(|t| t == "zoom"));
+    let (_, fig06) = &maps[0];
+    assert_eq!(
+        figures::pole_zero::clusters(fig06).is_empty(),
+        !texts(&svg("fig06-pz")).iter().any(|t| t == "zoom")
+    );
     // Fig. 12, the inverse twin of Fig. 8: the deadbeat double pole at 0 is drawn once with
     // its multiplicity, and the cancelled zero is listed with its pole.
     let (_, fig12) = &maps[6];

@@ -150,56 +150,62 @@ fn wrap(line: &str, room: usize) -> Vec<String> {
     out
 }
 
-/// The notes under a map: each group of markers that overlap on the map, by value.
-pub fn overlap_notes(data: &PoleZeroData) -> Vec<String> {
-    let kinds: [(&str, &[Cx]); 3] = [
-        ("zero", &data.zeros),
-        ("open-loop pole", &data.poles),
-        ("closed-loop pole", &data.closed_loop_poles),
-    ];
-    let all: Vec<(usize, Marker)> = kinds
+/// What a marker stands for: 0 open-loop pole, 1 zero, 2 closed-loop pole.
+type Kinded = (usize, Marker);
+
+const KIND_NAMES: [&str; 3] = ["open-loop pole", "zero", "closed-loop pole"];
+
+/// The groups of markers that overlap on the map (closer than [`NEAR`] of the view to one
+/// another, transitively), each sorted by kind; single markers are left out.
+pub fn clusters(data: &PoleZeroData) -> Vec<Vec<(usize, Marker)>> {
+    let all: Vec<Kinded> = [&data.poles, &data.zeros, &data.closed_loop_poles]
         .iter()
         .enumerate()
-        .flat_map(|(k, (_, v))| markers(v).into_iter().map(move |m| (k, m)))
+        .flat_map(|(k, v)| markers(v).into_iter().map(move |m| (k, m)))
         .collect();
     let near = NEAR * data.range;
-    let mut group_of = vec![usize::MAX; all.len()];
-    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut taken = vec![false; all.len()];
+    let mut groups = Vec::new();
     for i in 0..all.len() {
-        if group_of[i] != usize::MAX {
+        if taken[i] {
             continue;
         }
-        let g = groups.len();
+        taken[i] = true;
         let mut members = vec![i];
-        group_of[i] = g;
         let mut k = 0;
         while k < members.len() {
             let a = all[members[k]].1.at;
             for (j, (_, m)) in all.iter().enumerate() {
-                if group_of[j] == usize::MAX && (m.at.0 - a.0).hypot(m.at.1 - a.1) < near {
-                    group_of[j] = g;
+                if !taken[j] && (m.at.0 - a.0).hypot(m.at.1 - a.1) < near {
+                    taken[j] = true;
                     members.push(j);
                 }
             }
             k += 1;
         }
-        groups.push(members);
+        if members.len() > 1 {
+            let mut g: Vec<Kinded> = members.into_iter().map(|i| all[i]).collect();
+            g.sort_by_key(|(k, _)| [1, 0, 2][*k]);
+            groups.push(g);
+        }
     }
     groups
+}
+
+/// The notes under a map: each group of markers that overlap on the map, by value.
+pub fn overlap_notes(data: &PoleZeroData) -> Vec<String> {
+    clusters(data)
         .into_iter()
-        .filter(|g| g.len() > 1)
-        .map(|mut g| {
-            g.sort_by_key(|&i| all[i].0);
+        .map(|g| {
             let parts: Vec<String> = g
                 .iter()
-                .map(|&i| {
-                    let (k, m) = all[i];
+                .map(|(k, m)| {
                     let times = if m.count > 1 {
                         format!(" (×{})", m.count)
                     } else {
                         String::new()
                     };
-                    format!("{} {}{}", kinds[k].0, value(m.at), times)
+                    format!("{} {}{}", KIND_NAMES[*k], value(m.at), times)
                 })
                 .collect();
             format!("overlapping: {}", parts.join(", "))
@@ -207,9 +213,127 @@ pub fn overlap_notes(data: &PoleZeroData) -> Vec<String> {
         .collect()
 }
 
+/// Draws one marker of `kind` at `at`, with "×n" beside it when it stands for n points.
+fn draw_marker<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    kind: usize,
+    m: &Marker,
+    fonts: Fonts,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let pole = ShapeStyle::from(palette::POLE).stroke_width(2);
+    let zero = ShapeStyle::from(palette::ZERO).stroke_width(2);
+    let cl = ShapeStyle::from(palette::CLOSED_LOOP).filled();
+    match kind {
+        0 => chart.draw_series(std::iter::once(Cross::new(m.at, 7, pole)))?,
+        1 => chart.draw_series(std::iter::once(Circle::new(m.at, 9, zero)))?,
+        _ => chart.draw_series(std::iter::once(Circle::new(m.at, 4, cl)))?,
+    };
+    if m.count > 1 {
+        // Above-right of a pole, below-right of a zero, left of a closed-loop pole, so that
+        // the labels of a cluster do not share a place.
+        let t = fonts.tick as i32;
+        let (dx, dy) = match kind {
+            0 => (9, -t - 8),
+            1 => (9, 8),
+            _ => (-2 * t - 4, -t / 2 - 2),
+        };
+        let font = (FONT, fonts.tick).into_font().color(&BLACK);
+        chart.draw_series(std::iter::once(
+            EmptyElement::at(m.at) + Text::new(format!("×{}", m.count), (dx, dy), font),
+        ))?;
+    }
+    Ok(())
+}
+
+/// Side of the zoomed inset \[px\].
+const INSET_PX: u32 = 190;
+
+/// Draws a zoom of the first cluster of overlapping markers in the corner of the plot that
+/// holds no marker (none free: no inset; the note under the map lists the cluster anyway).
+fn inset<'a>(
+    plot: &DrawingArea<SVGBackend<'a>, plotters::coord::Shift>,
+    chart: &ChartContext<'_, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    data: &PoleZeroData,
+    cluster: &[(usize, Marker)],
+    fonts: Fonts,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let all: Vec<(i32, i32)> = [&data.poles, &data.zeros, &data.closed_loop_poles]
+        .into_iter()
+        .flatten()
+        .filter(|z| z.re.is_finite() && z.im.is_finite())
+        .map(|z| chart.backend_coord(&(z.re, z.im)))
+        .collect();
+    let area = chart.plotting_area();
+    let (xs, ys) = area.get_pixel_range();
+    let side = INSET_PX as i32;
+    let pad = 8;
+    let corners = [
+        (xs.start + pad, ys.start + pad),
+        (xs.end - side - pad, ys.start + pad),
+        (xs.start + pad, ys.end - side - pad),
+        (xs.end - side - pad, ys.end - side - pad),
+    ];
+    let free = corners.into_iter().find(|&(x, y)| {
+        all.iter()
+            .all(|&(px, py)| px < x - 12 || px > x + side + 12 || py < y - 12 || py > y + side + 12)
+    });
+    let Some((x0, y0)) = free else {
+        return Ok(());
+    };
+    let (cx, cy, ext) = {
+        let (lo_x, hi_x, lo_y, hi_y) = cluster.iter().fold(
+            (
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ),
+            |(a, b, c, d), (_, m)| (a.min(m.at.0), b.max(m.at.0), c.min(m.at.1), d.max(m.at.1)),
+        );
+        (
+            0.5 * (lo_x + hi_x),
+            0.5 * (lo_y + hi_y),
+            (hi_x - lo_x).max(hi_y - lo_y),
+        )
+    };
+    let h = (0.9 * ext).max(0.01 * data.range);
+    let sub = plot.clone().shrink((x0, y0), (INSET_PX, INSET_PX));
+    sub.fill(&WHITE)?;
+    sub.draw(&Rectangle::new(
+        [(0, 0), (side - 1, side - 1)],
+        ShapeStyle::from(BLACK.mix(0.6)).stroke_width(1),
+    ))?;
+    let mut zoom = ChartBuilder::on(&sub)
+        .margin(6)
+        .margin_right(14)
+        .caption("zoom", (FONT, fonts.tick))
+        .x_label_area_size(fonts.tick + 8)
+        .build_cartesian_2d((cx - h)..(cx + h), (cy - h)..(cy + h))?;
+    let f = super::tick_formatter(2.0 * h);
+    zoom.configure_mesh()
+        .disable_mesh()
+        .disable_y_axis()
+        .x_labels(3)
+        .x_label_formatter(&f)
+        .label_style((FONT, fonts.tick))
+        .draw()?;
+    zoom.draw_series(std::iter::once(PathElement::new(
+        vec![(cx - h, 0.0), (cx + h, 0.0)],
+        ShapeStyle::from(palette::TARGET.mix(0.5)).stroke_width(1),
+    )))?;
+    for (kind, m) in cluster {
+        draw_marker(&mut zoom, *kind, m, fonts)?;
+    }
+    Ok(())
+}
+
 /// Draws the map ([`SIZE`]) to `path`: open-loop poles as crosses, zeros as rings,
 /// closed-loop poles as dots (so a cancelled zero is a dot in a ring), "×n" beside a marker
-/// that stands for n coincident points, and the overlapping markers listed under the map.
+/// that stands for n coincident points, a zoom of overlapping markers in a free corner, and
+/// the overlapping markers listed under the map.
 pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
     let fonts = Fonts::for_width(SIZE.0, SCREEN_TEXT_PX);
     let r = data.range;
@@ -217,41 +341,16 @@ pub fn pole_zero_figure(data: &PoleZeroData, path: &Path) -> FigureResult<()> {
         let (plot, below) = root.split_vertically(SIZE.0 - 24);
         let (legend, notes) = below.split_vertically(legend_row_px(fonts.tick) + 4);
         let mut chart = zplane(&plot, &data.title, -r..r, -r..r, fonts)?;
-        let label_font = (FONT, fonts.tick).into_font().color(&BLACK);
-        let pole = ShapeStyle::from(palette::POLE).stroke_width(2);
-        let zero = ShapeStyle::from(palette::ZERO).stroke_width(2);
-        let cl = ShapeStyle::from(palette::CLOSED_LOOP).filled();
-        // Multiplicity labels: above-right of a pole, below-right of a zero, left of a
-        // closed-loop pole, so that the labels of a cluster do not share a place.
-        for (points, kind) in [
-            (&data.poles, 0usize),
-            (&data.zeros, 1),
-            (&data.closed_loop_poles, 2),
-        ] {
-            let ms = markers(points);
-            for m in &ms {
-                match kind {
-                    0 => chart.draw_series(std::iter::once(Cross::new(m.at, 7, pole)))?,
-                    1 => chart.draw_series(std::iter::once(Circle::new(m.at, 9, zero)))?,
-                    _ => chart.draw_series(std::iter::once(Circle::new(m.at, 4, cl)))?,
-                };
-                if m.count > 1 {
-                    let dy = match kind {
-                        0 => -(fonts.tick as i32) - 8,
-                        1 => 8,
-                        _ => -(fonts.tick as i32) / 2 - 2,
-                    };
-                    let dx = if kind == 2 {
-                        -(fonts.tick as i32) * 2 - 4
-                    } else {
-                        9
-                    };
-                    chart.draw_series(std::iter::once(
-                        EmptyElement::at(m.at)
-                            + Text::new(format!("×{}", m.count), (dx, dy), label_font.clone()),
-                    ))?;
-                }
+        for (kind, points) in [&data.poles, &data.zeros, &data.closed_loop_poles]
+            .into_iter()
+            .enumerate()
+        {
+            for m in markers(points) {
+                draw_marker(&mut chart, kind, &m, fonts)?;
             }
+        }
+        if let Some(cluster) = clusters(data).first() {
+            inset(&plot, &chart, data, cluster, fonts)?;
         }
         legend_strip(
             &legend,
