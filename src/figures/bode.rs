@@ -188,8 +188,11 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         let (title, body) = root.split_vertically(40);
         title.titled(&data.title, (FONT, fonts.title))?;
         let (top, bottom) = body.split_vertically((SIZE.1 - 40) / 2);
+        // Each panel: its caption, its legend, its plot.
+        let top = top.titled("Magnitude |L(e^{jωT*})|", (FONT, fonts.caption))?;
         let (top_strip, top) = top.split_vertically(strip_px(&top_entries));
         legend_strip(&top_strip, &top_entries, fonts.tick, 16)?;
+        let bottom = bottom.titled("Phase ∠L(e^{jωT*})", (FONT, fonts.caption))?;
         let (bottom_strip, bottom) = bottom.split_vertically(strip_px(&bottom_entries));
         legend_strip(&bottom_strip, &bottom_entries, fonts.tick, 16)?;
         let grey = ShapeStyle::from(palette::TARGET).stroke_width(1);
@@ -200,7 +203,6 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         // Magnitude.
         let yf = tick_formatter(y_mag.end - y_mag.start);
         let mut chart = ChartBuilder::on(&top)
-            .caption("Magnitude |L(e^{jωT*})|", (FONT, fonts.caption))
             .margin(8)
             .margin_right(26)
             .x_label_area_size(fonts.tick * 2 + 10)
@@ -245,7 +247,6 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         // Phase.
         let yf = tick_formatter(y_phase.end - y_phase.start);
         let mut chart = ChartBuilder::on(&bottom)
-            .caption("Phase ∠L(e^{jωT*})", (FONT, fonts.caption))
             .margin(8)
             .margin_right(26)
             .x_label_area_size(fonts.tick * 2 + 10)

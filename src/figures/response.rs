@@ -139,7 +139,6 @@ const LEGEND_X0: i32 = 16;
 
 fn chart<'a, 'b>(
     area: &'a Area<'b>,
-    caption: &str,
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
     y_desc: &str,
@@ -156,7 +155,6 @@ fn chart<'a, 'b>(
         tick_formatter(y.end - y.start),
     );
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT, TEXT_PX + 2))
         .margin(8)
         .margin_right(30)
         .x_label_area_size(46)
@@ -194,7 +192,9 @@ fn shaded_panel(
     curves: &[(&Series, RGBColor, Kind)],
     shade: Option<(f64, &str)>,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let (strip, plot) = area.split_vertically(LEGEND_PX);
+    // The caption, then the legend, then the plot: the legend reads as the panel's own.
+    let body = area.titled(caption, (FONT, TEXT_PX + 2))?;
+    let (strip, plot) = body.split_vertically(LEGEND_PX);
     let mut entries: Vec<super::Entry> = curves
         .iter()
         .filter(|(s, _, _)| !s.label.is_empty())
@@ -217,7 +217,7 @@ fn shaded_panel(
         }),
         &[],
     );
-    let mut chart = chart(&plot, caption, x, y.clone(), y_desc)?;
+    let mut chart = chart(&plot, x, y.clone(), y_desc)?;
     if let Some((t, _)) = shade {
         chart.draw_series(std::iter::once(Rectangle::new(
             [(0.0, y.start), (t, y.end)],
@@ -297,7 +297,9 @@ fn band_panel(
     b: &Band,
     c: RGBColor,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let (strip, plot) = area.split_vertically(LEGEND_PX);
+    // The caption, then the legend, then the plot: the legend reads as the panel's own.
+    let body = area.titled(caption, (FONT, TEXT_PX + 2))?;
+    let (strip, plot) = body.split_vertically(LEGEND_PX);
     legend_strip(
         &strip,
         &[
@@ -309,7 +311,7 @@ fn band_panel(
     )?;
     let e = &b.envelope;
     let y = range(e.min.iter().chain(&e.max).copied(), &[]);
-    let mut chart = chart(&plot, caption, x, y, y_desc)?;
+    let mut chart = chart(&plot, x, y, y_desc)?;
     let mut outline: Vec<(f64, f64)> = b.t.iter().copied().zip(e.max.iter().copied()).collect();
     outline.extend(b.t.iter().copied().zip(e.min.iter().copied()).rev());
     if !outline.is_empty() {
