@@ -249,6 +249,34 @@ pub fn position_words(d_cg: f64) -> &'static str {
     }
 }
 
+/// A case in words, as the titles of its pole–zero, Bode and Nyquist figures name it:
+/// "Fig. 8: LQR, 6 Hz, fins at the cg (d_cg = 0), n_s = 4".
+fn case_heading(c: &CaseResult) -> String {
+    let controller = match c.spec.controller {
+        ControllerKind::Optimal => "LQR",
+        ControllerKind::Inverse => "Inverse control",
+    };
+    let d = c.spec.d_cg;
+    let position = if d == 0.0 {
+        "fins at the cg (d_cg = 0)".to_string()
+    } else {
+        format!(
+            "fins {} (d_cg = {d} m)",
+            if d > 0.0 { "forward" } else { "aft" }
+        )
+    };
+    format!(
+        "{}{controller}, {} Hz, {position}, n_s = {}",
+        if c.spec.figure.is_empty() {
+            String::new()
+        } else {
+            format!("{}: ", c.spec.figure)
+        },
+        c.spec.freq,
+        c.spec.n_s
+    )
+}
+
 fn case_title(c: &CaseResult) -> String {
     format!(
         "{}{} control, f = {} Hz, d_cg = {} m ({}), n_s = {} (T* = {:.4} s)",
@@ -509,6 +537,19 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                 .collect(),
         }
     });
+    // One view for every pole–zero map of the report, so that the maps compare.
+    let pz_points: Vec<Cx> = r
+        .cases
+        .iter()
+        .flat_map(|c| {
+            let zeros = c.design.zeros.iter().map(|z| Cx { re: z.re, im: z.im });
+            zeros
+                .chain(c.design.poles.iter().copied())
+                .chain(c.closed_loop_poles.iter().copied())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let pz_range = pole_zero::common_range(&pz_points);
     let cases: Vec<CaseContext> = r
         .cases
         .iter()
@@ -531,10 +572,8 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                 figures.push((
                     file.clone(),
                     Figure::PoleZero(PoleZeroData {
-                        title: format!(
-                            "{}: {} Hz, d_cg = {} m, n_s = {}",
-                            n, c.spec.freq, c.spec.d_cg, c.spec.n_s
-                        ),
+                        title: case_heading(c),
+                        range: pz_range,
                         zeros: c
                             .design
                             .zeros
@@ -1383,10 +1422,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
         figures.push((
             bode.clone(),
             Figure::Bode(BodeData::new(
-                format!(
-                    "{n}: {} loop broken at β, {point}",
-                    c.spec.controller.label()
-                ),
+                format!("{}, loop broken at β", case_heading(c)),
                 resp,
                 m,
                 std::f64::consts::PI / c.sample_period_s,
@@ -1407,7 +1443,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
         figures.push((
             nyq.clone(),
             Figure::Nyquist(NyquistData::new(
-                format!("{n}: {} loop near −1", c.spec.controller.label()),
+                format!("{}, near −1", case_heading(c)),
                 resp,
                 m,
             )),
