@@ -25,6 +25,14 @@ fn context_holds_formatted_values() {
     assert_eq!(ctx.tuning[0].status, "all specs met");
     assert_eq!(ctx.tuning[2].status, "infeasible");
     assert!(ctx.tuning[2].diagnosis.contains("max_undershoot_deg"));
+    // The status is said once: the page shows it beside the diagnosis.
+    assert!(
+        ctx.tuning[2]
+            .diagnosis
+            .starts_with("no bias sequence switching every T*"),
+        "{}",
+        ctx.tuning[2].diagnosis
+    );
     // The robust tuning: margins required and met, against the paper's weights' 18.58°.
     let robust = &ctx.tuning[1];
     assert_eq!(robust.status, "all specs met");
@@ -66,6 +74,65 @@ fn context_holds_formatted_values() {
     assert_eq!(fig6.figure.as_ref().unwrap().width, 1200);
     let fig10 = &ctx.cases[4];
     assert!(fig10.gain.starts_with("C_a = ["), "{}", fig10.gain);
+    // The deadbeat double pole at 0 (computed as a ±1e−8i pair at 8 Hz and ±1e−6 reals at
+    // fins forward) reads as one real value with its multiplicity.
+    let poles: Vec<&str> = ctx.cases[4..]
+        .iter()
+        .map(|c| c.closed_loop_poles.as_str())
+        .collect();
+    assert_eq!(
+        poles,
+        [
+            "0.1118, 0 (×2)",
+            "−0.7560, 0 (×2)",
+            "0.0331, 0 (×2)",
+            "−0.7058, 0 (×2)"
+        ]
+    );
+    // A small pole that is not zero keeps its value (fig09's LQR pole at 4.2e−5).
+    assert_eq!(
+        ctx.cases[3].closed_loop_poles,
+        "0.5909, 0.4949 + 0.2528i, 0.4949 − 0.2528i, 4.2e−5"
+    );
+    // The small-motion flag judges the vehicle's mean motion (fin-period means of v): the
+    // fins-forward cases with the large gains leave the model, the others do not, although
+    // every case's instantaneous sideslip, fin oscillation included, is above 10°.
+    let leaves: Vec<&str> = ctx
+        .cases
+        .iter()
+        .filter(|c| {
+            c.flags
+                .iter()
+                .any(|f| f.contains("leaves the small-motion model"))
+        })
+        .map(|c| c.name.as_str())
+        .collect();
+    assert_eq!(leaves, ["fig09", "fig11", "fig13"]);
+    for c in &r.cases {
+        let m = c.metrics.as_ref().unwrap();
+        assert!(m.max_instantaneous_sideslip_deg > 10.0, "{}", c.spec.name);
+        assert!(m.max_mean_sideslip_deg < m.max_instantaneous_sideslip_deg);
+        assert!(m.max_mean_yaw_rate_degps < m.max_abs_yaw_rate_degps);
+    }
+    let fig11 = r.cases.iter().find(|c| c.spec.name == "fig11").unwrap();
+    let m11 = fig11.metrics.as_ref().unwrap();
+    assert!(
+        (m11.max_mean_sideslip_deg - 26.6).abs() < 0.1
+            && (m11.max_instantaneous_sideslip_deg - 32.6).abs() < 0.1,
+        "{m11:?}"
+    );
+    // A claim close to its bound is given with its units and its test.
+    let fig08 = &ctx.cases[2];
+    assert!(
+        fig08.flags.iter().any(|f| f.starts_with(
+            "C2.8 (sway force less than 60 N) holds close to its bound: 59.42 N against < 60.00 N"
+        )),
+        "{:?}",
+        fig08.flags
+    );
+    // Bode and Nyquist captions name the paper's figure, not the case's file name.
+    let margins = ctx.margins.as_ref().unwrap();
+    assert!(margins.rows.iter().all(|r| r[0].starts_with("Fig. ")));
     assert_eq!(ctx.claims.len(), r.claims.len());
     assert!(ctx.claims.iter().any(|c| c.verdict == "does not hold"));
     assert!(
@@ -209,7 +276,7 @@ fn margins_section_tables_every_case_and_draws_its_loop() {
     assert_eq!(m.cases.len(), 8);
     // fig06: the paper's LQR at 8 Hz, d_cg = 0; fig10: the inverse loop there.
     let fig06 = &m.rows[0];
-    assert_eq!(fig06[0], "fig06");
+    assert_eq!(fig06[0], "Fig. 6");
     assert_eq!(fig06[1], "LQR");
     assert_eq!(fig06[2], "18.58° at 3.399 rad/s");
     assert_eq!(fig06[3], "0.534 (−5.44 dB) at 1.511 rad/s");
@@ -222,7 +289,10 @@ fn margins_section_tables_every_case_and_draws_its_loop() {
     assert_eq!(fig06[7], "4.229 (+12.52 dB) at π/T*");
     assert_eq!(fig06[9], "stable");
     let fig10 = &m.rows[4];
-    assert_eq!((fig10[0].as_str(), fig10[1].as_str()), ("fig10", "inverse"));
+    assert_eq!(
+        (fig10[0].as_str(), fig10[1].as_str()),
+        ("Fig. 10", "inverse")
+    );
     assert_eq!(fig10[2], "12.50° at 4.128 rad/s");
     // Captions say which loop each figure is of.
     assert!(

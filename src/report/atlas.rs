@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{num, opt};
+use super::format::{num, opt, sci, short};
 use super::{FigureFile, ReportError, write_page};
 use crate::figures::{
     self, CurvesData, MarginMapData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves,
@@ -269,7 +269,11 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                     "{} at z = −1 side, {} at z = +1 side",
                     m.crossings_negative, m.crossings_positive
                 ),
-                format!("{:.1e}", m.boundary_error),
+                if m.boundary.is_empty() {
+                    "— (no boundary)".to_string()
+                } else {
+                    sci(m.boundary_error, 1)
+                },
             ]
         })
         .collect();
@@ -533,10 +537,10 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         summary: format!(
             "{} design points (f from {} to {} Hz, d_cg from {} to {} m, n_s ∈ {{{}}}): {} nonminimum phase, {} without a stabilizing LQR solution or with a zero on the unit circle.",
             r.summary.points,
-            r.freq.first().copied().unwrap_or(0.0),
-            r.freq.last().copied().unwrap_or(0.0),
-            r.d_cg.first().copied().unwrap_or(0.0),
-            r.d_cg.last().copied().unwrap_or(0.0),
+            short(r.freq.first().copied().unwrap_or(0.0)),
+            short(r.freq.last().copied().unwrap_or(0.0)),
+            short(r.d_cg.first().copied().unwrap_or(0.0)),
+            short(r.d_cg.last().copied().unwrap_or(0.0)),
             r.maps
                 .iter()
                 .map(|m| m.n_s.to_string())

@@ -4,7 +4,9 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{cx, factor_db, list, num, opt, reals, residual, sci_num, tiny_deg};
+use super::format::{
+    factor_db, num, opt, reals, residual, root_list, roots, sci, sci_num, tiny_deg,
+};
 use super::{FigureFile, ReportError, write_page};
 use crate::analysis::Cx;
 use crate::figures::{
@@ -323,10 +325,17 @@ fn flag_words(c: &CaseResult, claims: &[ClaimResult]) -> Vec<String> {
         .flags
         .iter()
         .map(|f| match *f {
-            Flag::Sideslip { max_deg, limit_deg } => format!(
-                "sideslip atan(|v|/U) reaches {}° (fin-period oscillation included), beyond the {}° of a small-motion model",
-                num(max_deg, 1),
-                num(limit_deg, 0)
+            Flag::Sideslip {
+                max_mean_deg,
+                max_instantaneous_deg,
+                max_mean_yaw_rate_degps,
+                limit_deg,
+            } => format!(
+                "the vehicle leaves the small-motion model: its mean sideslip atan(|v̄|/U) (v̄ the fin-period mean of v) reaches {}°, beyond {}°, with a mean yaw rate up to {}°/s (instantaneous sideslip, the fin-period oscillation included: {}°)",
+                num(max_mean_deg, 1),
+                num(limit_deg, 0),
+                num(max_mean_yaw_rate_degps, 1),
+                num(max_instantaneous_deg, 1)
             ),
             Flag::BiasOutsideData { max_deg, limit_deg } if max_deg > limit_deg => format!(
                 "|β| reaches {}°, beyond the {}° of the CFD data the fin model is fitted to",
@@ -358,11 +367,10 @@ fn flag_words(c: &CaseResult, claims: &[ClaimResult]) -> Vec<String> {
         .iter()
         .filter(|cl| cl.close && same_key(primary_case(&cl.quantity), &key))
     {
+        let row = claim_row(cl);
         out.push(format!(
-            "{} holds close to its bound: {} against {}",
-            cl.id,
-            cl.measured.map_or("—".into(), |v| num(v, 3)),
-            num(cl.bound, 3)
+            "{} ({}) holds close to its bound: {} against {}",
+            cl.id, cl.statement, row.measured, row.test
         ));
     }
     out
@@ -405,11 +413,7 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                 .collect();
             SummaryRow {
                 name: c.spec.name.clone(),
-                figure: if c.spec.figure.is_empty() {
-                    c.spec.name.clone()
-                } else {
-                    c.spec.figure.clone()
-                },
+                figure: case_label(c),
                 controller: c.spec.controller.label().into(),
                 design: format!(
                     "{} Hz, d_cg = {} m ({})",
@@ -417,7 +421,7 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                     c.spec.d_cg,
                     position_words(c.spec.d_cg)
                 ),
-                zeros: list(
+                zeros: roots(
                     &c.design
                         .zeros
                         .iter()
@@ -665,11 +669,11 @@ fn model_context(r: &PaperResults) -> ModelContext {
         ],
         a: matrix(&r.model.a.iter().map(|x| x.to_vec()).collect::<Vec<_>>()),
         b0: matrix(&r.model.b0.iter().map(|x| x.to_vec()).collect::<Vec<_>>()),
-        poles: r.model.open_loop_poles.iter().map(|z| cx(z, 4)).collect(),
+        poles: root_list(&r.model.open_loop_poles, 4),
         stability: if r.model.directionally_unstable {
             format!(
                 "The vehicle is directionally unstable: the open-loop pole at {} lies in the right half-plane, so without control a small yaw disturbance grows.",
-                list(&r.model.unstable_poles, 4)
+                roots(&r.model.unstable_poles, 4)
             )
         } else {
             "The vehicle is directionally stable (no open-loop pole in the right half-plane)."
@@ -739,7 +743,7 @@ fn zero_rows(r: &PaperResults) -> Vec<ZeroRow> {
             } else {
                 reals(paper, 4)
             },
-            toolbox: list(&z, 4),
+            toolbox: roots(&z, 4),
             max_modulus: num(c.max_zero_modulus, 4),
             verdict: if c.design.nonminimum_phase {
                 "nonminimum phase".into()
@@ -786,7 +790,7 @@ fn case_context(
                         if v.is_empty() {
                             "none".to_string()
                         } else {
-                            list(v, 4)
+                            roots(v, 4)
                         }
                     };
                     design_lines.push(format!(
@@ -811,7 +815,7 @@ fn case_context(
         figure,
         pole_zero,
         gain,
-        closed_loop_poles: list(&c.closed_loop_poles, 4),
+        closed_loop_poles: roots(&c.closed_loop_poles, 4),
         design_lines,
         metrics: case_metrics(c),
         failure,
@@ -856,12 +860,15 @@ fn case_metrics(c: &CaseResult) -> Vec<Row> {
         );
         row(
             "largest |ψ[k] − ψ*| over the samples of the last 5 s",
-            format!("{:.1e}°", s.terminal_sample_error_deg),
+            format!("{}°", sci(s.terminal_sample_error_deg, 1)),
         );
     }
     if let Some(t) = &m.tracking {
         row(
-            &format!("max |y_a[k] − y_r[k]|, k ≥ {}", t.from_sample),
+            &format!(
+                "max |y_a[k] − y_r[k]|, k ≥ {} (from the relative degree on)",
+                t.from_sample
+            ),
             tiny_deg(t.sample_error_deg),
         );
         row(
@@ -1188,8 +1195,8 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
         rows.push(row(
             &format!("q{} / μ", i + 1),
             String::new(),
-            format!("{:.4e}", o.q[i] / o.mu),
-            format!("{:.4e}", r.q[i] / r.mu),
+            sci(o.q[i] / o.mu, 4),
+            sci(r.q[i] / r.mu, 4),
         ));
     }
     let gains = |g: Option<[f64; 4]>| {
@@ -1207,7 +1214,7 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
         if p.is_empty() {
             "—".to_string()
         } else {
-            list(p, 4)
+            roots(p, 4)
         }
     };
     rows.push(row(
@@ -1283,7 +1290,7 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
         heading,
         status: status.into(),
         class: class.into(),
-        diagnosis: o.diagnosis(),
+        diagnosis: o.explanation(),
         rows,
         figure,
     }
@@ -1294,6 +1301,16 @@ fn loop_words(c: &CaseResult) -> &'static str {
     match c.spec.controller {
         ControllerKind::Optimal => "LQR loop L(z) = K_a(zI − A_a)⁻¹B_a",
         ControllerKind::Inverse => "inverse controller's feedback loop L(z) = K(zI − A_d)⁻¹B_d",
+    }
+}
+
+/// A case as a reader names it: the paper's figure ("Fig. 6"), or the case's name when it
+/// reproduces no figure.
+fn case_label(c: &CaseResult) -> String {
+    if c.spec.figure.is_empty() {
+        c.spec.name.clone()
+    } else {
+        c.spec.figure.clone()
     }
 }
 
@@ -1308,7 +1325,7 @@ fn margin_row(c: &CaseResult, m: &Margins) -> Row {
     };
     let or_none = |v: Option<String>, w: Option<f64>| v.map_or("none".into(), |v| at(v, w));
     vec![
-        c.spec.name.clone(),
+        case_label(c),
         match c.spec.controller {
             ControllerKind::Optimal => "LQR".into(),
             ControllerKind::Inverse => "inverse".into(),
@@ -1365,6 +1382,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
             continue;
         };
         let n = &c.spec.name;
+        let label = case_label(c);
         let point = format!(
             "{} Hz, d_cg = {} m, n_s = {}",
             c.spec.freq, c.spec.d_cg, c.spec.n_s
@@ -1372,7 +1390,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
         let bode = FigureFile::new(
             &format!("{n}-bode"),
             format!(
-                "{n}: Bode plot of the {}, broken at the fin input β ({point}, T* = {} s), up to π/T* = {} rad/s; \
+                "{label}: Bode plot of the {}, broken at the fin input β ({point}, T* = {} s), up to π/T* = {} rad/s; \
                  green: the gain crossover and the phase margin; red: the gain margins at the phase crossovers.",
                 loop_words(c),
                 num(c.sample_period_s, 4),
@@ -1384,7 +1402,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
             bode.clone(),
             Figure::Bode(BodeData::new(
                 format!(
-                    "{n}: {} loop broken at β, {point}",
+                    "{label}: {} loop broken at β, {point}",
                     c.spec.controller.label()
                 ),
                 resp,
@@ -1395,7 +1413,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
         let nyq = FigureFile::new(
             &format!("{n}-nyquist"),
             format!(
-                "{n}: Nyquist plot of the same loop near −1, with the unit circle and the disk that the disk \
+                "{label}: Nyquist plot of the same loop near −1, with the unit circle and the disk that the disk \
                  margin α = {} keeps L out of (gain {} to {}, phase ±{}°).",
                 num(m.disk_margin, 3),
                 num(m.disk_gain_range.0, 3),
@@ -1407,7 +1425,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
         figures.push((
             nyq.clone(),
             Figure::Nyquist(NyquistData::new(
-                format!("{n}: {} loop near −1", c.spec.controller.label()),
+                format!("{label}: {} loop near −1", c.spec.controller.label()),
                 resp,
                 m,
             )),

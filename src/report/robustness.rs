@@ -309,8 +309,11 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                 FigureFile::new(
                     &format!("fan-{}", p.name),
                     format!(
-                        "{}: the first {} samples under the nominal gain ({} unstable, in red, clipped at ±3 ψ*).",
+                        "{} ({} Hz, d_cg = {} m, n_s = {}): the first {} samples under the nominal gain ({} unstable, in red, clipped at ±3 ψ*).",
                         p.name,
+                        p.summary.freq,
+                        p.summary.d_cg,
+                        p.summary.n_s,
                         p.fan.len(),
                         unstable
                     ),

@@ -1,6 +1,7 @@
 //! Terminal tables and CSV for the command line: plain text from results, formatting only.
 
-use super::format::cx_plain;
+use super::format::{cluster_roots, root_plain};
+use crate::analysis::Cx;
 use crate::analysis::DesignSummary;
 use crate::margins::Margins;
 use crate::sim::TimeResponse;
@@ -34,17 +35,17 @@ pub fn design_table(s: &DesignSummary) -> String {
     for z in &s.zeros {
         line(format!(
             "  zero  {:<28} |z| = {:.6}  {}, {}",
-            cx_plain(z.re, z.im),
+            plain(&[Cx { re: z.re, im: z.im }]).join(", "),
             z.modulus,
             z.location.describe(),
             z.kind.describe()
         ));
     }
-    for p in &s.poles {
+    for p in cluster_roots(&s.poles) {
         line(format!(
             "  pole  {:<28} |z| = {:.6}",
-            cx_plain(p.re, p.im),
-            p.re.hypot(p.im)
+            root_plain(&p),
+            p.value.re.hypot(p.value.im)
         ));
     }
     line(format!(
@@ -67,11 +68,11 @@ pub fn design_table(s: &DesignSummary) -> String {
                 "  K = [{:.6}, {:.6}, {:.6}, {:.6}]   (β = −K x_a, β in rad)",
                 k[0], k[1], k[2], k[3]
             ));
-            for p in &l.closed_loop_poles {
+            for p in cluster_roots(&l.closed_loop_poles) {
                 line(format!(
                     "  closed-loop pole  {:<28} |z| = {:.6}",
-                    cx_plain(p.re, p.im),
-                    p.re.hypot(p.im)
+                    root_plain(&p),
+                    p.value.re.hypot(p.value.im)
                 ));
             }
             if let Some(res) = l.riccati_residual {
@@ -85,11 +86,7 @@ pub fn design_table(s: &DesignSummary) -> String {
     line("inverse controller".into());
     match (&inv.c_a, &inv.reason) {
         (Some(c), _) => {
-            let removed: Vec<_> = inv
-                .removed_zeros
-                .iter()
-                .map(|z| cx_plain(z.re, z.im))
-                .collect();
+            let removed = plain(&inv.removed_zeros);
             line(format!(
                 "  removed zeros: {}",
                 if removed.is_empty() {
@@ -283,11 +280,7 @@ pub fn tune_table(o: &TuneOutcome) -> String {
             k[0], k[1], k[2], k[3]
         ));
     }
-    let poles: Vec<String> = o
-        .closed_loop_poles
-        .iter()
-        .map(|z| cx_plain(z.re, z.im))
-        .collect();
+    let poles = plain(&o.closed_loop_poles);
     s.push_str(&format!("poles          {}\n", poles.join(", ")));
     s.push_str("spec                 required     achieved  met\n");
     for (name, c) in o.specs.entries() {
@@ -481,4 +474,9 @@ pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
         }
     }
     o
+}
+
+/// Computed roots for terminal tables, one entry per distinct root with its multiplicity.
+fn plain(v: &[Cx]) -> Vec<String> {
+    cluster_roots(v).iter().map(root_plain).collect()
 }

@@ -561,9 +561,15 @@ pub struct CaseMetrics {
     /// Largest distance of the intersample heading from the line through the samples, after
     /// the first two samples \[deg\].
     pub intersample_deg: f64,
-    /// Largest sideslip angle |atan(v/U)| \[deg\].
-    pub max_sideslip_deg: f64,
-    /// Largest |r| \[deg/s\].
+    /// Largest sideslip angle of the vehicle's mean motion, atan(|v̄|/U) with v̄ the mean of v
+    /// over each whole fin period \[deg\]: what the small-motion question is about.
+    pub max_mean_sideslip_deg: f64,
+    /// Largest instantaneous sideslip angle atan(|v|/U), the fin-period oscillation included
+    /// \[deg\].
+    pub max_instantaneous_sideslip_deg: f64,
+    /// Largest |r̄| of the fin-period means of r \[deg/s\].
+    pub max_mean_yaw_rate_degps: f64,
+    /// Largest instantaneous |r| \[deg/s\].
     pub max_abs_yaw_rate_degps: f64,
     /// Step response (optimal cases).
     pub step: Option<CaseStep>,
@@ -737,10 +743,14 @@ pub const STABILIZABILITY_NEAR_M: f64 = 0.05;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "flag", rename_all = "snake_case")]
 pub enum Flag {
-    /// The sideslip leaves the small-motion model.
+    /// The mean motion's sideslip leaves the small-motion model.
     Sideslip {
-        /// Largest |atan(v/U)| \[deg\].
-        max_deg: f64,
+        /// Largest atan(|v̄|/U) of the fin-period means of v \[deg\].
+        max_mean_deg: f64,
+        /// Largest instantaneous atan(|v|/U), fin-period oscillation included \[deg\].
+        max_instantaneous_deg: f64,
+        /// Largest |r̄| of the fin-period means of r \[deg/s\].
+        max_mean_yaw_rate_degps: f64,
         /// The limit \[deg\].
         limit_deg: f64,
     },
@@ -1100,9 +1110,11 @@ fn run_case(
 
 fn flags(m: &CaseMetrics, design: &DesignSummary) -> Vec<Flag> {
     let mut out = Vec::new();
-    if m.max_sideslip_deg > SIDESLIP_LIMIT_DEG {
+    if m.max_mean_sideslip_deg > SIDESLIP_LIMIT_DEG {
         out.push(Flag::Sideslip {
-            max_deg: m.max_sideslip_deg,
+            max_mean_deg: m.max_mean_sideslip_deg,
+            max_instantaneous_deg: m.max_instantaneous_sideslip_deg,
+            max_mean_yaw_rate_degps: m.max_mean_yaw_rate_degps,
             limit_deg: SIDESLIP_LIMIT_DEG,
         });
     }
@@ -1140,6 +1152,13 @@ fn case_metrics(
     tracking_from: usize,
 ) -> CaseMetrics {
     let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // The vehicle's mean motion: the fin-period means the envelope panels draw.
+    let t_end = resp.t.last().copied().unwrap_or(0.0);
+    let max_abs_mean = |y: &[f64]| {
+        crate::trace::period_stats(&resp.t, y, 1.0 / c.freq, 0.0, t_end)
+            .iter()
+            .fold(0.0f64, |m, s| m.max(s[0].abs()))
+    };
     // One fin: f_y = F_y / 2, m_y = M_z / 2 − d_cg f_y.
     let fin_moment = resp.m_z.iter().zip(&resp.f_y).fold(0.0f64, |m, (mz, fy)| {
         m.max((mz / 2.0 - c.d_cg * fy / 2.0).abs())
@@ -1151,11 +1170,9 @@ fn case_metrics(
         max_abs_force_fin: max_abs(&resp.f_y) / 2.0,
         max_abs_moment_fin: fin_moment,
         intersample_deg: step::intersample_deviation(resp, 2.0 * resp.period).to_degrees(),
-        max_sideslip_deg: resp
-            .v
-            .iter()
-            .fold(0.0f64, |m, v| m.max((v.abs() / u).atan()))
-            .to_degrees(),
+        max_mean_sideslip_deg: (max_abs_mean(&resp.v) / u).atan().to_degrees(),
+        max_instantaneous_sideslip_deg: (max_abs(&resp.v) / u).atan().to_degrees(),
+        max_mean_yaw_rate_degps: max_abs_mean(&resp.r).to_degrees(),
         max_abs_yaw_rate_degps: max_abs(&resp.r).to_degrees(),
         step: None,
         tracking: None,

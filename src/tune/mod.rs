@@ -498,16 +498,30 @@ impl TuneOutcome {
         }
     }
 
-    /// A one-line account of an infeasible or unmet run (empty when met).
+    /// A one-line account of an infeasible or unmet run (empty when met), starting with the
+    /// status ("infeasible: …", "not met: …").
     pub fn diagnosis(&self) -> String {
+        let why = self.explanation();
+        match self.status {
+            TuneStatus::Met => why,
+            TuneStatus::NoStabilizingDesign => {
+                format!("no stabilizing LQR design at this point: {why}")
+            }
+            TuneStatus::Infeasible => format!("infeasible: {why}"),
+            TuneStatus::NotMet => format!("not met: {why}"),
+        }
+    }
+
+    /// The account of [`Self::diagnosis`] without the status word, for a page that shows the
+    /// status beside it.
+    pub fn explanation(&self) -> String {
         match self.status {
             TuneStatus::Met => String::new(),
-            TuneStatus::NoStabilizingDesign => format!(
-                "no stabilizing LQR design at this point: {}",
-                self.reason
-                    .as_deref()
-                    .unwrap_or("the Riccati equation has no solution")
-            ),
+            TuneStatus::NoStabilizingDesign => self
+                .reason
+                .as_deref()
+                .unwrap_or("the Riccati equation has no solution")
+                .to_string(),
             TuneStatus::Infeasible => {
                 let parts: Vec<String> = self.binding.iter().map(describe_binding).collect();
                 let why = if self.binding.iter().any(|b| b.steady_state.is_some()) {
@@ -515,7 +529,7 @@ impl TuneOutcome {
                 } else {
                     "no bias sequence switching every T* meets the specs"
                 };
-                format!("infeasible: {why}; {}", parts.join("; "))
+                format!("{why}; {}", parts.join("; "))
             }
             TuneStatus::NotMet => {
                 let broken: Vec<String> = self
@@ -555,7 +569,7 @@ impl TuneOutcome {
                     )
                 };
                 format!(
-                    "not met: a bias sequence meeting the specs exists, but the best LQR weights found (largest normalized violation {:.4}) miss: {}{lp}",
+                    "a bias sequence meeting the specs exists, but the best LQR weights found (largest normalized violation {:.4}) miss: {}{lp}",
                     self.worst_violation,
                     broken.join(", ")
                 )
