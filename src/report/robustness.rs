@@ -12,7 +12,9 @@ use crate::figures::{
     fan, probability_map,
 };
 use crate::robust::Distribution;
+use crate::robust::montecarlo::Figure as SpecFigure;
 use crate::robust::stats::Quantiles;
+use crate::robust::uncertainty::Param;
 use crate::studies::robustness::RobustnessResults;
 
 /// A table row of formatted values.
@@ -106,7 +108,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         .map(|u| {
             let unit = if u.param.is_absolute() { " m" } else { "" };
             vec![
-                u.param.name().to_string(),
+                format!("{} ({})", symbol(u.param), u.param.name()),
                 match u.distribution {
                     Distribution::Uniform => format!("uniform, ±{}{unit}", u.width),
                     Distribution::Normal => {
@@ -206,10 +208,11 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
             spec_rows.push(vec![
                 p.name.clone(),
                 format!(
-                    "{} {} {}",
-                    f.name(),
+                    "{} {} {}{}",
+                    figure_words(f).0,
                     if f.is_lower_bound() { "≥" } else { "≤" },
-                    o.spec.bound
+                    o.spec.bound,
+                    figure_words(f).1
                 ),
                 num(o.holds.fraction, 4),
                 interval(o.holds.ci95),
@@ -218,7 +221,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         let params = |e: &crate::robust::montecarlo::Extreme| {
             e.parameters
                 .iter()
-                .map(|v| format!("{} δ = {}", v.param.name(), num(v.delta, 4)))
+                .map(|v| format!("{} δ = {}", symbol(v.param), num(v.delta, 4)))
                 .collect::<Vec<_>>()
                 .join(", ")
         };
@@ -353,7 +356,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                 .summary
                 .sensitivity
                 .iter()
-                .map(|s| s.param.name().to_string())
+                .map(|s| symbol(s.param).to_string())
                 .collect(),
             values: p.summary.sensitivity.iter().map(|s| s.spearman).collect(),
         })
@@ -441,4 +444,44 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         atlas_note,
     };
     (context, figures)
+}
+
+/// A sampled parameter as the model writes it (MODEL.md's symbols); the study-file name is
+/// `Param::name`.
+fn symbol(p: Param) -> &'static str {
+    match p {
+        Param::U => "U",
+        Param::Mass => "m",
+        Param::Iz => "I_z",
+        Param::Xg => "x_G",
+        Param::YVdot => "Y_v̇",
+        Param::YRdot => "Y_ṙ",
+        Param::YV => "Y_v",
+        Param::YR => "Y_r",
+        Param::NVdot => "N_v̇",
+        Param::NRdot => "N_ṙ",
+        Param::NV => "N_v",
+        Param::NR => "N_r",
+        Param::FC => "f_c",
+        Param::FB => "f_b",
+        Param::MC => "m_c",
+        Param::MB => "m_b",
+        Param::DCg => "d_cg",
+    }
+}
+
+/// A figure of a spec in words, and its unit.
+fn figure_words(f: SpecFigure) -> (&'static str, &'static str) {
+    match f {
+        SpecFigure::SpectralRadius => ("spectral radius", ""),
+        SpecFigure::SettlingS => ("settling time", " s"),
+        SpecFigure::MaxBiasDeg => ("max |β|", "°"),
+        SpecFigure::WrongWayDeg => ("wrong-way swing", "°"),
+        SpecFigure::RippleDeg => ("ripple", "°"),
+        SpecFigure::GainMarginUpper => ("upper gain margin", ""),
+        SpecFigure::GainMarginLower => ("lower gain margin", ""),
+        SpecFigure::PhaseMarginDeg => ("phase margin", "°"),
+        SpecFigure::DelayMarginS => ("delay margin", " s"),
+        SpecFigure::DiskMargin => ("disk margin α", ""),
+    }
 }
