@@ -25,6 +25,16 @@ fn context_holds_formatted_values() {
     assert_eq!(ctx.tuning[0].status, "all specs met");
     assert_eq!(ctx.tuning[2].status, "infeasible");
     assert!(ctx.tuning[2].diagnosis.contains("max_undershoot_deg"));
+    // No empty cells: a row without a requirement says so.
+    for t in &ctx.tuning {
+        assert!(
+            t.rows
+                .iter()
+                .all(|r| r.iter().all(|c| !c.trim().is_empty())),
+            "{:?}",
+            t.rows
+        );
+    }
     // The status is said once: the page shows it beside the diagnosis.
     assert!(
         ctx.tuning[2]

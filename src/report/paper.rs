@@ -1194,7 +1194,7 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
     for i in 0..4 {
         rows.push(row(
             &format!("q{} / μ", i + 1),
-            String::new(),
+            "—".to_string(),
             sci(o.q[i] / o.mu, 4),
             sci(r.q[i] / r.mu, 4),
         ));
@@ -1206,7 +1206,7 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
     };
     rows.push(row(
         "K",
-        String::new(),
+        "—".to_string(),
         gains(o.gain),
         gains(t.reference_gain),
     ));
@@ -1219,7 +1219,7 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
     };
     rows.push(row(
         "closed-loop poles",
-        String::new(),
+        "—".to_string(),
         poles(&o.closed_loop_poles),
         poles(&t.reference_poles),
     ));
