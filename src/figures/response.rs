@@ -16,7 +16,7 @@ use crate::trace::{Envelope, Trace};
 
 /// Size of a response figure \[px\]: 960 wide, so that its 19-px text prints at 8 pt across
 /// the A4 text width.
-pub const SIZE: (u32, u32) = (960, 1480);
+pub const SIZE: (u32, u32) = (960, 1280);
 
 /// Font size of the smallest figure text (ticks, legends) \[px\].
 pub const TEXT_PX: u32 = 19;
