@@ -1099,6 +1099,7 @@ fn hewer_dd<const N: usize, const M: usize>(
     // K row-major M × N.
     let mut K: Vec<Dd> = (0..M * N).map(|i| d(K0[(i / N, i % N)])).collect();
     let mut P: Vec<Dd> = vec![Dd::default(); N * N];
+    let mut last_step = f64::INFINITY;
     for _ in 0..100 {
         *iterations += 1;
         // F = A − BK (row-major N × N), W = Q + KᵀRK.
@@ -1169,9 +1170,13 @@ fn hewer_dd<const N: usize, const M: usize>(
             size = size.max(a.0.abs());
         }
         K = K_next;
-        if step <= 1e-30 * size {
+        // Converged to the extra precision, or to the floor the conditioning of the Stein
+        // equation leaves (near an unreachable mode that floor is near double precision):
+        // once the steps are tiny and stop shrinking, further steps only move K in its noise.
+        if step <= 1e-30 * size || (step <= 1e-12 * size && step > 0.5 * last_step) {
             break;
         }
+        last_step = step;
     }
     let Pm = SMatrix::<f64, N, N>::from_fn(|i, j| P[i * N + j].0 + P[i * N + j].1);
     let Km = SMatrix::<f64, M, N>::from_fn(|a, j| K[a * N + j].0 + K[a * N + j].1);

@@ -171,3 +171,41 @@ fn unweighted_mode_on_the_unit_circle_is_reported() {
     .unwrap_err();
     assert_eq!(err, DareFailure::IndefiniteR);
 }
+
+/// Next to the stabilizability line (11.196 Hz, d_cg = 0.16734 m, n_s = 1: a zero of G(z)
+/// 1 mm from cancelling the unstable pole, |K| ≈ 6000) the DARE goes through the careful
+/// path. Its gain must match the stabilizing solution computed independently in 60-digit
+/// arithmetic (Hewer's iteration with an exact Kronecker solve, mpmath) for these exact
+/// matrices, to near double precision.
+#[test]
+fn a_gain_next_to_the_stabilizability_line_matches_a_60_digit_solution() {
+    let a_d = [
+        [0.9733498275469031, -0.04427584166466648, 0.0],
+        [-0.13246354381962805, 0.9940487074202083, 0.0],
+        [-0.005951293956594061, 0.08900713463139917, 1.0],
+    ];
+    let b_d = [0.47213427191549057, 0.7188245187200086, 0.03755310007736817];
+    let mut a = SMatrix::<f64, 4, 4>::zeros();
+    for i in 0..3 {
+        for j in 0..3 {
+            a[(i, j)] = a_d[i][j];
+        }
+    }
+    a[(3, 2)] = -1.0;
+    a[(3, 3)] = 1.0;
+    let b = SMatrix::<f64, 4, 1>::new(b_d[0], b_d[1], b_d[2], 0.0);
+    let q = SMatrix::<f64, 4, 4>::identity() * 1000.0;
+    let r = Matrix1::new(1.5);
+    let reference = [
+        -5801.0933222212391066,
+        3814.1213067043395951,
+        -36.71277790528524308,
+        0.89908335114765830501,
+    ];
+    let sol = solve_dare(&a, &b, &q, &r).expect("a stabilizing solution");
+    for (j, want) in reference.iter().enumerate() {
+        let rel = (sol.K[(0, j)] - want).abs() / want.abs();
+        assert!(rel < 1e-13, "K[{j}] = {} against {want}: {rel:e}", sol.K[(0, j)]);
+    }
+    assert!(spectral_radius(&(a - b * sol.K)) < 1.0);
+}
