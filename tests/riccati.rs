@@ -175,7 +175,7 @@ fn unweighted_mode_on_the_unit_circle_is_reported() {
 /// Next to the stabilizability line (11.196 Hz, d_cg = 0.16734 m, n_s = 1: a zero of G(z)
 /// 1 mm from cancelling the unstable pole, |K| ≈ 6000) the DARE goes through the careful
 /// path. Its gain must match the stabilizing solution computed independently in 60-digit
-/// arithmetic (Hewer's iteration with an exact Kronecker solve, mpmath) for these exact
+/// arithmetic (Hewer's iteration with an exact Kronecker solve, mpmath; rounded to double here) for these exact
 /// matrices, to near double precision.
 #[test]
 fn a_gain_next_to_the_stabilizability_line_matches_a_60_digit_solution() {
@@ -197,15 +197,19 @@ fn a_gain_next_to_the_stabilizability_line_matches_a_60_digit_solution() {
     let q = SMatrix::<f64, 4, 4>::identity() * 1000.0;
     let r = Matrix1::new(1.5);
     let reference = [
-        -5801.0933222212391066,
-        3814.1213067043395951,
-        -36.71277790528524308,
-        0.89908335114765830501,
+        -5801.093322221239,
+        3814.1213067043395,
+        -36.71277790528524,
+        0.8990833511476582,
     ];
     let sol = solve_dare(&a, &b, &q, &r).expect("a stabilizing solution");
     for (j, want) in reference.iter().enumerate() {
         let rel = (sol.K[(0, j)] - want).abs() / want.abs();
-        assert!(rel < 1e-13, "K[{j}] = {} against {want}: {rel:e}", sol.K[(0, j)]);
+        assert!(
+            rel < 1e-13,
+            "K[{j}] = {} against {want}: {rel:e}",
+            sol.K[(0, j)]
+        );
     }
     assert!(spectral_radius(&(a - b * sol.K)) < 1.0);
 }
