@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::analysis::DesignSpec;
 use crate::control::inverse::InverseController;
-use crate::control::lqr::{LqrController, LqrWeights};
+use crate::control::lqr::LqrWeights;
 use crate::control::reference::CommandGenerator;
 use crate::metrics::TrackingMetrics;
 use crate::report::{self, ReportError, text};
@@ -259,9 +259,6 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
     let point = spec.analyze()?;
     let realism = &req.realism;
     realism.validate().map_err(realism_error)?;
-    if realism.is_off() {
-        return simulate_plain(req, &point, stdout);
-    }
     if let Controller::Inverse { .. } = req.controller
         && let Some((option, value)) = realism.sampled_option()
     {
@@ -363,46 +360,6 @@ fn write_response(
         }
         None => out(stdout, &csv).map(|_| None),
     }
-}
-
-/// The paper's loop, every effect off.
-fn simulate_plain(
-    req: &SimulateRequest,
-    point: &crate::analysis::DesignPoint,
-    stdout: &mut dyn Write,
-) -> CommandResult<Option<String>> {
-    let spec = &req.design;
-    let plant = HybridPlant::new(
-        &spec.plant()?,
-        &spec.fins,
-        spec.freq,
-        spec.n_s,
-        spec.d_cg,
-        req.points_per_period,
-    )?;
-    let (response, summary) = match req.controller {
-        Controller::Optimal { setpoint_deg } => {
-            let design = point
-                .lqr
-                .as_ref()
-                .map_err(|e| CommandError::Failed(format!("optimal controller: {e}")))?;
-            let step = StepSpec {
-                setpoint_deg,
-                horizon: req.duration,
-                points_per_period: req.points_per_period,
-                ..StepSpec::default()
-            };
-            let mut ctrl = LqrController::new(design, step.setpoint());
-            let (m, resp) = step.run(&plant, &mut ctrl)?;
-            let summary = text::step_summary(&m);
-            (resp, summary)
-        }
-        Controller::Inverse {
-            amplitude_deg,
-            omega_r,
-        } => simulate_inverse(req, point, &plant, amplitude_deg, omega_r)?,
-    };
-    write_response(req, &response, &summary, stdout)
 }
 
 /// `bauv report`: runs a study file and writes its report; the folder and the figure count.

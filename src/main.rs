@@ -132,26 +132,8 @@ struct RobustArgs {
     /// Intersample points per fin period for the step figures [whole number ≥ 1]
     #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
     points_per_period: usize,
-    /// Fin bias saturation |β| ≤ B in the step [deg]
-    #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true)]
-    max_bias_deg: Option<f64>,
-    /// Largest change of β per switch in the step [deg]
-    #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true)]
-    rate_limit_deg: Option<f64>,
-    /// Anti-windup of the integral state (conditional integration) when a limit binds
-    #[arg(long)]
-    anti_windup: bool,
-    /// Heading sensor noise σ [deg]
-    #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
-    noise_deg: f64,
-    /// Heading quantization step [deg]
-    #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
-    quantization_deg: f64,
-    /// One sample of computation delay in the step
-    #[arg(long)]
-    delay: bool,
     #[command(flatten)]
-    effects: PlantEffectArgs,
+    realism: RealismArgs,
     /// Print one JSON object instead of a table
     #[arg(long)]
     json: bool,
@@ -368,6 +350,17 @@ struct SimulateArgs {
     /// Write the CSV to FILE instead of standard output
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    #[command(flatten)]
+    realism: RealismArgs,
+    /// Seed of the sensor noise and of the disturbance noise phases
+    #[arg(long, value_name = "S", default_value = "1")]
+    noise_seed: u64,
+}
+
+/// The realism options, shared by `simulate` and `robust`: the sampled law of the optimal
+/// controller, then the effects on the continuous plant.
+#[derive(Args, Debug)]
+struct RealismArgs {
     /// Fin bias saturation |β| ≤ B of the optimal controller [deg]
     #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true)]
     max_bias_deg: Option<f64>,
@@ -388,9 +381,21 @@ struct SimulateArgs {
     delay: bool,
     #[command(flatten)]
     effects: PlantEffectArgs,
-    /// Seed of the sensor noise and of the disturbance noise phases
-    #[arg(long, value_name = "S", default_value = "1")]
-    noise_seed: u64,
+}
+
+impl RealismArgs {
+    fn realism(&self) -> Result<bauv::robust::Realism, CommandError> {
+        Ok(bauv::robust::Realism {
+            max_bias_deg: self.max_bias_deg,
+            rate_limit_deg: self.rate_limit_deg,
+            anti_windup: self.anti_windup,
+            noise_deg: self.noise_deg,
+            quantization_deg: self.quantization_deg,
+            delay: self.delay,
+            servo_tau_s: self.effects.servo_tau,
+            disturbance: self.effects.disturbance()?,
+        })
+    }
 }
 
 /// The effects on the continuous plant, shared by `simulate` and `robust`.
@@ -608,16 +613,7 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
                 },
                 duration: a.duration,
                 points_per_period: a.points_per_period,
-                realism: bauv::robust::Realism {
-                    max_bias_deg: a.max_bias_deg,
-                    rate_limit_deg: a.rate_limit_deg,
-                    anti_windup: a.anti_windup,
-                    noise_deg: a.noise_deg,
-                    quantization_deg: a.quantization_deg,
-                    delay: a.delay,
-                    servo_tau_s: a.effects.servo_tau,
-                    disturbance: a.effects.disturbance()?,
-                },
+                realism: a.realism.realism()?,
                 noise_seed: a.noise_seed,
                 csv: a.csv,
             };
@@ -873,8 +869,8 @@ impl TuneArgs {
 
 impl RobustArgs {
     fn request(&self) -> Result<commands::RobustCommand, CommandError> {
+        use bauv::robust::RobustRequest;
         use bauv::robust::montecarlo::{Figure, Spec};
-        use bauv::robust::{Realism, RobustRequest};
         let uncertainty = uncertainty(&self.uniform, &self.normal)?;
         let mut specs = Vec::new();
         for item in self.spec.iter().flat_map(|s| s.split(',')) {
@@ -911,16 +907,7 @@ impl RobustArgs {
                     points_per_period: self.points_per_period,
                     ..Default::default()
                 },
-                realism: Realism {
-                    max_bias_deg: self.max_bias_deg,
-                    rate_limit_deg: self.rate_limit_deg,
-                    anti_windup: self.anti_windup,
-                    noise_deg: self.noise_deg,
-                    quantization_deg: self.quantization_deg,
-                    delay: self.delay,
-                    servo_tau_s: self.effects.servo_tau,
-                    disturbance: self.effects.disturbance()?,
-                },
+                realism: self.realism.realism()?,
                 specs,
                 ..RobustRequest::default()
             },

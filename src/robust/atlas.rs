@@ -79,24 +79,16 @@ impl AtlasRequest {
         self.fins.validate()?;
         self.weights.validate()?;
         self.uncertainty.validate()?;
-        for (name, len) in [("freq", self.freq.len()), ("d_cg", self.d_cg.len())] {
-            if len == 0 {
-                return Err(Error::invalid(
-                    name,
-                    "an empty list",
-                    "needs at least one value",
-                ));
-            }
-        }
-        for &f in &self.freq {
-            crate::error::check_positive("freq", f)?;
-        }
-        for &d in &self.d_cg {
-            crate::error::check_finite("d_cg", d)?;
-        }
         if self.n_s == 0 || self.n_s > 1000 {
             return Err(Error::invalid("n_s", self.n_s, "must be 1 to 1000"));
         }
+        // The axes are checked as a sweep's grid (non-empty, positive f, finite d_cg).
+        crate::sweep::Grid {
+            freq: self.freq.clone(),
+            d_cg: self.d_cg.clone(),
+            n_s: vec![self.n_s],
+        }
+        .validate()?;
         if self.samples == 0 {
             return Err(Error::invalid("samples", 0, "must be at least 1"));
         }
