@@ -48,6 +48,16 @@ pub enum CommandError {
         /// The path.
         path: String,
     },
+    /// An output would overwrite or remove an input of the same run (exit status 2).
+    #[error("{output} {path} would overwrite or remove the input {input}; write elsewhere")]
+    OutputIsInput {
+        /// The output (option or folder).
+        output: String,
+        /// The input it collides with.
+        input: String,
+        /// The output path.
+        path: String,
+    },
     /// Writing or reading a report failed (exit status 1; 2 for a folder bauv did not write).
     #[error(transparent)]
     Report(#[from] ReportError),
@@ -78,9 +88,13 @@ impl CommandError {
             | CommandError::Study(_)
             | CommandError::Invalid(_)
             | CommandError::SameOutput { .. }
+            | CommandError::OutputIsInput { .. }
             | CommandError::Shards { .. }
-            | CommandError::Report(ReportError::Store(StoreError::NotAReport { .. }))
-            | CommandError::Store(StoreError::NotAReport { .. }) => 2,
+            | CommandError::Report(ReportError::Store(
+                StoreError::NotAReport { .. } | StoreError::Input { .. },
+            ))
+            | CommandError::Report(ReportError::FileName { .. } | ReportError::Undrawable(_))
+            | CommandError::Store(StoreError::NotAReport { .. } | StoreError::Input { .. }) => 2,
             _ => 1,
         }
     }
@@ -370,8 +384,16 @@ pub fn report(study: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, usize
         || PathBuf::from("reports").join(&study.name),
         Path::to_path_buf,
     );
-    // Refuse before computing: the folder must be one bauv may replace.
+    // Refuse before computing: the folder must be one bauv may replace, and replacing it
+    // must not remove the study file.
     store::may_replace(&dir)?;
+    if store::inside(study_file, &dir) {
+        return Err(CommandError::OutputIsInput {
+            output: "the report folder".into(),
+            input: format!("study file {}", study_file.display()),
+            path: dir.display().to_string(),
+        });
+    }
     let results = crate::studies::run_study(&study)
         .map_err(|e| CommandError::Failed(format!("{}: {e}", study_file.display())))?;
     let written = report::write_report(&results, &dir)?;
@@ -380,6 +402,18 @@ pub fn report(study: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, usize
 
 /// `bauv redraw`: re-renders a report from its `results.json`, computing nothing.
 pub fn redraw(report_dir: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, usize)> {
+    // In place is the usual redraw; another folder must not hold the report being read.
+    if let Some(out) = out
+        && !store::same_file(out, report_dir)
+        && store::inside(report_dir, out)
+    {
+        return Err(CommandError::OutputIsInput {
+            output: "the output folder".into(),
+            input: format!("report {}", report_dir.display()),
+            path: out.display().to_string(),
+        });
+    }
+    store::may_replace(out.unwrap_or(report_dir))?;
     let written = report::redraw(report_dir, out)?;
     Ok((written.dir, written.figures.len()))
 }
@@ -467,7 +501,7 @@ pub fn sweep(
     }
     let target = req.json.as_ref().or(req.csv.as_ref());
     if let (Some(a), Some(b)) = (target, &req.boundary)
-        && same_file(a, b)
+        && store::same_file(a, b)
     {
         return Err(CommandError::SameOutput {
             first: if req.json.is_some() { "json" } else { "csv" },
@@ -532,19 +566,6 @@ fn write_boundary(run: &crate::sweep::SweepRun, path: &Path) -> CommandResult<us
         writeln!(w).map_err(io)
     })?;
     Ok(points.len())
-}
-
-fn same_file(a: &Path, b: &Path) -> bool {
-    let canon = |p: &Path| {
-        let dir = p
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        std::fs::canonicalize(dir)
-            .ok()
-            .map(|d| d.join(p.file_name().unwrap_or_default()))
-    };
-    a == b || (canon(a).is_some() && canon(a) == canon(b))
 }
 
 /// How a sweep's records are written.
@@ -824,6 +845,15 @@ fn read_shard<T: serde::de::DeserializeOwned>(path: &Path) -> CommandResult<T> {
 /// one kind, one request, one M, each K once.
 pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
     let files = &req.files;
+    if let Some(b) = &req.boundary
+        && let Some(f) = files.iter().find(|f| store::same_file(f, b))
+    {
+        return Err(CommandError::OutputIsInput {
+            output: "`--boundary`".into(),
+            input: format!("shard file {}", f.display()),
+            path: b.display().to_string(),
+        });
+    }
     let headers = files
         .iter()
         .map(|p| read_shard::<ShardHeader>(p))

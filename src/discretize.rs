@@ -98,8 +98,10 @@ pub const MAX_DCG: f64 = 1e3;
 /// zeros and swamps the stable pole: the model has lost the accuracy a verdict needs.
 pub const MAX_GROWTH: f64 = 1e6;
 
-fn check_design(freq: f64, n_s: u32, d_cg: f64) -> Result<()> {
-    check_positive("freq", freq)?;
+/// Checks a design point's (f, n_s, d_cg) against the model's limits: f within
+/// [`crate::sizing::MAX_FREQ_HZ`], n_s ≥ 1, |d_cg| ≤ [`MAX_DCG`].
+pub fn check_design(freq: f64, n_s: u32, d_cg: f64) -> Result<()> {
+    crate::sizing::freq("freq", freq)?;
     if n_s == 0 {
         return Err(Error::invalid("n_s", n_s, "must be a whole number ≥ 1"));
     }
@@ -141,7 +143,7 @@ fn check_growth(field: &str, value: impl ToString, span_s: f64, m: &Matrix3<f64>
 impl PeriodMap {
     /// Computes the one-period map exactly.
     pub fn new(model: &YawModel, fins: &FinData, freq: f64) -> Result<Self> {
-        check_positive("freq", freq)?;
+        crate::sizing::freq("freq", freq)?;
         fins.validate()?;
         let tf = 1.0 / freq;
         let omega = 2.0 * PI * freq;
@@ -339,7 +341,7 @@ pub struct ForcedStep {
 impl ForcedStep {
     /// Computes the step by two Van Loan exponentials of size 3 + 2N + 1.
     pub fn new(model: &YawModel, pair: &PairCoefficients, freq: f64, tau: f64) -> Result<Self> {
-        check_positive("freq", freq)?;
+        crate::sizing::freq("freq", freq)?;
         check_positive("tau", tau)?;
         let k = pair.force_c.len();
         let n = k / 2;

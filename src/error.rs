@@ -28,7 +28,7 @@ impl Error {
         value: impl ToString,
         reason: impl Into<String>,
     ) -> Self {
-        let value = value.to_string();
+        let value = printable(&value.to_string());
         // A number printed in full can run to hundreds of digits: show it in short form.
         let value = match value.parse::<f64>() {
             Ok(x) if value.len() > 24 => format_value(x),
@@ -80,4 +80,22 @@ pub fn format_value(value: f64) -> String {
     } else {
         value.to_string()
     }
+}
+
+/// Text for a one-line message: control characters (newlines, NUL, escape sequences) are
+/// written as escapes (`\n`, `\u{0}`), so a value from a file or an option cannot break the
+/// line or drive the terminal.
+pub fn printable(text: &str) -> String {
+    if !text.chars().any(char::is_control) {
+        return text.to_string();
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }

@@ -25,7 +25,12 @@ pub const TOLERANCE: f64 = 1e-9;
 /// The unstable eigenvalue of A_d (largest modulus above 1, real) and its unit left
 /// eigenvector; `None` when A_d has no real eigenvalue outside the unit circle.
 pub fn unstable_mode(A_d: &Matrix3<f64>) -> Option<(f64, Vector3<f64>)> {
-    let eig = A_d.complex_eigenvalues();
+    // Bounded routines only: nalgebra's unbounded Schur iteration can loop on matrices that
+    // differ from the identity by rounding (very high fin frequencies).
+    if !A_d.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let eig = crate::eig::eigenvalues_of(A_d)?;
     let lambda = eig
         .iter()
         .filter(|z| z.im.abs() < 1e-9 * (1.0 + z.re.abs()) && z.re.abs() > 1.0 + 1e-9)
@@ -33,7 +38,7 @@ pub fn unstable_mode(A_d: &Matrix3<f64>) -> Option<(f64, Vector3<f64>)> {
         .max_by(|a, b| a.abs().total_cmp(&b.abs()))?;
     // wᵀ(A_d − λI) = 0: the right singular vector of (A_d − λI)ᵀ for its smallest singular value.
     let m = (A_d - Matrix3::identity() * lambda).transpose();
-    let svd = m.svd(false, true);
+    let svd = nalgebra::SVD::try_new(m, false, true, f64::EPSILON, 200)?;
     let v_t = svd.v_t?;
     let (i, _) = svd
         .singular_values

@@ -99,3 +99,34 @@ pub fn harmonics(len: usize) -> Result<()> {
     }
     Ok(())
 }
+
+/// Highest fin frequency the model is evaluated at \[Hz\]. Fish and robotic pectoral fins
+/// flap below about 20 Hz; far above this the fin period is so short that every zero of
+/// G(z) crowds z = 1 and the CFD forcing has no meaning, while the eigenvalue routines meet
+/// matrices that differ from the identity by rounding only.
+pub const MAX_FREQ_HZ: f64 = 1e3;
+
+/// Checks a fin frequency: finite, positive, at most [`MAX_FREQ_HZ`].
+pub fn freq(field: &str, freq: f64) -> Result<()> {
+    if !(freq.is_finite() && freq > 0.0) {
+        return Err(Error::invalid(field, freq, "must be a positive number"));
+    }
+    if freq > MAX_FREQ_HZ {
+        return Err(Error::invalid(
+            field,
+            freq,
+            format!("the fin frequency is at most {MAX_FREQ_HZ:.0} Hz"),
+        ));
+    }
+    Ok(())
+}
+
+/// Largest study file read \[bytes\]; a committed study is a few kilobytes.
+pub const MAX_STUDY_BYTES: u64 = 16 << 20;
+
+/// Largest `results.json` read by `bauv redraw` \[bytes\]; the committed paper report's is
+/// about 3 MB.
+pub const MAX_RESULTS_BYTES: u64 = 256 << 20;
+
+/// Largest shard file read by `bauv merge` \[bytes\].
+pub const MAX_SHARD_BYTES: u64 = 2 << 30;

@@ -41,6 +41,15 @@ pub enum StoreError {
         /// The folder.
         path: String,
     },
+    /// An input file cannot be used: missing, unreadable, a folder, too large, not UTF-8
+    /// text, or not what it claims to be (exit status 2, as for any bad input).
+    #[error("{path}: {message}")]
+    Input {
+        /// The file, with line and column and the field path where known.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
     /// Results could not be serialized or parsed.
     #[error("{path}: {message}")]
     Json {
@@ -150,13 +159,95 @@ pub fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Erro
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
-/// Reads results stored by [`round_trip`]'s text.
-pub fn read_json<T: DeserializeOwned>(path: &Path) -> StoreResult<T> {
-    let text = std::fs::read_to_string(path).map_err(io_error(path))?;
-    serde_json::from_str(&text).map_err(|e| StoreError::Json {
-        path: format!("{}:{}:{}", path.display(), e.line(), e.column()),
-        message: e.to_string(),
+/// Reads the bytes of an input file, at most `cap` of them: a larger file, or a device that
+/// never ends (`/dev/zero`), is refused once the cap is passed, before it fills memory.
+pub fn read_capped(path: &Path, cap: u64) -> StoreResult<Vec<u8>> {
+    use std::io::Read;
+    let input = |message: String| StoreError::Input {
+        path: path.display().to_string(),
+        message,
+    };
+    let reason = |e: std::io::Error| match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".to_string(),
+        std::io::ErrorKind::IsADirectory => "is a folder, not a file".to_string(),
+        _ => format!("cannot read: {e}"),
+    };
+    if std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+        return Err(input("is a folder, not a file".into()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| input(reason(e)))?;
+    let mut bytes = Vec::new();
+    file.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| input(reason(e)))?;
+    if bytes.len() as u64 > cap {
+        return Err(input(format!(
+            "larger than the limit of {} MiB for this kind of file",
+            cap >> 20
+        )));
+    }
+    Ok(bytes)
+}
+
+/// Reads an input file as UTF-8 text of at most `cap` bytes ([`read_capped`]); a leading
+/// byte-order mark is skipped, bytes that are not UTF-8 are refused with their line and
+/// column.
+pub fn read_text(path: &Path, cap: u64) -> StoreResult<String> {
+    let mut bytes = read_capped(path, cap)?;
+    if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
+        bytes.drain(..3);
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+        let col = at - before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1) + 1;
+        StoreError::Input {
+            path: format!("{}:{line}:{col}", path.display()),
+            message: "not UTF-8 text (bauv reads UTF-8 JSON)".into(),
+        }
     })
+}
+
+/// Parses JSON text read from `path` as `T`; an error names the line, the column and the
+/// field path (`cases[0].spec.name`).
+pub fn parse_json<T: DeserializeOwned>(text: &str, path: &Path) -> StoreResult<T> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+        let field = e.path().to_string();
+        let inner = e.into_inner();
+        let (line, column) = (inner.line(), inner.column());
+        StoreError::Input {
+            path: if field.is_empty() || field == "." {
+                format!("{}:{line}:{column}", path.display())
+            } else {
+                format!("{}:{line}:{column}: {field}", path.display())
+            },
+            message: json_message(&inner),
+        }
+    })?;
+    de.end().map_err(|e| StoreError::Input {
+        path: format!("{}:{}:{}", path.display(), e.line(), e.column()),
+        message: "unexpected text after the JSON value".into(),
+    })?;
+    Ok(value)
+}
+
+/// serde_json's message without its trailing " at line L column C" (the position is given
+/// before the path), with control characters escaped.
+pub fn json_message(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let text = match text.rfind(" at line ") {
+        Some(i) => text[..i].to_string(),
+        None => text,
+    };
+    crate::study::readable(&text)
+}
+
+/// Reads results stored by [`round_trip`]'s text, as an input file of at most `cap` bytes.
+pub fn read_json<T: DeserializeOwned>(path: &Path, cap: u64) -> StoreResult<T> {
+    let text = read_text(path, cap)?;
+    parse_json(&text, path)
 }
 
 /// Writes figure data beside a figure: compact rounded JSON with a final newline.
@@ -257,14 +348,86 @@ fn remove_stale(dir: &Path, name: &str) {
     }
 }
 
-/// Follows symbolic links so that an output given as a link is written through it.
-fn resolve(path: &Path) -> PathBuf {
+/// Most symbolic links followed in a row before a path is called a loop (as Linux's
+/// `MAXSYMLINKS`).
+const MAX_LINKS: usize = 40;
+
+/// The path an output is written to: symbolic links followed (an output given as a link,
+/// to a file or to a folder, is written through it, and so is a dangling link: its target
+/// is created), a trailing `.` dropped. A link that loops is refused.
+pub fn resolve_output(path: &Path) -> StoreResult<PathBuf> {
     // `rep/.` is `rep`: components drop the trailing `.`.
-    let path = &path.components().collect::<PathBuf>();
-    std::fs::canonicalize(path)
-        .ok()
-        .filter(|_| std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()))
-        .unwrap_or_else(|| path.to_path_buf())
+    let start: PathBuf = path.components().collect();
+    let is_link =
+        |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink());
+    if !is_link(&start) {
+        return Ok(start);
+    }
+    if std::fs::metadata(&start).is_ok() {
+        // It leads to something: write there. What has no path of its own (the pipe behind
+        // /dev/stdout) is written through the link itself.
+        return Ok(std::fs::canonicalize(&start).unwrap_or(start));
+    }
+    // Dangling, or a loop: follow it by hand.
+    let mut p = start;
+    for _ in 0..MAX_LINKS {
+        if !is_link(&p) {
+            return Ok(p);
+        }
+        let target = std::fs::read_link(&p).map_err(io_error(&p))?;
+        p = match p.parent() {
+            Some(dir) if target.is_relative() => dir.join(target),
+            _ => target,
+        }
+        .components()
+        .collect();
+    }
+    Err(StoreError::Io {
+        path: path.display().to_string(),
+        message: format!("a symbolic link that loops (more than {MAX_LINKS} links in a row)"),
+    })
+}
+
+/// A path with every link resolved as far as it exists: the canonical path where it exists,
+/// else the canonical parent joined with the name (an output not written yet).
+fn canonical(path: &Path) -> Option<PathBuf> {
+    let p = resolve_output(path).ok()?;
+    if let Ok(c) = std::fs::canonicalize(&p) {
+        return Some(c);
+    }
+    let name = p.file_name()?;
+    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    Some(std::fs::canonicalize(dir).ok()?.join(name))
+}
+
+/// The (device, inode) of the file a path leads to, where it exists.
+#[cfg(unix)]
+fn identity(path: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn identity(_path: &Path) -> Option<(u64, u64)> {
+    None
+}
+
+/// Whether two paths lead to the same file or folder: by file identity where both exist
+/// (links, hard links and `..` included), else by their resolved paths.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    if let (Some(x), Some(y)) = (identity(a), identity(b)) {
+        return x == y;
+    }
+    a == b || matches!((canonical(a), canonical(b)), (Some(x), Some(y)) if x == y)
+}
+
+/// Whether `path` is the folder `dir` or lies inside it, links resolved: replacing `dir`
+/// would then remove it.
+pub fn inside(path: &Path, dir: &Path) -> bool {
+    match (canonical(path), canonical(dir)) {
+        (Some(p), Some(d)) => p.starts_with(&d),
+        _ => false,
+    }
 }
 
 fn parent_and_name(path: &Path) -> StoreResult<(PathBuf, String)> {
@@ -293,7 +456,7 @@ pub fn atomic_file<T, E: From<StoreError>>(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> Result<T, E>,
 ) -> Result<T, E> {
-    let path = &resolve(path);
+    let path = &resolve_output(path)?;
     let fail = |e: std::io::Error| E::from(io_error(path)(e));
     if std::fs::metadata(path).is_ok_and(|m| !m.file_type().is_file()) {
         let file = std::fs::OpenOptions::new()
@@ -331,6 +494,7 @@ pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> StoreResult<()> {
 /// Whether `dir` may be replaced by a report: it does not exist, is empty, or holds
 /// [`MARKER`].
 pub fn may_replace(dir: &Path) -> StoreResult<()> {
+    let dir = &resolve_output(dir)?;
     match std::fs::symlink_metadata(dir) {
         Err(_) => Ok(()),
         Ok(m) if !m.is_dir() => Err(StoreError::Io {
@@ -393,7 +557,7 @@ pub fn atomic_dir<T, E: From<StoreError>>(
     out: &Path,
     fill: impl FnOnce(&Path) -> Result<T, E>,
 ) -> Result<T, E> {
-    let out = &resolve(out);
+    let out = &resolve_output(out)?;
     may_replace(out)?;
     let (parent, name) = parent_and_name(out)?;
     std::fs::create_dir_all(&parent).map_err(|e| E::from(io_error(&parent)(e)))?;

@@ -136,6 +136,58 @@ pub(crate) fn at_least_one(path: &str, n: u32) -> Result<(), FieldError> {
     }
 }
 
+/// Checks that a stored array has the length its grid claims.
+pub(crate) fn length(path: &str, len: usize, expected: usize) -> Result<(), FieldError> {
+    if len == expected {
+        Ok(())
+    } else {
+        Err(FieldError::bad(
+            path,
+            format!("an array of {len}"),
+            &format!("must hold {expected} entries, one per point of its axis"),
+        ))
+    }
+}
+
+/// Checks that a stored map holds `rows` rows of `cols` entries (its two axes).
+pub(crate) fn shape<T>(path: &str, map: &[Vec<T>], rows: usize, cols: usize) -> Result<(), FieldError> {
+    length(path, map.len(), rows)?;
+    for (i, row) in map.iter().enumerate() {
+        length(&format!("{path}[{i}]"), row.len(), cols)?;
+    }
+    Ok(())
+}
+
+/// Checks the curve `(x, y)` of a figure: as many ordinates as abscissae.
+pub(crate) fn curve(path: &str, c: &crate::trace::Curve) -> Result<(), FieldError> {
+    length(&format!("{path}.y"), c.y.len(), c.x.len())
+}
+
+/// Checks the file stems a report derives from names: each is a valid name and none is used
+/// twice or by a file every report has (`results.json`). `owners` are (field path, stem).
+pub(crate) fn distinct_stems<'a>(
+    owners: impl IntoIterator<Item = (String, String)>,
+    fixed: &[&'a str],
+) -> Result<(), FieldError> {
+    let mut seen: Vec<(String, String)> = fixed
+        .iter()
+        .chain(&["results"])
+        .map(|s| (s.to_string(), format!("the report's {s} file")))
+        .collect();
+    for (path, stem) in owners {
+        if let Some((_, owner)) = seen.iter().find(|(s, _)| *s == stem) {
+            return Err(FieldError {
+                path,
+                message: format!(
+                    "its figure file \"{stem}\" would also be written for {owner}; rename one of them"
+                ),
+            });
+        }
+        seen.push((stem, path));
+    }
+    Ok(())
+}
+
 /// Longest name accepted: names become file names.
 pub const MAX_NAME: usize = 64;
 
@@ -212,27 +264,23 @@ const HEADER_KEYS: [&str; 6] = ["name", "title", "kind", "vehicle", "fins", "wei
 impl Study {
     /// Reads and validates a study file.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let bytes = std::fs::read(path).map_err(|e| StudyError {
-            file: path.to_path_buf(),
-            position: None,
-            path: None,
-            message: format!("cannot read: {e}"),
-        })?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            let at = e.utf8_error().valid_up_to();
-            let before = &e.as_bytes()[..at];
-            let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-            let col = at
-                - before
-                    .iter()
-                    .rposition(|&b| b == b'\n')
-                    .map_or(0, |i| i + 1)
-                + 1;
+        // At most MAX_STUDY_BYTES (so /dev/zero is refused), a byte-order mark skipped.
+        let text = crate::store::read_text(path, crate::sizing::MAX_STUDY_BYTES).map_err(|e| {
+            let (position, message) = match &e {
+                crate::store::StoreError::Input { path: at, message } => {
+                    // "file:line:col" when the bytes are not UTF-8.
+                    let mut parts = at.rsplitn(3, ':');
+                    let col = parts.next().and_then(|c| c.parse().ok());
+                    let line = parts.next().and_then(|l| l.parse().ok());
+                    (line.zip(col), message.clone())
+                }
+                other => (None, other.to_string()),
+            };
             StudyError {
                 file: path.to_path_buf(),
-                position: Some((line, col)),
+                position,
                 path: None,
-                message: "not UTF-8 text (study files are UTF-8 JSON)".into(),
+                message,
             }
         })?;
         Study::parse(&text, path)
@@ -320,6 +368,20 @@ impl ModelSpec {
     }
 }
 
+/// serde's wording made readable: what an untagged axis accepts, what trailing text is;
+/// control characters escaped.
+pub(crate) fn readable(message: &str) -> String {
+    let message = if message.starts_with("data did not match any variant of untagged enum Axis") {
+        "expected an axis: {\"start\": a, \"stop\": b, \"count\": n} or a list of numbers"
+            .to_string()
+    } else if message.starts_with("trailing characters") {
+        "unexpected text after the JSON value (a file holds one JSON object)".to_string()
+    } else {
+        message.to_string()
+    };
+    crate::error::printable(&message)
+}
+
 /// A value shown in a message, cut short when long.
 fn shorten(s: &str) -> String {
     if s.chars().count() <= 40 {
@@ -346,6 +408,7 @@ fn deserialize<T: DeserializeOwned>(
             Some(i) => message[..i].to_string(),
             None => message,
         };
+        let message = readable(&message);
         StudyError {
             file: file.to_path_buf(),
             position: (inner.line() > 0).then(|| (inner.line(), inner.column())),

@@ -85,10 +85,10 @@ impl Grid {
             }
         }
         for &f in &self.freq {
-            crate::error::check_positive("freq", f)?;
+            crate::sizing::freq("freq", f)?;
         }
         for &d in &self.d_cg {
-            crate::error::check_finite("d_cg", d)?;
+            crate::discretize::check_design(1.0, 1, d)?;
         }
         if let Some(&n) = self.n_s.iter().find(|&&n| n == 0) {
             return Err(Error::invalid("n_s", n, "must be a whole number ≥ 1"));
@@ -152,10 +152,11 @@ pub struct SweepRecord {
     pub reason: Option<String>,
     /// Zeros of G(z), largest modulus first.
     pub zeros: Vec<RecordZero>,
-    /// Largest zero modulus.
-    pub max_zero_modulus: f64,
-    /// Some zero on or outside the unit circle.
-    pub nonminimum_phase: bool,
+    /// Largest zero modulus (`None` where the model itself is refused, as `bauv analyze`
+    /// refuses it: e^{AT*} grows past [`crate::discretize::MAX_GROWTH`]).
+    pub max_zero_modulus: Option<f64>,
+    /// Some zero on or outside the unit circle (`None` where the model is refused).
+    pub nonminimum_phase: Option<bool>,
     /// Kind of the largest zero outside the disk.
     pub offending_zero: Option<ZeroKind>,
     /// Open-loop poles.
@@ -176,6 +177,31 @@ pub struct SweepRecord {
     /// Margins of the inverse controller's feedback loop L(z) = K (zI − A_d)⁻¹ B_d, broken at
     /// β (the `analyze --json` `inverse.margins`; `None` without an inverse design).
     pub inverse_margins: Option<Margins>,
+}
+
+impl SweepRecord {
+    /// A point whose model is refused: status `failed`, the reason, and no number.
+    pub fn refused(freq: f64, d_cg: f64, n_s: u32, reason: String) -> Self {
+        SweepRecord {
+            freq,
+            d_cg,
+            n_s,
+            status: Status::Failed,
+            reason: Some(reason),
+            zeros: Vec::new(),
+            max_zero_modulus: None,
+            nonminimum_phase: None,
+            offending_zero: None,
+            open_loop_poles: Vec::new(),
+            closed_loop_poles: Vec::new(),
+            gain: None,
+            spectral_radius: None,
+            c_a: None,
+            step: None,
+            margins: None,
+            inverse_margins: None,
+        }
+    }
 }
 
 /// Counts over a sweep.
@@ -286,8 +312,8 @@ fn record(
             Status::Failed
         },
         reason: (!reasons.is_empty()).then(|| reasons.join("; ")),
-        max_zero_modulus: p.transfer.max_zero_modulus(),
-        nonminimum_phase: !p.transfer.is_minimum_phase(),
+        max_zero_modulus: Some(p.transfer.max_zero_modulus()),
+        nonminimum_phase: Some(!p.transfer.is_minimum_phase()),
         offending_zero,
         zeros,
         open_loop_poles: cxs(&p.transfer.poles),
@@ -436,6 +462,15 @@ fn chunk<T>(
     map: &impl Fn(SweepRecord) -> T,
 ) -> Result<Vec<(T, bool, bool)>> {
     let period_map = PeriodMap::new(plant, &s.fins, freq)?;
+    // The model of this (f, n_s) is refused as `bauv analyze` refuses it (e^{AT*} past
+    // MAX_GROWTH or overflowing): every point says so and carries no number.
+    if let Err(e) = period_map.discrete(n_s, d_cg.first().copied().unwrap_or(0.0)) {
+        let reason = format!("model refused: {e}");
+        return Ok(d_cg
+            .iter()
+            .map(|&d| (map(SweepRecord::refused(freq, d, n_s, reason.clone())), false, false))
+            .collect());
+    }
     let mp = period_map.multi(n_s);
     let mut maps = HeadingMaps::new(plant, &s.fins, freq, n_s, s.step.points_per_period)?;
     let mut eval = StepEvaluator::new();
@@ -443,7 +478,7 @@ fn chunk<T>(
         .iter()
         .map(|&d| {
             let r = record(&period_map.discrete_with(&mp, d), &mut maps, s, &mut eval);
-            let (ok, nmp) = (r.status == Status::Ok, r.nonminimum_phase);
+            let (ok, nmp) = (r.status == Status::Ok, r.nonminimum_phase == Some(true));
             (map(r), ok, nmp)
         })
         .collect())
@@ -523,8 +558,11 @@ pub fn csv_row(r: &SweepRecord) -> String {
     cell(&mut o, Some(r.d_cg));
     cell(&mut o, Some(r.n_s as f64));
     let _ = write!(o, "{},", r.status);
-    cell(&mut o, Some(r.max_zero_modulus));
-    let _ = write!(o, "{},", r.nonminimum_phase);
+    cell(&mut o, r.max_zero_modulus);
+    if let Some(nmp) = r.nonminimum_phase {
+        let _ = write!(o, "{nmp}");
+    }
+    o.push(',');
     if let Some(k) = r.offending_zero {
         o.push_str(&k.describe().replace(' ', "_"));
     }

@@ -75,7 +75,7 @@ fn records_equal_single_point_analysis() {
                 (z.re - w.re).abs() <= 1e-12 * (1.0 + w.re.abs()) && (z.im - w.im).abs() <= 1e-12
             );
         }
-        assert_eq!(r.nonminimum_phase, !p.transfer.is_minimum_phase());
+        assert_eq!(r.nonminimum_phase, Some(!p.transfer.is_minimum_phase()));
         let ca = p.inverse.as_ref().unwrap().c_a;
         for i in 0..3 {
             assert!((r.c_a.unwrap()[i] - ca[i]).abs() <= 1e-12 * (1.0 + ca[i].abs()));

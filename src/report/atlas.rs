@@ -197,6 +197,7 @@ pub fn context(r: &AtlasResults) -> AtlasContext {
 /// Writes the atlas report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &AtlasResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
+    super::check_files(figures.iter().map(|(f, _)| f))?;
     for (file, fig) in &figures {
         draw(fig, file, dir)?;
     }

@@ -34,6 +34,54 @@ pub enum ReportError {
     /// A template failed to render.
     #[error("template: {0}")]
     Template(String),
+    /// A figure's file name is not a plain name inside the report folder, or two figures
+    /// (or a figure and `results.json`) would share a file.
+    #[error("figure file \"{name}\": {reason}")]
+    FileName {
+        /// The name, with control characters escaped.
+        name: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The results cannot be drawn (stored results that no computation produces).
+    #[error("{0}")]
+    Undrawable(String),
+}
+
+/// The files every report folder holds besides its figures.
+pub const RESERVED_FILES: [&str; 3] = ["index.html", "results.json", store::MARKER];
+
+/// Whether `name` is a plain file name: it stays inside the folder it is joined to (no
+/// separator, not `.` or `..`, no leading dot, no control character) and is not too long.
+pub fn is_plain_file_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 255
+        && !name.starts_with('.')
+        && !name.contains(['/', '\\', ':'])
+        && !name.chars().any(char::is_control)
+}
+
+/// Checks the files a report is about to write, before the first is written: plain names
+/// only, none twice, none that is [`RESERVED_FILES`].
+pub fn check_files<'a>(files: impl IntoIterator<Item = &'a FigureFile>) -> Result<(), ReportError> {
+    let mut seen: std::collections::HashSet<&str> = RESERVED_FILES.into_iter().collect();
+    for f in files {
+        for name in [f.file.as_str(), f.data.as_str()] {
+            let bad = |reason: &str| ReportError::FileName {
+                name: crate::error::printable(&name.chars().take(80).collect::<String>()),
+                reason: reason.into(),
+            };
+            if !is_plain_file_name(name) {
+                return Err(bad(
+                    "is not a plain file name inside the report folder (no separator, no leading dot)",
+                ));
+            }
+            if !seen.insert(name) {
+                return Err(bad("would be written twice: two figures (or a figure and a file of the report) share a name"));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The templates, compiled into the binary from `templates/`.
@@ -113,11 +161,30 @@ pub struct Written {
 /// (never a folder bauv did not write).
 pub fn write_report(results: &Results, out: &Path) -> Result<Written, ReportError> {
     let (stored, json) = store::round_trip(results)?;
+    stored.validate().map_err(|e| {
+        ReportError::Undrawable(format!("results at {}: {}", e.path, e.message))
+    })?;
     let figures = store::atomic_dir(out, |dir| -> Result<_, ReportError> {
-        let figures = match &stored {
-            Results::Paper(r) => paper::render(r, dir)?,
-            Results::Sweep(r) => atlas::render(r, dir)?,
-            Results::Robustness(r) => robustness::render(r, dir)?,
+        // A defect in drawing must not take the process down with a temporary folder left
+        // behind: a panic is an error like any other, and the folder is removed.
+        let drawn = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match &stored {
+            Results::Paper(r) => paper::render(r, dir),
+            Results::Sweep(r) => atlas::render(r, dir),
+            Results::Robustness(r) => robustness::render(r, dir),
+        }));
+        let figures = match drawn {
+            Ok(figures) => figures?,
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                return Err(ReportError::Undrawable(format!(
+                    "these results cannot be drawn ({})",
+                    crate::error::printable(&what)
+                )));
+            }
         };
         let path = dir.join("results.json");
         std::fs::write(&path, &json).map_err(store::io_error(&path))?;
@@ -129,9 +196,19 @@ pub fn write_report(results: &Results, out: &Path) -> Result<Written, ReportErro
     })
 }
 
-/// Reads the results stored in a report folder.
+/// Reads the results stored in a report folder, as hostile input: at most
+/// [`crate::sizing::MAX_RESULTS_BYTES`], parsed with positioned errors that name the field
+/// path, then checked as a study file is ([`Results::validate`]).
 pub fn read_results(report_dir: &Path) -> Result<Results, ReportError> {
-    Ok(store::read_json(&report_dir.join("results.json"))?)
+    let path = report_dir.join("results.json");
+    let results: Results = store::read_json(&path, crate::sizing::MAX_RESULTS_BYTES)?;
+    results.validate().map_err(|e| {
+        ReportError::Store(StoreError::Input {
+            path: format!("{}: {}", path.display(), e.path),
+            message: crate::error::printable(&e.message),
+        })
+    })?;
+    Ok(results)
 }
 
 /// Re-renders the report in `report_dir` from its `results.json` into `out` (the same folder

@@ -483,6 +483,7 @@ pub fn context(r: &PaperResults) -> PaperContext {
 /// Writes the paper report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &PaperResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
+    super::check_files(figures.iter().map(|(f, _)| f))?;
     for (file, fig) in &figures {
         draw(fig, file, dir)?;
     }

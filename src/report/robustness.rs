@@ -66,6 +66,7 @@ pub fn context(r: &RobustnessResults) -> RobustnessContext {
 /// Writes the report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &RobustnessResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
+    super::check_files(figures.iter().map(|(f, _)| f))?;
     for (file, fig) in &figures {
         let svg = dir.join(&file.file);
         match fig {

@@ -268,6 +268,8 @@ pub fn merge(shards: &[AtlasShardFile]) -> Result<RobustAtlas> {
     let first = shards
         .first()
         .ok_or_else(|| Error::invalid("shards", "none", "needs at least one shard file"))?;
+    // The request is checked before any size it declares is trusted.
+    first.request.validate()?;
     let mut counts = Vec::with_capacity(first.request.points());
     for (k, s) in shards.iter().enumerate() {
         let r = s.shard.range(first.request.points());

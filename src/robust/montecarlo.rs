@@ -838,7 +838,10 @@ pub fn merge(shards: &[ShardFile]) -> Result<RobustSummary> {
     let first = shards
         .first()
         .ok_or_else(|| Error::invalid("shards", "none", "needs at least one shard file"))?;
+    // The request is checked before any size it declares is trusted.
+    first.request.validate()?;
     let m = first.shard.m;
+    first.shard.validate()?;
     let mut by_k: Vec<Option<&ShardFile>> = vec![None; m.min(MAX_SHARDS)];
     for s in shards {
         s.shard.validate()?;
@@ -857,8 +860,9 @@ pub fn merge(shards: &[ShardFile]) -> Result<RobustSummary> {
             ));
         }
         let expected = s.shard.range(first.request.samples);
-        let indices: Vec<u64> = s.records.iter().map(|r| r.index).collect();
-        if indices != expected.clone().collect::<Vec<_>>() {
+        let whole = s.records.len() as u64 == expected.end - expected.start
+            && s.records.iter().map(|r| r.index).eq(expected.clone());
+        if !whole {
             return Err(Error::invalid(
                 "shards",
                 format!("shard {}/{}", s.shard.k, m),

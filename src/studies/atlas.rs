@@ -435,6 +435,7 @@ pub fn run(
     let mut disk: Cells = vec![vec![vec![None; d_cg.len()]; freq.len()]; a.n_s.len()];
     let mut phase: Cells = disk.clone();
     let mut index = 0usize;
+    let mut refused: Option<crate::Error> = None;
     let summary = sweep::run_mapped(
         &grid,
         &SweepSettings {
@@ -447,7 +448,7 @@ pub fn run(
         },
         |r| {
             (
-                r.max_zero_modulus,
+                r.max_zero_modulus.ok_or(r.reason),
                 r.gain.is_none(),
                 r.margins.map(|m| (m.disk_margin, m.phase_margin_deg)),
             )
@@ -456,7 +457,18 @@ pub fn run(
             let j = index % d_cg.len();
             let n = (index / d_cg.len()) % a.n_s.len();
             let i = index / (d_cg.len() * a.n_s.len());
-            modulus[n][i][j] = m;
+            match m {
+                Ok(m) => modulus[n][i][j] = m,
+                Err(reason) => {
+                    refused.get_or_insert_with(|| {
+                        crate::Error::invalid(
+                            "sweep.n_s",
+                            a.n_s[n],
+                            format!("at f = {} Hz: {}", freq[i], reason.unwrap_or_default()),
+                        )
+                    });
+                }
+            }
             failed[n] += usize::from(fail);
             if let Some((alpha, pm)) = margins {
                 disk[n][i][j] = Some(alpha);
@@ -467,6 +479,9 @@ pub fn run(
         },
         |_| {},
     )?;
+    if let Some(e) = refused {
+        return Err(e);
+    }
     let (fmin, fmax) = (
         freq.iter().cloned().fold(f64::INFINITY, f64::min),
         freq.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
@@ -722,4 +737,92 @@ pub fn run(
         paper_points,
         margin_maps,
     })
+}
+
+impl AtlasResults {
+    /// Checks results read from a file anyone may have edited (`bauv redraw`): the name, the
+    /// axes within the study limits, every map over (f, d_cg) of the axes' shape, every
+    /// trajectory and the trade-off with one entry per swept value, each n_s map once.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        use crate::study::{check_name, length, shape};
+        check_name("name", &self.name)?;
+        let (nf, nd) = (self.freq.len(), self.d_cg.len());
+        for (path, n) in [("freq", nf), ("d_cg", nd)] {
+            if n == 0 || n > MAX_AXIS {
+                return Err(FieldError::bad(
+                    path,
+                    format!("an axis of {n} values"),
+                    &format!("must hold 1 to {MAX_AXIS} values"),
+                ));
+            }
+        }
+        if self.maps.len() > MAX_AXIS || self.margin_maps.len() > MAX_AXIS {
+            return Err(FieldError::bad(
+                "maps",
+                format!("{} maps", self.maps.len().max(self.margin_maps.len())),
+                &format!("at most {MAX_AXIS}"),
+            ));
+        }
+        for (i, m) in self.maps.iter().enumerate() {
+            at_least_one(&format!("maps[{i}].n_s"), m.n_s)?;
+            if self.maps[..i].iter().any(|o| o.n_s == m.n_s) {
+                return Err(FieldError::bad(&format!("maps[{i}].n_s"), m.n_s, "is mapped twice"));
+            }
+            shape(&format!("maps[{i}].max_modulus"), &m.max_modulus, nf, nd)?;
+        }
+        for (i, m) in self.margin_maps.iter().enumerate() {
+            at_least_one(&format!("margin_maps[{i}].n_s"), m.n_s)?;
+            if self.margin_maps[..i].iter().any(|o| o.n_s == m.n_s) {
+                return Err(FieldError::bad(
+                    &format!("margin_maps[{i}].n_s"),
+                    m.n_s,
+                    "is mapped twice",
+                ));
+            }
+            shape(&format!("margin_maps[{i}].disk_margin"), &m.disk_margin, nf, nd)?;
+            shape(&format!("margin_maps[{i}].phase_margin_deg"), &m.phase_margin_deg, nf, nd)?;
+        }
+        for (name, list) in [
+            ("trajectories_dcg", &self.trajectories_dcg),
+            ("trajectories_freq", &self.trajectories_freq),
+        ] {
+            for (i, t) in list.iter().enumerate() {
+                let n = t.values.len();
+                if n > MAX_AXIS {
+                    return Err(FieldError::bad(
+                        &format!("{name}[{i}].values"),
+                        format!("{n} values"),
+                        &format!("at most {MAX_AXIS}"),
+                    ));
+                }
+                length(&format!("{name}[{i}].zeros"), t.zeros.len(), n)?;
+                length(&format!("{name}[{i}].gain"), t.gain.len(), n)?;
+                length(&format!("{name}[{i}].spectral_radius"), t.spectral_radius.len(), n)?;
+            }
+        }
+        let t = &self.tradeoff;
+        let n = t.n_s.len();
+        for (name, len) in [
+            ("period", t.period.len()),
+            ("settling_time", t.settling_time.len()),
+            ("max_abs_bias_deg", t.max_abs_bias_deg.len()),
+            ("ripple_deg", t.ripple_deg.len()),
+            ("wrong_way_deg", t.wrong_way_deg.len()),
+            ("intersample_deg", t.intersample_deg.len()),
+        ] {
+            length(&format!("tradeoff.{name}"), len, n)?;
+        }
+        // The margins may be absent (results stored before they were added): empty or whole.
+        for (name, len) in [
+            ("phase_margin_deg", t.phase_margin_deg.len()),
+            ("disk_margin", t.disk_margin.len()),
+            ("delay_margin_s", t.delay_margin_s.len()),
+            ("sensitivity_peak", t.sensitivity_peak.len()),
+        ] {
+            if len != 0 {
+                length(&format!("tradeoff.{name}"), len, n)?;
+            }
+        }
+        Ok(())
+    }
 }

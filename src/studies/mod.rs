@@ -24,6 +24,18 @@ pub enum Results {
 }
 
 impl Results {
+    /// Checks results read from a file anyone may have edited (a `results.json` handed to
+    /// `bauv redraw`) as a study file is checked: every name that becomes a file name, array
+    /// shapes against the grids they claim, sizes within the study limits. The error names
+    /// the field path (`cases[0].spec.name`).
+    pub fn validate(&self) -> Result<(), crate::study::FieldError> {
+        match self {
+            Results::Paper(r) => r.validate(),
+            Results::Sweep(r) => r.validate(),
+            Results::Robustness(r) => r.validate(),
+        }
+    }
+
     /// The study's name.
     pub fn name(&self) -> &str {
         match self {

@@ -287,6 +287,7 @@ impl PaperStudy {
         let ff = &self.fin_forcing;
         positive("fin_forcing.freq", ff.freq)?;
         finite("fin_forcing.d_cg", ff.d_cg)?;
+        crate::discretize::check_design(ff.freq, 1, ff.d_cg).map_err(|e| lib("fin_forcing", e))?;
         if ff.bias_deg.len() > 10 {
             return Err(FieldError::bad(
                 "fin_forcing.bias_deg",
@@ -319,7 +320,12 @@ impl PaperStudy {
         too_many("cases", self.cases.len())?;
         too_many("tune", self.tune.len())?;
         self.validate_cases()?;
-        self.validate_tunings()
+        self.validate_tunings()?;
+        figure_stems(
+            self.cases.iter().map(|c| c.name.as_str()),
+            self.tune.iter().map(|t| t.name.as_str()),
+            "",
+        )
     }
 
     fn validate_cases(&self) -> Result<(), FieldError> {
@@ -337,6 +343,8 @@ impl PaperStudy {
             positive(&p("freq"), c.freq)?;
             finite(&p("d_cg"), c.d_cg)?;
             at_least_one(&p("n_s"), c.n_s)?;
+            crate::discretize::check_design(c.freq, c.n_s, c.d_cg)
+                .map_err(|e| lib(&format!("cases[{i}]"), e))?;
             positive(&p("duration"), c.duration)?;
             crate::sizing::period_maps(c.n_s, ppp).map_err(|e| {
                 let mut e = lib("", e);
@@ -381,6 +389,8 @@ impl PaperStudy {
             positive(&p("freq"), t.freq)?;
             finite(&p("d_cg"), t.d_cg)?;
             at_least_one(&p("n_s"), t.n_s)?;
+            crate::discretize::check_design(t.freq, t.n_s, t.d_cg)
+                .map_err(|e| lib(&format!("tune[{i}]"), e))?;
             t.specs
                 .validate(&p("specs"))
                 .map_err(|e| lib(&p("specs"), e))?;
@@ -411,6 +421,116 @@ impl PaperStudy {
                 e
             })?;
         }
+        Ok(())
+    }
+}
+
+/// The file stems of a case's figures in the paper report: the response, the pole–zero map,
+/// the Bode and the Nyquist plot.
+pub fn case_stems(name: &str) -> [String; 4] {
+    [
+        name.to_string(),
+        format!("{name}-pz"),
+        format!("{name}-bode"),
+        format!("{name}-nyquist"),
+    ]
+}
+
+/// The file stem of a tuning's figure in the paper report.
+pub fn tune_stem(name: &str) -> String {
+    format!("tune-{name}")
+}
+
+/// The file stem of the fin forcing figure.
+pub const FIN_FORCING_STEM: &str = "fin-forcing";
+
+/// Checks that the figures named after cases and tunings never share a file (a case `x`
+/// and a case `x-pz` would both write `x-pz.svg`), nor take `results.json`. `at` prefixes
+/// the field paths (`cases[0].spec` in stored results).
+fn figure_stems<'a>(
+    cases: impl Iterator<Item = &'a str>,
+    tunes: impl Iterator<Item = &'a str>,
+    spec: &str,
+) -> Result<(), FieldError> {
+    let mut owners = Vec::new();
+    for (i, n) in cases.enumerate() {
+        for stem in case_stems(n) {
+            owners.push((format!("cases[{i}]{spec}.name"), stem));
+        }
+    }
+    for (i, n) in tunes.enumerate() {
+        owners.push((format!("tune[{i}]{spec}.name"), tune_stem(n)));
+    }
+    crate::study::distinct_stems(owners, &[FIN_FORCING_STEM])
+}
+
+impl PaperResults {
+    /// Checks results read from a file anyone may have edited (`bauv redraw`): every name
+    /// that becomes a file name, the figures' files distinct, and the arrays a figure draws
+    /// of matching lengths.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        use crate::study::curve;
+        check_name("name", &self.name)?;
+        too_many("cases", self.cases.len())?;
+        too_many("probes", self.probes.len())?;
+        too_many("tuning", self.tuning.len())?;
+        for (i, c) in self.cases.iter().enumerate() {
+            check_name(&format!("cases[{i}].spec.name"), &c.spec.name)?;
+        }
+        for (i, t) in self.tuning.iter().enumerate() {
+            check_name(&format!("tuning[{i}].spec.name"), &t.spec.name)?;
+        }
+        figure_stems(
+            self.cases.iter().map(|c| c.spec.name.as_str()),
+            self.tuning.iter().map(|t| t.spec.name.as_str()),
+            ".spec",
+        )
+        .map_err(|mut e| {
+            e.path = e.path.replacen("tune[", "tuning[", 1);
+            e
+        })?;
+        let traces = self
+            .cases
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| Some((format!("cases[{i}].trace"), c.trace.as_ref()?)))
+            .chain(self.tuning.iter().enumerate().flat_map(|(i, t)| {
+                [
+                    (format!("tuning[{i}].tuned_trace"), t.tuned_trace.as_ref()),
+                    (format!("tuning[{i}].reference_trace"), t.reference_trace.as_ref()),
+                ]
+                .into_iter()
+                .filter_map(|(p, t)| Some((p, t?)))
+            }));
+        for (p, t) in traces {
+            for (name, c) in [
+                ("heading_deg", &t.heading_deg),
+                ("bias_deg", &t.bias_deg),
+                ("force", &t.force),
+                ("moment", &t.moment),
+                ("sway", &t.sway),
+                ("yaw_rate_degps", &t.yaw_rate_degps),
+            ] {
+                curve(&format!("{p}.{name}"), c)?;
+            }
+            let n = t.sample_t.len();
+            crate::study::length(&format!("{p}.sample_heading_deg"), t.sample_heading_deg.len(), n)?;
+            if let Some(z) = &t.zoom {
+                curve(&format!("{p}.zoom.heading_deg"), &z.heading_deg)?;
+            }
+        }
+        let f = &self.fin_forcing;
+        let (k, m) = (f.bias_deg.len(), f.phase.len());
+        for (name, rows) in [
+            ("fin_force", &f.fin_force),
+            ("fin_moment", &f.fin_moment),
+            ("pair_force", &f.pair_force),
+            ("pair_moment", &f.pair_moment),
+        ] {
+            crate::study::shape(&format!("fin_forcing.{name}"), rows, k, m)?;
+        }
+        crate::study::length("fin_forcing.mean_fin_force", f.mean_fin_force.len(), k)?;
+        crate::study::length("fin_forcing.mean_fin_moment", f.mean_fin_moment.len(), k)?;
         Ok(())
     }
 }

@@ -370,3 +370,65 @@ pub fn run(
         atlas,
     })
 }
+
+impl RobustnessResults {
+    /// Checks results read from a file anyone may have edited (`bauv redraw`): names that
+    /// become file names (each point's fan), counts within the study limits, every CDF empty
+    /// or of [`CDF_POINTS`] values, each fan trace's heading one value per time, and the
+    /// robust atlas's maps of its axes' shape.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        use crate::study::{length, shape};
+        check_name("name", &self.name)?;
+        if self.points.len() > MAX_POINTS {
+            return Err(FieldError::bad(
+                "points",
+                format!("{} points", self.points.len()),
+                &format!("at most {MAX_POINTS}"),
+            ));
+        }
+        if self.samples > MAX_STUDY_SAMPLES {
+            return Err(FieldError::bad(
+                "samples",
+                self.samples,
+                &format!("at most {MAX_STUDY_SAMPLES}"),
+            ));
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            let at = |f: &str| format!("points[{i}].{f}");
+            check_name(&at("name"), &p.name)?;
+            if self.points[..i].iter().any(|q| q.name == p.name) {
+                return Err(FieldError::bad(&at("name"), &p.name, "names must be unique"));
+            }
+            if p.fan.len() > MAX_FAN {
+                return Err(FieldError::bad(
+                    &at("fan"),
+                    format!("{} traces", p.fan.len()),
+                    &format!("at most {MAX_FAN}"),
+                ));
+            }
+            for (j, c) in p.cdfs.iter().enumerate() {
+                if !c.values.is_empty() {
+                    length(&format!("points[{i}].cdfs[{j}].values"), c.values.len(), CDF_POINTS)?;
+                }
+            }
+            for (j, f) in p.fan.iter().enumerate() {
+                length(&format!("points[{i}].fan[{j}].psi_deg"), f.psi_deg.len(), f.t.len())?;
+            }
+        }
+        if let Some(a) = &self.atlas {
+            let (nf, nd) = (a.freq.len(), a.d_cg.len());
+            for (path, n) in [("atlas.freq", nf), ("atlas.d_cg", nd)] {
+                if n == 0 || n > crate::studies::atlas::MAX_AXIS {
+                    return Err(FieldError::bad(
+                        path,
+                        format!("an axis of {n} values"),
+                        &format!("must hold 1 to {} values", crate::studies::atlas::MAX_AXIS),
+                    ));
+                }
+            }
+            shape("atlas.stable", &a.stable, nf, nd)?;
+            shape("atlas.nonminimum_phase", &a.nonminimum_phase, nf, nd)?;
+        }
+        Ok(())
+    }
+}
