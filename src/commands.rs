@@ -167,6 +167,21 @@ fn out(w: &mut dyn Write, text: &str) -> CommandResult<()> {
         .map_err(CommandError::Stdout)
 }
 
+/// A library error about a design point, named as the command-line option that set it.
+fn design_error(e: crate::Error) -> CommandError {
+    let crate::Error::InvalidParameter { ref field, .. } = e;
+    let option = match field.as_str() {
+        "freq" => "freq",
+        "d_cg" => "dcg",
+        "n_s" => "ns",
+        "mu" | "weights.mu" => "mu",
+        f if f.starts_with("q") || f.starts_with("weights.q") => "q",
+        f if f.starts_with("tracking") => "tracking",
+        _ => return CommandError::Invalid(e),
+    };
+    CommandError::option(option, e)
+}
+
 /// Distance from the stabilizability line within which `bauv analyze` reports it \[m\].
 pub const STABILIZABILITY_WITHIN: f64 = 0.05;
 
@@ -174,9 +189,10 @@ pub const STABILIZABILITY_WITHIN: f64 = 0.05;
 /// `stabilizability` when the point is within [`STABILIZABILITY_WITHIN`] of the line where
 /// the unstable mode becomes unreachable.
 pub fn analyze(spec: &DesignSpec, json: bool, stdout: &mut dyn Write) -> CommandResult<()> {
-    let point = spec.analyze()?;
+    let point = spec.analyze().map_err(design_error)?;
     let mut summary = point.summary(&spec.weights);
-    let map = crate::discretize::PeriodMap::new(&spec.plant()?, &spec.fins, spec.freq)?;
+    let map = crate::discretize::PeriodMap::new(&spec.plant()?, &spec.fins, spec.freq)
+        .map_err(design_error)?;
     summary.stabilizability =
         crate::reachability::near(&map, spec.n_s, spec.d_cg, STABILIZABILITY_WITHIN);
     let text = if json {
@@ -256,21 +272,35 @@ pub const MAX_SIMULATE_POINTS: f64 = 2e7;
 pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
     let spec = &req.design;
     let points = req.duration * spec.freq * req.points_per_period as f64;
-    if points > MAX_SIMULATE_POINTS {
+    if !(points <= MAX_SIMULATE_POINTS) {
+        let count = if points.is_finite() {
+            format!("{points:.3e}")
+        } else {
+            "more than 1e308".into()
+        };
         return Err(CommandError::Option {
             option: "duration".into(),
-            value: format!("{}", req.duration),
+            value: crate::error::format_value(req.duration),
             reason: format!(
-                "duration × freq × points-per-period is {points:.3e} output points, over the limit of {MAX_SIMULATE_POINTS:.0e}"
+                "duration × freq × points-per-period is {count} output points, over the limit of {MAX_SIMULATE_POINTS:.0e}"
             ),
         });
     }
+    crate::discretize::check_design(spec.freq, spec.n_s, spec.d_cg).map_err(|e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        let option = match field.as_str() {
+            "n_s" => "ns",
+            "d_cg" => "dcg",
+            other => other,
+        };
+        CommandError::option(&option.to_string(), e)
+    })?;
     crate::sizing::step(spec.freq, spec.n_s, req.duration, req.points_per_period).map_err(|e| {
         let crate::Error::InvalidParameter { ref field, .. } = e;
         let option = if field == "n_s" { "ns" } else { "duration" };
         CommandError::option(option, e)
     })?;
-    let point = spec.analyze()?;
+    let point = spec.analyze().map_err(design_error)?;
     let realism = &req.realism;
     realism.validate().map_err(realism_error)?;
     if let Controller::Inverse { .. } = req.controller
@@ -362,17 +392,53 @@ fn write_response(
     summary: &str,
     stdout: &mut dyn Write,
 ) -> CommandResult<Option<String>> {
-    let csv = text::response_csv(response);
+    // No output holds inf or NaN: a loop that leaves double range (an unstable loop run
+    // long enough) is a failed computation, said before anything is written.
+    let signals = [
+        &response.t,
+        &response.psi,
+        &response.beta,
+        &response.f_y,
+        &response.m_z,
+        &response.v,
+        &response.r,
+    ];
+    let optional = [
+        &response.y_a,
+        &response.y_r,
+        &response.beta_command,
+        &response.y_d,
+        &response.n_d,
+    ];
+    let bad = signals
+        .into_iter()
+        .chain(optional.into_iter().flatten())
+        .find_map(|s| s.iter().position(|x| !x.is_finite()));
+    if let Some(i) = bad {
+        return Err(CommandError::Failed(format!(
+            "the simulated loop leaves double range at t = {:.3} s (it diverges); shorten --duration or change the design",
+            response.t.get(i).copied().unwrap_or(f64::NAN)
+        )));
+    }
     match &req.csv {
         Some(path) => {
-            store::write_file_atomic(path, csv.as_bytes())?;
+            store::atomic_file(path, |w| -> CommandResult<()> {
+                text::write_response_csv(response, w)
+                    .map_err(|e| CommandError::Store(store::io_error(path)(e)))
+            })?;
             Ok(Some(format!(
                 "{summary}\nwrote {} ({} rows)",
                 path.display(),
                 response.t.len()
             )))
         }
-        None => out(stdout, &csv).map(|_| None),
+        None => {
+            let mut w = std::io::BufWriter::new(stdout);
+            text::write_response_csv(response, &mut w)
+                .and_then(|_| w.flush())
+                .map_err(CommandError::Stdout)?;
+            Ok(None)
+        }
     }
 }
 
@@ -495,7 +561,7 @@ pub fn sweep(
             settings: req.settings.clone(),
         };
         let summary = store::atomic_file(path, |w| -> CommandResult<_> {
-            write_records(&run, Records::Shard(*shard), w, |_| {})
+            write_records(&run, Records::Shard(*shard), w, |_| {}, &path.display().to_string())
         })?;
         return Ok((summary, None));
     }
@@ -539,12 +605,12 @@ pub fn sweep(
                 Records::Csv
             };
             store::atomic_file(path, |w| -> CommandResult<_> {
-                write_records(&run, format, w, progress)
+                write_records(&run, format, w, progress, &path.display().to_string())
             })?
         }
         None => {
             let mut w = std::io::BufWriter::new(stdout);
-            let s = write_records(&run, Records::Csv, &mut w, progress)?;
+            let s = write_records(&run, Records::Csv, &mut w, progress, "standard output")?;
             w.flush().map_err(CommandError::Stdout)?;
             s
         }
@@ -625,8 +691,9 @@ fn write_records(
     format: Records,
     w: &mut dyn Write,
     progress: impl FnMut(usize),
+    target: &str,
 ) -> CommandResult<SweepSummary> {
-    let io = |e: std::io::Error| CommandError::Failed(format!("writing the records: {e}"));
+    let io = |e: std::io::Error| CommandError::Failed(format!("{target}: writing the records: {e}"));
     let (grid, settings) = (&run.grid, &run.settings);
     let range = match format {
         Records::Shard(shard) => {
@@ -652,7 +719,19 @@ fn write_records(
         },
         |text| record_text(w, &text, csv, &mut first),
         progress,
-    )?;
+    )
+    .map_err(|e| {
+        let crate::Error::InvalidParameter {
+            ref field,
+            ref reason,
+            ..
+        } = e;
+        if field == "output" {
+            CommandError::Failed(format!("{target}: writing the records: {reason}"))
+        } else {
+            CommandError::Invalid(e)
+        }
+    })?;
     w.write_all(records_tail(&summary, format)?.as_bytes())
         .map_err(io)?;
     Ok(summary)
@@ -763,6 +842,11 @@ fn robust_option(field: &str) -> Option<&'static str> {
 
 fn robust_error(e: crate::Error) -> CommandError {
     let crate::Error::InvalidParameter { ref field, .. } = e;
+    if field == "design" {
+        // No nominal design: a computation without an answer, as in `bauv simulate`.
+        let crate::Error::InvalidParameter { value, reason, .. } = e;
+        return CommandError::Failed(format!("{value}: {reason}"));
+    }
     match robust_option(field) {
         Some(option) => CommandError::option(option, e),
         None => CommandError::Invalid(e),
@@ -823,20 +907,45 @@ fn shard_error(path: &Path, reason: impl std::fmt::Display) -> CommandError {
     }
 }
 
-/// Reads a shard file as `T`; a file that is not one is named with the reason.
+/// Reads a shard file as `T`, as hostile input: at most [`crate::sizing::MAX_SHARD_BYTES`],
+/// UTF-8, parsed with the position and field path of the first problem; a file that is not
+/// one is named with the reason.
 fn read_shard<T: serde::de::DeserializeOwned>(path: &Path) -> CommandResult<T> {
-    let text = std::fs::read_to_string(path).map_err(store::io_error(path))?;
-    serde_json::from_str(&text).map_err(|e| {
-        let what = e.to_string();
-        shard_error(
+    let text = store::read_text(path, crate::sizing::MAX_SHARD_BYTES)?;
+    store::parse_json(&text, path).map_err(|e| match e {
+        StoreError::Input { path, message } => CommandError::Shards {
             path,
-            format!(
-                "not a bauv shard file ({})",
-                what.lines().next().unwrap_or("")
-            ),
-        )
+            reason: format!("not a bauv shard file of this kind ({message})"),
+        },
+        other => CommandError::Store(other),
     })
 }
+
+/// Checks a sweep's request as `bauv sweep` checks its options (the grid, the weights, the
+/// step, the work), naming the field.
+fn check_sweep_run(grid: &Grid, settings: &SweepSettings) -> crate::Result<()> {
+    grid.validate()?;
+    settings.weights.validate()?;
+    settings.fins.validate()?;
+    settings.vehicle.validate()?;
+    settings.step.validate("step")?;
+    let fmax = grid.freq.iter().copied().fold(0.0, f64::max);
+    for &n in &grid.n_s {
+        crate::sizing::step(fmax, n, settings.step.horizon, settings.step.points_per_period)?;
+    }
+    if grid.len() > MAX_SWEEP_POINTS {
+        return Err(crate::Error::invalid(
+            "grid",
+            format!("a grid of {} points", grid.len()),
+            format!("a sweep holds at most {MAX_SWEEP_POINTS} points (freq × dcg × ns)"),
+        ));
+    }
+    Ok(())
+}
+
+/// Largest total size of the shard files of one robust or robust-atlas merge, which are
+/// held together \[bytes\] (sweep shards are read one at a time).
+pub const MAX_SHARD_SET_BYTES: u64 = crate::sizing::MAX_SHARD_BYTES;
 
 /// `bauv merge`: the output of a sharded run (`bauv robust`, `bauv sweep` or
 /// `bauv robust-atlas` with `--shard K/M --out FILE`) from its shard files, the same bytes as
@@ -871,6 +980,23 @@ pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option
     })?;
     let kind = headers[0].kind;
     drop(headers);
+    if kind != ShardKind::Sweep {
+        let total: u64 = files
+            .iter()
+            .filter_map(|f| std::fs::metadata(f).ok())
+            .map(|m| m.len())
+            .sum();
+        if total > MAX_SHARD_SET_BYTES {
+            return Err(CommandError::Shards {
+                path: "bauv merge".into(),
+                reason: format!(
+                    "the shard files hold {} MiB together, over the limit of {} MiB for one merge",
+                    total >> 20,
+                    MAX_SHARD_SET_BYTES >> 20
+                ),
+            });
+        }
+    }
     if req.boundary.is_some() && kind != ShardKind::Sweep {
         return Err(CommandError::Option {
             option: "boundary".into(),
@@ -884,81 +1010,138 @@ pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option
     let in_order = || order.iter().map(|&i| files[i].as_path());
     match kind {
         ShardKind::Robust => {
-            let shards = in_order()
-                .map(read_shard::<crate::robust::ShardFile>)
-                .collect::<CommandResult<Vec<_>>>()?;
-            let s = crate::robust::merge(&shards).map_err(robust_error)?;
+            let mut shards = Vec::new();
+            for path in in_order() {
+                let shard: crate::robust::ShardFile = read_shard(path)?;
+                if shards.is_empty() {
+                    // Before any size the request declares is trusted.
+                    shard
+                        .request
+                        .validate()
+                        .map_err(|e| shard_error(path, format!("its request: {e}")))?;
+                }
+                shards.push(shard);
+            }
+            let s = crate::robust::merge(&shards).map_err(|e| CommandError::Shards {
+                path: "bauv merge".into(),
+                reason: e.to_string(),
+            })?;
             out(stdout, &summary_text(&s, req.json)?).map(|_| None)
         }
         ShardKind::RobustAtlas => {
-            let shards = in_order()
-                .map(read_shard::<crate::robust::atlas::AtlasShardFile>)
-                .collect::<CommandResult<Vec<_>>>()?;
-            let a = crate::robust::atlas::merge(&shards)?;
+            let mut shards = Vec::new();
+            for path in in_order() {
+                let shard: crate::robust::atlas::AtlasShardFile = read_shard(path)?;
+                if shards.is_empty() {
+                    shard
+                        .request
+                        .validate()
+                        .map_err(|e| shard_error(path, format!("its request: {e}")))?;
+                }
+                shards.push(shard);
+            }
+            let a = crate::robust::atlas::merge(&shards).map_err(|e| CommandError::Shards {
+                path: "bauv merge".into(),
+                reason: e.to_string(),
+            })?;
             out(stdout, &atlas_text(&a, req.json)?).map(|_| None)
         }
-        ShardKind::Sweep => {
-            let mut w = std::io::BufWriter::new(stdout);
-            let format = if req.json {
-                Records::Json
-            } else {
-                Records::Csv
-            };
-            let mut summary = SweepSummary::default();
-            let mut first = true;
-            let mut run = None;
-            for path in in_order() {
-                let shard: crate::sweep::SweepShardFile = read_shard(path)?;
-                let r = shard.shard.range(shard.request.grid.len());
-                let n = (r.end - r.start) as usize;
-                if shard.records.len() != n || shard.summary.points != n {
-                    return Err(shard_error(
-                        path,
-                        format!(
-                            "holds {} records, not the {n} points {}..{} of shard {}/{}",
-                            shard.records.len(),
-                            r.start,
-                            r.end,
-                            shard.shard.k,
-                            shard.shard.m
-                        ),
-                    ));
-                }
-                if run.is_none() {
-                    w.write_all(records_head(&shard.request, format)?.as_bytes())
-                        .map_err(CommandError::Stdout)?;
-                }
-                for raw in &shard.records {
-                    let text = if req.json {
-                        raw.get().to_string()
-                    } else {
-                        let r: crate::sweep::SweepRecord = serde_json::from_str(raw.get())
-                            .map_err(|e| shard_error(path, format!("a record: {e}")))?;
-                        crate::sweep::csv_row(&r)
-                    };
-                    record_text(&mut w, &text, !req.json, &mut first)
-                        .map_err(CommandError::Stdout)?;
-                }
-                summary.points += shard.summary.points;
-                summary.ok += shard.summary.ok;
-                summary.failed += shard.summary.failed;
-                summary.nonminimum_phase += shard.summary.nonminimum_phase;
-                run.get_or_insert(shard.request);
-            }
-            w.write_all(records_tail(&summary, format)?.as_bytes())
-                .and_then(|_| w.flush())
-                .map_err(CommandError::Stdout)?;
-            match (&req.boundary, &run) {
-                (Some(path), Some(run)) => {
-                    let n = write_boundary(run, path)?;
-                    Ok(Some(format!(
-                        "wrote {n} boundary points to {}",
-                        path.display()
-                    )))
-                }
-                _ => Ok(None),
-            }
+        ShardKind::Sweep => merge_sweep(req, in_order().collect(), stdout),
+    }
+}
+
+/// Merges sweep shards: every shard is read and checked (its request, its count of records,
+/// each record a sweep record) before the first byte is written; then each is read again and
+/// written, so that memory holds one shard at a time.
+fn merge_sweep(
+    req: &MergeRequest,
+    files: Vec<&Path>,
+    stdout: &mut dyn Write,
+) -> CommandResult<Option<String>> {
+    let mut run: Option<crate::sweep::SweepRun> = None;
+    let mut summary = SweepSummary::default();
+    for &path in &files {
+        let shard: crate::sweep::SweepShardFile = read_shard(path)?;
+        if run.is_none() {
+            check_sweep_run(&shard.request.grid, &shard.request.settings)
+                .map_err(|e| shard_error(path, format!("its request: {e}")))?;
         }
+        let r = shard.shard.range(shard.request.grid.len());
+        let n = (r.end - r.start) as usize;
+        if shard.records.len() != n || shard.summary.points != n {
+            return Err(shard_error(
+                path,
+                format!(
+                    "holds {} records, not the {n} points {}..{} of shard {}/{}",
+                    shard.records.len(),
+                    r.start,
+                    r.end,
+                    shard.shard.k,
+                    shard.shard.m
+                ),
+            ));
+        }
+        let mut counts = SweepSummary {
+            points: n,
+            ..SweepSummary::default()
+        };
+        for (i, raw) in shard.records.iter().enumerate() {
+            let rec: crate::sweep::SweepRecord = serde_json::from_str(raw.get()).map_err(|e| {
+                shard_error(path, format!("records[{i}]: {}", store::json_message(&e)))
+            })?;
+            counts.ok += usize::from(rec.status == crate::sweep::Status::Ok);
+            counts.failed += usize::from(rec.status != crate::sweep::Status::Ok);
+            counts.nonminimum_phase += usize::from(rec.nonminimum_phase == Some(true));
+        }
+        if counts != shard.summary {
+            return Err(shard_error(
+                path,
+                "its summary does not count its records (an edited shard file)",
+            ));
+        }
+        summary.points += counts.points;
+        summary.ok += counts.ok;
+        summary.failed += counts.failed;
+        summary.nonminimum_phase += counts.nonminimum_phase;
+        run.get_or_insert(shard.request);
+    }
+    let Some(run) = run else {
+        return Err(CommandError::Shards {
+            path: "bauv merge".into(),
+            reason: "needs at least one shard file".into(),
+        });
+    };
+    let mut w = std::io::BufWriter::new(stdout);
+    let format = if req.json {
+        Records::Json
+    } else {
+        Records::Csv
+    };
+    w.write_all(records_head(&run, format)?.as_bytes())
+        .map_err(CommandError::Stdout)?;
+    let mut first = true;
+    for &path in &files {
+        let shard: crate::sweep::SweepShardFile = read_shard(path)?;
+        for raw in &shard.records {
+            let text = if req.json {
+                raw.get().to_string()
+            } else {
+                let r: crate::sweep::SweepRecord = serde_json::from_str(raw.get())
+                    .map_err(|e| shard_error(path, format!("a record: {e}")))?;
+                crate::sweep::csv_row(&r)
+            };
+            record_text(&mut w, &text, !req.json, &mut first).map_err(CommandError::Stdout)?;
+        }
+    }
+    w.write_all(records_tail(&summary, format)?.as_bytes())
+        .and_then(|_| w.flush())
+        .map_err(CommandError::Stdout)?;
+    match &req.boundary {
+        Some(path) => {
+            let n = write_boundary(&run, path)?;
+            Ok(Some(format!("wrote {n} boundary points to {}", path.display())))
+        }
+        None => Ok(None),
     }
 }
 

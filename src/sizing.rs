@@ -129,4 +129,4 @@ pub const MAX_STUDY_BYTES: u64 = 16 << 20;
 pub const MAX_RESULTS_BYTES: u64 = 256 << 20;
 
 /// Largest shard file read by `bauv merge` \[bytes\].
-pub const MAX_SHARD_BYTES: u64 = 2 << 30;
+pub const MAX_SHARD_BYTES: u64 = 1 << 30;

@@ -300,7 +300,11 @@ pub fn remove_temporaries() {
 /// outputs and exits with status 130. For binaries; a library caller keeps its own handling.
 pub fn clean_up_on_signal() {
     let _ = ctrlc::set_handler(|| {
+        // Standard error stays locked until the exit: the main thread, whose temporary
+        // files vanish under it, cannot print a spurious error about them.
+        let quiet = std::io::stderr().lock();
         remove_temporaries();
+        std::mem::forget(quiet);
         std::process::exit(130);
     });
 }

@@ -70,7 +70,7 @@ pub enum InverseFailure {
         got: usize,
     },
     /// The tracking polynomial has a root on or outside the unit circle.
-    #[error("the tracking-error polynomial has a root of modulus {modulus:.6} ≥ 1")]
+    #[error("the tracking-error polynomial has a root of modulus {} ≥ 1", crate::error::format_value(*modulus))]
     TrackingUnstable {
         /// Largest root modulus.
         modulus: f64,
@@ -166,6 +166,21 @@ pub fn design(
             expected: relative_degree,
             got: tracking.len(),
         });
+    }
+    // All roots inside the unit disk bound every coefficient (Vieta): |p_{r−k}| ≤ C(r, k).
+    // A coefficient past it proves a root of modulus ≥ (|p_{r−k}| / C(r, k))^{1/k} > 1, and
+    // is refused before the root finder, which drops a monic leading 1 that is negligible
+    // against the rest.
+    let mut binomial = 1.0;
+    for (j, &p) in tracking.iter().enumerate() {
+        let k = j + 1;
+        binomial = binomial * (relative_degree + 1 - k) as f64 / k as f64;
+        if !p.is_finite() || p.abs() > binomial {
+            let modulus = (p.abs() / binomial).powf(1.0 / k as f64);
+            return Err(InverseFailure::TrackingUnstable {
+                modulus: if modulus.is_finite() { modulus } else { f64::MAX },
+            });
+        }
     }
     let mut monic = vec![1.0];
     monic.extend_from_slice(&tracking);

@@ -226,22 +226,29 @@ pub fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
 /// `beta_deg` is the lagged fin bias and `f_y_n, m_z_nm` the fins' forcing with it) and
 /// `y_d_n, n_d_nm` with a disturbance), one row per output point.
 pub fn response_csv(r: &TimeResponse) -> String {
-    use std::fmt::Write as _;
+    let mut out = Vec::new();
+    // Writing into memory cannot fail.
+    let _ = write_response_csv(r, &mut out);
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// Writes [`response_csv`]'s text row by row, so a long simulation is never held as text.
+pub fn write_response_csv(r: &TimeResponse, w: &mut dyn std::io::Write) -> std::io::Result<()> {
     let tracking = r.y_a.is_some();
-    let mut s = String::from("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps");
+    let mut head = String::from("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps");
     if tracking {
-        s.push_str(",y_a_deg,y_r_deg");
+        head.push_str(",y_a_deg,y_r_deg");
     }
     if r.beta_command.is_some() {
-        s.push_str(",beta_cmd_deg");
+        head.push_str(",beta_cmd_deg");
     }
     if r.y_d.is_some() {
-        s.push_str(",y_d_n,n_d_nm");
+        head.push_str(",y_d_n,n_d_nm");
     }
-    s.push('\n');
+    writeln!(w, "{head}")?;
     for i in 0..r.t.len() {
-        let _ = write!(
-            s,
+        write!(
+            w,
             "{:.6},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9}",
             r.t[i],
             r.psi[i].to_degrees(),
@@ -250,19 +257,19 @@ pub fn response_csv(r: &TimeResponse) -> String {
             r.m_z[i],
             r.v[i],
             r.r[i].to_degrees()
-        );
+        )?;
         if let (Some(ya), Some(yr)) = (&r.y_a, &r.y_r) {
-            let _ = write!(s, ",{:.9},{:.9}", ya[i].to_degrees(), yr[i].to_degrees());
+            write!(w, ",{:.9},{:.9}", ya[i].to_degrees(), yr[i].to_degrees())?;
         }
         if let Some(b) = &r.beta_command {
-            let _ = write!(s, ",{:.9}", b[i].to_degrees());
+            write!(w, ",{:.9}", b[i].to_degrees())?;
         }
         if let (Some(y), Some(n)) = (&r.y_d, &r.n_d) {
-            let _ = write!(s, ",{:.9},{:.9}", y[i], n[i]);
+            write!(w, ",{:.9},{:.9}", y[i], n[i])?;
         }
-        s.push('\n');
+        writeln!(w)?;
     }
-    s
+    Ok(())
 }
 
 /// The `bauv tune` table of an outcome.

@@ -185,12 +185,18 @@ impl RobustRequest {
         self.design.weights.validate()?;
         self.design.vehicle.model()?;
         self.design.fins.validate()?;
-        crate::error::check_positive("freq", self.design.freq)?;
-        crate::error::check_finite("d_cg", self.design.d_cg)?;
+        crate::discretize::check_design(self.design.freq, self.design.n_s, self.design.d_cg)?;
         if self.design.n_s == 0 || self.design.n_s > 1000 {
             return Err(Error::invalid("n_s", self.design.n_s, "must be 1 to 1000"));
         }
         self.uncertainty.validate()?;
+        if self.samples == 0 {
+            return Err(Error::invalid(
+                "samples",
+                0,
+                "must be at least 1: a probability needs samples",
+            ));
+        }
         if self.samples > MAX_SAMPLES {
             return Err(Error::invalid(
                 "samples",

@@ -61,19 +61,37 @@ pub struct Realism {
     pub disturbance: Disturbance,
 }
 
+/// Largest bias limit, rate limit, sensor noise σ or quantization step \[deg\]: a half turn.
+pub const MAX_ANGLE_DEG: f64 = 180.0;
+
+/// Largest fin servo time constant \[s\].
+pub const MAX_SERVO_TAU_S: f64 = 1e3;
+
 impl Realism {
     /// Checks positive limits and non-negative noise and quantization.
     pub fn validate(&self) -> Result<()> {
+        // Angles beyond a half turn and lags beyond MAX_SERVO_TAU_S describe no fin servo
+        // or sensor; refusing them keeps every simulated value finite.
         for (name, v) in [
             ("max_bias_deg", self.max_bias_deg),
             ("rate_limit_deg", self.rate_limit_deg),
         ] {
             if let Some(v) = v {
                 crate::error::check_positive(name, v)?;
+                if v > MAX_ANGLE_DEG {
+                    return Err(Error::invalid(name, v, format!("at most {MAX_ANGLE_DEG}°")));
+                }
             }
         }
         if let Some(tau) = self.servo_tau_s {
             crate::error::check_positive("servo_tau_s", tau)?;
+            if tau > MAX_SERVO_TAU_S {
+                return Err(Error::invalid(
+                    "servo_tau_s",
+                    tau,
+                    format!("at most {MAX_SERVO_TAU_S} s"),
+                ));
+            }
         }
         self.disturbance.validate("disturbance")?;
         for (name, v) in [
@@ -83,6 +101,9 @@ impl Realism {
             check_finite(name, v)?;
             if v < 0.0 {
                 return Err(Error::invalid(name, v, "must be ≥ 0"));
+            }
+            if v > MAX_ANGLE_DEG {
+                return Err(Error::invalid(name, v, format!("at most {MAX_ANGLE_DEG}°")));
             }
         }
         Ok(())

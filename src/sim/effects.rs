@@ -54,6 +54,14 @@ use crate::vehicle::YawModel;
 /// Most sinusoids of one disturbance (waves plus every band's components).
 pub const MAX_COMPONENTS: usize = 4096;
 
+/// Largest current, wave or noise force \[N\] or moment \[N·m\] (and Pierson–Moskowitz gain
+/// per metre): a hundred times the fins' own forcing, far past what the small-motion model
+/// describes, and small enough that every simulated value stays finite.
+pub const MAX_FORCE: f64 = 1e4;
+
+/// Largest significant wave height of a Pierson–Moskowitz sea \[m\].
+pub const MAX_WAVE_HEIGHT_M: f64 = 30.0;
+
 /// Which input a disturbance term enters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -299,18 +307,33 @@ impl Disturbance {
                 format!("{prefix}.{name}")
             }
         };
-        check_finite(&f("current_y".into()), self.current_y)?;
-        check_finite(&f("current_n".into()), self.current_n)?;
+        let bounded = |name: String, v: f64| -> Result<()> {
+            check_finite(&name, v)?;
+            if v.abs() > MAX_FORCE {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    format!("must lie within ±{MAX_FORCE:.0e} (N or N·m)"),
+                ));
+            }
+            Ok(())
+        };
+        let frequency = |name: String, v: f64| -> Result<()> {
+            check_positive(&name, v)?;
+            crate::sizing::freq(&name, v)
+        };
+        bounded(f("current_y".into()), self.current_y)?;
+        bounded(f("current_n".into()), self.current_n)?;
         for (i, w) in self.waves.iter().enumerate() {
-            check_finite(&f(format!("waves[{i}].amplitude")), w.amplitude)?;
-            check_positive(&f(format!("waves[{i}].freq_hz")), w.freq_hz)?;
+            bounded(f(format!("waves[{i}].amplitude")), w.amplitude)?;
+            frequency(f(format!("waves[{i}].freq_hz")), w.freq_hz)?;
             check_finite(&f(format!("waves[{i}].phase_deg")), w.phase_deg)?;
         }
         let mut count = self.waves.len();
         for (i, b) in self.noise.iter().enumerate() {
             let g = |n: &str| f(format!("noise[{i}].{n}"));
             check_positive(&g("lo_hz"), b.lo_hz)?;
-            check_finite(&g("hi_hz"), b.hi_hz)?;
+            frequency(g("hi_hz"), b.hi_hz)?;
             if b.hi_hz <= b.lo_hz {
                 return Err(Error::invalid(
                     g("hi_hz"),
@@ -323,7 +346,7 @@ impl Disturbance {
             }
             match b.spectrum {
                 Spectrum::Flat => {
-                    check_finite(&g("rms"), b.rms)?;
+                    bounded(g("rms"), b.rms)?;
                     if b.rms < 0.0 {
                         return Err(Error::invalid(g("rms"), b.rms, "must be ≥ 0"));
                     }
@@ -331,7 +354,17 @@ impl Disturbance {
                 Spectrum::PiersonMoskowitz => {
                     check_positive(&g("height_m"), b.height_m)?;
                     check_positive(&g("period_s"), b.period_s)?;
-                    check_finite(&g("gain"), b.gain)?;
+                    if b.height_m > MAX_WAVE_HEIGHT_M {
+                        return Err(Error::invalid(
+                            g("height_m"),
+                            b.height_m,
+                            format!("at most {MAX_WAVE_HEIGHT_M} m"),
+                        ));
+                    }
+                    if b.period_s > 1e3 {
+                        return Err(Error::invalid(g("period_s"), b.period_s, "at most 1000 s"));
+                    }
+                    bounded(g("gain"), b.gain)?;
                 }
             }
             count = count.saturating_add(b.components);
