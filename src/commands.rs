@@ -94,7 +94,12 @@ impl CommandError {
                 StoreError::NotAReport { .. } | StoreError::Input { .. },
             ))
             | CommandError::Report(ReportError::FileName { .. } | ReportError::Undrawable(_))
-            | CommandError::Store(StoreError::NotAReport { .. } | StoreError::Input { .. }) => 2,
+            | CommandError::Report(ReportError::Store(StoreError::ForeignFile { .. }))
+            | CommandError::Store(
+                StoreError::NotAReport { .. }
+                | StoreError::Input { .. }
+                | StoreError::ForeignFile { .. },
+            ) => 2,
             _ => 1,
         }
     }
@@ -561,7 +566,13 @@ pub fn sweep(
             settings: req.settings.clone(),
         };
         let summary = store::atomic_file(path, |w| -> CommandResult<_> {
-            write_records(&run, Records::Shard(*shard), w, |_| {}, &path.display().to_string())
+            write_records(
+                &run,
+                Records::Shard(*shard),
+                w,
+                |_| {},
+                &path.display().to_string(),
+            )
         })?;
         return Ok((summary, None));
     }
@@ -693,7 +704,8 @@ fn write_records(
     progress: impl FnMut(usize),
     target: &str,
 ) -> CommandResult<SweepSummary> {
-    let io = |e: std::io::Error| CommandError::Failed(format!("{target}: writing the records: {e}"));
+    let io =
+        |e: std::io::Error| CommandError::Failed(format!("{target}: writing the records: {e}"));
     let (grid, settings) = (&run.grid, &run.settings);
     let range = match format {
         Records::Shard(shard) => {
@@ -931,7 +943,12 @@ fn check_sweep_run(grid: &Grid, settings: &SweepSettings) -> crate::Result<()> {
     settings.step.validate("step")?;
     let fmax = grid.freq.iter().copied().fold(0.0, f64::max);
     for &n in &grid.n_s {
-        crate::sizing::step(fmax, n, settings.step.horizon, settings.step.points_per_period)?;
+        crate::sizing::step(
+            fmax,
+            n,
+            settings.step.horizon,
+            settings.step.points_per_period,
+        )?;
     }
     if grid.len() > MAX_SWEEP_POINTS {
         return Err(crate::Error::invalid(
@@ -1139,7 +1156,10 @@ fn merge_sweep(
     match &req.boundary {
         Some(path) => {
             let n = write_boundary(&run, path)?;
-            Ok(Some(format!("wrote {n} boundary points to {}", path.display())))
+            Ok(Some(format!(
+                "wrote {n} boundary points to {}",
+                path.display()
+            )))
         }
         None => Ok(None),
     }

@@ -484,6 +484,7 @@ struct NumberList(Vec<f64>);
 
 /// A value as shown in a message: cut short when long.
 fn shown(s: &str) -> String {
+    let s = &bauv::error::printable(s);
     if s.chars().count() <= 40 {
         s.to_string()
     } else {
@@ -574,16 +575,29 @@ fn main() -> ExitCode {
                 let _ = e.print();
                 return ExitCode::from(2);
             }
-            // One line: clap's first line names the option and the bad value.
+            // One line: clap's first line names the option and the bad value; where it ends
+            // in a colon, the indented lines after it name what is missing.
             let text = e.render().to_string();
-            note(text.lines().next().unwrap_or("error: bad arguments"));
+            let mut lines = text.lines();
+            let mut line = lines.next().unwrap_or("error: bad arguments").to_string();
+            if line.ends_with(':') {
+                let named: Vec<&str> = lines
+                    .take_while(|l| l.starts_with(' '))
+                    .map(str::trim)
+                    .collect();
+                line = format!("{} {}", line, named.join(", "));
+            }
+            note(&bauv::error::printable(&line));
             return ExitCode::from(2);
         }
     };
     match run(cli.command, stdout_closed) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            note(&format!("error: {e}"));
+            note(&format!(
+                "error: {}",
+                bauv::error::printable(&e.to_string())
+            ));
             ExitCode::from(e.exit_code())
         }
     }

@@ -22,6 +22,27 @@ pub const MARKER: &str = ".bauv-report";
 
 const MARKER_TEXT: &str = "This folder was written by `bauv report` or `bauv redraw`; bauv replaces it as a whole when asked to write here again.\n";
 
+/// The line of the marker after which the files bauv wrote into the folder are listed, one
+/// per line: a folder that holds anything else is not replaced (the user's file would go).
+const MARKER_FILES: &str = "Files written:";
+
+/// The marker's text for a folder holding `names` (sorted).
+fn marker_text(names: &[String]) -> String {
+    let mut text = format!("{MARKER_TEXT}{MARKER_FILES}\n");
+    for n in names {
+        text.push_str(n);
+        text.push('\n');
+    }
+    text
+}
+
+/// The names a marker lists, or `None` for a marker without a list (written before lists
+/// were kept, or by hand).
+fn marker_files(text: &str) -> Option<Vec<&str>> {
+    let (_, list) = text.split_once(&format!("{MARKER_FILES}\n"))?;
+    Some(list.lines().collect())
+}
+
 /// Why something could not be stored or read back.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
@@ -49,6 +70,16 @@ pub enum StoreError {
         path: String,
         /// What is wrong.
         message: String,
+    },
+    /// The output folder is a bauv report that also holds files bauv did not write.
+    #[error(
+        "{path}: the report folder also holds {file}, which bauv did not write; move it out of the folder first, or choose another --out"
+    )]
+    ForeignFile {
+        /// The folder.
+        path: String,
+        /// The first such file.
+        file: String,
     },
     /// Results could not be serialized or parsed.
     #[error("{path}: {message}")]
@@ -201,7 +232,12 @@ pub fn read_text(path: &Path, cap: u64) -> StoreResult<String> {
         let at = e.utf8_error().valid_up_to();
         let before = &e.as_bytes()[..at];
         let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-        let col = at - before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1) + 1;
+        let col = at
+            - before
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1)
+            + 1;
         StoreError::Input {
             path: format!("{}:{line}:{col}", path.display()),
             message: "not UTF-8 text (bauv reads UTF-8 JSON)".into(),
@@ -362,8 +398,7 @@ const MAX_LINKS: usize = 40;
 pub fn resolve_output(path: &Path) -> StoreResult<PathBuf> {
     // `rep/.` is `rep`: components drop the trailing `.`.
     let start: PathBuf = path.components().collect();
-    let is_link =
-        |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink());
+    let is_link = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink());
     if !is_link(&start) {
         return Ok(start);
     }
@@ -400,7 +435,10 @@ fn canonical(path: &Path) -> Option<PathBuf> {
         return Some(c);
     }
     let name = p.file_name()?;
-    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = p
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     Some(std::fs::canonicalize(dir).ok()?.join(name))
 }
 
@@ -510,7 +548,24 @@ pub fn may_replace(dir: &Path) -> StoreResult<()> {
                 .map_err(io_error(dir))?
                 .next()
                 .is_none();
-            if empty || dir.join(MARKER).is_file() {
+            if empty {
+                return Ok(());
+            }
+            let marker = dir.join(MARKER);
+            if marker.is_file() {
+                // Replacing the folder removes everything in it: only what bauv wrote.
+                let text = read_text(&marker, 1 << 20).unwrap_or_default();
+                if let Some(listed) = marker_files(&text) {
+                    for e in std::fs::read_dir(dir).map_err(io_error(dir))?.flatten() {
+                        let name = e.file_name().to_string_lossy().into_owned();
+                        if name != MARKER && !listed.contains(&name.as_str()) {
+                            return Err(StoreError::ForeignFile {
+                                path: dir.display().to_string(),
+                                file: crate::error::printable(&name),
+                            });
+                        }
+                    }
+                }
                 Ok(())
             } else {
                 Err(StoreError::NotAReport {
@@ -575,7 +630,13 @@ pub fn atomic_dir<T, E: From<StoreError>>(
         e
     };
     let value = fill(&tmp).map_err(cleanup)?;
-    std::fs::write(tmp.join(MARKER), MARKER_TEXT)
+    let mut names: Vec<String> = std::fs::read_dir(&tmp)
+        .map_err(|e| cleanup(E::from(io_error(&tmp)(e))))?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    std::fs::write(tmp.join(MARKER), marker_text(&names))
         .map_err(|e| cleanup(E::from(io_error(&tmp)(e))))?;
     if out.exists() {
         // Re-checked: the folder may have changed while the report was computed.

@@ -85,7 +85,7 @@ impl FieldError {
     pub fn bad(path: &str, value: impl fmt::Display, reason: &str) -> Self {
         FieldError {
             path: path.to_string(),
-            message: format!("invalid value {value}: {reason}"),
+            message: crate::error::printable(&format!("invalid value {value}: {reason}")),
         }
     }
 
@@ -150,7 +150,12 @@ pub(crate) fn length(path: &str, len: usize, expected: usize) -> Result<(), Fiel
 }
 
 /// Checks that a stored map holds `rows` rows of `cols` entries (its two axes).
-pub(crate) fn shape<T>(path: &str, map: &[Vec<T>], rows: usize, cols: usize) -> Result<(), FieldError> {
+pub(crate) fn shape<T>(
+    path: &str,
+    map: &[Vec<T>],
+    rows: usize,
+    cols: usize,
+) -> Result<(), FieldError> {
     length(path, map.len(), rows)?;
     for (i, row) in map.iter().enumerate() {
         length(&format!("{path}[{i}]"), row.len(), cols)?;

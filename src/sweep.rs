@@ -468,7 +468,13 @@ fn chunk<T>(
         let reason = format!("model refused: {e}");
         return Ok(d_cg
             .iter()
-            .map(|&d| (map(SweepRecord::refused(freq, d, n_s, reason.clone())), false, false))
+            .map(|&d| {
+                (
+                    map(SweepRecord::refused(freq, d, n_s, reason.clone())),
+                    false,
+                    false,
+                )
+            })
             .collect());
     }
     let mp = period_map.multi(n_s);

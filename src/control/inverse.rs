@@ -178,7 +178,11 @@ pub fn design(
         if !p.is_finite() || p.abs() > binomial {
             let modulus = (p.abs() / binomial).powf(1.0 / k as f64);
             return Err(InverseFailure::TrackingUnstable {
-                modulus: if modulus.is_finite() { modulus } else { f64::MAX },
+                modulus: if modulus.is_finite() {
+                    modulus
+                } else {
+                    f64::MAX
+                },
             });
         }
     }

@@ -77,7 +77,9 @@ pub fn check_files<'a>(files: impl IntoIterator<Item = &'a FigureFile>) -> Resul
                 ));
             }
             if !seen.insert(name) {
-                return Err(bad("would be written twice: two figures (or a figure and a file of the report) share a name"));
+                return Err(bad(
+                    "would be written twice: two figures (or a figure and a file of the report) share a name",
+                ));
             }
         }
     }
@@ -161,9 +163,9 @@ pub struct Written {
 /// (never a folder bauv did not write).
 pub fn write_report(results: &Results, out: &Path) -> Result<Written, ReportError> {
     let (stored, json) = store::round_trip(results)?;
-    stored.validate().map_err(|e| {
-        ReportError::Undrawable(format!("results at {}: {}", e.path, e.message))
-    })?;
+    stored
+        .validate()
+        .map_err(|e| ReportError::Undrawable(format!("results at {}: {}", e.path, e.message)))?;
     let figures = store::atomic_dir(out, |dir| -> Result<_, ReportError> {
         // A defect in drawing must not take the process down with a temporary folder left
         // behind: a panic is an error like any other, and the folder is removed.

@@ -766,7 +766,11 @@ impl AtlasResults {
         for (i, m) in self.maps.iter().enumerate() {
             at_least_one(&format!("maps[{i}].n_s"), m.n_s)?;
             if self.maps[..i].iter().any(|o| o.n_s == m.n_s) {
-                return Err(FieldError::bad(&format!("maps[{i}].n_s"), m.n_s, "is mapped twice"));
+                return Err(FieldError::bad(
+                    &format!("maps[{i}].n_s"),
+                    m.n_s,
+                    "is mapped twice",
+                ));
             }
             shape(&format!("maps[{i}].max_modulus"), &m.max_modulus, nf, nd)?;
         }
@@ -779,8 +783,18 @@ impl AtlasResults {
                     "is mapped twice",
                 ));
             }
-            shape(&format!("margin_maps[{i}].disk_margin"), &m.disk_margin, nf, nd)?;
-            shape(&format!("margin_maps[{i}].phase_margin_deg"), &m.phase_margin_deg, nf, nd)?;
+            shape(
+                &format!("margin_maps[{i}].disk_margin"),
+                &m.disk_margin,
+                nf,
+                nd,
+            )?;
+            shape(
+                &format!("margin_maps[{i}].phase_margin_deg"),
+                &m.phase_margin_deg,
+                nf,
+                nd,
+            )?;
         }
         for (name, list) in [
             ("trajectories_dcg", &self.trajectories_dcg),
@@ -797,7 +811,11 @@ impl AtlasResults {
                 }
                 length(&format!("{name}[{i}].zeros"), t.zeros.len(), n)?;
                 length(&format!("{name}[{i}].gain"), t.gain.len(), n)?;
-                length(&format!("{name}[{i}].spectral_radius"), t.spectral_radius.len(), n)?;
+                length(
+                    &format!("{name}[{i}].spectral_radius"),
+                    t.spectral_radius.len(),
+                    n,
+                )?;
             }
         }
         let t = &self.tradeoff;

@@ -497,7 +497,10 @@ impl PaperResults {
             .chain(self.tuning.iter().enumerate().flat_map(|(i, t)| {
                 [
                     (format!("tuning[{i}].tuned_trace"), t.tuned_trace.as_ref()),
-                    (format!("tuning[{i}].reference_trace"), t.reference_trace.as_ref()),
+                    (
+                        format!("tuning[{i}].reference_trace"),
+                        t.reference_trace.as_ref(),
+                    ),
                 ]
                 .into_iter()
                 .filter_map(|(p, t)| Some((p, t?)))
@@ -514,7 +517,11 @@ impl PaperResults {
                 curve(&format!("{p}.{name}"), c)?;
             }
             let n = t.sample_t.len();
-            crate::study::length(&format!("{p}.sample_heading_deg"), t.sample_heading_deg.len(), n)?;
+            crate::study::length(
+                &format!("{p}.sample_heading_deg"),
+                t.sample_heading_deg.len(),
+                n,
+            )?;
             if let Some(z) = &t.zoom {
                 curve(&format!("{p}.zoom.heading_deg"), &z.heading_deg)?;
             }

@@ -397,7 +397,11 @@ impl RobustnessResults {
             let at = |f: &str| format!("points[{i}].{f}");
             check_name(&at("name"), &p.name)?;
             if self.points[..i].iter().any(|q| q.name == p.name) {
-                return Err(FieldError::bad(&at("name"), &p.name, "names must be unique"));
+                return Err(FieldError::bad(
+                    &at("name"),
+                    &p.name,
+                    "names must be unique",
+                ));
             }
             if p.fan.len() > MAX_FAN {
                 return Err(FieldError::bad(
@@ -408,11 +412,19 @@ impl RobustnessResults {
             }
             for (j, c) in p.cdfs.iter().enumerate() {
                 if !c.values.is_empty() {
-                    length(&format!("points[{i}].cdfs[{j}].values"), c.values.len(), CDF_POINTS)?;
+                    length(
+                        &format!("points[{i}].cdfs[{j}].values"),
+                        c.values.len(),
+                        CDF_POINTS,
+                    )?;
                 }
             }
             for (j, f) in p.fan.iter().enumerate() {
-                length(&format!("points[{i}].fan[{j}].psi_deg"), f.psi_deg.len(), f.t.len())?;
+                length(
+                    &format!("points[{i}].fan[{j}].psi_deg"),
+                    f.psi_deg.len(),
+                    f.t.len(),
+                )?;
             }
         }
         if let Some(a) = &self.atlas {
