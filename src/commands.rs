@@ -781,6 +781,7 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
         let name = field.replace('_', "-");
         CommandError::option(&name, e)
     };
+    crate::discretize::check_design(req.freq, req.n_s, req.d_cg).map_err(design_error)?;
     req.specs.validate("").map_err(option)?;
     req.settings.validate("").map_err(option)?;
     crate::sizing::tune(

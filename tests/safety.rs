@@ -63,7 +63,7 @@ fn study_files_asking_for_too_much_are_refused_before_computing() {
     ));
     assert!(e.contains("fins.f_c") && e.contains("at most 129"), "{e}");
     let e = common::parse_err(&format!(
-        r#"{base}, "tune": [{{"name": "t", "freq": 10000, "d_cg": 0, "specs": {{"settle_s": 6}}}}]}}"#
+        r#"{base}, "tune": [{{"name": "t", "freq": 1000, "d_cg": 0, "specs": {{"settle_s": 6}}}}]}}"#
     ));
     assert!(e.contains("tune[0].settings.duration"), "{e}");
     let e = common::parse_err(
