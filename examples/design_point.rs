@@ -44,8 +44,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (figures, _response) =
         step.run(&plant, &mut LqrController::new(design, step.setpoint()))?;
     println!(
-        "settling (±2%): {:?} s, max |β| = {:.3}°, wrong-way swing = {:.3}°",
-        figures.settling_time, figures.max_abs_bias_deg, figures.wrong_way_deg
+        "settling (±2%): {}, max |β| = {:.3}°, wrong-way swing = {:.3}°",
+        figures
+            .settling_time
+            .map_or("not settled within the run".to_string(), |t| format!("{t:.3} s")),
+        figures.max_abs_bias_deg,
+        figures.wrong_way_deg
     );
     Ok(())
 }
