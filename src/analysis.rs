@@ -169,7 +169,20 @@ pub struct LqrSummary {
     /// Relative Riccati residual.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub riccati_residual: Option<f64>,
+    /// κ_K, the gain's relative condition number for componentwise relative perturbations
+    /// of A_a, B_a, Q and μ ([`crate::riccati::gain_condition`]): κ_K·ε is the error the
+    /// rounding of the data alone leaves in K.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_condition: Option<f64>,
+    /// Bound on ‖K − K_exact‖/‖K‖: the careful path's a posteriori estimate where it ran,
+    /// otherwise κ_K times the backward error (at least κ_K·ε).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_error_bound: Option<f64>,
 }
+
+/// Above this bound on the gain's relative error the design's status is
+/// `stabilizing_uncertain` instead of `stabilizing`.
+pub const UNCERTAIN_GAIN_ERROR: f64 = 1e-8;
 
 /// Inverse-design results as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -258,16 +271,39 @@ impl DesignPoint {
         let row = |i: usize| [m.A_d[(i, 0)], m.A_d[(i, 1)], m.A_d[(i, 2)]];
         let v3 = |v: &nalgebra::Vector3<f64>| [v[0], v[1], v[2]];
         let lqr = match &self.lqr {
-            Ok(d) => LqrSummary {
-                status: "stabilizing".into(),
-                reason: None,
-                q: weights.q,
-                mu: weights.mu,
-                gain: Some([d.gain[0], d.gain[1], d.gain[2], d.gain[3]]),
-                closed_loop_poles: cxs(&d.closed_loop_poles),
-                spectral_radius: Some(d.spectral_radius()),
-                riccati_residual: Some(d.riccati_residual),
-            },
+            Ok(d) => {
+                let condition = d.gain_condition(m);
+                // The careful path measured its own error; the data's rounding leaves κ_K·ε
+                // whatever the method. The fast path's answer has a small residual: κ_K
+                // times it, or the residual amplified by the closed-loop Stein operator
+                // (at least 1/(1 − ρ²)) where that is larger.
+                let bound = match d.gain_error {
+                    Some(e) => Some(e.max(condition.unwrap_or(0.0) * f64::EPSILON)),
+                    None => condition.map(|k| {
+                        let res = d.riccati_residual.max(f64::EPSILON);
+                        let rho = d.spectral_radius();
+                        (k * res).max(res / (1.0 - rho * rho))
+                    }),
+                };
+                let uncertain = bound.is_none_or(|b| b > UNCERTAIN_GAIN_ERROR);
+                LqrSummary {
+                    status: if uncertain {
+                        "stabilizing_uncertain"
+                    } else {
+                        "stabilizing"
+                    }
+                    .into(),
+                    reason: None,
+                    q: weights.q,
+                    mu: weights.mu,
+                    gain: Some([d.gain[0], d.gain[1], d.gain[2], d.gain[3]]),
+                    closed_loop_poles: cxs(&d.closed_loop_poles),
+                    spectral_radius: Some(d.spectral_radius()),
+                    riccati_residual: Some(d.riccati_residual),
+                    gain_condition: condition,
+                    gain_error_bound: bound,
+                }
+            }
             Err(e) => LqrSummary {
                 status: "no_stabilizing_solution".into(),
                 reason: Some(e.to_string()),
@@ -277,6 +313,8 @@ impl DesignPoint {
                 closed_loop_poles: Vec::new(),
                 spectral_radius: None,
                 riccati_residual: None,
+                gain_condition: None,
+                gain_error_bound: None,
             },
         };
         let inverse = match &self.inverse {

@@ -51,6 +51,11 @@ pub const BACKWARD_TOL: f64 = 1e-12;
 /// in a 2×2 Jordan block).
 pub const FAST_STABILITY_MARGIN: f64 = 1e-6;
 
+/// Largest a posteriori relative error of K (see [`DareSolution::gain_error`]) at which the
+/// careful path still returns its gain. Above it the answer is refused as uncertain, with
+/// the bound; at or below it the bound is returned with the gain.
+pub const GAIN_ERROR_TOL: f64 = 1e-6;
+
 /// Relative PBH distance (smallest singular value of \[λI − A, B\] or \[λI − A; Q\] over the
 /// norm of the block) at or below which a mode counts as unreachable or unobservable: the
 /// rank deficiency is then within the rounding of the data.
@@ -72,6 +77,11 @@ pub struct DareSolution<const N: usize, const M: usize> {
     /// Estimate of the relative condition number of P (first order, Frobenius norms), from
     /// the inverse of the closed-loop Stein operator; computed on the careful path only.
     pub condition: Option<f64>,
+    /// A posteriori estimate of the relative error of K, ‖K − K_exact‖/‖K‖, from the
+    /// double-double Newton–Hewer iteration of the careful path: its last step where it
+    /// converged, the largest of its steps at the noise floor where it stalled. `None` on
+    /// the fast path (whose answer is certified by its backward error alone).
+    pub gain_error: Option<f64>,
     /// Doubling steps taken (plus Newton–Hewer steps on the careful path).
     pub iterations: usize,
 }
@@ -124,6 +134,17 @@ pub enum DareFailure {
         spectral_radius: f64,
         /// Backward error at the best iterate (∞ when none was computed).
         residual: f64,
+    },
+    /// A gain that stabilizes was found, but its error could not be brought below
+    /// [`GAIN_ERROR_TOL`] (a nearly unreachable slow mode makes P huge and BᵀPA cancel).
+    #[error(
+        "no stabilizing solution could be certified: the best gain gives closed-loop spectral radius {spectral_radius:.9}, but its relative error is only bounded by {gain_error:.1e}"
+    )]
+    Uncertain {
+        /// Spectral radius of A − BK at that gain.
+        spectral_radius: f64,
+        /// The a posteriori bound on ‖K − K_exact‖/‖K‖.
+        gain_error: f64,
     },
     /// A matrix has a non-finite entry, or the scaled problem overflows.
     #[error("the matrix {matrix} of the Riccati equation is not finite")]
@@ -249,8 +270,16 @@ where
         iterations = run.iterations;
         let steps = if run.converged { 3 } else { 60 };
         if let Some(sol) = problem.newton(run.H, steps, run.converged, iterations) {
+            // The backward error bounds the error of P only through the conditioning of
+            // the closed-loop Stein operator, at least 1/(1 − ρ²): a slow closed-loop pole
+            // (next to a zero at z = 1) needs the careful path even at a small residual.
+            let rho = sol.spectral_radius();
+            // Over long samples AᵀPA dwarfs P, and a tiny backward error can hide a residual
+            // as large as P's own digits: the residual relative to P must be small too.
             if sol.backward_error <= BACKWARD_TOL
-                && sol.spectral_radius() < 1.0 - FAST_STABILITY_MARGIN
+                && rho < 1.0 - FAST_STABILITY_MARGIN
+                && sol.backward_error <= BACKWARD_TOL * (1.0 - rho * rho)
+                && sol.residual <= BACKWARD_TOL
             {
                 return unscale(sol);
             }
@@ -313,6 +342,7 @@ where
                 backward_error
             },
             condition: None,
+            gain_error: None,
             closed_loop_poles: eigenvalues(&(self.A - mm(self.B, &K)))
                 .unwrap_or_else(|| vec![Complex::new(f64::INFINITY, 0.0); N]),
             iterations,
@@ -380,6 +410,7 @@ where
         }
         let mut best_radius = f64::INFINITY;
         let mut best_backward = f64::INFINITY;
+        let mut uncertain: Option<(f64, f64)> = None;
         let mut note = |sol: &DareSolution<N, M>| {
             if sol.spectral_radius() < best_radius
                 || (sol.spectral_radius() < 1.0 && sol.backward_error < best_backward)
@@ -393,6 +424,11 @@ where
             note(b);
             if b.spectral_radius() < 1.0 {
                 starts.push(b.K);
+            } else if let Some(K) = mirror_unstable_poles(A, B, &b.K) {
+                // Next to a zero just outside the circle doubling can settle on the
+                // solution that leaves the loop's slowest pole at the zero instead of its
+                // mirror image: moving just that pole inside gives a stabilizing start.
+                starts.push(K);
             }
         }
         if let Some(K) = pole_placement(A, B, &modes) {
@@ -431,9 +467,27 @@ where
             };
             note(&sol);
             let margin = closed_loop_margin(&sol.closed_loop_poles);
-            if sol.backward_error <= tol && sol.spectral_radius() < 1.0 - margin {
-                return Ok(sol);
+            // The gain is what is returned and used: it must be stable and known to its
+            // bound. The backward error of P alone does not certify K where BᵀPA cancels,
+            // and where P is huge it cannot reach the usual tolerance although K is accurate.
+            let gain_error = sol.gain_error.unwrap_or(f64::INFINITY);
+            if sol.spectral_radius() < 1.0 - margin {
+                if gain_error <= GAIN_ERROR_TOL && (sol.backward_error <= tol || gain_error <= 1e-9)
+                {
+                    return Ok(sol);
+                }
+                if uncertain.is_none_or(|(_, e)| gain_error < e) {
+                    uncertain = Some((sol.spectral_radius(), gain_error));
+                }
             }
+        }
+        if let Some((spectral_radius, gain_error)) = uncertain
+            && gain_error.is_finite()
+        {
+            return Err(DareFailure::Uncertain {
+                spectral_radius,
+                gain_error,
+            });
         }
         Err(match structure.weakest() {
             Some(f) if structure.weakest_distance() < 1e-8 => f,
@@ -454,7 +508,12 @@ where
         iterations: &mut usize,
     ) -> Option<(DareSolution<N, M>, f64)> {
         let (A, B, Q, R) = (self.A, self.B, self.Q, self.R);
-        let (mut P, mut K) = hewer_dd(A, B, Q, R, &K, iterations)?;
+        let (mut P, mut K, gain_error) = hewer_dd(A, B, Q, R, &K, iterations)?;
+        let K_dd = K;
+        // A refinement step may lower the residual of P while moving K: where P is large
+        // and BᵀPA cancels (a nearly unreachable slow mode), a double-precision correction of
+        // P moves K far beyond the double-double iterate's own error. Such a step is refused.
+        let allowed = fro(&K_dd) * (2.0 * gain_error).max(16.0 * f64::EPSILON);
         // Refinement: Newton correction with an accurate residual.
         let mut res = residual_dd(A, B, Q, R, &P, &K);
         for _ in 0..4 {
@@ -473,13 +532,17 @@ where
                 break;
             };
             let res_next = residual_dd(A, B, Q, R, &P_next, &K_next);
-            if fro(&res_next).is_nan() || fro(&res_next) >= fro(&res) {
+            if fro(&res_next).is_nan()
+                || fro(&res_next) >= fro(&res)
+                || fro(&(K_next - K_dd)) > allowed
+            {
                 break;
             }
             (P, K, res) = (P_next, K_next, res_next);
             *iterations += 1;
         }
         let mut sol = self.solution(P, K, fro(&res), *iterations);
+        sol.gain_error = Some(gain_error.max(f64::EPSILON));
         let F = A - mm(B, &K);
         let mut tol = BACKWARD_TOL;
         if let Some((_, fact)) = stein_direct(&F, Q) {
@@ -785,6 +848,51 @@ where
     let kb = y.transpose() * phi;
     let K = v * kb;
     (finite(&K) && spectral_radius(&(A - B * K)) < 1.0).then_some(K)
+}
+
+/// A stabilizing gain from a gain K whose loop has real poles outside the unit disk: each
+/// such pole λ is moved to 1/λ by a rank-one change along its left eigenvector w of
+/// F = A − BK (Brauer: F − B v c wᵀ keeps every other eigenvalue), v = Bᵀw. `None` when a
+/// pole is complex, the change is not finite, or the result does not stabilize.
+fn mirror_unstable_poles<const N: usize, const M: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SMatrix<f64, N, M>,
+    K: &SMatrix<f64, M, N>,
+) -> Option<SMatrix<f64, M, N>> {
+    let mut K = *K;
+    for _ in 0..N {
+        let F = A - mm(B, &K);
+        let poles = eigenvalues(&F)?;
+        let Some(lam) = poles.iter().find(|z| z.norm() >= 1.0) else {
+            return Some(K);
+        };
+        if lam.im != 0.0 {
+            return None;
+        }
+        let lam = lam.re;
+        // w spans the left null space of F − λI: the last right singular vector of (F − λI)ᵀ.
+        let shifted = DMatrix::from_fn(N, N, |i, j| F[(j, i)] - if i == j { lam } else { 0.0 });
+        let svd = shifted.svd(false, true);
+        let vt = svd.v_t?;
+        let (imin, _) = svd
+            .singular_values
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))?;
+        let w = nalgebra::SVector::<f64, N>::from_fn(|i, _| vt[(imin, i)]);
+        let v = B.transpose() * w;
+        let wbv = (w.transpose() * B * v)[0];
+        if wbv == 0.0 || !wbv.is_finite() {
+            return None;
+        }
+        let c = (lam - 1.0 / lam) / wbv;
+        let K_next = K + v * w.transpose() * c;
+        if !finite(&K_next) {
+            return None;
+        }
+        K = K_next;
+    }
+    (spectral_radius(&(A - mm(B, &K))) < 1.0).then_some(K)
 }
 
 /// A double-double number hi + lo (|lo| ≤ ulp(hi)/2), for accurate residuals.
@@ -1094,12 +1202,16 @@ fn hewer_dd<const N: usize, const M: usize>(
     R: &SMatrix<f64, M, M>,
     K0: &SMatrix<f64, M, N>,
     iterations: &mut usize,
-) -> Option<(SMatrix<f64, N, N>, SMatrix<f64, M, N>)> {
+) -> Option<(SMatrix<f64, N, N>, SMatrix<f64, M, N>, f64)> {
     let d = Dd::new;
     // K row-major M × N.
     let mut K: Vec<Dd> = (0..M * N).map(|i| d(K0[(i / N, i % N)])).collect();
     let mut P: Vec<Dd> = vec![Dd::default(); N * N];
     let mut last_step = f64::INFINITY;
+    // Steps taken at the noise floor, and the largest of them relative to K: the estimate
+    // of the error that the floor leaves.
+    let mut noisy = 0;
+    let mut error = f64::INFINITY;
     for _ in 0..100 {
         *iterations += 1;
         // F = A − BK (row-major N × N), W = Q + KᵀRK.
@@ -1170,15 +1282,200 @@ fn hewer_dd<const N: usize, const M: usize>(
             size = size.max(a.0.abs());
         }
         K = K_next;
-        // Converged to the extra precision, or to the floor the conditioning of the Stein
-        // equation leaves (near an unreachable mode that floor is near double precision):
-        // once the steps are tiny and stop shrinking, further steps only move K in its noise.
-        if step <= 1e-30 * size || (step <= 1e-12 * size && step > 0.5 * last_step) {
+        // Converged to the extra precision: Newton's next step is far below this one, which
+        // bounds the error.
+        if step <= 1e-30 * size {
+            error = step / size;
             break;
+        }
+        // Or at the floor the conditioning of the Stein equation leaves (near a nearly
+        // unreachable mode, where P is huge and BᵀPA cancels, that floor can be far above
+        // double precision): quadratic convergence would shrink the step by far more than
+        // a quarter, so a small step that does not is noise. A few more steps measure it.
+        if noisy > 0 || (step <= 1e-8 * size && step > 0.25 * last_step) {
+            noisy += 1;
+            error = if noisy == 1 {
+                (step / size).max(last_step / size)
+            } else {
+                error.max(step / size)
+            };
+            if noisy >= 4 {
+                break;
+            }
         }
         last_step = step;
     }
+    if !error.is_finite() {
+        // The iteration limit: the last steps are the only evidence.
+        error = last_step / K.iter().fold(0.0f64, |a, x| a.max(x.0.abs())).max(1e-300);
+    }
     let Pm = SMatrix::<f64, N, N>::from_fn(|i, j| P[i * N + j].0 + P[i * N + j].1);
     let Km = SMatrix::<f64, M, N>::from_fn(|a, j| K[a * N + j].0 + K[a * N + j].1);
-    (finite(&Pm) && finite(&Km)).then_some((Pm, Km))
+    (finite(&Pm) && finite(&Km) && error.is_finite()).then_some((Pm, Km, error))
+}
+
+/// First-order relative condition number of the gain K = (R + BᵀPB)⁻¹BᵀPA of the
+/// stabilizing solution, for componentwise relative perturbations of the data: with every
+/// nonzero entry x of A, B, Q and R moved to x(1 + δ), |δ| ≤ η, the gain moves by at most
+/// about κ η ‖K‖ (Frobenius norms). So κ ε is the error that the rounding of the data alone
+/// leaves in K, the floor against which a computed gain is judged.
+///
+/// Each entry's derivative comes from the perturbed equations (F = A − BK, S = R + BᵀPB)
+///
+/// ```text
+/// dP − Fᵀ dP F = dQ + Kᵀ dR K + (dA − dB K)ᵀ P F + Fᵀ P (dA − dB K)
+/// S dK = dBᵀ P F + Bᵀ dP F + Bᵀ P (dA − dB K) − dR K
+/// ```
+///
+/// solved in double-double arithmetic (the Stein operator by its Kronecker form), since where
+/// P is huge BᵀdP cancels. `None` if a solve breaks down or K is zero.
+pub fn gain_condition<const N: usize, const M: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SMatrix<f64, N, M>,
+    Q: &SMatrix<f64, N, N>,
+    R: &SMatrix<f64, M, M>,
+    P: &SMatrix<f64, N, N>,
+    K: &SMatrix<f64, M, N>,
+) -> Option<f64> {
+    let d = Dd::new;
+    let kn = fro(K);
+    if !(kn > 0.0 && kn.is_finite()) {
+        return None;
+    }
+    // Row-major dd copies.
+    let Pd: Vec<Dd> = (0..N * N).map(|x| d(P[(x / N, x % N)])).collect();
+    let F: Vec<Dd> = (0..N * N)
+        .map(|x| {
+            let (i, j) = (x / N, x % N);
+            (0..M).fold(d(A[(i, j)]), |s, k| s.sub(d(B[(i, k)]).mul(d(K[(k, j)]))))
+        })
+        .collect();
+    let mul = |a: &[Dd], b: &[Dd], r: usize, k: usize, c: usize| -> Vec<Dd> {
+        (0..r * c)
+            .map(|x| {
+                let (i, j) = (x / c, x % c);
+                (0..k).fold(Dd::default(), |s, l| s.add(a[i * k + l].mul(b[l * c + j])))
+            })
+            .collect()
+    };
+    let tr = |a: &[Dd], r: usize, c: usize| -> Vec<Dd> {
+        (0..r * c).map(|x| a[(x % r) * c + x / r]).collect()
+    };
+    let PF = mul(&Pd, &F, N, N, N);
+    let Bd: Vec<Dd> = (0..N * M).map(|x| d(B[(x / M, x % M)])).collect();
+    let Kd: Vec<Dd> = (0..M * N).map(|x| d(K[(x / N, x % N)])).collect();
+    let Bt = tr(&Bd, N, M);
+    let BtP = mul(&Bt, &Pd, M, N, N);
+    let S: Vec<Dd> = {
+        let BtPB = mul(&BtP, &Bd, M, N, M);
+        (0..M * M)
+            .map(|x| BtPB[x].add(d(R[(x / M, x % M)])))
+            .collect()
+    };
+    // The perturbation directions: (which matrix, row, column) of every nonzero entry.
+    let mut dirs: Vec<(u8, usize, usize, f64)> = Vec::new();
+    for i in 0..N {
+        for j in 0..N {
+            if A[(i, j)] != 0.0 {
+                dirs.push((0, i, j, A[(i, j)]));
+            }
+            if Q[(i, j)] != 0.0 {
+                dirs.push((2, i, j, Q[(i, j)]));
+            }
+        }
+        for j in 0..M {
+            if B[(i, j)] != 0.0 {
+                dirs.push((1, i, j, B[(i, j)]));
+            }
+        }
+    }
+    for i in 0..M {
+        for j in 0..M {
+            if R[(i, j)] != 0.0 {
+                dirs.push((3, i, j, R[(i, j)]));
+            }
+        }
+    }
+    let np = dirs.len();
+    if np == 0 {
+        return None;
+    }
+    // For each direction: E = dA − dB K (N × N), and the Stein right-hand side.
+    let mut Es: Vec<Vec<Dd>> = Vec::with_capacity(np);
+    let n2 = N * N;
+    let mut rhs = vec![Dd::default(); n2 * np];
+    for (p, &(m, i, j, v)) in dirs.iter().enumerate() {
+        let mut E = vec![Dd::default(); N * N];
+        let mut W = vec![Dd::default(); N * N];
+        match m {
+            0 => E[i * N + j] = d(v),
+            1 => {
+                for c in 0..N {
+                    E[i * N + c] = d(v).mul(Kd[j * N + c]).neg();
+                }
+            }
+            2 => W[i * N + j] = d(v),
+            _ => {
+                for r in 0..N {
+                    for c in 0..N {
+                        W[r * N + c] = W[r * N + c].add(Kd[i * N + r].mul(d(v)).mul(Kd[j * N + c]));
+                    }
+                }
+            }
+        }
+        if m <= 1 {
+            // Eᵀ P F + Fᵀ P E = Eᵀ (PF) + (Eᵀ (PF))ᵀ.
+            let T = mul(&tr(&E, N, N), &PF, N, N, N);
+            for r in 0..N {
+                for c in 0..N {
+                    W[r * N + c] = W[r * N + c].add(T[r * N + c]).add(T[c * N + r]);
+                }
+            }
+        }
+        for r in 0..n2 {
+            rhs[r * np + p] = W[(r % N) * N + r / N];
+        }
+        Es.push(E);
+    }
+    let mut kron = vec![Dd::default(); n2 * n2];
+    for r in 0..n2 {
+        let (i, j) = (r % N, r / N);
+        for c in 0..n2 {
+            let (k, l) = (c % N, c / N);
+            let v = F[k * N + i].mul(F[l * N + j]).neg();
+            kron[r * n2 + c] = if r == c { v.add(d(1.0)) } else { v };
+        }
+    }
+    let x = solve_dd(kron, rhs, n2, np)?;
+    // S dK = dBᵀ P F + Bᵀ dP F + Bᵀ P E − dR K, for every direction at once (M × N·np).
+    let mut T = vec![Dd::default(); M * N * np];
+    for (p, &(m, i, j, v)) in dirs.iter().enumerate() {
+        let dP: Vec<Dd> = (0..N * N)
+            .map(|x2| x[((x2 / N) + N * (x2 % N)) * np + p])
+            .collect();
+        let BtdPF = mul(&mul(&Bt, &dP, M, N, N), &F, M, N, N);
+        let BtPE = mul(&BtP, &Es[p], M, N, N);
+        for a in 0..M {
+            for c in 0..N {
+                let mut s = BtdPF[a * N + c].add(BtPE[a * N + c]);
+                if m == 1 && a == j {
+                    s = s.add(d(v).mul(PF[i * N + c]));
+                }
+                if m == 3 && a == i {
+                    s = s.sub(d(v).mul(Kd[j * N + c]));
+                }
+                T[a * (N * np) + p * N + c] = s;
+            }
+        }
+    }
+    let dK = solve_dd(S, T, M, N * np)?;
+    let mut total = 0.0f64;
+    for a in 0..M {
+        for c in 0..N {
+            let s: f64 = (0..np).map(|p| dK[a * (N * np) + p * N + c].0.abs()).sum();
+            total += s * s;
+        }
+    }
+    let k = total.sqrt() / kn;
+    k.is_finite().then_some(k)
 }

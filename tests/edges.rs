@@ -53,11 +53,15 @@ fn stabilizing(point: &DesignPoint, spec: &DesignSpec) -> f64 {
     let q = Matrix4::from_diagonal(&Vector4::from(spec.weights.q));
     let be = backward_error(&aa, &ba, &q, spec.weights.mu, &d.P);
     assert!(be < 1e-7, "backward error {be:e}");
-    // The gain is the one of P.
+    // The gain is the one of P, to what P's backward error allows: next to a zero just
+    // outside z = 1, P is huge and BᵀPA cancels, so a relative error η of P moves the gain
+    // by η |Bᵀ||P||A| / (μ + BᵀPB), far more than η‖K‖ (the gain is certified on its own).
     let btp = ba.transpose() * d.P;
-    let k = (btp * aa) / (spec.weights.mu + (btp * ba)[0]);
+    let s = spec.weights.mu + (btp * ba)[0];
+    let k = (btp * aa) / s;
+    let floor = be.max(f64::EPSILON) * (ba.abs().transpose() * d.P.abs() * aa.abs()).norm() / s;
     assert!(
-        (k - d.gain).norm() <= 1e-6 * d.gain.norm(),
+        (k - d.gain).norm() <= 1e-6 * d.gain.norm() + floor,
         "{k} vs {}",
         d.gain
     );
@@ -318,5 +322,131 @@ proptest! {
         let be = backward_error(&a, &b, &q, r[0], &sol.P);
         prop_assert!(be < 1e-9, "backward error {:e}", be);
         prop_assert!(sol.backward_error < 1e-9);
+    }
+}
+
+/// Issue 22's reproducers of the LQR design, each with its expected status and, where a gain
+/// is returned, the gain against a 60-digit solution for the same discrete model
+/// (`tests/data/dare_reference.py`).
+#[test]
+fn issue_22_reproducers_have_their_expected_status_and_value() {
+    struct Case {
+        spec: DesignSpec,
+        want: Option<[f64; 4]>,
+        rho: f64,
+        tol: f64,
+    }
+    let cases = [
+        // The band on the z > 1 side of d₁: was off by 1.7e-4 relative.
+        Case {
+            spec: spec(8.0, 0.4178345607096842, 4, None, None),
+            want: Some([
+                -4659.4145412006255,
+                1038.8289439381172,
+                -2248.05820696352,
+                0.0508276851782561,
+            ]),
+            rho: 0.999954777913,
+            tol: 1e-10,
+        },
+        // Was refused ("spectral radius 1.000025"); ρ = 1 − 2.5e-5, well conditioned.
+        Case {
+            spec: spec(8.0, 0.41787832657716517, 4, None, None),
+            want: Some([
+                -8285.059891255481,
+                1846.8698538305885,
+                -3997.576572931049,
+                0.050822542169510355,
+            ]),
+            rho: 0.999974572408,
+            tol: 1e-9,
+        },
+        // The isolated false refusal ("spectral radius 1.449624").
+        Case {
+            spec: spec(
+                0.7713220297170393,
+                -0.5864812175580855,
+                15,
+                Some([
+                    0.034111645806005404,
+                    13.841285449545868,
+                    0.004715393535317164,
+                    0.06925582915344107,
+                ]),
+                Some(0.011720530549451177),
+            ),
+            want: Some([
+                0.01932747876382203,
+                -0.012785688600182463,
+                -6.568617216635382e-09,
+                1.8744622317262953e-09,
+            ]),
+            rho: 0.485743811552,
+            tol: 1e-13,
+        },
+        // A long sample (T* = 16.7 s): ρ was 0.380421.
+        Case {
+            spec: spec(0.6573810490232728, -0.10470131754680106, 11, None, None),
+            want: Some([
+                0.05314783290479649,
+                -0.03515890957032687,
+                -1.3350951323671333e-07,
+                3.882618768621919e-08,
+            ]),
+            rho: 0.381184692091,
+            tol: 1e-12,
+        },
+        // Was off by 2.1e-2. The exact loop has ρ = 0.999983932722; P is about 1e21 here
+        // and the double-double path bounds its gain only to 2.6e-6: refused, with the bound.
+        Case {
+            spec: spec(
+                2.0,
+                0.4178990793707609,
+                1,
+                Some([0.01, 5.0, 300.0, 2000.0]),
+                Some(0.07),
+            ),
+            want: None,
+            rho: 0.999983932722,
+            tol: 0.0,
+        },
+    ];
+    for c in &cases {
+        let point = analyze(&c.spec);
+        let s = point.summary(&c.spec.weights);
+        match (&c.want, &point.lqr) {
+            (Some(want), Ok(d)) => {
+                assert_eq!(s.lqr.status, "stabilizing", "{:?}", c.spec);
+                let kmax = want.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                let err = (0..4)
+                    .map(|j| (d.gain[j] - want[j]).abs())
+                    .fold(0.0, f64::max)
+                    / kmax;
+                assert!(err <= c.tol, "{:?}: error {err:e}", c.spec);
+                let bound = s.lqr.gain_error_bound.unwrap();
+                assert!(
+                    err <= 10.0 * bound,
+                    "{:?}: error {err:e}, bound {bound:e}",
+                    c.spec
+                );
+                // The slowest pole moves with K (next to d₁ by about 1e4 times K's relative
+                // error): the loop of the returned gain, within that of the exact one.
+                let drho = (d.spectral_radius() - c.rho).abs();
+                assert!(drho < 1e-10 + 1e5 * err, "{:?}: ρ off by {drho:e}", c.spec);
+            }
+            (None, Err(e)) => {
+                let DareFailure::Uncertain {
+                    spectral_radius,
+                    gain_error,
+                } = e
+                else {
+                    panic!("{:?}: {e:?}", c.spec);
+                };
+                assert!(*spectral_radius < 1.0 && (spectral_radius - c.rho).abs() < 1e-5);
+                assert!(*gain_error > 1e-6 && *gain_error < 1e-4, "{gain_error:e}");
+                assert!(e.to_string().contains("relative error is only bounded by"));
+            }
+            (want, got) => panic!("{:?}: expected {want:?}, got {got:?}", c.spec),
+        }
     }
 }

@@ -213,3 +213,99 @@ fn a_gain_next_to_the_stabilizability_line_matches_a_60_digit_solution() {
     }
     assert!(spectral_radius(&(a - b * sol.K)) < 1.0);
 }
+
+/// The walk through d₁ = 0.41793456070968421 m, where a zero of G(z) crosses z = 1 (for every
+/// f and n_s), from both sides, at four (f, n_s, weights), against the 60-digit stabilizing
+/// gains of `tests/data/dare_walk_d1.json` (made by `tests/data/dare_walk_d1.py`: Newton–Hewer
+/// in mpmath from the stable eigenvectors of the symplectic matrix, on the discrete model
+/// stored with each point). A returned gain agrees with the exact one within a small multiple
+/// of its stated error bound, and one called `stabilizing` within 1e-8; on the z < 1 side every
+/// point is accepted to near double precision. On the z > 1 side P grows like (1 − ρ)⁻³ and
+/// the gain cancels in BᵀPA: within about 1e-5 of d₁ the double-double path cannot bound
+/// its error and refuses, saying so.
+#[test]
+fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
+    use bauv::analysis::DesignSpec;
+    use bauv::control::lqr::LqrWeights;
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/dare_walk_d1.json"
+    ))
+    .unwrap();
+    let data: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let d1 = data["d1"].as_f64().unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let (mut accepted, mut refused) = (0, 0);
+    for p in data["points"].as_array().unwrap() {
+        let q: Vec<f64> = p["q"].as_array().unwrap().iter().map(f).collect();
+        let spec = DesignSpec {
+            freq: f(&p["freq"]),
+            d_cg: f(&p["d_cg"]),
+            n_s: p["n_s"].as_u64().unwrap() as u32,
+            weights: LqrWeights {
+                q: [q[0], q[1], q[2], q[3]],
+                mu: f(&p["mu"]),
+            },
+            ..DesignSpec::default()
+        };
+        let point = spec.analyze().unwrap();
+        // The reference was made on these very matrices.
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_eq!(point.model.A_d[(i, j)], f(&p["a"][i][j]), "{spec:?}");
+            }
+            assert_eq!(point.model.B_d[i], f(&p["b"][i]), "{spec:?}");
+        }
+        let want: Vec<f64> = p["k"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_str().unwrap().parse().unwrap())
+            .collect();
+        let kmax = want.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let s = point.summary(&spec.weights);
+        let off = spec.d_cg - d1;
+        match &s.lqr.gain {
+            Some(k) => {
+                accepted += 1;
+                let err = (0..4).map(|j| (k[j] - want[j]).abs()).fold(0.0, f64::max) / kmax;
+                let bound = s.lqr.gain_error_bound.unwrap();
+                assert!(
+                    err <= 10.0 * bound + 4.0 * f64::EPSILON,
+                    "{spec:?}: error {err:e} against the bound {bound:e}"
+                );
+                if s.lqr.status == "stabilizing" {
+                    assert!(err <= 1e-8, "{spec:?}: error {err:e}");
+                } else {
+                    assert_eq!(s.lqr.status, "stabilizing_uncertain");
+                }
+                if off > 0.0 {
+                    assert!(err < 1e-13, "z < 1 side, {spec:?}: error {err:e}");
+                }
+                let rho: f64 = p["rho"].as_str().unwrap().parse().unwrap();
+                // The slowest pole moves with K, by up to about 2e5 times K's error here.
+                let got = s.lqr.spectral_radius.unwrap();
+                assert!(got < 1.0, "{spec:?}: ρ = {got}");
+                let drho = (got - rho).abs();
+                assert!(drho <= 1e-10 + 1e6 * err, "{spec:?}: ρ off by {drho:e}");
+            }
+            None => {
+                refused += 1;
+                assert!(
+                    off < 0.0 && off > -3.1e-5,
+                    "{spec:?} refused: {:?}",
+                    s.lqr.reason
+                );
+                let reason = s.lqr.reason.unwrap();
+                assert!(
+                    !reason.contains("NaN") && !reason.contains("inf"),
+                    "{reason}"
+                );
+            }
+        }
+    }
+    assert!(
+        accepted >= 90 && refused <= 38,
+        "{accepted} accepted, {refused} refused"
+    );
+}

@@ -103,12 +103,24 @@ pub struct LqrDesign {
     pub riccati_residual: f64,
     /// Doubling iterations.
     pub iterations: usize,
+    /// A posteriori bound on the relative error of the gain where the DARE's careful path
+    /// produced it (see [`crate::riccati::DareSolution::gain_error`]); `None` on the fast path.
+    pub gain_error: Option<f64>,
 }
 
 impl LqrDesign {
     /// Largest closed-loop pole modulus.
     pub fn spectral_radius(&self) -> f64 {
         self.closed_loop_poles.first().map_or(0.0, |z| z.norm())
+    }
+
+    /// The gain's relative condition number for componentwise relative perturbations of
+    /// A_a, B_a, Q and μ ([`crate::riccati::gain_condition`]).
+    pub fn gain_condition(&self, model: &DiscreteModel) -> Option<f64> {
+        let (A_a, B_a) = augment(model);
+        let Q = Matrix4::from_diagonal(&Vector4::from(self.weights.q));
+        let R = Matrix1::new(self.weights.mu);
+        crate::riccati::gain_condition(&A_a, &B_a, &Q, &R, &self.P, &self.gain)
     }
 }
 
@@ -128,6 +140,7 @@ pub fn design(
         closed_loop_poles: sol.closed_loop_poles,
         riccati_residual: sol.residual,
         iterations: sol.iterations,
+        gain_error: sol.gain_error,
     })
 }
 

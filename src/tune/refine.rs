@@ -111,6 +111,7 @@ pub(super) fn design(
         closed_loop_poles: sol.closed_loop_poles,
         riccati_residual: sol.residual,
         iterations: sol.iterations,
+        gain_error: sol.gain_error,
     })
 }
 
