@@ -180,9 +180,10 @@ pub struct LqrSummary {
     pub gain_error_bound: Option<f64>,
 }
 
-/// Above this bound on the gain's relative error the design's status is
-/// `stabilizing_uncertain` instead of `stabilizing`.
-pub const UNCERTAIN_GAIN_ERROR: f64 = 1e-8;
+/// A design's status is `stabilizing_uncertain` instead of `stabilizing` when the bound on
+/// its gain's relative error exceeds both this and 100 κ_K ε (a small multiple of what the
+/// data's rounding alone leaves).
+pub const UNCERTAIN_GAIN_ERROR: f64 = 1e-10;
 
 /// Inverse-design results as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -285,7 +286,9 @@ impl DesignPoint {
                         (k * res).max(res / (1.0 - rho * rho))
                     }),
                 };
-                let uncertain = bound.is_none_or(|b| b > UNCERTAIN_GAIN_ERROR);
+                let floor =
+                    UNCERTAIN_GAIN_ERROR.max(100.0 * condition.unwrap_or(0.0) * f64::EPSILON);
+                let uncertain = bound.is_none_or(|b| b > floor);
                 LqrSummary {
                     status: if uncertain {
                         "stabilizing_uncertain"

@@ -16,8 +16,9 @@
 //! ```
 //!
 //! H_k → P. Its answer is returned only when it certifies itself: a backward error (the
-//! residual relative to the size of the equation's terms) at the rounding level and a
-//! closed-loop spectral radius clearly below one.
+//! residual relative to the size of the equation's terms) at the rounding level, also after
+//! amplification by 1/(1 − ρ²), a residual relative to P at that level, and a closed-loop
+//! spectral radius clearly below one.
 //!
 //! Careful path, run only when the fast one cannot certify its answer:
 //! 1. existence is decided by the structure, PBH rank tests with tolerances relative to the
@@ -30,6 +31,15 @@
 //!    the backward error: at most [`BACKWARD_TOL`], or the floor that the closed-loop Stein
 //!    operator's conditioning allows (64 ε κ, at most 1e-6); the solution states an estimate
 //!    of its condition number.
+//! 4. the gain itself is certified: the double-double iteration measures its noise floor,
+//!    an a posteriori bound on K's relative error ([`DareSolution::gain_error`]); no
+//!    refinement step may move K beyond it, and a gain is returned only with a bound of at
+//!    most [`GAIN_ERROR_TOL`] ([`DareFailure::Uncertain`] otherwise). Next to a zero just
+//!    outside z = 1 the optimal loop keeps a pole at 1/z, P grows like (1 − ρ)⁻³ and
+//!    K = (R + BᵀPB)⁻¹BᵀPA cancels: P's backward error then says nothing about K.
+//!
+//! [`gain_condition`] gives K's relative condition number for componentwise relative
+//! perturbations of the data, the floor against which a computed gain is judged.
 //!
 //! The weights are scaled by a power of two first (exact), so the size of Q and R does not
 //! matter, only their ratio.
