@@ -160,16 +160,70 @@ pub const STABILIZABILITY_WITHIN: f64 = 0.05;
 /// `stabilizability` when the point is within [`STABILIZABILITY_WITHIN`] of the line where
 /// the unstable mode becomes unreachable.
 pub fn analyze(spec: &DesignSpec, json: bool, stdout: &mut dyn Write) -> CommandResult<()> {
+    analyze_with(spec, None, json, stdout)
+}
+
+/// The command-line option of a field of a [`crate::feedback::FeedbackSpec`].
+fn feedback_option(field: &str) -> &'static str {
+    match field {
+        "heading_noise_deg" => "sensor-noise-deg",
+        "quantization_deg" => "sensor-quantization-deg",
+        "gyro_noise_degps" => "gyro-noise-degps",
+        "sway_force_n" | "yaw_moment_nm" => "process-noise",
+        "ltr" => "ltr",
+        _ => "measure",
+    }
+}
+
+/// `bauv analyze` with an output-feedback design (`--measure psi` or `psi,r`): the design
+/// table (or object) and then the estimator block (the object's `estimator` member).
+/// Without one, or with `full`, the output is [`analyze`]'s.
+pub fn analyze_with(
+    spec: &DesignSpec,
+    feedback: Option<&crate::feedback::FeedbackSpec>,
+    json: bool,
+    stdout: &mut dyn Write,
+) -> CommandResult<()> {
+    if let Some(fb) = feedback {
+        fb.validate().map_err(|e| {
+            let crate::Error::InvalidParameter { ref field, .. } = e;
+            CommandError::option(feedback_option(field), e)
+        })?;
+    }
     let point = spec.analyze()?;
+    let block = match feedback {
+        Some(fb) => crate::feedback::summary(spec, &point, fb)?,
+        None => None,
+    };
     let mut summary = point.summary(&spec.weights);
     let map = crate::discretize::PeriodMap::new(&spec.plant()?, &spec.fins, spec.freq)?;
     summary.stabilizability =
         crate::reachability::near(&map, spec.n_s, spec.d_cg, STABILIZABILITY_WITHIN);
-    let text = if json {
-        serde_json::to_string_pretty(&summary).map_err(|e| CommandError::Failed(e.to_string()))?
-            + "\n"
-    } else {
-        text::design_table(&summary)
+    #[derive(serde::Serialize)]
+    struct WithEstimator<'a> {
+        #[serde(flatten)]
+        design: &'a crate::analysis::DesignSummary,
+        estimator: &'a crate::feedback::FeedbackSummary,
+    }
+    let text = match (json, &block) {
+        (true, None) => {
+            serde_json::to_string_pretty(&summary)
+                .map_err(|e| CommandError::Failed(e.to_string()))?
+                + "\n"
+        }
+        (true, Some(b)) => {
+            serde_json::to_string_pretty(&WithEstimator {
+                design: &summary,
+                estimator: b,
+            })
+            .map_err(|e| CommandError::Failed(e.to_string()))?
+                + "\n"
+        }
+        (false, None) => text::design_table(&summary),
+        (false, Some(b)) => {
+            text::design_table(&summary)
+                + &text::feedback_table(b, std::f64::consts::PI / summary.sample_period_s)
+        }
     };
     out(stdout, &text)
 }

@@ -42,6 +42,7 @@ pub mod discretize;
 pub mod eig;
 pub mod error;
 pub mod expm;
+pub mod feedback;
 pub mod figures;
 pub mod fin;
 pub mod margins;

@@ -312,9 +312,130 @@ struct DesignArgs {
 struct AnalyzeArgs {
     #[command(flatten)]
     design: DesignArgs,
+    #[command(flatten)]
+    estimator: EstimatorArgs,
     /// Print one JSON object instead of a table
     #[arg(long)]
     json: bool,
+}
+
+/// Output feedback: what the vehicle measures and the Kalman filter that estimates the rest.
+#[derive(Args, Debug)]
+struct EstimatorArgs {
+    /// Measured outputs: psi (heading), psi,r (heading and yaw rate) or full (the whole
+    /// state, exactly: the paper's LQR, nothing estimated) [default: full]
+    #[arg(long, value_name = "SET")]
+    measure: Option<String>,
+    /// Estimate the LQR gain acts on: current (x̂[k|k], uses the sample just taken) or
+    /// predictor (x̂[k|k−1]) [default: current]
+    #[arg(long, value_name = "FORM")]
+    estimator: Option<String>,
+    /// Heading sensor noise σ_ψ the filter assumes [deg; default 0.5]
+    #[arg(long, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
+    sensor_noise_deg: Option<f64>,
+    /// Heading quantization step q_ψ the filter assumes (variance q_ψ²/12) [deg; default 0]
+    #[arg(long, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
+    sensor_quantization_deg: Option<f64>,
+    /// Gyro noise σ_r the filter assumes, with --measure psi,r [deg/s; default 0.1]
+    #[arg(long, value_name = "DEGPS", value_parser = finite, allow_negative_numbers = true)]
+    gyro_noise_degps: Option<f64>,
+    /// Process noise: RMS sway force and yaw moment held over each sample, Y,N [N, N·m;
+    /// default 1,0.1]
+    #[arg(long, value_name = "Y,N", value_parser = number_list, allow_hyphen_values = true)]
+    process_noise: Option<NumberList>,
+    /// Loop transfer recovery: fictitious input noise values q (Q_f = G W Gᵀ + q B_d B_dᵀ),
+    /// comma-separated, each in [0, 1e12]
+    #[arg(long, value_name = "Q1,Q2,..", value_parser = number_list, allow_hyphen_values = true)]
+    ltr: Option<NumberList>,
+}
+
+impl EstimatorArgs {
+    /// The output-feedback spec, `None` for full measurement; estimator options without an
+    /// estimator are refused.
+    fn spec(&self) -> Result<Option<bauv::feedback::FeedbackSpec>, CommandError> {
+        use bauv::control::kalman::{EstimatorForm, Measurement};
+        let measurement = match &self.measure {
+            None => Measurement::Full,
+            Some(text) => Measurement::parse(text)
+                .ok_or_else(|| bad("measure", text, "expected psi, psi,r or full".into()))?,
+        };
+        let form = match &self.estimator {
+            None => EstimatorForm::Current,
+            Some(text) => EstimatorForm::parse(text)
+                .ok_or_else(|| bad("estimator", text, "expected predictor or current".into()))?,
+        };
+        let given: Vec<(&str, String)> = [
+            ("estimator", self.estimator.clone()),
+            (
+                "sensor-noise-deg",
+                self.sensor_noise_deg.map(|v| v.to_string()),
+            ),
+            (
+                "sensor-quantization-deg",
+                self.sensor_quantization_deg.map(|v| v.to_string()),
+            ),
+            (
+                "gyro-noise-degps",
+                self.gyro_noise_degps.map(|v| v.to_string()),
+            ),
+            (
+                "process-noise",
+                self.process_noise.as_ref().map(|v| format!("{:?}", v.0)),
+            ),
+            ("ltr", self.ltr.as_ref().map(|v| format!("{:?}", v.0))),
+        ]
+        .into_iter()
+        .filter_map(|(o, v)| v.map(|v| (o, v)))
+        .collect();
+        if measurement == Measurement::Full {
+            if let Some((option, value)) = given.first() {
+                return Err(bad(
+                    option,
+                    value,
+                    "an estimator option needs --measure psi or psi,r".into(),
+                ));
+            }
+            return Ok(None);
+        }
+        if measurement == Measurement::Psi
+            && let Some(v) = self.gyro_noise_degps
+        {
+            return Err(bad(
+                "gyro-noise-degps",
+                &v.to_string(),
+                "the gyro is measured only with --measure psi,r".into(),
+            ));
+        }
+        let mut fb = bauv::feedback::FeedbackSpec {
+            measurement,
+            form,
+            ..Default::default()
+        };
+        if let Some(v) = self.sensor_noise_deg {
+            fb.noise.heading_noise_deg = v;
+        }
+        if let Some(v) = self.sensor_quantization_deg {
+            fb.noise.quantization_deg = v;
+        }
+        if let Some(v) = self.gyro_noise_degps {
+            fb.noise.gyro_noise_degps = v;
+        }
+        if let Some(p) = &self.process_noise {
+            let [y, n]: [f64; 2] = p.0.clone().try_into().map_err(|v: Vec<f64>| {
+                bad(
+                    "process-noise",
+                    &format!("{v:?}"),
+                    format!("has {} numbers, expected Y,N", v.len()),
+                )
+            })?;
+            fb.noise.sway_force_n = y;
+            fb.noise.yaw_moment_nm = n;
+        }
+        if let Some(q) = &self.ltr {
+            fb.ltr = q.0.clone();
+        }
+        Ok(Some(fb))
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -598,7 +719,10 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
         &mut lock
     };
     match command {
-        Command::Analyze(a) => commands::analyze(&a.design.spec(), a.json, stdout),
+        Command::Analyze(a) => match a.estimator.spec()? {
+            None => commands::analyze(&a.design.spec(), a.json, stdout),
+            Some(fb) => commands::analyze_with(&a.design.spec(), Some(&fb), a.json, stdout),
+        },
         Command::Simulate(a) => {
             let req = SimulateRequest {
                 design: a.design.spec(),

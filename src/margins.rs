@@ -77,8 +77,9 @@ use crate::control::lqr::{LqrDesign, augment};
 use crate::discretize::DiscreteModel;
 use crate::error::{Error, Result, check_positive};
 
-/// Largest loop order handled (states of the loop).
-pub const MAX_ORDER: usize = 6;
+/// Largest loop order handled (states of the loop): room for the output-feedback loop of
+/// [`crate::control::lqg`] (plant, estimator and integral state: 7).
+pub const MAX_ORDER: usize = 8;
 
 /// Room for polynomials in x = cos θ: products of two degree-MAX_ORDER polynomials.
 const CAP: usize = 2 * MAX_ORDER + 1;

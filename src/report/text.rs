@@ -539,3 +539,138 @@ pub fn robust_atlas_table(a: &crate::robust::atlas::RobustAtlas) -> String {
 fn plain(v: &[Cx]) -> Vec<String> {
     cluster_roots(v).iter().map(root_plain).collect()
 }
+
+/// The output-feedback block of `bauv analyze --measure psi|psi,r`, printed after the design
+/// table; `nyquist` = π/T* \[rad/s\].
+pub fn feedback_table(s: &crate::feedback::FeedbackSummary, nyquist: f64) -> String {
+    let mut o = String::new();
+    let mut line = |l: String| {
+        o.push_str(&l);
+        o.push('\n');
+    };
+    let channels = if s.measurement == "psi" {
+        "y = ψ"
+    } else {
+        "y = (ψ, r)"
+    };
+    line(String::new());
+    line(format!(
+        "output feedback   measured {channels} ({}), {} estimator, LQR gain K_a on the estimate",
+        s.measurement, s.form
+    ));
+    let n = &s.noise;
+    line(format!(
+        "  noise   heading σ = {}°, quantization {}°{}; process: sway force {} N, yaw moment {} N·m RMS held over T*",
+        n.heading_noise_deg,
+        n.quantization_deg,
+        if s.measurement == "psi" {
+            String::new()
+        } else {
+            format!(", gyro σ = {}°/s", n.gyro_noise_degps)
+        },
+        n.sway_force_n,
+        n.yaw_moment_nm
+    ));
+    let row = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:>12.6}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    match (&s.estimator, &s.lqg) {
+        (Some(e), Some(l)) => {
+            line("  Kalman filter (dual DARE): predictor gain L, innovation gain M, prior error covariance P".into());
+            for i in 0..3 {
+                let p = e.error_covariance[i];
+                line(format!(
+                    "    L │{} │   M │{} │   P │{} │",
+                    row(&e.gain_l[i]),
+                    row(&e.gain_m[i]),
+                    row(&p)
+                ));
+            }
+            for p in cluster_roots(&e.poles) {
+                line(format!(
+                    "    estimator pole  {:<28} |z| = {:.6}",
+                    root_plain(&p),
+                    p.value.re.hypot(p.value.im)
+                ));
+            }
+            line(format!(
+                "    Riccati residual (relative) {:.2e}",
+                e.riccati_residual
+            ));
+            line("  LQG closed loop (separation: the LQR poles and the estimator poles)".into());
+            for p in cluster_roots(&l.closed_loop_poles) {
+                line(format!(
+                    "    closed-loop pole  {:<28} |z| = {:.6}",
+                    root_plain(&p),
+                    p.value.re.hypot(p.value.im)
+                ));
+            }
+            line(format!(
+                "    separation check: largest distance to the union {:.2e}",
+                l.separation_error
+            ));
+            line("  loop margins, broken at the fin input β".into());
+            line("    LQG loop        L(z) = K_L (zI − A_L)⁻¹ B_L (plant, estimator and integral state)".into());
+            for m in margin_lines(&l.margins, nyquist) {
+                line(format!("      {m}"));
+            }
+            line("    full-state loop L(z) = K_a (zI − A_a)⁻¹ B_a (as above)".into());
+            for m in margin_lines(&l.full_state_margins, nyquist) {
+                line(format!("      {m}"));
+            }
+        }
+        _ => line(format!("  {}", s.reason.as_deref().unwrap_or(&s.status))),
+    }
+    if let Some(r) = &s.recovery {
+        line("  loop transfer recovery: fictitious input noise q B_d B_dᵀ added to G W Gᵀ".into());
+        line(format!(
+            "    {:>10}  {:>9}  {:>9}  {:>9}  {:>8}  {:>10}  estimator poles |z|",
+            "q", "phase °", "GM lower", "GM upper", "disk α", "loop gap"
+        ));
+        let opt = |v: Option<f64>, p: usize| v.map_or("none".to_string(), |x| format!("{x:.p$}"));
+        for p in &r.points {
+            match (&p.margins, &p.reason) {
+                (Some(m), _) => line(format!(
+                    "    {:>10}  {:>9}  {:>9}  {:>9}  {:>8.4}  {:>10}  {}",
+                    format!("{:e}", p.q),
+                    opt(m.phase_margin_deg, 2),
+                    opt(m.gain_margin_lower, 4),
+                    opt(m.gain_margin_upper, 4),
+                    m.disk_margin,
+                    opt(p.loop_gap, 4),
+                    p.estimator_poles
+                        .iter()
+                        .map(|z| format!("{:.4}", z.re.hypot(z.im)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )),
+                (None, reason) => line(format!(
+                    "    {:>10}  {}",
+                    format!("{:e}", p.q),
+                    reason.as_deref().unwrap_or("no filter")
+                )),
+            }
+        }
+        if let Some(f) = r.disk_margin_recovered {
+            line(format!(
+                "    disk margin at the largest q: {:.1} % of the full-state loop's",
+                100.0 * f
+            ));
+        }
+        if r.blocking_zeros.is_empty() {
+            line("    no zero of the measured transfer lies outside the unit circle: nothing stops the recovery".into());
+        } else {
+            line(format!(
+                "    stopped by the zeros outside the unit circle {}: the estimator poles tend to {} (zeros inside, mirror images 1/z̄ of those outside)",
+                plain(&r.blocking_zeros).join(", "),
+                r.limit_poles
+                    .as_deref()
+                    .map_or("—".to_string(), |p| plain(p).join(", "))
+            ));
+        }
+    }
+    o
+}

@@ -1,0 +1,322 @@
+//! LQG with integral action: the LQR gain of [`crate::control::lqr`] on the Kalman estimate of
+//! [`crate::control::kalman`], its closed-loop poles, its loop margins at the fin input and
+//! loop transfer recovery.
+//!
+//! The law (MATLAB `lqgreg` with the integrator of `lqi`; the integral state is the
+//! controller's own and needs no estimate):
+//!
+//! ```text
+//! β_k = −K_x x̂_k − k_I x_I[k],   K_a = [K_x, k_I]
+//! x_I[k+1] = x_I[k] + ψ* − y_ψ[k]           (the measured heading)
+//! x̂_k = x̂[k|k−1] (predictor form)  or  x̂[k|k] = x̂[k|k−1] + M (y_k − C_m x̂[k|k−1]) (current form)
+//! ```
+//!
+//! **Closed loop and separation.** With the error e = x − x̂[k|k−1] the noise-free loop is block
+//! triangular, \[\[A_a − B_a K_a, ·\], \[0, A_d − L C_m\]\], so its poles are the LQR's and the
+//! estimator's. [`LqgDesign::closed_loop_poles`] are computed instead from the 7 × 7 loop in
+//! the original coordinates (x, x̂[k|k−1], x_I), and [`LqgDesign::separation_error`] is the
+//! largest distance between them and the union, matched pole by pole: a check, not an
+//! assumption.
+//!
+//! **Margins.** Every margin here is of a loop broken at the fin input β, in negative
+//! feedback, with the controller a fixed system from the measurements to β whose estimator
+//! is fed the controller's own β (MATLAB `loopsens`/`allmargin` on `lqgreg`'s regulator; the
+//! plant-input loop of Doyle and Stein). In the state (x, x̂[k|k−1], x_I):
+//!
+//! ```text
+//! x⁺  = A_d x + B_d u                                      (u: the plant input, loop broken)
+//! x̂⁺  = L C_m x + (A_d − L C_m − B_d K_x) x̂ − B_d k_I x_I    predictor
+//! x̂⁺  = (A_d − B_d K_x) M C_m x + (A_d − B_d K_x)(I − M C_m) x̂ − B_d k_I x_I   current
+//! x_I⁺ = x_I − C_ψ x
+//! β   = −K_L (x, x̂, x_I),   K_L = [0, K_x, k_I]  or  [K_x M C_m, K_x (I − M C_m), k_I]
+//! L_LQG(z) = K_L (zI − A_L)⁻¹ B_L,   B_L = [B_d; 0; 0]
+//! ```
+//!
+//! a seventh-order loop, evaluated by [`crate::margins::margins`] exactly as the full-state
+//! loop L(z) = K_a (zI − A_a)⁻¹ B_a of [`crate::margins::of_lqr`] is ([`LqgDesign::margins`]
+//! and [`LqgDesign::full_state_margins`] side by side). LQG loops have no guaranteed margins
+//! (Doyle 1978): these can be far smaller than the full-state loop's.
+//!
+//! **Loop transfer recovery** at the plant input (Doyle and Stein 1979; for sampled loops
+//! Maciejowski 1985): the filter is redesigned with fictitious process noise q B_d B_dᵀ added
+//! to G W Gᵀ, for q over a range. With the current form, L_LQG → K_a (zI − A_a)⁻¹ B_a as
+//! q → ∞ when the transfer from β to the measurements has no zeros outside the unit circle.
+//! Heading alone has the zeros of G(z) (every case of the paper has one outside), and the
+//! estimator poles tend to the zeros inside the disk and to the mirror images 1/z̄ of those
+//! outside: the mirrored zero stops the recovery. With heading and rate the two-output
+//! transfer generically has no transmission zero at all, and the loop recovers.
+//! [`recovery`] returns the margins of each q and the largest gap
+//! max_ω |L_LQG − L_LQR| / |1 + L_LQR| on a grid (below 1 at every ω: the full-state loop's
+//! stability carries over).
+#![allow(non_snake_case)]
+
+use nalgebra::{Complex, RowVector4, SMatrix, SVector};
+use serde::Serialize;
+
+use crate::control::kalman::{self, Covariances, EstimatorForm, KalmanDesign, Measurement};
+use crate::control::lqr::LqrDesign;
+use crate::discretize::DiscreteModel;
+use crate::error::Result;
+use crate::margins::{self, LoopTransfer, Margins};
+
+/// States of the output-feedback loop: plant (3), estimate (3), integral (1).
+pub const LOOP_ORDER: usize = 7;
+
+/// The loop matrices (A_L, B_L, K_L) of the module docs.
+pub type LoopMatrices = (
+    SMatrix<f64, LOOP_ORDER, LOOP_ORDER>,
+    SVector<f64, LOOP_ORDER>,
+    SMatrix<f64, 1, LOOP_ORDER>,
+);
+
+/// An LQG design with integral action.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LqgDesign {
+    /// The filter.
+    pub kalman: KalmanDesign,
+    /// The LQR gain K_a = \[K_x, k_I\].
+    pub gain: RowVector4<f64>,
+    /// Eigenvalues of A_L − B_L K_L (the 7 × 7 closed loop), largest modulus first.
+    pub closed_loop_poles: Vec<Complex<f64>>,
+    /// LQR poles and estimator poles together, largest modulus first.
+    pub separation_poles: Vec<Complex<f64>>,
+    /// Largest distance between a closed-loop pole and its match in the union.
+    pub separation_error: f64,
+    /// Margins of L_LQG at β.
+    pub margins: Margins,
+    /// Margins of the full-state loop K_a (zI − A_a)⁻¹ B_a at β.
+    pub full_state_margins: Margins,
+}
+
+/// (A_L, B_L, K_L) of the output-feedback loop broken at β.
+pub fn loop_matrices(
+    model: &DiscreteModel,
+    gain: &RowVector4<f64>,
+    k: &KalmanDesign,
+) -> LoopMatrices {
+    let A = model.A_d;
+    let B = model.B_d;
+    let Kx = gain.fixed_view::<1, 3>(0, 0).into_owned();
+    let kI = gain[3];
+    let I3 = nalgebra::Matrix3::<f64>::identity();
+    let mut AL = SMatrix::<f64, LOOP_ORDER, LOOP_ORDER>::zeros();
+    let mut KL = SMatrix::<f64, 1, LOOP_ORDER>::zeros();
+    AL.fixed_view_mut::<3, 3>(0, 0).copy_from(&A);
+    let BKx = B * Kx;
+    let (from_x, from_xhat) = match k.form {
+        EstimatorForm::Predictor => {
+            KL.fixed_view_mut::<1, 3>(0, 3).copy_from(&Kx);
+            (k.LC, A - k.LC - BKx)
+        }
+        EstimatorForm::Current => {
+            KL.fixed_view_mut::<1, 3>(0, 0).copy_from(&(Kx * k.MC));
+            KL.fixed_view_mut::<1, 3>(0, 3)
+                .copy_from(&(Kx * (I3 - k.MC)));
+            ((A - BKx) * k.MC, (A - BKx) * (I3 - k.MC))
+        }
+    };
+    AL.fixed_view_mut::<3, 3>(3, 0).copy_from(&from_x);
+    AL.fixed_view_mut::<3, 3>(3, 3).copy_from(&from_xhat);
+    AL.fixed_view_mut::<3, 1>(3, 6).copy_from(&(-B * kI));
+    AL[(6, 2)] = -1.0;
+    AL[(6, 6)] = 1.0;
+    KL[6] = kI;
+    let mut BL = SVector::<f64, LOOP_ORDER>::zeros();
+    BL.fixed_rows_mut::<3>(0).copy_from(&B);
+    (AL, BL, KL)
+}
+
+/// L_LQG(z) = K_L (zI − A_L)⁻¹ B_L.
+pub fn loop_transfer(
+    model: &DiscreteModel,
+    gain: &RowVector4<f64>,
+    k: &KalmanDesign,
+) -> LoopTransfer {
+    let (AL, BL, KL) = loop_matrices(model, gain, k);
+    LoopTransfer::state_feedback(&AL, &BL, &KL, model.period)
+        .expect("a converged design has a finite gain on a seventh-order loop")
+}
+
+/// The largest distance between the poles `a` and their nearest unused matches in `b`
+/// (∞ when the counts differ).
+pub fn match_error(a: &[Complex<f64>], b: &[Complex<f64>]) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    let mut used = vec![false; b.len()];
+    let mut worst = 0.0f64;
+    for z in a {
+        let best = b
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !used[*i])
+            .min_by(|(_, p), (_, q)| (*p - z).norm().total_cmp(&(*q - z).norm()));
+        match best {
+            Some((i, p)) => {
+                used[i] = true;
+                worst = worst.max((p - z).norm());
+            }
+            None => return f64::INFINITY,
+        }
+    }
+    worst
+}
+
+/// The LQG design from an LQR design and a filter.
+pub fn design(model: &DiscreteModel, lqr: &LqrDesign, kalman: KalmanDesign) -> LqgDesign {
+    let (AL, BL, KL) = loop_matrices(model, &lqr.gain, &kalman);
+    let closed = AL - BL * KL;
+    let closed_loop_poles = crate::eig::eigenvalues_of(&closed).unwrap_or_default();
+    let mut separation_poles: Vec<Complex<f64>> = lqr
+        .closed_loop_poles
+        .iter()
+        .chain(&kalman.poles)
+        .copied()
+        .collect();
+    separation_poles.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
+    let separation_error = match_error(&separation_poles, &closed_loop_poles);
+    let l = LoopTransfer::state_feedback(&AL, &BL, &KL, model.period)
+        .expect("a converged design has a finite gain on a seventh-order loop");
+    LqgDesign {
+        gain: lqr.gain,
+        closed_loop_poles,
+        separation_poles,
+        separation_error,
+        margins: margins::margins(&l),
+        full_state_margins: margins::of_lqr(lqr, model),
+        kalman,
+    }
+}
+
+/// One point of the recovery curve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RecoveryPoint {
+    /// Fictitious input noise q (Q_f = G W Gᵀ + q B_d B_dᵀ).
+    pub q: f64,
+    /// The filter's reason when there is none at this q.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Estimator poles.
+    pub estimator_poles: Vec<Complex<f64>>,
+    /// Relative residual of the filter's dual DARE.
+    pub riccati_residual: Option<f64>,
+    /// Margins of L_LQG at β.
+    pub margins: Option<Margins>,
+    /// max_ω |L_LQG − L_LQR| / |1 + L_LQR| over the grid of [`GAP_GRID`] frequencies.
+    pub loop_gap: Option<f64>,
+}
+
+/// Frequencies (evenly spaced in ω over (0, π/T*]) of the recovery gap.
+pub const GAP_GRID: usize = 1024;
+
+/// Largest q of a recovery curve (beyond it the filter Riccati equation is dominated by
+/// the fictitious noise to within rounding).
+pub const MAX_LTR_Q: f64 = 1e12;
+
+/// Most points of a recovery curve.
+pub const MAX_LTR_POINTS: usize = 64;
+
+/// The recovery curve for `qs` (each ≥ 0, at most [`MAX_LTR_Q`], at most
+/// [`MAX_LTR_POINTS`] of them), with the noise `cov` and the form `form`.
+pub fn recovery(
+    model: &DiscreteModel,
+    lqr: &LqrDesign,
+    measurement: Measurement,
+    form: EstimatorForm,
+    cov: &Covariances,
+    qs: &[f64],
+) -> Result<Vec<RecoveryPoint>> {
+    if qs.len() > MAX_LTR_POINTS {
+        return Err(crate::Error::invalid(
+            "ltr",
+            format!("{} values", qs.len()),
+            format!("at most {MAX_LTR_POINTS} values"),
+        ));
+    }
+    for &q in qs {
+        if q > MAX_LTR_Q {
+            return Err(crate::Error::invalid(
+                "ltr",
+                crate::error::format_value(q),
+                format!("each q must be at most {MAX_LTR_Q:e}"),
+            ));
+        }
+    }
+    let target = margins::lqr_loop(lqr, model);
+    let n = model.period;
+    let omegas: Vec<f64> = (1..=GAP_GRID)
+        .map(|i| std::f64::consts::PI / n * i as f64 / GAP_GRID as f64)
+        .collect();
+    let mut out = Vec::with_capacity(qs.len());
+    for &q in qs {
+        match kalman::design(model, measurement, form, cov, q)? {
+            Ok(k) => {
+                let poles = k.poles.clone();
+                let l = loop_transfer(model, &lqr.gain, &k);
+                let gap = omegas
+                    .iter()
+                    .map(|&w| {
+                        let t = target.at(w);
+                        (l.at(w) - t).norm() / (t + 1.0).norm()
+                    })
+                    .fold(0.0f64, f64::max);
+                out.push(RecoveryPoint {
+                    q,
+                    reason: None,
+                    estimator_poles: poles,
+                    riccati_residual: Some(k.riccati_residual),
+                    margins: Some(margins::margins(&l)),
+                    loop_gap: Some(gap),
+                });
+            }
+            Err(e) => out.push(RecoveryPoint {
+                q,
+                reason: Some(e.reason),
+                estimator_poles: Vec::new(),
+                riccati_residual: None,
+                margins: None,
+                loop_gap: None,
+            }),
+        }
+    }
+    Ok(out)
+}
+
+/// Zeros of the transfer from β to the measured outputs: the zeros of G(z) for `psi`; for
+/// `psi,r` the common zeros of both channels (transmission zeros; generically none).
+pub fn measured_zeros(model: &DiscreteModel, measurement: Measurement) -> Vec<Complex<f64>> {
+    let g = crate::transfer::PulseTransfer::new(model);
+    match measurement {
+        Measurement::Psi => g.zeros.clone(),
+        Measurement::Full => Vec::new(),
+        Measurement::PsiR => {
+            let c = nalgebra::RowVector3::new(0.0, 1.0, 0.0);
+            let r = crate::transfer::numerator_of(&c, &model.A_d, &model.B_d);
+            let scale = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            g.zeros
+                .iter()
+                .copied()
+                .filter(|&z| {
+                    let v = crate::poly::eval(&r, z).norm();
+                    let size = scale * (1.0 + z.norm()).powi(2);
+                    v <= 1e-9 * size
+                })
+                .collect()
+        }
+    }
+}
+
+/// The estimator poles that loop transfer recovery tends to for heading alone: each zero of
+/// G(z) inside the disk, the mirror image 1/z̄ of each outside, and 0 for each missing zero.
+pub fn recovery_limit_poles(model: &DiscreteModel) -> Vec<Complex<f64>> {
+    let zeros = measured_zeros(model, Measurement::Psi);
+    let mut v: Vec<Complex<f64>> = zeros
+        .iter()
+        .map(|&z| if z.norm() > 1.0 { 1.0 / z.conj() } else { z })
+        .collect();
+    while v.len() < 3 {
+        v.push(Complex::new(0.0, 0.0));
+    }
+    v.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
+    v
+}
