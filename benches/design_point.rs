@@ -36,6 +36,51 @@ fn design_point(c: &mut Criterion) {
     );
 }
 
+fn output_feedback(c: &mut Criterion) {
+    use bauv::control::kalman::{self, EstimatorForm, Measurement, NoiseModel};
+    use bauv::control::lqg;
+    use bauv::feedback::{self, FeedbackSpec};
+    let spec = DesignSpec::default();
+    let fb = FeedbackSpec::default();
+    c.bench_function(
+        "output-feedback design point (heading only: design point, Kalman filter, LQG poles and margins)",
+        |b| {
+            b.iter(|| {
+                let point = black_box(&spec).analyze().unwrap();
+                black_box(feedback::design(&spec, &point, black_box(&fb)).unwrap())
+            })
+        },
+    );
+    let plant = spec.plant().unwrap();
+    let point = spec.analyze().unwrap();
+    let model = point.model;
+    let lq = point.lqr.clone().unwrap();
+    let cov = NoiseModel::default()
+        .covariances(&plant, model.period)
+        .unwrap();
+    c.bench_function("Kalman filter (dual DARE, heading only)", |b| {
+        b.iter(|| {
+            black_box(
+                kalman::design(
+                    black_box(&model),
+                    Measurement::Psi,
+                    EstimatorForm::Current,
+                    &cov,
+                    0.0,
+                )
+                .unwrap(),
+            )
+        })
+    });
+    let kf = kalman::design(&model, Measurement::Psi, EstimatorForm::Current, &cov, 0.0)
+        .unwrap()
+        .unwrap();
+    c.bench_function(
+        "LQG loop (7 × 7 closed-loop poles, separation check, margins of both loops)",
+        |b| b.iter(|| black_box(lqg::design(black_box(&model), &lq, kf.clone()))),
+    );
+}
+
 fn simulation(c: &mut Criterion) {
     let spec = DesignSpec::default();
     let plant = spec.plant().unwrap();
@@ -53,5 +98,5 @@ fn simulation(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, design_point, simulation);
+criterion_group!(benches, design_point, output_feedback, simulation);
 criterion_main!(benches);
