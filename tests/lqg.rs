@@ -54,12 +54,15 @@ fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
     (a - b).norm() / b.norm()
 }
 
+/// (f, d_cg, measurement, L row by row, P row by row).
+type Reference = (f64, f64, Measurement, Vec<f64>, [f64; 9]);
+
 /// python-control 0.10 `dlqe(A, G, C, W, V)` on the A_d, G, W, V this crate prints (`analyze
 /// --measure … --json`, shortest round-trip digits): 8 Hz, d_cg = 0, heading only; and 6 Hz,
 /// d_cg = 0.15 m, heading and rate; default noise.
 #[test]
 fn the_gain_and_covariance_match_python_control_dlqe() {
-    let cases: [(f64, f64, Measurement, Vec<f64>, [f64; 9]); 2] = [
+    let cases: [Reference; 2] = [
         (
             8.0,
             0.0,

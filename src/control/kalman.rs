@@ -8,7 +8,7 @@
 //! y_k    = C_m x[k] + v_k,                    v_k ~ N(0, V)   (measurement noise)
 //! ```
 //!
-//! The steady-state prior error covariance P = cov(x[k] − x̂[k|k−1]) is the stabilizing
+//! The steady-state prior error covariance P = cov(x\[k\] − x̂\[k|k−1\]) is the stabilizing
 //! solution of the filter Riccati equation, which is the control DARE of
 //! [`crate::riccati::solve_dare`] for the dual data (Aᵀ, Cᵀ, Q_f, V):
 //!
@@ -33,7 +33,7 @@
 //! ```
 //!
 //! The known periodic fin forcing d is part of the prediction, so the estimation error
-//! e = x − x̂ obeys e[k+1] = (A_d − L C_m) e[k] + G w_k − L v_k with no term in d: the
+//! e = x − x̂ obeys e\[k+1\] = (A_d − L C_m) e\[k\] + G w_k − L v_k with no term in d: the
 //! estimate carries no bias from it. Both forms have the estimator poles eig(A_d − L C_m)
 //! (for the current form, eig(A_d (I − M C_m)) with L = A_d M).
 //!
@@ -419,13 +419,13 @@ pub fn design(
             let V = Matrix1::new(cov.V[(0, 0)]);
             solve_dare(&model.A_d.transpose(), &C.transpose(), &Qf, &V)
                 .map_err(|e| restate(e, measurement))
-                .and_then(|sol| finish(model, measurement, form, &C, &V, &Qf, ltr_q, sol))
+                .and_then(|sol| finish(measurement, form, &C, &V, &Qf, ltr_q, sol))
         }
         Measurement::PsiR => {
             let C = SMatrix::<f64, 2, 3>::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0);
             solve_dare(&model.A_d.transpose(), &C.transpose(), &Qf, &cov.V)
                 .map_err(|e| restate(e, measurement))
-                .and_then(|sol| finish(model, measurement, form, &C, &cov.V, &Qf, ltr_q, sol))
+                .and_then(|sol| finish(measurement, form, &C, &cov.V, &Qf, ltr_q, sol))
         }
         Measurement::Full => {
             return Err(Error::invalid(
@@ -440,7 +440,6 @@ pub fn design(
 /// The gains and covariances from the dual DARE's solution.
 #[allow(clippy::too_many_arguments)]
 fn finish<const P: usize>(
-    model: &DiscreteModel,
     measurement: Measurement,
     form: EstimatorForm,
     C: &SMatrix<f64, P, 3>,
@@ -449,7 +448,6 @@ fn finish<const P: usize>(
     ltr_q: f64,
     sol: DareSolution<3, P>,
 ) -> std::result::Result<KalmanDesign, KalmanFailure> {
-    let _ = model;
     let Pm = sol.P;
     let L: SMatrix<f64, 3, P> = sol.K.transpose();
     // M = P Cᵀ S⁻¹ with S = C P Cᵀ + V symmetric positive definite.

@@ -11,17 +11,17 @@
 //! x̂_k = x̂[k|k−1] (predictor form)  or  x̂[k|k] = x̂[k|k−1] + M (y_k − C_m x̂[k|k−1]) (current form)
 //! ```
 //!
-//! **Closed loop and separation.** With the error e = x − x̂[k|k−1] the noise-free loop is block
+//! **Closed loop and separation.** With the error e = x − x̂\[k|k−1\] the noise-free loop is block
 //! triangular, \[\[A_a − B_a K_a, ·\], \[0, A_d − L C_m\]\], so its poles are the LQR's and the
 //! estimator's. [`LqgDesign::closed_loop_poles`] are computed instead from the 7 × 7 loop in
-//! the original coordinates (x, x̂[k|k−1], x_I), and [`LqgDesign::separation_error`] is the
+//! the original coordinates (x, x̂\[k|k−1\], x_I), and [`LqgDesign::separation_error`] is the
 //! largest distance between them and the union, matched pole by pole: a check, not an
 //! assumption.
 //!
 //! **Margins.** Every margin here is of a loop broken at the fin input β, in negative
 //! feedback, with the controller a fixed system from the measurements to β whose estimator
 //! is fed the controller's own β (MATLAB `loopsens`/`allmargin` on `lqgreg`'s regulator; the
-//! plant-input loop of Doyle and Stein). In the state (x, x̂[k|k−1], x_I):
+//! plant-input loop of Doyle and Stein). In the state (x, x̂\[k|k−1\], x_I):
 //!
 //! ```text
 //! x⁺  = A_d x + B_d u                                      (u: the plant input, loop broken)
