@@ -43,7 +43,7 @@ fn output_feedback(c: &mut Criterion) {
     let spec = DesignSpec::default();
     let fb = FeedbackSpec::default();
     c.bench_function(
-        "output-feedback design point (heading only: design point, Kalman filter, LQG poles and margins)",
+        "output-feedback design point (heading only: design point, Kalman filter, LQG loop transfer, poles and separation residual)",
         |b| {
             b.iter(|| {
                 let point = black_box(&spec).analyze().unwrap();
@@ -76,8 +76,13 @@ fn output_feedback(c: &mut Criterion) {
         .unwrap()
         .unwrap();
     c.bench_function(
-        "LQG loop (7 × 7 closed-loop poles, separation check, margins of both loops)",
+        "LQG closed loop (loop transfer, poles, separation residual)",
         |b| b.iter(|| black_box(lqg::design(black_box(&model), &lq, kf.clone()))),
+    );
+    let design = lqg::design(&model, &lq, kf);
+    c.bench_function(
+        "loop margins of the LQG loop (seventh order, every margin, exactly)",
+        |b| b.iter(|| black_box(black_box(&design).margins())),
     );
 }
 

@@ -115,8 +115,11 @@ pub struct LqgSummary {
     /// Largest closed-loop pole modulus.
     pub spectral_radius: f64,
     /// Largest distance between the closed-loop poles and the union of the LQR and
-    /// estimator poles (the separation check).
+    /// estimator poles, matched pole by pole (the separation check).
     pub separation_error: f64,
+    /// The separation identity on the characteristic polynomial
+    /// ([`LqgDesign::separation_residual`]).
+    pub separation_residual: f64,
     /// Margins of the loop with the estimator, broken at β.
     pub margins: Margins,
     /// Margins of the full-state loop, broken at β.
@@ -240,12 +243,16 @@ pub fn summary(
                 spectral_radius: k.spectral_radius(),
                 riccati_residual: k.riccati_residual,
             });
+            let eig = d.closed_loop_eigenvalues(&point.model);
             s.lqg = Some(LqgSummary {
-                closed_loop_poles: cxs(&d.closed_loop_poles),
-                spectral_radius: d.closed_loop_poles.first().map_or(0.0, |z| z.norm()),
-                separation_error: d.separation_error,
-                margins: d.margins,
-                full_state_margins: d.full_state_margins,
+                spectral_radius: eig.first().map_or(0.0, |z| z.norm()),
+                separation_error: lqg::match_error(&d.closed_loop_poles, &eig),
+                separation_residual: d.separation_residual,
+                closed_loop_poles: cxs(&eig),
+                margins: d.margins(),
+                full_state_margins: point
+                    .lqr_margins()
+                    .expect("an LQG design has an LQR design"),
             });
         }
         Err(reason) => {

@@ -310,10 +310,18 @@ fn the_closed_loop_poles_are_the_lqr_and_estimator_poles() {
                     );
                 }
                 let design = lqg::design(&m, &lq, kf);
+                let eig = acl.complex_eigenvalues();
+                let eig: Vec<Complex<f64>> = eig.iter().copied().collect();
+                let err = lqg::match_error(&design.closed_loop_poles, &eig);
                 assert!(
-                    design.separation_error < 1e-8,
-                    "{f} Hz {set:?} {form:?}: separation error {:e}",
-                    design.separation_error
+                    err < 1e-7,
+                    "{f} Hz {set:?} {form:?}: separation error {err:e}"
+                );
+                assert!(design.separation_error(&m) < 1e-7);
+                assert!(
+                    design.separation_residual < 1e-12,
+                    "{f} Hz {set:?} {form:?}: residual {:e}",
+                    design.separation_residual
                 );
                 assert_eq!(design.closed_loop_poles.len(), 7);
             }
@@ -447,7 +455,7 @@ fn the_lqg_margins_match_a_dense_grid_of_the_loop() {
                 let (al, bl, kl) = loop_here(&m, &k_a, &kf);
                 let g = grid_margins(&al, &bl, &kl);
                 let design = lqg::design(&m, &lq, kf);
-                check_against_grid(&design.margins, &g, &format!("{f} Hz {set:?} {form:?}"));
+                check_against_grid(&design.margins(), &g, &format!("{f} Hz {set:?} {form:?}"));
             }
         }
     }
@@ -616,8 +624,7 @@ fn full_measurement_reduces_to_the_lqr() {
         }
         let design = lqg::design(&m, &lq, kf);
         let full = margins::of_lqr(&lq, &m);
-        assert_eq!(design.full_state_margins, full);
-        let (a, b) = (design.margins, full);
+        let (a, b) = (design.margins(), full);
         for (x, y) in [
             (a.phase_margin_deg.unwrap(), b.phase_margin_deg.unwrap()),
             (a.gain_margin_lower.unwrap(), b.gain_margin_lower.unwrap()),

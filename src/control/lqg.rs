@@ -13,10 +13,11 @@
 //!
 //! **Closed loop and separation.** With the error e = x − x̂\[k|k−1\] the noise-free loop is block
 //! triangular, \[\[A_a − B_a K_a, ·\], \[0, A_d − L C_m\]\], so its poles are the LQR's and the
-//! estimator's. [`LqgDesign::closed_loop_poles`] are computed instead from the 7 × 7 loop in
-//! the original coordinates (x, x̂\[k|k−1\], x_I), and [`LqgDesign::separation_error`] is the
-//! largest distance between them and the union, matched pole by pole: a check, not an
-//! assumption.
+//! estimator's ([`LqgDesign::closed_loop_poles`]). Two checks on the 7 × 7 loop in the original
+//! coordinates (x, x̂\[k|k−1\], x_I): [`LqgDesign::separation_residual`], the characteristic
+//! polynomial of the loop against the product over the union (part of every design), and
+//! [`LqgDesign::separation_error`], the eigenvalues of the 7 × 7 matrix matched pole by pole to
+//! the union (on demand, shown by `analyze`).
 //!
 //! **Margins.** Every margin here is of a loop broken at the fin input β, in negative
 //! feedback, with the controller a fixed system from the measurements to β whose estimator
@@ -33,8 +34,8 @@
 //! ```
 //!
 //! a seventh-order loop, evaluated by [`crate::margins::margins`] exactly as the full-state
-//! loop L(z) = K_a (zI − A_a)⁻¹ B_a of [`crate::margins::of_lqr`] is ([`LqgDesign::margins`]
-//! and [`LqgDesign::full_state_margins`] side by side). LQG loops have no guaranteed margins
+//! loop L(z) = K_a (zI − A_a)⁻¹ B_a of [`crate::margins::of_lqr`] is ([`LqgDesign::margins`];
+//! [`crate::feedback`] shows both side by side). LQG loops have no guaranteed margins
 //! (Doyle 1978): these can be far smaller than the full-state loop's.
 //!
 //! **Loop transfer recovery** at the plant input (Doyle and Stein 1979; for sampled loops
@@ -69,23 +70,61 @@ pub type LoopMatrices = (
     SMatrix<f64, 1, LOOP_ORDER>,
 );
 
-/// An LQG design with integral action.
+/// An LQG design with integral action: the filter, the gain, the loop and the closed-loop
+/// poles with the separation check. The loop margins are computed on demand
+/// ([`LqgDesign::margins`]), and so are the eigenvalues of the 7 × 7 closed loop
+/// ([`LqgDesign::closed_loop_eigenvalues`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LqgDesign {
     /// The filter.
     pub kalman: KalmanDesign,
     /// The LQR gain K_a = \[K_x, k_I\].
     pub gain: RowVector4<f64>,
-    /// Eigenvalues of A_L − B_L K_L (the 7 × 7 closed loop), largest modulus first.
+    /// L_LQG(z) = K_L (zI − A_L)⁻¹ B_L.
+    pub loop_transfer: LoopTransfer,
+    /// The closed-loop poles: the LQR poles and the estimator poles together, largest
+    /// modulus first (the separation principle, checked by `separation_residual`).
     pub closed_loop_poles: Vec<Complex<f64>>,
-    /// LQR poles and estimator poles together, largest modulus first.
-    pub separation_poles: Vec<Complex<f64>>,
-    /// Largest distance between a closed-loop pole and its match in the union.
-    pub separation_error: f64,
-    /// Margins of L_LQG at β.
-    pub margins: Margins,
-    /// Margins of the full-state loop K_a (zI − A_a)⁻¹ B_a at β.
-    pub full_state_margins: Margins,
+    /// max_k |c_k − u_k| / max_k |u_k|: c the coefficients of det(zI − A_L + B_L K_L) (the
+    /// loop's D + N, by Faddeev–LeVerrier on the 7 × 7 closed loop), u those of the product
+    /// of (z − λ) over `closed_loop_poles`.
+    pub separation_residual: f64,
+}
+
+impl LqgDesign {
+    /// Margins of L_LQG at β (see the module docs).
+    pub fn margins(&self) -> Margins {
+        margins::margins(&self.loop_transfer)
+    }
+
+    /// Largest closed-loop pole modulus.
+    pub fn spectral_radius(&self) -> f64 {
+        self.closed_loop_poles.first().map_or(0.0, |z| z.norm())
+    }
+
+    /// Eigenvalues of A_L − B_L K_L computed from the 7 × 7 matrix itself (the Francis
+    /// iteration on stack arrays, [`crate::eig::hessenberg_qr`]), largest modulus first.
+    pub fn closed_loop_eigenvalues(&self, model: &DiscreteModel) -> Vec<Complex<f64>> {
+        let (AL, BL, KL) = loop_matrices(model, &self.gain, &self.kalman);
+        let m = AL - BL * KL;
+        let a: [[f64; LOOP_ORDER]; LOOP_ORDER] =
+            std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
+        let mut e = match crate::eig::hessenberg_qr(a) {
+            Some(e) => e.to_vec(),
+            None => crate::eig::eigenvalues_of(&m).unwrap_or_default(),
+        };
+        e.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
+        e
+    }
+
+    /// The largest distance between [`Self::closed_loop_eigenvalues`] and the union of the
+    /// LQR and estimator poles, matched pole by pole.
+    pub fn separation_error(&self, model: &DiscreteModel) -> f64 {
+        match_error(
+            &self.closed_loop_poles,
+            &self.closed_loop_eigenvalues(model),
+        )
+    }
 }
 
 /// (A_L, B_L, K_L) of the output-feedback loop broken at β.
@@ -164,26 +203,31 @@ pub fn match_error(a: &[Complex<f64>], b: &[Complex<f64>]) -> f64 {
 
 /// The LQG design from an LQR design and a filter.
 pub fn design(model: &DiscreteModel, lqr: &LqrDesign, kalman: KalmanDesign) -> LqgDesign {
-    let (AL, BL, KL) = loop_matrices(model, &lqr.gain, &kalman);
-    let closed = AL - BL * KL;
-    let closed_loop_poles = crate::eig::eigenvalues_of(&closed).unwrap_or_default();
-    let mut separation_poles: Vec<Complex<f64>> = lqr
+    let loop_transfer = loop_transfer(model, &lqr.gain, &kalman);
+    let mut closed_loop_poles: Vec<Complex<f64>> = lqr
         .closed_loop_poles
         .iter()
         .chain(&kalman.poles)
         .copied()
         .collect();
-    separation_poles.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
-    let separation_error = match_error(&separation_poles, &closed_loop_poles);
-    let l = LoopTransfer::state_feedback(&AL, &BL, &KL, model.period)
-        .expect("a converged design has a finite gain on a seventh-order loop");
+    closed_loop_poles.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
+    let c = loop_transfer.closed_loop_polynomial();
+    let u = crate::poly::from_roots(&closed_loop_poles);
+    let scale = u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let separation_residual = if c.len() == u.len() {
+        c.iter()
+            .zip(&u)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f64, f64::max)
+            / scale
+    } else {
+        f64::INFINITY
+    };
     LqgDesign {
         gain: lqr.gain,
+        loop_transfer,
         closed_loop_poles,
-        separation_poles,
-        separation_error,
-        margins: margins::margins(&l),
-        full_state_margins: margins::of_lqr(lqr, model),
+        separation_residual,
         kalman,
     }
 }

@@ -609,8 +609,8 @@ pub fn feedback_table(s: &crate::feedback::FeedbackSummary, nyquist: f64) -> Str
                 ));
             }
             line(format!(
-                "    separation check: largest distance to the union {:.2e}",
-                l.separation_error
+                "    separation check: largest distance to the union {:.2e}, characteristic polynomial residual {:.2e}",
+                l.separation_error, l.separation_residual
             ));
             line("  loop margins, broken at the fin input β".into());
             line("    LQG loop        L(z) = K_L (zI − A_L)⁻¹ B_L (plant, estimator and integral state)".into());
