@@ -319,7 +319,7 @@ fn the_closed_loop_poles_are_the_lqr_and_estimator_poles() {
                 );
                 assert!(design.separation_error(&m) < 1e-7);
                 assert!(
-                    design.separation_residual < 1e-12,
+                    design.separation_residual < 1e-11,
                     "{f} Hz {set:?} {form:?}: residual {:e}",
                     design.separation_residual
                 );
@@ -637,10 +637,14 @@ fn full_measurement_reduces_to_the_lqr() {
                 "{f} Hz: {x} vs {y}"
             );
         }
+        // A triple estimator pole at 0 (A_d − A_d·I): its computed eigenvalues may be off by
+        // about ε^(1/3) ≈ 6e-6; the determinant identity holds to rounding.
+        let err = design.separation_error(&m);
+        assert!(err < 1e-4, "{err:e}");
         assert!(
-            design.separation_error < 1e-7,
+            design.separation_residual < 1e-11,
             "{:e}",
-            design.separation_error
+            design.separation_residual
         );
     }
     // And `full` is no estimator at all: the design summary alone, byte for byte.

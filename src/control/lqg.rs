@@ -14,8 +14,9 @@
 //! **Closed loop and separation.** With the error e = x − x̂\[k|k−1\] the noise-free loop is block
 //! triangular, \[\[A_a − B_a K_a, ·\], \[0, A_d − L C_m\]\], so its poles are the LQR's and the
 //! estimator's ([`LqgDesign::closed_loop_poles`]). Two checks on the 7 × 7 loop in the original
-//! coordinates (x, x̂\[k|k−1\], x_I): [`LqgDesign::separation_residual`], the characteristic
-//! polynomial of the loop against the product over the union (part of every design), and
+//! coordinates (x, x̂\[k|k−1\], x_I): [`LqgDesign::separation_residual`], its determinant
+//! det(zI − A_L + B_L K_L) against the product of the two factors at three points (part of
+//! every design), and
 //! [`LqgDesign::separation_error`], the eigenvalues of the 7 × 7 matrix matched pole by pole to
 //! the union (on demand, shown by `analyze`).
 //!
@@ -33,7 +34,8 @@
 //! L_LQG(z) = K_L (zI − A_L)⁻¹ B_L,   B_L = [B_d; 0; 0]
 //! ```
 //!
-//! a seventh-order loop, evaluated by [`crate::margins::margins`] exactly as the full-state
+//! a seventh-order loop (its polynomials from the block structure, [`loop_transfer`]),
+//! evaluated by [`crate::margins::margins`] as the full-state
 //! loop L(z) = K_a (zI − A_a)⁻¹ B_a of [`crate::margins::of_lqr`] is ([`LqgDesign::margins`];
 //! [`crate::feedback`] shows both side by side). LQG loops have no guaranteed margins
 //! (Doyle 1978): these can be far smaller than the full-state loop's.
@@ -85,9 +87,9 @@ pub struct LqgDesign {
     /// The closed-loop poles: the LQR poles and the estimator poles together, largest
     /// modulus first (the separation principle, checked by `separation_residual`).
     pub closed_loop_poles: Vec<Complex<f64>>,
-    /// max_k |c_k − u_k| / max_k |u_k|: c the coefficients of det(zI − A_L + B_L K_L) (the
-    /// loop's D + N, by Faddeev–LeVerrier on the 7 × 7 closed loop), u those of the product
-    /// of (z − λ) over `closed_loop_poles`.
+    /// The separation identity det(zI − A_L + B_L K_L) = det(zI − A_a + B_a K_a) ·
+    /// det(zI − A_d + L C_m), checked at z = −1.5, 1.25, 2: the largest relative
+    /// difference, the left side by LU of the 7 × 7 closed loop built from the law.
     pub separation_residual: f64,
 }
 
@@ -165,15 +167,49 @@ pub fn loop_matrices(
     (AL, BL, KL)
 }
 
-/// L_LQG(z) = K_L (zI − A_L)⁻¹ B_L.
+/// L_LQG(z) = N/D from the block structure of the loop, each factor a small characteristic
+/// polynomial: D = det(zI − A_L) = det(zI − A_d) · det(zI − Y) · (z − 1), Y the estimate's
+/// block of A_L (the loop is block triangular in x, then (x̂, x_I)), and by the separation
+/// principle D + N = det(zI − A_a + B_a K_a) · det(zI − A_d + L C_m). Faddeev–LeVerrier on
+/// the 7 × 7 matrix would lose up to about 1e-5 of the coefficients here.
 pub fn loop_transfer(
     model: &DiscreteModel,
     gain: &RowVector4<f64>,
     k: &KalmanDesign,
 ) -> LoopTransfer {
-    let (AL, BL, KL) = loop_matrices(model, gain, k);
-    LoopTransfer::state_feedback(&AL, &BL, &KL, model.period)
-        .expect("a converged design has a finite gain on a seventh-order loop")
+    use crate::poly::mul;
+    use crate::transfer::characteristic;
+    let (AL, _, _) = loop_matrices(model, gain, k);
+    let Y = AL.fixed_view::<3, 3>(3, 3).into_owned();
+    let den = mul(
+        &mul(&characteristic(&model.A_d), &characteristic(&Y)),
+        &[1.0, -1.0],
+    );
+    let (A_a, B_a) = crate::control::lqr::augment(model);
+    let lqr_cl = LoopTransfer::state_feedback(&A_a, &B_a, gain, model.period)
+        .expect("a converged design has a finite gain on a fourth-order loop")
+        .closed_loop_polynomial();
+    let cl = mul(&lqr_cl, &characteristic(&(model.A_d - k.LC)));
+    let num: Vec<f64> = cl.iter().zip(&den).map(|(c, d)| c - d).collect();
+    LoopTransfer::new(&num[1..], &den, model.period)
+        .expect("a converged design has a finite loop of order 7")
+}
+
+/// Points (real, outside the unit disk; every pole of a stabilizing design lies inside) where the separation
+/// identity is checked by determinants.
+const CHECK_POINTS: [f64; 3] = [-1.5, 1.25, 2.0];
+
+/// max over [`CHECK_POINTS`] of |det(zI − A_L + B_L K_L) − (D + N)(z)| / |(D + N)(z)|, the
+/// determinant by LU of the 7 × 7 closed loop.
+fn separation_check(m: &SMatrix<f64, LOOP_ORDER, LOOP_ORDER>, cl: &[f64]) -> f64 {
+    CHECK_POINTS
+        .iter()
+        .map(|&z| {
+            let det = (SMatrix::<f64, LOOP_ORDER, LOOP_ORDER>::identity() * z - m).determinant();
+            let want = cl.iter().fold(0.0, |acc, c| acc * z + c);
+            (det - want).abs() / want.abs()
+        })
+        .fold(0.0f64, f64::max)
 }
 
 /// The largest distance between the poles `a` and their nearest unused matches in `b`
@@ -211,18 +247,9 @@ pub fn design(model: &DiscreteModel, lqr: &LqrDesign, kalman: KalmanDesign) -> L
         .copied()
         .collect();
     closed_loop_poles.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
-    let c = loop_transfer.closed_loop_polynomial();
-    let u = crate::poly::from_roots(&closed_loop_poles);
-    let scale = u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let separation_residual = if c.len() == u.len() {
-        c.iter()
-            .zip(&u)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0f64, f64::max)
-            / scale
-    } else {
-        f64::INFINITY
-    };
+    let (AL, BL, KL) = loop_matrices(model, &lqr.gain, &kalman);
+    let separation_residual =
+        separation_check(&(AL - BL * KL), &loop_transfer.closed_loop_polynomial());
     LqgDesign {
         gain: lqr.gain,
         loop_transfer,
