@@ -609,7 +609,7 @@ pub fn feedback_table(s: &crate::feedback::FeedbackSummary, nyquist: f64) -> Str
                 ));
             }
             line(format!(
-                "    separation check: largest distance to the union {:.2e}, characteristic polynomial residual {:.2e}",
+                "    separation check: largest pole distance to the union {:.2e}, determinant identity residual {:.2e}",
                 l.separation_error, l.separation_residual
             ));
             line("  loop margins, broken at the fin input β".into());
