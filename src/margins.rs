@@ -79,7 +79,7 @@ use crate::error::{Error, Result, check_positive};
 
 /// Largest loop order handled (states of the loop): room for the output-feedback loop of
 /// [`crate::control::lqg`] (plant, estimator and integral state: 7).
-pub const MAX_ORDER: usize = 8;
+pub const MAX_ORDER: usize = 7;
 
 /// Room for polynomials in x = cos θ: products of two degree-MAX_ORDER polynomials.
 const CAP: usize = 2 * MAX_ORDER + 1;
