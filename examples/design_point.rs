@@ -47,7 +47,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "settling (±2%): {}, max |β| = {:.3}°, wrong-way swing = {:.3}°",
         figures
             .settling_time
-            .map_or("not settled within the run".to_string(), |t| format!("{t:.3} s")),
+            .map_or("not settled within the run".to_string(), |t| format!(
+                "{t:.3} s"
+            )),
         figures.max_abs_bias_deg,
         figures.wrong_way_deg
     );
