@@ -331,7 +331,7 @@ pub const MAX_SIMULATE_POINTS: f64 = 2e7;
 pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
     let spec = &req.design;
     let points = req.duration * spec.freq * req.points_per_period as f64;
-    if !(points <= MAX_SIMULATE_POINTS) {
+    if points.is_nan() || points > MAX_SIMULATE_POINTS {
         let count = if points.is_finite() {
             format!("{points:.3e}")
         } else {
@@ -345,15 +345,7 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
             ),
         });
     }
-    crate::discretize::check_design(spec.freq, spec.n_s, spec.d_cg).map_err(|e| {
-        let crate::Error::InvalidParameter { ref field, .. } = e;
-        let option = match field.as_str() {
-            "n_s" => "ns",
-            "d_cg" => "dcg",
-            other => other,
-        };
-        CommandError::option(&option.to_string(), e)
-    })?;
+    crate::discretize::check_design(spec.freq, spec.n_s, spec.d_cg).map_err(design_error)?;
     crate::sizing::step(spec.freq, spec.n_s, req.duration, req.points_per_period).map_err(|e| {
         let crate::Error::InvalidParameter { ref field, .. } = e;
         let option = if field == "n_s" { "ns" } else { "duration" };

@@ -170,9 +170,9 @@ pub(crate) fn curve(path: &str, c: &crate::trace::Curve) -> Result<(), FieldErro
 
 /// Checks the file stems a report derives from names: each is a valid name and none is used
 /// twice or by a file every report has (`results.json`). `owners` are (field path, stem).
-pub(crate) fn distinct_stems<'a>(
+pub(crate) fn distinct_stems(
     owners: impl IntoIterator<Item = (String, String)>,
-    fixed: &[&'a str],
+    fixed: &[&str],
 ) -> Result<(), FieldError> {
     let mut seen: Vec<(String, String)> = fixed
         .iter()
