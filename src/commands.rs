@@ -1007,6 +1007,24 @@ fn check_sweep_run(grid: &Grid, settings: &SweepSettings) -> crate::Result<()> {
     Ok(())
 }
 
+/// Reads every shard file of a set, in order; the first file's request is checked by
+/// `validate` before any size it declares is trusted (the set check has made every request
+/// the same).
+fn read_shard_set<'a, T: serde::de::DeserializeOwned>(
+    paths: impl Iterator<Item = &'a Path>,
+    validate: impl Fn(&T) -> crate::Result<()>,
+) -> CommandResult<Vec<T>> {
+    let mut shards = Vec::new();
+    for path in paths {
+        let shard: T = read_shard(path)?;
+        if shards.is_empty() {
+            validate(&shard).map_err(|e| shard_error(path, format!("its request: {e}")))?;
+        }
+        shards.push(shard);
+    }
+    Ok(shards)
+}
+
 /// Largest total size of the shard files of one robust or robust-atlas merge, which are
 /// held together \[bytes\] (sweep shards are read one at a time).
 pub const MAX_SHARD_SET_BYTES: u64 = crate::sizing::MAX_SHARD_BYTES;
@@ -1074,18 +1092,9 @@ pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option
     let in_order = || order.iter().map(|&i| files[i].as_path());
     match kind {
         ShardKind::Robust => {
-            let mut shards = Vec::new();
-            for path in in_order() {
-                let shard: crate::robust::ShardFile = read_shard(path)?;
-                if shards.is_empty() {
-                    // Before any size the request declares is trusted.
-                    shard
-                        .request
-                        .validate()
-                        .map_err(|e| shard_error(path, format!("its request: {e}")))?;
-                }
-                shards.push(shard);
-            }
+            let shards = read_shard_set(in_order(), |s: &crate::robust::ShardFile| {
+                s.request.validate()
+            })?;
             let s = crate::robust::merge(&shards).map_err(|e| CommandError::Shards {
                 path: "bauv merge".into(),
                 reason: e.to_string(),
@@ -1093,17 +1102,9 @@ pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option
             out(stdout, &summary_text(&s, req.json)?).map(|_| None)
         }
         ShardKind::RobustAtlas => {
-            let mut shards = Vec::new();
-            for path in in_order() {
-                let shard: crate::robust::atlas::AtlasShardFile = read_shard(path)?;
-                if shards.is_empty() {
-                    shard
-                        .request
-                        .validate()
-                        .map_err(|e| shard_error(path, format!("its request: {e}")))?;
-                }
-                shards.push(shard);
-            }
+            let shards = read_shard_set(in_order(), |s: &crate::robust::atlas::AtlasShardFile| {
+                s.request.validate()
+            })?;
             let a = crate::robust::atlas::merge(&shards).map_err(|e| CommandError::Shards {
                 path: "bauv merge".into(),
                 reason: e.to_string(),

@@ -4,21 +4,13 @@
 
 mod common;
 
+use common::{runner, slot};
+
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed, TestRunner};
-
-fn runner(cases: u32, seed: u64) -> TestRunner {
-    TestRunner::new(Config {
-        cases,
-        rng_seed: RngSeed::Fixed(seed),
-        failure_persistence: None,
-        ..Config::default()
-    })
-}
 
 /// Values a hostile user types: ordinary, extreme, malformed.
 fn value() -> impl Strategy<Value = String> {
@@ -211,18 +203,6 @@ fn paths(v: &serde_json::Value, here: Vec<String>, out: &mut Vec<Vec<String>>) {
         }
         _ => {}
     }
-}
-
-fn slot<'a>(v: &'a mut serde_json::Value, path: &[String]) -> Option<&'a mut serde_json::Value> {
-    let mut cur = v;
-    for k in path {
-        cur = match cur {
-            serde_json::Value::Object(m) => m.get_mut(k)?,
-            serde_json::Value::Array(a) => a.get_mut(k.parse::<usize>().ok()?)?,
-            _ => return None,
-        };
-    }
-    Some(cur)
 }
 
 #[test]

@@ -6,13 +6,14 @@
 
 mod common;
 
+use common::{runner, slot};
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{bauv, code, stderr};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed, TestRunner};
 
 fn repo(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
@@ -518,18 +519,6 @@ fn paths(v: &serde_json::Value) -> Vec<Vec<String>> {
     out
 }
 
-fn slot<'a>(v: &'a mut serde_json::Value, path: &[String]) -> Option<&'a mut serde_json::Value> {
-    let mut cur = v;
-    for k in path {
-        cur = match cur {
-            serde_json::Value::Object(m) => m.get_mut(k)?,
-            serde_json::Value::Array(a) => a.get_mut(k.parse::<usize>().ok()?)?,
-            _ => return None,
-        };
-    }
-    Some(cur)
-}
-
 fn apply(v: &mut serde_json::Value, all: &[Vec<String>], edits: &[Edit]) {
     for e in edits {
         let at = |i: &usize| &all[i % all.len()];
@@ -563,15 +552,6 @@ fn apply(v: &mut serde_json::Value, all: &[Vec<String>], edits: &[Edit]) {
             }
         }
     }
-}
-
-fn runner(cases: u32, seed: u64) -> TestRunner {
-    TestRunner::new(Config {
-        cases,
-        rng_seed: RngSeed::Fixed(seed),
-        failure_persistence: None,
-        ..Config::default()
-    })
 }
 
 #[test]

@@ -155,3 +155,31 @@ pub fn real_zeros(p: &DesignPoint) -> Vec<f64> {
 pub fn setpoint() -> f64 {
     15f64.to_radians()
 }
+
+/// A property-test runner with a fixed seed (CI runs the same cases every time) and no
+/// persisted failures.
+pub fn runner(cases: u32, seed: u64) -> proptest::test_runner::TestRunner {
+    use proptest::test_runner::{Config, RngSeed, TestRunner};
+    TestRunner::new(Config {
+        cases,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: None,
+        ..Config::default()
+    })
+}
+
+/// The value at `path` (object keys and array indices) in `v`.
+pub fn slot<'a>(
+    v: &'a mut serde_json::Value,
+    path: &[String],
+) -> Option<&'a mut serde_json::Value> {
+    let mut cur = v;
+    for k in path {
+        cur = match cur {
+            serde_json::Value::Object(m) => m.get_mut(k)?,
+            serde_json::Value::Array(a) => a.get_mut(k.parse::<usize>().ok()?)?,
+            _ => return None,
+        };
+    }
+    Some(cur)
+}
