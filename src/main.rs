@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use bauv::analysis::DesignSpec;
 use bauv::commands::{self, CommandError, Controller, SimulateRequest, SweepRequest, TuneRequest};
 use bauv::control::lqr::LqrWeights;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 
 /// Yaw-plane control design for a biorobotic AUV steered by flapping pectoral fins.
 ///
@@ -44,6 +44,18 @@ enum Command {
     /// Merge the shard files of a `bauv robust`, `bauv sweep` or `bauv robust-atlas` run
     /// (`--shard K/M --out FILE`) into the whole run's output, byte for byte.
     Merge(MergeArgs),
+    /// Print a completion script for a shell to standard output (e.g. `bauv completions bash
+    /// > ~/.local/share/bash-completion/completions/bauv`).
+    Completions(CompletionsArgs),
+    /// Print the manual page (roff) to standard output (e.g. `bauv man > bauv.1`).
+    Man,
+}
+
+#[derive(Args, Debug)]
+struct CompletionsArgs {
+    /// The shell
+    #[arg(value_enum)]
+    shell: clap_complete::Shell,
 }
 
 #[derive(Args, Debug)]
@@ -807,6 +819,24 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
                 note(&line);
             }
             Ok(())
+        }
+        Command::Completions(a) => {
+            let mut script = Vec::new();
+            clap_complete::generate(a.shell, &mut Cli::command(), "bauv", &mut script);
+            stdout
+                .write_all(&script)
+                .and_then(|_| stdout.flush())
+                .map_err(CommandError::Stdout)
+        }
+        Command::Man => {
+            let mut page = Vec::new();
+            clap_mangen::Man::new(Cli::command())
+                .render(&mut page)
+                .map_err(CommandError::Stdout)?;
+            stdout
+                .write_all(&page)
+                .and_then(|_| stdout.flush())
+                .map_err(CommandError::Stdout)
         }
         Command::Merge(a) => {
             let req = commands::MergeRequest {

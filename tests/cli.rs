@@ -242,3 +242,30 @@ fn output_to_a_pipe_or_device_is_written_in_place_not_replaced() {
             .is_char_device()
     );
 }
+
+#[test]
+fn completions_man_page_and_version_are_printed() {
+    for shell in ["bash", "zsh", "fish", "elvish", "powershell"] {
+        let o = common::bauv(&["completions", shell]);
+        assert_eq!(common::code(&o), 0, "{shell}: {}", common::stderr(&o));
+        let script = common::stdout(&o);
+        for command in ["analyze", "simulate", "report", "sweep", "tune", "merge"] {
+            assert!(
+                script.contains(command),
+                "{shell} completion lacks {command}"
+            );
+        }
+    }
+    let o = common::bauv(&["completions", "tcsh"]);
+    assert_eq!(common::code(&o), 2);
+    let o = common::bauv(&["man"]);
+    assert_eq!(common::code(&o), 0, "{}", common::stderr(&o));
+    let page = common::stdout(&o);
+    assert!(page.contains(".TH bauv 1"), "{page}");
+    assert!(page.contains("robust\\-atlas") || page.contains("robust-atlas"));
+    let o = common::bauv(&["--version"]);
+    assert_eq!(
+        common::stdout(&o).trim(),
+        format!("bauv {}", env!("CARGO_PKG_VERSION"))
+    );
+}
