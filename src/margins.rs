@@ -15,20 +15,33 @@
 //! [`InverseDesign::feedback_gain`](crate::control::inverse::InverseDesign::feedback_gain),
 //! L(z) = K (zI − A_d)⁻¹ B_d (Eqs. 30–32); the reference terms do not enter the loop.
 //!
-//! Everything is computed from N and D, exactly, not read off a frequency grid. On the unit
-//! circle every quantity needed is a polynomial in x = cos ω T*: with P(z) real,
-//! |P(e^{jθ})|² = Σ c_k cos kθ = Σ c_k T_k(x) (Chebyshev), and Im N(e^{jθ}) D(e^{−jθ}) =
-//! Σ s_k sin kθ = sin θ Σ s_k U_{k−1}(x). Real roots in \[−1, 1\] are isolated exactly (the
+//! Everything is computed from N and D, exactly, not read off a frequency grid. The loop's
+//! polynomials are taken in w = z − 1 (by Faddeev–LeVerrier on A − I for a state feedback,
+//! or by a Taylor shift of given coefficients), where the cluster of integrator poles at z = 1
+//! sits at the origin. On the unit circle w = e^{jθ} − 1 has w w̄ = 2s and w + w̄ = −2s with
+//! s = 1 − cos θ ∈ \[0, 2\], so every quantity needed is a polynomial in s: |P(e^{jθ})|² and
+//! Re P Q̄ from Re w^m = R_m(s), Im P Q̄ = sin θ Σ … F_m(s). Unlike a polynomial in cos θ, one in
+//! s keeps its relative accuracy next to z = 1, where closed-loop poles near the integrators
+//! put the low-frequency peaks (at θ = 0.04 the values there are 10⁻²⁰ against coefficients
+//! of order 1, lost in cos θ, kept in s). Real roots in \[0, 2\] are isolated exactly (the
 //! real roots of p lie one per monotone interval between consecutive real roots of p′,
-//! recursively) and refined by safeguarded Newton steps to machine precision in x; the
-//! crossover frequencies then take one Newton step in θ on the trigonometric form, which
-//! removes the loss of precision of acos near θ = 0 and π.
+//! recursively) and refined by safeguarded Newton steps to machine precision in s; θ =
+//! 2 asin √(s/2) keeps its relative accuracy at both ends.
+//!
+//! For a long sample (T* of 10 s and more) e^{AT*} has entries of 10⁵ and eigenvalues from
+//! 10⁻¹⁰ to 10⁵, and Faddeev–LeVerrier loses every digit of D + N (its errors grow like
+//! ε‖A‖^N). There D and D + N come from the eigenvalues of A and of A − BK (backward stable),
+//! N = (D + N) − D, and the closed loop's stability from its eigenvalues. D + N is kept apart
+//! from D and N throughout (gain crossovers from |D + N|² − 2 Re (D + N) D̄, phase crossovers
+//! from Im (D + N) D̄), so that no large |D|² cancels. The margins come with a bound on the
+//! relative error of |1 + L| where the loop comes closest to −1, from the coefficients'
+//! error; above [`MAX_MARGIN_UNCERTAINTY`] they are withheld ([`Margins::unavailable`]).
 //!
 //! - **Gain crossovers** |L| = 1: roots of |N|² − |D|². The **phase margin** is the one of
 //!   smallest magnitude, wrap(180° + ∠L) in (−180°, 180°], over all crossovers (MATLAB
 //!   `margin`, python-control `stability_margins`); a rotation of L by that angle puts a
 //!   closed-loop pole on the unit circle.
-//! - **Phase crossovers** L real and negative: roots of Σ s_k U_{k−1}(x) with Re L < 0, and
+//! - **Phase crossovers** L real and negative: roots of Im (D + N) D̄ / sin θ with Re L < 0, and
 //!   the ends ω = π/T* (where L is always real) and ω = 0 when L(1) is finite (a pole crossing
 //!   at z = 1). At each, the gain factor g = 1/|L| puts a closed-loop pole on the circle, and
 //!   no pole crosses the circle between two such factors, since the roots of D + gN move
@@ -54,22 +67,23 @@
 //!   \[(1 − α/2)/(1 + α/2), (1 + α/2)/(1 − α/2)\] (the upper end infinite for α ≥ 2) and
 //!   phases within ±2 atan(α/2).
 //! - **Peaks** of |S| = |D/(D + N)| and |T| = |N/(D + N)| over 0 ≤ ω ≤ π/T*: extrema of a ratio
-//!   of polynomials in x, at the roots of P′Q − PQ′ and at the ends. The peak frequency is 0
+//!   of polynomials in s, at the roots of P′Q − PQ′ and at the ends. The peak frequency is 0
 //!   when the supremum is the limit ω → 0 (|T| → 1 and |S − ½| → ½ with an integrator).
 //!
-//! Evaluated from the polynomials, L loses digits near a pole on the unit circle: next to
-//! the double pole at z = 1 of the augmented loop (the heading integrates the yaw rate, x_I
-//! the heading error) its relative error grows like ε/(ωT*)², about 10⁻⁹ at ω = 10⁻³ rad/s
-//! for T* = 0.5 s. The margins lie far from there.
+//! [`frequency_response`] evaluates L from its coefficients in z, for figures: next to the
+//! double pole at z = 1 of the augmented loop (the heading integrates the yaw rate, x_I the
+//! heading error) its relative error grows like ε/(ωT*)², about 10⁻⁹ at ω = 10⁻³ rad/s for
+//! T* = 0.5 s. The margins do not use it.
 //!
 //! Every margin presumes the closed loop is stable at gain 1; `closed_loop_stable` (the
-//! Schur–Cohn test on D + N) says whether it is. For an unstable closed loop the disk margin
+//! Schur–Cohn test on D + N, or the closed-loop eigenvalues for a long sample) says whether
+//! it is. For an unstable closed loop the disk margin
 //! is 0.
 #![allow(non_snake_case)]
 
 use std::f64::consts::PI;
 
-use nalgebra::{Complex, SMatrix, SVector};
+use nalgebra::{Complex, Matrix3, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use crate::control::inverse::InverseDesign;
@@ -81,7 +95,7 @@ use crate::error::{Error, Result, check_positive};
 /// [`crate::control::lqg`] (plant, estimator and integral state: 7).
 pub const MAX_ORDER: usize = 7;
 
-/// Room for polynomials in x = cos θ: products of two degree-MAX_ORDER polynomials.
+/// Room for polynomials in s = 1 − cos θ: products of two degree-MAX_ORDER polynomials.
 const CAP: usize = 2 * MAX_ORDER + 1;
 
 /// A sampled loop transfer L(z) = N(z)/D(z) with its sample period.
@@ -89,6 +103,10 @@ const CAP: usize = 2 * MAX_ORDER + 1;
 pub struct LoopTransfer {
     numerator: Vec<f64>,
     denominator: Vec<f64>,
+    /// D + N, descending, held separately: where D and N are large on the unit circle and
+    /// D + N is small (a long sample), their sum loses the digits D + N needs.
+    #[serde(skip)]
+    closed_loop: Vec<f64>,
     sample_period_s: f64,
 }
 
@@ -96,6 +114,38 @@ impl LoopTransfer {
     /// L = N/D from descending coefficients: D monic after scaling, deg N ≤ deg D ≤
     /// [`MAX_ORDER`], all finite, T* > 0.
     pub fn new(numerator: &[f64], denominator: &[f64], sample_period_s: f64) -> Result<Self> {
+        let mut l = Self::unchecked_sum(numerator, denominator, sample_period_s)?;
+        l.closed_loop = sum_descending(&l.denominator, &l.numerator);
+        Ok(l)
+    }
+
+    /// As [`LoopTransfer::new`], with the closed-loop polynomial D + N given (descending,
+    /// monic, of D's degree) where it is known more accurately than the sum of N and D (from
+    /// the closed-loop poles or a factorization).
+    pub fn with_closed_loop(
+        numerator: &[f64],
+        denominator: &[f64],
+        closed_loop: &[f64],
+        sample_period_s: f64,
+    ) -> Result<Self> {
+        let mut l = Self::unchecked_sum(numerator, denominator, sample_period_s)?;
+        let first = closed_loop
+            .iter()
+            .position(|&c| c != 0.0)
+            .unwrap_or(closed_loop.len());
+        let cl = &closed_loop[first..];
+        if cl.len() != l.denominator.len() || !cl.iter().all(|c| c.is_finite()) {
+            return Err(Error::invalid(
+                "closed_loop",
+                format!("{cl:?}"),
+                "must be finite and of the denominator's degree",
+            ));
+        }
+        l.closed_loop = cl.iter().map(|c| c / cl[0]).collect();
+        Ok(l)
+    }
+
+    fn unchecked_sum(numerator: &[f64], denominator: &[f64], sample_period_s: f64) -> Result<Self> {
         check_positive("sample_period_s", sample_period_s)?;
         let first = denominator
             .iter()
@@ -130,6 +180,7 @@ impl LoopTransfer {
         Ok(LoopTransfer {
             numerator: num.iter().map(|c| c / lead).collect(),
             denominator: den.iter().map(|c| c / lead).collect(),
+            closed_loop: Vec::new(),
             sample_period_s,
         })
     }
@@ -149,6 +200,19 @@ impl LoopTransfer {
                 format!("{N}×{N}"),
                 format!("the loop order must be 1 to {MAX_ORDER}"),
             ));
+        }
+        if !well_scaled(A, B, K) {
+            let c = shifted_feedback(A, B, K);
+            let back = |p: &[f64; MAX_ORDER + 1], len: usize| -> Vec<f64> {
+                let mut q = [0.0; MAX_ORDER + 1];
+                q[..len].copy_from_slice(&p[..len]);
+                taylor_shift(&mut q[..len], -1.0);
+                q[..len].iter().rev().copied().collect()
+            };
+            let den = back(&c.d, N + 1);
+            let num = back(&c.n, N);
+            let cl = back(&c.cl, N + 1);
+            return Self::with_closed_loop(&num, &den, &cl, sample_period_s);
         }
         let (d, b) = feedback_coefficients(A, B, K);
         let den: Vec<f64> = d[..=N].iter().rev().copied().collect();
@@ -193,25 +257,171 @@ impl LoopTransfer {
 
     /// D + N, descending: the closed-loop characteristic polynomial det(zI − A + BK).
     pub fn closed_loop_polynomial(&self) -> Vec<f64> {
-        let mut c = self.denominator.clone();
-        let off = c.len() - self.numerator.len();
-        for (i, n) in self.numerator.iter().enumerate() {
-            c[off + i] += n;
-        }
-        c
+        self.closed_loop.clone()
     }
 
-    /// Coefficients ascending, padded to MAX_ORDER + 1: (D, N).
-    fn ascending(&self) -> ([f64; MAX_ORDER + 1], [f64; MAX_ORDER + 1]) {
-        let mut d = [0.0; MAX_ORDER + 1];
-        let mut b = [0.0; MAX_ORDER + 1];
-        for (i, c) in self.denominator.iter().rev().enumerate() {
-            d[i] = *c;
+    /// The loop's polynomials in w = z − 1, ascending (see [`Shifted`]).
+    fn shifted(&self) -> Shifted {
+        let asc = |p: &[f64]| {
+            let mut a = [0.0; MAX_ORDER + 1];
+            for (i, c) in p.iter().rev().enumerate() {
+                a[i] = *c;
+            }
+            taylor_shift(&mut a[..p.len()], 1.0);
+            a
+        };
+        let mut cl = [0.0; MAX_ORDER + 1];
+        for (i, c) in self.closed_loop.iter().rev().enumerate() {
+            cl[i] = *c;
         }
-        for (i, c) in self.numerator.iter().rev().enumerate() {
-            b[i] = *c;
+        let stable = schur_stable(&cl[..self.closed_loop.len()]);
+        let scale = self
+            .denominator
+            .iter()
+            .chain(&self.numerator)
+            .chain(&self.closed_loop)
+            .fold(1.0f64, |m, c| m.max(c.abs()));
+        Shifted {
+            d: asc(&self.denominator),
+            n: asc(&self.numerator),
+            cl: asc(&self.closed_loop),
+            order: self.order(),
+            stable,
+            coefficient_error: 4.0
+                * (self.order() + 1) as f64
+                * f64::EPSILON
+                * scale
+                * 2f64.powi(self.order() as i32),
         }
-        (d, b)
+    }
+}
+
+/// D + N of descending D and N (deg N ≤ deg D).
+fn sum_descending(d: &[f64], n: &[f64]) -> Vec<f64> {
+    let mut c = d.to_vec();
+    let off = c.len() - n.len();
+    for (i, x) in n.iter().enumerate() {
+        c[off + i] += x;
+    }
+    c
+}
+
+/// p(x) → p(x + c) in place, ascending coefficients (repeated synthetic division).
+fn taylor_shift(p: &mut [f64], c: f64) {
+    let n = p.len();
+    for k in 0..n.saturating_sub(1) {
+        for j in (k..n - 1).rev() {
+            p[j] += c * p[j + 1];
+        }
+    }
+}
+
+/// A loop's polynomials in w = z − 1 (ascending): D̃(w) = D(w + 1), Ñ, and the closed-loop
+/// C̃L = D̃ + Ñ held separately. In w the integrators' cluster at z = 1 sits at the origin,
+/// where the polynomials keep their relative accuracy.
+struct Shifted {
+    d: [f64; MAX_ORDER + 1],
+    n: [f64; MAX_ORDER + 1],
+    cl: [f64; MAX_ORDER + 1],
+    order: usize,
+    /// Whether every closed-loop pole lies inside the unit circle.
+    stable: bool,
+    /// A bound on the absolute error of each coefficient of C̃L.
+    coefficient_error: f64,
+}
+
+/// ‖M‖_∞, the largest absolute row sum.
+fn norm_inf<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
+    (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// Largest entry scale (‖A − I‖_∞ and ‖B‖_∞‖K‖_∞) at which Faddeev–LeVerrier on A − I keeps
+/// every coefficient to an absolute error of about 1e-12 (its errors grow like ε s^N).
+fn feedback_scale<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SVector<f64, N>,
+    K: &SMatrix<f64, 1, N>,
+) -> f64 {
+    let shifted = A - SMatrix::<f64, N, N>::identity();
+    norm_inf(&shifted).max(norm_inf(B) * norm_inf(K)).max(1.0)
+}
+
+fn well_scaled<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SVector<f64, N>,
+    K: &SMatrix<f64, 1, N>,
+) -> bool {
+    feedback_scale(A, B, K).powi(N as i32) * f64::EPSILON <= 1e-12
+}
+
+/// The state feedback's polynomials in w = z − 1. Well scaled (short samples), by
+/// Faddeev–LeVerrier on A − I; otherwise (a long sample: e^{AT*} with entries of 10⁵ and
+/// eigenvalues from 10⁻¹⁰ to 10⁵, where the recursion's errors grow like ε‖A‖^N) from the
+/// eigenvalues of A and of A − BK, each computed backward stably: D̃ and C̃L from their roots,
+/// Ñ = C̃L − D̃, and stability from the closed-loop eigenvalues themselves.
+fn shifted_feedback<const N: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SVector<f64, N>,
+    K: &SMatrix<f64, 1, N>,
+) -> Shifted {
+    let eye = SMatrix::<f64, N, N>::identity();
+    let scale = feedback_scale(A, B, K);
+    let fl = || {
+        let (d, n) = feedback_coefficients(&(A - eye), B, K);
+        let mut cl = [0.0; MAX_ORDER + 1];
+        for k in 0..=N {
+            cl[k] = d[k] + n[k];
+        }
+        let mut z = cl;
+        taylor_shift(&mut z[..=N], -1.0);
+        Shifted {
+            d,
+            n,
+            cl,
+            order: N,
+            stable: schur_stable(&z[..=N]),
+            coefficient_error: 4.0 * (N + 1) as f64 * f64::EPSILON * scale.powi(N as i32),
+        }
+    };
+    if well_scaled(A, B, K) {
+        return fl();
+    }
+    let open = crate::eig::eigenvalues_of(A);
+    let closed = crate::eig::eigenvalues_of(&(A - B * K));
+    let (Some(open), Some(closed)) = (open, closed) else {
+        return fl();
+    };
+    let shifted_poly = |roots: &[Complex<f64>]| {
+        let r: Vec<Complex<f64>> = roots.iter().map(|z| z - 1.0).collect();
+        let desc = crate::poly::from_roots(&r);
+        let mut a = [0.0; MAX_ORDER + 1];
+        for (i, c) in desc.iter().rev().enumerate() {
+            a[i] = *c;
+        }
+        // The error of the expanded coefficients: ε times the coefficients of ∏ (w + |rᵢ|).
+        let mags: Vec<Complex<f64>> = r.iter().map(|z| Complex::new(-z.norm(), 0.0)).collect();
+        let bound = crate::poly::from_roots(&mags)
+            .iter()
+            .fold(0.0f64, |m, c| m.max(c.abs()));
+        (a, bound)
+    };
+    let (d, _) = shifted_poly(&open);
+    let (cl, cl_bound) = shifted_poly(&closed);
+    let mut n = [0.0; MAX_ORDER + 1];
+    for k in 0..N {
+        n[k] = cl[k] - d[k];
+    }
+    // Backward-stable eigenvalues are exact for A − BK + E, ‖E‖ ≈ ε‖A − BK‖.
+    let spread = norm_inf(&(A - B * K)).max(1.0);
+    Shifted {
+        d,
+        n,
+        cl,
+        order: N,
+        stable: closed.iter().all(|z| z.norm() < 1.0),
+        coefficient_error: 8.0 * (N + 1) as f64 * f64::EPSILON * spread * cl_bound,
     }
 }
 
@@ -246,8 +456,7 @@ fn feedback_margins<const N: usize>(
     K: &SMatrix<f64, 1, N>,
     sample_period_s: f64,
 ) -> Margins {
-    let (d, b) = feedback_coefficients(A, B, K);
-    margins_of(&d, &b, N, sample_period_s)
+    margins_of(&shifted_feedback(A, B, K), sample_period_s)
 }
 
 /// The loop of the optimal controller, broken at β: L(z) = K_a (zI − A_a)⁻¹ B_a.
@@ -322,6 +531,10 @@ pub struct Margins {
     pub complementary_sensitivity_peak: f64,
     /// Where |T| peaks \[rad/s\] (0 when the supremum is the limit ω → 0).
     pub complementary_sensitivity_peak_rad_s: f64,
+    /// Set when the margins are withheld (and why); the margins are then `None`, the disk 0
+    /// and the peaks `f64::MAX`, so that nothing reads them as a pass.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unavailable: Option<Unavailable>,
 }
 
 /// The loop's frequency response on a grid, for Bode and Nyquist figures.
@@ -394,73 +607,72 @@ pub fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 
 /// Stability margins of L (see the module docs).
 pub fn margins(l: &LoopTransfer) -> Margins {
-    let (d, b) = l.ascending();
-    margins_of(&d, &b, l.order(), l.sample_period_s)
+    margins_of(&l.shifted(), l.sample_period_s)
 }
 
-/// The point e^{jθ} with cos θ = x (0 ≤ θ ≤ π), without trigonometric calls: sin θ =
-/// √((1 − x)(1 + x)), and θ = atan2(sin θ, x) only where a frequency is reported.
-fn on_circle(x: f64) -> Complex<f64> {
-    let x = x.clamp(-1.0, 1.0);
-    Complex::new(x, ((1.0 - x) * (1.0 + x)).sqrt())
-}
-
-/// Margins from ascending coefficients of D (monic, degree n) and N (degree ≤ n).
-fn margins_of(d: &[f64; MAX_ORDER + 1], b: &[f64; MAX_ORDER + 1], n: usize, t: f64) -> Margins {
-    let (d, b) = (&d[..=n], &b[..=n]);
-
-    // Cosine and sine series on the unit circle (index k multiplies cos kθ or sin kθ).
-    let dd = correlate(d, d).0;
-    let bb = correlate(b, b).0;
-    let (re_bd, im_bd) = correlate(b, d);
-    let mut gain_series = [0.0; MAX_ORDER + 1];
-    let mut closed = [0.0; MAX_ORDER + 1]; // |D + N|²
-    let mut diff = [0.0; MAX_ORDER + 1]; // |D − N|²
-    let mut cl = [0.0; MAX_ORDER + 1];
-    for k in 0..=n {
-        gain_series[k] = bb[k] - dd[k];
-        closed[k] = dd[k] + bb[k] + 2.0 * re_bd[k];
-        diff[k] = dd[k] + bb[k] - 2.0 * re_bd[k];
-        cl[k] = d[k] + b[k];
-    }
-    let closed_loop_stable = schur_stable(&cl[..=n]);
-
-    let eval = |z: Complex<f64>| (horner_asc(b, z), horner_asc(d, z));
-    // Near θ = 0 and π, x = cos θ fixes θ poorly: one Newton step in θ restores it.
-    let refine = |x: f64, polish: &dyn Fn(f64) -> f64| {
-        let z = on_circle(x);
-        if z.im > 0.1 {
-            (z, z.im.atan2(z.re))
-        } else {
-            let theta = polish(z.im.atan2(z.re));
-            (Complex::from_polar(1.0, theta), theta)
-        }
+/// The point of the unit circle with 1 − cos θ = s (0 ≤ s ≤ 2), as (w = z − 1, θ): w =
+/// (−s, sin θ), sin θ = √(s(2 − s)), and θ from an arcsine that keeps its relative accuracy
+/// near both ends.
+fn at_s(s: f64) -> (Complex<f64>, f64) {
+    let s = s.clamp(0.0, 2.0);
+    let sin = (s * (2.0 - s)).sqrt();
+    let theta = if s <= 1.0 {
+        2.0 * (0.5 * s).sqrt().asin()
+    } else {
+        PI - 2.0 * (1.0 - 0.5 * s).sqrt().asin()
     };
+    (Complex::new(-s, sin), theta)
+}
 
-    // Gain crossovers: |N|² − |D|² = 0.
+/// Margins from a loop's polynomials in w = z − 1 (see [`Shifted`]). Every quantity on the
+/// unit circle is a polynomial in s = 1 − cos θ: with w = e^{jθ} − 1, w w̄ = 2s and
+/// w + w̄ = −2s, so w^j w̄^k = (2s)^{min(j,k)} w^{±|j−k|}, Re w^m = R_m(s) and
+/// Im w^m = sin θ F_m(s) (both by the recursion m ↦ −2s (· _{m−1} + · _{m−2})).
+fn margins_of(p: &Shifted, t: f64) -> Margins {
+    let n = p.order;
+    let (d, b, cl) = (&p.d[..=n], &p.n[..=n], &p.cl[..=n]);
+    let mut dn = [0.0; MAX_ORDER + 1]; // D − N
+    for k in 0..=n {
+        dn[k] = d[k] - b[k];
+    }
+    let dn = &dn[..=n];
+    let closed_loop_stable = p.stable;
+
+    // |D|², |N|², |D + N|², |D − N|², Re and Im/sin θ of (D + N) D̄, in s.
+    let dd = products(d, d).0;
+    let bb = products(b, b).0;
+    let closed = products(cl, cl).0;
+    let diff = products(dn, dn).0;
+    let (re_cd, im_cd) = products(cl, d);
+    let eval = |w: Complex<f64>| (horner_asc(b, w), horner_asc(d, w), horner_asc(cl, w));
+
+    // Gain crossovers: |N|² − |D|² = |D + N|² − 2 Re (D + N) D̄ = 0 (no |D|² to cancel).
+    let mut gain_series = [0.0; CAP];
+    for k in 0..=n {
+        gain_series[k] = closed[k] - 2.0 * re_cd[k];
+    }
     let mut pm: Option<(f64, f64)> = None; // (signed margin [rad], θ)
     let mut dm: Option<(f64, f64)> = None; // (delay [samples], θ)
     let mut roots = [0.0; CAP];
-    let g = cos_to_x(&gain_series[..=n]);
-    let count = real_roots(&g[..=n], -1.0, 1.0, &mut roots);
-    for &x in &roots[..count] {
-        let (z, theta) = refine(x, &|th| polish_cos(&gain_series[..=n], th));
+    let count = real_roots(&gain_series[..=n], 0.0, 2.0, &mut roots);
+    for &s in &roots[..count] {
+        let (w, theta) = at_s(s);
         if theta <= 0.0 {
             continue;
         }
-        let (nz, dz) = eval(z);
+        let (nz, dz, _) = eval(w);
         let phi = wrap(PI + (nz / dz).arg());
-        if pm.is_none_or(|(p, _)| phi.abs() < p.abs()) {
+        if pm.is_none_or(|(q, _)| phi.abs() < q.abs()) {
             pm = Some((phi, theta));
         }
         let lag = if phi >= 0.0 { phi } else { phi + 2.0 * PI };
         let samples = lag / theta;
-        if dm.is_none_or(|(s, _)| samples < s) {
+        if dm.is_none_or(|(q, _)| samples < q) {
             dm = Some((samples, theta));
         }
     }
 
-    // Phase crossovers: L real and negative.
+    // Phase crossovers: L real and negative, Im N D̄ = Im (D + N) D̄ = 0.
     let mut lower: Option<(f64, f64)> = None; // (factor, θ)
     let mut upper: Option<(f64, f64)> = None;
     let mut consider = |nz: Complex<f64>, dz: Complex<f64>, theta: f64| {
@@ -474,50 +686,54 @@ fn margins_of(d: &[f64; MAX_ORDER + 1], b: &[f64; MAX_ORDER + 1], n: usize, t: f
             }
         }
     };
-    let u = sin_to_x(&im_bd[..=n]);
-    let count = real_roots(&u[..n], -1.0, 1.0, &mut roots);
+    let count = real_roots(&im_cd[..n.max(1)], 0.0, 2.0, &mut roots);
     let end_tol = 1e-12;
-    for &x in &roots[..count] {
-        if x.abs() >= 1.0 - end_tol {
+    for &s in &roots[..count] {
+        if s <= end_tol || s >= 2.0 - end_tol {
             continue; // the ends are taken below
         }
-        let (z, theta) = refine(x, &|th| polish_sin(&im_bd[..=n], th));
-        let (nz, dz) = eval(z);
+        let (w, theta) = at_s(s);
+        let (nz, dz, _) = eval(w);
         consider(nz, dz, theta);
     }
     let scale: f64 = d.iter().map(|c| c.abs()).sum();
-    for (x, theta) in [(-1.0, PI), (1.0, 0.0)] {
-        let (nz, dz) = eval(Complex::new(x, 0.0));
+    for (s, theta) in [(2.0, PI), (0.0, 0.0)] {
+        let (nz, dz, _) = eval(Complex::new(-s, 0.0));
         // At z = 1 only a finite L(1) is a crossover (D(1) = 0 is a pole there).
-        if x < 0.0 || dz.norm() > 1e-9 * scale {
+        if s > 0.0 || dz.norm() > 1e-9 * scale {
             consider(nz, dz, theta);
         }
     }
 
-    // Peaks of ratios P/Q with Q = |D + N|², over 0 ≤ θ ≤ π.
-    let q = cos_to_x(&closed[..=n]);
-    let peak = |p_series: &[f64], value: &dyn Fn(Complex<f64>, Complex<f64>) -> f64| {
-        let p = cos_to_x(p_series);
-        let w = extremum_polynomial(&p[..=n], &q[..=n]);
-        let mut r = [0.0; CAP];
-        let count = roots_where(&w[..2 * n], -1.0, 1.0, &mut r, true);
-        let mut best = (f64::NEG_INFINITY, Complex::new(1.0, 0.0));
-        for z in r[..count]
-            .iter()
-            .map(|&x| on_circle(x))
-            .chain([Complex::new(1.0, 0.0), Complex::new(-1.0, 0.0)])
-        {
-            let (nz, dz) = eval(z);
-            let v = value(nz, dz);
-            if v > best.0 || v.is_nan() {
-                best = (v, z);
+    // Peaks of ratios P/Q with Q = |D + N|², over 0 ≤ s ≤ 2 (θ increases with s).
+    let q = &closed[..=n];
+    let mut uncertain = 0.0f64;
+    let mut peak =
+        |p_series: &[f64], value: &dyn Fn(Complex<f64>, Complex<f64>, Complex<f64>) -> f64| {
+            let w = extremum_polynomial(p_series, q);
+            let mut r = [0.0; CAP];
+            let count = roots_where(&w[..2 * n], 0.0, 2.0, &mut r, true);
+            let mut best = (f64::NEG_INFINITY, Complex::new(0.0, 0.0), 0.0);
+            for (wz, theta) in r[..count]
+                .iter()
+                .map(|&s| at_s(s))
+                .chain([(Complex::new(0.0, 0.0), 0.0), (Complex::new(-2.0, 0.0), PI)])
+            {
+                let (nz, dz, cz) = eval(wz);
+                let v = value(nz, dz, cz);
+                if v > best.0 || v.is_nan() {
+                    best = (v, wz, theta);
+                }
             }
-        }
-        (best.0, best.1.im.atan2(best.1.re))
-    };
-    let s_peak = peak(&dd[..=n], &|nz, dz| (dz / (dz + nz)).norm());
-    let t_peak = peak(&bb[..=n], &|nz, dz| (nz / (dz + nz)).norm());
-    let disk_peak = peak(&diff[..=n], &|nz, dz| ((dz - nz) / (dz + nz)).norm() * 0.5);
+            // How well D + N is known there: its coefficients' error against its value.
+            let (wz, cz) = (best.1, horner_asc(cl, best.1));
+            let reach: f64 = (0..=n).map(|k| wz.norm().powi(k as i32)).sum();
+            uncertain = uncertain.max(p.coefficient_error * reach / cz.norm());
+            (best.0, best.2)
+        };
+    let s_peak = peak(&dd[..=n], &|_, dz, cz| (dz / cz).norm());
+    let t_peak = peak(&bb[..=n], &|nz, _, cz| (nz / cz).norm());
+    let disk_peak = peak(&diff[..=n], &|nz, dz, cz| ((dz - nz) / cz).norm() * 0.5);
 
     let alpha = if closed_loop_stable {
         1.0 / disk_peak.0
@@ -529,7 +745,7 @@ fn margins_of(d: &[f64; MAX_ORDER + 1], b: &[f64; MAX_ORDER + 1], n: usize, t: f
         ((1.0 - half) / (1.0 + half)).max(0.0),
         (half < 1.0).then(|| (1.0 + half) / (1.0 - half)),
     );
-    Margins {
+    let m = Margins {
         closed_loop_stable,
         phase_margin_deg: pm.map(|(p, _)| p.to_degrees()),
         gain_crossover_rad_s: pm.map(|(_, th)| th / t),
@@ -548,7 +764,324 @@ fn margins_of(d: &[f64; MAX_ORDER + 1], b: &[f64; MAX_ORDER + 1], n: usize, t: f
         sensitivity_peak_rad_s: s_peak.1 / t,
         complementary_sensitivity_peak: t_peak.0,
         complementary_sensitivity_peak_rad_s: t_peak.1 / t,
+        unavailable: None,
+    };
+    if uncertain > MAX_MARGIN_UNCERTAINTY || !uncertain.is_finite() {
+        return m.withheld(Unavailable::Inaccurate {
+            relative_error: uncertain,
+        });
     }
+    m
+}
+
+/// The sampled-data delay margin of a state-feedback loop: the smallest actuator delay τ
+/// (the bias commanded at kT* acts from kT* + τ on) at which the sampled loop loses
+/// stability.
+///
+/// With τ = mT* + τ_f (0 ≤ τ_f < T*), sample k sees the older bias β_{k−m−1} until τ_f into
+/// the sample and β_{k−m} after it, so
+///
+/// ```text
+/// x[k+1] = A_d x[k] + B_late(τ_f) β_{k−m−1} + (B_d − B_late(τ_f)) β_{k−m} + d
+/// B_late(τ_f) = e^{A(T*−τ_f)} ∫₀^{τ_f} e^{A(τ_f−s)} B0 P_b φ(s) ds
+/// ```
+///
+/// exactly, the fin forcing inside the sample included (the bias scales the fins' periodic
+/// force, so where in the stroke it switches matters). The past biases are extra states; the
+/// loop's spectral radius is scanned over τ (64 steps per sample, B_late by the exact
+/// recursion J(τ + h) = e^{Ah} J(τ) + F_b(h) φ(τ)) and its first crossing of 1 bisected to
+/// 1e-12 s. For a whole number of samples it is the discrete delay z^{−m}, the same as
+/// [`Margins::delay_margin_samples`] gives; between, it differs from that ideal
+/// fractional delay PM/ω_c, in either direction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SampledDelayMargin {
+    /// τ \[s\]; `None` when no delay up to `searched_s` destabilizes the loop.
+    pub delay_s: Option<f64>,
+    /// τ/T*.
+    pub delay_samples: Option<f64>,
+    /// Where the closed-loop pole crosses the unit circle at τ \[rad/s\], arg z / T*.
+    pub crossover_rad_s: Option<f64>,
+    /// The delays searched, 0 to this \[s\].
+    pub searched_s: f64,
+}
+
+/// The loop a delay acts on: state x (the plant's three states first, then any controller
+/// states), x\[k+1\] = F x\[k\] + \[B; 0\] β_applied, β_k = −K x\[k\].
+pub struct DelayedLoop<'a> {
+    /// The continuous vehicle model.
+    pub plant: &'a crate::vehicle::YawModel,
+    /// The fins' coefficients.
+    pub fins: &'a crate::fin::FinData,
+    /// The discrete model the design was made on.
+    pub model: &'a DiscreteModel,
+    /// The loop's state matrix F (n × n, n ≥ 3; the first three rows and columns the plant).
+    pub state: nalgebra::DMatrix<f64>,
+    /// The gain K (1 × n).
+    pub gain: nalgebra::DMatrix<f64>,
+}
+
+/// Most samples of delay searched.
+pub const MAX_DELAY_SAMPLES: usize = 16;
+
+const DELAY_STEPS: usize = 64;
+
+impl DelayedLoop<'_> {
+    /// The LQR loop: F = A_a, K = K_a.
+    pub fn lqr<'a>(
+        plant: &'a crate::vehicle::YawModel,
+        fins: &'a crate::fin::FinData,
+        model: &'a DiscreteModel,
+        design: &LqrDesign,
+    ) -> DelayedLoop<'a> {
+        let (A_a, _) = augment(model);
+        DelayedLoop {
+            plant,
+            fins,
+            model,
+            state: nalgebra::DMatrix::from_column_slice(4, 4, A_a.as_slice()),
+            gain: nalgebra::DMatrix::from_row_slice(1, 4, design.gain.as_slice()),
+        }
+    }
+
+    /// The inverse controller's feedback loop: F = A_d, K its feedback gain.
+    pub fn inverse<'a>(
+        plant: &'a crate::vehicle::YawModel,
+        fins: &'a crate::fin::FinData,
+        model: &'a DiscreteModel,
+        design: &InverseDesign,
+    ) -> DelayedLoop<'a> {
+        let k = design.feedback_gain(model);
+        DelayedLoop {
+            plant,
+            fins,
+            model,
+            state: nalgebra::DMatrix::from_column_slice(3, 3, model.A_d.as_slice()),
+            gain: nalgebra::DMatrix::from_row_slice(1, 3, k.as_slice()),
+        }
+    }
+
+    /// Spectral radius (and the argument of the largest pole) of the loop with delay
+    /// τ = m T* + τ_f, given B_late(τ_f).
+    fn radius(&self, m: usize, late: &nalgebra::Vector3<f64>) -> Option<(f64, f64)> {
+        use nalgebra::DMatrix;
+        let n = self.state.nrows();
+        let size = n + m + 1;
+        let mut a = DMatrix::zeros(size, size);
+        let b = self.model.B_d;
+        let early = b - late;
+        a.view_mut((0, 0), (n, n)).copy_from(&self.state);
+        // Plant rows: the bias of m samples ago (after the switch) and of m + 1 (before it).
+        for i in 0..3 {
+            if m == 0 {
+                for j in 0..n {
+                    a[(i, j)] -= early[i] * self.gain[j];
+                }
+            } else {
+                a[(i, n + m - 1)] += early[i];
+            }
+            a[(i, n + m)] += late[i];
+        }
+        for j in 0..n {
+            a[(n, j)] = -self.gain[j];
+        }
+        for i in 1..=m {
+            a[(n + i, n + i - 1)] = 1.0;
+        }
+        let e = crate::eig::eigenvalues(&a)?;
+        Some((e[0].norm(), e[0].arg().abs()))
+    }
+
+    /// The sampled-data delay margin (see [`SampledDelayMargin`]); `None` when the fin
+    /// integrals cannot be formed or an eigenvalue iteration fails.
+    pub fn margin(&self, ideal_samples: Option<f64>) -> Option<SampledDelayMargin> {
+        let t = self.model.period;
+        let pair = self.fins.pair(self.model.d_cg);
+        let h = t / DELAY_STEPS as f64;
+        let omega = 2.0 * PI * self.model.freq;
+        let phi = |tau: f64| {
+            nalgebra::DVector::from_fn(pair.force_b.len(), |i, _| {
+                if i == 0 {
+                    1.0
+                } else {
+                    let k = i.div_ceil(2) as f64 * omega * tau;
+                    if i % 2 == 1 { k.sin() } else { k.cos() }
+                }
+            })
+        };
+        let steps = |dt: f64| {
+            crate::discretize::ForcedStep::new(self.plant, &pair, self.model.freq, dt).ok()
+        };
+        let step = steps(h)?;
+        let to_vec = |v: nalgebra::DVector<f64>| nalgebra::Vector3::new(v[0], v[1], v[2]);
+        // B_late(τ_f) from J(τ_f) and E(τ_f) = e^{Aτ_f}: e^{A(T−τ_f)} = A_d E(τ_f)⁻¹.
+        let late =
+            |j: &nalgebra::Vector3<f64>, e: &Matrix3<f64>| -> Option<nalgebra::Vector3<f64>> {
+                Some(self.model.A_d * e.try_inverse()? * j)
+            };
+        let samples_cap = ideal_samples
+            .map_or(MAX_DELAY_SAMPLES, |s| (3.0 * s + 2.0).ceil() as usize)
+            .min(MAX_DELAY_SAMPLES);
+        let zero = nalgebra::Vector3::zeros();
+        let (r0, _) = self.radius(0, &zero)?;
+        if r0 >= 1.0 {
+            return Some(SampledDelayMargin {
+                delay_s: Some(0.0),
+                delay_samples: Some(0.0),
+                crossover_rad_s: None,
+                searched_s: 0.0,
+            });
+        }
+        for m in 0..samples_cap {
+            let (mut j, mut e) = (zero, Matrix3::identity());
+            for i in 0..DELAY_STEPS {
+                let tau0 = i as f64 * h;
+                let j1 = step.E * j + to_vec(&step.F_b * phi(tau0));
+                let e1 = step.E * e;
+                let l1 = if i + 1 == DELAY_STEPS {
+                    self.model.B_d
+                } else {
+                    late(&j1, &e1)?
+                };
+                let (r1, a1) = self.radius(m, &l1)?;
+                if r1 >= 1.0 {
+                    // Bisect on τ_f in (τ0, τ0 + h), stepping exactly from (J, E) at τ0.
+                    let (mut a, mut b) = (0.0, h);
+                    let mut arg = a1;
+                    for _ in 0..60 {
+                        let mid = 0.5 * (a + b);
+                        let s = steps(mid)?;
+                        let jm = s.E * j + to_vec(&s.F_b * phi(tau0));
+                        let em = s.E * e;
+                        let (rm, am) = self.radius(m, &late(&jm, &em)?)?;
+                        if rm >= 1.0 {
+                            b = mid;
+                            arg = am;
+                        } else {
+                            a = mid;
+                        }
+                        if b - a <= 1e-12 * t.max(1.0) {
+                            break;
+                        }
+                    }
+                    let tau = m as f64 * t + tau0 + b;
+                    return Some(SampledDelayMargin {
+                        delay_s: Some(tau),
+                        delay_samples: Some(tau / t),
+                        crossover_rad_s: Some(arg / t),
+                        searched_s: tau,
+                    });
+                }
+                (j, e) = (j1, e1);
+            }
+        }
+        Some(SampledDelayMargin {
+            delay_s: None,
+            delay_samples: None,
+            crossover_rad_s: None,
+            searched_s: samples_cap as f64 * t,
+        })
+    }
+}
+
+/// Largest relative error bound of |D + N| at a peak for which the margins are reported.
+pub const MAX_MARGIN_UNCERTAINTY: f64 = 1e-6;
+
+/// Why a loop's margins are not reported.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Unavailable {
+    /// Where the loop comes closest to −1, the closed-loop polynomial is known only to this
+    /// relative error (above [`MAX_MARGIN_UNCERTAINTY`]): the margins would be guesses.
+    Inaccurate {
+        /// The relative error bound of |1 + L| there.
+        relative_error: f64,
+    },
+}
+
+impl std::fmt::Display for Unavailable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Unavailable::Inaccurate { relative_error } => write!(
+                f,
+                "margins unavailable: |1 + L| is known only to {relative_error:.1e} relative where the loop comes closest to −1"
+            ),
+        }
+    }
+}
+
+impl Margins {
+    /// The margins withheld: none of the margins, a disk of 0 and unbounded peaks, so that no
+    /// check passes on them; the stability flag (from the closed loop itself) is kept.
+    fn withheld(self, why: Unavailable) -> Margins {
+        Margins {
+            phase_margin_deg: None,
+            gain_crossover_rad_s: None,
+            gain_margin_lower: None,
+            phase_crossover_lower_rad_s: None,
+            gain_margin_upper: None,
+            phase_crossover_upper_rad_s: None,
+            delay_margin_s: None,
+            delay_margin_samples: None,
+            delay_crossover_rad_s: None,
+            disk_margin: 0.0,
+            disk_gain_range: (1.0, Some(1.0)),
+            disk_phase_margin_deg: 0.0,
+            sensitivity_peak: f64::MAX,
+            complementary_sensitivity_peak: f64::MAX,
+            unavailable: Some(why),
+            ..self
+        }
+    }
+}
+
+/// Tables of R_m(s) = Re w^m and F_m(s) = Im w^m / sin θ (ascending in s), m ≤ MAX_ORDER.
+const fn shifted_powers(imag: bool) -> [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] {
+    let mut t = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
+    if imag {
+        t[1][0] = 1.0;
+    } else {
+        t[0][0] = 1.0;
+        t[1][1] = -1.0;
+    }
+    let mut m = 2;
+    while m <= MAX_ORDER {
+        let mut i = 1;
+        while i <= MAX_ORDER {
+            t[m][i] = -2.0 * (t[m - 1][i - 1] + t[m - 2][i - 1]);
+            i += 1;
+        }
+        m += 1;
+    }
+    t
+}
+
+const RE_W: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = shifted_powers(false);
+const IM_W: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = shifted_powers(true);
+
+/// For ascending P(w), Q(w) (equal lengths), P(w) Q(w̄) on the circle as (Re, Im / sin θ),
+/// polynomials in s (ascending).
+fn products(p: &[f64], q: &[f64]) -> ([f64; CAP], [f64; CAP]) {
+    let mut re = [0.0; CAP];
+    let mut im = [0.0; CAP];
+    for (j, &pj) in p.iter().enumerate() {
+        for (k, &qk) in q.iter().enumerate() {
+            let c = pj * qk;
+            if c == 0.0 {
+                continue;
+            }
+            let (m, lo, sign) = if j >= k {
+                (j - k, k, 1.0)
+            } else {
+                (k - j, j, -1.0)
+            };
+            let c = c * 2f64.powi(lo as i32);
+            for i in 0..=m {
+                re[lo + i] += c * RE_W[m][i];
+                im[lo + i] += sign * c * IM_W[m][i];
+            }
+        }
+    }
+    (re, im)
 }
 
 /// Angle wrapped into (−π, π].
@@ -564,74 +1097,6 @@ fn horner_asc(p: &[f64], z: Complex<f64>) -> Complex<f64> {
         .fold(Complex::new(0.0, 0.0), |acc, &c| acc * z + c)
 }
 
-/// For ascending p, q: P(e^{jθ}) Q(e^{−jθ}) = Σ c_k cos kθ + j Σ s_k sin kθ.
-fn correlate(p: &[f64], q: &[f64]) -> ([f64; MAX_ORDER + 1], [f64; MAX_ORDER + 1]) {
-    let n = p.len();
-    let mut c = [0.0; MAX_ORDER + 1];
-    let mut s = [0.0; MAX_ORDER + 1];
-    for i in 0..n {
-        c[0] += p[i] * q[i];
-    }
-    for k in 1..n {
-        let (mut fwd, mut back) = (0.0, 0.0);
-        for i in 0..n - k {
-            fwd += p[i + k] * q[i];
-            back += p[i] * q[i + k];
-        }
-        c[k] = fwd + back;
-        s[k] = fwd - back;
-    }
-    (c, s)
-}
-
-/// Monomial coefficients (ascending in x) of the Chebyshev polynomials T_k (first kind) and
-/// U_k (second kind), k ≤ MAX_ORDER.
-const fn chebyshev(second: bool) -> [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] {
-    let mut t = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
-    t[0][0] = 1.0;
-    if second {
-        t[1][1] = 2.0;
-    } else {
-        t[1][1] = 1.0;
-    }
-    let mut k = 2;
-    while k <= MAX_ORDER {
-        let mut i = 0;
-        while i <= MAX_ORDER {
-            let up = if i > 0 { 2.0 * t[k - 1][i - 1] } else { 0.0 };
-            t[k][i] = up - t[k - 2][i];
-            i += 1;
-        }
-        k += 1;
-    }
-    t
-}
-
-const CHEB_T: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = chebyshev(false);
-const CHEB_U: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = chebyshev(true);
-
-/// Σ c_k cos kθ as a polynomial in x = cos θ (ascending).
-fn cos_to_x(c: &[f64]) -> [f64; CAP] {
-    let mut out = [0.0; CAP];
-    for (k, ck) in c.iter().enumerate() {
-        for i in 0..=k {
-            out[i] += ck * CHEB_T[k][i];
-        }
-    }
-    out
-}
-
-/// Σ_{k≥1} s_k sin kθ / sin θ as a polynomial in x = cos θ (ascending).
-fn sin_to_x(s: &[f64]) -> [f64; CAP] {
-    let mut out = [0.0; CAP];
-    for (k, sk) in s.iter().enumerate().skip(1) {
-        for i in 0..k {
-            out[i] += sk * CHEB_U[k - 1][i];
-        }
-    }
-    out
-}
-
 /// P′Q − PQ′ (ascending), whose roots are the extrema of P/Q.
 fn extremum_polynomial(p: &[f64], q: &[f64]) -> [f64; CAP] {
     let mut w = [0.0; CAP];
@@ -644,37 +1109,6 @@ fn extremum_polynomial(p: &[f64], q: &[f64]) -> [f64; CAP] {
         }
     }
     w
-}
-
-/// One Newton step in θ on f(θ) = Σ c_k cos kθ from θ₀ (kept only if it is a small step).
-fn polish_cos(c: &[f64], theta: f64) -> f64 {
-    let (mut f, mut df) = (0.0, 0.0);
-    for (k, ck) in c.iter().enumerate() {
-        let kt = k as f64 * theta;
-        f += ck * kt.cos();
-        df -= k as f64 * ck * kt.sin();
-    }
-    newton_step(theta, f, df)
-}
-
-/// One Newton step in θ on g(θ) = Σ s_k sin kθ from θ₀ (kept only if it is a small step).
-fn polish_sin(s: &[f64], theta: f64) -> f64 {
-    let (mut f, mut df) = (0.0, 0.0);
-    for (k, sk) in s.iter().enumerate() {
-        let kt = k as f64 * theta;
-        f += sk * kt.sin();
-        df += k as f64 * sk * kt.cos();
-    }
-    newton_step(theta, f, df)
-}
-
-fn newton_step(theta: f64, f: f64, df: f64) -> f64 {
-    let step = f / df;
-    if step.is_finite() && step.abs() < 1e-6 {
-        (theta - step).clamp(0.0, PI)
-    } else {
-        theta
-    }
 }
 
 /// p(x) and p′(x), ascending coefficients.
@@ -838,10 +1272,46 @@ mod tests {
     use super::*;
 
     #[test]
-    fn chebyshev_tables() {
-        // T_3 = 4x³ − 3x, U_3 = 8x³ − 4x.
-        assert_eq!(&CHEB_T[3][..4], &[0.0, -3.0, 0.0, 4.0]);
-        assert_eq!(&CHEB_U[3][..4], &[0.0, -4.0, 0.0, 8.0]);
+    fn shifted_power_tables() {
+        // w = e^{jθ} − 1 = (−s, sin θ): Re w³ = −s³ + 3s sin²θ, Im w³ = sin θ (3s² − sin²θ).
+        for s in [0.1f64, 0.7, 1.3, 1.9] {
+            let sin2 = s * (2.0 - s);
+            let re: f64 = (0..4).map(|i| RE_W[3][i] * s.powi(i as i32)).sum();
+            let im: f64 = (0..4).map(|i| IM_W[3][i] * s.powi(i as i32)).sum();
+            assert!((re - (-s * s * s + 3.0 * s * sin2)).abs() < 1e-14);
+            assert!((im - (3.0 * s * s - sin2)).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn margins_are_withheld_when_the_coefficients_cannot_carry_them() {
+        // D = z² − 10⁹ z, D + N = z² − ¼ (poles ±½): N = 10⁹ z − ¼. On the circle |D| ≈ 10⁹
+        // and |D + N| ≈ 1, so D + N formed from D and N keeps about 10⁻⁵ of its value.
+        let l = LoopTransfer::new(&[1e9, -0.25], &[1.0, -1e9, 0.0], 0.5).unwrap();
+        let m = margins(&l);
+        assert!(m.closed_loop_stable);
+        let Some(Unavailable::Inaccurate { relative_error }) = m.unavailable else {
+            panic!("{m:?}");
+        };
+        assert!(relative_error > MAX_MARGIN_UNCERTAINTY);
+        assert_eq!(
+            (m.disk_margin, m.delay_margin_s, m.gain_margin_upper),
+            (0.0, None, None)
+        );
+        assert_eq!(m.sensitivity_peak, f64::MAX);
+        // The same closed loop with a well-scaled open loop: D = z² − 1.25 z, N = 1.25 z − ¼.
+        let l = LoopTransfer::new(&[1.25, -0.25], &[1.0, -1.25, 0.0], 0.5).unwrap();
+        assert_eq!(margins(&l).unavailable, None);
+    }
+
+    #[test]
+    fn taylor_shift_moves_the_argument() {
+        // p(x) = 1 + 2x + 3x²: p(x + 1) = 6 + 8x + 3x².
+        let mut p = [1.0, 2.0, 3.0];
+        taylor_shift(&mut p, 1.0);
+        assert_eq!(p, [6.0, 8.0, 3.0]);
+        taylor_shift(&mut p, -1.0);
+        assert_eq!(p, [1.0, 2.0, 3.0]);
     }
 
     #[test]

@@ -529,10 +529,10 @@ inv_phase_margin_deg,inv_gain_crossover_rad_s,inv_gain_margin_lower,inv_gain_mar
 inv_disk_margin,inv_disk_gain_low,inv_disk_gain_high,inv_disk_phase_margin_deg,inv_sensitivity_peak,\
 inv_complementary_sensitivity_peak,reason";
 
-/// The margins columns of one loop, in [`CSV_HEADER`] order (empty where absent; an
-/// unbounded disk gain range has an empty `disk_gain_high`).
+/// The margins columns of one loop, in [`CSV_HEADER`] order (empty where absent or withheld;
+/// an unbounded disk gain range has an empty `disk_gain_high`).
 fn margin_cells(m: Option<&Margins>) -> [Option<f64>; 11] {
-    let Some(m) = m else {
+    let Some(m) = m.filter(|m| m.unavailable.is_none()) else {
         return [None; 11];
     };
     [

@@ -58,6 +58,22 @@ impl Loop {
         (0..4).map(|i| x[i] * self.K[i]).sum()
     }
 
+    /// L(e^{jθ}) from the closed-loop resolvent: S = 1 − K (e^{jθ}I − A + BK)⁻¹ B and
+    /// L = 1/S − 1. Where A has entries of 10⁵ (a long sample) the open-loop resolvent loses
+    /// the digits of 1 + L; the closed loop's matrix has its eigenvalues inside the circle.
+    fn closed_resolvent(&self, theta: f64) -> C64 {
+        let z = C64::from_polar(1.0, theta);
+        let acl = self.A - self.B * self.K;
+        let m = DMatrix::from_fn(4, 4, |i, j| {
+            let d = if i == j { z } else { C64::new(0.0, 0.0) };
+            d - C64::new(acl[(i, j)], 0.0)
+        });
+        let b = DMatrix::from_fn(4, 1, |i, _| C64::new(self.B[i], 0.0));
+        let x = m.lu().solve(&b).unwrap();
+        let s = C64::new(1.0, 0.0) - (0..4).map(|i| x[i] * self.K[i]).sum::<C64>();
+        1.0 / s - 1.0
+    }
+
     /// Spectral radius and eigenvalues of A − g B K.
     fn closed_loop(&self, g: f64) -> (f64, Vec<C64>) {
         let a = self.A - self.B * self.K * g;
@@ -139,7 +155,18 @@ struct GridMargins {
 }
 
 fn grid_margins(l: &Loop) -> GridMargins {
-    let t = l.model.period;
+    grid_margins_of(l.model.period, &|x| l.resolvent(x))
+}
+
+/// As [`grid_margins`] for any evaluation of L(e^{jθ}).
+fn grid_margins_of(t: f64, resolvent: &dyn Fn(f64) -> C64) -> GridMargins {
+    struct R<'a>(&'a dyn Fn(f64) -> C64);
+    impl R<'_> {
+        fn resolvent(&self, x: f64) -> C64 {
+            (self.0)(x)
+        }
+    }
+    let l = R(resolvent);
     let n = 20_000;
     let th: Vec<f64> = (1..=n).map(|i| PI * i as f64 / n as f64).collect();
     let mag = |x: f64| l.resolvent(x).norm() - 1.0;
@@ -663,4 +690,370 @@ fn analyze_table_and_json_show_both_loops_margins() {
     let o = common::bauv(&["analyze", "--q", "0,0,0,0"]);
     let text = common::stdout(&o);
     assert!(text.contains("no stabilizing LQR design"), "{text}");
+}
+
+/// The margins of one loop against the dense grid of its closed-loop resolvent: every
+/// crossover and margin to `tol` relative, and each peak attained at its reported frequency
+/// and never below the grid's (so never optimistic), or the margins withheld.
+fn check_against_the_closed_loop(l: &(Loop, lqr::LqrDesign), tag: &str, tol: f64) -> Margins {
+    let (l, design) = l;
+    let m = margins::of_lqr(design, &l.model);
+    let (rho, _) = l.closed_loop(1.0);
+    assert_eq!(m.closed_loop_stable, rho < 1.0, "{tag}: ρ = {rho}");
+    if m.unavailable.is_some() {
+        assert_eq!(m.disk_margin, 0.0);
+        assert_eq!(m.delay_margin_s, None);
+        return m;
+    }
+    let t = l.model.period;
+    let g = grid_margins_of(t, &|x| l.closed_resolvent(x));
+    let close = |a: f64, b: f64| (a - b).abs() <= tol * b.abs().max(1e-12);
+    assert!(
+        (m.phase_margin_deg.unwrap() - g.pm_deg).abs() < tol * 180.0,
+        "{tag}: PM {} vs {}",
+        m.phase_margin_deg.unwrap(),
+        g.pm_deg
+    );
+    assert!(close(m.gain_crossover_rad_s.unwrap(), g.wc), "{tag}: ω_c");
+    assert!(
+        close(m.delay_margin_s.unwrap(), g.dm_s),
+        "{tag}: delay {m:?} vs {}",
+        g.dm_s
+    );
+    for (got, want, what) in [
+        (m.gain_margin_lower, g.gm_lower, "lower"),
+        (m.gain_margin_upper, g.gm_upper, "upper"),
+    ] {
+        match (got, want) {
+            (Some(a), Some((b, _))) => assert!(close(a, b), "{tag}: {what} gain margin {a} vs {b}"),
+            (None, None) => {}
+            (a, b) => panic!("{tag}: {what} gain margin {a:?} vs {b:?}"),
+        }
+    }
+    let s_at = |w: f64| 1.0 / (1.0 + l.closed_resolvent(w * t)).norm();
+    let t_at = |w: f64| {
+        let v = l.closed_resolvent(w * t);
+        (v / (1.0 + v)).norm()
+    };
+    assert!(
+        close(s_at(m.sensitivity_peak_rad_s), m.sensitivity_peak),
+        "{tag}: |S| at its ω"
+    );
+    assert!(
+        m.sensitivity_peak >= g.s_peak * (1.0 - 1e-9),
+        "{tag}: |S| {} < grid {}",
+        m.sensitivity_peak,
+        g.s_peak
+    );
+    assert!(
+        close(m.sensitivity_peak, g.s_peak),
+        "{tag}: |S| {} vs grid {}",
+        m.sensitivity_peak,
+        g.s_peak
+    );
+    if m.complementary_sensitivity_peak_rad_s > 0.0 {
+        assert!(
+            close(
+                t_at(m.complementary_sensitivity_peak_rad_s),
+                m.complementary_sensitivity_peak
+            ),
+            "{tag}: |T| at its ω"
+        );
+    }
+    assert!(
+        m.complementary_sensitivity_peak >= g.t_peak * (1.0 - 1e-9),
+        "{tag}: |T| {} < grid {}",
+        m.complementary_sensitivity_peak,
+        g.t_peak
+    );
+    assert!(
+        m.disk_margin <= g.disk * (1.0 + 1e-9),
+        "{tag}: disk {} > grid {}",
+        m.disk_margin,
+        g.disk
+    );
+    assert!(
+        close(m.disk_margin, g.disk),
+        "{tag}: disk {} vs grid {}",
+        m.disk_margin,
+        g.disk
+    );
+    m
+}
+
+/// A small seeded generator for reproducible random design points.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+    fn log(&mut self, lo: f64, hi: f64) -> f64 {
+        self.range(lo.ln(), hi.ln()).exp()
+    }
+}
+
+fn design_loop(freq: f64, d_cg: f64, n_s: u32, w: &LqrWeights) -> Option<(Loop, lqr::LqrDesign)> {
+    let spec = DesignSpec {
+        freq,
+        d_cg,
+        n_s,
+        weights: *w,
+        ..DesignSpec::default()
+    };
+    let p = spec.analyze().ok()?;
+    let design = p.lqr.ok()?;
+    let (A, B) = augment(&p.model);
+    let l = Loop {
+        model: p.model,
+        A,
+        B,
+        K: design.gain,
+    };
+    Some((l, design))
+}
+
+#[test]
+fn margins_at_a_long_sample_are_the_loops() {
+    // T* = 19.3 s: e^{AT*} has entries of 10⁵ and eigenvalues 3.5·10⁵, 1 and 6·10⁻¹⁰. The
+    // values are those of a 60-digit evaluation of the loop.
+    let l = design_loop(
+        0.830197680877751,
+        0.3339647186365339,
+        16,
+        &LqrWeights::default(),
+    )
+    .unwrap();
+    let m = check_against_the_closed_loop(&l, "T* 19.3 s", 1e-6);
+    assert!(m.closed_loop_stable && m.unavailable.is_none());
+    assert!(
+        (m.gain_margin_lower.unwrap() - 0.99999813).abs() < 5e-9,
+        "{m:?}"
+    );
+    assert!((m.gain_margin_upper.unwrap() - 1.00000113).abs() < 5e-9);
+    assert!((m.delay_margin_s.unwrap() - 1.12e-5).abs() < 0.01e-5);
+    assert!((m.disk_margin - 1.13e-6).abs() < 0.01e-6);
+    assert!((m.sensitivity_peak - 8.85e5).abs() < 0.01e5);
+}
+
+#[test]
+fn interior_extrema_at_low_frequency_are_found() {
+    // Closed-loop poles 0.986 and 0.973 ± 0.019j next to z = 1: the disk margin and |T| peak
+    // inside the band, at θ ≈ 0.04, which a polynomial in cos θ cannot resolve.
+    let w = LqrWeights::new(
+        [
+            1.6553222452814418,
+            51.4488242509709,
+            0.0011579849056630232,
+            0.004355105116937822,
+        ],
+        4670.634484965544,
+    )
+    .unwrap();
+    let l = design_loop(7.336657031224886, 0.5729354961869636, 1, &w).unwrap();
+    let m = check_against_the_closed_loop(&l, "7.34 Hz", 1e-8);
+    assert!((m.disk_margin - 0.88076).abs() < 1e-5, "{m:?}");
+    assert!((m.disk_margin_rad_s - 0.2935).abs() < 1e-4);
+    assert!((m.complementary_sensitivity_peak - 1.6348).abs() < 1e-4);
+    let w = LqrWeights::new(
+        [
+            32988.52718033103,
+            32.4476470863126,
+            0.9610489950127769,
+            0.02155600518988397,
+        ],
+        89.92275356856564,
+    )
+    .unwrap();
+    let l = design_loop(15.160136551000893, 0.12744589106289905, 2, &w).unwrap();
+    let m = check_against_the_closed_loop(&l, "15.2 Hz", 1e-8);
+    assert!(
+        (m.complementary_sensitivity_peak - 1.20879).abs() < 1e-5,
+        "{m:?}"
+    );
+    assert!((m.complementary_sensitivity_peak_rad_s - 0.268).abs() < 1e-3);
+}
+
+#[test]
+fn margins_at_random_design_points_agree_with_the_closed_loop() {
+    // Samples from 0.05 s to 20 s, fins from −0.6 to 0.6 m, weights over six decades.
+    let mut r = Lcg(0x5eed_0022);
+    let (mut checked, mut long, mut withheld) = (0, 0, 0);
+    let mut tried = 0;
+    let total: usize = std::env::var("BAUV_MARGIN_POINTS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(48);
+    while checked < total {
+        tried += 1;
+        assert!(tried < 1000, "only {checked} designs in {tried} tries");
+        // A third of the points at long samples, where the coefficients of D and N are large.
+        let wanted_long = checked % 3 == 0;
+        let freq = if wanted_long {
+            r.range(0.5, 1.5)
+        } else {
+            r.log(0.5, 16.0)
+        };
+        let t_star = if wanted_long {
+            r.range(8.0, 20.0)
+        } else {
+            r.log(0.05, 8.0)
+        };
+        let n_s = ((t_star * freq).round() as u32).clamp(1, 16);
+        let d_cg = r.range(-0.6, 0.6);
+        let q = [
+            r.log(1e-3, 1e3),
+            r.log(1e-3, 1e3),
+            r.log(1e-3, 1e3),
+            r.log(1e-3, 1e3),
+        ];
+        let w = LqrWeights::new(q, r.log(1e-2, 1e3)).unwrap();
+        let Some(l) = design_loop(freq, d_cg, n_s, &w) else {
+            continue;
+        };
+        let tag = format!("f {freq} d_cg {d_cg} n_s {n_s} q {q:?} mu {}", w.mu);
+        let m = check_against_the_closed_loop(&l, &tag, 1e-6);
+        checked += 1;
+        long += usize::from(l.0.model.period >= 8.0);
+        withheld += usize::from(m.unavailable.is_some());
+    }
+    eprintln!("{checked} points, {long} long, {withheld} withheld");
+    assert!(long >= 8, "{long} long samples");
+    assert!(withheld <= 2, "{withheld} of {checked} withheld");
+}
+
+/// B_late(τ_f) = ∫₀^{τ_f} e^{A(T*−s)} B0 (F_b, M_b)(s) ds by composite Simpson on 4000
+/// intervals, the fins' per-radian force and moment rows evaluated at each node (no
+/// exponential of a block matrix, no recursion).
+fn late_by_quadrature(spec: &DesignSpec, t: f64, tau_f: f64) -> nalgebra::Vector3<f64> {
+    let plant = spec.plant().unwrap();
+    let pair = spec.fins.pair(spec.d_cg);
+    let w = 2.0 * PI * spec.freq;
+    let phi = |s: f64| -> Vec<f64> {
+        (0..pair.force_b.len())
+            .map(|i| {
+                if i == 0 {
+                    1.0
+                } else {
+                    let k = i.div_ceil(2) as f64 * w * s;
+                    if i % 2 == 1 { k.sin() } else { k.cos() }
+                }
+            })
+            .collect()
+    };
+    let f = |s: f64| {
+        let p = phi(s);
+        let fy: f64 = pair.force_b.iter().zip(&p).map(|(a, b)| a * b).sum();
+        let mz: f64 = pair.moment_b.iter().zip(&p).map(|(a, b)| a * b).sum();
+        (plant.A * (t - s)).exp() * (plant.B0 * nalgebra::Vector2::new(fy, mz))
+    };
+    let n = 4000;
+    let h = tau_f / n as f64;
+    let mut acc = f(0.0) + f(tau_f);
+    for i in 1..n {
+        acc += f(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    acc * (h / 3.0)
+}
+
+/// Spectral radius of the LQR loop with an actuator delay τ_f < T*: state (x_a, β_{k−1}),
+/// x[k+1] = A_a x − B_early K x + B_late β_{k−1}.
+fn delayed_radius(l: &Loop, late: &nalgebra::Vector3<f64>) -> f64 {
+    let b = l.model.B_d;
+    let mut a = DMatrix::zeros(5, 5);
+    for i in 0..4 {
+        for j in 0..4 {
+            a[(i, j)] = l.A[(i, j)];
+        }
+    }
+    for i in 0..3 {
+        for j in 0..4 {
+            a[(i, j)] -= (b[i] - late[i]) * l.K[j];
+        }
+        a[(i, 4)] = late[i];
+    }
+    for j in 0..4 {
+        a[(4, j)] = -l.K[j];
+    }
+    eigenvalues(&a).unwrap()[0].norm()
+}
+
+#[test]
+fn the_sampled_delay_margin_is_where_the_delayed_loop_loses_stability() {
+    for (f, d) in CASES {
+        let spec = DesignSpec {
+            freq: f,
+            d_cg: d,
+            ..DesignSpec::default()
+        };
+        let p = spec.analyze().unwrap();
+        let design = p.lqr.clone().unwrap();
+        let plant = spec.plant().unwrap();
+        let ideal = margins::of_lqr(&design, &p.model);
+        let sd = margins::DelayedLoop::lqr(&plant, &spec.fins, &p.model, &design)
+            .margin(ideal.delay_margin_samples)
+            .unwrap();
+        let tau = sd.delay_s.unwrap();
+        let t = p.model.period;
+        assert!(tau < t, "{f} Hz {d}: {tau}");
+        assert!(rel(sd.delay_samples.unwrap(), tau / t) < 1e-15);
+        let l = paper_loop(f, d);
+        // Stable just short of the margin, unstable just beyond, by the independent route.
+        let below = delayed_radius(&l, &late_by_quadrature(&spec, t, tau * (1.0 - 1e-5)));
+        let above = delayed_radius(&l, &late_by_quadrature(&spec, t, tau * (1.0 + 1e-5)));
+        assert!(
+            below < 1.0 && above > 1.0,
+            "{f} Hz {d}: τ {tau}: ρ {below} .. {above}"
+        );
+        let at = delayed_radius(&l, &late_by_quadrature(&spec, t, tau));
+        assert!((at - 1.0).abs() < 1e-9, "{f} Hz {d}: ρ(τ) = {at}");
+        // The crossing pole's frequency lies in the band.
+        let wc = sd.crossover_rad_s.unwrap();
+        assert!(wc > 0.0 && wc <= PI / t * (1.0 + 1e-12));
+    }
+    // At the paper's 8 Hz point the bias may come 0.0822 s late, not the 0.0954 s of PM/ω_c.
+    let spec = DesignSpec::default();
+    let p = spec.analyze().unwrap();
+    let design = p.lqr.unwrap();
+    let sd = margins::DelayedLoop::lqr(&spec.plant().unwrap(), &spec.fins, &p.model, &design)
+        .margin(None)
+        .unwrap();
+    assert!((sd.delay_s.unwrap() - 0.0822).abs() < 5e-5, "{sd:?}");
+    assert!((margins::of_lqr(&design, &p.model).delay_margin_s.unwrap() - 0.0954).abs() < 5e-5);
+}
+
+#[test]
+fn a_whole_sample_of_sampled_delay_is_the_discrete_delay() {
+    // The slow design of the test above tolerates more than a sample: its sampled-data
+    // margin lies past T*, where the loop with one whole sample of delay (z⁻¹) is stable.
+    let spec = DesignSpec {
+        weights: LqrWeights {
+            q: [1e-7, 1e-7, 1e-4, 1e-7],
+            mu: 1.0,
+        },
+        ..DesignSpec::default()
+    };
+    let p = spec.analyze().unwrap();
+    let design = p.lqr.clone().unwrap();
+    let l = with_weights(p.model, &spec.weights);
+    assert!(l.delayed(1.0, 1)[0].norm() < 1.0);
+    let sd = margins::DelayedLoop::lqr(&spec.plant().unwrap(), &spec.fins, &p.model, &design)
+        .margin(None)
+        .unwrap();
+    assert!(sd.delay_samples.unwrap() > 1.0, "{sd:?}");
+    // The inverse loop at 8 Hz: the same definition on the third-order loop.
+    let inv = p.inverse.unwrap();
+    let si = margins::DelayedLoop::inverse(&spec.plant().unwrap(), &spec.fins, &p.model, &inv)
+        .margin(margins::of_inverse(&inv, &p.model).delay_margin_samples)
+        .unwrap();
+    assert!(
+        si.delay_s.unwrap() > 0.0 && si.delay_s.unwrap() < p.model.period,
+        "{si:?}"
+    );
 }

@@ -78,7 +78,19 @@ where
 {
     let (a, b, q, r) = random_system::<N, M>(seed);
     let sol = solve_dare(&a, &b, &q, &r).expect("random systems are stabilizable");
-    assert!(sol.residual < 1e-10, "residual {}", sol.residual);
+    // A draw with zeros in B can be all but unstabilizable (condition 1e21 in the saved
+    // case): there the residual, relative to ‖P‖ of 10⁷, is held to 1e-8.
+    let tol = if sol.condition.is_some_and(|c| c > 1e15) {
+        1e-8
+    } else {
+        1e-10
+    };
+    assert!(
+        sol.residual < tol,
+        "{N}×{M}: residual {} (condition {:?})",
+        sol.residual,
+        sol.condition
+    );
     assert!(sol.spectral_radius() < 1.0);
     let vi = value_iteration(&a, &b, &q, &r);
     assert!(

@@ -191,7 +191,7 @@ pub fn loop_transfer(
         .closed_loop_polynomial();
     let cl = mul(&lqr_cl, &characteristic(&(model.A_d - k.LC)));
     let num: Vec<f64> = cl.iter().zip(&den).map(|(c, d)| c - d).collect();
-    LoopTransfer::new(&num[1..], &den, model.period)
+    LoopTransfer::with_closed_loop(&num[1..], &den, &cl, model.period)
         .expect("a converged design has a finite loop of order 7")
 }
 

@@ -1364,12 +1364,26 @@ fn margin_row(c: &CaseResult, m: &Margins) -> Row {
         None => v,
     };
     let or_none = |v: Option<String>, w: Option<f64>| v.map_or("none".into(), |v| at(v, w));
+    let controller: String = match c.spec.controller {
+        ControllerKind::Optimal => "LQR".into(),
+        ControllerKind::Inverse => "inverse".into(),
+    };
+    if m.unavailable.is_some() {
+        let mut row = vec![case_label(c), controller];
+        row.extend(std::iter::repeat_n("withheld".to_string(), 7));
+        row.push(
+            if m.closed_loop_stable {
+                "stable"
+            } else {
+                "unstable"
+            }
+            .into(),
+        );
+        return row;
+    }
     vec![
         case_label(c),
-        match c.spec.controller {
-            ControllerKind::Optimal => "LQR".into(),
-            ControllerKind::Inverse => "inverse".into(),
-        },
+        controller,
         or_none(
             m.phase_margin_deg.map(|p| format!("{}°", num(p, 2))),
             m.gain_crossover_rad_s,

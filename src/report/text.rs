@@ -161,6 +161,10 @@ pub fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
     } else {
         "closed loop unstable at gain 1: the margins below do not apply".to_string()
     }];
+    if let Some(why) = m.unavailable {
+        v.push(format!("{why}"));
+        return v;
+    }
     v.push(format!(
         "phase margin         {}",
         at(

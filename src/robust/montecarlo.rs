@@ -101,6 +101,18 @@ impl Figure {
         Figure::ALL.into_iter().find(|f| f.name() == name)
     }
 
+    /// True for the loop margins (withheld together where they cannot be certified).
+    pub fn is_margin(self) -> bool {
+        matches!(
+            self,
+            Figure::GainMarginUpper
+                | Figure::GainMarginLower
+                | Figure::PhaseMarginDeg
+                | Figure::DelayMarginS
+                | Figure::DiskMargin
+        )
+    }
+
     /// True when a spec bounds the figure from below (margins).
     pub fn is_lower_bound(self) -> bool {
         matches!(
@@ -255,6 +267,10 @@ pub struct LoopMargins {
     pub delay_margin_s: Option<f64>,
     /// Symmetric disk margin.
     pub disk_margin: f64,
+    /// The margins could not be certified on this plant ([`crate::margins::Unavailable`]):
+    /// they are all `None`, the disk 0, and no margin spec holds.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub withheld: bool,
 }
 
 /// Everything measured on one sampled plant.
@@ -294,12 +310,14 @@ impl SampleFigures {
     }
 
     /// Whether `spec` holds (an unstable sample meets none; a missing margin counts as
-    /// unbounded, a step that does not settle fails).
+    /// unbounded unless the margins were withheld, a step that does not settle fails).
     pub fn meets(&self, spec: &Spec) -> bool {
         if !self.stable {
             return false;
         }
+        let withheld = self.margins.is_some_and(|m| m.withheld);
         match (self.value(spec.figure), spec.figure) {
+            (None, f) if withheld && f.is_margin() => false,
             (Some(v), f) if f.is_lower_bound() => v >= spec.bound,
             (Some(v), _) => v <= spec.bound,
             (None, Figure::SettlingS) => false,
@@ -560,6 +578,7 @@ impl Evaluator {
                     phase_margin_deg: m.phase_margin_deg,
                     delay_margin_s: m.delay_margin_s,
                     disk_margin: m.disk_margin,
+                    withheld: m.unavailable.is_some(),
                 }),
             )
         } else {

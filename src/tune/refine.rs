@@ -53,7 +53,12 @@ impl Evaluator<'_> {
             *m = z.norm();
         }
         let m = crate::margins::of_lqr(&design, &self.grid.model);
-        let margins = [m.phase_margin_deg.unwrap_or(180.0), m.disk_margin];
+        // Withheld margins count as none (a failing design), no gain crossover as 180°.
+        let margins = if m.unavailable.is_some() {
+            [-180.0, 0.0]
+        } else {
+            [m.phase_margin_deg.unwrap_or(180.0), m.disk_margin]
+        };
         Some((
             design,
             Response {
