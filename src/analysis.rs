@@ -208,6 +208,10 @@ pub struct InverseSummary {
     /// Margins of the state-feedback part β = −K x of the law, broken at β (see
     /// [`margins::of_inverse`]).
     pub margins: Option<Margins>,
+    /// The sampled-data delay margin of that loop ([`margins::SampledDelayMargin`]; `analyze`
+    /// fills it, from the continuous plant).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampled_delay_margin: Option<margins::SampledDelayMargin>,
 }
 
 /// Everything about a design point as plain data (the `analyze --json` object).
@@ -243,6 +247,11 @@ pub struct DesignSummary {
     /// Margins of the optimal controller's loop broken at β, L(z) = K_a (zI − A_a)⁻¹ B_a
     /// (see [`margins::of_lqr`]); `None` without a stabilizing design.
     pub margins: Option<Margins>,
+    /// The sampled-data delay margin of that loop: the actuator delay at which it loses
+    /// stability, the fin forcing inside the sample included ([`margins::DelayedLoop`];
+    /// `analyze` fills it, from the continuous plant).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampled_delay_margin: Option<margins::SampledDelayMargin>,
     /// Where the unstable mode becomes unreachable from β, when it is near this design point
     /// ([`crate::reachability`]); absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -330,6 +339,7 @@ impl DesignPoint {
                 relative_degree: Some(d.relative_degree),
                 tracking: d.tracking.clone(),
                 margins: Some(margins::of_inverse(d, m)),
+                sampled_delay_margin: None,
             },
             Err(e) => InverseSummary {
                 status: "failed".into(),
@@ -340,6 +350,7 @@ impl DesignPoint {
                 relative_degree: None,
                 tracking: Vec::new(),
                 margins: None,
+                sampled_delay_margin: None,
             },
         };
         DesignSummary {
@@ -389,6 +400,7 @@ impl DesignPoint {
             inverse,
             margins: self.lqr_margins(),
             stabilizability: None,
+            sampled_delay_margin: None,
         }
     }
 }

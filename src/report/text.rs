@@ -114,20 +114,25 @@ pub fn design_table(s: &DesignSummary) -> String {
         (
             "LQR loop        L(z) = K_a (zI − A_a)⁻¹ B_a",
             s.margins.as_ref(),
+            s.sampled_delay_margin.as_ref(),
             "no stabilizing LQR design",
         ),
         (
             "inverse loop    L(z) = K (zI − A_d)⁻¹ B_d (the state-feedback part of the inverse law)",
             s.inverse.margins.as_ref(),
+            s.inverse.sampled_delay_margin.as_ref(),
             "no inverse design",
         ),
     ];
-    for (name, m, none) in loops {
+    for (name, m, sampled, none) in loops {
         line(format!("  {name}"));
         match m {
             Some(m) => {
                 for l in margin_lines(m, std::f64::consts::PI / s.sample_period_s) {
                     line(format!("    {l}"));
+                }
+                if let Some(sd) = sampled {
+                    line(format!("    {}", sampled_delay_line(sd)));
                 }
             }
             None => line(format!("    {none}")),
@@ -150,6 +155,32 @@ fn at(v: Option<String>, w: Option<f64>, nyquist: f64) -> String {
         (Some(v), Some(w)) => format!("{v} at {w:.4} rad/s"),
         (Some(v), None) => v,
         _ => "none".into(),
+    }
+}
+
+/// Four decimals, or four significant digits below 10⁻³.
+fn small(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-3 {
+        format!("{x:.3e}")
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+/// The sampled-data delay margin as one line of the margins table.
+pub fn sampled_delay_line(sd: &crate::margins::SampledDelayMargin) -> String {
+    match (sd.delay_s, sd.delay_samples) {
+        (Some(s), Some(k)) => format!(
+            "sampled-data delay   {} s = {} samples (the bias applied that late inside the fin \
+             stroke destabilizes the sampled loop; the delay margin above is PM/ω_c)",
+            small(s),
+            small(k)
+        ),
+        _ => format!(
+            "sampled-data delay   none up to {:.4} s (no actuator delay searched destabilizes \
+             the sampled loop)",
+            sd.searched_s
+        ),
     }
 }
 
