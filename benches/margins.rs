@@ -27,6 +27,15 @@ fn margins_bench(c: &mut Criterion) {
             })
         },
     );
+    let plant = spec.plant().unwrap();
+    c.bench_function("sampled-data delay margin of the LQR loop", |b| {
+        b.iter(|| {
+            black_box(
+                margins::DelayedLoop::lqr(&plant, &spec.fins, black_box(&model), &design)
+                    .margin(Some(0.19)),
+            )
+        })
+    });
     c.bench_function("analysis of a discrete model (without margins)", |b| {
         b.iter(|| black_box(analyze_model(black_box(&model), &spec.weights, &[])))
     });
