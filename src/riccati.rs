@@ -1152,6 +1152,22 @@ impl Dd {
     }
 }
 
+/// I − Fᵀ⊗Fᵀ (row-major, N² × N²) of the Stein equation P − FᵀPF = W in double-double, for
+/// vec P by columns: unknown (k, l) at k + N l; F row-major N × N.
+fn stein_matrix<const N: usize>(F: &[Dd]) -> Vec<Dd> {
+    let n2 = N * N;
+    let mut kron = vec![Dd::default(); n2 * n2];
+    for r in 0..n2 {
+        let (i, j) = (r % N, r / N);
+        for c in 0..n2 {
+            let (k, l) = (c % N, c / N);
+            let v = F[k * N + i].mul(F[l * N + j]).neg();
+            kron[r * n2 + c] = if r == c { v.add(Dd::new(1.0)) } else { v };
+        }
+    }
+    kron
+}
+
 /// Solves the dense system `a` x = b (n × n, row-major, with `k` right-hand sides in
 /// row-major `b`) in double-double arithmetic by Gaussian elimination with partial pivoting.
 fn solve_dd(mut a: Vec<Dd>, mut b: Vec<Dd>, n: usize, k: usize) -> Option<Vec<Dd>> {
@@ -1245,15 +1261,7 @@ fn hewer_dd<const N: usize, const M: usize>(
             .collect();
         // (I − Fᵀ⊗Fᵀ) vec P = vec W, vec by columns: unknown (k, l) at k + N l.
         let n2 = N * N;
-        let mut kron = vec![Dd::default(); n2 * n2];
-        for r in 0..n2 {
-            let (i, j) = (r % N, r / N);
-            for c in 0..n2 {
-                let (k, l) = (c % N, c / N);
-                let v = F[k * N + i].mul(F[l * N + j]).neg();
-                kron[r * n2 + c] = if r == c { v.add(d(1.0)) } else { v };
-            }
-        }
+        let kron = stein_matrix::<N>(&F);
         let rhs: Vec<Dd> = (0..n2).map(|r| W[(r % N) * N + r / N]).collect();
         let x = solve_dd(kron, rhs, n2, 1)?;
         // Row-major P, symmetrized.
@@ -1447,15 +1455,7 @@ pub fn gain_condition<const N: usize, const M: usize>(
         }
         Es.push(E);
     }
-    let mut kron = vec![Dd::default(); n2 * n2];
-    for r in 0..n2 {
-        let (i, j) = (r % N, r / N);
-        for c in 0..n2 {
-            let (k, l) = (c % N, c / N);
-            let v = F[k * N + i].mul(F[l * N + j]).neg();
-            kron[r * n2 + c] = if r == c { v.add(d(1.0)) } else { v };
-        }
-    }
+    let kron = stein_matrix::<N>(&F);
     let x = solve_dd(kron, rhs, n2, np)?;
     // S dK = dBᵀ P F + Bᵀ dP F + Bᵀ P E − dR K, for every direction at once (M × N·np).
     let mut T = vec![Dd::default(); M * N * np];

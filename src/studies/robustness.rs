@@ -151,14 +151,11 @@ impl RobustnessStudy {
         }
         for (i, p) in self.points.iter().enumerate() {
             let at = |f: &str| format!("points[{i}].{f}");
-            check_name(&at("name"), &p.name)?;
-            if self.points[..i].iter().any(|q| q.name == p.name) {
-                return Err(FieldError::bad(
-                    &at("name"),
-                    &p.name,
-                    "names must be unique",
-                ));
-            }
+            point_name(
+                &at("name"),
+                &p.name,
+                self.points[..i].iter().map(|q| q.name.as_str()),
+            )?;
             positive(&at("freq"), p.freq)?;
             finite(&at("d_cg"), p.d_cg)?;
             at_least_one(&at("n_s"), p.n_s)?;
@@ -371,6 +368,20 @@ pub fn run(
     })
 }
 
+/// A point's name: a plain file name, unlike every name before it (it names the point's
+/// figures).
+fn point_name<'a>(
+    field: &str,
+    name: &str,
+    mut before: impl Iterator<Item = &'a str>,
+) -> Result<(), FieldError> {
+    check_name(field, name)?;
+    if before.any(|q| q == name) {
+        return Err(FieldError::bad(field, name, "names must be unique"));
+    }
+    Ok(())
+}
+
 impl RobustnessResults {
     /// Checks results read from a file anyone may have edited (`bauv redraw`): names that
     /// become file names (each point's fan), counts within the study limits, every CDF empty
@@ -395,14 +406,11 @@ impl RobustnessResults {
         }
         for (i, p) in self.points.iter().enumerate() {
             let at = |f: &str| format!("points[{i}].{f}");
-            check_name(&at("name"), &p.name)?;
-            if self.points[..i].iter().any(|q| q.name == p.name) {
-                return Err(FieldError::bad(
-                    &at("name"),
-                    &p.name,
-                    "names must be unique",
-                ));
-            }
+            point_name(
+                &at("name"),
+                &p.name,
+                self.points[..i].iter().map(|q| q.name.as_str()),
+            )?;
             if p.fan.len() > MAX_FAN {
                 return Err(FieldError::bad(
                     &at("fan"),
