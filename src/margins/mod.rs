@@ -83,13 +83,21 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Complex, Matrix3, SMatrix, SVector};
+use nalgebra::{Complex, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use crate::control::inverse::InverseDesign;
 use crate::control::lqr::{LqrDesign, augment};
 use crate::discretize::DiscreteModel;
 use crate::error::{Error, Result, check_positive};
+
+mod circle;
+mod delay;
+mod roots;
+
+use circle::{at_s, horner_asc, products, taylor_shift};
+pub use delay::{DelayedLoop, MAX_DELAY_SAMPLES, SampledDelayMargin};
+use roots::{extremum_polynomial, real_roots, roots_where, schur_stable};
 
 /// Largest loop order handled (states of the loop): room for the output-feedback loop of
 /// [`crate::control::lqg`] (plant, estimator and integral state: 7).
@@ -304,16 +312,6 @@ fn sum_descending(d: &[f64], n: &[f64]) -> Vec<f64> {
         c[off + i] += x;
     }
     c
-}
-
-/// p(x) → p(x + c) in place, ascending coefficients (repeated synthetic division).
-fn taylor_shift(p: &mut [f64], c: f64) {
-    let n = p.len();
-    for k in 0..n.saturating_sub(1) {
-        for j in (k..n - 1).rev() {
-            p[j] += c * p[j + 1];
-        }
-    }
 }
 
 /// A loop's polynomials in w = z − 1 (ascending): D̃(w) = D(w + 1), Ñ, and the closed-loop
@@ -610,20 +608,6 @@ pub fn margins(l: &LoopTransfer) -> Margins {
     margins_of(&l.shifted(), l.sample_period_s)
 }
 
-/// The point of the unit circle with 1 − cos θ = s (0 ≤ s ≤ 2), as (w = z − 1, θ): w =
-/// (−s, sin θ), sin θ = √(s(2 − s)), and θ from an arcsine that keeps its relative accuracy
-/// near both ends.
-fn at_s(s: f64) -> (Complex<f64>, f64) {
-    let s = s.clamp(0.0, 2.0);
-    let sin = (s * (2.0 - s)).sqrt();
-    let theta = if s <= 1.0 {
-        2.0 * (0.5 * s).sqrt().asin()
-    } else {
-        PI - 2.0 * (1.0 - 0.5 * s).sqrt().asin()
-    };
-    (Complex::new(-s, sin), theta)
-}
-
 /// Margins from a loop's polynomials in w = z − 1 (see [`Shifted`]). Every quantity on the
 /// unit circle is a polynomial in s = 1 − cos θ: with w = e^{jθ} − 1, w w̄ = 2s and
 /// w + w̄ = −2s, so w^j w̄^k = (2s)^{min(j,k)} w^{±|j−k|}, Re w^m = R_m(s) and
@@ -774,215 +758,6 @@ fn margins_of(p: &Shifted, t: f64) -> Margins {
     m
 }
 
-/// The sampled-data delay margin of a state-feedback loop: the smallest actuator delay τ
-/// (the bias commanded at kT* acts from kT* + τ on) at which the sampled loop loses
-/// stability.
-///
-/// With τ = mT* + τ_f (0 ≤ τ_f < T*), sample k sees the older bias β_{k−m−1} until τ_f into
-/// the sample and β_{k−m} after it, so
-///
-/// ```text
-/// x[k+1] = A_d x[k] + B_late(τ_f) β_{k−m−1} + (B_d − B_late(τ_f)) β_{k−m} + d
-/// B_late(τ_f) = e^{A(T*−τ_f)} ∫₀^{τ_f} e^{A(τ_f−s)} B0 P_b φ(s) ds
-/// ```
-///
-/// exactly, the fin forcing inside the sample included (the bias scales the fins' periodic
-/// force, so where in the stroke it switches matters). The past biases are extra states; the
-/// loop's spectral radius is scanned over τ (64 steps per sample, B_late by the exact
-/// recursion J(τ + h) = e^{Ah} J(τ) + F_b(h) φ(τ)) and its first crossing of 1 bisected to
-/// 1e-12 s. For a whole number of samples it is the discrete delay z^{−m}, the same as
-/// [`Margins::delay_margin_samples`] gives; between, it differs from that ideal
-/// fractional delay PM/ω_c, in either direction.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SampledDelayMargin {
-    /// τ \[s\]; `None` when no delay up to `searched_s` destabilizes the loop.
-    pub delay_s: Option<f64>,
-    /// τ/T*.
-    pub delay_samples: Option<f64>,
-    /// Where the closed-loop pole crosses the unit circle at τ \[rad/s\], arg z / T*.
-    pub crossover_rad_s: Option<f64>,
-    /// The delays searched, 0 to this \[s\].
-    pub searched_s: f64,
-}
-
-/// The loop a delay acts on: state x (the plant's three states first, then any controller
-/// states), x\[k+1\] = F x\[k\] + \[B; 0\] β_applied, β_k = −K x\[k\].
-pub struct DelayedLoop<'a> {
-    /// The continuous vehicle model.
-    pub plant: &'a crate::vehicle::YawModel,
-    /// The fins' coefficients.
-    pub fins: &'a crate::fin::FinData,
-    /// The discrete model the design was made on.
-    pub model: &'a DiscreteModel,
-    /// The loop's state matrix F (n × n, n ≥ 3; the first three rows and columns the plant).
-    pub state: nalgebra::DMatrix<f64>,
-    /// The gain K (1 × n).
-    pub gain: nalgebra::DMatrix<f64>,
-}
-
-/// Most samples of delay searched.
-pub const MAX_DELAY_SAMPLES: usize = 16;
-
-const DELAY_STEPS: usize = 64;
-
-impl DelayedLoop<'_> {
-    /// The LQR loop: F = A_a, K = K_a.
-    pub fn lqr<'a>(
-        plant: &'a crate::vehicle::YawModel,
-        fins: &'a crate::fin::FinData,
-        model: &'a DiscreteModel,
-        design: &LqrDesign,
-    ) -> DelayedLoop<'a> {
-        let (A_a, _) = augment(model);
-        DelayedLoop {
-            plant,
-            fins,
-            model,
-            state: nalgebra::DMatrix::from_column_slice(4, 4, A_a.as_slice()),
-            gain: nalgebra::DMatrix::from_row_slice(1, 4, design.gain.as_slice()),
-        }
-    }
-
-    /// The inverse controller's feedback loop: F = A_d, K its feedback gain.
-    pub fn inverse<'a>(
-        plant: &'a crate::vehicle::YawModel,
-        fins: &'a crate::fin::FinData,
-        model: &'a DiscreteModel,
-        design: &InverseDesign,
-    ) -> DelayedLoop<'a> {
-        let k = design.feedback_gain(model);
-        DelayedLoop {
-            plant,
-            fins,
-            model,
-            state: nalgebra::DMatrix::from_column_slice(3, 3, model.A_d.as_slice()),
-            gain: nalgebra::DMatrix::from_row_slice(1, 3, k.as_slice()),
-        }
-    }
-
-    /// Spectral radius (and the argument of the largest pole) of the loop with delay
-    /// τ = m T* + τ_f, given B_late(τ_f).
-    fn radius(&self, m: usize, late: &nalgebra::Vector3<f64>) -> Option<(f64, f64)> {
-        use nalgebra::DMatrix;
-        let n = self.state.nrows();
-        let size = n + m + 1;
-        let mut a = DMatrix::zeros(size, size);
-        let b = self.model.B_d;
-        let early = b - late;
-        a.view_mut((0, 0), (n, n)).copy_from(&self.state);
-        // Plant rows: the bias of m samples ago (after the switch) and of m + 1 (before it).
-        for i in 0..3 {
-            if m == 0 {
-                for j in 0..n {
-                    a[(i, j)] -= early[i] * self.gain[j];
-                }
-            } else {
-                a[(i, n + m - 1)] += early[i];
-            }
-            a[(i, n + m)] += late[i];
-        }
-        for j in 0..n {
-            a[(n, j)] = -self.gain[j];
-        }
-        for i in 1..=m {
-            a[(n + i, n + i - 1)] = 1.0;
-        }
-        let e = crate::eig::eigenvalues(&a)?;
-        Some((e[0].norm(), e[0].arg().abs()))
-    }
-
-    /// The sampled-data delay margin (see [`SampledDelayMargin`]); `None` when the fin
-    /// integrals cannot be formed or an eigenvalue iteration fails.
-    pub fn margin(&self, ideal_samples: Option<f64>) -> Option<SampledDelayMargin> {
-        let t = self.model.period;
-        let pair = self.fins.pair(self.model.d_cg);
-        let h = t / DELAY_STEPS as f64;
-        let omega = 2.0 * PI * self.model.freq;
-        let phi = |tau: f64| {
-            nalgebra::DVector::from_fn(pair.force_b.len(), |i, _| {
-                if i == 0 {
-                    1.0
-                } else {
-                    let k = i.div_ceil(2) as f64 * omega * tau;
-                    if i % 2 == 1 { k.sin() } else { k.cos() }
-                }
-            })
-        };
-        let steps = |dt: f64| {
-            crate::discretize::ForcedStep::new(self.plant, &pair, self.model.freq, dt).ok()
-        };
-        let step = steps(h)?;
-        let to_vec = |v: nalgebra::DVector<f64>| nalgebra::Vector3::new(v[0], v[1], v[2]);
-        // B_late(τ_f) from J(τ_f) and E(τ_f) = e^{Aτ_f}: e^{A(T−τ_f)} = A_d E(τ_f)⁻¹.
-        let late =
-            |j: &nalgebra::Vector3<f64>, e: &Matrix3<f64>| -> Option<nalgebra::Vector3<f64>> {
-                Some(self.model.A_d * e.try_inverse()? * j)
-            };
-        let samples_cap = ideal_samples
-            .map_or(MAX_DELAY_SAMPLES, |s| (3.0 * s + 2.0).ceil() as usize)
-            .min(MAX_DELAY_SAMPLES);
-        let zero = nalgebra::Vector3::zeros();
-        let (r0, _) = self.radius(0, &zero)?;
-        if r0 >= 1.0 {
-            return Some(SampledDelayMargin {
-                delay_s: Some(0.0),
-                delay_samples: Some(0.0),
-                crossover_rad_s: None,
-                searched_s: 0.0,
-            });
-        }
-        for m in 0..samples_cap {
-            let (mut j, mut e) = (zero, Matrix3::identity());
-            for i in 0..DELAY_STEPS {
-                let tau0 = i as f64 * h;
-                let j1 = step.E * j + to_vec(&step.F_b * phi(tau0));
-                let e1 = step.E * e;
-                let l1 = if i + 1 == DELAY_STEPS {
-                    self.model.B_d
-                } else {
-                    late(&j1, &e1)?
-                };
-                let (r1, a1) = self.radius(m, &l1)?;
-                if r1 >= 1.0 {
-                    // Bisect on τ_f in (τ0, τ0 + h), stepping exactly from (J, E) at τ0.
-                    let (mut a, mut b) = (0.0, h);
-                    let mut arg = a1;
-                    for _ in 0..60 {
-                        let mid = 0.5 * (a + b);
-                        let s = steps(mid)?;
-                        let jm = s.E * j + to_vec(&s.F_b * phi(tau0));
-                        let em = s.E * e;
-                        let (rm, am) = self.radius(m, &late(&jm, &em)?)?;
-                        if rm >= 1.0 {
-                            b = mid;
-                            arg = am;
-                        } else {
-                            a = mid;
-                        }
-                        if b - a <= 1e-12 * t.max(1.0) {
-                            break;
-                        }
-                    }
-                    let tau = m as f64 * t + tau0 + b;
-                    return Some(SampledDelayMargin {
-                        delay_s: Some(tau),
-                        delay_samples: Some(tau / t),
-                        crossover_rad_s: Some(arg / t),
-                        searched_s: tau,
-                    });
-                }
-                (j, e) = (j1, e1);
-            }
-        }
-        Some(SampledDelayMargin {
-            delay_s: None,
-            delay_samples: None,
-            crossover_rad_s: None,
-            searched_s: samples_cap as f64 * t,
-        })
-    }
-}
-
 /// Largest relative error bound of |D + N| at a peak for which the margins are reported.
 pub const MAX_MARGIN_UNCERTAINTY: f64 = 1e-6;
 
@@ -1034,254 +809,15 @@ impl Margins {
     }
 }
 
-/// Tables of R_m(s) = Re w^m and F_m(s) = Im w^m / sin θ (ascending in s), m ≤ MAX_ORDER.
-const fn shifted_powers(imag: bool) -> [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] {
-    let mut t = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
-    if imag {
-        t[1][0] = 1.0;
-    } else {
-        t[0][0] = 1.0;
-        t[1][1] = -1.0;
-    }
-    let mut m = 2;
-    while m <= MAX_ORDER {
-        let mut i = 1;
-        while i <= MAX_ORDER {
-            t[m][i] = -2.0 * (t[m - 1][i - 1] + t[m - 2][i - 1]);
-            i += 1;
-        }
-        m += 1;
-    }
-    t
-}
-
-const RE_W: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = shifted_powers(false);
-const IM_W: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = shifted_powers(true);
-
-/// For ascending P(w), Q(w) (equal lengths), P(w) Q(w̄) on the circle as (Re, Im / sin θ),
-/// polynomials in s (ascending).
-fn products(p: &[f64], q: &[f64]) -> ([f64; CAP], [f64; CAP]) {
-    let mut re = [0.0; CAP];
-    let mut im = [0.0; CAP];
-    for (j, &pj) in p.iter().enumerate() {
-        for (k, &qk) in q.iter().enumerate() {
-            let c = pj * qk;
-            if c == 0.0 {
-                continue;
-            }
-            let (m, lo, sign) = if j >= k {
-                (j - k, k, 1.0)
-            } else {
-                (k - j, j, -1.0)
-            };
-            let c = c * 2f64.powi(lo as i32);
-            for i in 0..=m {
-                re[lo + i] += c * RE_W[m][i];
-                im[lo + i] += sign * c * IM_W[m][i];
-            }
-        }
-    }
-    (re, im)
-}
-
 /// Angle wrapped into (−π, π].
 fn wrap(a: f64) -> f64 {
     let w = a.rem_euclid(2.0 * PI);
     if w > PI { w - 2.0 * PI } else { w }
 }
 
-/// P(z) at z, ascending coefficients.
-fn horner_asc(p: &[f64], z: Complex<f64>) -> Complex<f64> {
-    p.iter()
-        .rev()
-        .fold(Complex::new(0.0, 0.0), |acc, &c| acc * z + c)
-}
-
-/// P′Q − PQ′ (ascending), whose roots are the extrema of P/Q.
-fn extremum_polynomial(p: &[f64], q: &[f64]) -> [f64; CAP] {
-    let mut w = [0.0; CAP];
-    for i in 0..p.len() {
-        for j in 0..q.len() {
-            // d/dx (x^i) x^j − x^i d/dx (x^j) = (i − j) x^{i+j−1}
-            if i != j {
-                w[i + j - 1] += (i as f64 - j as f64) * p[i] * q[j];
-            }
-        }
-    }
-    w
-}
-
-/// p(x) and p′(x), ascending coefficients.
-fn eval_with_derivative(p: &[f64], x: f64) -> (f64, f64) {
-    let (mut f, mut df) = (0.0, 0.0);
-    for &c in p.iter().rev() {
-        df = df * x + f;
-        f = f * x + c;
-    }
-    (f, df)
-}
-
-/// The real roots of p (ascending coefficients) in \[lo, hi\], ascending, into `out`; returns
-/// how many. Each lies in an interval between consecutive roots of p′ where p is monotone, so
-/// a sign change brackets exactly one; it is refined by Newton steps kept inside the bracket
-/// (bisection otherwise). A root where p touches zero without changing sign (even
-/// multiplicity) is found only if p vanishes exactly there.
-fn real_roots(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP]) -> usize {
-    roots_where(p, lo, hi, out, false)
-}
-
-/// As [`real_roots`]; with `falling`, only the roots where p changes from positive to
-/// negative as x increases (the maxima in x of a ratio whose derivative's numerator is p).
-fn roots_where(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP], falling: bool) -> usize {
-    let scale = p.iter().fold(0.0f64, |m, c| m.max(c.abs()));
-    if scale == 0.0 || !scale.is_finite() {
-        return 0;
-    }
-    let mut len = p.len();
-    while len > 0 && p[len - 1].abs() <= 1e-14 * scale {
-        len -= 1;
-    }
-    let p = &p[..len];
-    match len {
-        0 | 1 => 0,
-        2 => {
-            let x = -p[0] / p[1];
-            if (lo..=hi).contains(&x) && !(falling && p[1] > 0.0) {
-                out[0] = x;
-                1
-            } else {
-                0
-            }
-        }
-        3 if !falling => {
-            // c₀ + c₁x + c₂x²: the cancellation-free quadratic formula.
-            let (c0, c1, c2) = (p[0], p[1], p[2]);
-            let disc = c1 * c1 - 4.0 * c2 * c0;
-            if disc < 0.0 {
-                return 0;
-            }
-            let q = -0.5 * (c1 + disc.sqrt().copysign(c1));
-            let (mut r1, mut r2) = (q / c2, if q != 0.0 { c0 / q } else { q / c2 });
-            if r1 > r2 {
-                std::mem::swap(&mut r1, &mut r2);
-            }
-            let mut count = 0;
-            for r in [r1, r2] {
-                if (lo..=hi).contains(&r) && (count == 0 || r > out[0]) {
-                    out[count] = r;
-                    count += 1;
-                }
-            }
-            count
-        }
-        _ => {
-            let mut dp = [0.0; CAP];
-            for i in 1..len {
-                dp[i - 1] = i as f64 * p[i];
-            }
-            let mut crit = [0.0; CAP];
-            let m = real_roots(&dp[..len - 1], lo, hi, &mut crit);
-            let mut count = 0;
-            let mut push = |x: f64, count: &mut usize| {
-                if *count == 0 || x > out[*count - 1] {
-                    out[*count] = x;
-                    *count += 1;
-                }
-            };
-            let (mut a, mut fa) = (lo, eval_with_derivative(p, lo).0);
-            for &bnd in crit[..m].iter().chain(std::iter::once(&hi)) {
-                let fb = eval_with_derivative(p, bnd).0;
-                if fa == 0.0 {
-                    if !falling {
-                        push(a, &mut count);
-                    }
-                } else if fa * fb < 0.0 && !(falling && fa < 0.0) {
-                    push(bracketed_root(p, a, bnd, fa, fb), &mut count);
-                }
-                a = bnd;
-                fa = fb;
-            }
-            if fa == 0.0 && !falling {
-                push(hi, &mut count);
-            }
-            count
-        }
-    }
-}
-
-/// The root of p in (a, b), where p(a) = fa and p(b) = fb have opposite signs: Newton steps
-/// from the regula-falsi point, kept inside the shrinking bracket (bisection otherwise).
-fn bracketed_root(p: &[f64], mut a: f64, mut b: f64, fa: f64, fb: f64) -> f64 {
-    let neg_at_a = fa < 0.0;
-    let mut x = a - fa * (b - a) / (fb - fa);
-    if !(x > a && x < b) {
-        x = 0.5 * (a + b);
-    }
-    for _ in 0..100 {
-        let (f, df) = eval_with_derivative(p, x);
-        if f == 0.0 {
-            return x;
-        }
-        if (f < 0.0) == neg_at_a {
-            a = x;
-        } else {
-            b = x;
-        }
-        let mut next = x - f / df;
-        if !(next > a && next < b) {
-            next = 0.5 * (a + b);
-        }
-        if (next - x).abs() <= 2.0 * f64::EPSILON * x.abs().max(1e-3) || b - a <= f64::EPSILON {
-            return next;
-        }
-        x = next;
-    }
-    x
-}
-
-/// Schur–Cohn test: every root of the real polynomial (ascending coefficients) strictly
-/// inside the unit circle. Each step replaces p by (p_n p(z) − p₀ p̃(z))/z, p̃ the reversed
-/// polynomial, which keeps the roots inside iff |p₀| < |p_n|.
-fn schur_stable(p: &[f64]) -> bool {
-    let mut a = [0.0; MAX_ORDER + 1];
-    let mut len = p.len();
-    a[..len].copy_from_slice(p);
-    while len > 1 {
-        let (lead, c0) = (a[len - 1], a[0]);
-        if c0.abs() >= lead.abs() || c0.is_nan() {
-            return false;
-        }
-        let mut next = [0.0; MAX_ORDER + 1];
-        for i in 1..len {
-            next[i - 1] = lead * a[i] - c0 * a[len - 1 - i];
-        }
-        len -= 1;
-        let s = next[..len].iter().fold(0.0f64, |m, c| m.max(c.abs()));
-        if s == 0.0 || !s.is_finite() {
-            return false;
-        }
-        for (i, c) in next[..len].iter().enumerate() {
-            a[i] = c / s;
-        }
-    }
-    true
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn shifted_power_tables() {
-        // w = e^{jθ} − 1 = (−s, sin θ): Re w³ = −s³ + 3s sin²θ, Im w³ = sin θ (3s² − sin²θ).
-        for s in [0.1f64, 0.7, 1.3, 1.9] {
-            let sin2 = s * (2.0 - s);
-            let re: f64 = (0..4).map(|i| RE_W[3][i] * s.powi(i as i32)).sum();
-            let im: f64 = (0..4).map(|i| IM_W[3][i] * s.powi(i as i32)).sum();
-            assert!((re - (-s * s * s + 3.0 * s * sin2)).abs() < 1e-14);
-            assert!((im - (3.0 * s * s - sin2)).abs() < 1e-14);
-        }
-    }
 
     #[test]
     fn margins_are_withheld_when_the_coefficients_cannot_carry_them() {
@@ -1302,48 +838,5 @@ mod tests {
         // The same closed loop with a well-scaled open loop: D = z² − 1.25 z, N = 1.25 z − ¼.
         let l = LoopTransfer::new(&[1.25, -0.25], &[1.0, -1.25, 0.0], 0.5).unwrap();
         assert_eq!(margins(&l).unavailable, None);
-    }
-
-    #[test]
-    fn taylor_shift_moves_the_argument() {
-        // p(x) = 1 + 2x + 3x²: p(x + 1) = 6 + 8x + 3x².
-        let mut p = [1.0, 2.0, 3.0];
-        taylor_shift(&mut p, 1.0);
-        assert_eq!(p, [6.0, 8.0, 3.0]);
-        taylor_shift(&mut p, -1.0);
-        assert_eq!(p, [1.0, 2.0, 3.0]);
-    }
-
-    #[test]
-    fn real_roots_of_a_product() {
-        // (x − 0.3)(x + 0.7)(x − 0.9)(x² + 1): three real roots in [−1, 1].
-        let r = [
-            Complex::new(0.3, 0.0),
-            Complex::new(-0.7, 0.0),
-            Complex::new(0.9, 0.0),
-            Complex::new(0.0, 1.0),
-            Complex::new(0.0, -1.0),
-        ];
-        let mut desc = crate::poly::from_roots(&r);
-        desc.reverse();
-        let mut out = [0.0; CAP];
-        let n = real_roots(&desc, -1.0, 1.0, &mut out);
-        assert_eq!(n, 3);
-        for (x, want) in out[..3].iter().zip([-0.7, 0.3, 0.9]) {
-            assert!((x - want).abs() < 1e-15, "{x} vs {want}");
-        }
-    }
-
-    #[test]
-    fn schur_cohn_agrees_with_roots() {
-        assert!(schur_stable(&[0.25, -1.0, 1.0])); // (z − ½)²
-        assert!(!schur_stable(&[-1.1, 1.0])); // z − 1.1
-        assert!(!schur_stable(&[1.0, 0.0, 1.0])); // z² + 1: on the circle
-        assert!(
-            schur_stable(&[0.5, 0.2, 0.1, 1.0]) == {
-                let r = crate::poly::roots(&[1.0, 0.1, 0.2, 0.5]);
-                r.iter().all(|z| z.norm() < 1.0)
-            }
-        );
     }
 }
