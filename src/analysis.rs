@@ -275,6 +275,26 @@ impl DesignPoint {
             .map(|d| margins::of_inverse(d, &self.model))
     }
 
+    /// Fills the sampled-data delay margins of both loops into `summary` (a summary of this
+    /// point): they need the continuous plant and the fins ([`margins::DelayedLoop`]).
+    pub fn add_sampled_delay_margins(
+        &self,
+        summary: &mut DesignSummary,
+        plant: &YawModel,
+        fins: &crate::fin::FinData,
+    ) {
+        if let Ok(d) = &self.lqr {
+            let ideal = summary.margins.and_then(|m| m.delay_margin_samples);
+            summary.sampled_delay_margin =
+                margins::DelayedLoop::lqr(plant, fins, &self.model, d).margin(ideal);
+        }
+        if let Ok(d) = &self.inverse {
+            let ideal = summary.inverse.margins.and_then(|m| m.delay_margin_samples);
+            summary.inverse.sampled_delay_margin =
+                margins::DelayedLoop::inverse(plant, fins, &self.model, d).margin(ideal);
+        }
+    }
+
     /// Plain-data view.
     pub fn summary(&self, weights: &lqr::LqrWeights) -> DesignSummary {
         let m = &self.model;

@@ -234,17 +234,7 @@ pub fn analyze_with(
         .map_err(design_error)?;
     summary.stabilizability =
         crate::reachability::near(&map, spec.n_s, spec.d_cg, STABILIZABILITY_WITHIN);
-    let plant = spec.plant()?;
-    if let Ok(d) = &point.lqr {
-        let ideal = summary.margins.and_then(|m| m.delay_margin_samples);
-        summary.sampled_delay_margin =
-            crate::margins::DelayedLoop::lqr(&plant, &spec.fins, &point.model, d).margin(ideal);
-    }
-    if let Ok(d) = &point.inverse {
-        let ideal = summary.inverse.margins.and_then(|m| m.delay_margin_samples);
-        summary.inverse.sampled_delay_margin =
-            crate::margins::DelayedLoop::inverse(&plant, &spec.fins, &point.model, d).margin(ideal);
-    }
+    point.add_sampled_delay_margins(&mut summary, &spec.plant()?, &spec.fins);
     #[derive(serde::Serialize)]
     struct WithEstimator<'a> {
         #[serde(flatten)]

@@ -294,7 +294,11 @@ fn margins_section_tables_every_case_and_draws_its_loop() {
     assert_eq!(fig06[2], "18.58° at 3.399 rad/s");
     assert_eq!(fig06[3], "0.534 (−5.44 dB) at 1.511 rad/s");
     assert_eq!(fig06[4], "1.310 (+2.34 dB) at π/T*");
-    assert_eq!(fig06[5], "0.0954 s (0.191 samples)");
+    // The sampled-data delay margin first, PM/ω_c beside it.
+    assert_eq!(
+        fig06[5],
+        "0.0822 s (0.164 samples); PM/ω_c 0.0954 s (0.191 samples)"
+    );
     assert_eq!(
         fig06[6],
         "0.268 at π/T*: gain 0.764 to 1.310, phase ±15.28°"
@@ -411,4 +415,30 @@ fn margins_figures_are_drawn_with_their_marks() {
     assert!(html.contains("id=\"margins\"") && html.contains("broken at the fin input β"));
     // (Tera escapes "/" in values.)
     assert!(html.contains("<td class=\"num\">18.58° at 3.399 rad&#x2F;s</td>"));
+}
+
+#[test]
+fn the_readme_quotes_the_committed_delay_margins() {
+    // README: "over the eight cases the sampled-data margin is 0.72 to 1.28 times PM/ω_c".
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("reports/paper/results.json")).unwrap();
+    let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut ratios = Vec::new();
+    for c in r["cases"].as_array().unwrap() {
+        let d = &c["design"];
+        let l = if c["spec"]["controller"] == "optimal" {
+            d
+        } else {
+            &d["inverse"]
+        };
+        let sampled = l["sampled_delay_margin"]["delay_s"].as_f64().unwrap();
+        let ideal = l["margins"]["delay_margin_s"].as_f64().unwrap();
+        ratios.push(sampled / ideal);
+    }
+    assert_eq!(ratios.len(), 8);
+    let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ratios.iter().copied().fold(0.0, f64::max);
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let quoted = format!("{lo:.2} to {hi:.2} times PM/ω_c");
+    assert!(readme.contains(&quoted), "README should say {quoted}");
 }

@@ -1396,9 +1396,21 @@ fn margin_row(c: &CaseResult, m: &Margins) -> Row {
             m.gain_margin_upper.map(|g| factor_db(g, 3)),
             m.phase_crossover_upper_rad_s,
         ),
-        match (m.delay_margin_s, m.delay_margin_samples) {
-            (Some(s), Some(k)) => format!("{} s ({} samples)", num(s, 4), num(k, 3)),
-            _ => "none".into(),
+        {
+            let ideal = match (m.delay_margin_s, m.delay_margin_samples) {
+                (Some(s), Some(k)) => format!("{} s ({} samples)", num(s, 4), num(k, 3)),
+                _ => "none".into(),
+            };
+            match c.loop_sampled_delay() {
+                Some(sd) => format!(
+                    "{}; PM/ω_c {ideal}",
+                    match (sd.delay_s, sd.delay_samples) {
+                        (Some(s), Some(k)) => format!("{} s ({} samples)", num(s, 4), num(k, 3)),
+                        _ => format!("none up to {} s", num(sd.searched_s, 3)),
+                    }
+                ),
+                None => format!("PM/ω_c {ideal}"),
+            }
         },
         format!(
             "{}: gain {} to {}, phase ±{}°",

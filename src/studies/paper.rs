@@ -794,6 +794,14 @@ impl CaseResult {
             ControllerKind::Inverse => self.design.inverse.margins.as_ref(),
         }
     }
+
+    /// The sampled-data delay margin of the same loop, where the margins section computed it.
+    pub fn loop_sampled_delay(&self) -> Option<&margins::SampledDelayMargin> {
+        match self.spec.controller {
+            ControllerKind::Optimal => self.design.sampled_delay_margin.as_ref(),
+            ControllerKind::Inverse => self.design.inverse.sampled_delay_margin.as_ref(),
+        }
+    }
 }
 
 /// L(e^{jωT*}) on a log grid up to π/T* with every finite margin frequency in (0, π/T*]
@@ -1133,6 +1141,9 @@ fn run_case(
     };
     let point = spec.analyze()?;
     let mut design = point.summary(&weights);
+    if study.sections.contains(&Section::Margins) {
+        point.add_sampled_delay_margins(&mut design, &spec.plant()?, &spec.fins);
+    }
     let map = crate::discretize::PeriodMap::new(&spec.plant()?, &spec.fins, c.freq)?;
     design.stabilizability = crate::reachability::near(&map, c.n_s, c.d_cg, STABILIZABILITY_NEAR_M);
     let plant = HybridPlant::new(
