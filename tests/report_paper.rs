@@ -442,3 +442,39 @@ fn the_readme_quotes_the_committed_delay_margins() {
     let quoted = format!("{lo:.2} to {hi:.2} times PM/ω_c");
     assert!(readme.contains(&quoted), "README should say {quoted}");
 }
+
+#[test]
+fn the_zero_dynamics_notes_quote_their_own_case() {
+    // C3B.3 (8 Hz) and C4B.3 (6 Hz) explain the tracking error by each case's own kept and
+    // removed zeros, not by one set of figures.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("reports/paper/results.json")).unwrap();
+    let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let case = |freq: f64| {
+        r["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| {
+                c["spec"]["controller"] == "inverse"
+                    && c["spec"]["freq"] == freq
+                    && c["spec"]["d_cg"] == 0.15
+            })
+            .unwrap()
+    };
+    let claims = r["claims"].as_array().unwrap();
+    for (id, freq) in [("C3B.3", 8.0), ("C4B.3", 6.0)] {
+        let inv = &case(freq)["design"]["inverse"];
+        let sign = |x: f64| format!("{x:.4}").replace('-', "−");
+        let kept = sign(inv["kept_zeros"][0]["re"].as_f64().unwrap());
+        let removed = sign(inv["removed_zeros"][0]["re"].as_f64().unwrap());
+        let note = claims.iter().find(|c| c["id"] == id).unwrap()["note"]
+            .as_str()
+            .unwrap();
+        assert!(
+            note.contains(&format!("kept zero at {kept}")),
+            "{id}: {note}"
+        );
+        assert!(note.contains(&format!("zero at {removed}")), "{id}: {note}");
+    }
+}

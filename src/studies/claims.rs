@@ -228,6 +228,16 @@ pub struct Claim {
     pub test: Test,
     /// What the model shows, where the words alone would mislead (empty: nothing to add).
     pub note: &'static str,
+    /// A note written from the case's own results instead of `note`.
+    pub derived_note: Option<DerivedNote>,
+}
+
+/// A note whose figures come from the case it is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DerivedNote {
+    /// An inverse case's kept zero (its decay), the removed zero and its distance from the
+    /// unstable pole, and the distance from where the unstable mode becomes unreachable.
+    KeptZeroDynamics,
 }
 
 /// A claim with what was measured.
@@ -331,6 +341,7 @@ const fn row(
         quantity,
         test,
         note: "",
+        derived_note: None,
     }
 }
 
@@ -341,6 +352,10 @@ impl Claim {
     }
     const fn note(mut self, note: &'static str) -> Self {
         self.note = note;
+        self
+    }
+    const fn derived(mut self, note: DerivedNote) -> Self {
+        self.derived_note = Some(note);
         self
     }
 }
@@ -384,7 +399,6 @@ const CLOSE_DEG: f64 = 1.5;
 const ZERO_NOTE_8HZ: &str = "The paper's 8 Hz zeros are not reproduced by its published Fourier vectors (see the zeros section).";
 const BIAS_LIMIT_NOTE: &str = "The 3° is the Conclusion's \"overall\" bias, checked in every case.";
 const RIPPLE_NOTE: &str = "The steady-state ripple is the fin-period oscillation of the heading, which integrates the fin forcing twice, so its size scales as 1/f² ((8/6)² = 1.78); at a fixed frequency it does not depend on how often β switches (the 8 Hz ripple with n_s = 8 equals that with n_s = 4).";
-const TRACKING_REASON_NOTE: &str = "A transient of the kept zero at −0.75 would decay as 0.75^k and be gone after a few seconds; the error persists to the end of the run. It is the gap between the heading and the modified output, (C − C_a)x, that follows the reference itself: the price of removing the zero at 1.50, which lies 0.1 from the unstable open-loop pole (the design point is 1.6 cm from where the unstable mode becomes unreachable).";
 
 /// The claims checked, in the paper's order.
 pub const CLAIMS: &[Claim] = &[
@@ -435,13 +449,13 @@ pub const CLAIMS: &[Claim] = &[
     // Case 3, d_cg = 0.15 m (Fig. 11).
     row("C3B.1", C3B, "larger tracking error than with d_cg = 0", ratio(HeadingTrackingError, Run, I815, I80), Larger),
     row("C3B.2", C3B, "the heading is rough and the error large in the initial period (only)", value(TrackingErrorShare, SecondHalf, I815), below(0.5)).note("The error over the second half of the run against the whole run's: it is not confined to the initial period."),
-    row("C3B.3", C3B, "(reason) because the zero dynamics (kept zero −0.75) are less stable than with d_cg = 0", value(TrackingErrorShare, SecondHalf, I815), below(0.01)).kind(Kind::Reason).note(TRACKING_REASON_NOTE),
+    row("C3B.3", C3B, "(reason) because the zero dynamics (kept zero −0.75) are less stable than with d_cg = 0", value(TrackingErrorShare, SecondHalf, I815), below(0.01)).kind(Kind::Reason).derived(DerivedNote::KeptZeroDynamics),
     // Case 4 (Figs. 12, 13).
     row("C4.1", C4, "intersample oscillations comparatively large (against 8 Hz)", ratio(Intersample, FromSample(2), I60, I80), Larger),
     row("C4.2", C4, "bias angle below 3°", value(MaxBias, Run, I60), below(3.0)),
     row("C4B.1", C4B, "larger intersample oscillations (against d_cg = 0)", ratio(Intersample, FromSample(2), I615, I60), Larger),
     row("C4B.2", C4B, "the controller for d_cg = 0 performs better", ratio(HeadingTrackingError, Run, I615, I60), Larger),
-    row("C4B.3", C4B, "(reason) the same zero dynamics as in Case 3", value(TrackingErrorShare, SecondHalf, I615), below(0.01)).kind(Kind::Reason).note(TRACKING_REASON_NOTE),
+    row("C4B.3", C4B, "(reason) the same zero dynamics as in Case 3", value(TrackingErrorShare, SecondHalf, I615), below(0.01)).kind(Kind::Reason).derived(DerivedNote::KeptZeroDynamics),
     // Conclusion.
     row("C7.1", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I80), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
     row("C7.2", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I815), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
@@ -777,8 +791,66 @@ fn judge(c: &Claim, cases: &[Evidence]) -> ClaimResult {
         holds,
         evaluated,
         close,
-        note: c.note.to_string(),
+        note: match c.derived_note {
+            Some(DerivedNote::KeptZeroDynamics) => {
+                let case = match c.quantity {
+                    Quantity::Value { case, .. } | Quantity::Ratio { case, .. } => case,
+                };
+                find(cases, case)
+                    .and_then(|e| kept_zero_note(e, holds))
+                    .unwrap_or_default()
+            }
+            None => c.note.to_string(),
+        },
     }
+}
+
+/// The note of [`DerivedNote::KeptZeroDynamics`] for an inverse case, from its design: `None`
+/// when the case has no inverse design with a kept and a removed zero.
+fn kept_zero_note(e: &Evidence, holds: bool) -> Option<String> {
+    let d = &e.case.design;
+    let kept = d.inverse.kept_zeros.iter().find(|z| z.im == 0.0)?.re;
+    let removed = d.inverse.removed_zeros.iter().find(|z| z.im == 0.0)?.re;
+    let t = e.case.sample_period_s;
+    let decay = if kept.abs() > 0.0 && kept.abs() < 1.0 {
+        format!(
+            " would decay as {:.2}^k, to 1 % in {:.1} s",
+            kept.abs(),
+            t * 0.01f64.ln() / kept.abs().ln()
+        )
+    } else {
+        " would not decay".to_string()
+    };
+    let persists = if holds {
+        ""
+    } else {
+        "; the error persists to the end of the run"
+    };
+    let pole = d
+        .poles
+        .iter()
+        .filter(|p| p.im == 0.0 && p.re.abs() > 1.0)
+        .map(|p| p.re)
+        .min_by(|a, b| (a - removed).abs().total_cmp(&(b - removed).abs()));
+    let near_pole = pole.map_or(String::new(), |p| {
+        format!(
+            ", which lies {:.2} from the unstable open-loop pole at {p:.4}",
+            (removed - p).abs()
+        )
+    });
+    let unreachable = d.stabilizability.map_or(String::new(), |s| {
+        format!(
+            " (the design point is {:.1} cm from where the unstable mode becomes unreachable)",
+            100.0 * s.distance_m.abs()
+        )
+    });
+    let note = format!(
+        "A transient of the kept zero at {kept:.4}{decay}{persists}. It is the gap between the \
+         heading and the modified output, (C − C_a)x, that follows the reference itself: the \
+         price of removing the zero at {removed:.4}{near_pole}{unreachable}."
+    );
+    // The only hyphens are the numbers' signs.
+    Some(note.replace('-', "−"))
 }
 
 fn is_strict(t: Test) -> bool {
