@@ -127,3 +127,47 @@ fn atlas_margin_maps_and_tradeoff_agree_with_single_point_analysis() {
             .contains("broken at the fin input β")
     );
 }
+
+#[test]
+fn the_unreachability_sentence_quotes_the_gain_curves() {
+    // The closed-loop spectral radius next to the line where the unstable mode becomes
+    // unreachable, as the committed atlas's own gain curves give it (not the pole's modulus).
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("reports/zero-atlas");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    let mut quoted = 0;
+    for p in r["paper_points"].as_array().unwrap() {
+        let (Some(d), true) = (
+            p["unreachable_d_cg_m"].as_f64(),
+            p["d_cg_m"].as_f64().unwrap() > 0.0,
+        ) else {
+            continue;
+        };
+        let f = p["freq_hz"].as_f64().unwrap();
+        let t = r["trajectories_dcg"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| (t["fixed"].as_f64().unwrap() - f).abs() < 1e-9)
+            .unwrap();
+        let values: Vec<f64> = t["values"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let i = (0..values.len())
+            .min_by(|&a, &b| (values[a] - d).abs().total_cmp(&(values[b] - d).abs()))
+            .unwrap();
+        let rho = t["spectral_radius"][i].as_f64().unwrap();
+        assert!(rho < 1.0);
+        assert!(
+            html.contains(&format!("{rho:.3} at {f} Hz")),
+            "ρ {rho:.3} at {f} Hz not quoted"
+        );
+        quoted += 1;
+    }
+    assert_eq!(quoted, 2);
+}

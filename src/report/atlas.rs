@@ -180,9 +180,39 @@ fn answer(r: &AtlasResults) -> Vec<String> {
             })
         })
         .collect();
+    // The closed-loop spectral radius on each gain curve at its point nearest the line.
+    let radii: Vec<String> = r
+        .paper_points
+        .iter()
+        .filter(|p| p.d_cg_m > 0.0)
+        .filter_map(|p| {
+            let d = p.unreachable_d_cg_m?;
+            let t = r
+                .trajectories_dcg
+                .iter()
+                .find(|t| r.trajectory_n_s == p.n_s && (t.fixed - p.freq_hz).abs() < 1e-9)?;
+            let i = (0..t.values.len())
+                .min_by(|&a, &b| (t.values[a] - d).abs().total_cmp(&(t.values[b] - d).abs()))?;
+            let rho = t.spectral_radius.get(i).copied().flatten()?;
+            Some(format!(
+                "{} at {} Hz, d_cg = {} m",
+                num(rho, 3),
+                p.freq_hz,
+                num(t.values[i], 4)
+            ))
+        })
+        .collect();
     if !paper.is_empty() || at(8.0).is_some() {
+        let radius = if radii.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", while the closed-loop spectral radius stays inside the circle (next to the line on the gain curves: {})",
+                radii.join("; ")
+            )
+        };
         out.push(format!(
-            "The unstable yaw mode becomes unreachable from β on the dashed line (n_s = 4 at the paper's frequencies: {}). There a zero of G(z) cancels the unstable pole, the LQR gain goes through ±∞ and the closed-loop spectral radius tends to the unstable pole's modulus: the paper's fins-forward cases sit next to it, which is why their LQR gains are far larger than with the fins at the cg.",
+            "The unstable yaw mode becomes unreachable from β on the dashed line (n_s = 4 at the paper's frequencies: {}). There a zero of G(z) cancels the unstable pole and the LQR gain goes through ±∞{radius}: the paper's fins-forward cases sit next to it, which is why their LQR gains are far larger than with the fins at the cg.",
             paper.join("; ")
         ));
     }
