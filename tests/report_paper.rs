@@ -478,3 +478,26 @@ fn the_zero_dynamics_notes_quote_their_own_case() {
         assert!(note.contains(&format!("zero at {removed}")), "{id}: {note}");
     }
 }
+
+#[test]
+fn the_readme_counts_the_committed_claims() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("reports/paper/results.json")).unwrap();
+    let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let claims = r["claims"].as_array().unwrap();
+    let holds = claims.iter().filter(|c| c["holds"] == true).count();
+    let readme = std::fs::read_to_string(root.join("README.md"))
+        .unwrap()
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    for quoted in [
+        format!("checked as {} rows", claims.len()),
+        format!(
+            "{holds} hold in this model and {} do not",
+            claims.len() - holds
+        ),
+    ] {
+        assert!(readme.contains(&quoted), "README should say \"{quoted}\"");
+    }
+}
