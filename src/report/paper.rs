@@ -425,7 +425,10 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                             format!("settles in {} s", num(t, 2))
                         }),
                     (None, Some(t)) => {
-                        format!("max |ψ − y_r| {}°", num(t.heading_error_run_deg, 2))
+                        format!(
+                            "max |ψ − y_r| {}° over the run",
+                            num(t.heading_error_run_deg, 2)
+                        )
                     }
                     _ => "—".to_string(),
                 },
@@ -912,8 +915,16 @@ fn case_metrics(c: &CaseResult) -> Vec<Row> {
             tiny_deg(t.sample_error_deg),
         );
         row(
-            "max |ψ(t) − y_r(t)|",
+            &format!(
+                "max |ψ(t) − y_r(t)|, t ≥ {} s (from sample {} on)",
+                num(t.from_sample as f64 * c.sample_period_s, 2),
+                t.from_sample
+            ),
             format!("{}°", num(t.heading_error_deg, 3)),
+        );
+        row(
+            "max |ψ(t) − y_r(t)| over the whole run",
+            format!("{}°", num(t.heading_error_run_deg, 3)),
         );
     }
     row("max |β|", format!("{}°", num(m.max_abs_bias_deg, 3)));
