@@ -175,3 +175,39 @@ fn zero_uncertainty_reproduces_the_nominal_design_at_every_point_and_on_the_atla
         }
     }
 }
+
+#[test]
+fn the_fans_draw_their_unstable_samples() {
+    // The captions count the unstable samples drawn in red: each has its diverging heading.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("reports/robustness/results.json")).unwrap();
+    let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut unstable = 0;
+    for p in r["points"].as_array().unwrap() {
+        for f in p["fan"].as_array().unwrap() {
+            let psi = f["psi_deg"].as_array().unwrap();
+            assert_eq!(psi.len(), f["t"].as_array().unwrap().len());
+            assert!(
+                !psi.is_empty(),
+                "{}: trace {} is empty",
+                p["name"],
+                f["index"]
+            );
+            if f["stable"] == false {
+                unstable += 1;
+                // It leaves the ±3ψ* window the figure clips at.
+                let peak = psi
+                    .iter()
+                    .map(|v| v.as_f64().unwrap().abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    peak > 45.0,
+                    "{}: trace {} peaks at {peak}",
+                    p["name"],
+                    f["index"]
+                );
+            }
+        }
+    }
+    assert!(unstable > 0);
+}

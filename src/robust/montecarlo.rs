@@ -540,35 +540,7 @@ impl Evaluator {
         let spectral_radius = self.radius_of(&model);
         let stable = spectral_radius < 1.0;
         let (step, margins) = if stable {
-            let mut ctrl = RealisticLqr::new(
-                self.lqr.gain,
-                self.req.step.setpoint_deg.to_radians(),
-                self.req.realism.clone(),
-                noise,
-            );
-            let realism = &self.req.realism;
-            let step = if realism.servo_tau_s.is_none() && !realism.disturbance.varies() {
-                if realism.disturbance.is_off() {
-                    step_figures(&plant, &p.fins, &model, &mut ctrl, &self.req.step, record)?
-                } else {
-                    // A constant current only: every interval is the same, the fast path holds.
-                    let fins = realism.disturbance.fins_with_current(&p.fins, p.d_cg);
-                    let current =
-                        PeriodMap::new(&plant, &fins, model.freq)?.discrete(model.n_s, p.d_cg)?;
-                    step_figures(&plant, &fins, &current, &mut ctrl, &self.req.step, record)?
-                }
-            } else {
-                let hybrid = self.req.realism.plant(
-                    &plant,
-                    &p.fins,
-                    model.freq,
-                    model.n_s,
-                    p.d_cg,
-                    self.req.step.points_per_period,
-                    noise,
-                )?;
-                step_figures_on(&hybrid, &model, &mut ctrl, &self.req.step, record)?
-            };
+            let step = self.step_of(&p, &plant, &model, noise, record)?;
             let m = margins::of_lqr(&self.lqr, &model);
             (
                 Some(step),
@@ -597,6 +569,75 @@ impl Evaluator {
     /// Sample `index`: its draw and figures.
     pub fn sample(&self, index: u64) -> Result<SampleRecord> {
         self.sample_with(index, None)
+    }
+
+    /// The step of the perturbed plant `p` under the nominal gain with the request's realism.
+    fn step_of(
+        &self,
+        p: &Perturbed,
+        plant: &crate::vehicle::YawModel,
+        model: &DiscreteModel,
+        noise: u64,
+        record: Option<&mut StepRecord>,
+    ) -> Result<StepFigures> {
+        let mut ctrl = RealisticLqr::new(
+            self.lqr.gain,
+            self.req.step.setpoint_deg.to_radians(),
+            self.req.realism.clone(),
+            noise,
+        );
+        let realism = &self.req.realism;
+        if realism.servo_tau_s.is_none() && !realism.disturbance.varies() {
+            if realism.disturbance.is_off() {
+                step_figures(plant, &p.fins, model, &mut ctrl, &self.req.step, record)
+            } else {
+                // A constant current only: every interval is the same, the fast path holds.
+                let fins = realism.disturbance.fins_with_current(&p.fins, p.d_cg);
+                let current =
+                    PeriodMap::new(plant, &fins, model.freq)?.discrete(model.n_s, p.d_cg)?;
+                step_figures(plant, &fins, &current, &mut ctrl, &self.req.step, record)
+            }
+        } else {
+            let hybrid = self.req.realism.plant(
+                plant,
+                &p.fins,
+                model.freq,
+                model.n_s,
+                p.d_cg,
+                self.req.step.points_per_period,
+                noise,
+            )?;
+            step_figures_on(&hybrid, model, &mut ctrl, &self.req.step, record)
+        }
+    }
+
+    /// Sample `index`'s headings and biases whatever its stability, for drawing: an unstable
+    /// sample's figures have no step, so it is run here (under the nominal gain it diverges).
+    /// A run whose bias stops being finite keeps what it recorded before; the record ends
+    /// at the first non-finite heading.
+    pub fn record_step(&self, index: u64, record: &mut StepRecord) -> Result<()> {
+        let d = &self.req.design;
+        let (delta, _) =
+            self.req
+                .uncertainty
+                .draw(self.req.seed, index, &d.vehicle, &d.fins, d.d_cg)?;
+        let p = self.perturb(&delta)?;
+        let (plant, model) = self.model(&p)?;
+        let run = self.step_of(
+            &p,
+            &plant,
+            &model,
+            noise_seed(self.req.seed, index),
+            Some(record),
+        );
+        if let Some(end) = record.psi.iter().position(|v| !v.is_finite()) {
+            record.psi.truncate(end);
+            record.t.truncate(end);
+        }
+        match run {
+            Err(e) if record.t.is_empty() => Err(e),
+            _ => Ok(()),
+        }
     }
 
     /// Sample `index`, with its step recorded.

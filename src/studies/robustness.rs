@@ -321,6 +321,10 @@ pub fn run(
         for index in 0..study.fan.min(req.samples) as u64 {
             let mut rec = StepRecord::default();
             let s = ev.sample_with(index, Some(&mut rec))?;
+            if !s.figures.stable {
+                // Its figures have no step: run it anyway, for the fan's unstable traces.
+                ev.record_step(index, &mut rec)?;
+            }
             let (t, psi) = crate::trace::decimate(
                 &rec.t,
                 &rec.psi.iter().map(|x| x.to_degrees()).collect::<Vec<_>>(),
