@@ -510,3 +510,33 @@ fn the_full_family_is_never_worse_and_says_which_family_met() {
         diagonal.worst_violation, full.worst_violation, full.family
     );
 }
+
+#[test]
+fn an_unmet_margin_spec_returns_the_best_design_evaluated() {
+    // Asked for 40° of phase margin with the step specs (not reachable), the tuner's
+    // best-found design must do at least as well as its own 35° design judged on the 40°
+    // specs (it used to return 0.297 and 0.316: a design settling in 5.84 s).
+    let settings = TuneSettings::default();
+    for d_cg in [0.0, 0.1] {
+        let point = common::spec(8.0, d_cg, 4);
+        let with = |pm: f64| TuneSpecs {
+            min_phase_margin_deg: Some(pm),
+            ..specs(4.5, 1.05)
+        };
+        let loose = tune(&point, &with(35.0), &settings).unwrap();
+        let strict = tune(&point, &with(40.0), &settings).unwrap();
+        assert_eq!(strict.status, TuneStatus::NotMet, "{}", strict.diagnosis());
+        let again = bauv::tune::evaluate(&point, &with(40.0), &settings, &loose.weights()).unwrap();
+        assert!(
+            strict.worst_violation <= again.worst_violation + 1e-12,
+            "d_cg {d_cg}: returned {} but the 35° design scores {}",
+            strict.worst_violation,
+            again.worst_violation
+        );
+        assert!(strict.worst_violation < 0.11, "{}", strict.worst_violation);
+        // `evaluate` judges exactly as `tune` does: the returned design scores its own value.
+        let same = bauv::tune::evaluate(&point, &with(40.0), &settings, &strict.weights()).unwrap();
+        assert_eq!(same.worst_violation, strict.worst_violation);
+        assert_eq!(same.specs, strict.specs);
+    }
+}

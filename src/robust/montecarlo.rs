@@ -460,6 +460,22 @@ pub struct RobustSummary {
     pub sensitivity: Vec<Sensitivity>,
 }
 
+/// A sampled plant prepared once (its exact discretization and zeros) so that many gains
+/// can be judged on it ([`Evaluator::figures_on`]), as a scenario set of robust tuning is.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Offsets δ, in the order of the uncertain parameters.
+    pub delta: Vec<f64>,
+    /// Some zero of its G(z) on or outside the unit circle (independent of the gain).
+    pub nonminimum_phase: bool,
+    /// Largest zero modulus.
+    pub max_zero_modulus: f64,
+    perturbed: Perturbed,
+    plant: crate::vehicle::YawModel,
+    model: DiscreteModel,
+    noise: u64,
+}
+
 /// The nominal design, ready to evaluate sampled plants.
 #[derive(Debug, Clone)]
 pub struct Evaluator {
@@ -534,14 +550,58 @@ impl Evaluator {
         noise: u64,
         record: Option<&mut StepRecord>,
     ) -> Result<SampleFigures> {
-        let p = self.perturb(delta)?;
-        let (plant, model) = self.model(&p)?;
+        self.figures_with(&self.scenario_of(delta, noise)?, record)
+    }
+
+    /// The same request with another nominal design (a gain designed on the nominal model,
+    /// as the vehicle would carry it).
+    pub fn with_design(&self, lqr: LqrDesign) -> Evaluator {
+        Evaluator {
+            req: self.req.clone(),
+            lqr,
+        }
+    }
+
+    /// The plant of offsets `delta` prepared for many gains (`noise` keys its sensor noise).
+    pub fn scenario_of(&self, delta: &[f64], noise: u64) -> Result<Scenario> {
+        let perturbed = self.perturb(delta)?;
+        let (plant, model) = self.model(&perturbed)?;
         let transfer = PulseTransfer::new(&model);
-        let spectral_radius = self.radius_of(&model);
+        Ok(Scenario {
+            delta: delta.to_vec(),
+            nonminimum_phase: !transfer.is_minimum_phase(),
+            max_zero_modulus: transfer.max_zero_modulus(),
+            perturbed,
+            plant,
+            model,
+            noise,
+        })
+    }
+
+    /// Draw `index` of the stream `seed` (not the request's), prepared for many gains: the
+    /// same plant and noise as sample `index` of a run with that seed.
+    pub fn scenario(&self, seed: u64, index: u64) -> Result<Scenario> {
+        let d = &self.req.design;
+        let (delta, _) = self
+            .req
+            .uncertainty
+            .draw(seed, index, &d.vehicle, &d.fins, d.d_cg)?;
+        self.scenario_of(&delta, noise_seed(seed, index))
+    }
+
+    /// Every figure of a prepared plant under this evaluator's gain; equal to
+    /// [`Evaluator::figures`] of its offsets.
+    pub fn figures_on(&self, s: &Scenario) -> Result<SampleFigures> {
+        self.figures_with(s, None)
+    }
+
+    fn figures_with(&self, s: &Scenario, record: Option<&mut StepRecord>) -> Result<SampleFigures> {
+        let (p, plant, model, noise) = (&s.perturbed, &s.plant, &s.model, s.noise);
+        let spectral_radius = self.radius_of(model);
         let stable = spectral_radius < 1.0;
         let (step, margins) = if stable {
-            let step = self.step_of(&p, &plant, &model, noise, record)?;
-            let m = margins::of_lqr(&self.lqr, &model);
+            let step = self.step_of(p, plant, model, noise, record)?;
+            let m = margins::of_lqr(&self.lqr, model);
             (
                 Some(step),
                 Some(LoopMargins {
@@ -559,8 +619,8 @@ impl Evaluator {
         Ok(SampleFigures {
             spectral_radius,
             stable,
-            nonminimum_phase: !transfer.is_minimum_phase(),
-            max_zero_modulus: transfer.max_zero_modulus(),
+            nonminimum_phase: s.nonminimum_phase,
+            max_zero_modulus: s.max_zero_modulus,
             step,
             margins,
         })

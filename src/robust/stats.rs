@@ -153,3 +153,257 @@ pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
         sxy / (sxx * syy).sqrt()
     }
 }
+
+/// ln Γ(x) for x > 0 (Lanczos, g = 7, nine terms: about 15 digits).
+pub fn ln_gamma(x: f64) -> f64 {
+    const G: f64 = 7.0;
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        // Reflection: Γ(x) Γ(1 − x) = π / sin(πx).
+        let pi = std::f64::consts::PI;
+        return (pi / (pi * x).sin()).abs().ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let mut a = C[0];
+    let t = x + G + 0.5;
+    for (i, c) in C.iter().enumerate().skip(1) {
+        a += c / (x + i as f64);
+    }
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
+}
+
+/// The regularized incomplete beta function I_x(a, b), a, b > 0, x in \[0, 1\]: the
+/// continued fraction of Numerical Recipes §6.4 evaluated by the modified Lentz method, on
+/// the side of x where it converges fast (I_x(a, b) = 1 − I_{1−x}(b, a)).
+pub fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    let front =
+        (ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln()).exp();
+    if x < (a + 1.0) / (a + b + 2.0) {
+        front * beta_fraction(x, a, b) / a
+    } else {
+        1.0 - front * beta_fraction(1.0 - x, b, a) / b
+    }
+}
+
+fn beta_fraction(x: f64, a: f64, b: f64) -> f64 {
+    const TINY: f64 = 1e-300;
+    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
+    let mut c = 1.0;
+    let mut d = 1.0 - qab * x / qap;
+    if d.abs() < TINY {
+        d = TINY;
+    }
+    d = 1.0 / d;
+    let mut h = d;
+    for m in 1..=10_000 {
+        let m = m as f64;
+        let m2 = 2.0 * m;
+        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        h *= d * c;
+        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < 1e-15 {
+            break;
+        }
+    }
+    h
+}
+
+/// P(X ≥ k) for X binomial(n, p): I_p(k, n − k + 1) (1 for k = 0).
+pub fn binomial_tail(k: usize, n: usize, p: f64) -> f64 {
+    if k == 0 {
+        return 1.0;
+    }
+    if k > n {
+        return 0.0;
+    }
+    incomplete_beta(p, k as f64, (n - k + 1) as f64)
+}
+
+/// The one-sided Clopper–Pearson lower confidence bound of a probability from k successes
+/// in n independent trials, at `confidence` (e.g. 0.95): the smallest p with
+/// P(X ≥ k | p) ≥ 1 − confidence, so that p ≥ bound with at least that confidence, whatever
+/// p is (an exact, conservative interval). 0 for k = 0; (1 − confidence)^{1/n} for k = n.
+pub fn clopper_pearson_lower(k: usize, n: usize, confidence: f64) -> f64 {
+    let alpha = 1.0 - confidence;
+    if k == 0 || n == 0 {
+        return 0.0;
+    }
+    if k >= n {
+        return alpha.powf(1.0 / n as f64);
+    }
+    // P(X ≥ k | p) rises with p: bisection to the last bit.
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if binomial_tail(k, n, mid) < alpha {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// The fewest trials whose all-successes lower bound at `confidence` reaches `probability`:
+/// ⌈ln(1 − confidence) / ln(probability)⌉ (the zero-failure Clopper–Pearson sample size).
+pub fn samples_to_certify(probability: f64, confidence: f64) -> usize {
+    ((1.0 - confidence).ln() / probability.ln()).ceil() as usize
+}
+
+/// A proportion with its one-sided Clopper–Pearson lower bound.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Certified {
+    /// Successes k.
+    pub count: usize,
+    /// Trials n.
+    pub of: usize,
+    /// k/n.
+    pub fraction: f64,
+    /// The confidence of the bound.
+    pub confidence: f64,
+    /// The one-sided Clopper–Pearson lower bound: p ≥ `lower` with that confidence.
+    pub lower: f64,
+}
+
+impl Certified {
+    /// k of n, bounded at `confidence`.
+    pub fn new(count: usize, of: usize, confidence: f64) -> Self {
+        Certified {
+            count,
+            of,
+            fraction: if of == 0 {
+                0.0
+            } else {
+                count as f64 / of as f64
+            },
+            confidence,
+            lower: clopper_pearson_lower(count, of, confidence),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// P(X ≥ k) by direct summation of the binomial probabilities.
+    fn tail_by_sum(k: usize, n: usize, p: f64) -> f64 {
+        let ln_choose = |n: usize, j: usize| {
+            ln_gamma(n as f64 + 1.0) - ln_gamma(j as f64 + 1.0) - ln_gamma((n - j) as f64 + 1.0)
+        };
+        (k..=n)
+            .map(|j| (ln_choose(n, j) + j as f64 * p.ln() + (n - j) as f64 * (1.0 - p).ln()).exp())
+            .sum()
+    }
+
+    #[test]
+    fn ln_gamma_matches_factorials() {
+        let mut f = 1.0f64;
+        for n in 1..=30 {
+            f *= n as f64;
+            let rel = (ln_gamma(n as f64 + 1.0) - f.ln()).abs() / f.ln().max(1.0);
+            assert!(rel < 1e-13, "{n}: {rel}");
+        }
+        // Γ(1/2) = √π.
+        assert!((ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_binomial_tail_agrees_with_the_sum() {
+        for &(k, n) in &[(1, 1), (3, 10), (15, 20), (40, 50), (95, 100), (2, 200)] {
+            for &p in &[0.01, 0.2, 0.5, 0.77, 0.99] {
+                let (a, b) = (binomial_tail(k, n, p), tail_by_sum(k, n, p));
+                assert!(
+                    (a - b).abs() < 1e-12 * b.max(1e-3),
+                    "{k}/{n} at {p}: {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_clopper_pearson_bound_solves_its_equation() {
+        for &(k, n) in &[(1, 10), (7, 10), (180, 200), (19_000, 20_000), (3, 1000)] {
+            let p = clopper_pearson_lower(k, n, 0.95);
+            assert!((binomial_tail(k, n, p) - 0.05).abs() < 1e-9, "{k}/{n}: {p}");
+            assert!(p < k as f64 / n as f64);
+        }
+        // All successes: 0.05^{1/n}; none: 0.
+        assert!((clopper_pearson_lower(20, 20, 0.95) - 0.05f64.powf(1.0 / 20.0)).abs() < 1e-15);
+        assert_eq!(clopper_pearson_lower(0, 20, 0.95), 0.0);
+        // Reference: 7 of 10 at 95 % one-sided, 0.393375783894587 (the root of
+        // I_p(7, 4) = 0.05 in 30-digit arithmetic).
+        assert!((clopper_pearson_lower(7, 10, 0.95) - 0.393_375_783_894_587).abs() < 1e-12);
+        assert_eq!(samples_to_certify(0.99, 0.95), 299);
+    }
+
+    #[test]
+    fn the_bound_covers_a_known_probability_at_its_rate() {
+        // 2000 experiments of n = 60 Bernoulli(0.8) trials (a fixed stream): the bound at
+        // 95 % lies at or below 0.8 in at least 95 % of them, less the sampling slack.
+        let mut state = 0x1234_5678_9abc_def0u64;
+        let mut covered = 0;
+        let runs = 2000;
+        for _ in 0..runs {
+            let mut k = 0;
+            for _ in 0..60 {
+                state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut z = state;
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                z ^= z >> 31;
+                if ((z >> 11) as f64 / (1u64 << 53) as f64) < 0.8 {
+                    k += 1;
+                }
+            }
+            if clopper_pearson_lower(k, 60, 0.95) <= 0.8 {
+                covered += 1;
+            }
+        }
+        let rate = covered as f64 / runs as f64;
+        // Exact: the bound is conservative, so the rate is ≥ 0.95 up to ±3σ of 2000 runs.
+        assert!(
+            rate >= 0.95 - 3.0 * (0.95f64 * 0.05 / 2000.0).sqrt(),
+            "{rate}"
+        );
+    }
+}

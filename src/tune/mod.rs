@@ -32,6 +32,12 @@
 //! ([`SteadyState`]): if the heading swings out of the band there even with the transient
 //! gone, no loop with integral action settles and `settle_s` is binding with that reason.
 //!
+//! The returned design is the best, by the merit of [`verdict`], of every design the run
+//! judged: every point of the global stage, every trial step of each refinement, of the
+//! relaxation bisection (which loosens every spec by λ of its scale, the margin specs
+//! included) and of the polish. When the specs cannot all be met it is the incumbent of
+//! smallest largest normalized violation, never worse than a design the run passed through.
+//!
 //! The returned gain is always the DARE gain of the returned weights.
 //!
 //! Here: the specs, settings, outcome and the entry point [`tune`]. `grid` holds the step on
@@ -680,6 +686,8 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
     let eval = Evaluator::new(&grid, limits);
     let mut relax_evaluations = 0;
     let mut candidates: Vec<Candidate> = global.iter().take(1).cloned().collect();
+    // Every other design the refinements passed through, judged at the end.
+    let mut passed: Vec<Vec<f64>> = Vec::new();
     let mut iterations = 0;
     let with_margin = |m: &Merit| m.met && m.worst <= -settings.margin;
     if !candidates.first().is_some_and(|c| with_margin(&c.merit)) {
@@ -688,7 +696,7 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
         starts.extend(inverse.as_ref().map(refine::log_q));
         let refined = refine::from_starts(&eval, &starts, settings);
         iterations += refined.iter().map(|r| r.iterations).sum::<usize>();
-        let thetas: Vec<Vec<f64>> = refined.into_iter().map(|r| r.theta).collect();
+        let thetas = ends_and_path(refined, &mut passed);
         candidates.extend(with_merits(&judge, thetas));
     }
     global::rank(&mut candidates);
@@ -705,13 +713,21 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
                 margin: 0.0,
                 ..*settings
             };
-            let starts = distinct(&candidates, 2);
+            // From the best two ends and the best two designs passed through.
+            let mut starts = distinct(&candidates, 2);
+            let mut judged = with_merits(&judge, passed.clone());
+            global::rank(&mut judged);
+            for t in distinct(&judged, 2) {
+                if !starts.contains(&t) {
+                    starts.push(t);
+                }
+            }
             let refined = refine::from_starts(&eval_relaxed, &starts, &exact);
             iterations += refined.iter().map(|r| r.iterations).sum::<usize>();
             relax_evaluations += eval_relaxed
                 .count
                 .load(std::sync::atomic::Ordering::Relaxed);
-            let thetas: Vec<Vec<f64>> = refined.into_iter().map(|r| r.theta).collect();
+            let thetas = ends_and_path(refined, &mut passed);
             candidates.extend(with_merits(&judge, thetas));
             global::rank(&mut candidates);
             let best = candidates[0].merit;
@@ -726,6 +742,10 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
             }
         }
     }
+
+    // Any design a refinement passed through that beats its end joins the candidates.
+    candidates.extend(with_merits(&judge, std::mem::take(&mut passed)));
+    global::rank(&mut candidates);
 
     // 6. Polish the best on the merit itself, derivative-free (a met design gains margin).
     let mut polish_evaluations = 0;
@@ -747,7 +767,7 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
             .collect();
         let refined = refine::from_starts(&eval, &starts, settings);
         iterations += refined.iter().map(|r| r.iterations).sum::<usize>();
-        let thetas: Vec<Vec<f64>> = refined.into_iter().map(|r| r.theta).collect();
+        let thetas = ends_and_path(refined, &mut passed);
         candidates.extend(with_merits(&judge, thetas));
         global::rank(&mut candidates);
         if candidates[0].theta.len() > 4 && !with_margin(&candidates[0].merit) {
@@ -757,6 +777,8 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
             global::rank(&mut candidates);
         }
     }
+    candidates.extend(with_merits(&judge, std::mem::take(&mut passed)));
+    global::rank(&mut candidates);
     let evaluations = global_evaluations
         + polish_evaluations
         + relax_evaluations
@@ -794,8 +816,48 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
     Ok(outcome)
 }
 
+/// The specs judged on given weights, as [`tune`] judges the design it returns (the hybrid
+/// simulation of the step and the loop margins): `status` is `Met` or `NotMet`, or
+/// `NoStabilizingDesign`; nothing is searched.
+pub fn evaluate(
+    point: &DesignSpec,
+    specs: &TuneSpecs,
+    settings: &TuneSettings,
+    weights: &LqrWeights,
+) -> Result<TuneOutcome> {
+    specs.validate("")?;
+    settings.validate("")?;
+    weights.validate()?;
+    let step = specs.step(settings);
+    let model = point.plant()?;
+    let discrete = discretize(&model, &point.fins, point.freq, point.n_s, point.d_cg)?;
+    let plant = HybridPlant::new(
+        &model,
+        &point.fins,
+        point.freq,
+        point.n_s,
+        point.d_cg,
+        step.points_per_period,
+    )?;
+    let judged = Judged {
+        plant: &plant,
+        discrete: &discrete,
+        specs,
+        step: &step,
+    };
+    judged.finish(Ending {
+        status: TuneStatus::Met,
+        weights: *weights,
+        design: None,
+        binding: Vec::new(),
+        inverse_lqr: None,
+        iterations: 0,
+        worst_violation: f64::NAN,
+    })
+}
+
 /// Bisection steps on the relaxation of specs not met.
-const RELAX_STEPS: usize = 3;
+const RELAX_STEPS: usize = 6;
 
 /// Every spec relaxed by λ of its scale (see [`verdict`]): a design's largest normalized
 /// violation is at most λ exactly when it meets these.
@@ -810,6 +872,9 @@ fn relax(specs: &TuneSpecs, lambda: f64) -> TuneSpecs {
         pole_radius: specs
             .pole_radius
             .map(|r| (r + lambda * (1.0 - r)).min(1.0 - 1e-9)),
+        // A lower bound's violation is (required − achieved)/required.
+        min_phase_margin_deg: specs.min_phase_margin_deg.map(|p| p * (1.0 - lambda)),
+        min_disk_margin: specs.min_disk_margin.map(|d| d * (1.0 - lambda)),
         ..*specs
     }
 }
@@ -831,6 +896,18 @@ fn distinct(c: &[Candidate], n: usize) -> Vec<Vec<f64>> {
         }
     }
     out
+}
+
+/// The refinements' ends, to be judged now; the other designs they passed through go to
+/// `passed`, judged before the polish so the best of them can win.
+fn ends_and_path(refined: Vec<refine::Refined>, passed: &mut Vec<Vec<f64>>) -> Vec<Vec<f64>> {
+    refined
+        .into_iter()
+        .map(|r| {
+            passed.extend(r.path.into_iter().filter(|t| *t != r.theta));
+            r.theta
+        })
+        .collect()
 }
 
 /// θs with their merit on the fast evaluator.

@@ -130,7 +130,12 @@ fn bounds(i: usize) -> (f64, f64) {
 
 /// Where a refinement ended.
 pub(super) struct Refined {
+    /// The last accepted step.
     pub(super) theta: Vec<f64>,
+    /// Every design the run judged, the start and each trial step, in order: the tuner
+    /// ranks them all on its merit, so the design it returns is never worse than one the
+    /// refinement passed through.
+    pub(super) path: Vec<Vec<f64>>,
     /// Trust-region LP steps taken.
     pub(super) iterations: usize,
 }
@@ -160,6 +165,7 @@ pub(super) fn from_starts(
 
 /// Trust-region LP steps from `theta` until the margin is reached or no step improves.
 fn refine(eval: &Evaluator, mut theta: Vec<f64>, settings: &TuneSettings) -> Refined {
+    let mut path = vec![theta.clone()];
     let mut best = eval.response(&theta);
     let mut merit = best.as_ref().map_or(f64::INFINITY, |(_, r)| eval.merit(r));
     let mut radius = 1.0;
@@ -181,6 +187,7 @@ fn refine(eval: &Evaluator, mut theta: Vec<f64>, settings: &TuneSettings) -> Ref
             })
             .collect();
         let candidate = eval.response(&trial);
+        path.push(trial.clone());
         let m = candidate
             .as_ref()
             .map_or(f64::INFINITY, |(_, r)| eval.merit(r));
@@ -201,7 +208,11 @@ fn refine(eval: &Evaluator, mut theta: Vec<f64>, settings: &TuneSettings) -> Ref
             radius *= 0.35;
         }
     }
-    Refined { theta, iterations }
+    Refined {
+        theta,
+        path,
+        iterations,
+    }
 }
 
 struct Step {
