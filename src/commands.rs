@@ -809,6 +809,8 @@ pub struct TuneRequest {
     pub specs: TuneSpecs,
     /// Horizon and resolution.
     pub settings: TuneSettings,
+    /// Tune for the uncertain vehicle (`--robust`).
+    pub robust: Option<crate::tune::RobustTuning>,
     /// Print JSON instead of a table.
     pub json: bool,
 }
@@ -849,6 +851,37 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
         weights: LqrWeights::default(),
         ..DesignSpec::default()
     };
+    if let Some(robust) = &req.robust {
+        let outcome =
+            crate::tune::tune_robust(&point, &req.specs, &req.settings, robust).map_err(|e| {
+                let crate::Error::InvalidParameter { ref field, .. } = e;
+                match robust_tune_option(field) {
+                    Some(o) => CommandError::option(o, e),
+                    None => option(e),
+                }
+            })?;
+        let text = if req.json {
+            serde_json::to_string_pretty(&outcome)
+                .map_err(|e| CommandError::Failed(e.to_string()))?
+                + "\n"
+        } else {
+            text::robust_tune_table(&outcome)
+        };
+        out(stdout, &text)?;
+        return match outcome.status {
+            crate::tune::RobustTuneStatus::Met => Ok(()),
+            crate::tune::RobustTuneStatus::NotCertified => Err(CommandError::Failed(format!(
+                "not certified: P(all specs) ≥ {:.4} with {} % confidence on {} validation samples, below the required {}",
+                outcome.validation.robust.joint.lower,
+                outcome.validation.confidence * 100.0,
+                outcome.validation.samples,
+                outcome.min_probability.unwrap_or(0.0)
+            ))),
+            crate::tune::RobustTuneStatus::NominalNotMet => {
+                Err(CommandError::Failed(outcome.nominal.diagnosis()))
+            }
+        };
+    }
     let outcome = crate::tune::tune(&point, &req.specs, &req.settings)?;
     let text = if req.json {
         serde_json::to_string_pretty(&outcome).map_err(|e| CommandError::Failed(e.to_string()))?
@@ -872,6 +905,24 @@ pub struct RobustCommand {
     pub json: bool,
     /// Evaluate only this shard and write its samples to the file.
     pub shard: Option<(Shard, PathBuf)>,
+}
+
+/// The `bauv tune --robust` option of a field of a robust tuning request.
+fn robust_tune_option(field: &str) -> Option<&'static str> {
+    Some(match field.trim_start_matches("robust.") {
+        "confidence" => "confidence",
+        "min_probability" => "min-probability",
+        "validation_samples" | "samples" => "validation-samples",
+        "scenarios" => "scenarios",
+        "analysis_samples" => "analysis-samples",
+        "max_rounds" => "rounds",
+        "tuning_seed" => "tuning-seed",
+        "seed" => "seed",
+        "family" => "family",
+        "max_bias_deg" if field.starts_with("realism") => "saturation-deg",
+        "specs" => return None,
+        f => return robust_option(f),
+    })
 }
 
 /// The command-line option of a field of a Monte Carlo request.

@@ -218,6 +218,130 @@ struct TuneArgs {
     /// Print one JSON object instead of a table
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    robust: RobustTuneArgs,
+}
+
+/// The options of `bauv tune --robust`.
+#[derive(Args, Debug)]
+struct RobustTuneArgs {
+    /// Tune for the uncertain vehicle: the nominal specs held, a probability under
+    /// --uniform/--normal maximized, and certified on an independent validation sample
+    #[arg(long, help_heading = "Robust tuning")]
+    robust: bool,
+    /// Uniform uncertainties NAME=H,... (as `bauv robust`)
+    #[arg(
+        long,
+        value_name = "NAME=H,..",
+        requires = "robust",
+        help_heading = "Robust tuning"
+    )]
+    uniform: Option<String>,
+    /// Normal uncertainties NAME=S,... (as `bauv robust`)
+    #[arg(
+        long,
+        value_name = "NAME=S,..",
+        requires = "robust",
+        help_heading = "Robust tuning"
+    )]
+    normal: Option<String>,
+    /// What is optimized: the probability that every spec holds, that the loop is stable, or
+    /// the nominal specs with P(all specs) ≥ --min-probability
+    #[arg(long, value_name = "OBJECTIVE", default_value = "specs", value_parser = ["specs", "stable", "min-probability"], requires = "robust", help_heading = "Robust tuning")]
+    objective: String,
+    /// The required probability that every spec holds (with --objective min-probability)
+    #[arg(long, value_name = "P", value_parser = finite, allow_negative_numbers = true, requires = "robust", help_heading = "Robust tuning")]
+    min_probability: Option<f64>,
+    /// Confidence of the one-sided Clopper–Pearson lower bounds
+    #[arg(long, value_name = "C", default_value = "0.95", value_parser = finite, allow_negative_numbers = true, help_heading = "Robust tuning")]
+    confidence: f64,
+    /// Validation samples, drawn from the stream of --seed (the samples of `bauv robust --seed`)
+    #[arg(
+        long,
+        value_name = "N",
+        default_value = "20000",
+        help_heading = "Robust tuning"
+    )]
+    validation_samples: usize,
+    /// Seed of the validation stream
+    #[arg(
+        long,
+        value_name = "S",
+        default_value = "1",
+        help_heading = "Robust tuning"
+    )]
+    seed: u64,
+    /// Seed of the tuning scenarios and analysis samples (independent of --seed)
+    #[arg(
+        long,
+        value_name = "S",
+        default_value = "2",
+        help_heading = "Robust tuning"
+    )]
+    tuning_seed: u64,
+    /// Initial scenarios [default: from the scenario bound (2/ε)(ln(1/β) + 4)]
+    #[arg(long, value_name = "N", help_heading = "Robust tuning")]
+    scenarios: Option<usize>,
+    /// Analysis samples per round
+    #[arg(
+        long,
+        value_name = "N",
+        default_value = "1000",
+        help_heading = "Robust tuning"
+    )]
+    analysis_samples: usize,
+    /// Rounds of optimize–analyse–enrich at most
+    #[arg(
+        long,
+        value_name = "N",
+        default_value = "4",
+        help_heading = "Robust tuning"
+    )]
+    rounds: usize,
+    /// Fin bias saturation |β| ≤ B in every sampled step [deg]
+    #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true, help_heading = "Robust tuning")]
+    saturation_deg: Option<f64>,
+    /// Largest change of β per switch in every sampled step [deg]
+    #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true, help_heading = "Robust tuning")]
+    rate_limit_deg: Option<f64>,
+    /// Heading sensor noise σ in every sampled step [deg]
+    #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true, help_heading = "Robust tuning")]
+    noise_deg: f64,
+    /// One sample of computation delay in every sampled step
+    #[arg(long, help_heading = "Robust tuning")]
+    delay: bool,
+}
+
+impl RobustTuneArgs {
+    fn tuning(&self) -> Result<Option<bauv::tune::RobustTuning>, CommandError> {
+        use bauv::tune::{Objective, RobustTuning};
+        if !self.robust {
+            return Ok(None);
+        }
+        Ok(Some(RobustTuning {
+            uncertainty: uncertainty(&self.uniform, &self.normal)?,
+            realism: bauv::robust::Realism {
+                max_bias_deg: self.saturation_deg,
+                rate_limit_deg: self.rate_limit_deg,
+                noise_deg: self.noise_deg,
+                delay: self.delay,
+                ..Default::default()
+            },
+            objective: match self.objective.as_str() {
+                "stable" => Objective::Stable,
+                "min-probability" => Objective::MinProbability,
+                _ => Objective::SpecsHold,
+            },
+            min_probability: self.min_probability,
+            confidence: self.confidence,
+            scenarios: self.scenarios,
+            analysis_samples: self.analysis_samples,
+            max_rounds: self.rounds,
+            validation_samples: self.validation_samples,
+            seed: self.seed,
+            tuning_seed: self.tuning_seed,
+        }))
+    }
 }
 
 #[derive(Args, Debug)]
@@ -807,7 +931,7 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
             }
             Ok(())
         }
-        Command::Tune(a) => commands::tune(&a.request(), stdout),
+        Command::Tune(a) => commands::tune(&a.request()?, stdout),
         Command::Robust(a) => {
             if let Some(line) = commands::robust(&a.request()?, stdout)? {
                 note(&line);
@@ -1004,9 +1128,9 @@ impl SweepArgs {
 }
 
 impl TuneArgs {
-    fn request(&self) -> TuneRequest {
+    fn request(&self) -> Result<TuneRequest, CommandError> {
         use bauv::tune::{TuneSettings, TuneSpecs};
-        TuneRequest {
+        Ok(TuneRequest {
             freq: self.freq,
             d_cg: self.dcg,
             n_s: self.ns,
@@ -1030,8 +1154,9 @@ impl TuneArgs {
                 },
                 ..TuneSettings::default()
             },
+            robust: self.robust.tuning()?,
             json: self.json,
-        }
+        })
     }
 }
 

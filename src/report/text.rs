@@ -363,6 +363,104 @@ pub fn tune_table(o: &TuneOutcome) -> String {
     s
 }
 
+/// The table of `bauv tune --robust`: both designs side by side, nominally and on the
+/// validation sample, with each probability's one-sided lower bound.
+pub fn robust_tune_table(o: &crate::tune::RobustTuneOutcome) -> String {
+    use crate::tune::RobustTuneStatus;
+    let mut s = String::new();
+    let v = &o.validation;
+    let status = match o.status {
+        RobustTuneStatus::Met => "nominal specs met",
+        RobustTuneStatus::NotCertified => "nominal specs met; required probability not certified",
+        RobustTuneStatus::NominalNotMet => "nominal specs not met",
+    };
+    s.push_str(&format!("status         {status}\n"));
+    s.push_str(&format!("objective      {}", o.objective.name()));
+    if let Some(p) = o.min_probability {
+        s.push_str(&format!(" ≥ {p}"));
+    }
+    s.push('\n');
+    let w = |q: [f64; 4], mu: f64| {
+        format!(
+            "q = ({:.4e}, {:.4e}, {:.4e}, {:.4e}), μ = {mu}",
+            q[0], q[1], q[2], q[3]
+        )
+    };
+    s.push_str(&format!("robust         {}\n", w(o.robust.q, o.robust.mu)));
+    s.push_str(&format!(
+        "nominal        {}\n",
+        w(o.nominal.q, o.nominal.mu)
+    ));
+    s.push_str(&format!(
+        "scenarios      {} → {} over {} rounds ({}); analysis {} samples per round\n",
+        o.scenarios.initial,
+        o.scenarios.last,
+        o.scenarios.rounds.len(),
+        o.scenarios.rule,
+        o.scenarios.analysis_samples
+    ));
+    s.push_str("nominal model        robust      nominal\n");
+    for (name, c) in o.robust.specs.entries() {
+        let other = o
+            .nominal
+            .specs
+            .entries()
+            .into_iter()
+            .find(|(n, _)| *n == name)
+            .and_then(|(_, c)| c.achieved);
+        let cell = |a: Option<f64>| a.map_or("never".to_string(), |a| format!("{a:.4}"));
+        s.push_str(&format!(
+            "{name:<20} {:>7} {:>12}\n",
+            cell(c.achieved),
+            cell(other)
+        ));
+    }
+    let margin = |o: &TuneOutcome| {
+        o.margins
+            .and_then(|m| m.phase_margin_deg)
+            .map_or("-".to_string(), |p| format!("{p:.2}°"))
+    };
+    s.push_str(&format!(
+        "phase margin         {:>7} {:>12}\n",
+        margin(&o.robust),
+        margin(&o.nominal)
+    ));
+    s.push_str(&format!(
+        "validation ({} samples, seed {}; fraction [one-sided {} % lower bound])\n",
+        v.samples,
+        v.seed,
+        v.confidence * 100.0
+    ));
+    let p = |c: &crate::robust::stats::Certified| format!("{:.4} [{:.4}]", c.fraction, c.lower);
+    s.push_str(&format!(
+        "{:<20} {:>17} {:>17}\n",
+        "P(stable)",
+        p(&v.robust.stable),
+        p(&v.nominal.stable)
+    ));
+    for (r, n) in v.robust.specs.iter().zip(&v.nominal.specs) {
+        s.push_str(&format!(
+            "{:<20} {:>17} {:>17}\n",
+            format!("P({})", r.spec.figure.name()),
+            p(&r.holds),
+            p(&n.holds)
+        ));
+    }
+    s.push_str(&format!(
+        "{:<20} {:>17} {:>17}\n",
+        "P(all specs)",
+        p(&v.robust.joint),
+        p(&v.nominal.joint)
+    ));
+    if let Some(w) = v.robust.worst.first() {
+        s.push_str(&format!(
+            "worst validation sample of the robust design: #{} (normalized violation {:.4})\n",
+            w.index, w.violation
+        ));
+    }
+    s
+}
+
 /// The one-line summary of a set-point step (`bauv simulate --csv` prints it).
 pub fn step_summary(m: &StepFigures) -> String {
     let settle = m

@@ -724,7 +724,8 @@ impl Evaluator {
             .collect::<Result<Vec<_>>>()
     }
 
-    fn parameters(&self, delta: &[f64]) -> Vec<ParamValue> {
+    /// The parameters of offsets `delta`: each offset with the value it gives.
+    pub fn parameters(&self, delta: &[f64]) -> Vec<ParamValue> {
         let v = &self.req.design.vehicle;
         self.req
             .uncertainty

@@ -51,10 +51,12 @@ mod grid;
 mod inverse_lqr;
 mod limits;
 mod refine;
+pub mod robust;
 mod sobol;
 mod verdict;
 
 pub use baseline::{RandomSearch, random_search};
+pub use robust::{Objective, RobustTuneOutcome, RobustTuneStatus, RobustTuning, tune_robust};
 pub use verdict::MET_TOLERANCE;
 
 use serde::{Deserialize, Serialize};
