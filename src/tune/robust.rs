@@ -14,7 +14,8 @@
 //! The method, after the scenario approach and MATLAB's `systune` with uncertain models:
 //!
 //! 1. **Nominal first.** [`super::tune`] on the nominal model; its design is the start and
-//!    the comparison. If it does not meet the specs, neither can a robust design.
+//!    the comparison. If it does not meet the specs, neither can a robust design; without
+//!    uncertainty (no parameter of nonzero width) it is the robust design.
 //! 2. **A scenario set.** N plants drawn from the tuning stream (a seed stream of its own),
 //!    each discretized exactly once. N follows the scenario bound of Calafiore and Campi
 //!    (2006) for d = 4 decision variables, N ≥ (2/ε)(ln(1/β) + d), with β = 1 − confidence
@@ -757,10 +758,20 @@ pub fn tune_robust(
     };
     let initial = robust.scenario_count();
     let rule = robust.scenario_rule();
-    if nominal.status != TuneStatus::Met {
+    // Without uncertainty every sampled plant is the nominal one: the nominal design is the
+    // answer, and so is a nominal design that does not meet the specs.
+    let certain = robust.uncertainty.0.iter().all(|u| u.bound() == 0.0);
+    if nominal.status != TuneStatus::Met || certain {
         let nominal_p = validate(nominal_weights)?;
+        let status = match (nominal.status, robust.min_probability) {
+            (TuneStatus::Met, Some(p)) if nominal_p.joint.lower < p => {
+                RobustTuneStatus::NotCertified
+            }
+            (TuneStatus::Met, _) => RobustTuneStatus::Met,
+            _ => RobustTuneStatus::NominalNotMet,
+        };
         return Ok(RobustTuneOutcome {
-            status: RobustTuneStatus::NominalNotMet,
+            status,
             objective: robust.objective,
             min_probability: robust.min_probability,
             robust: nominal.clone(),

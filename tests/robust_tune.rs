@@ -1,0 +1,303 @@
+//! Robust tuning: the nominal specs held, the spec probability raised on plants the tuning
+//! never saw, certified by Clopper–Pearson bounds that cover at their stated rate, from a
+//! validation stream independent of the tuning stream.
+
+mod common;
+
+use bauv::robust::montecarlo::{Evaluator, Figure, RobustRequest, Spec};
+use bauv::robust::{Distribution, Uncertainty};
+use bauv::tune::robust::{sample_specs, validation};
+use bauv::tune::{
+    Objective, RobustTuneOutcome, RobustTuneStatus, RobustTuning, TuneSettings, TuneSpecs,
+    TuneStatus, tune, tune_robust,
+};
+
+/// The issue's six parameters, uniform ±20 %.
+fn six() -> Uncertainty {
+    let mut u = Uncertainty::none();
+    u.push_list(
+        Distribution::Uniform,
+        "y_v=0.2,y_r=0.2,n_v=0.2,n_r=0.2,f_b=0.2,m_b=0.2",
+    )
+    .unwrap();
+    u
+}
+
+fn specs(settle: f64, bias: f64) -> TuneSpecs {
+    TuneSpecs {
+        settle_s: Some(settle),
+        max_bias_deg: Some(bias),
+        ..TuneSpecs::default()
+    }
+}
+
+/// A small run: few scenarios, one short round, a small validation.
+fn small(tuning_seed: u64) -> RobustTuning {
+    RobustTuning {
+        uncertainty: six(),
+        scenarios: Some(40),
+        analysis_samples: 60,
+        max_rounds: 2,
+        validation_samples: 300,
+        tuning_seed,
+        ..RobustTuning::default()
+    }
+}
+
+fn run(freq: f64, s: &TuneSpecs, r: &RobustTuning) -> RobustTuneOutcome {
+    tune_robust(&common::spec(freq, 0.0, 4), s, &TuneSettings::default(), r).unwrap()
+}
+
+#[test]
+fn zero_uncertainty_gives_the_nominal_design() {
+    let s = specs(4.5, 1.05);
+    let r = RobustTuning {
+        uncertainty: Uncertainty::none(),
+        ..small(2)
+    };
+    let o = run(8.0, &s, &r);
+    let nominal = tune(&common::spec(8.0, 0.0, 4), &s, &TuneSettings::default()).unwrap();
+    assert_eq!(o.status, RobustTuneStatus::Met);
+    assert_eq!(o.robust.q, nominal.q);
+    assert_eq!(o.robust.mu, nominal.mu);
+    assert_eq!(o.nominal, nominal);
+    // Every validation plant is the nominal one: all or nothing, and here all.
+    assert_eq!(o.validation.robust.stable.count, 300);
+    assert_eq!(o.validation.robust, o.validation.nominal);
+}
+
+#[test]
+fn the_validation_stream_is_bauv_robusts_and_independent_of_the_tuning_seed() {
+    let s = specs(4.5, 1.05);
+    let a = run(8.0, &s, &small(2));
+    let b = run(8.0, &s, &small(3));
+    // The tuning seed changes the scenarios, never the validation plants: the nominal
+    // design's validation is the same value for value.
+    assert_eq!(a.validation.nominal, b.validation.nominal);
+    assert_ne!(a.scenarios.tuning_seed, b.scenarios.tuning_seed);
+    for o in [&a, &b] {
+        assert_eq!(o.robust.status, TuneStatus::Met, "{}", o.robust.diagnosis());
+        // The validation is exactly `bauv robust --seed 1` on the returned weights.
+        let req = RobustRequest {
+            design: bauv::DesignSpec {
+                weights: o.robust.weights(),
+                ..common::spec(8.0, 0.0, 4)
+            },
+            uncertainty: six(),
+            samples: 300,
+            seed: 1,
+            specs: sample_specs(&s),
+            ..RobustRequest::default()
+        };
+        let summary = bauv::robust::montecarlo::run(&req).unwrap();
+        assert_eq!(summary.stable_count, o.validation.robust.stable.count);
+        for (m, v) in summary.specs.iter().zip(&o.validation.robust.specs) {
+            assert_eq!(m.spec, v.spec);
+            assert_eq!(m.holds.count, v.holds.count);
+        }
+        // The joint count from the samples themselves.
+        let ev = Evaluator::new(&req).unwrap();
+        let joint = ev
+            .samples(0..300)
+            .unwrap()
+            .iter()
+            .filter(|r| req.specs.iter().all(|sp| r.figures.meets(sp)))
+            .count();
+        assert_eq!(joint, o.validation.robust.joint.count);
+        let lower = o.validation.robust.joint.lower;
+        assert!(lower < o.validation.robust.joint.fraction && lower >= 0.0);
+    }
+}
+
+#[test]
+fn the_same_request_gives_the_same_bytes() {
+    let s = specs(4.5, 1.05);
+    let a = serde_json::to_string(&run(8.0, &s, &small(5))).unwrap();
+    let b = serde_json::to_string(&run(8.0, &s, &small(5))).unwrap();
+    assert_eq!(a, b);
+    let back: RobustTuneOutcome = serde_json::from_str(&a).unwrap();
+    assert_eq!(serde_json::to_string(&back).unwrap(), a);
+}
+
+#[test]
+fn the_lower_bounds_cover_a_known_probability_at_their_rate() {
+    // One parameter, n_r uniform ±20 %; the spec ρ ≤ ρ(δ = 0.1) holds exactly on one side
+    // of δ = 0.1 when ρ is monotone in δ, so its probability is known: 0.75 or 0.25.
+    let mut u = Uncertainty::none();
+    u.push_list(Distribution::Uniform, "n_r=0.2").unwrap();
+    let base = RobustRequest {
+        design: common::spec(8.0, 0.0, 4),
+        uncertainty: u,
+        samples: 40,
+        ..RobustRequest::default()
+    };
+    let ev = Evaluator::new(&base).unwrap();
+    let radius: Vec<f64> = (0..=40)
+        .map(|i| ev.radius(&[-0.2 + 0.01 * i as f64]).unwrap())
+        .collect();
+    let rising = radius.windows(2).all(|w| w[1] > w[0]);
+    let falling = radius.windows(2).all(|w| w[1] < w[0]);
+    assert!(rising || falling, "{radius:?}");
+    let bound = ev.radius(&[0.1]).unwrap();
+    let p = if rising { 0.75 } else { 0.25 };
+    let spec = [Spec {
+        figure: Figure::SpectralRadius,
+        bound,
+    }];
+    let runs = 300;
+    let mut covered = 0;
+    let mut mean = 0.0;
+    for seed in 1..=runs {
+        let req = RobustRequest {
+            seed,
+            specs: spec.to_vec(),
+            ..base.clone()
+        };
+        let v = validation(&req, &spec, 0.95).unwrap();
+        mean += v.joint.fraction / runs as f64;
+        if v.joint.lower <= p {
+            covered += 1;
+        }
+    }
+    // The estimate is unbiased, and the 95 % bound covers in at least 95 % of the runs
+    // (Clopper–Pearson is conservative) less three standard errors of 300 runs.
+    assert!((mean - p).abs() < 0.02, "{mean} vs {p}");
+    let rate = covered as f64 / runs as f64;
+    assert!(
+        rate >= 0.95 - 3.0 * (0.95f64 * 0.05 / 300.0).sqrt(),
+        "{rate}"
+    );
+}
+
+#[test]
+fn the_issue_rows_reach_the_outside_search_on_independent_samples() {
+    // Outside search over q with the specs met nominally (20 000 fresh samples): 0.358 at
+    // 8 Hz (4.5 s, 1.05°) and 0.208 at 6 Hz (6 s, 1.6°); the nominal tune's designs give
+    // about 0.17 and 0.11.
+    for (freq, s, outside, plain) in [
+        (8.0, specs(4.5, 1.05), 0.358, 0.17),
+        (6.0, specs(6.0, 1.6), 0.208, 0.11),
+    ] {
+        let o = run(
+            freq,
+            &s,
+            &RobustTuning {
+                uncertainty: six(),
+                ..RobustTuning::default()
+            },
+        );
+        assert_eq!(o.status, RobustTuneStatus::Met);
+        assert_eq!(o.robust.status, TuneStatus::Met, "{}", o.robust.diagnosis());
+        let (robust, nominal) = (&o.validation.robust, &o.validation.nominal);
+        assert_eq!(o.validation.samples, 20_000);
+        assert!(
+            robust.joint.fraction >= outside,
+            "{freq} Hz: {}",
+            robust.joint.fraction
+        );
+        assert!(
+            (nominal.joint.fraction - plain).abs() < 0.01,
+            "{}",
+            nominal.joint.fraction
+        );
+        // The certificate: the lower bound is below the estimate by about 1.645 σ.
+        let p = robust.joint.fraction;
+        let sigma = (p * (1.0 - p) / 20_000.0).sqrt();
+        assert!((p - robust.joint.lower - 1.645 * sigma).abs() < 0.2 * sigma);
+        // The front runs from the best nominal design to the most probable one.
+        assert!(!o.front.is_empty());
+        assert!(
+            o.front.windows(2).all(
+                |w| w[0].nominal_violation <= w[1].nominal_violation && w[0].holds < w[1].holds
+            )
+        );
+        assert!(o.front.iter().all(|f| f.nominal_violation <= 1e-9));
+    }
+}
+
+#[test]
+fn the_min_probability_objective_meets_its_requirement_or_says_so() {
+    let r = RobustTuning {
+        uncertainty: {
+            let mut u = Uncertainty::none();
+            u.push_list(Distribution::Uniform, "y_v=0.1,n_r=0.1")
+                .unwrap();
+            u
+        },
+        objective: Objective::MinProbability,
+        min_probability: Some(0.5),
+        analysis_samples: 200,
+        validation_samples: 2000,
+        ..RobustTuning::default()
+    };
+    let o = run(8.0, &specs(4.5, 1.05), &r);
+    let lower = o.validation.robust.joint.lower;
+    match o.status {
+        RobustTuneStatus::Met => assert!(lower >= 0.5, "{lower}"),
+        RobustTuneStatus::NotCertified => assert!(lower < 0.5, "{lower}"),
+        s => panic!("{s:?}"),
+    }
+    // The nominal specs are what is optimized: the nominal tune's design (P ≈ 0.95 here)
+    // is feasible, so the returned one is at least as good nominally.
+    assert_eq!(o.robust.status, TuneStatus::Met);
+    assert!(o.validation.nominal.joint.fraction > 0.9);
+    assert!(
+        o.robust.worst_violation <= o.nominal.worst_violation + 1e-9,
+        "{} vs {}",
+        o.robust.worst_violation,
+        o.nominal.worst_violation
+    );
+}
+
+#[test]
+fn the_cli_prints_the_outcome_and_refuses_bad_options() {
+    let o = common::bauv(&[
+        "tune",
+        "--settle-s",
+        "4.5",
+        "--max-bias-deg",
+        "1.05",
+        "--robust",
+        "--uniform",
+        "y_v=0.2,n_r=0.2",
+        "--scenarios",
+        "30",
+        "--analysis-samples",
+        "50",
+        "--rounds",
+        "1",
+        "--validation-samples",
+        "200",
+        "--json",
+    ]);
+    assert_eq!(common::code(&o), 0, "{}", common::stderr(&o));
+    let j: serde_json::Value = serde_json::from_str(&common::stdout(&o)).unwrap();
+    assert_eq!(j["status"], "met");
+    assert_eq!(j["validation"]["samples"], 200);
+    assert_eq!(j["scenarios"]["initial"], 30);
+    for (args, option) in [
+        (vec!["--objective", "min-probability"], "--min-probability"),
+        (vec!["--confidence", "1.5"], "--confidence"),
+        (
+            vec![
+                "--objective",
+                "min-probability",
+                "--min-probability",
+                "0.9999",
+            ],
+            "--validation-samples",
+        ),
+        (vec!["--uniform", "y_v=2"], "--uniform"),
+        (vec!["--scenarios", "0"], "--scenarios"),
+    ] {
+        let mut all = vec!["tune", "--settle-s", "4.5", "--robust"];
+        all.extend(args);
+        let o = common::bauv(&all);
+        let e = common::stderr(&o);
+        assert_eq!(common::code(&o), 2, "{all:?}: {e}");
+        assert!(e.contains(option) && e.lines().count() == 1, "{all:?}: {e}");
+    }
+    // The robust options need --robust.
+    let o = common::bauv(&["tune", "--settle-s", "4.5", "--min-probability", "0.9"]);
+    assert_eq!(common::code(&o), 2);
+}
