@@ -561,6 +561,11 @@ fn robustness_report_renders_every_figure_in_chromium() {
     check_report("robustness.json");
 }
 
+#[test]
+fn robust_tuning_report_renders_every_figure_in_chromium() {
+    check_report("robust-tuning.json");
+}
+
 fn check_report(study_file: &str) {
     let Some((browser, pdftotext, pdfinfo)) = tools() else {
         return;

@@ -72,13 +72,13 @@ fn decimation_keeps_envelope_and_ends() {
     assert!(dx.windows(2).all(|w| w[0] < w[1]));
 }
 
-/// The three committed reports, written once for the tests of this file.
+/// The committed reports, written once for the tests of this file.
 fn reports() -> &'static [(String, PathBuf)] {
     static DIRS: OnceLock<(tempfile::TempDir, Vec<(String, PathBuf)>)> = OnceLock::new();
     &DIRS
         .get_or_init(|| {
             let tmp = tempfile::tempdir().unwrap();
-            let dirs = ["paper", "zero-atlas", "robustness"]
+            let dirs = ["paper", "zero-atlas", "robustness", "robust-tuning"]
                 .iter()
                 .map(|name| {
                     let results = run_study(&committed_study(&format!("{name}.json"))).unwrap();
@@ -309,6 +309,7 @@ fn count_axes_have_integer_ticks_and_constants_a_tight_range() {
             series: vec![Series::new("ripple", n.clone(), vec![0.1005; 8])],
             markers: true,
             integer_x: true,
+            y_max: None,
         }],
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -388,4 +389,39 @@ fn legends_name_each_series_as_drawn() {
     let atlas = report("zero-atlas");
     let svg = std::fs::read_to_string(atlas.join("gains-dcg.svg")).unwrap();
     assert_eq!(texts(&svg).iter().filter(|t| *t == "f = 6 Hz").count(), 1);
+}
+
+#[test]
+fn a_probability_axis_stops_at_one() {
+    // Every design stable: the values sit at 1, and no tick may read above it.
+    let x: Vec<f64> = (0..6).map(f64::from).collect();
+    let data = CurvesData {
+        title: "front".into(),
+        panels: vec![Panel {
+            caption: "P(stable)".into(),
+            x_desc: "margin [%]".into(),
+            y_desc: "P(stable)".into(),
+            series: vec![Series::new("front", x, vec![1.0; 6])],
+            markers: true,
+            integer_x: false,
+            y_max: Some(1.0),
+        }],
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("p.svg");
+    figures::curves_figure(&data, &path).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    let ticks: Vec<f64> = texts(&svg)
+        .iter()
+        .filter_map(|t| t.replace('−', "-").parse().ok())
+        .collect();
+    assert!(ticks.iter().any(|t| (*t - 1.0).abs() < 1e-12), "{ticks:?}");
+    assert!(ticks.iter().all(|t| *t <= 5.0 + 1e-9), "{ticks:?}");
+    assert!(
+        ticks
+            .iter()
+            .filter(|t| **t < 1.5 && t.fract() != 0.0)
+            .all(|t| *t <= 1.0),
+        "{ticks:?}"
+    );
 }

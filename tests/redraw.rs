@@ -32,6 +32,17 @@ fn redraw_is_byte_identical_for_both_kinds() {
 }
 
 #[test]
+fn the_committed_robust_tuning_report_redraws_to_its_bytes() {
+    // Its results hold a robust tuning (validation, scenario log, front): the page and every
+    // figure come back byte for byte from results.json alone.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let again = dir.path().join("r");
+    bauv::redraw(&root.join("reports/robust-tuning"), Some(&again)).unwrap();
+    assert_same_folders(&root.join("reports/robust-tuning"), &again);
+}
+
+#[test]
 fn redraw_of_a_robustness_report_is_byte_identical() {
     let dir = tempfile::tempdir().unwrap();
     let study = common::study(

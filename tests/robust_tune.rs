@@ -301,3 +301,40 @@ fn the_cli_prints_the_outcome_and_refuses_bad_options() {
     let o = common::bauv(&["tune", "--settle-s", "4.5", "--min-probability", "0.9"]);
     assert_eq!(common::code(&o), 2);
 }
+
+#[test]
+fn the_committed_report_says_what_its_results_hold() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let results: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("reports/robust-tuning/results.json")).unwrap(),
+    )
+    .unwrap();
+    let page = std::fs::read_to_string(root.join("reports/robust-tuning/index.html")).unwrap();
+    let r = &results["tuning"][0]["robust"];
+    let v = &r["validation"];
+    let f = |x: &serde_json::Value| format!("{:.4}", x.as_f64().unwrap());
+    let (n, b) = (&v["nominal"]["joint"], &v["robust"]["joint"]);
+    let sentence = format!(
+        "raises P(all specs) from {} to {} (95% lower bounds {} and {})",
+        f(&n["fraction"]),
+        f(&b["fraction"]),
+        f(&n["lower"]),
+        f(&b["lower"])
+    );
+    assert!(page.contains(&sentence), "{sentence}");
+    assert!(b["fraction"].as_f64().unwrap() > n["fraction"].as_f64().unwrap());
+    // The method line quotes the scenario log and the validation size.
+    let log = &r["scenarios"];
+    let method = format!("Scenario set: {} plants", log["initial"].as_u64().unwrap());
+    assert!(page.contains(&method), "{method}");
+    assert!(page.contains(&format!(
+        "Validation: {} plants of the stream of seed {}",
+        v["samples"], v["seed"]
+    )));
+    for stem in [
+        "tune-uncertain-8hz-robust.svg",
+        "tune-uncertain-8hz-front.svg",
+    ] {
+        assert!(page.contains(stem), "{stem}");
+    }
+}

@@ -86,6 +86,9 @@ pub struct Panel {
     /// The abscissa is a count (n_s): integer ticks only.
     #[serde(default)]
     pub integer_x: bool,
+    /// The largest value the ordinate can take (a probability: 1); the axis stops there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_max: Option<f64>,
 }
 
 /// Draws panels of curves against a parameter, two per row ([`size`]), with one legend
@@ -121,6 +124,15 @@ pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
             let mut y = range(ys(), &[]);
             if ys().all(|v| v >= 0.0) && y.start < 0.0 {
                 y.start = 0.0;
+            }
+            if let Some(top) = p.y_max
+                && y.end > top
+            {
+                // Values at the top sit on the edge, where their markers still show.
+                y.end = top;
+                if y.start >= top {
+                    y.start = top - 0.05;
+                }
             }
             let (xf, yf) = (
                 tick_formatter(x.end - x.start),

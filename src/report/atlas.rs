@@ -82,6 +82,7 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
                 .collect(),
             markers: false,
             integer_x: false,
+            y_max: None,
         })
         .collect();
     panels.push(Panel {
@@ -94,6 +95,7 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
             .collect(),
         markers: false,
         integer_x: false,
+        y_max: None,
     });
     panels.push(Panel {
         caption: "Largest zero modulus".into(),
@@ -109,6 +111,7 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
             .collect(),
         markers: false,
         integer_x: false,
+        y_max: None,
     });
     panels
 }
@@ -396,6 +399,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         series: vec![series],
         markers: true,
         integer_x: true,
+        y_max: None,
     };
     let tradeoff_panels = vec![
         panel(

@@ -289,6 +289,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                 .collect(),
             markers: false,
             integer_x: false,
+            y_max: None,
         })
         .collect();
     let cdfs = add(

@@ -73,6 +73,10 @@ pub struct TuneSpec {
     /// Numerical settings (horizon, intersample points, margin, iterations).
     #[serde(default)]
     pub settings: tune::TuneSettings,
+    /// Also tune for the uncertain vehicle ([`tune::tune_robust`]): the uncertainty, the
+    /// objective, the validation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<tune::RobustTuning>,
 }
 
 /// Report sections.
@@ -397,6 +401,9 @@ impl PaperStudy {
             t.settings
                 .validate(&p("settings"))
                 .map_err(|e| lib(&p("settings"), e))?;
+            if let Some(r) = &t.robust {
+                r.validate(&p("robust")).map_err(|e| lib(&p("robust"), e))?;
+            }
             if t.settings.family != tune::Family::Diagonal {
                 // The report redraws the tuned step from the diagonal weights.
                 return Err(FieldError::bad(
@@ -441,6 +448,12 @@ pub fn tune_stem(name: &str) -> String {
     format!("tune-{name}")
 }
 
+/// The file stems of a tuning's robust figures: the step with the robust weights and the
+/// Pareto front.
+pub fn robust_tune_stems(name: &str) -> [String; 2] {
+    [format!("tune-{name}-robust"), format!("tune-{name}-front")]
+}
+
 /// The file stem of the fin forcing figure.
 pub const FIN_FORCING_STEM: &str = "fin-forcing";
 
@@ -460,6 +473,9 @@ fn figure_stems<'a>(
     }
     for (i, n) in tunes.enumerate() {
         owners.push((format!("tune[{i}]{spec}.name"), tune_stem(n)));
+        for stem in robust_tune_stems(n) {
+            owners.push((format!("tune[{i}]{spec}.name"), stem));
+        }
     }
     crate::study::distinct_stems(owners, &[FIN_FORCING_STEM])
 }
@@ -479,6 +495,27 @@ impl PaperResults {
         }
         for (i, t) in self.tuning.iter().enumerate() {
             check_name(&format!("tuning[{i}].spec.name"), &t.spec.name)?;
+            if let Some(r) = &t.robust {
+                let p = format!("tuning[{i}].robust");
+                too_many(&format!("{p}.front"), r.front.len())?;
+                for (j, f) in r.front.iter().enumerate() {
+                    for (name, v) in [
+                        ("nominal_violation", f.nominal_violation),
+                        ("holds", f.holds),
+                        ("stable", f.stable),
+                    ] {
+                        finite(&format!("{p}.front[{j}].{name}"), v)?;
+                    }
+                }
+                let v = &r.validation;
+                if v.robust.specs.len() != v.nominal.specs.len() {
+                    return Err(FieldError::bad(
+                        &format!("{p}.validation.robust.specs"),
+                        format!("{} specs", v.robust.specs.len()),
+                        &format!("the nominal design has {}", v.nominal.specs.len()),
+                    ));
+                }
+            }
         }
         figure_stems(
             self.cases.iter().map(|c| c.spec.name.as_str()),
@@ -501,6 +538,7 @@ impl PaperResults {
                         format!("tuning[{i}].reference_trace"),
                         t.reference_trace.as_ref(),
                     ),
+                    (format!("tuning[{i}].robust_trace"), t.robust_trace.as_ref()),
                 ]
                 .into_iter()
                 .filter_map(|(p, t)| Some((p, t?)))
@@ -595,6 +633,12 @@ pub struct TuningResult {
     pub tuned_trace: Option<Trace>,
     /// The step with the study's weights, as drawn.
     pub reference_trace: Option<Trace>,
+    /// The robust tuning, for an entry with a `robust` block.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<tune::RobustTuneOutcome>,
+    /// The step with the robust weights, as drawn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_trace: Option<Trace>,
 }
 
 /// The vehicle model.
@@ -1059,6 +1103,16 @@ fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
         step(&outcome.weights())?
     };
     let drawn = tuned.is_some() && reference.is_some();
+    let robust = match &t.robust {
+        Some(r) => Some(tune::tune_robust(&point, &t.specs, &t.settings, r)?),
+        None => None,
+    };
+    let robust_trace = match &robust {
+        Some(r) if tuned.is_some() => {
+            step(&r.robust.weights())?.map(|(_, _, resp)| Trace::of(&resp))
+        }
+        _ => None,
+    };
     Ok(TuningResult {
         spec: t.clone(),
         outcome,
@@ -1076,6 +1130,8 @@ fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
             .map(|(d, _, _)| margins::of_lqr(d, &discrete)),
         tuned_trace: tuned.filter(|_| drawn).map(|(_, _, r)| Trace::of(&r)),
         reference_trace: reference.filter(|_| drawn).map(|(_, _, r)| Trace::of(&r)),
+        robust,
+        robust_trace,
     })
 }
 

@@ -95,6 +95,8 @@ const ANALYSED: usize = 8;
 const POLISH_CENTRES: usize = 3;
 /// Unstable analysis plants added to the worst cases per round.
 const ENRICH: usize = 24;
+/// Most designs of the reported front (thinned evenly beyond).
+pub const MAX_FRONT: usize = 100;
 /// Worst validation samples reported.
 const WORST_REPORTED: usize = 5;
 /// Stream tags: the tuning scenarios and the analysis samples.
@@ -1012,6 +1014,14 @@ pub fn tune_robust(
                 stable: c.stable,
             });
         }
+    }
+
+    if front.len() > MAX_FRONT {
+        // Evenly thinned, both ends kept.
+        let n = front.len();
+        front = (0..MAX_FRONT)
+            .map(|k| front[k * (n - 1) / (MAX_FRONT - 1)])
+            .collect();
     }
 
     // 4. The returned design judged nominally, and both validated.
