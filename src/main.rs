@@ -310,23 +310,44 @@ struct RobustTuneArgs {
     /// One sample of computation delay in every sampled step
     #[arg(long, help_heading = "Robust tuning")]
     delay: bool,
+    /// Heading quantization step in every sampled step [deg]
+    #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true, help_heading = "Robust tuning")]
+    quantization_deg: f64,
+    /// Anti-windup of the integral state when a limit binds, in every sampled step
+    #[arg(long, help_heading = "Robust tuning")]
+    anti_windup: bool,
+    /// The effects on the continuous plant in every sampled step (as `bauv robust`)
+    #[command(flatten)]
+    effects: PlantEffectArgs,
 }
 
 impl RobustTuneArgs {
     fn tuning(&self) -> Result<Option<bauv::tune::RobustTuning>, CommandError> {
         use bauv::tune::{Objective, RobustTuning};
+        let realism = bauv::robust::Realism {
+            max_bias_deg: self.saturation_deg,
+            rate_limit_deg: self.rate_limit_deg,
+            anti_windup: self.anti_windup,
+            noise_deg: self.noise_deg,
+            quantization_deg: self.quantization_deg,
+            delay: self.delay,
+            servo_tau_s: self.effects.servo_tau,
+            disturbance: self.effects.disturbance()?,
+        };
         if !self.robust {
+            // The realism options describe the sampled steps: without --robust there are none.
+            if realism != bauv::robust::Realism::default() {
+                return Err(CommandError::Option {
+                    option: "robust".into(),
+                    value: "absent".into(),
+                    reason: "the realism options (--saturation-deg, --servo-tau, --wave-y, …) apply to the sampled steps of `tune --robust`; add --robust".into(),
+                });
+            }
             return Ok(None);
         }
         Ok(Some(RobustTuning {
             uncertainty: uncertainty(&self.uniform, &self.normal)?,
-            realism: bauv::robust::Realism {
-                max_bias_deg: self.saturation_deg,
-                rate_limit_deg: self.rate_limit_deg,
-                noise_deg: self.noise_deg,
-                delay: self.delay,
-                ..Default::default()
-            },
+            realism,
             objective: match self.objective.as_str() {
                 "stable" => Objective::Stable,
                 "min-probability" => Objective::MinProbability,

@@ -104,6 +104,7 @@ fn the_validation_stream_is_bauv_robusts_and_independent_of_the_tuning_seed() {
             .filter(|r| req.specs.iter().all(|sp| r.figures.meets(sp)))
             .count();
         assert_eq!(joint, o.validation.robust.joint.count);
+        assert_eq!(summary.all_specs.unwrap().count, joint);
         let lower = o.validation.robust.joint.lower;
         assert!(lower < o.validation.robust.joint.fraction && lower >= 0.0);
     }
@@ -297,9 +298,16 @@ fn the_cli_prints_the_outcome_and_refuses_bad_options() {
         assert_eq!(common::code(&o), 2, "{all:?}: {e}");
         assert!(e.contains(option) && e.lines().count() == 1, "{all:?}: {e}");
     }
-    // The robust options need --robust.
+    // The robust options need --robust, the realism options too.
     let o = common::bauv(&["tune", "--settle-s", "4.5", "--min-probability", "0.9"]);
     assert_eq!(common::code(&o), 2);
+    let o = common::bauv(&["tune", "--settle-s", "4.5", "--servo-tau", "0.1"]);
+    assert_eq!(common::code(&o), 2);
+    assert!(
+        common::stderr(&o).contains("--robust"),
+        "{}",
+        common::stderr(&o)
+    );
 }
 
 #[test]

@@ -592,6 +592,12 @@ pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
                 sp.holds.ci95[1]
             ));
         }
+        if let Some(all) = &s.all_specs {
+            line(format!(
+                "{:<31} {:>8.4}   {:.4} to {:.4}",
+                "all specs at once", all.fraction, all.ci95[0], all.ci95[1]
+            ));
+        }
     }
     let params = |e: &crate::robust::montecarlo::Extreme| {
         e.parameters

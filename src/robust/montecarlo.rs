@@ -452,6 +452,9 @@ pub struct RobustSummary {
     pub quantiles: FigureQuantiles,
     /// The probability of each spec.
     pub specs: Vec<SpecOutcome>,
+    /// The probability that every spec holds at once (with at least one spec).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub all_specs: Option<Proportion>,
     /// The sample with the largest spectral radius (the first of equals).
     pub worst: Option<Extreme>,
     /// The worst point found by the search from the worst samples.
@@ -916,6 +919,14 @@ impl Evaluator {
                 .count(),
             quantiles,
             specs,
+            all_specs: (!req.specs.is_empty()).then(|| {
+                Proportion::new(
+                    figs()
+                        .filter(|f| req.specs.iter().all(|s| f.meets(s)))
+                        .count(),
+                    n,
+                )
+            }),
             worst,
             worst_found: self.search(records)?,
             sensitivity,

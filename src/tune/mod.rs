@@ -32,7 +32,7 @@
 //! ([`SteadyState`]): if the heading swings out of the band there even with the transient
 //! gone, no loop with integral action settles and `settle_s` is binding with that reason.
 //!
-//! The returned design is the best, by the merit of [`verdict`], of every design the run
+//! The returned design is the best, by the merit of the `verdict` module, of every design the run
 //! judged: every point of the global stage, every trial step of each refinement, of the
 //! relaxation bisection (which loosens every spec by λ of its scale, the margin specs
 //! included) and of the polish. When the specs cannot all be met it is the incumbent of
