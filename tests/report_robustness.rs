@@ -211,3 +211,64 @@ fn the_fans_draw_their_unstable_samples() {
     }
     assert!(unstable > 0);
 }
+
+#[test]
+fn a_robust_tuning_entry_is_tuned_on_the_study_stream_and_shown() {
+    let text = r#"{
+        "name": "rt", "kind": "robustness",
+        "uncertainty": [{"param": "y_v", "distribution": "uniform", "width": 0.2},
+                        {"param": "n_r", "distribution": "uniform", "width": 0.2}],
+        "points": [{"name": "a", "freq": 8, "d_cg": 0}],
+        "samples": 40, "fan": 2, "seed": 7,
+        "tune": [{"name": "t8", "freq": 8, "d_cg": 0,
+                  "specs": {"settle_s": 4.5, "max_bias_deg": 1.05},
+                  "scenarios": 40, "analysis_samples": 60, "max_rounds": 2,
+                  "validation_samples": 400}]
+    }"#;
+    let results = bauv::run_study(&study(text)).unwrap();
+    let Results::Robustness(r) = &results else {
+        panic!("a robustness study")
+    };
+    let t = &r.tuning[0];
+    // The study's uncertainty, realism and seed: the validation is the study's stream.
+    assert_eq!(t.outcome.validation.seed, 7);
+    assert_eq!(t.outcome.validation.samples, 400);
+    assert_eq!(t.outcome.scenarios.initial, 40);
+    assert!(t.robust_trace.is_some() && t.nominal_trace.is_some());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rt");
+    let w = bauv::write_report(&results, &out).unwrap();
+    let names: Vec<&str> = w.figures.iter().map(|f| f.file.as_str()).collect();
+    for f in ["tune-t8-robust.svg", "tune-t8-front.svg"] {
+        assert!(names.contains(&f), "{names:?}");
+        assert!(out.join(f).exists());
+    }
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("Tuned for the uncertain vehicle"));
+    let v = &t.outcome.validation;
+    let joint = format!(
+        "P(all specs) from {:.4} to {:.4}",
+        v.nominal.joint.fraction, v.robust.joint.fraction
+    );
+    assert!(page.contains(&joint), "{joint}");
+    assert!(page.contains("Uncertainty: y_v uniform ±20.0 %, n_r uniform ±20.0 %."));
+    // Redrawn from results.json, byte for byte.
+    let again = dir.path().join("again");
+    bauv::redraw(&out, Some(&again)).unwrap();
+    for f in std::fs::read_dir(&out).unwrap() {
+        let f = f.unwrap().path();
+        let name = f.file_name().unwrap();
+        assert_eq!(
+            std::fs::read(&f).unwrap(),
+            std::fs::read(again.join(name)).unwrap(),
+            "{name:?}"
+        );
+    }
+    // A bad entry is refused with its path before any work.
+    let bad = text.replace("\"max_rounds\": 2", "\"max_rounds\": 0");
+    let msg = common::parse_err(&bad);
+    assert!(
+        msg.contains("tune[0]") && msg.contains("max_rounds"),
+        "{msg}"
+    );
+}

@@ -10,6 +10,7 @@
 pub mod atlas;
 pub mod format;
 pub mod paper;
+pub mod robust_tune;
 pub mod robustness;
 pub mod text;
 

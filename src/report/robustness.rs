@@ -49,9 +49,23 @@ pub struct RobustnessContext {
     pub atlas: Vec<FigureFile>,
     /// The atlas sentence.
     pub atlas_note: String,
+    /// The robust tunings.
+    pub tuning: Vec<RobustTuningEntry>,
+}
+
+/// One robust tuning of the study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobustTuningEntry {
+    /// Name (anchor).
+    pub name: String,
+    /// Design point and specs, one line.
+    pub heading: String,
+    /// Both designs side by side.
+    pub robust: super::robust_tune::RobustTuningContext,
 }
 
 enum Figure {
+    Tuning(Box<figures::TuningData>),
     Curves(CurvesData),
     Fan(FanData),
     Bars(BarsData),
@@ -70,6 +84,10 @@ pub fn render(r: &RobustnessResults, dir: &Path) -> Result<Vec<FigureFile>, Repo
     for (file, fig) in &figures {
         let svg = dir.join(&file.file);
         match fig {
+            Figure::Tuning(d) => {
+                figures::tuning_figure(d, &svg)?;
+                file.write_data(dir, d)?;
+            }
             Figure::Curves(d) => {
                 figures::curves_figure(d, &svg)?;
                 file.write_data(dir, d)?;
@@ -428,6 +446,35 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         }
         None => (Vec::new(), String::new()),
     };
+    let mut tuning = Vec::new();
+    for t in &r.tuning {
+        let (robust, more) = super::robust_tune::context(
+            &t.spec.name,
+            &t.spec.specs,
+            Some(&r.uncertainty),
+            &t.outcome,
+            t.robust_trace.as_ref(),
+            t.nominal_trace.as_ref(),
+        );
+        for f in more {
+            match f {
+                super::robust_tune::RobustFigure::Step(file, d) => add(file, Figure::Tuning(d)),
+                super::robust_tune::RobustFigure::Front(file, d) => add(file, Figure::Curves(d)),
+            };
+        }
+        tuning.push(RobustTuningEntry {
+            name: t.spec.name.clone(),
+            heading: format!(
+                "{}: {} Hz, d_cg = {} m, n_s = {}; {}",
+                t.spec.name,
+                t.spec.freq,
+                t.spec.d_cg,
+                t.spec.n_s,
+                super::robust_tune::spec_words(&t.spec.specs)
+            ),
+            robust,
+        });
+    }
     let context = RobustnessContext {
         title: r.title.clone(),
         figure_count: figures.len(),
@@ -445,6 +492,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         sensitivity,
         atlas,
         atlas_note,
+        tuning,
     };
     (context, figures)
 }

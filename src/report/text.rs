@@ -392,10 +392,15 @@ pub fn robust_tune_table(o: &crate::tune::RobustTuneOutcome) -> String {
         w(o.nominal.q, o.nominal.mu)
     ));
     s.push_str(&format!(
-        "scenarios      {} → {} over {} rounds ({}); analysis {} samples per round\n",
+        "scenarios      {} → {} over {} round{} ({}); analysis {} samples per round\n",
         o.scenarios.initial,
         o.scenarios.last,
         o.scenarios.rounds.len(),
+        if o.scenarios.rounds.len() == 1 {
+            ""
+        } else {
+            "s"
+        },
         o.scenarios.rule,
         o.scenarios.analysis_samples
     ));

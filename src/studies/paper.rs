@@ -454,6 +454,81 @@ pub fn robust_tune_stems(name: &str) -> [String; 2] {
     [format!("tune-{name}-robust"), format!("tune-{name}-front")]
 }
 
+/// Checks a stored robust tuning read back from a file (`bauv redraw`): the front's size and
+/// values, both designs' specs of one length.
+pub fn check_robust_outcome(p: &str, r: &tune::RobustTuneOutcome) -> Result<(), FieldError> {
+    too_many(&format!("{p}.front"), r.front.len())?;
+    for (j, f) in r.front.iter().enumerate() {
+        for (name, v) in [
+            ("nominal_violation", f.nominal_violation),
+            ("holds", f.holds),
+            ("stable", f.stable),
+        ] {
+            finite(&format!("{p}.front[{j}].{name}"), v)?;
+        }
+    }
+    let v = &r.validation;
+    if v.robust.specs.len() != v.nominal.specs.len() {
+        return Err(FieldError::bad(
+            &format!("{p}.validation.robust.specs"),
+            format!("{} specs", v.robust.specs.len()),
+            &format!("the nominal design has {}", v.nominal.specs.len()),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a stored trace read back from a file: each curve drawable, one sampled heading per
+/// sample time.
+pub fn check_trace(p: &str, t: &Trace) -> Result<(), FieldError> {
+    use crate::study::curve;
+    for (name, c) in [
+        ("heading_deg", &t.heading_deg),
+        ("bias_deg", &t.bias_deg),
+        ("force", &t.force),
+        ("moment", &t.moment),
+        ("sway", &t.sway),
+        ("yaw_rate_degps", &t.yaw_rate_degps),
+    ] {
+        curve(&format!("{p}.{name}"), c)?;
+    }
+    crate::study::length(
+        &format!("{p}.sample_heading_deg"),
+        t.sample_heading_deg.len(),
+        t.sample_t.len(),
+    )?;
+    if let Some(z) = &t.zoom {
+        curve(&format!("{p}.zoom.heading_deg"), &z.heading_deg)?;
+    }
+    Ok(())
+}
+
+/// The set-point step of weights `w` at a tuning's design point, judged like the tuned one and
+/// stored for drawing (`None` without a stabilizing solution).
+pub fn tuned_step(
+    point: &DesignSpec,
+    specs: &tune::TuneSpecs,
+    settings: &tune::TuneSettings,
+    w: &LqrWeights,
+) -> crate::Result<Option<Trace>> {
+    let plant = point.plant()?;
+    let discrete =
+        crate::discretize::discretize(&plant, &point.fins, point.freq, point.n_s, point.d_cg)?;
+    let Ok(design) = lqr::design(&discrete, w) else {
+        return Ok(None);
+    };
+    let hybrid = HybridPlant::new(
+        &plant,
+        &point.fins,
+        point.freq,
+        point.n_s,
+        point.d_cg,
+        settings.points_per_period,
+    )?;
+    let (_, resp) = tune::step_response(&hybrid, &design, &specs.step(settings))?;
+    Ok(Some(Trace::of(&resp)))
+}
+
 /// The file stem of the fin forcing figure.
 pub const FIN_FORCING_STEM: &str = "fin-forcing";
 
@@ -485,7 +560,6 @@ impl PaperResults {
     /// that becomes a file name, the figures' files distinct, and the arrays a figure draws
     /// of matching lengths.
     pub fn validate(&self) -> Result<(), FieldError> {
-        use crate::study::curve;
         check_name("name", &self.name)?;
         too_many("cases", self.cases.len())?;
         too_many("probes", self.probes.len())?;
@@ -496,25 +570,7 @@ impl PaperResults {
         for (i, t) in self.tuning.iter().enumerate() {
             check_name(&format!("tuning[{i}].spec.name"), &t.spec.name)?;
             if let Some(r) = &t.robust {
-                let p = format!("tuning[{i}].robust");
-                too_many(&format!("{p}.front"), r.front.len())?;
-                for (j, f) in r.front.iter().enumerate() {
-                    for (name, v) in [
-                        ("nominal_violation", f.nominal_violation),
-                        ("holds", f.holds),
-                        ("stable", f.stable),
-                    ] {
-                        finite(&format!("{p}.front[{j}].{name}"), v)?;
-                    }
-                }
-                let v = &r.validation;
-                if v.robust.specs.len() != v.nominal.specs.len() {
-                    return Err(FieldError::bad(
-                        &format!("{p}.validation.robust.specs"),
-                        format!("{} specs", v.robust.specs.len()),
-                        &format!("the nominal design has {}", v.nominal.specs.len()),
-                    ));
-                }
+                check_robust_outcome(&format!("tuning[{i}].robust"), r)?;
             }
         }
         figure_stems(
@@ -544,25 +600,7 @@ impl PaperResults {
                 .filter_map(|(p, t)| Some((p, t?)))
             }));
         for (p, t) in traces {
-            for (name, c) in [
-                ("heading_deg", &t.heading_deg),
-                ("bias_deg", &t.bias_deg),
-                ("force", &t.force),
-                ("moment", &t.moment),
-                ("sway", &t.sway),
-                ("yaw_rate_degps", &t.yaw_rate_degps),
-            ] {
-                curve(&format!("{p}.{name}"), c)?;
-            }
-            let n = t.sample_t.len();
-            crate::study::length(
-                &format!("{p}.sample_heading_deg"),
-                t.sample_heading_deg.len(),
-                n,
-            )?;
-            if let Some(z) = &t.zoom {
-                curve(&format!("{p}.zoom.heading_deg"), &z.heading_deg)?;
-            }
+            check_trace(&p, t)?;
         }
         let f = &self.fin_forcing;
         let (k, m) = (f.bias_deg.len(), f.phase.len());

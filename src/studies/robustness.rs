@@ -15,6 +15,8 @@ use crate::robust::step::{StepRecord, StepSettings};
 use crate::robust::{Evaluator, Realism, RobustRequest, Uncertainty};
 use crate::studies::atlas::Axis;
 use crate::study::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
+use crate::trace::Trace;
+use crate::tune::{Objective, RobustTuneOutcome, RobustTuning, TuneSettings, TuneSpecs};
 
 /// Most design points of one study.
 pub const MAX_POINTS: usize = 16;
@@ -43,6 +45,114 @@ pub struct RobustPoint {
 fn four() -> u32 {
     4
 }
+
+/// A robust tuning at one design point, under the study's uncertainty, realism and seed (the
+/// validation stream is the study's samples' stream): [`crate::tune::tune_robust`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustTuneEntry {
+    /// Name (unique; names its figures).
+    pub name: String,
+    /// f \[Hz\].
+    pub freq: f64,
+    /// Nominal d_cg \[m\].
+    pub d_cg: f64,
+    /// n_s (default 4).
+    #[serde(default = "four")]
+    pub n_s: u32,
+    /// The tuning specs, nominal and per sample.
+    pub specs: TuneSpecs,
+    /// Numerical settings of the nominal tuner.
+    #[serde(default)]
+    pub settings: TuneSettings,
+    /// What is optimized.
+    #[serde(default)]
+    pub objective: Objective,
+    /// The required probability (with `min_probability`).
+    #[serde(default)]
+    pub min_probability: Option<f64>,
+    /// Confidence of the lower bounds.
+    #[serde(default = "confidence")]
+    pub confidence: f64,
+    /// Initial scenarios (default: from the sample-size bound).
+    #[serde(default)]
+    pub scenarios: Option<usize>,
+    /// Analysis samples per round.
+    #[serde(default = "thousand")]
+    pub analysis_samples: usize,
+    /// Rounds at most.
+    #[serde(default = "rounds")]
+    pub max_rounds: usize,
+    /// Validation samples.
+    #[serde(default = "validation_samples")]
+    pub validation_samples: usize,
+    /// Seed of the tuning and analysis streams.
+    #[serde(default = "two")]
+    pub tuning_seed: u64,
+}
+
+fn confidence() -> f64 {
+    0.95
+}
+fn thousand() -> usize {
+    1000
+}
+fn rounds() -> usize {
+    4
+}
+fn validation_samples() -> usize {
+    20_000
+}
+fn two() -> u64 {
+    2
+}
+
+impl RobustTuneEntry {
+    /// The robust tuning request under the study's uncertainty, realism and seed.
+    pub fn tuning(&self, study: &RobustnessStudy) -> RobustTuning {
+        RobustTuning {
+            uncertainty: study.uncertainty.clone(),
+            realism: study.realism.clone(),
+            objective: self.objective,
+            min_probability: self.min_probability,
+            confidence: self.confidence,
+            scenarios: self.scenarios,
+            analysis_samples: self.analysis_samples,
+            max_rounds: self.max_rounds,
+            validation_samples: self.validation_samples,
+            seed: study.seed,
+            tuning_seed: self.tuning_seed,
+        }
+    }
+
+    fn point(&self, model: &ModelSpec) -> DesignSpec {
+        DesignSpec {
+            vehicle: model.vehicle.clone(),
+            fins: model.fins.clone(),
+            freq: self.freq,
+            d_cg: self.d_cg,
+            n_s: self.n_s,
+            weights: model.weights,
+            tracking: Vec::new(),
+        }
+    }
+}
+
+/// A robust tuning's results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustTuneResult {
+    /// What was asked.
+    pub spec: RobustTuneEntry,
+    /// What it returned.
+    pub outcome: RobustTuneOutcome,
+    /// The step of the robust weights on the nominal plant, as drawn.
+    pub robust_trace: Option<Trace>,
+    /// The step of the nominal tune's weights, as drawn.
+    pub nominal_trace: Option<Trace>,
+}
+
+/// Most robust tunings of one study.
+pub const MAX_TUNINGS: usize = 8;
 
 /// The robust atlas of the study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -90,6 +200,9 @@ pub struct RobustnessStudy {
     /// The robust atlas (none by default).
     #[serde(default)]
     pub atlas: Option<RobustAtlasSpec>,
+    /// Robust tunings (none by default).
+    #[serde(default)]
+    pub tune: Vec<RobustTuneEntry>,
 }
 
 fn one() -> u64 {
@@ -175,6 +288,49 @@ impl RobustnessStudy {
                 )
                 .map_err(|e| lib("", e))?;
             }
+        }
+        if self.tune.len() > MAX_TUNINGS {
+            return Err(FieldError::bad(
+                "tune",
+                format!("{} tunings", self.tune.len()),
+                &format!("at most {MAX_TUNINGS}"),
+            ));
+        }
+        for (i, t) in self.tune.iter().enumerate() {
+            let at = |f: &str| format!("tune[{i}].{f}");
+            point_name(
+                &at("name"),
+                &t.name,
+                self.tune[..i].iter().map(|q| q.name.as_str()),
+            )?;
+            positive(&at("freq"), t.freq)?;
+            finite(&at("d_cg"), t.d_cg)?;
+            at_least_one(&at("n_s"), t.n_s)?;
+            crate::discretize::check_design(t.freq, t.n_s, t.d_cg)
+                .map_err(|e| lib(&format!("tune[{i}]"), e))?;
+            t.specs
+                .validate(&at("specs"))
+                .map_err(|e| lib(&at("specs"), e))?;
+            t.settings
+                .validate(&at("settings"))
+                .map_err(|e| lib(&at("settings"), e))?;
+            if t.settings.family != crate::tune::Family::Diagonal {
+                return Err(FieldError::bad(
+                    &at("settings.family"),
+                    "\"full\"",
+                    "robust tuning searches the diagonal family only",
+                ));
+            }
+            crate::sizing::tune(
+                t.freq,
+                t.n_s,
+                t.settings.duration,
+                t.settings.points_per_period,
+            )
+            .map_err(|e| lib(&at("settings"), e))?;
+            t.tuning(self)
+                .validate(&format!("tune[{i}]"))
+                .map_err(|e| lib(&format!("tune[{i}]"), e))?;
         }
         if let Some(a) = &self.atlas {
             for (name, axis) in [("atlas.freq", &a.freq), ("atlas.d_cg", &a.d_cg)] {
@@ -264,6 +420,9 @@ pub struct RobustnessResults {
     pub points: Vec<PointResults>,
     /// The robust atlas.
     pub atlas: Option<RobustAtlas>,
+    /// The robust tunings.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tuning: Vec<RobustTuneResult>,
 }
 
 /// The figures whose CDFs are stored.
@@ -360,6 +519,20 @@ pub fn run(
         )?),
         None => None,
     };
+    let mut tuning = Vec::new();
+    for t in &study.tune {
+        let point = t.point(model);
+        let outcome = crate::tune::tune_robust(&point, &t.specs, &t.settings, &t.tuning(study))?;
+        let trace = |w: &crate::control::lqr::LqrWeights| -> crate::Result<Option<Trace>> {
+            crate::studies::paper::tuned_step(&point, &t.specs, &t.settings, w)
+        };
+        tuning.push(RobustTuneResult {
+            robust_trace: trace(&outcome.robust.weights())?,
+            nominal_trace: trace(&outcome.nominal.weights())?,
+            spec: t.clone(),
+            outcome,
+        });
+    }
     Ok(RobustnessResults {
         name: name.to_string(),
         title: title.to_string(),
@@ -369,6 +542,7 @@ pub fn run(
         setpoint_deg: study.step.setpoint_deg,
         points,
         atlas,
+        tuning,
     })
 }
 
@@ -452,6 +626,32 @@ impl RobustnessResults {
             }
             shape("atlas.stable", &a.stable, nf, nd)?;
             shape("atlas.nonminimum_phase", &a.nonminimum_phase, nf, nd)?;
+        }
+        if self.tuning.len() > MAX_TUNINGS {
+            return Err(FieldError::bad(
+                "tuning",
+                format!("{} tunings", self.tuning.len()),
+                &format!("at most {MAX_TUNINGS}"),
+            ));
+        }
+        for (i, t) in self.tuning.iter().enumerate() {
+            point_name(
+                &format!("tuning[{i}].spec.name"),
+                &t.spec.name,
+                self.tuning[..i].iter().map(|q| q.spec.name.as_str()),
+            )?;
+            crate::studies::paper::check_robust_outcome(
+                &format!("tuning[{i}].outcome"),
+                &t.outcome,
+            )?;
+            for (name, tr) in [
+                ("robust_trace", &t.robust_trace),
+                ("nominal_trace", &t.nominal_trace),
+            ] {
+                if let Some(tr) = tr {
+                    crate::studies::paper::check_trace(&format!("tuning[{i}].{name}"), tr)?;
+                }
+            }
         }
         Ok(())
     }
