@@ -811,13 +811,15 @@ pub struct TuneRequest {
     pub settings: TuneSettings,
     /// Tune for the uncertain vehicle (`--robust`).
     pub robust: Option<crate::tune::RobustTuning>,
+    /// With `--robust`: validate only this shard and write it to the file.
+    pub shard: Option<(Shard, PathBuf)>,
     /// Print JSON instead of a table.
     pub json: bool,
 }
 
 /// `bauv tune`: the table or JSON of the outcome; a spec not met is an error after the
 /// outcome is printed.
-pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
+pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
     let option = |e: crate::Error| {
         let crate::Error::InvalidParameter { ref field, .. } = e;
         if field == "specs" {
@@ -852,35 +854,41 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
         ..DesignSpec::default()
     };
     if let Some(robust) = &req.robust {
-        let outcome =
-            crate::tune::tune_robust(&point, &req.specs, &req.settings, robust).map_err(|e| {
-                let crate::Error::InvalidParameter { ref field, .. } = e;
-                match robust_tune_option(field) {
-                    Some(o) => CommandError::option(o, e),
-                    None => option(e),
-                }
-            })?;
-        let text = if req.json {
-            serde_json::to_string_pretty(&outcome)
-                .map_err(|e| CommandError::Failed(e.to_string()))?
-                + "\n"
-        } else {
-            text::robust_tune_table(&outcome)
-        };
-        out(stdout, &text)?;
-        return match outcome.status {
-            crate::tune::RobustTuneStatus::Met => Ok(()),
-            crate::tune::RobustTuneStatus::NotCertified => Err(CommandError::Failed(format!(
-                "not certified: P(all specs) ≥ {:.4} with {} % confidence on {} validation samples, below the required {}",
-                outcome.validation.robust.joint.lower,
-                outcome.validation.confidence * 100.0,
-                outcome.validation.samples,
-                outcome.min_probability.unwrap_or(0.0)
-            ))),
-            crate::tune::RobustTuneStatus::NominalNotMet => {
-                Err(CommandError::Failed(outcome.nominal.diagnosis()))
+        let robust_error = |e: crate::Error| {
+            let crate::Error::InvalidParameter { ref field, .. } = e;
+            match robust_tune_option(field) {
+                Some(o) => CommandError::option(o, e),
+                None => option(e),
             }
         };
+        if let Some((shard, path)) = &req.shard {
+            shard
+                .validate()
+                .map_err(|e| CommandError::option("shard", e))?;
+            let request = crate::tune::robust::RobustTuneRequest {
+                point,
+                specs: req.specs,
+                settings: req.settings,
+                robust: robust.clone(),
+            };
+            let file =
+                crate::tune::robust::tune_robust_shard(&request, *shard).map_err(robust_error)?;
+            let bytes =
+                serde_json::to_vec(&file).map_err(|e| CommandError::Failed(e.to_string()))?;
+            store::write_file_atomic(path, &bytes)?;
+            let r = shard.range(robust.validation_samples);
+            return Ok(Some(format!(
+                "wrote the validation of samples {}..{} (shard {}/{}) to {}",
+                r.start,
+                r.end,
+                shard.k,
+                shard.m,
+                path.display()
+            )));
+        }
+        let outcome = crate::tune::tune_robust(&point, &req.specs, &req.settings, robust)
+            .map_err(robust_error)?;
+        return robust_tune_output(&outcome, req.json, stdout).map(|_| None);
     }
     let outcome = crate::tune::tune(&point, &req.specs, &req.settings)?;
     let text = if req.json {
@@ -891,8 +899,36 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<()> {
     };
     out(stdout, &text)?;
     match outcome.status {
-        TuneStatus::Met => Ok(()),
+        TuneStatus::Met => Ok(None),
         _ => Err(CommandError::Failed(outcome.diagnosis())),
+    }
+}
+
+/// Prints a robust tuning (table or JSON); a status other than met is an error after it.
+fn robust_tune_output(
+    outcome: &crate::tune::RobustTuneOutcome,
+    json: bool,
+    stdout: &mut dyn Write,
+) -> CommandResult<()> {
+    let text = if json {
+        serde_json::to_string_pretty(outcome).map_err(|e| CommandError::Failed(e.to_string()))?
+            + "\n"
+    } else {
+        text::robust_tune_table(outcome)
+    };
+    out(stdout, &text)?;
+    match outcome.status {
+        crate::tune::RobustTuneStatus::Met => Ok(()),
+        crate::tune::RobustTuneStatus::NotCertified => Err(CommandError::Failed(format!(
+            "not certified: P(all specs) ≥ {:.4} with {} % confidence on {} validation samples, below the required {}",
+            outcome.validation.robust.joint.lower,
+            outcome.validation.confidence * 100.0,
+            outcome.validation.samples,
+            outcome.min_probability.unwrap_or(0.0)
+        ))),
+        crate::tune::RobustTuneStatus::NominalNotMet => {
+            Err(CommandError::Failed(outcome.nominal.diagnosis()))
+        }
     }
 }
 
@@ -1164,6 +1200,17 @@ pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option
             out(stdout, &atlas_text(&a, req.json)?).map(|_| None)
         }
         ShardKind::Sweep => merge_sweep(req, in_order().collect(), stdout),
+        ShardKind::RobustTune => {
+            let shards = read_shard_set(
+                in_order(),
+                |s: &crate::tune::robust::RobustTuneShardFile| s.request.validate(),
+            )?;
+            let o = crate::tune::robust::merge(&shards).map_err(|e| CommandError::Shards {
+                path: "bauv merge".into(),
+                reason: e.to_string(),
+            })?;
+            robust_tune_output(&o, req.json, stdout).map(|_| None)
+        }
     }
 }
 

@@ -298,6 +298,18 @@ struct RobustTuneArgs {
         help_heading = "Robust tuning"
     )]
     rounds: usize,
+    /// With --robust: run the whole tuning but validate only shard K of M (0 ≤ K < M:
+    /// validation samples ⌊K·N/M⌋ to ⌊(K+1)·N/M⌋) and write it to --out for `bauv merge`
+    #[arg(long, value_name = "K/M", requires_all = ["out", "robust"], help_heading = "Robust tuning")]
+    shard: Option<String>,
+    /// The shard file to write
+    #[arg(
+        long,
+        value_name = "FILE",
+        requires = "shard",
+        help_heading = "Robust tuning"
+    )]
+    out: Option<PathBuf>,
     /// Fin bias saturation |β| ≤ B in every sampled step [deg]
     #[arg(long, value_name = "DEG", value_parser = positive, allow_negative_numbers = true, help_heading = "Robust tuning")]
     saturation_deg: Option<f64>,
@@ -952,7 +964,12 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
             }
             Ok(())
         }
-        Command::Tune(a) => commands::tune(&a.request()?, stdout),
+        Command::Tune(a) => {
+            if let Some(line) = commands::tune(&a.request()?, stdout)? {
+                note(&line);
+            }
+            Ok(())
+        }
         Command::Robust(a) => {
             if let Some(line) = commands::robust(&a.request()?, stdout)? {
                 note(&line);
@@ -1176,6 +1193,7 @@ impl TuneArgs {
                 ..TuneSettings::default()
             },
             robust: self.robust.tuning()?,
+            shard: shard(&self.robust.shard, &self.robust.out)?,
             json: self.json,
         })
     }

@@ -1,6 +1,7 @@
 //! Splitting one run across machines: shard K of M evaluates the contiguous slice
 //! ⌊K·N/M⌋ ≤ i < ⌊(K+1)·N/M⌋ of the run's N work items (Monte Carlo samples, sweep points in
-//! grid order, robust-atlas points in grid order), and writes them with its request to a
+//! grid order, robust-atlas points in grid order, a robust tuning's validation samples), and
+//! writes them with its request to a
 //! shard file; `bauv merge` checks that a set of shard files is one whole run and combines
 //! them into the output of the unsharded run, byte for byte.
 //!
@@ -68,6 +69,8 @@ pub enum ShardKind {
     Sweep,
     /// Robust-atlas points (`bauv robust-atlas --shard`).
     RobustAtlas,
+    /// A robust tuning's validation slice (`bauv tune --robust --shard`).
+    RobustTune,
 }
 
 impl ShardKind {
@@ -77,6 +80,7 @@ impl ShardKind {
             ShardKind::Robust => "bauv robust",
             ShardKind::Sweep => "bauv sweep",
             ShardKind::RobustAtlas => "bauv robust-atlas",
+            ShardKind::RobustTune => "bauv tune --robust",
         }
     }
 }

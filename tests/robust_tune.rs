@@ -346,3 +346,102 @@ fn the_committed_report_says_what_its_results_hold() {
         assert!(page.contains(stem), "{stem}");
     }
 }
+
+#[test]
+fn a_sharded_validation_merges_to_the_whole_run() {
+    use bauv::shard::Shard;
+    use bauv::tune::robust::{RobustTuneRequest, merge, tune_robust_shard};
+    let req = RobustTuneRequest {
+        point: common::spec(8.0, 0.0, 4),
+        specs: specs(4.5, 1.05),
+        settings: TuneSettings::default(),
+        robust: RobustTuning {
+            validation_samples: 301,
+            max_rounds: 1,
+            ..small(4)
+        },
+    };
+    let whole = tune_robust(&req.point, &req.specs, &req.settings, &req.robust).unwrap();
+    let shards: Vec<_> = [2, 0, 1]
+        .iter()
+        .map(|&k| tune_robust_shard(&req, Shard { k, m: 3 }).unwrap())
+        .collect();
+    let merged = merge(&shards).unwrap();
+    assert_eq!(
+        serde_json::to_string(&merged).unwrap(),
+        serde_json::to_string(&whole).unwrap()
+    );
+    // Not a whole run: a shard missing, a shard twice, a count edited.
+    assert!(
+        merge(&shards[..2])
+            .unwrap_err()
+            .to_string()
+            .contains("missing")
+    );
+    let twice = vec![shards[0].clone(), shards[0].clone(), shards[1].clone()];
+    assert!(merge(&twice).unwrap_err().to_string().contains("twice"));
+    let mut edited = shards.clone();
+    edited[1].outcome.validation.robust.joint.of += 1;
+    assert!(merge(&edited).is_err());
+    let mut other = shards.clone();
+    other[2].outcome.robust.q[0] *= 2.0;
+    assert!(
+        merge(&other)
+            .unwrap_err()
+            .to_string()
+            .contains("other designs")
+    );
+
+    // The command line: two shards merged print the bytes of the whole run.
+    let dir = tempfile::tempdir().unwrap();
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "tune",
+            "--settle-s",
+            "4.5",
+            "--max-bias-deg",
+            "1.05",
+            "--robust",
+            "--uniform",
+            "y_v=0.2,n_r=0.2",
+            "--scenarios",
+            "30",
+            "--analysis-samples",
+            "50",
+            "--rounds",
+            "1",
+            "--validation-samples",
+            "201",
+        ];
+        a.extend_from_slice(extra);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let run = |extra: &[&str]| {
+        let a = args(extra);
+        common::bauv(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let whole = run(&["--json"]);
+    assert_eq!(common::code(&whole), 0, "{}", common::stderr(&whole));
+    let files: Vec<String> = (0..2)
+        .map(|k| dir.path().join(format!("s{k}.json")).display().to_string())
+        .collect();
+    for (k, f) in files.iter().enumerate() {
+        let o = run(&["--shard", &format!("{k}/2"), "--out", f]);
+        assert_eq!(common::code(&o), 0, "{}", common::stderr(&o));
+        assert!(common::stdout(&o).is_empty());
+    }
+    let m = common::bauv(&["merge", &files[1], &files[0], "--json"]);
+    assert_eq!(common::code(&m), 0, "{}", common::stderr(&m));
+    assert_eq!(common::stdout(&m), common::stdout(&whole));
+    // --shard needs --robust and --out.
+    let o = common::bauv(&[
+        "tune",
+        "--settle-s",
+        "4.5",
+        "--shard",
+        "0/2",
+        "--out",
+        &files[0],
+    ]);
+    assert_eq!(common::code(&o), 2);
+}

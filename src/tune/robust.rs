@@ -66,6 +66,7 @@ use crate::robust::realism::Realism;
 use crate::robust::stats::Certified;
 use crate::robust::step::StepSettings;
 use crate::robust::uncertainty::Uncertainty;
+use crate::shard::{Shard, ShardKind};
 use crate::sim::HybridPlant;
 use crate::sim::affine::StepEvaluator;
 
@@ -705,6 +706,24 @@ pub fn tune_robust(
     settings: &TuneSettings,
     robust: &RobustTuning,
 ) -> Result<RobustTuneOutcome> {
+    run(
+        point,
+        specs,
+        settings,
+        robust,
+        0..robust.validation_samples as u64,
+    )
+}
+
+/// [`tune_robust`] with the validation run on the samples `range` only (a shard's slice);
+/// everything else is the whole run's.
+fn run(
+    point: &DesignSpec,
+    specs: &TuneSpecs,
+    settings: &TuneSettings,
+    robust: &RobustTuning,
+    range: std::ops::Range<u64>,
+) -> Result<RobustTuneOutcome> {
     specs.validate("")?;
     settings.validate("")?;
     robust.validate("robust")?;
@@ -752,10 +771,11 @@ pub fn tune_robust(
     let mc = MonteCarlo::new(&request(nominal_weights, robust.validation_samples))?;
     let confidence = robust.confidence;
     let validate = |weights: LqrWeights| -> Result<Probabilities> {
-        validation(
+        validation_on(
             &request(weights, robust.validation_samples),
             &sample_specs,
             confidence,
+            range.clone(),
         )
     };
     let initial = robust.scenario_count();
@@ -765,26 +785,20 @@ pub fn tune_robust(
     let certain = robust.uncertainty.0.iter().all(|u| u.bound() == 0.0);
     if nominal.status != TuneStatus::Met || certain {
         let nominal_p = validate(nominal_weights)?;
-        let status = match (nominal.status, robust.min_probability) {
-            (TuneStatus::Met, Some(p)) if nominal_p.joint.lower < p => {
-                RobustTuneStatus::NotCertified
-            }
-            (TuneStatus::Met, _) => RobustTuneStatus::Met,
-            _ => RobustTuneStatus::NominalNotMet,
+        let validation = Validation {
+            seed: robust.seed,
+            samples: robust.validation_samples,
+            confidence,
+            robust: nominal_p.clone(),
+            nominal: nominal_p,
         };
         return Ok(RobustTuneOutcome {
-            status,
+            status: status_of(&nominal, robust.min_probability, &validation),
             objective: robust.objective,
             min_probability: robust.min_probability,
             robust: nominal.clone(),
             nominal,
-            validation: Validation {
-                seed: robust.seed,
-                samples: robust.validation_samples,
-                confidence,
-                robust: nominal_p.clone(),
-                nominal: nominal_p,
-            },
+            validation,
             scenarios: ScenarioLog {
                 rule,
                 initial: 0,
@@ -1044,13 +1058,7 @@ pub fn tune_robust(
         robust: validate(weights)?,
         nominal: validate(nominal_weights)?,
     };
-    let status = match (robust_outcome.status, robust.min_probability) {
-        (TuneStatus::Met, Some(p)) if validation.robust.joint.lower < p => {
-            RobustTuneStatus::NotCertified
-        }
-        (TuneStatus::Met, _) => RobustTuneStatus::Met,
-        _ => RobustTuneStatus::NominalNotMet,
-    };
+    let status = status_of(&robust_outcome, robust.min_probability, &validation);
     Ok(RobustTuneOutcome {
         status,
         objective: robust.objective,
@@ -1073,11 +1081,34 @@ pub fn tune_robust(
     })
 }
 
+/// How a run ended, from the returned design's nominal verdict and its validation.
+fn status_of(
+    robust: &TuneOutcome,
+    min_probability: Option<f64>,
+    v: &Validation,
+) -> RobustTuneStatus {
+    match (robust.status, min_probability) {
+        (TuneStatus::Met, Some(p)) if v.robust.joint.lower < p => RobustTuneStatus::NotCertified,
+        (TuneStatus::Met, _) => RobustTuneStatus::Met,
+        _ => RobustTuneStatus::NominalNotMet,
+    }
+}
+
 /// A design's probabilities on the validation stream: exactly the samples of `bauv robust`
 /// with the request's seed.
 pub fn validation(req: &RobustRequest, specs: &[Spec], confidence: f64) -> Result<Probabilities> {
+    validation_on(req, specs, confidence, 0..req.samples as u64)
+}
+
+/// [`validation`] on the samples `range` of the stream only.
+fn validation_on(
+    req: &RobustRequest,
+    specs: &[Spec],
+    confidence: f64,
+    range: std::ops::Range<u64>,
+) -> Result<Probabilities> {
     let ev = MonteCarlo::new(req)?;
-    let records = ev.samples(0..req.samples as u64)?;
+    let records = ev.samples(range)?;
     let n = records.len();
     let stable = records.iter().filter(|r| r.figures.stable).count();
     let joint = records
@@ -1118,4 +1149,174 @@ pub fn validation(req: &RobustRequest, specs: &[Spec], confidence: f64) -> Resul
         joint: Certified::new(joint, n, confidence),
         worst,
     })
+}
+
+/// What a robust tuning computes: the design point, the specs, the tuner's settings and the
+/// robust tuning (a shard file's request).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustTuneRequest {
+    /// The design point (its weights start the nominal tune).
+    pub point: DesignSpec,
+    /// The specs.
+    pub specs: TuneSpecs,
+    /// The nominal tuner's settings.
+    pub settings: TuneSettings,
+    /// The uncertainty and the method.
+    pub robust: RobustTuning,
+}
+
+impl RobustTuneRequest {
+    /// Checks every value before any work.
+    pub fn validate(&self) -> Result<()> {
+        self.point.weights.validate()?;
+        self.point.vehicle.model()?;
+        self.point.fins.validate()?;
+        crate::discretize::check_design(self.point.freq, self.point.n_s, self.point.d_cg)?;
+        self.specs.validate("")?;
+        self.settings.validate("")?;
+        self.robust.validate("robust")
+    }
+}
+
+/// One shard of a robust tuning (`bauv tune --robust --shard K/M --out FILE`): the whole
+/// tuning (deterministic, so every shard finds the same designs) with the validation run on
+/// the shard's slice of the validation samples only.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustTuneShardFile {
+    /// Always [`ShardKind::RobustTune`].
+    pub kind: ShardKind,
+    /// The whole run's request.
+    pub request: RobustTuneRequest,
+    /// Which shard.
+    pub shard: Shard,
+    /// The outcome, its validation counts over the shard's slice.
+    pub outcome: RobustTuneOutcome,
+}
+
+/// Runs shard `shard` of the request.
+pub fn tune_robust_shard(req: &RobustTuneRequest, shard: Shard) -> Result<RobustTuneShardFile> {
+    shard.validate()?;
+    req.validate()?;
+    let outcome = run(
+        &req.point,
+        &req.specs,
+        &req.settings,
+        &req.robust,
+        shard.range(req.robust.validation_samples),
+    )?;
+    Ok(RobustTuneShardFile {
+        kind: ShardKind::RobustTune,
+        request: req.clone(),
+        shard,
+        outcome,
+    })
+}
+
+/// Combines every shard of one robust tuning into the outcome of the whole run, value for
+/// value: one request, one M, each K once, the same designs in every shard, each shard's
+/// counts over exactly its slice.
+pub fn merge(shards: &[RobustTuneShardFile]) -> Result<RobustTuneOutcome> {
+    let bad = |what: String| Error::invalid("shards", "the set", what);
+    let first = shards
+        .first()
+        .ok_or_else(|| bad("needs at least one shard".into()))?;
+    let (req, m) = (&first.request, first.shard.m);
+    let n = req.robust.validation_samples;
+    let mut seen = vec![false; m.min(crate::shard::MAX_SHARDS)];
+    for s in shards {
+        s.shard.validate()?;
+        if s.kind != ShardKind::RobustTune || &s.request != req || s.shard.m != m {
+            return Err(bad(format!(
+                "shard {}/{} is not of the run of the first",
+                s.shard.k, s.shard.m
+            )));
+        }
+        if std::mem::replace(&mut seen[s.shard.k], true) {
+            return Err(bad(format!("shard {}/{m} is given twice", s.shard.k)));
+        }
+        let (a, b) = (&s.outcome, &first.outcome);
+        let same_run = a.objective == b.objective
+            && a.min_probability == b.min_probability
+            && a.robust == b.robust
+            && a.nominal == b.nominal
+            && a.scenarios == b.scenarios
+            && a.front == b.front
+            && a.evaluations == b.evaluations;
+        if !same_run {
+            return Err(bad(format!(
+                "shard {}/{m} tuned other designs than shard {}/{m}",
+                s.shard.k, first.shard.k
+            )));
+        }
+        let r = s.shard.range(n);
+        let len = (r.end - r.start) as usize;
+        let v = &a.validation;
+        for p in [&v.robust, &v.nominal] {
+            let counts = [p.stable.of, p.joint.of]
+                .into_iter()
+                .chain(p.specs.iter().map(|x| x.holds.of));
+            if counts.into_iter().any(|of| of != len)
+                || p.worst.iter().any(|w| !r.contains(&w.index))
+            {
+                return Err(bad(format!(
+                    "shard {}/{m} does not hold the counts of samples {}..{}",
+                    s.shard.k, r.start, r.end
+                )));
+            }
+        }
+    }
+    if let Some(k) = seen.iter().position(|s| !s) {
+        return Err(bad(format!("shard {k}/{m} is missing")));
+    }
+    let conf = req.robust.confidence;
+    let total = |pick: fn(&Validation) -> &Probabilities| -> Result<Probabilities> {
+        let p0 = pick(&first.outcome.validation);
+        let sum = |f: &dyn Fn(&Probabilities) -> usize| -> usize {
+            shards.iter().map(|s| f(pick(&s.outcome.validation))).sum()
+        };
+        let mut specs = Vec::new();
+        for (i, sp) in p0.specs.iter().enumerate() {
+            if shards
+                .iter()
+                .any(|s| pick(&s.outcome.validation).specs.get(i).map(|x| x.spec) != Some(sp.spec))
+            {
+                return Err(bad("the shards judge different specs".into()));
+            }
+            specs.push(SpecProbability {
+                spec: sp.spec,
+                holds: Certified::new(sum(&|p| p.specs[i].holds.count), n, conf),
+            });
+        }
+        let mut worst: Vec<WorstSample> = shards
+            .iter()
+            .flat_map(|s| pick(&s.outcome.validation).worst.iter().cloned())
+            .collect();
+        worst.sort_by(|a, b| {
+            b.violation
+                .total_cmp(&a.violation)
+                .then(a.index.cmp(&b.index))
+        });
+        worst.truncate(WORST_REPORTED);
+        Ok(Probabilities {
+            q: p0.q,
+            mu: p0.mu,
+            stable: Certified::new(sum(&|p| p.stable.count), n, conf),
+            specs,
+            joint: Certified::new(sum(&|p| p.joint.count), n, conf),
+            worst,
+        })
+    };
+    let validation = Validation {
+        seed: first.outcome.validation.seed,
+        samples: n,
+        confidence: conf,
+        robust: total(|v| &v.robust)?,
+        nominal: total(|v| &v.nominal)?,
+    };
+    let mut out = first.outcome.clone();
+    out.status = status_of(&out.robust, out.min_probability, &validation);
+    out.validation = validation;
+    Ok(out)
 }
