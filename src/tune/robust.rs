@@ -17,20 +17,26 @@
 //!    the comparison. If it does not meet the specs, neither can a robust design; without
 //!    uncertainty (no parameter of nonzero width) it is the robust design.
 //! 2. **A scenario set.** N plants drawn from the tuning stream (a seed stream of its own),
-//!    each discretized exactly once. N follows the scenario bound of Calafiore and Campi
-//!    (2006) for d = 4 decision variables, N ≥ (2/ε)(ln(1/β) + d), with β = 1 − confidence
-//!    and ε = 1 − P (0.1 when no P is required), at most [`MAX_SCENARIOS`]. For a convex
-//!    scenario program that N certifies a violation probability ≤ ε with confidence 1 − β;
-//!    this program (weights → closed-loop step) is not convex, so N only sizes the set and
-//!    the certificate comes from step 4.
-//! 3. **Optimize, analyse, enrich.** Candidates: the nominally met points of a Sobol pass
-//!    over the weight box and the nominal design, then shrinking Sobol boxes around the best;
-//!    each ranked by the objective on the scenario set (ties: the mean normalized violation
-//!    over the scenarios, then the nominal merit). The best is analysed on a separate
-//!    analysis sample; the failing analysis plants (worst first) and the worst plant of a
-//!    pattern search over the uncertainty box join the scenario set, and the search runs
-//!    again from the best designs, until the analysis probability stops improving or
-//!    [`RobustTuning::max_rounds`] is reached. The best design by the analysis is kept.
+//!    each discretized exactly once. For a probability to maximize, N = ⌈ln(2/β)/(2ε²)⌉
+//!    with ε = 0.05 and β = 1 − confidence (the Chernoff bound of Tempo, Calafiore and
+//!    Dabbene: one design's probability estimated to ±ε with confidence 1 − β; 738 at 95 %).
+//!    For a required probability P, the scenario bound of Calafiore and Campi (2006) for
+//!    d = 4 decision variables, N ≥ (2/ε)(ln(1/β) + d) with ε = 1 − P. At most
+//!    [`MAX_SCENARIOS`]. For a convex scenario program that N certifies a violation
+//!    probability ≤ ε with confidence 1 − β; this program (weights → closed-loop step) is not
+//!    convex, so N only sizes the set and the certificate comes from step 4.
+//! 3. **Optimize, analyse, grow.** Candidates: the nominal design, the nominally met points of
+//!    a Sobol pass over the weight box and of a box of ±1 decade around the nominal design,
+//!    then shrinking Sobol boxes around the best three (later rounds: the best) and a compass
+//!    search; each ranked by the objective on the scenario set (first: stable on every
+//!    worst-case plant; ties: the mean normalized violation over the scenarios, then the
+//!    nominal merit). The best eight are judged on a separate analysis sample and the best
+//!    there is the round's design. The set then grows by as many fresh plants again, and the
+//!    plants the analysis and a pattern search over the uncertainty box find unstable join it
+//!    as worst cases (kept apart, so that the probability is still estimated on plants drawn
+//!    from the model), and the search runs again from the round's best designs, until the
+//!    analysis probability stops improving or [`RobustTuning::max_rounds`] is reached. The
+//!    best design by the analysis is kept.
 //! 4. **Validation.** The returned design and the nominal one are run on
 //!    [`RobustTuning::validation_samples`] plants drawn from the validation stream
 //!    ([`RobustTuning::seed`], the stream of `bauv robust --seed`), which the tuning never
