@@ -316,11 +316,39 @@ fn realism_option(field: &str) -> Option<&'static str> {
     })
 }
 
-fn realism_error(e: crate::Error) -> CommandError {
-    let crate::Error::InvalidParameter { ref field, .. } = e;
-    match realism_option(field) {
-        Some(option) => CommandError::option(option, e),
-        None => CommandError::Invalid(e),
+/// The option of a realism field, naming the one option a wave or a noise was given with
+/// (`disturbance.waves[1].amplitude` of a yaw-moment wave is `--wave-n`).
+fn realism_option_in(field: &str, realism: &crate::robust::Realism) -> Option<&'static str> {
+    use crate::sim::effects::{Axis, Spectrum};
+    let index = |prefix: &str| -> Option<usize> {
+        field.strip_prefix(prefix)?.split(']').next()?.parse().ok()
+    };
+    let d = &realism.disturbance;
+    if let Some(w) = index("disturbance.waves[").and_then(|i| d.waves.get(i)) {
+        return Some(match w.axis {
+            Axis::Y => "wave-y",
+            Axis::N => "wave-n",
+        });
+    }
+    if let Some(n) = index("disturbance.noise[").and_then(|i| d.noise.get(i)) {
+        return Some(match (n.spectrum, n.axis) {
+            (Spectrum::Flat, Axis::Y) => "noise-y",
+            (Spectrum::Flat, Axis::N) => "noise-n",
+            (Spectrum::PiersonMoskowitz, Axis::Y) => "pm-y",
+            (Spectrum::PiersonMoskowitz, Axis::N) => "pm-n",
+        });
+    }
+    realism_option(field)
+}
+
+/// A realism error as the option that was given.
+fn realism_error(realism: &crate::robust::Realism) -> impl Fn(crate::Error) -> CommandError + '_ {
+    move |e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        match realism_option_in(field, realism) {
+            Some(option) => CommandError::option(option, e),
+            None => CommandError::Invalid(e),
+        }
     }
 }
 
@@ -354,7 +382,7 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
     })?;
     let point = spec.analyze().map_err(design_error)?;
     let realism = &req.realism;
-    realism.validate().map_err(realism_error)?;
+    realism.validate().map_err(realism_error(realism))?;
     if let Controller::Inverse { .. } = req.controller
         && let Some((option, value)) = realism.sampled_option()
     {
@@ -374,7 +402,7 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
             req.points_per_period,
             req.noise_seed,
         )
-        .map_err(realism_error)?;
+        .map_err(realism_error(realism))?;
     let (response, summary) = match req.controller {
         Controller::Optimal { setpoint_deg } => {
             let design = point
@@ -856,7 +884,16 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
     if let Some(robust) = &req.robust {
         let robust_error = |e: crate::Error| {
             let crate::Error::InvalidParameter { ref field, .. } = e;
-            match robust_tune_option(field) {
+            let realism = field
+                .trim_start_matches("robust.")
+                .trim_start_matches("realism.");
+            // The specs passed already: a bias limit refused here is the saturation's.
+            let named = if realism == "max_bias_deg" {
+                Some("saturation-deg")
+            } else {
+                realism_option_in(realism, &robust.realism).or_else(|| robust_tune_option(field))
+            };
+            match named {
                 Some(o) => CommandError::option(o, e),
                 None => option(e),
             }
@@ -955,7 +992,6 @@ fn robust_tune_option(field: &str) -> Option<&'static str> {
         "tuning_seed" => "tuning-seed",
         "seed" => "seed",
         "family" => "family",
-        "max_bias_deg" if field.starts_with("realism") => "saturation-deg",
         "specs" => return None,
         f => return robust_option(f),
     })
@@ -987,16 +1023,18 @@ fn robust_option(field: &str) -> Option<&'static str> {
     })
 }
 
-fn robust_error(e: crate::Error) -> CommandError {
-    let crate::Error::InvalidParameter { ref field, .. } = e;
-    if field == "design" {
-        // No nominal design: a computation without an answer, as in `bauv simulate`.
-        let crate::Error::InvalidParameter { value, reason, .. } = e;
-        return CommandError::Failed(format!("{value}: {reason}"));
-    }
-    match robust_option(field) {
-        Some(option) => CommandError::option(option, e),
-        None => CommandError::Invalid(e),
+fn robust_error(realism: &crate::robust::Realism) -> impl Fn(crate::Error) -> CommandError + '_ {
+    move |e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        if field == "design" {
+            // No nominal design: a computation without an answer, as in `bauv simulate`.
+            let crate::Error::InvalidParameter { value, reason, .. } = e;
+            return CommandError::Failed(format!("{value}: {reason}"));
+        }
+        match realism_option_in(field, realism).or_else(|| robust_option(field)) {
+            Some(option) => CommandError::option(option, e),
+            None => CommandError::Invalid(e),
+        }
     }
 }
 
@@ -1011,11 +1049,12 @@ fn summary_text(s: &crate::robust::RobustSummary, json: bool) -> CommandResult<S
 /// `bauv robust`: the Monte Carlo summary (table or JSON); with a shard, its samples are
 /// written to the file instead and a one-line note is returned for standard error.
 pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
-    req.request.validate().map_err(robust_error)?;
+    let robust_error = robust_error(&req.request.realism);
+    req.request.validate().map_err(&robust_error)?;
     match &req.shard {
         Some((shard, path)) => {
-            shard.validate().map_err(robust_error)?;
-            let file = crate::robust::run_shard(&req.request, *shard).map_err(robust_error)?;
+            shard.validate().map_err(&robust_error)?;
+            let file = crate::robust::run_shard(&req.request, *shard).map_err(&robust_error)?;
             let bytes =
                 serde_json::to_vec(&file).map_err(|e| CommandError::Failed(e.to_string()))?;
             store::write_file_atomic(path, &bytes)?;
@@ -1030,7 +1069,7 @@ pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Opti
             )))
         }
         None => {
-            let s = crate::robust::run(&req.request).map_err(robust_error)?;
+            let s = crate::robust::run(&req.request).map_err(&robust_error)?;
             out(stdout, &summary_text(&s, req.json)?).map(|_| None)
         }
     }

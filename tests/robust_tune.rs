@@ -445,3 +445,40 @@ fn a_sharded_validation_merges_to_the_whole_run() {
     ]);
     assert_eq!(common::code(&o), 2);
 }
+
+#[test]
+fn a_refused_wave_or_saturation_names_the_one_option_given() {
+    // A yaw-moment wave out of range is `--wave-n`'s, not "--wave-y/--wave-n"; a
+    // Pierson–Moskowitz moment noise is `--pm-n`'s; the saturation of tune --robust is
+    // `--saturation-deg` (`--max-bias-deg` is the spec there).
+    for (args, option) in [
+        (
+            vec!["simulate", "--wave-y", "1@1", "--wave-n", "1e12@1"],
+            "`--wave-n`",
+        ),
+        (
+            vec!["robust", "--noise-y", "1@0.1:1", "--pm-n", "1e9@5@1@0.1:1"],
+            "`--pm-n`",
+        ),
+        (
+            vec![
+                "tune",
+                "--settle-s",
+                "4",
+                "--robust",
+                "--saturation-deg",
+                "1000",
+            ],
+            "`--saturation-deg`",
+        ),
+        (
+            vec!["tune", "--settle-s", "4", "--robust", "--wave-n", "1e9@1"],
+            "`--wave-n`",
+        ),
+    ] {
+        let o = common::bauv(&args);
+        let e = common::stderr(&o);
+        assert_eq!(common::code(&o), 2, "{args:?}: {e}");
+        assert!(e.contains(option) && !e.contains("/--"), "{args:?}: {e}");
+    }
+}
