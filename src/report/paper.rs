@@ -1225,33 +1225,13 @@ fn claims_summary(claims: &[ClaimResult], left_out: usize) -> String {
 fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext {
     let o = &t.outcome;
     let sp = &t.spec.specs;
-    let mut specs = Vec::new();
-    if let Some(v) = sp.settle_s {
-        specs.push(format!("settle within ±{}% by {v} s", sp.band * 100.0));
-    }
-    if let Some(v) = sp.max_bias_deg {
-        specs.push(format!("|β| ≤ {v}°"));
-    }
-    if let Some(v) = sp.max_undershoot_deg {
-        specs.push(format!("wrong-way swing ≤ {v}°"));
-    }
-    if let Some(v) = sp.pole_radius {
-        specs.push(format!("pole radius ≤ {v}"));
-    }
-    if let Some(v) = sp.min_phase_margin_deg {
-        specs.push(format!("phase margin ≥ {v}°"));
-    }
-    if let Some(v) = sp.min_disk_margin {
-        specs.push(format!("disk margin ≥ {v}"));
-    }
     let heading = format!(
-        "{}: {} Hz, d_cg = {} m, n_s = {}, {}° step; {}",
+        "{}: {} Hz, d_cg = {} m, n_s = {}, {}",
         t.spec.name,
         t.spec.freq,
         t.spec.d_cg,
         t.spec.n_s,
-        sp.step_deg,
-        specs.join(", ")
+        super::robust_tune::spec_words(sp)
     );
     let (status, class) = match o.status {
         TuneStatus::Met => ("all specs met", "holds"),
