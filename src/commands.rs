@@ -298,6 +298,9 @@ pub struct SimulateRequest {
     pub realism: crate::robust::Realism,
     /// Key of the sensor noise and of the disturbance noise phases.
     pub noise_seed: u64,
+    /// Output feedback: the optimal law on a Kalman estimate from these measurements (`None`:
+    /// on the measured state, the paper's law).
+    pub feedback: Option<crate::feedback::FeedbackSpec>,
 }
 
 /// The command-line option of a field of a [`crate::robust::Realism`].
@@ -307,6 +310,7 @@ fn realism_option(field: &str) -> Option<&'static str> {
         "rate_limit_deg" => "rate-limit-deg",
         "noise_deg" => "noise-deg",
         "quantization_deg" => "quantization-deg",
+        "gyro_noise_degps" => "rate-noise-degps",
         "servo_tau_s" => "servo-tau",
         "disturbance.current_y" => "current-y",
         "disturbance.current_n" => "current-n",
@@ -392,6 +396,15 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
             reason: "applies to the optimal controller; the inverse controller takes the plant effects (--servo-tau and the disturbances) only".into(),
         });
     }
+    if let Some(fb) = &req.feedback {
+        check_simulated_feedback(req, fb)?;
+    } else if realism.gyro_noise_degps > 0.0 {
+        return Err(CommandError::Option {
+            option: "rate-noise-degps".into(),
+            value: crate::error::format_value(realism.gyro_noise_degps),
+            reason: "the gyro is read only by an estimator: add --measure psi,r".into(),
+        });
+    }
     let plant = realism
         .plant(
             &spec.plant()?,
@@ -421,8 +434,19 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
                 realism.clone(),
                 req.noise_seed,
             );
+            let mut lqg = None;
+            if let Some(fb) = &req.feedback {
+                let d = crate::feedback::design(spec, &point, fb)?
+                    .map_err(|e| CommandError::Failed(format!("output feedback: {e}")))?;
+                ctrl = ctrl.with_estimator(&d.kalman, &point.model);
+                lqg = Some(d);
+            }
             let (m, resp) = step.run(&plant, &mut ctrl)?;
-            (resp, text::step_summary(&m))
+            let mut summary = text::step_summary(&m);
+            if let (Some(d), Some(fb)) = (&lqg, &req.feedback) {
+                summary.push_str(&text::estimate_summary(&resp.samples, d, fb));
+            }
+            (resp, summary)
         }
         Controller::Inverse {
             amplitude_deg,
@@ -430,6 +454,55 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
         } => simulate_inverse(req, &point, &plant, amplitude_deg, omega_r)?,
     };
     write_response(req, &response, &summary, stdout)
+}
+
+/// Refuses what a simulated output-feedback loop cannot take: the inverse controller, a
+/// recovery curve (an `analyze` output), and gyro noise without the gyro.
+fn check_simulated_feedback(
+    req: &SimulateRequest,
+    fb: &crate::feedback::FeedbackSpec,
+) -> CommandResult<()> {
+    use crate::control::kalman::Measurement;
+    if let Controller::Inverse { .. } = req.controller {
+        return Err(CommandError::Option {
+            option: "measure".into(),
+            value: fb.measurement.name().into(),
+            reason: "output feedback applies to the optimal controller".into(),
+        });
+    }
+    if let Some(q) = fb.ltr.first() {
+        return Err(CommandError::Option {
+            option: "ltr".into(),
+            value: crate::error::format_value(*q),
+            reason: "the recovery curve is an output of `bauv analyze`, not of a simulation".into(),
+        });
+    }
+    if fb.measurement != Measurement::PsiR && req.realism.gyro_noise_degps > 0.0 {
+        return Err(CommandError::Option {
+            option: "rate-noise-degps".into(),
+            value: crate::error::format_value(req.realism.gyro_noise_degps),
+            reason: "the gyro is read only with --measure psi,r".into(),
+        });
+    }
+    fb.validate().map_err(|e| {
+        let crate::Error::InvalidParameter { ref field, .. } = e;
+        match estimator_option(field) {
+            Some(option) => CommandError::option(option, e),
+            None => CommandError::Invalid(e),
+        }
+    })
+}
+
+/// The command-line option of a field of a [`crate::feedback::FeedbackSpec`].
+fn estimator_option(field: &str) -> Option<&'static str> {
+    Some(match field {
+        "heading_noise_deg" => "sensor-noise-deg",
+        "quantization_deg" => "sensor-quantization-deg",
+        "gyro_noise_degps" => "gyro-noise-degps",
+        "sway_force_n" | "yaw_moment_nm" => "process-noise",
+        "ltr" => "ltr",
+        _ => return None,
+    })
 }
 
 /// The inverse controller's run on `plant` and its one-line summary.

@@ -345,6 +345,7 @@ impl RobustTuneArgs {
             delay: self.delay,
             servo_tau_s: self.effects.servo_tau,
             disturbance: self.effects.disturbance()?,
+            gyro_noise_degps: 0.0,
         };
         if !self.robust {
             // The realism options describe the sampled steps: without --robust there are none.
@@ -522,6 +523,15 @@ impl EstimatorArgs {
     /// The output-feedback spec, `None` for full measurement; estimator options without an
     /// estimator are refused.
     fn spec(&self) -> Result<Option<bauv::feedback::FeedbackSpec>, CommandError> {
+        self.spec_on(bauv::control::kalman::NoiseModel::default())
+    }
+
+    /// As [`EstimatorArgs::spec`], with the filter's noise starting from `base` (the noise
+    /// of the simulated sensors and disturbances) before the options given.
+    fn spec_on(
+        &self,
+        base: bauv::control::kalman::NoiseModel,
+    ) -> Result<Option<bauv::feedback::FeedbackSpec>, CommandError> {
         use bauv::control::kalman::{EstimatorForm, Measurement};
         let measurement = match &self.measure {
             None => Measurement::Full,
@@ -578,6 +588,7 @@ impl EstimatorArgs {
         let mut fb = bauv::feedback::FeedbackSpec {
             measurement,
             form,
+            noise: base,
             ..Default::default()
         };
         if let Some(v) = self.sensor_noise_deg {
@@ -645,6 +656,8 @@ struct SimulateArgs {
     /// Seed of the sensor noise and of the disturbance noise phases
     #[arg(long, value_name = "S", default_value = "1")]
     noise_seed: u64,
+    #[command(flatten)]
+    estimator: EstimatorArgs,
 }
 
 /// The realism options, shared by `simulate` and `robust`: the sampled law of the optimal
@@ -666,6 +679,10 @@ struct RealismArgs {
     /// Heading quantization step [deg]
     #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
     quantization_deg: f64,
+    /// Yaw-rate gyro noise σ_r of the simulated sensor, read by an estimator with
+    /// --measure psi,r [deg/s]
+    #[arg(long, value_name = "DEGPS", default_value = "0", value_parser = finite, allow_negative_numbers = true)]
+    rate_noise_degps: f64,
     /// One sample of computation delay
     #[arg(long)]
     delay: bool,
@@ -684,6 +701,7 @@ impl RealismArgs {
             delay: self.delay,
             servo_tau_s: self.effects.servo_tau,
             disturbance: self.effects.disturbance()?,
+            gyro_noise_degps: self.rate_noise_degps,
         })
     }
 }
@@ -907,6 +925,10 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
             Some(fb) => commands::analyze_with(&a.design.spec(), Some(&fb), a.json, stdout),
         },
         Command::Simulate(a) => {
+            let realism = a.realism.realism()?;
+            let feedback = a
+                .estimator
+                .spec_on(bauv::control::kalman::NoiseModel::from_realism(&realism))?;
             let req = SimulateRequest {
                 design: a.design.spec(),
                 controller: match a.controller {
@@ -920,9 +942,10 @@ fn run(command: Command, stdout_closed: bool) -> Result<(), CommandError> {
                 },
                 duration: a.duration,
                 points_per_period: a.points_per_period,
-                realism: a.realism.realism()?,
+                realism,
                 noise_seed: a.noise_seed,
                 csv: a.csv,
+                feedback,
             };
             if let Some(summary) = commands::simulate(&req, stdout)? {
                 note(&summary);

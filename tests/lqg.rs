@@ -792,3 +792,145 @@ fn the_command_line_block_and_its_errors() {
         assert!(err.contains("--"), "{args:?}: {err}");
     }
 }
+
+/// The controller designed on one model run on another plant (a sampled vehicle of a Monte
+/// Carlo run): `loop_transfer_on` against a complex solve of the loop built here at 200
+/// frequencies, its closed-loop eigenvalues against the 7 × 7 matrix's, and on the design
+/// model itself the separation route of `loop_transfer`.
+#[test]
+fn the_loop_on_another_plant_matches_the_matrices() {
+    for (f, d, plant_d) in [(8.0, 0.0, 0.03), (6.0, 0.15, 0.1), (8.0, 0.15, 0.15)] {
+        let m = model(f, d, 4);
+        let p = model(f, plant_d, 4);
+        let lq = lqr::design(&m, &LqrWeights::default()).unwrap();
+        let k_a = [lq.gain[0], lq.gain[1], lq.gain[2], lq.gain[3]];
+        for set in SETS {
+            for form in FORMS {
+                let kf = filter(&m, set, form, 0.0);
+                let label = format!("{f} Hz d {d} on {plant_d} {set:?} {form:?}");
+                let (mut al, mut bl, kl) = loop_here(&m, &k_a, &kf);
+                al.view_mut((0, 0), (3, 3)).copy_from(&dm3(&p.A_d));
+                bl.view_mut((0, 0), (3, 1))
+                    .copy_from(&DMatrix::from_column_slice(3, 1, p.B_d.as_slice()));
+                let l = lqg::loop_transfer_on(&p, &m, &lq.gain, &kf).unwrap();
+                let alc = al.map(|x| Complex::new(x, 0.0));
+                let blc = DVector::from_iterator(7, bl.iter().map(|&x| Complex::new(x, 0.0)));
+                let klc = kl.map(|x| Complex::new(x, 0.0));
+                for i in 1..=200 {
+                    let theta = std::f64::consts::PI * (i as f64 - 0.5) / 200.0;
+                    let z = Complex::from_polar(1.0, theta);
+                    let x = (DMatrix::<Complex<f64>>::identity(7, 7) * z - &alc)
+                        .lu()
+                        .solve(&blc)
+                        .unwrap();
+                    let want = (&klc * x)[0];
+                    let got = l.eval_z(z);
+                    assert!(
+                        (got - want).norm() < 1e-9 * want.norm().max(1.0),
+                        "{label} at θ {theta}: {got} vs {want}"
+                    );
+                }
+                let acl = &al - &bl * &kl;
+                let eig: Vec<Complex<f64>> = acl.complex_eigenvalues().iter().copied().collect();
+                let ours = lqg::closed_loop_eigenvalues_on(&p, &m, &lq.gain, &kf);
+                assert!(lqg::match_error(&ours, &eig) < 1e-8, "{label}");
+                // The roots of D + N are the same poles.
+                let roots = bauv::poly::roots(&l.closed_loop_polynomial());
+                assert!(
+                    lqg::match_error(&roots, &eig) < 1e-6,
+                    "{label}: D + N roots"
+                );
+                // On its own model the route gives the separation route's loop.
+                let own = lqg::loop_transfer_on(&m, &m, &lq.gain, &kf).unwrap();
+                let sep = lqg::loop_transfer(&m, &lq.gain, &kf);
+                for i in 1..=50 {
+                    let w = l.nyquist_rad_s() * i as f64 / 51.0;
+                    let (a, b) = (own.at(w), sep.at(w));
+                    assert!(
+                        (a - b).norm() < 1e-9 * b.norm().max(1.0),
+                        "{label} own model"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// `bauv simulate --measure`: without noise the filter, started at rest as the plant is and
+/// knowing the fin forcing, estimates the sampled state exactly, so the loop is the LQR's to
+/// rounding (the separation principle on the true intersample plant); with sensor noise the
+/// estimate columns differ from the state by about the noise, and the refusals are one line.
+#[test]
+fn simulate_runs_the_law_on_the_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = |name: &str, extra: &[&str]| -> Vec<Vec<f64>> {
+        let path = dir.path().join(name);
+        let mut args = vec!["simulate", "--duration", "12", "--points-per-period", "10"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--csv", path.to_str().unwrap()]);
+        let o = common::bauv(&args);
+        assert_eq!(common::code(&o), 0, "{extra:?}: {}", common::stderr(&o));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut lines = text.lines();
+        let head = lines.next().unwrap();
+        if extra.contains(&"--measure") {
+            assert!(
+                head.ends_with(",v_hat_mps,r_hat_degps,psi_hat_deg"),
+                "{head}"
+            );
+        }
+        lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let full = csv("full.csv", &[]);
+    for set in ["psi", "psi,r"] {
+        for form in ["current", "predictor"] {
+            let of = csv("of.csv", &["--measure", set, "--estimator", form]);
+            assert_eq!(of.len(), full.len());
+            for (a, b) in of.iter().zip(&full) {
+                for j in 0..7 {
+                    assert!((a[j] - b[j]).abs() < 1e-9, "{set} {form}: {a:?} vs {b:?}");
+                }
+                // v̂, r̂, ψ̂ at the samples equal v, r, ψ (held over the interval).
+                assert_eq!(a.len(), 10);
+            }
+            for row in of.iter().step_by(4 * 10) {
+                assert!((row[7] - row[5]).abs() < 1e-10);
+                assert!((row[8] - row[6]).abs() < 1e-8);
+                assert!((row[9] - row[1]).abs() < 1e-8);
+            }
+        }
+    }
+    // Heading noise of 0.5°: the estimate errs by a fraction of a degree, not zero.
+    let noisy = csv(
+        "noisy.csv",
+        &[
+            "--measure",
+            "psi",
+            "--noise-deg",
+            "0.5",
+            "--noise-seed",
+            "3",
+        ],
+    );
+    let err = noisy
+        .iter()
+        .step_by(40)
+        .map(|r| (r[9] - r[1]).abs())
+        .fold(0.0f64, f64::max);
+    assert!(err > 0.01 && err < 1.5, "ψ estimate error {err}°");
+    for args in [
+        vec!["simulate", "--measure", "psi", "--rate-noise-degps", "0.1"],
+        vec!["simulate", "--rate-noise-degps", "0.1"],
+        vec!["simulate", "--controller", "inverse", "--measure", "psi"],
+        vec!["simulate", "--measure", "psi", "--ltr", "1"],
+        vec!["simulate", "--measure", "psi,r", "--gyro-noise-degps", "-1"],
+    ] {
+        let o = common::bauv(&args);
+        assert_eq!(common::code(&o), 2, "{args:?}");
+        let err = common::stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains("--"), "{args:?}: {err}");
+    }
+}

@@ -202,14 +202,18 @@ pub struct Covariances {
 }
 
 impl NoiseModel {
-    /// The default noise with the heading sensor and the disturbances of a realism setting:
-    /// σ_ψ and q_ψ from its sensor noise and quantization when either is on, and σ_Y², σ_N²
-    /// the mean squares of its current, waves and noise on each axis when any is on.
+    /// The default noise with the sensors and the disturbances of a realism setting: σ_ψ and
+    /// q_ψ from its sensor noise and quantization when either is on, σ_r from its gyro noise
+    /// when on, and σ_Y², σ_N² the mean squares of its current, waves and noise on each axis
+    /// when any is on.
     pub fn from_realism(realism: &crate::robust::Realism) -> Self {
         let mut n = NoiseModel::default();
         if realism.noise_deg > 0.0 || realism.quantization_deg > 0.0 {
             n.heading_noise_deg = realism.noise_deg;
             n.quantization_deg = realism.quantization_deg;
+        }
+        if realism.gyro_noise_degps > 0.0 {
+            n.gyro_noise_degps = realism.gyro_noise_degps;
         }
         let d = &realism.disturbance;
         if !d.is_off() {

@@ -107,16 +107,7 @@ impl LqgDesign {
     /// Eigenvalues of A_L − B_L K_L computed from the 7 × 7 matrix itself (the Francis
     /// iteration on stack arrays, [`crate::eig::hessenberg_qr`]), largest modulus first.
     pub fn closed_loop_eigenvalues(&self, model: &DiscreteModel) -> Vec<Complex<f64>> {
-        let (AL, BL, KL) = loop_matrices(model, &self.gain, &self.kalman);
-        let m = AL - BL * KL;
-        let a: [[f64; LOOP_ORDER]; LOOP_ORDER] =
-            std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
-        let mut e = match crate::eig::hessenberg_qr(a) {
-            Some(e) => e.to_vec(),
-            None => crate::eig::eigenvalues_of(&m).unwrap_or_default(),
-        };
-        e.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
-        e
+        closed_loop_eigenvalues_on(model, model, &self.gain, &self.kalman)
     }
 
     /// The largest distance between [`Self::closed_loop_eigenvalues`] and the union of the
@@ -135,6 +126,18 @@ pub fn loop_matrices(
     gain: &RowVector4<f64>,
     k: &KalmanDesign,
 ) -> LoopMatrices {
+    loop_matrices_on(model, model, gain, k)
+}
+
+/// (A_L, B_L, K_L) of the loop broken at β with the controller (filter and gain) designed on
+/// `model` and run on the plant `plant` (a sampled vehicle of a Monte Carlo run): the plant's
+/// rows take `plant`'s A_d and B_d, the estimator's rows `model`'s.
+pub fn loop_matrices_on(
+    plant: &DiscreteModel,
+    model: &DiscreteModel,
+    gain: &RowVector4<f64>,
+    k: &KalmanDesign,
+) -> LoopMatrices {
     let A = model.A_d;
     let B = model.B_d;
     let Kx = gain.fixed_view::<1, 3>(0, 0).into_owned();
@@ -142,7 +145,7 @@ pub fn loop_matrices(
     let I3 = nalgebra::Matrix3::<f64>::identity();
     let mut AL = SMatrix::<f64, LOOP_ORDER, LOOP_ORDER>::zeros();
     let mut KL = SMatrix::<f64, 1, LOOP_ORDER>::zeros();
-    AL.fixed_view_mut::<3, 3>(0, 0).copy_from(&A);
+    AL.fixed_view_mut::<3, 3>(0, 0).copy_from(&plant.A_d);
     let BKx = B * Kx;
     let (from_x, from_xhat) = match k.form {
         EstimatorForm::Predictor => {
@@ -163,8 +166,99 @@ pub fn loop_matrices(
     AL[(6, 6)] = 1.0;
     KL[6] = kI;
     let mut BL = SVector::<f64, LOOP_ORDER>::zeros();
-    BL.fixed_rows_mut::<3>(0).copy_from(&B);
+    BL.fixed_rows_mut::<3>(0).copy_from(&plant.B_d);
     (AL, BL, KL)
+}
+
+/// L(z) = K_L (zI − A_L)⁻¹ B_L of [`loop_matrices_on`]: the controller designed on `model`
+/// on the plant `plant`, where the separation principle no longer gives D + N. Built from
+/// the loop's block structure, each factor a 3 × 3 resolvent (Leverrier on 3 × 3 blocks
+/// only). With v = (zI − A_s)⁻¹ B_s = n_x/det_s, Y the estimate's block, g = −B k_I its
+/// column from x_I, F_x its rows from x and R = K_x̂ adj(zI − Y):
+///
+/// ```text
+/// L = K_x n_x/det_s + R F_x n_x/(det_Y det_s) − (R g + k_I det_Y) n_ψ/((z − 1) det_Y det_s)
+/// D = det_s · det_Y · (z − 1)
+/// ```
+///
+/// On the design model (`plant` = `model`) it equals [`loop_transfer`].
+pub fn loop_transfer_on(
+    plant: &DiscreteModel,
+    model: &DiscreteModel,
+    gain: &RowVector4<f64>,
+    k: &KalmanDesign,
+) -> Result<LoopTransfer> {
+    use crate::poly::mul;
+    use crate::transfer::{characteristic, leverrier_columns};
+    let (AL, _, KL) = loop_matrices_on(plant, model, gain, k);
+    let As = plant.A_d;
+    let det_s = characteristic(&As);
+    // n_x(z) = N0 B z² + N1 B z + N2 B: column j of `nx` is the coefficient of z^(2−j).
+    let nx = leverrier_columns(&As, &plant.B_d, &det_s);
+    let Y = AL.fixed_view::<3, 3>(3, 3).into_owned();
+    let Fx = AL.fixed_view::<3, 3>(3, 0).into_owned();
+    let g = AL.fixed_view::<3, 1>(3, 6).into_owned();
+    let K1 = KL.fixed_view::<1, 3>(0, 0).into_owned();
+    let Kh = KL.fixed_view::<1, 3>(0, 3).into_owned();
+    let kI = KL[6];
+    let det_y = characteristic(&Y);
+    // adj(zI − Y) = I z² + (Y + c₁ I) z + (Y (Y + c₁ I) + c₂ I).
+    let I3 = nalgebra::Matrix3::<f64>::identity();
+    let n1 = Y + I3 * det_y[1];
+    let n2 = Y * n1 + I3 * det_y[2];
+    let R = [Kh, Kh * n1, Kh * n2]; // coefficients of z², z, 1
+    // Polynomials, descending.
+    let nx_i = |i: usize| vec![nx[(i, 0)], nx[(i, 1)], nx[(i, 2)]];
+    let k1_nx: Vec<f64> = (0..3).map(|j| (K1 * nx.column(j))[0]).collect();
+    // R F_x n_x: Σ over the products of R's and n_x's coefficients.
+    let mut r_f_nx = vec![0.0; 5];
+    for (a, r) in R.iter().enumerate() {
+        let rf = r * Fx;
+        for b in 0..3 {
+            r_f_nx[a + b] += (rf * nx.column(b))[0];
+        }
+    }
+    // R g + k_I det_Y (degree 3).
+    let mut rg = vec![kI * det_y[0], 0.0, 0.0, 0.0];
+    for (a, r) in R.iter().enumerate() {
+        rg[a + 1] += (r * g)[0];
+    }
+    for (i, c) in det_y.iter().enumerate().skip(1) {
+        rg[i] += kI * c;
+    }
+    let z1 = [1.0, -1.0];
+    let t1 = mul(&mul(&k1_nx, &det_y), &z1);
+    let t2 = mul(&r_f_nx, &z1);
+    let t3 = mul(&rg, &nx_i(2));
+    let mut num = vec![0.0; 7];
+    for (p, sign) in [(&t1, 1.0), (&t2, 1.0), (&t3, -1.0)] {
+        let off = 7 - p.len();
+        for (i, c) in p.iter().enumerate() {
+            num[off + i] += sign * c;
+        }
+    }
+    let den = mul(&mul(&det_s, &det_y), &z1);
+    LoopTransfer::new(&num, &den, model.period)
+}
+
+/// Eigenvalues of A_L − B_L K_L of [`loop_matrices_on`], largest modulus first (empty when
+/// the iteration fails).
+pub fn closed_loop_eigenvalues_on(
+    plant: &DiscreteModel,
+    model: &DiscreteModel,
+    gain: &RowVector4<f64>,
+    k: &KalmanDesign,
+) -> Vec<Complex<f64>> {
+    let (AL, BL, KL) = loop_matrices_on(plant, model, gain, k);
+    let m = AL - BL * KL;
+    let a: [[f64; LOOP_ORDER]; LOOP_ORDER] =
+        std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
+    let mut e = match crate::eig::hessenberg_qr(a) {
+        Some(e) => e.to_vec(),
+        None => crate::eig::eigenvalues_of(&m).unwrap_or_default(),
+    };
+    e.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
+    e
 }
 
 /// L_LQG(z) = N/D from the block structure of the loop, each factor a small characteristic

@@ -280,7 +280,14 @@ pub fn write_response_csv(r: &TimeResponse, w: &mut dyn std::io::Write) -> std::
     if r.y_d.is_some() {
         head.push_str(",y_d_n,n_d_nm");
     }
+    let estimate = r.samples.estimate.as_ref();
+    if estimate.is_some() {
+        head.push_str(",v_hat_mps,r_hat_degps,psi_hat_deg");
+    }
     writeln!(w, "{head}")?;
+    // The estimate of a sample is held until the next sample, as the bias is.
+    let mut k = 0;
+    let near = 1e-9 * r.period;
     for i in 0..r.t.len() {
         write!(
             w,
@@ -302,9 +309,46 @@ pub fn write_response_csv(r: &TimeResponse, w: &mut dyn std::io::Write) -> std::
         if let (Some(y), Some(n)) = (&r.y_d, &r.n_d) {
             write!(w, ",{:.9},{:.9}", y[i], n[i])?;
         }
+        if let Some(e) = estimate {
+            while k + 1 < r.samples.t.len() && r.samples.t[k + 1] <= r.t[i] + near {
+                k += 1;
+            }
+            match (e.v.get(k), e.r.get(k), e.psi.get(k)) {
+                (Some(v), Some(rr), Some(p)) => {
+                    write!(w, ",{:.9},{:.9},{:.9}", v, rr.to_degrees(), p.to_degrees())?
+                }
+                _ => write!(w, ",,,")?,
+            }
+        }
         writeln!(w)?;
     }
     Ok(())
+}
+
+/// The estimator part of `bauv simulate`'s summary: what was measured, the filter's form,
+/// the closed loop's spectral radius and the largest estimation errors at the samples.
+pub fn estimate_summary(
+    s: &crate::sim::Samples,
+    d: &crate::control::lqg::LqgDesign,
+    fb: &crate::feedback::FeedbackSpec,
+) -> String {
+    let (mut ev, mut er, mut ep) = (0.0f64, 0.0f64, 0.0f64);
+    if let Some(e) = &s.estimate {
+        for k in 0..e.v.len().min(s.v.len()) {
+            ev = ev.max((e.v[k] - s.v[k]).abs());
+            er = er.max((e.r[k] - s.r[k]).abs());
+            ep = ep.max((e.psi[k] - s.psi[k]).abs());
+        }
+    }
+    format!(
+        "\nestimator: measures {}, {} form, closed-loop ρ {:.6}; largest error at the samples |v − v̂| {:.3e} m/s, |r − r̂| {:.3e}°/s, |ψ − ψ̂| {:.3e}°",
+        fb.measurement.name(),
+        fb.form.name(),
+        d.spectral_radius(),
+        ev,
+        er.to_degrees(),
+        ep.to_degrees()
+    )
 }
 
 /// The `bauv tune` table of an outcome.

@@ -31,6 +31,8 @@
 use nalgebra::{RowVector4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
+use crate::control::kalman::{Estimator, KalmanDesign};
+use crate::discretize::DiscreteModel;
 use crate::error::{Error, Result, check_finite};
 use crate::fin::FinData;
 use crate::robust::uncertainty::Stream;
@@ -52,6 +54,10 @@ pub struct Realism {
     pub noise_deg: f64,
     /// Heading quantization step \[deg\] (0: none).
     pub quantization_deg: f64,
+    /// Yaw-rate gyro noise σ_r \[deg/s\] (0: none); measured only by a law with an estimator
+    /// that takes the rate ([`RealisticLqr::with_estimator`], `psi,r`).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub gyro_noise_degps: f64,
     /// One sample of computation delay.
     pub delay: bool,
     /// First-order fin servo lag: time constant τ \[s\] of β̇ = (β_c − β)/τ (`None`: β
@@ -60,6 +66,13 @@ pub struct Realism {
     /// Wave and current disturbances on the sway force and the yaw moment (none by default).
     pub disturbance: Disturbance,
 }
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// Largest gyro noise σ_r \[deg/s\].
+pub const MAX_GYRO_NOISE_DEGPS: f64 = 1e4;
 
 /// Largest bias limit, rate limit, sensor noise σ or quantization step \[deg\]: a half turn.
 pub const MAX_ANGLE_DEG: f64 = 180.0;
@@ -106,6 +119,14 @@ impl Realism {
                 return Err(Error::invalid(name, v, format!("at most {MAX_ANGLE_DEG}°")));
             }
         }
+        check_finite("gyro_noise_degps", self.gyro_noise_degps)?;
+        if !(0.0..=MAX_GYRO_NOISE_DEGPS).contains(&self.gyro_noise_degps) {
+            return Err(Error::invalid(
+                "gyro_noise_degps",
+                self.gyro_noise_degps,
+                format!("must lie in [0, {MAX_GYRO_NOISE_DEGPS}] deg/s"),
+            ));
+        }
         Ok(())
     }
 
@@ -115,6 +136,7 @@ impl Realism {
             && self.rate_limit_deg.is_none()
             && self.noise_deg == 0.0
             && self.quantization_deg == 0.0
+            && self.gyro_noise_degps == 0.0
             && !self.delay
             && self.servo_tau_s.is_none()
             && self.disturbance.is_off()
@@ -132,6 +154,7 @@ impl Realism {
             ("anti-windup", flag(self.anti_windup)),
             ("noise-deg", nonzero(self.noise_deg)),
             ("quantization-deg", nonzero(self.quantization_deg)),
+            ("rate-noise-degps", nonzero(self.gyro_noise_degps)),
             ("delay", flag(self.delay)),
         ]
         .into_iter()
@@ -170,7 +193,11 @@ impl Realism {
     }
 }
 
-/// The LQR set-point law with the effects of a [`Realism`].
+/// Key of the gyro noise stream, apart from the heading sensor's.
+const GYRO_STREAM: u64 = 0x6779_726f_0000_0000;
+
+/// The LQR set-point law with the effects of a [`Realism`], on the measured state or, with
+/// [`RealisticLqr::with_estimator`], on a Kalman estimate from the measured outputs.
 #[derive(Debug, Clone)]
 pub struct RealisticLqr {
     gain: RowVector4<f64>,
@@ -181,6 +208,8 @@ pub struct RealisticLqr {
     last: f64,
     pending: f64,
     largest_x_i: f64,
+    estimator: Option<Estimator>,
+    estimate: Option<Vector3<f64>>,
 }
 
 impl RealisticLqr {
@@ -196,6 +225,28 @@ impl RealisticLqr {
             last: 0.0,
             pending: 0.0,
             largest_x_i: 0.0,
+            estimator: None,
+            estimate: None,
+        }
+    }
+
+    /// The same law on the estimate of the filter `design` (designed on `model`, the model
+    /// the vehicle carries; its prediction starts at rest, as the plant does): at sample k the
+    /// measured outputs are the heading y_k of the sensor (noise and quantization of the
+    /// realism) and, for `psi,r`, the rate r_k + σ_r n'_k; the law is
+    /// u_k = −K_x x̂ − k_I x_I with x̂ the estimate of the filter's form, and the filter
+    /// predicts with the bias actually applied (limited and, with a delay, the previous one).
+    pub fn with_estimator(mut self, design: &KalmanDesign, model: &DiscreteModel) -> Self {
+        self.estimator = Some(Estimator::new(design, model, Vector3::zeros()));
+        self
+    }
+
+    fn rate(&self, k: usize, r: f64) -> f64 {
+        let s = self.realism.gyro_noise_degps;
+        if s > 0.0 {
+            r + s.to_radians() * Stream::new(self.noise ^ GYRO_STREAM, k as u64).normal()
+        } else {
+            r
         }
     }
 
@@ -227,7 +278,16 @@ impl Controller for RealisticLqr {
     fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64 {
         let r = &self.realism;
         let y = self.measure(k, x[2]);
-        let u = -(self.gain * Vector4::new(x[0], x[1], y, self.x_i))[0];
+        let outputs = [y, self.rate(k, x[1])];
+        let state = match &self.estimator {
+            Some(e) => {
+                let xh = e.estimate(&outputs);
+                self.estimate = Some(xh);
+                xh
+            }
+            None => Vector3::new(x[0], x[1], y),
+        };
+        let u = -(self.gain * Vector4::new(state[0], state[1], state[2], self.x_i))[0];
         let mut beta = u;
         if let Some(d) = r.rate_limit_deg {
             let d = d.to_radians();
@@ -247,11 +307,19 @@ impl Controller for RealisticLqr {
         }
         self.largest_x_i = self.largest_x_i.max(self.x_i.abs());
         self.last = beta;
-        if r.delay {
+        let applied = if r.delay {
             std::mem::replace(&mut self.pending, beta)
         } else {
             beta
+        };
+        if let Some(e) = self.estimator.as_mut() {
+            e.update(&outputs, applied);
         }
+        applied
+    }
+
+    fn estimate(&self) -> Option<Vector3<f64>> {
+        self.estimate
     }
 
     fn setpoint(&self) -> Option<f64> {

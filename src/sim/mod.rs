@@ -45,6 +45,10 @@ pub trait Controller {
     fn setpoint(&self) -> Option<f64> {
         None
     }
+    /// The state estimate the last [`Controller::bias`] acted on (output-feedback laws).
+    fn estimate(&self) -> Option<Vector3<f64>> {
+        None
+    }
 }
 
 /// A fixed bias sequence (open loop); the last value is held.
@@ -74,6 +78,31 @@ pub struct Samples {
     pub y_a: Option<Vec<f64>>,
     /// Reference y_r\[k\] \[rad\] (tracking controllers).
     pub y_r: Option<Vec<f64>>,
+    /// The estimate x̂ the law used at the sample (output-feedback laws).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimate: Option<EstimateTrace>,
+}
+
+/// State estimates at the samples.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct EstimateTrace {
+    /// v̂ \[m/s\].
+    pub v: Vec<f64>,
+    /// r̂ \[rad/s\].
+    pub r: Vec<f64>,
+    /// ψ̂ \[rad\].
+    pub psi: Vec<f64>,
+}
+
+impl Samples {
+    fn push_estimate(&mut self, e: Option<Vector3<f64>>) {
+        if let Some(e) = e {
+            let t = self.estimate.get_or_insert_with(EstimateTrace::default);
+            t.v.push(e[0]);
+            t.r.push(e[1]);
+            t.psi.push(e[2]);
+        }
+    }
 }
 
 /// The intersample time response.
@@ -418,6 +447,7 @@ impl HybridPlant {
                     ));
                 }
                 let s = &mut out.samples;
+                s.push_estimate(controller.estimate());
                 s.t.push(t);
                 s.v.push(x[0]);
                 s.r.push(x[1]);
@@ -521,6 +551,7 @@ impl HybridPlant {
                 ));
             }
             let s = &mut out.samples;
+            s.push_estimate(controller.estimate());
             s.t.push(k as f64 * period);
             s.v.push(x[0]);
             s.r.push(x[1]);
