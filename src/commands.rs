@@ -1104,7 +1104,11 @@ fn robust_error(realism: &crate::robust::Realism) -> impl Fn(crate::Error) -> Co
             let crate::Error::InvalidParameter { value, reason, .. } = e;
             return CommandError::Failed(format!("{value}: {reason}"));
         }
-        match realism_option_in(field, realism).or_else(|| robust_option(field)) {
+        let option = match field.strip_prefix("feedback.") {
+            Some(f) => estimator_option(f.strip_prefix("noise.").unwrap_or(f)),
+            None => realism_option_in(field, realism).or_else(|| robust_option(field)),
+        };
+        match option {
             Some(option) => CommandError::option(option, e),
             None => CommandError::Invalid(e),
         }

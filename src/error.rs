@@ -49,6 +49,23 @@ impl Error {
     }
 }
 
+impl Error {
+    /// The same error with its field inside `prefix` (`noise.sway_force_n` within
+    /// `feedback` is `feedback.noise.sway_force_n`).
+    pub fn within(self, prefix: &str) -> Self {
+        let Error::InvalidParameter {
+            field,
+            value,
+            reason,
+        } = self;
+        Error::InvalidParameter {
+            field: format!("{prefix}.{field}"),
+            value,
+            reason,
+        }
+    }
+}
+
 /// Result alias for the library.
 pub type Result<T> = std::result::Result<T, Error>;
 

@@ -146,6 +146,8 @@ struct RobustArgs {
     points_per_period: usize,
     #[command(flatten)]
     realism: RealismArgs,
+    #[command(flatten)]
+    estimator: EstimatorArgs,
     /// Print one JSON object instead of a table
     #[arg(long)]
     json: bool,
@@ -1250,6 +1252,7 @@ impl RobustArgs {
             specs.push(Spec { figure, bound });
         }
         let shard = shard(&self.shard, &self.out)?;
+        let realism = self.realism.realism()?;
         Ok(commands::RobustCommand {
             request: RobustRequest {
                 design: self.design.spec(),
@@ -1262,7 +1265,10 @@ impl RobustArgs {
                     points_per_period: self.points_per_period,
                     ..Default::default()
                 },
-                realism: self.realism.realism()?,
+                feedback: self
+                    .estimator
+                    .spec_on(bauv::control::kalman::NoiseModel::from_realism(&realism))?,
+                realism,
                 specs,
                 ..RobustRequest::default()
             },

@@ -934,3 +934,113 @@ fn simulate_runs_the_law_on_the_estimate() {
         assert!(err.contains("--"), "{args:?}: {err}");
     }
 }
+
+/// `bauv robust --measure`: the filter designed on the nominal model runs on every sampled
+/// plant. With no uncertainty every sample is the nominal LQG loop (its poles and margins);
+/// with uncertainty the sampled loops differ from the full-state run's, a run split into
+/// shards merges to the whole run, and `--measure full` is the full-state run byte for byte.
+#[test]
+fn monte_carlo_runs_the_nominal_filter_on_the_sampled_plants() {
+    use bauv::robust::montecarlo::{Figure, Spec};
+    use bauv::robust::{Distribution, RobustRequest, Shard, Uncertainty, merge, run, run_shard};
+    let fb = FeedbackSpec::default();
+    let mut req = RobustRequest {
+        design: spec(8.0, 0.0, 4),
+        samples: 40,
+        feedback: Some(fb.clone()),
+        specs: vec![Spec {
+            figure: Figure::PhaseMarginDeg,
+            bound: 12.0,
+        }],
+        ..RobustRequest::default()
+    };
+    let nominal = run(&req).unwrap();
+    let point = spec(8.0, 0.0, 4).analyze().unwrap();
+    let lqg = feedback::design(&spec(8.0, 0.0, 4), &point, &fb)
+        .unwrap()
+        .unwrap();
+    let m = lqg.margins();
+    let note = nominal
+        .feedback
+        .as_ref()
+        .expect("the run says it estimates");
+    assert_eq!(note.measurement, Measurement::Psi);
+    assert!((note.estimator_spectral_radius - lqg.kalman.spectral_radius()).abs() < 1e-15);
+    let rho = nominal.nominal.spectral_radius;
+    assert!(
+        (rho - lqg.spectral_radius()).abs() < 1e-9,
+        "{rho} vs {}",
+        lqg.spectral_radius()
+    );
+    let pm = nominal.nominal.margins.unwrap().phase_margin_deg.unwrap();
+    assert!((pm - m.phase_margin_deg.unwrap()).abs() < 1e-9, "{pm}");
+    let full = bauv::margins::of_lqr(point.lqr.as_ref().unwrap(), &point.model);
+    assert!(
+        (pm - full.phase_margin_deg.unwrap()).abs() > 1.0,
+        "the estimator costs phase"
+    );
+    // Uncertain: the sampled loops are not the full-state ones, and shards merge.
+    let mut u = Uncertainty::none();
+    u.push_list(Distribution::Uniform, "n_v=0.2,f_b=0.2")
+        .unwrap();
+    req.uncertainty = u;
+    let whole = run(&req).unwrap();
+    let state = run(&RobustRequest {
+        feedback: None,
+        ..req.clone()
+    })
+    .unwrap();
+    let radii = |s: &bauv::robust::RobustSummary| s.quantiles.spectral_radius.clone();
+    assert_ne!(radii(&whole), radii(&state));
+    let shards: Vec<_> = (0..3)
+        .map(|k| run_shard(&req, Shard { k, m: 3 }).unwrap())
+        .map(|s| serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap())
+        .collect();
+    assert_eq!(merge(&shards).unwrap(), whole);
+    // The command line: --measure full is the full-state run.
+    let args = [
+        "robust",
+        "--uniform",
+        "n_v=0.2",
+        "--samples",
+        "30",
+        "--json",
+    ];
+    let plain = common::bauv(&args);
+    let mut with_full = args.to_vec();
+    with_full.extend(["--measure", "full"]);
+    assert_eq!(common::bauv(&with_full).stdout, plain.stdout);
+    let mut psi = args.to_vec();
+    psi.extend(["--measure", "psi"]);
+    let o = common::bauv(&psi);
+    assert_eq!(common::code(&o), 0, "{}", common::stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["feedback"]["measurement"], "psi");
+    for args in [
+        vec!["robust", "--uniform", "n_v=0.2", "--rate-noise-degps", "1"],
+        vec![
+            "robust",
+            "--uniform",
+            "n_v=0.2",
+            "--measure",
+            "psi",
+            "--ltr",
+            "1",
+        ],
+        vec![
+            "robust",
+            "--uniform",
+            "n_v=0.2",
+            "--measure",
+            "psi",
+            "--sensor-noise-deg",
+            "-1",
+        ],
+    ] {
+        let o = common::bauv(&args);
+        assert_eq!(common::code(&o), 2, "{args:?}");
+        let err = common::stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains("--"), "{args:?}: {err}");
+    }
+}

@@ -536,6 +536,14 @@ pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
         "design point   f = {} Hz, d_cg = {} m, n_s = {}; K = [{:.6}, {:.6}, {:.6}, {:.6}] designed on the nominal model",
         s.freq, s.d_cg, s.n_s, s.gain[0], s.gain[1], s.gain[2], s.gain[3]
     ));
+    if let Some(f) = &s.feedback {
+        line(format!(
+            "estimator      the law on the Kalman estimate ({} form) from {}, the filter designed on the nominal model (estimator poles within {:.6}); the spectral radius is of the 7-state loop",
+            f.form.name(),
+            f.measurement.name(),
+            f.estimator_spectral_radius
+        ));
+    }
     line(format!(
         "samples        {} (seed {}), uncertain: {}; {} redraws to stay physical",
         s.samples,

@@ -23,9 +23,11 @@ use super::stats::{Proportion, Quantiles, spearman};
 use super::step::{StepFigures, StepRecord, StepSettings, step_figures, step_figures_on};
 use super::uncertainty::{Param, Perturbed, Stream, Uncertainty};
 use crate::analysis::DesignSpec;
+use crate::control::kalman::{KalmanDesign, Measurement};
 use crate::control::lqr::{LqrDesign, augment};
 use crate::discretize::{DiscreteModel, PeriodMap};
 use crate::error::{Error, Result};
+use crate::feedback::FeedbackSpec;
 use crate::margins;
 use crate::shard::ShardKind;
 use crate::transfer::PulseTransfer;
@@ -174,6 +176,10 @@ pub struct RobustRequest {
     pub specs: Vec<Spec>,
     /// The worst-case search.
     pub search: SearchSettings,
+    /// Output feedback: the law on a Kalman estimate from these measurements, the filter
+    /// designed on the nominal model (`None`: the law on the measured state).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<FeedbackSpec>,
 }
 
 impl Default for RobustRequest {
@@ -187,6 +193,7 @@ impl Default for RobustRequest {
             realism: Realism::default(),
             specs: Vec::new(),
             search: SearchSettings::default(),
+            feedback: None,
         }
     }
 }
@@ -235,6 +242,33 @@ impl RobustRequest {
         }
         for s in &self.specs {
             crate::error::check_finite(s.figure.name(), s.bound)?;
+        }
+        match &self.feedback {
+            Some(fb) => {
+                fb.validate().map_err(|e| e.within("feedback"))?;
+                if let Some(q) = fb.ltr.first() {
+                    return Err(Error::invalid(
+                        "feedback.ltr",
+                        crate::error::format_value(*q),
+                        "the recovery curve belongs to one design point (`bauv analyze`), not to a Monte Carlo run",
+                    ));
+                }
+                if fb.measurement != Measurement::PsiR && self.realism.gyro_noise_degps > 0.0 {
+                    return Err(Error::invalid(
+                        "gyro_noise_degps",
+                        self.realism.gyro_noise_degps,
+                        "the gyro is read only when the estimator measures psi,r",
+                    ));
+                }
+            }
+            None if self.realism.gyro_noise_degps > 0.0 => {
+                return Err(Error::invalid(
+                    "gyro_noise_degps",
+                    self.realism.gyro_noise_degps,
+                    "the gyro is read only by an estimator that measures psi,r",
+                ));
+            }
+            None => {}
         }
         if self.search.starts > MAX_SEARCH_STARTS {
             return Err(Error::invalid(
@@ -461,6 +495,21 @@ pub struct RobustSummary {
     pub worst_found: Option<WorstFound>,
     /// Parameters by |ρ_s| with the stability margin, largest first.
     pub sensitivity: Vec<Sensitivity>,
+    /// The output-feedback law of the run (absent: the law on the measured state).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<FeedbackNote>,
+}
+
+/// The filter of an output-feedback Monte Carlo run, designed on the nominal model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeedbackNote {
+    /// The measured outputs.
+    pub measurement: Measurement,
+    /// The estimate the law uses.
+    pub form: crate::control::kalman::EstimatorForm,
+    /// Largest estimator pole modulus on the nominal model.
+    pub estimator_spectral_radius: f64,
 }
 
 /// A sampled plant prepared once (its exact discretization and zeros) so that many gains
@@ -484,6 +533,15 @@ pub struct Scenario {
 pub struct Evaluator {
     req: RobustRequest,
     lqr: LqrDesign,
+    estimator: Option<NominalEstimator>,
+}
+
+/// The Kalman filter the vehicle carries: designed on the nominal model, run on every
+/// sampled plant.
+#[derive(Debug, Clone)]
+struct NominalEstimator {
+    filter: KalmanDesign,
+    model: DiscreteModel,
 }
 
 /// The stream key of the sensor noise of sample `index`.
@@ -496,17 +554,43 @@ impl Evaluator {
     pub fn new(req: &RobustRequest) -> Result<Self> {
         req.validate()?;
         let point = req.design.analyze()?;
-        let lqr = point.lqr.map_err(|e| {
+        let lqr = point.lqr.clone().map_err(|e| {
             Error::invalid(
                 "design",
                 format!("f = {} Hz, d_cg = {} m", req.design.freq, req.design.d_cg),
                 format!("the nominal LQR design has no stabilizing solution: {e}"),
             )
         })?;
+        let estimator = match &req.feedback {
+            // Full measurement: the law on the measured state, nothing estimated.
+            None => None,
+            Some(fb) if fb.measurement == Measurement::Full => None,
+            Some(fb) => {
+                let lqg = crate::feedback::design(&req.design, &point, fb)?.map_err(|e| {
+                    Error::invalid(
+                        "design",
+                        format!("f = {} Hz, d_cg = {} m", req.design.freq, req.design.d_cg),
+                        format!(
+                            "the nominal output-feedback design has no stabilizing filter: {e}"
+                        ),
+                    )
+                })?;
+                Some(NominalEstimator {
+                    filter: lqg.kalman,
+                    model: point.model.clone(),
+                })
+            }
+        };
         Ok(Evaluator {
             req: req.clone(),
             lqr,
+            estimator,
         })
+    }
+
+    /// The nominal Kalman filter of an output-feedback run.
+    pub fn filter(&self) -> Option<&KalmanDesign> {
+        self.estimator.as_ref().map(|e| &e.filter)
     }
 
     /// The request.
@@ -534,8 +618,34 @@ impl Evaluator {
     }
 
     fn radius_of(&self, model: &DiscreteModel) -> f64 {
-        let (a_a, b_a) = augment(model);
-        crate::riccati::spectral_radius(&(a_a - b_a * self.lqr.gain))
+        match &self.estimator {
+            None => {
+                let (a_a, b_a) = augment(model);
+                crate::riccati::spectral_radius(&(a_a - b_a * self.lqr.gain))
+            }
+            Some(e) => crate::control::lqg::closed_loop_eigenvalues_on(
+                model,
+                &e.model,
+                &self.lqr.gain,
+                &e.filter,
+            )
+            .first()
+            .map_or(f64::INFINITY, |z| z.norm()),
+        }
+    }
+
+    /// Margins of the sampled loop broken at β: the full-state loop, or with the nominal
+    /// filter in it ([`crate::control::lqg::loop_transfer_on`]).
+    fn margins_of(&self, model: &DiscreteModel) -> Result<margins::Margins> {
+        Ok(match &self.estimator {
+            None => margins::of_lqr(&self.lqr, model),
+            Some(e) => margins::margins(&crate::control::lqg::loop_transfer_on(
+                model,
+                &e.model,
+                &self.lqr.gain,
+                &e.filter,
+            )?),
+        })
     }
 
     /// The closed-loop spectral radius of the plant of offsets `delta` (the search's
@@ -562,6 +672,7 @@ impl Evaluator {
         Evaluator {
             req: self.req.clone(),
             lqr,
+            estimator: self.estimator.clone(),
         }
     }
 
@@ -604,7 +715,7 @@ impl Evaluator {
         let stable = spectral_radius < 1.0;
         let (step, margins) = if stable {
             let step = self.step_of(p, plant, model, noise, record)?;
-            let m = margins::of_lqr(&self.lqr, model);
+            let m = self.margins_of(model)?;
             (
                 Some(step),
                 Some(LoopMargins {
@@ -649,6 +760,9 @@ impl Evaluator {
             self.req.realism.clone(),
             noise,
         );
+        if let Some(e) = &self.estimator {
+            ctrl = ctrl.with_estimator(&e.filter, &e.model);
+        }
         let realism = &self.req.realism;
         if realism.servo_tau_s.is_none() && !realism.disturbance.varies() {
             if realism.disturbance.is_off() {
@@ -896,6 +1010,11 @@ impl Evaluator {
         sensitivity.sort_by(|a, b| b.spearman.abs().total_cmp(&a.spearman.abs()));
         let g = self.lqr.gain;
         Ok(RobustSummary {
+            feedback: self.estimator.as_ref().map(|e| FeedbackNote {
+                measurement: e.filter.measurement,
+                form: e.filter.form,
+                estimator_spectral_radius: e.filter.spectral_radius(),
+            }),
             freq: req.design.freq,
             d_cg: req.design.d_cg,
             n_s: req.design.n_s,

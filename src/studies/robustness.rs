@@ -232,6 +232,7 @@ impl RobustnessStudy {
             realism: self.realism.clone(),
             specs: self.specs.clone(),
             search: self.search,
+            feedback: None,
         }
     }
 

@@ -767,6 +767,7 @@ fn run(
         realism: robust.realism.clone(),
         specs: sample_specs.clone(),
         search: SearchSettings::default(),
+        feedback: None,
     };
     // Sized before any work: the Monte Carlo request checks samples and step points.
     request(point.weights, robust.validation_samples).validate()?;
