@@ -197,6 +197,13 @@ pub fn analyze(spec: &DesignSpec, json: bool, stdout: &mut dyn Write) -> Command
     analyze_with(spec, None, json, stdout)
 }
 
+/// An error of a request's `feedback` block as the estimator option that was given.
+fn feedback_error(e: crate::Error) -> CommandError {
+    let crate::Error::InvalidParameter { ref field, .. } = e;
+    let f = field.strip_prefix("feedback.").unwrap_or(field);
+    CommandError::option(feedback_option(f.strip_prefix("noise.").unwrap_or(f)), e)
+}
+
 /// The command-line option of a field of a [`crate::feedback::FeedbackSpec`].
 fn feedback_option(field: &str) -> &'static str {
     match field {
@@ -219,10 +226,7 @@ pub fn analyze_with(
     stdout: &mut dyn Write,
 ) -> CommandResult<()> {
     if let Some(fb) = feedback {
-        fb.validate().map_err(|e| {
-            let crate::Error::InvalidParameter { ref field, .. } = e;
-            CommandError::option(feedback_option(field), e)
-        })?;
+        fb.validate().map_err(feedback_error)?;
     }
     let point = spec.analyze().map_err(design_error)?;
     let block = match feedback {
@@ -484,25 +488,7 @@ fn check_simulated_feedback(
             reason: "the gyro is read only with --measure psi,r".into(),
         });
     }
-    fb.validate().map_err(|e| {
-        let crate::Error::InvalidParameter { ref field, .. } = e;
-        match estimator_option(field) {
-            Some(option) => CommandError::option(option, e),
-            None => CommandError::Invalid(e),
-        }
-    })
-}
-
-/// The command-line option of a field of a [`crate::feedback::FeedbackSpec`].
-fn estimator_option(field: &str) -> Option<&'static str> {
-    Some(match field {
-        "heading_noise_deg" => "sensor-noise-deg",
-        "quantization_deg" => "sensor-quantization-deg",
-        "gyro_noise_degps" => "gyro-noise-degps",
-        "sway_force_n" | "yaw_moment_nm" => "process-noise",
-        "ltr" => "ltr",
-        _ => return None,
-    })
+    fb.validate().map_err(feedback_error)
 }
 
 /// The inverse controller's run on `plant` and its one-line summary.
@@ -682,6 +668,7 @@ pub fn sweep(
         .replace('_', "-");
         CommandError::option(&o, e)
     })?;
+    req.settings.validate_feedback().map_err(feedback_error)?;
     let step = &req.settings.step;
     let fmax = req.grid.freq.iter().copied().fold(0.0, f64::max);
     for &n in &req.grid.n_s {
@@ -812,7 +799,7 @@ fn to_json<T: serde::Serialize + ?Sized>(v: &T) -> CommandResult<String> {
 /// What goes before the first record.
 fn records_head(run: &crate::sweep::SweepRun, format: Records) -> CommandResult<String> {
     Ok(match format {
-        Records::Csv => format!("{}\n", crate::sweep::CSV_HEADER),
+        Records::Csv => format!("{}\n", crate::sweep::csv_header(&run.settings)),
         Records::Json => format!("{{\"grid\":{},\"records\":[", to_json(&run.grid)?),
         Records::Shard(shard) => format!(
             "{{\"kind\":{},\"request\":{},\"shard\":{},\"records\":[",
@@ -1104,11 +1091,10 @@ fn robust_error(realism: &crate::robust::Realism) -> impl Fn(crate::Error) -> Co
             let crate::Error::InvalidParameter { value, reason, .. } = e;
             return CommandError::Failed(format!("{value}: {reason}"));
         }
-        let option = match field.strip_prefix("feedback.") {
-            Some(f) => estimator_option(f.strip_prefix("noise.").unwrap_or(f)),
-            None => realism_option_in(field, realism).or_else(|| robust_option(field)),
-        };
-        match option {
+        if field.starts_with("feedback.") {
+            return feedback_error(e);
+        }
+        match realism_option_in(field, realism).or_else(|| robust_option(field)) {
             Some(option) => CommandError::option(option, e),
             None => CommandError::Invalid(e),
         }

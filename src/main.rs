@@ -422,6 +422,8 @@ struct SweepArgs {
     /// Write the records as CSV to FILE (default: CSV on standard output)
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    #[command(flatten)]
+    estimator: EstimatorArgs,
     /// Also write the minimum-phase boundary (d_cg where the largest zero crosses |z| = 1,
     /// located by bisection to 1e-10 in |z|) as JSON to FILE
     #[arg(long, value_name = "FILE")]
@@ -1177,6 +1179,7 @@ impl SweepArgs {
                     points_per_period: self.points_per_period,
                     ..Default::default()
                 },
+                feedback: self.estimator.spec()?,
                 ..SweepSettings::default()
             },
             json: self.json.clone(),

@@ -121,6 +121,96 @@ pub struct SweepSettings {
     /// The set-point step under the LQR at every point (set point, band, ripple window,
     /// horizon, intersample points per fin period).
     pub step: StepSpec,
+    /// Output feedback: also design the Kalman filter for these measurements at every point
+    /// and record the LQG loop ([`FeedbackRecord`]); `None` (or `full`) records the
+    /// full-state design only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<crate::feedback::FeedbackSpec>,
+}
+
+impl SweepSettings {
+    /// The estimator to design at every point (`None` for full measurement).
+    fn estimator(&self) -> Option<&crate::feedback::FeedbackSpec> {
+        self.feedback
+            .as_ref()
+            .filter(|f| f.measurement != crate::control::kalman::Measurement::Full)
+    }
+
+    /// Checks the output-feedback spec (no recovery curve: that is a one-point output).
+    pub fn validate_feedback(&self) -> Result<()> {
+        if let Some(fb) = &self.feedback {
+            fb.validate().map_err(|e| e.within("feedback"))?;
+            if let Some(q) = fb.ltr.first() {
+                return Err(Error::invalid(
+                    "feedback.ltr",
+                    crate::error::format_value(*q),
+                    "the recovery curve belongs to one design point (`bauv analyze`), not to a sweep",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The output-feedback design of one point: the LQR gain on the Kalman estimate (the
+/// `estimator` block of `bauv analyze --measure`, in brief). Its margins are of the loop
+/// broken at β with the filter in it ([`crate::control::lqg`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeedbackRecord {
+    /// `ok`, or `failed` (no LQR design, or no stabilizing filter).
+    pub status: Status,
+    /// Why there is no design.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Estimator poles eig(A_d − L C_m), largest modulus first.
+    pub estimator_poles: Vec<Cx>,
+    /// Largest estimator pole modulus.
+    pub estimator_spectral_radius: Option<f64>,
+    /// Largest closed-loop pole modulus of the LQG loop (LQR and estimator poles).
+    pub spectral_radius: Option<f64>,
+    /// Margins of L_LQG(z) at β.
+    pub margins: Option<Margins>,
+}
+
+impl FeedbackRecord {
+    fn failed(reason: String) -> Self {
+        FeedbackRecord {
+            status: Status::Failed,
+            reason: Some(reason),
+            estimator_poles: Vec::new(),
+            estimator_spectral_radius: None,
+            spectral_radius: None,
+            margins: None,
+        }
+    }
+
+    fn of(
+        model: &DiscreteModel,
+        lqr: &std::result::Result<crate::control::lqr::LqrDesign, crate::riccati::DareFailure>,
+        fb: &crate::feedback::FeedbackSpec,
+        cov: &crate::control::kalman::Covariances,
+    ) -> Result<Self> {
+        let Ok(lqr) = lqr else {
+            return Ok(Self::failed("no LQR design".into()));
+        };
+        Ok(
+            match crate::control::kalman::design(model, fb.measurement, fb.form, cov, 0.0)? {
+                Err(e) => Self::failed(e.reason),
+                Ok(k) => {
+                    let d = crate::control::lqg::design(model, lqr, k);
+                    FeedbackRecord {
+                        status: Status::Ok,
+                        reason: None,
+                        estimator_poles: cxs(&d.kalman.poles),
+                        estimator_spectral_radius: Some(d.kalman.spectral_radius()),
+                        spectral_radius: Some(d.spectral_radius()),
+                        margins: Some(d.margins()),
+                    }
+                }
+            },
+        )
+    }
 }
 
 /// A zero of G(z) in a record.
@@ -177,6 +267,9 @@ pub struct SweepRecord {
     /// Margins of the inverse controller's feedback loop L(z) = K (zI − A_d)⁻¹ B_d, broken at
     /// β (the `analyze --json` `inverse.margins`; `None` without an inverse design).
     pub inverse_margins: Option<Margins>,
+    /// The output-feedback design, in a sweep with [`SweepSettings::feedback`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_feedback: Option<FeedbackRecord>,
 }
 
 impl SweepRecord {
@@ -200,7 +293,18 @@ impl SweepRecord {
             step: None,
             margins: None,
             inverse_margins: None,
+            output_feedback: None,
         }
+    }
+
+    /// [`SweepRecord::refused`] in a sweep that designs an estimator: its output-feedback
+    /// block says the same.
+    fn refused_in(freq: f64, d_cg: f64, n_s: u32, reason: String, s: &SweepSettings) -> Self {
+        let mut r = Self::refused(freq, d_cg, n_s, reason.clone());
+        if s.estimator().is_some() {
+            r.output_feedback = Some(FeedbackRecord::failed(reason));
+        }
+        r
     }
 }
 
@@ -259,8 +363,13 @@ fn record(
     maps: &mut HeadingMaps,
     s: &SweepSettings,
     eval: &mut StepEvaluator,
-) -> SweepRecord {
+    cov: Option<&crate::control::kalman::Covariances>,
+) -> Result<SweepRecord> {
     let p = analyze_model(model, &s.weights, &[]);
+    let output_feedback = match (s.estimator(), cov) {
+        (Some(fb), Some(cov)) => Some(FeedbackRecord::of(model, &p.lqr, fb, cov)?),
+        _ => None,
+    };
     let zeros: Vec<RecordZero> = p
         .transfer
         .zeros
@@ -302,7 +411,7 @@ fn record(
         .as_ref()
         .ok()
         .map(|d| margins::of_inverse(d, model));
-    SweepRecord {
+    Ok(SweepRecord {
         freq: model.freq,
         d_cg: model.d_cg,
         n_s: model.n_s,
@@ -324,7 +433,8 @@ fn record(
         step: step_rec,
         margins: lqr_margins,
         inverse_margins,
-    }
+        output_feedback,
+    })
 }
 
 /// Runs the sweep on all cores, handing records to `sink` in grid order (frequency, then
@@ -371,6 +481,7 @@ pub fn run_slice<T: Send>(
     grid.validate()?;
     s.weights.validate()?;
     s.step.validate("")?;
+    s.validate_feedback()?;
     let plant = s.vehicle.model()?;
     s.fins.validate()?;
     let mut summary = SweepSummary::default();
@@ -470,7 +581,7 @@ fn chunk<T>(
             .iter()
             .map(|&d| {
                 (
-                    map(SweepRecord::refused(freq, d, n_s, reason.clone())),
+                    map(SweepRecord::refused_in(freq, d, n_s, reason.clone(), s)),
                     false,
                     false,
                 )
@@ -480,14 +591,23 @@ fn chunk<T>(
     let mp = period_map.multi(n_s);
     let mut maps = HeadingMaps::new(plant, &s.fins, freq, n_s, s.step.points_per_period)?;
     let mut eval = StepEvaluator::new();
-    Ok(d_cg
-        .iter()
+    let cov = match s.estimator() {
+        Some(fb) => Some(fb.noise.covariances(plant, n_s as f64 / freq)?),
+        None => None,
+    };
+    d_cg.iter()
         .map(|&d| {
-            let r = record(&period_map.discrete_with(&mp, d), &mut maps, s, &mut eval);
+            let r = record(
+                &period_map.discrete_with(&mp, d),
+                &mut maps,
+                s,
+                &mut eval,
+                cov.as_ref(),
+            )?;
             let (ok, nmp) = (r.status == Status::Ok, r.nonminimum_phase == Some(true));
-            (map(r), ok, nmp)
+            Ok((map(r), ok, nmp))
         })
-        .collect())
+        .collect()
 }
 
 /// The request of a sharded sweep, as its shard files record it.
@@ -528,6 +648,24 @@ disk_gain_low,disk_gain_high,disk_phase_margin_deg,sensitivity_peak,complementar
 inv_phase_margin_deg,inv_gain_crossover_rad_s,inv_gain_margin_lower,inv_gain_margin_upper,inv_delay_margin_s,\
 inv_disk_margin,inv_disk_gain_low,inv_disk_gain_high,inv_disk_phase_margin_deg,inv_sensitivity_peak,\
 inv_complementary_sensitivity_peak,reason";
+
+/// Columns [`csv_row`] adds before `reason` for a record with an output-feedback design.
+pub const CSV_FEEDBACK_COLUMNS: &str = "of_status,of_estimator_spectral_radius,of_spectral_radius,\
+of_phase_margin_deg,of_gain_crossover_rad_s,of_gain_margin_lower,of_gain_margin_upper,of_delay_margin_s,\
+of_disk_margin,of_disk_gain_low,of_disk_gain_high,of_disk_phase_margin_deg,of_sensitivity_peak,\
+of_complementary_sensitivity_peak";
+
+/// The CSV header of a sweep with these settings: [`CSV_HEADER`], with
+/// [`CSV_FEEDBACK_COLUMNS`] before `reason` when the sweep designs an estimator.
+pub fn csv_header(s: &SweepSettings) -> String {
+    match s.estimator() {
+        None => CSV_HEADER.to_string(),
+        Some(_) => {
+            let head = CSV_HEADER.strip_suffix("reason").unwrap_or(CSV_HEADER);
+            format!("{head}{CSV_FEEDBACK_COLUMNS},reason")
+        }
+    }
+}
 
 /// The margins columns of one loop, in [`CSV_HEADER`] order (empty where absent or withheld;
 /// an unbounded disk gain range has an empty `disk_gain_high`).
@@ -602,6 +740,14 @@ pub fn csv_row(r: &SweepRecord) -> String {
     cell(&mut o, r.step.map(|s| s.intersample_deg));
     for m in [r.margins.as_ref(), r.inverse_margins.as_ref()] {
         for v in margin_cells(m) {
+            cell(&mut o, v);
+        }
+    }
+    if let Some(f) = &r.output_feedback {
+        let _ = write!(o, "{},", f.status);
+        cell(&mut o, f.estimator_spectral_radius);
+        cell(&mut o, f.spectral_radius);
+        for v in margin_cells(f.margins.as_ref()) {
             cell(&mut o, v);
         }
     }

@@ -990,7 +990,7 @@ fn monte_carlo_runs_the_nominal_filter_on_the_sampled_plants() {
         ..req.clone()
     })
     .unwrap();
-    let radii = |s: &bauv::robust::RobustSummary| s.quantiles.spectral_radius.clone();
+    let radii = |s: &bauv::robust::RobustSummary| s.quantiles.spectral_radius;
     assert_ne!(radii(&whole), radii(&state));
     let shards: Vec<_> = (0..3)
         .map(|k| run_shard(&req, Shard { k, m: 3 }).unwrap())
@@ -1043,4 +1043,77 @@ fn monte_carlo_runs_the_nominal_filter_on_the_sampled_plants() {
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
         assert!(err.contains("--"), "{args:?}: {err}");
     }
+}
+
+/// `bauv sweep --measure`: every point carries the output-feedback design of `analyze
+/// --measure` at that point (estimator poles, LQG radius and margins), the CSV gains its
+/// columns before `reason` in every row, and without --measure nothing changes.
+#[test]
+fn a_sweep_records_the_output_feedback_design_at_every_point() {
+    use bauv::sweep::{self, Grid, SweepSettings};
+    let grid = Grid {
+        freq: vec![6.0, 8.0],
+        d_cg: vec![0.0, 0.05, 0.1, 0.15],
+        n_s: vec![2, 4],
+    };
+    for set in SETS {
+        let fb = FeedbackSpec {
+            measurement: set,
+            ..FeedbackSpec::default()
+        };
+        let s = SweepSettings {
+            feedback: Some(fb.clone()),
+            ..SweepSettings::default()
+        };
+        let mut records = Vec::new();
+        sweep::run(
+            &grid,
+            &s,
+            |r| {
+                records.push(r.clone());
+                Ok(())
+            },
+            |_| {},
+        )
+        .unwrap();
+        assert_eq!(records.len(), 16);
+        let header = sweep::csv_header(&s);
+        let columns = header.split(',').count();
+        assert!(header.contains(",of_phase_margin_deg,") && header.ends_with(",reason"));
+        for r in &records {
+            let point = spec(r.freq, r.d_cg, r.n_s);
+            let a = point.analyze().unwrap();
+            let lqg = feedback::design(&point, &a, &fb).unwrap().unwrap();
+            let of = r.output_feedback.as_ref().unwrap();
+            assert_eq!(of.status, sweep::Status::Ok);
+            assert_eq!(of.spectral_radius, Some(lqg.spectral_radius()));
+            assert_eq!(
+                of.estimator_spectral_radius,
+                Some(lqg.kalman.spectral_radius())
+            );
+            assert_eq!(of.margins, Some(lqg.margins()));
+            // The full-state part is the sweep without an estimator.
+            assert_eq!(
+                r.margins,
+                Some(bauv::margins::of_lqr(a.lqr.as_ref().unwrap(), &a.model))
+            );
+            assert_eq!(sweep::csv_row(r).split(',').count(), columns);
+        }
+    }
+    let mut plain = Vec::new();
+    sweep::run(
+        &grid,
+        &SweepSettings::default(),
+        |r| {
+            plain.push(r.clone());
+            Ok(())
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert!(plain.iter().all(|r| r.output_feedback.is_none()));
+    assert_eq!(
+        sweep::csv_header(&SweepSettings::default()),
+        sweep::CSV_HEADER
+    );
 }

@@ -577,7 +577,7 @@ impl Evaluator {
                 })?;
                 Some(NominalEstimator {
                     filter: lqg.kalman,
-                    model: point.model.clone(),
+                    model: point.model,
                 })
             }
         };

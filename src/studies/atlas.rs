@@ -420,6 +420,7 @@ pub fn run(
         fins: model.fins.clone(),
         weights: model.weights,
         step: a.step(study.setpoint_deg),
+        feedback: None,
     };
     let freq = a.freq.values();
     let d_cg = a.d_cg.values();
