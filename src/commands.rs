@@ -903,6 +903,8 @@ pub struct TuneRequest {
     pub shard: Option<(Shard, PathBuf)>,
     /// Print JSON instead of a table.
     pub json: bool,
+    /// Output feedback: tune the law on the Kalman estimate of these measurements.
+    pub feedback: Option<crate::feedback::FeedbackSpec>,
 }
 
 /// `bauv tune`: the table or JSON of the outcome; a spec not met is an error after the
@@ -941,6 +943,23 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
         weights: LqrWeights::default(),
         ..DesignSpec::default()
     };
+    if let Some(fb) = &req.feedback {
+        fb.validate().map_err(feedback_error)?;
+        if req.robust.is_some() {
+            return Err(CommandError::Option {
+                option: "measure".into(),
+                value: fb.measurement.name().into(),
+                reason: "robust tuning designs for the measured state only; tune with --measure without --robust, then check the design with `bauv robust --measure`".into(),
+            });
+        }
+        if let Some(q) = fb.ltr.first() {
+            return Err(CommandError::Option {
+                option: "ltr".into(),
+                value: crate::error::format_value(*q),
+                reason: "the recovery curve is an output of `bauv analyze`, not of a tuning".into(),
+            });
+        }
+    }
     if let Some(robust) = &req.robust {
         let robust_error = |e: crate::Error| {
             let crate::Error::InvalidParameter { ref field, .. } = e;
@@ -987,7 +1006,15 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
             .map_err(robust_error)?;
         return robust_tune_output(&outcome, req.json, stdout).map(|_| None);
     }
-    let outcome = crate::tune::tune(&point, &req.specs, &req.settings)?;
+    let outcome = crate::tune::tune_with(&point, &req.specs, &req.settings, req.feedback.as_ref())
+        .map_err(|e| {
+            let crate::Error::InvalidParameter { ref field, .. } = e;
+            if field.starts_with("feedback.") {
+                feedback_error(e)
+            } else {
+                CommandError::Invalid(e)
+            }
+        })?;
     let text = if req.json {
         serde_json::to_string_pretty(&outcome).map_err(|e| CommandError::Failed(e.to_string()))?
             + "\n"

@@ -68,6 +68,46 @@ impl FeedbackSpec {
     }
 }
 
+/// The filter a run used, in brief (Monte Carlo summaries, tuning outcomes).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeedbackNote {
+    /// The measured outputs.
+    pub measurement: Measurement,
+    /// The estimate the law uses.
+    pub form: EstimatorForm,
+    /// Largest estimator pole modulus (on the model the filter was designed on).
+    pub estimator_spectral_radius: f64,
+}
+
+impl FeedbackNote {
+    /// The note of a filter.
+    pub fn of(k: &crate::control::kalman::KalmanDesign) -> Self {
+        FeedbackNote {
+            measurement: k.measurement,
+            form: k.form,
+            estimator_spectral_radius: k.spectral_radius(),
+        }
+    }
+}
+
+/// The filter alone for a design point's model (`Ok(None)` for full measurement), or why
+/// there is none.
+pub fn filter(
+    spec: &DesignSpec,
+    model: &crate::discretize::DiscreteModel,
+    fb: &FeedbackSpec,
+) -> Result<std::result::Result<Option<crate::control::kalman::KalmanDesign>, String>> {
+    fb.validate()?;
+    if fb.measurement == Measurement::Full {
+        return Ok(Ok(None));
+    }
+    let cov = fb.noise.covariances(&spec.plant()?, model.period)?;
+    Ok(kalman::design(model, fb.measurement, fb.form, &cov, 0.0)?
+        .map(Some)
+        .map_err(|e| e.reason))
+}
+
 /// The output-feedback design at a design point, or why there is none.
 pub fn design(
     spec: &DesignSpec,

@@ -222,6 +222,8 @@ struct TuneArgs {
     json: bool,
     #[command(flatten)]
     robust: RobustTuneArgs,
+    #[command(flatten)]
+    estimator: EstimatorArgs,
 }
 
 /// The options of `bauv tune --robust`.
@@ -1223,6 +1225,7 @@ impl TuneArgs {
             robust: self.robust.tuning()?,
             shard: shard(&self.robust.shard, &self.robust.out)?,
             json: self.json,
+            feedback: self.estimator.spec()?,
         })
     }
 }

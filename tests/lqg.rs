@@ -1117,3 +1117,91 @@ fn a_sweep_records_the_output_feedback_design_at_every_point() {
         sweep::CSV_HEADER
     );
 }
+
+/// `bauv tune --measure`: the weights are chosen with the filter in the loop. The returned
+/// design's margins and radius are those of `analyze --measure` at the returned weights (an
+/// independent route: the design point, the filter and the LQG loop built afresh), the
+/// full-state tuning's weights miss the margin spec once the filter is in the loop, and
+/// `full` is the full-state tuning.
+#[test]
+fn tuning_with_the_estimator_in_the_loop() {
+    use bauv::tune::{TuneSettings, TuneSpecs, TuneStatus, evaluate_with, tune, tune_with};
+    let point = spec(8.0, 0.0, 4);
+    let specs = TuneSpecs {
+        settle_s: Some(6.0),
+        min_phase_margin_deg: Some(22.0),
+        ..TuneSpecs::default()
+    };
+    let settings = TuneSettings {
+        global_points: 512,
+        zoom_points: 64,
+        polish_points: 64,
+        ..TuneSettings::default()
+    };
+    let fb = FeedbackSpec::default();
+    let state = tune(&point, &specs, &settings).unwrap();
+    assert_eq!(state.status, TuneStatus::Met);
+    let full = FeedbackSpec {
+        measurement: Measurement::Full,
+        ..FeedbackSpec::default()
+    };
+    assert_eq!(
+        tune_with(&point, &specs, &settings, Some(&full)).unwrap(),
+        state
+    );
+    let of = tune_with(&point, &specs, &settings, Some(&fb)).unwrap();
+    assert_eq!(of.status, TuneStatus::Met, "{}", of.diagnosis());
+    let note = of.feedback.as_ref().unwrap();
+    assert_eq!(note.measurement, Measurement::Psi);
+    // The independent route at the returned weights.
+    let at = bauv::DesignSpec {
+        weights: of.weights(),
+        ..point.clone()
+    };
+    let a = at.analyze().unwrap();
+    let lqg = feedback::design(&at, &a, &fb).unwrap().unwrap();
+    let m = lqg.margins();
+    let pm = of.margins.as_ref().unwrap().phase_margin_deg.unwrap();
+    assert!((pm - m.phase_margin_deg.unwrap()).abs() < 1e-9, "{pm}");
+    assert!(pm >= 22.0);
+    assert!((of.spectral_radius.unwrap() - lqg.spectral_radius()).abs() < 1e-12);
+    assert_eq!(of.closed_loop_poles.len(), 7);
+    // The full-state weights judged with the filter: the margin spec fails.
+    let judged = evaluate_with(&point, &specs, &settings, &state.weights(), Some(&fb)).unwrap();
+    let pm_state = judged.margins.unwrap().phase_margin_deg.unwrap();
+    let pm_full = state.margins.unwrap().phase_margin_deg.unwrap();
+    assert!(pm_state < pm_full - 3.0, "{pm_state} vs {pm_full}");
+    assert!(
+        pm_full >= 22.0 && pm_state < 22.0,
+        "{pm_state} vs {pm_full}"
+    );
+    assert_eq!(judged.status, TuneStatus::NotMet);
+    for args in [
+        vec![
+            "tune",
+            "--settle-s",
+            "6",
+            "--measure",
+            "psi",
+            "--robust",
+            "--uniform",
+            "n_v=0.1",
+        ],
+        vec!["tune", "--settle-s", "6", "--measure", "psi", "--ltr", "1"],
+        vec![
+            "tune",
+            "--settle-s",
+            "6",
+            "--measure",
+            "psi",
+            "--process-noise",
+            "-1,1",
+        ],
+    ] {
+        let o = common::bauv(&args);
+        assert_eq!(common::code(&o), 2, "{args:?}");
+        let err = common::stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains("--"), "{args:?}: {err}");
+    }
+}

@@ -380,6 +380,14 @@ pub fn tune_table(o: &TuneOutcome) -> String {
             k[0], k[1], k[2], k[3]
         ));
     }
+    if let Some(f) = &o.feedback {
+        s.push_str(&format!(
+            "estimator      the law on the Kalman estimate ({} form) from {}; estimator poles within {:.6}; the poles, radius and margins are of the loop with the filter in it\n",
+            f.form.name(),
+            f.measurement.name(),
+            f.estimator_spectral_radius
+        ));
+    }
     let poles = plain(&o.closed_loop_poles);
     s.push_str(&format!("poles          {}\n", poles.join(", ")));
     s.push_str("spec                 required     achieved  met\n");

@@ -497,19 +497,7 @@ pub struct RobustSummary {
     pub sensitivity: Vec<Sensitivity>,
     /// The output-feedback law of the run (absent: the law on the measured state).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub feedback: Option<FeedbackNote>,
-}
-
-/// The filter of an output-feedback Monte Carlo run, designed on the nominal model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FeedbackNote {
-    /// The measured outputs.
-    pub measurement: Measurement,
-    /// The estimate the law uses.
-    pub form: crate::control::kalman::EstimatorForm,
-    /// Largest estimator pole modulus on the nominal model.
-    pub estimator_spectral_radius: f64,
+    pub feedback: Option<crate::feedback::FeedbackNote>,
 }
 
 /// A sampled plant prepared once (its exact discretization and zeros) so that many gains
@@ -1010,11 +998,10 @@ impl Evaluator {
         sensitivity.sort_by(|a, b| b.spearman.abs().total_cmp(&a.spearman.abs()));
         let g = self.lqr.gain;
         Ok(RobustSummary {
-            feedback: self.estimator.as_ref().map(|e| FeedbackNote {
-                measurement: e.filter.measurement,
-                form: e.filter.form,
-                estimator_spectral_radius: e.filter.spectral_radius(),
-            }),
+            feedback: self
+                .estimator
+                .as_ref()
+                .map(|e| crate::feedback::FeedbackNote::of(&e.filter)),
             freq: req.design.freq,
             d_cg: req.design.d_cg,
             n_s: req.design.n_s,

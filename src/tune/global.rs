@@ -58,9 +58,9 @@ impl Judge<'_> {
             return Merit::NONE;
         };
         let figures = ev.figures(&self.grid.rows, &self.grid.model, &d.gain, self.step);
-        let mut a = Achieved::new(&figures, d.spectral_radius());
+        let mut a = Achieved::new(&figures, self.grid.radius(&d));
         if self.specs.min_phase_margin_deg.is_some() || self.specs.min_disk_margin.is_some() {
-            a = a.with_margins(&crate::margins::of_lqr(&d, &self.grid.model));
+            a = a.with_margins(&self.grid.loop_margins(&d));
         }
         let merit = Merit::of(&judge(self.specs, self.duration, &a));
         match self.specs.settle_s {

@@ -4,7 +4,10 @@
 
 use nalgebra::RowVector4;
 
+use crate::control::kalman::KalmanDesign;
+use crate::control::lqr::LqrDesign;
 use crate::discretize::DiscreteModel;
+use crate::margins::Margins;
 use crate::sim::HybridPlant;
 use crate::sim::affine::{HeadingRows, SampledLoop, sample_count};
 use crate::sim::step::StepSpec;
@@ -21,6 +24,30 @@ pub(super) struct Grid {
     pub(super) setpoint: f64,
     /// The latest band entry that counts as settled (the step's settling rule).
     pub(super) latest_settling: f64,
+    /// The Kalman filter of an output-feedback tuning: the law on its estimate. On the
+    /// noise-free nominal plant the estimate is exact, so the step is the full-state law's;
+    /// the loop margins and the pole radius are of the loop with the filter in it.
+    pub(super) estimator: Option<KalmanDesign>,
+}
+
+/// The closed-loop pole radius a design is judged on: the LQR poles', and the estimator's
+/// with a filter (the separation principle).
+pub(super) fn judged_radius(d: &LqrDesign, estimator: Option<&KalmanDesign>) -> f64 {
+    let r = d.spectral_radius();
+    estimator.map_or(r, |k| r.max(k.spectral_radius()))
+}
+
+/// The loop margins a design is judged on: of the full-state loop, or of the loop with the
+/// filter in it, broken at β.
+pub(super) fn judged_margins(
+    d: &LqrDesign,
+    model: &DiscreteModel,
+    estimator: Option<&KalmanDesign>,
+) -> Margins {
+    match estimator {
+        None => crate::margins::of_lqr(d, model),
+        Some(k) => crate::margins::margins(&crate::control::lqg::loop_transfer(model, &d.gain, k)),
+    }
 }
 
 /// A closed-loop step response on the grid.
@@ -50,7 +77,24 @@ impl Grid {
             setpoint: step.setpoint(),
             latest_settling: step.latest_settling(t_end),
             rows,
+            estimator: None,
         }
+    }
+
+    /// The same grid judging designs with the filter `k` in the loop.
+    pub(super) fn with_estimator(mut self, k: Option<KalmanDesign>) -> Self {
+        self.estimator = k;
+        self
+    }
+
+    /// [`judged_radius`] with this grid's filter.
+    pub(super) fn radius(&self, d: &LqrDesign) -> f64 {
+        judged_radius(d, self.estimator.as_ref())
+    }
+
+    /// [`judged_margins`] with this grid's filter.
+    pub(super) fn loop_margins(&self, d: &LqrDesign) -> Margins {
+        judged_margins(d, &self.model, self.estimator.as_ref())
     }
 
     pub(super) fn points(&self) -> usize {

@@ -65,7 +65,7 @@ use crate::analysis::{Cx, DesignSpec};
 use crate::control::lqr::{self, LqrController, LqrDesign, LqrWeights};
 use crate::discretize::{DiscreteModel, discretize};
 use crate::error::{Error, Result, check_finite, check_positive};
-use crate::margins::{self, Margins};
+use crate::margins::Margins;
 use crate::sim::affine::SteadyState;
 use crate::sim::step::{DEFAULT_BAND, DEFAULT_RIPPLE_WINDOW, StepFigures, StepSpec, field_path};
 use crate::sim::{HybridPlant, TimeResponse};
@@ -462,13 +462,14 @@ pub struct TuneOutcome {
     pub mu: f64,
     /// K = the DARE gain of (q, μ), β = −K x_a (`None` without a stabilizing solution).
     pub gain: Option<[f64; 4]>,
-    /// Closed-loop poles, largest modulus first.
+    /// Closed-loop poles, largest modulus first (with a filter, the estimator poles too).
     pub closed_loop_poles: Vec<Cx>,
     /// Closed-loop spectral radius (`None` without a stabilizing solution).
     pub spectral_radius: Option<f64>,
     /// Relative Riccati residual of the returned design.
     pub riccati_residual: Option<f64>,
-    /// Margins of the returned design's loop L(z) = K_a (zI − A_a)⁻¹ B_a, broken at β
+    /// Margins of the returned design's loop L(z) = K_a (zI − A_a)⁻¹ B_a, broken at β, or
+    /// with a filter the loop L_LQG with the estimator in it ([`crate::control::lqg`])
     /// (`None` without a stabilizing solution).
     #[serde(default)]
     pub margins: Option<Margins>,
@@ -495,6 +496,9 @@ pub struct TuneOutcome {
     /// `specs` (≤ 0: all met; −m: met with margin m); NaN when infeasible.
     #[serde(deserialize_with = "crate::store::f64_or_nan")]
     pub worst_violation: f64,
+    /// The filter of an output-feedback tuning (absent: the full-state law).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<crate::feedback::FeedbackNote>,
 }
 
 impl TuneOutcome {
@@ -626,6 +630,21 @@ fn describe_binding(b: &BindingSpec) -> String {
 /// `tracking` is not used. Bad specs or settings are an [`Error`]; an infeasible or unmet
 /// design is a [`TuneStatus`].
 pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> Result<TuneOutcome> {
+    tune_with(point, specs, settings, None)
+}
+
+/// [`tune`] with output feedback: the law on the Kalman estimate of `feedback` (`None` or
+/// `full`: the full-state law, [`tune`]). The filter is designed once on the design point's
+/// model (it does not depend on the weights); on the noise-free nominal plant its estimate
+/// is exact, so the step is the full-state law's, and the pole radius and the margins are
+/// judged on the loop with the filter in it ([`crate::control::lqg`]). A point without a
+/// stabilizing filter is refused.
+pub fn tune_with(
+    point: &DesignSpec,
+    specs: &TuneSpecs,
+    settings: &TuneSettings,
+    feedback: Option<&crate::feedback::FeedbackSpec>,
+) -> Result<TuneOutcome> {
     specs.validate("")?;
     settings.validate("")?;
     let start = &point.weights;
@@ -634,14 +653,16 @@ pub fn tune(point: &DesignSpec, specs: &TuneSpecs, settings: &TuneSettings) -> R
     let model = point.plant()?;
     let (freq, d_cg, n_s) = (point.freq, point.d_cg, point.n_s);
     let discrete = discretize(&model, &point.fins, freq, n_s, d_cg)?;
+    let estimator = estimator_for(point, &discrete, feedback)?;
     let plant = HybridPlant::new(&model, &point.fins, freq, n_s, d_cg, step.points_per_period)?;
-    let grid = Grid::new(discrete, &plant, &step);
+    let grid = Grid::new(discrete, &plant, &step).with_estimator(estimator.clone());
     let limits = Limits::new(specs, &grid);
     let judged = Judged {
         plant: &plant,
         discrete: &discrete,
         specs,
         step: &step,
+        estimator: estimator.as_ref(),
     };
 
     // 0. Settling needs the periodic steady state at ψ* inside the band.
@@ -827,12 +848,24 @@ pub fn evaluate(
     settings: &TuneSettings,
     weights: &LqrWeights,
 ) -> Result<TuneOutcome> {
+    evaluate_with(point, specs, settings, weights, None)
+}
+
+/// [`evaluate`] with the output feedback of [`tune_with`].
+pub fn evaluate_with(
+    point: &DesignSpec,
+    specs: &TuneSpecs,
+    settings: &TuneSettings,
+    weights: &LqrWeights,
+    feedback: Option<&crate::feedback::FeedbackSpec>,
+) -> Result<TuneOutcome> {
     specs.validate("")?;
     settings.validate("")?;
     weights.validate()?;
     let step = specs.step(settings);
     let model = point.plant()?;
     let discrete = discretize(&model, &point.fins, point.freq, point.n_s, point.d_cg)?;
+    let estimator = estimator_for(point, &discrete, feedback)?;
     let plant = HybridPlant::new(
         &model,
         &point.fins,
@@ -846,6 +879,7 @@ pub fn evaluate(
         discrete: &discrete,
         specs,
         step: &step,
+        estimator: estimator.as_ref(),
     };
     judged.finish(Ending {
         status: TuneStatus::Met,
@@ -856,6 +890,34 @@ pub fn evaluate(
         iterations: 0,
         worst_violation: f64::NAN,
     })
+}
+
+/// The filter of an output-feedback tuning at this point (`None` without one or for `full`);
+/// a point without a stabilizing filter is refused as `feedback`.
+fn estimator_for(
+    point: &DesignSpec,
+    discrete: &DiscreteModel,
+    feedback: Option<&crate::feedback::FeedbackSpec>,
+) -> Result<Option<crate::control::kalman::KalmanDesign>> {
+    let Some(fb) = feedback else {
+        return Ok(None);
+    };
+    if let Some(q) = fb.ltr.first() {
+        return Err(Error::invalid(
+            "feedback.ltr",
+            crate::error::format_value(*q),
+            "the recovery curve belongs to `bauv analyze`, not to a tuning",
+        ));
+    }
+    crate::feedback::filter(point, discrete, fb)
+        .map_err(|e| e.within("feedback"))?
+        .map_err(|reason| {
+            Error::invalid(
+                "feedback.measurement",
+                fb.measurement.name(),
+                format!("no filter at this design point: {reason}"),
+            )
+        })
 }
 
 /// Bisection steps on the relaxation of specs not met.
@@ -981,6 +1043,8 @@ struct Judged<'a> {
     discrete: &'a DiscreteModel,
     specs: &'a TuneSpecs,
     step: &'a StepSpec,
+    /// The filter of an output-feedback tuning.
+    estimator: Option<&'a crate::control::kalman::KalmanDesign>,
 }
 
 impl Judged<'_> {
@@ -995,8 +1059,8 @@ impl Judged<'_> {
             },
         };
         let (figures, resp) = step_response(self.plant, &design, self.step)?;
-        let radius = design.spectral_radius();
-        let margins = margins::of_lqr(&design, self.discrete);
+        let radius = grid::judged_radius(&design, self.estimator);
+        let margins = grid::judged_margins(&design, self.discrete, self.estimator);
         let mut report = SpecReport {
             settle_s: specs
                 .settle_s
@@ -1048,11 +1112,14 @@ impl Judged<'_> {
             q: end.weights.q,
             mu: end.weights.mu,
             gain: Some(std::array::from_fn(|i| design.gain[i])),
-            closed_loop_poles: design
-                .closed_loop_poles
-                .iter()
-                .map(|&z| Cx::from(z))
-                .collect(),
+            closed_loop_poles: {
+                let mut poles = design.closed_loop_poles.clone();
+                if let Some(k) = self.estimator {
+                    poles.extend(&k.poles);
+                    poles.sort_by(|a, b| b.norm_sqr().total_cmp(&a.norm_sqr()));
+                }
+                poles.iter().map(|&z| Cx::from(z)).collect()
+            },
             spectral_radius: Some(radius),
             riccati_residual: Some(design.riccati_residual),
             margins: Some(margins),
@@ -1066,6 +1133,7 @@ impl Judged<'_> {
             worst_violation,
             family: Family::Diagonal,
             q_matrix: None,
+            feedback: self.estimator.map(crate::feedback::FeedbackNote::of),
         })
     }
 }
@@ -1097,6 +1165,7 @@ fn no_stabilizing_design(specs: &TuneSpecs, end: Ending, reason: String) -> Tune
         response: None,
         binding: end.binding,
         nearest_achievable: Vec::new(),
+        feedback: None,
         inverse_lqr: end.inverse_lqr,
         iterations: end.iterations,
         evaluations: 0,

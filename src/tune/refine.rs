@@ -52,7 +52,7 @@ impl Evaluator<'_> {
         for (m, z) in moduli.iter_mut().zip(&design.closed_loop_poles) {
             *m = z.norm();
         }
-        let m = crate::margins::of_lqr(&design, &self.grid.model);
+        let m = self.grid.loop_margins(&design);
         // Withheld margins count as none (a failing design), no gain crossover as 180°.
         let margins = if m.unavailable.is_some() {
             [-180.0, 0.0]
