@@ -566,6 +566,11 @@ fn robust_tuning_report_renders_every_figure_in_chromium() {
     check_report("robust-tuning.json");
 }
 
+#[test]
+fn output_feedback_report_renders_every_figure_in_chromium() {
+    check_report("output-feedback.json");
+}
+
 fn check_report(study_file: &str) {
     let Some((browser, pdftotext, pdfinfo)) = tools() else {
         return;

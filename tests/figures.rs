@@ -78,15 +78,21 @@ fn reports() -> &'static [(String, PathBuf)] {
     &DIRS
         .get_or_init(|| {
             let tmp = tempfile::tempdir().unwrap();
-            let dirs = ["paper", "zero-atlas", "robustness", "robust-tuning"]
-                .iter()
-                .map(|name| {
-                    let results = run_study(&committed_study(&format!("{name}.json"))).unwrap();
-                    let dir = tmp.path().join(name);
-                    bauv::write_report(&results, &dir).unwrap();
-                    (name.to_string(), dir)
-                })
-                .collect();
+            let dirs = [
+                "paper",
+                "zero-atlas",
+                "robustness",
+                "robust-tuning",
+                "output-feedback",
+            ]
+            .iter()
+            .map(|name| {
+                let results = run_study(&committed_study(&format!("{name}.json"))).unwrap();
+                let dir = tmp.path().join(name);
+                bauv::write_report(&results, &dir).unwrap();
+                (name.to_string(), dir)
+            })
+            .collect();
             (tmp, dirs)
         })
         .1

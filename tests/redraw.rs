@@ -84,3 +84,12 @@ fn cli_redraw_writes_the_same_report_and_names_a_missing_one() {
     assert!(stderr(&o).contains("results.json"), "{}", stderr(&o));
     assert_eq!(stderr(&o).trim_end().lines().count(), 1);
 }
+
+#[test]
+fn the_committed_output_feedback_report_redraws_to_its_bytes() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let again = dir.path().join("r");
+    bauv::redraw(&root.join("reports/output-feedback"), Some(&again)).unwrap();
+    assert_same_folders(&root.join("reports/output-feedback"), &again);
+}

@@ -501,3 +501,262 @@ fn the_readme_counts_the_committed_claims() {
         assert!(readme.contains(&quoted), "README should say \"{quoted}\"");
     }
 }
+
+/// The committed results of `studies/output-feedback.json`.
+fn committed_output_feedback() -> bauv::studies::paper::PaperResults {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("reports/output-feedback/results.json");
+    let r: Results = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    match r {
+        Results::Paper(r) => *r,
+        other => panic!("not a paper study: {}", other.name()),
+    }
+}
+
+/// The section's numbers against independent routes and its sentences against its numbers:
+/// every loop's margins are `analyze --measure`'s at that case, the Monte Carlo of the full
+/// state is `bauv robust`'s, and each sentence quotes the stored values.
+#[test]
+fn the_output_feedback_section_states_its_committed_results() {
+    use bauv::control::kalman::Measurement;
+    use bauv::feedback::FeedbackSpec;
+    use bauv::report::format::num;
+    let r = committed_output_feedback();
+    let of = r.output_feedback.as_ref().expect("the section's results");
+    assert_eq!(of.cases.len(), 4);
+    let (ctx, figures) = bauv::report::output_feedback::context(of);
+    assert_eq!(figures.len(), 8);
+    assert_eq!(ctx.rows.len(), 12);
+    assert_eq!(ctx.robust_rows.len(), 12);
+    for (c, cc) in of.cases.iter().zip(&ctx.cases) {
+        let spec = common::spec(c.freq, c.d_cg, c.n_s);
+        let point = spec.analyze().unwrap();
+        for l in &c.loops {
+            let m = l.margins.as_ref().unwrap();
+            let want = match l.measurement {
+                Measurement::Full => {
+                    bauv::margins::of_lqr(point.lqr.as_ref().unwrap(), &point.model)
+                }
+                set => {
+                    let fb = FeedbackSpec {
+                        measurement: set,
+                        noise: of.spec.noise,
+                        ..FeedbackSpec::default()
+                    };
+                    bauv::feedback::design(&spec, &point, &fb)
+                        .unwrap()
+                        .unwrap()
+                        .margins()
+                }
+            };
+            // results.json holds 12 significant digits.
+            let close = |a: Option<f64>, b: Option<f64>| match (a, b) {
+                (Some(a), Some(b)) => (a - b).abs() <= 1e-10 * b.abs().max(1e-3),
+                (a, b) => a.is_none() && b.is_none(),
+            };
+            for (a, b) in [
+                (m.phase_margin_deg, want.phase_margin_deg),
+                (m.gain_margin_lower, want.gain_margin_lower),
+                (m.gain_margin_upper, want.gain_margin_upper),
+                (m.delay_margin_s, want.delay_margin_s),
+                (Some(m.disk_margin), Some(want.disk_margin)),
+                (Some(m.sensitivity_peak), Some(want.sensitivity_peak)),
+            ] {
+                assert!(
+                    close(a, b),
+                    "{} {:?}: {a:?} vs {b:?}",
+                    c.name,
+                    l.measurement
+                );
+            }
+            // The sentence quotes the stored disk margin.
+            assert!(
+                cc.margins.contains(&num(m.disk_margin, 3)),
+                "{}: {}",
+                c.name,
+                cc.margins
+            );
+        }
+        // The recovery sentence quotes the first and last disk margins of each curve.
+        for curve in &c.recovery {
+            let first = curve.points.first().unwrap().disk_margin.unwrap();
+            let last = curve.points.last().unwrap().disk_margin.unwrap();
+            assert!(
+                cc.recovery
+                    .contains(&format!("goes from {}", num(first, 3))),
+                "{}",
+                cc.recovery
+            );
+            assert!(
+                cc.recovery.contains(&format!("to {}", num(last, 3))),
+                "{}",
+                cc.recovery
+            );
+        }
+        // With heading and rate the largest q recovers the full-state loop (no zero of the
+        // two-output transfer); with heading alone it does not where G has a zero outside.
+        let full = c.loops[0].margins.as_ref().unwrap().disk_margin;
+        let end = |m: Measurement| {
+            let curve = c.recovery.iter().find(|r| r.measurement == m).unwrap();
+            curve.points.last().unwrap().disk_margin.unwrap()
+        };
+        assert!(
+            (end(Measurement::PsiR) - full).abs() < 1e-3 * full,
+            "{}",
+            c.name
+        );
+        assert!(!c.zeros_outside.is_empty());
+        assert!(end(Measurement::Psi) < 0.95 * full, "{}", c.name);
+    }
+    // The Monte Carlo of the first case's full state is `bauv robust`'s.
+    let rb = of.spec.robust.as_ref().unwrap();
+    let c = &of.cases[0];
+    let run = bauv::robust::run(&bauv::robust::RobustRequest {
+        design: common::spec(c.freq, c.d_cg, c.n_s),
+        uncertainty: rb.uncertainty.clone(),
+        samples: rb.samples,
+        seed: rb.seed,
+        step: bauv::robust::step::StepSettings {
+            setpoint_deg: c.setpoint_deg,
+            duration: 20.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    })
+    .unwrap();
+    let stored = c.loops[0].robust.as_ref().unwrap();
+    assert_eq!(stored.stable.count, run.stable_count);
+    let (a, b) = (stored.phase_margin_deg, run.quantiles.phase_margin_deg);
+    assert_eq!(a.count, b.count);
+    for (x, y) in [(a.p5, b.p5), (a.p50, b.p50), (a.max, b.max)] {
+        assert!((x.unwrap() - y.unwrap()).abs() < 1e-9, "{x:?} vs {y:?}");
+    }
+    // The summary quotes every case's phase margins, full state → heading only.
+    for c in &of.cases {
+        let pm = |i: usize| {
+            c.loops[i]
+                .margins
+                .as_ref()
+                .unwrap()
+                .phase_margin_deg
+                .unwrap()
+        };
+        let words = format!("{} {}° → {}°", c.figure, num(pm(0), 1), num(pm(1), 1));
+        assert!(ctx.summary.contains(&words), "{words}: {}", ctx.summary);
+    }
+    assert!(ctx.left_out.is_none());
+}
+
+/// Studies written here, not shipped: random design points, optimal and inverse cases, every
+/// option of the block; each renders, redraws to its bytes, and its page has no "NaN".
+#[test]
+fn generated_studies_draw_their_output_feedback_section() {
+    let mut state = 0x5eed_u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for k in 0..4 {
+        let f = 4.0 + 6.0 * next();
+        let d = -0.2 + 0.4 * next();
+        let ns = 1 + (next() * 5.0) as u32;
+        let sets = match k % 3 {
+            0 => r#"["psi"]"#,
+            1 => r#"["psi,r"]"#,
+            _ => r#"["psi,r", "psi"]"#,
+        };
+        let robust = if k % 2 == 0 {
+            r#", "robust": {"uncertainty": [{"param": "n_v", "distribution": "normal", "width": 0.1}], "samples": 40}"#
+        } else {
+            ""
+        };
+        let text = format!(
+            r#"{{"name": "gen{k}", "kind": "paper", "simulation": {{"points_per_period": 10}},
+              "sections": ["output_feedback", "cases"],
+              "cases": [
+                {{"name": "a", "controller": "optimal", "freq": {f}, "d_cg": {d}, "n_s": {ns}, "duration": 8}},
+                {{"name": "b", "controller": "inverse", "freq": {f}, "d_cg": {d}, "n_s": {ns}, "duration": 8}}
+              ],
+              "output_feedback": {{"measurements": {sets}, "form": "{}", "sensor_noise": {},
+                                   "ltr": [0, 1e-3, 1, 1e3]{robust}}}}}"#,
+            if k % 2 == 0 { "predictor" } else { "current" },
+            k != 1
+        );
+        let study = common::study(&text);
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("r");
+        let results = run_study(&study).unwrap();
+        bauv::write_report(&results, &out).unwrap();
+        let again = dir.path().join("again");
+        bauv::redraw(&out, Some(&again)).unwrap();
+        assert_eq!(files(&out), files(&again));
+        for n in files(&out) {
+            assert_eq!(
+                std::fs::read(out.join(&n)).unwrap(),
+                std::fs::read(again.join(&n)).unwrap(),
+                "gen{k}: {n}"
+            );
+        }
+        let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+        assert_sources_exist(&html, &out);
+        assert!(html.contains("id=\"output-feedback\""), "gen{k}");
+        assert!(html.contains("1 inverse case is not compared"), "gen{k}");
+        for bad in ["NaN", "inf°", "NaN°"] {
+            assert!(!html.contains(bad), "gen{k}: {bad}");
+        }
+        let Results::Paper(r) = results else { panic!() };
+        let of = r.output_feedback.unwrap();
+        assert_eq!(of.inverse_cases_left_out, 1);
+        assert_eq!(of.cases[0].loops.len(), 1 + of.spec.measurements.len());
+    }
+}
+
+#[test]
+fn a_bad_output_feedback_block_is_refused_with_its_path() {
+    let base = |block: &str, sections: &str| {
+        format!(
+            r#"{{"name": "x", "kind": "paper", "sections": {sections},
+                "cases": [{{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}}],
+                "output_feedback": {block}}}"#
+        )
+    };
+    for (block, sections, path) in [
+        (r#"{}"#, r#"["cases"]"#, "output_feedback"),
+        (
+            r#"{"measurements": ["full"]}"#,
+            r#"["output_feedback"]"#,
+            "output_feedback.measurements[0]",
+        ),
+        (
+            r#"{"measurements": ["psi", "psi"]}"#,
+            r#"["output_feedback"]"#,
+            "output_feedback.measurements[1]",
+        ),
+        (
+            r#"{"noise": {"heading_noise_deg": 0}}"#,
+            r#"["output_feedback"]"#,
+            "output_feedback.noise.heading_noise_deg",
+        ),
+        (
+            r#"{"ltr": [-1]}"#,
+            r#"["output_feedback"]"#,
+            "output_feedback.ltr",
+        ),
+        (
+            r#"{"robust": {"samples": 0}}"#,
+            r#"["output_feedback"]"#,
+            "output_feedback.robust.samples",
+        ),
+        (
+            r#"{"form": "late"}"#,
+            r#"["output_feedback"]"#,
+            "output_feedback.form",
+        ),
+    ] {
+        let e = common::parse_err(&base(block, sections));
+        assert!(e.contains(path), "{block}: {e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+}

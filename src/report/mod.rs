@@ -9,6 +9,7 @@
 
 pub mod atlas;
 pub mod format;
+pub mod output_feedback;
 pub mod paper;
 pub mod robust_tune;
 pub mod robustness;

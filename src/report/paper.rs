@@ -199,6 +199,8 @@ pub struct PaperContext {
     pub tuning: Vec<TuningContext>,
     /// Loop margins (absent when the section is not drawn).
     pub margins: Option<MarginsContext>,
+    /// Output feedback (absent when the section is not drawn).
+    pub output_feedback: Option<super::output_feedback::FeedbackContext>,
 }
 
 /// The margins section: one table row and two figures per case.
@@ -663,6 +665,11 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         })
         .collect();
     let margins = has(Section::Margins).then(|| margins_context(r, &mut figures));
+    let output_feedback = r.output_feedback.as_ref().map(|of| {
+        let (c, more) = super::output_feedback::context(of);
+        figures.extend(more.into_iter().map(|(f, d)| (f, Figure::Curves(d))));
+        c
+    });
     let context = PaperContext {
         title: r.title.clone(),
         sections: r
@@ -691,6 +698,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         close_pct: num(claims::CLOSE * 100.0, 0),
         tuning,
         margins,
+        output_feedback,
     };
     (context, figures)
 }

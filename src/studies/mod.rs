@@ -4,6 +4,7 @@
 
 pub mod atlas;
 pub mod claims;
+pub mod output_feedback;
 pub mod paper;
 pub mod robustness;
 

@@ -53,6 +53,10 @@ pub struct PaperStudy {
     /// Constrained tunings of the LQR weights, shown against the study's weights.
     #[serde(default)]
     pub tune: Vec<TuneSpec>,
+    /// The output-feedback comparison of the `output_feedback` section (defaults when the
+    /// section is listed without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_feedback: Option<super::output_feedback::OutputFeedbackSpec>,
 }
 
 /// A constrained tuning of the LQR weights at one design point.
@@ -101,6 +105,9 @@ pub enum Section {
     Tuning,
     /// Loop margins of every case's controller, with a Bode and a Nyquist figure per case.
     Margins,
+    /// The optimal cases' LQR on a Kalman estimate from heading (and rate) against the full
+    /// state: margins, noisy steps, robustness, loop transfer recovery.
+    OutputFeedback,
 }
 
 /// Sinusoidal reference of the inverse cases, in degrees where people write it.
@@ -325,9 +332,24 @@ impl PaperStudy {
         too_many("tune", self.tune.len())?;
         self.validate_cases()?;
         self.validate_tunings()?;
+        if let Some(f) = &self.output_feedback {
+            f.validate().map_err(|e| lib("output_feedback", e))?;
+            if !self.sections.contains(&Section::OutputFeedback) {
+                return Err(FieldError::bad(
+                    "output_feedback",
+                    "a block",
+                    "is drawn only when \"sections\" lists \"output_feedback\"",
+                ));
+            }
+        }
+        let feedback = self.sections.contains(&Section::OutputFeedback);
         figure_stems(
             self.cases.iter().map(|c| c.name.as_str()),
             self.tune.iter().map(|t| t.name.as_str()),
+            self.cases
+                .iter()
+                .filter(|c| feedback && c.controller == ControllerKind::Optimal)
+                .map(|c| c.name.as_str()),
             "",
         )
     }
@@ -443,6 +465,15 @@ pub fn case_stems(name: &str) -> [String; 4] {
     ]
 }
 
+/// The file stems of a case's output-feedback figures: the noisy steps and the recovery
+/// curves.
+pub fn feedback_stems(name: &str) -> [String; 2] {
+    [
+        format!("feedback-{name}-step"),
+        format!("feedback-{name}-recovery"),
+    ]
+}
+
 /// The file stem of a tuning's figure in the paper report.
 pub fn tune_stem(name: &str) -> String {
     format!("tune-{name}")
@@ -538,9 +569,15 @@ pub const FIN_FORCING_STEM: &str = "fin-forcing";
 fn figure_stems<'a>(
     cases: impl Iterator<Item = &'a str>,
     tunes: impl Iterator<Item = &'a str>,
+    feedback: impl Iterator<Item = &'a str>,
     spec: &str,
 ) -> Result<(), FieldError> {
     let mut owners = Vec::new();
+    for n in feedback {
+        for stem in feedback_stems(n) {
+            owners.push((format!("output_feedback case {n}"), stem));
+        }
+    }
     for (i, n) in cases.enumerate() {
         for stem in case_stems(n) {
             owners.push((format!("cases[{i}]{spec}.name"), stem));
@@ -573,9 +610,34 @@ impl PaperResults {
                 check_robust_outcome(&format!("tuning[{i}].robust"), r)?;
             }
         }
+        if let Some(f) = &self.output_feedback {
+            too_many("output_feedback.cases", f.cases.len())?;
+            for (i, c) in f.cases.iter().enumerate() {
+                let p = format!("output_feedback.cases[{i}]");
+                check_name(&format!("{p}.name"), &c.name)?;
+                too_many(&format!("{p}.loops"), c.loops.len())?;
+                too_many(&format!("{p}.recovery"), c.recovery.len())?;
+                for (j, l) in c.loops.iter().enumerate() {
+                    for (name, curve) in
+                        [("heading_deg", &l.heading_deg), ("bias_deg", &l.bias_deg)]
+                    {
+                        if let Some(k) = curve {
+                            crate::study::length(
+                                &format!("{p}.loops[{j}].{name}.y"),
+                                k.y.len(),
+                                k.x.len(),
+                            )?;
+                        }
+                    }
+                }
+            }
+        }
         figure_stems(
             self.cases.iter().map(|c| c.spec.name.as_str()),
             self.tuning.iter().map(|t| t.spec.name.as_str()),
+            self.output_feedback
+                .iter()
+                .flat_map(|f| f.cases.iter().map(|c| c.name.as_str())),
             ".spec",
         )
         .map_err(|mut e| {
@@ -645,6 +707,9 @@ pub struct PaperResults {
     pub claims_left_out: usize,
     /// Tuned weights against the study's, one per `tune` entry.
     pub tuning: Vec<TuningResult>,
+    /// The output-feedback comparison (when the section is drawn).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_feedback: Option<super::output_feedback::OutputFeedbackResults>,
 }
 
 /// One constrained tuning, with the study's weights at the same design point for comparison.
@@ -1077,7 +1142,19 @@ pub fn run(
     } else {
         Vec::new()
     };
+    let output_feedback = if study.sections.contains(&Section::OutputFeedback) {
+        Some(super::output_feedback::run(
+            model,
+            &study.output_feedback.clone().unwrap_or_default(),
+            &study.cases,
+            study.setpoint_deg,
+            study.simulation.points_per_period,
+        )?)
+    } else {
+        None
+    };
     Ok(PaperResults {
+        output_feedback,
         name: name.to_string(),
         title: title.to_string(),
         sections: study.sections.clone(),
