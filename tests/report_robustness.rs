@@ -272,3 +272,79 @@ fn a_robust_tuning_entry_is_tuned_on_the_study_stream_and_shown() {
         "{msg}"
     );
 }
+
+/// A `feedback` block: every point's Monte Carlo runs the nominal filter on the sampled
+/// vehicles (the run `bauv robust --measure` makes), and the page says what each sample
+/// carries; with the atlas or tunings, or gyro noise without the gyro, it is refused by path.
+#[test]
+fn a_feedback_block_runs_the_points_on_the_nominal_filter() {
+    let text = r#"{
+        "name": "of", "kind": "robustness",
+        "uncertainty": [{"param": "n_v", "distribution": "uniform", "width": 0.2}],
+        "points": [{"name": "a", "freq": 8, "d_cg": 0}],
+        "samples": 60, "fan": 2, "seed": 3,
+        "feedback": {"measurement": "psi,r"},
+        "realism": {"noise_deg": 0.5, "gyro_noise_degps": 0.1}
+    }"#;
+    let results = bauv::run_study(&study(text)).unwrap();
+    let Results::Robustness(r) = &results else {
+        panic!("a robustness study")
+    };
+    let s = &r.points[0].summary;
+    let note = s.feedback.as_ref().expect("the summary names the filter");
+    assert_eq!(note.measurement.name(), "psi,r");
+    // The same run as the command's.
+    let direct = bauv::robust::run(&bauv::robust::RobustRequest {
+        uncertainty: r.uncertainty.clone(),
+        samples: 60,
+        seed: 3,
+        realism: bauv::robust::Realism {
+            noise_deg: 0.5,
+            gyro_noise_degps: 0.1,
+            ..Default::default()
+        },
+        feedback: Some(bauv::feedback::FeedbackSpec {
+            measurement: bauv::control::kalman::Measurement::PsiR,
+            ..Default::default()
+        }),
+        ..Default::default()
+    })
+    .unwrap();
+    assert_eq!(s.stable_count, direct.stable_count);
+    assert_eq!(
+        s.quantiles.phase_margin_deg.count,
+        direct.quantiles.phase_margin_deg.count
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("of");
+    bauv::write_report(&results, &out).unwrap();
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("Kalman filter from the measured psi,r (current form)"));
+    assert!(!page.contains("A_a − B_a K (its own"));
+    for (extra, path) in [
+        (
+            r#", "feedback": {"measurement": "psi"}, "tune": [{"name": "t", "freq": 8, "d_cg": 0, "specs": {"settle_s": 5}}]"#,
+            "feedback",
+        ),
+        (
+            r#", "feedback": {"measurement": "psi", "ltr": [1]}"#,
+            "feedback.ltr",
+        ),
+        (
+            r#", "feedback": {"measurement": "psi", "noise": {"heading_noise_deg": 0}}"#,
+            "feedback",
+        ),
+        (
+            r#", "realism": {"gyro_noise_degps": 0.1}"#,
+            "realism.gyro_noise_degps",
+        ),
+    ] {
+        let text = format!(
+            r#"{{"name": "x", "kind": "robustness", "uncertainty": [], "samples": 10,
+                "points": [{{"name": "a", "freq": 8, "d_cg": 0}}]{extra}}}"#
+        );
+        let e = common::parse_err(&text);
+        assert!(e.contains(path), "{extra}: {e}");
+        assert_eq!(e.lines().count(), 1);
+    }
+}

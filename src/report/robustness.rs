@@ -25,6 +25,8 @@ pub type Row = Vec<String>;
 pub struct RobustnessContext {
     /// Title.
     pub title: String,
+    /// What every sample carries and when its loop is stable, from the stored summaries.
+    pub lead: String,
     /// Number of figures.
     pub figure_count: usize,
     /// What is sampled, one row per parameter.
@@ -475,7 +477,23 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
             robust,
         });
     }
+    let lead = match r.points.first().and_then(|p| p.summary.feedback.as_ref()) {
+        None => "The LQR gain with integral action is designed once on the nominal model at each design point and \
+                 carried, unchanged, by every sampled vehicle. Each sample's plant is discretized exactly again; its loop is stable when \
+                 the spectral radius of A_a − B_a K (its own A_a, B_a, the nominal K) is below 1."
+            .to_string(),
+        Some(f) => format!(
+            "The LQR gain with integral action and a steady-state Kalman filter from the measured {} ({} form) are \
+             designed once on the nominal model at each design point and carried, unchanged, by every sampled vehicle: \
+             the gain acts on the filter's estimate. Each sample's plant is discretized exactly again; its loop is stable \
+             when the spectral radius of its seven-state loop (its own plant, the nominal filter and gain, the integral \
+             state) is below 1, and its margins are of that loop broken at β.",
+            f.measurement.name(),
+            f.form.name()
+        ),
+    };
     let context = RobustnessContext {
+        lead,
         title: r.title.clone(),
         figure_count: figures.len(),
         uncertainty_rows,

@@ -203,6 +203,10 @@ pub struct RobustnessStudy {
     /// Robust tunings (none by default).
     #[serde(default)]
     pub tune: Vec<RobustTuneEntry>,
+    /// Output feedback at the points: the LQR on a Kalman estimate from these measurements,
+    /// the filter designed on the nominal model (`bauv robust --measure`; none by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<crate::feedback::FeedbackSpec>,
 }
 
 fn one() -> u64 {
@@ -232,7 +236,7 @@ impl RobustnessStudy {
             realism: self.realism.clone(),
             specs: self.specs.clone(),
             search: self.search,
-            feedback: None,
+            feedback: self.feedback.clone(),
         }
     }
 
@@ -279,6 +283,34 @@ impl RobustnessStudy {
             self.step.validate(p.freq).map_err(|e| lib("step", e))?;
         }
         self.realism.validate().map_err(|e| lib("realism", e))?;
+        if let Some(fb) = &self.feedback {
+            fb.validate().map_err(|e| lib("feedback", e))?;
+            if let Some(q) = fb.ltr.first() {
+                return Err(FieldError::bad(
+                    "feedback.ltr",
+                    q,
+                    "the recovery curve belongs to one design point (a paper study's output_feedback section)",
+                ));
+            }
+            if self.atlas.is_some() || !self.tune.is_empty() {
+                return Err(FieldError::bad(
+                    "feedback",
+                    fb.measurement.name(),
+                    "applies to the points' Monte Carlo; the robust atlas and the robust tunings design for the measured state (leave them out, or the feedback block)",
+                ));
+            }
+        }
+        let estimating = self
+            .feedback
+            .as_ref()
+            .is_some_and(|f| f.measurement == crate::control::kalman::Measurement::PsiR);
+        if self.realism.gyro_noise_degps > 0.0 && !estimating {
+            return Err(FieldError::bad(
+                "realism.gyro_noise_degps",
+                self.realism.gyro_noise_degps,
+                "the gyro is read only by an estimator that measures psi,r (a feedback block)",
+            ));
+        }
         if self.realism.disturbance.varies() {
             for p in &self.points {
                 let points = self.step.duration * p.freq * self.step.points_per_period as f64;
