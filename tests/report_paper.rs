@@ -645,6 +645,45 @@ fn the_output_feedback_section_states_its_committed_results() {
         assert!(ctx.summary.contains(&words), "{words}: {}", ctx.summary);
     }
     assert!(ctx.left_out.is_none());
+    // The README quotes these results.
+    let readme =
+        std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
+            .unwrap()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+    let p = |case: usize, l: usize| {
+        num(
+            of.cases[case].loops[l]
+                .robust
+                .as_ref()
+                .unwrap()
+                .stable
+                .fraction,
+            3,
+        )
+    };
+    let quoted = format!(
+        "falls from {} (full state) to {} (heading only) and {} (heading and rate)",
+        p(1, 0),
+        p(1, 1),
+        p(1, 2)
+    );
+    assert!(readme.contains(&quoted), "{quoted}");
+    let quoted = format!("from {} to {} (heading only)", p(2, 0), p(2, 1));
+    assert!(readme.contains(&quoted), "{quoted}");
+    let bias = |case: usize| {
+        num(
+            of.cases[case].loops[1]
+                .step
+                .as_ref()
+                .unwrap()
+                .max_abs_bias_deg,
+            0,
+        )
+    };
+    let quoted = format!("to {}° (8 Hz) and {}° (6 Hz) of bias", bias(1), bias(3));
+    assert!(readme.contains(&quoted), "{quoted}");
 }
 
 /// Studies written here, not shipped: random design points, optimal and inverse cases, every
