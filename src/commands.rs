@@ -945,13 +945,6 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
     };
     if let Some(fb) = &req.feedback {
         fb.validate().map_err(feedback_error)?;
-        if req.robust.is_some() {
-            return Err(CommandError::Option {
-                option: "measure".into(),
-                value: fb.measurement.name().into(),
-                reason: "robust tuning designs for the measured state only; tune with --measure without --robust, then check the design with `bauv robust --measure`".into(),
-            });
-        }
         if let Some(q) = fb.ltr.first() {
             return Err(CommandError::Option {
                 option: "ltr".into(),
@@ -960,7 +953,11 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
             });
         }
     }
-    if let Some(robust) = &req.robust {
+    let robust = req.robust.clone().map(|mut r| {
+        r.feedback = req.feedback.clone();
+        r
+    });
+    if let Some(robust) = &robust {
         let robust_error = |e: crate::Error| {
             let crate::Error::InvalidParameter { ref field, .. } = e;
             let realism = field

@@ -378,6 +378,8 @@ impl RobustTuneArgs {
             validation_samples: self.validation_samples,
             seed: self.seed,
             tuning_seed: self.tuning_seed,
+            // The estimator options are the command's; `commands::tune` sets them here.
+            feedback: None,
         }))
     }
 }
@@ -1198,6 +1200,7 @@ impl SweepArgs {
 impl TuneArgs {
     fn request(&self) -> Result<TuneRequest, CommandError> {
         use bauv::tune::{TuneSettings, TuneSpecs};
+        let robust = self.robust.tuning()?;
         Ok(TuneRequest {
             freq: self.freq,
             d_cg: self.dcg,
@@ -1222,10 +1225,16 @@ impl TuneArgs {
                 },
                 ..TuneSettings::default()
             },
-            robust: self.robust.tuning()?,
+            feedback: self.estimator.spec_on(
+                robust
+                    .as_ref()
+                    .map_or_else(bauv::control::kalman::NoiseModel::default, |r| {
+                        bauv::control::kalman::NoiseModel::from_realism(&r.realism)
+                    }),
+            )?,
+            robust,
             shard: shard(&self.robust.shard, &self.robust.out)?,
             json: self.json,
-            feedback: self.estimator.spec()?,
         })
     }
 }

@@ -1177,16 +1177,6 @@ fn tuning_with_the_estimator_in_the_loop() {
     );
     assert_eq!(judged.status, TuneStatus::NotMet);
     for args in [
-        vec![
-            "tune",
-            "--settle-s",
-            "6",
-            "--measure",
-            "psi",
-            "--robust",
-            "--uniform",
-            "n_v=0.1",
-        ],
         vec!["tune", "--settle-s", "6", "--measure", "psi", "--ltr", "1"],
         vec![
             "tune",

@@ -323,7 +323,7 @@ fn a_feedback_block_runs_the_points_on_the_nominal_filter() {
     assert!(!page.contains("A_a − B_a K (its own"));
     for (extra, path) in [
         (
-            r#", "feedback": {"measurement": "psi"}, "tune": [{"name": "t", "freq": 8, "d_cg": 0, "specs": {"settle_s": 5}}]"#,
+            r#", "feedback": {"measurement": "psi"}, "atlas": {"freq": [8], "d_cg": [0, 0.1], "samples": 4}"#,
             "feedback",
         ),
         (

@@ -482,3 +482,58 @@ fn a_refused_wave_or_saturation_names_the_one_option_given() {
         assert!(e.contains(option) && !e.contains("/--"), "{args:?}: {e}");
     }
 }
+
+/// `tune --robust --measure psi`: the nominal tune is `tune_with` the same filter, every
+/// sampled vehicle carries the nominal filter, and the validation is `bauv robust --measure
+/// psi` on the returned weights.
+#[test]
+fn a_robust_tuning_with_the_estimator_in_the_loop() {
+    let s = TuneSpecs {
+        settle_s: Some(6.0),
+        min_phase_margin_deg: Some(18.0),
+        ..TuneSpecs::default()
+    };
+    let fb = bauv::feedback::FeedbackSpec::default();
+    let r = RobustTuning {
+        feedback: Some(fb.clone()),
+        ..small(2)
+    };
+    let point = common::spec(8.0, 0.0, 4);
+    let o = tune_robust(&point, &s, &TuneSettings::default(), &r).unwrap();
+    let nominal = bauv::tune::tune_with(&point, &s, &TuneSettings::default(), Some(&fb)).unwrap();
+    assert_eq!(o.nominal, nominal);
+    assert!(o.robust.feedback.is_some() && o.nominal.feedback.is_some());
+    let req = RobustRequest {
+        design: bauv::DesignSpec {
+            weights: o.robust.weights(),
+            ..point.clone()
+        },
+        uncertainty: six(),
+        samples: 300,
+        seed: 1,
+        specs: sample_specs(&s),
+        feedback: Some(fb),
+        ..RobustRequest::default()
+    };
+    let summary = bauv::robust::montecarlo::run(&req).unwrap();
+    assert_eq!(summary.stable_count, o.validation.robust.stable.count);
+    assert_eq!(
+        summary.all_specs.unwrap().count,
+        o.validation.robust.joint.count
+    );
+    // Not the full-state validation.
+    let state = bauv::robust::montecarlo::run(&RobustRequest {
+        feedback: None,
+        ..req
+    })
+    .unwrap();
+    assert_ne!(
+        state.quantiles.phase_margin_deg,
+        summary.quantiles.phase_margin_deg
+    );
+    let table = bauv::report::text::robust_tune_table(&o);
+    assert!(
+        table
+            .contains("estimator      both designs on the Kalman estimate (current form) from psi")
+    );
+}

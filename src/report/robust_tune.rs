@@ -177,6 +177,16 @@ pub fn context(
         v.samples,
         v.seed,
     );
+    let method = match &r.nominal.feedback {
+        None => method,
+        Some(f) => format!(
+            "{method} Both designs act on the estimate of a Kalman filter from the measured {} ({} form), designed \
+             on the nominal model and carried by every sampled vehicle; their margins and pole radii are of the loop \
+             with the filter in it.",
+            f.measurement.name(),
+            f.form.name()
+        ),
+    };
     let change = |a: f64, b: f64| {
         if b > a {
             "raises"

@@ -438,6 +438,13 @@ pub fn robust_tune_table(o: &crate::tune::RobustTuneOutcome) -> String {
             q[0], q[1], q[2], q[3]
         )
     };
+    if let Some(f) = &o.nominal.feedback {
+        s.push_str(&format!(
+            "estimator      both designs on the Kalman estimate ({} form) from {}, the filter designed on the nominal model; margins and radii of the loop with the filter in it\n",
+            f.form.name(),
+            f.measurement.name()
+        ));
+    }
     s.push_str(&format!("robust         {}\n", w(o.robust.q, o.robust.mu)));
     s.push_str(&format!(
         "nominal        {}\n",

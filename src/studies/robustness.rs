@@ -122,6 +122,7 @@ impl RobustTuneEntry {
             validation_samples: self.validation_samples,
             seed: study.seed,
             tuning_seed: self.tuning_seed,
+            feedback: study.feedback.clone(),
         }
     }
 
@@ -203,8 +204,9 @@ pub struct RobustnessStudy {
     /// Robust tunings (none by default).
     #[serde(default)]
     pub tune: Vec<RobustTuneEntry>,
-    /// Output feedback at the points: the LQR on a Kalman estimate from these measurements,
-    /// the filter designed on the nominal model (`bauv robust --measure`; none by default).
+    /// Output feedback at the points and in the tunings: the LQR on a Kalman estimate from
+    /// these measurements, the filter designed on the nominal model (`bauv robust --measure`,
+    /// `bauv tune --robust --measure`; none by default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub feedback: Option<crate::feedback::FeedbackSpec>,
 }
@@ -292,11 +294,11 @@ impl RobustnessStudy {
                     "the recovery curve belongs to one design point (a paper study's output_feedback section)",
                 ));
             }
-            if self.atlas.is_some() || !self.tune.is_empty() {
+            if self.atlas.is_some() {
                 return Err(FieldError::bad(
                     "feedback",
                     fb.measurement.name(),
-                    "applies to the points' Monte Carlo; the robust atlas and the robust tunings design for the measured state (leave them out, or the feedback block)",
+                    "applies to the points and the tunings; the robust atlas designs for the measured state (leave it out, or the feedback block)",
                 ));
             }
         }

@@ -59,7 +59,7 @@ use super::grid::Grid;
 use super::refine::{self, LOG_Q_MAX, LOG_Q_MIN};
 use super::sobol::sobol;
 use super::verdict::Merit;
-use super::{Family, TuneOutcome, TuneSettings, TuneSpecs, TuneStatus, evaluate, tune};
+use super::{Family, TuneOutcome, TuneSettings, TuneSpecs, TuneStatus};
 use crate::analysis::DesignSpec;
 use crate::control::lqr::LqrWeights;
 use crate::discretize::discretize;
@@ -161,6 +161,11 @@ pub struct RobustTuning {
     pub seed: u64,
     /// Seed of the tuning and analysis streams.
     pub tuning_seed: u64,
+    /// Output feedback: the law on a Kalman estimate from these measurements, the filter
+    /// designed on the nominal model and carried by every sampled vehicle (`None`: the law on
+    /// the measured state).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<crate::feedback::FeedbackSpec>,
 }
 
 impl Default for RobustTuning {
@@ -177,6 +182,7 @@ impl Default for RobustTuning {
             validation_samples: 20_000,
             seed: 1,
             tuning_seed: 2,
+            feedback: None,
         }
     }
 }
@@ -187,6 +193,16 @@ impl RobustTuning {
         let field = |name: &str| crate::sim::step::field_path(prefix, name);
         self.uncertainty.validate()?;
         self.realism.validate()?;
+        if let Some(fb) = &self.feedback {
+            fb.validate().map_err(|e| e.within(&field("feedback")))?;
+            if let Some(q) = fb.ltr.first() {
+                return Err(Error::invalid(
+                    field("feedback.ltr"),
+                    crate::error::format_value(*q),
+                    "the recovery curve belongs to `bauv analyze`, not to a tuning",
+                ));
+            }
+        }
         check_finite(&field("confidence"), self.confidence)?;
         if !(self.confidence > 0.5 && self.confidence < 1.0) {
             return Err(Error::invalid(
@@ -767,13 +783,13 @@ fn run(
         realism: robust.realism.clone(),
         specs: sample_specs.clone(),
         search: SearchSettings::default(),
-        feedback: None,
+        feedback: robust.feedback.clone(),
     };
     // Sized before any work: the Monte Carlo request checks samples and step points.
     request(point.weights, robust.validation_samples).validate()?;
 
     // 1. Nominal first.
-    let nominal = tune(point, specs, settings)?;
+    let nominal = super::tune_with(point, specs, settings, robust.feedback.as_ref())?;
     let nominal_weights = nominal.weights();
     let mc = MonteCarlo::new(&request(nominal_weights, robust.validation_samples))?;
     let confidence = robust.confidence;
@@ -832,7 +848,7 @@ fn run(
         point.d_cg,
         step.points_per_period,
     )?;
-    let grid = Grid::new(discrete, &plant, &step);
+    let grid = Grid::new(discrete, &plant, &step).with_estimator(mc.filter().cloned());
     let search = Search {
         judge: Judge {
             grid: &grid,
@@ -1057,7 +1073,8 @@ fn run(
         )
     })?;
     let weights = design.weights;
-    let robust_outcome = evaluate(point, specs, settings, &weights)?;
+    let robust_outcome =
+        super::evaluate_with(point, specs, settings, &weights, robust.feedback.as_ref())?;
     let validation = Validation {
         seed: robust.seed,
         samples: robust.validation_samples,
