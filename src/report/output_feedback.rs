@@ -464,17 +464,32 @@ fn step_figure(
 ) -> Option<(FigureFile, CurvesData)> {
     let mut heading = Vec::new();
     let mut bias = Vec::new();
+    let mut psi_err = Vec::new();
+    let mut v_err = Vec::new();
     for l in &c.loops {
         let (Some(h), Some(b)) = (&l.heading_deg, &l.bias_deg) else {
             continue;
         };
-        heading.push(Series::from_curve(loop_name(l.measurement), h));
-        bias.push(Series::from_curve(loop_name(l.measurement), b));
+        let name = loop_name(l.measurement);
+        heading.push(Series::from_curve(name, h));
+        bias.push(Series::from_curve(name, b));
+        // Every loop keeps its colour: the full state (nothing estimated) draws no error.
+        let empty = || Series::new(name, Vec::new(), Vec::new());
+        psi_err.push(
+            l.heading_error_deg
+                .as_ref()
+                .map_or_else(empty, |e| Series::from_curve(name, e)),
+        );
+        v_err.push(
+            l.sway_error_mps
+                .as_ref()
+                .map_or_else(empty, |e| Series::from_curve(name, e)),
+        );
     }
     if heading.is_empty() {
         return None;
     }
-    let panels = vec![
+    let mut panels = vec![
         Panel {
             caption: "heading ψ".into(),
             x_desc: "t [s]".into(),
@@ -494,10 +509,30 @@ fn step_figure(
             y_max: None,
         },
     ];
+    if psi_err.iter().any(|s| !s.x.is_empty()) {
+        panels.push(Panel {
+            caption: "heading estimate ψ̂ − ψ at the samples".into(),
+            x_desc: "t [s]".into(),
+            y_desc: "ψ̂ − ψ [deg]".into(),
+            series: psi_err,
+            markers: false,
+            integer_x: false,
+            y_max: None,
+        });
+        panels.push(Panel {
+            caption: "sway estimate v̂ − v at the samples".into(),
+            x_desc: "t [s]".into(),
+            y_desc: "v̂ − v [m/s]".into(),
+            series: v_err,
+            markers: false,
+            integer_x: false,
+            y_max: None,
+        });
+    }
     let file = FigureFile::new(
         &crate::studies::paper::feedback_stems(&c.name)[0],
         format!(
-            "{}° heading step on the continuous plant under the three laws{}.",
+            "{}° heading step on the continuous plant under the three laws{}; below, each estimate against the true state at the samples (the estimate the law used).",
             super::format::short(c.setpoint_deg),
             if r.spec.sensor_noise {
                 " with the sensor noise of the method above"

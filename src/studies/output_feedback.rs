@@ -232,6 +232,13 @@ pub struct FeedbackLoop {
     pub bias_deg: Option<Curve>,
     /// Largest |ψ − ψ̂| at the samples \[deg\] (estimating loops).
     pub heading_estimate_error_deg: Option<f64>,
+    /// The estimate against the true state at the samples: t \[s\] and ψ̂ − ψ \[deg\]
+    /// (estimating loops).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_error_deg: Option<Curve>,
+    /// t \[s\] and v̂ − v \[m/s\] at the samples (estimating loops).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sway_error_mps: Option<Curve>,
     /// The Monte Carlo comparison.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust: Option<LoopRobustness>,
@@ -404,6 +411,8 @@ fn run_case(
         heading_deg: Some(heading),
         bias_deg: Some(bias),
         heading_estimate_error_deg: None,
+        heading_error_deg: None,
+        sway_error_mps: None,
         robust: robust(None)?,
     });
     for &m in &spec.measurements {
@@ -420,14 +429,28 @@ fn run_case(
                 .with_estimator(&d.kalman, &point.model);
         let (figures, resp) = step.run(&hybrid, &mut ctrl)?;
         let (heading, bias) = curves(&resp);
-        let err = resp.samples.estimate.as_ref().map(|e| {
+        let s = &resp.samples;
+        let err = s.estimate.as_ref().map(|e| {
             e.psi
                 .iter()
-                .zip(&resp.samples.psi)
+                .zip(&s.psi)
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0f64, f64::max)
                 .to_degrees()
         });
+        let error = |est: &[f64], truth: &[f64], scale: f64| Curve {
+            x: s.t.clone(),
+            y: est
+                .iter()
+                .zip(truth)
+                .map(|(a, b)| (a - b) * scale)
+                .collect(),
+        };
+        let heading_error = s
+            .estimate
+            .as_ref()
+            .map(|e| error(&e.psi, &s.psi, 180.0 / std::f64::consts::PI));
+        let sway_error = s.estimate.as_ref().map(|e| error(&e.v, &s.v, 1.0));
         loops.push(FeedbackLoop {
             measurement: m,
             reason: None,
@@ -438,6 +461,8 @@ fn run_case(
             heading_deg: Some(heading),
             bias_deg: Some(bias),
             heading_estimate_error_deg: err,
+            heading_error_deg: heading_error,
+            sway_error_mps: sway_error,
             robust: robust(Some(fb.clone()))?,
         });
         let cov = fb.noise.covariances(&yaw, point.model.period)?;
@@ -486,6 +511,8 @@ impl FeedbackLoop {
             heading_deg: None,
             bias_deg: None,
             heading_estimate_error_deg: None,
+            heading_error_deg: None,
+            sway_error_mps: None,
             robust: None,
         }
     }

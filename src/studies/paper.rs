@@ -618,9 +618,12 @@ impl PaperResults {
                 too_many(&format!("{p}.loops"), c.loops.len())?;
                 too_many(&format!("{p}.recovery"), c.recovery.len())?;
                 for (j, l) in c.loops.iter().enumerate() {
-                    for (name, curve) in
-                        [("heading_deg", &l.heading_deg), ("bias_deg", &l.bias_deg)]
-                    {
+                    for (name, curve) in [
+                        ("heading_deg", &l.heading_deg),
+                        ("bias_deg", &l.bias_deg),
+                        ("heading_error_deg", &l.heading_error_deg),
+                        ("sway_error_mps", &l.sway_error_mps),
+                    ] {
                         if let Some(k) = curve {
                             crate::study::length(
                                 &format!("{p}.loops[{j}].{name}.y"),
