@@ -1195,3 +1195,107 @@ fn tuning_with_the_estimator_in_the_loop() {
         assert!(err.contains("--"), "{args:?}: {err}");
     }
 }
+
+/// The inverse law β = −K x̂ (+ reference terms) on the estimate, broken at β: the loop of
+/// `inverse_loop_transfer` against a complex solve of the 6 × 6 loop built here, and its
+/// closed-loop poles (roots of D + N) are the inverse loop's and the estimator's.
+#[test]
+fn the_inverse_law_on_the_estimate_matches_its_matrices() {
+    for (f, d) in POINTS {
+        let m = model(f, d, 4);
+        let point = spec(f, d, 4).analyze().unwrap();
+        let inv = point.inverse.as_ref().unwrap();
+        let k = inv.feedback_gain(&m);
+        let kd = DMatrix::from_row_slice(1, 3, k.as_slice());
+        for set in SETS {
+            for form in FORMS {
+                let kf = filter(&m, set, form, 0.0);
+                let a = dm3(&m.A_d);
+                let b = DMatrix::from_column_slice(3, 1, m.B_d.as_slice());
+                let i3 = DMatrix::<f64>::identity(3, 3);
+                let mc = &kf.M * &kf.C;
+                let lc = &kf.L * &kf.C;
+                let (fx, y, k1, kh) = match form {
+                    EstimatorForm::Predictor => (
+                        lc.clone(),
+                        &a - &lc - &b * &kd,
+                        DMatrix::zeros(1, 3),
+                        kd.clone(),
+                    ),
+                    EstimatorForm::Current => (
+                        (&a - &b * &kd) * &mc,
+                        (&a - &b * &kd) * (&i3 - &mc),
+                        &kd * &mc,
+                        &kd * (&i3 - &mc),
+                    ),
+                };
+                let mut al = DMatrix::zeros(6, 6);
+                al.view_mut((0, 0), (3, 3)).copy_from(&a);
+                al.view_mut((3, 0), (3, 3)).copy_from(&fx);
+                al.view_mut((3, 3), (3, 3)).copy_from(&y);
+                let mut bl = DMatrix::zeros(6, 1);
+                bl.view_mut((0, 0), (3, 1)).copy_from(&b);
+                let mut kl = DMatrix::zeros(1, 6);
+                kl.view_mut((0, 0), (1, 3)).copy_from(&k1);
+                kl.view_mut((0, 3), (1, 3)).copy_from(&kh);
+                let l = lqg::inverse_loop_transfer(&m, &k, &kf).unwrap();
+                let alc = al.map(|x| Complex::new(x, 0.0));
+                let blc = DVector::from_iterator(6, bl.iter().map(|&x| Complex::new(x, 0.0)));
+                let klc = kl.map(|x| Complex::new(x, 0.0));
+                for i in 1..=200 {
+                    let z =
+                        Complex::from_polar(1.0, std::f64::consts::PI * (i as f64 - 0.5) / 200.0);
+                    let x = (DMatrix::<Complex<f64>>::identity(6, 6) * z - &alc)
+                        .lu()
+                        .solve(&blc)
+                        .unwrap();
+                    let want = (&klc * x)[0];
+                    // The deadbeat gain is large (|K| ~ 1e2): two routes agree to about 1e-9 relative.
+                    let got = l.eval_z(z);
+                    assert!(
+                        (got - want).norm() < 1e-7 * want.norm().max(1.0),
+                        "{f} Hz {d} {set:?} {form:?}: {got} vs {want}"
+                    );
+                }
+                let mut union: Vec<Complex<f64>> = (&a - &b * &kd)
+                    .complex_eigenvalues()
+                    .iter()
+                    .copied()
+                    .collect();
+                union.extend(kf.poles.iter().copied());
+                // Compared as polynomials (the deadbeat poles at 0 are repeated, and repeated
+                // roots are found only to about ε^(1/m)): the separation identity, and the sum
+                // N + D of the loop's own polynomials.
+                let want = bauv::poly::from_roots(&union);
+                let got = l.closed_loop_polynomial();
+                let sum: Vec<f64> = l
+                    .denominator()
+                    .iter()
+                    .enumerate()
+                    .map(|(i, d)| {
+                        let off = l.denominator().len() - l.numerator().len();
+                        d + if i >= off {
+                            l.numerator()[i - off]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                for (a, b) in sum.iter().zip(&want) {
+                    assert!(
+                        (a - b).abs() < 1e-8,
+                        "{f} {d} {set:?} {form:?}: N + D {sum:?}"
+                    );
+                }
+                assert_eq!(want.len(), got.len());
+                let scale = want.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+                for (a, b) in got.iter().zip(&want) {
+                    assert!(
+                        (a - b).abs() < 1e-9 * scale,
+                        "{f} {d} {set:?} {form:?}: {got:?} vs {want:?}"
+                    );
+                }
+            }
+        }
+    }
+}

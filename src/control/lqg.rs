@@ -188,57 +188,126 @@ pub fn loop_transfer_on(
     gain: &RowVector4<f64>,
     k: &KalmanDesign,
 ) -> Result<LoopTransfer> {
+    let (AL, _, KL) = loop_matrices_on(plant, model, gain, k);
+    block_loop(
+        plant,
+        &Blocks {
+            Fx: AL.fixed_view::<3, 3>(3, 0).into_owned(),
+            Y: AL.fixed_view::<3, 3>(3, 3).into_owned(),
+            K1: KL.fixed_view::<1, 3>(0, 0).into_owned(),
+            Kh: KL.fixed_view::<1, 3>(0, 3).into_owned(),
+            integral: Some((AL.fixed_view::<3, 1>(3, 6).into_owned(), KL[6])),
+        },
+        model.period,
+    )
+}
+
+/// The controller part of a loop broken at β in (x, x̂\[, x_I\]): x̂⁺ = F_x x + Y x̂ (+ g x_I),
+/// β = −(K_1 x + K_x̂ x̂ (+ k_I x_I)), x_I⁺ = x_I − ψ.
+struct Blocks {
+    Fx: nalgebra::Matrix3<f64>,
+    Y: nalgebra::Matrix3<f64>,
+    K1: nalgebra::RowVector3<f64>,
+    Kh: nalgebra::RowVector3<f64>,
+    integral: Option<(nalgebra::Vector3<f64>, f64)>,
+}
+
+/// L(z) of the block-triangular loop (see [`loop_transfer_on`]): each factor a 3 × 3
+/// resolvent by Leverrier; without the integral state the last term and the factor z − 1
+/// drop out.
+fn block_loop(plant: &DiscreteModel, b: &Blocks, period: f64) -> Result<LoopTransfer> {
     use crate::poly::mul;
     use crate::transfer::{characteristic, leverrier_columns};
-    let (AL, _, KL) = loop_matrices_on(plant, model, gain, k);
     let As = plant.A_d;
     let det_s = characteristic(&As);
     // n_x(z) = N0 B z² + N1 B z + N2 B: column j of `nx` is the coefficient of z^(2−j).
     let nx = leverrier_columns(&As, &plant.B_d, &det_s);
-    let Y = AL.fixed_view::<3, 3>(3, 3).into_owned();
-    let Fx = AL.fixed_view::<3, 3>(3, 0).into_owned();
-    let g = AL.fixed_view::<3, 1>(3, 6).into_owned();
-    let K1 = KL.fixed_view::<1, 3>(0, 0).into_owned();
-    let Kh = KL.fixed_view::<1, 3>(0, 3).into_owned();
-    let kI = KL[6];
-    let det_y = characteristic(&Y);
+    let det_y = characteristic(&b.Y);
     // adj(zI − Y) = I z² + (Y + c₁ I) z + (Y (Y + c₁ I) + c₂ I).
     let I3 = nalgebra::Matrix3::<f64>::identity();
-    let n1 = Y + I3 * det_y[1];
-    let n2 = Y * n1 + I3 * det_y[2];
-    let R = [Kh, Kh * n1, Kh * n2]; // coefficients of z², z, 1
-    // Polynomials, descending.
-    let nx_i = |i: usize| vec![nx[(i, 0)], nx[(i, 1)], nx[(i, 2)]];
-    let k1_nx: Vec<f64> = (0..3).map(|j| (K1 * nx.column(j))[0]).collect();
-    // R F_x n_x: Σ over the products of R's and n_x's coefficients.
+    let n1 = b.Y + I3 * det_y[1];
+    let n2 = b.Y * n1 + I3 * det_y[2];
+    let R = [b.Kh, b.Kh * n1, b.Kh * n2]; // coefficients of z², z, 1
+    let k1_nx: Vec<f64> = (0..3).map(|j| (b.K1 * nx.column(j))[0]).collect();
+    // R F_x n_x: the products of R's and n_x's coefficients.
     let mut r_f_nx = vec![0.0; 5];
     for (a, r) in R.iter().enumerate() {
-        let rf = r * Fx;
-        for b in 0..3 {
-            r_f_nx[a + b] += (rf * nx.column(b))[0];
+        let rf = r * b.Fx;
+        for c in 0..3 {
+            r_f_nx[a + c] += (rf * nx.column(c))[0];
         }
     }
-    // R g + k_I det_Y (degree 3).
-    let mut rg = vec![kI * det_y[0], 0.0, 0.0, 0.0];
-    for (a, r) in R.iter().enumerate() {
-        rg[a + 1] += (r * g)[0];
-    }
-    for (i, c) in det_y.iter().enumerate().skip(1) {
-        rg[i] += kI * c;
-    }
-    let z1 = [1.0, -1.0];
-    let t1 = mul(&mul(&k1_nx, &det_y), &z1);
-    let t2 = mul(&r_f_nx, &z1);
-    let t3 = mul(&rg, &nx_i(2));
-    let mut num = vec![0.0; 7];
-    for (p, sign) in [(&t1, 1.0), (&t2, 1.0), (&t3, -1.0)] {
-        let off = 7 - p.len();
+    let add = |num: &mut Vec<f64>, p: &[f64], sign: f64| {
+        let off = num.len() - p.len();
         for (i, c) in p.iter().enumerate() {
             num[off + i] += sign * c;
         }
+    };
+    match b.integral {
+        Some((g, kI)) => {
+            // R g + k_I det_Y (degree 3).
+            let mut rg = vec![kI * det_y[0], 0.0, 0.0, 0.0];
+            for (a, r) in R.iter().enumerate() {
+                rg[a + 1] += (r * g)[0];
+            }
+            for (i, c) in det_y.iter().enumerate().skip(1) {
+                rg[i] += kI * c;
+            }
+            let z1 = [1.0, -1.0];
+            let n_psi = vec![nx[(2, 0)], nx[(2, 1)], nx[(2, 2)]];
+            let mut num = vec![0.0; 7];
+            add(&mut num, &mul(&mul(&k1_nx, &det_y), &z1), 1.0);
+            add(&mut num, &mul(&r_f_nx, &z1), 1.0);
+            add(&mut num, &mul(&rg, &n_psi), -1.0);
+            let den = mul(&mul(&det_s, &det_y), &z1);
+            LoopTransfer::new(&num, &den, period)
+        }
+        None => {
+            let mut num = vec![0.0; 6];
+            add(&mut num, &mul(&k1_nx, &det_y), 1.0);
+            add(&mut num, &r_f_nx, 1.0);
+            LoopTransfer::new(&num, &mul(&det_s, &det_y), period)
+        }
     }
-    let den = mul(&mul(&det_s, &det_y), &z1);
-    LoopTransfer::new(&num, &den, model.period)
+}
+
+/// The inverse controller's state feedback β = −K x̂ on the estimate of the filter `k`,
+/// broken at β: L(z) = K_L (zI − A_L)⁻¹ B_L in (x, x̂), the reference terms outside the loop
+/// as in [`crate::margins::inverse_loop`]. Predictor: K_L = \[0, K\], x̂⁺ = L C x + (A − L C −
+/// B K) x̂; current: K_L = \[K M C, K (I − M C)\], x̂⁺ = (A − B K)(M C x + (I − M C) x̂).
+/// N/D from the block structure ([`loop_transfer_on`]); D + N by the separation principle,
+/// det(zI − A + B K) · det(zI − A + L C), which the sum of N and D would give only to about
+/// 1e-9 where the deadbeat gain is large.
+pub fn inverse_loop_transfer(
+    model: &DiscreteModel,
+    gain: &nalgebra::RowVector3<f64>,
+    k: &KalmanDesign,
+) -> Result<LoopTransfer> {
+    let plant = model;
+    let (A, B) = (model.A_d, model.B_d);
+    let I3 = nalgebra::Matrix3::<f64>::identity();
+    let BK = B * gain;
+    let blocks = match k.form {
+        EstimatorForm::Predictor => Blocks {
+            Fx: k.LC,
+            Y: A - k.LC - BK,
+            K1: nalgebra::RowVector3::zeros(),
+            Kh: *gain,
+            integral: None,
+        },
+        EstimatorForm::Current => Blocks {
+            Fx: (A - BK) * k.MC,
+            Y: (A - BK) * (I3 - k.MC),
+            K1: gain * k.MC,
+            Kh: gain * (I3 - k.MC),
+            integral: None,
+        },
+    };
+    let l = block_loop(plant, &blocks, model.period)?;
+    use crate::poly::mul;
+    use crate::transfer::characteristic;
+    let cl = mul(&characteristic(&(A - BK)), &characteristic(&(A - k.LC)));
+    LoopTransfer::with_closed_loop(l.numerator(), l.denominator(), &cl, model.period)
 }
 
 /// Eigenvalues of A_L − B_L K_L of [`loop_matrices_on`], largest modulus first (empty when
