@@ -523,32 +523,50 @@ fn the_output_feedback_section_states_its_committed_results() {
     use bauv::report::format::num;
     let r = committed_output_feedback();
     let of = r.output_feedback.as_ref().expect("the section's results");
-    assert_eq!(of.cases.len(), 4);
+    use bauv::studies::paper::ControllerKind;
+    assert_eq!(of.cases.len(), 8);
     let (ctx, figures) = bauv::report::output_feedback::context(of);
-    assert_eq!(figures.len(), 8);
-    assert_eq!(ctx.rows.len(), 12);
+    // Optimal cases: steps and recovery; inverse cases: the tracking run.
+    assert_eq!(figures.len(), 4 * 2 + 4);
+    assert_eq!(ctx.rows.len(), 24);
+    assert_eq!(ctx.step_rows.len(), 12);
+    assert_eq!(ctx.tracking_rows.len(), 12);
     assert_eq!(ctx.robust_rows.len(), 12);
     for (c, cc) in of.cases.iter().zip(&ctx.cases) {
         let spec = common::spec(c.freq, c.d_cg, c.n_s);
         let point = spec.analyze().unwrap();
+        let inverse = c.controller == ControllerKind::Inverse;
         for l in &c.loops {
             let m = l.margins.as_ref().unwrap();
-            let want = match l.measurement {
-                Measurement::Full => {
+            let fb = FeedbackSpec {
+                measurement: l.measurement,
+                noise: of.spec.noise,
+                ..FeedbackSpec::default()
+            };
+            let want = match (l.measurement, inverse) {
+                (Measurement::Full, false) => {
                     bauv::margins::of_lqr(point.lqr.as_ref().unwrap(), &point.model)
                 }
-                set => {
-                    let fb = FeedbackSpec {
-                        measurement: set,
-                        noise: of.spec.noise,
-                        ..FeedbackSpec::default()
-                    };
-                    bauv::feedback::design(&spec, &point, &fb)
+                (Measurement::Full, true) => {
+                    bauv::margins::of_inverse(point.inverse.as_ref().unwrap(), &point.model)
+                }
+                (_, false) => bauv::feedback::design(&spec, &point, &fb)
+                    .unwrap()
+                    .unwrap()
+                    .margins(),
+                (_, true) => {
+                    let k = point.inverse.as_ref().unwrap().feedback_gain(&point.model);
+                    let f = bauv::feedback::filter(&spec, &point.model, &fb)
                         .unwrap()
                         .unwrap()
-                        .margins()
+                        .unwrap();
+                    bauv::margins::margins(
+                        &bauv::control::lqg::inverse_loop_transfer(&point.model, &k, &f).unwrap(),
+                    )
                 }
             };
+            assert_eq!(l.tracking.is_some(), inverse);
+            assert_eq!(l.step.is_some(), !inverse);
             // results.json holds 12 significant digits.
             let close = |a: Option<f64>, b: Option<f64>| match (a, b) {
                 (Some(a), Some(b)) => (a - b).abs() <= 1e-10 * b.abs().max(1e-3),
@@ -593,6 +611,10 @@ fn the_output_feedback_section_states_its_committed_results() {
                 cc.recovery
             );
         }
+        if inverse {
+            assert!(c.recovery.is_empty() && cc.recovery.is_empty());
+            continue;
+        }
         // With heading and rate the largest q recovers the full-state loop (no zero of the
         // two-output transfer); with heading alone it does not where G has a zero outside.
         let full = c.loops[0].margins.as_ref().unwrap().disk_margin;
@@ -632,7 +654,11 @@ fn the_output_feedback_section_states_its_committed_results() {
         assert!((x.unwrap() - y.unwrap()).abs() < 1e-9, "{x:?} vs {y:?}");
     }
     // The summary quotes every case's phase margins, full state → heading only.
-    for c in &of.cases {
+    for c in of
+        .cases
+        .iter()
+        .filter(|c| c.controller == ControllerKind::Optimal)
+    {
         let pm = |i: usize| {
             c.loops[i]
                 .margins
@@ -741,14 +767,26 @@ fn generated_studies_draw_their_output_feedback_section() {
         let html = std::fs::read_to_string(out.join("index.html")).unwrap();
         assert_sources_exist(&html, &out);
         assert!(html.contains("id=\"output-feedback\""), "gen{k}");
-        assert!(html.contains("1 inverse case is not compared"), "gen{k}");
+        assert!(html.contains("inverse controller"), "gen{k}");
         for bad in ["NaN", "inf°", "NaN°"] {
             assert!(!html.contains(bad), "gen{k}: {bad}");
         }
         let Results::Paper(r) = results else { panic!() };
         let of = r.output_feedback.unwrap();
-        assert_eq!(of.inverse_cases_left_out, 1);
-        assert_eq!(of.cases[0].loops.len(), 1 + of.spec.measurements.len());
+        assert_eq!(of.inverse_cases_left_out, 0);
+        for c in &of.cases {
+            assert_eq!(c.loops.len(), 1 + of.spec.measurements.len());
+        }
+        assert!(of.cases[1].loops.iter().all(|l| l.tracking.is_some()));
+        if !of.spec.sensor_noise {
+            // Without noise every estimate is exact: the inverse law tracks as on the state.
+            let e: Vec<f64> = of.cases[1]
+                .loops
+                .iter()
+                .map(|l| l.tracking.unwrap().heading_error_deg)
+                .collect();
+            assert!(e.iter().all(|x| (x - e[0]).abs() < 1e-8), "gen{k}: {e:?}");
+        }
     }
 }
 

@@ -10,6 +10,7 @@ use crate::analysis::Cx;
 use crate::control::kalman::Measurement;
 use crate::figures::{CurvesData, Panel, Series, curves};
 use crate::studies::output_feedback::{FeedbackCase, FeedbackLoop, OutputFeedbackResults};
+use crate::studies::paper::ControllerKind;
 
 /// The section as the template shows it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -22,8 +23,10 @@ pub struct FeedbackContext {
     pub left_out: Option<String>,
     /// Rows of the margins table (see the template's header).
     pub rows: Vec<Vec<String>>,
-    /// Rows of the noisy-step table.
+    /// Rows of the noisy-step table (optimal cases).
     pub step_rows: Vec<Vec<String>>,
+    /// Rows of the noisy tracking table (inverse cases).
+    pub tracking_rows: Vec<Vec<String>>,
     /// Rows of the robustness table (absent without a Monte Carlo comparison).
     pub robust_rows: Vec<Vec<String>>,
     /// The sampled vehicles, in words.
@@ -67,7 +70,11 @@ fn title(c: &FeedbackCase) -> String {
         c.figure.clone()
     };
     format!(
-        "{fig}: LQR, {} Hz, d_cg = {} m, n_s = {}",
+        "{fig}: {}, {} Hz, d_cg = {} m, n_s = {}",
+        match c.controller {
+            ControllerKind::Optimal => "LQR",
+            ControllerKind::Inverse => "inverse controller",
+        },
         super::format::short(c.freq),
         super::format::short(c.d_cg),
         c.n_s
@@ -100,11 +107,11 @@ pub fn context(r: &OutputFeedbackResults) -> (FeedbackContext, Vec<(FigureFile, 
     let noise = &s.noise;
     let sets: Vec<&str> = s.measurements.iter().map(|m| m.name()).collect();
     let method = format!(
-        "Each optimal case's LQR gain acts on the {} estimate of a steady-state Kalman filter (the dual Riccati equation) \
-         from the measured {} instead of on the whole state; the filter is designed for heading noise σ_ψ = {}°{}{}, and \
+        "Each case's law (the LQR with integral action, or the inverse controller) acts on the {} estimate of a \
+         steady-state Kalman filter (the dual Riccati equation) from the measured {} instead of on the whole state; the filter is designed for heading noise σ_ψ = {}°{}{}, and \
          for a sway force and a yaw moment held over each sample of RMS {} N and {} N·m, and it predicts with the known \
-         periodic fin forcing. The margins are of the loop broken at the fin input β with the filter in it (L_LQG); the \
-         full-state row is the LQR loop of the cases. The steps run on the continuous plant{}.",
+         periodic fin forcing. The margins are of the loop broken at the fin input β with the filter in it (the reference terms of \
+         the inverse law stay outside the loop); the full-state row is the case's own loop. The steps run on the continuous plant{}.",
         s.form.name(),
         sets.join(" or "),
         num(noise.heading_noise_deg, 2),
@@ -148,6 +155,7 @@ pub fn context(r: &OutputFeedbackResults) -> (FeedbackContext, Vec<(FigureFile, 
     });
     let mut rows = Vec::new();
     let mut step_rows = Vec::new();
+    let mut tracking_rows = Vec::new();
     let mut robust_rows = Vec::new();
     let mut cases = Vec::new();
     for c in &r.cases {
@@ -168,6 +176,19 @@ pub fn context(r: &OutputFeedbackResults) -> (FeedbackContext, Vec<(FigureFile, 
                 opt(m.map(|m| m.disk_margin), 3),
                 opt(m.map(|m| m.sensitivity_peak), 2),
             ]);
+            if c.controller == ControllerKind::Inverse {
+                let t = l.tracking.as_ref();
+                tracking_rows.push(vec![
+                    c.figure.clone(),
+                    loop_name(l.measurement).to_string(),
+                    t.map_or("—".into(), |t| t.from_sample.to_string()),
+                    opt(t.map(|t| t.heading_error_deg), 3),
+                    opt(t.map(|t| t.sample_error_deg), 3),
+                    opt(t.map(|t| t.max_abs_bias_deg), 3),
+                    opt(l.heading_estimate_error_deg, 3),
+                ]);
+                continue;
+            }
             step_rows.push(vec![
                 c.figure.clone(),
                 loop_name(l.measurement).to_string(),
@@ -235,8 +256,9 @@ pub fn context(r: &OutputFeedbackResults) -> (FeedbackContext, Vec<(FigureFile, 
             })
             .collect();
         format!(
-            "Each loop's nominal design (gain and filter designed on the nominal model) on the same {} sampled vehicles \
-             (seed {}; {}), each discretized exactly; stability of the whole loop, and the margins over the stable samples.",
+            "Each optimal case's loops, their nominal designs (gain and filter designed on the nominal model) on the same \
+             {} sampled vehicles (seed {}; {}), each discretized exactly; stability of the whole loop, and the margins over \
+             the stable samples. The inverse cases have no Monte Carlo here, nor recovery curves (both are of the LQR loop).",
             rb.samples,
             rb.seed,
             if params.is_empty() {
@@ -254,6 +276,7 @@ pub fn context(r: &OutputFeedbackResults) -> (FeedbackContext, Vec<(FigureFile, 
             left_out,
             rows,
             step_rows,
+            tracking_rows,
             robust_rows,
             robust_method,
             cases,
@@ -305,6 +328,9 @@ fn margins_sentence(c: &FeedbackCase) -> String {
 }
 
 fn recovery_sentence(c: &FeedbackCase) -> String {
+    if c.recovery.is_empty() {
+        return String::new();
+    }
     let Some(full_disk) = find(c, Measurement::Full).and_then(disk) else {
         return String::new();
     };
@@ -405,7 +431,11 @@ fn robust_sentence(c: &FeedbackCase) -> Option<String> {
 /// What heading-only measurement costs the LQR design, over the cases.
 fn summary_sentence(r: &OutputFeedbackResults) -> String {
     let mut losses: Vec<(String, f64, f64, f64, f64)> = Vec::new();
-    for c in &r.cases {
+    for c in r
+        .cases
+        .iter()
+        .filter(|c| c.controller == ControllerKind::Optimal)
+    {
         if let (Some(full), Some(psi)) = (find(c, Measurement::Full), find(c, Measurement::Psi))
             && let (Some(fd), Some(pd)) = (disk(full), disk(psi))
         {
@@ -418,8 +448,13 @@ fn summary_sentence(r: &OutputFeedbackResults) -> String {
             losses.push((c.figure.clone(), pm(full), pm(psi), fd, pd));
         }
     }
+    let inverse = inverse_sentence(r);
     if losses.is_empty() {
-        return "No case has both a full-state and a heading-only loop to compare.".into();
+        return if inverse.is_empty() {
+            "No case has both a full-state and a heading-only loop to compare.".into()
+        } else {
+            inverse
+        };
     }
     let worse = losses.iter().filter(|l| l.4 < l.3).count();
     let (lo, hi) = losses
@@ -447,13 +482,40 @@ fn summary_sentence(r: &OutputFeedbackResults) -> String {
             )
         })
         .collect();
-    format!(
+    let lqr = format!(
         "Measuring heading only, as a compass-only vehicle does, the LQR design has a smaller disk margin than with \
-         the full state in {worse} of {} cases, keeping {} % to {} % of it; the phase margins go {}.",
+         the full state in {worse} of {} optimal cases, keeping {} % to {} % of it; the phase margins go {}.",
         losses.len(),
         num(lo * 100.0, 0),
         num(hi * 100.0, 0),
         pms.join(", ")
+    );
+    if inverse.is_empty() {
+        lqr
+    } else {
+        format!("{lqr} {inverse}")
+    }
+}
+
+/// The inverse cases' tracking error, full state against heading only.
+fn inverse_sentence(r: &OutputFeedbackResults) -> String {
+    let parts: Vec<String> = r
+        .cases
+        .iter()
+        .filter(|c| c.controller == ControllerKind::Inverse)
+        .filter_map(|c| {
+            let e = |m: Measurement| find(c, m)?.tracking.map(|t| t.heading_error_deg);
+            let (full, psi) = (e(Measurement::Full)?, e(Measurement::Psi)?);
+            Some(format!("{} {}° → {}°", c.figure, num(full, 2), num(psi, 2)))
+        })
+        .collect();
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(
+        "The inverse controller's largest heading tracking error (from its relative degree on, with the sensor noise) \
+         goes from the full state to heading only: {}.",
+        parts.join(", ")
     )
 }
 
@@ -488,6 +550,10 @@ fn step_figure(
     }
     if heading.is_empty() {
         return None;
+    }
+    let tracking = c.controller == ControllerKind::Inverse;
+    if let Some(y) = &c.reference_deg {
+        heading.push(Series::from_curve("reference y_r", y));
     }
     let mut panels = vec![
         Panel {
@@ -532,8 +598,12 @@ fn step_figure(
     let file = FigureFile::new(
         &crate::studies::paper::feedback_stems(&c.name)[0],
         format!(
-            "{}° heading step on the continuous plant under the three laws{}; below, each estimate against the true state at the samples (the estimate the law used).",
-            super::format::short(c.setpoint_deg),
+            "{} on the continuous plant under the three laws{}; below, each estimate against the true state at the samples (the estimate the law used).",
+            if tracking {
+                "Tracking the sinusoidal reference y_r".to_string()
+            } else {
+                format!("{}° heading step", super::format::short(c.setpoint_deg))
+            },
             if r.spec.sensor_noise {
                 " with the sensor noise of the method above"
             } else {
@@ -545,7 +615,10 @@ fn step_figure(
     Some((
         file,
         CurvesData {
-            title: format!("{t}: the step with estimated states"),
+            title: format!(
+                "{t}: the {} with estimated states",
+                if tracking { "tracking run" } else { "step" }
+            ),
             panels,
         },
     ))

@@ -21,5 +21,5 @@ pub mod uncertainty;
 pub use montecarlo::{
     Evaluator, RobustRequest, RobustSummary, SampleRecord, Shard, ShardFile, merge, run, run_shard,
 };
-pub use realism::{Realism, RealisticLqr};
+pub use realism::{OnEstimate, Realism, RealisticLqr};
 pub use uncertainty::{Distribution, Param, Uncertain, Uncertainty};

@@ -193,6 +193,96 @@ impl Realism {
     }
 }
 
+/// Any sampled law on a Kalman estimate: at sample k the sensors of `realism` read the
+/// heading (noise and quantization) and, for `psi,r`, the rate (gyro noise); the filter's
+/// estimate (of its form) goes to the inner law in place of the state, and the filter then
+/// predicts with the bias the law chose. The inverse controller on an estimate is this with
+/// [`crate::control::inverse::InverseController`] inside; the LQR has its own,
+/// [`RealisticLqr::with_estimator`], which also limits the bias.
+#[derive(Debug, Clone)]
+pub struct OnEstimate<C> {
+    inner: C,
+    estimator: Estimator,
+    realism: Realism,
+    noise: u64,
+    estimate: Option<Vector3<f64>>,
+}
+
+impl<C: Controller> OnEstimate<C> {
+    /// `inner` on the estimate of the filter `design` (designed on `model`, started at rest),
+    /// with the sensors of `realism` keyed by `noise_seed` (the effects on the law, such as
+    /// limits and delay, are not applied here).
+    pub fn new(
+        inner: C,
+        design: &KalmanDesign,
+        model: &DiscreteModel,
+        realism: Realism,
+        noise_seed: u64,
+    ) -> Self {
+        OnEstimate {
+            inner,
+            estimator: Estimator::new(design, model, Vector3::zeros()),
+            realism,
+            noise: noise_seed,
+            estimate: None,
+        }
+    }
+}
+
+impl<C: Controller> Controller for OnEstimate<C> {
+    fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64 {
+        let y = [
+            sensed_heading(&self.realism, self.noise, k, x[2]),
+            sensed_rate(&self.realism, self.noise, k, x[1]),
+        ];
+        let xh = self.estimator.estimate(&y);
+        self.estimate = Some(xh);
+        let beta = self.inner.bias(k, &xh);
+        self.estimator.update(&y, beta);
+        beta
+    }
+
+    fn modified_output(&self) -> Option<nalgebra::RowVector3<f64>> {
+        self.inner.modified_output()
+    }
+
+    fn reference(&self, k: usize) -> Option<f64> {
+        self.inner.reference(k)
+    }
+
+    fn setpoint(&self) -> Option<f64> {
+        self.inner.setpoint()
+    }
+
+    fn estimate(&self) -> Option<Vector3<f64>> {
+        self.estimate
+    }
+}
+
+/// The heading sensor of `realism` at sample k: noise σ (stream `noise`, k), then
+/// quantization.
+pub(crate) fn sensed_heading(r: &Realism, noise: u64, k: usize, psi: f64) -> f64 {
+    let mut y = psi;
+    if r.noise_deg > 0.0 {
+        y += r.noise_deg.to_radians() * Stream::new(noise, k as u64).normal();
+    }
+    if r.quantization_deg > 0.0 {
+        let q = r.quantization_deg.to_radians();
+        y = q * (y / q).round();
+    }
+    y
+}
+
+/// The gyro of `realism` at sample k (its own stream).
+fn sensed_rate(r: &Realism, noise: u64, k: usize, rate: f64) -> f64 {
+    let s = r.gyro_noise_degps;
+    if s > 0.0 {
+        rate + s.to_radians() * Stream::new(noise ^ GYRO_STREAM, k as u64).normal()
+    } else {
+        rate
+    }
+}
+
 /// Key of the gyro noise stream, apart from the heading sensor's.
 const GYRO_STREAM: u64 = 0x6779_726f_0000_0000;
 
@@ -242,12 +332,7 @@ impl RealisticLqr {
     }
 
     fn rate(&self, k: usize, r: f64) -> f64 {
-        let s = self.realism.gyro_noise_degps;
-        if s > 0.0 {
-            r + s.to_radians() * Stream::new(self.noise ^ GYRO_STREAM, k as u64).normal()
-        } else {
-            r
-        }
+        sensed_rate(&self.realism, self.noise, k, r)
     }
 
     /// The integral state x_I now.
@@ -261,16 +346,7 @@ impl RealisticLqr {
     }
 
     fn measure(&self, k: usize, psi: f64) -> f64 {
-        let r = &self.realism;
-        let mut y = psi;
-        if r.noise_deg > 0.0 {
-            y += r.noise_deg.to_radians() * Stream::new(self.noise, k as u64).normal();
-        }
-        if r.quantization_deg > 0.0 {
-            let q = r.quantization_deg.to_radians();
-            y = q * (y / q).round();
-        }
-        y
+        sensed_heading(&self.realism, self.noise, k, psi)
     }
 }
 

@@ -1,6 +1,6 @@
-//! The output-feedback section of a paper study: each optimal case's LQR run on a Kalman
-//! estimate from heading only (`psi`) and from heading and yaw rate (`psi,r`), against the
-//! paper's full-state law. Per case and loop: the closed-loop pole radius, the margins at the
+//! The output-feedback section of a paper study: each case's law (the LQR, or the inverse
+//! controller) run on a Kalman estimate from heading only (`psi`) and from heading and yaw
+//! rate (`psi,r`), against the paper's full-state law. Per case and loop: the closed-loop pole radius, the margins at the
 //! fin input β ([`crate::control::lqg`] with the filter in the loop), the set-point step on
 //! the continuous plant with the sensor noise the filter is designed for, optionally a Monte
 //! Carlo run of the nominal design on sampled plants ([`crate::robust`] with the filter
@@ -176,9 +176,11 @@ impl OutputFeedbackSpec {
 pub struct OutputFeedbackResults {
     /// What was asked.
     pub spec: OutputFeedbackSpec,
-    /// One per optimal case of the study, in study order.
+    /// One per case of the study, in study order.
     pub cases: Vec<FeedbackCase>,
-    /// Inverse cases of the study, not compared (their law is not an LQR).
+    /// Inverse cases of the study not compared (none: the inverse law runs on the estimate
+    /// too; kept for results written before).
+    #[serde(default)]
     pub inverse_cases_left_out: usize,
 }
 
@@ -189,6 +191,12 @@ pub struct FeedbackCase {
     pub name: String,
     /// The paper's figure.
     pub figure: String,
+    /// The case's law: the LQR set point or the inverse tracking controller.
+    #[serde(default = "optimal")]
+    pub controller: ControllerKind,
+    /// The inverse case's reference y_r at the samples: t \[s\], y_r \[deg\].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_deg: Option<Curve>,
     /// f \[Hz\].
     pub freq: f64,
     /// d_cg \[m\].
@@ -224,8 +232,11 @@ pub struct FeedbackLoop {
     pub spectral_radius: Option<f64>,
     /// Margins of the loop broken at β.
     pub margins: Option<Margins>,
-    /// The step with the sensor noise (absent without a loop).
+    /// The step with the sensor noise (optimal cases; absent without a loop).
     pub step: Option<StepFigures>,
+    /// The tracking run with the sensor noise (inverse cases).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<TrackingRecord>,
     /// Its heading ψ(t) \[deg\], decimated for drawing.
     pub heading_deg: Option<Curve>,
     /// Its bias β(t) \[deg\] (held over each T*), decimated for drawing.
@@ -242,6 +253,23 @@ pub struct FeedbackLoop {
     /// The Monte Carlo comparison.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust: Option<LoopRobustness>,
+}
+
+/// An inverse case's tracking run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrackingRecord {
+    /// First sample counted (the relative degree).
+    pub from_sample: usize,
+    /// max |ψ(t) − y_r(t)| from that sample on \[deg\].
+    pub heading_error_deg: f64,
+    /// max |y_a\[k\] − y_r\[k\]| from that sample on \[deg\].
+    pub sample_error_deg: f64,
+    /// Largest |β| \[deg\].
+    pub max_abs_bias_deg: f64,
+}
+
+fn optimal() -> ControllerKind {
+    ControllerKind::Optimal
 }
 
 /// A loop's nominal design on sampled plants.
@@ -288,23 +316,225 @@ pub fn run(
     spec: &OutputFeedbackSpec,
     cases: &[CaseSpec],
     setpoint_deg: f64,
+    reference: &super::paper::ReferenceSpec,
     points_per_period: usize,
 ) -> Result<OutputFeedbackResults> {
     spec.validate()?;
     let mut out = Vec::new();
-    let mut left_out = 0;
     for c in cases {
-        if c.controller != ControllerKind::Optimal {
-            left_out += 1;
-            continue;
-        }
-        out.push(run_case(model, spec, c, setpoint_deg, points_per_period)?);
+        out.push(match c.controller {
+            ControllerKind::Optimal => run_case(model, spec, c, setpoint_deg, points_per_period)?,
+            ControllerKind::Inverse => {
+                run_inverse_case(model, spec, c, reference, points_per_period)?
+            }
+        });
     }
     Ok(OutputFeedbackResults {
         spec: spec.clone(),
         cases: out,
-        inverse_cases_left_out: left_out,
+        inverse_cases_left_out: 0,
     })
+}
+
+/// An inverse case: its law on the full state and on each estimate, with the sensor noise;
+/// the loop margins of its state feedback with the filter in it. No Monte Carlo and no
+/// recovery curve (both are of the LQR loop).
+fn run_inverse_case(
+    model: &ModelSpec,
+    spec: &OutputFeedbackSpec,
+    c: &CaseSpec,
+    reference: &super::paper::ReferenceSpec,
+    points_per_period: usize,
+) -> Result<FeedbackCase> {
+    use crate::control::inverse::InverseController;
+    use crate::robust::OnEstimate;
+    let design = case_design(model, c);
+    let point = design.analyze()?;
+    let yaw = design.plant()?;
+    let hybrid = HybridPlant::new(&yaw, &design.fins, c.freq, c.n_s, c.d_cg, points_per_period)?;
+    let mut out = FeedbackCase {
+        name: c.name.clone(),
+        figure: c.figure.clone(),
+        controller: ControllerKind::Inverse,
+        reference_deg: None,
+        freq: c.freq,
+        d_cg: c.d_cg,
+        n_s: c.n_s,
+        period: point.model.period,
+        setpoint_deg: 0.0,
+        zeros_outside: zeros_outside(&point),
+        loops: Vec::new(),
+        recovery: Vec::new(),
+        recovery_limit_poles: Vec::new(),
+    };
+    let inv = match &point.inverse {
+        Ok(d) => d,
+        Err(e) => {
+            let reason = format!("no inverse design: {e}");
+            for m in std::iter::once(Measurement::Full).chain(spec.measurements.iter().copied()) {
+                out.loops.push(FeedbackLoop::failed(m, reason.clone()));
+            }
+            return Ok(out);
+        }
+    };
+    let generator = reference.generator();
+    let samples = (c.duration / point.model.period).ceil() as usize + 1;
+    let k = inv.feedback_gain(&point.model);
+    let run = |ctrl: &mut dyn crate::sim::Controller| -> Result<(crate::sim::TimeResponse, Option<TrackingRecord>)> {
+        let resp = hybrid.simulate(ctrl, c.duration)?;
+        let t = crate::metrics::TrackingMetrics::measure(&resp, inv.relative_degree).map(|t| {
+            TrackingRecord {
+                from_sample: t.from_sample,
+                heading_error_deg: t.heading_error.to_degrees(),
+                sample_error_deg: t.sample_error.to_degrees(),
+                max_abs_bias_deg: t.max_abs_bias.to_degrees(),
+            }
+        });
+        Ok((resp, t))
+    };
+    // The full state: the law reads the noisy heading and the exact v and r.
+    let inner = InverseController::with_generator(&point.model, inv, &generator, samples);
+    let mut noisy = NoisyHeading {
+        inner,
+        realism: spec.realism(Measurement::Full),
+        noise: spec.noise_seed,
+    };
+    let (resp, tracking) = run(&mut noisy)?;
+    out.reference_deg = resp.samples.y_r.as_ref().map(|y| Curve {
+        x: resp.samples.t.clone(),
+        y: y.iter().map(|v| v.to_degrees()).collect(),
+    });
+    let (heading, bias) = curves(&resp);
+    let state_radius = crate::eig::eigenvalues_of(&(point.model.A_d - point.model.B_d * k))
+        .map_or(f64::INFINITY, |e| {
+            e.iter().fold(0.0f64, |m, z| m.max(z.norm()))
+        });
+    out.loops.push(FeedbackLoop {
+        measurement: Measurement::Full,
+        reason: None,
+        estimator_spectral_radius: None,
+        spectral_radius: Some(state_radius),
+        margins: Some(margins::of_inverse(inv, &point.model)),
+        step: None,
+        tracking,
+        heading_deg: Some(heading),
+        bias_deg: Some(bias),
+        heading_estimate_error_deg: None,
+        heading_error_deg: None,
+        sway_error_mps: None,
+        robust: None,
+    });
+    for &m in &spec.measurements {
+        let fb = spec.feedback(m);
+        let filter = match crate::feedback::filter(&design, &point.model, &fb)? {
+            Ok(Some(f)) => f,
+            Ok(None) => continue,
+            Err(reason) => {
+                out.loops.push(FeedbackLoop::failed(m, reason));
+                continue;
+            }
+        };
+        let inner = InverseController::with_generator(&point.model, inv, &generator, samples);
+        let mut ctrl = OnEstimate::new(
+            inner,
+            &filter,
+            &point.model,
+            spec.realism(m),
+            spec.noise_seed,
+        );
+        let (resp, tracking) = run(&mut ctrl)?;
+        let (heading, bias) = curves(&resp);
+        let (err, heading_error, sway_error) = estimate_errors(&resp);
+        let l = lqg::inverse_loop_transfer(&point.model, &k, &filter)?;
+        let radius = state_radius.max(filter.spectral_radius());
+        out.loops.push(FeedbackLoop {
+            measurement: m,
+            reason: None,
+            estimator_spectral_radius: Some(filter.spectral_radius()),
+            spectral_radius: Some(radius),
+            margins: Some(margins::margins(&l)),
+            step: None,
+            tracking,
+            heading_deg: Some(heading),
+            bias_deg: Some(bias),
+            heading_estimate_error_deg: err,
+            heading_error_deg: heading_error,
+            sway_error_mps: sway_error,
+            robust: None,
+        });
+    }
+    Ok(out)
+}
+
+/// The inverse law on the exact v, r and the noisy heading of `realism`.
+struct NoisyHeading<C> {
+    inner: C,
+    realism: Realism,
+    noise: u64,
+}
+
+impl<C: crate::sim::Controller> crate::sim::Controller for NoisyHeading<C> {
+    fn bias(&mut self, k: usize, x: &nalgebra::Vector3<f64>) -> f64 {
+        let mut y = *x;
+        y[2] = crate::robust::realism::sensed_heading(&self.realism, self.noise, k, x[2]);
+        self.inner.bias(k, &y)
+    }
+    fn modified_output(&self) -> Option<nalgebra::RowVector3<f64>> {
+        self.inner.modified_output()
+    }
+    fn reference(&self, k: usize) -> Option<f64> {
+        self.inner.reference(k)
+    }
+}
+
+fn case_design(model: &ModelSpec, c: &CaseSpec) -> DesignSpec {
+    DesignSpec {
+        vehicle: model.vehicle.clone(),
+        fins: model.fins.clone(),
+        freq: c.freq,
+        d_cg: c.d_cg,
+        n_s: c.n_s,
+        weights: c.weights.unwrap_or(model.weights),
+        tracking: c.tracking.clone(),
+    }
+}
+
+fn zeros_outside(point: &crate::analysis::DesignPoint) -> Vec<Cx> {
+    point
+        .transfer
+        .zeros
+        .iter()
+        .filter(|z| z.norm() >= 1.0)
+        .map(|&z| z.into())
+        .collect()
+}
+
+/// The largest |ψ − ψ̂| at the samples \[deg\] and the curves ψ̂ − ψ \[deg\], v̂ − v \[m/s\].
+fn estimate_errors(resp: &crate::sim::TimeResponse) -> (Option<f64>, Option<Curve>, Option<Curve>) {
+    let s = &resp.samples;
+    let Some(e) = s.estimate.as_ref() else {
+        return (None, None, None);
+    };
+    let error = |est: &[f64], truth: &[f64], scale: f64| Curve {
+        x: s.t.clone(),
+        y: est
+            .iter()
+            .zip(truth)
+            .map(|(a, b)| (a - b) * scale)
+            .collect(),
+    };
+    let largest = e
+        .psi
+        .iter()
+        .zip(&s.psi)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f64, f64::max)
+        .to_degrees();
+    (
+        Some(largest),
+        Some(error(&e.psi, &s.psi, 180.0 / std::f64::consts::PI)),
+        Some(error(&e.v, &s.v, 1.0)),
+    )
 }
 
 fn run_case(
@@ -351,6 +581,8 @@ fn run_case(
             return Ok(FeedbackCase {
                 name: c.name.clone(),
                 figure: c.figure.clone(),
+                controller: ControllerKind::Optimal,
+                reference_deg: None,
                 freq: c.freq,
                 d_cg: c.d_cg,
                 n_s: c.n_s,
@@ -408,6 +640,7 @@ fn run_case(
         spectral_radius: Some(lqr.spectral_radius()),
         margins: Some(margins::of_lqr(lqr, &point.model)),
         step: Some(figures),
+        tracking: None,
         heading_deg: Some(heading),
         bias_deg: Some(bias),
         heading_estimate_error_deg: None,
@@ -458,6 +691,7 @@ fn run_case(
             spectral_radius: Some(d.spectral_radius()),
             margins: Some(d.margins()),
             step: Some(figures),
+            tracking: None,
             heading_deg: Some(heading),
             bias_deg: Some(bias),
             heading_estimate_error_deg: err,
@@ -484,6 +718,8 @@ fn run_case(
     Ok(FeedbackCase {
         name: c.name.clone(),
         figure: c.figure.clone(),
+        controller: ControllerKind::Optimal,
+        reference_deg: None,
         freq: c.freq,
         d_cg: c.d_cg,
         n_s: c.n_s,
@@ -508,6 +744,7 @@ impl FeedbackLoop {
             spectral_radius: None,
             margins: None,
             step: None,
+            tracking: None,
             heading_deg: None,
             bias_deg: None,
             heading_estimate_error_deg: None,

@@ -348,7 +348,7 @@ impl PaperStudy {
             self.tune.iter().map(|t| t.name.as_str()),
             self.cases
                 .iter()
-                .filter(|c| feedback && c.controller == ControllerKind::Optimal)
+                .filter(|_| feedback)
                 .map(|c| c.name.as_str()),
             "",
         )
@@ -1151,6 +1151,7 @@ pub fn run(
             &study.output_feedback.clone().unwrap_or_default(),
             &study.cases,
             study.setpoint_deg,
+            &study.reference,
             study.simulation.points_per_period,
         )?)
     } else {
