@@ -171,3 +171,64 @@ fn the_unreachability_sentence_quotes_the_gain_curves() {
     }
     assert_eq!(quoted, 2);
 }
+
+/// A `feedback` block maps the margins with the Kalman filter in the loop: each cell is
+/// `analyze --measure`'s margin at that point, the page says what is measured, and a full or
+/// recovery block is refused by path.
+#[test]
+fn a_feedback_block_maps_the_margins_with_the_filter_in_the_loop() {
+    let text = r#"{ "name": "aof", "kind": "sweep", "feedback": {"measurement": "psi,r"},
+        "sweep": { "freq": {"start": 6, "stop": 8, "count": 3}, "d_cg": {"start": -0.1, "stop": 0.15, "count": 6}, "n_s": [4] } }"#;
+    let results = bauv::run_study(&common::study(text)).unwrap();
+    let Results::Sweep(r) = &results else {
+        panic!("an atlas")
+    };
+    let m = &r.feedback_margin_maps[0];
+    let fb = r.feedback.clone().unwrap();
+    let mut checked = 0;
+    for (i, &f) in r.freq.iter().enumerate() {
+        for (j, &d) in r.d_cg.iter().enumerate() {
+            let spec = common::spec(f, d, 4);
+            let point = spec.analyze().unwrap();
+            let want = bauv::feedback::design(&spec, &point, &fb)
+                .unwrap()
+                .ok()
+                .map(|l| l.margins())
+                .filter(|m| m.unavailable.is_none());
+            let got = m.disk_margin[i][j];
+            match (got, want) {
+                (Some(g), Some(w)) => {
+                    assert!(
+                        (g - w.disk_margin).abs() < 1e-12,
+                        "{f} {d}: {g} vs {}",
+                        w.disk_margin
+                    );
+                    checked += 1;
+                }
+                (None, None) => {}
+                (g, w) => panic!("{f} {d}: {g:?} vs {:?}", w.map(|m| m.disk_margin)),
+            }
+        }
+    }
+    assert!(checked >= 10, "{checked}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("aof");
+    bauv::write_report(&results, &out).unwrap();
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("Kalman filter from the measured psi,r (current form"));
+    assert!(out.join("disk-margin-of-ns4.svg").exists());
+    for (block, path) in [
+        (r#"{"measurement": "full"}"#, "feedback.measurement"),
+        (r#"{"measurement": "psi", "ltr": [1]}"#, "feedback.ltr"),
+        (
+            r#"{"measurement": "psi", "noise": {"heading_noise_deg": -1}}"#,
+            "feedback",
+        ),
+    ] {
+        let text = format!(
+            r#"{{"name": "x", "kind": "sweep", "feedback": {block}, "sweep": {{"freq": [8], "d_cg": [0], "n_s": [4]}}}}"#
+        );
+        let e = common::parse_err(&text);
+        assert!(e.contains(path), "{block}: {e}");
+    }
+}

@@ -44,6 +44,12 @@ pub struct AtlasContext {
     pub margin_maps: Vec<FigureFile>,
     /// Margin maps table: (n_s, best disk margin and where, share with PM > 30°).
     pub margin_rows: Vec<Row>,
+    /// The same maps with the Kalman filter in the loop (empty without a feedback block).
+    pub feedback_maps: Vec<FigureFile>,
+    /// Their table, as `margin_rows`.
+    pub feedback_rows: Vec<Row>,
+    /// What the filter measures, in words (absent without one).
+    pub feedback: Option<String>,
     /// The margins against n_s (absent for results without them).
     pub tradeoff_margins: Option<FigureFile>,
     /// Trade-off margins table rows: (n_s, PM, α, delay margin, |S| peak).
@@ -450,71 +456,124 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
             ]
         })
         .collect();
+    let loops: [(&[crate::studies::atlas::MarginMap], &str, String); 2] = [
+        (
+            &r.margin_maps,
+            "",
+            "the LQR loop L(z) = K_a(zI − A_a)⁻¹B_a".to_string(),
+        ),
+        (
+            &r.feedback_margin_maps,
+            "-of",
+            r.feedback.as_ref().map_or(String::new(), |f| {
+                format!(
+                    "the LQR loop with the Kalman filter from {} ({} form) in it, L_LQG(z)",
+                    f.measurement.name(),
+                    f.form.name()
+                )
+            }),
+        ),
+    ];
     let mut margin_maps = Vec::new();
-    for m in &r.margin_maps {
-        for (stem, what, label, values, scale, reference) in [
-            (
-                "disk",
-                "Disk margin α",
-                "α",
-                &m.disk_margin,
-                [0.0, 1.0],
-                0.5,
-            ),
-            (
-                "phase",
-                "Phase margin",
-                "PM [deg]",
-                &m.phase_margin_deg,
-                [0.0, 60.0],
-                30.0,
-            ),
-        ] {
-            margin_maps.push(add(
-                FigureFile::new(
-                    &format!("{stem}-margin-ns{}", m.n_s),
-                    format!(
-                        "n_s = {}: {} of the LQR loop L(z) = K_a(zI − A_a)⁻¹B_a, broken at the fin input β, over {} \
-                         frequencies × {} fin positions; white at {}, red below, blue above; grey: no stabilizing LQR \
-                         design (or no gain crossover).",
-                        m.n_s,
-                        what.to_lowercase(),
-                        r.freq.len(),
-                        r.d_cg.len(),
-                        if stem == "disk" { "α = 0.5 (gain 0.6 to 1.67, phase ±28°)" } else { "30°" }
-                    ),
-                    margin_map::SIZE,
+    let mut feedback_maps = Vec::new();
+    let mut rows_of = Vec::new();
+    for (maps, tag, loop_words) in &loops {
+        let mut files = Vec::new();
+        for m in maps.iter() {
+            for (stem, what, label, values, scale, reference) in [
+                (
+                    "disk",
+                    "Disk margin α",
+                    "α",
+                    &m.disk_margin,
+                    [0.0, 1.0],
+                    0.5,
                 ),
-                Figure::MarginMap(MarginMapData {
-                    title: format!("{what} of the LQR loop at β, n_s = {}", m.n_s),
-                    freq: r.freq.clone(),
-                    d_cg: r.d_cg.clone(),
-                    values: values.clone(),
-                    label: label.into(),
-                    scale,
-                    reference,
-                }),
-            ));
+                (
+                    "phase",
+                    "Phase margin",
+                    "PM [deg]",
+                    &m.phase_margin_deg,
+                    [0.0, 60.0],
+                    30.0,
+                ),
+            ] {
+                files.push(add(
+                    FigureFile::new(
+                        &format!("{stem}-margin{tag}-ns{}", m.n_s),
+                        format!(
+                            "n_s = {}: {} of {loop_words}, broken at the fin input β, over {} \
+                             frequencies × {} fin positions; white at {}, red below, blue above; grey: no stabilizing \
+                             LQR design (or no gain crossover{}).",
+                            m.n_s,
+                            what.to_lowercase(),
+                            r.freq.len(),
+                            r.d_cg.len(),
+                            if stem == "disk" { "α = 0.5 (gain 0.6 to 1.67, phase ±28°)" } else { "30°" },
+                            if tag.is_empty() { "" } else { ", or no stabilizing filter" }
+                        ),
+                        margin_map::SIZE,
+                    ),
+                    Figure::MarginMap(MarginMapData {
+                        title: if tag.is_empty() {
+                            format!("{what} of the LQR loop at β, n_s = {}", m.n_s)
+                        } else {
+                            format!("{what} with the filter in the loop, n_s = {}", m.n_s)
+                        },
+                        freq: r.freq.clone(),
+                        d_cg: r.d_cg.clone(),
+                        values: values.clone(),
+                        label: label.into(),
+                        scale,
+                        reference,
+                    }),
+                ));
+            }
         }
+        let rows: Vec<Row> = maps
+            .iter()
+            .map(|m| {
+                vec![
+                    m.n_s.to_string(),
+                    m.best_disk_margin.map_or("—".into(), |b| {
+                        format!(
+                            "{} at {} Hz, d_cg = {} m",
+                            num(b[0], 3),
+                            num(b[1], 2),
+                            num(b[2], 3)
+                        )
+                    }),
+                    format!("{:.0} %", 100.0 * m.phase_margin_over_30),
+                ]
+            })
+            .collect();
+        if tag.is_empty() {
+            margin_maps = files;
+        } else {
+            feedback_maps = files;
+        }
+        rows_of.push(rows);
     }
-    let margin_rows = r
-        .margin_maps
-        .iter()
-        .map(|m| {
-            vec![
-                m.n_s.to_string(),
-                m.best_disk_margin.map_or("—".into(), |b| {
-                    format!(
-                        "{} at {} Hz, d_cg = {} m",
-                        num(b[0], 3),
-                        num(b[1], 2),
-                        num(b[2], 3)
-                    )
-                }),
-                format!("{:.0} %", 100.0 * m.phase_margin_over_30),
-            ]
-        })
-        .collect();
+    let feedback_rows = rows_of.pop().unwrap_or_default();
+    let margin_rows = rows_of.pop().unwrap_or_default();
+    let feedback = r
+        .feedback
+        .as_ref()
+        .filter(|_| !r.feedback_margin_maps.is_empty())
+        .map(|f| {
+            format!(
+                "The same maps with the LQR gain on the estimate of a steady-state Kalman filter from the measured {} ({} \
+                 form; heading noise σ_ψ = {}°, gyro noise σ_r = {}°/s, process noise of RMS {} N and {} N·m held over \
+                 each sample), the filter designed at every point for its own model: the margins of the loop broken at β \
+                 with the filter in it.",
+                f.measurement.name(),
+                f.form.name(),
+                num(f.noise.heading_noise_deg, 2),
+                num(f.noise.gyro_noise_degps, 2),
+                num(f.noise.sway_force_n, 2),
+                num(f.noise.yaw_moment_nm, 2),
+            )
+        });
     let margin_panels = vec![
         panel(
             "Phase margin (LQR loop at β)",
@@ -609,6 +668,9 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         tradeoff_rows,
         margin_maps,
         margin_rows,
+        feedback_maps,
+        feedback_rows,
+        feedback,
         tradeoff_margins,
         tradeoff_margin_rows,
     };

@@ -31,6 +31,10 @@ pub struct AtlasStudy {
     pub setpoint_deg: f64,
     /// The atlas.
     pub sweep: AtlasSpec,
+    /// Output feedback: also map the margins of the LQR loop with a Kalman filter from these
+    /// measurements in it (`bauv sweep --measure`; none by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<crate::feedback::FeedbackSpec>,
 }
 
 fn default_setpoint_deg() -> f64 {
@@ -144,6 +148,24 @@ impl AtlasStudy {
     pub fn validate(&self) -> Result<(), FieldError> {
         let a = &self.sweep;
         finite("setpoint_deg", self.setpoint_deg)?;
+        if let Some(fb) = &self.feedback {
+            fb.validate()
+                .map_err(|e| FieldError::from_lib("feedback", e))?;
+            if let Some(q) = fb.ltr.first() {
+                return Err(FieldError::bad(
+                    "feedback.ltr",
+                    q,
+                    "the recovery curve belongs to one design point (a paper study's output_feedback section)",
+                ));
+            }
+            if fb.measurement == crate::control::kalman::Measurement::Full {
+                return Err(FieldError::bad(
+                    "feedback.measurement",
+                    "full",
+                    "the full state is the atlas's own margin maps; measure psi or psi,r",
+                ));
+            }
+        }
         for (name, axis) in [("sweep.freq", &a.freq), ("sweep.d_cg", &a.d_cg)] {
             let n = match axis {
                 Axis::Range { count, .. } => *count,
@@ -267,6 +289,47 @@ pub struct AtlasResults {
     /// Loop margins of the LQR loop (broken at β) over the map, one per n_s.
     #[serde(default)]
     pub margin_maps: Vec<MarginMap>,
+    /// The output-feedback design the feedback maps are of.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<crate::feedback::FeedbackSpec>,
+    /// Margins of the LQR loop with the Kalman filter in it (L_LQG at β), one per n_s.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub feedback_margin_maps: Vec<MarginMap>,
+}
+
+/// A margin map from its cells: the largest disk margin and where, the share of designs with
+/// a phase margin over 30°.
+fn margin_map(
+    ns: u32,
+    disk: &[Vec<Option<f64>>],
+    phase: &[Vec<Option<f64>>],
+    freq: &[f64],
+    d_cg: &[f64],
+) -> MarginMap {
+    let mut best: Option<[f64; 3]> = None;
+    let (mut designs, mut over) = (0usize, 0usize);
+    for (i, row) in disk.iter().enumerate() {
+        for (j, alpha) in row.iter().enumerate() {
+            if let Some(alpha) = *alpha {
+                designs += 1;
+                over += usize::from(phase[i][j].is_some_and(|p| p > 30.0));
+                if best.is_none_or(|b| alpha > b[0]) {
+                    best = Some([alpha, freq[i], d_cg[j]]);
+                }
+            }
+        }
+    }
+    MarginMap {
+        n_s: ns,
+        disk_margin: disk.to_vec(),
+        phase_margin_deg: phase.to_vec(),
+        best_disk_margin: best,
+        phase_margin_over_30: if designs > 0 {
+            over as f64 / designs as f64
+        } else {
+            0.0
+        },
+    }
 }
 
 /// The LQR loop's margins, L(z) = K_a (zI − A_a)⁻¹ B_a broken at the fin input β, over
@@ -435,6 +498,8 @@ pub fn run(
     type Cells = Vec<Vec<Vec<Option<f64>>>>;
     let mut disk: Cells = vec![vec![vec![None; d_cg.len()]; freq.len()]; a.n_s.len()];
     let mut phase: Cells = disk.clone();
+    let mut of_disk: Cells = disk.clone();
+    let mut of_phase: Cells = disk.clone();
     let mut index = 0usize;
     let mut refused: Option<crate::Error> = None;
     let summary = sweep::run_mapped(
@@ -445,6 +510,7 @@ pub fn run(
                 horizon: 1e-9,
                 ..settings.step
             },
+            feedback: study.feedback.clone(),
             ..settings.clone()
         },
         |r| {
@@ -452,9 +518,13 @@ pub fn run(
                 r.max_zero_modulus.ok_or(r.reason),
                 r.gain.is_none(),
                 r.margins.map(|m| (m.disk_margin, m.phase_margin_deg)),
+                r.output_feedback
+                    .and_then(|f| f.margins)
+                    .filter(|m| m.unavailable.is_none())
+                    .map(|m| (m.disk_margin, m.phase_margin_deg)),
             )
         },
-        |(m, fail, margins)| {
+        |(m, fail, margins, of)| {
             let j = index % d_cg.len();
             let n = (index / d_cg.len()) % a.n_s.len();
             let i = index / (d_cg.len() * a.n_s.len());
@@ -474,6 +544,10 @@ pub fn run(
             if let Some((alpha, pm)) = margins {
                 disk[n][i][j] = Some(alpha);
                 phase[n][i][j] = pm;
+            }
+            if let Some((alpha, pm)) = of {
+                of_disk[n][i][j] = Some(alpha);
+                of_phase[n][i][j] = pm;
             }
             index += 1;
             Ok(())
@@ -569,37 +643,21 @@ pub fn run(
             }
         })
         .collect();
-    let margin_maps = a
+    let margin_maps: Vec<MarginMap> = a
         .n_s
         .iter()
         .enumerate()
-        .map(|(n, &ns)| {
-            let mut best: Option<[f64; 3]> = None;
-            let (mut designs, mut over) = (0usize, 0usize);
-            for (i, row) in disk[n].iter().enumerate() {
-                for (j, alpha) in row.iter().enumerate() {
-                    if let Some(alpha) = *alpha {
-                        designs += 1;
-                        over += usize::from(phase[n][i][j].is_some_and(|p| p > 30.0));
-                        if best.is_none_or(|b| alpha > b[0]) {
-                            best = Some([alpha, freq[i], d_cg[j]]);
-                        }
-                    }
-                }
-            }
-            MarginMap {
-                n_s: ns,
-                disk_margin: disk[n].clone(),
-                phase_margin_deg: phase[n].clone(),
-                best_disk_margin: best,
-                phase_margin_over_30: if designs > 0 {
-                    over as f64 / designs as f64
-                } else {
-                    0.0
-                },
-            }
-        })
+        .map(|(n, &ns)| margin_map(ns, &disk[n], &phase[n], &freq, &d_cg))
         .collect();
+    let feedback_margin_maps: Vec<MarginMap> = if study.feedback.is_some() {
+        a.n_s
+            .iter()
+            .enumerate()
+            .map(|(n, &ns)| margin_map(ns, &of_disk[n], &of_phase[n], &freq, &d_cg))
+            .collect()
+    } else {
+        Vec::new()
+    };
 
     let paper_points = PAPER_POINTS
         .iter()
@@ -737,6 +795,8 @@ pub fn run(
         tradeoff,
         paper_points,
         margin_maps,
+        feedback: study.feedback.clone(),
+        feedback_margin_maps,
     })
 }
 
@@ -774,6 +834,38 @@ impl AtlasResults {
                 ));
             }
             shape(&format!("maps[{i}].max_modulus"), &m.max_modulus, nf, nd)?;
+        }
+        if self.feedback_margin_maps.len() > MAX_AXIS {
+            return Err(FieldError::bad(
+                "feedback_margin_maps",
+                format!("{} maps", self.feedback_margin_maps.len()),
+                &format!("at most {MAX_AXIS} maps"),
+            ));
+        }
+        for (i, m) in self.feedback_margin_maps.iter().enumerate() {
+            at_least_one(&format!("feedback_margin_maps[{i}].n_s"), m.n_s)?;
+            if self.feedback_margin_maps[..i]
+                .iter()
+                .any(|o| o.n_s == m.n_s)
+            {
+                return Err(FieldError::bad(
+                    &format!("feedback_margin_maps[{i}].n_s"),
+                    m.n_s,
+                    "is mapped twice",
+                ));
+            }
+            shape(
+                &format!("feedback_margin_maps[{i}].disk_margin"),
+                &m.disk_margin,
+                nf,
+                nd,
+            )?;
+            shape(
+                &format!("feedback_margin_maps[{i}].phase_margin_deg"),
+                &m.phase_margin_deg,
+                nf,
+                nd,
+            )?;
         }
         for (i, m) in self.margin_maps.iter().enumerate() {
             at_least_one(&format!("margin_maps[{i}].n_s"), m.n_s)?;
