@@ -329,6 +329,10 @@ struct RobustTuneArgs {
     /// Heading quantization step in every sampled step [deg]
     #[arg(long, value_name = "DEG", default_value = "0", value_parser = finite, allow_negative_numbers = true, help_heading = "Robust tuning")]
     quantization_deg: f64,
+    /// Yaw-rate gyro noise σ_r in every sampled step, read by an estimator with --measure
+    /// psi,r [deg/s]
+    #[arg(long, value_name = "DEGPS", default_value = "0", value_parser = finite, allow_negative_numbers = true, help_heading = "Robust tuning")]
+    rate_noise_degps: f64,
     /// Anti-windup of the integral state when a limit binds, in every sampled step
     #[arg(long, help_heading = "Robust tuning")]
     anti_windup: bool,
@@ -349,7 +353,7 @@ impl RobustTuneArgs {
             delay: self.delay,
             servo_tau_s: self.effects.servo_tau,
             disturbance: self.effects.disturbance()?,
-            gyro_noise_degps: 0.0,
+            gyro_noise_degps: self.rate_noise_degps,
         };
         if !self.robust {
             // The realism options describe the sampled steps: without --robust there are none.
@@ -527,6 +531,14 @@ struct EstimatorArgs {
     ltr: Option<NumberList>,
 }
 
+/// Numbers as a user types them: comma-separated.
+fn comma_list(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 impl EstimatorArgs {
     /// The output-feedback spec, `None` for full measurement; estimator options without an
     /// estimator are refused.
@@ -567,9 +579,9 @@ impl EstimatorArgs {
             ),
             (
                 "process-noise",
-                self.process_noise.as_ref().map(|v| format!("{:?}", v.0)),
+                self.process_noise.as_ref().map(|v| comma_list(&v.0)),
             ),
-            ("ltr", self.ltr.as_ref().map(|v| format!("{:?}", v.0))),
+            ("ltr", self.ltr.as_ref().map(|v| comma_list(&v.0))),
         ]
         .into_iter()
         .filter_map(|(o, v)| v.map(|v| (o, v)))
@@ -610,10 +622,15 @@ impl EstimatorArgs {
         }
         if let Some(p) = &self.process_noise {
             let [y, n]: [f64; 2] = p.0.clone().try_into().map_err(|v: Vec<f64>| {
+                let typed: Vec<String> = v.iter().map(|x| x.to_string()).collect();
                 bad(
                     "process-noise",
-                    &format!("{v:?}"),
-                    format!("has {} numbers, expected Y,N", v.len()),
+                    &typed.join(","),
+                    format!(
+                        "has {} number{}, expected Y,N",
+                        v.len(),
+                        if v.len() == 1 { "" } else { "s" }
+                    ),
                 )
             })?;
             fb.noise.sway_force_n = y;

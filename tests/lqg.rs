@@ -784,6 +784,18 @@ fn the_command_line_block_and_its_errors() {
         vec!["analyze", "--measure", "psi", "--gyro-noise-degps", "0.1"],
         vec!["analyze", "--measure", "psi", "--process-noise", "1"],
         vec!["analyze", "--measure", "psi", "--ltr", "1e20"],
+        vec![
+            "tune",
+            "--settle-s",
+            "6",
+            "--robust",
+            "--uniform",
+            "n_v=0.1",
+            "--measure",
+            "psi",
+            "--rate-noise-degps",
+            "0.1",
+        ],
     ] {
         let o = common::bauv(&args);
         assert_eq!(common::code(&o), 2, "{args:?}");
@@ -791,6 +803,19 @@ fn the_command_line_block_and_its_errors() {
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
         assert!(err.contains("--"), "{args:?}: {err}");
     }
+    // A refused value is quoted as typed.
+    let o = common::bauv(&["analyze", "--process-noise", "1,2"]);
+    assert!(
+        common::stderr(&o).contains("'1,2' for `--process-noise`"),
+        "{}",
+        common::stderr(&o)
+    );
+    let o = common::bauv(&["analyze", "--measure", "psi", "--process-noise", "1"]);
+    assert!(
+        common::stderr(&o).contains("has 1 number, expected Y,N"),
+        "{}",
+        common::stderr(&o)
+    );
 }
 
 /// The controller designed on one model run on another plant (a sampled vehicle of a Monte
