@@ -474,13 +474,7 @@ fn check_simulated_feedback(
             reason: "output feedback applies to the optimal controller".into(),
         });
     }
-    if let Some(q) = fb.ltr.first() {
-        return Err(CommandError::Option {
-            option: "ltr".into(),
-            value: crate::error::format_value(*q),
-            reason: "the recovery curve is an output of `bauv analyze`, not of a simulation".into(),
-        });
-    }
+    fb.validate_for("a simulation").map_err(feedback_error)?;
     if fb.measurement != Measurement::PsiR && req.realism.gyro_noise_degps > 0.0 {
         return Err(CommandError::Option {
             option: "rate-noise-degps".into(),
@@ -944,14 +938,7 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
         ..DesignSpec::default()
     };
     if let Some(fb) = &req.feedback {
-        fb.validate().map_err(feedback_error)?;
-        if let Some(q) = fb.ltr.first() {
-            return Err(CommandError::Option {
-                option: "ltr".into(),
-                value: crate::error::format_value(*q),
-                reason: "the recovery curve is an output of `bauv analyze`, not of a tuning".into(),
-            });
-        }
+        fb.validate_for("a tuning").map_err(feedback_error)?;
     }
     let robust = req.robust.clone().map(|mut r| {
         r.feedback = req.feedback.clone();

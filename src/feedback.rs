@@ -68,6 +68,24 @@ impl FeedbackSpec {
     }
 }
 
+impl FeedbackSpec {
+    /// [`FeedbackSpec::validate`] for a run over many plants or points (`what`: "a sweep",
+    /// "a tuning", …): a recovery curve is refused there, it belongs to one design point.
+    pub fn validate_for(&self, what: &str) -> Result<()> {
+        self.validate()?;
+        if let Some(q) = self.ltr.first() {
+            return Err(crate::Error::invalid(
+                "ltr",
+                crate::error::format_value(*q),
+                format!(
+                    "the recovery curve belongs to one design point (`bauv analyze`), not to {what}"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The filter a run used, in brief (Monte Carlo summaries, tuning outcomes).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

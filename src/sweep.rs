@@ -139,14 +139,8 @@ impl SweepSettings {
     /// Checks the output-feedback spec (no recovery curve: that is a one-point output).
     pub fn validate_feedback(&self) -> Result<()> {
         if let Some(fb) = &self.feedback {
-            fb.validate().map_err(|e| e.within("feedback"))?;
-            if let Some(q) = fb.ltr.first() {
-                return Err(Error::invalid(
-                    "feedback.ltr",
-                    crate::error::format_value(*q),
-                    "the recovery curve belongs to one design point (`bauv analyze`), not to a sweep",
-                ));
-            }
+            fb.validate_for("a sweep")
+                .map_err(|e| e.within("feedback"))?;
         }
         Ok(())
     }

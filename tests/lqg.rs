@@ -818,6 +818,22 @@ fn the_command_line_block_and_its_errors() {
     );
 }
 
+/// K_L (zI − A_L)⁻¹ B_L by a complex LU solve of the loop's matrices.
+fn loop_at(
+    al: &DMatrix<f64>,
+    bl: &DMatrix<f64>,
+    kl: &DMatrix<f64>,
+    z: Complex<f64>,
+) -> Complex<f64> {
+    let n = al.nrows();
+    let c = |m: &DMatrix<f64>| m.map(|x| Complex::new(x, 0.0));
+    let x = (DMatrix::<Complex<f64>>::identity(n, n) * z - c(al))
+        .lu()
+        .solve(&c(bl))
+        .unwrap();
+    (c(kl) * x)[(0, 0)]
+}
+
 /// The controller designed on one model run on another plant (a sampled vehicle of a Monte
 /// Carlo run): `loop_transfer_on` against a complex solve of the loop built here at 200
 /// frequencies, its closed-loop eigenvalues against the 7 × 7 matrix's, and on the design
@@ -838,17 +854,10 @@ fn the_loop_on_another_plant_matches_the_matrices() {
                 bl.view_mut((0, 0), (3, 1))
                     .copy_from(&DMatrix::from_column_slice(3, 1, p.B_d.as_slice()));
                 let l = lqg::loop_transfer_on(&p, &m, &lq.gain, &kf).unwrap();
-                let alc = al.map(|x| Complex::new(x, 0.0));
-                let blc = DVector::from_iterator(7, bl.iter().map(|&x| Complex::new(x, 0.0)));
-                let klc = kl.map(|x| Complex::new(x, 0.0));
                 for i in 1..=200 {
                     let theta = std::f64::consts::PI * (i as f64 - 0.5) / 200.0;
                     let z = Complex::from_polar(1.0, theta);
-                    let x = (DMatrix::<Complex<f64>>::identity(7, 7) * z - &alc)
-                        .lu()
-                        .solve(&blc)
-                        .unwrap();
-                    let want = (&klc * x)[0];
+                    let want = loop_at(&al, &bl, &kl, z);
                     let got = l.eval_z(z);
                     assert!(
                         (got - want).norm() < 1e-9 * want.norm().max(1.0),
@@ -1264,17 +1273,10 @@ fn the_inverse_law_on_the_estimate_matches_its_matrices() {
                 kl.view_mut((0, 0), (1, 3)).copy_from(&k1);
                 kl.view_mut((0, 3), (1, 3)).copy_from(&kh);
                 let l = lqg::inverse_loop_transfer(&m, &k, &kf).unwrap();
-                let alc = al.map(|x| Complex::new(x, 0.0));
-                let blc = DVector::from_iterator(6, bl.iter().map(|&x| Complex::new(x, 0.0)));
-                let klc = kl.map(|x| Complex::new(x, 0.0));
                 for i in 1..=200 {
                     let z =
                         Complex::from_polar(1.0, std::f64::consts::PI * (i as f64 - 0.5) / 200.0);
-                    let x = (DMatrix::<Complex<f64>>::identity(6, 6) * z - &alc)
-                        .lu()
-                        .solve(&blc)
-                        .unwrap();
-                    let want = (&klc * x)[0];
+                    let want = loop_at(&al, &bl, &kl, z);
                     // The deadbeat gain is large (|K| ~ 1e2): two routes agree to about 1e-9 relative.
                     let got = l.eval_z(z);
                     assert!(

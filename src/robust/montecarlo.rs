@@ -245,14 +245,8 @@ impl RobustRequest {
         }
         match &self.feedback {
             Some(fb) => {
-                fb.validate().map_err(|e| e.within("feedback"))?;
-                if let Some(q) = fb.ltr.first() {
-                    return Err(Error::invalid(
-                        "feedback.ltr",
-                        crate::error::format_value(*q),
-                        "the recovery curve belongs to one design point (`bauv analyze`), not to a Monte Carlo run",
-                    ));
-                }
+                fb.validate_for("a Monte Carlo run")
+                    .map_err(|e| e.within("feedback"))?;
                 if fb.measurement != Measurement::PsiR && self.realism.gyro_noise_degps > 0.0 {
                     return Err(Error::invalid(
                         "gyro_noise_degps",

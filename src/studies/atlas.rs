@@ -149,15 +149,8 @@ impl AtlasStudy {
         let a = &self.sweep;
         finite("setpoint_deg", self.setpoint_deg)?;
         if let Some(fb) = &self.feedback {
-            fb.validate()
+            fb.validate_for("an atlas")
                 .map_err(|e| FieldError::from_lib("feedback", e))?;
-            if let Some(q) = fb.ltr.first() {
-                return Err(FieldError::bad(
-                    "feedback.ltr",
-                    q,
-                    "the recovery curve belongs to one design point (a paper study's output_feedback section)",
-                ));
-            }
             if fb.measurement == crate::control::kalman::Measurement::Full {
                 return Err(FieldError::bad(
                     "feedback.measurement",

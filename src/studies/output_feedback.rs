@@ -544,15 +544,7 @@ fn run_case(
     setpoint_deg: f64,
     points_per_period: usize,
 ) -> Result<FeedbackCase> {
-    let design = DesignSpec {
-        vehicle: model.vehicle.clone(),
-        fins: model.fins.clone(),
-        freq: c.freq,
-        d_cg: c.d_cg,
-        n_s: c.n_s,
-        weights: c.weights.unwrap_or(model.weights),
-        tracking: Vec::new(),
-    };
+    let design = case_design(model, c);
     let point = design.analyze()?;
     let yaw = design.plant()?;
     let hybrid = HybridPlant::new(&yaw, &design.fins, c.freq, c.n_s, c.d_cg, points_per_period)?;
@@ -562,13 +554,7 @@ fn run_case(
         points_per_period,
         ..StepSpec::default()
     };
-    let zeros_outside: Vec<Cx> = point
-        .transfer
-        .zeros
-        .iter()
-        .filter(|z| z.norm() >= 1.0)
-        .map(|&z| z.into())
-        .collect();
+    let zeros_outside = zeros_outside(&point);
     let mut loops = Vec::new();
     let mut recovery = Vec::new();
     let lqr = match &point.lqr {
@@ -662,28 +648,7 @@ fn run_case(
                 .with_estimator(&d.kalman, &point.model);
         let (figures, resp) = step.run(&hybrid, &mut ctrl)?;
         let (heading, bias) = curves(&resp);
-        let s = &resp.samples;
-        let err = s.estimate.as_ref().map(|e| {
-            e.psi
-                .iter()
-                .zip(&s.psi)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0f64, f64::max)
-                .to_degrees()
-        });
-        let error = |est: &[f64], truth: &[f64], scale: f64| Curve {
-            x: s.t.clone(),
-            y: est
-                .iter()
-                .zip(truth)
-                .map(|(a, b)| (a - b) * scale)
-                .collect(),
-        };
-        let heading_error = s
-            .estimate
-            .as_ref()
-            .map(|e| error(&e.psi, &s.psi, 180.0 / std::f64::consts::PI));
-        let sway_error = s.estimate.as_ref().map(|e| error(&e.v, &s.v, 1.0));
+        let (err, heading_error, sway_error) = estimate_errors(&resp);
         loops.push(FeedbackLoop {
             measurement: m,
             reason: None,

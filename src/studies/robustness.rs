@@ -286,14 +286,8 @@ impl RobustnessStudy {
         }
         self.realism.validate().map_err(|e| lib("realism", e))?;
         if let Some(fb) = &self.feedback {
-            fb.validate().map_err(|e| lib("feedback", e))?;
-            if let Some(q) = fb.ltr.first() {
-                return Err(FieldError::bad(
-                    "feedback.ltr",
-                    q,
-                    "the recovery curve belongs to one design point (a paper study's output_feedback section)",
-                ));
-            }
+            fb.validate_for("a robustness study")
+                .map_err(|e| lib("feedback", e))?;
             if self.atlas.is_some() {
                 return Err(FieldError::bad(
                     "feedback",

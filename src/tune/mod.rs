@@ -902,13 +902,8 @@ fn estimator_for(
     let Some(fb) = feedback else {
         return Ok(None);
     };
-    if let Some(q) = fb.ltr.first() {
-        return Err(Error::invalid(
-            "feedback.ltr",
-            crate::error::format_value(*q),
-            "the recovery curve belongs to `bauv analyze`, not to a tuning",
-        ));
-    }
+    fb.validate_for("a tuning")
+        .map_err(|e| e.within("feedback"))?;
     crate::feedback::filter(point, discrete, fb)
         .map_err(|e| e.within("feedback"))?
         .map_err(|reason| {

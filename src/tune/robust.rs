@@ -194,14 +194,8 @@ impl RobustTuning {
         self.uncertainty.validate()?;
         self.realism.validate()?;
         if let Some(fb) = &self.feedback {
-            fb.validate().map_err(|e| e.within(&field("feedback")))?;
-            if let Some(q) = fb.ltr.first() {
-                return Err(Error::invalid(
-                    field("feedback.ltr"),
-                    crate::error::format_value(*q),
-                    "the recovery curve belongs to `bauv analyze`, not to a tuning",
-                ));
-            }
+            fb.validate_for("a tuning")
+                .map_err(|e| e.within(&field("feedback")))?;
         }
         check_finite(&field("confidence"), self.confidence)?;
         if !(self.confidence > 0.5 && self.confidence < 1.0) {
