@@ -9,7 +9,7 @@ use crate::analysis::DesignSpec;
 use crate::control::inverse::InverseController;
 use crate::control::lqr::LqrWeights;
 use crate::control::reference::CommandGenerator;
-use crate::metrics::TrackingMetrics;
+use crate::metrics::TrackingMeter;
 use crate::report::{self, ReportError, text};
 use crate::shard::{Shard, ShardHeader, ShardKind};
 use crate::sim::HybridPlant;
@@ -420,44 +420,47 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
             req.noise_seed,
         )
         .map_err(realism_error(realism))?;
-    let (response, summary) = match req.controller {
-        Controller::Optimal { setpoint_deg } => {
-            let design = point
-                .lqr
-                .as_ref()
-                .map_err(|e| CommandError::Failed(format!("optimal controller: {e}")))?;
-            let step = StepSpec {
-                setpoint_deg,
-                horizon: req.duration,
-                points_per_period: req.points_per_period,
-                ..StepSpec::default()
-            };
-            let mut ctrl = crate::robust::RealisticLqr::new(
-                design.gain,
-                step.setpoint(),
-                realism.clone(),
-                req.noise_seed,
-            );
-            let mut lqg = None;
-            if let Some(fb) = &req.feedback {
-                let d = crate::feedback::design(spec, &point, fb)?
-                    .map_err(|e| CommandError::Failed(format!("output feedback: {e}")))?;
-                ctrl = ctrl.with_estimator(&d.kalman, &point.model);
-                lqg = Some(d);
-            }
-            let (m, resp) = step.run(&plant, &mut ctrl)?;
-            let mut summary = text::step_summary(&m);
-            if let (Some(d), Some(fb)) = (&lqg, &req.feedback) {
-                summary.push_str(&text::estimate_summary(&resp.samples, d, fb));
-            }
-            (resp, summary)
-        }
-        Controller::Inverse {
-            amplitude_deg,
-            omega_r,
-        } => simulate_inverse(req, &point, &plant, amplitude_deg, omega_r)?,
+    // Output feedback: the filter of the optimal law.
+    let lqg = match (&req.controller, &req.feedback) {
+        (Controller::Optimal { .. }, Some(fb)) => Some(
+            crate::feedback::design(spec, &point, fb)?
+                .map_err(|e| CommandError::Failed(format!("output feedback: {e}")))?,
+        ),
+        _ => None,
     };
-    write_response(req, &response, &summary, stdout)
+    let run = SimulatedLoop {
+        req,
+        point: &point,
+        plant: &plant,
+        lqg: lqg.as_ref(),
+    };
+    // Two passes over the same deterministic run, neither holding its points: the first
+    // measures it and proves it finite, so that nothing is written for a loop that leaves
+    // double range; the second writes the CSV.
+    let (summary, rows) = run.pass(&mut crate::sim::output::FiniteCheck::default())?;
+    match &req.csv {
+        Some(path) => {
+            store::atomic_file(path, |w| -> CommandResult<()> {
+                let mut csv = text::CsvRows::new(w);
+                run.pass(&mut csv)?;
+                csv.finish()
+                    .map_err(|e| CommandError::Store(store::io_error(path)(e)))
+            })?;
+            Ok(Some(format!(
+                "{summary}\nwrote {} ({rows} rows)",
+                path.display()
+            )))
+        }
+        None => {
+            let mut w = std::io::BufWriter::new(stdout);
+            let mut csv = text::CsvRows::new(&mut w);
+            run.pass(&mut csv)?;
+            csv.finish()
+                .and_then(|_| w.flush())
+                .map_err(CommandError::Stdout)?;
+            Ok(None)
+        }
+    }
 }
 
 /// Refuses what a simulated output-feedback loop cannot take: the inverse controller, a
@@ -485,93 +488,127 @@ fn check_simulated_feedback(
     fb.validate().map_err(feedback_error)
 }
 
-/// The inverse controller's run on `plant` and its one-line summary.
-fn simulate_inverse(
-    req: &SimulateRequest,
-    point: &crate::analysis::DesignPoint,
-    plant: &HybridPlant,
-    amplitude_deg: f64,
-    omega_r: f64,
-) -> CommandResult<(crate::sim::TimeResponse, String)> {
-    let design = point
-        .inverse
-        .as_ref()
-        .map_err(|e| CommandError::Failed(format!("inverse controller: {e}")))?;
-    let generator = CommandGenerator {
-        amplitude: amplitude_deg.to_radians(),
-        omega_r,
-        ..CommandGenerator::default()
-    };
-    let samples = (req.duration / point.model.period).ceil() as usize + 1;
-    let mut ctrl = InverseController::with_generator(&point.model, design, &generator, samples);
-    let resp = plant.simulate(&mut ctrl, req.duration)?;
-    let m = TrackingMetrics::measure(&resp, design.relative_degree).ok_or_else(|| {
-        CommandError::Failed("the inverse simulation recorded no tracking output".into())
-    })?;
-    let summary = format!(
-        "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
-        m.from_sample,
-        m.sample_error.to_degrees(),
-        m.heading_error.to_degrees(),
-        m.max_abs_bias.to_degrees()
-    );
-    Ok((resp, summary))
+/// The loop `bauv simulate` runs, ready to be run again: each pass builds the law afresh,
+/// so every pass is the same run.
+struct SimulatedLoop<'a> {
+    req: &'a SimulateRequest,
+    point: &'a crate::analysis::DesignPoint,
+    plant: &'a HybridPlant,
+    lqg: Option<&'a crate::control::lqg::LqgDesign>,
 }
 
-/// Writes the CSV to the file or standard output.
-fn write_response(
-    req: &SimulateRequest,
-    response: &crate::sim::TimeResponse,
-    summary: &str,
-    stdout: &mut dyn Write,
-) -> CommandResult<Option<String>> {
-    // No output holds inf or NaN: a loop that leaves double range (an unstable loop run
-    // long enough) is a failed computation, said before anything is written.
-    let signals = [
-        &response.t,
-        &response.psi,
-        &response.beta,
-        &response.f_y,
-        &response.m_z,
-        &response.v,
-        &response.r,
-    ];
-    let optional = [
-        &response.y_a,
-        &response.y_r,
-        &response.beta_command,
-        &response.y_d,
-        &response.n_d,
-    ];
-    let bad = signals
-        .into_iter()
-        .chain(optional.into_iter().flatten())
-        .find_map(|s| s.iter().position(|x| !x.is_finite()));
-    if let Some(i) = bad {
-        return Err(CommandError::Failed(format!(
-            "the simulated loop leaves double range at t = {:.3} s (it diverges); shorten --duration or change the design",
-            response.t.get(i).copied().unwrap_or(f64::NAN)
-        )));
+/// What a simulation measures: the step of the optimal law or the inverse law's tracking.
+enum LoopMeter {
+    Step(crate::sim::step::StepMeter),
+    Tracking(TrackingMeter),
+}
+
+impl crate::sim::PointSink for LoopMeter {
+    fn start(&mut self, layout: &crate::sim::Layout) {
+        match self {
+            LoopMeter::Step(m) => m.start(layout),
+            LoopMeter::Tracking(m) => m.start(layout),
+        }
     }
-    match &req.csv {
-        Some(path) => {
-            store::atomic_file(path, |w| -> CommandResult<()> {
-                text::write_response_csv(response, w)
-                    .map_err(|e| CommandError::Store(store::io_error(path)(e)))
-            })?;
-            Ok(Some(format!(
-                "{summary}\nwrote {} ({} rows)",
-                path.display(),
-                response.t.len()
-            )))
+    fn point(&mut self, p: &crate::sim::Point, samples: &crate::sim::Samples) {
+        match self {
+            LoopMeter::Step(m) => m.point(p, samples),
+            LoopMeter::Tracking(m) => m.point(p, samples),
         }
-        None => {
-            let mut w = std::io::BufWriter::new(stdout);
-            text::write_response_csv(response, &mut w)
-                .and_then(|_| w.flush())
-                .map_err(CommandError::Stdout)?;
-            Ok(None)
+    }
+}
+
+impl SimulatedLoop<'_> {
+    /// Runs the loop once into `sink` beside the measurement; the one-line summary and the
+    /// number of output points. A point holding inf or NaN fails the run.
+    fn pass(&self, sink: &mut dyn crate::sim::PointSink) -> CommandResult<(String, usize)> {
+        let req = self.req;
+        let (mut law, mut meter): (Box<dyn crate::sim::Controller>, LoopMeter) =
+            match req.controller {
+                Controller::Optimal { setpoint_deg } => {
+                    let design =
+                        self.point.lqr.as_ref().map_err(|e| {
+                            CommandError::Failed(format!("optimal controller: {e}"))
+                        })?;
+                    let step = StepSpec {
+                        setpoint_deg,
+                        horizon: req.duration,
+                        points_per_period: req.points_per_period,
+                        ..StepSpec::default()
+                    };
+                    let mut ctrl = crate::robust::RealisticLqr::new(
+                        design.gain,
+                        step.setpoint(),
+                        req.realism.clone(),
+                        req.noise_seed,
+                    );
+                    if let Some(d) = self.lqg {
+                        ctrl = ctrl.with_estimator(&d.kalman, &self.point.model);
+                    }
+                    (Box::new(ctrl), LoopMeter::Step(step.meter(self.plant)))
+                }
+                Controller::Inverse {
+                    amplitude_deg,
+                    omega_r,
+                } => {
+                    let design =
+                        self.point.inverse.as_ref().map_err(|e| {
+                            CommandError::Failed(format!("inverse controller: {e}"))
+                        })?;
+                    let generator = CommandGenerator {
+                        amplitude: amplitude_deg.to_radians(),
+                        omega_r,
+                        ..CommandGenerator::default()
+                    };
+                    let samples = (req.duration / self.point.model.period).ceil() as usize + 1;
+                    let ctrl = InverseController::with_generator(
+                        &self.point.model,
+                        design,
+                        &generator,
+                        samples,
+                    );
+                    let meter = TrackingMeter::new(design.relative_degree);
+                    (Box::new(ctrl), LoopMeter::Tracking(meter))
+                }
+            };
+        let mut finite = crate::sim::output::FiniteCheck::default();
+        let (layout, samples) = self.plant.simulate_into(
+            law.as_mut(),
+            req.duration,
+            nalgebra::Vector3::zeros(),
+            &mut (sink, &mut (&mut meter, &mut finite)),
+        )?;
+        // No output holds inf or NaN: a loop that leaves double range (an unstable loop run
+        // long enough) is a failed computation.
+        if let Some(t) = finite.first_bad {
+            return Err(CommandError::Failed(format!(
+                "the simulated loop leaves double range at t = {t:.3} s (it diverges); shorten --duration or change the design"
+            )));
         }
+        let summary = match meter {
+            LoopMeter::Step(m) => {
+                let mut summary = text::step_summary(&m.finish(&samples));
+                if let (Some(d), Some(fb)) = (self.lqg, &req.feedback) {
+                    summary.push_str(&text::estimate_summary(&samples, d, fb));
+                }
+                summary
+            }
+            LoopMeter::Tracking(m) => {
+                let m = m.finish(&samples).ok_or_else(|| {
+                    CommandError::Failed(
+                        "the inverse simulation recorded no tracking output".into(),
+                    )
+                })?;
+                format!(
+                    "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
+                    m.from_sample,
+                    m.sample_error.to_degrees(),
+                    m.heading_error.to_degrees(),
+                    m.max_abs_bias.to_degrees()
+                )
+            }
+        };
+        Ok((summary, layout.points))
     }
 }
 

@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::sim::TimeResponse;
+use crate::sim::step::LineDeviation;
+use crate::sim::{Layout, Point, PointSink, Samples, TimeResponse};
 
 /// Tracking figures for a reference trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -23,41 +24,74 @@ pub struct TrackingMetrics {
     pub max_abs_moment: f64,
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, x| m.max(x.abs()))
-}
-
 impl TrackingMetrics {
     /// Measures a tracking response from sample `from_sample` on; `None` without a reference.
     pub fn measure(resp: &TimeResponse, from_sample: usize) -> Option<Self> {
-        let s = &resp.samples;
-        let (ya, yr) = (s.y_a.as_ref()?, s.y_r.as_ref()?);
+        let mut meter = TrackingMeter::new(from_sample);
+        resp.replay(&mut meter);
+        meter.finish(&resp.samples)
+    }
+}
+
+/// The streaming form of [`TrackingMetrics::measure`]: feed it the points of a run (as a
+/// [`PointSink`]) and [`TrackingMeter::finish`] it with the run's samples.
+#[derive(Debug, Clone)]
+pub struct TrackingMeter {
+    from_sample: usize,
+    t0: f64,
+    heading: LineDeviation,
+    max_bias: f64,
+    max_force: f64,
+    max_moment: f64,
+}
+
+impl TrackingMeter {
+    /// A meter counting from sample `from_sample` on.
+    pub fn new(from_sample: usize) -> Self {
+        TrackingMeter {
+            from_sample,
+            t0: 0.0,
+            heading: LineDeviation::new(1.0),
+            max_bias: 0.0,
+            max_force: 0.0,
+            max_moment: 0.0,
+        }
+    }
+
+    /// The figures of the run whose points were fed; `None` without a reference.
+    pub fn finish(self, samples: &Samples) -> Option<TrackingMetrics> {
+        let (ya, yr) = (samples.y_a.as_ref()?, samples.y_r.as_ref()?);
         let sample_error = ya
             .iter()
             .zip(yr)
-            .skip(from_sample)
+            .skip(self.from_sample)
             .fold(0.0f64, |m, (a, r)| m.max((a - r).abs()));
-        let t0 = from_sample as f64 * resp.period;
-        let mut heading_error = 0.0f64;
-        for (&t, &psi) in resp.t.iter().zip(&resp.psi) {
-            if t < t0 - 1e-12 {
-                continue;
-            }
-            let x = t / resp.period;
-            let k = (x.floor() as usize).min(yr.len().saturating_sub(1));
-            let frac = x - k as f64;
-            let next = yr.get(k + 1).copied().unwrap_or(yr[k]);
-            let reference = yr[k] + frac * (next - yr[k]);
-            heading_error = heading_error.max((psi - reference).abs());
-        }
         Some(TrackingMetrics {
             sample_error,
-            heading_error,
-            from_sample,
-            max_abs_bias: max_abs(&resp.beta),
-            max_abs_force: max_abs(&resp.f_y),
-            max_abs_moment: max_abs(&resp.m_z),
+            heading_error: self.heading.finish(yr),
+            from_sample: self.from_sample,
+            max_abs_bias: self.max_bias,
+            max_abs_force: self.max_force,
+            max_abs_moment: self.max_moment,
         })
+    }
+}
+
+impl PointSink for TrackingMeter {
+    fn start(&mut self, layout: &Layout) {
+        self.t0 = self.from_sample as f64 * layout.period;
+        self.heading = LineDeviation::new(layout.period);
+    }
+
+    fn point(&mut self, p: &Point, samples: &Samples) {
+        if p.t >= self.t0 - 1e-12
+            && let Some(yr) = &samples.y_r
+        {
+            self.heading.point(p.t, p.x[2], yr);
+        }
+        self.max_bias = self.max_bias.max(p.beta.abs());
+        self.max_force = self.max_force.max(p.f_y.abs());
+        self.max_moment = self.max_moment.max(p.m_z.abs());
     }
 }
 

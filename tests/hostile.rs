@@ -287,9 +287,14 @@ fn links_are_written_through_for_files_and_folders() {
 /// Runs the binary with a time and an address-space limit; (status, stdout, stderr). The
 /// outputs go to files, so that a long output never blocks the child on a full pipe.
 fn run_bounded(args: &[&str]) -> (i32, String, String) {
+    run_limited(args, 4_000_000)
+}
+
+/// [`run_bounded`] with an address-space limit of `kib` KiB.
+fn run_limited(args: &[&str], kib: u64) -> (i32, String, String) {
     let dir = tempfile::tempdir().unwrap();
     let (out, err) = (dir.path().join("out"), dir.path().join("err"));
-    let mut script = String::from("ulimit -v 4000000; exec \"$BAUV\"");
+    let mut script = format!("ulimit -v {kib}; exec \"$BAUV\"");
     for a in args {
         script.push_str(" '");
         script.push_str(&a.replace('\'', "'\\''"));
@@ -318,6 +323,58 @@ fn run_bounded(args: &[&str]) -> (i32, String, String) {
     let read =
         |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
     (status.code().unwrap_or(-1), read(&out), read(&err))
+}
+
+/// A long simulation streams its points: 1.6 million output points (about 170 MB if held)
+/// run in a 100 MB address space, to a file and to standard output, with the plant effects
+/// and the estimator too; and the file holds every row.
+#[test]
+fn a_long_simulation_streams_its_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("long.csv");
+    let (status, _, err) = run_limited(
+        &[
+            "simulate",
+            "--duration",
+            "10000",
+            "--points-per-period",
+            "20",
+            "--csv",
+            s(&csv),
+        ],
+        100_000,
+    );
+    assert_eq!(status, 0, "{err}");
+    assert!(err.contains("(1600001 rows)"), "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 1_600_002);
+    assert!(text.ends_with('\n') && text.lines().last().unwrap().starts_with("10000.000000,"));
+    let (status, out, err) = run_limited(
+        &[
+            "simulate",
+            "--duration",
+            "4000",
+            "--points-per-period",
+            "20",
+            "--servo-tau",
+            "0.05",
+            "--wave-n",
+            "0.01@1",
+            "--noise-deg",
+            "0.1",
+            "--measure",
+            "psi",
+        ],
+        100_000,
+    );
+    assert_eq!(status, 0, "{err}");
+    assert_eq!(out.lines().count(), 640_002);
+    assert!(
+        out.lines()
+            .next()
+            .unwrap()
+            .ends_with("beta_cmd_deg,y_d_n,n_d_nm,v_hat_mps,r_hat_degps,psi_hat_deg")
+    );
 }
 
 #[test]

@@ -327,3 +327,110 @@ fn cli_simulate_says_when_the_heading_does_not_settle() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The optimal law, reporting a made-up estimate (the state it saw, scaled) so that the CSV
+/// carries the estimate columns.
+struct Reporting {
+    law: LqrController,
+    seen: Option<Vector3<f64>>,
+}
+
+impl bauv::sim::Controller for Reporting {
+    fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64 {
+        self.seen = Some(x * 0.9 + Vector3::new(1e-3, -2e-3, k as f64 * 1e-4));
+        self.law.bias(k, x)
+    }
+    fn setpoint(&self) -> Option<f64> {
+        self.law.setpoint()
+    }
+    fn estimate(&self) -> Option<Vector3<f64>> {
+        self.seen
+    }
+}
+
+/// A run streamed point by point (`simulate_into`, nothing held) is measured and written as
+/// the recorded run is: the step figures of the streaming meter equal those computed from the
+/// whole arrays by the module's own array functions and by an intersample line computed here,
+/// and the streamed CSV equals the CSV of the recorded response, on the paper's plant and on
+/// one with a servo lag and a wave (whose points carry β_c and the disturbance).
+#[test]
+fn a_streamed_run_is_measured_and_written_as_the_recorded_one() {
+    use bauv::sim::effects::{Axis, Disturbance, Wave};
+    use bauv::sim::step::{band_entry, peak_to_peak};
+    let (freq, d_cg) = (6.0, 0.15);
+    let p = point(freq, d_cg, 4);
+    let disturbance = Disturbance {
+        waves: vec![Wave::parse(Axis::N, "0.02@0.7").unwrap()],
+        ..Disturbance::default()
+    };
+    let plants = [
+        hybrid(freq, d_cg),
+        HybridPlant::with_effects(
+            &plant(),
+            &FinData::default(),
+            freq,
+            4,
+            d_cg,
+            50,
+            Some(0.05),
+            &disturbance,
+            7,
+        )
+        .unwrap(),
+    ];
+    let spec = StepSpec {
+        horizon: 14.0,
+        points_per_period: 50,
+        ..StepSpec::default()
+    };
+    for (n, hp) in plants.iter().enumerate() {
+        let law = || Reporting {
+            law: LqrController::new(p.lqr.as_ref().unwrap(), setpoint()),
+            seen: None,
+        };
+        let rec = hp.simulate(&mut law(), spec.horizon).unwrap();
+        let mut meter = spec.meter(hp);
+        let mut streamed = Vec::new();
+        let mut csv = bauv::report::text::CsvRows::new(&mut streamed);
+        let (layout, samples) = hp
+            .simulate_into(
+                &mut law(),
+                spec.horizon,
+                Vector3::zeros(),
+                &mut (&mut meter, &mut csv),
+            )
+            .unwrap();
+        csv.finish().unwrap();
+        assert_eq!(samples, rec.samples, "plant {n}");
+        assert_eq!(layout.points, rec.t.len());
+        assert_eq!(layout.t_end, *rec.t.last().unwrap());
+        assert_eq!(rec.beta_command.is_some(), n == 1);
+        let m = meter.finish(&samples);
+        assert_eq!(m, spec.measure(hp, &rec), "plant {n}");
+        // The figures from the whole arrays.
+        let t_end = layout.t_end;
+        let entry = band_entry(&rec.t, &rec.psi, spec.setpoint(), spec.tolerance());
+        if m.settled {
+            assert_eq!(m.settling_time, entry);
+        }
+        let ripple = peak_to_peak(&rec.t, &rec.psi, t_end - spec.ripple_window);
+        assert_eq!(m.ripple_deg, ripple.to_degrees());
+        let bias = rec.beta_command.as_ref().unwrap_or(&rec.beta);
+        assert_eq!(m.max_abs_bias_deg, max_abs(bias).to_degrees());
+        let s = &samples.psi;
+        let mut line = 0.0f64;
+        for (&t, &y) in rec.t.iter().zip(&rec.psi) {
+            let k = ((t / rec.period).floor() as usize).min(s.len() - 1);
+            let next = if k + 1 < s.len() { s[k + 1] } else { s[k] };
+            line = line.max((y - (s[k] + (t / rec.period - k as f64) * (next - s[k]))).abs());
+        }
+        assert_eq!(m.intersample_deg, line.to_degrees());
+        assert!(m.intersample_deg > 1e-3, "{m:?}");
+        let mut recorded = Vec::new();
+        bauv::report::text::write_response_csv(&rec, &mut recorded).unwrap();
+        assert_eq!(
+            String::from_utf8(streamed).unwrap(),
+            String::from_utf8(recorded).unwrap()
+        );
+    }
+}

@@ -4,8 +4,8 @@ use super::format::{cluster_roots, root_plain};
 use crate::analysis::Cx;
 use crate::analysis::DesignSummary;
 use crate::margins::Margins;
-use crate::sim::TimeResponse;
 use crate::sim::step::StepFigures;
+use crate::sim::{Layout, Point, PointSink, Samples, TimeResponse};
 use crate::tune::{TuneOutcome, TuneStatus};
 
 /// The `bauv analyze` table of a design point.
@@ -269,60 +269,115 @@ pub fn response_csv(r: &TimeResponse) -> String {
 
 /// Writes [`response_csv`]'s text row by row, so a long simulation is never held as text.
 pub fn write_response_csv(r: &TimeResponse, w: &mut dyn std::io::Write) -> std::io::Result<()> {
-    let tracking = r.y_a.is_some();
-    let mut head = String::from("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps");
-    if tracking {
-        head.push_str(",y_a_deg,y_r_deg");
+    let mut rows = CsvRows::new(w);
+    r.replay(&mut rows);
+    rows.finish()
+}
+
+/// The CSV of [`write_response_csv`] written point by point, as a [`PointSink`]: a run of any
+/// length is written without being held. The header is written with the first point (the
+/// estimate columns appear when the run's first sample carries an estimate); the first write
+/// error stops the writing and is returned by [`CsvRows::finish`].
+pub struct CsvRows<'a> {
+    w: &'a mut dyn std::io::Write,
+    period: f64,
+    /// The sample whose estimate is held at the current point.
+    k: usize,
+    started: bool,
+    error: Option<std::io::Error>,
+}
+
+impl<'a> CsvRows<'a> {
+    /// Rows to `w`.
+    pub fn new(w: &'a mut dyn std::io::Write) -> Self {
+        CsvRows {
+            w,
+            period: 0.0,
+            k: 0,
+            started: false,
+            error: None,
+        }
     }
-    if r.beta_command.is_some() {
-        head.push_str(",beta_cmd_deg");
+
+    /// The first write error, if any.
+    pub fn finish(self) -> std::io::Result<()> {
+        self.error.map_or(Ok(()), Err)
     }
-    if r.y_d.is_some() {
-        head.push_str(",y_d_n,n_d_nm");
+
+    fn header(&mut self, p: &Point, samples: &Samples) -> std::io::Result<()> {
+        let mut head = String::from("t_s,psi_deg,beta_deg,f_y_n,m_z_nm,v_mps,r_degps");
+        if p.y_a.is_some() {
+            head.push_str(",y_a_deg,y_r_deg");
+        }
+        if p.beta_command.is_some() {
+            head.push_str(",beta_cmd_deg");
+        }
+        if p.disturbance.is_some() {
+            head.push_str(",y_d_n,n_d_nm");
+        }
+        if samples.estimate.is_some() {
+            head.push_str(",v_hat_mps,r_hat_degps,psi_hat_deg");
+        }
+        writeln!(self.w, "{head}")
     }
-    let estimate = r.samples.estimate.as_ref();
-    if estimate.is_some() {
-        head.push_str(",v_hat_mps,r_hat_degps,psi_hat_deg");
-    }
-    writeln!(w, "{head}")?;
-    // The estimate of a sample is held until the next sample, as the bias is.
-    let mut k = 0;
-    let near = 1e-9 * r.period;
-    for i in 0..r.t.len() {
+
+    fn row(&mut self, p: &Point, samples: &Samples) -> std::io::Result<()> {
+        let w = &mut *self.w;
         write!(
             w,
             "{:.6},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9}",
-            r.t[i],
-            r.psi[i].to_degrees(),
-            r.beta[i].to_degrees(),
-            r.f_y[i],
-            r.m_z[i],
-            r.v[i],
-            r.r[i].to_degrees()
+            p.t,
+            p.x[2].to_degrees(),
+            p.beta.to_degrees(),
+            p.f_y,
+            p.m_z,
+            p.x[0],
+            p.x[1].to_degrees()
         )?;
-        if let (Some(ya), Some(yr)) = (&r.y_a, &r.y_r) {
-            write!(w, ",{:.9},{:.9}", ya[i].to_degrees(), yr[i].to_degrees())?;
+        if let (Some(ya), Some(yr)) = (p.y_a, p.y_r) {
+            write!(w, ",{:.9},{:.9}", ya.to_degrees(), yr.to_degrees())?;
         }
-        if let Some(b) = &r.beta_command {
-            write!(w, ",{:.9}", b[i].to_degrees())?;
+        if let Some(b) = p.beta_command {
+            write!(w, ",{:.9}", b.to_degrees())?;
         }
-        if let (Some(y), Some(n)) = (&r.y_d, &r.n_d) {
-            write!(w, ",{:.9},{:.9}", y[i], n[i])?;
+        if let Some((y, n)) = p.disturbance {
+            write!(w, ",{y:.9},{n:.9}")?;
         }
-        if let Some(e) = estimate {
-            while k + 1 < r.samples.t.len() && r.samples.t[k + 1] <= r.t[i] + near {
-                k += 1;
+        if let Some(e) = &samples.estimate {
+            // The estimate of a sample is held until the next sample, as the bias is.
+            let near = 1e-9 * self.period;
+            while self.k + 1 < samples.t.len() && samples.t[self.k + 1] <= p.t + near {
+                self.k += 1;
             }
-            match (e.v.get(k), e.r.get(k), e.psi.get(k)) {
-                (Some(v), Some(rr), Some(p)) => {
-                    write!(w, ",{:.9},{:.9},{:.9}", v, rr.to_degrees(), p.to_degrees())?
+            match (e.v.get(self.k), e.r.get(self.k), e.psi.get(self.k)) {
+                (Some(v), Some(rr), Some(ps)) => {
+                    write!(w, ",{:.9},{:.9},{:.9}", v, rr.to_degrees(), ps.to_degrees())?
                 }
                 _ => write!(w, ",,,")?,
             }
         }
-        writeln!(w)?;
+        writeln!(w)
     }
-    Ok(())
+}
+
+impl PointSink for CsvRows<'_> {
+    fn start(&mut self, layout: &Layout) {
+        self.period = layout.period;
+    }
+
+    fn point(&mut self, p: &Point, samples: &Samples) {
+        if self.error.is_some() {
+            return;
+        }
+        let mut written = Ok(());
+        if !self.started {
+            self.started = true;
+            written = self.header(p, samples);
+        }
+        if let Err(e) = written.and_then(|_| self.row(p, samples)) {
+            self.error = Some(e);
+        }
+    }
 }
 
 /// The estimator part of `bauv simulate`'s summary: what was measured, the filter's form,

@@ -16,6 +16,7 @@
 
 pub mod affine;
 pub mod effects;
+pub mod output;
 pub mod step;
 
 use std::f64::consts::PI;
@@ -27,6 +28,7 @@ use crate::discretize::ForcedStep;
 use crate::error::{Error, Result, check_positive};
 use crate::fin::{FinData, PairCoefficients, basis};
 use crate::sim::effects::{Disturbance, EffectStep};
+pub use crate::sim::output::{Layout, Point, PointSink};
 use crate::vehicle::YawModel;
 
 /// A sampled controller: picks β_k from the state at sample k.
@@ -407,34 +409,60 @@ impl HybridPlant {
         duration: f64,
         x0: Vector3<f64>,
     ) -> Result<TimeResponse> {
-        check_positive("duration", duration)?;
-        if let Some(fx) = self.effects.as_deref() {
-            return self.simulate_effects(controller, duration, x0, fx);
-        }
+        let mut rec = output::Recorder::default();
+        let (_, samples) = self.simulate_into(controller, duration, x0, &mut rec)?;
+        Ok(rec.into_response(samples))
+    }
+
+    /// The output layout of a run of at least `duration` seconds under `controller`.
+    fn layout(&self, controller: &dyn Controller, duration: f64) -> (Layout, usize, f64) {
         let period = self.period();
         let samples = (duration / period - 1e-9).ceil().max(1.0) as usize;
-        let ppp = self.points_per_period;
-        let per_sample = self.n_s as usize * ppp;
+        let per_sample = self.n_s as usize * self.points_per_period;
         let h = period / per_sample as f64;
         let points = samples * per_sample + 1;
-        let c_a = controller.modified_output();
-        let tracking = c_a.is_some();
-        let mut out = TimeResponse {
+        let fx = self.effects.as_deref();
+        let layout = Layout {
             period,
             setpoint: controller.setpoint(),
-            y_a: tracking.then(|| Vec::with_capacity(points)),
-            y_r: tracking.then(|| Vec::with_capacity(points)),
-            samples: Samples {
-                y_a: tracking.then(Vec::new),
-                y_r: tracking.then(Vec::new),
-                ..Samples::default()
-            },
-            ..TimeResponse::default()
+            points,
+            t_end: (points - 1) as f64 * h,
+            tracking: controller.modified_output().is_some(),
+            lag: fx.is_some_and(|e| e.lag),
+            disturbed: fx.is_some_and(|e| e.disturbed),
+        };
+        (layout, samples, h)
+    }
+
+    /// Simulates from `x0` for at least `duration` seconds, handing each output point to
+    /// `sink` as it is computed (nothing but the samples is held); returns the layout and
+    /// the samples.
+    pub fn simulate_into<S: PointSink + ?Sized>(
+        &self,
+        controller: &mut dyn Controller,
+        duration: f64,
+        x0: Vector3<f64>,
+        sink: &mut S,
+    ) -> Result<(Layout, Samples)> {
+        check_positive("duration", duration)?;
+        let (layout, samples, h) = self.layout(controller, duration);
+        sink.start(&layout);
+        if let Some(fx) = self.effects.as_deref() {
+            let s = self.simulate_effects(controller, samples, h, x0, fx, sink)?;
+            return Ok((layout, s));
+        }
+        let ppp = self.points_per_period;
+        let per_sample = self.n_s as usize * ppp;
+        let c_a = controller.modified_output();
+        let mut s = Samples {
+            y_a: c_a.is_some().then(Vec::new),
+            y_r: c_a.is_some().then(Vec::new),
+            ..Samples::default()
         };
         let mut x = x0;
         let mut beta = 0.0;
         let mut y_r = 0.0;
-        for i in 0..points {
+        for i in 0..layout.points {
             let t = i as f64 * h;
             if i % per_sample == 0 {
                 let k = i / per_sample;
@@ -446,7 +474,6 @@ impl HybridPlant {
                         format!("produced a non-finite bias at sample {k}"),
                     ));
                 }
-                let s = &mut out.samples;
                 s.push_estimate(controller.estimate());
                 s.t.push(t);
                 s.v.push(x[0]);
@@ -461,84 +488,65 @@ impl HybridPlant {
             }
             let phase = i % ppp;
             let (f_y, m_z) = self.pair.inputs(&self.phases[phase], beta);
-            out.t.push(t);
-            out.v.push(x[0]);
-            out.r.push(x[1]);
-            out.psi.push(x[2]);
-            out.beta.push(beta);
-            out.f_y.push(f_y);
-            out.m_z.push(m_z);
-            if let Some(c) = c_a {
-                out.y_a.as_mut().unwrap().push((c * x)[0]);
-                out.y_r.as_mut().unwrap().push(y_r);
-            }
-            if i + 1 < points {
+            let point = Point {
+                t,
+                x,
+                beta,
+                f_y,
+                m_z,
+                beta_command: None,
+                disturbance: None,
+                y_a: c_a.map(|c| (c * x)[0]),
+                y_r: c_a.map(|_| y_r),
+            };
+            sink.point(&point, &s);
+            if i + 1 < layout.points {
                 let (dc, db) = &self.drive[phase];
                 x = self.step.E * x + dc + db * beta;
             }
         }
-        Ok(out)
+        Ok((layout, s))
     }
 
-    /// [`HybridPlant::simulate_from`] with the plant effects, interval by interval.
-    fn simulate_effects(
+    /// [`HybridPlant::simulate_into`] with the plant effects, interval by interval.
+    fn simulate_effects<S: PointSink + ?Sized>(
         &self,
         controller: &mut dyn Controller,
-        duration: f64,
+        samples: usize,
+        h: f64,
         x0: Vector3<f64>,
         fx: &Effects,
-    ) -> Result<TimeResponse> {
+        sink: &mut S,
+    ) -> Result<Samples> {
         let period = self.period();
-        let samples = (duration / period - 1e-9).ceil().max(1.0) as usize;
         let ppp = self.points_per_period;
         let per_sample = self.n_s as usize * ppp;
-        let h = period / per_sample as f64;
-        let points = samples * per_sample + 1;
         let c_a = controller.modified_output();
-        let tracking = c_a.is_some();
-        let mut out = TimeResponse {
-            period,
-            setpoint: controller.setpoint(),
-            y_a: tracking.then(|| Vec::with_capacity(points)),
-            y_r: tracking.then(|| Vec::with_capacity(points)),
-            beta_command: fx.lag.then(|| Vec::with_capacity(points)),
-            y_d: fx.disturbed.then(|| Vec::with_capacity(points)),
-            n_d: fx.disturbed.then(|| Vec::with_capacity(points)),
-            samples: Samples {
-                y_a: tracking.then(Vec::new),
-                y_r: tracking.then(Vec::new),
-                ..Samples::default()
-            },
-            ..TimeResponse::default()
+        let mut s = Samples {
+            y_a: c_a.is_some().then(Vec::new),
+            y_r: c_a.is_some().then(Vec::new),
+            ..Samples::default()
         };
         let mut x = x0;
         let mut beta = 0.0;
         let mut osc = Vec::new();
-        let record = |out: &mut TimeResponse,
-                      i: usize,
-                      x: &Vector3<f64>,
-                      beta: f64,
-                      command: f64,
-                      y_r: f64,
-                      (y_d, n_d): (f64, f64)| {
+        let point = |i: usize,
+                     x: &Vector3<f64>,
+                     beta: f64,
+                     command: f64,
+                     y_r: f64,
+                     (y_d, n_d): (f64, f64)| {
             let (f_y, m_z) = self.pair.inputs(&self.phases[i % ppp], beta);
-            out.t.push(i as f64 * h);
-            out.v.push(x[0]);
-            out.r.push(x[1]);
-            out.psi.push(x[2]);
-            out.beta.push(beta);
-            out.f_y.push(f_y);
-            out.m_z.push(m_z);
-            if let Some(c) = c_a {
-                out.y_a.as_mut().unwrap().push((c * x)[0]);
-                out.y_r.as_mut().unwrap().push(y_r);
-            }
-            if let Some(b) = out.beta_command.as_mut() {
-                b.push(command);
-            }
-            if let (Some(y), Some(n)) = (out.y_d.as_mut(), out.n_d.as_mut()) {
-                y.push(y_d);
-                n.push(n_d);
+            Point {
+                t: i as f64 * h,
+                x: *x,
+                beta,
+                f_y,
+                m_z,
+                beta_command: fx.lag.then_some(command),
+                disturbance: fx.disturbed.then_some((y_d, n_d)),
+                y_a: c_a.map(|c| (c * x)[0]),
+                y_r: c_a.map(|_| y_r),
             }
         };
         for k in 0..=samples {
@@ -550,7 +558,6 @@ impl HybridPlant {
                     format!("produced a non-finite bias at sample {k}"),
                 ));
             }
-            let s = &mut out.samples;
             s.push_estimate(controller.estimate());
             s.t.push(k as f64 * period);
             s.v.push(x[0]);
@@ -570,8 +577,7 @@ impl HybridPlant {
                 fx.step.oscillators(k as f64 * period, &mut last);
                 let (y, n) = fx.step.value(&last);
                 let shown = if fx.lag { beta } else { command };
-                record(
-                    &mut out,
+                let p = point(
                     k * per_sample,
                     &x,
                     shown,
@@ -579,15 +585,16 @@ impl HybridPlant {
                     y_r,
                     (y + fx.current.0, n + fx.current.1),
                 );
+                sink.point(&p, &s);
                 break;
             }
             let base = k * per_sample;
             let (mut xs, mut bs) = (x, beta);
             self.advance_interval(k, &mut xs, &mut bs, command, &mut osc, |j, x, b, d| {
-                record(&mut out, base + j, x, b, command, y_r, d)
+                sink.point(&point(base + j, x, b, command, y_r, d), &s)
             });
             (x, beta) = (xs, bs);
         }
-        Ok(out)
+        Ok(s)
     }
 }

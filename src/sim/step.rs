@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::sim::affine::{HeadingRows, SteadyState};
-use crate::sim::{Controller, HybridPlant, TimeResponse};
+use crate::sim::{Controller, HybridPlant, Layout, Point, PointSink, Samples, TimeResponse};
 
 /// Default settling band, a fraction of |ψ*| (±2 %).
 pub const DEFAULT_BAND: f64 = 0.02;
@@ -140,40 +140,155 @@ impl StepSpec {
 
     /// Measures a step response simulated on `plant`.
     pub fn measure(&self, plant: &HybridPlant, resp: &TimeResponse) -> StepFigures {
+        let mut meter = self.meter(plant);
+        resp.replay(&mut meter);
+        meter.finish(&resp.samples)
+    }
+
+    /// The streaming form of [`StepSpec::measure`]: feed it the points of a run on `plant`
+    /// (as a [`PointSink`]) and [`StepMeter::finish`] it with the run's samples.
+    pub fn meter(&self, plant: &HybridPlant) -> StepMeter {
         let rows = HeadingRows::new(plant);
         let mut scratch = vec![0.0; rows.len()];
         let steady = SteadyState::new(&rows, &plant.sample_map(), self.setpoint(), &mut scratch);
-        let setpoint = self.setpoint();
-        let tol = self.tolerance();
+        StepMeter {
+            spec: *self,
+            steady,
+            t_from: 0.0,
+            wrong_way: 0.0,
+            overshoot: 0.0,
+            entry: None,
+            ripple: (f64::INFINITY, f64::NEG_INFINITY),
+            max_bias: 0.0,
+            intersample: LineDeviation::new(0.0),
+            t_end: 0.0,
+        }
+    }
+}
+
+/// The figures of a step measured point by point ([`StepSpec::meter`]), so that a run of any
+/// length is measured without being held: the same numbers as [`StepSpec::measure`].
+#[derive(Debug, Clone)]
+pub struct StepMeter {
+    spec: StepSpec,
+    steady: Option<SteadyState>,
+    t_end: f64,
+    t_from: f64,
+    wrong_way: f64,
+    overshoot: f64,
+    entry: Option<f64>,
+    ripple: (f64, f64),
+    max_bias: f64,
+    intersample: LineDeviation,
+}
+
+impl PointSink for StepMeter {
+    fn start(&mut self, layout: &Layout) {
+        self.t_end = layout.t_end;
+        self.t_from = layout.t_end - self.spec.ripple_window;
+        self.intersample = LineDeviation::new(layout.period);
+    }
+
+    fn point(&mut self, p: &Point, samples: &Samples) {
+        let setpoint = self.spec.setpoint();
         let sign = if setpoint >= 0.0 { 1.0 } else { -1.0 };
-        let wrong_way = resp.psi.iter().fold(0.0f64, |m, &p| m.max(-sign * p));
-        let overshoot = resp
-            .psi
+        let psi = p.x[2];
+        self.wrong_way = self.wrong_way.max(-sign * psi);
+        self.overshoot = self.overshoot.max(sign * (psi - setpoint));
+        if (psi - setpoint).abs() > self.spec.tolerance() {
+            self.entry = None;
+        } else if self.entry.is_none() {
+            self.entry = Some(p.t);
+        }
+        if p.t >= self.t_from {
+            self.ripple = (self.ripple.0.min(psi), self.ripple.1.max(psi));
+        }
+        self.max_bias = self.max_bias.max(p.beta_command.unwrap_or(p.beta).abs());
+        self.intersample.point(p.t, psi, &samples.psi);
+    }
+}
+
+impl StepMeter {
+    /// The figures of the run whose points were fed, from its `samples`.
+    pub fn finish(mut self, samples: &Samples) -> StepFigures {
+        let setpoint = self.spec.setpoint();
+        let terminal_sample_error = samples
+            .t
             .iter()
-            .fold(0.0f64, |m, &p| m.max(sign * (p - setpoint)));
-        let t_end = resp.t.last().copied().unwrap_or(0.0);
-        let t_from = t_end - self.ripple_window;
-        let s = &resp.samples;
-        let terminal_sample_error =
-            s.t.iter()
-                .zip(&s.psi)
-                .filter(|(t, _)| **t >= t_from)
-                .fold(0.0f64, |m, (_, p)| m.max((p - setpoint).abs()));
-        let entry = band_entry(&resp.t, &resp.psi, setpoint, tol);
-        let settling_time = self.settling_time(entry, t_end, steady.as_ref());
+            .zip(&samples.psi)
+            .filter(|(t, _)| **t >= self.t_from)
+            .fold(0.0f64, |m, (_, p)| m.max((p - setpoint).abs()));
+        let steady = self.steady.take();
+        let settling_time = self
+            .spec
+            .settling_time(self.entry, self.t_end, steady.as_ref());
+        let (lo, hi) = self.ripple;
         StepFigures {
             settled: settling_time.is_some(),
             settling_time,
-            max_abs_bias_deg: max_abs(resp.beta_command.as_ref().unwrap_or(&resp.beta))
-                .to_degrees(),
-            wrong_way_deg: wrong_way.to_degrees(),
-            overshoot_deg: overshoot.to_degrees(),
-            ripple_deg: peak_to_peak(&resp.t, &resp.psi, t_from).to_degrees(),
-            intersample_deg: intersample_deviation(resp, 0.0).to_degrees(),
+            max_abs_bias_deg: self.max_bias.to_degrees(),
+            wrong_way_deg: self.wrong_way.to_degrees(),
+            overshoot_deg: self.overshoot.to_degrees(),
+            ripple_deg: if hi >= lo { hi - lo } else { 0.0 }.to_degrees(),
+            intersample_deg: self.intersample.finish(&samples.psi).to_degrees(),
             terminal_sample_error_deg: terminal_sample_error.to_degrees(),
-            first_sample_deg: s.psi.get(1).copied().unwrap_or(0.0).to_degrees(),
+            first_sample_deg: samples.psi.get(1).copied().unwrap_or(0.0).to_degrees(),
             steady_state_deviation_deg: steady.map(|s| s.deviation.to_degrees()),
         }
+    }
+}
+
+/// Largest |y(t) − ℓ(t)| over a stream of points (t, y), where ℓ interpolates a sampled
+/// series (ℓ(kT*) = series\[k\]) linearly and holds its last value: the intersample
+/// oscillation of ψ about its samples, or the heading's distance from a sampled reference.
+/// A point waits until the sample after its interval has arrived (at most one interval of
+/// points is held).
+#[derive(Debug, Clone, Default)]
+pub struct LineDeviation {
+    period: f64,
+    pending: std::collections::VecDeque<(f64, f64)>,
+    worst: f64,
+}
+
+impl LineDeviation {
+    /// A measure over samples spaced `period` apart.
+    pub fn new(period: f64) -> Self {
+        LineDeviation {
+            period,
+            pending: Default::default(),
+            worst: 0.0,
+        }
+    }
+
+    /// Adds the point (t, y); `series` holds the samples so far.
+    pub fn point(&mut self, t: f64, y: f64, series: &[f64]) {
+        self.pending.push_back((t, y));
+        while let Some(&(t, y)) = self.pending.front() {
+            let x = t / self.period;
+            if (x.floor() as usize) + 1 >= series.len() {
+                break;
+            }
+            self.deviation(x, y, series);
+            self.pending.pop_front();
+        }
+    }
+
+    /// The largest deviation, once `series` is complete.
+    pub fn finish(mut self, series: &[f64]) -> f64 {
+        while let Some((t, y)) = self.pending.pop_front() {
+            self.deviation(t / self.period, y, series);
+        }
+        self.worst
+    }
+
+    fn deviation(&mut self, x: f64, y: f64, series: &[f64]) {
+        if series.is_empty() {
+            return;
+        }
+        let k = (x.floor() as usize).min(series.len() - 1);
+        let next = series.get(k + 1).copied().unwrap_or(series[k]);
+        let line = series[k] + (x - k as f64) * (next - series[k]);
+        self.worst = self.worst.max((y - line).abs());
     }
 }
 
@@ -207,10 +322,6 @@ pub struct StepFigures {
     pub steady_state_deviation_deg: Option<f64>,
 }
 
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, x| m.max(x.abs()))
-}
-
 /// Earliest time from which |y − target| ≤ tol holds to the end; `None` if the last value
 /// is outside. This is the entry into the band, not yet a settling time (see
 /// [`StepSpec::settling_time`]).
@@ -238,19 +349,14 @@ pub fn peak_to_peak(t: &[f64], y: &[f64], t_from: f64) -> f64 {
 /// Largest |ψ(t) − ψ_lin(t)| for t ≥ `t_from`, where ψ_lin interpolates the sampled headings
 /// linearly: the size of the intersample oscillation \[rad\].
 pub fn intersample_deviation(resp: &TimeResponse, t_from: f64) -> f64 {
-    let s = &resp.samples;
-    let mut worst = 0.0f64;
-    for (&t, &psi) in resp.t.iter().zip(&resp.psi) {
-        if t < t_from - 1e-12 {
-            continue;
+    let psi = &resp.samples.psi;
+    let mut d = LineDeviation::new(resp.period);
+    for (&t, &y) in resp.t.iter().zip(&resp.psi) {
+        if t >= t_from - 1e-12 {
+            d.point(t, y, psi);
         }
-        let x = t / resp.period;
-        let k = (x.floor() as usize).min(s.psi.len().saturating_sub(1));
-        let next = s.psi.get(k + 1).copied().unwrap_or(s.psi[k]);
-        let lin = s.psi[k] + (x - k as f64) * (next - s.psi[k]);
-        worst = worst.max((psi - lin).abs());
     }
-    worst
+    d.finish(psi)
 }
 
 /// `prefix.name`, or `name` without a prefix: the path of a field in messages.
