@@ -844,3 +844,29 @@ fn realism_options_give_finite_output_or_one_line() {
         )
         .unwrap();
 }
+
+/// A report writes a figure only through `report::place`, whose file names stay inside the
+/// folder and are claimed once: a separator, `..`, a leading dot, a reserved file or a second
+/// figure of the same name is refused before anything is written.
+#[test]
+fn figure_files_are_placed_inside_the_folder_once() {
+    use bauv::report::{FigureFile, ReportError, place};
+    let fig = |stem: &str| FigureFile::new(stem, String::new(), (10, 10));
+    for (stems, bad) in [
+        (vec!["../x"], "../x.svg"),
+        (vec!["a/b"], "a/b.svg"),
+        (vec![".hidden"], ".hidden.svg"),
+        (vec!["results"], "results.json"),
+        (vec!["a", "b", "a"], "a.svg"),
+    ] {
+        let files: Vec<FigureFile> = stems.iter().map(|s| fig(s)).collect();
+        match place(&files) {
+            Err(ReportError::FileName { name, .. }) => assert_eq!(name, bad, "{stems:?}"),
+            other => panic!("{stems:?}: {other:?}"),
+        }
+    }
+    let files = [fig("fig-6"), fig("fig-6-pz")];
+    let placed = place(&files).unwrap();
+    let dir = Path::new("/r");
+    assert_eq!(placed[1].svg_path(dir), Path::new("/r/fig-6-pz.svg"));
+}

@@ -236,8 +236,8 @@ pub fn context(r: &AtlasResults) -> AtlasContext {
 /// Writes the atlas report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &AtlasResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
-    super::check_files(figures.iter().map(|(f, _)| f))?;
-    for (file, fig) in &figures {
+    let placed = super::place(figures.iter().map(|(f, _)| f))?;
+    for ((_, fig), file) in figures.iter().zip(&placed) {
         draw(fig, file, dir)?;
     }
     write_page(dir, "atlas.html", &context)?;
@@ -678,8 +678,8 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
 }
 
 /// Draws one figure and writes its data beside it.
-fn draw(fig: &Figure, file: &FigureFile, dir: &Path) -> Result<(), ReportError> {
-    let svg = dir.join(&file.file);
+fn draw(fig: &Figure, file: &super::Placed, dir: &Path) -> Result<(), ReportError> {
+    let svg = file.svg_path(dir);
     match fig {
         Figure::Map(d) => {
             figures::zero_map_figure(d, &svg)?;

@@ -63,12 +63,48 @@ pub fn is_plain_file_name(name: &str) -> bool {
         && !name.chars().any(char::is_control)
 }
 
-/// Checks the files a report is about to write, before the first is written: plain names
-/// only, none twice, none that is [`RESERVED_FILES`].
-pub fn check_files<'a>(files: impl IntoIterator<Item = &'a FigureFile>) -> Result<(), ReportError> {
+/// A file name inside a report folder, made only by [`place`]: it cannot hold a separator,
+/// `.` or `..`, a leading dot or a control character, is none of [`RESERVED_FILES`], and no
+/// other figure of the same report has it. Joined to the report folder it stays inside it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FileName(String);
+
+impl FileName {
+    /// The name.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+/// A figure whose two files were claimed by [`place`]: the only way a report writes a
+/// figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Placed {
+    svg: FileName,
+    data: FileName,
+}
+
+impl Placed {
+    /// The path of the figure's SVG in `dir`.
+    pub fn svg_path(&self, dir: &Path) -> PathBuf {
+        dir.join(self.svg.as_str())
+    }
+
+    /// Writes the data beside the figure.
+    fn write_data<T: Serialize>(&self, dir: &Path, data: &T) -> Result<(), ReportError> {
+        Ok(store::write_data(data, &dir.join(self.data.as_str()))?)
+    }
+}
+
+/// Claims the files a report is about to write, before the first is written: plain names
+/// only, none twice, none that is [`RESERVED_FILES`]; the placed figures, in order.
+pub fn place<'a>(
+    files: impl IntoIterator<Item = &'a FigureFile>,
+) -> Result<Vec<Placed>, ReportError> {
     let mut seen: std::collections::HashSet<&str> = RESERVED_FILES.into_iter().collect();
+    let mut placed = Vec::new();
     for f in files {
-        for name in [f.file.as_str(), f.data.as_str()] {
+        let mut claim = |name: &'a str| -> Result<FileName, ReportError> {
             let bad = |reason: &str| ReportError::FileName {
                 name: crate::error::printable(&name.chars().take(80).collect::<String>()),
                 reason: reason.into(),
@@ -83,9 +119,14 @@ pub fn check_files<'a>(files: impl IntoIterator<Item = &'a FigureFile>) -> Resul
                     "would be written twice: two figures (or a figure and a file of the report) share a name",
                 ));
             }
-        }
+            Ok(FileName(name.to_string()))
+        };
+        placed.push(Placed {
+            svg: claim(&f.file)?,
+            data: claim(&f.data)?,
+        });
     }
-    Ok(())
+    Ok(placed)
 }
 
 /// The templates, compiled into the binary from `templates/`.
@@ -144,11 +185,6 @@ impl FigureFile {
             width: size.0,
             height: size.1,
         }
-    }
-
-    /// Writes the data beside the figure.
-    fn write_data<T: Serialize>(&self, dir: &Path, data: &T) -> Result<(), ReportError> {
-        Ok(store::write_data(data, &dir.join(&self.data))?)
     }
 }
 

@@ -491,8 +491,8 @@ pub fn context(r: &PaperResults) -> PaperContext {
 /// Writes the paper report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &PaperResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
-    super::check_files(figures.iter().map(|(f, _)| f))?;
-    for (file, fig) in &figures {
+    let placed = super::place(figures.iter().map(|(f, _)| f))?;
+    for ((_, fig), file) in figures.iter().zip(&placed) {
         draw(fig, file, dir)?;
     }
     write_page(dir, "paper.html", &context)?;
@@ -1531,8 +1531,8 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
 }
 
 /// Draws one figure and writes its data beside it.
-fn draw(fig: &Figure, file: &FigureFile, dir: &Path) -> Result<(), ReportError> {
-    let svg = dir.join(&file.file);
+fn draw(fig: &Figure, file: &super::Placed, dir: &Path) -> Result<(), ReportError> {
+    let svg = file.svg_path(dir);
     match fig {
         Figure::FinForcing(d) => {
             figures::fin_forcing_figure(d, &svg)?;

@@ -82,9 +82,9 @@ pub fn context(r: &RobustnessResults) -> RobustnessContext {
 /// Writes the report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &RobustnessResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
-    super::check_files(figures.iter().map(|(f, _)| f))?;
-    for (file, fig) in &figures {
-        let svg = dir.join(&file.file);
+    let placed = super::place(figures.iter().map(|(f, _)| f))?;
+    for ((_, fig), file) in figures.iter().zip(&placed) {
+        let svg = file.svg_path(dir);
         match fig {
             Figure::Tuning(d) => {
                 figures::tuning_figure(d, &svg)?;
