@@ -42,6 +42,49 @@ fn atlas_study_runs_and_writes_its_report() {
     assert_sources_exist(&html, &dir.path().join("a"));
     let svg = std::fs::read_to_string(dir.path().join("a/map-ns4.svg")).unwrap();
     assert!(svg.contains("fin position d_cg [m]") && svg.contains("max |z|"));
+    // The paper's points are drawn only where they are: at n_s = 4, inside the range (the
+    // 0.15 m points lie beyond its d_cg = 0.1 m edge), and the text says so.
+    let map = |ns: u32| -> bauv::figures::ZeroMapData {
+        serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(format!("a/map-ns{ns}.json"))).unwrap(),
+        )
+        .unwrap()
+    };
+    assert!(map(1).points.is_empty());
+    let mut drawn = map(4).points;
+    drawn.sort_by(|a, b| a[1].total_cmp(&b[1]));
+    assert_eq!(drawn, vec![[0.0, 6.0], [0.0, 8.0]]);
+    assert!(
+        map(4).points_label.contains("8 Hz, d_cg = 0 m") && !map(4).points_label.contains("0.15")
+    );
+    let ctx = bauv::report::atlas::context(r);
+    assert_eq!(
+        ctx.triangles,
+        "The triangles are those of the paper's design points (all at n_s = 4) that lie in a map: 2 on the n_s = 4 map."
+    );
+    // The answer covers both sides of the cg, counted from the map.
+    for (m, answer) in r.maps.iter().zip(&ctx.answer) {
+        let aft_mp = (0..r.freq.len())
+            .flat_map(|i| (0..r.d_cg.len()).map(move |j| (i, j)))
+            .filter(|&(i, j)| r.d_cg[j] < 0.0 && m.max_modulus[i][j] < 1.0)
+            .count();
+        let aft = r.freq.len() * r.d_cg.iter().filter(|d| **d < 0.0).count();
+        assert!(
+            answer.contains("with the fins aft of the cg (d_cg < 0)"),
+            "{answer}"
+        );
+        if aft_mp > 0 {
+            assert!(
+                answer.contains(&format!("exists at {aft_mp} of {aft} grid points")),
+                "{answer}"
+            );
+        } else {
+            assert!(
+                answer.contains("(d_cg < 0) no grid point is minimum phase"),
+                "{answer}"
+            );
+        }
+    }
     // The gains figure is as tall as its panels need.
     let gains = w
         .figures

@@ -837,3 +837,139 @@ fn a_bad_output_feedback_block_is_refused_with_its_path() {
         assert_eq!(e.lines().count(), 1, "{e}");
     }
 }
+
+/// The committed paper results.
+fn committed_paper() -> bauv::studies::paper::PaperResults {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper/results.json");
+    let r: Results = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    match r {
+        Results::Paper(r) => *r,
+        other => panic!("not a paper study: {}", other.name()),
+    }
+}
+
+/// Each finding sentence is derived from the results it describes: on the committed study it
+/// states the paper's findings; where a premise is false (zeros edited away from the paper's,
+/// a point made minimum phase, no claim evaluated, one case aft of the cg) the sentence
+/// changes or is left out.
+#[test]
+fn the_findings_follow_the_results_they_describe() {
+    use bauv::report::findings::{claims_summary, positions_sentence, summary_heading, zeros_note};
+    let r = committed_paper();
+    let note = zeros_note(&r);
+    assert!(note.starts_with("At 6 Hz the zeros agree with the paper to four decimals. The 8 Hz zeros printed in the paper (0.0965, −1.5548 at d_cg = 0; 1.48, −0.75 at d_cg = 0.15 m) are not reproduced"), "{note}");
+    assert!(note.ends_with("by the usual definition (every zero strictly inside) every case here is nonminimum phase."), "{note}");
+    assert_eq!(summary_heading(&r), "Summary: the eight cases");
+    assert_eq!(
+        positions_sentence(&r),
+        "The cases here have the fins at the cg (d_cg = 0) and forward of the cg (d_cg = 0.15 m)."
+    );
+    // The 6 Hz printed zeros moved: no longer "agree", the gap quoted from the results.
+    let mut e = r.clone();
+    for c in e
+        .cases
+        .iter_mut()
+        .filter(|c| c.spec.freq == 6.0 && c.spec.d_cg == 0.0)
+    {
+        c.spec.paper_zeros = vec![-1.6, 0.03];
+        c.paper_zero_error = Some(0.0813);
+    }
+    let note = zeros_note(&e);
+    assert!(!note.contains("At 6 Hz the zeros agree"), "{note}");
+    assert!(
+        note.contains(
+            "At 6 Hz the zeros differ from those the paper prints by up to 0.0813 (d_cg = 0 m)."
+        ),
+        "{note}"
+    );
+    // A point made minimum phase: the count follows.
+    for c in e
+        .cases
+        .iter_mut()
+        .filter(|c| c.spec.freq == 6.0 && c.spec.d_cg == 0.15)
+    {
+        c.design.nonminimum_phase = false;
+    }
+    assert!(zeros_note(&e).ends_with("three of the four design points here are nonminimum phase."));
+    // No paper zeros at all: nothing is compared, nothing about the paper is said.
+    for c in e.cases.iter_mut() {
+        c.spec.paper_zeros.clear();
+        c.paper_zero_error = None;
+    }
+    let note = zeros_note(&e);
+    assert!(!note.contains("paper"), "{note}");
+    // Claims: none evaluated, one of each kind, all of them.
+    assert_eq!(
+        claims_summary(&[], 75),
+        "None of the paper's statements of Secs. 6 and 7 can be checked on this study: each of the 75 rows needs a case it does not simulate."
+    );
+    let full = claims_summary(&r.claims, r.claims_left_out);
+    assert!(
+        full.starts_with("Every statement of Secs. 6 and 7 is checked"),
+        "{full}"
+    );
+    use bauv::studies::claims::Kind;
+    let one_reason: Vec<_> = r
+        .claims
+        .iter()
+        .filter(|c| c.kind == Kind::Reason)
+        .take(1)
+        .cloned()
+        .collect();
+    let s = claims_summary(&one_reason, 1);
+    assert!(
+        s.starts_with(
+            "No statement of Secs. 6 and 7 is checked on its own here (1 row is left out"
+        ),
+        "{s}"
+    );
+    assert!(
+        s.contains(if one_reason[0].holds {
+            "The one reason the paper gives for an effect matches"
+        } else {
+            "The one reason the paper gives for an effect does not match"
+        }),
+        "{s}"
+    );
+    assert!(!s.contains("further"), "{s}");
+}
+
+/// A one-case study aft of the cg: the page says "the case", where its fins are, that it is
+/// minimum phase, and that no claim can be checked; no claims table, no tolerance policy.
+#[test]
+fn a_one_case_study_is_described_as_it_is() {
+    let s = common::study(
+        r#"{"name": "one", "kind": "paper", "sections": ["zeros", "cases", "claims"],
+            "cases": [{"name": "c6", "controller": "optimal", "freq": 6, "d_cg": -0.3, "duration": 8}]}"#,
+    );
+    let r = paper_results(&s);
+    assert!(!r.cases[0].design.nonminimum_phase);
+    let ctx = context(&r);
+    assert_eq!(ctx.summary_heading, "Summary: the case");
+    assert_eq!(
+        ctx.positions,
+        "The case here has the fins aft of the cg (d_cg = −0.3 m)."
+    );
+    assert_eq!(
+        ctx.zeros_note,
+        "By the usual definition (every zero strictly inside the unit disk) the case here is minimum phase."
+    );
+    assert!(ctx.claims.is_empty());
+    assert!(
+        ctx.claims_summary
+            .starts_with("None of the paper's statements")
+    );
+    let dir = tempfile::tempdir().unwrap();
+    bauv::write_report(&Results::Paper(Box::new(r)), &dir.path().join("one")).unwrap();
+    let html = std::fs::read_to_string(dir.path().join("one/index.html")).unwrap();
+    for absent in [
+        "eight cases",
+        "Tolerance policy",
+        "Claim ids",
+        "0 of 0",
+        "four decimals",
+        "0.15 m cases",
+    ] {
+        assert!(!html.contains(absent), "{absent}");
+    }
+}

@@ -348,3 +348,72 @@ fn a_feedback_block_runs_the_points_on_the_nominal_filter() {
         assert_eq!(e.lines().count(), 1);
     }
 }
+
+/// What the page says about the sampling, the fans and the distributions follows what was
+/// sampled and what the samples did: I_z alone is neither a Fourier vector nor the fin
+/// position; a fan without unstable samples says so; a distribution with nothing to draw for
+/// a point names it.
+#[test]
+fn the_page_describes_what_was_sampled_and_drawn() {
+    let (_, r) = robustness(r#"{"param": "iz", "distribution": "uniform", "width": 0.05}"#);
+    let ctx = bauv::report::robustness::context(&r);
+    assert!(
+        ctx.sampling.contains("A relative parameter is p₀ (1 + δ)."),
+        "{}",
+        ctx.sampling
+    );
+    for absent in ["Fourier", "fin position"] {
+        assert!(!ctx.sampling.contains(absent), "{}", ctx.sampling);
+    }
+    assert!(
+        ctx.sampling.contains("drawn again"),
+        "I_z can be rejected: {}",
+        ctx.sampling
+    );
+    let (_, f) = robustness(r#"{"param": "f_c", "distribution": "normal", "width": 0.05}"#);
+    let s = bauv::report::robustness::context(&f).sampling;
+    assert!(
+        s.contains("A Fourier vector is scaled as a whole by 1 + δ.") && !s.contains("drawn again"),
+        "{s}"
+    );
+    for (p, fan) in r.points.iter().zip(&ctx.fans) {
+        let unstable = p.fan.iter().filter(|f| !f.stable).count();
+        if unstable == 0 {
+            assert!(fan.caption.contains("(all stable)"), "{}", fan.caption);
+        } else {
+            assert!(
+                fan.caption
+                    .contains(&format!("{unstable} unstable, in red")),
+                "{}",
+                fan.caption
+            );
+        }
+    }
+    // Settling CDF: a point none of whose stable samples settled is named in the caption.
+    let k = 1;
+    let none: Vec<&str> = r
+        .points
+        .iter()
+        .filter(|p| p.cdfs[k].values.len() < 2)
+        .map(|p| p.name.as_str())
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    bauv::write_report(
+        &Results::Robustness(Box::new(r.clone())),
+        &dir.path().join("r"),
+    )
+    .unwrap();
+    let data: bauv::figures::CurvesData =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r/cdfs.json")).unwrap())
+            .unwrap();
+    let caption = &data.panels[k].caption;
+    assert!(caption.starts_with("Settling time"));
+    match none.as_slice() {
+        [] => assert_eq!(caption, "Settling time (stable, settled)"),
+        some if some.len() == r.points.len() => assert!(caption.ends_with("no sample to draw")),
+        some => assert!(
+            caption.ends_with(&format!("none for {}", some.join(", "))),
+            "{caption}"
+        ),
+    }
+}

@@ -27,8 +27,8 @@ pub struct ZeroMapData {
     pub line: Vec<[f64; 2]>,
     /// Design points to mark (d_cg \[m\], f \[Hz\]).
     pub points: Vec<[f64; 2]>,
-    /// The n_s of the marked design points.
-    pub points_n_s: u32,
+    /// The legend of the marked design points.
+    pub points_label: String,
 }
 
 /// Top of the colour scale; larger moduli are drawn in its colour and the bar says "≥".
@@ -145,33 +145,30 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
             (92, y0 - 9),
             font.clone(),
         ))?;
-        let dash: Vec<(i32, i32)> = vec![(270, y0), (282, y0)];
-        legend_area.draw(&PathElement::new(
-            dash,
-            ShapeStyle::from(BLACK).stroke_width(3),
-        ))?;
-        legend_area.draw(&PathElement::new(
-            vec![(288, y0), (300, y0)],
-            ShapeStyle::from(BLACK).stroke_width(3),
-        ))?;
-        legend_area.draw(&Text::new(
-            "unstable mode unreachable from β",
-            (308, y0 - 9),
-            font.clone(),
-        ))?;
-        legend_area.draw(
-            &(EmptyElement::at((80, y0 + 26))
-                + TriangleMarker::new((0, 0), 9, ShapeStyle::from(WHITE).filled())
-                + TriangleMarker::new((0, 0), 9, ShapeStyle::from(BLACK).stroke_width(2))),
-        )?;
-        legend_area.draw(&Text::new(
-            format!(
-                "the paper's design points (6 and 8 Hz × d_cg = 0, 0.15 m; n_s = {})",
-                map.points_n_s
-            ),
-            (92, y0 + 17),
-            font,
-        ))?;
+        if !map.line.is_empty() {
+            let dash: Vec<(i32, i32)> = vec![(270, y0), (282, y0)];
+            legend_area.draw(&PathElement::new(
+                dash,
+                ShapeStyle::from(BLACK).stroke_width(3),
+            ))?;
+            legend_area.draw(&PathElement::new(
+                vec![(288, y0), (300, y0)],
+                ShapeStyle::from(BLACK).stroke_width(3),
+            ))?;
+            legend_area.draw(&Text::new(
+                "unstable mode unreachable from β",
+                (308, y0 - 9),
+                font.clone(),
+            ))?;
+        }
+        if !map.points.is_empty() {
+            legend_area.draw(
+                &(EmptyElement::at((80, y0 + 26))
+                    + TriangleMarker::new((0, 0), 9, ShapeStyle::from(WHITE).filled())
+                    + TriangleMarker::new((0, 0), 9, ShapeStyle::from(BLACK).stroke_width(2))),
+            )?;
+            legend_area.draw(&Text::new(map.points_label.as_str(), (92, y0 + 17), font))?;
+        }
         // Colour bar for max |z| from 0 to CLIP, labelled as clipped.
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(64)

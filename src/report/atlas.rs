@@ -26,6 +26,12 @@ pub struct AtlasContext {
     pub summary: String,
     /// The atlas's answer, one sentence per n_s and one for the stabilizability line.
     pub answer: Vec<String>,
+    /// The sentence on the maps' triangles (empty when none is drawn).
+    pub triangles: String,
+    /// Whether some map draws the unreachability line.
+    pub has_line: bool,
+    /// Whether some map cell reaches the top of the colour scale.
+    pub clipped: bool,
     /// Stabilizability line at the paper's design points: (point, line, distance).
     pub line_rows: Vec<Row>,
     /// One map per n_s.
@@ -141,27 +147,150 @@ fn paths(title: String, parameter: &str, trajectories: &[Trajectory]) -> Traject
 /// The zero trajectories show |z| up to this; zeros beyond are pinned at the edge.
 const ZERO_VIEW: f64 = 3.0;
 
-/// The atlas's answer in words, from the maps and the line.
-fn answer(r: &AtlasResults) -> Vec<String> {
-    let mut out: Vec<String> = r
+/// The paper's design points that a map of `n_s` draws: those at its n_s inside its range.
+fn paper_points_on(r: &AtlasResults, n_s: u32) -> Vec<&crate::studies::atlas::PaperPoint> {
+    let inside = |v: &[f64], x: f64| {
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &y| {
+                (lo.min(y), hi.max(y))
+            });
+        x >= lo - 1e-12 && x <= hi + 1e-12
+    };
+    r.paper_points
+        .iter()
+        .filter(|p| p.n_s == n_s && inside(&r.freq, p.freq_hz) && inside(&r.d_cg, p.d_cg_m))
+        .collect()
+}
+
+/// The legend of the paper's points on a map.
+fn points_label(points: &[&crate::studies::atlas::PaperPoint], n_s: u32) -> String {
+    if points.len() == crate::studies::atlas::PAPER_POINTS.len() {
+        format!("the paper's design points (6 and 8 Hz × d_cg = 0, 0.15 m; n_s = {n_s})")
+    } else {
+        format!(
+            "the paper's design points in this map ({}; n_s = {n_s})",
+            points
+                .iter()
+                .map(|p| format!(
+                    "{} Hz, d_cg = {} m",
+                    p.freq_hz,
+                    super::format::short(p.d_cg_m)
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )
+    }
+}
+
+/// The sentence about the triangles, from what the maps draw (empty when none is drawn).
+fn triangles_sentence(r: &AtlasResults) -> String {
+    let drawn: Vec<(u32, usize)> = r
         .maps
         .iter()
-        .map(|m| match (m.forward_minimum_phase_freq, m.forward_minimum_phase_max_d_cg) {
-            (Some([lo, hi]), Some(d)) => format!(
-                "n_s = {}: with the fins at or forward of the cg (d_cg ≥ 0) a minimum-phase design exists at {} of {} grid points, for f from {} to {} Hz and d_cg up to {} m.",
-                m.n_s,
-                m.forward_minimum_phase,
-                m.forward_cells,
-                num(lo, 2),
-                num(hi, 2),
-                num(d, 3)
-            ),
-            _ => format!(
-                "n_s = {}: with the fins at or forward of the cg (d_cg ≥ 0) no grid point is minimum phase.",
-                m.n_s
-            ),
-        })
+        .map(|m| (m.n_s, paper_points_on(r, m.n_s).len()))
+        .filter(|(_, n)| *n > 0)
         .collect();
+    match drawn.as_slice() {
+        [] => String::new(),
+        [(4, n)] if *n == crate::studies::atlas::PAPER_POINTS.len() => {
+            "The triangles are the paper's four design points.".into()
+        }
+        _ => format!(
+            "The triangles are those of the paper's design points (all at n_s = 4) that lie in a map: {}.",
+            drawn
+                .iter()
+                .map(|(ns, n)| format!("{n} on the n_s = {ns} map"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// The settling panel's caption, saying which n_s do not settle (a point the panel cannot
+/// draw).
+fn settling_caption(n_s: &[u32], settling: &[Option<f64>]) -> String {
+    let missing: Vec<String> = n_s
+        .iter()
+        .zip(settling)
+        .filter(|(_, s)| s.is_none())
+        .map(|(n, _)| n.to_string())
+        .collect();
+    if missing.is_empty() {
+        "Settling time (±2 %)".into()
+    } else if missing.len() == n_s.len() {
+        "Settling time (±2 %): no n_s settles within the horizon".into()
+    } else {
+        format!(
+            "Settling time (±2 %); not settled: n_s = {}",
+            missing.join(", ")
+        )
+    }
+}
+
+/// One map's line of the answer: where a minimum-phase design exists with the fins at or
+/// forward of the cg, and aft of it, over the cells the map has.
+fn map_answer(r: &AtlasResults, m: &crate::studies::atlas::ZeroMap) -> String {
+    let mut parts = Vec::new();
+    if m.forward_cells > 0 {
+        parts.push(
+            match (m.forward_minimum_phase_freq, m.forward_minimum_phase_max_d_cg) {
+                (Some([lo, hi]), Some(d)) => format!(
+                    "with the fins at or forward of the cg (d_cg ≥ 0) a minimum-phase design exists at {} of {} grid points, for f from {} to {} Hz and d_cg up to {} m",
+                    m.forward_minimum_phase,
+                    m.forward_cells,
+                    num(lo, 2),
+                    num(hi, 2),
+                    num(d, 3)
+                ),
+                _ => "with the fins at or forward of the cg (d_cg ≥ 0) no grid point is minimum phase"
+                    .into(),
+            },
+        );
+    }
+    // The cells aft of the cg, counted from the map itself.
+    let mut aft = 0;
+    let mut aft_mp: Vec<(f64, f64)> = Vec::new();
+    for (i, row) in m.max_modulus.iter().enumerate() {
+        for (j, &z) in row.iter().enumerate() {
+            let (Some(&f), Some(&d)) = (r.freq.get(i), r.d_cg.get(j)) else {
+                continue;
+            };
+            if d < 0.0 {
+                aft += 1;
+                if z < 1.0 {
+                    aft_mp.push((f, d));
+                }
+            }
+        }
+    }
+    if aft > 0 {
+        let range = |v: &mut dyn Iterator<Item = f64>| {
+            v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            })
+        };
+        parts.push(if aft_mp.is_empty() {
+            "with the fins aft of the cg (d_cg < 0) no grid point is minimum phase".into()
+        } else {
+            let (flo, fhi) = range(&mut aft_mp.iter().map(|p| p.0));
+            let (dlo, dhi) = range(&mut aft_mp.iter().map(|p| p.1));
+            format!(
+                "with the fins aft of the cg (d_cg < 0) a minimum-phase design exists at {} of {aft} grid points, for f from {} to {} Hz and d_cg from {} to {} m",
+                aft_mp.len(),
+                num(flo, 2),
+                num(fhi, 2),
+                num(dlo, 3),
+                num(dhi, 3)
+            )
+        });
+    }
+    format!("n_s = {}: {}.", m.n_s, parts.join("; "))
+}
+
+/// The atlas's answer in words, from the maps and the line.
+fn answer(r: &AtlasResults) -> Vec<String> {
+    let mut out: Vec<String> = r.maps.iter().map(|m| map_answer(r, m)).collect();
     let at = |f: f64| {
         r.maps
             .iter()
@@ -283,12 +412,11 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                         .iter()
                         .filter_map(|p| p.unreachable_d_cg_m.map(|d| [d, p.freq_hz]))
                         .collect(),
-                    points: r
-                        .paper_points
+                    points: paper_points_on(r, m.n_s)
                         .iter()
                         .map(|p| [p.d_cg_m, p.freq_hz])
                         .collect(),
-                    points_n_s: 4,
+                    points_label: points_label(&paper_points_on(r, m.n_s), m.n_s),
                 }),
             )
         })
@@ -409,7 +537,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
     };
     let tradeoff_panels = vec![
         panel(
-            "Settling time (±2 %)",
+            &settling_caption(&t.n_s, &t.settling_time),
             "time [s]",
             nscurve("settling time", &t.settling_time),
         ),
@@ -628,6 +756,16 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         title: r.title.clone(),
         figure_count: figures.len(),
         answer: answer(r),
+        triangles: triangles_sentence(r),
+        has_line: r.maps.iter().any(|m| {
+            m.stabilizability
+                .iter()
+                .any(|p| p.unreachable_d_cg_m.is_some())
+        }),
+        clipped: r
+            .maps
+            .iter()
+            .any(|m| m.max_modulus.iter().flatten().any(|z| *z >= zero_map::CLIP)),
         line_rows: r
             .paper_points
             .iter()

@@ -8,6 +8,7 @@
 //! `templates/`; [`text`] holds the terminal tables and CSV of the command line.
 
 pub mod atlas;
+pub mod findings;
 pub mod format;
 pub mod output_feedback;
 pub mod paper;

@@ -179,8 +179,12 @@ pub struct PaperContext {
     pub cfd: [Vec<Row>; 3],
     /// Zeros.
     pub zeros: Vec<ZeroRow>,
-    /// Statement about the 8 Hz zeros.
+    /// The note under the zeros table ([`super::findings::zeros_note`]).
     pub zeros_note: String,
+    /// The summary's heading.
+    pub summary_heading: String,
+    /// Where the cases have the fins, in words.
+    pub positions: String,
     /// Cases.
     pub cases: Vec<CaseContext>,
     /// Claims.
@@ -471,12 +475,21 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                     format!("{} N", num(m.max_abs_force_fin, 1))
                 }),
                 ripple,
-                claims: if failed.is_empty() {
+                claims: if mine.is_empty() {
+                    "none checked".into()
+                } else if failed.is_empty() {
                     format!("{held} of {} hold", mine.len())
                 } else {
                     format!("{held} of {} hold; fail: {}", mine.len(), failed.join(", "))
                 },
-                class: if failed.is_empty() { "holds" } else { "fails" }.into(),
+                class: if mine.is_empty() {
+                    ""
+                } else if failed.is_empty() {
+                    "holds"
+                } else {
+                    "fails"
+                }
+                .into(),
                 flags: flag_words(c, &r.claims),
             }
         })
@@ -688,10 +701,12 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         fin,
         cfd: cfd_tables(r),
         zeros: zero_rows(r),
-        zeros_note: ZEROS_NOTE.to_string(),
+        zeros_note: super::findings::zeros_note(r),
+        summary_heading: super::findings::summary_heading(r),
+        positions: super::findings::positions_sentence(r),
         cases,
         claims: r.claims.iter().map(claim_row).collect(),
-        claims_summary: claims_summary(&r.claims, r.claims_left_out),
+        claims_summary: super::findings::claims_summary(&r.claims, r.claims_left_out),
         summary: summary_rows(r),
         compare_pct: num(claims::COMPARE * 100.0, 0),
         similar_pct: num(claims::SIMILAR * 100.0, 0),
@@ -702,13 +717,6 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
     };
     (context, figures)
 }
-
-const ZEROS_NOTE: &str = "At 6 Hz the zeros agree with the paper to four decimals. The 8 Hz zeros printed in the paper \
-    (0.0965, −1.5548 at d_cg = 0; 1.48, −0.75 at d_cg = 0.15 m) are not reproduced by the paper's published \
-    Fourier vectors under any reading tried (orderings of φ, coefficient assignments, time reversal, truncation, \
-    speed, frequency); the table shows what those vectors give. The sign pattern and the side of the unit circle \
-    agree. The paper calls the d_cg = 0 model minimum phase although one zero lies outside the unit disk: by the \
-    usual definition (every zero strictly inside) every case here is nonminimum phase.";
 
 fn model_context(r: &PaperResults) -> ModelContext {
     let v = &r.model.vehicle;
@@ -1194,40 +1202,6 @@ fn claim_row(c: &ClaimResult) -> ClaimRow {
         class: class.into(),
         note: c.note.clone(),
     }
-}
-
-fn claims_summary(claims: &[ClaimResult], left_out: usize) -> String {
-    let statements: Vec<&ClaimResult> = claims
-        .iter()
-        .filter(|c| c.kind == Kind::Statement)
-        .collect();
-    let reasons: Vec<&ClaimResult> = claims.iter().filter(|c| c.kind == Kind::Reason).collect();
-    let held = |v: &[&ClaimResult]| v.iter().filter(|c| c.holds).count();
-    let missing = left_out;
-    format!(
-        "Every statement of Secs. 6 and 7 is checked, one row per measurable part: {} of {} hold in this model and {} do not{}. \
-         Of the {} reasons the paper gives for an effect, {} {} what the model shows. {} further rows separate the first, \
-         uncontrolled sample interval from the controller's and the zeros' effect.",
-        held(&statements),
-        statements.len(),
-        statements.len() - held(&statements),
-        if missing > 0 {
-            format!(" ({missing} rows are left out: they need a case this study does not simulate)")
-        } else {
-            String::new()
-        },
-        reasons.len(),
-        held(&reasons),
-        if held(&reasons) == 1 {
-            "matches"
-        } else {
-            "match"
-        },
-        claims
-            .iter()
-            .filter(|c| c.kind == Kind::Decomposition)
-            .count()
-    )
 }
 
 fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext {

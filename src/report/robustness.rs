@@ -79,6 +79,51 @@ pub fn context(r: &RobustnessResults) -> RobustnessContext {
     build(r).0
 }
 
+/// What is sampled and how, in words: only the kinds of parameter the study samples.
+fn sampling_sentence(r: &RobustnessResults) -> String {
+    use crate::robust::uncertainty::Param;
+    let params: Vec<Param> = r.uncertainty.0.iter().map(|u| u.param).collect();
+    let fourier = |p: &Param| matches!(p, Param::FC | Param::FB | Param::MC | Param::MB);
+    let mut how = Vec::new();
+    if params.iter().any(|p| !p.is_absolute() && !fourier(p)) {
+        how.push("a relative parameter is p₀ (1 + δ)");
+    }
+    if params.iter().any(fourier) {
+        how.push("a Fourier vector is scaled as a whole by 1 + δ");
+    }
+    if params.iter().any(|p| p.is_absolute()) {
+        how.push("the fin position is d_cg₀ + δ in metres");
+    }
+    let mut s = format!(
+        "{} samples per design point, seed {}; each sample's random stream depends on (seed, sample index) alone.",
+        r.samples, r.seed
+    );
+    if !how.is_empty() {
+        s.push(' ');
+        s.push_str(&super::findings::capitalize_first(&how.join("; ")));
+        s.push('.');
+    }
+    // Only the vehicle's mass and inertia terms can make a draw the model rejects.
+    let inertial = |p: &Param| {
+        matches!(
+            p,
+            Param::Mass
+                | Param::Iz
+                | Param::Xg
+                | Param::YVdot
+                | Param::YRdot
+                | Param::NVdot
+                | Param::NRdot
+        )
+    };
+    if params.iter().any(inertial) {
+        s.push_str(
+            " A draw the vehicle model rejects (mass or inertia after added mass not positive) is drawn again from the same stream.",
+        );
+    }
+    s
+}
+
 /// Writes the report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &RobustnessResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
@@ -289,7 +334,21 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         .iter()
         .enumerate()
         .map(|(k, (caption, x_desc))| Panel {
-            caption: caption.to_string(),
+            caption: {
+                let absent: Vec<&str> = r
+                    .points
+                    .iter()
+                    .filter(|p| p.cdfs.get(k).is_none_or(|c| c.values.len() < 2))
+                    .map(|p| p.name.as_str())
+                    .collect();
+                if absent.is_empty() {
+                    caption.to_string()
+                } else if absent.len() == r.points.len() {
+                    format!("{caption}: no sample to draw")
+                } else {
+                    format!("{caption}; none for {}", absent.join(", "))
+                }
+            },
             x_desc: x_desc.to_string(),
             y_desc: "fraction of samples ≤ x".into(),
             series: r
@@ -335,13 +394,17 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                 FigureFile::new(
                     &format!("fan-{}", p.name),
                     format!(
-                        "{} ({} Hz, d_cg = {} m, n_s = {}): the first {} samples under the nominal gain ({} unstable, in red, clipped at ±3 ψ*).",
+                        "{} ({} Hz, d_cg = {} m, n_s = {}): the first {} samples under the nominal gain ({}).",
                         p.name,
                         p.summary.freq,
                         p.summary.d_cg,
                         p.summary.n_s,
                         p.fan.len(),
-                        unstable
+                        if unstable == 0 {
+                            "all stable".to_string()
+                        } else {
+                            format!("{unstable} unstable, in red, clipped at ±3 ψ*")
+                        }
                     ),
                     fan::SIZE,
                 ),
@@ -497,10 +560,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         title: r.title.clone(),
         figure_count: figures.len(),
         uncertainty_rows,
-        sampling: format!(
-            "{} samples per design point, seed {}; each sample's random stream depends on (seed, sample index) alone.",
-            r.samples, r.seed
-        ),
+        sampling: sampling_sentence(r),
         stability_rows,
         quantile_rows,
         spec_rows,

@@ -1,0 +1,318 @@
+//! The sentences of the paper report that state findings, each derived from the results it
+//! describes: counts, case lists, "every"/"none" and the figures quoted come from the study's
+//! own results, and a sentence whose premise is absent (no case at the paper's point, no
+//! paper zeros, no claim evaluated) is left out.
+
+use super::format::{num, short};
+use crate::studies::claims::{ClaimResult, Kind};
+use crate::studies::paper::{CaseResult, PaperResults};
+
+/// Agreement with a printed zero: within this distance the zeros "agree to four decimals"
+/// (the rule of the zeros table).
+pub const ZERO_AGREEMENT: f64 = 5e-4;
+
+/// The zeros the paper prints at 8 Hz, n_s = 4, by d_cg: they are not reproduced by the
+/// paper's published Fourier vectors (MODEL.md).
+const PAPER_8HZ_ZEROS: [(f64, [f64; 2]); 2] = [(0.0, [0.0965, -1.5548]), (0.15, [1.48, -0.75])];
+
+/// `n` in words up to twelve, in digits beyond.
+pub fn count_words(n: usize) -> String {
+    const WORDS: [&str; 13] = [
+        "no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+        "eleven", "twelve",
+    ];
+    WORDS
+        .get(n)
+        .map_or_else(|| n.to_string(), |w| w.to_string())
+}
+
+/// The summary's heading: "Summary: the eight cases", "Summary: the case".
+pub fn summary_heading(r: &PaperResults) -> String {
+    match r.cases.len() {
+        1 => "Summary: the case".into(),
+        n => format!("Summary: the {} cases", count_words(n)),
+    }
+}
+
+/// Where the study's cases have the fins: "The cases here have the fins at the cg (d_cg = 0)
+/// and forward of the cg (d_cg = 0.15 m)."
+pub fn positions_sentence(r: &PaperResults) -> String {
+    let mut d: Vec<f64> = r.cases.iter().map(|c| c.spec.d_cg).collect();
+    d.sort_by(f64::total_cmp);
+    d.dedup();
+    let list =
+        |v: Vec<f64>| -> String { v.iter().map(|x| short(*x)).collect::<Vec<_>>().join(", ") };
+    let mut parts = Vec::new();
+    if d.contains(&0.0) {
+        parts.push("at the cg (d_cg = 0)".to_string());
+    }
+    let forward: Vec<f64> = d.iter().copied().filter(|x| *x > 0.0).collect();
+    if !forward.is_empty() {
+        parts.push(format!("forward of the cg (d_cg = {} m)", list(forward)));
+    }
+    let aft: Vec<f64> = d.iter().copied().filter(|x| *x < 0.0).collect();
+    if !aft.is_empty() {
+        parts.push(format!("aft of the cg (d_cg = {} m)", list(aft)));
+    }
+    let subject = if r.cases.len() == 1 {
+        "The case here has"
+    } else {
+        "The cases here have"
+    };
+    format!("{subject} the fins {}.", and_list(&parts))
+}
+
+/// `s` with its first letter upper-case.
+pub fn capitalize_first(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
+}
+
+/// "a", "a and b", "a, b and c".
+fn and_list(parts: &[String]) -> String {
+    match parts {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    }
+}
+
+/// Whether the case is one of the paper's 8 Hz points with the zeros the paper prints there.
+fn paper_8hz_point(c: &CaseResult) -> Option<[f64; 2]> {
+    let s = &c.spec;
+    PAPER_8HZ_ZEROS
+        .iter()
+        .find(|(d, z)| s.freq == 8.0 && s.n_s == 4 && s.d_cg == *d && s.paper_zeros == z[..])
+        .map(|(_, z)| *z)
+}
+
+/// Whether the printed zeros and the computed ones have the same signs and lie on the same
+/// sides of the unit circle, matched in order of real part.
+fn same_pattern(c: &CaseResult) -> bool {
+    let mut printed = c.spec.paper_zeros.clone();
+    let mut computed: Vec<(f64, f64)> = c.design.zeros.iter().map(|z| (z.re, z.modulus)).collect();
+    if printed.len() != computed.len() {
+        return false;
+    }
+    printed.sort_by(f64::total_cmp);
+    computed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    printed
+        .iter()
+        .zip(&computed)
+        .all(|(p, (re, m))| (p.signum() == re.signum()) && ((p.abs() > 1.0) == (*m > 1.0)))
+}
+
+/// The note under the zeros table: which frequencies agree with the paper's printed zeros,
+/// which do not (and, at the paper's 8 Hz points, that no reading of the paper's Fourier
+/// vectors gives them), whether the sign pattern holds, and how many cases are nonminimum
+/// phase by the usual definition.
+pub fn zeros_note(r: &PaperResults) -> String {
+    let mut rows: Vec<&CaseResult> = Vec::new();
+    for c in &r.cases {
+        let key = (c.spec.freq, c.spec.d_cg, c.spec.n_s);
+        if !rows
+            .iter()
+            .any(|o| (o.spec.freq, o.spec.d_cg, o.spec.n_s) == key)
+        {
+            rows.push(c);
+        }
+    }
+    let compared: Vec<&CaseResult> = rows
+        .iter()
+        .copied()
+        .filter(|c| c.paper_zero_error.is_some())
+        .collect();
+    let agrees = |c: &CaseResult| c.paper_zero_error.is_some_and(|e| e < ZERO_AGREEMENT);
+    let mut freqs: Vec<f64> = compared.iter().map(|c| c.spec.freq).collect();
+    freqs.sort_by(f64::total_cmp);
+    freqs.dedup();
+    let mut out: Vec<String> = Vec::new();
+    let at = |f: f64| compared.iter().copied().filter(move |c| c.spec.freq == f);
+    for &f in &freqs {
+        if at(f).all(agrees) {
+            out.push(format!(
+                "At {} Hz the zeros agree with the paper to four decimals.",
+                short(f)
+            ));
+        }
+    }
+    let differing: Vec<&CaseResult> = compared.iter().copied().filter(|c| !agrees(c)).collect();
+    let known: Vec<(&CaseResult, [f64; 2])> = differing
+        .iter()
+        .filter_map(|c| paper_8hz_point(c).map(|z| (*c, z)))
+        .collect();
+    for &f in &freqs {
+        let other: Vec<&CaseResult> = differing
+            .iter()
+            .copied()
+            .filter(|c| c.spec.freq == f && paper_8hz_point(c).is_none())
+            .collect();
+        if let Some(worst) = other
+            .iter()
+            .filter_map(|c| c.paper_zero_error)
+            .reduce(f64::max)
+        {
+            out.push(format!(
+                "At {} Hz the zeros differ from those the paper prints by up to {} ({}).",
+                short(f),
+                num(worst, 4),
+                other
+                    .iter()
+                    .map(|c| format!("d_cg = {} m", short(c.spec.d_cg)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+    }
+    if !known.is_empty() {
+        out.push(format!(
+            "The 8 Hz zeros printed in the paper ({}) are not reproduced by the paper's published \
+             Fourier vectors under any reading tried (orderings of φ, coefficient assignments, time \
+             reversal, truncation, speed, frequency); the table shows what those vectors give.",
+            known
+                .iter()
+                .map(|(c, z)| format!(
+                    "{} at d_cg = {}",
+                    z.iter().map(|x| short(*x)).collect::<Vec<_>>().join(", "),
+                    if c.spec.d_cg == 0.0 {
+                        "0".to_string()
+                    } else {
+                        format!("{} m", short(c.spec.d_cg))
+                    }
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        ));
+    }
+    if !differing.is_empty() {
+        let broken: Vec<&str> = differing
+            .iter()
+            .filter(|c| !same_pattern(c))
+            .map(|c| c.spec.name.as_str())
+            .collect();
+        out.push(if broken.is_empty() {
+            "The sign pattern and the side of the unit circle agree.".to_string()
+        } else {
+            format!(
+                "The sign pattern or the side of the unit circle differs for {}.",
+                broken.join(", ")
+            )
+        });
+    }
+    let nmp = rows.iter().filter(|c| c.design.nonminimum_phase).count();
+    let verdict = match (nmp, rows.len()) {
+        (0, 1) => "the case here is minimum phase".to_string(),
+        (0, _) => "no case here is nonminimum phase".to_string(),
+        (1, 1) => "the case here is nonminimum phase".to_string(),
+        (n, m) if n == m => "every case here is nonminimum phase".to_string(),
+        (n, m) => format!(
+            "{} of the {} design points here {} nonminimum phase",
+            count_words(n),
+            count_words(m),
+            if n == 1 { "is" } else { "are" }
+        ),
+    };
+    // The paper calls the d_cg = 0 model minimum phase: said where a d_cg = 0 case compared
+    // with the paper has a zero outside the unit disk.
+    let outside: Vec<usize> = compared
+        .iter()
+        .filter(|c| c.spec.d_cg == 0.0 && c.design.nonminimum_phase)
+        .map(|c| c.design.zeros.iter().filter(|z| z.modulus > 1.0).count())
+        .collect();
+    if outside.is_empty() {
+        out.push(format!(
+            "By the usual definition (every zero strictly inside the unit disk) {verdict}."
+        ));
+    } else {
+        let which = if outside.iter().all(|&n| n == 1) {
+            "one zero lies"
+        } else {
+            "zeros lie"
+        };
+        out.push(format!(
+            "The paper calls the d_cg = 0 model minimum phase although {which} outside the unit disk: \
+             by the usual definition (every zero strictly inside) {verdict}."
+        ));
+    }
+    out.join(" ")
+}
+
+/// The claims summary: how many statements hold, how many reasons match, how many rows
+/// were left out; a part with nothing to count is left out.
+pub fn claims_summary(claims: &[ClaimResult], left_out: usize) -> String {
+    let statements: Vec<&ClaimResult> = claims
+        .iter()
+        .filter(|c| c.kind == Kind::Statement)
+        .collect();
+    let reasons: Vec<&ClaimResult> = claims.iter().filter(|c| c.kind == Kind::Reason).collect();
+    let decompositions = claims
+        .iter()
+        .filter(|c| c.kind == Kind::Decomposition)
+        .count();
+    let held = |v: &[&ClaimResult]| v.iter().filter(|c| c.holds).count();
+    if claims.is_empty() {
+        return if left_out > 0 {
+            format!(
+                "None of the paper's statements of Secs. 6 and 7 can be checked on this study: each of \
+                 the {left_out} rows needs a case it does not simulate."
+            )
+        } else {
+            "No statement of the paper is checked on this study.".into()
+        };
+    }
+    let mut out = Vec::new();
+    let missing = match left_out {
+        0 => String::new(),
+        1 => " (1 row is left out: it needs a case this study does not simulate)".into(),
+        n => format!(" ({n} rows are left out: they need a case this study does not simulate)"),
+    };
+    if !statements.is_empty() {
+        out.push(format!(
+            "{}, one row per measurable part: {} of {} hold in this model and {} do not{missing}.",
+            if left_out > 0 {
+                "The statements of Secs. 6 and 7 that this study's cases can answer are checked"
+            } else {
+                "Every statement of Secs. 6 and 7 is checked"
+            },
+            held(&statements),
+            statements.len(),
+            statements.len() - held(&statements),
+        ));
+    } else {
+        out.push(format!(
+            "No statement of Secs. 6 and 7 is checked on its own here{missing}."
+        ));
+    }
+    match reasons.len() {
+        0 => {}
+        1 => out.push(format!(
+            "The one reason the paper gives for an effect {} what the model shows.",
+            if held(&reasons) == 1 {
+                "matches"
+            } else {
+                "does not match"
+            }
+        )),
+        n => out.push(format!(
+            "Of the {n} reasons the paper gives for an effect, {} {} what the model shows.",
+            held(&reasons),
+            if held(&reasons) == 1 {
+                "matches"
+            } else {
+                "match"
+            },
+        )),
+    }
+    if decompositions > 0 {
+        out.push(format!(
+            "{decompositions} further {} the first, uncontrolled sample interval from the controller's and the zeros' effect.",
+            if decompositions == 1 {
+                "row separates"
+            } else {
+                "rows separate"
+            }
+        ));
+    }
+    out.join(" ")
+}
