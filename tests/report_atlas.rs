@@ -275,3 +275,94 @@ fn a_feedback_block_maps_the_margins_with_the_filter_in_the_loop() {
         assert!(e.contains(path), "{block}: {e}");
     }
 }
+
+/// Generated atlases (random frequency and d_cg ranges, random n_s sets): each map draws only
+/// the paper's points that lie in it at its own n_s, the answer counts each side of the cg
+/// that the map has, the line is described only where drawn, and a settling panel names the
+/// n_s it cannot draw.
+#[test]
+fn generated_atlases_state_what_their_maps_show() {
+    let mut state = 0xa71a5_u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for k in 0..3 {
+        let f0 = 3.0 + (next() * 4.0).floor();
+        let f1 = f0 + 2.0 + (next() * 4.0).floor();
+        let d0 = -0.3 + 0.05 * (next() * 4.0).floor();
+        let d1 = d0 + 0.1 + 0.05 * (next() * 6.0).floor();
+        let ns = [[2, 4], [1, 3], [4, 8]][k];
+        let text = format!(
+            r#"{{"name": "a{k}", "kind": "sweep", "sweep": {{
+                "freq": {{"start": {f0}, "stop": {f1}, "count": 5}},
+                "d_cg": {{"start": {d0:.2}, "stop": {d1:.2}, "count": 5}},
+                "n_s": [{}, {}], "boundary_freq_count": 9,
+                "trajectory_freqs": [{f0}], "trajectory_dcgs": [{d0:.2}],
+                "tradeoff_freq": {f1}, "tradeoff_d_cg": {d1:.2}, "tradeoff_n_s": [1, 2, 4],
+                "duration": 8}}}}"#,
+            ns[0], ns[1]
+        );
+        let results = run_study(&common::study(&text)).unwrap();
+        let Results::Sweep(r) = &results else {
+            panic!()
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("a");
+        bauv::write_report(&results, &out).unwrap();
+        let ctx = bauv::report::atlas::context(r);
+        let tag = format!("a{k}: {text}");
+        let (flo, fhi) = (r.freq[0], *r.freq.last().unwrap());
+        let (dlo, dhi) = (r.d_cg[0], *r.d_cg.last().unwrap());
+        let mut drawn = 0;
+        for (m, answer) in r.maps.iter().zip(&ctx.answer) {
+            let data: bauv::figures::ZeroMapData = serde_json::from_str(
+                &std::fs::read_to_string(out.join(format!("map-ns{}.json", m.n_s))).unwrap(),
+            )
+            .unwrap();
+            for p in &data.points {
+                assert_eq!(m.n_s, 4, "{tag}");
+                assert!(p[0] >= dlo - 1e-9 && p[0] <= dhi + 1e-9, "{tag}: {p:?}");
+                assert!(p[1] >= flo - 1e-9 && p[1] <= fhi + 1e-9, "{tag}: {p:?}");
+            }
+            let expected = r
+                .paper_points
+                .iter()
+                .filter(|p| {
+                    p.n_s == m.n_s
+                        && (dlo - 1e-9..=dhi + 1e-9).contains(&p.d_cg_m)
+                        && (flo - 1e-9..=fhi + 1e-9).contains(&p.freq_hz)
+                })
+                .count();
+            assert_eq!(data.points.len(), expected, "{tag}");
+            drawn += expected;
+            assert_eq!(answer.contains("(d_cg ≥ 0)"), dhi >= 0.0, "{tag}: {answer}");
+            assert_eq!(answer.contains("(d_cg < 0)"), dlo < 0.0, "{tag}: {answer}");
+        }
+        assert_eq!(ctx.triangles.is_empty(), drawn == 0, "{tag}");
+        let line = r.maps.iter().any(|m| {
+            m.stabilizability
+                .iter()
+                .any(|p| p.unreachable_d_cg_m.is_some())
+        });
+        assert_eq!(ctx.has_line, line, "{tag}");
+        let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+        assert_eq!(html.contains("The dashed line is where"), line, "{tag}");
+        let trade: bauv::figures::CurvesData =
+            serde_json::from_str(&std::fs::read_to_string(out.join("tradeoff.json")).unwrap())
+                .unwrap();
+        let unsettled = r
+            .tradeoff
+            .settling_time
+            .iter()
+            .filter(|s| s.is_none())
+            .count();
+        assert_eq!(
+            trade.panels[0].caption == "Settling time (±2 %)",
+            unsettled == 0,
+            "{tag}"
+        );
+    }
+}

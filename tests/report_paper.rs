@@ -973,3 +973,139 @@ fn a_one_case_study_is_described_as_it_is() {
         assert!(!html.contains(absent), "{absent}");
     }
 }
+
+/// Generated paper studies (one to four cases, either law, random design points): the page's
+/// statements agree with its tables and results: the heading counts the cases, the fin
+/// positions are those of the cases, the minimum-phase verdict counts the design points the
+/// zeros table marks, the claims summary counts the claims table's rows, and nothing says
+/// "0 of 0", "eight" or "every case" where it does not hold.
+#[test]
+fn generated_studies_state_what_their_tables_show() {
+    use bauv::report::findings::count_words;
+    use bauv::studies::claims::Kind;
+    let mut state = 0x7ab1e_u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for k in 0..8 {
+        let n = 1 + (next() * 4.0) as usize;
+        let cases: Vec<String> = (0..n)
+            .map(|i| {
+                // Some cases at the paper's points (so that claims are judged), the rest anywhere.
+                let paper = next() < 0.4;
+                let f = if paper {
+                    [6.0, 8.0][(next() * 2.0) as usize]
+                } else {
+                    [4.0, 6.0, 8.0, 10.0][(next() * 4.0) as usize]
+                };
+                let d = if paper {
+                    ["0", "0.15"][(next() * 2.0) as usize].to_string()
+                } else {
+                    format!("{:.2}", ((next() * 12.0).floor() - 6.0) * 0.05)
+                };
+                let ns = if paper { 4 } else { [2, 4][(next() * 2.0) as usize] };
+                let law = if next() < 0.6 { "optimal" } else { "inverse" };
+                let zeros = if next() < 0.4 { r#", "paper_zeros": [0.5, -1.2]"# } else { "" };
+                format!(
+                    r#"{{"name": "c{i}", "controller": "{law}", "freq": {f}, "d_cg": {d}, "n_s": {ns}, "duration": 12{zeros}}}"#
+                )
+            })
+            .collect();
+        let text = format!(
+            r#"{{"name": "g{k}", "kind": "paper", "simulation": {{"points_per_period": 10}},
+                "sections": ["zeros", "cases", "claims"], "cases": [{}]}}"#,
+            cases.join(",")
+        );
+        let r = paper_results(&common::study(&text));
+        let ctx = context(&r);
+        let tag = format!("g{k}: {text}");
+        assert_eq!(
+            ctx.summary_heading,
+            if n == 1 {
+                "Summary: the case".to_string()
+            } else {
+                format!("Summary: the {} cases", count_words(n))
+            },
+            "{tag}"
+        );
+        assert_eq!(ctx.summary.len(), n, "{tag}");
+        for c in &r.cases {
+            let d = bauv::report::format::short(c.spec.d_cg);
+            assert!(
+                ctx.positions.contains(&d),
+                "{tag}: {} lacks {d}",
+                ctx.positions
+            );
+        }
+        // The verdict counts the zeros table's rows.
+        let rows = ctx.zeros.len();
+        let nmp = ctx
+            .zeros
+            .iter()
+            .filter(|z| z.verdict == "nonminimum phase")
+            .count();
+        let want = match (nmp, rows) {
+            (0, 1) => "the case here is minimum phase".to_string(),
+            (0, _) => "no case here is nonminimum phase".to_string(),
+            (1, 1) => "the case here is nonminimum phase".to_string(),
+            (a, b) if a == b => "every case here is nonminimum phase".to_string(),
+            (a, b) => format!(
+                "{} of the {} design points here",
+                count_words(a),
+                count_words(b)
+            ),
+        };
+        assert!(ctx.zeros_note.contains(&want), "{tag}: {}", ctx.zeros_note);
+        // Agreement sentences only for frequencies the table compares with the paper.
+        for f in [4.0, 6.0, 8.0, 10.0] {
+            let compared = r
+                .cases
+                .iter()
+                .any(|c| c.spec.freq == f && !c.spec.paper_zeros.is_empty());
+            let said = ctx.zeros_note.contains(&format!("At {f} Hz"));
+            assert_eq!(compared, said, "{tag}: {}", ctx.zeros_note);
+        }
+        // The claims summary counts the claims table.
+        let statements: Vec<_> = r
+            .claims
+            .iter()
+            .filter(|c| c.kind == Kind::Statement)
+            .collect();
+        assert_eq!(ctx.claims.len(), r.claims.len());
+        if statements.is_empty() {
+            assert!(
+                !ctx.claims_summary.contains(" hold in this model"),
+                "{tag}: {}",
+                ctx.claims_summary
+            );
+        } else {
+            let held = statements.iter().filter(|c| c.holds).count();
+            assert!(
+                ctx.claims_summary
+                    .contains(&format!("{held} of {} hold", statements.len())),
+                "{tag}: {}",
+                ctx.claims_summary
+            );
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("r");
+        bauv::write_report(&Results::Paper(Box::new(r.clone())), &out).unwrap();
+        let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+        assert_sources_exist(&html, &out);
+        assert!(!html.contains("0 of 0"), "{tag}");
+        if n != 8 {
+            assert!(!html.contains("eight cases"), "{tag}");
+        }
+        assert_eq!(
+            html.contains("Tolerance policy"),
+            !r.claims.is_empty(),
+            "{tag}"
+        );
+        for bad in ["NaN", "inf°"] {
+            assert!(!html.contains(bad), "{tag}: {bad}");
+        }
+    }
+}
