@@ -417,3 +417,71 @@ fn the_page_describes_what_was_sampled_and_drawn() {
         ),
     }
 }
+
+/// The verdicts at the top follow the stated rule on each point's own numbers: robust when
+/// the lower 95 % bounds of P(stable) and P(all specs) reach 95 %; a spec the nominal vehicle
+/// misses is said to fail without uncertainty; a change is suggested only toward a robust
+/// point of the study that differs in one coordinate.
+#[test]
+fn the_verdicts_follow_the_rule_on_each_point() {
+    use bauv::report::robustness::{ROBUST_PROBABILITY, verdicts};
+    let (_, r) = robustness(
+        r#"{"param": "n_v", "distribution": "uniform", "width": 0.2}, {"param": "y_v", "distribution": "uniform", "width": 0.2}"#,
+    );
+    let v = verdicts(&r);
+    let robust: Vec<bool> = r
+        .points
+        .iter()
+        .map(|p| {
+            let s = &p.summary;
+            s.stable_ci95[0] >= ROBUST_PROBABILITY
+                && s.all_specs
+                    .as_ref()
+                    .is_none_or(|a| a.ci95[0] >= ROBUST_PROBABILITY)
+        })
+        .collect();
+    for ((p, line), robust) in r.points.iter().zip(&v).zip(&robust) {
+        let s = &p.summary;
+        assert!(line.starts_with(&format!("{} (", p.name)), "{line}");
+        assert!(
+            line.contains(if *robust {
+                ") is robust:"
+            } else {
+                ") is not robust:"
+            }),
+            "{line}"
+        );
+        assert!(line.contains(&format!(
+            "stable in {} of {} samples",
+            s.stable_count, s.samples
+        )));
+        let nominal_fails = s
+            .specs
+            .iter()
+            .any(|o| s.nominal.stable && !s.nominal.meets(&o.spec));
+        assert_eq!(
+            line.contains("even the nominal vehicle fails"),
+            nominal_fails,
+            "{line}"
+        );
+    }
+    // Points a (8 Hz, 0 m) and b (6 Hz, 0.15 m) differ in two coordinates: no suggestion.
+    assert!(v.iter().all(|l| !l.starts_with("For ")), "{v:?}");
+    // One point made robust, the other not and one coordinate apart: the non-robust point
+    // is pointed at the robust one.
+    let mut e = r.clone();
+    e.points[0].summary.stable_ci95 = [0.99, 1.0];
+    e.points[0].summary.all_specs = None;
+    e.points[1].summary.stable_ci95 = [0.1, 0.3];
+    e.points[1].summary.freq = e.points[0].summary.freq;
+    let v = verdicts(&e);
+    assert!(
+        v[0].contains(") is robust:") && v[1].contains(") is not robust:"),
+        "{v:?}"
+    );
+    let want = format!(
+        "For {}: the same design with the fins at d_cg = 0 m instead of 0.15 m ({}) is robust in this study.",
+        e.points[1].name, e.points[0].name
+    );
+    assert!(v.contains(&want), "{v:?}");
+}

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{num, opt};
+use super::format::{num, opt, short};
 use super::{FigureFile, ReportError, write_page};
 use crate::figures::{
     self, BarPanel, BarsData, CurvesData, FanData, Panel, ProbabilityMapData, Series, bars, curves,
@@ -33,6 +33,8 @@ pub struct RobustnessContext {
     pub uncertainty_rows: Vec<Row>,
     /// Samples and seed.
     pub sampling: String,
+    /// One verdict per design point, and which fares best ([`verdicts`]).
+    pub verdicts: Vec<String>,
     /// Per point: stability, nonminimum phase, redraws.
     pub stability_rows: Vec<Row>,
     /// Per point and figure: nominal and quantiles.
@@ -77,6 +79,170 @@ enum Figure {
 /// The template context of the robustness report.
 pub fn context(r: &RobustnessResults) -> RobustnessContext {
     build(r).0
+}
+
+/// The rule of the verdicts: a design is robust when the lower end of the 95 % interval of
+/// P(stable), and of P(all specs) where there are specs, reaches this.
+pub const ROBUST_PROBABILITY: f64 = 0.95;
+
+/// One verdict per design point, in words, from its summary: robust or not by
+/// [`ROBUST_PROBABILITY`], why not (unstable samples, specs that fail, even on the nominal
+/// vehicle), the parameter that moves the margin most and the worst case found; then which
+/// point of the study fares best when some are not robust.
+pub fn verdicts(r: &RobustnessResults) -> Vec<String> {
+    let pct = |x: f64| format!("{} %", num(100.0 * x, 1));
+    let mut out = Vec::new();
+    let mut robust_points = Vec::new();
+    for p in &r.points {
+        let s = &p.summary;
+        let stable_ok = s.stable_ci95[0] >= ROBUST_PROBABILITY;
+        let specs_ok = s
+            .all_specs
+            .as_ref()
+            .is_none_or(|a| a.ci95[0] >= ROBUST_PROBABILITY);
+        let robust = stable_ok && specs_ok;
+        if robust {
+            robust_points.push(p.name.as_str());
+        }
+        let mut parts = vec![format!(
+            "{} ({} Hz, d_cg = {} m, n_s = {}) is {}: stable in {} of {} samples (P(stable) {}, 95 % interval {} to {})",
+            p.name,
+            s.freq,
+            short(s.d_cg),
+            s.n_s,
+            if robust { "robust" } else { "not robust" },
+            s.stable_count,
+            s.samples,
+            pct(s.stable_fraction),
+            pct(s.stable_ci95[0]),
+            pct(s.stable_ci95[1]),
+        )];
+        if !s.nominal.stable {
+            parts.push("the nominal design itself is unstable".into());
+        }
+        if let Some(a) = &s.all_specs {
+            parts.push(format!(
+                "every spec holds in {} of {} (95 % interval {} to {})",
+                a.count,
+                a.of,
+                pct(a.ci95[0]),
+                pct(a.ci95[1])
+            ));
+        }
+        let nominal_fails: Vec<String> = s
+            .specs
+            .iter()
+            .filter(|o| s.nominal.stable && !s.nominal.meets(&o.spec))
+            .map(|o| {
+                let f = o.spec.figure;
+                let (name, unit) = figure_words(f);
+                let value = s.nominal.value(f).map_or(
+                    if f == SpecFigure::SettlingS {
+                        "not settled".to_string()
+                    } else {
+                        "none".to_string()
+                    },
+                    |v| format!("{}{unit}", num(v, 3)),
+                );
+                format!(
+                    "{name} {} {}{unit} (nominal: {value})",
+                    if f.is_lower_bound() { "≥" } else { "≤" },
+                    o.spec.bound
+                )
+            })
+            .collect();
+        if !nominal_fails.is_empty() {
+            parts.push(format!(
+                "even the nominal vehicle fails {}: no uncertainty is needed to miss {}",
+                nominal_fails.join(" and "),
+                if nominal_fails.len() == 1 {
+                    "it"
+                } else {
+                    "them"
+                }
+            ));
+        }
+        if !robust {
+            let weakest = s
+                .specs
+                .iter()
+                .filter(|o| o.holds.ci95[0] < ROBUST_PROBABILITY)
+                .min_by(|a, b| a.holds.fraction.total_cmp(&b.holds.fraction));
+            if let Some(o) = weakest {
+                let (name, unit) = figure_words(o.spec.figure);
+                parts.push(format!(
+                    "the spec met least often is {name} {} {}{unit} ({})",
+                    if o.spec.figure.is_lower_bound() {
+                        "≥"
+                    } else {
+                        "≤"
+                    },
+                    o.spec.bound,
+                    pct(o.holds.fraction)
+                ));
+            }
+            if s.stable_count < s.samples
+                && let Some(top) = s
+                    .sensitivity
+                    .iter()
+                    .filter(|x| x.spearman.is_finite())
+                    .max_by(|a, b| a.spearman.abs().total_cmp(&b.spearman.abs()))
+            {
+                parts.push(format!(
+                    "the stability margin falls most as {} {} (Spearman {})",
+                    symbol(top.param),
+                    if top.spearman < 0.0 { "rises" } else { "falls" },
+                    num(top.spearman, 2)
+                ));
+            }
+            if let Some(w) = &s.worst_found
+                && !w.point.figures.stable
+            {
+                parts.push(format!(
+                    "the worst case found inside the box has spectral radius {} (its offsets in the worst-case table)",
+                    num(w.point.figures.spectral_radius, 3)
+                ));
+            }
+        }
+        out.push(format!("{}.", parts.join("; ")));
+    }
+    // What to change: a robust point of the study that differs in one coordinate.
+    if !robust_points.is_empty() && robust_points.len() < r.points.len() {
+        for p in r
+            .points
+            .iter()
+            .filter(|p| !robust_points.contains(&p.name.as_str()))
+        {
+            let s = &p.summary;
+            let robust = r
+                .points
+                .iter()
+                .filter(|q| robust_points.contains(&q.name.as_str()));
+            let same = |q: &&crate::studies::robustness::PointResults| {
+                let t = &q.summary;
+                (t.freq == s.freq) as u8 + (t.d_cg == s.d_cg) as u8 + (t.n_s == s.n_s) as u8 == 2
+            };
+            if let Some(q) = robust.clone().find(same) {
+                let t = &q.summary;
+                let change = if t.d_cg != s.d_cg {
+                    format!(
+                        "the fins at d_cg = {} m instead of {} m",
+                        short(t.d_cg),
+                        short(s.d_cg)
+                    )
+                } else if t.freq != s.freq {
+                    format!("f = {} Hz instead of {} Hz", t.freq, s.freq)
+                } else {
+                    format!("n_s = {} instead of {}", t.n_s, s.n_s)
+                };
+                out.push(format!(
+                    "For {}: the same design with {change} ({}) is robust in this study.",
+                    p.name, q.name
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// What is sampled and how, in words: only the kinds of parameter the study samples.
@@ -561,6 +727,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         figure_count: figures.len(),
         uncertainty_rows,
         sampling: sampling_sentence(r),
+        verdicts: verdicts(r),
         stability_rows,
         quantile_rows,
         spec_rows,
