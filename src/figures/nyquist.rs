@@ -20,7 +20,7 @@ use super::{
 use crate::margins::{FrequencyResponse, Margins};
 
 /// Size of a Nyquist figure \[px\].
-pub const SIZE: (u32, u32) = (640, 760);
+pub const SIZE: (u32, u32) = (960, 600);
 
 /// Half-width of the window around −1 when every mark fits in it.
 const REACH: f64 = 2.0;
@@ -133,18 +133,96 @@ fn clip(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f6
     runs
 }
 
-/// Draws the map near −1 ([`SIZE`]) to `path`.
-pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
-    // A square window about −1, wide enough for the marks (capped).
+/// A window's half-width in the zoom caption: three significant digits.
+fn reach_words(r: f64) -> String {
+    if r >= 0.01 {
+        format!("{:.3}", r)
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    } else {
+        format!("{r:.2e}").replace('-', "−")
+    }
+}
+
+/// The closest approach of the curve to −1, min |1 + L| (the reciprocal of the |S| peak on the
+/// drawn grid).
+fn closest_approach(data: &NyquistData) -> f64 {
+    data.re
+        .iter()
+        .zip(&data.im)
+        .map(|(x, y)| (x + 1.0).hypot(*y))
+        .filter(|d| d.is_finite())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Half-widths of the two windows about −1: the overview, wide enough for the marks (capped),
+/// and the zoom, a few times the curve's closest approach and the disk's reach (so that the
+/// marks that crowd −1 in the overview are told apart).
+pub fn windows(data: &NyquistData) -> (f64, f64) {
     let disk = data.disk();
-    let reach = data
+    let overview = data
         .phase_crossovers
         .iter()
         .map(|p| (p[0] + 1.0).abs())
         .chain(disk.map(|(c, r)| (c + 1.0).abs() + r))
         .fold(REACH, |m, d| m.max(1.15 * d))
         .min(4.0 * REACH);
-    let (xr, yr) = ((-1.0 - reach, -1.0 + reach), (-reach, reach));
+    let near = closest_approach(data);
+    let zoom = disk
+        .map(|(c, r)| (c + 1.0).abs() + r)
+        .into_iter()
+        .chain(near.is_finite().then_some(near))
+        .fold(0.0f64, f64::max);
+    let zoom = (2.5 * zoom).clamp(1e-9, overview);
+    (overview, zoom)
+}
+
+/// Arrowheads along the positive-frequency curve, pointing the way ω grows: at the points
+/// where the curve has run a quarter, a half and three quarters of its length inside the
+/// window; each a chevron of `size` (data units, equal aspect).
+fn arrows(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64), size: f64) -> Vec<Vec<(f64, f64)>> {
+    let inside = |p: &(f64, f64)| p.0 > x.0 && p.0 < x.1 && p.1 > y.0 && p.1 < y.1;
+    let mut length = vec![0.0];
+    for w in points.windows(2) {
+        let step = if inside(&w[0]) && inside(&w[1]) {
+            (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)
+        } else {
+            0.0
+        };
+        length.push(length.last().unwrap() + if step.is_finite() { step } else { 0.0 });
+    }
+    let total = *length.last().unwrap_or(&0.0);
+    if total <= 4.0 * size {
+        return Vec::new();
+    }
+    [0.25, 0.5, 0.75]
+        .iter()
+        .filter_map(|f| {
+            let i = length.iter().position(|l| *l >= f * total)?.max(1);
+            let (a, b) = (points[i - 1], points[i]);
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let n = dx.hypot(dy);
+            if n.is_nan() || n <= 0.0 {
+                return None;
+            }
+            let (ux, uy) = (dx / n, dy / n);
+            let back = |s: f64| {
+                (
+                    b.0 - size * ux + s * 0.6 * size * -uy,
+                    b.1 - size * uy + s * 0.6 * size * ux,
+                )
+            };
+            Some(vec![back(1.0), b, back(-1.0)])
+        })
+        .collect()
+}
+
+/// Draws the overview and the zoom on −1 ([`SIZE`]) to `path`, each with equal scales on
+/// both axes.
+pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
+    let disk = data.disk();
+    let (overview, zoom) = windows(data);
     let positive: Vec<(f64, f64)> = data
         .re
         .iter()
@@ -162,7 +240,7 @@ pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
         ));
     }
     entries.push((
-        "L(e^{jωT*}), 0 < ω ≤ π/T*".to_string(),
+        "L(e^{jωT*}), 0 < ω ≤ π/T* (arrows: ω rising)".to_string(),
         palette::HEADING,
         Kind::Line,
     ));
@@ -184,66 +262,100 @@ pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
         ));
     }
     let strip = legend_rows(&entries, fonts.tick, SIZE.0, 16) * legend_row_px(fonts.tick) + 6;
+    let title_h = fonts.title as i32 + 14;
     write_svg(path, SIZE, |root| {
         let (plot, below) = root.split_vertically(SIZE.1 - strip);
         legend_strip(&below, &entries, fonts.tick, 16)?;
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(data.title.as_str(), (FONT, fonts.caption))
-            .margin(12)
-            .margin_right(24)
-            .x_label_area_size(fonts.tick * 2 + 12)
-            .y_label_area_size(fonts.tick * 3 + 10)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
-        chart
-            .configure_mesh()
-            .max_light_lines(1)
-            .x_desc("Re L")
-            .y_desc("Im L")
-            .label_style((FONT, fonts.tick))
-            .axis_desc_style((FONT, fonts.desc))
-            .draw()?;
-        if let Some((c, r)) = disk {
-            let ring: Vec<(f64, f64)> = (0..=360)
-                .map(|i| (i as f64).to_radians())
-                .map(|t| (c + r * t.cos(), r * t.sin()))
+        let (head, plot) = plot.split_vertically(title_h);
+        head.draw(&Text::new(
+            data.title.as_str(),
+            (12, 6),
+            (FONT, fonts.title).into_font(),
+        ))?;
+        let (left, right) = plot.split_horizontally(SIZE.0 / 2);
+        let panels = [
+            (left, overview, "near −1".to_string()),
+            (right, zoom, format!("zoom on −1 (±{})", reach_words(zoom))),
+        ];
+        for (area, reach, caption) in panels {
+            let (w, h) = area.dim_in_pixel();
+            let (margin, right_margin) = (8u32, 16u32);
+            let (x_label, y_label) = (fonts.tick * 2 + 12, fonts.tick * 3 + 10);
+            let caption_h = fonts.caption + 10;
+            let pw = w.saturating_sub(margin + right_margin + y_label).max(1) as f64;
+            let ph = h.saturating_sub(2 * margin + x_label + caption_h).max(1) as f64;
+            let (xr, yr) = (
+                (-1.0 - reach, -1.0 + reach),
+                (-reach * ph / pw, reach * ph / pw),
+            );
+            let mut chart = ChartBuilder::on(&area)
+                .caption(caption.as_str(), (FONT, fonts.caption))
+                .margin(margin)
+                .margin_right(right_margin)
+                .x_label_area_size(x_label)
+                .y_label_area_size(y_label)
+                .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+            chart
+                .configure_mesh()
+                .max_light_lines(1)
+                .x_labels(5)
+                .y_labels(7)
+                .x_desc("Re L")
+                .y_desc("Im L")
+                .label_style((FONT, fonts.tick))
+                .axis_desc_style((FONT, fonts.desc))
+                .draw()?;
+            if let Some((c, r)) = disk {
+                let ring: Vec<(f64, f64)> = (0..=360)
+                    .map(|i| (i as f64).to_radians())
+                    .map(|t| (c + r * t.cos(), r * t.sin()))
+                    .collect();
+                let fill = palette::ZERO.mix(0.15).filled();
+                for run in clip(&ring, xr, yr) {
+                    chart.draw_series(std::iter::once(Polygon::new(run.clone(), fill)))?;
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        run,
+                        ShapeStyle::from(palette::ZERO).stroke_width(1),
+                    )))?;
+                }
+            }
+            let circle: Vec<(f64, f64)> = (0..=3600)
+                .map(|i| (i as f64 / 10.0).to_radians())
+                .map(|a| (a.cos(), a.sin()))
                 .collect();
-            let fill = palette::ZERO.mix(0.15).filled();
-            chart.draw_series(std::iter::once(Polygon::new(ring.clone(), fill)))?;
-            chart.draw_series(std::iter::once(PathElement::new(
-                ring,
-                ShapeStyle::from(palette::ZERO).stroke_width(1),
-            )))?;
-        }
-        let circle: Vec<(f64, f64)> = (0..=360)
-            .map(|i| (i as f64).to_radians())
-            .map(|a| (a.cos(), a.sin()))
-            .collect();
-        for run in clip(&circle, xr, yr) {
-            chart.draw_series(DashedLineSeries::new(
-                run,
-                6,
-                4,
-                ShapeStyle::from(palette::TARGET).stroke_width(1),
-            ))?;
-        }
-        let faint = ShapeStyle::from(palette::HEADING.mix(0.45)).stroke_width(1);
-        for run in clip(&negative, xr, yr) {
-            chart.draw_series(DashedLineSeries::new(run, 5, 4, faint))?;
-        }
-        for run in clip(&positive, xr, yr) {
-            chart.draw_series(LineSeries::new(run, line_style(palette::HEADING)))?;
-        }
-        let red = ShapeStyle::from(palette::ZERO).stroke_width(2);
-        chart.draw_series(std::iter::once(Cross::new((-1.0, 0.0), 7, red)))?;
-        if let Some(p) = data.gain_crossover {
-            let g = ShapeStyle::from(palette::CLOSED_LOOP).filled();
-            chart.draw_series(std::iter::once(Circle::new((p[0], p[1]), 4, g)))?;
-        }
-        if !data.phase_crossovers.is_empty() {
+            for run in clip(&circle, xr, yr) {
+                chart.draw_series(DashedLineSeries::new(
+                    run,
+                    6,
+                    4,
+                    ShapeStyle::from(palette::TARGET).stroke_width(1),
+                ))?;
+            }
+            let faint = ShapeStyle::from(palette::HEADING.mix(0.45)).stroke_width(1);
+            for run in clip(&negative, xr, yr) {
+                chart.draw_series(DashedLineSeries::new(run, 5, 4, faint))?;
+            }
+            for run in clip(&positive, xr, yr) {
+                chart.draw_series(LineSeries::new(run, line_style(palette::HEADING)))?;
+            }
+            for a in arrows(&positive, xr, yr, 0.05 * reach) {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    a,
+                    line_style(palette::HEADING),
+                )))?;
+            }
+            let red = ShapeStyle::from(palette::ZERO).stroke_width(2);
+            chart.draw_series(std::iter::once(Cross::new((-1.0, 0.0), 7, red)))?;
+            let shown = |p: &[f64; 2]| p[0] >= xr.0 && p[0] <= xr.1 && p[1] >= yr.0 && p[1] <= yr.1;
+            if let Some(p) = data.gain_crossover.filter(shown) {
+                let g = ShapeStyle::from(palette::CLOSED_LOOP).filled();
+                chart.draw_series(std::iter::once(Circle::new((p[0], p[1]), 4, g)))?;
+            }
             let m = ShapeStyle::from(palette::BIAS).filled();
             chart.draw_series(
                 data.phase_crossovers
                     .iter()
+                    .filter(|p| shown(p))
                     .map(|p| Circle::new((p[0], p[1]), 4, m)),
             )?;
         }
@@ -282,5 +394,34 @@ mod tests {
         let (c, r) = d.disk().unwrap();
         // g_lo = 0.75/1.25 = 0.6, g_hi = 5/3.
         assert!((c - r + 5.0 / 3.0).abs() < 1e-15 && (c + r + 0.6).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_zoom_tells_apart_what_crowds_minus_one() {
+        // A curve passing 0.01 from −1, with a disk margin of 0.02.
+        let re: Vec<f64> = (0..200).map(|i| -3.0 + 0.02 * i as f64).collect();
+        let im: Vec<f64> = re.iter().map(|_| -0.01).collect();
+        let d = NyquistData {
+            title: String::new(),
+            re,
+            im,
+            disk_margin: 0.02,
+            gain_crossover: None,
+            phase_crossovers: vec![[-1.0 / 1.01, 0.0]],
+        };
+        let (overview, zoom) = windows(&d);
+        assert_eq!(overview, REACH);
+        let (c, r) = d.disk().unwrap();
+        let reach = ((c + 1.0).abs() + r).max(0.01);
+        assert!((zoom - 2.5 * reach).abs() < 1e-12, "{zoom}");
+        // Arrows point the way the curve runs, each tip on the curve.
+        let pts: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64 * 0.01, 0.0)).collect();
+        let a = arrows(&pts, (-1.0, 2.0), (-1.0, 1.0), 0.05);
+        assert_eq!(a.len(), 3);
+        for chevron in a {
+            let tip = chevron[1];
+            assert!(chevron[0].0 < tip.0 && chevron[2].0 < tip.0 && tip.1 == 0.0);
+            assert!(chevron[0].1 > 0.0 && chevron[2].1 < 0.0);
+        }
     }
 }

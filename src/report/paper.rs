@@ -1468,11 +1468,15 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
                 std::f64::consts::PI / c.sample_period_s,
             )),
         ));
+        let data = NyquistData::new(case_heading(c), resp, m);
+        let (_, zoom) = nyquist::windows(&data);
         let nyq = FigureFile::new(
             &format!("{n}-nyquist"),
             format!(
-                "{label}: Nyquist plot of the same loop near −1, with the unit circle and the disk that the disk \
-                 margin α = {} keeps L out of (gain {} to {}, phase ±{}°).",
+                "{label}: Nyquist plot of the same loop, left near −1, right zoomed on −1 (half-width {}, equal scales), \
+                 with the unit circle and the disk that the disk margin α = {} keeps L out of (gain {} to {}, phase ±{}°); \
+                 the arrows point the way ω rises.",
+                sci_num(zoom),
                 num(m.disk_margin, 3),
                 num(m.disk_gain_range.0, 3),
                 m.disk_gain_range.1.map_or("∞".into(), |g| num(g, 3)),
@@ -1480,14 +1484,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
             ),
             nyquist::SIZE,
         );
-        figures.push((
-            nyq.clone(),
-            Figure::Nyquist(NyquistData::new(
-                format!("{}, near −1", case_heading(c)),
-                resp,
-                m,
-            )),
-        ));
+        figures.push((nyq.clone(), Figure::Nyquist(data)));
         cases.push(MarginFigures {
             name: n.clone(),
             title: case_title(c),
