@@ -1109,3 +1109,47 @@ fn generated_studies_state_what_their_tables_show() {
         }
     }
 }
+
+/// The committed Bode figures draw the phase on the branch where the critical line is
+/// −180° (the phase margin measured from it) and |S|, |T| with the exact peaks of the
+/// margins table.
+#[test]
+fn bode_figures_centre_the_phase_on_minus_180_and_draw_the_sensitivities() {
+    let r = committed_paper();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper");
+    let mut checked = 0;
+    for c in &r.cases {
+        let Ok(text) = std::fs::read_to_string(dir.join(format!("{}-bode.json", c.spec.name)))
+        else {
+            continue;
+        };
+        let b: bauv::figures::BodeData = serde_json::from_str(&text).unwrap();
+        let pm = b.phase_margin.unwrap();
+        assert!(
+            pm.phase_deg > -360.0 && pm.phase_deg <= 0.0,
+            "{}: {pm:?}",
+            c.spec.name
+        );
+        assert!(
+            (pm.phase_deg + 180.0 - pm.margin_deg).abs() < 1e-6,
+            "{pm:?}"
+        );
+        let m = match c.spec.controller {
+            bauv::studies::paper::ControllerKind::Optimal => c.design.margins.as_ref(),
+            _ => c.design.inverse.margins.as_ref(),
+        }
+        .unwrap();
+        let [s, t] = b.peaks.unwrap();
+        assert!((s[1] - 20.0 * m.sensitivity_peak.log10()).abs() < 1e-9);
+        assert!((t[1] - 20.0 * m.complementary_sensitivity_peak.log10()).abs() < 1e-9);
+        assert_eq!(b.sensitivity_db.len(), b.omega_rad_s.len());
+        // |S| on the grid never exceeds the exact peak.
+        let grid = b
+            .sensitivity_db
+            .iter()
+            .fold(f64::NEG_INFINITY, |a, x| a.max(*x));
+        assert!(grid <= s[1] + 1e-9, "{grid} > {}", s[1]);
+        checked += 1;
+    }
+    assert_eq!(checked, 8);
+}

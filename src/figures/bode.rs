@@ -14,7 +14,7 @@ use super::{
 use crate::margins::{FrequencyResponse, Margins};
 
 /// Size of a Bode figure \[px\].
-pub const SIZE: (u32, u32) = (900, 800);
+pub const SIZE: (u32, u32) = (900, 1140);
 
 /// The phase margin as drawn: at the gain crossover, from the −180° line of the drawn phase
 /// branch to the phase.
@@ -56,6 +56,12 @@ pub struct BodeData {
     pub phase_margin: Option<PhaseMark>,
     /// The lower and upper gain margins that exist.
     pub gain_margins: Vec<GainMark>,
+    /// 20 log₁₀ |S| \[dB\], S = 1/(1 + L).
+    pub sensitivity_db: Vec<f64>,
+    /// 20 log₁₀ |T| \[dB\], T = L/(1 + L).
+    pub complementary_db: Vec<f64>,
+    /// The exact |S| and |T| peaks (ω \[rad/s\], dB), where the margins give them.
+    pub peaks: Option<[[f64; 2]; 2]>,
 }
 
 /// Index of the grid frequency nearest to `w` (in log ω).
@@ -105,18 +111,48 @@ impl BodeData {
             })
         })
         .collect();
+        let db = |v: &[f64]| v.iter().map(|m| 20.0 * m.log10()).collect::<Vec<f64>>();
+        let finite = |x: f64| x.is_finite() && x < 1e300;
+        let peaks = (finite(margins.sensitivity_peak)
+            && finite(margins.complementary_sensitivity_peak))
+        .then(|| {
+            [
+                [
+                    margins.sensitivity_peak_rad_s,
+                    20.0 * margins.sensitivity_peak.log10(),
+                ],
+                [
+                    margins.complementary_sensitivity_peak_rad_s,
+                    20.0 * margins.complementary_sensitivity_peak.log10(),
+                ],
+            ]
+        });
+        // The phase on the branch where the −180° line of the phase margin lies, so that the
+        // critical line is −180° (the loop's phase at the gain crossover in (−360°, 0°]).
+        let at = phase_margin.map_or_else(
+            || response.phase_deg.last().copied().unwrap_or(0.0),
+            |p| p.phase_deg,
+        );
+        let shift = if at.is_finite() {
+            -360.0 * (at / 360.0).ceil()
+        } else {
+            0.0
+        };
+        let phase_margin = phase_margin.map(|p| PhaseMark {
+            phase_deg: p.phase_deg + shift,
+            ..p
+        });
         BodeData {
             title: title.into(),
             omega_rad_s: omega.clone(),
-            magnitude_db: response
-                .magnitude
-                .iter()
-                .map(|m| 20.0 * m.log10())
-                .collect(),
-            phase_deg: response.phase_deg.clone(),
+            magnitude_db: db(&response.magnitude),
+            phase_deg: response.phase_deg.iter().map(|p| p + shift).collect(),
             nyquist_rad_s,
             phase_margin,
             gain_margins,
+            sensitivity_db: db(&response.sensitivity),
+            complementary_db: db(&response.complementary_sensitivity),
+            peaks,
         }
     }
 }
@@ -128,7 +164,8 @@ fn critical_phases(lo: f64, hi: f64) -> Vec<f64> {
     (first..=last).map(|k| 180.0 + 360.0 * k as f64).collect()
 }
 
-/// Draws the two-panel Bode figure ([`SIZE`]) to `path`.
+/// Draws the three-panel Bode figure ([`SIZE`]) to `path`: |L|, ∠L about −180° and the
+/// sensitivities |S|, |T| with their peaks.
 pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
     let pts = |y: &[f64]| -> Vec<(f64, f64)> {
         data.omega_rad_s
@@ -182,12 +219,55 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
             Kind::Line,
         ));
     }
+    let (sens, comp) = (pts(&data.sensitivity_db), pts(&data.complementary_db));
+    let peak_db: Vec<f64> = data.peaks.iter().flat_map(|p| [p[0][1], p[1][1]]).collect();
+    // Down to −40 dB: below, |S| or |T| is too small to matter for robustness.
+    let y_sens = range(
+        sens.iter()
+            .chain(&comp)
+            .map(|p| p.1)
+            .chain(peak_db)
+            .map(|v| v.max(-40.0)),
+        &[0.0],
+    );
+    let y_sens = y_sens.start.max(-40.0)..y_sens.end;
+    let mut third_entries: Vec<Entry> = Vec::new();
+    match data.peaks {
+        Some([ps, pt]) => {
+            third_entries.push((
+                format!(
+                    "|S|, peak {:.3} ({:+.2} dB) at {:.3} rad/s",
+                    10f64.powf(ps[1] / 20.0),
+                    ps[1],
+                    ps[0]
+                ),
+                palette::HEADING,
+                Kind::Line,
+            ));
+            third_entries.push((
+                format!(
+                    "|T|, peak {:.3} ({:+.2} dB) at {:.3} rad/s",
+                    10f64.powf(pt[1] / 20.0),
+                    pt[1],
+                    pt[0]
+                ),
+                palette::BIAS,
+                Kind::Line,
+            ));
+        }
+        None => {
+            third_entries.push(("|S|".to_string(), palette::HEADING, Kind::Line));
+            third_entries.push(("|T|".to_string(), palette::BIAS, Kind::Line));
+        }
+    }
     let strip_px =
         |e: &[Entry]| legend_rows(e, fonts.tick, SIZE.0, 16) * legend_row_px(fonts.tick) + 4;
     write_svg(path, SIZE, |root| {
         let (title, body) = root.split_vertically(40);
         title.titled(&data.title, (FONT, fonts.title))?;
-        let (top, bottom) = body.split_vertically((SIZE.1 - 40) / 2);
+        let panel = (SIZE.1 - 40) / 3;
+        let (top, rest) = body.split_vertically(panel);
+        let (bottom, third) = rest.split_vertically(panel);
         // Each panel: its caption, its legend, its plot.
         let top = top.titled("Magnitude |L(e^{jωT*})|", (FONT, fonts.caption))?;
         let (top_strip, top) = top.split_vertically(strip_px(&top_entries));
@@ -211,6 +291,7 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         chart
             .configure_mesh()
             .max_light_lines(1)
+            .x_labels(12)
             .x_desc("ω [rad/s]")
             .y_desc("|L| [dB]")
             .y_label_formatter(&yf)
@@ -255,6 +336,7 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         chart
             .configure_mesh()
             .max_light_lines(1)
+            .x_labels(12)
             .x_desc("ω [rad/s]")
             .y_desc("∠L [deg]")
             .y_label_formatter(&yf)
@@ -292,6 +374,56 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
                 4,
                 cross.filled(),
             )))?;
+        }
+
+        // Sensitivities.
+        let third = third.titled(
+            "Sensitivity |S| = |1/(1 + L)|, complementary |T| = |L/(1 + L)|",
+            (FONT, fonts.caption),
+        )?;
+        let (third_strip, third) = third.split_vertically(strip_px(&third_entries));
+        legend_strip(&third_strip, &third_entries, fonts.tick, 16)?;
+        let yf = tick_formatter(y_sens.end - y_sens.start);
+        let mut chart = ChartBuilder::on(&third)
+            .margin(8)
+            .margin_right(26)
+            .x_label_area_size(fonts.tick * 2 + 10)
+            .y_label_area_size(fonts.tick * 4)
+            .build_cartesian_2d((lo..hi).log_scale(), y_sens.clone())?;
+        chart
+            .configure_mesh()
+            .max_light_lines(1)
+            .x_labels(12)
+            .x_desc("ω [rad/s]")
+            .y_desc("[dB]")
+            .y_label_formatter(&yf)
+            .label_style((FONT, fonts.tick))
+            .axis_desc_style((FONT, fonts.desc))
+            .draw()?;
+        chart.draw_series(DashedLineSeries::new(
+            vec![(lo, 0.0), (hi, 0.0)],
+            6,
+            4,
+            grey,
+        ))?;
+        // Below the axis the curves are left out, not drawn along its edge.
+        for (curve, colour) in [(&sens, palette::HEADING), (&comp, palette::BIAS)] {
+            for run in curve.split(|p| p.1 < y_sens.start) {
+                if run.len() > 1 {
+                    chart.draw_series(LineSeries::new(run.to_vec(), line_style(colour)))?;
+                }
+            }
+        }
+        if let Some([ps, pt]) = data.peaks {
+            for (p, c) in [(ps, palette::HEADING), (pt, palette::BIAS)] {
+                if p[0] >= lo && p[0] <= hi {
+                    chart.draw_series(std::iter::once(Circle::new(
+                        (p[0], p[1]),
+                        4,
+                        ShapeStyle::from(c).filled(),
+                    )))?;
+                }
+            }
         }
         Ok(())
     })

@@ -1452,7 +1452,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
             &format!("{n}-bode"),
             format!(
                 "{label}: Bode plot of the {}, broken at the fin input β ({point}, T* = {} s), up to π/T* = {} rad/s; \
-                 green: the gain crossover and the phase margin; red: the gain margins at the phase crossovers.",
+                 green: the gain crossover and the phase margin; red: the gain margins at the phase crossovers; the phase is drawn on the branch where the critical line is −180°; below, |S| and |T| with their exact peaks.",
                 loop_words(c),
                 num(c.sample_period_s, 4),
                 num(std::f64::consts::PI / c.sample_period_s, 3)
