@@ -1,5 +1,7 @@
-//! A map of a probability over (d_cg, f): cells coloured from 0 (red) to 1 (blue), grey where
-//! the value does not exist.
+//! A map of a probability over (d_cg, f), grey where the value does not exist. Red is the bad
+//! end everywhere in the reports (nonminimum phase, unstable): a probability of something good
+//! (P(stable)) runs from red at 0 to blue at 1, one of something bad (P(nonminimum phase))
+//! from blue at 0 to red at 1, as the zero maps colour a zero outside the unit disk.
 
 use std::path::Path;
 
@@ -24,12 +26,16 @@ pub struct ProbabilityMapData {
     pub d_cg: Vec<f64>,
     /// The probability per (frequency, d_cg); `None` where it does not exist.
     pub probability: Vec<Vec<Option<f64>>>,
+    /// Whether the probability is of something bad (red at 1) rather than good (red at 0).
+    #[serde(default)]
+    pub high_is_bad: bool,
 }
 
-fn colour(p: Option<f64>) -> RGBColor {
+fn colour(p: Option<f64>, high_is_bad: bool) -> RGBColor {
     let Some(p) = p.filter(|p| p.is_finite()) else {
         return RGBColor(150, 150, 150);
     };
+    let p = if high_is_bad { 1.0 - p } else { p };
     let mix = |a: (f64, f64, f64), b: (f64, f64, f64), t: f64| {
         let t = t.clamp(0.0, 1.0);
         RGBColor(
@@ -62,7 +68,7 @@ pub fn probability_map_figure(map: &ProbabilityMapData, path: &Path) -> FigureRe
             for (j, &p) in row.iter().enumerate() {
                 cells.push(Rectangle::new(
                     [(de[j], fe[i]), (de[j + 1], fe[i + 1])],
-                    colour(p).filled(),
+                    colour(p, map.high_is_bad).filled(),
                 ));
             }
         }
@@ -84,7 +90,7 @@ pub fn probability_map_figure(map: &ProbabilityMapData, path: &Path) -> FigureRe
             .draw()?;
         cb.draw_series((0..50).map(|k| {
             let (a, b) = (k as f64 * 0.02, (k + 1) as f64 * 0.02);
-            Rectangle::new([(0.0, a), (1.0, b)], colour(Some(0.5 * (a + b))).filled())
+            Rectangle::new([(0.0, a), (1.0, b)], colour(Some(0.5 * (a + b)), map.high_is_bad).filled())
         }))?;
         Ok(())
     })

@@ -630,7 +630,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         Some(a) => {
             let caption = |what: &str| {
                 format!(
-                    "{what} over {} frequencies × {} fin positions, n_s = {}, {} samples per point (the same samples at every point); the LQR gain designed at each point on its nominal model.",
+                    "{what} over {} frequencies × {} fin positions, n_s = {}, {} samples per point (the same samples at every point); the LQR gain designed at each point on its nominal model. Red is the bad end, as on every map of the reports.",
                     a.freq.len(),
                     a.d_cg.len(),
                     a.n_s,
@@ -646,6 +646,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                         freq: a.freq.clone(),
                         d_cg: a.d_cg.clone(),
                         probability: a.stable.clone(),
+                        high_is_bad: false,
                     }),
                 ),
                 add(
@@ -664,6 +665,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                             .iter()
                             .map(|row| row.iter().map(|&p| Some(p)).collect())
                             .collect(),
+                        high_is_bad: true,
                     }),
                 ),
             ];
