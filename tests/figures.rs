@@ -6,6 +6,7 @@ use bauv::analysis::Cx;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use bauv::figures::Scale;
 use bauv::figures::{
     self, CurvesData, FinForcingPlot, MarginMapData, Panel, PoleZeroData, ResponseData, Series,
     TrajectoryData, ZeroPath,
@@ -316,6 +317,8 @@ fn count_axes_have_integer_ticks_and_constants_a_tight_range() {
             markers: true,
             integer_x: true,
             y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
         }],
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -411,6 +414,8 @@ fn a_probability_axis_stops_at_one() {
             markers: true,
             integer_x: false,
             y_max: Some(1.0),
+            scale: Scale::Linear,
+            reference_y: None,
         }],
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -430,4 +435,35 @@ fn a_probability_axis_stops_at_one() {
             .all(|t| *t <= 1.0),
         "{ticks:?}"
     );
+}
+
+/// The ordinate scales: a value maps to the axis and back; a logarithmic axis leaves out what
+/// it cannot draw; the committed atlas draws |z| on a log axis with |z| = 1 marked and the
+/// gains that pass through ±∞ on a symmetric log axis.
+#[test]
+fn panel_scales_round_trip_and_the_atlas_uses_them() {
+    for scale in [Scale::Linear, Scale::Log, Scale::SymLog] {
+        for v in [1e-3, 0.5, 1.0, 7.0, 145.0, 3e4] {
+            for v in [v, -v] {
+                if let Some(x) = scale.to_axis(v) {
+                    let back = scale.from_axis(x);
+                    assert!(
+                        (back - v).abs() <= 1e-12 * v.abs(),
+                        "{scale:?} {v} → {x} → {back}"
+                    );
+                }
+            }
+        }
+    }
+    assert_eq!(Scale::Log.to_axis(0.0), None);
+    assert_eq!(Scale::Log.to_axis(-2.0), None);
+    assert_eq!(Scale::SymLog.to_axis(0.0), Some(0.0));
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/zero-atlas");
+    let data: CurvesData =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("gains-dcg.json")).unwrap())
+            .unwrap();
+    let z = data.panels.last().unwrap();
+    assert_eq!((z.scale, z.reference_y), (Scale::Log, Some(1.0)));
+    assert_eq!(data.panels[0].scale, Scale::SymLog);
+    assert_eq!(data.panels[3].scale, Scale::Linear);
 }

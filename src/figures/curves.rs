@@ -89,6 +89,67 @@ pub struct Panel {
     /// The largest value the ordinate can take (a probability: 1); the axis stops there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y_max: Option<f64>,
+    /// How the ordinate is scaled.
+    #[serde(default, skip_serializing_if = "Scale::is_linear")]
+    pub scale: Scale,
+    /// A value marked by a dashed line across the panel (|z| = 1, ρ = 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_y: Option<f64>,
+}
+
+/// The scale of a panel's ordinate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scale {
+    /// Linear.
+    #[default]
+    Linear,
+    /// Logarithmic (positive values only; others are left out).
+    Log,
+    /// Symmetric logarithmic: linear within ±1, logarithmic beyond, for values of either sign
+    /// that span decades (gains that pass through ±∞).
+    SymLog,
+}
+
+impl Scale {
+    /// Whether the scale is linear.
+    pub fn is_linear(&self) -> bool {
+        *self == Scale::Linear
+    }
+
+    /// The drawn coordinate of a value (`None`: not drawable on this scale).
+    pub fn to_axis(self, v: f64) -> Option<f64> {
+        match self {
+            Scale::Linear => Some(v),
+            Scale::Log => (v > 0.0).then(|| v.log10()),
+            Scale::SymLog => Some(v.signum() * v.abs().ln_1p() / std::f64::consts::LN_10),
+        }
+        .filter(|x| x.is_finite())
+    }
+
+    /// The value at a drawn coordinate.
+    pub fn from_axis(self, x: f64) -> f64 {
+        match self {
+            Scale::Linear => x,
+            Scale::Log => 10f64.powf(x),
+            Scale::SymLog => x.signum() * (10f64.powf(x.abs()) - 1.0),
+        }
+    }
+}
+
+/// A tick label of a value on a logarithmic axis: three significant digits.
+fn log_tick(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    let s = if (1e-3..1e5).contains(&a) {
+        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.1e}")
+    };
+    s.replace('-', "−")
 }
 
 /// Draws panels of curves against a parameter, two per row ([`size`]), with one legend
@@ -120,9 +181,16 @@ pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
             } else {
                 range(xs(), &[])
             };
-            let ys = || p.series.iter().flat_map(|s| s.y.iter().copied());
-            let mut y = range(ys(), &[]);
-            if ys().all(|v| v >= 0.0) && y.start < 0.0 {
+            let scale = p.scale;
+            let ys = || {
+                p.series
+                    .iter()
+                    .flat_map(|s| s.y.iter().copied())
+                    .filter_map(move |v| scale.to_axis(v))
+            };
+            let reference = p.reference_y.and_then(|r| scale.to_axis(r));
+            let mut y = range(ys(), &reference.into_iter().collect::<Vec<_>>());
+            if scale.is_linear() && ys().all(|v| v >= 0.0) && y.start < 0.0 {
                 y.start = 0.0;
             }
             if let Some(top) = p.y_max
@@ -134,10 +202,17 @@ pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
                     y.start = top - 0.05;
                 }
             }
-            let (xf, yf) = (
+            let (xf, linear_yf) = (
                 tick_formatter(x.end - x.start),
                 tick_formatter(y.end - y.start),
             );
+            let yf = move |v: &f64| {
+                if scale.is_linear() {
+                    linear_yf(v)
+                } else {
+                    log_tick(scale.from_axis(*v))
+                }
+            };
             let count = (x.end - x.start).round() as usize;
             let mut chart = ChartBuilder::on(area)
                 .caption(&p.caption, (FONT, fonts.caption))
@@ -157,16 +232,30 @@ pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
                 mesh.x_labels(count.min(12))
                     .x_label_formatter(&integer_ticks);
             } else {
-                mesh.x_label_formatter(&xf);
+                // Few enough labels that the widest never touch (a panel is ~430 px wide).
+                mesh.x_labels(7).x_label_formatter(&xf);
             }
             mesh.draw()?;
+            if let Some(r) = reference {
+                let (a, b) = (chart.x_range().start, chart.x_range().end);
+                chart.draw_series(DashedLineSeries::new(
+                    vec![(a, r), (b, r)],
+                    6,
+                    4,
+                    ShapeStyle::from(palette::TARGET).stroke_width(1),
+                ))?;
+            }
             for s in &p.series {
                 let k = legend
                     .iter()
                     .position(|(l, _, _)| *l == s.label)
                     .unwrap_or(0);
                 let c = palette::SEQUENCE[k % palette::SEQUENCE.len()];
-                let pts = s.points();
+                let pts: Vec<(f64, f64)> = s
+                    .points()
+                    .into_iter()
+                    .filter_map(|(x, y)| scale.to_axis(y).map(|y| (x, y)))
+                    .collect();
                 chart.draw_series(LineSeries::new(pts.clone(), line_style(c)))?;
                 if p.markers {
                     chart.draw_series(

@@ -90,7 +90,10 @@ pub fn probability_map_figure(map: &ProbabilityMapData, path: &Path) -> FigureRe
             .draw()?;
         cb.draw_series((0..50).map(|k| {
             let (a, b) = (k as f64 * 0.02, (k + 1) as f64 * 0.02);
-            Rectangle::new([(0.0, a), (1.0, b)], colour(Some(0.5 * (a + b)), map.high_is_bad).filled())
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                colour(Some(0.5 * (a + b)), map.high_is_bad).filled(),
+            )
         }))?;
         Ok(())
     })

@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::format::{num, opt, sci, short};
 use super::{FigureFile, ReportError, write_page};
+use crate::figures::Scale;
 use crate::figures::{
     self, CurvesData, MarginMapData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves,
     margin_map, trajectory, zero_map,
@@ -83,9 +84,32 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
             .unzip();
         Series::new(label(t), x, y)
     };
+    // A gain that passes through ±∞ (next to the unreachability line) spans decades: its
+    // panel gets a symmetric log scale, which a gain of one size does not need.
+    let spans_decades = |k: usize| {
+        let mut v: Vec<f64> = trajectories
+            .iter()
+            .flat_map(|t| t.gain.iter().flatten().map(move |g| g[k].abs()))
+            .filter(|g| g.is_finite())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        match (v.get(v.len() / 2), v.last()) {
+            (Some(&median), Some(&max)) => max > 50.0 * median.max(1e-300),
+            _ => false,
+        }
+    };
     let mut panels: Vec<Panel> = (0..4)
         .map(|k| Panel {
-            caption: format!("LQR gain K{} ({})", k + 1, ["v", "r", "ψ", "x_I"][k]),
+            caption: format!(
+                "LQR gain K{} ({}){}",
+                k + 1,
+                ["v", "r", "ψ", "x_I"][k],
+                if spans_decades(k) {
+                    ", symmetric log scale"
+                } else {
+                    ""
+                }
+            ),
             x_desc: x_desc.into(),
             y_desc: format!("K{} [{}]", k + 1, ["rad·s/m", "s", "1", "1"][k]),
             series: trajectories
@@ -95,10 +119,16 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
             markers: false,
             integer_x: false,
             y_max: None,
+            scale: if spans_decades(k) {
+                Scale::SymLog
+            } else {
+                Scale::Linear
+            },
+            reference_y: None,
         })
         .collect();
     panels.push(Panel {
-        caption: "Closed-loop spectral radius".into(),
+        caption: "Closed-loop spectral radius (dashed: 1)".into(),
         x_desc: x_desc.into(),
         y_desc: "max |λ(A_a − B_a K)|".into(),
         series: trajectories
@@ -108,9 +138,11 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
         markers: false,
         integer_x: false,
         y_max: None,
+        scale: Scale::Linear,
+        reference_y: Some(1.0),
     });
     panels.push(Panel {
-        caption: "Largest zero modulus".into(),
+        caption: "Largest zero modulus (log scale; dashed: |z| = 1)".into(),
         x_desc: x_desc.into(),
         y_desc: "max |z|".into(),
         series: trajectories
@@ -124,6 +156,8 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
         markers: false,
         integer_x: false,
         y_max: None,
+        scale: Scale::Log,
+        reference_y: Some(1.0),
     });
     panels
 }
@@ -534,6 +568,8 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         markers: true,
         integer_x: true,
         y_max: None,
+        scale: Scale::Linear,
+        reference_y: None,
     };
     let tradeoff_panels = vec![
         panel(

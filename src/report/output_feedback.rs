@@ -8,6 +8,7 @@ use super::FigureFile;
 use super::format::{num, opt, root_list, sci};
 use crate::analysis::Cx;
 use crate::control::kalman::Measurement;
+use crate::figures::Scale;
 use crate::figures::{CurvesData, Panel, Series, curves};
 use crate::studies::output_feedback::{FeedbackCase, FeedbackLoop, OutputFeedbackResults};
 use crate::studies::paper::ControllerKind;
@@ -564,6 +565,8 @@ fn step_figure(
             markers: false,
             integer_x: false,
             y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
         },
         Panel {
             caption: "bias β, held over each T*".into(),
@@ -573,6 +576,8 @@ fn step_figure(
             markers: false,
             integer_x: false,
             y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
         },
     ];
     if psi_err.iter().any(|s| !s.x.is_empty()) {
@@ -584,6 +589,8 @@ fn step_figure(
             markers: false,
             integer_x: false,
             y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
         });
         panels.push(Panel {
             caption: "sway estimate v̂ − v at the samples".into(),
@@ -593,6 +600,8 @@ fn step_figure(
             markers: false,
             integer_x: false,
             y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
         });
     }
     let file = FigureFile::new(
@@ -680,6 +689,8 @@ fn recovery_figure(c: &FeedbackCase, t: &str) -> Option<(FigureFile, CurvesData)
             markers: true,
             integer_x: false,
             y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
         },
         Panel {
             caption: "disk margin α".into(),
@@ -689,6 +700,8 @@ fn recovery_figure(c: &FeedbackCase, t: &str) -> Option<(FigureFile, CurvesData)
             markers: true,
             integer_x: false,
             y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
         },
     ];
     let file = FigureFile::new(

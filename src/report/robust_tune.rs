@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use super::FigureFile;
 use super::format::{num, sci, short};
+use crate::figures::Scale;
 use crate::figures::{CurvesData, TuningData, tuning};
 use crate::robust::Uncertainty;
 use crate::trace::Trace;
@@ -301,6 +302,8 @@ pub fn context(
                 markers: true,
                 integer_x: false,
                 y_max: Some(1.0),
+                scale: Scale::Linear,
+                reference_y: None,
             },
             Panel {
                 caption: "P(stable)".into(),
@@ -318,6 +321,8 @@ pub fn context(
                 markers: true,
                 integer_x: false,
                 y_max: Some(1.0),
+                scale: Scale::Linear,
+                reference_y: None,
             },
         ];
         let size = crate::figures::curves::size(&panels);

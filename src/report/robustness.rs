@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::format::{num, opt, short};
 use super::{FigureFile, ReportError, write_page};
+use crate::figures::Scale;
 use crate::figures::{
     self, BarPanel, BarsData, CurvesData, FanData, Panel, ProbabilityMapData, Series, bars, curves,
     fan, probability_map,
@@ -535,6 +536,8 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
             markers: false,
             integer_x: false,
             y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
         })
         .collect();
     let cdfs = add(
