@@ -467,3 +467,20 @@ fn panel_scales_round_trip_and_the_atlas_uses_them() {
     assert_eq!(data.panels[0].scale, Scale::SymLog);
     assert_eq!(data.panels[3].scale, Scale::Linear);
 }
+
+/// A tuning figure with a settling spec marks its deadline: the committed faster-8hz tuning
+/// (settle within 4 s) draws a vertical line at t = 4 s across the headings.
+#[test]
+fn the_tuning_figure_marks_the_settling_deadline() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper/tune-faster-8hz.json");
+    let d: bauv::figures::TuningData =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let line = d.deadline.expect("a deadline");
+    assert_eq!(line.x, vec![4.0, 4.0]);
+    let top = d.heading[0]
+        .y
+        .iter()
+        .fold(f64::NEG_INFINITY, |a, b| a.max(*b));
+    assert!(line.y[0] <= 0.0 && line.y[1] >= top);
+}

@@ -26,6 +26,9 @@ pub struct TuningData {
     pub bias: [Series; 2],
     /// ±β_max when a bias limit is imposed; the legend names it once, on the upper line.
     pub bias_limit: Option<[Series; 2]>,
+    /// The settling deadline, a vertical line across the heading panel (with a settling spec).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deadline: Option<Series>,
 }
 
 impl TuningData {
@@ -37,6 +40,7 @@ impl TuningData {
         labels: [&str; 2],
         band: f64,
         bias_limit_deg: Option<f64>,
+        deadline_s: Option<f64>,
     ) -> Self {
         let t_end = tuned.t_end;
         let sp = tuned.setpoint_deg.unwrap_or(0.0);
@@ -62,6 +66,14 @@ impl TuningData {
             ],
             bias_limit: bias_limit_deg
                 .map(|b| [flat(&format!("bias limit ±{b}°"), b), flat("", -b)]),
+            deadline: deadline_s.filter(|t| t.is_finite()).map(|t| {
+                let ys = tuned.heading_deg.y.iter().chain(&reference.heading_deg.y);
+                let (lo, hi) = ys
+                    .copied()
+                    .filter(|v| v.is_finite())
+                    .fold((sp.min(0.0), sp.max(0.0)), |(a, b), v| (a.min(v), b.max(v)));
+                Series::new(format!("settle by {t} s"), vec![t, t], vec![lo, hi])
+            }),
         }
     }
 }
@@ -74,19 +86,17 @@ pub fn tuning_figure(data: &TuningData, path: &Path) -> FigureResult<()> {
         let t_end = data.heading[0].x.last().copied().unwrap_or(1.0).max(1e-9);
         let x = 0.0..t_end;
         let (left, right) = body.split_horizontally(SIZE.0 / 2);
-        panel(
-            &left,
-            "Heading",
-            x.clone(),
-            "ψ [deg]",
-            &[
-                (&data.heading[0], palette::HEADING, Kind::Line),
-                (&data.heading[1], palette::BIAS, Kind::Line),
-                (&data.band[0], palette::TARGET, Kind::Dashed),
-                (&data.band[1], palette::MODIFIED, Kind::Dashed),
-                (&data.band[2], palette::MODIFIED, Kind::Dashed),
-            ],
-        )?;
+        let mut heading = vec![
+            (&data.heading[0], palette::HEADING, Kind::Line),
+            (&data.heading[1], palette::BIAS, Kind::Line),
+            (&data.band[0], palette::TARGET, Kind::Dashed),
+            (&data.band[1], palette::MODIFIED, Kind::Dashed),
+            (&data.band[2], palette::MODIFIED, Kind::Dashed),
+        ];
+        if let Some(d) = &data.deadline {
+            heading.push((d, palette::CLOSED_LOOP, Kind::Dashed));
+        }
+        panel(&left, "Heading", x.clone(), "ψ [deg]", &heading)?;
         let mut bias = vec![
             (&data.bias[0], palette::HEADING, Kind::Line),
             (&data.bias[1], palette::BIAS, Kind::Line),

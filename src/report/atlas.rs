@@ -603,7 +603,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
             curves::size(&tradeoff_panels),
         ),
         Figure::Curves(CurvesData {
-            title: "Switching transients against intersample ripple".into(),
+            title: "The n_s trade-off: settling, bias, steady ripple and the oscillation between switches".into(),
             panels: tradeoff_panels,
         }),
     );

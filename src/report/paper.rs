@@ -650,6 +650,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                             ["tuned", "study"],
                             sp.band,
                             sp.max_bias_deg,
+                            sp.settle_s,
                         )),
                     ));
                     Some(file)

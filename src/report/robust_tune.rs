@@ -272,6 +272,7 @@ pub fn context(
                     ["robust", "nominal tune"],
                     sp.band,
                     sp.max_bias_deg,
+                    sp.settle_s,
                 )),
             ));
             Some(file)
