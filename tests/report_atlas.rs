@@ -282,13 +282,7 @@ fn a_feedback_block_maps_the_margins_with_the_filter_in_the_loop() {
 /// n_s it cannot draw.
 #[test]
 fn generated_atlases_state_what_their_maps_show() {
-    let mut state = 0xa71a5_u64;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = common::uniforms(0xa71a5_u64);
     for k in 0..3 {
         let f0 = 3.0 + (next() * 4.0).floor();
         let f1 = f0 + 2.0 + (next() * 4.0).floor();

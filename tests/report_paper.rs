@@ -716,13 +716,7 @@ fn the_output_feedback_section_states_its_committed_results() {
 /// option of the block; each renders, redraws to its bytes, and its page has no "NaN".
 #[test]
 fn generated_studies_draw_their_output_feedback_section() {
-    let mut state = 0x5eed_u64;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = common::uniforms(0x5eed_u64);
     for k in 0..4 {
         let f = 4.0 + 6.0 * next();
         let d = -0.2 + 0.4 * next();
@@ -983,13 +977,7 @@ fn a_one_case_study_is_described_as_it_is() {
 fn generated_studies_state_what_their_tables_show() {
     use bauv::report::findings::count_words;
     use bauv::studies::claims::Kind;
-    let mut state = 0x7ab1e_u64;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = common::uniforms(0x7ab1e_u64);
     for k in 0..8 {
         let n = 1 + (next() * 4.0) as usize;
         let cases: Vec<String> = (0..n)

@@ -157,6 +157,46 @@ impl BodeData {
     }
 }
 
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// A chart over log ω.
+type OmegaChart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<
+        plotters::coord::combinators::LogCoord<f64>,
+        plotters::coord::types::RangedCoordf64,
+    >,
+>;
+
+/// One panel's chart: log ω from `omega` to π/T* against `y`, with its grid and labels.
+fn omega_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    omega: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    y_desc: &str,
+    fonts: &Fonts,
+) -> Result<OmegaChart<'a, 'b>, Box<dyn std::error::Error>> {
+    let yf = tick_formatter(y.end - y.start);
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .margin_right(26)
+        .x_label_area_size(fonts.tick * 2 + 10)
+        .y_label_area_size(fonts.tick * 4)
+        .build_cartesian_2d(omega.log_scale(), y)?;
+    chart
+        .configure_mesh()
+        .max_light_lines(1)
+        .x_labels(12)
+        .x_desc("ω [rad/s]")
+        .y_desc(y_desc)
+        .y_label_formatter(&yf)
+        .label_style((FONT, fonts.tick))
+        .axis_desc_style((FONT, fonts.desc))
+        .draw()?;
+    Ok(chart)
+}
+
 /// Odd multiples of 180° within `lo..hi`.
 fn critical_phases(lo: f64, hi: f64) -> Vec<f64> {
     let first = ((lo - 180.0) / 360.0).ceil() as i64;
@@ -281,23 +321,7 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         let vertical = |w: f64, r: &std::ops::Range<f64>| vec![(w, r.start), (w, r.end)];
 
         // Magnitude.
-        let yf = tick_formatter(y_mag.end - y_mag.start);
-        let mut chart = ChartBuilder::on(&top)
-            .margin(8)
-            .margin_right(26)
-            .x_label_area_size(fonts.tick * 2 + 10)
-            .y_label_area_size(fonts.tick * 4)
-            .build_cartesian_2d((lo..hi).log_scale(), y_mag.clone())?;
-        chart
-            .configure_mesh()
-            .max_light_lines(1)
-            .x_labels(12)
-            .x_desc("ω [rad/s]")
-            .y_desc("|L| [dB]")
-            .y_label_formatter(&yf)
-            .label_style((FONT, fonts.tick))
-            .axis_desc_style((FONT, fonts.desc))
-            .draw()?;
+        let mut chart = omega_chart(&top, lo..hi, y_mag.clone(), "|L| [dB]", &fonts)?;
         chart.draw_series(DashedLineSeries::new(
             vec![(lo, 0.0), (hi, 0.0)],
             6,
@@ -326,23 +350,7 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         }
 
         // Phase.
-        let yf = tick_formatter(y_phase.end - y_phase.start);
-        let mut chart = ChartBuilder::on(&bottom)
-            .margin(8)
-            .margin_right(26)
-            .x_label_area_size(fonts.tick * 2 + 10)
-            .y_label_area_size(fonts.tick * 4)
-            .build_cartesian_2d((lo..hi).log_scale(), y_phase.clone())?;
-        chart
-            .configure_mesh()
-            .max_light_lines(1)
-            .x_labels(12)
-            .x_desc("ω [rad/s]")
-            .y_desc("∠L [deg]")
-            .y_label_formatter(&yf)
-            .label_style((FONT, fonts.tick))
-            .axis_desc_style((FONT, fonts.desc))
-            .draw()?;
+        let mut chart = omega_chart(&bottom, lo..hi, y_phase.clone(), "∠L [deg]", &fonts)?;
         for c in critical_phases(y_phase.start, y_phase.end) {
             chart.draw_series(DashedLineSeries::new(vec![(lo, c), (hi, c)], 6, 4, grey))?;
         }
@@ -383,23 +391,7 @@ pub fn bode_figure(data: &BodeData, path: &Path) -> FigureResult<()> {
         )?;
         let (third_strip, third) = third.split_vertically(strip_px(&third_entries));
         legend_strip(&third_strip, &third_entries, fonts.tick, 16)?;
-        let yf = tick_formatter(y_sens.end - y_sens.start);
-        let mut chart = ChartBuilder::on(&third)
-            .margin(8)
-            .margin_right(26)
-            .x_label_area_size(fonts.tick * 2 + 10)
-            .y_label_area_size(fonts.tick * 4)
-            .build_cartesian_2d((lo..hi).log_scale(), y_sens.clone())?;
-        chart
-            .configure_mesh()
-            .max_light_lines(1)
-            .x_labels(12)
-            .x_desc("ω [rad/s]")
-            .y_desc("[dB]")
-            .y_label_formatter(&yf)
-            .label_style((FONT, fonts.tick))
-            .axis_desc_style((FONT, fonts.desc))
-            .draw()?;
+        let mut chart = omega_chart(&third, lo..hi, y_sens.clone(), "[dB]", &fonts)?;
         chart.draw_series(DashedLineSeries::new(
             vec![(lo, 0.0), (hi, 0.0)],
             6,

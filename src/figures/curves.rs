@@ -137,21 +137,6 @@ impl Scale {
     }
 }
 
-/// A tick label of a value on a logarithmic axis: three significant digits.
-fn log_tick(v: f64) -> String {
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    let s = if (1e-3..1e5).contains(&a) {
-        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
-        format!("{v:.digits$}")
-    } else {
-        format!("{v:.1e}")
-    };
-    s.replace('-', "−")
-}
-
 /// Draws panels of curves against a parameter, two per row ([`size`]), with one legend
 /// under the title (the series of every panel share their labels and colours). A y axis of
 /// non-negative values does not go below zero.
@@ -210,7 +195,7 @@ pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
                 if scale.is_linear() {
                     linear_yf(v)
                 } else {
-                    log_tick(scale.from_axis(*v))
+                    super::significant(scale.from_axis(*v))
                 }
             };
             let count = (x.end - x.start).round() as usize;

@@ -315,6 +315,22 @@ impl Fonts {
     }
 }
 
+/// `v` with three significant digits and a true minus sign (scientific notation outside
+/// 10⁻³…10⁵): log-axis ticks and window sizes.
+pub(crate) fn significant(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    let s = if (1e-3..1e5).contains(&a) {
+        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.1e}")
+    };
+    s.replace('-', "−")
+}
+
 /// How a series is drawn, and so how its legend swatch looks.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Kind {

@@ -133,18 +133,6 @@ fn clip(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f6
     runs
 }
 
-/// A window's half-width in the zoom caption: three significant digits.
-fn reach_words(r: f64) -> String {
-    if r >= 0.01 {
-        format!("{:.3}", r)
-            .trim_end_matches('0')
-            .trim_end_matches('.')
-            .to_string()
-    } else {
-        format!("{r:.2e}").replace('-', "−")
-    }
-}
-
 /// The closest approach of the curve to −1, min |1 + L| (the reciprocal of the |S| peak on the
 /// drawn grid).
 fn closest_approach(data: &NyquistData) -> f64 {
@@ -275,7 +263,11 @@ pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
         let (left, right) = plot.split_horizontally(SIZE.0 / 2);
         let panels = [
             (left, overview, "near −1".to_string()),
-            (right, zoom, format!("zoom on −1 (±{})", reach_words(zoom))),
+            (
+                right,
+                zoom,
+                format!("zoom on −1 (±{})", super::significant(zoom)),
+            ),
         ];
         for (area, reach, caption) in panels {
             let (w, h) = area.dim_in_pixel();

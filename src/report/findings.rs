@@ -62,13 +62,6 @@ pub fn positions_sentence(r: &PaperResults) -> String {
     format!("{subject} the fins {}.", and_list(&parts))
 }
 
-/// `s` with its first letter upper-case.
-pub fn capitalize_first(s: &str) -> String {
-    let mut c = s.chars();
-    c.next()
-        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
-}
-
 /// "a", "a and b", "a, b and c".
 fn and_list(parts: &[String]) -> String {
     match parts {

@@ -16,6 +16,13 @@ pub fn num(x: f64, digits: usize) -> String {
     }
 }
 
+/// `s` with its first letter upper-case.
+pub fn capitalize(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
+}
+
 /// `x` in its shortest exact decimal form ("0.15", "−0.3"), for values that are given, not
 /// computed (grid ends, study settings).
 pub fn short(x: f64) -> String {

@@ -395,18 +395,12 @@ fn recovery_sentence(c: &FeedbackCase) -> String {
     format!(
         "Loop transfer recovery (fictitious input noise q B_d B_dᵀ in the filter): {}. {}.",
         parts.join("; "),
-        capitalize(&zeros)
+        super::format::capitalize(&zeros)
     )
 }
 
 fn list(v: &[Cx]) -> String {
     root_list(v, 4).join(", ")
-}
-
-fn capitalize(s: &str) -> String {
-    let mut c = s.chars();
-    c.next()
-        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
 }
 
 fn robust_sentence(c: &FeedbackCase) -> Option<String> {

@@ -243,12 +243,6 @@ enum Figure {
     Nyquist(NyquistData),
 }
 
-fn capitalize(s: &str) -> String {
-    let mut c = s.chars();
-    c.next()
-        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
-}
-
 /// Where the fins are, in words (d_cg positive forward).
 pub fn position_words(d_cg: f64) -> &'static str {
     if d_cg > 0.0 {
@@ -296,7 +290,7 @@ fn case_title(c: &CaseResult) -> String {
         } else {
             format!("{}: ", c.spec.figure)
         },
-        capitalize(c.spec.controller.label()),
+        super::format::capitalize(c.spec.controller.label()),
         c.spec.freq,
         c.spec.d_cg,
         position_words(c.spec.d_cg),

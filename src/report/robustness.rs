@@ -136,7 +136,7 @@ pub fn verdicts(r: &RobustnessResults) -> Vec<String> {
             .filter(|o| s.nominal.stable && !s.nominal.meets(&o.spec))
             .map(|o| {
                 let f = o.spec.figure;
-                let (name, unit) = figure_words(f);
+                let unit = figure_words(f).1;
                 let value = s.nominal.value(f).map_or(
                     if f == SpecFigure::SettlingS {
                         "not settled".to_string()
@@ -145,11 +145,7 @@ pub fn verdicts(r: &RobustnessResults) -> Vec<String> {
                     },
                     |v| format!("{}{unit}", num(v, 3)),
                 );
-                format!(
-                    "{name} {} {}{unit} (nominal: {value})",
-                    if f.is_lower_bound() { "≥" } else { "≤" },
-                    o.spec.bound
-                )
+                format!("{} (nominal: {value})", spec_words(&o.spec))
             })
             .collect();
         if !nominal_fails.is_empty() {
@@ -170,15 +166,9 @@ pub fn verdicts(r: &RobustnessResults) -> Vec<String> {
                 .filter(|o| o.holds.ci95[0] < ROBUST_PROBABILITY)
                 .min_by(|a, b| a.holds.fraction.total_cmp(&b.holds.fraction));
             if let Some(o) = weakest {
-                let (name, unit) = figure_words(o.spec.figure);
                 parts.push(format!(
-                    "the spec met least often is {name} {} {}{unit} ({})",
-                    if o.spec.figure.is_lower_bound() {
-                        "≥"
-                    } else {
-                        "≤"
-                    },
-                    o.spec.bound,
+                    "the spec met least often is {} ({})",
+                    spec_words(&o.spec),
                     pct(o.holds.fraction)
                 ));
             }
@@ -267,7 +257,7 @@ fn sampling_sentence(r: &RobustnessResults) -> String {
     );
     if !how.is_empty() {
         s.push(' ');
-        s.push_str(&super::findings::capitalize_first(&how.join("; ")));
+        s.push_str(&super::format::capitalize(&how.join("; ")));
         s.push('.');
     }
     // Only the vehicle's mass and inertia terms can make a draw the model rejects.
@@ -437,16 +427,9 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
             ]);
         }
         for o in &s.specs {
-            let f = o.spec.figure;
             spec_rows.push(vec![
                 p.name.clone(),
-                format!(
-                    "{} {} {}{}",
-                    figure_words(f).0,
-                    if f.is_lower_bound() { "≥" } else { "≤" },
-                    o.spec.bound,
-                    figure_words(f).1
-                ),
+                spec_words(&o.spec),
                 num(o.holds.fraction, 4),
                 interval(o.holds.ci95),
             ]);
@@ -772,6 +755,17 @@ fn symbol(p: Param) -> &'static str {
 }
 
 /// A figure of a spec in words, and its unit.
+/// A spec in words: "settling time ≤ 8 s", "disk margin ≥ 0.1".
+fn spec_words(spec: &crate::robust::montecarlo::Spec) -> String {
+    let (name, unit) = figure_words(spec.figure);
+    let op = if spec.figure.is_lower_bound() {
+        "≥"
+    } else {
+        "≤"
+    };
+    format!("{name} {op} {}{unit}", spec.bound)
+}
+
 fn figure_words(f: SpecFigure) -> (&'static str, &'static str) {
     match f {
         SpecFigure::SpectralRadius => ("spectral radius", ""),

@@ -97,6 +97,48 @@ pub struct EstimateTrace {
 }
 
 impl Samples {
+    /// No samples yet; with the y_a and y_r series for a tracking controller.
+    fn new(tracking: bool) -> Self {
+        Samples {
+            y_a: tracking.then(Vec::new),
+            y_r: tracking.then(Vec::new),
+            ..Samples::default()
+        }
+    }
+
+    /// Samples `controller` at sample `k` (time `t`, state `x`) and records the sample; the
+    /// bias it chose and its reference y_r\[k\] (0 without a tracking output `c_a`).
+    fn take(
+        &mut self,
+        controller: &mut dyn Controller,
+        k: usize,
+        t: f64,
+        x: &Vector3<f64>,
+        c_a: Option<RowVector3<f64>>,
+    ) -> Result<(f64, f64)> {
+        let beta = controller.bias(k, x);
+        if !beta.is_finite() {
+            return Err(Error::invalid(
+                "controller",
+                beta,
+                format!("produced a non-finite bias at sample {k}"),
+            ));
+        }
+        self.push_estimate(controller.estimate());
+        self.t.push(t);
+        self.v.push(x[0]);
+        self.r.push(x[1]);
+        self.psi.push(x[2]);
+        self.beta.push(beta);
+        let mut y_r = 0.0;
+        if let Some(c) = c_a {
+            y_r = controller.reference(k).unwrap_or(0.0);
+            self.y_a.as_mut().unwrap().push((c * x)[0]);
+            self.y_r.as_mut().unwrap().push(y_r);
+        }
+        Ok((beta, y_r))
+    }
+
     fn push_estimate(&mut self, e: Option<Vector3<f64>>) {
         if let Some(e) = e {
             let t = self.estimate.get_or_insert_with(EstimateTrace::default);
@@ -454,37 +496,14 @@ impl HybridPlant {
         let ppp = self.points_per_period;
         let per_sample = self.n_s as usize * ppp;
         let c_a = controller.modified_output();
-        let mut s = Samples {
-            y_a: c_a.is_some().then(Vec::new),
-            y_r: c_a.is_some().then(Vec::new),
-            ..Samples::default()
-        };
+        let mut s = Samples::new(c_a.is_some());
         let mut x = x0;
         let mut beta = 0.0;
         let mut y_r = 0.0;
         for i in 0..layout.points {
             let t = i as f64 * h;
             if i % per_sample == 0 {
-                let k = i / per_sample;
-                beta = controller.bias(k, &x);
-                if !beta.is_finite() {
-                    return Err(Error::invalid(
-                        "controller",
-                        beta,
-                        format!("produced a non-finite bias at sample {k}"),
-                    ));
-                }
-                s.push_estimate(controller.estimate());
-                s.t.push(t);
-                s.v.push(x[0]);
-                s.r.push(x[1]);
-                s.psi.push(x[2]);
-                s.beta.push(beta);
-                if let Some(c) = c_a {
-                    y_r = controller.reference(k).unwrap_or(0.0);
-                    s.y_a.as_mut().unwrap().push((c * x)[0]);
-                    s.y_r.as_mut().unwrap().push(y_r);
-                }
+                (beta, y_r) = s.take(controller, i / per_sample, t, &x, c_a)?;
             }
             let phase = i % ppp;
             let (f_y, m_z) = self.pair.inputs(&self.phases[phase], beta);
@@ -522,11 +541,7 @@ impl HybridPlant {
         let ppp = self.points_per_period;
         let per_sample = self.n_s as usize * ppp;
         let c_a = controller.modified_output();
-        let mut s = Samples {
-            y_a: c_a.is_some().then(Vec::new),
-            y_r: c_a.is_some().then(Vec::new),
-            ..Samples::default()
-        };
+        let mut s = Samples::new(c_a.is_some());
         let mut x = x0;
         let mut beta = 0.0;
         let mut osc = Vec::new();
@@ -550,26 +565,7 @@ impl HybridPlant {
             }
         };
         for k in 0..=samples {
-            let command = controller.bias(k, &x);
-            if !command.is_finite() {
-                return Err(Error::invalid(
-                    "controller",
-                    command,
-                    format!("produced a non-finite bias at sample {k}"),
-                ));
-            }
-            s.push_estimate(controller.estimate());
-            s.t.push(k as f64 * period);
-            s.v.push(x[0]);
-            s.r.push(x[1]);
-            s.psi.push(x[2]);
-            s.beta.push(command);
-            let mut y_r = 0.0;
-            if let Some(c) = c_a {
-                y_r = controller.reference(k).unwrap_or(0.0);
-                s.y_a.as_mut().unwrap().push((c * x)[0]);
-                s.y_r.as_mut().unwrap().push(y_r);
-            }
+            let (command, y_r) = s.take(controller, k, k as f64 * period, &x, c_a)?;
             if k == samples {
                 // The final output point, as in the plain simulation: the command chosen
                 // there, and the lagged bias arriving there.

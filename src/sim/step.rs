@@ -151,8 +151,12 @@ impl StepSpec {
         let rows = HeadingRows::new(plant);
         let mut scratch = vec![0.0; rows.len()];
         let steady = SteadyState::new(&rows, &plant.sample_map(), self.setpoint(), &mut scratch);
+        let setpoint = self.setpoint();
         StepMeter {
             spec: *self,
+            setpoint,
+            sign: if setpoint >= 0.0 { 1.0 } else { -1.0 },
+            tolerance: self.tolerance(),
             steady,
             t_from: 0.0,
             wrong_way: 0.0,
@@ -171,6 +175,10 @@ impl StepSpec {
 #[derive(Debug, Clone)]
 pub struct StepMeter {
     spec: StepSpec,
+    /// ψ* \[rad\], its sign and the band's half-width, fixed for the run.
+    setpoint: f64,
+    sign: f64,
+    tolerance: f64,
     steady: Option<SteadyState>,
     t_end: f64,
     t_from: f64,
@@ -190,12 +198,11 @@ impl PointSink for StepMeter {
     }
 
     fn point(&mut self, p: &Point, samples: &Samples) {
-        let setpoint = self.spec.setpoint();
-        let sign = if setpoint >= 0.0 { 1.0 } else { -1.0 };
+        let (setpoint, sign) = (self.setpoint, self.sign);
         let psi = p.x[2];
         self.wrong_way = self.wrong_way.max(-sign * psi);
         self.overshoot = self.overshoot.max(sign * (psi - setpoint));
-        if (psi - setpoint).abs() > self.spec.tolerance() {
+        if (psi - setpoint).abs() > self.tolerance {
             self.entry = None;
         } else if self.entry.is_none() {
             self.entry = Some(p.t);
@@ -211,7 +218,7 @@ impl PointSink for StepMeter {
 impl StepMeter {
     /// The figures of the run whose points were fed, from its `samples`.
     pub fn finish(mut self, samples: &Samples) -> StepFigures {
-        let setpoint = self.spec.setpoint();
+        let setpoint = self.setpoint;
         let terminal_sample_error = samples
             .t
             .iter()

@@ -183,3 +183,15 @@ pub fn slot<'a>(
     }
     Some(cur)
 }
+
+/// A seeded stream of uniform numbers in [0, 1) (a 64-bit LCG, top 53 bits) for generated
+/// test inputs: the same seed gives the same studies on every machine.
+pub fn uniforms(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
