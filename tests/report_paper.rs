@@ -138,7 +138,7 @@ fn context_holds_formatted_values() {
     let fig08 = &ctx.cases[2];
     assert!(
         fig08.flags.iter().any(|f| f.starts_with(
-            "C2.8 (sway force less than 60 N) holds close to its bound: 59.42 N against < 60.00 N"
+            "C2.9 (sway force less than 60 N) holds close to its bound: 59.42 N against < 60.00 N"
         )),
         "{:?}",
         fig08.flags
@@ -179,6 +179,15 @@ fn claims_are_rows_judged_by_their_numbers() {
             assert!((m - margin).abs() < 1e-9, "{}", c.id);
         }
         assert_eq!(c.holds, margin > 0.0, "{}: {}", c.id, c.statement);
+        // One near-bound rule for holding and failing rows alike.
+        let scale =
+            bauv::studies::claims::close_scale(CLAIMS.iter().find(|k| k.id == c.id).unwrap());
+        assert_eq!(
+            c.close,
+            scale.is_finite() && margin.is_finite() && margin.abs() <= 0.05 * scale,
+            "{}",
+            c.id
+        );
     }
     let get = |id: &str| r.claims.iter().find(|c| c.id == id).unwrap();
     // The Case 1 zeros the paper prints are 0.0965 and −1.5548; this model gives 0.1118 and
@@ -196,16 +205,19 @@ fn claims_are_rows_judged_by_their_numbers() {
         assert!(!c.holds && (c.measured.unwrap() - deg).abs() < 0.01, "{id}");
     }
     // Close to their bounds: 59.4 N against 60 N.
-    let f = get("C2.8");
+    let f = get("C2.9");
     assert!(f.holds && f.close && (f.measured.unwrap() - 59.42).abs() < 0.01);
     // The first interval (β₀ = 0) moves the heading the wrong way with the fins forward and
     // the right way with the fins at the cg; the first applied bias turns it towards ψ*.
     assert!((get("C1B.5").measured.unwrap() + 1.461).abs() < 1e-3);
     assert!((get("C1.11").measured.unwrap() - 1.618).abs() < 1e-3);
-    assert!(get("C1B.6").measured.unwrap() > 0.0);
-    // Slower switching does not enlarge the ripple: the paper's reason fails.
-    let slow = get("C2.5");
-    assert!(!slow.holds && (slow.measured.unwrap() - 1.0).abs() < 0.01);
+    assert!(get("C1B.6").measured.unwrap() > 0.0 && get("C1B.6").holds);
+    // Slower switching does not enlarge the steady-state ripple, but it does enlarge the
+    // oscillation about the line through the samples: the paper's reason holds in part.
+    let ripple = get("C2.6");
+    assert!(!ripple.holds && (ripple.measured.unwrap() - 1.0).abs() < 0.01);
+    let hold = get("C2.5");
+    assert!(hold.holds && hold.measured.unwrap() > 2.0, "{hold:?}");
     // The tracking error with the fins forward is not confined to the initial period.
     assert!(get("C3B.2").measured.unwrap() > 0.5);
     // Every row has a window in seconds unless it is a property of the design model.
@@ -445,7 +457,7 @@ fn the_readme_quotes_the_committed_delay_margins() {
 
 #[test]
 fn the_zero_dynamics_notes_quote_their_own_case() {
-    // C3B.3 (8 Hz) and C4B.3 (6 Hz) explain the tracking error by each case's own kept and
+    // C3B.5 (8 Hz) and C4B.5 (6 Hz) explain the tracking error by each case's own kept and
     // removed zeros, not by one set of figures.
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("reports/paper/results.json")).unwrap();
@@ -463,7 +475,7 @@ fn the_zero_dynamics_notes_quote_their_own_case() {
             .unwrap()
     };
     let claims = r["claims"].as_array().unwrap();
-    for (id, freq) in [("C3B.3", 8.0), ("C4B.3", 6.0)] {
+    for (id, freq) in [("C3B.5", 8.0), ("C4B.5", 6.0)] {
         let inv = &case(freq)["design"]["inverse"];
         let sign = |x: f64| format!("{x:.4}").replace('-', "−");
         let kept = sign(inv["kept_zeros"][0]["re"].as_f64().unwrap());
@@ -496,6 +508,16 @@ fn the_readme_counts_the_committed_claims() {
         format!(
             "{holds} hold in this model and {} do not",
             claims.len() - holds
+        ),
+        format!(
+            "come down to {} causes",
+            bauv::report::findings::failure_causes(
+                &serde_json::from_value::<Vec<bauv::studies::claims::ClaimResult>>(
+                    r["claims"].clone()
+                )
+                .unwrap()
+            )
+            .len()
         ),
     ] {
         assert!(readme.contains(&quoted), "README should say \"{quoted}\"");
@@ -1140,4 +1162,129 @@ fn bode_figures_centre_the_phase_on_minus_180_and_draw_the_sensitivities() {
         checked += 1;
     }
     assert_eq!(checked, 8);
+}
+
+/// Each reason is judged by a quantity that can answer it, near-bound rows are flagged on
+/// both sides of the bound, failing rows are grouped by root cause, the design-model claims
+/// stand apart from the controllers', and "performs better" is judged on every criterion.
+#[test]
+fn claims_are_judged_soundly() {
+    use bauv::studies::claims::{Cause, Kind};
+    let r = paper_results(&committed_study("paper.json"));
+    let get = |id: &str| {
+        r.claims
+            .iter()
+            .find(|c| c.id == id)
+            .unwrap_or_else(|| panic!("{id}"))
+    };
+    // The hold the paper blames grows the oscillation about the line through the samples.
+    assert_eq!(get("C2.5").kind, Kind::Reason);
+    // The wrong-way swing's cause is not one the paper gives: it is a decomposition row.
+    assert_eq!(get("C1B.6").kind, Kind::Decomposition);
+    // The zero dynamics: the kept zero's mode explains the rough start of β in both cases,
+    // and the kept zero is farther from the origin than with the fins at the cg.
+    for id in ["C3B.3", "C3B.4", "C4B.3", "C4B.4"] {
+        let c = get(id);
+        assert!(c.holds && c.kind == Kind::Reason, "{c:?}");
+    }
+    assert!(get("C3B.4").measured.unwrap() > 0.9 && get("C4B.4").measured.unwrap() > 0.9);
+    // R² capped at 1 is not "close" to a bound of 0.99 when it is 1.
+    for id in ["C3.6", "C3.7"] {
+        let c = get(id);
+        assert!(c.holds && !c.close && c.measured.unwrap() < 1.0, "{c:?}");
+    }
+    // Near-bound failures are flagged as near-bound holds are.
+    for id in ["C1B.2", "C7.3", "C7.17"] {
+        let c = get(id);
+        assert!(!c.holds && c.close, "{c:?}");
+    }
+    // The fin data alone exceed the Case 3 bounds: with β = 0 one fin gives over 40 N.
+    for id in ["C3.4", "C3.5"] {
+        let c = get(id);
+        assert_eq!(c.cause, Some(Cause::FinData), "{id}");
+        assert!(c.note.contains("Fails on the fin data alone"), "{}", c.note);
+    }
+    // Root causes: one group for the printed 8 Hz zeros, one for the four margin rows.
+    let causes = bauv::report::findings::failure_causes(&r.claims);
+    let ids = |needle: &str| {
+        causes
+            .iter()
+            .find(|c| c.cause.contains(needle))
+            .map(|c| c.ids.clone())
+            .unwrap_or_default()
+    };
+    assert_eq!(ids("Fourier vectors"), ["C1.1", "C1.2", "C1B.1", "C1B.2"]);
+    assert_eq!(ids("robust regulator"), ["M.1", "M.2", "M.3", "M.4"]);
+    let failing = r.claims.iter().filter(|c| !c.holds).count();
+    assert_eq!(causes.iter().map(|c| c.ids.len()).sum::<usize>(), failing);
+    let ctx = context(&r);
+    assert!(
+        ctx.claims_summary.contains(&format!(
+            "The {failing} failing rows come down to {} causes",
+            causes.len()
+        )),
+        "{}",
+        ctx.claims_summary
+    );
+    assert!(
+        ctx.claims_summary.contains("3 match in part"),
+        "{}",
+        ctx.claims_summary
+    );
+    // The design model's claims are the zeros' own; every other row is about a controller.
+    assert!(!ctx.model_claims.is_empty());
+    assert!(ctx.model_claims.iter().all(|c| c.quantity.contains("zero")));
+    assert_eq!(
+        ctx.model_claims.len() + ctx.control_claims.len(),
+        ctx.claims.len()
+    );
+    // What the paper only implies is not counted against a case.
+    let fig06 = ctx.summary.iter().find(|s| s.name == "fig06").unwrap();
+    assert!(!fig06.claims.contains("M.1"), "{}", fig06.claims);
+    // "Fins at the cg perform better": bias, settling, intersample and tracking; with the
+    // fins forward the optimal loop settles sooner at 8 Hz.
+    assert!(!get("C6.2").holds && get("C6.1").holds);
+    // The added statements: the n_s = 4 compromise (faster switching shortens both the
+    // transient and the intersample oscillation, and costs bias), the zeros moved away from
+    // the origin, smooth tracking, approximate tracking with the fins forward.
+    assert!(get("C1.12").holds && !get("C1.13").holds && !get("C1.14").holds);
+    assert!(
+        get("C1.13").note.contains("costs is bias"),
+        "{}",
+        get("C1.13").note
+    );
+    assert!(get("C2B.3").holds && get("C2B.4").holds && get("C1B.8").holds);
+    assert!(get("C3.8").holds);
+    assert!(!get("C4B.6").holds && get("C4B.6").cause == Some(Cause::ModifiedOutputGap));
+}
+
+/// The causes come from the study's own results: with weaker fin data the Case 3 force bound
+/// no longer fails on the fin data alone, and the row says nothing of it.
+#[test]
+fn the_fin_data_cause_needs_fin_data_that_exceed_the_bound() {
+    let mut s = committed_study("paper.json");
+    if let bauv::study::StudyKind::Paper(p) = &mut s.kind {
+        p.sections
+            .retain(|x| matches!(x, bauv::studies::paper::Section::Claims));
+        p.cases.retain(|c| c.name == "fig10" || c.name == "fig06");
+    } else {
+        panic!("paper study");
+    }
+    for v in s
+        .model
+        .fins
+        .f_c
+        .iter_mut()
+        .chain(s.model.fins.m_c.iter_mut())
+    {
+        *v *= 0.3;
+    }
+    let r = paper_results(&s);
+    let c = r.claims.iter().find(|c| c.id == "C3.4").unwrap();
+    assert_ne!(
+        c.cause,
+        Some(bauv::studies::claims::Cause::FinData),
+        "{c:?}"
+    );
+    assert!(!c.note.contains("fin data alone"), "{}", c.note);
 }

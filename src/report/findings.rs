@@ -4,7 +4,7 @@
 //! paper zeros, no claim evaluated) is left out.
 
 use super::format::{num, short};
-use crate::studies::claims::{ClaimResult, Kind};
+use crate::studies::claims::{Cause, ClaimResult, Kind};
 use crate::studies::paper::{CaseResult, PaperResults};
 
 /// Agreement with a printed zero: within this distance the zeros "agree to four decimals"
@@ -231,18 +231,14 @@ pub fn zeros_note(r: &PaperResults) -> String {
     out.join(" ")
 }
 
-/// The claims summary: how many statements hold, how many reasons match, how many rows
-/// were left out; a part with nothing to count is left out.
+/// The claims headline: rows held and failed by kind, the paper's reasons as wholes (a reason
+/// checked in several parts matches, matches in part or does not), and how many causes the
+/// failing rows come down to ([`failure_causes`]).
 pub fn claims_summary(claims: &[ClaimResult], left_out: usize) -> String {
-    let statements: Vec<&ClaimResult> = claims
-        .iter()
-        .filter(|c| c.kind == Kind::Statement)
-        .collect();
-    let reasons: Vec<&ClaimResult> = claims.iter().filter(|c| c.kind == Kind::Reason).collect();
-    let decompositions = claims
-        .iter()
-        .filter(|c| c.kind == Kind::Decomposition)
-        .count();
+    let of = |k: Kind| claims.iter().filter(|c| c.kind == k).collect::<Vec<_>>();
+    let statements = of(Kind::Statement);
+    let decompositions = of(Kind::Decomposition);
+    let implied = of(Kind::Implied);
     let held = |v: &[&ClaimResult]| v.iter().filter(|c| c.holds).count();
     if claims.is_empty() {
         return if left_out > 0 {
@@ -260,14 +256,25 @@ pub fn claims_summary(claims: &[ClaimResult], left_out: usize) -> String {
         1 => " (1 row is left out: it needs a case this study does not simulate)".into(),
         n => format!(" ({n} rows are left out: they need a case this study does not simulate)"),
     };
+    let rows = |n: usize| {
+        if n == 1 {
+            "1 row".to_string()
+        } else {
+            format!("{n} rows")
+        }
+    };
     if !statements.is_empty() {
+        let groups = statement_groups(&statements).len();
         out.push(format!(
-            "{}, one row per measurable part: {} of {} hold in this model and {} do not{missing}.",
+            "{} as {} ({} {}, one row per measurable part): {} of {} hold in this model and {} do not{missing}.",
             if left_out > 0 {
                 "The statements of Secs. 6 and 7 that this study's cases can answer are checked"
             } else {
                 "Every statement of Secs. 6 and 7 is checked"
             },
+            rows(statements.len()),
+            groups,
+            if groups == 1 { "statement" } else { "statements" },
             held(&statements),
             statements.len(),
             statements.len() - held(&statements),
@@ -277,35 +284,194 @@ pub fn claims_summary(claims: &[ClaimResult], left_out: usize) -> String {
             "No statement of Secs. 6 and 7 is checked on its own here{missing}."
         ));
     }
-    match reasons.len() {
-        0 => {}
-        1 => out.push(format!(
-            "The one reason the paper gives for an effect {} what the model shows.",
-            if held(&reasons) == 1 {
-                "matches"
-            } else {
-                "does not match"
+    let reasons = of(Kind::Reason);
+    let groups = statement_groups(&reasons);
+    if !groups.is_empty() {
+        let whole = |g: &Vec<&ClaimResult>| g.iter().filter(|c| c.holds).count();
+        let full = groups.iter().filter(|g| whole(g) == g.len()).count();
+        let none = groups.iter().filter(|g| whole(g) == 0).count();
+        let part = groups.len() - full - none;
+        let mut parts = Vec::new();
+        if full > 0 {
+            parts.push(format!(
+                "{full} {}",
+                if full == 1 { "matches" } else { "match" }
+            ));
+        }
+        if part > 0 {
+            parts.push(format!(
+                "{part} {} in part",
+                if part == 1 { "matches" } else { "match" }
+            ));
+        }
+        if none > 0 {
+            parts.push(format!(
+                "{none} {}",
+                if none == 1 {
+                    "does not match"
+                } else {
+                    "do not match"
+                }
+            ));
+        }
+        let list = match parts.len() {
+            1 => parts.remove(0),
+            _ => {
+                let last = parts.pop().unwrap_or_default();
+                format!("{} and {last}", parts.join(", "))
             }
-        )),
-        n => out.push(format!(
-            "Of the {n} reasons the paper gives for an effect, {} {} what the model shows.",
-            held(&reasons),
-            if held(&reasons) == 1 {
-                "matches"
-            } else {
-                "match"
-            },
-        )),
+        };
+        let checked = if reasons.len() > groups.len() {
+            format!(", checked as {},", rows(reasons.len()))
+        } else {
+            String::new()
+        };
+        out.push(if groups.len() == 1 {
+            let verb = match (full, part) {
+                (1, _) => "matches",
+                (_, 1) => "matches in part",
+                _ => "does not match",
+            };
+            format!("The one reason the paper gives for an effect{checked} {verb} what the model shows.")
+        } else {
+            format!(
+                "Of the {} reasons the paper gives for an effect{checked} {list} what the model shows.",
+                groups.len(),
+            )
+        });
     }
-    if decompositions > 0 {
+    if !implied.is_empty() {
         out.push(format!(
-            "{decompositions} further {} the first, uncontrolled sample interval from the controller's and the zeros' effect.",
-            if decompositions == 1 {
-                "row separates"
+            "{} what the paper implies without stating it against conventional bounds ({} {}).",
+            if implied.len() == 1 {
+                "1 row judges".to_string()
             } else {
-                "rows separate"
+                format!("{} rows judge", implied.len())
+            },
+            held(&implied),
+            if held(&implied) == 1 { "holds" } else { "hold" }
+        ));
+    }
+    if !decompositions.is_empty() {
+        out.push(format!(
+            "{} the first, uncontrolled sample interval from the controller's and the zeros' effect.",
+            if decompositions.len() == 1 {
+                "1 further row separates".to_string()
+            } else {
+                format!("{} further rows separate", decompositions.len())
             }
         ));
     }
+    let causes = failure_causes(claims);
+    let failed: usize = causes.iter().map(|c| c.ids.len()).sum();
+    match (failed, causes.len()) {
+        (0, _) => {}
+        (1, _) => out.push("The failing row is listed with its cause below.".into()),
+        (f, 1) => out.push(format!(
+            "The {f} failing rows share one cause, given below."
+        )),
+        (f, n) => out.push(format!(
+            "The {f} failing rows come down to {n} causes, listed below."
+        )),
+    }
     out.join(" ")
+}
+
+/// Rows with the same paper case and statement: one statement checked in several parts.
+fn statement_groups<'a>(rows: &[&'a ClaimResult]) -> Vec<Vec<&'a ClaimResult>> {
+    let mut groups: Vec<Vec<&ClaimResult>> = Vec::new();
+    for r in rows {
+        match groups
+            .iter_mut()
+            .find(|g| g[0].case == r.case && g[0].statement == r.statement)
+        {
+            Some(g) => g.push(r),
+            None => groups.push(vec![r]),
+        }
+    }
+    groups
+}
+
+/// A root cause of failing rows, with the rows it explains.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FailureCause {
+    /// The cause in words.
+    pub cause: String,
+    /// The failing rows' ids, in the table's order.
+    pub ids: Vec<String>,
+}
+
+/// The failing rows grouped by root cause: the shared causes first (in the order of
+/// [`Cause`]), then each row whose failure is its own, described by its statement.
+pub fn failure_causes(claims: &[ClaimResult]) -> Vec<FailureCause> {
+    let failing: Vec<&ClaimResult> = claims.iter().filter(|c| c.evaluated && !c.holds).collect();
+    let mut shared: Vec<Cause> = failing.iter().filter_map(|c| c.cause).collect();
+    shared.sort();
+    shared.dedup();
+    let mut out: Vec<FailureCause> = shared
+        .into_iter()
+        .map(|cause| FailureCause {
+            cause: cause_words(cause).into(),
+            ids: failing
+                .iter()
+                .filter(|c| c.cause == Some(cause))
+                .map(|c| c.id.clone())
+                .collect(),
+        })
+        .collect();
+    // Rows without a shared cause: one cause per statement, its parts together.
+    let mut own: Vec<(&ClaimResult, Vec<&ClaimResult>)> = Vec::new();
+    for c in failing.iter().filter(|c| c.cause.is_none()) {
+        match own
+            .iter_mut()
+            .find(|(first, _)| first.statement == c.statement)
+        {
+            Some((_, rows)) => rows.push(c),
+            None => own.push((c, vec![c])),
+        }
+    }
+    out.extend(own.into_iter().map(|(first, rows)| {
+        let same_case = rows.iter().all(|r| r.case == first.case);
+        let parts: Vec<&str> = rows
+            .iter()
+            .map(|r| r.aspect.as_str())
+            .filter(|a| !a.is_empty())
+            .collect();
+        let mut cause = if same_case {
+            format!("{}: {}", first.case, first.statement)
+        } else {
+            first.statement.clone()
+        };
+        if parts.len() == rows.len() {
+            let mut unique: Vec<&str> = Vec::new();
+            for p in parts {
+                if !unique.contains(&p) {
+                    unique.push(p);
+                }
+            }
+            cause = format!("{cause} ({})", unique.join("; "));
+        }
+        FailureCause {
+            cause,
+            ids: rows.iter().map(|r| r.id.clone()).collect(),
+        }
+    }));
+    out
+}
+
+fn cause_words(c: Cause) -> &'static str {
+    match c {
+        Cause::PrintedZeros => {
+            "the 8 Hz zeros the paper prints are not those of its published Fourier vectors (see the zeros section)"
+        }
+        Cause::FinData => {
+            "the fin data alone, with β = 0, already exceed the bound: no controller can meet it"
+        }
+        Cause::NearUnreachable => {
+            "the design point lies next to the d_cg where the unstable yaw mode becomes unreachable from β (the case is flagged so): the gains, and with them the bias, grow"
+        }
+        Cause::ModifiedOutputGap => {
+            "the inverse law tracks the modified output y_a; the heading differs from it by (C − C_a)x, which follows the reference itself and does not decay"
+        }
+    }
 }

@@ -119,6 +119,8 @@ pub struct ClaimRow {
     pub case: String,
     /// Statement.
     pub statement: String,
+    /// The part of the statement the row measures (empty: all of it).
+    pub aspect: String,
     /// What the row tests, when not a plain statement.
     pub kind: String,
     /// The quantity measured.
@@ -189,6 +191,12 @@ pub struct PaperContext {
     pub cases: Vec<CaseContext>,
     /// Claims.
     pub claims: Vec<ClaimRow>,
+    /// The claims about the design model G(z), built from the fin data before any controller.
+    pub model_claims: Vec<ClaimRow>,
+    /// The claims about the controllers: their runs and loops.
+    pub control_claims: Vec<ClaimRow>,
+    /// The failing rows by root cause.
+    pub claim_causes: Vec<super::findings::FailureCause>,
     /// Claims summary line.
     pub claims_summary: String,
     /// The one-table summary of the cases.
@@ -318,8 +326,12 @@ pub struct SummaryRow {
     pub bias: String,
     /// max |f_y| of one fin.
     pub force: String,
-    /// Steady-state ripple or intersample deviation.
+    /// Largest distance of ψ(t) from the line through the samples, after the first two.
     pub ripple: String,
+    /// Phase margin, delay margin and |S| peak of the case's loop.
+    pub margins: String,
+    /// Whether `flags` has any.
+    pub has_flags: bool,
     /// Claims about this case: held of checked.
     pub claims: String,
     /// CSS class of the claims cell.
@@ -399,12 +411,41 @@ fn flag_words(c: &CaseResult, claims: &[ClaimResult]) -> Vec<String> {
         .filter(|cl| cl.close && same_key(primary_case(&cl.quantity), &key))
     {
         let row = claim_row(cl);
+        let what = if cl.aspect.is_empty() {
+            cl.statement.clone()
+        } else {
+            format!("{}: {}", cl.statement, cl.aspect)
+        };
         out.push(format!(
-            "{} ({}) holds close to its bound: {} against {}",
-            cl.id, cl.statement, row.measured, row.test
+            "{} ({what}) {} close to its bound: {} against {}",
+            cl.id,
+            if cl.holds { "holds" } else { "fails" },
+            row.measured,
+            row.test
         ));
     }
     out
+}
+
+/// The loop's phase margin, delay margin (sampled-data where computed, PM/ω_c otherwise, said
+/// which) and |S| peak, for the summary; "—" without margins.
+fn summary_margins(c: &CaseResult) -> String {
+    let Some(m) = c.loop_margins() else {
+        return "—".into();
+    };
+    if !m.closed_loop_stable {
+        return "closed loop unstable".into();
+    }
+    let pm = m
+        .phase_margin_deg
+        .map_or("PM —".to_string(), |p| format!("PM {}°", num(p, 1)));
+    let delay = match c.loop_sampled_delay().and_then(|d| d.delay_s) {
+        Some(d) => format!("delay {} s", sci_num(d)),
+        None => m.delay_margin_s.map_or("delay —".to_string(), |d| {
+            format!("PM/ω_c {} s", sci_num(d))
+        }),
+    };
+    format!("{pm}, {delay}, |S| {}", num(m.sensitivity_peak, 2))
 }
 
 fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
@@ -412,9 +453,12 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
         .iter()
         .map(|c| {
             let key = key_of(c);
+            // The paper's own statements and reasons; what it only implies is judged in the
+            // claims table, not counted against the case.
             let mine: Vec<&ClaimResult> = r
                 .claims
                 .iter()
+                .filter(|cl| cl.kind != Kind::Implied)
                 .filter(|cl| same_key(primary_case(&cl.quantity), &key))
                 .collect();
             let held = mine.iter().filter(|cl| cl.holds).count();
@@ -436,10 +480,12 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                     _ => "—".to_string(),
                 },
             };
-            let ripple = m.map_or("—".to_string(), |m| match &m.step {
-                Some(s) => format!("{}° p-p", num(s.ripple_deg, 3)),
-                None => format!("{}° off the sampled line", num(m.intersample_deg, 3)),
+            // One measure for every case: the distance of ψ(t) from the line through the
+            // samples, after the first two samples.
+            let ripple = m.map_or("—".to_string(), |m| {
+                format!("{}°", num(m.intersample_deg, 3))
             });
+            let loop_margins = summary_margins(c);
             let failed: Vec<&str> = mine
                 .iter()
                 .filter(|cl| cl.evaluated && !cl.holds)
@@ -450,10 +496,8 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                 figure: case_label(c),
                 controller: c.spec.controller.label().into(),
                 design: format!(
-                    "{} Hz, d_cg = {} m ({})",
-                    c.spec.freq,
-                    c.spec.d_cg,
-                    position_words(c.spec.d_cg)
+                    "{} Hz, d_cg = {} m, n_s = {}",
+                    c.spec.freq, c.spec.d_cg, c.spec.n_s
                 ),
                 zeros: roots(
                     &c.design
@@ -469,6 +513,7 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                     format!("{} N", num(m.max_abs_force_fin, 1))
                 }),
                 ripple,
+                margins: loop_margins,
                 claims: if mine.is_empty() {
                     "none checked".into()
                 } else if failed.is_empty() {
@@ -484,10 +529,66 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                     "fails"
                 }
                 .into(),
-                flags: flag_words(c, &r.claims),
+                has_flags: !c.flags.is_empty()
+                    || r.claims
+                        .iter()
+                        .any(|cl| cl.close && same_key(primary_case(&cl.quantity), &key)),
+                flags: flag_labels(c, &r.claims),
             }
         })
         .collect()
+}
+
+/// The case's flags in a few words each, for the one-page summary (the case's section gives
+/// them in full, [`flag_words`]).
+fn flag_labels(c: &CaseResult, claims: &[ClaimResult]) -> Vec<String> {
+    let mut out: Vec<String> = c
+        .flags
+        .iter()
+        .map(|f| match *f {
+            Flag::Sideslip {
+                max_mean_deg,
+                limit_deg,
+                ..
+            } => format!(
+                "mean sideslip {}° (beyond {}°)",
+                num(max_mean_deg, 1),
+                num(limit_deg, 0)
+            ),
+            Flag::BiasOutsideData { max_deg, limit_deg } => format!(
+                "|β| {}°, {} the {}° CFD data",
+                num(max_deg, 1),
+                if max_deg > limit_deg {
+                    "beyond"
+                } else {
+                    "near"
+                },
+                num(limit_deg, 0)
+            ),
+            Flag::MeanOffset {
+                mean_deg,
+                setpoint_deg,
+            } => format!(
+                "intersample mean {}° off ψ*",
+                num((mean_deg - setpoint_deg).abs(), 2)
+            ),
+            Flag::NearUnreachable { line_m, distance_m } => format!(
+                "{} cm from d_cg = {} m (unstable mode unreachable)",
+                num(distance_m.abs() * 100.0, 1),
+                num(line_m, 4)
+            ),
+        })
+        .collect();
+    let key = key_of(c);
+    let close: Vec<&str> = claims
+        .iter()
+        .filter(|cl| cl.close && same_key(primary_case(&cl.quantity), &key))
+        .map(|cl| cl.id.as_str())
+        .collect();
+    if !close.is_empty() {
+        out.push(format!("near the bound: {}", close.join(", ")));
+    }
+    out
 }
 
 /// The template context of the paper report.
@@ -701,6 +802,19 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         positions: super::findings::positions_sentence(r),
         cases,
         claims: r.claims.iter().map(claim_row).collect(),
+        model_claims: r
+            .claims
+            .iter()
+            .filter(|c| about_model(c))
+            .map(claim_row)
+            .collect(),
+        control_claims: r
+            .claims
+            .iter()
+            .filter(|c| !about_model(c))
+            .map(claim_row)
+            .collect(),
+        claim_causes: super::findings::failure_causes(&r.claims),
         claims_summary: super::findings::claims_summary(&r.claims, r.claims_left_out),
         summary: summary_rows(r),
         compare_pct: num(claims::COMPARE * 100.0, 0),
@@ -1033,8 +1147,21 @@ fn metric_words(m: &Metric) -> (String, &'static str, fn(f64) -> String) {
         Metric::PhaseMargin => ("phase margin of the loop broken at β", "°", d2),
         Metric::DiskMargin => ("disk margin α of the loop broken at β", "", d3),
         Metric::SensitivityPeak => ("|S| peak of the loop broken at β", "", d2),
-        Metric::SwaySinusoidR2 => ("R² of a sinusoid at ω_r fitted to the sampled v", "", d4),
-        Metric::YawRateSinusoidR2 => ("R² of a sinusoid at ω_r fitted to the sampled r", "", d4),
+        Metric::SwaySinusoidR2 => (
+            "R² of a sinusoid at ω_r fitted to the fin-period means of v(t)",
+            "",
+            d4,
+        ),
+        Metric::YawRateSinusoidR2 => (
+            "R² of a sinusoid at ω_r fitted to the fin-period means of r(t)",
+            "",
+            d4,
+        ),
+        Metric::KeptZeroModeShare => (
+            "share of β[k]'s departure from a quadratic trend explained by the kept zero's mode",
+            "",
+            d3,
+        ),
         Metric::PeriodVariation { signal } => (
             match signal {
                 Signal::Force => {
@@ -1049,6 +1176,8 @@ fn metric_words(m: &Metric) -> (String, &'static str, fn(f64) -> String) {
         ),
         Metric::NearestZero { .. } => ("the zero of G(z) nearest to the printed one", "", d4),
         Metric::MaxZeroModulus => ("largest |z| of the zeros of G(z)", "", d4),
+        Metric::MinZeroModulus => ("smallest |z| of the zeros of G(z)", "", d4),
+        Metric::KeptZeroModulus => ("largest |z| of the zeros the inverse design keeps", "", d4),
     };
     (name.to_string(), unit, show)
 }
@@ -1067,17 +1196,18 @@ fn case_words(k: &CaseKey) -> String {
     )
 }
 
-fn window_words(w: &Window) -> &'static str {
+fn window_words(w: &Window) -> String {
     match w {
-        Window::Design => "the design model",
-        Window::Run => "the whole run",
-        Window::FirstInterval => "the first interval (β₀ = 0)",
-        Window::SecondInterval => "the second interval",
-        Window::FromSample(0) => "every sample",
-        Window::FromSample(_) => "from the relative degree on",
-        Window::Last(_) => "the last 5 s",
-        Window::SecondHalf => "the second half of the run",
-        Window::LastReferencePeriod => "the last reference period",
+        Window::Design => "the design model".into(),
+        Window::Run => "the whole run".into(),
+        Window::FirstInterval => "the first interval (β₀ = 0)".into(),
+        Window::SecondInterval => "the second interval".into(),
+        Window::FromSample(0) => "every sample".into(),
+        Window::FromSample(_) => "from the relative degree on".into(),
+        Window::Last(s) => format!("the last {} s", num(*s, 0)),
+        Window::First(s) => format!("the first {} s", num(*s, 0)),
+        Window::SecondHalf => "the second half of the run".into(),
+        Window::LastReferencePeriod => "the last reference period".into(),
     }
 }
 
@@ -1090,6 +1220,20 @@ fn span_words(spans: &[[f64; 2]]) -> String {
         [a, b] => format!(": t ∈ {} and {}", one(a), one(b)),
         _ => String::new(),
     }
+}
+
+/// Whether a claim is about the design model G(z) alone (its zeros), not about a controller.
+fn about_model(c: &ClaimResult) -> bool {
+    let metric = match &c.quantity {
+        Quantity::Value { metric, .. } | Quantity::Ratio { metric, .. } => metric,
+    };
+    matches!(
+        metric,
+        Metric::NearestZero { .. }
+            | Metric::MaxZeroModulus
+            | Metric::MinZeroModulus
+            | Metric::KeptZeroModulus
+    )
 }
 
 fn claim_row(c: &ClaimResult) -> ClaimRow {
@@ -1171,7 +1315,8 @@ fn claim_row(c: &ClaimResult) -> ClaimRow {
         (false, _, _) => ("not evaluated", "na"),
         (true, true, true) => ("holds, close to the bound", "close"),
         (true, true, false) => ("holds", "holds"),
-        (true, false, _) => ("does not hold", "fails"),
+        (true, false, true) => ("does not hold, close to the bound", "fails"),
+        (true, false, false) => ("does not hold", "fails"),
     };
     let kind = match c.kind {
         Kind::Statement => "",
@@ -1183,6 +1328,7 @@ fn claim_row(c: &ClaimResult) -> ClaimRow {
         id: c.id.clone(),
         case: c.case.clone(),
         statement: c.statement.clone(),
+        aspect: c.aspect.clone(),
         kind: kind.into(),
         quantity,
         window: format!("{}{}", window_words(window), span_words(&c.window_s)),

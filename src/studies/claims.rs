@@ -92,10 +92,15 @@ pub enum Metric {
     ModifiedOutputGap,
     /// Largest |ψ − y_r| over the window divided by its largest over the whole run.
     TrackingErrorShare,
-    /// R² of a sinusoid at ω_r fitted to the sampled v.
+    /// R² of a sinusoid at ω_r fitted to the fin-period means of v(t) (the means remove the
+    /// fin oscillation without aliasing it, as sampling at T* would).
     SwaySinusoidR2,
-    /// R² of a sinusoid at ω_r fitted to the sampled r.
+    /// R² of a sinusoid at ω_r fitted to the fin-period means of r(t).
     YawRateSinusoidR2,
+    /// Share of β's departure from a smooth trend over the window that the kept zero's mode
+    /// z_kept^k explains: 1 − SS(trend + mode)/SS(trend), the trend a quadratic in k fitted to
+    /// the samples β\[1\], β\[2\], … with it (1: the roughness is that mode alone).
+    KeptZeroModeShare,
     /// Largest change, from fin period to fin period, of the period's mean, minimum or
     /// maximum of a signal, relative to its mean peak-to-peak: 0 for a periodic signal.
     PeriodVariation {
@@ -109,6 +114,10 @@ pub enum Metric {
     },
     /// Largest zero modulus of G(z).
     MaxZeroModulus,
+    /// Smallest zero modulus of G(z).
+    MinZeroModulus,
+    /// Largest modulus of the zeros the inverse design keeps (its zero dynamics).
+    KeptZeroModulus,
     /// Phase margin of the case's loop broken at β \[deg\] (the LQR loop for an optimal case,
     /// the inverse controller's feedback loop for an inverse one; see
     /// [`CaseResult::loop_margins`]).
@@ -135,6 +144,8 @@ pub enum Window {
     FromSample(u32),
     /// The last seconds of the run, t ∈ \[t_end − s, t_end\].
     Last(f64),
+    /// The first seconds of the run, t ∈ \[0, s\].
+    First(f64),
     /// The second half of the run, t ∈ \[t_end/2, t_end\].
     SecondHalf,
     /// The last period of the reference, t ∈ \[t_end − 2π/ω_r, t_end\].
@@ -220,6 +231,9 @@ pub struct Claim {
     pub case: &'static str,
     /// The paper's statement.
     pub statement: &'static str,
+    /// The part of the statement this row measures, where the statement has several
+    /// (empty: the row measures the statement as a whole).
+    pub aspect: &'static str,
     /// What the row tests.
     pub kind: Kind,
     /// What is measured.
@@ -230,6 +244,25 @@ pub struct Claim {
     pub note: &'static str,
     /// A note written from the case's own results instead of `note`.
     pub derived_note: Option<DerivedNote>,
+    /// Why the row fails when it does, where rows share a root cause (`None`: its own).
+    pub cause: Option<Cause>,
+}
+
+/// A root cause that several rows fail for; the report lists the failing rows by cause.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cause {
+    /// The 8 Hz zeros the paper prints are not those of its published Fourier vectors.
+    PrintedZeros,
+    /// The fin data alone, with β = 0, already exceeds the bound: no controller can meet it
+    /// (assigned by [`evaluate`] to force and moment rows where that is so).
+    FinData,
+    /// The design point lies next to the d_cg where the unstable yaw mode becomes
+    /// unreachable from β (the case is flagged so): the gains, and with them the bias, grow.
+    NearUnreachable,
+    /// The inverse law tracks the modified output y_a; the heading differs from it by
+    /// (C − C_a)x, which follows the reference itself and does not decay.
+    ModifiedOutputGap,
 }
 
 /// A note whose figures come from the case it is about.
@@ -238,6 +271,9 @@ pub enum DerivedNote {
     /// An inverse case's kept zero (its decay), the removed zero and its distance from the
     /// unstable pole, and the distance from where the unstable mode becomes unreachable.
     KeptZeroDynamics,
+    /// What switching faster changes besides the transient and the intersample oscillation:
+    /// the largest bias, against the paper's n_s = 4 (from the two cases of the row).
+    SwitchingTradeOff,
 }
 
 /// A claim with what was measured.
@@ -249,6 +285,9 @@ pub struct ClaimResult {
     pub case: String,
     /// The paper's statement.
     pub statement: String,
+    /// The part of the statement the row measures (empty: the whole statement).
+    #[serde(default)]
+    pub aspect: String,
     /// What the row tests.
     pub kind: Kind,
     /// What is measured.
@@ -272,10 +311,14 @@ pub struct ClaimResult {
     pub holds: bool,
     /// Whether the cases it needs were simulated.
     pub evaluated: bool,
-    /// A holding row within [`CLOSE`] of its bound.
+    /// A row, holding or failing, within [`CLOSE`] of its test's scale of the bound
+    /// ([`close_scale`]): its verdict would change with a small change of the bound.
     pub close: bool,
     /// What the model shows.
     pub note: String,
+    /// The root cause a failing row shares with others (`None`: holds, or its own cause).
+    #[serde(default)]
+    pub cause: Option<Cause>,
 }
 
 use ControllerKind::{Inverse, Optimal};
@@ -306,8 +349,17 @@ pub const O80_SLOW: CaseKey = CaseKey {
     n_s: 8,
 };
 
+/// 8 Hz, d_cg = 0 switched every two fin periods (T* = 0.25 s): the other side of the n_s = 4
+/// compromise.
+pub const O80_FAST: CaseKey = CaseKey {
+    controller: Optimal,
+    freq: 8.0,
+    d_cg: 0.0,
+    n_s: 2,
+};
+
 /// Cases the claims need beyond the paper's eight, with their simulated time \[s\].
-pub const PROBES: &[(CaseKey, f64)] = &[(O80_SLOW, 20.0)];
+pub const PROBES: &[(CaseKey, f64)] = &[(O80_SLOW, 20.0), (O80_FAST, 20.0)];
 
 const fn value(metric: Metric, window: Window, case: CaseKey) -> Quantity {
     Quantity::Value {
@@ -337,11 +389,13 @@ const fn row(
         id,
         case,
         statement,
+        aspect: "",
         kind: Kind::Statement,
         quantity,
         test,
         note: "",
         derived_note: None,
+        cause: None,
     }
 }
 
@@ -356,6 +410,14 @@ impl Claim {
     }
     const fn derived(mut self, note: DerivedNote) -> Self {
         self.derived_note = Some(note);
+        self
+    }
+    const fn aspect(mut self, aspect: &'static str) -> Self {
+        self.aspect = aspect;
+        self
+    }
+    const fn cause(mut self, cause: Cause) -> Self {
+        self.cause = Some(cause);
         self
     }
 }
@@ -374,6 +436,7 @@ const C3B: &str = "Case 3 (inverse, 8 Hz, d_cg = 0.15 m, fins forward)";
 const C4: &str = "Case 4 (inverse, 6 Hz, d_cg = 0)";
 const C4B: &str = "Case 4 (inverse, 6 Hz, d_cg = 0.15 m, fins forward)";
 const CC: &str = "Sec. 7 (Conclusion)";
+const SECS6: &str = "Secs. 6.1–6.2";
 
 const fn printed(value: f64, decimals: u32) -> Test {
     Test::Printed { value, decimals }
@@ -388,103 +451,138 @@ const fn above(bound: f64) -> Test {
 use Metric::*;
 use Test::{Larger, Similar};
 use Window::{
-    Design, FirstInterval, FromSample, Last, LastReferencePeriod, Run, SecondHalf, SecondInterval,
+    Design, First, FirstInterval, FromSample, Last, LastReferencePeriod, Run, SecondHalf,
+    SecondInterval,
 };
 
 /// 2 % of the 15° set point: the band of "reached", "attained" and "controlled" \[deg\].
 const BAND_DEG: f64 = 0.3;
 /// "Sufficiently close" to the heading commands: 10 % of the 15° reference amplitude \[deg\].
 const CLOSE_DEG: f64 = 1.5;
+/// "Extremely good" tracking: 5 % of the 15° reference amplitude \[deg\].
+const EXTREMELY_GOOD_DEG: f64 = 0.75;
+/// "Approximate" tracking: 20 % of the 15° reference amplitude \[deg\].
+const APPROXIMATE_DEG: f64 = 3.0;
 
 const ZERO_NOTE_8HZ: &str = "The paper's 8 Hz zeros are not reproduced by its published Fourier vectors (see the zeros section).";
 const BIAS_LIMIT_NOTE: &str = "The 3° is the Conclusion's \"overall\" bias, checked in every case.";
-const RIPPLE_NOTE: &str = "The steady-state ripple is the fin-period oscillation of the heading, which integrates the fin forcing twice, so its size scales as 1/f² ((8/6)² = 1.78); at a fixed frequency it does not depend on how often β switches (the 8 Hz ripple with n_s = 8 equals that with n_s = 4).";
+const RIPPLE_NOTE: &str = "The steady-state ripple is the fin-period oscillation of the heading under a constant β, which integrates the fin forcing twice: it scales as 1/f² and does not depend on how often β switches.";
+const HOLD_NOTE: &str = "Judged on the distance of ψ(t) from the line through the samples: the intersample motion that depends on how long each bias is held.";
+const MEANS_NOTE: &str = "Judged on the fin-period means of the continuous signal, which remove the fin oscillation without aliasing it (sampling at T* would alias it to a constant).";
+const COMPROMISE: &str = "n_s = 4 is an appropriate compromise between minimizing transients and intersample oscillations";
+const CG_BETTER: &str = "fins at the cg perform better than fins forward";
+const KEPT_REASON_8: &str = "(reason) the performance deteriorates because the zero dynamics (kept zero −0.75) are less stable than with d_cg = 0";
+const KEPT_REASON_6: &str = "(reason) the controller for d_cg = 0 performs better for the reasons of Case 3 (the zero dynamics)";
 
 /// The claims checked, in the paper's order.
 pub const CLAIMS: &[Claim] = &[
     // Case 1, d_cg = 0 (Fig. 6).
-    row("C1.1", C1, "G(z) has a stable zero at 0.0965", value(NearestZero { target: 0.0965 }, Design, O80), printed(0.0965, 4)).note(ZERO_NOTE_8HZ),
-    row("C1.2", C1, "G(z) has an unstable zero at −1.5548", value(NearestZero { target: -1.5548 }, Design, O80), printed(-1.5548, 4)).note(ZERO_NOTE_8HZ),
-    row("C1.3", C1, "as such G(z) is minimum phase", value(MaxZeroModulus, Design, O80), below(1.0)).note("A zero at −1.52 (the paper's own −1.5548) lies outside the unit disk: G(z) is nonminimum phase by the usual definition."),
+    row("C1.1", C1, "G(z) has a stable zero at 0.0965", value(NearestZero { target: 0.0965 }, Design, O80), printed(0.0965, 4)).note(ZERO_NOTE_8HZ).cause(Cause::PrintedZeros),
+    row("C1.2", C1, "G(z) has an unstable zero at −1.5548", value(NearestZero { target: -1.5548 }, Design, O80), printed(-1.5548, 4)).note(ZERO_NOTE_8HZ).cause(Cause::PrintedZeros),
+    row("C1.3", C1, "as such G(z) is minimum phase", value(MaxZeroModulus, Design, O80), below(1.0)).note("A zero outside the unit disk makes G(z) nonminimum phase by the usual definition."),
     row("C1.4", C1, "heading reaches the set point in about 5 s", value(SettlingTime, Run, O80), printed(5.0, 0)),
     row("C1.5", C1, "bias angle below 3°", value(MaxBias, Run, O80), below(3.0)),
-    row("C1.6", C1, "in steady state the fin force and moment show bounded periodic oscillations", value(PeriodVariation { signal: Signal::Force }, Last(5.0), O80), below(0.01)),
-    row("C1.7", C1, "in steady state the fin force and moment show bounded periodic oscillations", value(PeriodVariation { signal: Signal::Moment }, Last(5.0), O80), below(0.01)),
+    row("C1.6", C1, "in steady state the fin force and moment show bounded periodic oscillations", value(PeriodVariation { signal: Signal::Force }, Last(5.0), O80), below(0.01)).aspect("the force"),
+    row("C1.7", C1, "in steady state the fin force and moment show bounded periodic oscillations", value(PeriodVariation { signal: Signal::Moment }, Last(5.0), O80), below(0.01)).aspect("the moment"),
     row("C1.8", C1, "intersample oscillation of tiny amplitude", value(Ripple, Last(5.0), O80), below(0.5)),
     row("C1.9", C1, "in the terminal phase the samples equal ψ*", value(SampleSetpointError, Last(5.0), O80), below(1e-3)),
     row("C1.10", C1, "(not stated) the intersample heading averages ψ*", value(IntersampleMeanOffset, Last(5.0), O80), below(0.05)).kind(Kind::Decomposition).note("Integral action corrects the sampled heading only; the intersample mean may sit off ψ*."),
     row("C1.11", C1, "(not stated) first sample, β₀ = 0: the heading moves from rest", value(FirstSampleHeading, FirstInterval, O80), above(0.0)).kind(Kind::Decomposition).note("ψ[1] = C·d is set by the zero-bias fin forcing alone: no controller acts before the first sample."),
+    row("C1.12", C1, COMPROMISE, ratio(SettlingTime, Run, O80_FAST, O80), Test::Smaller).aspect("switching every 2 fin periods shortens the transient"),
+    row("C1.13", C1, COMPROMISE, ratio(Intersample, FromSample(2), O80_FAST, O80), Larger).aspect("at the cost of larger intersample oscillations").note(HOLD_NOTE).derived(DerivedNote::SwitchingTradeOff),
+    row("C1.14", C1, COMPROMISE, ratio(Intersample, FromSample(2), O80_SLOW, O80), Test::Smaller).aspect("switching every 8 fin periods reduces the intersample oscillations").note(HOLD_NOTE),
+    row("C1.15", C1, COMPROMISE, ratio(SettlingTime, Run, O80_SLOW, O80), Larger).aspect("at the cost of a longer transient"),
     // Case 1, d_cg = 0.15 m (Fig. 7).
-    row("C1B.1", C1B, "zeros at 1.48 and −0.75", value(NearestZero { target: 1.48 }, Design, O815), printed(1.48, 2)).note(ZERO_NOTE_8HZ),
-    row("C1B.2", C1B, "zeros at 1.48 and −0.75", value(NearestZero { target: -0.75 }, Design, O815), printed(-0.75, 2)).note(ZERO_NOTE_8HZ),
-    row("C1B.3", C1B, "transient not as good, settling time larger than with d_cg = 0", ratio(SettlingTime, Run, O815, O80), Larger).note("Here it settles sooner, with a larger bias and a wrong-way swing."),
+    row("C1B.1", C1B, "zeros at 1.48 and −0.75", value(NearestZero { target: 1.48 }, Design, O815), printed(1.48, 2)).aspect("1.48").note(ZERO_NOTE_8HZ).cause(Cause::PrintedZeros),
+    row("C1B.2", C1B, "zeros at 1.48 and −0.75", value(NearestZero { target: -0.75 }, Design, O815), printed(-0.75, 2)).aspect("−0.75").note(ZERO_NOTE_8HZ).cause(Cause::PrintedZeros),
+    row("C1B.3", C1B, "transient not as good, settling time larger than with d_cg = 0", ratio(SettlingTime, Run, O815, O80), Larger),
     row("C1B.4", C1B, "initially the heading swings in the wrong direction", value(WrongWay, Run, O815), above(0.1)),
-    row("C1B.5", C1B, "(cause) first interval, β₀ = 0: the fin forcing from rest turns the vehicle the wrong way", value(FirstSampleHeading, FirstInterval, O815), below(0.0)).kind(Kind::Decomposition).note("ψ[1] = C·d with β₀ = 0 for any controller; with the fins at the cg the same forcing turns the vehicle the right way (C1.11)."),
-    row("C1B.6", C1B, "(cause) the first bias the controller applies turns the heading the wrong way (the zero at 1.48)", value(FirstBiasEffect, SecondInterval, O815), below(0.0)).kind(Kind::Reason).note("C·B_d·β₁ is the heading change the first applied bias causes over its interval: positive here, so that bias already turns the heading towards ψ*; the swing beyond ψ[1] is the motion carried over from the uncontrolled first interval."),
+    row("C1B.5", C1B, "(not stated) first interval, β₀ = 0: the fin forcing from rest turns the vehicle the wrong way", value(FirstSampleHeading, FirstInterval, O815), below(0.0)).kind(Kind::Decomposition).note("ψ[1] = C·d with β₀ = 0 for any controller, fixed by the fin forcing from rest."),
+    row("C1B.6", C1B, "(not stated) the first bias the controller applies turns the heading towards ψ*: the wrong-way swing is carried over from the uncontrolled first interval", value(FirstBiasEffect, SecondInterval, O815), above(0.0)).kind(Kind::Decomposition).note("C·B_d·β₁ is the heading change the first applied bias causes over its interval, signed towards ψ*."),
     row("C1B.7", C1B, "the target heading is attained in the steady state", value(SampleSetpointError, Last(5.0), O815), below(BAND_DEG)),
+    row("C1B.8", C1B, "the stable zero (0.0965 for d_cg = 0) has moved to a less stable position (−0.75)", ratio(MinZeroModulus, Design, O815, O80), Larger),
     // Case 2, d_cg = 0 (Fig. 8).
-    row("C2.1", C2, "zeros at −1.6813 and 0.0331", value(NearestZero { target: -1.6813 }, Design, O60), printed(-1.6813, 4)),
-    row("C2.2", C2, "zeros at −1.6813 and 0.0331", value(NearestZero { target: 0.0331 }, Design, O60), printed(0.0331, 4)),
+    row("C2.1", C2, "zeros at −1.6813 and 0.0331", value(NearestZero { target: -1.6813 }, Design, O60), printed(-1.6813, 4)).aspect("−1.6813"),
+    row("C2.2", C2, "zeros at −1.6813 and 0.0331", value(NearestZero { target: 0.0331 }, Design, O60), printed(0.0331, 4)).aspect("0.0331"),
     row("C2.3", C2, "yaw angle control is accomplished", value(SampleSetpointError, Last(5.0), O60), below(BAND_DEG)),
     row("C2.4", C2, "intersample oscillations larger than in Fig. 6", ratio(Ripple, Last(5.0), O60, O80), Larger),
-    row("C2.5", C2, "(reason) because the bias switches after a longer period", ratio(Ripple, Last(5.0), O80_SLOW, O80), Larger).kind(Kind::Reason).note(RIPPLE_NOTE),
-    row("C2.6", C2, "convergence time almost the same as at 8 Hz", ratio(SettlingTime, Run, O60, O80), Similar),
-    row("C2.7", C2, "larger maximum bias than at 8 Hz", ratio(MaxBias, Run, O60, O80), Larger),
-    row("C2.8", C2, "sway force less than 60 N", value(FinForce, Run, O60), below(60.0)).note("Per fin; the fin pair's F_y is twice this."),
-    row("C2.9", C2, "moment less than 1 N·m", value(FinMoment, Run, O60), below(1.0)).note("Per fin."),
+    row("C2.5", C2, "(reason) because the bias switches after a longer period", ratio(Intersample, FromSample(2), O80_SLOW, O80), Larger).aspect("the oscillation about the line through the samples").kind(Kind::Reason).note(HOLD_NOTE),
+    row("C2.6", C2, "(reason) because the bias switches after a longer period", ratio(Ripple, Last(5.0), O80_SLOW, O80), Larger).aspect("the steady-state ripple").kind(Kind::Reason).note(RIPPLE_NOTE),
+    row("C2.7", C2, "convergence time almost the same as at 8 Hz", ratio(SettlingTime, Run, O60, O80), Similar),
+    row("C2.8", C2, "larger maximum bias than at 8 Hz", ratio(MaxBias, Run, O60, O80), Larger),
+    row("C2.9", C2, "sway force less than 60 N", value(FinForce, Run, O60), below(60.0)).note("Per fin; the fin pair's F_y is twice this."),
+    row("C2.10", C2, "moment less than 1 N·m", value(FinMoment, Run, O60), below(1.0)).note("Per fin."),
     // Case 2, d_cg = 0.15 m (Fig. 9).
-    row("C2B.1", C2B, "zeros at 1.7138 and −0.7058", value(NearestZero { target: 1.7138 }, Design, O615), printed(1.7138, 4)),
-    row("C2B.2", C2B, "zeros at 1.7138 and −0.7058", value(NearestZero { target: -0.7058 }, Design, O615), printed(-0.7058, 4)),
-    row("C2B.3", C2B, "the heading angle is controlled", value(SampleSetpointError, Last(5.0), O615), below(BAND_DEG)),
-    row("C2B.4", C2B, "the heading angle is controlled (settles within the 20 s run)", value(SettlingTime, Run, O615), below(20.0)),
-    row("C2B.5", C2B, "the intersample oscillations have increased (against d_cg = 0)", ratio(Intersample, FromSample(2), O615, O60), Larger),
+    row("C2B.1", C2B, "zeros at 1.7138 and −0.7058", value(NearestZero { target: 1.7138 }, Design, O615), printed(1.7138, 4)).aspect("1.7138"),
+    row("C2B.2", C2B, "zeros at 1.7138 and −0.7058", value(NearestZero { target: -0.7058 }, Design, O615), printed(-0.7058, 4)).aspect("−0.7058"),
+    row("C2B.3", C2B, "the zeros have moved away from the origin compared to d_cg = 0", ratio(MinZeroModulus, Design, O615, O60), Larger).aspect("the stable zero"),
+    row("C2B.4", C2B, "the zeros have moved away from the origin compared to d_cg = 0", ratio(MaxZeroModulus, Design, O615, O60), Larger).aspect("the unstable zero"),
+    row("C2B.5", C2B, "the heading angle is controlled", value(SampleSetpointError, Last(5.0), O615), below(BAND_DEG)).aspect("at the samples"),
+    row("C2B.6", C2B, "the heading angle is controlled", value(SettlingTime, Run, O615), below(20.0)).aspect("settles within the 20 s run"),
+    row("C2B.7", C2B, "the intersample oscillations have increased (against d_cg = 0)", ratio(Intersample, FromSample(2), O615, O60), Larger),
     // Case 3, d_cg = 0 (Fig. 10).
     row("C3.1", C3, "the modified output equals the reference at all sample instants", value(SampleTrackingError, FromSample(0), I80), below(1e-6)).note("y_a[1] = C_a·d is fixed by the forcing from rest (β₀ cannot act on y_a, C_a B_d = 0)."),
     row("C3.2", C3, "the modified output equals the reference at the samples from the relative degree on", value(SampleTrackingError, FromSample(2), I80), below(1e-6)),
     row("C3.3", C3, "maximum bias about 3°", value(MaxBias, Run, I80), printed(3.0, 0)),
     row("C3.4", C3, "lateral force below 40 N", value(FinForce, Run, I80), below(40.0)).note("Per fin; the fin pair's F_y is twice this."),
     row("C3.5", C3, "moment below 0.4 N·m", value(FinMoment, Run, I80), below(0.4)).note("Per fin."),
-    row("C3.6", C3, "lateral velocity is sinusoidal", value(SwaySinusoidR2, LastReferencePeriod, I80), above(0.99)).note("Judged on the samples, where the fin-period oscillation is aliased to a constant."),
-    row("C3.7", C3, "yaw rate is sinusoidal", value(YawRateSinusoidR2, LastReferencePeriod, I80), above(0.99)).note("Judged on the samples."),
+    row("C3.6", C3, "lateral velocity is sinusoidal", value(SwaySinusoidR2, LastReferencePeriod, I80), above(0.99)).note(MEANS_NOTE),
+    row("C3.7", C3, "yaw rate is sinusoidal", value(YawRateSinusoidR2, LastReferencePeriod, I80), above(0.99)).note(MEANS_NOTE),
+    row("C3.8", C3, "smooth heading angle trajectory control is achieved", value(Intersample, FromSample(2), I80), below(BAND_DEG)).note("Threshold: 2 % of the 15° amplitude, the band of the set-point statements, on the distance of ψ(t) from the line through the samples."),
+    row("C3.9", C3, "for d_cg = 0 the tracking performance is extremely good", value(HeadingTrackingError, FromSample(2), I80), below(EXTREMELY_GOOD_DEG)).note("Threshold: 5 % of the 15° amplitude, from the relative degree on (before it, the heading is the forcing from rest)."),
     // Case 3, d_cg = 0.15 m (Fig. 11).
     row("C3B.1", C3B, "larger tracking error than with d_cg = 0", ratio(HeadingTrackingError, Run, I815, I80), Larger),
-    row("C3B.2", C3B, "the heading is rough and the error large in the initial period (only)", value(TrackingErrorShare, SecondHalf, I815), below(0.5)).note("The error over the second half of the run against the whole run's: it is not confined to the initial period."),
-    row("C3B.3", C3B, "(reason) because the zero dynamics (kept zero −0.75) are less stable than with d_cg = 0", value(TrackingErrorShare, SecondHalf, I815), below(0.01)).kind(Kind::Reason).derived(DerivedNote::KeptZeroDynamics),
+    row("C3B.2", C3B, "the heading is rough and the error large in the initial period (only)", value(TrackingErrorShare, SecondHalf, I815), below(0.5)).note("The error over the second half of the run against the whole run's: below one half, it is confined to the initial period.").cause(Cause::ModifiedOutputGap),
+    row("C3B.3", C3B, KEPT_REASON_8, ratio(KeptZeroModulus, Design, I815, I80), Larger).aspect("the kept zero lies farther from the origin").kind(Kind::Reason),
+    row("C3B.4", C3B, KEPT_REASON_8, value(KeptZeroModeShare, First(5.0), I815), above(0.9)).aspect("the initial roughness of β is the kept zero's mode").kind(Kind::Reason).note("β[k] over the first 5 s is fitted by a quadratic trend with and without the kept zero's mode z^k; the share is how much of what the trend leaves the mode explains."),
+    row("C3B.5", C3B, KEPT_REASON_8, value(TrackingErrorShare, SecondHalf, I815), below(0.01)).aspect("the larger error is that transient, gone by the second half").kind(Kind::Reason).derived(DerivedNote::KeptZeroDynamics).cause(Cause::ModifiedOutputGap),
     // Case 4 (Figs. 12, 13).
     row("C4.1", C4, "intersample oscillations comparatively large (against 8 Hz)", ratio(Intersample, FromSample(2), I60, I80), Larger),
     row("C4.2", C4, "bias angle below 3°", value(MaxBias, Run, I60), below(3.0)),
     row("C4B.1", C4B, "larger intersample oscillations (against d_cg = 0)", ratio(Intersample, FromSample(2), I615, I60), Larger),
     row("C4B.2", C4B, "the controller for d_cg = 0 performs better", ratio(HeadingTrackingError, Run, I615, I60), Larger),
-    row("C4B.3", C4B, "(reason) the same zero dynamics as in Case 3", value(TrackingErrorShare, SecondHalf, I615), below(0.01)).kind(Kind::Reason).derived(DerivedNote::KeptZeroDynamics),
+    row("C4B.3", C4B, KEPT_REASON_6, ratio(KeptZeroModulus, Design, I615, I60), Larger).aspect("the kept zero lies farther from the origin").kind(Kind::Reason),
+    row("C4B.4", C4B, KEPT_REASON_6, value(KeptZeroModeShare, First(5.0), I615), above(0.9)).aspect("the initial roughness of β is the kept zero's mode").kind(Kind::Reason).note("As in C3B.4."),
+    row("C4B.5", C4B, KEPT_REASON_6, value(TrackingErrorShare, SecondHalf, I615), below(0.01)).aspect("the larger error is that transient, gone by the second half").kind(Kind::Reason).derived(DerivedNote::KeptZeroDynamics).cause(Cause::ModifiedOutputGap),
+    row("C4B.6", C4B, "approximate yaw angle tracking is accomplished", value(HeadingTrackingError, SecondHalf, I615), below(APPROXIMATE_DEG)).note("Threshold: 20 % of the 15° amplitude (twice \"sufficiently close\"), after the initial period.").cause(Cause::ModifiedOutputGap),
     // Conclusion.
-    row("C7.1", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I80), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
-    row("C7.2", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I815), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
-    row("C7.3", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I60), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
-    row("C7.4", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I615), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
-    row("C7.5", CC, "modified output and actual yaw sufficiently close to each other", value(ModifiedOutputGap, Run, I815), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude."),
-    row("C7.6", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O80), below(3.0)).note(BIAS_LIMIT_NOTE),
-    row("C7.7", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O815), below(3.0)).note(BIAS_LIMIT_NOTE),
-    row("C7.8", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O60), below(3.0)).note(BIAS_LIMIT_NOTE),
-    row("C7.9", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O615), below(3.0)).note(BIAS_LIMIT_NOTE),
-    row("C7.10", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I80), below(3.0)).note(BIAS_LIMIT_NOTE),
-    row("C7.11", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I815), below(3.0)).note(BIAS_LIMIT_NOTE),
-    row("C7.12", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I60), below(3.0)).note(BIAS_LIMIT_NOTE),
-    row("C7.13", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I615), below(3.0)).note(BIAS_LIMIT_NOTE),
-    row("C7.14", CC, "performance improves with the fin frequency (optimal: smaller intersample oscillation at 8 Hz)", ratio(Intersample, FromSample(2), O60, O80), Larger),
-    row("C7.15", CC, "performance improves with the fin frequency (inverse: smaller intersample oscillation at 8 Hz)", ratio(Intersample, FromSample(2), I60, I80), Larger),
-    row("C7.16", CC, "performance improves with the fin frequency (optimal: smaller bias at 8 Hz)", ratio(MaxBias, Run, O60, O80), Larger),
-    row("C7.17", CC, "performance improves with the fin frequency (inverse: smaller bias at 8 Hz)", ratio(MaxBias, Run, I60, I80), Larger),
-    row("C7.18", CC, "performance improves with the fin frequency (inverse: smaller tracking error at 8 Hz)", ratio(HeadingTrackingError, Run, I60, I80), Larger),
-    row("C7.19", CC, "performance improves with the fin frequency (optimal: larger disk margin at 8 Hz)", ratio(DiskMargin, Design, O80, O60), Larger),
-    row("C7.20", CC, "performance improves with the fin frequency (inverse: larger disk margin at 8 Hz)", ratio(DiskMargin, Design, I80, I60), Larger),
-    row("M.1", C1, ROBUST, value(PhaseMargin, Design, O80), above(30.0)).kind(Kind::Implied).note(ROBUST_NOTE),
-    row("M.2", C1, ROBUST, value(SensitivityPeak, Design, O80), below(2.0)).kind(Kind::Implied).note(ROBUST_NOTE),
-    row("M.3", C2, ROBUST, value(PhaseMargin, Design, O60), above(30.0)).kind(Kind::Implied).note(ROBUST_NOTE),
-    row("M.4", C2, ROBUST, value(SensitivityPeak, Design, O60), below(2.0)).kind(Kind::Implied).note(ROBUST_NOTE),
-    row("C6.1", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (optimal, 8 Hz: smaller bias)", ratio(MaxBias, Run, O815, O80), Larger),
-    row("C6.2", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (optimal, 6 Hz: smaller bias)", ratio(MaxBias, Run, O615, O60), Larger),
-    row("C6.3", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (inverse, 8 Hz: smaller bias)", ratio(MaxBias, Run, I815, I80), Larger),
-    row("C6.4", "Secs. 6.1–6.2", "fins at the cg perform better than fins forward (inverse, 6 Hz: smaller bias)", ratio(MaxBias, Run, I615, I60), Larger),
+    row("C7.1", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I80), below(CLOSE_DEG)).aspect("inverse, 8 Hz, d_cg = 0").note("Threshold: 10 % of the 15° amplitude."),
+    row("C7.2", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I815), below(CLOSE_DEG)).aspect("inverse, 8 Hz, d_cg = 0.15 m").note("Threshold: 10 % of the 15° amplitude.").cause(Cause::ModifiedOutputGap),
+    row("C7.3", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I60), below(CLOSE_DEG)).aspect("inverse, 6 Hz, d_cg = 0").note("Threshold: 10 % of the 15° amplitude."),
+    row("C7.4", CC, "modified output and actual yaw sufficiently close to the heading commands", value(HeadingTrackingError, Run, I615), below(CLOSE_DEG)).aspect("inverse, 6 Hz, d_cg = 0.15 m").note("Threshold: 10 % of the 15° amplitude.").cause(Cause::ModifiedOutputGap),
+    row("C7.5", CC, "modified output and actual yaw sufficiently close to each other", value(ModifiedOutputGap, Run, I815), below(CLOSE_DEG)).note("Threshold: 10 % of the 15° amplitude.").cause(Cause::ModifiedOutputGap),
+    row("C7.6", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O80), below(3.0)).aspect("optimal, 8 Hz, d_cg = 0").note(BIAS_LIMIT_NOTE).cause(Cause::NearUnreachable),
+    row("C7.7", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O815), below(3.0)).aspect("optimal, 8 Hz, d_cg = 0.15 m").note(BIAS_LIMIT_NOTE).cause(Cause::NearUnreachable),
+    row("C7.8", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O60), below(3.0)).aspect("optimal, 6 Hz, d_cg = 0").note(BIAS_LIMIT_NOTE).cause(Cause::NearUnreachable),
+    row("C7.9", CC, "overall changes in the bias below 3°", value(MaxBias, Run, O615), below(3.0)).aspect("optimal, 6 Hz, d_cg = 0.15 m").note(BIAS_LIMIT_NOTE).cause(Cause::NearUnreachable),
+    row("C7.10", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I80), below(3.0)).aspect("inverse, 8 Hz, d_cg = 0").note(BIAS_LIMIT_NOTE).cause(Cause::NearUnreachable),
+    row("C7.11", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I815), below(3.0)).aspect("inverse, 8 Hz, d_cg = 0.15 m").note(BIAS_LIMIT_NOTE).cause(Cause::NearUnreachable),
+    row("C7.12", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I60), below(3.0)).aspect("inverse, 6 Hz, d_cg = 0").note(BIAS_LIMIT_NOTE).cause(Cause::NearUnreachable),
+    row("C7.13", CC, "overall changes in the bias below 3°", value(MaxBias, Run, I615), below(3.0)).aspect("inverse, 6 Hz, d_cg = 0.15 m").note(BIAS_LIMIT_NOTE).cause(Cause::NearUnreachable),
+    row("C7.14", CC, "performance improves with the fin frequency", ratio(Intersample, FromSample(2), O60, O80), Larger).aspect("optimal: smaller intersample oscillation at 8 Hz"),
+    row("C7.15", CC, "performance improves with the fin frequency", ratio(Intersample, FromSample(2), I60, I80), Larger).aspect("inverse: smaller intersample oscillation at 8 Hz"),
+    row("C7.16", CC, "performance improves with the fin frequency", ratio(MaxBias, Run, O60, O80), Larger).aspect("optimal: smaller bias at 8 Hz"),
+    row("C7.17", CC, "performance improves with the fin frequency", ratio(MaxBias, Run, I60, I80), Larger).aspect("inverse: smaller bias at 8 Hz"),
+    row("C7.18", CC, "performance improves with the fin frequency", ratio(HeadingTrackingError, Run, I60, I80), Larger).aspect("inverse: smaller tracking error at 8 Hz"),
+    row("C7.19", CC, "performance improves with the fin frequency", ratio(DiskMargin, Design, O80, O60), Larger).aspect("optimal: larger disk margin at 8 Hz"),
+    row("C7.20", CC, "performance improves with the fin frequency", ratio(DiskMargin, Design, I80, I60), Larger).aspect("inverse: larger disk margin at 8 Hz"),
+    row("M.1", C1, ROBUST, value(PhaseMargin, Design, O80), above(30.0)).aspect("phase margin").kind(Kind::Implied).note(ROBUST_NOTE),
+    row("M.2", C1, ROBUST, value(SensitivityPeak, Design, O80), below(2.0)).aspect("|S| peak").kind(Kind::Implied).note(ROBUST_NOTE),
+    row("M.3", C2, ROBUST, value(PhaseMargin, Design, O60), above(30.0)).aspect("phase margin").kind(Kind::Implied).note(ROBUST_NOTE),
+    row("M.4", C2, ROBUST, value(SensitivityPeak, Design, O60), below(2.0)).aspect("|S| peak").kind(Kind::Implied).note(ROBUST_NOTE),
+    // Secs. 6.1–6.2: "better" on every criterion the sections use.
+    row("C6.1", SECS6, CG_BETTER, ratio(MaxBias, Run, O815, O80), Larger).aspect("optimal, 8 Hz: smaller bias"),
+    row("C6.2", SECS6, CG_BETTER, ratio(SettlingTime, Run, O815, O80), Larger).aspect("optimal, 8 Hz: shorter settling"),
+    row("C6.3", SECS6, CG_BETTER, ratio(Intersample, FromSample(2), O815, O80), Larger).aspect("optimal, 8 Hz: smaller intersample oscillation"),
+    row("C6.4", SECS6, CG_BETTER, ratio(MaxBias, Run, O615, O60), Larger).aspect("optimal, 6 Hz: smaller bias"),
+    row("C6.5", SECS6, CG_BETTER, ratio(SettlingTime, Run, O615, O60), Larger).aspect("optimal, 6 Hz: shorter settling"),
+    row("C6.6", SECS6, CG_BETTER, ratio(Intersample, FromSample(2), O615, O60), Larger).aspect("optimal, 6 Hz: smaller intersample oscillation"),
+    row("C6.7", SECS6, CG_BETTER, ratio(MaxBias, Run, I815, I80), Larger).aspect("inverse, 8 Hz: smaller bias"),
+    row("C6.8", SECS6, CG_BETTER, ratio(HeadingTrackingError, Run, I815, I80), Larger).aspect("inverse, 8 Hz: smaller tracking error"),
+    row("C6.9", SECS6, CG_BETTER, ratio(Intersample, FromSample(2), I815, I80), Larger).aspect("inverse, 8 Hz: smaller intersample oscillation"),
+    row("C6.10", SECS6, CG_BETTER, ratio(MaxBias, Run, I615, I60), Larger).aspect("inverse, 6 Hz: smaller bias"),
+    row("C6.11", SECS6, CG_BETTER, ratio(HeadingTrackingError, Run, I615, I60), Larger).aspect("inverse, 6 Hz: smaller tracking error"),
+    row("C6.12", SECS6, CG_BETTER, ratio(Intersample, FromSample(2), I615, I60), Larger).aspect("inverse, 6 Hz: smaller intersample oscillation"),
 ];
 
 /// A simulated case as the claims see it: its stored result and its full-resolution response.
@@ -498,6 +596,9 @@ pub struct Evidence<'a> {
     pub setpoint: Option<f64>,
     /// Reference frequency ω_r \[rad/s\] (inverse cases).
     pub omega_r: f64,
+    /// Largest |f_y| \[N\] and |m_y| \[N·m\] of one fin over a fin period with β = 0: what the
+    /// fin data give before any controller acts.
+    pub zero_bias_fin: [f64; 2],
 }
 
 fn find<'a>(cases: &'a [Evidence<'a>], k: CaseKey) -> Option<&'a Evidence<'a>> {
@@ -519,6 +620,7 @@ pub fn window_span(w: Window, t_end: f64, period: f64, omega_r: f64) -> Option<[
         Window::SecondInterval => [period, 2.0 * period],
         Window::FromSample(k) => [k as f64 * period, t_end],
         Window::Last(s) => [(t_end - s).max(0.0), t_end],
+        Window::First(s) => [0.0, s.min(t_end)],
         Window::SecondHalf => [t_end / 2.0, t_end],
         Window::LastReferencePeriod => {
             let p = if omega_r > 0.0 {
@@ -571,6 +673,16 @@ fn measure(e: &Evidence, metric: Metric, w: Option<[f64; 2]>) -> Option<f64> {
                 .map(|z| z.re);
         }
         MaxZeroModulus => return zeros.iter().map(|z| z.modulus).reduce(f64::max),
+        MinZeroModulus => return zeros.iter().map(|z| z.modulus).reduce(f64::min),
+        KeptZeroModulus => {
+            return c
+                .design
+                .inverse
+                .kept_zeros
+                .iter()
+                .map(|z| z.re.hypot(z.im))
+                .reduce(f64::max);
+        }
         PhaseMargin => return c.loop_margins().and_then(|m| m.phase_margin_deg),
         DiskMargin => return c.loop_margins().map(|m| m.disk_margin),
         SensitivityPeak => return c.loop_margins().map(|m| m.sensitivity_peak),
@@ -668,8 +780,30 @@ fn measure(e: &Evidence, metric: Metric, w: Option<[f64; 2]>) -> Option<f64> {
             let all = measure(e, HeadingTrackingError, Some(run))?;
             if all > 0.0 { part / all } else { 0.0 }
         }
-        SwaySinusoidR2 => metrics::sinusoid_fit_r2(&s.t, &s.v, e.omega_r, w[0]),
-        YawRateSinusoidR2 => metrics::sinusoid_fit_r2(&s.t, &s.r, e.omega_r, w[0]),
+        SwaySinusoidR2 | YawRateSinusoidR2 => {
+            let y = if metric == SwaySinusoidR2 { &r.v } else { &r.r };
+            let (t, m): (Vec<f64>, Vec<f64>) =
+                period_means(&r.t, y, fin_period, w).into_iter().unzip();
+            metrics::sinusoid_fit_r2(&t, &m, e.omega_r, w[0])
+        }
+        KeptZeroModeShare => {
+            let kept = c
+                .design
+                .inverse
+                .kept_zeros
+                .iter()
+                .filter(|z| z.im == 0.0)
+                .map(|z| z.re)
+                .max_by(|a, b| a.abs().total_cmp(&b.abs()))?;
+            let beta: Vec<(f64, f64)> =
+                s.t.iter()
+                    .zip(&s.beta)
+                    .enumerate()
+                    .filter(|(k, (t, _))| *k >= 1 && inside(**t, w))
+                    .map(|(k, (_, b))| (k as f64, *b))
+                    .collect();
+            mode_share(&beta, kept)?
+        }
         PeriodVariation { signal } => {
             let y = match signal {
                 Signal::Force => &r.f_y,
@@ -685,11 +819,68 @@ fn measure(e: &Evidence, metric: Metric, w: Option<[f64; 2]>) -> Option<f64> {
             });
             if ptp > 0.0 { change / ptp } else { 0.0 }
         }
-        NearestZero { .. } | MaxZeroModulus | PhaseMargin | DiskMargin | SensitivityPeak => {
+        NearestZero { .. }
+        | MaxZeroModulus
+        | MinZeroModulus
+        | KeptZeroModulus
+        | PhaseMargin
+        | DiskMargin
+        | SensitivityPeak => {
             unreachable!("design metrics return above")
         }
     };
     Some(value)
+}
+
+/// The mean of `y` over each whole fin period inside `w`, at the period's middle.
+fn period_means(t: &[f64], y: &[f64], fin_period: f64, w: [f64; 2]) -> Vec<(f64, f64)> {
+    let periods = ((w[1] - w[0]) / fin_period + 1e-9).floor() as usize;
+    let mut sums = vec![(0.0f64, 0usize); periods];
+    for (&t, &v) in t.iter().zip(y) {
+        let x = (t - w[0]) / fin_period;
+        if x < -1e-9 {
+            continue;
+        }
+        let j = (x + 1e-9).floor() as usize;
+        // A period's last point is the next one's first: each point counts once.
+        if let Some(s) = sums.get_mut(j) {
+            s.0 += v;
+            s.1 += 1;
+        }
+    }
+    sums.iter()
+        .enumerate()
+        .filter(|(_, s)| s.1 > 1)
+        .map(|(j, s)| (w[0] + (j as f64 + 0.5) * fin_period, s.0 / s.1 as f64))
+        .collect()
+}
+
+/// 1 − SS(trend + mode)/SS(trend) for `points` (k, β\[k\]), the trend a quadratic in k and the
+/// mode z^k; `None` with fewer than five points or a trend that fits exactly.
+fn mode_share(points: &[(f64, f64)], z: f64) -> Option<f64> {
+    use nalgebra::{DMatrix, DVector};
+    if points.len() < 5 {
+        return None;
+    }
+    let k0 = points[0].0;
+    let residual = |with_mode: bool| -> Option<f64> {
+        let cols = if with_mode { 4 } else { 3 };
+        let a = DMatrix::from_fn(points.len(), cols, |i, j| {
+            let k = points[i].0 - k0;
+            match j {
+                0 => 1.0,
+                1 => k,
+                2 => k * k,
+                _ => z.powi(k as i32),
+            }
+        });
+        let y = DVector::from_iterator(points.len(), points.iter().map(|p| p.1));
+        let x = a.clone().svd(true, true).solve(&y, 1e-12).ok()?;
+        Some((&a * x - y).norm_squared())
+    };
+    let trend = residual(false)?;
+    let full = residual(true)?;
+    (trend > 0.0).then(|| (1.0 - full / trend).clamp(0.0, 1.0))
 }
 
 /// Judges the claims of [`CLAIMS`] whose cases were all simulated; the rows left out are
@@ -768,17 +959,59 @@ fn judge(c: &Claim, cases: &[Evidence]) -> ClaimResult {
     // A margin of +∞ (a value of ∞ against a finite bound) holds only for tests it passes.
     let margin = margin.filter(|m| !m.is_nan());
     let holds = evaluated && margin.is_some_and(|m| m >= 0.0 && !(m == 0.0 && is_strict(c.test)));
-    let scale = match c.test {
-        Test::Below { bound } | Test::Above { bound } if bound != 0.0 => bound.abs(),
-        Test::Larger | Test::Smaller | Test::Similar => 1.0,
-        _ => f64::INFINITY,
+    let scale = close_scale(c);
+    let close = evaluated
+        && scale.is_finite()
+        && margin.is_some_and(|m| m.is_finite() && m.abs() <= CLOSE * scale);
+    let primary = match c.quantity {
+        Quantity::Value { case, .. } | Quantity::Ratio { case, .. } => case,
     };
-    let close =
-        holds && scale.is_finite() && margin.is_some_and(|m| m.is_finite() && m <= CLOSE * scale);
+    let evidence = find(cases, primary);
+    let fin_data = fin_data_excess(c, evidence);
+    let cause = if !evaluated || holds {
+        None
+    } else if fin_data.is_some() {
+        Some(Cause::FinData)
+    } else {
+        match c.cause {
+            Some(Cause::NearUnreachable)
+                if !evidence.is_some_and(|e| {
+                    e.case
+                        .flags
+                        .iter()
+                        .any(|f| matches!(f, super::paper::Flag::NearUnreachable { .. }))
+                }) =>
+            {
+                None
+            }
+            other => other,
+        }
+    };
+    let mut note = match c.derived_note {
+        Some(DerivedNote::KeptZeroDynamics) => evidence
+            .and_then(|e| kept_zero_note(e, holds))
+            .unwrap_or_default(),
+        Some(DerivedNote::SwitchingTradeOff) => {
+            let base = c.note.to_string();
+            match switching_note(c, cases) {
+                Some(extra) => format!("{base} {extra}"),
+                None => base,
+            }
+        }
+        None => c.note.to_string(),
+    };
+    if let Some(text) = fin_data {
+        note = if note.is_empty() {
+            text
+        } else {
+            format!("{note} {text}")
+        };
+    }
     ClaimResult {
         id: c.id.to_string(),
         case: c.case.to_string(),
         statement: c.statement.to_string(),
+        aspect: c.aspect.to_string(),
         kind: c.kind,
         quantity: c.quantity,
         test: c.test,
@@ -791,18 +1024,77 @@ fn judge(c: &Claim, cases: &[Evidence]) -> ClaimResult {
         holds,
         evaluated,
         close,
-        note: match c.derived_note {
-            Some(DerivedNote::KeptZeroDynamics) => {
-                let case = match c.quantity {
-                    Quantity::Value { case, .. } | Quantity::Ratio { case, .. } => case,
-                };
-                find(cases, case)
-                    .and_then(|e| kept_zero_note(e, holds))
-                    .unwrap_or_default()
-            }
-            None => c.note.to_string(),
-        },
+        note,
+        cause,
     }
+}
+
+/// The scale a row's margin is measured against to call it close: |bound| for a bound on an
+/// unbounded quantity; the distance from the bound to the quantity's cap for one that cannot
+/// pass it (an R² or a share, at most 1); 1 for a ratio; for a printed value, a quarter of a
+/// unit of its last digit divided by [`CLOSE`] (close: within a quarter of a unit of the
+/// rounding edge, on either side of it).
+pub fn close_scale(c: &Claim) -> f64 {
+    let metric = match c.quantity {
+        Quantity::Value { metric, .. } | Quantity::Ratio { metric, .. } => metric,
+    };
+    let cap = match metric {
+        SwaySinusoidR2 | YawRateSinusoidR2 | KeptZeroModeShare | TrackingErrorShare => Some(1.0),
+        _ => None,
+    };
+    match c.test {
+        Test::Printed { decimals, .. } => 0.25 * 10f64.powi(-(decimals as i32)) / CLOSE,
+        Test::Above { bound } | Test::Below { bound } => match cap {
+            Some(cap) if matches!(c.test, Test::Above { .. }) => (cap - bound).abs(),
+            _ if bound != 0.0 => bound.abs(),
+            // A sign test has no scale: nothing is close to zero but zero.
+            _ => f64::INFINITY,
+        },
+        Test::Larger | Test::Smaller | Test::Similar => 1.0,
+    }
+}
+
+/// For a failing force or moment bound whose β = 0 fin data alone exceed it, the note that
+/// says so.
+fn fin_data_excess(c: &Claim, e: Option<&Evidence>) -> Option<String> {
+    let (metric, bound) = match (c.quantity, c.test) {
+        (Quantity::Value { metric, .. }, Test::Below { bound }) => (metric, bound),
+        _ => return None,
+    };
+    let e = e?;
+    let (value, unit, what) = match metric {
+        FinForce => (e.zero_bias_fin[0], "N", "force"),
+        FinMoment => (e.zero_bias_fin[1], "N·m", "moment"),
+        _ => return None,
+    };
+    (value >= bound).then(|| {
+        format!(
+            "Fails on the fin data alone: with β = 0 one fin's {what} already peaks at {value:.prec$} {unit} at {} Hz, which no controller can change.",
+            e.case.spec.freq,
+            prec = if unit == "N" { 1 } else { 3 },
+        )
+    })
+}
+
+/// What the faster switching of a [`DerivedNote::SwitchingTradeOff`] row costs in bias, from
+/// its two cases.
+fn switching_note(c: &Claim, cases: &[Evidence]) -> Option<String> {
+    let (case, against) = match c.quantity {
+        Quantity::Ratio { case, against, .. } => (case, against),
+        Quantity::Value { .. } => return None,
+    };
+    let bias = |k: CaseKey| {
+        let e = find(cases, k)?;
+        let w = span_of(e, Run)?;
+        measure(e, MaxBias, Some(w))
+    };
+    let (fast, paper) = (bias(case)?, bias(against)?);
+    (fast > paper * (1.0 + COMPARE)).then(|| {
+        format!(
+            "What switching every {} fin periods costs is bias: max |β| {fast:.2}° against {paper:.2}° at n_s = {}.",
+            case.n_s, against.n_s
+        )
+    })
 }
 
 /// The note of [`DerivedNote::KeptZeroDynamics`] for an inverse case, from its design: `None`

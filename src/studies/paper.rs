@@ -1129,6 +1129,7 @@ pub fn run(
             response: resp.as_ref(),
             setpoint: *setpoint,
             omega_r: study.reference.omega_r,
+            zero_bias_fin: zero_bias_peaks(&model.fins, case.spec.freq),
         })
         .collect();
     let claims = claims::evaluate(&evidence);
@@ -1171,6 +1172,18 @@ pub fn run(
         claims,
         claims_left_out,
         tuning,
+    })
+}
+
+/// Largest |f_y| and |m_y| of one fin over a fin period at `freq` with β = 0 (1024 points).
+fn zero_bias_peaks(fins: &crate::fin::FinData, freq: f64) -> [f64; 2] {
+    const POINTS: usize = 1024;
+    (0..POINTS).fold([0.0f64; 2], |m, i| {
+        let t = i as f64 / (POINTS as f64 * freq);
+        [
+            m[0].max(fins.force(freq, t, 0.0).abs()),
+            m[1].max(fins.moment(freq, t, 0.0).abs()),
+        ]
     })
 }
 
