@@ -156,23 +156,89 @@ fn integrator_poles(A: &Matrix3<f64>) -> Option<Vec<Complex<f64>>> {
     if ![a, b, c, d].iter().all(|x| x.is_finite()) {
         return None;
     }
+    let mut out = Vec::with_capacity(3);
+    out.push(Complex::new(1.0, 0.0));
+    out.extend(eig2(a, b, c, d));
+    out.sort_by(|x, y| y.norm_sqr().total_cmp(&x.norm_sqr()));
+    Some(out)
+}
+
+/// The eigenvalues of [[a, b], [c, d]], from the quadratic solved without cancellation.
+fn eig2(a: f64, b: f64, c: f64, d: f64) -> [Complex<f64>; 2] {
     let m = 0.5 * (a + d);
     let h = 0.5 * (a - d);
     let disc = h * h + b * c;
-    let mut out = Vec::with_capacity(3);
-    out.push(Complex::new(1.0, 0.0));
     if disc >= 0.0 {
         let r1 = m + disc.sqrt().copysign(m);
         let det = a * d - b * c;
         let r2 = if r1 != 0.0 { det / r1 } else { m - disc.sqrt() };
-        out.push(Complex::new(r1, 0.0));
-        out.push(Complex::new(r2, 0.0));
+        [Complex::new(r1, 0.0), Complex::new(r2, 0.0)]
     } else {
         let w = (-disc).sqrt();
-        out.push(Complex::new(m, w));
-        out.push(Complex::new(m, -w));
+        [Complex::new(m, w), Complex::new(m, -w)]
     }
-    out.sort_by(|x, y| y.norm_sqr().total_cmp(&x.norm_sqr()));
+}
+
+/// The zeros of c (zI − A)⁻¹ B when c B ≠ 0 (relative degree one), with first-order error
+/// bounds, as the eigenvalues of the zero dynamics: a zero z has a state x with c x = 0 and
+/// input u = −(c A x)/(c B), so z is an eigenvalue of P A = A − B (c A)/(c B) restricted to
+/// ker c (P A maps into ker c). With N an orthonormal basis of ker c (a Householder
+/// reflection), the zeros are the eigenvalues of the 2×2 matrix Nᵀ P A N. This is the
+/// deflation QZ performs on the Rosenbrock pencil, and unlike the numerator's coefficients it
+/// keeps its digits at long samples, where A_d and B_d grow large and the coefficients cancel.
+/// `None` when c B = 0 or the data are not finite.
+pub fn zero_dynamics_zeros(
+    A: &Matrix3<f64>,
+    B: &Vector3<f64>,
+    c: &RowVector3<f64>,
+) -> Option<Vec<(Complex<f64>, f64)>> {
+    const GAMMA: f64 = 32.0 * f64::EPSILON;
+    let cb = (c * B)[0];
+    if cb == 0.0 || !cb.is_finite() || !A.iter().chain(B.iter()).all(|x| x.is_finite()) {
+        return None;
+    }
+    let ca = c * A;
+    let pa = A - B * ca / cb;
+    // Householder reflection H with H e₀ ∥ cᵀ: its columns 1 and 2 span ker c.
+    let norm = c.norm();
+    let v = c.transpose() / norm;
+    let mut u = v;
+    u[0] += if v[0] >= 0.0 { 1.0 } else { -1.0 };
+    let h = Matrix3::identity() - u * u.transpose() * (2.0 / u.norm_squared());
+    let n = h.fixed_columns::<2>(1).into_owned();
+    let m = n.transpose() * pa * n;
+    let scale = A.norm() + B.norm() * ca.norm() / cb.abs();
+    let zeros = eig2(m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+    let out = zeros
+        .iter()
+        .map(|&z| {
+            // Condition of z as an eigenvalue of m: ‖x‖‖y‖/|yᵀx| for its right and left
+            // eigenvectors (∞ at a double zero).
+            let (a, b, cc, d) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+            let right = if (z - a).norm() + b.abs() >= (z - d).norm() + cc.abs() {
+                [Complex::new(b, 0.0), z - a]
+            } else {
+                [z - d, Complex::new(cc, 0.0)]
+            };
+            let left = if (z - a).norm() + cc.abs() >= (z - d).norm() + b.abs() {
+                [Complex::new(cc, 0.0), z - a]
+            } else {
+                [z - d, Complex::new(b, 0.0)]
+            };
+            let dot = (left[0] * right[0] + left[1] * right[1]).norm();
+            let len = |v: &[Complex<f64>; 2]| (v[0].norm_sqr() + v[1].norm_sqr()).sqrt();
+            let kappa = len(&left) * len(&right) / dot;
+            let bound = GAMMA * scale * kappa;
+            (
+                z,
+                if bound.is_finite() {
+                    bound
+                } else {
+                    f64::INFINITY
+                },
+            )
+        })
+        .collect();
     Some(out)
 }
 
@@ -188,11 +254,18 @@ impl PulseTransfer {
         let cols = leverrier_columns(&model.A_d, &model.B_d, &denominator);
         let n = c * cols;
         let numerator = poly::trim(&[n[0], n[1], n[2]]).to_vec();
-        let zeros = poly::roots(&numerator);
-        let zero_bounds = zeros
-            .iter()
-            .map(|&z| zero_error_bound(&model.A_d, &model.B_d, c, &numerator, z))
-            .collect();
+        // Relative degree one: the zero dynamics' eigenvalues; otherwise the numerator's roots.
+        let (zeros, zero_bounds) = match zero_dynamics_zeros(&model.A_d, &model.B_d, c) {
+            Some(z) if numerator.len() == 3 => z.into_iter().unzip(),
+            _ => {
+                let zeros = poly::roots(&numerator);
+                let bounds = zeros
+                    .iter()
+                    .map(|&z| zero_error_bound(&model.A_d, &model.B_d, c, &numerator, z))
+                    .collect();
+                (zeros, bounds)
+            }
+        };
         let poles = integrator_poles(&model.A_d).unwrap_or_else(|| {
             crate::eig::eigenvalues_of(&model.A_d)
                 .unwrap_or_else(|| vec![Complex::new(f64::NAN, f64::NAN); 3])

@@ -147,9 +147,12 @@ fn weights_blind_to_the_unit_circle_modes_are_refused_with_the_mode() {
 }
 
 #[test]
-fn zero_within_rounding_of_minus_one_is_undecided() {
-    // True zero −1.0000000000000002; double precision gives −0.99999999867, whose error
-    // exceeds the 1e-9 unit-circle tolerance.
+fn zero_within_rounding_of_minus_one_is_on_the_circle() {
+    // True zero −1.0000000000000002. The numerator's coefficients gave −0.99999999867, whose
+    // error exceeded the 1e-9 unit-circle band (undecided); the zero dynamics' eigenvalues
+    // keep the digits (−0.99999999999973, within 1e-12 of the zero of the rounded A_d, B_d,
+    // −0.9999999999998055 at 60 digits), so the zero is decided: on the circle, and the
+    // inverse design says so.
     let p = analyze(&spec(1.0, 0.5080226799846833, 12, None, None));
     let locs = p.transfer.locations();
     let i = p
@@ -159,19 +162,65 @@ fn zero_within_rounding_of_minus_one_is_undecided() {
         .position(|z| (z.re + 1.0).abs() < 1e-6)
         .unwrap();
     let bound = p.transfer.zero_bounds[i];
-    let err = (p.transfer.zeros[i].norm() - 1.0).abs();
+    let err = (p.transfer.zeros[i].re + 0.9999999999998055).abs();
     assert!(
-        bound >= err && bound.is_finite(),
+        err < 1e-12 && bound >= err && bound < 1e-9,
         "bound {bound:e}, error {err:e}"
     );
-    assert_eq!(locs[i], ZeroLocation::Undecided);
+    assert_eq!(locs[i], ZeroLocation::OnCircle);
     assert!(!p.transfer.is_minimum_phase());
     assert!(matches!(
         p.inverse,
-        Err(InverseFailure::ZeroUndecided { .. })
+        Err(InverseFailure::ZeroOnUnitCircle { .. })
     ));
-    let summary = p.summary(&LqrWeights::default());
-    assert_eq!(summary.phase_verdict, "undecided");
+}
+
+/// Long samples: the zeros of the rounded discrete model agree with its 60-digit zeros to
+/// about 1e-12 (the numerator's coefficients lost five digits more), inside their bounds.
+#[test]
+fn long_sample_zeros_keep_their_digits() {
+    // T* = 16.7 s (f = 0.657 Hz, n_s = 11); 60-digit zeros of this A_d, B_d.
+    let p = analyze(&spec(
+        0.6573810490232728,
+        -0.10470131754680106,
+        11,
+        None,
+        None,
+    ));
+    let truth = [-9.952015953835447, -0.0029347328972396764];
+    for t in truth {
+        let (i, z) = p
+            .transfer
+            .zeros
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1.re - t).abs().total_cmp(&(b.1.re - t).abs()))
+            .unwrap();
+        let err = (z - nalgebra::Complex::new(t, 0.0)).norm();
+        let bound = p.transfer.zero_bounds[i];
+        assert!(
+            err < 1e-11 && err <= bound && bound < 1e-8,
+            "{z}: error {err:e}, bound {bound:e}"
+        );
+        // The Rosenbrock matrix [A − zI, B; c, 0] is singular at the computed zero, to
+        // rounding: its smallest singular value over its largest.
+        let (a, b) = (&p.model.A_d, &p.model.B_d);
+        let r = nalgebra::Matrix4::from_fn(|i, j| match (i, j) {
+            (3, 3) => 0.0,
+            (3, j) => {
+                if j == 2 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            (i, 3) => b[i],
+            (i, j) => a[(i, j)] - if i == j { z.re } else { 0.0 },
+        });
+        let sv = r.singular_values();
+        let ratio = sv.min() / sv.max();
+        assert!(ratio < 1e-14, "σ_min/σ_max = {ratio:e} at {z}");
+    }
 }
 
 #[test]
