@@ -319,6 +319,8 @@ fn count_axes_have_integer_ticks_and_constants_a_tight_range() {
             y_max: None,
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         }],
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -416,6 +418,8 @@ fn a_probability_axis_stops_at_one() {
             y_max: Some(1.0),
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         }],
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -483,4 +487,84 @@ fn the_tuning_figure_marks_the_settling_deadline() {
         .iter()
         .fold(f64::NEG_INFINITY, |a, b| a.max(*b));
     assert!(line.y[0] <= 0.0 && line.y[1] >= top);
+}
+
+/// The x pixel of every vertical `<polyline>` of `stroke` in `svg`.
+fn vertical_lines(svg: &str, stroke: &str) -> Vec<f64> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter(|p| p.contains(&format!("stroke=\"{stroke}\"")))
+        .filter_map(|p| {
+            let pts: Vec<(f64, f64)> = attributes(p, "points")[0]
+                .split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect();
+            (pts.len() == 2 && pts[0].0 == pts[1].0 && pts[0].1 != pts[1].1).then_some(pts[0].0)
+        })
+        .collect()
+}
+
+/// A distribution panel draws its vertical lines where their values lie: the limit solid
+/// black with its text, the nominal value dashed in its series' colour.
+#[test]
+fn a_panel_draws_its_limits_and_marks_at_their_values() {
+    let x: Vec<f64> = (0..=10).map(|i| f64::from(i) / 10.0).collect();
+    let data = CurvesData {
+        title: "cdf".into(),
+        panels: vec![Panel {
+            caption: "settling".into(),
+            x_desc: "time [s]".into(),
+            y_desc: "fraction of stable samples ≤ x".into(),
+            series: vec![
+                Series::new("a", x.clone(), x.clone()),
+                Series::new("b", x.clone(), x.clone()),
+            ],
+            markers: false,
+            integer_x: false,
+            y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
+            vlines: vec![figures::Mark {
+                label: "spec ≤ 0.5 s".into(),
+                x: 0.5,
+            }],
+            marks: vec![figures::Mark {
+                label: "a".into(),
+                x: 0.25,
+            }],
+        }],
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("c.svg");
+    figures::curves_figure(&data, &path).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    // The series' ends give the pixels of x = 0 and x = 1.
+    let first = svg
+        .split("<polyline")
+        .find(|p| p.contains("stroke=\"#1B9E77\"") && attributes(p, "points")[0].len() > 40)
+        .unwrap();
+    let xs: Vec<f64> = attributes(first, "points")[0]
+        .split_whitespace()
+        .map(|xy| xy.split_once(',').unwrap().0.parse().unwrap())
+        .collect();
+    let at = |v: f64| xs[0] + v * (xs[xs.len() - 1] - xs[0]);
+    let limit = vertical_lines(&svg, "#000000");
+    assert!(
+        limit.iter().any(|p| (p - at(0.5)).abs() <= 1.0),
+        "{limit:?}"
+    );
+    let nominal = vertical_lines(&svg, "#1B9E77");
+    assert!(
+        nominal.len() > 3 && nominal.iter().all(|p| (p - at(0.25)).abs() <= 1.0),
+        "dashed, at 0.25: {nominal:?}"
+    );
+    assert!(texts(&svg).iter().any(|t| t == "spec ≤ 0.5 s"));
+    assert!(
+        texts(&svg)
+            .iter()
+            .any(|t| t == bauv::figures::curves::MARKS_LEGEND)
+    );
 }

@@ -409,7 +409,7 @@ fn the_page_describes_what_was_sampled_and_drawn() {
     let caption = &data.panels[k].caption;
     assert!(caption.starts_with("Settling time"));
     match none.as_slice() {
-        [] => assert_eq!(caption, "Settling time (stable, settled)"),
+        [] => assert_eq!(caption, "Settling time"),
         some if some.len() == r.points.len() => assert!(caption.ends_with("no sample to draw")),
         some => assert!(
             caption.ends_with(&format!("none for {}", some.join(", "))),
@@ -484,4 +484,58 @@ fn the_verdicts_follow_the_rule_on_each_point() {
         e.points[1].name, e.points[0].name
     );
     assert!(v.contains(&want), "{v:?}");
+}
+
+/// The committed study's distributions, redrawn: each says which samples it is over, draws
+/// ρ = 1 and the spec limits as solid lines (with their text) and each design's nominal value
+/// dashed in its colour, and the caption names the nominal values outside their samples'
+/// 5–95 % band (f8-dcg015 settles in 3.73 s nominally, but its stable settled samples take
+/// 6.89 to 23.2 s).
+#[test]
+fn the_distributions_mark_the_limits_and_each_nominal_design() {
+    let committed = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/robustness");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("r");
+    let w = bauv::report::redraw(&committed, Some(&dir)).unwrap();
+    let data: bauv::figures::CurvesData =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("cdfs.json")).unwrap()).unwrap();
+    let lines = |k: usize| -> Vec<f64> { data.panels[k].vlines.iter().map(|m| m.x).collect() };
+    // Spectral radius, settling time, max |β|, disk margin.
+    assert_eq!(lines(0), [1.0]);
+    assert_eq!(lines(1), [8.0]);
+    assert_eq!(lines(2), [3.0]);
+    assert_eq!(lines(5), [0.1]);
+    assert!(lines(3).is_empty() && lines(4).is_empty());
+    assert_eq!(data.panels[0].y_desc, "fraction of all samples ≤ x");
+    assert_eq!(
+        data.panels[1].y_desc,
+        "fraction of stable settled samples ≤ x"
+    );
+    assert_eq!(data.panels[2].y_desc, "fraction of stable samples ≤ x");
+    // One dashed mark per drawn design at its nominal value.
+    let settle = &data.panels[1];
+    let mark = settle
+        .marks
+        .iter()
+        .find(|m| m.label == "f8-dcg015")
+        .unwrap();
+    assert!((mark.x - 3.725).abs() < 1e-9, "{}", mark.x);
+    assert_eq!(settle.marks.len(), settle.series.len());
+    assert_eq!(data.panels[0].marks.len(), 4);
+    let svg = std::fs::read_to_string(dir.join("cdfs.svg")).unwrap();
+    for text in ["spec ≤ 8 s", "spec ≥ 0.1", "ρ = 1: unstable beyond"] {
+        assert!(svg.contains(text), "{text}");
+    }
+    let cdfs = w.figures.iter().find(|f| f.file == "cdfs.svg").unwrap();
+    assert!(
+        cdfs.caption
+            .contains("f8-dcg015's settling time 3.73 s (band 6.89–23.2 s)"),
+        "{}",
+        cdfs.caption
+    );
+    assert!(
+        !cdfs.caption.contains("f8-dcg0's"),
+        "f8-dcg0's nominal values lie within the band: {}",
+        cdfs.caption
+    );
 }

@@ -2,7 +2,9 @@
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::{Deserialize, Serialize};
 
 use super::{
@@ -30,7 +32,7 @@ fn entries(panels: &[Panel]) -> Vec<super::Entry> {
     if panels.iter().all(|p| p.series.len() <= 1) {
         return Vec::new();
     }
-    labels
+    let mut out: Vec<super::Entry> = labels
         .into_iter()
         .enumerate()
         .map(|(k, l)| {
@@ -40,7 +42,11 @@ fn entries(panels: &[Panel]) -> Vec<super::Entry> {
                 Kind::Line,
             )
         })
-        .collect()
+        .collect();
+    if panels.iter().any(|p| !p.marks.is_empty()) {
+        out.push((MARKS_LEGEND.to_string(), palette::TARGET, Kind::Dashed));
+    }
+    out
 }
 
 fn legend_height(panels: &[Panel]) -> u32 {
@@ -95,7 +101,27 @@ pub struct Panel {
     /// A value marked by a dashed line across the panel (|z| = 1, ρ = 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_y: Option<f64>,
+    /// Values marked by a solid vertical line across the panel, each with its label written
+    /// beside it (a spec limit, the stability limit ρ = 1).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub vlines: Vec<Mark>,
+    /// One value of a series marked by a dashed vertical line in the series' colour (the
+    /// nominal design's value on a distribution); `label` is the series' label.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub marks: Vec<Mark>,
 }
+
+/// A labelled abscissa of a panel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mark {
+    /// The line's text, or the label of the series it belongs to.
+    pub label: String,
+    /// The abscissa.
+    pub x: f64,
+}
+
+/// The legend entry of the dashed marks ([`Panel::marks`]) of a curves figure.
+pub const MARKS_LEGEND: &str = "dashed: nominal design, in its colour";
 
 /// The scale of a panel's ordinate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -164,7 +190,8 @@ pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
                     0.0..1.0
                 }
             } else {
-                range(xs(), &[])
+                let lines: Vec<f64> = p.vlines.iter().chain(&p.marks).map(|m| m.x).collect();
+                range(xs(), &lines)
             };
             let scale = p.scale;
             let ys = || {
@@ -230,12 +257,13 @@ pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
                     ShapeStyle::from(palette::TARGET).stroke_width(1),
                 ))?;
             }
+            let colour = |label: &str| {
+                let k = legend.iter().position(|(l, _, _)| l == label).unwrap_or(0);
+                palette::SEQUENCE[k % palette::SEQUENCE.len()]
+            };
+            draw_lines(&mut chart, p, &colour, fonts.tick, false)?;
             for s in &p.series {
-                let k = legend
-                    .iter()
-                    .position(|(l, _, _)| *l == s.label)
-                    .unwrap_or(0);
-                let c = palette::SEQUENCE[k % palette::SEQUENCE.len()];
+                let c = colour(&s.label);
                 let pts: Vec<(f64, f64)> = s
                     .points()
                     .into_iter()
@@ -249,7 +277,61 @@ pub fn curves_figure(data: &CurvesData, path: &Path) -> FigureResult<()> {
                     )?;
                 }
             }
+            draw_lines(&mut chart, p, &colour, fonts.tick, true)?;
         }
         Ok(())
     })
+}
+
+/// Draws a panel's vertical lines, under the curves: each of [`Panel::vlines`] solid black,
+/// each of [`Panel::marks`] dashed in its series' colour; or (`labels`), over the curves, the
+/// text of each of [`Panel::vlines`] at the top.
+fn draw_lines<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    p: &Panel,
+    colour: &dyn Fn(&str) -> RGBColor,
+    font: u32,
+    labels: bool,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let (y0, y1) = (chart.y_range().start, chart.y_range().end);
+    for m in p.marks.iter().filter(|_| !labels) {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(m.x, y0), (m.x, y1)],
+            5,
+            4,
+            ShapeStyle::from(colour(&m.label)).stroke_width(2),
+        ))?;
+    }
+    let (x0, x1) = (chart.x_range().start, chart.x_range().end);
+    let size = f64::from(font) / super::SVG_FONT_SCALE;
+    for (k, v) in p.vlines.iter().enumerate() {
+        if !labels {
+            chart.draw_series(LineSeries::new(
+                vec![(v.x, y0), (v.x, y1)],
+                ShapeStyle::from(BLACK).stroke_width(2),
+            ))?;
+            continue;
+        }
+        // The text on a white box beside the line, on the side with more room, below the top
+        // edge; a second line's text lower.
+        let y = y1 - (y1 - y0) * (0.03 + 0.09 * k as f64);
+        let w = (v.label.chars().count() as f64 * 0.56 * size).ceil() as i32 + 6;
+        let h = (1.3 * size).ceil() as i32;
+        let right = v.x < x0 + 0.6 * (x1 - x0);
+        let (box_x, text_x, anchor) = if right {
+            (4, 7, HPos::Left)
+        } else {
+            (-4 - w, -7, HPos::Right)
+        };
+        let style = TextStyle::from((FONT, font).into_font()).pos(Pos::new(anchor, VPos::Top));
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((v.x, y))
+                + Rectangle::new([(box_x, -2), (box_x + w, h)], WHITE.mix(0.85).filled())
+                + Text::new(v.label.clone(), (text_x, 0), style),
+        ))?;
+    }
+    Ok(())
 }

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 pub use bars::{BarPanel, BarsData, bars_figure};
 pub use bode::{BodeData, bode_figure};
-pub use curves::{CurvesData, Panel, Scale, curves_figure};
+pub use curves::{CurvesData, Mark, Panel, Scale, curves_figure};
 pub use fan::{FanData, fan_figure};
 pub use fin_forcing::{FinForcingPlot, fin_forcing_figure};
 pub use margin_map::{MarginMapData, margin_map_figure};

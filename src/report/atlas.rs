@@ -125,6 +125,8 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
                 Scale::Linear
             },
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         })
         .collect();
     panels.push(Panel {
@@ -140,6 +142,8 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
         y_max: None,
         scale: Scale::Linear,
         reference_y: Some(1.0),
+        vlines: Vec::new(),
+        marks: Vec::new(),
     });
     panels.push(Panel {
         caption: "Largest zero modulus (log scale; dashed: |z| = 1)".into(),
@@ -158,6 +162,8 @@ fn gain_panels(trajectories: &[Trajectory], x_desc: &str) -> Vec<Panel> {
         y_max: None,
         scale: Scale::Log,
         reference_y: Some(1.0),
+        vlines: Vec::new(),
+        marks: Vec::new(),
     });
     panels
 }
@@ -570,6 +576,8 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
         y_max: None,
         scale: Scale::Linear,
         reference_y: None,
+        vlines: Vec::new(),
+        marks: Vec::new(),
     };
     let tradeoff_panels = vec![
         panel(

@@ -561,6 +561,8 @@ fn step_figure(
             y_max: None,
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         },
         Panel {
             caption: "bias β, held over each T*".into(),
@@ -572,6 +574,8 @@ fn step_figure(
             y_max: None,
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         },
     ];
     if psi_err.iter().any(|s| !s.x.is_empty()) {
@@ -585,6 +589,8 @@ fn step_figure(
             y_max: None,
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         });
         panels.push(Panel {
             caption: "sway estimate v̂ − v at the samples".into(),
@@ -596,6 +602,8 @@ fn step_figure(
             y_max: None,
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         });
     }
     let file = FigureFile::new(
@@ -685,6 +693,8 @@ fn recovery_figure(c: &FeedbackCase, t: &str) -> Option<(FigureFile, CurvesData)
             y_max: None,
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         },
         Panel {
             caption: "disk margin α".into(),
@@ -696,6 +706,8 @@ fn recovery_figure(c: &FeedbackCase, t: &str) -> Option<(FigureFile, CurvesData)
             y_max: None,
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         },
     ];
     let file = FigureFile::new(

@@ -305,6 +305,8 @@ pub fn context(
                 y_max: Some(1.0),
                 scale: Scale::Linear,
                 reference_y: None,
+                vlines: Vec::new(),
+                marks: Vec::new(),
             },
             Panel {
                 caption: "P(stable)".into(),
@@ -324,6 +326,8 @@ pub fn context(
                 y_max: Some(1.0),
                 scale: Scale::Linear,
                 reference_y: None,
+                vlines: Vec::new(),
+                marks: Vec::new(),
             },
         ];
         let size = crate::figures::curves::size(&panels);

@@ -5,18 +5,18 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{num, opt, short};
+use super::format::{num, opt, sci_num, short};
 use super::{FigureFile, ReportError, write_page};
 use crate::figures::Scale;
 use crate::figures::{
-    self, BarPanel, BarsData, CurvesData, FanData, Panel, ProbabilityMapData, Series, bars, curves,
-    fan, probability_map,
+    self, BarPanel, BarsData, CurvesData, FanData, Mark, Panel, ProbabilityMapData, Series, bars,
+    curves, fan, probability_map,
 };
 use crate::robust::Distribution;
 use crate::robust::montecarlo::Figure as SpecFigure;
 use crate::robust::stats::Quantiles;
 use crate::robust::uncertainty::Param;
-use crate::studies::robustness::RobustnessResults;
+use crate::studies::robustness::{CDF_FIGURES, PointResults, RobustnessResults};
 
 /// A table row of formatted values.
 pub type Row = Vec<String>;
@@ -466,72 +466,9 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
             ]);
         }
     }
-    // CDFs, one panel per figure, one curve per point.
-    let figure_names = [
-        (
-            "Closed-loop spectral radius (all samples)",
-            "spectral radius",
-        ),
-        ("Settling time (stable, settled)", "time [s]"),
-        ("Largest bias (stable)", "max |β| [deg]"),
-        ("Wrong-way swing (stable)", "swing [deg]"),
-        ("Steady-state ripple (stable)", "ψ peak to peak [deg]"),
-        ("Disk margin (stable)", "α"),
-        ("Upper gain margin (stable)", "gain factor"),
-        ("Phase margin (stable)", "phase margin [deg]"),
-    ];
-    let panels: Vec<Panel> = figure_names
-        .iter()
-        .enumerate()
-        .map(|(k, (caption, x_desc))| Panel {
-            caption: {
-                let absent: Vec<&str> = r
-                    .points
-                    .iter()
-                    .filter(|p| p.cdfs.get(k).is_none_or(|c| c.values.len() < 2))
-                    .map(|p| p.name.as_str())
-                    .collect();
-                if absent.is_empty() {
-                    caption.to_string()
-                } else if absent.len() == r.points.len() {
-                    format!("{caption}: no sample to draw")
-                } else {
-                    format!("{caption}; none for {}", absent.join(", "))
-                }
-            },
-            x_desc: x_desc.to_string(),
-            y_desc: "fraction of samples ≤ x".into(),
-            series: r
-                .points
-                .iter()
-                .filter_map(|p| {
-                    let c = p.cdfs.get(k)?;
-                    let n = c.values.len();
-                    (n > 1).then(|| {
-                        Series::new(
-                            p.name.clone(),
-                            c.values.clone(),
-                            (0..n).map(|i| i as f64 / (n - 1) as f64).collect(),
-                        )
-                    })
-                })
-                .collect(),
-            markers: false,
-            integer_x: false,
-            y_max: None,
-            scale: Scale::Linear,
-            reference_y: None,
-        })
-        .collect();
+    let (panels, cdf_caption) = cdf_panels(r);
     let cdfs = add(
-        FigureFile::new(
-            "cdfs",
-            format!(
-                "Empirical CDFs over {} samples per design point (step figures and margins over the stable samples only).",
-                r.samples
-            ),
-            curves::size(&panels),
-        ),
+        FigureFile::new("cdfs", cdf_caption, curves::size(&panels)),
         Figure::Curves(CurvesData {
             title: "Distribution of each figure under the uncertainty".into(),
             panels,
@@ -728,6 +665,142 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         tuning,
     };
     (context, figures)
+}
+
+/// The CDF panels' captions, abscissae and the samples each is over, in the order of
+/// [`CDF_FIGURES`].
+const CDF_PANELS: [(&str, &str, &str); 8] = [
+    ("Closed-loop spectral radius", "spectral radius ρ", "all"),
+    ("Settling time", "time [s]", "stable settled"),
+    ("Largest bias", "max |β| [deg]", "stable"),
+    ("Wrong-way swing", "swing [deg]", "stable"),
+    ("Steady-state ripple", "ψ peak to peak [deg]", "stable"),
+    ("Disk margin", "α", "stable"),
+    ("Upper gain margin (where bounded)", "gain factor", "stable"),
+    (
+        "Phase margin (where it exists)",
+        "phase margin [deg]",
+        "stable",
+    ),
+];
+
+/// The CDF panels, one per figure and one curve per point, each with the specs' limits and
+/// ρ = 1 as solid lines and every point's nominal value dashed; and the figure's caption,
+/// which names the nominal values outside their samples' 5–95 % band.
+fn cdf_panels(r: &RobustnessResults) -> (Vec<Panel>, String) {
+    let mut outside = Vec::new();
+    let panels = CDF_FIGURES
+        .iter()
+        .zip(CDF_PANELS)
+        .enumerate()
+        .map(|(k, (&f, (caption, x_desc, over)))| {
+            let drawn: Vec<&PointResults> = r
+                .points
+                .iter()
+                .filter(|p| p.cdfs.get(k).is_some_and(|c| c.values.len() > 1))
+                .collect();
+            let caption = if drawn.len() == r.points.len() {
+                caption.to_string()
+            } else if drawn.is_empty() {
+                format!("{caption}: no sample to draw")
+            } else {
+                let absent: Vec<&str> = r
+                    .points
+                    .iter()
+                    .filter(|p| !drawn.iter().any(|d| d.name == p.name))
+                    .map(|p| p.name.as_str())
+                    .collect();
+                format!("{caption}; none for {}", absent.join(", "))
+            };
+            let mut marks = Vec::new();
+            for p in &drawn {
+                let Some(v) = p.summary.nominal.value(f) else {
+                    continue;
+                };
+                marks.push(Mark {
+                    label: p.name.clone(),
+                    x: v,
+                });
+                let q = p.summary.quantiles.of(f);
+                if let (Some(lo), Some(hi)) = (q.p5, q.p95)
+                    && (v < lo || v > hi)
+                {
+                    let (name, unit) = figure_words(f);
+                    outside.push(format!(
+                        "{}'s {name} {}{unit} (band {}–{}{unit})",
+                        p.name,
+                        sci_num(v),
+                        sci_num(lo),
+                        sci_num(hi)
+                    ));
+                }
+            }
+            Panel {
+                caption,
+                x_desc: x_desc.to_string(),
+                y_desc: format!("fraction of {over} samples ≤ x"),
+                series: drawn
+                    .iter()
+                    .map(|p| {
+                        let c = &p.cdfs[k];
+                        let n = c.values.len();
+                        Series::new(
+                            p.name.clone(),
+                            c.values.clone(),
+                            (0..n).map(|i| i as f64 / (n - 1) as f64).collect(),
+                        )
+                    })
+                    .collect(),
+                markers: false,
+                integer_x: false,
+                y_max: None,
+                scale: Scale::Linear,
+                reference_y: None,
+                vlines: limit_lines(r, f),
+                marks,
+            }
+        })
+        .collect();
+    let mut caption = format!(
+        "Empirical CDFs over {} samples per design point: the spectral radius over all samples, \
+         the step figures and margins over the stable samples only (the settling time over those \
+         that settle, the upper gain and phase margins over those that have one). Solid black: \
+         the study's spec limits, and ρ = 1, beyond which a loop is unstable; dashed: each \
+         design's nominal value, in its colour. ",
+        r.samples
+    );
+    if outside.is_empty() {
+        caption.push_str("Every nominal value lies within its samples' 5–95 % band.");
+    } else {
+        caption.push_str(&format!(
+            "Nominal values outside their samples' 5–95 % band, where the nominal design is no \
+             guide to the uncertain vehicle: {}.",
+            outside.join("; ")
+        ));
+    }
+    (panels, caption)
+}
+
+/// The solid lines of a figure's CDF panel: ρ = 1 on the spectral radius, and the limit of
+/// every spec of the study on the figure (once, however many points share it).
+fn limit_lines(r: &RobustnessResults, f: SpecFigure) -> Vec<Mark> {
+    let mut lines = Vec::new();
+    if f == SpecFigure::SpectralRadius {
+        lines.push(Mark {
+            label: "ρ = 1: unstable beyond".into(),
+            x: 1.0,
+        });
+    }
+    for o in r.points.iter().flat_map(|p| &p.summary.specs) {
+        if o.spec.figure == f && !lines.iter().any(|m: &Mark| m.x == o.spec.bound) {
+            let op = if f.is_lower_bound() { "≥" } else { "≤" };
+            lines.push(Mark {
+                label: format!("spec {op} {}{}", o.spec.bound, figure_words(f).1),
+                x: o.spec.bound,
+            });
+        }
+    }
+    lines
 }
 
 /// A sampled parameter as the model writes it (MODEL.md's symbols); the study-file name is

@@ -443,6 +443,24 @@ pub struct FigureQuantiles {
     pub disk_margin: Quantiles,
 }
 
+impl FigureQuantiles {
+    /// The quantiles of `figure`.
+    pub fn of(&self, figure: Figure) -> &Quantiles {
+        match figure {
+            Figure::SpectralRadius => &self.spectral_radius,
+            Figure::SettlingS => &self.settling_s,
+            Figure::MaxBiasDeg => &self.max_bias_deg,
+            Figure::WrongWayDeg => &self.wrong_way_deg,
+            Figure::RippleDeg => &self.ripple_deg,
+            Figure::GainMarginUpper => &self.gain_margin_upper,
+            Figure::GainMarginLower => &self.gain_margin_lower,
+            Figure::PhaseMarginDeg => &self.phase_margin_deg,
+            Figure::DelayMarginS => &self.delay_margin_s,
+            Figure::DiskMargin => &self.disk_margin,
+        }
+    }
+}
+
 /// The summary of a Monte Carlo run (the `bauv robust --json` object).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobustSummary {
