@@ -375,6 +375,9 @@ fn clipped_colour_bars_say_so() {
         label: "PM [deg]".into(),
         scale: [0.0, 60.0],
         reference: 30.0,
+        contours: Vec::new(),
+        points: Vec::new(),
+        points_label: String::new(),
     };
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("m.svg");
@@ -566,5 +569,68 @@ fn a_panel_draws_its_limits_and_marks_at_their_values() {
         texts(&svg)
             .iter()
             .any(|t| t == bauv::figures::curves::MARKS_LEGEND)
+    );
+}
+
+/// The margin map's contours: on a margin that grows linearly with d_cg (and not with f) the
+/// level 0.5 runs straight up the map at d_cg = 0.5, through squares with a missing corner
+/// not at all; a saddle gives two segments. The map draws a design point inside its range
+/// and leaves out one beyond it (never on the edge).
+#[test]
+fn margin_maps_draw_contours_and_the_design_points_inside_them() {
+    use bauv::figures::margin_map::{Level, contour};
+    let d_cg = vec![0.0, 0.25, 0.75, 1.0];
+    let freq = vec![2.0, 4.0, 6.0];
+    let mut values: Vec<Vec<Option<f64>>> = freq
+        .iter()
+        .map(|_| d_cg.iter().map(|&d| Some(d)).collect())
+        .collect();
+    let segments = contour(&d_cg, &freq, &values, 0.5);
+    assert_eq!(segments.len(), 2, "{segments:?}");
+    for s in &segments {
+        for (x, _) in s {
+            assert!((x - 0.5).abs() < 1e-12, "{segments:?}");
+        }
+    }
+    let ys: Vec<f64> = segments.iter().flat_map(|s| [s[0].1, s[1].1]).collect();
+    assert!(ys.contains(&2.0) && ys.contains(&6.0), "{ys:?}");
+    values[2][1] = None;
+    assert_eq!(contour(&d_cg, &freq, &values, 0.5).len(), 1);
+    let saddle = vec![vec![Some(1.0), Some(0.0)], vec![Some(0.0), Some(1.0)]];
+    assert_eq!(contour(&[0.0, 1.0], &[0.0, 1.0], &saddle, 0.5).len(), 2);
+    values[2][1] = Some(0.25);
+    let map = MarginMapData {
+        title: "m".into(),
+        freq,
+        d_cg,
+        values,
+        label: "α".into(),
+        scale: [0.0, 1.0],
+        reference: 0.5,
+        contours: vec![Level {
+            value: 0.5,
+            label: "α = 0.5".into(),
+        }],
+        points: vec![[0.25, 4.0], [1.5, 4.0]],
+        points_label: "design points".into(),
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("m.svg");
+    figures::margin_map_figure(&map, &path).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    // One triangle on the map and one in the legend.
+    assert_eq!(
+        svg.matches("<polygon opacity=\"1\" fill=\"#FFFFFF\"")
+            .count(),
+        2
+    );
+    let t = texts(&svg);
+    assert!(t.iter().any(|t| t == "α = 0.5") && t.iter().any(|t| t == "design points"));
+    // The contour: vertical black segments, one x pixel for both squares.
+    let xs = vertical_lines(&svg, "#000000");
+    assert!(
+        xs.iter()
+            .any(|x| xs.iter().filter(|y| *y == x).count() == 2),
+        "{xs:?}"
     );
 }

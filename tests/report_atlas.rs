@@ -360,3 +360,47 @@ fn generated_atlases_state_what_their_maps_show() {
         );
     }
 }
+
+/// The committed atlas's margin maps, redrawn: contour lines at α = 0.4 and 0.2 (phase
+/// margin 30° and 15°), and the paper's four design points (all at n_s = 4) on the n_s = 4
+/// maps only.
+#[test]
+fn margin_maps_carry_contours_and_the_paper_points_of_their_n_s() {
+    let committed = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/zero-atlas");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("a");
+    let w = bauv::report::redraw(&committed, Some(&dir)).unwrap();
+    let map = |stem: &str| -> bauv::figures::MarginMapData {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(format!("{stem}.json"))).unwrap())
+            .unwrap()
+    };
+    let levels = |m: &bauv::figures::MarginMapData| -> Vec<f64> {
+        m.contours.iter().map(|l| l.value).collect()
+    };
+    let disk = map("disk-margin-ns4");
+    assert_eq!(levels(&disk), [0.4, 0.2]);
+    assert_eq!(levels(&map("phase-margin-ns4")), [30.0, 15.0]);
+    let mut points = disk.points.clone();
+    points.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert_eq!(points, [[0.0, 6.0], [0.0, 8.0], [0.15, 6.0], [0.15, 8.0]]);
+    assert!(map("disk-margin-ns2").points.is_empty());
+    let svg = std::fs::read_to_string(dir.join("disk-margin-ns4.svg")).unwrap();
+    assert!(svg.contains("α = 0.2") && svg.contains("the paper&apos;s design points (6 and 8 Hz"));
+    let f = w
+        .figures
+        .iter()
+        .find(|f| f.file == "disk-margin-ns4.svg")
+        .unwrap();
+    assert!(
+        f.caption
+            .contains("Black contours: α = 0.4 solid, α = 0.2 dashed; triangles"),
+        "{}",
+        f.caption
+    );
+    let f = w
+        .figures
+        .iter()
+        .find(|f| f.file == "disk-margin-ns2.svg")
+        .unwrap();
+    assert!(!f.caption.contains("triangles"), "{}", f.caption);
+}

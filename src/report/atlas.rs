@@ -9,7 +9,8 @@ use super::{FigureFile, ReportError, write_page};
 use crate::figures::Scale;
 use crate::figures::{
     self, CurvesData, MarginMapData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves,
-    margin_map, trajectory, zero_map,
+    margin_map::{self, Level},
+    trajectory, zero_map,
 };
 use crate::studies::atlas::{AtlasResults, Parameter, Trajectory};
 
@@ -201,6 +202,14 @@ fn paper_points_on(r: &AtlasResults, n_s: u32) -> Vec<&crate::studies::atlas::Pa
         .iter()
         .filter(|p| p.n_s == n_s && inside(&r.freq, p.freq_hz) && inside(&r.d_cg, p.d_cg_m))
         .collect()
+}
+
+/// A margin map's contour level, written "α = 0.4" or "PM = 30°".
+fn contour_level(symbol: &str, unit: &str, value: f64) -> Level {
+    Level {
+        value,
+        label: format!("{symbol} = {}{unit}", short(value)),
+    }
 }
 
 /// The legend of the paper's points on a map.
@@ -652,7 +661,8 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
     for (maps, tag, loop_words) in &loops {
         let mut files = Vec::new();
         for m in maps.iter() {
-            for (stem, what, label, values, scale, reference) in [
+            let points = paper_points_on(r, m.n_s);
+            for (stem, what, label, values, scale, reference, (symbol, unit, levels)) in [
                 (
                     "disk",
                     "Disk margin α",
@@ -660,6 +670,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                     &m.disk_margin,
                     [0.0, 1.0],
                     0.5,
+                    ("α", "", [0.4, 0.2]),
                 ),
                 (
                     "phase",
@@ -668,6 +679,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                     &m.phase_margin_deg,
                     [0.0, 60.0],
                     30.0,
+                    ("PM", "°", [30.0, 15.0]),
                 ),
             ] {
                 files.push(add(
@@ -676,13 +688,16 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                         format!(
                             "n_s = {}: {} of {loop_words}, broken at the fin input β, over {} \
                              frequencies × {} fin positions; white at {}, red below, blue above; grey: no stabilizing \
-                             LQR design (or no gain crossover{}).",
+                             LQR design (or no gain crossover{}). Black contours: {} solid, {} dashed{}.",
                             m.n_s,
                             what.to_lowercase(),
                             r.freq.len(),
                             r.d_cg.len(),
                             if stem == "disk" { "α = 0.5 (gain 0.6 to 1.67, phase ±28°)" } else { "30°" },
-                            if tag.is_empty() { "" } else { ", or no stabilizing filter" }
+                            if tag.is_empty() { "" } else { ", or no stabilizing filter" },
+                            contour_level(symbol, unit, levels[0]).label,
+                            contour_level(symbol, unit, levels[1]).label,
+                            if points.is_empty() { "" } else { "; triangles: the paper's design points in the map" }
                         ),
                         margin_map::SIZE,
                     ),
@@ -698,6 +713,16 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
                         label: label.into(),
                         scale,
                         reference,
+                        contours: levels
+                            .iter()
+                            .map(|&v| contour_level(symbol, unit, v))
+                            .collect(),
+                        points: points.iter().map(|p| [p.d_cg_m, p.freq_hz]).collect(),
+                        points_label: if points.is_empty() {
+                            String::new()
+                        } else {
+                            points_label(&points, m.n_s)
+                        },
                     }),
                 ));
             }
