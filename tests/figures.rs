@@ -634,3 +634,102 @@ fn margin_maps_draw_contours_and_the_design_points_inside_them() {
         "{xs:?}"
     );
 }
+
+/// Every `<polyline>` of `stroke` in `svg`: its position in the file and its points.
+fn polylines(svg: &str, stroke: &str) -> Vec<(usize, Vec<(f64, f64)>)> {
+    let key = format!("stroke=\"{stroke}\"");
+    svg.match_indices("<polyline")
+        .map(|(at, _)| (at, &svg[at..at + svg[at..].find("/>").unwrap()]))
+        .filter(|(_, p)| p.contains(&key))
+        .map(|(at, p)| {
+            let pts = attributes(p, "points")[0]
+                .split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect();
+            (at, pts)
+        })
+        .collect()
+}
+
+/// The heading panels of the committed paper report's time responses, redrawn: Fig. 6's
+/// ripple panel draws ψ* as a dashed line over ψ(t) (its set point, given by its ends at
+/// t = 0 and t_end, is clipped to the window, not dropped); Fig. 10's heading draws its 81
+/// samples small, hollow and thinned, under ψ(t), and y_r over both.
+#[test]
+fn response_headings_draw_the_set_point_and_the_curves_over_the_samples() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper");
+    let tmp = tempfile::tempdir().unwrap();
+    let draw = |fig: &str| -> String {
+        let data: ResponseData = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("{fig}.json"))).unwrap(),
+        )
+        .unwrap();
+        let path = tmp.path().join(format!("{fig}.svg"));
+        figures::response_figure(&data, &path).unwrap();
+        std::fs::read_to_string(&path).unwrap()
+    };
+    let setpoint = "#CC007A";
+    let heading = "#1F77B4";
+    // The first row of panels: y below 350 px; the right column: x beyond 480 px.
+    let right = |p: &[(f64, f64)]| p.iter().all(|q| q.0 > 480.0 && q.1 > 120.0 && q.1 < 350.0);
+    let left = |p: &[(f64, f64)]| p.iter().all(|q| q.0 < 480.0 && q.1 > 120.0 && q.1 < 350.0);
+    let svg = draw("fig06");
+    let dashes: Vec<_> = polylines(&svg, setpoint)
+        .into_iter()
+        .filter(|(_, p)| right(p))
+        .collect();
+    assert!(dashes.len() > 10, "ψ* in the ripple panel: {dashes:?}");
+    assert!(
+        dashes
+            .iter()
+            .all(|(_, p)| p.iter().all(|q| q.1 == dashes[0].1[0].1))
+    );
+    let ripple = polylines(&svg, heading)
+        .into_iter()
+        .find(|(_, p)| p.len() > 50 && right(p))
+        .unwrap();
+    assert!(dashes.iter().all(|(at, _)| *at > ripple.0), "ψ* over ψ(t)");
+    assert!(texts(&svg).iter().filter(|t| *t == "ψ*").count() >= 2);
+    let svg = draw("fig10");
+    let samples: Vec<usize> = svg
+        .match_indices("<circle")
+        .filter(|(at, _)| {
+            let c = &svg[*at..*at + svg[*at..].find("/>").unwrap()];
+            let (x, y): (f64, f64) = (
+                attributes(c, "cx")[0].parse().unwrap(),
+                attributes(c, "cy")[0].parse().unwrap(),
+            );
+            x < 480.0 && y > 120.0 && y < 350.0
+        })
+        .map(|(at, c)| {
+            let c = &svg[at..at + svg[at..].find("/>").unwrap()];
+            assert!(c.contains("fill=\"none\"") && c.contains("r=\"3\""), "{c}");
+            at
+        })
+        .collect();
+    assert!(
+        (20..=bauv::figures::response::MAX_MARKERS).contains(&samples.len()),
+        "{}",
+        samples.len()
+    );
+    let psi = polylines(&svg, heading)
+        .into_iter()
+        .find(|(_, p)| p.len() > 50 && left(p))
+        .unwrap();
+    assert!(
+        samples.iter().all(|at| *at < psi.0),
+        "ψ(t) over the samples"
+    );
+    let yr = polylines(&svg, setpoint)
+        .into_iter()
+        .filter(|(_, p)| left(p))
+        .collect::<Vec<_>>();
+    assert!(
+        yr.len() > 10 && yr.iter().all(|(at, _)| *at > psi.0),
+        "y_r on top"
+    );
+    assert!(texts(&svg).iter().any(|t| t == "ψ[k], every 2nd"));
+}

@@ -64,6 +64,9 @@ pub mod palette {
     pub const YAW_RATE: RGBColor = RGBColor(23, 190, 207);
     /// Set point or reference.
     pub const TARGET: RGBColor = RGBColor(90, 90, 90);
+    /// The set point ψ* or reference y_r drawn dashed over a response's signals, in a colour
+    /// none of them takes.
+    pub const SETPOINT: RGBColor = RGBColor(204, 0, 122);
     /// Sample instants.
     pub const SAMPLES: RGBColor = RGBColor(0, 0, 0);
     /// Modified output y_a.

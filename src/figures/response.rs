@@ -181,7 +181,7 @@ pub(crate) fn panel(
     y_desc: &str,
     curves: &[(&Series, RGBColor, Kind)],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    shaded_panel(area, caption, x, y_desc, curves, None)
+    shaded_panel(area, caption, x, y_desc, curves, None, false)
 }
 
 fn shaded_panel(
@@ -191,14 +191,34 @@ fn shaded_panel(
     y_desc: &str,
     curves: &[(&Series, RGBColor, Kind)],
     shade: Option<(f64, &str)>,
+    samples_on_top: bool,
 ) -> Result<(), Box<dyn std::error::Error>> {
     // The caption, then the legend, then the plot: the legend reads as the panel's own.
     let body = area.titled(caption, (FONT, TEXT_PX + 2))?;
     let (strip, plot) = body.split_vertically(LEGEND_PX);
+    let (x0, x1) = (x.start - 1e-9, x.end + 1e-9);
+    // What each curve has in the window: lines clipped to it (a set point given by its ends
+    // stays a line), markers inside it, drawn thinned to at most MAX_MARKERS.
+    let shown: Vec<(Vec<(f64, f64)>, usize)> = curves
+        .iter()
+        .map(|(s, _, kind)| match kind {
+            Kind::Line | Kind::Dashed | Kind::Fill => (clip(&s.points(), x0, x1), 1),
+            _ => {
+                let inside: Vec<(f64, f64)> = s
+                    .points()
+                    .into_iter()
+                    .filter(|p| p.0 >= x0 && p.0 <= x1)
+                    .collect();
+                let every = inside.len().div_ceil(MAX_MARKERS).max(1);
+                (inside, every)
+            }
+        })
+        .collect();
     let mut entries: Vec<super::Entry> = curves
         .iter()
-        .filter(|(s, _, _)| !s.label.is_empty())
-        .map(|(s, c, k)| (s.label.clone(), *c, *k))
+        .zip(&shown)
+        .filter(|((s, _, _), _)| !s.label.is_empty())
+        .map(|((s, c, k), (_, every))| (thinned_label(&s.label, *every), *c, *k))
         .collect();
     if let Some((_, label)) = shade {
         entries.push((label.to_string(), palette::TARGET, Kind::Fill));
@@ -206,17 +226,7 @@ fn shaded_panel(
     if entries.len() > 1 {
         legend_strip(&strip, &entries, TEXT_PX, LEGEND_X0)?;
     }
-    let xs = x.clone();
-    let xs_all = x.clone();
-    let y = range(
-        curves.iter().flat_map(|(s, _, _)| {
-            s.x.iter()
-                .zip(&s.y)
-                .filter(move |(t, _)| **t >= xs.start && **t <= xs.end)
-                .map(|(_, y)| *y)
-        }),
-        &[],
-    );
+    let y = range(shown.iter().flat_map(|(p, _)| p.iter().map(|p| p.1)), &[]);
     let mut chart = chart(&plot, x, y.clone(), y_desc)?;
     if let Some((t, _)) = shade {
         chart.draw_series(std::iter::once(Rectangle::new(
@@ -224,65 +234,130 @@ fn shaded_panel(
             ShapeStyle::from(palette::TARGET.mix(0.15)).filled(),
         )))?;
     }
-    let (x0, x1) = (xs_all.start - 1e-9, xs_all.end + 1e-9);
-    for (s, color, kind) in curves {
-        let c = *color;
-        let pts: Vec<(f64, f64)> = s
-            .points()
-            .into_iter()
-            .filter(|p| p.0 >= x0 && p.0 <= x1)
-            .collect();
-        let s = Series::new(
-            "",
-            pts.iter().map(|p| p.0).collect(),
-            pts.iter().map(|p| p.1).collect(),
-        );
-        match kind {
-            Kind::Line => {
-                chart.draw_series(LineSeries::new(s.points(), line_style(c)))?;
+    // Bands, then markers, then lines, then dashed lines: the continuous curves stay on
+    // top of the samples, and the set point or reference on top of everything; or the
+    // samples over the lines (a sampled error over a rippling one).
+    let layer = |k: &Kind| match k {
+        Kind::Fill => 0,
+        Kind::Markers | Kind::Crosses | Kind::Rings if samples_on_top => 3,
+        Kind::Markers | Kind::Crosses | Kind::Rings => 1,
+        Kind::Line => 2,
+        Kind::Dashed => 4,
+    };
+    let mut order: Vec<usize> = (0..curves.len()).collect();
+    order.sort_by_key(|&i| layer(&curves[i].2));
+    for i in order {
+        let (_, c, kind) = curves[i];
+        let (pts, every) = &shown[i];
+        draw_curve(
+            &mut chart,
+            pts.iter().copied().step_by(*every).collect(),
+            c,
+            kind,
+        )?;
+    }
+    Ok(())
+}
+
+/// Most sample markers a panel draws of one series; denser samples are thinned to every
+/// second, third, … one, and drawn small.
+pub const MAX_MARKERS: usize = 48;
+
+/// A series' legend label, saying how it was thinned ("ψ[k], every 2nd").
+fn thinned_label(label: &str, every: usize) -> String {
+    match every {
+        1 => label.to_string(),
+        2 => format!("{label}, every 2nd"),
+        3 => format!("{label}, every 3rd"),
+        n => format!("{label}, every {n}th"),
+    }
+}
+
+/// The polyline `pts` (x ascending) clipped to `x0 ≤ x ≤ x1`, with the crossings of the
+/// window's edges interpolated: a line given by its ends alone stays a line in the window.
+fn clip(pts: &[(f64, f64)], x0: f64, x1: f64) -> Vec<(f64, f64)> {
+    let at = |p: (f64, f64), q: (f64, f64), x: f64| {
+        let t = (x - p.0) / (q.0 - p.0);
+        (x, p.1 + t * (q.1 - p.1))
+    };
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut push = |p: (f64, f64)| {
+        if out.last() != Some(&p) {
+            out.push(p);
+        }
+    };
+    if let [p] = pts
+        && p.0 >= x0
+        && p.0 <= x1
+    {
+        push(*p);
+    }
+    for w in pts.windows(2) {
+        let (p, q) = (w[0], w[1]);
+        if q.0 < x0 || p.0 > x1 {
+            continue;
+        }
+        push(if p.0 < x0 { at(p, q, x0) } else { p });
+        push(if q.0 > x1 { at(p, q, x1) } else { q });
+    }
+    out
+}
+
+/// Draws one curve's points as its kind; markers of a dense series (more than half of
+/// [`MAX_MARKERS`]) small and thin, so that the lines drawn over them stay readable.
+fn draw_curve(
+    chart: &mut ChartContext<
+        '_,
+        SVGBackend<'_>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    pts: Vec<(f64, f64)>,
+    c: RGBColor,
+    kind: Kind,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let dense = pts.len() > MAX_MARKERS / 2;
+    let (ring, cross, width) = if dense { (3, 3, 1) } else { (6, 5, 2) };
+    match kind {
+        Kind::Line => {
+            chart.draw_series(LineSeries::new(pts, line_style(c)))?;
+        }
+        Kind::Dashed => {
+            chart.draw_series(DashedLineSeries::new(
+                pts,
+                7,
+                5,
+                ShapeStyle::from(c).stroke_width(2),
+            ))?;
+        }
+        Kind::Markers => {
+            let r = if dense { 3 } else { 4 };
+            chart.draw_series(
+                pts.into_iter()
+                    .map(|p| Circle::new(p, r, ShapeStyle::from(c).filled())),
+            )?;
+        }
+        Kind::Crosses => {
+            chart.draw_series(
+                pts.into_iter()
+                    .map(|p| Cross::new(p, cross, ShapeStyle::from(c).stroke_width(width))),
+            )?;
+        }
+        Kind::Rings => {
+            chart.draw_series(
+                pts.into_iter()
+                    .map(|p| Circle::new(p, ring, ShapeStyle::from(c).stroke_width(width))),
+            )?;
+        }
+        Kind::Fill => {
+            let mut outline = pts;
+            if let (Some(first), Some(last)) = (outline.first().copied(), outline.last().copied()) {
+                outline.push((last.0, 0.0));
+                outline.push((first.0, 0.0));
             }
-            Kind::Dashed => {
-                chart.draw_series(DashedLineSeries::new(
-                    s.points(),
-                    7,
-                    5,
-                    ShapeStyle::from(c).stroke_width(2),
-                ))?;
-            }
-            Kind::Markers => {
-                chart.draw_series(
-                    s.points()
-                        .into_iter()
-                        .map(|p| Circle::new(p, 4, ShapeStyle::from(c).filled())),
-                )?;
-            }
-            Kind::Crosses => {
-                chart.draw_series(
-                    s.points()
-                        .into_iter()
-                        .map(|p| Cross::new(p, 5, ShapeStyle::from(c).stroke_width(2))),
-                )?;
-            }
-            Kind::Rings => {
-                chart.draw_series(
-                    s.points()
-                        .into_iter()
-                        .map(|p| Circle::new(p, 6, ShapeStyle::from(c).stroke_width(2))),
-                )?;
-            }
-            Kind::Fill => {
-                let mut outline = s.points();
-                if let (Some(first), Some(last)) =
-                    (outline.first().copied(), outline.last().copied())
-                {
-                    outline.push((last.0, 0.0));
-                    outline.push((first.0, 0.0));
-                }
-                chart.draw_series(std::iter::once(Polygon::new(
-                    outline,
-                    ShapeStyle::from(c.mix(0.3)).filled(),
-                )))?;
-            }
+            chart.draw_series(std::iter::once(Polygon::new(
+                outline,
+                ShapeStyle::from(c.mix(0.3)).filled(),
+            )))?;
         }
     }
     Ok(())
@@ -335,15 +410,15 @@ pub fn response_figure(data: &ResponseData, path: &Path) -> FigureResult<()> {
         let t_end = data.heading.x.last().copied().unwrap_or(1.0).max(1e-9);
         let x = 0.0..t_end;
         let p = body.split_evenly((4, 2));
-        // The reference is drawn last, dashed on top of the y_a crosses, so neither hides.
+        // The samples hollow under ψ(t), the set point or reference dashed on top of all.
         let mut heading: Vec<(&Series, RGBColor, Kind)> = vec![
             (&data.heading, palette::HEADING, Kind::Line),
-            (&data.heading_samples, palette::SAMPLES, Kind::Markers),
+            (&data.heading_samples, palette::SAMPLES, Kind::Rings),
         ];
         if let Some(ya) = &data.modified_output {
             heading.push((ya, palette::MODIFIED, Kind::Crosses));
         }
-        heading.push((&data.target, palette::TARGET, Kind::Dashed));
+        heading.push((&data.target, palette::SETPOINT, Kind::Dashed));
         shaded_panel(
             &p[0],
             "Heading",
@@ -351,6 +426,7 @@ pub fn response_figure(data: &ResponseData, path: &Path) -> FigureResult<()> {
             "ψ [deg]",
             &heading,
             Some((data.period, "β₀ = 0")),
+            false,
         )?;
         if let Some(z) = &data.zoom {
             let from = z.x.first().copied().unwrap_or(0.0);
@@ -358,8 +434,8 @@ pub fn response_figure(data: &ResponseData, path: &Path) -> FigureResult<()> {
             if let Some(m) = &data.zoom_mean {
                 zc.push((m, palette::BIAS, Kind::Line));
             }
-            zc.push((&data.heading_samples, palette::SAMPLES, Kind::Markers));
-            zc.push((&data.target, palette::TARGET, Kind::Dashed));
+            zc.push((&data.heading_samples, palette::SAMPLES, Kind::Rings));
+            zc.push((&data.target, palette::SETPOINT, Kind::Dashed));
             panel(
                 &p[1],
                 "Heading, last sample intervals (intersample ripple)",
@@ -380,6 +456,7 @@ pub fn response_figure(data: &ResponseData, path: &Path) -> FigureResult<()> {
                 "error [deg]",
                 &ec,
                 Some((data.period, "β₀ = 0")),
+                true,
             )?;
         }
         panel(
