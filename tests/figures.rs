@@ -733,3 +733,38 @@ fn response_headings_draw_the_set_point_and_the_curves_over_the_samples() {
     );
     assert!(texts(&svg).iter().any(|t| t == "ψ[k], every 2nd"));
 }
+
+/// A Bode axis of at most two decades is labelled at 1, 2 and 5 × 10^k, a wider one at its
+/// decades (1, 2 and 5 × 10^k again when fewer than three decades lie on it); the grid keeps
+/// every multiple. The committed Fig. 6 Bode figure (0.0199 to 2π rad/s) labels 0.02 … 5.
+#[test]
+fn bode_axes_label_sub_decades_on_short_ranges() {
+    use bauv::figures::bode::{omega_label, omega_ticks};
+    let (bold, light) = omega_ticks(0.1, 10.0);
+    assert_eq!(bold, [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0]);
+    assert_eq!(light.len(), 12, "{light:?}");
+    assert_eq!(omega_ticks(0.01, 100.0).0, [0.01, 0.1, 1.0, 10.0, 100.0]);
+    assert_eq!(omega_ticks(0.003, 30.0).0, [0.01, 0.1, 1.0, 10.0]);
+    assert_eq!(
+        omega_ticks(0.0199, 6.28).0,
+        [0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0]
+    );
+    let labels: Vec<String> = [0.02, 0.5, 1.0, 20.0].map(omega_label).to_vec();
+    assert_eq!(labels, ["0.02", "0.5", "1", "20"]);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper");
+    let data: bauv::figures::BodeData =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fig06-bode.json")).unwrap())
+            .unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("b.svg");
+    figures::bode_figure(&data, &path).unwrap();
+    let t = texts(&std::fs::read_to_string(&path).unwrap());
+    for label in ["0.02", "0.05", "0.2", "0.5", "2", "5"] {
+        // Once on each of the three panels.
+        assert_eq!(
+            t.iter().filter(|x| *x == label).count(),
+            3,
+            "{label}: {t:?}"
+        );
+    }
+}

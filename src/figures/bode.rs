@@ -164,10 +164,60 @@ type OmegaChart<'a, 'b> = ChartContext<
     'a,
     SVGBackend<'b>,
     Cartesian2d<
-        plotters::coord::combinators::LogCoord<f64>,
+        plotters::coord::combinators::WithKeyPoints<plotters::coord::combinators::LogCoord<f64>>,
         plotters::coord::types::RangedCoordf64,
     >,
 >;
+
+/// Span of a log axis \[decades\] up to which it is labelled at 1, 2 and 5 × 10^k.
+pub const SUB_DECADE_SPAN: f64 = 2.0;
+
+/// The labelled and the grid-only ticks of a log ω axis from `lo` to `hi`: 1, 2 and 5 × 10^k
+/// when it spans at most [`SUB_DECADE_SPAN`] decades, otherwise the whole decades (unless
+/// fewer than three of them lie on the axis: then 1, 2 and 5 × 10^k too); the grid lines at
+/// the other integer multiples of each decade.
+pub fn omega_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return (Vec::new(), Vec::new());
+    }
+    let decades = omega_multiples(lo, hi, &[1]);
+    if (hi / lo).log10() <= SUB_DECADE_SPAN + 1e-9 || decades.0.len() < 3 {
+        omega_multiples(lo, hi, &[1, 2, 5])
+    } else {
+        decades
+    }
+}
+
+/// The multiples m × 10^k (m = 1…9) within `lo..hi`: those with m in `labelled`, the others.
+fn omega_multiples(lo: f64, hi: f64, labelled: &[u32]) -> (Vec<f64>, Vec<f64>) {
+    let (mut bold, mut light) = (Vec::new(), Vec::new());
+    let eps = 1e-9;
+    for k in lo.log10().floor() as i32..=hi.log10().ceil() as i32 {
+        for m in 1..10u32 {
+            // Exact decimals (0.2, not 0.2000000000000000111), so labels and data agree.
+            let v: f64 = format!("{m}e{k}").parse().unwrap_or(f64::NAN);
+            if v < lo * (1.0 - eps) || v > hi * (1.0 + eps) {
+                continue;
+            }
+            if labelled.contains(&m) {
+                bold.push(v);
+            } else {
+                light.push(v);
+            }
+        }
+    }
+    (bold, light)
+}
+
+/// A tick of a log ω axis: as many decimals as its decade needs ("0.05", "0.2", "1", "20").
+pub fn omega_label(v: f64) -> String {
+    let k = v.abs().log10().floor();
+    if !(-6.0..6.0).contains(&k) {
+        return super::significant(v);
+    }
+    let decimals = (-k).max(0.0) as usize;
+    format!("{v:.decimals$}")
+}
 
 /// One panel's chart: log ω from `omega` to π/T* against `y`, with its grid and labels.
 fn omega_chart<'a, 'b>(
@@ -178,16 +228,21 @@ fn omega_chart<'a, 'b>(
     fonts: &Fonts,
 ) -> Result<OmegaChart<'a, 'b>, Box<dyn std::error::Error>> {
     let yf = tick_formatter(y.end - y.start);
+    let (bold, light) = omega_ticks(omega.start, omega.end);
+    let x = omega
+        .log_scale()
+        .with_key_points(bold)
+        .with_light_points(light);
     let mut chart = ChartBuilder::on(area)
         .margin(8)
         .margin_right(26)
         .x_label_area_size(fonts.tick * 2 + 10)
         .y_label_area_size(fonts.tick * 4)
-        .build_cartesian_2d(omega.log_scale(), y)?;
+        .build_cartesian_2d(x, y)?;
     chart
         .configure_mesh()
         .max_light_lines(1)
-        .x_labels(12)
+        .x_label_formatter(&|v| omega_label(*v))
         .x_desc("ω [rad/s]")
         .y_desc(y_desc)
         .y_label_formatter(&yf)
