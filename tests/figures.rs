@@ -704,7 +704,7 @@ fn response_headings_draw_the_set_point_and_the_curves_over_the_samples() {
             );
             x < 480.0 && y > 120.0 && y < 350.0
         })
-        .map(|(at, c)| {
+        .map(|(at, _)| {
             let c = &svg[at..at + svg[at..].find("/>").unwrap()];
             assert!(c.contains("fill=\"none\"") && c.contains("r=\"3\""), "{c}");
             at
@@ -746,7 +746,7 @@ fn bode_axes_label_sub_decades_on_short_ranges() {
     assert_eq!(omega_ticks(0.01, 100.0).0, [0.01, 0.1, 1.0, 10.0, 100.0]);
     assert_eq!(omega_ticks(0.003, 30.0).0, [0.01, 0.1, 1.0, 10.0]);
     assert_eq!(
-        omega_ticks(0.0199, 6.28).0,
+        omega_ticks(0.0199, std::f64::consts::TAU).0,
         [0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0]
     );
     let labels: Vec<String> = [0.02, 0.5, 1.0, 20.0].map(omega_label).to_vec();
