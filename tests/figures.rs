@@ -319,6 +319,8 @@ fn count_axes_have_integer_ticks_and_constants_a_tight_range() {
             y_max: None,
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         }],
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -373,6 +375,9 @@ fn clipped_colour_bars_say_so() {
         label: "PM [deg]".into(),
         scale: [0.0, 60.0],
         reference: 30.0,
+        contours: Vec::new(),
+        points: Vec::new(),
+        points_label: String::new(),
     };
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("m.svg");
@@ -416,6 +421,8 @@ fn a_probability_axis_stops_at_one() {
             y_max: Some(1.0),
             scale: Scale::Linear,
             reference_y: None,
+            vlines: Vec::new(),
+            marks: Vec::new(),
         }],
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -483,4 +490,281 @@ fn the_tuning_figure_marks_the_settling_deadline() {
         .iter()
         .fold(f64::NEG_INFINITY, |a, b| a.max(*b));
     assert!(line.y[0] <= 0.0 && line.y[1] >= top);
+}
+
+/// The x pixel of every vertical `<polyline>` of `stroke` in `svg`.
+fn vertical_lines(svg: &str, stroke: &str) -> Vec<f64> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter(|p| p.contains(&format!("stroke=\"{stroke}\"")))
+        .filter_map(|p| {
+            let pts: Vec<(f64, f64)> = attributes(p, "points")[0]
+                .split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect();
+            (pts.len() == 2 && pts[0].0 == pts[1].0 && pts[0].1 != pts[1].1).then_some(pts[0].0)
+        })
+        .collect()
+}
+
+/// A distribution panel draws its vertical lines where their values lie: the limit solid
+/// black with its text, the nominal value dashed in its series' colour.
+#[test]
+fn a_panel_draws_its_limits_and_marks_at_their_values() {
+    let x: Vec<f64> = (0..=10).map(|i| f64::from(i) / 10.0).collect();
+    let data = CurvesData {
+        title: "cdf".into(),
+        panels: vec![Panel {
+            caption: "settling".into(),
+            x_desc: "time [s]".into(),
+            y_desc: "fraction of stable samples ≤ x".into(),
+            series: vec![
+                Series::new("a", x.clone(), x.clone()),
+                Series::new("b", x.clone(), x.clone()),
+            ],
+            markers: false,
+            integer_x: false,
+            y_max: None,
+            scale: Scale::Linear,
+            reference_y: None,
+            vlines: vec![figures::Mark {
+                label: "spec ≤ 0.5 s".into(),
+                x: 0.5,
+            }],
+            marks: vec![figures::Mark {
+                label: "a".into(),
+                x: 0.25,
+            }],
+        }],
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("c.svg");
+    figures::curves_figure(&data, &path).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    // The series' ends give the pixels of x = 0 and x = 1.
+    let first = svg
+        .split("<polyline")
+        .find(|p| p.contains("stroke=\"#1B9E77\"") && attributes(p, "points")[0].len() > 40)
+        .unwrap();
+    let xs: Vec<f64> = attributes(first, "points")[0]
+        .split_whitespace()
+        .map(|xy| xy.split_once(',').unwrap().0.parse().unwrap())
+        .collect();
+    let at = |v: f64| xs[0] + v * (xs[xs.len() - 1] - xs[0]);
+    let limit = vertical_lines(&svg, "#000000");
+    assert!(
+        limit.iter().any(|p| (p - at(0.5)).abs() <= 1.0),
+        "{limit:?}"
+    );
+    let nominal = vertical_lines(&svg, "#1B9E77");
+    assert!(
+        nominal.len() > 3 && nominal.iter().all(|p| (p - at(0.25)).abs() <= 1.0),
+        "dashed, at 0.25: {nominal:?}"
+    );
+    assert!(texts(&svg).iter().any(|t| t == "spec ≤ 0.5 s"));
+    assert!(
+        texts(&svg)
+            .iter()
+            .any(|t| t == bauv::figures::curves::MARKS_LEGEND)
+    );
+}
+
+/// The margin map's contours: on a margin that grows linearly with d_cg (and not with f) the
+/// level 0.5 runs straight up the map at d_cg = 0.5, through squares with a missing corner
+/// not at all; a saddle gives two segments. The map draws a design point inside its range
+/// and leaves out one beyond it (never on the edge).
+#[test]
+fn margin_maps_draw_contours_and_the_design_points_inside_them() {
+    use bauv::figures::margin_map::{Level, contour};
+    let d_cg = vec![0.0, 0.25, 0.75, 1.0];
+    let freq = vec![2.0, 4.0, 6.0];
+    let mut values: Vec<Vec<Option<f64>>> = freq
+        .iter()
+        .map(|_| d_cg.iter().map(|&d| Some(d)).collect())
+        .collect();
+    let segments = contour(&d_cg, &freq, &values, 0.5);
+    assert_eq!(segments.len(), 2, "{segments:?}");
+    for s in &segments {
+        for (x, _) in s {
+            assert!((x - 0.5).abs() < 1e-12, "{segments:?}");
+        }
+    }
+    let ys: Vec<f64> = segments.iter().flat_map(|s| [s[0].1, s[1].1]).collect();
+    assert!(ys.contains(&2.0) && ys.contains(&6.0), "{ys:?}");
+    values[2][1] = None;
+    assert_eq!(contour(&d_cg, &freq, &values, 0.5).len(), 1);
+    let saddle = vec![vec![Some(1.0), Some(0.0)], vec![Some(0.0), Some(1.0)]];
+    assert_eq!(contour(&[0.0, 1.0], &[0.0, 1.0], &saddle, 0.5).len(), 2);
+    values[2][1] = Some(0.25);
+    let map = MarginMapData {
+        title: "m".into(),
+        freq,
+        d_cg,
+        values,
+        label: "α".into(),
+        scale: [0.0, 1.0],
+        reference: 0.5,
+        contours: vec![Level {
+            value: 0.5,
+            label: "α = 0.5".into(),
+        }],
+        points: vec![[0.25, 4.0], [1.5, 4.0]],
+        points_label: "design points".into(),
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("m.svg");
+    figures::margin_map_figure(&map, &path).unwrap();
+    let svg = std::fs::read_to_string(&path).unwrap();
+    // One triangle on the map and one in the legend.
+    assert_eq!(
+        svg.matches("<polygon opacity=\"1\" fill=\"#FFFFFF\"")
+            .count(),
+        2
+    );
+    let t = texts(&svg);
+    assert!(t.iter().any(|t| t == "α = 0.5") && t.iter().any(|t| t == "design points"));
+    // The contour: vertical black segments, one x pixel for both squares.
+    let xs = vertical_lines(&svg, "#000000");
+    assert!(
+        xs.iter()
+            .any(|x| xs.iter().filter(|y| *y == x).count() == 2),
+        "{xs:?}"
+    );
+}
+
+/// Every `<polyline>` of `stroke` in `svg`: its position in the file and its points.
+fn polylines(svg: &str, stroke: &str) -> Vec<(usize, Vec<(f64, f64)>)> {
+    let key = format!("stroke=\"{stroke}\"");
+    svg.match_indices("<polyline")
+        .map(|(at, _)| (at, &svg[at..at + svg[at..].find("/>").unwrap()]))
+        .filter(|(_, p)| p.contains(&key))
+        .map(|(at, p)| {
+            let pts = attributes(p, "points")[0]
+                .split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect();
+            (at, pts)
+        })
+        .collect()
+}
+
+/// The heading panels of the committed paper report's time responses, redrawn: Fig. 6's
+/// ripple panel draws ψ* as a dashed line over ψ(t) (its set point, given by its ends at
+/// t = 0 and t_end, is clipped to the window, not dropped); Fig. 10's heading draws its 81
+/// samples small, hollow and thinned, under ψ(t), and y_r over both.
+#[test]
+fn response_headings_draw_the_set_point_and_the_curves_over_the_samples() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper");
+    let tmp = tempfile::tempdir().unwrap();
+    let draw = |fig: &str| -> String {
+        let data: ResponseData = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("{fig}.json"))).unwrap(),
+        )
+        .unwrap();
+        let path = tmp.path().join(format!("{fig}.svg"));
+        figures::response_figure(&data, &path).unwrap();
+        std::fs::read_to_string(&path).unwrap()
+    };
+    let setpoint = "#CC007A";
+    let heading = "#1F77B4";
+    // The first row of panels: y below 350 px; the right column: x beyond 480 px.
+    let right = |p: &[(f64, f64)]| p.iter().all(|q| q.0 > 480.0 && q.1 > 120.0 && q.1 < 350.0);
+    let left = |p: &[(f64, f64)]| p.iter().all(|q| q.0 < 480.0 && q.1 > 120.0 && q.1 < 350.0);
+    let svg = draw("fig06");
+    let dashes: Vec<_> = polylines(&svg, setpoint)
+        .into_iter()
+        .filter(|(_, p)| right(p))
+        .collect();
+    assert!(dashes.len() > 10, "ψ* in the ripple panel: {dashes:?}");
+    assert!(
+        dashes
+            .iter()
+            .all(|(_, p)| p.iter().all(|q| q.1 == dashes[0].1[0].1))
+    );
+    let ripple = polylines(&svg, heading)
+        .into_iter()
+        .find(|(_, p)| p.len() > 50 && right(p))
+        .unwrap();
+    assert!(dashes.iter().all(|(at, _)| *at > ripple.0), "ψ* over ψ(t)");
+    assert!(texts(&svg).iter().filter(|t| *t == "ψ*").count() >= 2);
+    let svg = draw("fig10");
+    let samples: Vec<usize> = svg
+        .match_indices("<circle")
+        .filter(|(at, _)| {
+            let c = &svg[*at..*at + svg[*at..].find("/>").unwrap()];
+            let (x, y): (f64, f64) = (
+                attributes(c, "cx")[0].parse().unwrap(),
+                attributes(c, "cy")[0].parse().unwrap(),
+            );
+            x < 480.0 && y > 120.0 && y < 350.0
+        })
+        .map(|(at, _)| {
+            let c = &svg[at..at + svg[at..].find("/>").unwrap()];
+            assert!(c.contains("fill=\"none\"") && c.contains("r=\"3\""), "{c}");
+            at
+        })
+        .collect();
+    assert!(
+        (20..=bauv::figures::response::MAX_MARKERS).contains(&samples.len()),
+        "{}",
+        samples.len()
+    );
+    let psi = polylines(&svg, heading)
+        .into_iter()
+        .find(|(_, p)| p.len() > 50 && left(p))
+        .unwrap();
+    assert!(
+        samples.iter().all(|at| *at < psi.0),
+        "ψ(t) over the samples"
+    );
+    let yr = polylines(&svg, setpoint)
+        .into_iter()
+        .filter(|(_, p)| left(p))
+        .collect::<Vec<_>>();
+    assert!(
+        yr.len() > 10 && yr.iter().all(|(at, _)| *at > psi.0),
+        "y_r on top"
+    );
+    assert!(texts(&svg).iter().any(|t| t == "ψ[k], every 2nd"));
+}
+
+/// A Bode axis of at most two decades is labelled at 1, 2 and 5 × 10^k, a wider one at its
+/// decades (1, 2 and 5 × 10^k again when fewer than three decades lie on it); the grid keeps
+/// every multiple. The committed Fig. 6 Bode figure (0.0199 to 2π rad/s) labels 0.02 … 5.
+#[test]
+fn bode_axes_label_sub_decades_on_short_ranges() {
+    use bauv::figures::bode::{omega_label, omega_ticks};
+    let (bold, light) = omega_ticks(0.1, 10.0);
+    assert_eq!(bold, [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0]);
+    assert_eq!(light.len(), 12, "{light:?}");
+    assert_eq!(omega_ticks(0.01, 100.0).0, [0.01, 0.1, 1.0, 10.0, 100.0]);
+    assert_eq!(omega_ticks(0.003, 30.0).0, [0.01, 0.1, 1.0, 10.0]);
+    assert_eq!(
+        omega_ticks(0.0199, std::f64::consts::TAU).0,
+        [0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0]
+    );
+    let labels: Vec<String> = [0.02, 0.5, 1.0, 20.0].map(omega_label).to_vec();
+    assert_eq!(labels, ["0.02", "0.5", "1", "20"]);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper");
+    let data: bauv::figures::BodeData =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fig06-bode.json")).unwrap())
+            .unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("b.svg");
+    figures::bode_figure(&data, &path).unwrap();
+    let t = texts(&std::fs::read_to_string(&path).unwrap());
+    for label in ["0.02", "0.05", "0.2", "0.5", "2", "5"] {
+        // Once on each of the three panels.
+        assert_eq!(
+            t.iter().filter(|x| *x == label).count(),
+            3,
+            "{label}: {t:?}"
+        );
+    }
 }

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 pub use bars::{BarPanel, BarsData, bars_figure};
 pub use bode::{BodeData, bode_figure};
-pub use curves::{CurvesData, Panel, Scale, curves_figure};
+pub use curves::{CurvesData, Mark, Panel, Scale, curves_figure};
 pub use fan::{FanData, fan_figure};
 pub use fin_forcing::{FinForcingPlot, fin_forcing_figure};
 pub use margin_map::{MarginMapData, margin_map_figure};
@@ -64,6 +64,9 @@ pub mod palette {
     pub const YAW_RATE: RGBColor = RGBColor(23, 190, 207);
     /// Set point or reference.
     pub const TARGET: RGBColor = RGBColor(90, 90, 90);
+    /// The set point ψ* or reference y_r drawn dashed over a response's signals, in a colour
+    /// none of them takes.
+    pub const SETPOINT: RGBColor = RGBColor(204, 0, 122);
     /// Sample instants.
     pub const SAMPLES: RGBColor = RGBColor(0, 0, 0);
     /// Modified output y_a.
