@@ -23,9 +23,10 @@ fn results_read_back_equal_and_store_the_same_text() {
     let (again, text2) = store::round_trip(&stored).unwrap();
     assert_eq!(text, text2);
     assert_eq!(stored, again);
-    // Long series stay on one line each.
+    // Long series stay on one line each (most of the lines are the claims' fields, one per
+    // line; a series written one number per line would add tens of thousands).
     assert!(
-        text.lines().count() < 2000,
+        text.lines().count() < 3000,
         "{} lines",
         text.lines().count()
     );

@@ -14,7 +14,7 @@ use super::{
 use crate::margins::{FrequencyResponse, Margins};
 
 /// Size of a Bode figure \[px\].
-pub const SIZE: (u32, u32) = (900, 1140);
+pub const SIZE: (u32, u32) = (900, 680);
 
 /// The phase margin as drawn: at the gain crossover, from the −180° line of the drawn phase
 /// branch to the phase.
@@ -239,9 +239,12 @@ fn omega_chart<'a, 'b>(
         .x_label_area_size(fonts.tick * 2 + 10)
         .y_label_area_size(fonts.tick * 4)
         .build_cartesian_2d(x, y)?;
+    // One y label per two tick heights of the panel, so that short panels stay legible.
+    let y_labels = (area.dim_in_pixel().1 as usize / (2 * fonts.tick as usize)).clamp(4, 10);
     chart
         .configure_mesh()
         .max_light_lines(1)
+        .y_labels(y_labels)
         .x_label_formatter(&|v| omega_label(*v))
         .x_desc("ω [rad/s]")
         .y_desc(y_desc)

@@ -20,7 +20,7 @@ use super::{
 use crate::margins::{FrequencyResponse, Margins};
 
 /// Size of a Nyquist figure \[px\].
-pub const SIZE: (u32, u32) = (960, 600);
+pub const SIZE: (u32, u32) = (960, 460);
 
 /// Half-width of the window around −1 when every mark fits in it.
 const REACH: f64 = 2.0;
@@ -287,11 +287,17 @@ pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
                 .x_label_area_size(x_label)
                 .y_label_area_size(y_label)
                 .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+            let (xf, yf) = (
+                super::tick_formatter(xr.1 - xr.0),
+                super::tick_formatter(yr.1 - yr.0),
+            );
             chart
                 .configure_mesh()
                 .max_light_lines(1)
                 .x_labels(5)
                 .y_labels(7)
+                .x_label_formatter(&xf)
+                .y_label_formatter(&yf)
                 .x_desc("Re L")
                 .y_desc("Im L")
                 .label_style((FONT, fonts.tick))
