@@ -295,6 +295,8 @@ struct Printed {
     missing: Vec<String>,
     /// SVG files printed across a page break.
     split: Vec<String>,
+    /// The first page each SVG file is printed on.
+    pages_of: Vec<(String, usize)>,
     /// SVG files in the folder.
     figures: usize,
     words: usize,
@@ -398,6 +400,16 @@ fn inspect_print(
             (pages.len() > 1).then(|| format!("{f} (pages {pages:?})"))
         })
         .collect();
+    let pages_of: Vec<(String, usize)> = svgs
+        .iter()
+        .filter_map(|(f, _)| {
+            words
+                .iter()
+                .zip(&owner)
+                .find(|(_, o)| **o == Some(f.as_str()))
+                .map(|(w, _)| (f.clone(), w.page))
+        })
+        .collect();
     let small = small_words(&words, &size, &owner);
     let small_figures: Vec<String> = svgs
         .iter()
@@ -418,6 +430,7 @@ fn inspect_print(
         small_figures,
         missing,
         split,
+        pages_of,
         figures: svgs.len(),
         words: words.len(),
         factor,
@@ -470,6 +483,24 @@ fn check_print(tools: (&Path, &Path, &Path), out: &Path, work: &Path) {
                 .collect::<Vec<_>>()
                 .join("\n")
         }
+    );
+    // A case's Bode and Nyquist figures share a page.
+    let page = |f: &str| p.pages_of.iter().find(|(g, _)| g == f).map(|(_, n)| *n);
+    let apart: Vec<String> = p
+        .pages_of
+        .iter()
+        .filter_map(|(f, n)| {
+            let nyquist = f
+                .strip_suffix("-bode.svg")
+                .map(|c| format!("{c}-nyquist.svg"))?;
+            let m = page(&nyquist)?;
+            (m != *n).then(|| format!("{f} on page {n}, {nyquist} on page {m}"))
+        })
+        .collect();
+    assert!(
+        apart.is_empty(),
+        "{}: Bode and Nyquist apart: {apart:?}",
+        out.display()
     );
 }
 
