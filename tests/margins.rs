@@ -671,7 +671,7 @@ fn analyze_table_and_json_show_both_loops_margins() {
             &a,
         ),
         (
-            "delay margin         0.0954 s = 0.1908 samples at 3.3990 rad/s",
+            "delay margin PM/ω_c  0.0954 s = 0.1908 samples at 3.3990 rad/s",
             &a,
         ),
         (
@@ -682,7 +682,7 @@ fn analyze_table_and_json_show_both_loops_margins() {
         ("|T| peak             3.2287 (+10.18 dB)", &a),
         ("phase margin         12.50° at 4.1283 rad/s", &b),
         ("|S| peak             6.7879 (+16.63 dB)", &b),
-        ("delay margin         0.0528 s = 0.1057 samples", &b),
+        ("delay margin PM/ω_c  0.0528 s = 0.1057 samples", &b),
     ] {
         assert!(inside.contains(want), "{want:?} not in\n{inside}");
     }

@@ -172,7 +172,7 @@ pub fn sampled_delay_line(sd: &crate::margins::SampledDelayMargin) -> String {
     match (sd.delay_s, sd.delay_samples) {
         (Some(s), Some(k)) => format!(
             "sampled-data delay   {} s = {} samples (the bias applied that late inside the fin \
-             stroke destabilizes the sampled loop; the delay margin above is PM/ω_c)",
+             stroke destabilizes the sampled loop)",
             small(s),
             small(k)
         ),
@@ -218,7 +218,7 @@ pub fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
         )
     ));
     v.push(format!(
-        "delay margin         {}",
+        "delay margin PM/ω_c  {}",
         match (m.delay_margin_s, m.delay_margin_samples) {
             (Some(s), Some(k)) => at(
                 Some(format!("{s:.4} s = {k:.4} samples")),
@@ -679,7 +679,7 @@ pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
             &q.phase_margin_deg,
         ),
         (
-            "delay margin [s]",
+            "delay margin PM/ω_c [s]",
             n.margins.and_then(|m| m.delay_margin_s),
             &q.delay_margin_s,
         ),
