@@ -26,8 +26,8 @@ use crate::discretize::DiscreteModel;
 /// exactly, the fin forcing inside the sample included (the bias scales the fins' periodic
 /// force, so where in the stroke it switches matters). The past biases are extra states; the
 /// loop's spectral radius is scanned over τ (64 steps per sample, B_late by the exact
-/// recursion J(τ + h) = e^{Ah} J(τ) + F_b(h) φ(τ)) and its first crossing of 1 bisected to
-/// 1e-12 s. For a whole number of samples it is the discrete delay z^{−m}, the same as
+/// recursion J(τ + h) = e^{Ah} J(τ) + F_b(h) φ(τ)) and its first crossing of 1 located to
+/// 1e-12 s (false position with the Illinois step, every third step a bisection). For a whole number of samples it is the discrete delay z^{−m}, the same as
 /// [`Margins::delay_margin_samples`](super::Margins::delay_margin_samples) gives; between, it differs from that ideal
 /// fractional delay PM/ω_c, in either direction.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -168,7 +168,10 @@ impl DelayedLoop<'_> {
                 searched_s: 0.0,
             });
         }
+        let mut r_prev = r0;
         for m in 0..samples_cap {
+            // r_prev is ρ at τ_f = 0 of this m: the previous m's ρ at a whole sample (the
+            // same loop with one more state that holds a bias no row reads).
             let (mut j, mut e) = (zero, Matrix3::identity());
             for i in 0..DELAY_STEPS {
                 let tau0 = i as f64 * h;
@@ -181,23 +184,45 @@ impl DelayedLoop<'_> {
                 };
                 let (r1, a1) = self.radius(m, &l1)?;
                 if r1 >= 1.0 {
-                    // Bisect on τ_f in (τ0, τ0 + h), stepping exactly from (J, E) at τ0.
-                    let (mut a, mut b) = (0.0, h);
-                    let mut arg = a1;
-                    for _ in 0..60 {
-                        let mid = 0.5 * (a + b);
-                        let s = steps(mid)?;
+                    // Locate ρ = 1 on τ_f in (τ0, τ0 + h), stepping exactly from (J, E) at τ0:
+                    // false position with the Illinois correction, every third step a
+                    // bisection, so the bracket shrinks like bisection's at worst.
+                    let at = |dt: f64| -> Option<(f64, f64)> {
+                        let s = steps(dt)?;
                         let jm = s.E * j + to_vec(&s.F_b * phi(tau0));
                         let em = s.E * e;
-                        let (rm, am) = self.radius(m, &late(&jm, &em)?)?;
-                        if rm >= 1.0 {
-                            b = mid;
-                            arg = am;
-                        } else {
-                            a = mid;
-                        }
+                        self.radius(m, &late(&jm, &em)?)
+                    };
+                    let (mut a, mut b) = (0.0, h);
+                    let (mut fa, mut fb) = (r_prev - 1.0, r1 - 1.0);
+                    let mut arg = a1;
+                    let mut side = 0i8;
+                    for iteration in 0..100 {
                         if b - a <= 1e-12 * t.max(1.0) {
                             break;
+                        }
+                        let mid = if iteration % 3 == 2 || !(fb - fa).is_normal() {
+                            0.5 * (a + b)
+                        } else {
+                            let c = b - fb * (b - a) / (fb - fa);
+                            // Keep the point strictly inside, off the ends by a rounding margin.
+                            let pad = 1e-3 * (b - a);
+                            c.clamp(a + pad, b - pad)
+                        };
+                        let (rm, am) = at(mid)?;
+                        let fm = rm - 1.0;
+                        if fm >= 0.0 {
+                            (b, fb, arg) = (mid, fm, am);
+                            if side == 1 {
+                                fa *= 0.5;
+                            }
+                            side = 1;
+                        } else {
+                            (a, fa) = (mid, fm);
+                            if side == -1 {
+                                fb *= 0.5;
+                            }
+                            side = -1;
                         }
                     }
                     let tau = m as f64 * t + tau0 + b;
@@ -209,6 +234,7 @@ impl DelayedLoop<'_> {
                     });
                 }
                 (j, e) = (j1, e1);
+                r_prev = r1;
             }
         }
         Some(SampledDelayMargin {
