@@ -936,6 +936,59 @@ pub struct TuneRequest {
     pub json: bool,
     /// Output feedback: tune the law on the Kalman estimate of these measurements.
     pub feedback: Option<crate::feedback::FeedbackSpec>,
+    /// Which of the horizon's options took their default value (for messages only).
+    pub defaulted: Defaulted,
+}
+
+/// Which of `--duration` and `--points-per-period` the user left at their default: a limit
+/// on their product with the frequency then names an option that was given, and says where
+/// the others' values came from. `Default`: both given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Defaulted {
+    /// `--duration` was not given.
+    pub duration: bool,
+    /// `--points-per-period` was not given.
+    pub points_per_period: bool,
+}
+
+/// The error of a horizon over `limit` points: duration × freq × points-per-period, each
+/// factor with its option and whether it is the default. It names `--duration` when that was
+/// given, else `--points-per-period` when given, else `--freq`.
+fn horizon_error(
+    freq: f64,
+    duration: f64,
+    points_per_period: usize,
+    defaulted: Defaulted,
+    limit: f64,
+    what: &str,
+) -> CommandError {
+    let points = duration * freq * points_per_period as f64;
+    let count = if points.is_finite() {
+        format!("{points:.3e}")
+    } else {
+        "more than 1e308".into()
+    };
+    let fmt = crate::error::format_value;
+    let default = |d: bool| if d { " (the default)" } else { "" };
+    let (option, value) = if !defaulted.duration {
+        ("duration", fmt(duration))
+    } else if !defaulted.points_per_period {
+        ("points-per-period", points_per_period.to_string())
+    } else {
+        ("freq", fmt(freq))
+    };
+    CommandError::Option {
+        option: option.into(),
+        value,
+        reason: format!(
+            "--duration {} s{} × --freq {} Hz × --points-per-period {}{} is {count} {what}, over the limit of {limit:.0e} (lower --freq, shorten --duration or lower --points-per-period)",
+            fmt(duration),
+            default(defaulted.duration),
+            fmt(freq),
+            points_per_period,
+            default(defaulted.points_per_period),
+        ),
+    }
 }
 
 /// `bauv tune`: the table or JSON of the outcome; a spec not met is an error after the
@@ -964,8 +1017,17 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
     )
     .map_err(|e| {
         let crate::Error::InvalidParameter { ref field, .. } = e;
-        let o = if field == "n_s" { "ns" } else { "duration" };
-        CommandError::option(o, e)
+        if field == "n_s" {
+            return CommandError::option("ns", e);
+        }
+        horizon_error(
+            req.freq,
+            req.settings.duration,
+            req.settings.points_per_period,
+            req.defaulted,
+            crate::sizing::MAX_TUNE_POINTS,
+            "intersample points judged",
+        )
     })?;
     let point = DesignSpec {
         freq: req.freq,

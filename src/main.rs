@@ -208,12 +208,12 @@ struct TuneArgs {
     /// Heading step [deg]
     #[arg(long, value_name = "DEG", default_value = "15", value_parser = finite, allow_hyphen_values = true)]
     step_deg: f64,
-    /// Simulated time over which the specs are judged [s]
-    #[arg(long, value_name = "S", default_value = "30", value_parser = finite, allow_hyphen_values = true)]
-    duration: f64,
-    /// Intersample points per fin period [whole number ≥ 1]
-    #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
-    points_per_period: usize,
+    /// Simulated time over which the specs are judged [s] [default: 30]
+    #[arg(long, value_name = "S", value_parser = finite, allow_hyphen_values = true)]
+    duration: Option<f64>,
+    /// Intersample points per fin period [whole number ≥ 1] [default: 20]
+    #[arg(long, value_name = "N", value_parser = whole_usize)]
+    points_per_period: Option<usize>,
     /// LQR weight family: diagonal Q, or also a full positive definite Q
     #[arg(long, value_name = "FAMILY", default_value = "diagonal", value_parser = ["diagonal", "full"])]
     family: String,
@@ -1233,8 +1233,10 @@ impl TuneArgs {
                 ..TuneSpecs::default()
             },
             settings: TuneSettings {
-                duration: self.duration,
-                points_per_period: self.points_per_period,
+                duration: self.duration.unwrap_or(TuneSettings::default().duration),
+                points_per_period: self
+                    .points_per_period
+                    .unwrap_or(TuneSettings::default().points_per_period),
                 family: if self.family == "full" {
                     bauv::tune::Family::Full
                 } else {
@@ -1252,6 +1254,10 @@ impl TuneArgs {
             robust,
             shard: shard(&self.robust.shard, &self.robust.out)?,
             json: self.json,
+            defaulted: commands::Defaulted {
+                duration: self.duration.is_none(),
+                points_per_period: self.points_per_period.is_none(),
+            },
         })
     }
 }

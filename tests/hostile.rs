@@ -870,3 +870,46 @@ fn figure_files_are_placed_inside_the_folder_once() {
     let dir = Path::new("/r");
     assert_eq!(placed[1].svg_path(dir), Path::new("/r/fig-6-pz.svg"));
 }
+
+/// A horizon over the tuning limit names an option the user gave, and says which of the
+/// product's factors are defaults: `--freq 1000` alone must not blame `--duration 30`.
+#[test]
+fn tune_over_its_horizon_limit_names_what_was_given() {
+    let o = common::bauv(&["tune", "--freq", "1000", "--settle-s", "6"]);
+    refused(&o, 2, "invalid value 1000 for `--freq`");
+    let err = common::stderr(&o);
+    assert!(
+        err.contains("--duration 30 s (the default) × --freq 1000 Hz × --points-per-period 20 (the default) is 6.000e5"),
+        "{err}"
+    );
+    let o = common::bauv(&[
+        "tune",
+        "--freq",
+        "50",
+        "--duration",
+        "300",
+        "--settle-s",
+        "6",
+    ]);
+    refused(&o, 2, "invalid value 300 for `--duration`");
+    assert!(common::stderr(&o).contains(
+        "--duration 300 s × --freq 50 Hz × --points-per-period 20 (the default) is 3.000e5"
+    ));
+    let o = common::bauv(&[
+        "tune",
+        "--freq",
+        "100",
+        "--points-per-period",
+        "200",
+        "--settle-s",
+        "6",
+    ]);
+    refused(&o, 2, "invalid value 200 for `--points-per-period`");
+    // Above the model's range the frequency itself is refused.
+    let o = common::bauv(&["tune", "--freq", "10000", "--settle-s", "6"]);
+    refused(
+        &o,
+        2,
+        "invalid value 10000 for `--freq`: the fin frequency is at most 1000 Hz",
+    );
+}
