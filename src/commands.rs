@@ -216,6 +216,30 @@ fn feedback_option(field: &str) -> &'static str {
     }
 }
 
+/// The `format_version` of the `analyze --json` object; it changes when a member is renamed,
+/// removed or changes meaning (not when one is added).
+pub const ANALYZE_FORMAT_VERSION: &str = "1";
+
+/// The `coefficient_order` of `numerator` and `denominator` in `analyze --json`.
+pub const COEFFICIENT_ORDER: &str = "descending powers of z";
+
+/// The `analyze --json` object: the version, the members of
+/// [`crate::analysis::DesignSummary`], the output equation ψ = c x + D β of the discrete model
+/// x⁺ = A_d x + B_d β + d (`c` the output row, `output_feedthrough` D = 0; `discrete.d` is
+/// the drift vector, not D), the order of the transfer function's coefficients and, with an
+/// output-feedback design, `estimator`.
+#[derive(serde::Serialize)]
+struct AnalyzeJson<'a> {
+    format_version: &'static str,
+    #[serde(flatten)]
+    design: &'a crate::analysis::DesignSummary,
+    c: [f64; 3],
+    output_feedthrough: f64,
+    coefficient_order: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    estimator: Option<&'a crate::feedback::FeedbackSummary>,
+}
+
 /// `bauv analyze` with an output-feedback design (`--measure psi` or `psi,r`): the design
 /// table (or object) and then the estimator block (the object's `estimator` member).
 /// Without one, or with `full`, the output is [`analyze`]'s.
@@ -239,22 +263,16 @@ pub fn analyze_with(
     summary.stabilizability =
         crate::reachability::near(&map, spec.n_s, spec.d_cg, STABILIZABILITY_WITHIN);
     point.add_sampled_delay_margins(&mut summary, &spec.plant()?, &spec.fins);
-    #[derive(serde::Serialize)]
-    struct WithEstimator<'a> {
-        #[serde(flatten)]
-        design: &'a crate::analysis::DesignSummary,
-        estimator: &'a crate::feedback::FeedbackSummary,
-    }
     let text = match (json, &block) {
-        (true, None) => {
-            serde_json::to_string_pretty(&summary)
-                .map_err(|e| CommandError::Failed(e.to_string()))?
-                + "\n"
-        }
-        (true, Some(b)) => {
-            serde_json::to_string_pretty(&WithEstimator {
+        (true, b) => {
+            let c = crate::vehicle::C;
+            serde_json::to_string_pretty(&AnalyzeJson {
+                format_version: ANALYZE_FORMAT_VERSION,
                 design: &summary,
-                estimator: b,
+                c: [c[0], c[1], c[2]],
+                output_feedthrough: 0.0,
+                coefficient_order: COEFFICIENT_ORDER,
+                estimator: b.as_ref(),
             })
             .map_err(|e| CommandError::Failed(e.to_string()))?
                 + "\n"

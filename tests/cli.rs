@@ -21,6 +21,15 @@ fn analyze_json_has_the_documented_fields() {
     assert_eq!(j["discrete"]["a"][0].as_array().unwrap().len(), 3);
     assert_eq!(j["discrete"]["b"].as_array().unwrap().len(), 3);
     assert_eq!(j["discrete"]["d"].as_array().unwrap().len(), 3);
+    assert_eq!(j["format_version"], serde_json::json!("1"));
+    assert_eq!(j["c"], serde_json::json!([0.0, 0.0, 1.0]));
+    assert_eq!(j["output_feedthrough"], serde_json::json!(0.0));
+    assert_eq!(
+        j["coefficient_order"],
+        serde_json::json!("descending powers of z")
+    );
+    // Descending: the monic denominator leads with z³.
+    assert_eq!(j["denominator"][0], serde_json::json!(1.0));
     let zeros: Vec<f64> = j["zeros"]
         .as_array()
         .unwrap()
