@@ -672,6 +672,65 @@ pub fn redraw(report_dir: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, 
     Ok((written.dir, written.figures.len()))
 }
 
+/// The progress bar of the long commands (`sweep`, `robust`, `robust-atlas`) on standard
+/// error: only when asked for, and only for work that lasts (it appears once a second has
+/// passed, while the work is not done); `{bar:40} {pos}/{len} <unit>, {eta} left`. It may be
+/// updated from the threads of a parallel run, with counts done in any order: it shows the
+/// largest. Standard output is never touched.
+struct Progress {
+    show: bool,
+    total: u64,
+    unit: &'static str,
+    started: std::time::Instant,
+    shown: std::sync::atomic::AtomicU64,
+    bar: std::sync::OnceLock<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    fn new(show: bool, total: u64, unit: &'static str) -> Self {
+        Progress {
+            show,
+            total,
+            unit,
+            started: std::time::Instant::now(),
+            shown: std::sync::atomic::AtomicU64::new(0),
+            bar: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// `done` of the total are done.
+    fn set(&self, done: u64) {
+        if !self.show {
+            return;
+        }
+        if self.bar.get().is_none()
+            && (self.started.elapsed().as_secs_f64() <= 1.0 || done >= self.total)
+        {
+            return;
+        }
+        let bar = self.bar.get_or_init(|| {
+            let b = indicatif::ProgressBar::new(self.total);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(&format!(
+                    "{{bar:40}} {{pos}}/{{len}} {}, {{eta}} left",
+                    self.unit
+                ))
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            // The work before the bar appeared is not part of its rate.
+            b.set_position(done);
+            b.reset_eta();
+            b
+        });
+        let before = self
+            .shown
+            .fetch_max(done, std::sync::atomic::Ordering::Relaxed);
+        if done > before {
+            bar.set_position(done);
+        }
+    }
+}
+
 /// What `bauv sweep` runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRequest {
@@ -770,24 +829,8 @@ pub fn sweep(
             path: b.display().to_string(),
         });
     }
-    let total = req.grid.len();
-    let started = std::time::Instant::now();
-    let mut bar: Option<indicatif::ProgressBar> = None;
-    let show = req.progress;
-    let progress = |done: usize| {
-        // Only for work that lasts: the bar appears once a second has passed.
-        if show && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 && done < total {
-            let b = indicatif::ProgressBar::new(total as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, {eta} left")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            bar = Some(b);
-        }
-        if let Some(b) = &bar {
-            b.set_position(done as u64);
-        }
-    };
+    let bar = Progress::new(req.progress, req.grid.len() as u64, "points");
+    let progress = |done: usize| bar.set(done as u64);
     let run = crate::sweep::SweepRun {
         grid: req.grid.clone(),
         settings: req.settings.clone(),
@@ -1166,6 +1209,8 @@ pub struct RobustCommand {
     pub json: bool,
     /// Evaluate only this shard and write its samples to the file.
     pub shard: Option<(Shard, PathBuf)>,
+    /// Show a progress bar of the samples on standard error (after a second), as `sweep`.
+    pub progress: bool,
 }
 
 /// The `bauv tune --robust` option of a field of a robust tuning request.
@@ -1245,7 +1290,17 @@ pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Opti
     match &req.shard {
         Some((shard, path)) => {
             shard.validate().map_err(&robust_error)?;
-            let file = crate::robust::run_shard(&req.request, *shard).map_err(&robust_error)?;
+            let bar = Progress::new(
+                req.progress,
+                {
+                    let r = shard.range(req.request.samples);
+                    r.end - r.start
+                },
+                "samples",
+            );
+            let file =
+                crate::robust::run_shard_with_progress(&req.request, *shard, &|n| bar.set(n))
+                    .map_err(&robust_error)?;
             let bytes =
                 serde_json::to_vec(&file).map_err(|e| CommandError::Failed(e.to_string()))?;
             store::write_file_atomic(path, &bytes)?;
@@ -1260,7 +1315,9 @@ pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Opti
             )))
         }
         None => {
-            let s = crate::robust::run(&req.request).map_err(&robust_error)?;
+            let bar = Progress::new(req.progress, req.request.samples as u64, "samples");
+            let s = crate::robust::run_with_progress(&req.request, &|n| bar.set(n))
+                .map_err(&robust_error)?;
             out(stdout, &summary_text(&s, req.json)?).map(|_| None)
         }
     }
@@ -1551,6 +1608,9 @@ pub struct AtlasCommand {
     pub json: bool,
     /// Evaluate only this shard of the grid points and write it to the file.
     pub shard: Option<(Shard, PathBuf)>,
+    /// Show a progress bar of the grid points on standard error (after a second), as
+    /// `sweep`.
+    pub progress: bool,
 }
 
 fn atlas_text(a: &crate::robust::atlas::RobustAtlas, json: bool) -> CommandResult<String> {
@@ -1579,8 +1639,18 @@ pub fn robust_atlas(req: &AtlasCommand, stdout: &mut dyn Write) -> CommandResult
     match &req.shard {
         Some((shard, path)) => {
             shard.validate().map_err(atlas_error)?;
-            let file =
-                crate::robust::atlas::run_shard(&req.request, *shard).map_err(atlas_error)?;
+            let bar = Progress::new(
+                req.progress,
+                {
+                    let r = shard.range(req.request.points());
+                    r.end - r.start
+                },
+                "points",
+            );
+            let file = crate::robust::atlas::run_shard_with_progress(&req.request, *shard, &|n| {
+                bar.set(n)
+            })
+            .map_err(atlas_error)?;
             let bytes =
                 serde_json::to_vec(&file).map_err(|e| CommandError::Failed(e.to_string()))?;
             store::write_file_atomic(path, &bytes)?;
@@ -1595,7 +1665,9 @@ pub fn robust_atlas(req: &AtlasCommand, stdout: &mut dyn Write) -> CommandResult
             )))
         }
         None => {
-            let a = crate::robust::atlas::run(&req.request).map_err(atlas_error)?;
+            let bar = Progress::new(req.progress, req.request.points() as u64, "points");
+            let a = crate::robust::atlas::run_with_progress(&req.request, &|n| bar.set(n))
+                .map_err(atlas_error)?;
             out(stdout, &atlas_text(&a, req.json)?).map(|_| None)
         }
     }

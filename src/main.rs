@@ -101,6 +101,10 @@ struct RobustAtlasArgs {
     /// Print one JSON object instead of a table
     #[arg(long)]
     json: bool,
+    /// No progress bar (it shows on standard error when that is a terminal, once a second
+    /// has passed)
+    #[arg(long)]
+    quiet: bool,
     /// Evaluate only shard K of M (0 ≤ K < M: grid points ⌊K·N/M⌋ to ⌊(K+1)·N/M⌋ in the
     /// order frequency, then d_cg) and write them to --out for `bauv merge`
     #[arg(long, value_name = "K/M", requires = "out")]
@@ -151,6 +155,10 @@ struct RobustArgs {
     /// Print one JSON object instead of a table
     #[arg(long)]
     json: bool,
+    /// No progress bar (it shows on standard error when that is a terminal, once a second
+    /// has passed)
+    #[arg(long)]
+    quiet: bool,
     /// Evaluate only shard K of M (0 ≤ K < M: samples ⌊K·N/M⌋ to ⌊(K+1)·N/M⌋) and write
     /// them to --out for `bauv merge`
     #[arg(long, value_name = "K/M", requires = "out")]
@@ -1168,6 +1176,7 @@ impl RobustAtlasArgs {
             },
             json: self.json,
             shard: shard(&self.shard, &self.out)?,
+            progress: !self.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()),
         })
     }
 }
@@ -1312,6 +1321,7 @@ impl RobustArgs {
             },
             json: self.json,
             shard,
+            progress: !self.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()),
         })
     }
 }

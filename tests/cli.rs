@@ -278,3 +278,37 @@ fn completions_man_page_and_version_are_printed() {
         format!("bauv {}", env!("CARGO_PKG_VERSION"))
     );
 }
+
+/// `robust` and `robust-atlas` show a progress bar only on a terminal: piped, standard error
+/// stays empty and standard output is the same with and without `--quiet`.
+#[test]
+fn robust_progress_stays_off_a_pipe() {
+    for args in [
+        &[
+            "robust",
+            "--uniform",
+            "y_v=0.1",
+            "--samples",
+            "50",
+            "--json",
+        ][..],
+        &[
+            "robust-atlas",
+            "--freq",
+            "6,8",
+            "--dcg",
+            "0,0.1",
+            "--uniform",
+            "y_v=0.1",
+            "--samples",
+            "5",
+        ][..],
+    ] {
+        let plain = bauv(args);
+        assert!(plain.status.success(), "{}", common::stderr(&plain));
+        assert_eq!(common::stderr(&plain), "", "{args:?}");
+        let quiet = bauv(&[args, &["--quiet"]].concat());
+        assert!(quiet.status.success(), "{}", common::stderr(&quiet));
+        assert_eq!(quiet.stdout, plain.stdout, "{args:?}");
+    }
+}

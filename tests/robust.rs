@@ -457,3 +457,50 @@ fn cli_robust_is_reproducible_shards_merge_to_the_same_bytes_and_bad_options_exi
     let o = bauv(&["robust", "--samples", "5000000"]);
     assert!(stderr(&o).contains("1000000"), "{}", stderr(&o));
 }
+
+/// The progress hooks of `bauv robust` and `bauv robust-atlas`: every sample (grid point) is
+/// counted once, the counts reach the total, and the results are those of the plain runs.
+#[test]
+fn progress_counts_every_sample_and_changes_nothing() {
+    use std::sync::Mutex;
+    let req = request(8.0, 0.0, uncertainty("y_v=0.1,n_r=0.1", ""), 40);
+    let seen = Mutex::new(Vec::new());
+    let s = bauv::robust::run_with_progress(&req, &|n| seen.lock().unwrap().push(n)).unwrap();
+    assert_eq!(s, run(&req).unwrap());
+    let mut seen = seen.into_inner().unwrap();
+    seen.sort_unstable();
+    assert_eq!(seen, (1..=40).collect::<Vec<u64>>());
+
+    let shard = Shard { k: 1, m: 3 };
+    let top = Mutex::new(0u64);
+    let file = bauv::robust::run_shard_with_progress(&req, shard, &|n| {
+        let mut t = top.lock().unwrap();
+        *t = (*t).max(n);
+    })
+    .unwrap();
+    assert_eq!(file, run_shard(&req, shard).unwrap());
+    assert_eq!(top.into_inner().unwrap(), file.records.len() as u64);
+
+    let atlas = bauv::robust::atlas::AtlasRequest {
+        vehicle: Default::default(),
+        fins: Default::default(),
+        weights: Default::default(),
+        uncertainty: uncertainty("y_v=0.1", ""),
+        freq: vec![6.0, 8.0, 10.0],
+        d_cg: vec![-0.1, 0.0, 0.1, 0.2],
+        n_s: 4,
+        samples: 5,
+        seed: 1,
+    };
+    let seen = Mutex::new(Vec::new());
+    let a =
+        bauv::robust::atlas::run_with_progress(&atlas, &|n| seen.lock().unwrap().push(n)).unwrap();
+    assert_eq!(a, bauv::robust::atlas::run(&atlas).unwrap());
+    let mut seen = seen.into_inner().unwrap();
+    seen.sort_unstable();
+    assert_eq!(
+        seen,
+        [4, 8, 12],
+        "one count per frequency row of four points"
+    );
+}

@@ -115,7 +115,18 @@ pub struct PointCounts {
 
 /// The counts of the grid points of `range` (by index in grid order), in order.
 pub fn point_counts(req: &AtlasRequest, range: Range<usize>) -> Result<Vec<PointCounts>> {
+    point_counts_with_progress(req, range, &|_| {})
+}
+
+/// As [`point_counts`], calling `progress` with the number of the range's grid points done
+/// after each frequency row (from whichever thread finished it; the counts only grow).
+pub fn point_counts_with_progress(
+    req: &AtlasRequest,
+    range: Range<usize>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<PointCounts>> {
     req.validate()?;
+    let done = std::sync::atomic::AtomicU64::new(0);
     let (vehicle, fins, uncertainty) = (&req.vehicle, &req.fins, &req.uncertainty);
     let nd = req.d_cg.len();
     let draws = (0..req.samples as u64)
@@ -170,6 +181,10 @@ pub fn point_counts(req: &AtlasRequest, range: Range<usize>) -> Result<Vec<Point
                     }
                 }
             }
+            progress(
+                done.fetch_add(d_cg.len() as u64, std::sync::atomic::Ordering::Relaxed)
+                    + d_cg.len() as u64,
+            );
             Ok(gains
                 .iter()
                 .zip(stable.iter().zip(&nmp))
@@ -206,7 +221,19 @@ pub fn assemble(req: &AtlasRequest, counts: &[PointCounts]) -> RobustAtlas {
 
 /// Computes the whole atlas of a request.
 pub fn run(req: &AtlasRequest) -> Result<RobustAtlas> {
-    Ok(assemble(req, &point_counts(req, 0..req.points())?))
+    run_with_progress(req, &|_| {})
+}
+
+/// As [`run`], calling `progress` with the number of grid points done (see
+/// [`point_counts_with_progress`]).
+pub fn run_with_progress(
+    req: &AtlasRequest,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<RobustAtlas> {
+    Ok(assemble(
+        req,
+        &point_counts_with_progress(req, 0..req.points(), progress)?,
+    ))
 }
 
 /// Computes the atlas; work is sized first against [`MAX_EVALUATIONS`].
@@ -252,13 +279,22 @@ pub struct AtlasShardFile {
 
 /// Evaluates one shard of the atlas.
 pub fn run_shard(req: &AtlasRequest, shard: Shard) -> Result<AtlasShardFile> {
+    run_shard_with_progress(req, shard, &|_| {})
+}
+
+/// As [`run_shard`], calling `progress` with the number of the shard's grid points done.
+pub fn run_shard_with_progress(
+    req: &AtlasRequest,
+    shard: Shard,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<AtlasShardFile> {
     shard.validate()?;
     let r = shard.range(req.points());
     Ok(AtlasShardFile {
         kind: ShardKind::RobustAtlas,
         request: req.clone(),
         shard,
-        points: point_counts(req, r.start as usize..r.end as usize)?,
+        points: point_counts_with_progress(req, r.start as usize..r.end as usize, progress)?,
     })
 }
 

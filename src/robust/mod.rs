@@ -20,6 +20,7 @@ pub mod uncertainty;
 
 pub use montecarlo::{
     Evaluator, RobustRequest, RobustSummary, SampleRecord, Shard, ShardFile, merge, run, run_shard,
+    run_shard_with_progress, run_with_progress,
 };
 pub use realism::{OnEstimate, Realism, RealisticLqr};
 pub use uncertainty::{Distribution, Param, Uncertain, Uncertainty};

@@ -835,9 +835,24 @@ impl Evaluator {
 
     /// The samples of `range`, evaluated in parallel, in index order.
     pub fn samples(&self, range: Range<u64>) -> Result<Vec<SampleRecord>> {
+        self.samples_with_progress(range, &|_| {})
+    }
+
+    /// As [`Evaluator::samples`], calling `progress` with the number of samples done after
+    /// each one (from whichever thread finished it; the counts a thread sees only grow).
+    pub fn samples_with_progress(
+        &self,
+        range: Range<u64>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<SampleRecord>> {
+        let done = std::sync::atomic::AtomicU64::new(0);
         range
             .into_par_iter()
-            .map(|i| self.sample(i))
+            .map(|i| {
+                let r = self.sample(i);
+                progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                r
+            })
             .collect::<Result<Vec<_>>>()
     }
 
@@ -1054,8 +1069,17 @@ impl Evaluator {
 
 /// Runs every sample of the request and summarizes.
 pub fn run(req: &RobustRequest) -> Result<RobustSummary> {
+    run_with_progress(req, &|_| {})
+}
+
+/// As [`run`], calling `progress` with the number of samples done (see
+/// [`Evaluator::samples_with_progress`]); the summary is the same.
+pub fn run_with_progress(
+    req: &RobustRequest,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<RobustSummary> {
     let ev = Evaluator::new(req)?;
-    let records = ev.samples(0..req.samples as u64)?;
+    let records = ev.samples_with_progress(0..req.samples as u64, progress)?;
     ev.summarize(&records)
 }
 
@@ -1078,13 +1102,22 @@ pub struct ShardFile {
 
 /// Evaluates one shard of the request.
 pub fn run_shard(req: &RobustRequest, shard: Shard) -> Result<ShardFile> {
+    run_shard_with_progress(req, shard, &|_| {})
+}
+
+/// As [`run_shard`], calling `progress` with the number of the shard's samples done.
+pub fn run_shard_with_progress(
+    req: &RobustRequest,
+    shard: Shard,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<ShardFile> {
     shard.validate()?;
     let ev = Evaluator::new(req)?;
     Ok(ShardFile {
         kind: ShardKind::Robust,
         request: req.clone(),
         shard,
-        records: ev.samples(shard.range(req.samples))?,
+        records: ev.samples_with_progress(shard.range(req.samples), progress)?,
     })
 }
 
