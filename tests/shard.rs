@@ -287,3 +287,101 @@ fn merge_refuses_mixed_kinds_repeats_gaps_and_other_requests_naming_the_file() {
     assert_eq!(code(&o), 2, "{}", stderr(&o));
     assert!(stderr(&o).contains("--boundary"));
 }
+
+/// The README's GNU parallel block, run as written on smaller grids: with GNU parallel when it
+/// is installed, else with `xargs -P` standing in for it (the block's `parallel CMD ::: ARGS`
+/// form only). Every merge must equal the whole run, and no glob may pick up a merged output.
+#[test]
+fn the_readme_parallel_recipe_runs() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let block = readme
+        .split("```sh\n")
+        .skip(1)
+        .map(|b| b.split("```").next().unwrap())
+        .find(|b| b.contains("parallel bauv sweep"))
+        .expect("README has a shell block with `parallel bauv sweep`");
+    // Smaller grids; each size must be in the block, so that a changed recipe is noticed.
+    let mut script = block.to_string();
+    for (from, to) in [
+        ("--freq 2:12:200", "--freq 2:12:5"),
+        ("--dcg -0.3:0.3:200", "--dcg -0.3:0.3:7"),
+        ("--ns 1,2,4,8", "--ns 1,4"),
+        ("--freq 2:12:41", "--freq 2:12:3"),
+        ("--dcg -0.3:0.3:41", "--dcg -0.3:0.3:5"),
+        ("--samples 500", "--samples 6"),
+    ] {
+        assert!(
+            script.contains(from),
+            "the README block no longer has {from:?}"
+        );
+        script = script.replace(from, to);
+    }
+    let has_parallel = std::process::Command::new("parallel")
+        .arg("--version")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !has_parallel {
+        eprintln!("GNU parallel is not installed: running the README block with xargs -P instead");
+    }
+    let shim = r#"parallel() { local cmd=(); while [ "$1" != ":::" ]; do cmd+=("$1"); shift; done; shift; printf '%s\n' "$@" | xargs -P 4 -I{} "${cmd[@]}"; }"#;
+    let bin = Path::new(env!("CARGO_BIN_EXE_bauv")).parent().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "set -euo pipefail\n{}\n{script}",
+            if has_parallel { "" } else { shim }
+        ))
+        .current_dir(dir.path())
+        .env(
+            "PATH",
+            format!(
+                "{}:{}",
+                bin.display(),
+                std::env::var("PATH").unwrap_or_default()
+            ),
+        )
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "the README block failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let read = |f: &str| std::fs::read(dir.path().join(f)).unwrap();
+    let sweep = [
+        "sweep",
+        "--freq",
+        "2:12:5",
+        "--dcg",
+        "-0.3:0.3:7",
+        "--ns",
+        "1,4",
+        "--quiet",
+    ];
+    let whole = dir.path().join("whole.json");
+    let o = bauv(&[&sweep[..], &["--json", whole.to_str().unwrap()]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(read("sweep.json"), read("whole.json"));
+    assert_eq!(read("sweep.csv"), bauv(&sweep).stdout);
+    let o = bauv(&[
+        "robust-atlas",
+        "--freq",
+        "2:12:3",
+        "--dcg",
+        "-0.3:0.3:5",
+        "--ns",
+        "4",
+        "--uniform",
+        "y_v=0.1",
+        "--samples",
+        "6",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(read("atlas.json"), o.stdout);
+}
