@@ -126,7 +126,8 @@ fn norm1(sums: impl Iterator<Item = f64>) -> f64 {
     })
 }
 
-/// e^M for a fixed-size square matrix. Returns `None` only for non-finite input.
+/// e^M for a fixed-size square matrix. Returns `None` for non-finite input (a NaN or an
+/// infinity anywhere) and when the Padé denominator cannot be solved.
 pub fn expm<const D: usize>(m: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>>
 where
     Const<D>: DimMin<Const<D>, Output = Const<D>>,
@@ -134,7 +135,8 @@ where
     expm_impl(m)
 }
 
-/// e^M for a dynamic square matrix. Returns `None` for non-finite or non-square input.
+/// e^M for a dynamic square matrix. Returns `None` for non-finite or non-square input and
+/// when the Padé denominator cannot be solved.
 pub fn expm_dyn(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if !m.is_square() {
         return None;
@@ -217,6 +219,17 @@ mod tests {
         assert!(super::expm(&m).is_none());
         let d = nalgebra::DMatrix::from_element(2, 2, f64::NAN);
         assert!(super::expm_dyn(&d).is_none());
+        // A NaN in a column whose sum is not the largest (f64::max would drop it), and
+        // infinities of either sign.
+        let mut m = nalgebra::Matrix3::<f64>::identity() * 100.0;
+        m[(0, 0)] = f64::NAN;
+        m[(1, 1)] = 1e3;
+        assert!(super::expm(&m).is_none());
+        for bad in [f64::INFINITY, f64::NEG_INFINITY] {
+            let mut m = nalgebra::Matrix2::<f64>::zeros();
+            m[(0, 1)] = bad;
+            assert!(super::expm(&m).is_none(), "{bad}");
+        }
     }
 
     use super::*;
