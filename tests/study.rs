@@ -177,3 +177,64 @@ fn a_study_round_trips_through_serde() {
     assert_eq!(back, s);
     assert!(back.validate().is_ok());
 }
+
+/// `studies/README.md` lists every study kind in its `kind` row (the kinds as the parser
+/// names them), names every committed study file, and every file path it quotes exists
+/// (paths with a `/` from the repository's root).
+#[test]
+fn the_studies_readme_lists_every_kind_and_only_files_that_exist() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("studies/README.md")).unwrap();
+    let err = parse_err(r#"{"name": "x", "kind": "no-such-kind"}"#);
+    let expected = err
+        .split("expected")
+        .nth(1)
+        .expect("the error lists the kinds");
+    let kinds: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    assert!(kinds.len() >= 3, "{err}");
+    let row = readme
+        .lines()
+        .find(|l| l.starts_with("| `kind` |"))
+        .expect("a `kind` row");
+    for k in &kinds {
+        assert!(
+            row.contains(&format!("`\"{k}\"`")),
+            "{k} missing from {row}"
+        );
+    }
+    for entry in std::fs::read_dir(root.join("studies")).unwrap() {
+        let name = entry.unwrap().file_name().into_string().unwrap();
+        if name.ends_with(".json") {
+            assert!(readme.contains(&format!("`{name}`")), "{name} not named");
+        }
+    }
+    for quoted in readme.split('`').skip(1).step_by(2) {
+        let file = [".md", ".json", ".rs", ".html"]
+            .iter()
+            .any(|e| quoted.ends_with(e));
+        if !file || quoted.contains('<') || quoted.contains(' ') {
+            continue;
+        }
+        let path = if quoted.contains('/') {
+            root.join(quoted)
+        } else if quoted == "results.json" {
+            continue; // a report's file, not the repository's
+        } else {
+            root.join("studies").join(quoted)
+        };
+        assert!(
+            path.exists(),
+            "studies/README.md quotes {quoted}, which does not exist"
+        );
+    }
+    // Markdown links, relative to the folder.
+    for link in readme.split("](").skip(1) {
+        let target = link.split(')').next().unwrap().split('#').next().unwrap();
+        if !target.contains("://") && !target.is_empty() {
+            assert!(
+                root.join("studies").join(target).exists(),
+                "a link to {target}"
+            );
+        }
+    }
+}
