@@ -1288,3 +1288,44 @@ fn the_fin_data_cause_needs_fin_data_that_exceed_the_bound() {
     );
     assert!(!c.note.contains("fin data alone"), "{}", c.note);
 }
+
+/// The README's figures of the paper study's tunings are the committed results': the
+/// `faster-8hz` tuning in the paper-report paragraph, `robust-8hz` under `bauv tune`.
+#[test]
+fn the_readme_quotes_the_committed_tunings() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("reports/paper/results.json")).unwrap();
+    let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let tuning = |name: &str| {
+        &r["tuning"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["spec"]["name"] == name)
+            .unwrap()["outcome"]
+    };
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let readme = std::fs::read_to_string(root.join("README.md"))
+        .unwrap()
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    let faster = tuning("faster-8hz");
+    let robust = tuning("robust-8hz");
+    for quoted in [
+        format!(
+            "met with settling in {:.2} s and max |β| {:.2}°",
+            f(&faster["response"]["settling_time"]),
+            f(&faster["response"]["max_abs_bias_deg"])
+        ),
+        format!(
+            "meets all four: {:.1}°, α = {:.3}, settling in {:.2} s with max |β| {:.2}°",
+            f(&robust["margins"]["phase_margin_deg"]),
+            f(&robust["margins"]["disk_margin"]),
+            f(&robust["response"]["settling_time"]),
+            f(&robust["response"]["max_abs_bias_deg"])
+        ),
+    ] {
+        assert!(readme.contains(&quoted), "README should say \"{quoted}\"");
+    }
+}
