@@ -216,6 +216,30 @@ fn feedback_option(field: &str) -> &'static str {
     }
 }
 
+/// The `format_version` of the `analyze --json` object; it changes when a member is renamed,
+/// removed or changes meaning (not when one is added).
+pub const ANALYZE_FORMAT_VERSION: &str = "1";
+
+/// The `coefficient_order` of `numerator` and `denominator` in `analyze --json`.
+pub const COEFFICIENT_ORDER: &str = "descending powers of z";
+
+/// The `analyze --json` object: the version, the members of
+/// [`crate::analysis::DesignSummary`], the output equation ψ = c x + D β of the discrete model
+/// x⁺ = A_d x + B_d β + d (`c` the output row, `output_feedthrough` D = 0; `discrete.d` is
+/// the drift vector, not D), the order of the transfer function's coefficients and, with an
+/// output-feedback design, `estimator`.
+#[derive(serde::Serialize)]
+struct AnalyzeJson<'a> {
+    format_version: &'static str,
+    #[serde(flatten)]
+    design: &'a crate::analysis::DesignSummary,
+    c: [f64; 3],
+    output_feedthrough: f64,
+    coefficient_order: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    estimator: Option<&'a crate::feedback::FeedbackSummary>,
+}
+
 /// `bauv analyze` with an output-feedback design (`--measure psi` or `psi,r`): the design
 /// table (or object) and then the estimator block (the object's `estimator` member).
 /// Without one, or with `full`, the output is [`analyze`]'s.
@@ -239,22 +263,16 @@ pub fn analyze_with(
     summary.stabilizability =
         crate::reachability::near(&map, spec.n_s, spec.d_cg, STABILIZABILITY_WITHIN);
     point.add_sampled_delay_margins(&mut summary, &spec.plant()?, &spec.fins);
-    #[derive(serde::Serialize)]
-    struct WithEstimator<'a> {
-        #[serde(flatten)]
-        design: &'a crate::analysis::DesignSummary,
-        estimator: &'a crate::feedback::FeedbackSummary,
-    }
     let text = match (json, &block) {
-        (true, None) => {
-            serde_json::to_string_pretty(&summary)
-                .map_err(|e| CommandError::Failed(e.to_string()))?
-                + "\n"
-        }
-        (true, Some(b)) => {
-            serde_json::to_string_pretty(&WithEstimator {
+        (true, b) => {
+            let c = crate::vehicle::C;
+            serde_json::to_string_pretty(&AnalyzeJson {
+                format_version: ANALYZE_FORMAT_VERSION,
                 design: &summary,
-                estimator: b,
+                c: [c[0], c[1], c[2]],
+                output_feedthrough: 0.0,
+                coefficient_order: COEFFICIENT_ORDER,
+                estimator: b.as_ref(),
             })
             .map_err(|e| CommandError::Failed(e.to_string()))?
                 + "\n"
@@ -654,6 +672,65 @@ pub fn redraw(report_dir: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, 
     Ok((written.dir, written.figures.len()))
 }
 
+/// The progress bar of the long commands (`sweep`, `robust`, `robust-atlas`) on standard
+/// error: only when asked for, and only for work that lasts (it appears once a second has
+/// passed, while the work is not done); `{bar:40} {pos}/{len} <unit>, {eta} left`. It may be
+/// updated from the threads of a parallel run, with counts done in any order: it shows the
+/// largest. Standard output is never touched.
+struct Progress {
+    show: bool,
+    total: u64,
+    unit: &'static str,
+    started: std::time::Instant,
+    shown: std::sync::atomic::AtomicU64,
+    bar: std::sync::OnceLock<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    fn new(show: bool, total: u64, unit: &'static str) -> Self {
+        Progress {
+            show,
+            total,
+            unit,
+            started: std::time::Instant::now(),
+            shown: std::sync::atomic::AtomicU64::new(0),
+            bar: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// `done` of the total are done.
+    fn set(&self, done: u64) {
+        if !self.show {
+            return;
+        }
+        if self.bar.get().is_none()
+            && (self.started.elapsed().as_secs_f64() <= 1.0 || done >= self.total)
+        {
+            return;
+        }
+        let bar = self.bar.get_or_init(|| {
+            let b = indicatif::ProgressBar::new(self.total);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(&format!(
+                    "{{bar:40}} {{pos}}/{{len}} {}, {{eta}} left",
+                    self.unit
+                ))
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            // The work before the bar appeared is not part of its rate.
+            b.set_position(done);
+            b.reset_eta();
+            b
+        });
+        let before = self
+            .shown
+            .fetch_max(done, std::sync::atomic::Ordering::Relaxed);
+        if done > before {
+            bar.set_position(done);
+        }
+    }
+}
+
 /// What `bauv sweep` runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRequest {
@@ -752,24 +829,8 @@ pub fn sweep(
             path: b.display().to_string(),
         });
     }
-    let total = req.grid.len();
-    let started = std::time::Instant::now();
-    let mut bar: Option<indicatif::ProgressBar> = None;
-    let show = req.progress;
-    let progress = |done: usize| {
-        // Only for work that lasts: the bar appears once a second has passed.
-        if show && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 && done < total {
-            let b = indicatif::ProgressBar::new(total as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, {eta} left")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            bar = Some(b);
-        }
-        if let Some(b) = &bar {
-            b.set_position(done as u64);
-        }
-    };
+    let bar = Progress::new(req.progress, req.grid.len() as u64, "points");
+    let progress = |done: usize| bar.set(done as u64);
     let run = crate::sweep::SweepRun {
         grid: req.grid.clone(),
         settings: req.settings.clone(),
@@ -936,6 +997,59 @@ pub struct TuneRequest {
     pub json: bool,
     /// Output feedback: tune the law on the Kalman estimate of these measurements.
     pub feedback: Option<crate::feedback::FeedbackSpec>,
+    /// Which of the horizon's options took their default value (for messages only).
+    pub defaulted: Defaulted,
+}
+
+/// Which of `--duration` and `--points-per-period` the user left at their default: a limit
+/// on their product with the frequency then names an option that was given, and says where
+/// the others' values came from. `Default`: both given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Defaulted {
+    /// `--duration` was not given.
+    pub duration: bool,
+    /// `--points-per-period` was not given.
+    pub points_per_period: bool,
+}
+
+/// The error of a horizon over `limit` points: duration × freq × points-per-period, each
+/// factor with its option and whether it is the default. It names `--duration` when that was
+/// given, else `--points-per-period` when given, else `--freq`.
+fn horizon_error(
+    freq: f64,
+    duration: f64,
+    points_per_period: usize,
+    defaulted: Defaulted,
+    limit: f64,
+    what: &str,
+) -> CommandError {
+    let points = duration * freq * points_per_period as f64;
+    let count = if points.is_finite() {
+        format!("{points:.3e}")
+    } else {
+        "more than 1e308".into()
+    };
+    let fmt = crate::error::format_value;
+    let default = |d: bool| if d { " (the default)" } else { "" };
+    let (option, value) = if !defaulted.duration {
+        ("duration", fmt(duration))
+    } else if !defaulted.points_per_period {
+        ("points-per-period", points_per_period.to_string())
+    } else {
+        ("freq", fmt(freq))
+    };
+    CommandError::Option {
+        option: option.into(),
+        value,
+        reason: format!(
+            "--duration {} s{} × --freq {} Hz × --points-per-period {}{} is {count} {what}, over the limit of {limit:.0e} (lower --freq, shorten --duration or lower --points-per-period)",
+            fmt(duration),
+            default(defaulted.duration),
+            fmt(freq),
+            points_per_period,
+            default(defaulted.points_per_period),
+        ),
+    }
 }
 
 /// `bauv tune`: the table or JSON of the outcome; a spec not met is an error after the
@@ -964,8 +1078,17 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
     )
     .map_err(|e| {
         let crate::Error::InvalidParameter { ref field, .. } = e;
-        let o = if field == "n_s" { "ns" } else { "duration" };
-        CommandError::option(o, e)
+        if field == "n_s" {
+            return CommandError::option("ns", e);
+        }
+        horizon_error(
+            req.freq,
+            req.settings.duration,
+            req.settings.points_per_period,
+            req.defaulted,
+            crate::sizing::MAX_TUNE_POINTS,
+            "intersample points judged",
+        )
     })?;
     let point = DesignSpec {
         freq: req.freq,
@@ -1086,6 +1209,8 @@ pub struct RobustCommand {
     pub json: bool,
     /// Evaluate only this shard and write its samples to the file.
     pub shard: Option<(Shard, PathBuf)>,
+    /// Show a progress bar of the samples on standard error (after a second), as `sweep`.
+    pub progress: bool,
 }
 
 /// The `bauv tune --robust` option of a field of a robust tuning request.
@@ -1165,7 +1290,17 @@ pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Opti
     match &req.shard {
         Some((shard, path)) => {
             shard.validate().map_err(&robust_error)?;
-            let file = crate::robust::run_shard(&req.request, *shard).map_err(&robust_error)?;
+            let bar = Progress::new(
+                req.progress,
+                {
+                    let r = shard.range(req.request.samples);
+                    r.end - r.start
+                },
+                "samples",
+            );
+            let file =
+                crate::robust::run_shard_with_progress(&req.request, *shard, &|n| bar.set(n))
+                    .map_err(&robust_error)?;
             let bytes =
                 serde_json::to_vec(&file).map_err(|e| CommandError::Failed(e.to_string()))?;
             store::write_file_atomic(path, &bytes)?;
@@ -1180,7 +1315,9 @@ pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Opti
             )))
         }
         None => {
-            let s = crate::robust::run(&req.request).map_err(&robust_error)?;
+            let bar = Progress::new(req.progress, req.request.samples as u64, "samples");
+            let s = crate::robust::run_with_progress(&req.request, &|n| bar.set(n))
+                .map_err(&robust_error)?;
             out(stdout, &summary_text(&s, req.json)?).map(|_| None)
         }
     }
@@ -1471,6 +1608,9 @@ pub struct AtlasCommand {
     pub json: bool,
     /// Evaluate only this shard of the grid points and write it to the file.
     pub shard: Option<(Shard, PathBuf)>,
+    /// Show a progress bar of the grid points on standard error (after a second), as
+    /// `sweep`.
+    pub progress: bool,
 }
 
 fn atlas_text(a: &crate::robust::atlas::RobustAtlas, json: bool) -> CommandResult<String> {
@@ -1499,8 +1639,18 @@ pub fn robust_atlas(req: &AtlasCommand, stdout: &mut dyn Write) -> CommandResult
     match &req.shard {
         Some((shard, path)) => {
             shard.validate().map_err(atlas_error)?;
-            let file =
-                crate::robust::atlas::run_shard(&req.request, *shard).map_err(atlas_error)?;
+            let bar = Progress::new(
+                req.progress,
+                {
+                    let r = shard.range(req.request.points());
+                    r.end - r.start
+                },
+                "points",
+            );
+            let file = crate::robust::atlas::run_shard_with_progress(&req.request, *shard, &|n| {
+                bar.set(n)
+            })
+            .map_err(atlas_error)?;
             let bytes =
                 serde_json::to_vec(&file).map_err(|e| CommandError::Failed(e.to_string()))?;
             store::write_file_atomic(path, &bytes)?;
@@ -1515,7 +1665,9 @@ pub fn robust_atlas(req: &AtlasCommand, stdout: &mut dyn Write) -> CommandResult
             )))
         }
         None => {
-            let a = crate::robust::atlas::run(&req.request).map_err(atlas_error)?;
+            let bar = Progress::new(req.progress, req.request.points() as u64, "points");
+            let a = crate::robust::atlas::run_with_progress(&req.request, &|n| bar.set(n))
+                .map_err(atlas_error)?;
             out(stdout, &atlas_text(&a, req.json)?).map(|_| None)
         }
     }

@@ -21,6 +21,15 @@ fn analyze_json_has_the_documented_fields() {
     assert_eq!(j["discrete"]["a"][0].as_array().unwrap().len(), 3);
     assert_eq!(j["discrete"]["b"].as_array().unwrap().len(), 3);
     assert_eq!(j["discrete"]["d"].as_array().unwrap().len(), 3);
+    assert_eq!(j["format_version"], serde_json::json!("1"));
+    assert_eq!(j["c"], serde_json::json!([0.0, 0.0, 1.0]));
+    assert_eq!(j["output_feedthrough"], serde_json::json!(0.0));
+    assert_eq!(
+        j["coefficient_order"],
+        serde_json::json!("descending powers of z")
+    );
+    // Descending: the monic denominator leads with z³.
+    assert_eq!(j["denominator"][0], serde_json::json!(1.0));
     let zeros: Vec<f64> = j["zeros"]
         .as_array()
         .unwrap()
@@ -268,4 +277,38 @@ fn completions_man_page_and_version_are_printed() {
         common::stdout(&o).trim(),
         format!("bauv {}", env!("CARGO_PKG_VERSION"))
     );
+}
+
+/// `robust` and `robust-atlas` show a progress bar only on a terminal: piped, standard error
+/// stays empty and standard output is the same with and without `--quiet`.
+#[test]
+fn robust_progress_stays_off_a_pipe() {
+    for args in [
+        &[
+            "robust",
+            "--uniform",
+            "y_v=0.1",
+            "--samples",
+            "50",
+            "--json",
+        ][..],
+        &[
+            "robust-atlas",
+            "--freq",
+            "6,8",
+            "--dcg",
+            "0,0.1",
+            "--uniform",
+            "y_v=0.1",
+            "--samples",
+            "5",
+        ][..],
+    ] {
+        let plain = bauv(args);
+        assert!(plain.status.success(), "{}", common::stderr(&plain));
+        assert_eq!(common::stderr(&plain), "", "{args:?}");
+        let quiet = bauv(&[args, &["--quiet"]].concat());
+        assert!(quiet.status.success(), "{}", common::stderr(&quiet));
+        assert_eq!(quiet.stdout, plain.stdout, "{args:?}");
+    }
 }
