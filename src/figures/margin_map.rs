@@ -171,7 +171,9 @@ pub fn margin_map_figure(map: &MarginMapData, path: &Path) -> FigureResult<()> {
             .map(|p| (p[0], p[1]))
             .collect();
         chart.draw_series(points.iter().map(|&p| {
-            EmptyElement::at(p) + TriangleMarker::new((0, 0), 9, WHITE.filled()) + outline()
+            EmptyElement::at(p)
+                + TriangleMarker::new((0, 0), 9, WHITE.filled())
+                + super::triangle_outline()
         }))?;
         legend(&legend_area, map, !points.is_empty(), fonts.tick)?;
         let [lo, hi] = map.scale;
@@ -253,15 +255,6 @@ fn draw_contours(
     Ok(())
 }
 
-/// The black outline of a design point's white triangle (plotters fills every triangle
-/// marker), relative to its centre.
-fn outline() -> PathElement<(i32, i32)> {
-    PathElement::new(
-        vec![(0, -9), (-8, 5), (8, 5), (0, -9)],
-        ShapeStyle::from(BLACK).stroke_width(2),
-    )
-}
-
 /// The legend under the map: the contour levels, then the design points when any is drawn.
 fn legend(
     area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
@@ -290,7 +283,7 @@ fn legend(
         bottom.draw(
             &(EmptyElement::at((82, y))
                 + TriangleMarker::new((0, 0), 9, WHITE.filled())
-                + outline()),
+                + super::triangle_outline()),
         )?;
         let size = f64::from(font) / super::SVG_FONT_SCALE;
         bottom.draw(&Text::new(

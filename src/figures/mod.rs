@@ -334,6 +334,16 @@ pub(crate) fn significant(v: f64) -> String {
     s.replace('-', "−")
 }
 
+/// The black outline of a design point's white triangle, relative to its centre: plotters
+/// fills every triangle marker, so the outline is a path of its own.
+pub(crate) fn triangle_outline() -> plotters::element::PathElement<(i32, i32)> {
+    use plotters::style::{BLACK, ShapeStyle};
+    plotters::element::PathElement::new(
+        vec![(0, -9), (-8, 5), (8, 5), (0, -9)],
+        ShapeStyle::from(BLACK).stroke_width(2),
+    )
+}
+
 /// How a series is drawn, and so how its legend swatch looks.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Kind {

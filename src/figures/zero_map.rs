@@ -133,7 +133,7 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
         let mark = |(x, y): (f64, f64)| {
             EmptyElement::at((x, y))
                 + TriangleMarker::new((0, 0), 9, ShapeStyle::from(WHITE).filled())
-                + TriangleMarker::new((0, 0), 9, ShapeStyle::from(BLACK).stroke_width(2))
+                + super::triangle_outline()
         };
         chart.draw_series(map.points.iter().map(|p| mark((p[0], p[1]))))?;
         // Legend below the map, outside the data, swatches as drawn.
@@ -165,7 +165,7 @@ pub fn zero_map_figure(map: &ZeroMapData, path: &Path) -> FigureResult<()> {
             legend_area.draw(
                 &(EmptyElement::at((80, y0 + 26))
                     + TriangleMarker::new((0, 0), 9, ShapeStyle::from(WHITE).filled())
-                    + TriangleMarker::new((0, 0), 9, ShapeStyle::from(BLACK).stroke_width(2))),
+                    + super::triangle_outline()),
             )?;
             legend_area.draw(&Text::new(map.points_label.as_str(), (92, y0 + 17), font))?;
         }
