@@ -362,7 +362,18 @@ fn same_key(a: &CaseKey, b: &CaseKey) -> bool {
         && a.n_s == b.n_s
 }
 
-/// The case's flags in words, and the claims about it that hold close to their bound.
+/// The claims about case `c` (counted with their first case) that are close to their bound.
+fn close_claims<'a>(
+    c: &CaseResult,
+    claims: &'a [ClaimResult],
+) -> impl Iterator<Item = &'a ClaimResult> {
+    let key = key_of(c);
+    claims
+        .iter()
+        .filter(move |cl| cl.close && same_key(primary_case(&cl.quantity), &key))
+}
+
+/// The case's flags in words, and the claims about it that are close to their bound.
 fn flag_words(c: &CaseResult, claims: &[ClaimResult]) -> Vec<String> {
     let mut out: Vec<String> = c
         .flags
@@ -405,11 +416,7 @@ fn flag_words(c: &CaseResult, claims: &[ClaimResult]) -> Vec<String> {
             ),
         })
         .collect();
-    let key = key_of(c);
-    for cl in claims
-        .iter()
-        .filter(|cl| cl.close && same_key(primary_case(&cl.quantity), &key))
-    {
+    for cl in close_claims(c, claims) {
         let row = claim_row(cl);
         let what = if cl.aspect.is_empty() {
             cl.statement.clone()
@@ -491,7 +498,9 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                 .filter(|cl| cl.evaluated && !cl.holds)
                 .map(|cl| cl.id.as_str())
                 .collect();
+            let flags = flag_labels(c, &r.claims);
             SummaryRow {
+                has_flags: !flags.is_empty(),
                 name: c.spec.name.clone(),
                 figure: case_label(c),
                 controller: c.spec.controller.label().into(),
@@ -529,11 +538,7 @@ fn summary_rows(r: &PaperResults) -> Vec<SummaryRow> {
                     "fails"
                 }
                 .into(),
-                has_flags: !c.flags.is_empty()
-                    || r.claims
-                        .iter()
-                        .any(|cl| cl.close && same_key(primary_case(&cl.quantity), &key)),
-                flags: flag_labels(c, &r.claims),
+                flags,
             }
         })
         .collect()
@@ -579,12 +584,7 @@ fn flag_labels(c: &CaseResult, claims: &[ClaimResult]) -> Vec<String> {
             ),
         })
         .collect();
-    let key = key_of(c);
-    let close: Vec<&str> = claims
-        .iter()
-        .filter(|cl| cl.close && same_key(primary_case(&cl.quantity), &key))
-        .map(|cl| cl.id.as_str())
-        .collect();
+    let close: Vec<&str> = close_claims(c, claims).map(|cl| cl.id.as_str()).collect();
     if !close.is_empty() {
         out.push(format!("near the bound: {}", close.join(", ")));
     }
