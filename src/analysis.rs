@@ -276,7 +276,8 @@ impl DesignPoint {
     }
 
     /// Fills the sampled-data delay margins of both loops into `summary` (a summary of this
-    /// point): they need the continuous plant and the fins ([`margins::DelayedLoop`]).
+    /// point), as `sampled_delay_margin` and as each loop's `margins.delay_margin_s`: they need
+    /// the continuous plant and the fins ([`margins::DelayedLoop`]).
     pub fn add_sampled_delay_margins(
         &self,
         summary: &mut DesignSummary,
@@ -284,14 +285,24 @@ impl DesignPoint {
         fins: &crate::fin::FinData,
     ) {
         if let Ok(d) = &self.lqr {
-            let ideal = summary.margins.and_then(|m| m.delay_margin_samples);
+            let ideal = summary.margins.and_then(|m| m.pm_over_crossover_samples);
             summary.sampled_delay_margin =
                 margins::DelayedLoop::lqr(plant, fins, &self.model, d).margin(ideal);
+            summary.margins = summary
+                .margins
+                .map(|m| m.with_sampled_delay(summary.sampled_delay_margin.as_ref()));
         }
         if let Ok(d) = &self.inverse {
-            let ideal = summary.inverse.margins.and_then(|m| m.delay_margin_samples);
+            let ideal = summary
+                .inverse
+                .margins
+                .and_then(|m| m.pm_over_crossover_samples);
             summary.inverse.sampled_delay_margin =
                 margins::DelayedLoop::inverse(plant, fins, &self.model, d).margin(ideal);
+            summary.inverse.margins = summary
+                .inverse
+                .margins
+                .map(|m| m.with_sampled_delay(summary.inverse.sampled_delay_margin.as_ref()));
         }
     }
 

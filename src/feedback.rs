@@ -272,7 +272,8 @@ pub fn summary(
         return Ok(None);
     }
     let design = design(spec, point, fb)?;
-    let cov = fb.noise.covariances(&spec.plant()?, point.model.period)?;
+    let plant = spec.plant()?;
+    let cov = fb.noise.covariances(&plant, point.model.period)?;
     let p = fb.measurement.outputs();
     let mut s = FeedbackSummary {
         measurement: fb.measurement.name().into(),
@@ -307,9 +308,11 @@ pub fn summary(
                 separation_error: lqg::match_error(&d.closed_loop_poles, &eig),
                 separation_residual: d.separation_residual,
                 closed_loop_poles: cxs(&eig),
-                margins: d.margins(),
+                margins: d.margins_sampled(&point.model, &plant, &spec.fins),
                 full_state_margins: point
-                    .lqr_margins()
+                    .lqr
+                    .as_ref()
+                    .map(|l| crate::margins::of_lqr_sampled(l, &point.model, &plant, &spec.fins))
                     .expect("an LQG design has an LQR design"),
             });
         }

@@ -180,6 +180,8 @@ impl FeedbackRecord {
     }
 
     fn of(
+        plant: &crate::vehicle::YawModel,
+        fins: &crate::fin::FinData,
         model: &DiscreteModel,
         lqr: &std::result::Result<crate::control::lqr::LqrDesign, crate::riccati::DareFailure>,
         fb: &crate::feedback::FeedbackSpec,
@@ -199,7 +201,7 @@ impl FeedbackRecord {
                         estimator_poles: cxs(&d.kalman.poles),
                         estimator_spectral_radius: Some(d.kalman.spectral_radius()),
                         spectral_radius: Some(d.spectral_radius()),
-                        margins: Some(d.margins()),
+                        margins: Some(d.margins_sampled(model, plant, fins)),
                     }
                 }
             },
@@ -353,6 +355,7 @@ fn cxs(v: &[nalgebra::Complex<f64>]) -> Vec<Cx> {
 
 /// Evaluates one point from its model (and the heading maps of its (f, n_s)).
 fn record(
+    plant: &crate::vehicle::YawModel,
     model: &DiscreteModel,
     maps: &mut HeadingMaps,
     s: &SweepSettings,
@@ -361,7 +364,7 @@ fn record(
 ) -> Result<SweepRecord> {
     let p = analyze_model(model, &s.weights, &[]);
     let output_feedback = match (s.estimator(), cov) {
-        (Some(fb), Some(cov)) => Some(FeedbackRecord::of(model, &p.lqr, fb, cov)?),
+        (Some(fb), Some(cov)) => Some(FeedbackRecord::of(plant, &s.fins, model, &p.lqr, fb, cov)?),
         _ => None,
     };
     let zeros: Vec<RecordZero> = p
@@ -399,12 +402,16 @@ fn record(
             None
         }
     };
-    let lqr_margins = p.lqr.as_ref().ok().map(|d| margins::of_lqr(d, model));
+    let lqr_margins = p
+        .lqr
+        .as_ref()
+        .ok()
+        .map(|d| margins::of_lqr_sampled(d, model, plant, &s.fins));
     let inverse_margins = p
         .inverse
         .as_ref()
         .ok()
-        .map(|d| margins::of_inverse(d, model));
+        .map(|d| margins::of_inverse_sampled(d, model, plant, &s.fins));
     Ok(SweepRecord {
         freq: model.freq,
         d_cg: model.d_cg,
@@ -592,6 +599,7 @@ fn chunk<T>(
     d_cg.iter()
         .map(|&d| {
             let r = record(
+                plant,
                 &period_map.discrete_with(&mp, d),
                 &mut maps,
                 s,
@@ -637,15 +645,15 @@ zero1_re,zero1_im,zero2_re,zero2_im,ol_pole1_re,ol_pole1_im,ol_pole2_re,ol_pole2
 k1,k2,k3,k4,spectral_radius,cl_pole1_re,cl_pole1_im,cl_pole2_re,cl_pole2_im,cl_pole3_re,cl_pole3_im,\
 cl_pole4_re,cl_pole4_im,c_a1,c_a2,c_a3,settling_time_s,max_abs_bias_deg,wrong_way_deg,ripple_deg,\
 intersample_deg,\
-phase_margin_deg,gain_crossover_rad_s,gain_margin_lower,gain_margin_upper,delay_margin_s,disk_margin,\
+phase_margin_deg,gain_crossover_rad_s,gain_margin_lower,gain_margin_upper,delay_margin_s,pm_over_crossover_s,disk_margin,\
 disk_gain_low,disk_gain_high,disk_phase_margin_deg,sensitivity_peak,complementary_sensitivity_peak,\
-inv_phase_margin_deg,inv_gain_crossover_rad_s,inv_gain_margin_lower,inv_gain_margin_upper,inv_delay_margin_s,\
+inv_phase_margin_deg,inv_gain_crossover_rad_s,inv_gain_margin_lower,inv_gain_margin_upper,inv_delay_margin_s,inv_pm_over_crossover_s,\
 inv_disk_margin,inv_disk_gain_low,inv_disk_gain_high,inv_disk_phase_margin_deg,inv_sensitivity_peak,\
 inv_complementary_sensitivity_peak,reason";
 
 /// Columns [`csv_row`] adds before `reason` for a record with an output-feedback design.
 pub const CSV_FEEDBACK_COLUMNS: &str = "of_status,of_estimator_spectral_radius,of_spectral_radius,\
-of_phase_margin_deg,of_gain_crossover_rad_s,of_gain_margin_lower,of_gain_margin_upper,of_delay_margin_s,\
+of_phase_margin_deg,of_gain_crossover_rad_s,of_gain_margin_lower,of_gain_margin_upper,of_delay_margin_s,of_pm_over_crossover_s,\
 of_disk_margin,of_disk_gain_low,of_disk_gain_high,of_disk_phase_margin_deg,of_sensitivity_peak,\
 of_complementary_sensitivity_peak";
 
@@ -663,9 +671,9 @@ pub fn csv_header(s: &SweepSettings) -> String {
 
 /// The margins columns of one loop, in [`CSV_HEADER`] order (empty where absent or withheld;
 /// an unbounded disk gain range has an empty `disk_gain_high`).
-fn margin_cells(m: Option<&Margins>) -> [Option<f64>; 11] {
+fn margin_cells(m: Option<&Margins>) -> [Option<f64>; 12] {
     let Some(m) = m.filter(|m| m.unavailable.is_none()) else {
-        return [None; 11];
+        return [None; 12];
     };
     [
         m.phase_margin_deg,
@@ -673,6 +681,7 @@ fn margin_cells(m: Option<&Margins>) -> [Option<f64>; 11] {
         m.gain_margin_lower,
         m.gain_margin_upper,
         m.delay_margin_s,
+        m.pm_over_crossover_s,
         Some(m.disk_margin),
         Some(m.disk_gain_range.0),
         m.disk_gain_range.1,

@@ -1125,11 +1125,24 @@ fn a_sweep_records_the_output_feedback_design_at_every_point() {
                 of.estimator_spectral_radius,
                 Some(lqg.kalman.spectral_radius())
             );
-            assert_eq!(of.margins, Some(lqg.margins()));
+            let plant = point.plant().unwrap();
+            assert_eq!(
+                of.margins,
+                Some(lqg.margins_sampled(&a.model, &plant, &point.fins))
+            );
+            // The sampled-data delay margin of the 7-state loop, PM/ω_c beside it.
+            let m = of.margins.unwrap();
+            assert!(m.delay_margin_searched_s.is_some(), "{m:?}");
+            assert_eq!(m.pm_over_crossover_s, lqg.margins().pm_over_crossover_s);
             // The full-state part is the sweep without an estimator.
             assert_eq!(
                 r.margins,
-                Some(bauv::margins::of_lqr(a.lqr.as_ref().unwrap(), &a.model))
+                Some(bauv::margins::of_lqr_sampled(
+                    a.lqr.as_ref().unwrap(),
+                    &a.model,
+                    &plant,
+                    &point.fins
+                ))
             );
             assert_eq!(sweep::csv_row(r).split(',').count(), columns);
         }

@@ -281,7 +281,7 @@ fn exact_margins_agree_with_a_dense_grid() {
             "{tag}"
         );
         assert!(rel(m.gain_crossover_rad_s.unwrap(), g.wc) < 1e-10, "{tag}");
-        assert!(rel(m.delay_margin_s.unwrap(), g.dm_s) < 1e-9, "{tag}");
+        assert!(rel(m.pm_over_crossover_s.unwrap(), g.dm_s) < 1e-9, "{tag}");
         let (gl, wl) = g.gm_lower.unwrap();
         assert!(rel(m.gain_margin_lower.unwrap(), gl) < 1e-9, "{tag}");
         assert!(
@@ -386,7 +386,7 @@ fn a_delay_of_the_delay_margin_makes_the_sampled_loop_marginal() {
     let dm = |g: f64| {
         let lg = Loop { K: base * g, ..l };
         margins::margins(&lg.transfer())
-            .delay_margin_samples
+            .pm_over_crossover_samples
             .unwrap()
             - 1.0
     };
@@ -394,15 +394,15 @@ fn a_delay_of_the_delay_margin_makes_the_sampled_loop_marginal() {
     let g = bisect(dm, 1.0, 2.0);
     l.K = base * g;
     let m = margins::margins(&l.transfer());
-    assert!((m.delay_margin_samples.unwrap() - 1.0).abs() < 1e-9);
-    assert!(rel(m.delay_margin_s.unwrap(), model.period) < 1e-9);
+    assert!((m.pm_over_crossover_samples.unwrap() - 1.0).abs() < 1e-9);
+    assert!(rel(m.pm_over_crossover_s.unwrap(), model.period) < 1e-9);
     let poles = l.delayed(1.0, 1);
     assert!(
         (poles[0].norm() - 1.0).abs() < 1e-9,
         "ρ = {}",
         poles[0].norm()
     );
-    let z = C64::from_polar(1.0, m.delay_crossover_rad_s.unwrap() * model.period);
+    let z = C64::from_polar(1.0, m.pm_over_crossover_rad_s.unwrap() * model.period);
     let near = poles
         .iter()
         .map(|p| (p - z).norm())
@@ -416,12 +416,12 @@ fn a_delay_of_the_delay_margin_makes_the_sampled_loop_marginal() {
     for (f, d) in CASES {
         let l = paper_loop(f, d);
         let m = margins::margins(&l.transfer());
-        let wc = m.delay_crossover_rad_s.unwrap();
+        let wc = m.pm_over_crossover_rad_s.unwrap();
         let v = l.resolvent(wc * l.model.period)
-            * C64::from_polar(1.0, -wc * m.delay_margin_s.unwrap());
+            * C64::from_polar(1.0, -wc * m.pm_over_crossover_s.unwrap());
         assert!((v + 1.0).norm() < 1e-10, "{f} Hz {d}: {v}");
         // Less than a sample: one whole sample of delay destabilizes the paper's loops.
-        assert!(m.delay_margin_samples.unwrap() < 1.0);
+        assert!(m.pm_over_crossover_samples.unwrap() < 1.0);
         assert!(l.delayed(1.0, 1)[0].norm() > 1.0);
     }
 }
@@ -446,7 +446,7 @@ fn integrator_loops() {
             "k {k}"
         );
         assert!(rel(m.gain_crossover_rad_s.unwrap(), th / t) < 1e-12);
-        assert!(rel(m.delay_margin_samples.unwrap(), pm / th) < 1e-12);
+        assert!(rel(m.pm_over_crossover_samples.unwrap(), pm / th) < 1e-12);
         assert!(rel(m.gain_margin_upper.unwrap(), 2.0 / k) < 1e-12);
         assert!(rel(m.phase_crossover_upper_rad_s.unwrap(), PI / t) < 1e-15);
         assert_eq!(m.gain_margin_lower, None);
@@ -463,7 +463,7 @@ fn integrator_loops() {
     }
     // k = 1: one sample of delay, L = 1/(z(z − 1)), closed loop z² − z + 1: poles e^{±jπ/3}.
     let m = textbook(&[1.0], &[1.0, -1.0], t);
-    assert!((m.delay_margin_samples.unwrap() - 1.0).abs() < 1e-12);
+    assert!((m.pm_over_crossover_samples.unwrap() - 1.0).abs() < 1e-12);
     assert!((m.phase_margin_deg.unwrap() - 60.0).abs() < 1e-10);
     for p in bauv::poly::roots(&[1.0, -1.0, 1.0]) {
         assert!((p.norm() - 1.0).abs() < 1e-12 && (p.arg().abs() - PI / 3.0).abs() < 1e-12);
@@ -471,7 +471,7 @@ fn integrator_loops() {
     // k = 2 sin(π/10): two samples, θ_c = π/5; z²(z − 1) + k has a root at e^{jπ/5}.
     let k = 2.0 * (PI / 10.0).sin();
     let m = textbook(&[k], &[1.0, -1.0], t);
-    assert!((m.delay_margin_samples.unwrap() - 2.0).abs() < 1e-12);
+    assert!((m.pm_over_crossover_samples.unwrap() - 2.0).abs() < 1e-12);
     let v = bauv::poly::eval(&[1.0, -1.0, 0.0, k], C64::from_polar(1.0, PI / 5.0));
     assert!(v.norm() < 1e-12);
     // k = 0.5: |T| = 0.5/|z − 0.5| peaks at the limit ω → 0 (|T| → 1), reported at 0.
@@ -495,7 +495,7 @@ fn open_loop_unstable_first_order_loop() {
     let pm = th.sin().atan2(1.5 - th.cos());
     assert!((m.phase_margin_deg.unwrap() - pm.to_degrees()).abs() < 1e-10);
     assert!(rel(m.gain_crossover_rad_s.unwrap(), th / t) < 1e-12);
-    assert!(rel(m.delay_margin_s.unwrap(), pm / th * t) < 1e-12);
+    assert!(rel(m.pm_over_crossover_s.unwrap(), pm / th * t) < 1e-12);
     // S = (z − 1.5)/z: |S| = |z − 1.5|, largest at z = −1.
     assert!(rel(m.sensitivity_peak, 2.5) < 1e-12);
     // An unstable closed loop is flagged and has no disk margin.
@@ -514,8 +514,8 @@ fn pure_delay_loop() {
     assert!(m.closed_loop_stable);
     assert_eq!(m.phase_margin_deg, None);
     assert_eq!(m.gain_crossover_rad_s, None);
-    assert_eq!(m.delay_margin_s, None);
-    assert_eq!(m.delay_margin_samples, None);
+    assert_eq!(m.pm_over_crossover_s, None);
+    assert_eq!(m.pm_over_crossover_samples, None);
     assert_eq!(m.gain_margin_lower, None);
     assert!(rel(m.gain_margin_upper.unwrap(), 1.0 / k) < 1e-12);
     assert!(rel(m.phase_crossover_upper_rad_s.unwrap(), PI / 2.0 / t) < 1e-12);
@@ -543,8 +543,8 @@ fn paper_lqr_is_fragile_at_8_hz() {
     assert!(near(m.phase_crossover_lower_rad_s.unwrap(), 1.51089));
     assert!(near(m.gain_margin_upper.unwrap(), 1.30972));
     assert!(near(m.phase_crossover_upper_rad_s.unwrap(), 4.0 * PI / 2.0));
-    assert!(near(m.delay_margin_s.unwrap(), 0.0954231));
-    assert!(near(m.delay_margin_samples.unwrap(), 0.190846));
+    assert!(near(m.pm_over_crossover_s.unwrap(), 0.0954231));
+    assert!(near(m.pm_over_crossover_samples.unwrap(), 0.190846));
     assert!(near(m.disk_margin, 0.268191));
     assert!(near(m.disk_phase_margin_deg, 15.2751));
     assert!(near(m.sensitivity_peak, 4.22868));
@@ -566,7 +566,9 @@ fn paper_lqr_is_fragile_at_8_hz() {
 fn design_summary_carries_both_loops_margins() {
     let spec = DesignSpec::default();
     let p = spec.analyze().unwrap();
-    let s = p.summary(&spec.weights);
+    let mut s = p.summary(&spec.weights);
+    assert_eq!(s.margins.unwrap().delay_margin_searched_s, None);
+    p.add_sampled_delay_margins(&mut s, &spec.plant().unwrap(), &spec.fins);
     let json = serde_json::to_value(&s).unwrap();
     let m = &json["margins"];
     for field in [
@@ -574,8 +576,9 @@ fn design_summary_carries_both_loops_margins() {
         "gain_crossover_rad_s",
         "gain_margin_lower",
         "gain_margin_upper",
+        "pm_over_crossover_s",
         "delay_margin_s",
-        "delay_margin_samples",
+        "pm_over_crossover_samples",
         "phase_crossover_lower_rad_s",
         "phase_crossover_upper_rad_s",
         "disk_margin",
@@ -588,6 +591,13 @@ fn design_summary_carries_both_loops_margins() {
         assert!(m[field].is_number(), "margins.{field} = {}", m[field]);
     }
     assert!((m["phase_margin_deg"].as_f64().unwrap() - 18.5837).abs() < 1e-3);
+    // The headline delay margin is the sampled-data one (0.0822 s at 8 Hz), PM/ω_c apart.
+    assert!((m["delay_margin_s"].as_f64().unwrap() - 0.0822).abs() < 5e-5);
+    assert!((m["pm_over_crossover_s"].as_f64().unwrap() - 0.0954).abs() < 5e-5);
+    assert_eq!(
+        m["delay_margin_s"].as_f64(),
+        s.sampled_delay_margin.unwrap().delay_s
+    );
     let range = m["disk_gain_range"].as_array().unwrap();
     assert_eq!(range.len(), 2);
     assert!(range[0].as_f64().unwrap() < 1.0 && range[1].as_f64().unwrap() > 1.0);
@@ -702,7 +712,7 @@ fn check_against_the_closed_loop(l: &(Loop, lqr::LqrDesign), tag: &str, tol: f64
     assert_eq!(m.closed_loop_stable, rho < 1.0, "{tag}: ρ = {rho}");
     if m.unavailable.is_some() {
         assert_eq!(m.disk_margin, 0.0);
-        assert_eq!(m.delay_margin_s, None);
+        assert_eq!(m.pm_over_crossover_s, None);
         return m;
     }
     let t = l.model.period;
@@ -716,7 +726,7 @@ fn check_against_the_closed_loop(l: &(Loop, lqr::LqrDesign), tag: &str, tol: f64
     );
     assert!(close(m.gain_crossover_rad_s.unwrap(), g.wc), "{tag}: ω_c");
     assert!(
-        close(m.delay_margin_s.unwrap(), g.dm_s),
+        close(m.pm_over_crossover_s.unwrap(), g.dm_s),
         "{tag}: delay {m:?} vs {}",
         g.dm_s
     );
@@ -837,7 +847,7 @@ fn margins_at_a_long_sample_are_the_loops() {
         "{m:?}"
     );
     assert!((m.gain_margin_upper.unwrap() - 1.00000113).abs() < 5e-9);
-    assert!((m.delay_margin_s.unwrap() - 1.12e-5).abs() < 0.01e-5);
+    assert!((m.pm_over_crossover_s.unwrap() - 1.12e-5).abs() < 0.01e-5);
     assert!((m.disk_margin - 1.13e-6).abs() < 0.01e-6);
     assert!((m.sensitivity_peak - 8.85e5).abs() < 0.01e5);
 }
@@ -997,7 +1007,7 @@ fn the_sampled_delay_margin_is_where_the_delayed_loop_loses_stability() {
         let plant = spec.plant().unwrap();
         let ideal = margins::of_lqr(&design, &p.model);
         let sd = margins::DelayedLoop::lqr(&plant, &spec.fins, &p.model, &design)
-            .margin(ideal.delay_margin_samples)
+            .margin(ideal.pm_over_crossover_samples)
             .unwrap();
         let tau = sd.delay_s.unwrap();
         let t = p.model.period;
@@ -1025,7 +1035,14 @@ fn the_sampled_delay_margin_is_where_the_delayed_loop_loses_stability() {
         .margin(None)
         .unwrap();
     assert!((sd.delay_s.unwrap() - 0.0822).abs() < 5e-5, "{sd:?}");
-    assert!((margins::of_lqr(&design, &p.model).delay_margin_s.unwrap() - 0.0954).abs() < 5e-5);
+    assert!(
+        (margins::of_lqr(&design, &p.model)
+            .pm_over_crossover_s
+            .unwrap()
+            - 0.0954)
+            .abs()
+            < 5e-5
+    );
 }
 
 #[test]
@@ -1050,10 +1067,90 @@ fn a_whole_sample_of_sampled_delay_is_the_discrete_delay() {
     // The inverse loop at 8 Hz: the same definition on the third-order loop.
     let inv = p.inverse.unwrap();
     let si = margins::DelayedLoop::inverse(&spec.plant().unwrap(), &spec.fins, &p.model, &inv)
-        .margin(margins::of_inverse(&inv, &p.model).delay_margin_samples)
+        .margin(margins::of_inverse(&inv, &p.model).pm_over_crossover_samples)
         .unwrap();
     assert!(
         si.delay_s.unwrap() > 0.0 && si.delay_s.unwrap() < p.model.period,
         "{si:?}"
     );
+}
+
+/// The growth over `samples` samples of the sampled LQR loop with the bias applied `tau`
+/// late (0 < τ < T*), by RK4 on the continuous plant ẋ = A x + B0 P_b φ(t) β(t) (the loop's
+/// linear part: the zero-bias forcing and the set point drop out of the difference of two
+/// runs), β switching from β_{k−1} to β_k = −K (x(kT*), x_I[k]) at kT* + τ, and
+/// x_I[k+1] = x_I[k] − ψ(kT*): ‖state‖ over the last tenth of the run against the first.
+fn delayed_growth(spec: &DesignSpec, gain: &RowVector4<f64>, tau: f64, samples: usize) -> f64 {
+    let plant = spec.plant().unwrap();
+    let pair = spec.fins.pair(spec.d_cg);
+    let t = spec.n_s as f64 / spec.freq;
+    let omega = 2.0 * PI * spec.freq;
+    let g = |s: f64| {
+        // B0 P_b φ(s): the fin pair's force and moment per radian of bias.
+        let (mut f, mut m) = (0.0, 0.0);
+        for i in 0..pair.force_b.len() {
+            let k = i.div_ceil(2) as f64 * omega * s;
+            let p = if i == 0 {
+                1.0
+            } else if i % 2 == 1 {
+                k.sin()
+            } else {
+                k.cos()
+            };
+            f += pair.force_b[i] * p;
+            m += pair.moment_b[i] * p;
+        }
+        plant.B0 * nalgebra::Vector2::new(f, m)
+    };
+    let rhs = |x: &nalgebra::Vector3<f64>, s: f64, beta: f64| plant.A * x + g(s) * beta;
+    let run = |from: f64, to: f64, x: &mut nalgebra::Vector3<f64>, beta: f64| {
+        let n = (((to - from) / t) * 4000.0).ceil().max(1.0) as usize;
+        let h = (to - from) / n as f64;
+        for i in 0..n {
+            let s = from + i as f64 * h;
+            let k1 = rhs(x, s, beta);
+            let k2 = rhs(&(*x + k1 * (h / 2.0)), s + h / 2.0, beta);
+            let k3 = rhs(&(*x + k2 * (h / 2.0)), s + h / 2.0, beta);
+            let k4 = rhs(&(*x + k3 * h), s + h, beta);
+            *x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        }
+    };
+    let (mut x, mut xi, mut old) = (nalgebra::Vector3::new(0.01, 0.0, 0.02), 0.0, 0.0);
+    let mut norms = Vec::with_capacity(samples);
+    for _ in 0..samples {
+        let beta = -(gain[0] * x[0] + gain[1] * x[1] + gain[2] * x[2] + gain[3] * xi);
+        norms.push((x.norm_squared() + xi * xi + beta * beta).sqrt());
+        let psi = x[2];
+        run(0.0, tau, &mut x, old);
+        run(tau, t, &mut x, beta);
+        xi -= psi;
+        old = beta;
+    }
+    let tenth = samples / 10;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    mean(&norms[samples - tenth..]) / mean(&norms[..tenth])
+}
+
+#[test]
+fn the_sampled_delay_margin_agrees_with_a_simulation_of_the_delayed_loop() {
+    // The paper's point (0.0822 s) and the fins-forward point at 6 Hz: 4 % short of the
+    // margin the simulated loop decays, 4 % beyond it grows.
+    for (f, d) in [(8.0, 0.0), (6.0, 0.15)] {
+        let spec = DesignSpec {
+            freq: f,
+            d_cg: d,
+            ..DesignSpec::default()
+        };
+        let p = spec.analyze().unwrap();
+        let design = p.lqr.clone().unwrap();
+        let m = margins::of_lqr_sampled(&design, &p.model, &spec.plant().unwrap(), &spec.fins);
+        let tau = m.delay_margin_s.unwrap();
+        assert!(tau < p.model.period, "{f} Hz: {tau}");
+        let below = delayed_growth(&spec, &design.gain, 0.96 * tau, 600);
+        let above = delayed_growth(&spec, &design.gain, 1.04 * tau, 600);
+        assert!(
+            below < 0.5 && above > 2.0,
+            "{f} Hz, τ = {tau}: {below} .. {above}"
+        );
+    }
 }

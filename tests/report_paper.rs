@@ -444,7 +444,8 @@ fn the_readme_quotes_the_committed_delay_margins() {
             &d["inverse"]
         };
         let sampled = l["sampled_delay_margin"]["delay_s"].as_f64().unwrap();
-        let ideal = l["margins"]["delay_margin_s"].as_f64().unwrap();
+        let ideal = l["margins"]["pm_over_crossover_s"].as_f64().unwrap();
+        assert_eq!(l["margins"]["delay_margin_s"].as_f64(), Some(sampled));
         ratios.push(sampled / ideal);
     }
     assert_eq!(ratios.len(), 8);
@@ -565,28 +566,47 @@ fn the_output_feedback_section_states_its_committed_results() {
                 noise: of.spec.noise,
                 ..FeedbackSpec::default()
             };
+            let plant = spec.plant().unwrap();
             let want = match (l.measurement, inverse) {
-                (Measurement::Full, false) => {
-                    bauv::margins::of_lqr(point.lqr.as_ref().unwrap(), &point.model)
-                }
-                (Measurement::Full, true) => {
-                    bauv::margins::of_inverse(point.inverse.as_ref().unwrap(), &point.model)
-                }
+                (Measurement::Full, false) => bauv::margins::of_lqr_sampled(
+                    point.lqr.as_ref().unwrap(),
+                    &point.model,
+                    &plant,
+                    &spec.fins,
+                ),
+                (Measurement::Full, true) => bauv::margins::of_inverse_sampled(
+                    point.inverse.as_ref().unwrap(),
+                    &point.model,
+                    &plant,
+                    &spec.fins,
+                ),
                 (_, false) => bauv::feedback::design(&spec, &point, &fb)
                     .unwrap()
                     .unwrap()
-                    .margins(),
+                    .margins_sampled(&point.model, &plant, &spec.fins),
                 (_, true) => {
                     let k = point.inverse.as_ref().unwrap().feedback_gain(&point.model);
                     let f = bauv::feedback::filter(&spec, &point.model, &fb)
                         .unwrap()
                         .unwrap()
                         .unwrap();
-                    bauv::margins::margins(
+                    let m = bauv::margins::margins(
                         &bauv::control::lqg::inverse_loop_transfer(&point.model, &k, &f).unwrap(),
+                    );
+                    let (a, g) = bauv::control::lqg::inverse_loop_matrices(&point.model, &k, &f);
+                    let d = bauv::margins::DelayedLoop::of_loop(
+                        &plant,
+                        &spec.fins,
+                        &point.model,
+                        &a,
+                        &g,
                     )
+                    .margin(m.pm_over_crossover_samples);
+                    m.with_sampled_delay(d.as_ref())
                 }
             };
+            // Each loop's headline delay margin is the sampled-data one.
+            assert!(m.delay_margin_searched_s.is_some(), "{}", c.name);
             assert_eq!(l.tracking.is_some(), inverse);
             assert_eq!(l.step.is_some(), !inverse);
             // results.json holds 12 significant digits.
@@ -599,6 +619,7 @@ fn the_output_feedback_section_states_its_committed_results() {
                 (m.gain_margin_lower, want.gain_margin_lower),
                 (m.gain_margin_upper, want.gain_margin_upper),
                 (m.delay_margin_s, want.delay_margin_s),
+                (m.pm_over_crossover_s, want.pm_over_crossover_s),
                 (Some(m.disk_margin), Some(want.disk_margin)),
                 (Some(m.sensitivity_peak), Some(want.sensitivity_peak)),
             ] {

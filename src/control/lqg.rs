@@ -99,6 +99,22 @@ impl LqgDesign {
         margins::margins(&self.loop_transfer)
     }
 
+    /// [`LqgDesign::margins`] with the sampled-data delay margin of the 7-state loop
+    /// (A_L, K_L) on `model`, the plant and fins it was made from
+    /// ([`margins::DelayedLoop::of_loop`]).
+    pub fn margins_sampled(
+        &self,
+        model: &DiscreteModel,
+        plant: &crate::vehicle::YawModel,
+        fins: &crate::fin::FinData,
+    ) -> Margins {
+        let m = self.margins();
+        let (a_l, _, k_l) = loop_matrices(model, &self.gain, &self.kalman);
+        let d = margins::DelayedLoop::of_loop(plant, fins, model, &a_l, &k_l)
+            .margin(m.pm_over_crossover_samples);
+        m.with_sampled_delay(d.as_ref())
+    }
+
     /// Largest closed-loop pole modulus.
     pub fn spectral_radius(&self) -> f64 {
         self.closed_loop_poles.first().map_or(0.0, |z| z.norm())
@@ -269,6 +285,36 @@ fn block_loop(plant: &DiscreteModel, b: &Blocks, period: f64) -> Result<LoopTran
             LoopTransfer::new(&num, &mul(&det_s, &det_y), period)
         }
     }
+}
+
+/// The loop of [`inverse_loop_transfer`] as matrices: state (x, x̂), F with the plant rows
+/// A_d alone (β enters through B_d) and the gain K (β = −K (x, x̂)), for
+/// [`crate::margins::DelayedLoop::of_loop`].
+pub fn inverse_loop_matrices(
+    model: &DiscreteModel,
+    gain: &nalgebra::RowVector3<f64>,
+    k: &KalmanDesign,
+) -> (SMatrix<f64, 6, 6>, SMatrix<f64, 1, 6>) {
+    let (A, B) = (model.A_d, model.B_d);
+    let I3 = nalgebra::Matrix3::<f64>::identity();
+    let BK = B * gain;
+    let (fx, y, k1, kh) = match k.form {
+        EstimatorForm::Predictor => (k.LC, A - k.LC - BK, nalgebra::RowVector3::zeros(), *gain),
+        EstimatorForm::Current => (
+            (A - BK) * k.MC,
+            (A - BK) * (I3 - k.MC),
+            gain * k.MC,
+            gain * (I3 - k.MC),
+        ),
+    };
+    let mut f = SMatrix::<f64, 6, 6>::zeros();
+    f.fixed_view_mut::<3, 3>(0, 0).copy_from(&A);
+    f.fixed_view_mut::<3, 3>(3, 0).copy_from(&fx);
+    f.fixed_view_mut::<3, 3>(3, 3).copy_from(&y);
+    let mut kl = SMatrix::<f64, 1, 6>::zeros();
+    kl.fixed_view_mut::<1, 3>(0, 0).copy_from(&k1);
+    kl.fixed_view_mut::<1, 3>(0, 3).copy_from(&kh);
+    (f, kl)
 }
 
 /// The inverse controller's state feedback β = −K x̂ on the estimate of the filter `k`,

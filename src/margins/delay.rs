@@ -28,7 +28,7 @@ use crate::discretize::DiscreteModel;
 /// loop's spectral radius is scanned over τ (64 steps per sample, B_late by the exact
 /// recursion J(τ + h) = e^{Ah} J(τ) + F_b(h) φ(τ)) and its first crossing of 1 located to
 /// 1e-12 s (false position with the Illinois step, every third step a bisection). For a whole number of samples it is the discrete delay z^{−m}, the same as
-/// [`Margins::delay_margin_samples`](super::Margins::delay_margin_samples) gives; between, it differs from that ideal
+/// [`Margins::pm_over_crossover_samples`](super::Margins::pm_over_crossover_samples) gives; between, it differs from that ideal
 /// fractional delay PM/ω_c, in either direction.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SampledDelayMargin {
@@ -80,6 +80,25 @@ impl DelayedLoop<'_> {
         }
     }
 
+    /// Any loop whose first three states are the plant's and whose plant rows of `state` hold
+    /// A_d alone (β enters through B_d): F = `state`, K = `gain` (e.g. the output-feedback
+    /// loop (A_L, K_L) of [`crate::control::lqg::loop_matrices_on`]).
+    pub fn of_loop<'a, const N: usize>(
+        plant: &'a crate::vehicle::YawModel,
+        fins: &'a crate::fin::FinData,
+        model: &'a DiscreteModel,
+        state: &nalgebra::SMatrix<f64, N, N>,
+        gain: &nalgebra::SMatrix<f64, 1, N>,
+    ) -> DelayedLoop<'a> {
+        DelayedLoop {
+            plant,
+            fins,
+            model,
+            state: nalgebra::DMatrix::from_column_slice(N, N, state.as_slice()),
+            gain: nalgebra::DMatrix::from_row_slice(1, N, gain.as_slice()),
+        }
+    }
+
     /// The inverse controller's feedback loop: F = A_d, K its feedback gain.
     pub fn inverse<'a>(
         plant: &'a crate::vehicle::YawModel,
@@ -124,8 +143,7 @@ impl DelayedLoop<'_> {
         for i in 1..=m {
             a[(n + i, n + i - 1)] = 1.0;
         }
-        let e = crate::eig::eigenvalues(&a)?;
-        Some((e[0].norm(), e[0].arg().abs()))
+        largest(&a)
     }
 
     /// The sampled-data delay margin (see [`SampledDelayMargin`]); `None` when the fin
@@ -145,10 +163,9 @@ impl DelayedLoop<'_> {
                 }
             })
         };
-        let steps = |dt: f64| {
-            crate::discretize::ForcedStep::new(self.plant, &pair, self.model.freq, dt).ok()
-        };
-        let step = steps(h)?;
+        let step =
+            crate::discretize::ForcedStep::new(self.plant, &pair, self.model.freq, h).ok()?;
+        let generator = Generator::new(self.plant, &pair, omega);
         let to_vec = |v: nalgebra::DVector<f64>| nalgebra::Vector3::new(v[0], v[1], v[2]);
         // B_late(τ_f) from J(τ_f) and E(τ_f) = e^{Aτ_f}: e^{A(T−τ_f)} = A_d E(τ_f)⁻¹.
         let late =
@@ -184,14 +201,18 @@ impl DelayedLoop<'_> {
                 };
                 let (r1, a1) = self.radius(m, &l1)?;
                 if r1 >= 1.0 {
-                    // Locate ρ = 1 on τ_f in (τ0, τ0 + h), stepping exactly from (J, E) at τ0:
-                    // false position with the Illinois correction, every third step a
-                    // bisection, so the bracket shrinks like bisection's at worst.
+                    // Locate ρ = 1 on τ_f in (τ0, τ0 + h), stepping exactly from (J, φ) at τ0
+                    // by the block generator: false position with the Illinois correction,
+                    // every third step a bisection, so the bracket shrinks like bisection's
+                    // at worst.
+                    let mut w0 = Vec::with_capacity(generator.n);
+                    w0.extend(j.iter());
+                    w0.extend(phi(tau0).iter());
                     let at = |dt: f64| -> Option<(f64, f64)> {
-                        let s = steps(dt)?;
-                        let jm = s.E * j + to_vec(&s.F_b * phi(tau0));
-                        let em = s.E * e;
-                        self.radius(m, &late(&jm, &em)?)
+                        let w = generator.apply(dt, &w0)?;
+                        let jm = nalgebra::Vector3::new(w[0], w[1], w[2]);
+                        let rest = crate::expm::expm(&(self.plant.A * (t - tau0 - dt)))?;
+                        self.radius(m, &(rest * jm))
                     };
                     let (mut a, mut b) = (0.0, h);
                     let (mut fa, mut fb) = (r_prev - 1.0, r1 - 1.0);
@@ -244,4 +265,106 @@ impl DelayedLoop<'_> {
             searched_s: samples_cap as f64 * t,
         })
     }
+}
+
+/// The block generator M = [[A, B0 P_b], [0, Ω]] of (J, φ): J̇ = A J + B0 P_b φ, φ̇ = Ω φ,
+/// so that J(τ + δ) is the top of e^{Mδ} (J(τ), φ(τ)).
+struct Generator {
+    n: usize,
+    /// Row-major n × n.
+    m: Vec<f64>,
+    norm1: f64,
+}
+
+impl Generator {
+    fn new(
+        plant: &crate::vehicle::YawModel,
+        pair: &crate::fin::PairCoefficients,
+        omega: f64,
+    ) -> Generator {
+        let k = pair.force_b.len();
+        let n = 3 + k;
+        let om = crate::discretize::basis_generator(k / 2, omega);
+        let mut m = vec![0.0; n * n];
+        for i in 0..3 {
+            for j in 0..3 {
+                m[i * n + j] = plant.A[(i, j)];
+            }
+            for c in 0..k {
+                m[i * n + 3 + c] =
+                    plant.B0[(i, 0)] * pair.force_b[c] + plant.B0[(i, 1)] * pair.moment_b[c];
+            }
+        }
+        for r in 0..k {
+            for c in 0..k {
+                m[(3 + r) * n + 3 + c] = om[(r, c)];
+            }
+        }
+        let norm1 = (0..n)
+            .map(|c| (0..n).map(|r| m[r * n + c].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        Generator { n, m, norm1 }
+    }
+
+    /// e^{Mδ} w for δ ≥ 0: the Taylor series on substeps of ‖Mδ/s‖₁ ≤ 1/2, each summed until
+    /// a term falls below the rounding of the sum (at most 40 terms: 2⁻⁴⁰/40! is far below
+    /// it). `None` for non-finite input.
+    fn apply(&self, delta: f64, w: &[f64]) -> Option<Vec<f64>> {
+        let n = self.n;
+        let scaled = self.norm1 * delta;
+        if !(scaled.is_finite() && delta >= 0.0) || w.len() != n {
+            return None;
+        }
+        let s = (2.0 * scaled).ceil().max(1.0) as usize;
+        let d = delta / s as f64;
+        let mut v = w.to_vec();
+        let (mut term, mut next) = (vec![0.0; n], vec![0.0; n]);
+        for _ in 0..s {
+            term.copy_from_slice(&v);
+            for k in 1..=40 {
+                let f = d / k as f64;
+                for (r, x) in next.iter_mut().enumerate() {
+                    let row = &self.m[r * n..(r + 1) * n];
+                    *x = f * row.iter().zip(&term).map(|(a, b)| a * b).sum::<f64>();
+                }
+                std::mem::swap(&mut term, &mut next);
+                let (mut tmax, mut vmax) = (0.0f64, 0.0f64);
+                for (x, t) in v.iter_mut().zip(&term) {
+                    *x += t;
+                    tmax = tmax.max(t.abs());
+                    vmax = vmax.max(x.abs());
+                }
+                if tmax <= 0.25 * f64::EPSILON * vmax {
+                    break;
+                }
+            }
+        }
+        v.iter().all(|x| x.is_finite()).then_some(v)
+    }
+}
+
+/// The largest-modulus eigenvalue of a small square matrix as (|z|, |arg z|): the
+/// stack-array Hessenberg QR up to 8 × 8, the bounded Schur iteration when that does not
+/// converge or beyond.
+fn largest(a: &nalgebra::DMatrix<f64>) -> Option<(f64, f64)> {
+    fn fixed<const N: usize>(a: &nalgebra::DMatrix<f64>) -> Option<(f64, f64)> {
+        let arr: [[f64; N]; N] = std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)]));
+        let e = crate::eig::hessenberg_qr(arr)?;
+        let z = e
+            .iter()
+            .max_by(|x, y| x.norm_sqr().total_cmp(&y.norm_sqr()))?;
+        Some((z.norm(), z.arg().abs()))
+    }
+    let quick = match a.nrows() {
+        4 => fixed::<4>(a),
+        5 => fixed::<5>(a),
+        6 => fixed::<6>(a),
+        7 => fixed::<7>(a),
+        8 => fixed::<8>(a),
+        _ => None,
+    };
+    quick.or_else(|| {
+        let e = crate::eig::eigenvalues(a)?;
+        Some((e[0].norm(), e[0].arg().abs()))
+    })
 }

@@ -50,17 +50,19 @@
 //!   above 1. `None` where none exists (the loop here is open-loop unstable, so reducing the
 //!   gain destabilizes: a lower margin exists whenever a root must cross to reach the stable
 //!   closed loop).
-//! - **Delay margin**: a delay of τ multiplies L(e^{jωT*}) by e^{−jωτ}. At each gain
-//!   crossover ω_c the lag that reaches −1 is φ = wrap(180° + ∠L), or φ + 360° if φ < 0; the
-//!   margin is min φ/ω_c, in seconds and in samples (τ/T*). For a whole number of samples
-//!   τ = mT*, e^{−jωτ} = z^{−m} exactly, and the margin is exact for the sampled loop: the loop
-//!   with m samples of delay is stable for m below the margin, and a loop whose margin is a
-//!   whole number m of samples has a closed-loop pole on the circle at z = e^{jω_c T*} with
-//!   z^{−m} in the loop. For a fractional part it is the ideal (band-limited) fractional
-//!   delay of the sampled loop, as in MATLAB `allmargin` for discrete systems. It is *not* the
-//!   physical shift of the bias switching inside the fin stroke: that changes the input map
-//!   (B_d splits into the parts before and after the switch, which depend on the fin forcing
-//!   inside the sample and cannot be found from the discrete model alone).
+//! - **Delay margin**, two of them. The headline `delay_margin_s` is the *sampled-data*
+//!   delay margin ([`DelayedLoop`]): the smallest actuator delay at which the sampled loop
+//!   loses stability, the bias switching τ late inside the fin stroke (B_d splits into the
+//!   parts before and after the switch, which depend on the fin forcing inside the sample and
+//!   cannot be found from the discrete model alone). It needs the continuous plant and the
+//!   fins, so the polynomial route leaves it `None` and [`Margins::with_sampled_delay`] sets
+//!   it. The loop's frequency response gives **PM/ω_c** (`pm_over_crossover_s`): a delay of τ
+//!   multiplies L(e^{jωT*}) by e^{−jωτ}; at each gain crossover ω_c the lag that reaches −1 is
+//!   φ = wrap(180° + ∠L), or φ + 360° if φ < 0, and PM/ω_c is min φ/ω_c, in seconds and in
+//!   samples (τ/T*). For a whole number of samples τ = mT*, e^{−jωτ} = z^{−m} exactly, and
+//!   the two agree; for a fractional part PM/ω_c is the ideal (band-limited) fractional delay
+//!   of the sampled loop, as in MATLAB `allmargin` for discrete systems, and the sampled-data
+//!   margin differs from it in either direction.
 //! - **Disk margin**, symmetric (skew σ = 0, as python-control `disk_margins` and MATLAB
 //!   `diskmargin`): α = 1 / max_ω |S − ½| = 1 / max |D − N| / (2|D + N|). The loop stays stable
 //!   for every simultaneous gain and phase change in the disk, so for gains in
@@ -92,7 +94,7 @@ use crate::discretize::DiscreteModel;
 use crate::error::{Error, Result, check_positive};
 
 mod circle;
-mod delay;
+pub mod delay;
 mod roots;
 
 use circle::{at_s, horner_asc, products, taylor_shift};
@@ -484,6 +486,31 @@ pub fn of_inverse(design: &InverseDesign, model: &DiscreteModel) -> Margins {
     feedback_margins(&model.A_d, &model.B_d, &K, model.period)
 }
 
+/// [`of_lqr`] with the loop's sampled-data delay margin ([`DelayedLoop::lqr`]), from the
+/// continuous plant and the fins the model was made from.
+pub fn of_lqr_sampled(
+    design: &LqrDesign,
+    model: &DiscreteModel,
+    plant: &crate::vehicle::YawModel,
+    fins: &crate::fin::FinData,
+) -> Margins {
+    let m = of_lqr(design, model);
+    let d = DelayedLoop::lqr(plant, fins, model, design).margin(m.pm_over_crossover_samples);
+    m.with_sampled_delay(d.as_ref())
+}
+
+/// [`of_inverse`] with the loop's sampled-data delay margin ([`DelayedLoop::inverse`]).
+pub fn of_inverse_sampled(
+    design: &InverseDesign,
+    model: &DiscreteModel,
+    plant: &crate::vehicle::YawModel,
+    fins: &crate::fin::FinData,
+) -> Margins {
+    let m = of_inverse(design, model);
+    let d = DelayedLoop::inverse(plant, fins, model, design).margin(m.pm_over_crossover_samples);
+    m.with_sampled_delay(d.as_ref())
+}
+
 /// Stability margins of one loop (frequencies in rad/s, 0 < ω ≤ π/T*; see the module docs
 /// for the definitions). `None` where the quantity does not exist.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -506,12 +533,28 @@ pub struct Margins {
     pub gain_margin_upper: Option<f64>,
     /// Phase crossover of the upper gain margin \[rad/s\].
     pub phase_crossover_upper_rad_s: Option<f64>,
-    /// Delay margin \[s\]: the smallest input delay e^{−jωτ} that puts L through −1.
+    /// The sampled-data delay margin \[s\]: the smallest actuator delay at which the sampled
+    /// loop loses stability, the fin forcing inside the sample included
+    /// ([`SampledDelayMargin`]; set by [`Margins::with_sampled_delay`] where the plant is
+    /// known). `None` when no delay up to `delay_margin_searched_s` destabilizes the loop, or
+    /// when it was not computed (`delay_margin_searched_s` is `None` then).
+    #[serde(default)]
     pub delay_margin_s: Option<f64>,
-    /// Delay margin in samples, τ/T*.
-    pub delay_margin_samples: Option<f64>,
-    /// The gain crossover that sets the delay margin \[rad/s\].
+    /// The delays the sampled-data margin searched, 0 to this \[s\]; `None`: not computed
+    /// for this loop.
+    #[serde(default)]
+    pub delay_margin_searched_s: Option<f64>,
+    /// Where a closed-loop pole crosses the unit circle at that delay \[rad/s\].
+    #[serde(default)]
     pub delay_crossover_rad_s: Option<f64>,
+    /// PM/ω_c \[s\]: the smallest ideal delay e^{−jωτ} that puts the loop's frequency
+    /// response through −1 (the continuous-loop formula; the sampled loop's own delay margin
+    /// is `delay_margin_s`, smaller or larger).
+    pub pm_over_crossover_s: Option<f64>,
+    /// PM/ω_c in samples, τ/T*.
+    pub pm_over_crossover_samples: Option<f64>,
+    /// The gain crossover that sets PM/ω_c \[rad/s\].
+    pub pm_over_crossover_rad_s: Option<f64>,
     /// Symmetric disk margin α = 1 / max |S − ½| (skew 0).
     pub disk_margin: f64,
     /// Where |S − ½| peaks \[rad/s\].
@@ -737,9 +780,12 @@ fn margins_of(p: &Shifted, t: f64) -> Margins {
         phase_crossover_lower_rad_s: lower.map(|(_, th)| th / t),
         gain_margin_upper: upper.map(|(f, _)| f),
         phase_crossover_upper_rad_s: upper.map(|(_, th)| th / t),
-        delay_margin_s: dm.map(|(s, _)| s * t),
-        delay_margin_samples: dm.map(|(s, _)| s),
-        delay_crossover_rad_s: dm.map(|(_, th)| th / t),
+        delay_margin_s: None,
+        delay_margin_searched_s: None,
+        delay_crossover_rad_s: None,
+        pm_over_crossover_s: dm.map(|(s, _)| s * t),
+        pm_over_crossover_samples: dm.map(|(s, _)| s),
+        pm_over_crossover_rad_s: dm.map(|(_, th)| th / t),
         disk_margin: alpha,
         disk_margin_rad_s: disk_peak.1 / t,
         disk_gain_range,
@@ -785,6 +831,25 @@ impl std::fmt::Display for Unavailable {
 }
 
 impl Margins {
+    /// These margins with the loop's sampled-data delay margin (`None`: not computed). Margins
+    /// withheld stay withheld: no delay margin either.
+    pub fn with_sampled_delay(self, delay: Option<&SampledDelayMargin>) -> Margins {
+        match delay.filter(|_| self.unavailable.is_none()) {
+            Some(d) => Margins {
+                delay_margin_s: d.delay_s,
+                delay_margin_searched_s: Some(d.searched_s),
+                delay_crossover_rad_s: d.crossover_rad_s,
+                ..self
+            },
+            None => Margins {
+                delay_margin_s: None,
+                delay_margin_searched_s: None,
+                delay_crossover_rad_s: None,
+                ..self
+            },
+        }
+    }
+
     /// The margins withheld: none of the margins, a disk of 0 and unbounded peaks, so that no
     /// check passes on them; the stability flag (from the closed loop itself) is kept.
     fn withheld(self, why: Unavailable) -> Margins {
@@ -796,8 +861,11 @@ impl Margins {
             gain_margin_upper: None,
             phase_crossover_upper_rad_s: None,
             delay_margin_s: None,
-            delay_margin_samples: None,
+            delay_margin_searched_s: None,
             delay_crossover_rad_s: None,
+            pm_over_crossover_s: None,
+            pm_over_crossover_samples: None,
+            pm_over_crossover_rad_s: None,
             disk_margin: 0.0,
             disk_gain_range: (1.0, Some(1.0)),
             disk_phase_margin_deg: 0.0,
@@ -831,7 +899,7 @@ mod tests {
         };
         assert!(relative_error > MAX_MARGIN_UNCERTAINTY);
         assert_eq!(
-            (m.disk_margin, m.delay_margin_s, m.gain_margin_upper),
+            (m.disk_margin, m.pm_over_crossover_s, m.gain_margin_upper),
             (0.0, None, None)
         );
         assert_eq!(m.sensitivity_peak, f64::MAX);

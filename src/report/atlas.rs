@@ -783,9 +783,9 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
             nscurve("disk margin", &t.disk_margin),
         ),
         panel(
-            "Delay margin PM/ω_c (LQR loop at β)",
-            "PM/ω_c [s]",
-            nscurve("delay margin PM/ω_c", &t.delay_margin_s),
+            "Sampled-data delay margin (LQR loop at β)",
+            "delay [s]",
+            nscurve("delay margin", &t.delay_margin_s),
         ),
         panel(
             "Sensitivity peak (LQR loop at β)",

@@ -448,7 +448,7 @@ fn summary_margins(c: &CaseResult) -> String {
         .map_or("PM —".to_string(), |p| format!("PM {}°", num(p, 1)));
     let delay = match c.loop_sampled_delay().and_then(|d| d.delay_s) {
         Some(d) => format!("delay {} s", sci_num(d)),
-        None => m.delay_margin_s.map_or("delay —".to_string(), |d| {
+        None => m.pm_over_crossover_s.map_or("delay —".to_string(), |d| {
             format!("PM/ω_c {} s", sci_num(d))
         }),
     };
@@ -1533,7 +1533,7 @@ fn margin_row(c: &CaseResult, m: &Margins) -> Row {
             m.phase_crossover_upper_rad_s,
         ),
         {
-            let ideal = match (m.delay_margin_s, m.delay_margin_samples) {
+            let ideal = match (m.pm_over_crossover_s, m.pm_over_crossover_samples) {
                 (Some(s), Some(k)) => format!("{} s ({} samples)", num(s, 4), num(k, 3)),
                 _ => "none".into(),
             };

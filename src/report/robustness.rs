@@ -849,7 +849,7 @@ fn figure_words(f: SpecFigure) -> (&'static str, &'static str) {
         SpecFigure::GainMarginUpper => ("upper gain margin", ""),
         SpecFigure::GainMarginLower => ("lower gain margin", ""),
         SpecFigure::PhaseMarginDeg => ("phase margin", "°"),
-        SpecFigure::DelayMarginS => ("delay margin PM/ω_c", " s"),
+        SpecFigure::DelayMarginS => ("delay margin", " s"),
         SpecFigure::DiskMargin => ("disk margin α", ""),
     }
 }

@@ -114,25 +114,20 @@ pub fn design_table(s: &DesignSummary) -> String {
         (
             "LQR loop        L(z) = K_a (zI − A_a)⁻¹ B_a",
             s.margins.as_ref(),
-            s.sampled_delay_margin.as_ref(),
             "no stabilizing LQR design",
         ),
         (
             "inverse loop    L(z) = K (zI − A_d)⁻¹ B_d (the state-feedback part of the inverse law)",
             s.inverse.margins.as_ref(),
-            s.inverse.sampled_delay_margin.as_ref(),
             "no inverse design",
         ),
     ];
-    for (name, m, sampled, none) in loops {
+    for (name, m, none) in loops {
         line(format!("  {name}"));
         match m {
             Some(m) => {
                 for l in margin_lines(m, std::f64::consts::PI / s.sample_period_s) {
                     line(format!("    {l}"));
-                }
-                if let Some(sd) = sampled {
-                    line(format!("    {}", sampled_delay_line(sd)));
                 }
             }
             None => line(format!("    {none}")),
@@ -164,23 +159,6 @@ fn small(x: f64) -> String {
         format!("{x:.3e}")
     } else {
         format!("{x:.4}")
-    }
-}
-
-/// The sampled-data delay margin as one line of the margins table.
-pub fn sampled_delay_line(sd: &crate::margins::SampledDelayMargin) -> String {
-    match (sd.delay_s, sd.delay_samples) {
-        (Some(s), Some(k)) => format!(
-            "sampled-data delay   {} s = {} samples (the bias applied that late inside the fin \
-             stroke destabilizes the sampled loop)",
-            small(s),
-            small(k)
-        ),
-        _ => format!(
-            "sampled-data delay   none up to {:.4} s (no actuator delay searched destabilizes \
-             the sampled loop)",
-            sd.searched_s
-        ),
     }
 }
 
@@ -217,12 +195,27 @@ pub fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
             m.phase_crossover_upper_rad_s
         )
     ));
+    if let Some(searched) = m.delay_margin_searched_s {
+        let t = std::f64::consts::PI / nyquist;
+        v.push(match m.delay_margin_s {
+            Some(d) => format!(
+                "delay margin         {} s = {} samples (the bias applied that late inside the fin \
+                 stroke destabilizes the sampled loop)",
+                small(d),
+                small(d / t)
+            ),
+            None => format!(
+                "delay margin         none up to {searched:.4} s (no actuator delay searched \
+                 destabilizes the sampled loop)"
+            ),
+        });
+    }
     v.push(format!(
         "delay margin PM/ω_c  {}",
-        match (m.delay_margin_s, m.delay_margin_samples) {
+        match (m.pm_over_crossover_s, m.pm_over_crossover_samples) {
             (Some(s), Some(k)) => at(
                 Some(format!("{s:.4} s = {k:.4} samples")),
-                m.delay_crossover_rad_s
+                m.pm_over_crossover_rad_s
             ),
             _ => "none".into(),
         }
@@ -679,7 +672,7 @@ pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
             &q.phase_margin_deg,
         ),
         (
-            "delay margin PM/ω_c [s]",
+            "delay margin [s]",
             n.margins.and_then(|m| m.delay_margin_s),
             &q.delay_margin_s,
         ),

@@ -5,7 +5,8 @@
 //! For each sample: the spectral radius of the sampled plant's exact discrete closed loop
 //! A_a − B_a K_nominal (stable below 1), whether its G(z) has a zero on or outside the unit
 //! circle, and, when stable, the set-point step ([`super::step::step_figures`]) and the loop
-//! margins broken at β ([`margins::of_lqr`] with the nominal gain on the sampled loop).
+//! margins broken at β ([`margins::of_lqr`] with the nominal gain on the sampled loop), the
+//! delay margin the sampled-data one of the sampled vehicle ([`margins::of_lqr_sampled`]).
 //! Proportions carry Wilson 95 % intervals ([`super::stats`]); quantiles are type 7.
 //!
 //! Samples are evaluated in parallel and collected in index order; each depends on
@@ -61,7 +62,8 @@ pub enum Figure {
     GainMarginLower,
     /// Phase margin \[deg\] (at least; none means no gain crossover).
     PhaseMarginDeg,
-    /// Delay margin \[s\] (at least; none means unbounded).
+    /// Sampled-data delay margin \[s\] (at least; none means no delay searched destabilizes
+    /// the loop).
     DelayMarginS,
     /// Symmetric disk margin (at least).
     DiskMargin,
@@ -291,7 +293,9 @@ pub struct LoopMargins {
     pub gain_margin_upper: Option<f64>,
     /// Phase margin \[deg\] (`None`: no gain crossover).
     pub phase_margin_deg: Option<f64>,
-    /// Delay margin \[s\] (`None`: no gain crossover).
+    /// The sampled-data delay margin \[s\]: the actuator delay at which the sampled loop
+    /// loses stability ([`crate::margins::DelayedLoop`]; `None`: no delay searched
+    /// destabilizes it).
     pub delay_margin_s: Option<f64>,
     /// Symmetric disk margin.
     pub disk_margin: f64,
@@ -534,6 +538,9 @@ pub struct Evaluator {
     req: RobustRequest,
     lqr: LqrDesign,
     estimator: Option<NominalEstimator>,
+    /// Whether the margins carry the sampled-data delay margin (on by default; about 80 µs a
+    /// sample, three times the rest of a sample).
+    delay_margin: bool,
 }
 
 /// The Kalman filter the vehicle carries: designed on the nominal model, run on every
@@ -585,7 +592,17 @@ impl Evaluator {
             req: req.clone(),
             lqr,
             estimator,
+            delay_margin: true,
         })
+    }
+
+    /// The same evaluator with the sampled-data delay margin computed or not (`false`: every
+    /// sample's `delay_margin_s` is `None`, for callers whose specs never read it).
+    pub fn with_delay_margin(self, on: bool) -> Evaluator {
+        Evaluator {
+            delay_margin: on,
+            ..self
+        }
     }
 
     /// The nominal Kalman filter of an output-feedback run.
@@ -636,15 +653,45 @@ impl Evaluator {
 
     /// Margins of the sampled loop broken at β: the full-state loop, or with the nominal
     /// filter in it ([`crate::control::lqg::loop_transfer_on`]).
-    fn margins_of(&self, model: &DiscreteModel) -> Result<margins::Margins> {
+    ///
+    /// Each with its sampled-data delay margin on the sampled vehicle (its continuous plant
+    /// and fins), the headline `delay_margin_s`.
+    fn margins_of(
+        &self,
+        p: &Perturbed,
+        plant: &crate::vehicle::YawModel,
+        model: &DiscreteModel,
+    ) -> Result<margins::Margins> {
+        if !self.delay_margin {
+            return Ok(match &self.estimator {
+                None => margins::of_lqr(&self.lqr, model),
+                Some(e) => margins::margins(&crate::control::lqg::loop_transfer_on(
+                    model,
+                    &e.model,
+                    &self.lqr.gain,
+                    &e.filter,
+                )?),
+            });
+        }
         Ok(match &self.estimator {
-            None => margins::of_lqr(&self.lqr, model),
-            Some(e) => margins::margins(&crate::control::lqg::loop_transfer_on(
-                model,
-                &e.model,
-                &self.lqr.gain,
-                &e.filter,
-            )?),
+            None => margins::of_lqr_sampled(&self.lqr, model, plant, &p.fins),
+            Some(e) => {
+                let m = margins::margins(&crate::control::lqg::loop_transfer_on(
+                    model,
+                    &e.model,
+                    &self.lqr.gain,
+                    &e.filter,
+                )?);
+                let (a_l, _, k_l) = crate::control::lqg::loop_matrices_on(
+                    model,
+                    &e.model,
+                    &self.lqr.gain,
+                    &e.filter,
+                );
+                let d = margins::DelayedLoop::of_loop(plant, &p.fins, model, &a_l, &k_l)
+                    .margin(m.pm_over_crossover_samples);
+                m.with_sampled_delay(d.as_ref())
+            }
         })
     }
 
@@ -673,6 +720,7 @@ impl Evaluator {
             req: self.req.clone(),
             lqr,
             estimator: self.estimator.clone(),
+            delay_margin: self.delay_margin,
         }
     }
 
@@ -715,7 +763,7 @@ impl Evaluator {
         let stable = spectral_radius < 1.0;
         let (step, margins) = if stable {
             let step = self.step_of(p, plant, model, noise, record)?;
-            let m = self.margins_of(model)?;
+            let m = self.margins_of(p, plant, model)?;
             (
                 Some(step),
                 Some(LoopMargins {

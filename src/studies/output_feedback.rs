@@ -414,7 +414,12 @@ fn run_inverse_case(
         reason: None,
         estimator_spectral_radius: None,
         spectral_radius: Some(state_radius),
-        margins: Some(margins::of_inverse(inv, &point.model)),
+        margins: Some(margins::of_inverse_sampled(
+            inv,
+            &point.model,
+            &yaw,
+            &design.fins,
+        )),
         step: None,
         tracking,
         heading_deg: Some(heading),
@@ -446,13 +451,17 @@ fn run_inverse_case(
         let (heading, bias) = curves(&resp);
         let (err, heading_error, sway_error) = estimate_errors(&resp);
         let l = lqg::inverse_loop_transfer(&point.model, &k, &filter)?;
+        let loop_margins = margins::margins(&l);
+        let (f_l, k_l) = lqg::inverse_loop_matrices(&point.model, &k, &filter);
+        let delay = margins::DelayedLoop::of_loop(&yaw, &design.fins, &point.model, &f_l, &k_l)
+            .margin(loop_margins.pm_over_crossover_samples);
         let radius = state_radius.max(filter.spectral_radius());
         out.loops.push(FeedbackLoop {
             measurement: m,
             reason: None,
             estimator_spectral_radius: Some(filter.spectral_radius()),
             spectral_radius: Some(radius),
-            margins: Some(margins::margins(&l)),
+            margins: Some(loop_margins.with_sampled_delay(delay.as_ref())),
             step: None,
             tracking,
             heading_deg: Some(heading),
@@ -624,7 +633,12 @@ fn run_case(
         reason: None,
         estimator_spectral_radius: None,
         spectral_radius: Some(lqr.spectral_radius()),
-        margins: Some(margins::of_lqr(lqr, &point.model)),
+        margins: Some(margins::of_lqr_sampled(
+            lqr,
+            &point.model,
+            &yaw,
+            &design.fins,
+        )),
         step: Some(figures),
         tracking: None,
         heading_deg: Some(heading),
@@ -654,7 +668,7 @@ fn run_case(
             reason: None,
             estimator_spectral_radius: Some(d.kalman.spectral_radius()),
             spectral_radius: Some(d.spectral_radius()),
-            margins: Some(d.margins()),
+            margins: Some(d.margins_sampled(&point.model, &yaw, &design.fins)),
             step: Some(figures),
             tracking: None,
             heading_deg: Some(heading),

@@ -970,7 +970,7 @@ fn loop_response(l: &LoopTransfer, m: &Margins) -> FrequencyResponse {
             m.gain_crossover_rad_s,
             m.phase_crossover_lower_rad_s,
             m.phase_crossover_upper_rad_s,
-            m.delay_crossover_rad_s,
+            m.pm_over_crossover_rad_s,
             Some(m.disk_margin_rad_s),
             Some(m.sensitivity_peak_rad_s),
             Some(m.complementary_sensitivity_peak_rad_s),

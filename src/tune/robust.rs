@@ -785,7 +785,12 @@ fn run(
     // 1. Nominal first.
     let nominal = super::tune_with(point, specs, settings, robust.feedback.as_ref())?;
     let nominal_weights = nominal.weights();
-    let mc = MonteCarlo::new(&request(nominal_weights, robust.validation_samples))?;
+    // Only a spec on the delay margin needs it; the search and validation leave it out otherwise.
+    let delay = sample_specs
+        .iter()
+        .any(|s| s.figure == Figure::DelayMarginS);
+    let mc = MonteCarlo::new(&request(nominal_weights, robust.validation_samples))?
+        .with_delay_margin(delay);
     let confidence = robust.confidence;
     let validate = |weights: LqrWeights| -> Result<Probabilities> {
         validation_on(
@@ -1125,7 +1130,8 @@ fn validation_on(
     confidence: f64,
     range: std::ops::Range<u64>,
 ) -> Result<Probabilities> {
-    let ev = MonteCarlo::new(req)?;
+    let delay = specs.iter().any(|s| s.figure == Figure::DelayMarginS);
+    let ev = MonteCarlo::new(req)?.with_delay_margin(delay);
     let records = ev.samples(range)?;
     let n = records.len();
     let stable = records.iter().filter(|r| r.figures.stable).count();
