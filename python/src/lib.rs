@@ -14,9 +14,9 @@ use bauv::control::reference::CommandGenerator;
 use bauv::feedback::FeedbackSpec;
 use bauv::report::ReportError;
 use bauv::robust::Realism;
+use bauv::sim::Samples;
 use bauv::sim::output::{FiniteCheck, Layout, Point, PointSink};
 use bauv::sim::step::StepSpec;
-use bauv::sim::Samples;
 use bauv::store::StoreError;
 use bauv::sweep::{Grid, SweepSettings};
 use numpy::PyArray1;
@@ -65,9 +65,7 @@ fn option(option: &str, e: bauv::Error) -> Fail {
 
 /// The message of an option with a value it cannot take.
 fn bad(option: &str, value: &str, reason: &str) -> Fail {
-    Fail::Invalid(format!(
-        "invalid value {value} for `--{option}`: {reason}"
-    ))
+    Fail::Invalid(format!("invalid value {value} for `--{option}`: {reason}"))
 }
 
 /// A library error about a design point, named as the option that set it.
@@ -129,9 +127,9 @@ fn realism_error(e: bauv::Error) -> Fail {
 
 fn store_error(e: StoreError) -> Fail {
     match e {
-        StoreError::NotAReport { .. } | StoreError::Input { .. } | StoreError::ForeignFile { .. } => {
-            Fail::Invalid(e.to_string())
-        }
+        StoreError::NotAReport { .. }
+        | StoreError::Input { .. }
+        | StoreError::ForeignFile { .. } => Fail::Invalid(e.to_string()),
         other => failed(other),
     }
 }
@@ -261,7 +259,8 @@ impl EstimatorArgs {
     /// The output-feedback spec, `None` for full measurement; estimator options without an
     /// estimator are refused (as `bauv` refuses them).
     fn spec_on(&self, base: NoiseModel) -> Out<Option<FeedbackSpec>> {
-        let quoted = |option: &str, value: &str, reason: &str| bad(option, &format!("'{value}'"), reason);
+        let quoted =
+            |option: &str, value: &str, reason: &str| bad(option, &format!("'{value}'"), reason);
         let measurement = match &self.measure {
             None => Measurement::Full,
             Some(text) => Measurement::parse(text)
@@ -274,13 +273,22 @@ impl EstimatorArgs {
         };
         let given: Vec<(&str, String)> = [
             ("estimator", self.estimator.clone()),
-            ("sensor-noise-deg", self.sensor_noise_deg.map(|v| v.to_string())),
+            (
+                "sensor-noise-deg",
+                self.sensor_noise_deg.map(|v| v.to_string()),
+            ),
             (
                 "sensor-quantization-deg",
                 self.sensor_quantization_deg.map(|v| v.to_string()),
             ),
-            ("gyro-noise-degps", self.gyro_noise_degps.map(|v| v.to_string())),
-            ("process-noise", self.process_noise.as_deref().map(comma_list)),
+            (
+                "gyro-noise-degps",
+                self.gyro_noise_degps.map(|v| v.to_string()),
+            ),
+            (
+                "process-noise",
+                self.process_noise.as_deref().map(comma_list),
+            ),
             ("ltr", self.ltr.as_deref().map(comma_list)),
         ]
         .into_iter()
@@ -370,7 +378,11 @@ impl RealismArgs {
             if let Some(v) = v
                 && !(v > 0.0 && v.is_finite())
             {
-                return Err(bad(name, &format!("'{v}'"), &format!("'{v}' must be positive")));
+                return Err(bad(
+                    name,
+                    &format!("'{v}'"),
+                    &format!("'{v}' must be positive"),
+                ));
             }
         }
         Ok(Realism {
@@ -416,8 +428,8 @@ fn analyze_value(spec: &DesignSpec, feedback: Option<&FeedbackSpec>) -> Out<serd
     };
     let mut summary = point.summary(&spec.weights);
     let plant = spec.plant()?;
-    let map = bauv::discretize::PeriodMap::new(&plant, &spec.fins, spec.freq)
-        .map_err(design_error)?;
+    let map =
+        bauv::discretize::PeriodMap::new(&plant, &spec.fins, spec.freq).map_err(design_error)?;
     summary.stabilizability =
         bauv::reachability::near(&map, spec.n_s, spec.d_cg, STABILIZABILITY_WITHIN);
     point.add_sampled_delay_margins(&mut summary, &plant, &spec.fins);
@@ -752,9 +764,8 @@ fn simulate<'py>(
     let points_per_period = whole_usize("points-per-period", args.points_per_period)?;
     let realism = realism.realism()?;
     let feedback = estimator.spec_on(NoiseModel::from_realism(&realism))?;
-    let columns = py.detach(|| {
-        run_simulation(&spec, &args, points_per_period, &realism, feedback.as_ref())
-    })?;
+    let columns =
+        py.detach(|| run_simulation(&spec, &args, points_per_period, &realism, feedback.as_ref()))?;
     columns.into_dict(py)
 }
 
@@ -789,7 +800,11 @@ fn axis(name: &str, a: &Axis) -> Out<Vec<f64>> {
     if name == "freq"
         && let Some(f) = v.iter().find(|f| **f <= 0.0)
     {
-        return Err(bad(name, &format!("'{text}'"), &format!("{f} is not positive")));
+        return Err(bad(
+            name,
+            &format!("'{text}'"),
+            &format!("{f} is not positive"),
+        ));
     }
     Ok(v)
 }
@@ -842,10 +857,7 @@ const MAX_SWEEP_POINTS: usize = 50_000_000;
 
 fn sweep_rows(grid: &Grid, settings: &SweepSettings) -> Out<Vec<String>> {
     grid.validate()?;
-    settings
-        .weights
-        .validate()
-        .map_err(|e| option("q", e))?;
+    settings.weights.validate().map_err(|e| option("q", e))?;
     settings.step.validate("").map_err(|e| {
         let bauv::Error::InvalidParameter { ref field, .. } = e;
         let o = match field.as_str() {
@@ -1180,10 +1192,7 @@ fn horizon_error(
     )
 }
 
-fn run_tune(
-    args: &TuneArgs,
-    feedback: Option<&FeedbackSpec>,
-) -> Out<serde_json::Value> {
+fn run_tune(args: &TuneArgs, feedback: Option<&FeedbackSpec>) -> Out<serde_json::Value> {
     use bauv::tune::{Family, TuneSettings, TuneSpecs};
     let tune_option = |e: bauv::Error| {
         let bauv::Error::InvalidParameter { ref field, .. } = e;
@@ -1233,22 +1242,26 @@ fn run_tune(
     bauv::discretize::check_design(args.freq, n_s, args.dcg).map_err(design_error)?;
     specs.validate("").map_err(tune_option)?;
     settings.validate("").map_err(tune_option)?;
-    bauv::sizing::tune(args.freq, n_s, settings.duration, settings.points_per_period).map_err(
-        |e| {
-            let bauv::Error::InvalidParameter { ref field, .. } = e;
-            if field == "n_s" {
-                return option("ns", e);
-            }
-            horizon_error(
-                args.freq,
-                settings.duration,
-                settings.points_per_period,
-                (args.duration.is_none(), args.points_per_period.is_none()),
-                bauv::sizing::MAX_TUNE_POINTS,
-                "intersample points judged",
-            )
-        },
-    )?;
+    bauv::sizing::tune(
+        args.freq,
+        n_s,
+        settings.duration,
+        settings.points_per_period,
+    )
+    .map_err(|e| {
+        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        if field == "n_s" {
+            return option("ns", e);
+        }
+        horizon_error(
+            args.freq,
+            settings.duration,
+            settings.points_per_period,
+            (args.duration.is_none(), args.points_per_period.is_none()),
+            bauv::sizing::MAX_TUNE_POINTS,
+            "intersample points judged",
+        )
+    })?;
     let point = DesignSpec {
         freq: args.freq,
         d_cg: args.dcg,
