@@ -158,6 +158,14 @@ def test_analyze_shapes_and_paper_values():
     assert r["lqr"]["spectral_radius"] == pytest.approx(0.6263107029694793, rel=1e-9)
 
 
+def test_none_weights_are_the_defaults():
+    a, b = bauv.analyze(q=None, mu=None), bauv.analyze(8, 0, 4, (1000,) * 4, 1.5)
+    np.testing.assert_array_equal(a["lqr"]["gain"], b["lqr"]["gain"])
+    np.testing.assert_array_equal(a["lqr"]["q"], [1000.0] * 4)
+    with pytest.raises(ValueError, match="Q needs 4"):
+        bauv.analyze(q=(1, 2, 3))
+
+
 def test_the_model_advances_the_simulated_samples():
     """x[k+1] = A_d x[k] + B_d beta_k + d at the sample instants of the hybrid simulation
     (which integrates the continuous plant): A_d, B_d and d as analyze returns them."""

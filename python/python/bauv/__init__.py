@@ -51,8 +51,8 @@ _Q_DEFAULT = (1000.0, 1000.0, 1000.0, 1000.0)
 _COMPLEX = {"poles", "closed_loop_poles", "removed_zeros", "kept_zeros"}
 
 
-def _weights(q: Sequence[float]) -> Tuple[float, float, float, float]:
-    q = tuple(float(x) for x in q)
+def _weights(q: Optional[Sequence[float]]) -> Tuple[float, float, float, float]:
+    q = _Q_DEFAULT if q is None else tuple(float(x) for x in q)
     if len(q) != 4:
         text = ",".join(repr(x) for x in q)
         raise ValueError(
@@ -71,7 +71,7 @@ def _design(freq, dcg, ns, q, mu, tracking=None) -> Dict[str, Any]:
         "dcg": float(dcg),
         "ns": int(ns),
         "q": _weights(q),
-        "mu": float(mu),
+        "mu": 1.5 if mu is None else float(mu),
         "tracking": _numbers(tracking),
     }
 
@@ -138,8 +138,8 @@ def analyze(
     freq: float = 8.0,
     dcg: float = 0.0,
     ns: int = 4,
-    q: Sequence[float] = _Q_DEFAULT,
-    mu: float = 1.5,
+    q: Optional[Sequence[float]] = _Q_DEFAULT,
+    mu: Optional[float] = 1.5,
     measure: Optional[str] = None,
     *,
     tracking: Optional[Sequence[float]] = None,
@@ -157,8 +157,9 @@ def analyze(
     freq : fin flapping frequency f [Hz].
     dcg : fin position d_cg from the centre of gravity, positive forward [m].
     ns : fin periods per sample n_s (T* = n_s / f) [whole number >= 1].
-    q : diagonal of the LQR state weight Q on (v, r, psi, x_I) [four non-negative numbers].
-    mu : LQR weight on beta^2 [positive].
+    q : diagonal of the LQR state weight Q on (v, r, psi, x_I) [four non-negative numbers;
+        None: the default 1000 each].
+    mu : LQR weight on beta^2 [positive; None: the default 1.5].
     measure : ``"psi"``, ``"psi,r"`` or ``"full"`` (default: the whole state, the paper's
         LQR); with ``psi`` or ``psi,r`` the result has an ``estimator`` member.
     tracking : tracking-error polynomial p_{r-1}, ..., p_0 of the inverse controller
@@ -200,8 +201,8 @@ def simulate(
     freq: float = 8.0,
     dcg: float = 0.0,
     ns: int = 4,
-    q: Sequence[float] = _Q_DEFAULT,
-    mu: float = 1.5,
+    q: Optional[Sequence[float]] = _Q_DEFAULT,
+    mu: Optional[float] = 1.5,
     *,
     tracking: Optional[Sequence[float]] = None,
     duration: float = 30.0,
@@ -297,8 +298,8 @@ def sweep(
     freq: Axis = "2:12:200",
     dcg: Axis = "-0.3:0.3:200",
     ns: Union[str, Sequence[int]] = "1,2,4,8",
-    q: Sequence[float] = _Q_DEFAULT,
-    mu: float = 1.5,
+    q: Optional[Sequence[float]] = _Q_DEFAULT,
+    mu: Optional[float] = 1.5,
     *,
     setpoint_deg: float = 15.0,
     duration: float = 30.0,
@@ -339,7 +340,7 @@ def sweep(
             "dcg": _axis(dcg),
             "ns": ns if isinstance(ns, str) else [int(n) for n in np.atleast_1d(ns)],
             "q": _weights(q),
-            "mu": float(mu),
+            "mu": 1.5 if mu is None else float(mu),
             "setpoint_deg": float(setpoint_deg),
             "duration": float(duration),
             "points_per_period": int(points_per_period),
@@ -367,8 +368,8 @@ def robust(
     freq: float = 8.0,
     dcg: float = 0.0,
     ns: int = 4,
-    q: Sequence[float] = _Q_DEFAULT,
-    mu: float = 1.5,
+    q: Optional[Sequence[float]] = _Q_DEFAULT,
+    mu: Optional[float] = 1.5,
     *,
     uniform: Union[None, str, Mapping[str, float]] = None,
     normal: Union[None, str, Mapping[str, float]] = None,
