@@ -1350,3 +1350,88 @@ fn the_readme_quotes_the_committed_tunings() {
         assert!(readme.contains(&quoted), "README should say \"{quoted}\"");
     }
 }
+
+#[test]
+fn the_report_opens_with_its_headline_findings_from_its_results() {
+    use bauv::studies::claims::Kind;
+    use bauv::studies::paper::ControllerKind;
+    let r = committed_paper();
+    let h = bauv::report::findings::headline_findings(&r);
+    assert_eq!(h.len(), 3, "{h:?}");
+    // What is reproduced: the statements holding in every part, counted here from the rows.
+    let rows: Vec<_> = r
+        .claims
+        .iter()
+        .filter(|c| c.kind == Kind::Statement)
+        .collect();
+    let mut groups: Vec<(String, String, bool)> = Vec::new();
+    for c in &rows {
+        match groups
+            .iter_mut()
+            .find(|g| g.0 == c.case && g.1 == c.statement)
+        {
+            Some(g) => g.2 &= c.holds,
+            None => groups.push((c.case.clone(), c.statement.clone(), c.holds)),
+        }
+    }
+    let whole = groups.iter().filter(|g| g.2).count();
+    let held = rows.iter().filter(|c| c.holds).count();
+    assert!(
+        h[0].starts_with(&format!(
+            "Reproduced: {whole} of the {} statements",
+            groups.len()
+        )) && h[0].contains(&format!("({held} of {} rows hold)", rows.len())),
+        "{}",
+        h[0]
+    );
+    // What is not: every failing row, and the causes the claims section lists.
+    let failing = r.claims.iter().filter(|c| c.evaluated && !c.holds).count();
+    let causes = bauv::report::findings::failure_causes(&r.claims);
+    assert!(
+        h[1].starts_with(&format!(
+            "Not reproduced: {failing} failing rows come down to"
+        )),
+        "{}",
+        h[1]
+    );
+    assert!(h[1].contains(&format!("{} causes", causes.len())));
+    // How fragile: each controller's smallest phase margin and largest |S| peak.
+    for (kind, name) in [
+        (ControllerKind::Optimal, "optimal"),
+        (ControllerKind::Inverse, "inverse"),
+    ] {
+        let ms: Vec<_> = r
+            .cases
+            .iter()
+            .filter(|c| c.spec.controller == kind)
+            .filter_map(|c| c.loop_margins())
+            .collect();
+        let pm = ms
+            .iter()
+            .filter_map(|m| m.phase_margin_deg)
+            .fold(f64::INFINITY, f64::min);
+        let peak = ms.iter().map(|m| m.sensitivity_peak).fold(0.0, f64::max);
+        assert!(
+            h[2].contains(&format!("{name} loops have phase margins of {pm:.1}–"))
+                && h[2].contains(&format!("|S| peaks up to {peak:.2}")),
+            "{}",
+            h[2]
+        );
+    }
+    // The page opens with them, before the summary.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let page = std::fs::read_to_string(root.join("reports/paper/index.html")).unwrap();
+    let at = page.find("id=\"findings\"").unwrap();
+    assert!(at < page.find("id=\"summary\"").unwrap());
+    assert!(page.find("<h2").unwrap() == page[..at].rfind("<h2").unwrap());
+    for s in &h {
+        let escaped = s
+            .replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+            .replace('"', "&quot;")
+            .replace('\'', "&#x27;")
+            .replace('/', "&#x2F;");
+        assert!(page.contains(&escaped), "{s}");
+    }
+}

@@ -3,9 +3,9 @@
 //! own results, and a sentence whose premise is absent (no case at the paper's point, no
 //! paper zeros, no claim evaluated) is left out.
 
-use super::format::{num, short};
+use super::format::{num, sci_num, short};
 use crate::studies::claims::{Cause, ClaimResult, Kind};
-use crate::studies::paper::{CaseResult, PaperResults};
+use crate::studies::paper::{CaseResult, ControllerKind, PaperResults};
 
 /// Agreement with a printed zero: within this distance the zeros "agree to four decimals"
 /// (the rule of the zeros table).
@@ -474,4 +474,133 @@ fn cause_words(c: Cause) -> &'static str {
             "the inverse law tracks the modified output y_a; the heading differs from it by (C − C_a)x, which follows the reference itself and does not decay"
         }
     }
+}
+
+/// The report's opening findings in words: what this model reproduces of the paper's
+/// statements, what it does not and the largest causes, and how fragile the designs are (each
+/// controller's range of phase and delay margins and |S| peaks, and the fin positions next to
+/// the d_cg where the unstable mode becomes unreachable). Each sentence is made from the
+/// results; one whose premise is absent (no claim checked, no failing row, no loop margins)
+/// is left out.
+pub fn headline_findings(r: &PaperResults) -> Vec<String> {
+    let mut out = Vec::new();
+    let statements: Vec<&ClaimResult> = r
+        .claims
+        .iter()
+        .filter(|c| c.kind == Kind::Statement)
+        .collect();
+    if !statements.is_empty() {
+        let groups = statement_groups(&statements);
+        let whole = groups.iter().filter(|g| g.iter().all(|c| c.holds)).count();
+        let rows = statements.iter().filter(|c| c.holds).count();
+        out.push(format!(
+            "Reproduced: {whole} of the {} statements of the paper checked here hold in every \
+             measurable part ({rows} of {} rows hold).",
+            groups.len(),
+            statements.len()
+        ));
+    }
+    let causes = failure_causes(&r.claims);
+    if !causes.is_empty() {
+        let failing: usize = causes.iter().map(|c| c.ids.len()).sum();
+        let mut ranked: Vec<&FailureCause> = causes.iter().filter(|c| c.ids.len() > 1).collect();
+        // The causes explaining most rows first; ties keep the table's order.
+        ranked.sort_by_key(|c| std::cmp::Reverse(c.ids.len()));
+        let top: Vec<String> = ranked
+            .iter()
+            .take(2)
+            .map(|c| format!("{}, {} rows", c.cause, c.ids.len()))
+            .collect();
+        let rows = if failing == 1 { "row" } else { "rows" };
+        let n = causes.len();
+        let mut s = format!(
+            "Not reproduced: {failing} failing {rows} come down to {} {}",
+            count_words(n),
+            if n == 1 { "cause" } else { "causes" }
+        );
+        if !top.is_empty() {
+            s.push_str(&format!("; the largest: {}", top.join("; and ")));
+        }
+        s.push('.');
+        out.push(s);
+    }
+    let mut fragile = Vec::new();
+    for (kind, name) in [
+        (ControllerKind::Optimal, "optimal"),
+        (ControllerKind::Inverse, "inverse"),
+    ] {
+        let margins: Vec<_> = r
+            .cases
+            .iter()
+            .filter(|c| c.spec.controller == kind)
+            .filter_map(|c| c.loop_margins())
+            .filter(|m| m.closed_loop_stable && m.unavailable.is_none())
+            .collect();
+        let range = |v: Vec<f64>, f: &dyn Fn(f64) -> String| -> Option<String> {
+            let lo = v.iter().copied().reduce(f64::min)?;
+            let hi = v.iter().copied().reduce(f64::max)?;
+            Some(if f(lo) == f(hi) {
+                f(lo)
+            } else {
+                format!("{}–{}", f(lo), f(hi))
+            })
+        };
+        let pm = range(
+            margins.iter().filter_map(|m| m.phase_margin_deg).collect(),
+            &|x| num(x, 1),
+        );
+        let delay = range(
+            margins.iter().filter_map(|m| m.delay_margin_s).collect(),
+            &|x| sci_num(x),
+        );
+        let peak = margins.iter().map(|m| m.sensitivity_peak).reduce(f64::max);
+        let mut parts = Vec::new();
+        if let Some(pm) = pm {
+            parts.push(format!("phase margins of {pm}°"));
+        }
+        if let Some(d) = delay {
+            parts.push(format!("delay margins of {d} s"));
+        }
+        if let Some(p) = peak {
+            parts.push(format!("|S| peaks up to {}", num(p, 2)));
+        }
+        if !parts.is_empty() {
+            fragile.push(format!("the {name} loops have {}", and_list(&parts)));
+        }
+    }
+    let near: Vec<&crate::reachability::Stabilizability> = r
+        .cases
+        .iter()
+        .filter_map(|c| c.design.stabilizability.as_ref())
+        .collect();
+    if let (Some(lo), Some(hi)) = (
+        near.iter().map(|s| s.distance_m.abs()).reduce(f64::min),
+        near.iter().map(|s| s.distance_m.abs()).reduce(f64::max),
+    ) {
+        let cm = |x: f64| num(100.0 * x, 1);
+        let mut lines: Vec<f64> = near.iter().map(|s| s.unreachable_d_cg_m).collect();
+        lines.sort_by(f64::total_cmp);
+        lines.dedup_by(|a, b| (*a - *b).abs() < 5e-5);
+        let at: Vec<String> = lines.iter().map(|d| format!("{} m", num(*d, 4))).collect();
+        let cases = count_words(near.len());
+        fragile.push(format!(
+            "{cases} {} {} {} cm from d_cg = {}, where the unstable yaw mode becomes unreachable from β",
+            if near.len() == 1 { "case" } else { "cases" },
+            if near.len() == 1 { "lies" } else { "lie" },
+            if cm(lo) == cm(hi) {
+                cm(lo)
+            } else {
+                format!("{}–{}", cm(lo), cm(hi))
+            },
+            at.join(" or ")
+        ));
+    }
+    if !fragile.is_empty() {
+        let mut s = format!("How fragile: {}.", fragile.join("; "));
+        if let Some(first) = s.get_mut(13..14) {
+            first.make_ascii_uppercase();
+        }
+        out.push(s);
+    }
+    out
 }

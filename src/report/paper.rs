@@ -183,6 +183,8 @@ pub struct PaperContext {
     pub zeros: Vec<ZeroRow>,
     /// The note under the zeros table ([`super::findings::zeros_note`]).
     pub zeros_note: String,
+    /// The opening findings in words ([`super::findings::headline_findings`]).
+    pub headline: Vec<String>,
     /// The summary's heading.
     pub summary_heading: String,
     /// Where the cases have the fins, in words.
@@ -798,6 +800,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         cfd: cfd_tables(r),
         zeros: zero_rows(r),
         zeros_note: super::findings::zeros_note(r),
+        headline: super::findings::headline_findings(r),
         summary_heading: super::findings::summary_heading(r),
         positions: super::findings::positions_sentence(r),
         cases,
