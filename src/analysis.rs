@@ -7,6 +7,8 @@
 //! the inverse controller's state-feedback loop L(z) = K (zI − A_d)⁻¹ B_d (`null` without an
 //! inverse design).
 
+pub mod json;
+
 use nalgebra::Complex;
 use serde::{Deserialize, Serialize};
 

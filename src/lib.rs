@@ -17,8 +17,14 @@
 //! Above them, studies run as compute → store → render ([`run_study`] → [`store`] →
 //! [`write_report`]): a [`Study`] (a validated study file) becomes [`Results`] (plain numbers,
 //! one variant per kind, computed in [`studies`]), which [`report`] and [`figures`] present;
-//! [`redraw`] re-renders a report from its stored results. [`commands`] holds the command
-//! line's commands as library calls. `ARCHITECTURE.md` maps where each concern lives.
+//! [`redraw`] re-renders a report from its stored results. `ARCHITECTURE.md` maps where each
+//! concern lives.
+//!
+//! Features: `report` (on by default) holds the rendering, [`report`] and [`figures`] with
+//! their tera and plotters dependencies; `cli` (on by default) the dependencies of the `bauv`
+//! binary, whose command line lives in the binary's own modules (`src/cli/`). Without them
+//! the library computes and stores everything
+//! (`cargo build --lib --no-default-features`).
 //!
 //! ```
 //! use bauv::analysis::DesignSpec;
@@ -35,7 +41,6 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
-pub mod commands;
 pub mod control;
 pub mod convex;
 pub mod discretize;
@@ -43,12 +48,14 @@ pub mod eig;
 pub mod error;
 pub mod expm;
 pub mod feedback;
+#[cfg(feature = "report")]
 pub mod figures;
 pub mod fin;
 pub mod margins;
 pub mod metrics;
 pub mod poly;
 pub mod reachability;
+#[cfg(feature = "report")]
 pub mod report;
 pub mod riccati;
 pub mod robust;
@@ -69,6 +76,7 @@ pub use analysis::{DesignPoint, DesignSpec, DesignSummary};
 pub use discretize::{DiscreteModel, PeriodMap, discretize};
 pub use error::{Error, Result};
 pub use fin::FinData;
+#[cfg(feature = "report")]
 pub use report::{redraw, write_report};
 pub use studies::{Results, run_study};
 pub use study::Study;

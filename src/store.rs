@@ -320,7 +320,8 @@ impl Drop for Registered {
 }
 
 /// Removes every temporary output of this process (what a SIGINT or SIGTERM handler
-/// calls before exiting).
+/// calls before exiting; the `bauv` binary installs one, a library caller keeps its own
+/// handling).
 pub fn remove_temporaries() {
     let paths = TEMPORARIES.lock().map(|t| t.clone()).unwrap_or_default();
     for p in paths {
@@ -330,19 +331,6 @@ pub fn remove_temporaries() {
             let _ = std::fs::remove_file(&p);
         }
     }
-}
-
-/// Installs a handler for SIGINT, SIGTERM and SIGHUP that removes this process's temporary
-/// outputs and exits with status 130. For binaries; a library caller keeps its own handling.
-pub fn clean_up_on_signal() {
-    let _ = ctrlc::set_handler(|| {
-        // Standard error stays locked until the exit: the main thread, whose temporary
-        // files vanish under it, cannot print a spurious error about them.
-        let quiet = std::io::stderr().lock();
-        remove_temporaries();
-        std::mem::forget(quiet);
-        std::process::exit(130);
-    });
 }
 
 /// Whether a process with this id is running (Linux: /proc); elsewhere assume it is.

@@ -655,13 +655,8 @@ fn full_measurement_reduces_to_the_lqr() {
         ..FeedbackSpec::default()
     };
     assert!(feedback::summary(&s, &point, &fb).unwrap().is_none());
-    for json in [false, true] {
-        let mut a = Vec::new();
-        let mut b = Vec::new();
-        bauv::commands::analyze(&s, json, &mut a).unwrap();
-        bauv::commands::analyze_with(&s, Some(&fb), json, &mut b).unwrap();
-        assert_eq!(a, b);
-    }
+    // (`bauv analyze --measure full` prints the plain output byte for byte: see
+    // `the_command_line_block_and_its_errors`.)
 }
 
 /// Heading and rate: the two-output transfer has no transmission zero and the current-form

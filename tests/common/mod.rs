@@ -14,7 +14,11 @@ use bauv::vehicle::YawModel;
 /// The `bauv` binary with `args`, standard input closed, for tests that spawn it, wait on
 /// it or redirect its output.
 pub fn bauv_command<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_bauv"));
+    // Built only with the features `cli` and `report`; the tests that run it require them.
+    let Some(exe) = option_env!("CARGO_BIN_EXE_bauv") else {
+        panic!("the bauv binary is built with the features cli and report")
+    };
+    let mut c = Command::new(exe);
     c.args(args).stdin(Stdio::null());
     c
 }
