@@ -61,6 +61,7 @@ pub mod riccati;
 pub mod robust;
 pub mod shard;
 pub mod sim;
+pub mod simulate;
 pub mod sizing;
 pub mod store;
 pub mod stream;

@@ -11,11 +11,13 @@
 //! ([`check_set`]).
 
 use std::ops::Range;
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 
 use crate::error::{Error, Result};
+use crate::store::{self, RunError, StoreError};
 
 /// Most shards of one run.
 pub const MAX_SHARDS: usize = 100_000;
@@ -166,4 +168,98 @@ pub fn check_set(headers: &[ShardHeader]) -> std::result::Result<Vec<usize>, Set
         });
     }
     Ok(by_k.into_iter().flatten().collect())
+}
+
+/// A shard file's error: `path` and what is wrong with it.
+pub fn file_error(path: &Path, reason: impl std::fmt::Display) -> RunError {
+    RunError::Shards {
+        path: path.display().to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// An error about the set of shard files as a whole.
+fn set_error(reason: String) -> RunError {
+    RunError::Shards {
+        path: "bauv merge".into(),
+        reason,
+    }
+}
+
+/// Reads a shard file as `T`, as hostile input: at most [`crate::sizing::MAX_SHARD_BYTES`],
+/// UTF-8, parsed with the position and field path of the first problem; a file that is not
+/// one is named with the reason.
+pub fn read_file<T: serde::de::DeserializeOwned>(path: &Path) -> std::result::Result<T, RunError> {
+    let text = store::read_text(path, crate::sizing::MAX_SHARD_BYTES)?;
+    store::parse_json(&text, path).map_err(|e| match e {
+        StoreError::Input { path, message } => RunError::Shards {
+            path,
+            reason: format!("not a bauv shard file of this kind ({message})"),
+        },
+        other => RunError::Store(other),
+    })
+}
+
+/// Reads every shard file of a set, in order; the first file's request is checked by
+/// `validate` before any size it declares is trusted (the set check has made every request
+/// the same).
+pub fn read_set<'a, T: serde::de::DeserializeOwned>(
+    paths: impl Iterator<Item = &'a Path>,
+    validate: impl Fn(&T) -> Result<()>,
+) -> std::result::Result<Vec<T>, RunError> {
+    let mut shards = Vec::new();
+    for path in paths {
+        let shard: T = read_file(path)?;
+        if shards.is_empty() {
+            validate(&shard).map_err(|e| file_error(path, format!("its request: {e}")))?;
+        }
+        shards.push(shard);
+    }
+    Ok(shards)
+}
+
+/// Largest total size of the shard files of one robust, robust-atlas or robust-tuning merge,
+/// which are held together \[bytes\] (sweep shards are read one at a time).
+pub const MAX_SHARD_SET_BYTES: u64 = crate::sizing::MAX_SHARD_BYTES;
+
+/// Reads the headers of `files` and checks that they are one whole run ([`check_set`]), and
+/// that the files of a kind that is merged in memory fit in [`MAX_SHARD_SET_BYTES`]: the
+/// run's kind and the order of the files by K.
+pub fn check_files(
+    files: &[impl AsRef<Path>],
+) -> std::result::Result<(ShardKind, Vec<usize>), RunError> {
+    let headers = files
+        .iter()
+        .map(|p| read_file::<ShardHeader>(p.as_ref()))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let order = check_set(&headers).map_err(|e| {
+        let name = |i: Option<usize>| i.map(|i| files[i].as_ref().display().to_string());
+        match (name(e.file), name(e.other)) {
+            (Some(f), Some(o)) => file_error(Path::new(&f), format!("{} {o}", e.reason)),
+            (Some(f), None) => file_error(Path::new(&f), e.reason),
+            _ => set_error(e.reason),
+        }
+    })?;
+    let kind = headers[0].kind;
+    drop(headers);
+    if kind != ShardKind::Sweep {
+        let total: u64 = files
+            .iter()
+            .filter_map(|f| std::fs::metadata(f).ok())
+            .map(|m| m.len())
+            .sum();
+        if total > MAX_SHARD_SET_BYTES {
+            return Err(set_error(format!(
+                "the shard files hold {} MiB together, over the limit of {} MiB for one merge",
+                total >> 20,
+                MAX_SHARD_SET_BYTES >> 20
+            )));
+        }
+    }
+    Ok((kind, order))
+}
+
+/// A merge's error about the set as a whole (its samples or points do not combine).
+pub fn merge_error(e: impl std::fmt::Display) -> RunError {
+    set_error(e.to_string())
 }

@@ -319,6 +319,33 @@ impl Drop for Registered {
     }
 }
 
+/// Why a run that writes its output as it goes (a sweep's records, the merge of a set of
+/// shard files, a simulation's points) did not complete.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// Bad input to the library.
+    #[error(transparent)]
+    Invalid(#[from] crate::Error),
+    /// Reading an input or writing an output file failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// Writing to the caller's writer (standard output) failed.
+    #[error("writing to standard output: {0}")]
+    Stdout(std::io::Error),
+    /// Shard files that are not one whole run.
+    #[error("{path}: {reason}")]
+    Shards {
+        /// The offending file (or the set, for a missing shard).
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The computation has no answer for this input, or writing a record failed.
+    #[error("{0}")]
+    Failed(String),
+}
+
 /// Removes every temporary output of this process (what a SIGINT or SIGTERM handler
 /// calls before exiting; the `bauv` binary installs one, a library caller keeps its own
 /// handling).

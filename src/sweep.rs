@@ -7,6 +7,8 @@
 //! intersample heading evaluated from those maps ([`crate::sim::affine`]), and the loop
 //! margins of both controllers ([`crate::margins`], each loop broken at the fin input β).
 
+pub mod records;
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

@@ -2,7 +2,7 @@
 //! as the options that set them.
 
 use bauv::report::ReportError;
-use bauv::store::StoreError;
+use bauv::store::{RunError, StoreError};
 use bauv::study::StudyError;
 
 /// A usage error on `option` with its value quoted.
@@ -73,6 +73,19 @@ pub enum CommandError {
     /// The computation has no answer for this input, or a spec is not met (exit status 1).
     #[error("{0}")]
     Failed(String),
+}
+
+impl From<RunError> for CommandError {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Invalid(e) => CommandError::Invalid(e),
+            RunError::Store(e) => CommandError::Store(e),
+            RunError::Stdout(e) => CommandError::Stdout(e),
+            RunError::Shards { path, reason } => CommandError::Shards { path, reason },
+            RunError::Failed(reason) => CommandError::Failed(reason),
+            other => CommandError::Failed(other.to_string()),
+        }
+    }
 }
 
 impl CommandError {

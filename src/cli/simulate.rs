@@ -3,13 +3,8 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use bauv::analysis::DesignSpec;
-use bauv::control::inverse::InverseController;
-use bauv::control::reference::CommandGenerator;
-use bauv::metrics::TrackingMeter;
 use bauv::report::text;
-use bauv::sim::HybridPlant;
-use bauv::sim::step::StepSpec;
+use bauv::simulate::{ClosedLoop, Controller, MAX_SIMULATE_POINTS, Measured, Simulation};
 use bauv::store;
 use clap::{Args, ValueEnum};
 
@@ -59,51 +54,22 @@ pub struct SimulateArgs {
     estimator: EstimatorArgs,
 }
 
-/// The controller `bauv simulate` closes the loop with.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Controller {
-    /// LQR with integral action to a heading set point.
-    Optimal {
-        /// ψ* \[deg\].
-        setpoint_deg: f64,
-    },
-    /// Inverse controller tracking a sinusoidal heading reference.
-    Inverse {
-        /// d* \[deg\].
-        amplitude_deg: f64,
-        /// ω_r \[rad/s\].
-        omega_r: f64,
-    },
-}
-
-/// What `bauv simulate` runs.
+/// What `bauv simulate` runs, and where its CSV goes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulateRequest {
-    /// The design point.
-    pub design: DesignSpec,
-    /// The controller.
-    pub controller: Controller,
-    /// Simulated time \[s\].
-    pub duration: f64,
-    /// Output points per fin period.
-    pub points_per_period: usize,
+    /// The simulation.
+    pub simulation: Simulation,
     /// Write the CSV here instead of standard output.
     pub csv: Option<PathBuf>,
-    /// Actuator, sensor and plant effects (all off: the paper's loop).
-    pub realism: bauv::robust::Realism,
-    /// Key of the sensor noise and of the disturbance noise phases.
-    pub noise_seed: u64,
-    /// Output feedback: the optimal law on a Kalman estimate from these measurements (`None`:
-    /// on the measured state, the paper's law).
-    pub feedback: Option<bauv::feedback::FeedbackSpec>,
 }
-
-/// Most output points `simulate` writes.
-pub const MAX_SIMULATE_POINTS: f64 = 2e7;
 
 /// `bauv simulate`: the closed loop on the continuous plant, as CSV; with `--csv` a
 /// one-line summary is returned for standard error.
-pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
+pub fn simulate(
+    request: &SimulateRequest,
+    stdout: &mut dyn Write,
+) -> CommandResult<Option<String>> {
+    let req = &request.simulation;
     let spec = &req.design;
     let points = req.duration * spec.freq * req.points_per_period as f64;
     if points.is_nan() || points > MAX_SIMULATE_POINTS {
@@ -166,8 +132,8 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
         ),
         _ => None,
     };
-    let run = SimulatedLoop {
-        req,
+    let run = ClosedLoop {
+        simulation: req,
         point: &point,
         plant: &plant,
         lqg: lqg.as_ref(),
@@ -175,8 +141,9 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
     // Two passes over the same deterministic run, neither holding its points: the first
     // measures it and proves it finite, so that nothing is written for a loop that leaves
     // double range; the second writes the CSV.
-    let (summary, rows) = run.pass(&mut bauv::sim::output::FiniteCheck::default())?;
-    match &req.csv {
+    let (measured, rows) = run.pass(&mut bauv::sim::output::FiniteCheck::default())?;
+    let summary = summary(&measured, &run);
+    match &request.csv {
         Some(path) => {
             store::atomic_file(path, |w| -> CommandResult<()> {
                 let mut csv = text::CsvRows::new(w);
@@ -204,7 +171,7 @@ pub fn simulate(req: &SimulateRequest, stdout: &mut dyn Write) -> CommandResult<
 /// Refuses what a simulated output-feedback loop cannot take: the inverse controller, a
 /// recovery curve (an `analyze` output), and gyro noise without the gyro.
 pub fn check_simulated_feedback(
-    req: &SimulateRequest,
+    req: &Simulation,
     fb: &bauv::feedback::FeedbackSpec,
 ) -> CommandResult<()> {
     use bauv::control::kalman::Measurement;
@@ -226,127 +193,23 @@ pub fn check_simulated_feedback(
     fb.validate().map_err(feedback_error)
 }
 
-/// The loop `bauv simulate` runs, ready to be run again: each pass builds the law afresh,
-/// so every pass is the same run.
-pub struct SimulatedLoop<'a> {
-    req: &'a SimulateRequest,
-    point: &'a bauv::analysis::DesignPoint,
-    plant: &'a HybridPlant,
-    lqg: Option<&'a bauv::control::lqg::LqgDesign>,
-}
-
-/// What a simulation measures: the step of the optimal law or the inverse law's tracking.
-pub enum LoopMeter {
-    Step(bauv::sim::step::StepMeter),
-    Tracking(TrackingMeter),
-}
-
-impl bauv::sim::PointSink for LoopMeter {
-    fn start(&mut self, layout: &bauv::sim::Layout) {
-        match self {
-            LoopMeter::Step(m) => m.start(layout),
-            LoopMeter::Tracking(m) => m.start(layout),
-        }
-    }
-    fn point(&mut self, p: &bauv::sim::Point, samples: &bauv::sim::Samples) {
-        match self {
-            LoopMeter::Step(m) => m.point(p, samples),
-            LoopMeter::Tracking(m) => m.point(p, samples),
-        }
-    }
-}
-
-impl SimulatedLoop<'_> {
-    /// Runs the loop once into `sink` beside the measurement; the one-line summary and the
-    /// number of output points. A point holding inf or NaN fails the run.
-    pub fn pass(&self, sink: &mut dyn bauv::sim::PointSink) -> CommandResult<(String, usize)> {
-        let req = self.req;
-        let (mut law, mut meter): (Box<dyn bauv::sim::Controller>, LoopMeter) =
-            match req.controller {
-                Controller::Optimal { setpoint_deg } => {
-                    let design =
-                        self.point.lqr.as_ref().map_err(|e| {
-                            CommandError::Failed(format!("optimal controller: {e}"))
-                        })?;
-                    let step = StepSpec {
-                        setpoint_deg,
-                        horizon: req.duration,
-                        points_per_period: req.points_per_period,
-                        ..StepSpec::default()
-                    };
-                    let mut ctrl = bauv::robust::RealisticLqr::new(
-                        design.gain,
-                        step.setpoint(),
-                        req.realism.clone(),
-                        req.noise_seed,
-                    );
-                    if let Some(d) = self.lqg {
-                        ctrl = ctrl.with_estimator(&d.kalman, &self.point.model);
-                    }
-                    (Box::new(ctrl), LoopMeter::Step(step.meter(self.plant)))
-                }
-                Controller::Inverse {
-                    amplitude_deg,
-                    omega_r,
-                } => {
-                    let design =
-                        self.point.inverse.as_ref().map_err(|e| {
-                            CommandError::Failed(format!("inverse controller: {e}"))
-                        })?;
-                    let generator = CommandGenerator {
-                        amplitude: amplitude_deg.to_radians(),
-                        omega_r,
-                        ..CommandGenerator::default()
-                    };
-                    let samples = (req.duration / self.point.model.period).ceil() as usize + 1;
-                    let ctrl = InverseController::with_generator(
-                        &self.point.model,
-                        design,
-                        &generator,
-                        samples,
-                    );
-                    let meter = TrackingMeter::new(design.relative_degree);
-                    (Box::new(ctrl), LoopMeter::Tracking(meter))
-                }
-            };
-        let mut finite = bauv::sim::output::FiniteCheck::default();
-        let (layout, samples) = self.plant.simulate_into(
-            law.as_mut(),
-            req.duration,
-            nalgebra::Vector3::zeros(),
-            &mut (sink, &mut (&mut meter, &mut finite)),
-        )?;
-        // No output holds inf or NaN: a loop that leaves double range (an unstable loop run
-        // long enough) is a failed computation.
-        if let Some(t) = finite.first_bad {
-            return Err(CommandError::Failed(format!(
-                "the simulated loop leaves double range at t = {t:.3} s (it diverges); shorten --duration or change the design"
-            )));
-        }
-        let summary = match meter {
-            LoopMeter::Step(m) => {
-                let mut summary = text::step_summary(&m.finish(&samples));
-                if let (Some(d), Some(fb)) = (self.lqg, &req.feedback) {
-                    summary.push_str(&text::estimate_summary(&samples, d, fb));
-                }
-                summary
+/// The one-line summary of a simulation for standard error.
+fn summary(measured: &Measured, run: &ClosedLoop) -> String {
+    match measured {
+        Measured::Step { figures, samples } => {
+            let mut summary = text::step_summary(figures);
+            if let (Some(d), Some(fb)) = (run.lqg, &run.simulation.feedback) {
+                summary.push_str(&text::estimate_summary(samples, d, fb));
             }
-            LoopMeter::Tracking(m) => {
-                let m = m.finish(&samples).ok_or_else(|| {
-                    CommandError::Failed(
-                        "the inverse simulation recorded no tracking output".into(),
-                    )
-                })?;
-                format!(
-                    "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
-                    m.from_sample,
-                    m.sample_error.to_degrees(),
-                    m.heading_error.to_degrees(),
-                    m.max_abs_bias.to_degrees()
-                )
-            }
-        };
-        Ok((summary, layout.points))
+            summary
+        }
+        Measured::Tracking(m) => format!(
+            "inverse: max |y_a − y_r| at samples k ≥ {} {:.2e}°, max |ψ − y_r| {:.3}°, max |β| {:.3}°",
+            m.from_sample,
+            m.sample_error.to_degrees(),
+            m.heading_error.to_degrees(),
+            m.max_abs_bias.to_degrees()
+        ),
     }
 }
 
@@ -356,7 +219,7 @@ pub fn run(a: SimulateArgs, stdout: &mut dyn Write) -> CommandResult<()> {
     let feedback = a
         .estimator
         .spec_on(bauv::control::kalman::NoiseModel::from_realism(&realism))?;
-    let req = SimulateRequest {
+    let simulation = Simulation {
         design: a.design.spec(),
         controller: match a.controller {
             ControllerKind::Optimal => Controller::Optimal {
@@ -371,8 +234,11 @@ pub fn run(a: SimulateArgs, stdout: &mut dyn Write) -> CommandResult<()> {
         points_per_period: a.points_per_period,
         realism,
         noise_seed: a.noise_seed,
-        csv: a.csv,
         feedback,
+    };
+    let req = SimulateRequest {
+        simulation,
+        csv: a.csv,
     };
     if let Some(summary) = simulate(&req, stdout)? {
         note(&summary);

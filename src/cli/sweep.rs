@@ -1,12 +1,13 @@
 //! `bauv sweep`: the design-space sweep, its records as CSV or JSON, its boundary, its shards.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use bauv::control::lqr::LqrWeights;
-use bauv::shard::{Shard, ShardKind};
-use bauv::store;
-use bauv::sweep::{Grid, SweepSettings, SweepSummary};
+use bauv::shard::Shard;
+use bauv::store::{self, RunError};
+use bauv::sweep::records::{MAX_SWEEP_POINTS, Records, write_boundary, write_records};
+use bauv::sweep::{Grid, SweepRun, SweepSettings, SweepSummary};
 use clap::Args;
 
 use super::args::{
@@ -139,9 +140,6 @@ pub struct SweepRequest {
     pub shard: Option<(Shard, PathBuf)>,
 }
 
-/// Most points one `bauv sweep` evaluates.
-pub const MAX_SWEEP_POINTS: usize = 50_000_000;
-
 /// `bauv sweep`: records streamed in grid order; the summary, and the number of boundary
 /// points when asked for.
 pub fn sweep(
@@ -192,11 +190,11 @@ pub fn sweep(
                 reason: "a shard writes its records to --out only; --json, --csv and --boundary are for `bauv merge`".into(),
             });
         }
-        let run = bauv::sweep::SweepRun {
+        let run = SweepRun {
             grid: req.grid.clone(),
             settings: req.settings.clone(),
         };
-        let summary = store::atomic_file(path, |w| -> CommandResult<_> {
+        let summary = store::atomic_file(path, |w| -> Result<_, RunError> {
             write_records(
                 &run,
                 Records::Shard(*shard),
@@ -219,7 +217,7 @@ pub fn sweep(
     }
     let bar = Progress::new(req.progress, req.grid.len() as u64, "points");
     let progress = |done: usize| bar.set(done as u64);
-    let run = bauv::sweep::SweepRun {
+    let run = SweepRun {
         grid: req.grid.clone(),
         settings: req.settings.clone(),
     };
@@ -230,7 +228,7 @@ pub fn sweep(
             } else {
                 Records::Csv
             };
-            store::atomic_file(path, |w| -> CommandResult<_> {
+            store::atomic_file(path, |w| -> Result<_, RunError> {
                 write_records(&run, format, w, progress, &path.display().to_string())
             })?
         }
@@ -246,127 +244,6 @@ pub fn sweep(
         None => None,
     };
     Ok((summary, boundary))
-}
-
-/// Writes the minimum-phase boundary of a sweep as JSON; the number of points.
-pub fn write_boundary(run: &bauv::sweep::SweepRun, path: &Path) -> CommandResult<usize> {
-    let points = bauv::sweep::boundary(&run.grid, &run.settings)?;
-    store::atomic_file(path, |w| -> CommandResult<()> {
-        let io = |e: std::io::Error| CommandError::Store(store::io_error(path)(e));
-        serde_json::to_writer_pretty(&mut *w, &points)
-            .map_err(|e| CommandError::Failed(e.to_string()))?;
-        writeln!(w).map_err(io)
-    })?;
-    Ok(points.len())
-}
-
-/// How a sweep's records are written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Records {
-    /// CSV: the header line, then one row per record.
-    Csv,
-    /// One JSON object `{"grid", "records", "summary"}`.
-    Json,
-    /// A shard file: `{"kind", "request", "shard", "records", "summary"}` with the records of
-    /// the shard's slice, each the same text as in [`Records::Json`].
-    Shard(Shard),
-}
-
-pub fn to_json<T: serde::Serialize + ?Sized>(v: &T) -> CommandResult<String> {
-    serde_json::to_string(v).map_err(|e| CommandError::Failed(e.to_string()))
-}
-
-/// What goes before the first record.
-pub fn records_head(run: &bauv::sweep::SweepRun, format: Records) -> CommandResult<String> {
-    Ok(match format {
-        Records::Csv => format!("{}\n", bauv::sweep::csv_header(&run.settings)),
-        Records::Json => format!("{{\"grid\":{},\"records\":[", to_json(&run.grid)?),
-        Records::Shard(shard) => format!(
-            "{{\"kind\":{},\"request\":{},\"shard\":{},\"records\":[",
-            to_json(&ShardKind::Sweep)?,
-            to_json(run)?,
-            to_json(&shard)?
-        ),
-    })
-}
-
-/// What goes after the last record.
-pub fn records_tail(summary: &SweepSummary, format: Records) -> CommandResult<String> {
-    Ok(match format {
-        Records::Csv => String::new(),
-        Records::Json | Records::Shard(_) => format!("],\"summary\":{}}}\n", to_json(summary)?),
-    })
-}
-
-/// Writes one record's text after `first` or the ones before it.
-pub fn record_text(
-    w: &mut dyn Write,
-    text: &str,
-    csv: bool,
-    first: &mut bool,
-) -> std::io::Result<()> {
-    if !csv && !*first {
-        w.write_all(b",\n")?;
-    }
-    *first = false;
-    w.write_all(text.as_bytes())?;
-    if csv {
-        w.write_all(b"\n")?;
-    }
-    Ok(())
-}
-
-/// The sweep's records (of the whole grid, or of a shard's slice) in `format`.
-pub fn write_records(
-    run: &bauv::sweep::SweepRun,
-    format: Records,
-    w: &mut dyn Write,
-    progress: impl FnMut(usize),
-    target: &str,
-) -> CommandResult<SweepSummary> {
-    let io =
-        |e: std::io::Error| CommandError::Failed(format!("{target}: writing the records: {e}"));
-    let (grid, settings) = (&run.grid, &run.settings);
-    let range = match format {
-        Records::Shard(shard) => {
-            let r = shard.range(grid.len());
-            r.start as usize..r.end as usize
-        }
-        _ => 0..grid.len(),
-    };
-    let csv = format == Records::Csv;
-    w.write_all(records_head(run, format)?.as_bytes())
-        .map_err(io)?;
-    let mut first = true;
-    let summary = bauv::sweep::run_slice(
-        grid,
-        settings,
-        range,
-        |r| {
-            if csv {
-                bauv::sweep::csv_row(&r)
-            } else {
-                serde_json::to_string(&r).unwrap_or_default()
-            }
-        },
-        |text| record_text(w, &text, csv, &mut first),
-        progress,
-    )
-    .map_err(|e| {
-        let bauv::Error::InvalidParameter {
-            ref field,
-            ref reason,
-            ..
-        } = e;
-        if field == "output" {
-            CommandError::Failed(format!("{target}: writing the records: {reason}"))
-        } else {
-            CommandError::Invalid(e)
-        }
-    })?;
-    w.write_all(records_tail(&summary, format)?.as_bytes())
-        .map_err(io)?;
-    Ok(summary)
 }
 
 /// Runs `bauv sweep`.
