@@ -277,7 +277,7 @@ pub fn json_message(e: &serde_json::Error) -> String {
         Some(i) => text[..i].to_string(),
         None => text,
     };
-    crate::study::readable(&text)
+    readable(&text)
 }
 
 /// Reads results stored by [`round_trip`]'s text, as an input file of at most `cap` bytes.
@@ -317,6 +317,27 @@ impl Drop for Registered {
             t.retain(|p| p != &self.0);
         }
     }
+}
+
+/// serde's wording made readable: what an untagged axis accepts, what trailing text is;
+/// control characters escaped.
+pub(crate) fn readable(message: &str) -> String {
+    let message = if message.starts_with("data did not match any variant of untagged enum Axis") {
+        "expected an axis: {\"start\": a, \"stop\": b, \"count\": n} or a list of numbers"
+            .to_string()
+    } else if message.starts_with("trailing characters") {
+        "unexpected text after the JSON value (a file holds one JSON object)".to_string()
+    } else {
+        message.to_string()
+    };
+    crate::error::printable(&message)
+}
+
+/// Writes `bytes` to `path` as they are: a file inside a folder being assembled by
+/// [`atomic_dir`] (its temporary folder, which only this process writes), where the
+/// folder as a whole is what appears atomically.
+pub fn write_plain(path: &Path, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
+    std::fs::write(path, bytes)
 }
 
 /// Why a run that writes its output as it goes (a sweep's records, the merge of a set of

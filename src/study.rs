@@ -12,6 +12,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+pub mod fields;
+
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
@@ -21,6 +23,8 @@ use crate::studies::atlas::AtlasStudy;
 use crate::studies::paper::PaperStudy;
 use crate::studies::robustness::RobustnessStudy;
 use crate::vehicle::Vehicle;
+use fields::check_name;
+pub use fields::{FieldError, MAX_NAME, ModelSpec};
 
 /// A validated study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,18 +37,6 @@ pub struct Study {
     pub model: ModelSpec,
     /// What kind of study this is, with its payload.
     pub kind: StudyKind,
-}
-
-/// The model a study applies to: the paper's unless the file overrides a field.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ModelSpec {
-    /// Vehicle parameters.
-    pub vehicle: Vehicle,
-    /// Fin Fourier vectors.
-    pub fins: FinData,
-    /// LQR weights.
-    pub weights: LqrWeights,
 }
 
 /// The kinds of study, each with its payload.
@@ -67,156 +59,6 @@ impl StudyKind {
             StudyKind::Sweep(_) => "sweep",
             StudyKind::Robustness(_) => "robustness",
         }
-    }
-}
-
-/// A value a study cannot use: the field's path and what is wrong.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{path}: {message}")]
-pub struct FieldError {
-    /// Path of the field, e.g. `cases[3].n_s`.
-    pub path: String,
-    /// What is wrong, with the value.
-    pub message: String,
-}
-
-impl FieldError {
-    /// `path` has `value`, which is wrong because of `reason`.
-    pub fn bad(path: &str, value: impl fmt::Display, reason: &str) -> Self {
-        FieldError {
-            path: path.to_string(),
-            message: crate::error::printable(&format!("invalid value {value}: {reason}")),
-        }
-    }
-
-    /// A library [`crate::Error`] about a field under `prefix`.
-    pub fn from_lib(prefix: &str, e: crate::Error) -> Self {
-        let crate::Error::InvalidParameter {
-            field,
-            value,
-            reason,
-        } = e;
-        let path = if prefix.is_empty() || field.starts_with(prefix) {
-            field
-        } else {
-            format!("{prefix}.{field}")
-        };
-        FieldError {
-            path,
-            message: format!("invalid value {value}: {reason}"),
-        }
-    }
-}
-
-/// Checks a finite number.
-pub(crate) fn finite(path: &str, v: f64) -> Result<(), FieldError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(FieldError::bad(path, v, "must be a finite number"))
-    }
-}
-
-/// Checks a finite, strictly positive number.
-pub(crate) fn positive(path: &str, v: f64) -> Result<(), FieldError> {
-    finite(path, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(FieldError::bad(path, v, "must be positive"))
-    }
-}
-
-/// Checks a whole number ≥ 1.
-pub(crate) fn at_least_one(path: &str, n: u32) -> Result<(), FieldError> {
-    if n == 0 {
-        Err(FieldError::bad(path, 0, "must be a whole number ≥ 1"))
-    } else {
-        Ok(())
-    }
-}
-
-/// Checks that a stored array has the length its grid claims.
-pub(crate) fn length(path: &str, len: usize, expected: usize) -> Result<(), FieldError> {
-    if len == expected {
-        Ok(())
-    } else {
-        Err(FieldError::bad(
-            path,
-            format!("an array of {len}"),
-            &format!("must hold {expected} entries, one per point of its axis"),
-        ))
-    }
-}
-
-/// Checks that a stored map holds `rows` rows of `cols` entries (its two axes).
-pub(crate) fn shape<T>(
-    path: &str,
-    map: &[Vec<T>],
-    rows: usize,
-    cols: usize,
-) -> Result<(), FieldError> {
-    length(path, map.len(), rows)?;
-    for (i, row) in map.iter().enumerate() {
-        length(&format!("{path}[{i}]"), row.len(), cols)?;
-    }
-    Ok(())
-}
-
-/// Checks the curve `(x, y)` of a figure: as many ordinates as abscissae.
-pub(crate) fn curve(path: &str, c: &crate::trace::Curve) -> Result<(), FieldError> {
-    length(&format!("{path}.y"), c.y.len(), c.x.len())
-}
-
-/// Checks the file stems a report derives from names: each is a valid name and none is used
-/// twice or by a file every report has (`results.json`). `owners` are (field path, stem).
-pub(crate) fn distinct_stems(
-    owners: impl IntoIterator<Item = (String, String)>,
-    fixed: &[&str],
-) -> Result<(), FieldError> {
-    let mut seen: Vec<(String, String)> = fixed
-        .iter()
-        .chain(&["results"])
-        .map(|s| (s.to_string(), format!("the report's {s} file")))
-        .collect();
-    for (path, stem) in owners {
-        if let Some((_, owner)) = seen.iter().find(|(s, _)| *s == stem) {
-            return Err(FieldError {
-                path,
-                message: format!(
-                    "its figure file \"{stem}\" would also be written for {owner}; rename one of them"
-                ),
-            });
-        }
-        seen.push((stem, path));
-    }
-    Ok(())
-}
-
-/// Longest name accepted: names become file names.
-pub const MAX_NAME: usize = 64;
-
-/// Checks a name that becomes part of a file name.
-pub(crate) fn check_name(path: &str, name: &str) -> Result<(), FieldError> {
-    let ok = !name.is_empty()
-        && name.len() <= MAX_NAME
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-    if ok {
-        Ok(())
-    } else {
-        let shown: String = name.chars().take(40).collect();
-        let shown = if shown.len() < name.len() {
-            format!("\"{shown}…\" ({} characters)", name.chars().count())
-        } else {
-            format!("\"{shown}\"")
-        };
-        Err(FieldError::bad(
-            path,
-            shown,
-            &format!("must be 1 to {MAX_NAME} letters, digits, '-' or '_'"),
-        ))
     }
 }
 
@@ -350,43 +192,6 @@ impl Study {
     }
 }
 
-impl ModelSpec {
-    /// Checks the vehicle, the fins and the weights.
-    pub fn validate(&self) -> Result<(), FieldError> {
-        let lib = FieldError::from_lib;
-        self.vehicle.validate().map_err(|e| lib("vehicle", e))?;
-        for (name, v) in [
-            ("fins.f_c", &self.fins.f_c),
-            ("fins.f_b", &self.fins.f_b),
-            ("fins.m_c", &self.fins.m_c),
-            ("fins.m_b", &self.fins.m_b),
-        ] {
-            crate::sizing::harmonics(v.len()).map_err(|e| {
-                let mut e = lib("", e);
-                e.path = name.to_string();
-                e
-            })?;
-        }
-        self.vehicle.model().map_err(|e| lib("vehicle", e))?;
-        self.fins.validate().map_err(|e| lib("fins", e))?;
-        self.weights.validate().map_err(|e| lib("weights", e))
-    }
-}
-
-/// serde's wording made readable: what an untagged axis accepts, what trailing text is;
-/// control characters escaped.
-pub(crate) fn readable(message: &str) -> String {
-    let message = if message.starts_with("data did not match any variant of untagged enum Axis") {
-        "expected an axis: {\"start\": a, \"stop\": b, \"count\": n} or a list of numbers"
-            .to_string()
-    } else if message.starts_with("trailing characters") {
-        "unexpected text after the JSON value (a file holds one JSON object)".to_string()
-    } else {
-        message.to_string()
-    };
-    crate::error::printable(&message)
-}
-
 /// A value shown in a message, cut short when long.
 fn shorten(s: &str) -> String {
     if s.chars().count() <= 40 {
@@ -413,7 +218,7 @@ fn deserialize<T: DeserializeOwned>(
             Some(i) => message[..i].to_string(),
             None => message,
         };
-        let message = readable(&message);
+        let message = crate::store::readable(&message);
         StudyError {
             file: file.to_path_buf(),
             position: (inner.line() > 0).then(|| (inner.line(), inner.column())),

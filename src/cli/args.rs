@@ -335,35 +335,32 @@ pub fn shown(s: &str) -> String {
     }
 }
 
+/// A finite number (the library's [`bauv::error::check_finite`]).
 pub fn finite(s: &str) -> Result<f64, String> {
     let v: f64 = s
         .trim()
         .parse()
         .map_err(|_| format!("'{}' is not a number", shown(s)))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("'{}' is not a finite number", shown(s)))
-    }
+    bauv::error::check_finite("", v)
+        .map(|()| v)
+        .map_err(|_| format!("'{}' is not a finite number", shown(s)))
 }
 
+/// A finite positive number (the library's [`bauv::error::check_positive`]).
 pub fn positive(s: &str) -> Result<f64, String> {
     let v = finite(s)?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err(format!("'{}' must be positive", shown(s)))
-    }
+    bauv::error::check_positive("", v)
+        .map(|()| v)
+        .map_err(|_| format!("'{}' must be positive", shown(s)))
 }
 
+/// A whole number from 1 (the library's [`bauv::study::fields::at_least_one`]).
 pub fn whole(s: &str) -> Result<u32, String> {
-    match s.trim().parse::<u32>() {
-        Ok(v) if v >= 1 => Ok(v),
-        _ => Err(format!(
-            "'{}' must be a whole number from 1 to 4294967295",
-            shown(s)
-        )),
-    }
+    let message = || format!("'{}' must be a whole number from 1 to 4294967295", shown(s));
+    let v = s.trim().parse::<u32>().map_err(|_| message())?;
+    bauv::study::fields::at_least_one("", v)
+        .map(|()| v)
+        .map_err(|_| message())
 }
 
 pub fn whole_usize(s: &str) -> Result<usize, String> {

@@ -21,10 +21,10 @@ use nalgebra::{Complex, RowVector3, Vector3};
 use serde::Serialize;
 use thiserror::Error;
 
+use crate::control::Controller;
 use crate::control::reference::CommandGenerator;
 use crate::discretize::DiscreteModel;
 use crate::poly;
-use crate::sim::Controller;
 use crate::transfer::{PulseTransfer, ZeroLocation, leverrier_columns};
 use crate::vehicle::C;
 

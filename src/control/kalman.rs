@@ -202,35 +202,6 @@ pub struct Covariances {
 }
 
 impl NoiseModel {
-    /// The default noise with the sensors and the disturbances of a realism setting: σ_ψ and
-    /// q_ψ from its sensor noise and quantization when either is on, σ_r from its gyro noise
-    /// when on, and σ_Y², σ_N² the mean squares of its current, waves and noise on each axis
-    /// when any is on.
-    pub fn from_realism(realism: &crate::robust::Realism) -> Self {
-        let mut n = NoiseModel::default();
-        if realism.noise_deg > 0.0 || realism.quantization_deg > 0.0 {
-            n.heading_noise_deg = realism.noise_deg;
-            n.quantization_deg = realism.quantization_deg;
-        }
-        if realism.gyro_noise_degps > 0.0 {
-            n.gyro_noise_degps = realism.gyro_noise_degps;
-        }
-        let d = &realism.disturbance;
-        if !d.is_off() {
-            use crate::sim::effects::Axis;
-            let (mut y, mut m) = (d.current_y.powi(2), d.current_n.powi(2));
-            for c in d.components(0) {
-                match c.axis {
-                    Axis::Y => y += 0.5 * c.amplitude.powi(2),
-                    Axis::N => m += 0.5 * c.amplitude.powi(2),
-                }
-            }
-            n.sway_force_n = y.sqrt();
-            n.yaw_moment_nm = m.sqrt();
-        }
-        n
-    }
-
     /// Checks every value finite and non-negative, and V positive definite for `measurement`
     /// (σ_ψ² + q_ψ²/12 > 0; σ_r > 0 with the gyro).
     pub fn validate(&self, measurement: Measurement) -> Result<()> {

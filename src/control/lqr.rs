@@ -10,10 +10,10 @@
 use nalgebra::{Complex, Matrix1, Matrix4, RowVector4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
+use crate::control::Controller;
 use crate::discretize::DiscreteModel;
 use crate::error::{Error, Result, check_finite, check_positive};
 use crate::riccati::{DareFailure, solve_dare};
-use crate::sim::Controller;
 use crate::vehicle::C;
 
 /// Diagonal state weights Q = diag(q) on x_a = (v, r, ψ, x_I) and the bias weight μ.

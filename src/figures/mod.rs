@@ -250,7 +250,7 @@ fn write_svg(
         draw(&root).map_err(|e| err(path)(e.to_string()))?;
         root.present().map_err(|e| err(path)(e.to_string()))?;
     }
-    std::fs::write(path, svg).map_err(|e| err(path)(e.to_string()))
+    crate::store::write_plain(path, svg).map_err(|e| err(path)(e.to_string()))
 }
 
 const FONT: &str = "sans-serif";

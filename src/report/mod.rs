@@ -157,7 +157,7 @@ fn write_page<C: Serialize>(dir: &Path, template: &str, context: &C) -> Result<(
         )
         .map_err(|e| ReportError::Template(format!("{e:?}")))?;
     let path = dir.join("index.html");
-    std::fs::write(&path, html).map_err(store::io_error(&path))?;
+    store::write_plain(&path, html).map_err(store::io_error(&path))?;
     Ok(())
 }
 
@@ -228,7 +228,7 @@ pub fn write_report(results: &Results, out: &Path) -> Result<Written, ReportErro
             }
         };
         let path = dir.join("results.json");
-        std::fs::write(&path, &json).map_err(store::io_error(&path))?;
+        store::write_plain(&path, &json).map_err(store::io_error(&path))?;
         Ok(figures)
     })?;
     Ok(Written {

@@ -31,7 +31,7 @@
 use nalgebra::{RowVector4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
-use crate::control::kalman::{Estimator, KalmanDesign};
+use crate::control::kalman::{Estimator, KalmanDesign, NoiseModel};
 use crate::discretize::DiscreteModel;
 use crate::error::{Error, Result, check_finite};
 use crate::fin::FinData;
@@ -400,5 +400,37 @@ impl Controller for RealisticLqr {
 
     fn setpoint(&self) -> Option<f64> {
         Some(self.setpoint)
+    }
+}
+
+/// The filter's noise model from a realism setting (in the layer that knows both).
+impl NoiseModel {
+    /// The default noise with the sensors and the disturbances of a realism setting: σ_ψ and
+    /// q_ψ from its sensor noise and quantization when either is on, σ_r from its gyro noise
+    /// when on, and σ_Y², σ_N² the mean squares of its current, waves and noise on each axis
+    /// when any is on.
+    pub fn from_realism(realism: &Realism) -> Self {
+        let mut n = NoiseModel::default();
+        if realism.noise_deg > 0.0 || realism.quantization_deg > 0.0 {
+            n.heading_noise_deg = realism.noise_deg;
+            n.quantization_deg = realism.quantization_deg;
+        }
+        if realism.gyro_noise_degps > 0.0 {
+            n.gyro_noise_degps = realism.gyro_noise_degps;
+        }
+        let d = &realism.disturbance;
+        if !d.is_off() {
+            use crate::sim::effects::Axis;
+            let (mut y, mut m) = (d.current_y.powi(2), d.current_n.powi(2));
+            for c in d.components(0) {
+                match c.axis {
+                    Axis::Y => y += 0.5 * c.amplitude.powi(2),
+                    Axis::N => m += 0.5 * c.amplitude.powi(2),
+                }
+            }
+            n.sway_force_n = y.sqrt();
+            n.yaw_moment_nm = m.sqrt();
+        }
+        n
     }
 }

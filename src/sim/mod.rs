@@ -16,6 +16,7 @@
 
 pub mod affine;
 pub mod effects;
+pub mod heading;
 pub mod output;
 pub mod step;
 
@@ -24,34 +25,13 @@ use std::f64::consts::PI;
 use nalgebra::{DVector, Matrix3, RowVector3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
+pub use crate::control::Controller;
 use crate::discretize::ForcedStep;
 use crate::error::{Error, Result, check_positive};
 use crate::fin::{FinData, PairCoefficients, basis};
 use crate::sim::effects::{Disturbance, EffectStep};
 pub use crate::sim::output::{Layout, Point, PointSink};
 use crate::vehicle::YawModel;
-
-/// A sampled controller: picks β_k from the state at sample k.
-pub trait Controller {
-    /// Bias angle β_k \[rad\] from x\[k\]; called once per sample, in order.
-    fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64;
-    /// The modified output row C_a of a tracking controller.
-    fn modified_output(&self) -> Option<RowVector3<f64>> {
-        None
-    }
-    /// The reference y_r\[k\] of a tracking controller \[rad\].
-    fn reference(&self, _k: usize) -> Option<f64> {
-        None
-    }
-    /// The heading set point of a regulator \[rad\].
-    fn setpoint(&self) -> Option<f64> {
-        None
-    }
-    /// The state estimate the last [`Controller::bias`] acted on (output-feedback laws).
-    fn estimate(&self) -> Option<Vector3<f64>> {
-        None
-    }
-}
 
 /// A fixed bias sequence (open loop); the last value is held.
 #[derive(Debug, Clone)]

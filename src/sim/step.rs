@@ -25,7 +25,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, check_finite, check_positive};
-use crate::sim::affine::{HeadingRows, SteadyState};
+use crate::sim::heading::{HeadingRows, SteadyState};
 use crate::sim::{Controller, HybridPlant, Layout, Point, PointSink, Samples, TimeResponse};
 
 /// Default settling band, a fraction of |ψ*| (±2 %).

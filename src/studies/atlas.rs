@@ -12,7 +12,7 @@ use crate::analysis::{Cx, analyze_model};
 use crate::discretize::PeriodMap;
 use crate::reachability;
 use crate::sim::step::StepSpec;
-use crate::study::{FieldError, ModelSpec, at_least_one, finite, positive};
+use crate::study::fields::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::sweep::{self, BoundaryPoint, Grid, SweepSettings, SweepSummary};
 
 /// Most values per map axis.
@@ -798,7 +798,7 @@ impl AtlasResults {
     /// axes within the study limits, every map over (f, d_cg) of the axes' shape, every
     /// trajectory and the trade-off with one entry per swept value, each n_s map once.
     pub fn validate(&self) -> Result<(), FieldError> {
-        use crate::study::{check_name, length, shape};
+        use crate::study::fields::{check_name, length, shape};
         check_name("name", &self.name)?;
         let (nf, nd) = (self.freq.len(), self.d_cg.len());
         for (path, n) in [("freq", nf), ("d_cg", nd)] {

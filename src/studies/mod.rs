@@ -29,7 +29,7 @@ impl Results {
     /// `bauv redraw`) as a study file is checked: every name that becomes a file name, array
     /// shapes against the grids they claim, sizes within the study limits. The error names
     /// the field path (`cases[0].spec.name`).
-    pub fn validate(&self) -> Result<(), crate::study::FieldError> {
+    pub fn validate(&self) -> Result<(), crate::study::fields::FieldError> {
         match self {
             Results::Paper(r) => r.validate(),
             Results::Sweep(r) => r.validate(),

@@ -20,7 +20,7 @@ use crate::robust::stats::{Proportion, Quantiles};
 use crate::robust::{Realism, RealisticLqr, RobustRequest, Uncertainty};
 use crate::sim::HybridPlant;
 use crate::sim::step::{StepFigures, StepSpec};
-use crate::study::ModelSpec;
+use crate::study::fields::ModelSpec;
 use crate::trace::{Curve, decimate};
 
 use super::paper::{CaseSpec, ControllerKind};

@@ -19,7 +19,7 @@ use crate::margins::{self, FrequencyResponse, LoopTransfer, Margins};
 use crate::metrics::{self, TrackingMetrics};
 use crate::sim::step::{self, StepFigures, StepSpec};
 use crate::sim::{HybridPlant, TimeResponse};
-use crate::study::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
+use crate::study::fields::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
 use crate::trace::Trace;
 use crate::tune::{self, TuneOutcome};
 use crate::vehicle::Vehicle;
@@ -512,7 +512,7 @@ pub fn check_robust_outcome(p: &str, r: &tune::RobustTuneOutcome) -> Result<(), 
 /// Checks a stored trace read back from a file: each curve drawable, one sampled heading per
 /// sample time.
 pub fn check_trace(p: &str, t: &Trace) -> Result<(), FieldError> {
-    use crate::study::curve;
+    use crate::study::fields::curve;
     for (name, c) in [
         ("heading_deg", &t.heading_deg),
         ("bias_deg", &t.bias_deg),
@@ -523,7 +523,7 @@ pub fn check_trace(p: &str, t: &Trace) -> Result<(), FieldError> {
     ] {
         curve(&format!("{p}.{name}"), c)?;
     }
-    crate::study::length(
+    crate::study::fields::length(
         &format!("{p}.sample_heading_deg"),
         t.sample_heading_deg.len(),
         t.sample_t.len(),
@@ -589,7 +589,7 @@ fn figure_stems<'a>(
             owners.push((format!("tune[{i}]{spec}.name"), stem));
         }
     }
-    crate::study::distinct_stems(owners, &[FIN_FORCING_STEM])
+    crate::study::fields::distinct_stems(owners, &[FIN_FORCING_STEM])
 }
 
 impl PaperResults {
@@ -625,7 +625,7 @@ impl PaperResults {
                         ("sway_error_mps", &l.sway_error_mps),
                     ] {
                         if let Some(k) = curve {
-                            crate::study::length(
+                            crate::study::fields::length(
                                 &format!("{p}.loops[{j}].{name}.y"),
                                 k.y.len(),
                                 k.x.len(),
@@ -675,10 +675,10 @@ impl PaperResults {
             ("pair_force", &f.pair_force),
             ("pair_moment", &f.pair_moment),
         ] {
-            crate::study::shape(&format!("fin_forcing.{name}"), rows, k, m)?;
+            crate::study::fields::shape(&format!("fin_forcing.{name}"), rows, k, m)?;
         }
-        crate::study::length("fin_forcing.mean_fin_force", f.mean_fin_force.len(), k)?;
-        crate::study::length("fin_forcing.mean_fin_moment", f.mean_fin_moment.len(), k)?;
+        crate::study::fields::length("fin_forcing.mean_fin_force", f.mean_fin_force.len(), k)?;
+        crate::study::fields::length("fin_forcing.mean_fin_moment", f.mean_fin_moment.len(), k)?;
         Ok(())
     }
 }

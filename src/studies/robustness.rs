@@ -14,7 +14,7 @@ use crate::robust::montecarlo::{Figure, RobustSummary, SearchSettings, Spec};
 use crate::robust::step::{StepRecord, StepSettings};
 use crate::robust::{Evaluator, Realism, RobustRequest, Uncertainty};
 use crate::studies::atlas::Axis;
-use crate::study::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
+use crate::study::fields::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
 use crate::trace::Trace;
 use crate::tune::{Objective, RobustTuneOutcome, RobustTuning, TuneSettings, TuneSpecs};
 
@@ -595,7 +595,7 @@ impl RobustnessResults {
     /// or of [`CDF_POINTS`] values, each fan trace's heading one value per time, and the
     /// robust atlas's maps of its axes' shape.
     pub fn validate(&self) -> Result<(), FieldError> {
-        use crate::study::{length, shape};
+        use crate::study::fields::{length, shape};
         check_name("name", &self.name)?;
         if self.points.len() > MAX_POINTS {
             return Err(FieldError::bad(
