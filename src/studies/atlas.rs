@@ -12,6 +12,7 @@ use crate::analysis::{Cx, analyze_model};
 use crate::discretize::PeriodMap;
 use crate::reachability;
 use crate::sim::step::StepSpec;
+pub use crate::study::fields::Axis;
 use crate::study::fields::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::sweep::{self, BoundaryPoint, Grid, SweepSettings, SweepSummary};
 
@@ -39,39 +40,6 @@ pub struct AtlasStudy {
 
 fn default_setpoint_deg() -> f64 {
     15.0
-}
-
-/// An axis of a sweep: evenly spaced `{"start", "stop", "count"}` (inclusive) or a list.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged, deny_unknown_fields)]
-pub enum Axis {
-    /// Evenly spaced values, both ends included.
-    Range {
-        /// First value.
-        start: f64,
-        /// Last value.
-        stop: f64,
-        /// Number of values (≥ 1).
-        count: usize,
-    },
-    /// Explicit values.
-    List(Vec<f64>),
-}
-
-impl Axis {
-    /// The values.
-    pub fn values(&self) -> Vec<f64> {
-        match self {
-            Axis::List(v) => v.clone(),
-            Axis::Range { start, stop, count } => match *count {
-                0 => Vec::new(),
-                1 => vec![*start],
-                n => (0..n)
-                    .map(|i| start + (stop - start) * i as f64 / (n - 1) as f64)
-                    .collect(),
-            },
-        }
-    }
 }
 
 /// The design-space atlas: where the zeros leave the unit disk and what that costs.

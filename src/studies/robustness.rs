@@ -13,7 +13,7 @@ use crate::robust::atlas::{RobustAtlas, robust_atlas};
 use crate::robust::montecarlo::{Figure, RobustSummary, SearchSettings, Spec};
 use crate::robust::step::{StepRecord, StepSettings};
 use crate::robust::{Evaluator, Realism, RobustRequest, Uncertainty};
-use crate::studies::atlas::Axis;
+use crate::study::fields::Axis;
 use crate::study::fields::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
 use crate::trace::Trace;
 use crate::tune::{Objective, RobustTuneOutcome, RobustTuning, TuneSettings, TuneSpecs};

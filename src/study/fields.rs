@@ -1,6 +1,7 @@
-//! What every study file shares: the model it applies to ([`ModelSpec`]), the error of a
-//! field ([`FieldError`]), and the one set of field validators, used by study files, by
-//! stored results read back and by the payloads of every kind.
+//! What every study file shares: the model it applies to ([`ModelSpec`]), the axes of its
+//! grids ([`Axis`]), the error of a field ([`FieldError`]), and the one set of field
+//! validators, used by study files, by stored results read back and by the payloads of every
+//! kind.
 
 use std::fmt;
 
@@ -192,5 +193,38 @@ pub(crate) fn check_name(path: &str, name: &str) -> Result<(), FieldError> {
             shown,
             &format!("must be 1 to {MAX_NAME} letters, digits, '-' or '_'"),
         ))
+    }
+}
+
+/// An axis of a sweep: evenly spaced `{"start", "stop", "count"}` (inclusive) or a list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, deny_unknown_fields)]
+pub enum Axis {
+    /// Evenly spaced values, both ends included.
+    Range {
+        /// First value.
+        start: f64,
+        /// Last value.
+        stop: f64,
+        /// Number of values (≥ 1).
+        count: usize,
+    },
+    /// Explicit values.
+    List(Vec<f64>),
+}
+
+impl Axis {
+    /// The values.
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            Axis::List(v) => v.clone(),
+            Axis::Range { start, stop, count } => match *count {
+                0 => Vec::new(),
+                1 => vec![*start],
+                n => (0..n)
+                    .map(|i| start + (stop - start) * i as f64 / (n - 1) as f64)
+                    .collect(),
+            },
+        }
     }
 }
