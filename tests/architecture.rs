@@ -283,6 +283,13 @@ fn the_layers_hold() {
     let binary = |m: &str| m == "main" || m == "cli" || m.starts_with("cli/");
     let refs = references(&files);
     let mut wrong = Vec::new();
+    for (a, b) in &exceptions {
+        if !refs.get(a).is_some_and(|u| u.contains(b)) {
+            wrong.push(format!(
+                "the exception {a} → {b} no longer occurs; remove it"
+            ));
+        }
+    }
     for (module, uses) in &refs {
         if module == "lib" {
             continue;
