@@ -6,8 +6,10 @@
 
 use thiserror::Error;
 
-/// Bad input to the library: a parameter out of range, a shape mismatch.
+/// Bad input to the library: a parameter out of range, a shape mismatch. Match it through
+/// [`Error::field`], [`Error::value`] and [`Error::reason`]: more failure families may come.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum Error {
     /// A named parameter has a value the model cannot use.
     #[error("invalid value {value} for `{field}`: {reason}")]
@@ -50,6 +52,27 @@ impl Error {
 }
 
 impl Error {
+    /// The path of the parameter at fault, e.g. `vehicle.mass`.
+    pub fn field(&self) -> &str {
+        match self {
+            Error::InvalidParameter { field, .. } => field,
+        }
+    }
+
+    /// The offending value, formatted for people.
+    pub fn value(&self) -> &str {
+        match self {
+            Error::InvalidParameter { value, .. } => value,
+        }
+    }
+
+    /// Why the value is rejected.
+    pub fn reason(&self) -> &str {
+        match self {
+            Error::InvalidParameter { reason, .. } => reason,
+        }
+    }
+
     /// The same error with its field inside `prefix` (`noise.sway_force_n` within
     /// `feedback` is `feedback.noise.sway_force_n`).
     pub fn within(self, prefix: &str) -> Self {

@@ -390,10 +390,8 @@ pub fn weights4(s: &str) -> Result<Weights4, String> {
 
 /// One grid axis (`start:stop:count` or a list) of `option`; frequencies must be positive.
 pub fn axis(option: &str, text: &str) -> Result<Vec<f64>, CommandError> {
-    let v = bauv::sweep::parse_values(option, text).map_err(|e| {
-        let bauv::Error::InvalidParameter { reason, .. } = e;
-        bad(option, text, reason)
-    })?;
+    let v = bauv::sweep::parse_values(option, text)
+        .map_err(|e| bad(option, text, e.reason().to_string()))?;
     if v.iter().any(|x| !x.is_finite()) {
         return Err(bad(
             option,
@@ -421,10 +419,8 @@ pub fn uncertainty(
         ("normal", Distribution::Normal, normal),
     ] {
         if let Some(text) = text {
-            u.push_list(dist, text).map_err(|e| {
-                let bauv::Error::InvalidParameter { field, reason, .. } = e;
-                bad(option, text, format!("{field}: {reason}"))
-            })?;
+            u.push_list(dist, text)
+                .map_err(|e| bad(option, text, format!("{}: {}", e.field(), e.reason())))?;
         }
     }
     Ok(u)

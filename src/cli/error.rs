@@ -114,11 +114,10 @@ impl CommandError {
 
     /// A library error about `field`, named as the command-line option `option`.
     pub fn option(option: &str, e: bauv::Error) -> Self {
-        let bauv::Error::InvalidParameter { value, reason, .. } = e;
         CommandError::Option {
             option: option.to_string(),
-            value,
-            reason,
+            value: e.value().to_string(),
+            reason: e.reason().to_string(),
         }
     }
 }
@@ -128,8 +127,8 @@ pub type CommandResult<T> = std::result::Result<T, CommandError>;
 
 /// A library error about a design point, named as the command-line option that set it.
 pub fn design_error(e: bauv::Error) -> CommandError {
-    let bauv::Error::InvalidParameter { ref field, .. } = e;
-    let option = match field.as_str() {
+    let field = e.field();
+    let option = match field {
         "freq" => "freq",
         "d_cg" => "dcg",
         "n_s" => "ns",
@@ -143,7 +142,7 @@ pub fn design_error(e: bauv::Error) -> CommandError {
 
 /// An error of a request's `feedback` block as the estimator option that was given.
 pub fn feedback_error(e: bauv::Error) -> CommandError {
-    let bauv::Error::InvalidParameter { ref field, .. } = e;
+    let field = e.field();
     let f = field.strip_prefix("feedback.").unwrap_or(field);
     CommandError::option(feedback_option(f.strip_prefix("noise.").unwrap_or(f)), e)
 }
@@ -205,7 +204,7 @@ pub fn realism_option_in(field: &str, realism: &bauv::robust::Realism) -> Option
 /// A realism error as the option that was given.
 pub fn realism_error(realism: &bauv::robust::Realism) -> impl Fn(bauv::Error) -> CommandError + '_ {
     move |e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field();
         match realism_option_in(field, realism) {
             Some(option) => CommandError::option(option, e),
             None => CommandError::Invalid(e),
@@ -258,11 +257,10 @@ pub fn robust_option(field: &str) -> Option<&'static str> {
 
 pub fn robust_error(realism: &bauv::robust::Realism) -> impl Fn(bauv::Error) -> CommandError + '_ {
     move |e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field();
         if field == "design" {
             // No nominal design: a computation without an answer, as in `bauv simulate`.
-            let bauv::Error::InvalidParameter { value, reason, .. } = e;
-            return CommandError::Failed(format!("{value}: {reason}"));
+            return CommandError::Failed(format!("{}: {}", e.value(), e.reason()));
         }
         if field.starts_with("feedback.") {
             return feedback_error(e);

@@ -121,8 +121,8 @@ pub fn atlas_text(a: &bauv::robust::atlas::RobustAtlas, json: bool) -> CommandRe
 /// returned for standard error.
 pub fn robust_atlas(req: &AtlasCommand, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
     let atlas_error = |e: bauv::Error| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
-        match field.as_str() {
+        let field = e.field();
+        match field {
             "atlas" => CommandError::option("samples", e),
             other => match robust_option(other) {
                 Some(option) => CommandError::option(option, e),

@@ -88,7 +88,7 @@ pub fn simulate(
     }
     bauv::discretize::check_design(spec.freq, spec.n_s, spec.d_cg).map_err(design_error)?;
     bauv::sizing::step(spec.freq, spec.n_s, req.duration, req.points_per_period).map_err(|e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field();
         let option = if field == "n_s" { "ns" } else { "duration" };
         CommandError::option(option, e)
     })?;

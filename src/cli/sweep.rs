@@ -153,8 +153,8 @@ pub fn sweep(
         .validate()
         .map_err(|e| CommandError::option("q", e))?;
     req.settings.step.validate("").map_err(|e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
-        let o = match field.as_str() {
+        let field = e.field();
+        let o = match field {
             "horizon" => "duration",
             "setpoint_deg" => "setpoint-deg",
             other => other,
@@ -167,7 +167,7 @@ pub fn sweep(
     let fmax = req.grid.freq.iter().copied().fold(0.0, f64::max);
     for &n in &req.grid.n_s {
         bauv::sizing::step(fmax, n, step.horizon, step.points_per_period).map_err(|e| {
-            let bauv::Error::InvalidParameter { ref field, .. } = e;
+            let field = e.field();
             let o = if field == "n_s" { "ns" } else { "duration" };
             CommandError::option(o, e)
         })?;

@@ -360,7 +360,7 @@ pub fn horizon_error(
 /// outcome is printed.
 pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<String>> {
     let option = |e: bauv::Error| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field();
         if field == "specs" {
             return CommandError::Option {
                 option: "settle-s".into(),
@@ -381,7 +381,7 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
         req.settings.points_per_period,
     )
     .map_err(|e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field();
         if field == "n_s" {
             return CommandError::option("ns", e);
         }
@@ -410,7 +410,7 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
     });
     if let Some(robust) = &robust {
         let robust_error = |e: bauv::Error| {
-            let bauv::Error::InvalidParameter { ref field, .. } = e;
+            let field = e.field();
             let realism = field
                 .trim_start_matches("robust.")
                 .trim_start_matches("realism.");
@@ -456,7 +456,7 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
     }
     let outcome = bauv::tune::tune_with(&point, &req.specs, &req.settings, req.feedback.as_ref())
         .map_err(|e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field();
         if field.starts_with("feedback.") {
             feedback_error(e)
         } else {
