@@ -277,7 +277,7 @@ pub fn json_message(e: &serde_json::Error) -> String {
         Some(i) => text[..i].to_string(),
         None => text,
     };
-    crate::study::readable(&text)
+    readable(&text)
 }
 
 /// Reads results stored by [`round_trip`]'s text, as an input file of at most `cap` bytes.
@@ -319,8 +319,57 @@ impl Drop for Registered {
     }
 }
 
+/// serde's wording made readable: what an untagged axis accepts, what trailing text is;
+/// control characters escaped.
+pub(crate) fn readable(message: &str) -> String {
+    let message = if message.starts_with("data did not match any variant of untagged enum Axis") {
+        "expected an axis: {\"start\": a, \"stop\": b, \"count\": n} or a list of numbers"
+            .to_string()
+    } else if message.starts_with("trailing characters") {
+        "unexpected text after the JSON value (a file holds one JSON object)".to_string()
+    } else {
+        message.to_string()
+    };
+    crate::error::printable(&message)
+}
+
+/// Writes `bytes` to `path` as they are: a file inside a folder being assembled by
+/// [`atomic_dir`] (its temporary folder, which only this process writes), where the
+/// folder as a whole is what appears atomically.
+pub fn write_plain(path: &Path, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
+    std::fs::write(path, bytes)
+}
+
+/// Why a run that writes its output as it goes (a sweep's records, the merge of a set of
+/// shard files, a simulation's points) did not complete.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// Bad input to the library.
+    #[error(transparent)]
+    Invalid(#[from] crate::Error),
+    /// Reading an input or writing an output file failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// Writing to the caller's writer (standard output) failed.
+    #[error("writing to standard output: {0}")]
+    Stdout(std::io::Error),
+    /// Shard files that are not one whole run.
+    #[error("{path}: {reason}")]
+    Shards {
+        /// The offending file (or the set, for a missing shard).
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The computation has no answer for this input, or writing a record failed.
+    #[error("{0}")]
+    Failed(String),
+}
+
 /// Removes every temporary output of this process (what a SIGINT or SIGTERM handler
-/// calls before exiting).
+/// calls before exiting; the `bauv` binary installs one, a library caller keeps its own
+/// handling).
 pub fn remove_temporaries() {
     let paths = TEMPORARIES.lock().map(|t| t.clone()).unwrap_or_default();
     for p in paths {
@@ -330,19 +379,6 @@ pub fn remove_temporaries() {
             let _ = std::fs::remove_file(&p);
         }
     }
-}
-
-/// Installs a handler for SIGINT, SIGTERM and SIGHUP that removes this process's temporary
-/// outputs and exits with status 130. For binaries; a library caller keeps its own handling.
-pub fn clean_up_on_signal() {
-    let _ = ctrlc::set_handler(|| {
-        // Standard error stays locked until the exit: the main thread, whose temporary
-        // files vanish under it, cannot print a spurious error about them.
-        let quiet = std::io::stderr().lock();
-        remove_temporaries();
-        std::mem::forget(quiet);
-        std::process::exit(130);
-    });
 }
 
 /// Whether a process with this id is running (Linux: /proc); elsewhere assume it is.

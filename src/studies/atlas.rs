@@ -12,7 +12,8 @@ use crate::analysis::{Cx, analyze_model};
 use crate::discretize::PeriodMap;
 use crate::reachability;
 use crate::sim::step::StepSpec;
-use crate::study::{FieldError, ModelSpec, at_least_one, finite, positive};
+pub use crate::study::fields::Axis;
+use crate::study::fields::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::sweep::{self, BoundaryPoint, Grid, SweepSettings, SweepSummary};
 
 /// Most values per map axis.
@@ -39,39 +40,6 @@ pub struct AtlasStudy {
 
 fn default_setpoint_deg() -> f64 {
     15.0
-}
-
-/// An axis of a sweep: evenly spaced `{"start", "stop", "count"}` (inclusive) or a list.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged, deny_unknown_fields)]
-pub enum Axis {
-    /// Evenly spaced values, both ends included.
-    Range {
-        /// First value.
-        start: f64,
-        /// Last value.
-        stop: f64,
-        /// Number of values (≥ 1).
-        count: usize,
-    },
-    /// Explicit values.
-    List(Vec<f64>),
-}
-
-impl Axis {
-    /// The values.
-    pub fn values(&self) -> Vec<f64> {
-        match self {
-            Axis::List(v) => v.clone(),
-            Axis::Range { start, stop, count } => match *count {
-                0 => Vec::new(),
-                1 => vec![*start],
-                n => (0..n)
-                    .map(|i| start + (stop - start) * i as f64 / (n - 1) as f64)
-                    .collect(),
-            },
-        }
-    }
 }
 
 /// The design-space atlas: where the zeros leave the unit disk and what that costs.
@@ -798,7 +766,7 @@ impl AtlasResults {
     /// axes within the study limits, every map over (f, d_cg) of the axes' shape, every
     /// trajectory and the trade-off with one entry per swept value, each n_s map once.
     pub fn validate(&self) -> Result<(), FieldError> {
-        use crate::study::{check_name, length, shape};
+        use crate::study::fields::{check_name, length, shape};
         check_name("name", &self.name)?;
         let (nf, nd) = (self.freq.len(), self.d_cg.len());
         for (path, n) in [("freq", nf), ("d_cg", nd)] {
