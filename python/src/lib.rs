@@ -59,7 +59,7 @@ fn failed(e: impl std::fmt::Display) -> Fail {
 
 /// A library error about a field, named as the command-line option `option`.
 fn option(option: &str, e: bauv::Error) -> Fail {
-    let bauv::Error::InvalidParameter { value, reason, .. } = e;
+    let (value, reason) = (e.value().to_owned(), e.reason().to_owned());
     bad(option, &value, &reason)
 }
 
@@ -70,8 +70,9 @@ fn bad(option: &str, value: &str, reason: &str) -> Fail {
 
 /// A library error about a design point, named as the option that set it.
 fn design_error(e: bauv::Error) -> Fail {
-    let bauv::Error::InvalidParameter { ref field, .. } = e;
-    let name = match field.as_str() {
+    let field = e.field().to_owned();
+    let field = field.as_str();
+    let name = match field {
         "freq" => "freq",
         "d_cg" => "dcg",
         "n_s" => "ns",
@@ -96,7 +97,8 @@ fn feedback_option(field: &str) -> &'static str {
 }
 
 fn feedback_error(e: bauv::Error) -> Fail {
-    let bauv::Error::InvalidParameter { ref field, .. } = e;
+    let field = e.field().to_owned();
+    let field = field.as_str();
     let f = field.strip_prefix("feedback.").unwrap_or(field);
     let name = feedback_option(f.strip_prefix("noise.").unwrap_or(f));
     option(name, e)
@@ -118,7 +120,8 @@ fn realism_option(field: &str) -> Option<&'static str> {
 }
 
 fn realism_error(e: bauv::Error) -> Fail {
-    let bauv::Error::InvalidParameter { ref field, .. } = e;
+    let field = e.field().to_owned();
+    let field = field.as_str();
     match realism_option(field) {
         Some(name) => option(name, e),
         None => e.into(),
@@ -644,7 +647,8 @@ fn run_simulation(
     }
     bauv::discretize::check_design(spec.freq, spec.n_s, spec.d_cg).map_err(design_error)?;
     bauv::sizing::step(spec.freq, spec.n_s, duration, points_per_period).map_err(|e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field().to_owned();
+        let field = field.as_str();
         option(if field == "n_s" { "ns" } else { "duration" }, e)
     })?;
     let point = spec.analyze().map_err(design_error)?;
@@ -783,7 +787,7 @@ fn axis(name: &str, a: &Axis) -> Out<Vec<f64>> {
     let (v, text) = match a {
         Axis::Text(text) => (
             bauv::sweep::parse_values(name, text).map_err(|e| {
-                let bauv::Error::InvalidParameter { reason, .. } = e;
+                let reason = e.reason().to_owned();
                 bad(name, &format!("'{text}'"), &reason)
             })?,
             text.clone(),
@@ -859,8 +863,9 @@ fn sweep_rows(grid: &Grid, settings: &SweepSettings) -> Out<Vec<String>> {
     grid.validate()?;
     settings.weights.validate().map_err(|e| option("q", e))?;
     settings.step.validate("").map_err(|e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
-        let o = match field.as_str() {
+        let field = e.field().to_owned();
+        let field = field.as_str();
+        let o = match field {
             "horizon" => "duration",
             "setpoint_deg" => "setpoint-deg",
             other => other,
@@ -873,7 +878,8 @@ fn sweep_rows(grid: &Grid, settings: &SweepSettings) -> Out<Vec<String>> {
     let fmax = grid.freq.iter().copied().fold(0.0, f64::max);
     for &n in &grid.n_s {
         bauv::sizing::step(fmax, n, step.horizon, step.points_per_period).map_err(|e| {
-            let bauv::Error::InvalidParameter { ref field, .. } = e;
+            let field = e.field().to_owned();
+            let field = field.as_str();
             option(if field == "n_s" { "ns" } else { "duration" }, e)
         })?;
     }
@@ -1016,9 +1022,10 @@ fn robust_option(field: &str) -> Option<&'static str> {
 }
 
 fn robust_error(e: bauv::Error) -> Fail {
-    let bauv::Error::InvalidParameter { ref field, .. } = e;
+    let field = e.field().to_owned();
+    let field = field.as_str();
     if field == "design" {
-        let bauv::Error::InvalidParameter { value, reason, .. } = e;
+        let (value, reason) = (e.value().to_owned(), e.reason().to_owned());
         return Fail::Failed(format!("{value}: {reason}"));
     }
     if field.starts_with("feedback.") {
@@ -1060,7 +1067,7 @@ fn robust_request(
     ] {
         if let Some(text) = text {
             uncertainty.push_list(dist, text).map_err(|e| {
-                let bauv::Error::InvalidParameter { field, reason, .. } = e;
+                let (field, reason) = (e.field().to_owned(), e.reason().to_owned());
                 quoted(name, text, &format!("{field}: {reason}"))
             })?;
         }
@@ -1195,7 +1202,8 @@ fn horizon_error(
 fn run_tune(args: &TuneArgs, feedback: Option<&FeedbackSpec>) -> Out<serde_json::Value> {
     use bauv::tune::{Family, TuneSettings, TuneSpecs};
     let tune_option = |e: bauv::Error| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field().to_owned();
+        let field = field.as_str();
         if field == "specs" {
             return bad(
                 "settle-s",
@@ -1249,7 +1257,8 @@ fn run_tune(args: &TuneArgs, feedback: Option<&FeedbackSpec>) -> Out<serde_json:
         settings.points_per_period,
     )
     .map_err(|e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field().to_owned();
+        let field = field.as_str();
         if field == "n_s" {
             return option("ns", e);
         }
@@ -1273,7 +1282,8 @@ fn run_tune(args: &TuneArgs, feedback: Option<&FeedbackSpec>) -> Out<serde_json:
         fb.validate_for("a tuning").map_err(feedback_error)?;
     }
     let outcome = bauv::tune::tune_with(&point, &specs, &settings, feedback).map_err(|e| {
-        let bauv::Error::InvalidParameter { ref field, .. } = e;
+        let field = e.field().to_owned();
+        let field = field.as_str();
         if field.starts_with("feedback.") {
             feedback_error(e)
         } else {
