@@ -21,7 +21,7 @@ fn analyze_json_has_the_documented_fields() {
     assert_eq!(j["discrete"]["a"][0].as_array().unwrap().len(), 3);
     assert_eq!(j["discrete"]["b"].as_array().unwrap().len(), 3);
     assert_eq!(j["discrete"]["d"].as_array().unwrap().len(), 3);
-    assert_eq!(j["format_version"], serde_json::json!("1"));
+    assert_eq!(j["format_version"], serde_json::json!("2"));
     assert_eq!(j["c"], serde_json::json!([0.0, 0.0, 1.0]));
     assert_eq!(j["output_feedthrough"], serde_json::json!(0.0));
     assert_eq!(

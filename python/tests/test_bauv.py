@@ -130,7 +130,7 @@ def test_analyze_with_an_estimator_equals_the_command_line_json():
 
 def test_analyze_shapes_and_paper_values():
     r = bauv.analyze()
-    assert r["format_version"] == "1"
+    assert r["format_version"] == "2"
     assert r["coefficient_order"] == "descending powers of z"
     assert r["sample_period_s"] == 0.5
     assert r["discrete"]["a"].shape == (3, 3)

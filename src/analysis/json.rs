@@ -12,7 +12,7 @@ pub const STABILIZABILITY_WITHIN: f64 = 0.05;
 
 /// The `format_version` of the `analyze --json` object; it changes when a member is renamed,
 /// removed or changes meaning (not when one is added).
-pub const ANALYZE_FORMAT_VERSION: &str = "1";
+pub const ANALYZE_FORMAT_VERSION: &str = "2";
 
 /// The `coefficient_order` of `numerator` and `denominator` in `analyze --json`.
 pub const COEFFICIENT_ORDER: &str = "descending powers of z";
