@@ -124,6 +124,23 @@ fn redraw_names_the_field_of_a_tampered_shape() {
     std::fs::write(rep.join("results.json"), "{\"kind\": \"paper\",").unwrap();
     let o = bauv(&["redraw", s(&rep)]);
     refused(&o, 2, "results.json:1:");
+    // Results of another format version, or of none, are refused by name.
+    std::fs::write(
+        rep.join("results.json"),
+        "{\"format_version\": \"0\", \"kind\": \"paper\"}",
+    )
+    .unwrap();
+    let o = bauv(&["redraw", s(&rep)]);
+    refused(&o, 2, "results.json: format_version");
+    assert!(
+        stderr(&o).contains("\"0\" is not a results format"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(rep.join("results.json"), "{\"kind\": \"paper\"}").unwrap();
+    let o = bauv(&["redraw", s(&rep)]);
+    refused(&o, 2, "results.json: format_version");
+    assert!(stderr(&o).contains("earlier bauv"), "{}", stderr(&o));
 }
 
 #[test]

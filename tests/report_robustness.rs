@@ -75,7 +75,8 @@ fn the_report_draws_every_figure_and_its_results_read_back() {
     let text = std::fs::read_to_string(out.join("results.json")).unwrap();
     let back: Results = serde_json::from_str(&text).unwrap();
     let (again, json) = bauv::store::round_trip(&back).unwrap();
-    assert_eq!(json, text);
+    assert_eq!(bauv::report::with_format_version(&json), text);
+    assert!(text.starts_with("{\n  \"format_version\": \"1\",\n  \""));
     assert_eq!(again, back);
     let Results::Robustness(b) = &back else {
         panic!("a robustness study")

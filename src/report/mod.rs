@@ -198,10 +198,25 @@ pub struct Written {
     pub figures: Vec<FigureFile>,
 }
 
+/// The `format_version` of a report's `results.json`: it changes when a member is renamed,
+/// removed or changes meaning (not when one is added); [`read_results`] reads this version
+/// only.
+pub const RESULTS_FORMAT_VERSION: &str = "1";
+
+/// The stored JSON of results ([`store::round_trip`]'s text) with `format_version` as its
+/// first member: the text of `results.json`.
+pub fn with_format_version(json: &str) -> String {
+    match json.strip_prefix("{\n") {
+        Some(rest) => format!("{{\n  \"format_version\": \"{RESULTS_FORMAT_VERSION}\",\n{rest}"),
+        None => json.to_string(),
+    }
+}
+
 /// Writes the report of `results` into `out`, replacing an earlier report there as a whole
 /// (never a folder bauv did not write).
 pub fn write_report(results: &Results, out: &Path) -> Result<Written, ReportError> {
     let (stored, json) = store::round_trip(results)?;
+    let json = with_format_version(&json);
     stored
         .validate()
         .map_err(|e| ReportError::Undrawable(format!("results at {}: {}", e.path, e.message)))?;
@@ -238,11 +253,39 @@ pub fn write_report(results: &Results, out: &Path) -> Result<Written, ReportErro
 }
 
 /// Reads the results stored in a report folder, as hostile input: at most
-/// [`crate::sizing::MAX_RESULTS_BYTES`], parsed with positioned errors that name the field
-/// path, then checked as a study file is ([`Results::validate`]).
+/// [`crate::sizing::MAX_RESULTS_BYTES`], of [`RESULTS_FORMAT_VERSION`], parsed with
+/// positioned errors that name the field path, then checked as a study file is
+/// ([`Results::validate`]).
 pub fn read_results(report_dir: &Path) -> Result<Results, ReportError> {
+    #[derive(serde::Deserialize)]
+    struct Version {
+        #[serde(default)]
+        format_version: Option<serde_json::Value>,
+    }
     let path = report_dir.join("results.json");
-    let results: Results = store::read_json(&path, crate::sizing::MAX_RESULTS_BYTES)?;
+    let text = store::read_text(&path, crate::sizing::MAX_RESULTS_BYTES)?;
+    let version: Version = store::parse_json(&text, &path)?;
+    let refuse = |message: String| {
+        ReportError::Store(StoreError::Input {
+            path: format!("{}: format_version", path.display()),
+            message,
+        })
+    };
+    match version.format_version {
+        Some(serde_json::Value::String(v)) if v == RESULTS_FORMAT_VERSION => {}
+        Some(other) => {
+            return Err(refuse(format!(
+                "{} is not a results format this bauv reads (it reads \"{RESULTS_FORMAT_VERSION}\"); run `bauv report` on the study again",
+                crate::error::printable(&other.to_string())
+            )));
+        }
+        None => {
+            return Err(refuse(format!(
+                "missing: these results were written by an earlier bauv (this one reads format \"{RESULTS_FORMAT_VERSION}\"); run `bauv report` on the study again"
+            )));
+        }
+    }
+    let results: Results = store::parse_json(&text, &path)?;
     results.validate().map_err(|e| {
         ReportError::Store(StoreError::Input {
             path: format!("{}: {}", path.display(), e.path),
