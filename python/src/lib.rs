@@ -409,17 +409,8 @@ impl RealismArgs {
 // ---------------------------------------------------------------------------------------------
 // analyze
 
-/// Distance from the stabilizability line within which `analyze` reports it \[m\] (as
-/// `bauv analyze`).
-const STABILIZABILITY_WITHIN: f64 = 0.05;
-
-/// The `format_version` of the `bauv analyze --json` object.
-const ANALYZE_FORMAT_VERSION: &str = "1";
-
-/// The `coefficient_order` of `numerator` and `denominator`.
-const COEFFICIENT_ORDER: &str = "descending powers of z";
-
-/// The `bauv analyze --json` object as a JSON value.
+/// The `bauv analyze --json` object as a JSON value: the library's own
+/// ([`bauv::analysis::json`]), so the two cannot drift.
 fn analyze_value(spec: &DesignSpec, feedback: Option<&FeedbackSpec>) -> Out<serde_json::Value> {
     if let Some(fb) = feedback {
         fb.validate().map_err(feedback_error)?;
@@ -429,25 +420,11 @@ fn analyze_value(spec: &DesignSpec, feedback: Option<&FeedbackSpec>) -> Out<serd
         Some(fb) => bauv::feedback::summary(spec, &point, fb)?,
         None => None,
     };
-    let mut summary = point.summary(&spec.weights);
-    let plant = spec.plant()?;
-    let map =
-        bauv::discretize::PeriodMap::new(&plant, &spec.fins, spec.freq).map_err(design_error)?;
-    summary.stabilizability =
-        bauv::reachability::near(&map, spec.n_s, spec.d_cg, STABILIZABILITY_WITHIN);
-    point.add_sampled_delay_margins(&mut summary, &plant, &spec.fins);
-    let mut value = json(&summary)?;
-    let c = bauv::vehicle::C;
-    if let serde_json::Value::Object(o) = &mut value {
-        o.insert("format_version".into(), ANALYZE_FORMAT_VERSION.into());
-        o.insert("c".into(), json(&[c[0], c[1], c[2]])?);
-        o.insert("output_feedthrough".into(), 0.0.into());
-        o.insert("coefficient_order".into(), COEFFICIENT_ORDER.into());
-        if let Some(b) = &block {
-            o.insert("estimator".into(), json(b)?);
-        }
-    }
-    Ok(value)
+    let summary = bauv::analysis::json::summary(spec, &point).map_err(design_error)?;
+    json(&bauv::analysis::json::AnalyzeJson::new(
+        &summary,
+        block.as_ref(),
+    ))
 }
 
 /// One design point, as `bauv analyze --json` (a dict of lists; the package makes the
