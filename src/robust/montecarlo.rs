@@ -662,37 +662,32 @@ impl Evaluator {
         plant: &crate::vehicle::YawModel,
         model: &DiscreteModel,
     ) -> Result<margins::Margins> {
+        let loop_margins = match &self.estimator {
+            None => margins::of_lqr(&self.lqr, model),
+            Some(e) => margins::margins(&crate::control::lqg::loop_transfer_on(
+                model,
+                &e.model,
+                &self.lqr.gain,
+                &e.filter,
+            )?),
+        };
         if !self.delay_margin {
-            return Ok(match &self.estimator {
-                None => margins::of_lqr(&self.lqr, model),
-                Some(e) => margins::margins(&crate::control::lqg::loop_transfer_on(
-                    model,
-                    &e.model,
-                    &self.lqr.gain,
-                    &e.filter,
-                )?),
-            });
+            return Ok(loop_margins);
         }
-        Ok(match &self.estimator {
-            None => margins::of_lqr_sampled(&self.lqr, model, plant, &p.fins),
+        let delayed = match &self.estimator {
+            None => margins::DelayedLoop::lqr(plant, &p.fins, model, &self.lqr),
             Some(e) => {
-                let m = margins::margins(&crate::control::lqg::loop_transfer_on(
-                    model,
-                    &e.model,
-                    &self.lqr.gain,
-                    &e.filter,
-                )?);
                 let (a_l, _, k_l) = crate::control::lqg::loop_matrices_on(
                     model,
                     &e.model,
                     &self.lqr.gain,
                     &e.filter,
                 );
-                let d = margins::DelayedLoop::of_loop(plant, &p.fins, model, &a_l, &k_l)
-                    .margin(m.pm_over_crossover_samples);
-                m.with_sampled_delay(d.as_ref())
+                margins::DelayedLoop::of_loop(plant, &p.fins, model, &a_l, &k_l)
             }
-        })
+        };
+        let d = delayed.margin(loop_margins.pm_over_crossover_samples);
+        Ok(loop_margins.with_sampled_delay(d.as_ref()))
     }
 
     /// The closed-loop spectral radius of the plant of offsets `delta` (the search's
