@@ -1,8 +1,8 @@
 //! The `bauv` command line: JSON shape, CSV output, help, and bad input.
 
-mod common;
+use crate::common;
 
-use common::bauv;
+use crate::common::bauv;
 use std::process::Command;
 
 #[test]

@@ -1,10 +1,8 @@
 //! Study files: parsing as a tagged kind, positioned errors, validation before computing.
 
-mod common;
-
+use crate::common::{committed_study, parse_err};
 use bauv::studies::paper::ControllerKind;
 use bauv::study::StudyKind;
-use common::{committed_study, parse_err};
 
 #[test]
 fn paper_study_has_the_eight_cases() {

@@ -1,8 +1,7 @@
 //! Robustness: the uncertainty model, the Monte Carlo of one design point, the realism
 //! controller, sharding and merging, and `bauv robust` / `bauv merge`.
 
-mod common;
-
+use crate::common::{bauv, code, stderr, stdout};
 use bauv::analysis::DesignSpec;
 use bauv::control::lqr::LqrController;
 use bauv::robust::montecarlo::{Figure, Spec};
@@ -15,7 +14,6 @@ use bauv::robust::{
 };
 use bauv::sim::HybridPlant;
 use bauv::sim::step::{StepFigures as SimStep, StepSpec};
-use common::{bauv, code, stderr, stdout};
 
 fn uncertainty(uniform: &str, normal: &str) -> Uncertainty {
     let mut u = Uncertainty::none();

@@ -2,7 +2,7 @@
 //! returned weights reproduce the returned gain through the DARE, infeasible specs are
 //! reported with nearest achievable values that are themselves achievable.
 
-mod common;
+use crate::common;
 
 use bauv::control::lqr::{self, LqrController, LqrWeights};
 use bauv::sim::HybridPlant;

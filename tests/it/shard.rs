@@ -3,14 +3,14 @@
 //! shards); `bauv merge` refuses sets that are not one whole run with one line naming the
 //! file and exit status 2.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
+use crate::common::{bauv, code, stderr};
 use bauv::FinData;
 use bauv::discretize::PeriodMap;
 use bauv::transfer::{characteristic, leverrier_columns};
-use common::{bauv, code, stderr};
 
 /// Runs `bauv` and returns standard output as bytes; fails the test on a non-zero exit.
 fn ok(args: &[&str]) -> Vec<u8> {

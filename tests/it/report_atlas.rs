@@ -1,9 +1,9 @@
 //! The atlas study and its report.
 
-mod common;
+use crate::common;
 
+use crate::common::{assert_sources_exist, point, small_atlas};
 use bauv::studies::{Results, run_study};
-use common::{assert_sources_exist, point, small_atlas};
 
 #[test]
 fn atlas_study_runs_and_writes_its_report() {

@@ -2,9 +2,7 @@
 //! same cases every time: whatever the input, no panic, no hang beyond a timeout, bounded
 //! memory, and either a valid result or one clear line with exit status 1 or 2.
 
-mod common;
-
-use common::{runner, slot};
+use crate::common::{runner, slot};
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -231,7 +229,13 @@ fn mutated_study_files_parse_or_fail_with_one_positioned_line() {
                 }
                 let text = serde_json::to_string_pretty(&v).unwrap();
                 match bauv::Study::parse(&text, Path::new(file)) {
-                    Ok(s) => prop_assert!(s.validate().is_ok()),
+                    // An accepted study holds only finite, representable values: it goes
+                    // through serde and back unchanged (a NaN or infinity would not).
+                    Ok(s) => {
+                        let json = serde_json::to_string(&s).unwrap();
+                        let back: Result<bauv::Study, _> = serde_json::from_str(&json);
+                        prop_assert_eq!(back.as_ref().ok(), Some(&s), "{}", json);
+                    }
                     Err(e) => {
                         let msg = e.to_string();
                         prop_assert!(msg.starts_with(file), "{msg}");

@@ -1,6 +1,6 @@
 //! The DARE solver: residuals, stability, agreement with value iteration, failure statuses.
 
-mod common;
+use crate::common;
 
 use bauv::riccati::{DareFailure, solve_dare, spectral_radius};
 use nalgebra::{Const, DimMin, Matrix1, Matrix2, SMatrix, Vector2};

@@ -1,10 +1,10 @@
 //! The paper report: its context from results (formatting only), its figures and page.
 
-mod common;
+use crate::common;
 
+use crate::common::{assert_sources_exist, committed_study, files, small_paper};
 use bauv::report::paper::context;
 use bauv::studies::{Results, run_study};
-use common::{assert_sources_exist, committed_study, files, small_paper};
 
 fn paper_results(s: &bauv::Study) -> bauv::studies::paper::PaperResults {
     match run_study(s).unwrap() {
@@ -15,7 +15,7 @@ fn paper_results(s: &bauv::Study) -> bauv::studies::paper::PaperResults {
 
 #[test]
 fn context_holds_formatted_values() {
-    let r = paper_results(&committed_study("paper.json"));
+    let r = common::committed_paper().clone();
     let ctx = context(&r);
     // 8 responses, 8 pole–zero maps, the fin forcing, the two feasible tunings (the
     // infeasible one has nothing tuned to draw) and a Bode and a Nyquist figure per case.
@@ -158,7 +158,7 @@ fn context_holds_formatted_values() {
 #[test]
 fn claims_are_rows_judged_by_their_numbers() {
     use bauv::studies::claims::{CLAIMS, COMPARE, SIMILAR, Test};
-    let r = paper_results(&committed_study("paper.json"));
+    let r = common::committed_paper().clone();
     assert_eq!(r.claims.len(), CLAIMS.len());
     for c in &r.claims {
         assert!(c.evaluated, "{}", c.id);
@@ -241,7 +241,7 @@ fn claims_are_rows_judged_by_their_numbers() {
 
 #[test]
 fn results_json_claims_have_the_documented_fields() {
-    let r = paper_results(&committed_study("paper.json"));
+    let r = common::committed_paper().clone();
     let v = serde_json::to_value(&r).unwrap();
     for c in v["claims"].as_array().unwrap() {
         assert!(c["statement"].is_string());
@@ -291,7 +291,7 @@ fn report_is_deterministic_and_self_contained() {
 #[test]
 fn margins_section_tables_every_case_and_draws_its_loop() {
     use bauv::studies::claims::Metric;
-    let r = paper_results(&committed_study("paper.json"));
+    let r = common::committed_paper().clone();
     let ctx = context(&r);
     let m = ctx
         .margins
@@ -1191,7 +1191,7 @@ fn bode_figures_centre_the_phase_on_minus_180_and_draw_the_sensitivities() {
 #[test]
 fn claims_are_judged_soundly() {
     use bauv::studies::claims::{Cause, Kind};
-    let r = paper_results(&committed_study("paper.json"));
+    let r = common::committed_paper().clone();
     let get = |id: &str| {
         r.claims
             .iter()

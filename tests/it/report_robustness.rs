@@ -3,12 +3,12 @@
 //! the nominal design point by point (the Monte Carlo itself is checked in tests/robust.rs,
 //! its redraw in tests/redraw.rs).
 
-mod common;
+use crate::common;
 
+use crate::common::{assert_sources_exist, study};
 use bauv::DesignSpec;
 use bauv::studies::Results;
 use bauv::studies::robustness::RobustnessResults;
-use common::{assert_sources_exist, study};
 
 const STUDY: &str = r#"{
     "name": "robust", "kind": "robustness",

@@ -1,6 +1,6 @@
 //! The stabilizability line: where the unstable yaw mode becomes unreachable from β.
 
-mod common;
+use crate::common;
 
 use bauv::analysis::DesignSpec;
 use bauv::reachability::{self, TOLERANCE};

@@ -2,8 +2,9 @@
 //! exact propagation against a fine RK4 integration, the τ → 0 limit, the effect of a lag on
 //! settling, the integral action against a current, reproducibility, and the CLI options.
 
-mod common;
+use crate::common;
 
+use crate::common::{bauv, code, plant, point, setpoint, stderr, stdout};
 use bauv::FinData;
 use bauv::analysis::DesignSpec;
 use bauv::control::lqr::LqrController;
@@ -13,7 +14,6 @@ use bauv::robust::{Realism, RealisticLqr};
 use bauv::sim::effects::{Axis, BandNoise, Disturbance, Spectrum, Wave};
 use bauv::sim::step::StepSpec;
 use bauv::sim::{Controller, HybridPlant, OpenLoop, TimeResponse};
-use common::{bauv, code, plant, point, setpoint, stderr, stdout};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 

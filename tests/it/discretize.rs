@@ -1,12 +1,10 @@
 //! The continuous model and its exact discretization (MODEL.md §1–3).
 #![allow(clippy::needless_range_loop)] // matrix entries read best by (i, j)
 
-mod common;
-
+use crate::common::plant;
 use bauv::discretize::{PeriodMap, discretize, discretize_direct};
 use bauv::expm::expm;
 use bauv::fin::{FinData, basis};
-use common::plant;
 use nalgebra::{Matrix3, Vector2, Vector3};
 use std::f64::consts::PI;
 

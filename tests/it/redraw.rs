@@ -1,8 +1,8 @@
 //! Redraw: a report re-rendered from its results.json equals the report that stored them.
 
-mod common;
+use crate::common;
 
-use common::{bauv, code, files, small_atlas, small_paper, stderr};
+use crate::common::{bauv, code, files, small_atlas, small_paper, stderr};
 
 fn assert_same_folders(a: &std::path::Path, b: &std::path::Path) {
     assert_eq!(files(a), files(b));

@@ -1,12 +1,12 @@
-//! Opens the paper report, the zero atlas and the robustness report in a real headless browser (Debian's chromium): the page loads
-//! without errors and every figure is displayed. Then prints each report to PDF as a reader
+//! Opens each committed report, redrawn from its results.json, in a real headless browser
+//! (Debian's chromium): the page loads without errors and every figure is displayed. Then prints each report to PDF as a reader
 //! would (A4, print media) and checks the print: A4 pages, every figure on them and whole on
 //! one page, and no text, figure text included, below 8 pt.
 //!
 //! Needs chromium and poppler's `pdftotext` and `pdfinfo` (`.ci/run` installs both). Without
 //! them the test says so and passes, unless `BAUV_REQUIRE_BROWSER` is set, as CI sets it, in
 //! which case a missing browser or PDF tool fails.
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -579,41 +579,44 @@ fn attribute(tag: &str, name: &str) -> Option<String> {
 
 #[test]
 fn paper_report_renders_every_figure_in_chromium() {
-    check_report("paper.json");
+    check_report("paper");
 }
 
 #[test]
 fn zero_atlas_renders_every_figure_in_chromium() {
-    check_report("zero-atlas.json");
+    check_report("zero-atlas");
 }
 
 #[test]
 fn robustness_report_renders_every_figure_in_chromium() {
-    check_report("robustness.json");
+    check_report("robustness");
 }
 
 #[test]
 fn robust_tuning_report_renders_every_figure_in_chromium() {
-    check_report("robust-tuning.json");
+    check_report("robust-tuning");
 }
 
 #[test]
 fn output_feedback_report_renders_every_figure_in_chromium() {
-    check_report("output-feedback.json");
+    check_report("output-feedback");
 }
 
-fn check_report(study_file: &str) {
+/// The committed report `name`, redrawn by the binary from its results.json into a folder of
+/// the test's own (CI requires the committed reports to equal a fresh `bauv report` byte for
+/// byte, so this is the page a user opens), opened on screen and in print.
+fn check_report(name: &str) {
     let Some((browser, pdftotext, pdfinfo)) = tools() else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    let study = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("studies")
-        .join(study_file);
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("reports")
+        .join(name);
     let status = common::bauv_command(&[
-        "report",
-        study.to_str().unwrap(),
+        "redraw",
+        committed.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
     ])

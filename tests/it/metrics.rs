@@ -1,6 +1,6 @@
 //! Figures of merit: sinusoid fits, tracking errors, and the step's elementary measures.
 
-mod common;
+use crate::common;
 
 use bauv::metrics::{TrackingMetrics, sinusoid_fit_r2};
 use bauv::sim::step::{band_entry, peak_to_peak};

@@ -3,16 +3,16 @@
 //! textbook loops, and closed-loop eigenvalues.
 #![allow(non_snake_case)]
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 
+use crate::common::point;
 use bauv::analysis::DesignSpec;
 use bauv::control::lqr::{self, LqrWeights, augment};
 use bauv::discretize::DiscreteModel;
 use bauv::eig::eigenvalues;
 use bauv::margins::{self, LoopTransfer, Margins};
-use common::point;
 use nalgebra::{Complex, DMatrix, Matrix4, RowVector4, Vector4};
 
 type C64 = Complex<f64>;

@@ -1,11 +1,9 @@
 //! LQR with integral action (Eqs. 14–20): the gain against the paper's, the Riccati
 //! equation it solves, the closed loop it makes, and the invariances of the weights.
 
-mod common;
-
+use crate::common::model;
 use bauv::control::lqr::{self, LqrController, LqrWeights, augment};
 use bauv::sim::Controller;
-use common::model;
 use nalgebra::{Matrix4, Vector3, Vector4};
 
 fn design(freq: f64, d_cg: f64, w: &LqrWeights) -> (lqr::LqrDesign, Matrix4<f64>, Vector4<f64>) {

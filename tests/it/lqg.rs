@@ -4,8 +4,9 @@
 //! loop margins against a dense-grid evaluation of the loop built here from the matrices,
 //! loop transfer recovery, and full measurement reducing to the LQR.
 
-mod common;
+use crate::common;
 
+use crate::common::{model, plant, spec};
 use bauv::control::kalman::{
     self, Covariances, Estimator, EstimatorForm, KalmanDesign, Measurement, NoiseModel,
 };
@@ -15,7 +16,6 @@ use bauv::discretize::DiscreteModel;
 use bauv::feedback::{self, FeedbackSpec};
 use bauv::margins::{self, Margins};
 use bauv::stream::Stream;
-use common::{model, plant, spec};
 use nalgebra::{Complex, DMatrix, DVector, Matrix3, Vector3};
 
 const POINTS: [(f64, f64); 4] = [(8.0, 0.0), (8.0, 0.15), (6.0, 0.0), (6.0, 0.15)];

@@ -1,7 +1,7 @@
 //! Design-space sweeps: records agree with single-point analysis and the hybrid simulation;
 //! failing points are recorded and counted.
 
-mod common;
+use crate::common;
 
 use bauv::FinData;
 use bauv::control::lqr::LqrController;

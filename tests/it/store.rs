@@ -1,10 +1,10 @@
 //! Storing: rounding, the results round trip, atomic files and folders that never destroy
 //! what bauv did not write.
 
-mod common;
+use crate::common;
 
+use crate::common::{bauv, code, committed_study, files, stderr};
 use bauv::store::{self, MARKER, StoreError};
-use common::{bauv, code, committed_study, files, stderr};
 
 #[test]
 fn rounding_is_idempotent_and_keeps_twelve_digits() {
@@ -140,11 +140,22 @@ fn file_outputs_follow_symlinks_and_may_not_share_a_path() {
 
 #[test]
 fn the_committed_reports_carry_the_marker() {
-    for kind in ["paper", "zero-atlas"] {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("reports")
-            .join(kind);
-        assert!(dir.join(MARKER).is_file(), "{kind}");
+    let reports = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports");
+    let mut seen = Vec::new();
+    for entry in std::fs::read_dir(&reports).unwrap() {
+        let dir = entry.unwrap().path();
+        if dir.is_dir() {
+            let name = dir.file_name().unwrap().to_string_lossy().to_string();
+            assert!(dir.join(MARKER).is_file(), "reports/{name} has no {MARKER}");
+            // Each committed report is the report of the study file of its name.
+            let study = committed_study(&format!("{name}.json"));
+            assert_eq!(study.name, name, "studies/{name}.json");
+            seen.push(name);
+        }
     }
-    let _ = committed_study("paper.json");
+    seen.sort();
+    assert!(
+        seen.len() >= 5 && seen.iter().any(|n| n == "paper"),
+        "{seen:?}"
+    );
 }

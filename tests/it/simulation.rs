@@ -1,13 +1,13 @@
 //! Hybrid intersample simulation under the optimal controller (paper Figs. 6–9), and the
 //! step figures measured on it.
 
-mod common;
+use crate::common;
 
+use crate::common::{plant, point, setpoint};
 use bauv::FinData;
 use bauv::control::lqr::LqrController;
 use bauv::sim::step::{StepFigures, StepSpec};
 use bauv::sim::{HybridPlant, OpenLoop, TimeResponse};
-use common::{plant, point, setpoint};
 use nalgebra::Vector3;
 
 fn hybrid(freq: f64, d_cg: f64) -> HybridPlant {

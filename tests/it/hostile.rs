@@ -4,15 +4,15 @@
 //! no panic, no hang, bounded memory, a clean one-line error with exit status 1 or 2 or a
 //! finite result, and nothing written outside the output paths.
 
-mod common;
+use crate::common;
 
-use common::{runner, slot};
+use crate::common::{runner, slot};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{bauv, code, stderr};
+use crate::common::{bauv, code, stderr};
 use proptest::prelude::*;
 
 fn repo(p: &str) -> PathBuf {

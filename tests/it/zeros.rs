@@ -1,9 +1,9 @@
 //! Zeros of the pulse transfer function against the paper (MODEL.md §4) and identities.
 
-mod common;
+use crate::common;
 
+use crate::common::{point, real_zeros};
 use bauv::transfer::{PulseTransfer, ZeroLocation};
-use common::{point, real_zeros};
 use nalgebra::{Complex, Matrix3};
 
 #[test]

@@ -1,18 +1,16 @@
 //! Figure functions draw their data into SVG files.
 
-mod common;
-
 use bauv::analysis::Cx;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use crate::common::small_paper;
 use bauv::figures::Scale;
 use bauv::figures::{
     self, CurvesData, FinForcingPlot, MarginMapData, Panel, PoleZeroData, ResponseData, Series,
     TrajectoryData, ZeroPath,
 };
 use bauv::studies::{Results, run_study};
-use common::{committed_study, small_paper};
 
 #[test]
 fn figure_functions_render_svg_files() {
@@ -73,7 +71,7 @@ fn decimation_keeps_envelope_and_ends() {
     assert!(dx.windows(2).all(|w| w[0] < w[1]));
 }
 
-/// The committed reports, written once for the tests of this file.
+/// The committed reports, redrawn once from their results for the tests of this file.
 fn reports() -> &'static [(String, PathBuf)] {
     static DIRS: OnceLock<(tempfile::TempDir, Vec<(String, PathBuf)>)> = OnceLock::new();
     &DIRS
@@ -88,9 +86,8 @@ fn reports() -> &'static [(String, PathBuf)] {
             ]
             .iter()
             .map(|name| {
-                let results = run_study(&committed_study(&format!("{name}.json"))).unwrap();
                 let dir = tmp.path().join(name);
-                bauv::write_report(&results, &dir).unwrap();
+                bauv::write_report(crate::common::committed_results(name), &dir).unwrap();
                 (name.to_string(), dir)
             })
             .collect();

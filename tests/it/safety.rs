@@ -1,12 +1,12 @@
 //! Bad input, big work and faults: a clear error, bounded work, nothing of the user's lost.
 //! Each reproducer of the safety issue is a test here.
 
-mod common;
+use crate::common;
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{bauv, code, files, stderr};
+use crate::common::{bauv, code, files, stderr};
 
 fn one_line(o: &std::process::Output) -> String {
     let e = stderr(o);

@@ -1,13 +1,11 @@
 //! Inverse (trajectory) control (paper Eqs. 21–33, Figs. 10–13).
 
-mod common;
-
+use crate::common::{plant, point};
 use bauv::FinData;
 use bauv::control::inverse::{self, InverseController, InverseFailure};
 use bauv::control::reference::CommandGenerator;
 use bauv::metrics::TrackingMetrics;
 use bauv::sim::{HybridPlant, TimeResponse};
-use common::{plant, point};
 use nalgebra::{Complex, Matrix3};
 
 fn track(freq: f64, d_cg: f64, ns: u32, tracking: &[f64], duration: f64) -> TimeResponse {

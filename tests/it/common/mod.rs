@@ -199,3 +199,30 @@ pub fn uniforms(seed: u64) -> impl FnMut() -> f64 {
         (state >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+/// The results a committed report was drawn from (`reports/<name>/results.json`), read once
+/// per test run: CI regenerates the committed reports and requires them byte for byte, so
+/// tests of rendering read these instead of recomputing the studies.
+pub fn committed_results(name: &str) -> &'static bauv::studies::Results {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<HashMap<String, &'static bauv::studies::Results>>> =
+        OnceLock::new();
+    let mut cache = CACHE.get_or_init(Default::default).lock().unwrap();
+    cache.entry(name.to_string()).or_insert_with(|| {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("reports")
+            .join(name);
+        let results = bauv::report::read_results(&dir)
+            .unwrap_or_else(|e| panic!("the committed report {name} reads back: {e}"));
+        Box::leak(Box::new(results))
+    })
+}
+
+/// The committed paper report's results (see [`committed_results`]).
+pub fn committed_paper() -> &'static bauv::studies::paper::PaperResults {
+    match committed_results("paper") {
+        bauv::studies::Results::Paper(r) => r,
+        other => panic!("not a paper study: {}", other.name()),
+    }
+}

@@ -2,7 +2,7 @@
 //! never saw, certified by Clopper–Pearson bounds that cover at their stated rate, from a
 //! validation stream independent of the tuning stream.
 
-mod common;
+use crate::common;
 
 use bauv::robust::montecarlo::{Evaluator, Figure, RobustRequest, Spec};
 use bauv::robust::{Distribution, Uncertainty};
