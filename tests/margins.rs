@@ -1154,3 +1154,83 @@ fn the_sampled_delay_margin_agrees_with_a_simulation_of_the_delayed_loop() {
         );
     }
 }
+
+/// The sampled-data delay margin by the characteristic polynomial against the eigenvalues:
+/// ρ just below 1 short of the returned τ and just above beyond it, by the direct route
+/// ([`margins::DelayedLoop::spectral_radius`]), the crossing frequency that of the largest
+/// pole there; and the same τ as the reference scan with ρ by eigenvalues at every step, or
+/// an earlier one where that scan's 64 steps per sample (a few per fin period at large n_s)
+/// stepped over a short excursion of ρ above 1.
+#[test]
+fn the_sampled_delay_margin_by_the_polynomial_matches_the_eigenvalues() {
+    let (mut compared, mut earlier) = (0, 0);
+    for freq in [2.0, 5.0, 8.0, 12.5] {
+        for d_cg in [-0.4, 0.0, 0.3] {
+            for n_s in [1, 3, 8, 12, 16] {
+                let spec = DesignSpec {
+                    freq,
+                    d_cg,
+                    n_s,
+                    ..DesignSpec::default()
+                };
+                let p = spec.analyze().unwrap();
+                let plant = spec.plant().unwrap();
+                let (m, fins) = (&p.model, &spec.fins);
+                let mut loops = Vec::new();
+                if let Ok(d) = &p.lqr {
+                    let ideal = margins::of_lqr(d, m).pm_over_crossover_samples;
+                    loops.push(("LQR", margins::DelayedLoop::lqr(&plant, fins, m, d), ideal));
+                }
+                if let Ok(d) = &p.inverse {
+                    let ideal = margins::of_inverse(d, m).pm_over_crossover_samples;
+                    loops.push((
+                        "inverse",
+                        margins::DelayedLoop::inverse(&plant, fins, m, d),
+                        ideal,
+                    ));
+                }
+                let fb = bauv::feedback::FeedbackSpec::default();
+                if let Ok(Ok(g)) = bauv::feedback::design(&spec, &p, &fb) {
+                    let (a, _, k) = bauv::control::lqg::loop_matrices(m, &g.gain, &g.kalman);
+                    let ideal = g.margins().pm_over_crossover_samples;
+                    let l = margins::DelayedLoop::of_loop(&plant, fins, m, &a, &k);
+                    loops.push(("LQG", l, ideal));
+                }
+                for (tag, l, ideal) in &loops {
+                    let at = format!("{tag} {freq} Hz, d_cg {d_cg}, n_s {n_s}");
+                    let new = l.margin(*ideal).unwrap();
+                    let old = l.margin_by_eigenvalues(*ideal).unwrap();
+                    let t = m.period;
+                    let tol = 1e-12 * t.max(1.0);
+                    let Some(tau) = new.delay_s else {
+                        assert_eq!(old.delay_s, None, "{at}");
+                        assert_eq!(new.searched_s, old.searched_s, "{at}");
+                        continue;
+                    };
+                    compared += 1;
+                    let below = l.spectral_radius(tau * (1.0 - 1e-7)).unwrap().0;
+                    let (above, arg) = l.spectral_radius(tau * (1.0 + 1e-7)).unwrap();
+                    assert!(
+                        below < 1.0 && above > 1.0,
+                        "{at}: τ {tau}: ρ {below} .. {above}"
+                    );
+                    let wc = new.crossover_rad_s.unwrap();
+                    assert!(rel(wc, arg / t) < 1e-5, "{at}: ω {wc} vs {}", arg / t);
+                    let old_tau = old.delay_s.unwrap();
+                    if (tau - old_tau).abs() <= 2.0 * tol + 1e-10 * old_tau {
+                        let ow = old.crossover_rad_s.unwrap();
+                        assert!(rel(wc, ow) < 1e-8, "{at}: ω {wc} vs {ow}");
+                    } else {
+                        // An earlier crossing the coarser scan missed: ρ is back below 1
+                        // somewhere between, and above 1 at the old τ.
+                        assert!(tau < old_tau, "{at}: τ {tau} vs {old_tau}");
+                        assert!(n_s >= 8, "{at}: τ {tau} vs {old_tau}");
+                        earlier += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(compared >= 150, "{compared}");
+    assert!(earlier * 10 < compared, "{earlier} of {compared}");
+}
