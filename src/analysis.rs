@@ -23,6 +23,7 @@ use crate::vehicle::{Vehicle, YawModel};
 
 /// What defines a design point. Defaults are the paper's (8 Hz, d_cg = 0, n_s = 4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct DesignSpec {
     /// Vehicle parameters.
@@ -103,6 +104,7 @@ pub fn analyze_model(
 
 /// A complex number as `{"re": .., "im": ..}`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Cx {
     /// Real part.
     pub re: f64,
@@ -122,6 +124,7 @@ fn cxs(v: &[Complex<f64>]) -> Vec<Cx> {
 
 /// A zero with its classification.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ZeroInfo {
     /// Real part.
     pub re: f64,
@@ -139,6 +142,7 @@ pub struct ZeroInfo {
 
 /// A_d, B_d, d as nested lists.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct DiscreteSummary {
     /// A_d, row by row.
     pub a: [[f64; 3]; 3],
@@ -150,6 +154,7 @@ pub struct DiscreteSummary {
 
 /// LQR results as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LqrSummary {
     /// `stabilizing` or `no_stabilizing_solution`.
     pub status: String,
@@ -189,6 +194,7 @@ pub const UNCERTAIN_GAIN_ERROR: f64 = 1e-10;
 
 /// Inverse-design results as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct InverseSummary {
     /// `ok` or the failure status.
     pub status: String,
@@ -218,6 +224,7 @@ pub struct InverseSummary {
 
 /// Everything about a design point as plain data (the `analyze --json` object).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct DesignSummary {
     /// f \[Hz\].
     pub freq: f64,

@@ -19,6 +19,7 @@ use crate::margins::Margins;
 /// What the output-feedback design uses. Defaults: heading only, current form, the default
 /// noise model, no recovery curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct FeedbackSpec {
     /// The measured outputs.
@@ -88,6 +89,7 @@ impl FeedbackSpec {
 
 /// The filter a run used, in brief (Monte Carlo summaries, tuning outcomes).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct FeedbackNote {
     /// The measured outputs.
@@ -148,6 +150,7 @@ pub fn design(
 
 /// The filter as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct EstimatorSummary {
     /// Predictor gain L, row by row (3 rows, one column per measured output, ψ first).
     pub gain_l: Vec<Vec<f64>>,
@@ -167,6 +170,7 @@ pub struct EstimatorSummary {
 
 /// The LQG loop as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LqgSummary {
     /// Eigenvalues of the 7 × 7 closed loop, largest modulus first.
     pub closed_loop_poles: Vec<Cx>,
@@ -186,6 +190,7 @@ pub struct LqgSummary {
 
 /// One point of the recovery curve as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RecoveryPointSummary {
     /// Fictitious input noise q.
     pub q: f64,
@@ -204,6 +209,7 @@ pub struct RecoveryPointSummary {
 
 /// The recovery curve as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RecoverySummary {
     /// Zeros of the transfer from β to the measurements (see [`lqg::measured_zeros`]).
     pub measured_zeros: Vec<Cx>,
@@ -221,6 +227,7 @@ pub struct RecoverySummary {
 
 /// The `estimator` object of `bauv analyze --measure`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FeedbackSummary {
     /// `psi` or `psi,r`.
     pub measurement: String,

@@ -18,6 +18,7 @@ use crate::error::{Error, Result, check_finite};
 
 /// Fourier coefficient vectors of one fin's sway force and yaw moment, each of length 2N + 1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct FinData {
     /// Force coefficients at zero bias, f_c \[N\].

@@ -59,6 +59,8 @@ pub mod reachability;
 pub mod report;
 pub mod riccati;
 pub mod robust;
+#[cfg(feature = "schema")]
+pub mod schema;
 pub mod shard;
 pub mod sim;
 pub mod simulate;

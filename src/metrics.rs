@@ -8,6 +8,7 @@ use crate::sim::{Layout, Point, PointSink, Samples, TimeResponse};
 
 /// Tracking figures for a reference trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TrackingMetrics {
     /// max |y_a\[k\] − y_r\[k\]| over samples k ≥ `from_sample` \[rad\].
     pub sample_error: f64,

@@ -57,6 +57,7 @@ pub fn measure(w: &Vector3<f64>, B_d: &Vector3<f64>) -> f64 {
 
 /// Where the unstable mode is unreachable, at one frequency and n_s.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Stabilizability {
     /// Fin position d_cg where the unstable mode cannot be reached from β \[m\].
     pub unreachable_d_cg_m: f64,

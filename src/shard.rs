@@ -5,8 +5,10 @@
 //! shard file; `bauv merge` checks that a set of shard files is one whole run and combines
 //! them into the output of the unsharded run, byte for byte.
 //!
-//! Every shard file is one JSON object whose first fields are `kind`, `request` and `shard`
-//! ([`ShardHeader`]); what follows depends on the kind. A set is whole when every file has
+//! Every shard file is one JSON object whose first fields are `format_version`
+//! ([`SHARD_FORMAT_VERSION`]), `kind`, `request` and `shard` ([`ShardHeader`]); what follows
+//! depends on the kind. A file of another format version, or of none, is refused before
+//! anything else is read from it. A set is whole when every file has
 //! the kind, the request and the M of the first, and every K from 0 to M − 1 appears once
 //! ([`check_set`]).
 
@@ -19,12 +21,17 @@ use serde_json::value::RawValue;
 use crate::error::{Error, Result};
 use crate::store::{self, RunError, StoreError};
 
+/// The `format_version` of every shard file: it changes when a member is renamed, removed
+/// or changes meaning (not when one is added); `bauv merge` reads this version only.
+pub const SHARD_FORMAT_VERSION: &str = "1";
+
 /// Most shards of one run.
 pub const MAX_SHARDS: usize = 100_000;
 
 /// Shard `k` of `m` (0 ≤ k < m): the contiguous slice ⌊kN/m⌋ ≤ i < ⌊(k+1)N/m⌋ of a run's
 /// N work items.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Shard {
     /// Which shard, from 0.
     pub k: usize,
@@ -63,6 +70,7 @@ impl Shard {
 
 /// What a shard file holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ShardKind {
     /// Monte Carlo samples of one design point (`bauv robust --shard`).
@@ -87,7 +95,8 @@ impl ShardKind {
     }
 }
 
-/// The fields every shard file starts with; the rest is read by its kind.
+/// The fields every shard file starts with (after `format_version`, checked first by
+/// [`read_header`]); the rest is read by its kind.
 #[derive(Debug, Deserialize)]
 pub struct ShardHeader {
     /// What the file holds.
@@ -200,6 +209,40 @@ pub fn read_file<T: serde::de::DeserializeOwned>(path: &Path) -> std::result::Re
     })
 }
 
+/// Reads the header of a shard file ([`read_file`]): first its `format_version`, refused
+/// unless [`SHARD_FORMAT_VERSION`] with the file, the field and the value, then the kind,
+/// the request and the shard.
+pub fn read_header(path: &Path) -> std::result::Result<ShardHeader, RunError> {
+    #[derive(Deserialize)]
+    struct Version {
+        #[serde(default)]
+        format_version: Option<serde_json::Value>,
+    }
+    let version: Version = read_file(path)?;
+    let refuse = |reason: String| RunError::Shards {
+        path: format!("{}: format_version", path.display()),
+        reason,
+    };
+    match version.format_version {
+        Some(serde_json::Value::String(v)) if v == SHARD_FORMAT_VERSION => read_file(path),
+        Some(other) => {
+            let shown = other.to_string();
+            let shown = match shown.char_indices().nth(40) {
+                Some((cut, _)) => format!("{}…", &shown[..cut]),
+                None => shown,
+            };
+            Err(refuse(format!(
+                "{} is not a shard format this bauv reads (it reads \"{SHARD_FORMAT_VERSION}\"); run the shards again with this bauv",
+                crate::error::printable(&shown)
+            )))
+        }
+        // Without a version, a file that is no shard file at all is named as such.
+        None => Err(read_file::<ShardHeader>(path).err().unwrap_or_else(|| refuse(format!(
+            "missing: this shard file was written by an earlier bauv (this one reads format \"{SHARD_FORMAT_VERSION}\"); run the shards again with this bauv"
+        )))),
+    }
+}
+
 /// Reads every shard file of a set, in order; the first file's request is checked by
 /// `validate` before any size it declares is trusted (the set check has made every request
 /// the same).
@@ -230,7 +273,7 @@ pub fn check_files(
 ) -> std::result::Result<(ShardKind, Vec<usize>), RunError> {
     let headers = files
         .iter()
-        .map(|p| read_file::<ShardHeader>(p.as_ref()))
+        .map(|p| read_header(p.as_ref()))
         .collect::<std::result::Result<Vec<_>, _>>()?;
     let order = check_set(&headers).map_err(|e| {
         let name = |i: Option<usize>| i.map(|i| files[i].as_ref().display().to_string());

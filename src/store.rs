@@ -183,11 +183,40 @@ pub fn round_trip<T: Serialize + DeserializeOwned>(data: &T) -> StoreResult<(T, 
     Ok((back, text))
 }
 
+/// A JSON output with `format_version` as its first member, then the members of `data`: the
+/// object of `sweep --json`, `robust --json`, `robust-atlas --json`, `tune --json` and the
+/// boundary file, each with the version of its own format (it changes when a member is
+/// renamed, removed or changes meaning, not when one is added).
+#[derive(Debug, Serialize)]
+pub struct Versioned<'a, T: ?Sized> {
+    /// The version of the output's format.
+    pub format_version: &'static str,
+    /// The output's members.
+    #[serde(flatten)]
+    pub data: &'a T,
+}
+
+impl<'a, T: ?Sized> Versioned<'a, T> {
+    /// `data` with `format_version`.
+    pub fn new(format_version: &'static str, data: &'a T) -> Self {
+        Versioned {
+            format_version,
+            data,
+        }
+    }
+}
+
 /// Reads a number that JSON stores as `null` when it is not finite (NaN, ±∞) back as NaN,
 /// for fields where "no finite value" is itself the answer.
 pub fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     use serde::Deserialize;
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// The JSON Schema of a field read with [`f64_or_nan`]: a number, or `null` for none.
+#[cfg(feature = "schema")]
+pub fn f64_or_nan_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({"type": ["number", "null"], "format": "double"})
 }
 
 /// Reads the bytes of an input file, at most `cap` of them: a larger file, or a device that

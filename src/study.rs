@@ -92,21 +92,34 @@ impl std::error::Error for StudyError {}
 
 /// The fields every study file has, beside its kind's payload.
 #[derive(Deserialize)]
-struct Header {
-    name: String,
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub(crate) struct Header {
+    /// Short name: letters, digits, `-`, `_`; the default output folder (`reports/<name>/`).
+    pub(crate) name: String,
+    /// Report title (the name when empty or absent).
     #[serde(default)]
-    title: String,
-    kind: Option<String>,
+    pub(crate) title: String,
+    /// The study's kind: `paper`, `sweep` or `robustness`.
+    pub(crate) kind: Option<String>,
+    /// Vehicle parameters, any subset (the paper's for the others).
     #[serde(default)]
-    vehicle: Vehicle,
+    pub(crate) vehicle: Vehicle,
+    /// Fin Fourier vectors `f_c`, `f_b`, `m_c`, `m_b`, each of length 2N + 1.
     #[serde(default)]
-    fins: FinData,
+    pub(crate) fins: FinData,
+    /// LQR weights: diag(Q) on (v, r, ψ, x_I), μ on β².
     #[serde(default)]
-    weights: LqrWeights,
+    pub(crate) weights: LqrWeights,
+    /// The JSON Schema an editor checks the file against (`schemas/study.schema.json`);
+    /// bauv reads nothing from it.
+    #[serde(default, rename = "$schema")]
+    _schema: Option<String>,
 }
 
 /// The top-level keys of [`Header`]: a payload skips them.
-const HEADER_KEYS: [&str; 6] = ["name", "title", "kind", "vehicle", "fins", "weights"];
+pub(crate) const HEADER_KEYS: [&str; 7] = [
+    "name", "title", "kind", "vehicle", "fins", "weights", "$schema",
+];
 
 impl Study {
     /// Reads and validates a study file.

@@ -61,6 +61,7 @@ pub fn parse_values(field: &str, text: &str) -> Result<Vec<f64>> {
 
 /// The grid of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Grid {
     /// Fin frequencies \[Hz\].
     pub freq: Vec<f64>,
@@ -112,6 +113,7 @@ impl Grid {
 /// What every point is evaluated with (defaults: the paper's vehicle, fins and weights, and
 /// [`StepSpec::default`]).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SweepSettings {
     /// Vehicle.
@@ -152,6 +154,7 @@ impl SweepSettings {
 /// `estimator` block of `bauv analyze --measure`, in brief). Its margins are of the loop
 /// broken at β with the filter in it ([`crate::control::lqg`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct FeedbackRecord {
     /// `ok`, or `failed` (no LQR design, or no stabilizing filter).
@@ -213,6 +216,7 @@ impl FeedbackRecord {
 
 /// A zero of G(z) in a record.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RecordZero {
     /// Real part.
     pub re: f64,
@@ -226,6 +230,7 @@ pub struct RecordZero {
 
 /// One design point of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SweepRecord {
     /// f \[Hz\].
     pub freq: f64,
@@ -308,6 +313,7 @@ impl SweepRecord {
 
 /// Counts over a sweep.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SweepSummary {
     /// Points evaluated.
     pub points: usize,
@@ -321,6 +327,7 @@ pub struct SweepSummary {
 
 /// Whether a sweep point has every field (`"ok"`) or not (`"failed"`, with a reason).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
     /// Every field.
@@ -616,6 +623,7 @@ fn chunk<T>(
 
 /// The request of a sharded sweep, as its shard files record it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SweepRun {
     /// The grid.
@@ -629,6 +637,8 @@ pub struct SweepRun {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepShardFile {
+    /// [`crate::shard::SHARD_FORMAT_VERSION`].
+    pub format_version: String,
     /// Always [`crate::shard::ShardKind::Sweep`].
     pub kind: crate::shard::ShardKind,
     /// The whole sweep's request.
@@ -765,6 +775,7 @@ pub fn csv_row(r: &SweepRecord) -> String {
 /// A point of the minimum-phase boundary: at this (f, n_s, d_cg) the largest zero of G(z)
 /// lies on the unit circle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BoundaryPoint {
     /// f \[Hz\].
     pub freq: f64,

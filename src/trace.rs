@@ -17,6 +17,7 @@ pub const BUCKETS: usize = 500;
 
 /// A curve y(x).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Curve {
     /// Abscissae.
     pub x: Vec<f64>,
@@ -26,6 +27,7 @@ pub struct Curve {
 
 /// A closed-loop time response as drawn (angles in degrees, rates in deg/s).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Trace {
     /// Sample period T* \[s\].
     pub period: f64,
@@ -67,6 +69,7 @@ pub struct Trace {
 
 /// Mean, minimum and maximum of a signal over each fin period.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Envelope {
     /// Period means.
     pub mean: Vec<f64>,
@@ -78,6 +81,7 @@ pub struct Envelope {
 
 /// Per fin period statistics of a response (angles in degrees, rates in deg/s).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Cycles {
     /// Fin period T_f \[s\].
     pub fin_period: f64,
@@ -97,6 +101,7 @@ pub struct Cycles {
 
 /// The heading over the last sample intervals, every simulated point kept.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Zoom {
     /// Start of the window \[s\].
     pub from: f64,

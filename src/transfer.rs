@@ -22,6 +22,7 @@ pub const UNIT_CIRCLE_TOL: f64 = 1e-9;
 
 /// Where a zero lies, for the minimum-phase verdict.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ZeroLocation {
     /// Strictly inside the unit disk.
@@ -37,6 +38,7 @@ pub enum ZeroLocation {
 
 /// The kind of a zero on the real line or off it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ZeroKind {
     /// Real and negative (an oscillating, sign-alternating mode).

@@ -21,6 +21,7 @@ pub const C: RowVector3<f64> = RowVector3::new(0.0, 0.0, 1.0);
 /// The default is the paper's vehicle at U = 0.7 m/s, with the coefficient assignment that
 /// reproduces the paper's 6 Hz zeros (MODEL.md §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct Vehicle {
     /// Forward speed U \[m/s\].

@@ -385,3 +385,56 @@ fn the_readme_parallel_recipe_runs() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert_eq!(read("atlas.json"), o.stdout);
 }
+
+#[test]
+fn merge_refuses_shards_of_another_format_version_or_of_none_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let robust = ["robust", "--uniform", "n_r=0.1", "--samples", "4"];
+    let r = shards(dir.path(), "robust", &robust, 2);
+    let sweep = ["sweep", "--freq", "8", "--dcg", "0,0.1", "--ns", "4"];
+    let s = shards(dir.path(), "sweep", &sweep, 2);
+    for f in r.iter().chain(&s) {
+        let text = std::fs::read_to_string(f).unwrap();
+        assert!(
+            text.starts_with("{\"format_version\":\"1\",\"kind\":"),
+            "{}",
+            &text[..60]
+        );
+    }
+    let rewrite = |f: &PathBuf, edit: &dyn Fn(&mut serde_json::Map<String, serde_json::Value>)| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(f).unwrap()).unwrap();
+        edit(v.as_object_mut().unwrap());
+        let out = f.with_extension("edited.json");
+        std::fs::write(&out, v.to_string()).unwrap();
+        out
+    };
+    for files in [&r, &s] {
+        let name = files[1].display().to_string();
+        let other = rewrite(&files[1], &|o| {
+            o.insert("format_version".into(), "0".into());
+        });
+        refused(
+            &[files[0].clone(), other.clone()],
+            &[
+                &format!("{}: format_version", other.display()),
+                "\"0\" is not a shard format",
+            ],
+        );
+        let number = rewrite(&files[1], &|o| {
+            o.insert("format_version".into(), 1.into());
+        });
+        refused(
+            &[files[0].clone(), number],
+            &["format_version", "1 is not a shard format"],
+        );
+        let none = rewrite(&files[1], &|o| {
+            o.remove("format_version");
+        });
+        refused(
+            &[files[0].clone(), none.clone()],
+            &[&format!("{}: format_version: missing", none.display())],
+        );
+        assert!(!name.is_empty());
+    }
+}

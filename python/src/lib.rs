@@ -1110,7 +1110,10 @@ fn robust(
     let value = py.detach(|| -> Out<serde_json::Value> {
         req.validate().map_err(robust_error)?;
         let s = bauv::robust::run(&req).map_err(robust_error)?;
-        json(&s)
+        json(&bauv::store::Versioned::new(
+            bauv::robust::montecarlo::ROBUST_FORMAT_VERSION,
+            &s,
+        ))
     })?;
     to_py(py, &value)
 }
@@ -1267,7 +1270,10 @@ fn run_tune(args: &TuneArgs, feedback: Option<&FeedbackSpec>) -> Out<serde_json:
             e.into()
         }
     })?;
-    let mut value = json(&outcome)?;
+    let mut value = json(&bauv::store::Versioned::new(
+        bauv::tune::TUNE_FORMAT_VERSION,
+        &outcome,
+    ))?;
     if outcome.status != bauv::tune::TuneStatus::Met
         && let serde_json::Value::Object(o) = &mut value
     {

@@ -12,6 +12,7 @@ pub mod redraw;
 pub mod report;
 pub mod robust;
 pub mod robust_atlas;
+pub mod schema;
 pub mod simulate;
 pub mod sweep;
 pub mod terminal;
@@ -29,6 +30,7 @@ use redraw::RedrawArgs;
 use report::ReportArgs;
 use robust::RobustArgs;
 use robust_atlas::RobustAtlasArgs;
+use schema::SchemaArgs;
 use simulate::SimulateArgs;
 use sweep::SweepArgs;
 use tune::TuneArgs;
@@ -66,6 +68,9 @@ pub enum Command {
     /// Merge the shard files of a `bauv robust`, `bauv sweep` or `bauv robust-atlas` run
     /// (`--shard K/M --out FILE`) into the whole run's output, byte for byte.
     Merge(MergeArgs),
+    /// Print the JSON Schema of a study file or of a report's results.json to standard output
+    /// (the files in schemas/: `bauv schema study > schemas/study.schema.json`).
+    Schema(SchemaArgs),
     /// Print a completion script for a shell to standard output (e.g. `bauv completions bash
     /// > ~/.local/share/bash-completion/completions/bauv`).
     Completions(CompletionsArgs),
@@ -95,5 +100,6 @@ pub fn run(command: Command, stdout_closed: bool) -> CommandResult<()> {
         Command::Completions(a) => completions::completions(a, stdout),
         Command::Man => completions::man(stdout),
         Command::Merge(a) => merge::run(a, stdout),
+        Command::Schema(a) => schema::run(a, stdout),
     }
 }

@@ -139,7 +139,10 @@ pub struct RobustCommand {
 
 pub fn summary_text(s: &bauv::robust::RobustSummary, json: bool) -> CommandResult<String> {
     Ok(if json {
-        serde_json::to_string_pretty(s).map_err(|e| CommandError::Failed(e.to_string()))? + "\n"
+        let object =
+            bauv::store::Versioned::new(bauv::robust::montecarlo::ROBUST_FORMAT_VERSION, s);
+        serde_json::to_string_pretty(&object).map_err(|e| CommandError::Failed(e.to_string()))?
+            + "\n"
     } else {
         text::robust_table(s)
     })

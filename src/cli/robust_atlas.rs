@@ -110,7 +110,9 @@ pub struct AtlasCommand {
 
 pub fn atlas_text(a: &bauv::robust::atlas::RobustAtlas, json: bool) -> CommandResult<String> {
     Ok(if json {
-        serde_json::to_string_pretty(a).map_err(|e| CommandError::Failed(e.to_string()))? + "\n"
+        let object = bauv::store::Versioned::new(bauv::robust::atlas::ATLAS_FORMAT_VERSION, a);
+        serde_json::to_string_pretty(&object).map_err(|e| CommandError::Failed(e.to_string()))?
+            + "\n"
     } else {
         text::robust_atlas_table(a)
     })

@@ -464,7 +464,8 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
         }
     })?;
     let text = if req.json {
-        serde_json::to_string_pretty(&outcome).map_err(|e| CommandError::Failed(e.to_string()))?
+        let object = bauv::store::Versioned::new(bauv::tune::TUNE_FORMAT_VERSION, &outcome);
+        serde_json::to_string_pretty(&object).map_err(|e| CommandError::Failed(e.to_string()))?
             + "\n"
     } else {
         text::tune_table(&outcome)
@@ -483,7 +484,9 @@ pub fn robust_tune_output(
     stdout: &mut dyn Write,
 ) -> CommandResult<()> {
     let text = if json {
-        serde_json::to_string_pretty(outcome).map_err(|e| CommandError::Failed(e.to_string()))?
+        let object =
+            bauv::store::Versioned::new(bauv::tune::robust::ROBUST_TUNE_FORMAT_VERSION, outcome);
+        serde_json::to_string_pretty(&object).map_err(|e| CommandError::Failed(e.to_string()))?
             + "\n"
     } else {
         text::robust_tune_table(outcome)

@@ -68,6 +68,7 @@ use crate::vehicle::YawModel;
 
 /// Which outputs the vehicle measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum Measurement {
     /// Heading only (compass), C_m = \[0 0 1\].
     #[serde(rename = "psi")]
@@ -125,6 +126,7 @@ impl Measurement {
 
 /// Where the estimate the control law uses comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum EstimatorForm {
     /// β_k from the prediction x̂\[k|k−1\] (MATLAB `'delayed'`, python-control `dlqe`'s form).
@@ -163,6 +165,7 @@ pub const DEFAULT_YAW_MOMENT_NM: f64 = 0.1;
 
 /// The noise the filter is designed for (see the module docs for W, V and G).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct NoiseModel {
     /// Heading sensor noise σ_ψ \[deg\].

@@ -18,6 +18,7 @@ use crate::vehicle::C;
 
 /// Diagonal state weights Q = diag(q) on x_a = (v, r, ψ, x_I) and the bias weight μ.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct LqrWeights {
     /// Diagonal of Q (non-negative).

@@ -13,6 +13,7 @@ use crate::error::{Error, Result, check_finite};
 
 /// Parameters of the command generator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct CommandGenerator {
     /// Amplitude d* \[rad\].

@@ -18,6 +18,7 @@ pub fn size(panels: usize, bars: usize) -> (u32, u32) {
 
 /// One panel: labelled values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BarPanel {
     /// Caption.
     pub caption: String,
@@ -29,6 +30,7 @@ pub struct BarPanel {
 
 /// What a bars figure draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BarsData {
     /// Figure title.
     pub title: String,

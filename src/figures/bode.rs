@@ -19,6 +19,7 @@ pub const SIZE: (u32, u32) = (900, 680);
 /// The phase margin as drawn: at the gain crossover, from the −180° line of the drawn phase
 /// branch to the phase.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PhaseMark {
     /// Gain crossover \[rad/s\].
     pub omega_rad_s: f64,
@@ -30,6 +31,7 @@ pub struct PhaseMark {
 
 /// A gain margin as drawn: at its phase crossover, from |L| to 0 dB.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct GainMark {
     /// Phase crossover \[rad/s\].
     pub omega_rad_s: f64,
@@ -41,6 +43,7 @@ pub struct GainMark {
 
 /// What a Bode figure draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BodeData {
     /// Figure title.
     pub title: String,

@@ -69,6 +69,7 @@ pub fn size(panels: &[Panel]) -> (u32, u32) {
 
 /// What a curves figure draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CurvesData {
     /// Figure title.
     pub title: String,
@@ -78,6 +79,7 @@ pub struct CurvesData {
 
 /// One panel of a curves figure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Panel {
     /// Caption.
     pub caption: String,
@@ -113,6 +115,7 @@ pub struct Panel {
 
 /// A labelled abscissa of a panel.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Mark {
     /// The line's text, or the label of the series it belongs to.
     pub label: String,
@@ -125,6 +128,7 @@ pub const MARKS_LEGEND: &str = "dashed: nominal design, in its colour";
 
 /// The scale of a panel's ordinate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Scale {
     /// Linear.

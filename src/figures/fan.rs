@@ -13,6 +13,7 @@ pub const SIZE: (u32, u32) = (960, 440);
 
 /// What a fan draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FanData {
     /// Figure title.
     pub title: String,

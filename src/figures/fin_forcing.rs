@@ -17,6 +17,7 @@ pub const SIZE: (u32, u32) = (960, 780);
 
 /// What the fin-forcing figure draws: one curve per bias angle in each of four panels.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FinForcingPlot {
     /// Figure title.
     pub title: String,

@@ -18,6 +18,7 @@ const LEGEND_PX: u32 = 70;
 
 /// What a margin map draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct MarginMapData {
     /// Figure title.
     pub title: String,
@@ -47,6 +48,7 @@ pub struct MarginMapData {
 
 /// A contour level and its legend text.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Level {
     /// The margin's value on the line.
     pub value: f64,

@@ -89,6 +89,7 @@ pub mod palette {
 
 /// A named curve, as drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Series {
     /// Legend label.
     pub label: String,

@@ -27,6 +27,7 @@ const REACH: f64 = 2.0;
 
 /// What a Nyquist figure draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct NyquistData {
     /// Figure title.
     pub title: String,

@@ -27,6 +27,7 @@ pub const NEAR: f64 = 0.05;
 
 /// What a pole–zero map draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PoleZeroData {
     /// Figure title.
     pub title: String,

@@ -15,6 +15,7 @@ pub const SIZE: (u32, u32) = (super::MAP_WIDTH, 620);
 
 /// What a probability map draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ProbabilityMapData {
     /// Figure title.
     pub title: String,

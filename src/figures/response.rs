@@ -23,6 +23,7 @@ pub const TEXT_PX: u32 = 19;
 
 /// A per fin period envelope as drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Band {
     /// Legend label of the mean.
     pub label: String,
@@ -34,6 +35,7 @@ pub struct Band {
 
 /// What a response figure draws (angles in degrees, rates in deg/s).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ResponseData {
     /// Figure title.
     pub title: String,

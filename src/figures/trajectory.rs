@@ -22,6 +22,7 @@ const REAL: f64 = 1e-9;
 
 /// One trajectory: the zeros at each value of the parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ZeroPath {
     /// Legend label.
     pub label: String,
@@ -33,6 +34,7 @@ pub struct ZeroPath {
 
 /// What a trajectory figure draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TrajectoryData {
     /// Figure title.
     pub title: String,

@@ -14,6 +14,7 @@ pub const SIZE: (u32, u32) = (960, 520);
 
 /// What a tuning figure draws (degrees).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TuningData {
     /// Figure title.
     pub title: String,

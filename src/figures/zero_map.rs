@@ -12,6 +12,7 @@ pub const SIZE: (u32, u32) = (super::MAP_WIDTH, 640);
 
 /// What a zero map draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ZeroMapData {
     /// Figure title.
     pub title: String,

@@ -31,6 +31,7 @@ use crate::discretize::DiscreteModel;
 /// [`Margins::pm_over_crossover_samples`](super::Margins::pm_over_crossover_samples) gives; between, it differs from that ideal
 /// fractional delay PM/ω_c, in either direction.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SampledDelayMargin {
     /// τ \[s\]; `None` when no delay up to `searched_s` destabilizes the loop.
     pub delay_s: Option<f64>,

@@ -514,6 +514,7 @@ pub fn of_inverse_sampled(
 /// Stability margins of one loop (frequencies in rad/s, 0 < ω ≤ π/T*; see the module docs
 /// for the definitions). `None` where the quantity does not exist.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Margins {
     /// Whether the closed loop (gain 1) is stable: every root of D + N inside the unit circle.
     /// The margins presume it.
@@ -580,6 +581,7 @@ pub struct Margins {
 
 /// The loop's frequency response on a grid, for Bode and Nyquist figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FrequencyResponse {
     /// ω \[rad/s\].
     pub omega_rad_s: Vec<f64>,
@@ -809,6 +811,7 @@ pub const MAX_MARGIN_UNCERTAINTY: f64 = 1e-6;
 
 /// Why a loop's margins are not reported.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Unavailable {
     /// Where the loop comes closest to −1, the closed-loop polynomial is known only to this

@@ -198,10 +198,9 @@ pub struct Written {
     pub figures: Vec<FigureFile>,
 }
 
-/// The `format_version` of a report's `results.json`: it changes when a member is renamed,
-/// removed or changes meaning (not when one is added); [`read_results`] reads this version
-/// only.
-pub const RESULTS_FORMAT_VERSION: &str = "1";
+/// The `format_version` of a report's `results.json` (defined with [`Results`]);
+/// [`read_results`] reads this version only.
+pub use crate::studies::RESULTS_FORMAT_VERSION;
 
 /// The stored JSON of results ([`store::round_trip`]'s text) with `format_version` as its
 /// first member: the text of `results.json`.

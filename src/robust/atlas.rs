@@ -26,6 +26,7 @@ pub const MAX_EVALUATIONS: usize = 50_000_000;
 
 /// Probabilities over (f, d_cg) at one n_s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RobustAtlas {
     /// Frequencies, one row each \[Hz\].
     pub freq: Vec<f64>,
@@ -45,6 +46,7 @@ pub struct RobustAtlas {
 
 /// What a robust atlas evaluates.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct AtlasRequest {
     /// The nominal vehicle.
@@ -106,6 +108,7 @@ impl AtlasRequest {
 
 /// The counts of one grid point over the samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PointCounts {
     /// Samples the nominal gain stabilizes (`None`: no nominal design at the point).
     pub stable: Option<usize>,
@@ -262,11 +265,18 @@ pub fn robust_atlas(
     })
 }
 
+/// The `format_version` of the `bauv robust-atlas --json` object ([`RobustAtlas`], as
+/// [`crate::store::Versioned`]).
+pub const ATLAS_FORMAT_VERSION: &str = "1";
+
 /// A robust-atlas shard file (`bauv robust-atlas --shard K/M --out FILE`): the request, the
 /// shard, and the counts of its slice of the grid points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct AtlasShardFile {
+    /// [`crate::shard::SHARD_FORMAT_VERSION`].
+    pub format_version: String,
     /// Always [`ShardKind::RobustAtlas`].
     pub kind: ShardKind,
     /// The whole atlas's request.
@@ -291,6 +301,7 @@ pub fn run_shard_with_progress(
     shard.validate()?;
     let r = shard.range(req.points());
     Ok(AtlasShardFile {
+        format_version: crate::shard::SHARD_FORMAT_VERSION.into(),
         kind: ShardKind::RobustAtlas,
         request: req.clone(),
         shard,

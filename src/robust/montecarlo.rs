@@ -44,6 +44,7 @@ pub const MAX_SPECS: usize = 32;
 
 /// A figure of a sample that a spec can bound.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Figure {
     /// Closed-loop spectral radius (at most the bound).
@@ -131,6 +132,7 @@ impl Figure {
 
 /// A requirement on one figure; an unstable sample meets none.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Spec {
     /// The figure.
@@ -141,6 +143,7 @@ pub struct Spec {
 
 /// The worst-case search from the worst samples.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct SearchSettings {
     /// Samples it starts from: those with the largest spectral radius (0: no search).
@@ -160,6 +163,7 @@ impl Default for SearchSettings {
 
 /// What a Monte Carlo run evaluates.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RobustRequest {
     /// The nominal design point (vehicle, fins, f, d_cg, n_s, LQR weights).
@@ -286,6 +290,7 @@ impl RobustRequest {
 
 /// Margins of the sampled loop broken at β.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LoopMargins {
     /// Lower gain margin (`None`: no lower limit).
     pub gain_margin_lower: Option<f64>,
@@ -307,6 +312,7 @@ pub struct LoopMargins {
 
 /// Everything measured on one sampled plant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SampleFigures {
     /// Spectral radius of A_a − B_a K_nominal on the sampled plant.
     pub spectral_radius: f64,
@@ -360,6 +366,7 @@ impl SampleFigures {
 
 /// One sample: its index, offsets δ (one per uncertain parameter), draws and figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SampleRecord {
     /// Sample index.
     pub index: u64,
@@ -373,6 +380,7 @@ pub struct SampleRecord {
 
 /// A parameter's offset and value in a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ParamValue {
     /// The parameter.
     pub param: Param,
@@ -384,6 +392,7 @@ pub struct ParamValue {
 
 /// A sample singled out: its parameters and figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Extreme {
     /// Its index (the worst sample) or `None` (a point found by the search).
     pub index: Option<u64>,
@@ -395,6 +404,7 @@ pub struct Extreme {
 
 /// The result of the worst-case search: the worst point found, not a guarantee.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct WorstFound {
     /// The point.
     pub point: Extreme,
@@ -406,6 +416,7 @@ pub struct WorstFound {
 
 /// The probability that one spec holds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SpecOutcome {
     /// The spec.
     pub spec: Spec,
@@ -415,6 +426,7 @@ pub struct SpecOutcome {
 
 /// Rank correlation of a parameter's offset with the stability margin 1 − ρ.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Sensitivity {
     /// The parameter.
     pub param: Param,
@@ -424,6 +436,7 @@ pub struct Sensitivity {
 
 /// Quantiles of every figure.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FigureQuantiles {
     /// Spectral radius (every sample).
     pub spectral_radius: Quantiles,
@@ -467,6 +480,7 @@ impl FigureQuantiles {
 
 /// The summary of a Monte Carlo run (the `bauv robust --json` object).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RobustSummary {
     /// f \[Hz\].
     pub freq: f64,
@@ -1128,11 +1142,18 @@ pub fn run_with_progress(
 
 pub use crate::shard::{MAX_SHARDS, Shard};
 
+/// The `format_version` of the `bauv robust --json` object ([`RobustSummary`], as
+/// [`crate::store::Versioned`]).
+pub const ROBUST_FORMAT_VERSION: &str = "1";
+
 /// One shard's samples, with the request they belong to (what `--shard K/M --out FILE`
 /// writes and `bauv merge` reads).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ShardFile {
+    /// [`crate::shard::SHARD_FORMAT_VERSION`].
+    pub format_version: String,
     /// Always [`ShardKind::Robust`].
     pub kind: ShardKind,
     /// The whole run's request.
@@ -1157,6 +1178,7 @@ pub fn run_shard_with_progress(
     shard.validate()?;
     let ev = Evaluator::new(req)?;
     Ok(ShardFile {
+        format_version: crate::shard::SHARD_FORMAT_VERSION.into(),
         kind: ShardKind::Robust,
         request: req.clone(),
         shard,

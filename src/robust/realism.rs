@@ -42,6 +42,7 @@ use crate::vehicle::YawModel;
 
 /// The actuator and sensor effects; all off by default.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct Realism {
     /// Fin bias saturation |β| ≤ β_max \[deg\] (`None`: no limit). The CFD data end at 20°.

@@ -17,6 +17,7 @@ pub const Z95: f64 = 1.959_963_984_540_054;
 
 /// A proportion k/n with its Wilson 95 % interval.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Proportion {
     /// Successes k.
     pub count: usize,
@@ -71,6 +72,7 @@ impl Proportion {
 
 /// Quantiles of a figure over the samples where it exists.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Quantiles {
     /// Values the quantiles are taken over.
     pub count: usize,
@@ -291,6 +293,7 @@ pub fn samples_to_certify(probability: f64, confidence: f64) -> usize {
 
 /// A proportion with its one-sided Clopper–Pearson lower bound.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Certified {
     /// Successes k.
     pub count: usize,

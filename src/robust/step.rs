@@ -25,6 +25,7 @@ use crate::vehicle::YawModel;
 
 /// Length, resolution and set point of the step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct StepSettings {
     /// Heading set point ψ* \[deg\].
@@ -92,6 +93,7 @@ impl StepSettings {
 
 /// What the robustness code measures on a step \[s, deg\].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StepFigures {
     /// ±band settling time \[s\]; `None` if not settled within the run.
     pub settling_s: Option<f64>,

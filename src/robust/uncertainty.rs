@@ -37,6 +37,7 @@ pub const MAX_DCG_WIDTH: f64 = 1.0;
 
 /// An uncertain parameter, by its study-file name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Param {
     /// Forward speed U.
@@ -133,6 +134,7 @@ impl Param {
 
 /// How a parameter is distributed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Distribution {
     /// Uniform on (1 ± width) (relative) or d_cg₀ ± width (absolute).
@@ -143,6 +145,7 @@ pub enum Distribution {
 
 /// One uncertain parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Uncertain {
     /// Which parameter.
@@ -165,6 +168,7 @@ impl Uncertain {
 
 /// The uncertain parameters, each at most once; the order fixes the draws.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(transparent)]
 pub struct Uncertainty(pub Vec<Uncertain>);
 

@@ -64,6 +64,7 @@ pub const MAX_WAVE_HEIGHT_M: f64 = 30.0;
 
 /// Which input a disturbance term enters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "lowercase")]
 pub enum Axis {
     /// Sway force Y_d \[N\].
@@ -83,6 +84,7 @@ impl Axis {
 
 /// One sinusoid a sin(2π f t + p) on Y_d or N_d.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Wave {
     /// The input it enters.
@@ -98,6 +100,7 @@ pub struct Wave {
 
 /// The spectrum of a [`BandNoise`].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Spectrum {
     /// Flat over the band, of RMS `rms`.
@@ -109,6 +112,7 @@ pub enum Spectrum {
 
 /// Band-limited noise on Y_d or N_d as a random-phase sum of sinusoids.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct BandNoise {
     /// The input it enters.
@@ -259,6 +263,7 @@ impl BandNoise {
 
 /// Wave and current disturbances; none by default.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct Disturbance {
     /// Constant current sway force \[N\].

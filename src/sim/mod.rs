@@ -45,6 +45,7 @@ impl Controller for OpenLoop {
 
 /// Values at the sample instants t = k T*.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Samples {
     /// Time \[s\].
     pub t: Vec<f64>,
@@ -67,6 +68,7 @@ pub struct Samples {
 
 /// State estimates at the samples.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct EstimateTrace {
     /// v̂ \[m/s\].
     pub v: Vec<f64>,
@@ -131,6 +133,7 @@ impl Samples {
 
 /// The intersample time response.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TimeResponse {
     /// Time \[s\].
     pub t: Vec<f64>,

@@ -38,6 +38,7 @@ pub const DEFAULT_RIPPLE_WINDOW: f64 = 5.0;
 /// Defaults (`serde(default)`): ψ* = 15°, band 0.02 (±2 % of |ψ*|), ripple window 5 s,
 /// horizon 30 s, 20 output points per fin period.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct StepSpec {
     /// Heading set point ψ* \[deg\].
@@ -302,6 +303,7 @@ impl LineDeviation {
 /// The figures of one set-point step, judged on the intersample heading (degrees and
 /// seconds, as stored and reported).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StepFigures {
     /// Whether the heading settled within the horizon (see the module docs).
     pub settled: bool,

@@ -25,6 +25,7 @@ pub const MAX_DURATION: f64 = 600.0;
 
 /// The payload of a `"kind": "sweep"` study file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct AtlasStudy {
     /// Heading set point of the steps \[deg\].
@@ -44,6 +45,7 @@ fn default_setpoint_deg() -> f64 {
 
 /// The design-space atlas: where the zeros leave the unit disk and what that costs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct AtlasSpec {
     /// Fin frequencies of the maps \[Hz\].
@@ -224,6 +226,7 @@ impl AtlasStudy {
 
 /// Everything the atlas report shows, as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct AtlasResults {
     /// Study name.
     pub name: String,
@@ -296,6 +299,7 @@ fn margin_map(
 /// The LQR loop's margins, L(z) = K_a (zI − A_a)⁻¹ B_a broken at the fin input β, over
 /// (f, d_cg) at one n_s (`None` where there is no stabilizing LQR design or no gain crossover).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct MarginMap {
     /// n_s.
     pub n_s: u32,
@@ -311,6 +315,7 @@ pub struct MarginMap {
 
 /// Largest zero modulus over (f, d_cg) at one n_s, with the located boundary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ZeroMap {
     /// n_s.
     pub n_s: u32,
@@ -343,6 +348,7 @@ pub struct ZeroMap {
 
 /// The stabilizability line at one frequency.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StabilizabilityPoint {
     /// f \[Hz\].
     pub freq_hz: f64,
@@ -353,6 +359,7 @@ pub struct StabilizabilityPoint {
 
 /// One of the paper's design points (n_s = 4), as the atlas sees it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PaperPoint {
     /// f \[Hz\].
     pub freq_hz: f64,
@@ -371,6 +378,7 @@ pub const PAPER_POINTS: [(f64, f64); 4] = [(8.0, 0.0), (8.0, 0.15), (6.0, 0.0), 
 
 /// The parameter a trajectory varies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Parameter {
     /// Fin position d_cg, at a fixed frequency.
@@ -381,6 +389,7 @@ pub enum Parameter {
 
 /// Zeros, gains and closed-loop spectral radius along one parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Trajectory {
     /// What varies.
     pub parameter: Parameter,
@@ -398,6 +407,7 @@ pub struct Trajectory {
 
 /// Switching rate against intersample ripple at one design point.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Tradeoff {
     /// f \[Hz\].
     pub freq: f64,

@@ -12,8 +12,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::study::{Study, StudyKind};
 
+/// The `format_version` of a report's `results.json`, the stored [`Results`]: it changes when a
+/// member is renamed, removed or changes meaning (not when one is added).
+pub const RESULTS_FORMAT_VERSION: &str = "1";
+
 /// The results of a study, one variant per kind.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Results {
     /// A paper reproduction.

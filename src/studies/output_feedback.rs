@@ -36,6 +36,7 @@ pub const MAX_STUDY_SAMPLES: usize = 20_000;
 
 /// What the section compares (study-file block `output_feedback`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct OutputFeedbackSpec {
     /// Measured sets shown beside the full state (`psi`, `psi,r`).
@@ -77,6 +78,7 @@ fn default_ltr() -> Vec<f64> {
 
 /// The Monte Carlo comparison: every loop's nominal design on the same sampled plants.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct OutputFeedbackRobust {
     /// The uncertain parameters.
@@ -173,6 +175,7 @@ impl OutputFeedbackSpec {
 
 /// The section's results.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct OutputFeedbackResults {
     /// What was asked.
     pub spec: OutputFeedbackSpec,
@@ -186,6 +189,7 @@ pub struct OutputFeedbackResults {
 
 /// One optimal case under the three laws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FeedbackCase {
     /// The case's name.
     pub name: String,
@@ -220,6 +224,7 @@ pub struct FeedbackCase {
 
 /// One law at one case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FeedbackLoop {
     /// What the law reads (`full`: the paper's law on the measured state).
     pub measurement: Measurement,
@@ -257,6 +262,7 @@ pub struct FeedbackLoop {
 
 /// An inverse case's tracking run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TrackingRecord {
     /// First sample counted (the relative degree).
     pub from_sample: usize,
@@ -274,6 +280,7 @@ fn optimal() -> ControllerKind {
 
 /// A loop's nominal design on sampled plants.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LoopRobustness {
     /// Stable samples.
     pub stable: Proportion,
@@ -287,6 +294,7 @@ pub struct LoopRobustness {
 
 /// Loop transfer recovery of one measured set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RecoveryCurve {
     /// The measured set.
     pub measurement: Measurement,
@@ -296,6 +304,7 @@ pub struct RecoveryCurve {
 
 /// One q of a recovery curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RecoveryPoint {
     /// Fictitious input noise q.
     pub q: f64,

@@ -31,6 +31,7 @@ pub const MAX_ENTRIES: usize = 100;
 
 /// The payload of a `"kind": "paper"` study file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct PaperStudy {
     /// Heading set point of the optimal cases \[deg\].
@@ -61,6 +62,7 @@ pub struct PaperStudy {
 
 /// A constrained tuning of the LQR weights at one design point.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct TuneSpec {
     /// Short name, used for file names (letters, digits, `-`, `_`).
@@ -85,6 +87,7 @@ pub struct TuneSpec {
 
 /// Report sections.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Section {
     /// Parameters, A, B0, open-loop poles.
@@ -112,6 +115,7 @@ pub enum Section {
 
 /// Sinusoidal reference of the inverse cases, in degrees where people write it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct ReferenceSpec {
     /// Amplitude d* \[deg\].
@@ -145,6 +149,7 @@ impl ReferenceSpec {
 
 /// Simulation resolution.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct SimulationSpec {
     /// Output points per fin period.
@@ -161,6 +166,7 @@ impl Default for SimulationSpec {
 
 /// The fin-forcing figure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct FinForcingSpec {
     /// Flapping frequency \[Hz\].
@@ -183,6 +189,7 @@ impl Default for FinForcingSpec {
 
 /// Controller of a case.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
     /// LQR with integral action to the heading set point.
@@ -203,6 +210,7 @@ impl ControllerKind {
 
 /// One case: a design point, a controller and a simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct CaseSpec {
     /// Short name, used for file names (letters, digits, `-`, `_`).
@@ -685,6 +693,7 @@ impl PaperResults {
 
 /// Everything the paper report shows, as plain data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PaperResults {
     /// Study name.
     pub name: String,
@@ -717,6 +726,7 @@ pub struct PaperResults {
 
 /// One constrained tuning, with the study's weights at the same design point for comparison.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TuningResult {
     /// What was asked.
     pub spec: TuneSpec,
@@ -749,6 +759,7 @@ pub struct TuningResult {
 
 /// The vehicle model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ModelData {
     /// Parameters.
     pub vehicle: Vehicle,
@@ -766,6 +777,7 @@ pub struct ModelData {
 
 /// Fin force and moment over one fin period.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FinForcingData {
     /// Frequency \[Hz\].
     pub freq: f64,
@@ -791,6 +803,7 @@ pub struct FinForcingData {
 
 /// The paper's CFD tables (dimensionless coefficients, as printed).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CfdTables {
     /// Table 1: (bias \[deg\], mean C_Y, mean C_M).
     pub mean_coefficients: Vec<[f64; 3]>,
@@ -824,6 +837,7 @@ impl Default for CfdTables {
 
 /// Figures of merit of one case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CaseMetrics {
     /// Largest |β| \[deg\].
     pub max_abs_bias_deg: f64,
@@ -858,6 +872,7 @@ pub struct CaseMetrics {
 /// ([`crate::sim::step::StepFigures`], the one definition, settling rule included) that the
 /// report shows, with the set point and the intersample mean.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CaseStep {
     /// Set point \[deg\].
     pub setpoint_deg: f64,
@@ -879,6 +894,7 @@ pub struct CaseStep {
 
 /// Tracking figures, in degrees.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TrackingFigures {
     /// First sample counted (the relative degree).
     pub from_sample: usize,
@@ -898,6 +914,7 @@ pub struct TrackingFigures {
 
 /// One simulated case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CaseResult {
     /// The case as specified.
     pub spec: CaseSpec,
@@ -1026,6 +1043,7 @@ pub const STABILIZABILITY_NEAR_M: f64 = 0.05;
 
 /// Something a reader of a case must know, with its numbers (the report words it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "flag", rename_all = "snake_case")]
 pub enum Flag {
     /// The mean motion's sideslip leaves the small-motion model.

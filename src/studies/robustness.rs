@@ -29,6 +29,7 @@ pub const CDF_POINTS: usize = 101;
 
 /// One design point of the study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RobustPoint {
     /// Name (unique; names its files).
@@ -49,6 +50,7 @@ fn four() -> u32 {
 /// A robust tuning at one design point, under the study's uncertainty, realism and seed (the
 /// validation stream is the study's samples' stream): [`crate::tune::tune_robust`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RobustTuneEntry {
     /// Name (unique; names its figures).
@@ -141,6 +143,7 @@ impl RobustTuneEntry {
 
 /// A robust tuning's results.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RobustTuneResult {
     /// What was asked.
     pub spec: RobustTuneEntry,
@@ -157,6 +160,7 @@ pub const MAX_TUNINGS: usize = 8;
 
 /// The robust atlas of the study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RobustAtlasSpec {
     /// Frequencies \[Hz\].
@@ -172,6 +176,7 @@ pub struct RobustAtlasSpec {
 
 /// The payload of a `"kind": "robustness"` study file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RobustnessStudy {
     /// The uncertain parameters.
@@ -393,6 +398,7 @@ impl RobustnessStudy {
 
 /// A sampled response of the fan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FanTrace {
     /// Sample index.
     pub index: u64,
@@ -408,6 +414,7 @@ pub struct FanTrace {
 
 /// A figure's empirical CDF: its values at probabilities 0, 1/(CDF_POINTS − 1), …, 1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Cdf {
     /// The figure.
     pub figure: Figure,
@@ -417,6 +424,7 @@ pub struct Cdf {
 
 /// One design point's results.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PointResults {
     /// Name.
     pub name: String,
@@ -432,6 +440,7 @@ pub struct PointResults {
 
 /// Everything the robustness report shows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RobustnessResults {
     /// Study name.
     pub name: String,

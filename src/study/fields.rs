@@ -13,6 +13,7 @@ use crate::vehicle::Vehicle;
 
 /// The model a study applies to: the paper's unless the file overrides a field.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelSpec {
     /// Vehicle parameters.
@@ -198,6 +199,7 @@ pub(crate) fn check_name(path: &str, name: &str) -> Result<(), FieldError> {
 
 /// An axis of a sweep: evenly spaced `{"start", "stop", "count"}` (inclusive) or a list.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(untagged, deny_unknown_fields)]
 pub enum Axis {
     /// Evenly spaced values, both ends included.

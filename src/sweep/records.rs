@@ -46,14 +46,23 @@ pub fn check_run(grid: &Grid, settings: &SweepSettings) -> crate::Result<()> {
     Ok(())
 }
 
+/// The `format_version` of the `bauv sweep --json` object (and of `bauv merge --json` of
+/// sweep shards).
+pub const SWEEP_FORMAT_VERSION: &str = "1";
+
+/// The `format_version` of the boundary file (`bauv sweep --boundary FILE`):
+/// `{"format_version", "points"}`.
+pub const BOUNDARY_FORMAT_VERSION: &str = "1";
+
 /// How a sweep's records are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Records {
     /// CSV: the header line, then one row per record.
     Csv,
-    /// One JSON object `{"grid", "records", "summary"}`.
+    /// One JSON object `{"format_version", "grid", "records", "summary"}`.
     Json,
-    /// A shard file: `{"kind", "request", "shard", "records", "summary"}` with the records of
+    /// A shard file: `{"format_version", "kind", "request", "shard", "records", "summary"}`
+    /// with the records of
     /// the shard's slice, each the same text as in [`Records::Json`].
     Shard(Shard),
 }
@@ -66,9 +75,14 @@ fn to_json<T: serde::Serialize + ?Sized>(v: &T) -> Result<String> {
 fn records_head(run: &SweepRun, format: Records) -> Result<String> {
     Ok(match format {
         Records::Csv => format!("{}\n", csv_header(&run.settings)),
-        Records::Json => format!("{{\"grid\":{},\"records\":[", to_json(&run.grid)?),
+        Records::Json => format!(
+            "{{\"format_version\":{},\"grid\":{},\"records\":[",
+            to_json(SWEEP_FORMAT_VERSION)?,
+            to_json(&run.grid)?
+        ),
         Records::Shard(shard) => format!(
-            "{{\"kind\":{},\"request\":{},\"shard\":{},\"records\":[",
+            "{{\"format_version\":{},\"kind\":{},\"request\":{},\"shard\":{},\"records\":[",
+            to_json(shard::SHARD_FORMAT_VERSION)?,
             to_json(&ShardKind::Sweep)?,
             to_json(run)?,
             to_json(&shard)?
@@ -156,7 +170,13 @@ pub fn write_boundary(run: &SweepRun, path: &Path) -> Result<usize> {
     let points = boundary(&run.grid, &run.settings)?;
     store::atomic_file(path, |w| -> Result<()> {
         let io = |e: std::io::Error| RunError::Store(store::io_error(path)(e));
-        serde_json::to_writer_pretty(&mut *w, &points)
+        #[derive(serde::Serialize)]
+        struct Boundary<'a> {
+            points: &'a [crate::sweep::BoundaryPoint],
+        }
+        let boundary = Boundary { points: &points };
+        let file = store::Versioned::new(BOUNDARY_FORMAT_VERSION, &boundary);
+        serde_json::to_writer_pretty(&mut *w, &file)
             .map_err(|e| RunError::Failed(e.to_string()))?;
         writeln!(w).map_err(io)
     })?;

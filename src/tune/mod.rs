@@ -79,6 +79,7 @@ use verdict::{Achieved, Merit, judge, meets};
 
 /// The specs of a tuning problem; a spec left out is not imposed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct TuneSpecs {
     /// Heading step ψ* \[deg\].
@@ -204,6 +205,7 @@ impl TuneSpecs {
 
 /// Numerical settings of the tuner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct TuneSettings {
     /// Simulated time of the step \[s\]; the specs are judged over it.
@@ -243,6 +245,7 @@ impl Default for TuneSettings {
 /// The family of LQR weights, Q on x_a = (v, r, ψ, x_I) with μ = 1 (the gain depends on Q/μ
 /// only).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Family {
     /// Diagonal Q = diag(q).
@@ -303,6 +306,7 @@ impl TuneSettings {
 /// One spec as required and as achieved in the hybrid simulation (the margins: on the
 /// returned design's loop).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SpecCheck {
     /// The requirement: an upper bound, or a lower bound for the `min_*` margin specs.
     pub required: f64,
@@ -317,6 +321,10 @@ pub struct SpecCheck {
     /// wrong-way swing and 1 − R for the pole radius; for a heading that never settles, the
     /// distance of settling at the end of the run plus one.
     #[serde(deserialize_with = "crate::store::f64_or_nan")]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(schema_with = "crate::store::f64_or_nan_schema")
+    )]
     pub violation: f64,
 }
 
@@ -344,6 +352,7 @@ impl SpecCheck {
 
 /// The imposed specs, each as required and achieved.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SpecReport {
     /// Settling time \[s\].
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -402,6 +411,7 @@ impl SpecReport {
 
 /// A spec that no bias sequence can meet, with the nearest achievable value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BindingSpec {
     /// Which spec (`settle_s`, `max_bias_deg`, `max_undershoot_deg`).
     pub spec: String,
@@ -418,6 +428,7 @@ pub struct BindingSpec {
 
 /// The periodic steady state at ψ* against the settling band \[deg\].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SteadyStateLimit {
     /// Largest |ψ̂ − ψ*| between samples in the steady state (`None`: no constant bias
     /// holds ψ*).
@@ -428,6 +439,7 @@ pub struct SteadyStateLimit {
 
 /// How a tuning run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum TuneStatus {
     /// The returned weights meet every spec in the hybrid simulation.
@@ -442,8 +454,13 @@ pub enum TuneStatus {
     NoStabilizingDesign,
 }
 
+/// The `format_version` of the `bauv tune --json` object ([`TuneOutcome`], as
+/// [`crate::store::Versioned`]).
+pub const TUNE_FORMAT_VERSION: &str = "1";
+
 /// The outcome of [`tune`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TuneOutcome {
     /// How it ended.
     pub status: TuneStatus,
@@ -495,6 +512,10 @@ pub struct TuneOutcome {
     /// Largest normalized spec violation of the returned design, the largest `violation` of
     /// `specs` (≤ 0: all met; −m: met with margin m); NaN when infeasible.
     #[serde(deserialize_with = "crate::store::f64_or_nan")]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(schema_with = "crate::store::f64_or_nan_schema")
+    )]
     pub worst_violation: f64,
     /// The filter of an output-feedback tuning (absent: the full-state law).
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -112,6 +112,7 @@ const ANALYSIS_TAG: u64 = 0x616e_616c_7973_0002;
 
 /// What robust tuning optimizes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Objective {
     /// The probability that every spec holds on a sampled plant.
@@ -137,6 +138,7 @@ impl Objective {
 
 /// The uncertainty and the method of robust tuning.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RobustTuning {
     /// The uncertain parameters (as `bauv robust`).
@@ -351,6 +353,7 @@ pub fn sample_specs(specs: &TuneSpecs) -> Vec<Spec> {
 
 /// How robust tuning ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum RobustTuneStatus {
     /// The returned design meets the nominal specs (and, for `min_probability`, the
@@ -365,6 +368,7 @@ pub enum RobustTuneStatus {
 
 /// One probability certified on the validation sample.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SpecProbability {
     /// The spec.
     pub spec: Spec,
@@ -374,6 +378,7 @@ pub struct SpecProbability {
 
 /// A validation sample singled out.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct WorstSample {
     /// Its index in the validation stream (`bauv robust --seed` sample index).
     pub index: u64,
@@ -387,6 +392,7 @@ pub struct WorstSample {
 
 /// A design's probabilities on the validation sample.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Probabilities {
     /// Diagonal of Q (μ = `mu`).
     pub q: [f64; 4],
@@ -404,6 +410,7 @@ pub struct Probabilities {
 
 /// The validation of the returned and the nominal design.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Validation {
     /// Seed of the validation stream.
     pub seed: u64,
@@ -419,6 +426,7 @@ pub struct Validation {
 
 /// One round of optimize–analyse–grow.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Round {
     /// Scenarios drawn from the tuning stream the round optimized on.
     pub scenarios: usize,
@@ -436,6 +444,7 @@ pub struct Round {
 
 /// How the scenario set was built.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ScenarioLog {
     /// The sizing rule, in words.
     pub rule: String,
@@ -457,6 +466,7 @@ pub struct ScenarioLog {
 
 /// A design of the Pareto front of nominal performance against probability.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FrontPoint {
     /// Diagonal of Q (μ = 1).
     pub q: [f64; 4],
@@ -470,6 +480,7 @@ pub struct FrontPoint {
 
 /// The outcome of [`tune_robust`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RobustTuneOutcome {
     /// How it ended.
     pub status: RobustTuneStatus,
@@ -1178,6 +1189,7 @@ fn validation_on(
 /// What a robust tuning computes: the design point, the specs, the tuner's settings and the
 /// robust tuning (a shard file's request).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RobustTuneRequest {
     /// The design point (its weights start the nominal tune).
@@ -1203,12 +1215,19 @@ impl RobustTuneRequest {
     }
 }
 
+/// The `format_version` of the `bauv tune --robust --json` object ([`RobustTuneOutcome`], as
+/// [`crate::store::Versioned`]).
+pub const ROBUST_TUNE_FORMAT_VERSION: &str = "1";
+
 /// One shard of a robust tuning (`bauv tune --robust --shard K/M --out FILE`): the whole
 /// tuning (deterministic, so every shard finds the same designs) with the validation run on
 /// the shard's slice of the validation samples only.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RobustTuneShardFile {
+    /// [`crate::shard::SHARD_FORMAT_VERSION`].
+    pub format_version: String,
     /// Always [`ShardKind::RobustTune`].
     pub kind: ShardKind,
     /// The whole run's request.
@@ -1231,6 +1250,7 @@ pub fn tune_robust_shard(req: &RobustTuneRequest, shard: Shard) -> Result<Robust
         shard.range(req.robust.validation_samples),
     )?;
     Ok(RobustTuneShardFile {
+        format_version: crate::shard::SHARD_FORMAT_VERSION.into(),
         kind: ShardKind::RobustTune,
         request: req.clone(),
         shard,

@@ -36,6 +36,7 @@ pub const CLOSE: f64 = 0.05;
 
 /// A case of the paper's grid, by controller and design point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CaseKey {
     /// Controller.
     pub controller: ControllerKind,
@@ -49,6 +50,7 @@ pub struct CaseKey {
 
 /// A signal of the fin-period statistics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Signal {
     /// Net sway force of the fin pair F_y.
@@ -59,6 +61,7 @@ pub enum Signal {
 
 /// A figure of one case, measured over a [`Window`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "metric", rename_all = "snake_case")]
 pub enum Metric {
     /// ±2 % settling time of the intersample heading \[s\] (the whole run; not settled: +∞).
@@ -130,6 +133,7 @@ pub enum Metric {
 
 /// The part of a run a figure is measured over.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "window", content = "value", rename_all = "snake_case")]
 pub enum Window {
     /// A property of the design model, not of a run.
@@ -154,6 +158,7 @@ pub enum Window {
 
 /// What a claim measures.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "of", rename_all = "snake_case")]
 pub enum Quantity {
     /// A figure of one case.
@@ -180,6 +185,7 @@ pub enum Quantity {
 
 /// The test a quantity must pass (see the module docs for the policy).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "test", rename_all = "snake_case")]
 pub enum Test {
     /// The paper prints `value` with `decimals` decimals: |measured − value| ≤ ½·10^−decimals.
@@ -209,6 +215,7 @@ pub enum Test {
 
 /// What a row tests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Kind {
     /// An effect the paper states.
@@ -250,6 +257,7 @@ pub struct Claim {
 
 /// A root cause that several rows fail for; the report lists the failing rows by cause.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Cause {
     /// The 8 Hz zeros the paper prints are not those of its published Fourier vectors.
@@ -278,6 +286,7 @@ pub enum DerivedNote {
 
 /// A claim with what was measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ClaimResult {
     /// Short identifier.
     pub id: String,
