@@ -438,3 +438,58 @@ fn merge_refuses_shards_of_another_format_version_or_of_none_naming_the_field() 
         assert!(!name.is_empty());
     }
 }
+
+/// Every JSON output read back starts with its `format_version`, a string: `sweep --json`,
+/// the boundary file, `robust --json`, `robust-atlas --json`, `tune --json`.
+#[test]
+fn every_json_output_starts_with_its_format_version() {
+    let dir = tempfile::tempdir().unwrap();
+    let (json, boundary) = (dir.path().join("s.json"), dir.path().join("b.json"));
+    let (j, b) = (json.to_str().unwrap(), boundary.to_str().unwrap());
+    ok(&[
+        "sweep",
+        "--freq",
+        "8",
+        "--dcg",
+        "0,0.1",
+        "--ns",
+        "4",
+        "--quiet",
+        "--json",
+        j,
+        "--boundary",
+        b,
+    ]);
+    let first = |text: &str| {
+        let v: serde_json::Value = serde_json::from_str(text).unwrap();
+        assert_eq!(v["format_version"], "1", "{}", &text[..text.len().min(80)]);
+        let compact = text.split_whitespace().collect::<String>();
+        assert!(
+            compact.starts_with("{\"format_version\":\"1\","),
+            "{}",
+            &compact[..60]
+        );
+    };
+    first(&std::fs::read_to_string(&json).unwrap());
+    let bt = std::fs::read_to_string(&boundary).unwrap();
+    first(&bt);
+    let bv: serde_json::Value = serde_json::from_str(&bt).unwrap();
+    assert!(bv["points"].is_array());
+    let robust = ok(&["robust", "--uniform", "n_r=0.1", "--samples", "4", "--json"]);
+    first(&String::from_utf8(robust).unwrap());
+    let atlas = ok(&[
+        "robust-atlas",
+        "--freq",
+        "8",
+        "--dcg",
+        "0",
+        "--uniform",
+        "n_r=0.1",
+        "--samples",
+        "3",
+        "--json",
+    ]);
+    first(&String::from_utf8(atlas).unwrap());
+    let tune = ok(&["tune", "--settle-s", "4", "--max-bias-deg", "1.2", "--json"]);
+    first(&String::from_utf8(tune).unwrap());
+}
