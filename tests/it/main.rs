@@ -29,6 +29,7 @@ mod riccati;
 mod robust;
 mod robust_tune;
 mod safety;
+mod schema;
 mod shard;
 mod simulation;
 mod store;

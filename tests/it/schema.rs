@@ -2,12 +2,10 @@
 //! study file and every committed report's results.json valid under them; and hostile
 //! variants refused by the schema as bauv refuses them.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
+use crate::common::{bauv, code, stdout};
 use bauv::study::Study;
-use common::{bauv, code, stdout};
 use serde_json::{Value, json};
 
 fn root() -> PathBuf {
