@@ -89,14 +89,9 @@ pub struct MultiPeriod {
     pub S: Matrix3<f64>,
 }
 
-/// Largest |d_cg| accepted \[m\]: far beyond any fin placement on the 1.391 m vehicle, and
-/// small enough that B_d and the Riccati equation's B R⁻¹ Bᵀ stay well inside double range.
-pub const MAX_DCG: f64 = 1e3;
+pub use crate::sizing::MAX_DCG;
 
-/// Largest ‖e^{A T}‖_F accepted over one fin period or one sample period. Beyond it the
-/// rounding of A_d (about 2e-16 ‖A_d‖ absolute) approaches the unit-circle tolerance of the
-/// zeros and swamps the stable pole: the model has lost the accuracy a verdict needs.
-pub const MAX_GROWTH: f64 = 1e6;
+pub use crate::sizing::MAX_GROWTH;
 
 /// Checks a design point's (f, n_s, d_cg) against the model's limits: f within
 /// [`crate::sizing::MAX_FREQ_HZ`], n_s ≥ 1, |d_cg| ≤ [`MAX_DCG`].

@@ -25,8 +25,7 @@ use crate::store::{self, RunError, StoreError};
 /// or changes meaning (not when one is added); `bauv merge` reads this version only.
 pub const SHARD_FORMAT_VERSION: &str = "1";
 
-/// Most shards of one run.
-pub const MAX_SHARDS: usize = 100_000;
+pub use crate::sizing::MAX_SHARDS;
 
 /// Shard `k` of `m` (0 ≤ k < m): the contiguous slice ⌊kN/m⌋ ≤ i < ⌊(k+1)N/m⌋ of a run's
 /// N work items.
@@ -261,9 +260,7 @@ pub fn read_set<'a, T: serde::de::DeserializeOwned>(
     Ok(shards)
 }
 
-/// Largest total size of the shard files of one robust, robust-atlas or robust-tuning merge,
-/// which are held together \[bytes\] (sweep shards are read one at a time).
-pub const MAX_SHARD_SET_BYTES: u64 = crate::sizing::MAX_SHARD_BYTES;
+pub use crate::sizing::MAX_SHARD_SET_BYTES;
 
 /// Reads the headers of `files` and checks that they are one whole run ([`check_set`]), and
 /// that the files of a kind that is merged in memory fit in [`MAX_SHARD_SET_BYTES`]: the

@@ -51,8 +51,7 @@ pub struct Simulation {
     pub feedback: Option<FeedbackSpec>,
 }
 
-/// Most output points `simulate` writes.
-pub const MAX_SIMULATE_POINTS: f64 = 2e7;
+pub use crate::sizing::MAX_SIMULATE_POINTS;
 
 /// A [`Simulation`] ready to be run, and run again: each pass builds the law afresh, so
 /// every pass is the same run.

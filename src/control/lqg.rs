@@ -489,12 +489,9 @@ pub struct RecoveryPoint {
 /// Frequencies (evenly spaced in ω over (0, π/T*]) of the recovery gap.
 pub const GAP_GRID: usize = 1024;
 
-/// Largest q of a recovery curve (beyond it the filter Riccati equation is dominated by
-/// the fictitious noise to within rounding).
-pub const MAX_LTR_Q: f64 = 1e12;
+pub use crate::sizing::MAX_LTR_Q;
 
-/// Most points of a recovery curve.
-pub const MAX_LTR_POINTS: usize = 64;
+pub use crate::sizing::MAX_LTR_POINTS;
 
 /// The recovery curve for `qs` (each ≥ 0, at most [`MAX_LTR_Q`], at most
 /// [`MAX_LTR_POINTS`] of them), with the noise `cov` and the form `form`.

@@ -72,9 +72,7 @@ impl LqrWeights {
     }
 }
 
-/// Largest accepted weight q_i or μ: far beyond any design (only q/μ matters), and small
-/// enough that P and the products in the Riccati equation stay finite.
-pub const MAX_WEIGHT: f64 = 1e100;
+pub use crate::sizing::MAX_WEIGHT;
 
 /// Smallest accepted μ.
 pub const MIN_MU: f64 = 1e-100;

@@ -73,8 +73,7 @@ pub struct DelayedLoop<'a> {
     pub gain: nalgebra::DMatrix<f64>,
 }
 
-/// Most samples of delay searched.
-pub const MAX_DELAY_SAMPLES: usize = 16;
+pub use crate::sizing::MAX_DELAY_SAMPLES;
 
 const DELAY_STEPS: usize = 64;
 

@@ -21,8 +21,7 @@ use crate::shard::{Shard, ShardKind};
 use crate::transfer::PulseTransfer;
 use crate::vehicle::Vehicle;
 
-/// Most (grid point × sample) evaluations of one atlas.
-pub const MAX_EVALUATIONS: usize = 50_000_000;
+pub use crate::sizing::MAX_EVALUATIONS;
 
 /// Probabilities over (f, d_cg) at one n_s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -33,14 +33,10 @@ use crate::margins;
 use crate::shard::ShardKind;
 use crate::transfer::PulseTransfer;
 
-/// Most samples of one run (each keeps its record until the summary).
-pub const MAX_SAMPLES: usize = 1_000_000;
-/// Most starts of the worst-case search.
-pub const MAX_SEARCH_STARTS: usize = 32;
-/// Most rounds of the worst-case search from one start.
-pub const MAX_SEARCH_ROUNDS: usize = 200;
-/// Most specs of one run.
-pub const MAX_SPECS: usize = 32;
+pub use crate::sizing::MAX_SAMPLES;
+pub use crate::sizing::MAX_SEARCH_ROUNDS;
+pub use crate::sizing::MAX_SEARCH_STARTS;
+pub use crate::sizing::MAX_SPECS;
 
 /// A figure of a sample that a spec can bound.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

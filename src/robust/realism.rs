@@ -72,14 +72,11 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
-/// Largest gyro noise σ_r \[deg/s\].
-pub const MAX_GYRO_NOISE_DEGPS: f64 = 1e4;
+pub use crate::sizing::MAX_GYRO_NOISE_DEGPS;
 
-/// Largest bias limit, rate limit, sensor noise σ or quantization step \[deg\]: a half turn.
-pub const MAX_ANGLE_DEG: f64 = 180.0;
+pub use crate::sizing::MAX_ANGLE_DEG;
 
-/// Largest fin servo time constant \[s\].
-pub const MAX_SERVO_TAU_S: f64 = 1e3;
+pub use crate::sizing::MAX_SERVO_TAU_S;
 
 impl Realism {
     /// Checks positive limits and non-negative noise and quantization.

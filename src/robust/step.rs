@@ -53,8 +53,7 @@ impl Default for StepSettings {
     }
 }
 
-/// Most output points of one step (duration × f × points per period).
-pub const MAX_STEP_POINTS: f64 = 1e6;
+pub use crate::sizing::MAX_SAMPLE_STEP_POINTS as MAX_STEP_POINTS;
 
 impl StepSettings {
     /// Checks the values and the size of one step at fin frequency `freq`.

@@ -26,14 +26,11 @@ use crate::error::{Error, Result};
 use crate::fin::FinData;
 use crate::vehicle::Vehicle;
 
-/// Most draws of one sample before it is declared impossible to make physical.
-pub const MAX_DRAWS: u32 = 100;
-/// Largest relative σ of a normal parameter (truncated at 3σ, so the factor stays ≥ 0.1).
-pub const MAX_RELATIVE_SIGMA: f64 = 0.3;
+pub use crate::sizing::MAX_DRAWS;
+pub use crate::sizing::MAX_RELATIVE_SIGMA;
 /// Truncation of a normal parameter, in σ.
 pub const TRUNCATION_SIGMAS: f64 = 3.0;
-/// Largest absolute width of the fin position \[m\].
-pub const MAX_DCG_WIDTH: f64 = 1.0;
+pub use crate::sizing::MAX_DCG_WIDTH;
 
 /// An uncertain parameter, by its study-file name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

@@ -51,16 +51,11 @@ use crate::error::{Error, Result, check_finite, check_positive};
 use crate::fin::PairCoefficients;
 use crate::vehicle::YawModel;
 
-/// Most sinusoids of one disturbance (waves plus every band's components).
-pub const MAX_COMPONENTS: usize = 4096;
+pub use crate::sizing::MAX_COMPONENTS;
 
-/// Largest current, wave or noise force \[N\] or moment \[N·m\] (and Pierson–Moskowitz gain
-/// per metre): a hundred times the fins' own forcing, far past what the small-motion model
-/// describes, and small enough that every simulated value stays finite.
-pub const MAX_FORCE: f64 = 1e4;
+pub use crate::sizing::MAX_FORCE;
 
-/// Largest significant wave height of a Pierson–Moskowitz sea \[m\].
-pub const MAX_WAVE_HEIGHT_M: f64 = 30.0;
+pub use crate::sizing::MAX_WAVE_HEIGHT_M;
 
 /// Which input a disturbance term enters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

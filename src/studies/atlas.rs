@@ -16,12 +16,9 @@ pub use crate::study::fields::Axis;
 use crate::study::fields::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::sweep::{self, BoundaryPoint, Grid, SweepSettings, SweepSummary};
 
-/// Most values per map axis.
-pub const MAX_AXIS: usize = 400;
-/// Most frequencies at which the boundary is located.
-pub const MAX_BOUNDARY_FREQS: usize = 100_000;
-/// Longest simulated step of the trade-off \[s\].
-pub const MAX_DURATION: f64 = 600.0;
+pub use crate::sizing::MAX_AXIS;
+pub use crate::sizing::MAX_BOUNDARY_FREQS;
+pub use crate::sizing::MAX_DURATION;
 
 /// The payload of a `"kind": "sweep"` study file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

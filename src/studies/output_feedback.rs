@@ -28,11 +28,9 @@ use super::paper::{CaseSpec, ControllerKind};
 /// Points of each drawn step curve.
 const CURVE_POINTS: usize = 600;
 
-/// Most values of a recovery curve (see [`lqg::MAX_LTR_POINTS`]).
-pub const MAX_RECOVERY_POINTS: usize = lqg::MAX_LTR_POINTS;
+pub use crate::sizing::MAX_RECOVERY_POINTS;
 
-/// Most Monte Carlo samples per loop of a study.
-pub const MAX_STUDY_SAMPLES: usize = 20_000;
+pub use crate::sizing::MAX_OUTPUT_FEEDBACK_STUDY_SAMPLES as MAX_STUDY_SAMPLES;
 
 /// What the section compares (study-file block `output_feedback`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

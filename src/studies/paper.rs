@@ -24,10 +24,8 @@ use crate::trace::Trace;
 use crate::tune::{self, TuneOutcome};
 use crate::vehicle::Vehicle;
 
-/// Most output points a case may simulate.
-pub const MAX_CASE_POINTS: f64 = 5e6;
-/// Most cases, tunings or fin-forcing curves a study may ask for.
-pub const MAX_ENTRIES: usize = 100;
+pub use crate::sizing::MAX_CASE_POINTS;
+pub use crate::sizing::MAX_ENTRIES;
 
 /// The payload of a `"kind": "paper"` study file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -18,12 +18,9 @@ use crate::study::fields::{FieldError, ModelSpec, at_least_one, check_name, fini
 use crate::trace::Trace;
 use crate::tune::{Objective, RobustTuneOutcome, RobustTuning, TuneSettings, TuneSpecs};
 
-/// Most design points of one study.
-pub const MAX_POINTS: usize = 16;
-/// Most samples per design point in a study.
-pub const MAX_STUDY_SAMPLES: usize = 200_000;
-/// Most fan traces per point.
-pub const MAX_FAN: usize = 64;
+pub use crate::sizing::MAX_FAN;
+pub use crate::sizing::MAX_ROBUSTNESS_POINTS as MAX_POINTS;
+pub use crate::sizing::MAX_ROBUSTNESS_STUDY_SAMPLES as MAX_STUDY_SAMPLES;
 /// Probabilities at which each figure's empirical CDF is stored.
 pub const CDF_POINTS: usize = 101;
 
@@ -155,8 +152,7 @@ pub struct RobustTuneResult {
     pub nominal_trace: Option<Trace>,
 }
 
-/// Most robust tunings of one study.
-pub const MAX_TUNINGS: usize = 8;
+pub use crate::sizing::MAX_TUNINGS;
 
 /// The robust atlas of the study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

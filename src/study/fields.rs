@@ -170,8 +170,7 @@ pub(crate) fn distinct_stems(
     Ok(())
 }
 
-/// Longest name accepted: names become file names.
-pub const MAX_NAME: usize = 64;
+pub use crate::sizing::MAX_NAME;
 
 /// Checks a name that becomes part of a file name.
 pub(crate) fn check_name(path: &str, name: &str) -> Result<(), FieldError> {

@@ -16,8 +16,7 @@ use crate::store::{self, RunError};
 /// Result of a run that writes its output.
 type Result<T> = std::result::Result<T, RunError>;
 
-/// Most points one `bauv sweep` evaluates.
-pub const MAX_SWEEP_POINTS: usize = 50_000_000;
+pub use crate::sizing::MAX_SWEEP_POINTS;
 
 /// Checks a sweep's request as `bauv sweep` checks its options (the grid, the weights, the
 /// step, the work), naming the field.

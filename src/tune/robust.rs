@@ -76,14 +76,10 @@ use crate::shard::{Shard, ShardKind};
 use crate::sim::HybridPlant;
 use crate::sim::affine::StepEvaluator;
 
-/// Most scenarios of the tuning set (initial and grown).
-pub const MAX_SCENARIOS: usize = 10_000;
-/// Most analysis samples per round.
-pub const MAX_ANALYSIS_SAMPLES: usize = 100_000;
-/// Most validation samples (split larger validations with `bauv robust --shard`).
-pub const MAX_VALIDATION_SAMPLES: usize = 1_000_000;
-/// Most rounds of optimize–analyse–enrich.
-pub const MAX_ROUNDS: usize = 20;
+pub use crate::sizing::MAX_ANALYSIS_SAMPLES;
+pub use crate::sizing::MAX_ROUNDS;
+pub use crate::sizing::MAX_SCENARIOS;
+pub use crate::sizing::MAX_VALIDATION_SAMPLES;
 /// Decision variables of the scenario program (log q of the diagonal family).
 const DECISION_VARIABLES: f64 = 4.0;
 /// Accuracy ε of the scenario estimate of a probability to maximize.
@@ -102,8 +98,7 @@ const ANALYSED: usize = 8;
 const POLISH_CENTRES: usize = 3;
 /// Unstable analysis plants added to the worst cases per round.
 const ENRICH: usize = 24;
-/// Most designs of the reported front (thinned evenly beyond).
-pub const MAX_FRONT: usize = 100;
+pub use crate::sizing::MAX_FRONT;
 /// Worst validation samples reported.
 const WORST_REPORTED: usize = 5;
 /// Stream tags: the tuning scenarios and the analysis samples.
