@@ -455,9 +455,16 @@ fn issue_22_reproducers_have_their_expected_status_and_value() {
                 Some([0.01, 5.0, 300.0, 2000.0]),
                 Some(0.07),
             ),
-            want: None,
+            // Refused by the Newton–Hewer path (bound 2.6e-6); the return-difference route
+            // certifies it (tests/data/dare_reference.py, 60 digits).
+            want: Some([
+                -59948.63763628759,
+                13362.072929553184,
+                -28926.741677874299,
+                0.23238473512892911,
+            ]),
             rho: 0.999983932722,
-            tol: 0.0,
+            tol: 1e-13,
         },
     ];
     for c in &cases {

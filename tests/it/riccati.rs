@@ -233,8 +233,10 @@ fn a_gain_next_to_the_stabilizability_line_matches_a_60_digit_solution() {
 /// stored with each point). A returned gain agrees with the exact one within a small multiple
 /// of its stated error bound, and one called `stabilizing` within 1e-8; on the z < 1 side every
 /// point is accepted to near double precision. On the z > 1 side P grows like (1 − ρ)⁻³ and
-/// the gain cancels in BᵀPA: within about 1e-5 of d₁ the double-double path cannot bound
-/// its error and refuses, saying so.
+/// the gain cancels in BᵀPA: within about 1e-5 of d₁ the double-double Newton–Hewer gain is
+/// itself wrong beyond 1e-6, and the gain from the return-difference polynomial's stable roots
+/// takes over where its bound certifies it; the rest (26 points, all within 3.1e-5 of d₁,
+/// most within 1e-6, where a mode is nearly unreachable) are refused, saying why.
 #[test]
 fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
     use bauv::analysis::DesignSpec;
@@ -317,7 +319,7 @@ fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
         }
     }
     assert!(
-        accepted >= 90 && refused <= 38,
+        accepted >= 102 && refused <= 26,
         "{accepted} accepted, {refused} refused"
     );
 }
