@@ -44,7 +44,7 @@
 //!    them by Ackermann's formula. Its bound is a posteriori: by the determinant lemma the
 //!    computed K's closed-loop polynomial is affine in K, so its coefficient residual mapped
 //!    through the Ackermann rows, with Smith's inclusion radii of the roots and the rounding,
-//!    bounds K's error ([`spectral_factor_gain`]). It too is returned only at a bound of at
+//!    bounds K's error (`spectral_factor_gain`). It too is returned only at a bound of at
 //!    most [`GAIN_ERROR_TOL`].
 //!
 //! [`gain_condition`] gives K's relative condition number for componentwise relative
