@@ -51,6 +51,7 @@ pub mod feedback;
 #[cfg(feature = "report")]
 pub mod figures;
 pub mod fin;
+pub mod kinds;
 pub mod margins;
 pub mod metrics;
 pub mod poly;
@@ -67,7 +68,6 @@ pub mod simulate;
 pub mod sizing;
 pub mod store;
 pub mod stream;
-pub mod studies;
 pub mod study;
 pub mod sweep;
 pub mod trace;
@@ -79,9 +79,9 @@ pub use analysis::{DesignPoint, DesignSpec, DesignSummary};
 pub use discretize::{DiscreteModel, PeriodMap, discretize};
 pub use error::{Error, Result};
 pub use fin::FinData;
+pub use kinds::Results;
 #[cfg(feature = "report")]
 pub use report::{redraw, write_report};
-pub use studies::{Results, run_study};
-pub use study::Study;
+pub use study::{Study, run_study};
 pub use transfer::PulseTransfer;
 pub use vehicle::{Vehicle, YawModel};

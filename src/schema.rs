@@ -13,10 +13,7 @@ use schemars::JsonSchema;
 use schemars::generate::{SchemaGenerator, SchemaSettings};
 use serde_json::{Map, Value, json};
 
-use crate::studies::atlas::AtlasStudy;
-use crate::studies::paper::PaperStudy;
-use crate::studies::robustness::RobustnessStudy;
-use crate::studies::{RESULTS_FORMAT_VERSION, Results};
+use crate::kinds::{RESULTS_FORMAT_VERSION, Results};
 use crate::study::{HEADER_KEYS, Header};
 
 /// The dialect of both schemas.
@@ -66,14 +63,15 @@ pub fn study() -> Value {
             .iter()
             .all(|k| header_properties.contains_key(*k))
     );
-    let kinds = [
-        ("paper", take_definition::<PaperStudy>(&mut generator)),
-        ("sweep", take_definition::<AtlasStudy>(&mut generator)),
-        (
-            "robustness",
-            take_definition::<RobustnessStudy>(&mut generator),
-        ),
-    ];
+    macro_rules! payloads {
+        ($($variant:ident $module:ident $tag:literal $spec:ident $results:ident $doc:literal;)*) => {
+            [$((
+                $tag,
+                take_definition::<crate::kinds::$module::$spec>(&mut generator),
+            ),)*]
+        };
+    }
+    let kinds = crate::for_each_kind!(payloads);
     let branches: Vec<Value> = kinds
         .into_iter()
         .map(|(tag, mut payload)| {

@@ -7,7 +7,7 @@
 //! its line and column, and values the model cannot use with their path and value.
 //!
 //! Each kind's payload (and its validation) lives with its computation in
-//! `studies/<kind>.rs`.
+//! `kinds/<kind>/spec.rs`.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -19,9 +19,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::lqr::LqrWeights;
 use crate::fin::FinData;
-use crate::studies::atlas::AtlasStudy;
-use crate::studies::paper::PaperStudy;
-use crate::studies::robustness::RobustnessStudy;
+pub use crate::kinds::StudyKind;
+use crate::kinds::{PayloadParser, Results, expected_tags, or_list};
 use crate::vehicle::Vehicle;
 use fields::check_name;
 pub use fields::{FieldError, MAX_NAME, ModelSpec};
@@ -37,29 +36,6 @@ pub struct Study {
     pub model: ModelSpec,
     /// What kind of study this is, with its payload.
     pub kind: StudyKind,
-}
-
-/// The kinds of study, each with its payload.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum StudyKind {
-    /// Reproduction of the paper's figures, tables and claims.
-    Paper(PaperStudy),
-    /// Design-space atlas: zeros, gains and step figures over f, d_cg and n_s.
-    Sweep(AtlasStudy),
-    /// Monte Carlo of design points under parameter uncertainty, with the robust atlas.
-    Robustness(RobustnessStudy),
-}
-
-impl StudyKind {
-    /// The file's `"kind"` value.
-    pub fn tag(&self) -> &'static str {
-        match self {
-            StudyKind::Paper(_) => "paper",
-            StudyKind::Sweep(_) => "sweep",
-            StudyKind::Robustness(_) => "robustness",
-        }
-    }
 }
 
 /// A study file that cannot be used: where, and why.
@@ -156,22 +132,27 @@ impl Study {
             message,
         };
         let kind = match header.kind.as_deref() {
-            Some("paper") => StudyKind::Paper(deserialize(text, file, &HEADER_KEYS)?),
-            Some("sweep") => StudyKind::Sweep(deserialize(text, file, &HEADER_KEYS)?),
-            Some("robustness") => StudyKind::Robustness(deserialize(text, file, &HEADER_KEYS)?),
-            Some(other) => {
-                return Err(at(
-                    "kind",
-                    format!(
-                        "unknown variant `{}`, expected `paper`, `sweep` or `robustness`",
-                        shorten(other)
-                    ),
-                ));
-            }
+            Some(tag) => match StudyKind::parse_with(tag, Payload { text, file }) {
+                Some(kind) => kind?,
+                None => {
+                    return Err(at(
+                        "kind",
+                        format!(
+                            "unknown variant `{}`, expected {}",
+                            shorten(tag),
+                            expected_tags()
+                        ),
+                    ));
+                }
+            },
             None => {
+                let tags: Vec<String> = crate::kinds::TAGS
+                    .iter()
+                    .map(|t| format!("\"{t}\""))
+                    .collect();
                 return Err(at(
                     "kind",
-                    "missing field `kind` (\"paper\", \"sweep\" or \"robustness\")".into(),
+                    format!("missing field `kind` ({})", or_list(&tags)),
                 ));
             }
         };
@@ -197,11 +178,30 @@ impl Study {
     pub fn validate(&self) -> Result<(), FieldError> {
         check_name("name", &self.name)?;
         self.model.validate()?;
-        match &self.kind {
-            StudyKind::Paper(p) => p.validate(),
-            StudyKind::Sweep(a) => a.validate(),
-            StudyKind::Robustness(r) => r.validate(),
-        }
+        self.kind.validate()
+    }
+}
+
+/// Runs a study: validates it (a `Study` built by hand may not be) and computes its results.
+pub fn run_study(study: &Study) -> crate::Result<Results> {
+    study
+        .validate()
+        .map_err(|e| crate::Error::invalid(e.path, "", e.message))?;
+    study.kind.compute(&study.name, &study.title, &study.model)
+}
+
+/// The payload of a study file's text: the members beside the header, parsed as the kind
+/// the file names ([`StudyKind::parse_with`]).
+struct Payload<'a> {
+    text: &'a str,
+    file: &'a Path,
+}
+
+impl PayloadParser for Payload<'_> {
+    type Error = StudyError;
+
+    fn parse<T: DeserializeOwned>(self) -> Result<T, StudyError> {
+        deserialize(self.text, self.file, &HEADER_KEYS)
     }
 }
 

@@ -37,7 +37,7 @@ pub fn report(study: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, usize
             path: dir.display().to_string(),
         });
     }
-    let results = bauv::studies::run_study(&study)
+    let results = bauv::study::run_study(&study)
         .map_err(|e| CommandError::Failed(format!("{}: {e}", study_file.display())))?;
     let written = report::write_report(&results, &dir)?;
     Ok((written.dir, written.figures.len()))

@@ -7,13 +7,8 @@
 //! context from results: formatting only, through [`mod@format`]) and its template in
 //! `templates/`; [`text`] holds the terminal tables and CSV of the command line.
 
-pub mod atlas;
-pub mod findings;
 pub mod format;
-pub mod output_feedback;
-pub mod paper;
 pub mod robust_tune;
-pub mod robustness;
 pub mod text;
 
 use std::path::{Path, PathBuf};
@@ -22,8 +17,37 @@ use serde::Serialize;
 use tera::Tera;
 
 use crate::figures::FigureError;
+use crate::kinds::{Kind, Results};
 use crate::store::{self, StoreError};
-use crate::studies::Results;
+
+/// A study kind's report: its pages from its results (formatting only). Its template is
+/// `templates/<kind>.html`, registered from [`crate::for_each_kind!`] with the kind's name.
+pub trait Render: Kind {
+    /// Draws the figures of `results` into `dir` and writes the page; the figures as listed
+    /// on it.
+    fn render(results: &Self::Results, dir: &Path) -> Result<Vec<FigureFile>, ReportError>;
+}
+
+/// The dispatch of [`write_report`] and the templates, from [`crate::for_each_kind!`].
+macro_rules! define_reports {
+    ($($variant:ident $module:ident $tag:literal $spec:ident $results:ident $doc:literal;)*) => {
+        /// Draws the report of `results` into `dir` with its kind's [`Render`].
+        fn render_kind(results: &Results, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
+            match results {
+                $(Results::$variant(r) => {
+                    <crate::kinds::$module::Kind as Render>::render(r, dir)
+                })*
+            }
+        }
+
+        /// Each kind's template, `templates/<kind>.html`, by name.
+        const KIND_TEMPLATES: &[(&str, &str)] = &[
+            $((concat!($tag, ".html"), include_str!(concat!("../../templates/", $tag, ".html"))),)*
+        ];
+    };
+}
+
+crate::for_each_kind!(define_reports);
 
 /// Why a report could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -92,7 +116,7 @@ impl Placed {
     }
 
     /// Writes the data beside the figure.
-    fn write_data<T: Serialize>(&self, dir: &Path, data: &T) -> Result<(), ReportError> {
+    pub(crate) fn write_data<T: Serialize>(&self, dir: &Path, data: &T) -> Result<(), ReportError> {
         Ok(store::write_data(data, &dir.join(self.data.as_str()))?)
     }
 }
@@ -133,21 +157,18 @@ pub fn place<'a>(
 /// The templates, compiled into the binary from `templates/`.
 pub fn templates() -> Result<Tera, ReportError> {
     let mut tera = Tera::default();
-    tera.add_raw_templates(vec![
-        ("base.html", include_str!("../../templates/base.html")),
-        ("paper.html", include_str!("../../templates/paper.html")),
-        ("atlas.html", include_str!("../../templates/atlas.html")),
-        (
-            "robustness.html",
-            include_str!("../../templates/robustness.html"),
-        ),
-    ])
-    .map_err(|e| ReportError::Template(format!("{e:?}")))?;
+    let base = ("base.html", include_str!("../../templates/base.html"));
+    tera.add_raw_templates(std::iter::once(base).chain(KIND_TEMPLATES.iter().copied()))
+        .map_err(|e| ReportError::Template(format!("{e:?}")))?;
     Ok(tera)
 }
 
 /// Renders `template` with `context` into `dir/index.html`.
-fn write_page<C: Serialize>(dir: &Path, template: &str, context: &C) -> Result<(), ReportError> {
+pub(crate) fn write_page<C: Serialize>(
+    dir: &Path,
+    template: &str,
+    context: &C,
+) -> Result<(), ReportError> {
     let tera = templates()?;
     let html = tera
         .render(
@@ -200,7 +221,7 @@ pub struct Written {
 
 /// The `format_version` of a report's `results.json` (defined with [`Results`]);
 /// [`read_results`] reads this version only.
-pub use crate::studies::RESULTS_FORMAT_VERSION;
+pub use crate::kinds::RESULTS_FORMAT_VERSION;
 
 /// The stored JSON of results ([`store::round_trip`]'s text) with `format_version` as its
 /// first member: the text of `results.json`.
@@ -222,11 +243,8 @@ pub fn write_report(results: &Results, out: &Path) -> Result<Written, ReportErro
     let figures = store::atomic_dir(out, |dir| -> Result<_, ReportError> {
         // A defect in drawing must not take the process down with a temporary folder left
         // behind: a panic is an error like any other, and the folder is removed.
-        let drawn = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match &stored {
-            Results::Paper(r) => paper::render(r, dir),
-            Results::Sweep(r) => atlas::render(r, dir),
-            Results::Robustness(r) => robustness::render(r, dir),
-        }));
+        let drawn =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| render_kind(&stored, dir)));
         let figures = match drawn {
             Ok(figures) => figures?,
             Err(panic) => {

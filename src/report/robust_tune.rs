@@ -245,7 +245,7 @@ pub fn context(
             num(rb.joint.lower, 4)
         ));
     }
-    let [step_stem, front_stem] = crate::studies::paper::robust_tune_stems(name);
+    let [step_stem, front_stem] = crate::kinds::paper::robust_tune_stems(name);
     let step_figure = match (robust_trace, nominal_trace) {
         (Some(robust), Some(nominal)) if !r.scenarios.rounds.is_empty() => {
             let file = FigureFile::new(

@@ -237,20 +237,34 @@ fn block(doc: &str, tag: &str) -> Vec<String> {
         .collect()
 }
 
-/// The layer of `module`: the layer of the longest module path of the table it lies in.
+/// Whether `module` is `pattern` or lies in it; a `*` segment of the pattern stands for any
+/// one segment (`kinds/*/report` holds `kinds/paper/report/findings`).
+fn lies_in(module: &str, pattern: &str) -> bool {
+    let m: Vec<&str> = module.split('/').collect();
+    let p: Vec<&str> = pattern.split('/').collect();
+    m.len() >= p.len() && p.iter().zip(&m).all(|(p, m)| *p == "*" || p == m)
+}
+
+/// The layer of `module`: the layer of the longest module path of the table it lies in
+/// (the most segments; a named segment before a `*`).
 fn layer_of<'a>(module: &str, table: &'a [(String, Vec<String>)]) -> Option<(usize, &'a str)> {
-    let mut best: Option<(usize, usize, &str)> = None;
+    let mut best: Option<((usize, usize), usize, &str)> = None;
     for (i, (name, modules)) in table.iter().enumerate() {
         for m in modules {
-            if (module == m || module.starts_with(&format!("{m}/")))
-                && best.is_none_or(|(len, _, _)| m.len() > len)
-            {
-                best = Some((m.len(), i, name));
+            let rank = (
+                m.split('/').count(),
+                m.split('/').filter(|s| *s != "*").count(),
+            );
+            if lies_in(module, m) && best.is_none_or(|(r, _, _)| rank > r) {
+                best = Some((rank, i, name));
             }
         }
     }
     best.map(|(_, i, name)| (i, name))
 }
+
+/// The rendering: the report and figure modules and each study kind's report.
+const RENDER: [&str; 3] = ["report", "figures", "kinds/*/report"];
 
 /// The layering of ARCHITECTURE.md holds: each module uses only its own layer and the layers
 /// below, compute never uses rendering, only the store (and the binary) writes files, and
@@ -298,11 +312,7 @@ fn the_layers_hold() {
             wrong.push(format!("{module} is in no layer"));
             continue;
         };
-        let render = |m: &str| {
-            ["report", "figures"]
-                .iter()
-                .any(|r| m == *r || m.starts_with(&format!("{r}/")))
-        };
+        let render = |m: &str| RENDER.iter().any(|r| lies_in(m, r));
         for u in uses {
             let excepted = exceptions.iter().any(|(a, b)| a == module && b == u);
             match layer_of(u, &table) {

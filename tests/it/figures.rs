@@ -10,7 +10,7 @@ use bauv::figures::{
     self, CurvesData, FinForcingPlot, MarginMapData, Panel, PoleZeroData, ResponseData, Series,
     TrajectoryData, ZeroPath,
 };
-use bauv::studies::{Results, run_study};
+use bauv::{Results, run_study};
 
 #[test]
 fn figure_functions_render_svg_files() {

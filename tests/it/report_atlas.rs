@@ -3,7 +3,7 @@
 use crate::common;
 
 use crate::common::{assert_sources_exist, point, small_atlas};
-use bauv::studies::{Results, run_study};
+use bauv::{Results, run_study};
 
 #[test]
 fn atlas_study_runs_and_writes_its_report() {
@@ -57,7 +57,7 @@ fn atlas_study_runs_and_writes_its_report() {
     assert!(
         map(4).points_label.contains("8 Hz, d_cg = 0 m") && !map(4).points_label.contains("0.15")
     );
-    let ctx = bauv::report::atlas::context(r);
+    let ctx = bauv::kinds::sweep::report::context(r);
     assert_eq!(
         ctx.triangles,
         "The triangles are those of the paper's design points (all at n_s = 4) that lie in a map: 2 on the n_s = 4 map."
@@ -122,7 +122,7 @@ fn atlas_lists_the_stabilizability_line_and_states_its_answer() {
     // With the fins at or forward of the cg only n_s = 1 has minimum-phase designs.
     assert!(r.maps[0].forward_minimum_phase > 0);
     assert!(r.maps[1..].iter().all(|m| m.forward_minimum_phase == 0));
-    let ctx = bauv::report::atlas::context(&r);
+    let ctx = bauv::kinds::sweep::report::context(&r);
     assert_eq!(ctx.answer.len(), r.maps.len() + 1);
     assert!(ctx.answer[2].contains("no grid point is minimum phase"));
     assert!(ctx.answer.last().unwrap().contains("0.1665 m"));
@@ -161,7 +161,7 @@ fn atlas_margin_maps_and_tradeoff_agree_with_single_point_analysis() {
     // Longer holds cost margin here.
     let pm: Vec<f64> = t.phase_margin_deg.iter().map(|x| x.unwrap()).collect();
     assert!(pm.windows(2).all(|w| w[1] < w[0]), "{pm:?}");
-    let ctx = bauv::report::atlas::context(&r);
+    let ctx = bauv::kinds::sweep::report::context(&r);
     assert_eq!(ctx.margin_rows.len(), 2);
     assert_eq!(ctx.tradeoff_margin_rows[k][1], "18.58");
     assert!(
@@ -306,7 +306,7 @@ fn generated_atlases_state_what_their_maps_show() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("a");
         bauv::write_report(&results, &out).unwrap();
-        let ctx = bauv::report::atlas::context(r);
+        let ctx = bauv::kinds::sweep::report::context(r);
         let tag = format!("a{k}: {text}");
         let (flo, fhi) = (r.freq[0], *r.freq.last().unwrap());
         let (dlo, dhi) = (r.d_cg[0], *r.d_cg.last().unwrap());

@@ -3,10 +3,10 @@
 use crate::common;
 
 use crate::common::{assert_sources_exist, committed_study, files, small_paper};
-use bauv::report::paper::context;
-use bauv::studies::{Results, run_study};
+use bauv::kinds::paper::report::context;
+use bauv::{Results, run_study};
 
-fn paper_results(s: &bauv::Study) -> bauv::studies::paper::PaperResults {
+fn paper_results(s: &bauv::Study) -> bauv::kinds::paper::PaperResults {
     match run_study(s).unwrap() {
         Results::Paper(r) => *r,
         other => panic!("not a paper study: {}", other.name()),
@@ -157,7 +157,7 @@ fn context_holds_formatted_values() {
 
 #[test]
 fn claims_are_rows_judged_by_their_numbers() {
-    use bauv::studies::claims::{CLAIMS, COMPARE, SIMILAR, Test};
+    use bauv::kinds::paper::claims::{CLAIMS, COMPARE, SIMILAR, Test};
     let r = common::committed_paper().clone();
     assert_eq!(r.claims.len(), CLAIMS.len());
     for c in &r.claims {
@@ -181,7 +181,7 @@ fn claims_are_rows_judged_by_their_numbers() {
         assert_eq!(c.holds, margin > 0.0, "{}: {}", c.id, c.statement);
         // One near-bound rule for holding and failing rows alike.
         let scale =
-            bauv::studies::claims::close_scale(CLAIMS.iter().find(|k| k.id == c.id).unwrap());
+            bauv::kinds::paper::claims::close_scale(CLAIMS.iter().find(|k| k.id == c.id).unwrap());
         assert_eq!(
             c.close,
             scale.is_finite() && margin.is_finite() && margin.abs() <= 0.05 * scale,
@@ -222,7 +222,7 @@ fn claims_are_rows_judged_by_their_numbers() {
     assert!(get("C3B.2").measured.unwrap() > 0.5);
     // Every row has a window in seconds unless it is a property of the design model.
     for c in &r.claims {
-        use bauv::studies::claims::{Quantity, Window};
+        use bauv::kinds::paper::claims::{Quantity, Window};
         let design = matches!(
             c.quantity,
             Quantity::Value {
@@ -290,7 +290,7 @@ fn report_is_deterministic_and_self_contained() {
 
 #[test]
 fn margins_section_tables_every_case_and_draws_its_loop() {
-    use bauv::studies::claims::Metric;
+    use bauv::kinds::paper::claims::Metric;
     let r = common::committed_paper().clone();
     let ctx = context(&r);
     let m = ctx
@@ -378,7 +378,7 @@ fn margins_section_tables_every_case_and_draws_its_loop() {
     // The claims on margins are judged on the stored margins.
     for c in &r.claims {
         let metric = match c.quantity {
-            bauv::studies::claims::Quantity::Value { metric, .. } => metric,
+            bauv::kinds::paper::claims::Quantity::Value { metric, .. } => metric,
             _ => continue,
         };
         if metric == Metric::PhaseMargin {
@@ -512,8 +512,8 @@ fn the_readme_counts_the_committed_claims() {
         ),
         format!(
             "come down to {} causes",
-            bauv::report::findings::failure_causes(
-                &serde_json::from_value::<Vec<bauv::studies::claims::ClaimResult>>(
+            bauv::kinds::paper::report::findings::failure_causes(
+                &serde_json::from_value::<Vec<bauv::kinds::paper::claims::ClaimResult>>(
                     r["claims"].clone()
                 )
                 .unwrap()
@@ -526,7 +526,7 @@ fn the_readme_counts_the_committed_claims() {
 }
 
 /// The committed results of `studies/output-feedback.json`.
-fn committed_output_feedback() -> bauv::studies::paper::PaperResults {
+fn committed_output_feedback() -> bauv::kinds::paper::PaperResults {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("reports/output-feedback/results.json");
     let r: Results = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
@@ -546,9 +546,9 @@ fn the_output_feedback_section_states_its_committed_results() {
     use bauv::report::format::num;
     let r = committed_output_feedback();
     let of = r.output_feedback.as_ref().expect("the section's results");
-    use bauv::studies::paper::ControllerKind;
+    use bauv::kinds::paper::ControllerKind;
     assert_eq!(of.cases.len(), 8);
-    let (ctx, figures) = bauv::report::output_feedback::context(of);
+    let (ctx, figures) = bauv::kinds::paper::report::output_feedback::context(of);
     // Optimal cases: steps and recovery; inverse cases: the tracking run.
     assert_eq!(figures.len(), 4 * 2 + 4);
     assert_eq!(ctx.rows.len(), 24);
@@ -876,7 +876,7 @@ fn a_bad_output_feedback_block_is_refused_with_its_path() {
 }
 
 /// The committed paper results.
-fn committed_paper() -> bauv::studies::paper::PaperResults {
+fn committed_paper() -> bauv::kinds::paper::PaperResults {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper/results.json");
     let r: Results = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     match r {
@@ -891,7 +891,9 @@ fn committed_paper() -> bauv::studies::paper::PaperResults {
 /// changes or is left out.
 #[test]
 fn the_findings_follow_the_results_they_describe() {
-    use bauv::report::findings::{claims_summary, positions_sentence, summary_heading, zeros_note};
+    use bauv::kinds::paper::report::findings::{
+        claims_summary, positions_sentence, summary_heading, zeros_note,
+    };
     let r = committed_paper();
     let note = zeros_note(&r);
     assert!(note.starts_with("At 6 Hz the zeros agree with the paper to four decimals. The 8 Hz zeros printed in the paper (0.0965, −1.5548 at d_cg = 0; 1.48, −0.75 at d_cg = 0.15 m) are not reproduced"), "{note}");
@@ -945,7 +947,7 @@ fn the_findings_follow_the_results_they_describe() {
         full.starts_with("Every statement of Secs. 6 and 7 is checked"),
         "{full}"
     );
-    use bauv::studies::claims::Kind;
+    use bauv::kinds::paper::claims::Kind;
     let one_reason: Vec<_> = r
         .claims
         .iter()
@@ -1018,8 +1020,8 @@ fn a_one_case_study_is_described_as_it_is() {
 /// "0 of 0", "eight" or "every case" where it does not hold.
 #[test]
 fn generated_studies_state_what_their_tables_show() {
-    use bauv::report::findings::count_words;
-    use bauv::studies::claims::Kind;
+    use bauv::kinds::paper::claims::Kind;
+    use bauv::kinds::paper::report::findings::count_words;
     let mut next = common::uniforms(0x7ab1e_u64);
     for k in 0..8 {
         let n = 1 + (next() * 4.0) as usize;
@@ -1166,7 +1168,7 @@ fn bode_figures_centre_the_phase_on_minus_180_and_draw_the_sensitivities() {
             "{pm:?}"
         );
         let m = match c.spec.controller {
-            bauv::studies::paper::ControllerKind::Optimal => c.design.margins.as_ref(),
+            bauv::kinds::paper::ControllerKind::Optimal => c.design.margins.as_ref(),
             _ => c.design.inverse.margins.as_ref(),
         }
         .unwrap();
@@ -1190,7 +1192,7 @@ fn bode_figures_centre_the_phase_on_minus_180_and_draw_the_sensitivities() {
 /// stand apart from the controllers', and "performs better" is judged on every criterion.
 #[test]
 fn claims_are_judged_soundly() {
-    use bauv::studies::claims::{Cause, Kind};
+    use bauv::kinds::paper::claims::{Cause, Kind};
     let r = common::committed_paper().clone();
     let get = |id: &str| {
         r.claims
@@ -1226,7 +1228,7 @@ fn claims_are_judged_soundly() {
         assert!(c.note.contains("Fails on the fin data alone"), "{}", c.note);
     }
     // Root causes: one group for the printed 8 Hz zeros, one for the four margin rows.
-    let causes = bauv::report::findings::failure_causes(&r.claims);
+    let causes = bauv::kinds::paper::report::findings::failure_causes(&r.claims);
     let ids = |needle: &str| {
         causes
             .iter()
@@ -1286,7 +1288,7 @@ fn the_fin_data_cause_needs_fin_data_that_exceed_the_bound() {
     let mut s = committed_study("paper.json");
     if let bauv::study::StudyKind::Paper(p) = &mut s.kind {
         p.sections
-            .retain(|x| matches!(x, bauv::studies::paper::Section::Claims));
+            .retain(|x| matches!(x, bauv::kinds::paper::Section::Claims));
         p.cases.retain(|c| c.name == "fig10" || c.name == "fig06");
     } else {
         panic!("paper study");
@@ -1304,7 +1306,7 @@ fn the_fin_data_cause_needs_fin_data_that_exceed_the_bound() {
     let c = r.claims.iter().find(|c| c.id == "C3.4").unwrap();
     assert_ne!(
         c.cause,
-        Some(bauv::studies::claims::Cause::FinData),
+        Some(bauv::kinds::paper::claims::Cause::FinData),
         "{c:?}"
     );
     assert!(!c.note.contains("fin data alone"), "{}", c.note);
@@ -1353,10 +1355,10 @@ fn the_readme_quotes_the_committed_tunings() {
 
 #[test]
 fn the_report_opens_with_its_headline_findings_from_its_results() {
-    use bauv::studies::claims::Kind;
-    use bauv::studies::paper::ControllerKind;
+    use bauv::kinds::paper::ControllerKind;
+    use bauv::kinds::paper::claims::Kind;
     let r = committed_paper();
-    let h = bauv::report::findings::headline_findings(&r);
+    let h = bauv::kinds::paper::report::findings::headline_findings(&r);
     assert_eq!(h.len(), 3, "{h:?}");
     // What is reproduced: the statements holding in every part, counted here from the rows.
     let rows: Vec<_> = r
@@ -1386,7 +1388,7 @@ fn the_report_opens_with_its_headline_findings_from_its_results() {
     );
     // What is not: every failing row, and the causes the claims section lists.
     let failing = r.claims.iter().filter(|c| c.evaluated && !c.holds).count();
-    let causes = bauv::report::findings::failure_causes(&r.claims);
+    let causes = bauv::kinds::paper::report::findings::failure_causes(&r.claims);
     assert!(
         h[1].starts_with(&format!(
             "Not reproduced: {failing} failing rows come down to"

@@ -7,8 +7,8 @@ use crate::common;
 
 use crate::common::{assert_sources_exist, study};
 use bauv::DesignSpec;
-use bauv::studies::Results;
-use bauv::studies::robustness::RobustnessResults;
+use bauv::kinds::Results;
+use bauv::kinds::robustness::RobustnessResults;
 
 const STUDY: &str = r#"{
     "name": "robust", "kind": "robustness",
@@ -357,7 +357,7 @@ fn a_feedback_block_runs_the_points_on_the_nominal_filter() {
 #[test]
 fn the_page_describes_what_was_sampled_and_drawn() {
     let (_, r) = robustness(r#"{"param": "iz", "distribution": "uniform", "width": 0.05}"#);
-    let ctx = bauv::report::robustness::context(&r);
+    let ctx = bauv::kinds::robustness::report::context(&r);
     assert!(
         ctx.sampling.contains("A relative parameter is p₀ (1 + δ)."),
         "{}",
@@ -372,7 +372,7 @@ fn the_page_describes_what_was_sampled_and_drawn() {
         ctx.sampling
     );
     let (_, f) = robustness(r#"{"param": "f_c", "distribution": "normal", "width": 0.05}"#);
-    let s = bauv::report::robustness::context(&f).sampling;
+    let s = bauv::kinds::robustness::report::context(&f).sampling;
     assert!(
         s.contains("A Fourier vector is scaled as a whole by 1 + δ.") && !s.contains("drawn again"),
         "{s}"
@@ -425,7 +425,7 @@ fn the_page_describes_what_was_sampled_and_drawn() {
 /// point of the study that differs in one coordinate.
 #[test]
 fn the_verdicts_follow_the_rule_on_each_point() {
-    use bauv::report::robustness::{ROBUST_PROBABILITY, verdicts};
+    use bauv::kinds::robustness::report::{ROBUST_PROBABILITY, verdicts};
     let (_, r) = robustness(
         r#"{"param": "n_v", "distribution": "uniform", "width": 0.2}, {"param": "y_v", "distribution": "uniform", "width": 0.2}"#,
     );

@@ -1,7 +1,7 @@
 //! Study files: parsing as a tagged kind, positioned errors, validation before computing.
 
 use crate::common::{committed_study, parse_err};
-use bauv::studies::paper::ControllerKind;
+use bauv::kinds::paper::ControllerKind;
 use bauv::study::StudyKind;
 
 #[test]
@@ -25,7 +25,7 @@ fn paper_study_has_the_eight_cases() {
         (robust.min_phase_margin_deg, robust.min_disk_margin),
         (Some(30.0), Some(0.4))
     );
-    assert!(p.sections.contains(&bauv::studies::paper::Section::Margins));
+    assert!(p.sections.contains(&bauv::kinds::paper::Section::Margins));
     assert_eq!(s.model.weights.q, [1000.0; 4]);
 }
 

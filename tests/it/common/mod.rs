@@ -203,11 +203,10 @@ pub fn uniforms(seed: u64) -> impl FnMut() -> f64 {
 /// The results a committed report was drawn from (`reports/<name>/results.json`), read once
 /// per test run: CI regenerates the committed reports and requires them byte for byte, so
 /// tests of rendering read these instead of recomputing the studies.
-pub fn committed_results(name: &str) -> &'static bauv::studies::Results {
+pub fn committed_results(name: &str) -> &'static bauv::kinds::Results {
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
-    static CACHE: OnceLock<Mutex<HashMap<String, &'static bauv::studies::Results>>> =
-        OnceLock::new();
+    static CACHE: OnceLock<Mutex<HashMap<String, &'static bauv::kinds::Results>>> = OnceLock::new();
     let mut cache = CACHE.get_or_init(Default::default).lock().unwrap();
     cache.entry(name.to_string()).or_insert_with(|| {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -220,9 +219,9 @@ pub fn committed_results(name: &str) -> &'static bauv::studies::Results {
 }
 
 /// The committed paper report's results (see [`committed_results`]).
-pub fn committed_paper() -> &'static bauv::studies::paper::PaperResults {
+pub fn committed_paper() -> &'static bauv::kinds::paper::PaperResults {
     match committed_results("paper") {
-        bauv::studies::Results::Paper(r) => r,
+        bauv::kinds::Results::Paper(r) => r,
         other => panic!("not a paper study: {}", other.name()),
     }
 }

@@ -1,22 +1,16 @@
-//! The robustness study: Monte Carlo of several design points under one stated uncertainty
-//! (each with the nominal LQR gain on every sampled plant), the fan of sampled responses,
-//! the sensitivity ranking, and the robust atlas of P(stable) and P(nonminimum phase) over
-//! (f, d_cg).
-//!
-//! COMPUTE only: [`run`] turns a [`RobustnessStudy`] into [`RobustnessResults`], plain
-//! numbers that serialize both ways; `report::robustness` presents them.
+//! The payload of a `"kind": "robustness"` study file and its validation.
+
+use super::*;
 
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::DesignSpec;
-use crate::robust::atlas::{RobustAtlas, robust_atlas};
-use crate::robust::montecarlo::{Figure, RobustSummary, SearchSettings, Spec};
-use crate::robust::step::{StepRecord, StepSettings};
-use crate::robust::{Evaluator, Realism, RobustRequest, Uncertainty};
+use crate::robust::montecarlo::{SearchSettings, Spec};
+use crate::robust::step::StepSettings;
+use crate::robust::{Realism, RobustRequest, Uncertainty};
 use crate::study::fields::Axis;
-use crate::study::fields::{FieldError, ModelSpec, at_least_one, check_name, finite, positive};
-use crate::trace::Trace;
-use crate::tune::{Objective, RobustTuneOutcome, RobustTuning, TuneSettings, TuneSpecs};
+use crate::study::fields::{FieldError, ModelSpec, at_least_one, finite, positive};
+use crate::tune::{Objective, RobustTuning, TuneSettings, TuneSpecs};
 
 pub use crate::sizing::MAX_FAN;
 pub use crate::sizing::MAX_ROBUSTNESS_POINTS as MAX_POINTS;
@@ -125,7 +119,7 @@ impl RobustTuneEntry {
         }
     }
 
-    fn point(&self, model: &ModelSpec) -> DesignSpec {
+    pub(super) fn point(&self, model: &ModelSpec) -> DesignSpec {
         DesignSpec {
             vehicle: model.vehicle.clone(),
             fins: model.fins.clone(),
@@ -136,20 +130,6 @@ impl RobustTuneEntry {
             tracking: Vec::new(),
         }
     }
-}
-
-/// A robust tuning's results.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub struct RobustTuneResult {
-    /// What was asked.
-    pub spec: RobustTuneEntry,
-    /// What it returned.
-    pub outcome: RobustTuneOutcome,
-    /// The step of the robust weights on the nominal plant, as drawn.
-    pub robust_trace: Option<Trace>,
-    /// The step of the nominal tune's weights, as drawn.
-    pub nominal_trace: Option<Trace>,
 }
 
 pub use crate::sizing::MAX_TUNINGS;
@@ -221,7 +201,7 @@ fn fan() -> usize {
 }
 
 impl RobustnessStudy {
-    fn request(&self, model: &ModelSpec, p: &RobustPoint) -> RobustRequest {
+    pub(super) fn request(&self, model: &ModelSpec, p: &RobustPoint) -> RobustRequest {
         RobustRequest {
             design: DesignSpec {
                 vehicle: model.vehicle.clone(),
@@ -386,305 +366,6 @@ impl RobustnessStudy {
                         crate::robust::atlas::MAX_EVALUATIONS
                     ),
                 ));
-            }
-        }
-        Ok(())
-    }
-}
-
-/// A sampled response of the fan.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub struct FanTrace {
-    /// Sample index.
-    pub index: u64,
-    /// Stable loop.
-    pub stable: bool,
-    /// Times of the heading \[s\] (decimated to its envelope).
-    pub t: Vec<f64>,
-    /// Heading \[deg\].
-    pub psi_deg: Vec<f64>,
-    /// Bias at each sample \[deg\], at t = kT*.
-    pub beta_deg: Vec<f64>,
-}
-
-/// A figure's empirical CDF: its values at probabilities 0, 1/(CDF_POINTS − 1), …, 1.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub struct Cdf {
-    /// The figure.
-    pub figure: Figure,
-    /// Values (type-7 quantiles); empty when no sample has the figure.
-    pub values: Vec<f64>,
-}
-
-/// One design point's results.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub struct PointResults {
-    /// Name.
-    pub name: String,
-    /// T* \[s\].
-    pub period: f64,
-    /// The Monte Carlo summary.
-    pub summary: RobustSummary,
-    /// Empirical CDFs of the figures.
-    pub cdfs: Vec<Cdf>,
-    /// The fan.
-    pub fan: Vec<FanTrace>,
-}
-
-/// Everything the robustness report shows.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub struct RobustnessResults {
-    /// Study name.
-    pub name: String,
-    /// Report title.
-    pub title: String,
-    /// The uncertainty.
-    pub uncertainty: Uncertainty,
-    /// Samples per point.
-    pub samples: usize,
-    /// Seed.
-    pub seed: u64,
-    /// Heading set point \[deg\].
-    pub setpoint_deg: f64,
-    /// The design points.
-    pub points: Vec<PointResults>,
-    /// The robust atlas.
-    pub atlas: Option<RobustAtlas>,
-    /// The robust tunings.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub tuning: Vec<RobustTuneResult>,
-}
-
-/// The figures whose CDFs are stored.
-pub const CDF_FIGURES: [Figure; 8] = [
-    Figure::SpectralRadius,
-    Figure::SettlingS,
-    Figure::MaxBiasDeg,
-    Figure::WrongWayDeg,
-    Figure::RippleDeg,
-    Figure::DiskMargin,
-    Figure::GainMarginUpper,
-    Figure::PhaseMarginDeg,
-];
-
-/// Runs the study.
-pub fn run(
-    name: &str,
-    title: &str,
-    model: &ModelSpec,
-    study: &RobustnessStudy,
-) -> crate::Result<RobustnessResults> {
-    let mut points = Vec::new();
-    for p in &study.points {
-        let req = study.request(model, p);
-        let ev = Evaluator::new(&req)?;
-        let records = ev.samples(0..req.samples as u64)?;
-        let summary = ev.summarize(&records)?;
-        let cdfs = CDF_FIGURES
-            .iter()
-            .map(|&f| {
-                let mut v: Vec<f64> = records
-                    .iter()
-                    .filter(|r| r.figures.stable || f == Figure::SpectralRadius)
-                    .filter_map(|r| r.figures.value(f))
-                    .collect();
-                v.sort_by(f64::total_cmp);
-                Cdf {
-                    figure: f,
-                    values: if v.is_empty() {
-                        Vec::new()
-                    } else {
-                        (0..CDF_POINTS)
-                            .filter_map(|i| {
-                                crate::robust::stats::quantile_sorted(
-                                    &v,
-                                    i as f64 / (CDF_POINTS - 1) as f64,
-                                )
-                            })
-                            .collect()
-                    },
-                }
-            })
-            .collect();
-        let mut fan = Vec::new();
-        for index in 0..study.fan.min(req.samples) as u64 {
-            let mut rec = StepRecord::default();
-            let s = ev.sample_with(index, Some(&mut rec))?;
-            if !s.figures.stable {
-                // Its figures have no step: run it anyway, for the fan's unstable traces.
-                ev.record_step(index, &mut rec)?;
-            }
-            let (t, psi) = crate::trace::decimate(
-                &rec.t,
-                &rec.psi.iter().map(|x| x.to_degrees()).collect::<Vec<_>>(),
-                200,
-            );
-            fan.push(FanTrace {
-                index,
-                stable: s.figures.stable,
-                t,
-                psi_deg: psi,
-                beta_deg: rec.beta.iter().map(|b| b.to_degrees()).collect(),
-            });
-        }
-        points.push(PointResults {
-            name: p.name.clone(),
-            period: p.n_s as f64 / p.freq,
-            summary,
-            cdfs,
-            fan,
-        });
-    }
-    let atlas = match &study.atlas {
-        Some(a) => Some(robust_atlas(
-            &model.vehicle,
-            &model.fins,
-            &model.weights,
-            &study.uncertainty,
-            &a.freq.values(),
-            &a.d_cg.values(),
-            a.n_s,
-            a.samples,
-            study.seed,
-        )?),
-        None => None,
-    };
-    let mut tuning = Vec::new();
-    for t in &study.tune {
-        let point = t.point(model);
-        let outcome = crate::tune::tune_robust(&point, &t.specs, &t.settings, &t.tuning(study))?;
-        let trace = |w: &crate::control::lqr::LqrWeights| -> crate::Result<Option<Trace>> {
-            crate::studies::paper::tuned_step(&point, &t.specs, &t.settings, w)
-        };
-        tuning.push(RobustTuneResult {
-            robust_trace: trace(&outcome.robust.weights())?,
-            nominal_trace: trace(&outcome.nominal.weights())?,
-            spec: t.clone(),
-            outcome,
-        });
-    }
-    Ok(RobustnessResults {
-        name: name.to_string(),
-        title: title.to_string(),
-        uncertainty: study.uncertainty.clone(),
-        samples: study.samples,
-        seed: study.seed,
-        setpoint_deg: study.step.setpoint_deg,
-        points,
-        atlas,
-        tuning,
-    })
-}
-
-/// A point's name: a plain file name, unlike every name before it (it names the point's
-/// figures).
-fn point_name<'a>(
-    field: &str,
-    name: &str,
-    mut before: impl Iterator<Item = &'a str>,
-) -> Result<(), FieldError> {
-    check_name(field, name)?;
-    if before.any(|q| q == name) {
-        return Err(FieldError::bad(field, name, "names must be unique"));
-    }
-    Ok(())
-}
-
-impl RobustnessResults {
-    /// Checks results read from a file anyone may have edited (`bauv redraw`): names that
-    /// become file names (each point's fan), counts within the study limits, every CDF empty
-    /// or of [`CDF_POINTS`] values, each fan trace's heading one value per time, and the
-    /// robust atlas's maps of its axes' shape.
-    pub fn validate(&self) -> Result<(), FieldError> {
-        use crate::study::fields::{length, shape};
-        check_name("name", &self.name)?;
-        if self.points.len() > MAX_POINTS {
-            return Err(FieldError::bad(
-                "points",
-                format!("{} points", self.points.len()),
-                &format!("at most {MAX_POINTS}"),
-            ));
-        }
-        if self.samples > MAX_STUDY_SAMPLES {
-            return Err(FieldError::bad(
-                "samples",
-                self.samples,
-                &format!("at most {MAX_STUDY_SAMPLES}"),
-            ));
-        }
-        for (i, p) in self.points.iter().enumerate() {
-            let at = |f: &str| format!("points[{i}].{f}");
-            point_name(
-                &at("name"),
-                &p.name,
-                self.points[..i].iter().map(|q| q.name.as_str()),
-            )?;
-            if p.fan.len() > MAX_FAN {
-                return Err(FieldError::bad(
-                    &at("fan"),
-                    format!("{} traces", p.fan.len()),
-                    &format!("at most {MAX_FAN}"),
-                ));
-            }
-            for (j, c) in p.cdfs.iter().enumerate() {
-                if !c.values.is_empty() {
-                    length(
-                        &format!("points[{i}].cdfs[{j}].values"),
-                        c.values.len(),
-                        CDF_POINTS,
-                    )?;
-                }
-            }
-            for (j, f) in p.fan.iter().enumerate() {
-                length(
-                    &format!("points[{i}].fan[{j}].psi_deg"),
-                    f.psi_deg.len(),
-                    f.t.len(),
-                )?;
-            }
-        }
-        if let Some(a) = &self.atlas {
-            let (nf, nd) = (a.freq.len(), a.d_cg.len());
-            for (path, n) in [("atlas.freq", nf), ("atlas.d_cg", nd)] {
-                if n == 0 || n > crate::studies::atlas::MAX_AXIS {
-                    return Err(FieldError::bad(
-                        path,
-                        format!("an axis of {n} values"),
-                        &format!("must hold 1 to {} values", crate::studies::atlas::MAX_AXIS),
-                    ));
-                }
-            }
-            shape("atlas.stable", &a.stable, nf, nd)?;
-            shape("atlas.nonminimum_phase", &a.nonminimum_phase, nf, nd)?;
-        }
-        if self.tuning.len() > MAX_TUNINGS {
-            return Err(FieldError::bad(
-                "tuning",
-                format!("{} tunings", self.tuning.len()),
-                &format!("at most {MAX_TUNINGS}"),
-            ));
-        }
-        for (i, t) in self.tuning.iter().enumerate() {
-            point_name(
-                &format!("tuning[{i}].spec.name"),
-                &t.spec.name,
-                self.tuning[..i].iter().map(|q| q.spec.name.as_str()),
-            )?;
-            crate::studies::paper::check_robust_outcome(
-                &format!("tuning[{i}].outcome"),
-                &t.outcome,
-            )?;
-            for (name, tr) in [
-                ("robust_trace", &t.robust_trace),
-                ("nominal_trace", &t.nominal_trace),
-            ] {
-                if let Some(tr) = tr {
-                    crate::studies::paper::check_trace(&format!("tuning[{i}].{name}"), tr)?;
-                }
             }
         }
         Ok(())

@@ -1,17 +1,17 @@
 //! The output-feedback section of the paper report: the tables, the sentences and the two
-//! figures per case of [`crate::studies::output_feedback`], formatting only. Every sentence
+//! figures per case of [`crate::kinds::paper::output_feedback`], formatting only. Every sentence
 //! is built from the stored results it describes.
 
 use serde::Serialize;
 
-use super::FigureFile;
-use super::format::{num, opt, root_list, sci};
 use crate::analysis::Cx;
 use crate::control::kalman::Measurement;
 use crate::figures::Scale;
 use crate::figures::{CurvesData, Panel, Series, curves};
-use crate::studies::output_feedback::{FeedbackCase, FeedbackLoop, OutputFeedbackResults};
-use crate::studies::paper::ControllerKind;
+use crate::kinds::paper::ControllerKind;
+use crate::kinds::paper::output_feedback::{FeedbackCase, FeedbackLoop, OutputFeedbackResults};
+use crate::report::FigureFile;
+use crate::report::format::{num, opt, root_list, sci};
 
 /// The section as the template shows it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -76,8 +76,8 @@ fn title(c: &FeedbackCase) -> String {
             ControllerKind::Optimal => "LQR",
             ControllerKind::Inverse => "inverse controller",
         },
-        super::format::short(c.freq),
-        super::format::short(c.d_cg),
+        crate::report::format::short(c.freq),
+        crate::report::format::short(c.d_cg),
         c.n_s
     )
 }
@@ -249,7 +249,7 @@ pub fn context(r: &OutputFeedbackResults) -> (FeedbackContext, Vec<(FigureFile, 
                         crate::robust::Distribution::Normal => "σ",
                     },
                     if u.param.is_absolute() {
-                        format!("{} m", super::format::short(u.width))
+                        format!("{} m", crate::report::format::short(u.width))
                     } else {
                         format!("{} %", num(u.width * 100.0, 1))
                     }
@@ -395,7 +395,7 @@ fn recovery_sentence(c: &FeedbackCase) -> String {
     format!(
         "Loop transfer recovery (fictitious input noise q B_d B_dᵀ in the filter): {}. {}.",
         parts.join("; "),
-        super::format::capitalize(&zeros)
+        crate::report::format::capitalize(&zeros)
     )
 }
 
@@ -607,13 +607,16 @@ fn step_figure(
         });
     }
     let file = FigureFile::new(
-        &crate::studies::paper::feedback_stems(&c.name)[0],
+        &crate::kinds::paper::feedback_stems(&c.name)[0],
         format!(
             "{} on the continuous plant under the three laws{}; below, each estimate against the true state at the samples (the estimate the law used).",
             if tracking {
                 "Tracking the sinusoidal reference y_r".to_string()
             } else {
-                format!("{}° heading step", super::format::short(c.setpoint_deg))
+                format!(
+                    "{}° heading step",
+                    crate::report::format::short(c.setpoint_deg)
+                )
             },
             if r.spec.sensor_noise {
                 " with the sensor noise of the method above"
@@ -711,7 +714,7 @@ fn recovery_figure(c: &FeedbackCase, t: &str) -> Option<(FigureFile, CurvesData)
         },
     ];
     let file = FigureFile::new(
-        &crate::studies::paper::feedback_stems(&c.name)[1],
+        &crate::kinds::paper::feedback_stems(&c.name)[1],
         "Loop transfer recovery: the margins of L_LQG as the filter is redesigned with fictitious input noise q B_d B_dᵀ \
          added to its process noise; the full state's margin as a flat line."
             .into(),

@@ -5,18 +5,18 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{num, opt, sci_num, short};
-use super::{FigureFile, ReportError, write_page};
 use crate::figures::Scale;
 use crate::figures::{
     self, BarPanel, BarsData, CurvesData, FanData, Mark, Panel, ProbabilityMapData, Series, bars,
     curves, fan, probability_map,
 };
+use crate::kinds::robustness::{CDF_FIGURES, PointResults, RobustnessResults};
+use crate::report::format::{num, opt, sci_num, short};
+use crate::report::{FigureFile, ReportError, write_page};
 use crate::robust::Distribution;
 use crate::robust::montecarlo::Figure as SpecFigure;
 use crate::robust::stats::Quantiles;
 use crate::robust::uncertainty::Param;
-use crate::studies::robustness::{CDF_FIGURES, PointResults, RobustnessResults};
 
 /// A table row of formatted values.
 pub type Row = Vec<String>;
@@ -66,7 +66,7 @@ pub struct RobustTuningEntry {
     /// Design point and specs, one line.
     pub heading: String,
     /// Both designs side by side.
-    pub robust: super::robust_tune::RobustTuningContext,
+    pub robust: crate::report::robust_tune::RobustTuningContext,
 }
 
 enum Figure {
@@ -209,7 +209,7 @@ pub fn verdicts(r: &RobustnessResults) -> Vec<String> {
                 .points
                 .iter()
                 .filter(|q| robust_points.contains(&q.name.as_str()));
-            let same = |q: &&crate::studies::robustness::PointResults| {
+            let same = |q: &&crate::kinds::robustness::PointResults| {
                 let t = &q.summary;
                 (t.freq == s.freq) as u8 + (t.d_cg == s.d_cg) as u8 + (t.n_s == s.n_s) as u8 == 2
             };
@@ -257,7 +257,7 @@ fn sampling_sentence(r: &RobustnessResults) -> String {
     );
     if !how.is_empty() {
         s.push(' ');
-        s.push_str(&super::format::capitalize(&how.join("; ")));
+        s.push_str(&crate::report::format::capitalize(&how.join("; ")));
         s.push('.');
     }
     // Only the vehicle's mass and inertia terms can make a draw the model rejects.
@@ -284,7 +284,7 @@ fn sampling_sentence(r: &RobustnessResults) -> String {
 /// Writes the report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &RobustnessResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
-    let placed = super::place(figures.iter().map(|(f, _)| f))?;
+    let placed = crate::report::place(figures.iter().map(|(f, _)| f))?;
     for ((_, fig), file) in figures.iter().zip(&placed) {
         let svg = file.svg_path(dir);
         match fig {
@@ -604,7 +604,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
     };
     let mut tuning = Vec::new();
     for t in &r.tuning {
-        let (robust, more) = super::robust_tune::context(
+        let (robust, more) = crate::report::robust_tune::context(
             &t.spec.name,
             &t.spec.specs,
             Some(&r.uncertainty),
@@ -614,8 +614,12 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
         );
         for f in more {
             match f {
-                super::robust_tune::RobustFigure::Step(file, d) => add(file, Figure::Tuning(d)),
-                super::robust_tune::RobustFigure::Front(file, d) => add(file, Figure::Curves(d)),
+                crate::report::robust_tune::RobustFigure::Step(file, d) => {
+                    add(file, Figure::Tuning(d))
+                }
+                crate::report::robust_tune::RobustFigure::Front(file, d) => {
+                    add(file, Figure::Curves(d))
+                }
             };
         }
         tuning.push(RobustTuningEntry {
@@ -626,7 +630,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                 t.spec.freq,
                 t.spec.d_cg,
                 t.spec.n_s,
-                super::robust_tune::spec_words(&t.spec.specs)
+                crate::report::robust_tune::spec_words(&t.spec.specs)
             ),
             robust,
         });
@@ -851,5 +855,11 @@ fn figure_words(f: SpecFigure) -> (&'static str, &'static str) {
         SpecFigure::PhaseMarginDeg => ("phase margin", "°"),
         SpecFigure::DelayMarginS => ("delay margin", " s"),
         SpecFigure::DiskMargin => ("disk margin α", ""),
+    }
+}
+
+impl crate::report::Render for super::Kind {
+    fn render(results: &RobustnessResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
+        render(results, dir)
     }
 }

@@ -23,7 +23,7 @@ use crate::sim::step::{StepFigures, StepSpec};
 use crate::study::fields::ModelSpec;
 use crate::trace::{Curve, decimate};
 
-use super::paper::{CaseSpec, ControllerKind};
+use super::{CaseSpec, ControllerKind};
 
 /// Points of each drawn step curve.
 const CURVE_POINTS: usize = 600;
@@ -323,7 +323,7 @@ pub fn run(
     spec: &OutputFeedbackSpec,
     cases: &[CaseSpec],
     setpoint_deg: f64,
-    reference: &super::paper::ReferenceSpec,
+    reference: &super::ReferenceSpec,
     points_per_period: usize,
 ) -> Result<OutputFeedbackResults> {
     spec.validate()?;
@@ -350,7 +350,7 @@ fn run_inverse_case(
     model: &ModelSpec,
     spec: &OutputFeedbackSpec,
     c: &CaseSpec,
-    reference: &super::paper::ReferenceSpec,
+    reference: &super::ReferenceSpec,
     points_per_period: usize,
 ) -> Result<FeedbackCase> {
     use crate::control::inverse::InverseController;

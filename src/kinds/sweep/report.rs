@@ -1,25 +1,25 @@
-//! The atlas report: template context and figure data from [`AtlasResults`], formatting only.
+//! The atlas report: template context and figure data from [`SweepResults`], formatting only.
 
 use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{num, opt, sci, short};
-use super::{FigureFile, ReportError, write_page};
 use crate::figures::Scale;
 use crate::figures::{
     self, CurvesData, MarginMapData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves,
     margin_map::{self, Level},
     trajectory, zero_map,
 };
-use crate::studies::atlas::{AtlasResults, Parameter, Trajectory};
+use crate::kinds::sweep::{Parameter, SweepResults, Trajectory};
+use crate::report::format::{num, opt, sci, short};
+use crate::report::{FigureFile, ReportError, write_page};
 
 /// A table row of formatted values.
 pub type Row = Vec<String>;
 
 /// Everything the atlas template shows.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AtlasContext {
+pub struct SweepContext {
     /// Title.
     pub title: String,
     /// Number of figures.
@@ -189,7 +189,7 @@ fn paths(title: String, parameter: &str, trajectories: &[Trajectory]) -> Traject
 const ZERO_VIEW: f64 = 3.0;
 
 /// The paper's design points that a map of `n_s` draws: those at its n_s inside its range.
-fn paper_points_on(r: &AtlasResults, n_s: u32) -> Vec<&crate::studies::atlas::PaperPoint> {
+fn paper_points_on(r: &SweepResults, n_s: u32) -> Vec<&crate::kinds::sweep::PaperPoint> {
     let inside = |v: &[f64], x: f64| {
         let (lo, hi) = v
             .iter()
@@ -213,8 +213,8 @@ fn contour_level(symbol: &str, unit: &str, value: f64) -> Level {
 }
 
 /// The legend of the paper's points on a map.
-fn points_label(points: &[&crate::studies::atlas::PaperPoint], n_s: u32) -> String {
-    if points.len() == crate::studies::atlas::PAPER_POINTS.len() {
+fn points_label(points: &[&crate::kinds::sweep::PaperPoint], n_s: u32) -> String {
+    if points.len() == crate::kinds::sweep::PAPER_POINTS.len() {
         format!("the paper's design points (6 and 8 Hz × d_cg = 0, 0.15 m; n_s = {n_s})")
     } else {
         format!(
@@ -224,7 +224,7 @@ fn points_label(points: &[&crate::studies::atlas::PaperPoint], n_s: u32) -> Stri
                 .map(|p| format!(
                     "{} Hz, d_cg = {} m",
                     p.freq_hz,
-                    super::format::short(p.d_cg_m)
+                    crate::report::format::short(p.d_cg_m)
                 ))
                 .collect::<Vec<_>>()
                 .join("; ")
@@ -233,7 +233,7 @@ fn points_label(points: &[&crate::studies::atlas::PaperPoint], n_s: u32) -> Stri
 }
 
 /// The sentence about the triangles, from what the maps draw (empty when none is drawn).
-fn triangles_sentence(r: &AtlasResults) -> String {
+fn triangles_sentence(r: &SweepResults) -> String {
     let drawn: Vec<(u32, usize)> = r
         .maps
         .iter()
@@ -242,7 +242,7 @@ fn triangles_sentence(r: &AtlasResults) -> String {
         .collect();
     match drawn.as_slice() {
         [] => String::new(),
-        [(4, n)] if *n == crate::studies::atlas::PAPER_POINTS.len() => {
+        [(4, n)] if *n == crate::kinds::sweep::PAPER_POINTS.len() => {
             "The triangles are the paper's four design points.".into()
         }
         _ => format!(
@@ -279,7 +279,7 @@ fn settling_caption(n_s: &[u32], settling: &[Option<f64>]) -> String {
 
 /// One map's line of the answer: where a minimum-phase design exists with the fins at or
 /// forward of the cg, and aft of it, over the cells the map has.
-fn map_answer(r: &AtlasResults, m: &crate::studies::atlas::ZeroMap) -> String {
+fn map_answer(r: &SweepResults, m: &crate::kinds::sweep::ZeroMap) -> String {
     let mut parts = Vec::new();
     if m.forward_cells > 0 {
         parts.push(
@@ -338,7 +338,7 @@ fn map_answer(r: &AtlasResults, m: &crate::studies::atlas::ZeroMap) -> String {
 }
 
 /// The atlas's answer in words, from the maps and the line.
-fn answer(r: &AtlasResults) -> Vec<String> {
+fn answer(r: &SweepResults) -> Vec<String> {
     let mut out: Vec<String> = r.maps.iter().map(|m| map_answer(r, m)).collect();
     let at = |f: f64| {
         r.maps
@@ -407,23 +407,23 @@ fn answer(r: &AtlasResults) -> Vec<String> {
 }
 
 /// The template context of the atlas report.
-pub fn context(r: &AtlasResults) -> AtlasContext {
+pub fn context(r: &SweepResults) -> SweepContext {
     build(r).0
 }
 
 /// Writes the atlas report's figures and page into `dir`; the figures, as listed.
-pub fn render(r: &AtlasResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
+pub fn render(r: &SweepResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
-    let placed = super::place(figures.iter().map(|(f, _)| f))?;
+    let placed = crate::report::place(figures.iter().map(|(f, _)| f))?;
     for ((_, fig), file) in figures.iter().zip(&placed) {
         draw(fig, file, dir)?;
     }
-    write_page(dir, "atlas.html", &context)?;
+    write_page(dir, "sweep.html", &context)?;
     Ok(figures.into_iter().map(|(f, _)| f).collect())
 }
 
 /// The context and the figures, each with the data it draws.
-fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
+fn build(r: &SweepResults) -> (SweepContext, Vec<(FigureFile, Figure)>) {
     let mut figures: Vec<(FigureFile, Figure)> = Vec::new();
     let mut add = |file: FigureFile, fig: Figure| {
         figures.push((file.clone(), fig));
@@ -637,7 +637,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
             ]
         })
         .collect();
-    let loops: [(&[crate::studies::atlas::MarginMap], &str, String); 2] = [
+    let loops: [(&[crate::kinds::sweep::MarginMap], &str, String); 2] = [
         (
             &r.margin_maps,
             "",
@@ -821,7 +821,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
             ]
         })
         .collect();
-    let context = AtlasContext {
+    let context = SweepContext {
         title: r.title.clone(),
         figure_count: figures.len(),
         answer: answer(r),
@@ -885,7 +885,7 @@ fn build(r: &AtlasResults) -> (AtlasContext, Vec<(FigureFile, Figure)>) {
 }
 
 /// Draws one figure and writes its data beside it.
-fn draw(fig: &Figure, file: &super::Placed, dir: &Path) -> Result<(), ReportError> {
+fn draw(fig: &Figure, file: &crate::report::Placed, dir: &Path) -> Result<(), ReportError> {
     let svg = file.svg_path(dir);
     match fig {
         Figure::Map(d) => {
@@ -906,4 +906,10 @@ fn draw(fig: &Figure, file: &super::Placed, dir: &Path) -> Result<(), ReportErro
         }
     }
     Ok(())
+}
+
+impl crate::report::Render for super::Kind {
+    fn render(results: &SweepResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
+        render(results, dir)
+    }
 }

@@ -2,7 +2,7 @@
 //! the cases they name and the constants of their tests (see the parent module for the policy).
 
 use super::{CaseKey, Cause, Claim, DerivedNote, Kind, Metric, Quantity, Signal, Test, Window};
-use crate::studies::paper::ControllerKind;
+use crate::kinds::paper::ControllerKind;
 use ControllerKind::{Inverse, Optimal};
 
 const fn key(controller: ControllerKind, freq: f64, d_cg: f64) -> CaseKey {

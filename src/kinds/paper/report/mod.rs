@@ -1,27 +1,30 @@
 //! The paper report: template context and figure data from [`PaperResults`], formatting only.
 
+pub mod findings;
+pub mod output_feedback;
+
 use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::{
-    factor_db, num, opt, reals, residual, root_list, roots, sci, sci_num, tiny_deg,
-};
-use super::{FigureFile, ReportError, write_page};
 use crate::analysis::Cx;
 use crate::figures::{
     self, BodeData, FinForcingPlot, NyquistData, PoleZeroData, ResponseData, TuningData, bode,
     fin_forcing, nyquist, pole_zero, response, tuning,
 };
-use crate::margins::Margins;
-use crate::sim::step::StepFigures;
-use crate::studies::claims::{
+use crate::kinds::paper::claims::{
     self, CaseKey, ClaimResult, Kind, Metric, Quantity, Signal, Test, Window,
 };
-use crate::studies::paper::{
+use crate::kinds::paper::{
     CaseResult, ControllerKind, Flag, LOOP_RESPONSE_DECADES, LOOP_RESPONSE_POINTS, PaperResults,
     Section, TuningResult,
 };
+use crate::margins::Margins;
+use crate::report::format::{
+    factor_db, num, opt, reals, residual, root_list, roots, sci, sci_num, tiny_deg,
+};
+use crate::report::{FigureFile, ReportError, write_page};
+use crate::sim::step::StepFigures;
 use crate::tune::TuneStatus;
 
 /// A table row of formatted values.
@@ -159,7 +162,7 @@ pub struct TuningContext {
     /// The figure (absent when there is nothing to draw).
     pub figure: Option<FigureFile>,
     /// The robust tuning beside it (an entry with a `robust` block).
-    pub robust: Option<super::robust_tune::RobustTuningContext>,
+    pub robust: Option<crate::report::robust_tune::RobustTuningContext>,
 }
 
 /// Everything the paper template shows.
@@ -181,9 +184,9 @@ pub struct PaperContext {
     pub cfd: [Vec<Row>; 3],
     /// Zeros.
     pub zeros: Vec<ZeroRow>,
-    /// The note under the zeros table ([`super::findings::zeros_note`]).
+    /// The note under the zeros table ([`findings::zeros_note`]).
     pub zeros_note: String,
-    /// The opening findings in words ([`super::findings::headline_findings`]).
+    /// The opening findings in words ([`findings::headline_findings`]).
     pub headline: Vec<String>,
     /// The summary's heading.
     pub summary_heading: String,
@@ -198,7 +201,7 @@ pub struct PaperContext {
     /// The claims about the controllers: their runs and loops.
     pub control_claims: Vec<ClaimRow>,
     /// The failing rows by root cause.
-    pub claim_causes: Vec<super::findings::FailureCause>,
+    pub claim_causes: Vec<findings::FailureCause>,
     /// Claims summary line.
     pub claims_summary: String,
     /// The one-table summary of the cases.
@@ -214,7 +217,7 @@ pub struct PaperContext {
     /// Loop margins (absent when the section is not drawn).
     pub margins: Option<MarginsContext>,
     /// Output feedback (absent when the section is not drawn).
-    pub output_feedback: Option<super::output_feedback::FeedbackContext>,
+    pub output_feedback: Option<output_feedback::FeedbackContext>,
 }
 
 /// The margins section: one table row and two figures per case.
@@ -300,7 +303,7 @@ fn case_title(c: &CaseResult) -> String {
         } else {
             format!("{}: ", c.spec.figure)
         },
-        super::format::capitalize(c.spec.controller.label()),
+        crate::report::format::capitalize(c.spec.controller.label()),
         c.spec.freq,
         c.spec.d_cg,
         position_words(c.spec.d_cg),
@@ -601,7 +604,7 @@ pub fn context(r: &PaperResults) -> PaperContext {
 /// Writes the paper report's figures and page into `dir`; the figures, as listed.
 pub fn render(r: &PaperResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
     let (context, figures) = build(r);
-    let placed = super::place(figures.iter().map(|(f, _)| f))?;
+    let placed = crate::report::place(figures.iter().map(|(f, _)| f))?;
     for ((_, fig), file) in figures.iter().zip(&placed) {
         draw(fig, file, dir)?;
     }
@@ -756,7 +759,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
             };
             let mut ctx = tuning_context(t, figure);
             ctx.robust = t.robust.as_ref().map(|r| {
-                let (c, more) = super::robust_tune::context(
+                let (c, more) = crate::report::robust_tune::context(
                     &t.spec.name,
                     &t.spec.specs,
                     t.spec.robust.as_ref().map(|q| &q.uncertainty),
@@ -766,8 +769,8 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                 );
                 for f in more {
                     figures.push(match f {
-                        super::robust_tune::RobustFigure::Step(file, d) => (file, Figure::Tuning(*d)),
-                        super::robust_tune::RobustFigure::Front(file, d) => (file, Figure::Curves(d)),
+                        crate::report::robust_tune::RobustFigure::Step(file, d) => (file, Figure::Tuning(*d)),
+                        crate::report::robust_tune::RobustFigure::Front(file, d) => (file, Figure::Curves(d)),
                     });
                 }
                 c
@@ -777,7 +780,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         .collect();
     let margins = has(Section::Margins).then(|| margins_context(r, &mut figures));
     let output_feedback = r.output_feedback.as_ref().map(|of| {
-        let (c, more) = super::output_feedback::context(of);
+        let (c, more) = output_feedback::context(of);
         figures.extend(more.into_iter().map(|(f, d)| (f, Figure::Curves(d))));
         c
     });
@@ -799,10 +802,10 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
         fin,
         cfd: cfd_tables(r),
         zeros: zero_rows(r),
-        zeros_note: super::findings::zeros_note(r),
-        headline: super::findings::headline_findings(r),
-        summary_heading: super::findings::summary_heading(r),
-        positions: super::findings::positions_sentence(r),
+        zeros_note: findings::zeros_note(r),
+        headline: findings::headline_findings(r),
+        summary_heading: findings::summary_heading(r),
+        positions: findings::positions_sentence(r),
         cases,
         claims: r.claims.iter().map(claim_row).collect(),
         model_claims: r
@@ -817,8 +820,8 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
             .filter(|c| !about_model(c))
             .map(claim_row)
             .collect(),
-        claim_causes: super::findings::failure_causes(&r.claims),
-        claims_summary: super::findings::claims_summary(&r.claims, r.claims_left_out),
+        claim_causes: findings::failure_causes(&r.claims),
+        claims_summary: findings::claims_summary(&r.claims, r.claims_left_out),
         summary: summary_rows(r),
         compare_pct: num(claims::COMPARE * 100.0, 0),
         similar_pct: num(claims::SIMILAR * 100.0, 0),
@@ -1357,7 +1360,7 @@ fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> TuningContext
         t.spec.freq,
         t.spec.d_cg,
         t.spec.n_s,
-        super::robust_tune::spec_words(sp)
+        crate::report::robust_tune::spec_words(sp)
     );
     let (status, class) = match o.status {
         TuneStatus::Met => ("all specs met", "holds"),
@@ -1646,7 +1649,7 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
 }
 
 /// Draws one figure and writes its data beside it.
-fn draw(fig: &Figure, file: &super::Placed, dir: &Path) -> Result<(), ReportError> {
+fn draw(fig: &Figure, file: &crate::report::Placed, dir: &Path) -> Result<(), ReportError> {
     let svg = file.svg_path(dir);
     match fig {
         Figure::FinForcing(d) => {
@@ -1679,4 +1682,10 @@ fn draw(fig: &Figure, file: &super::Placed, dir: &Path) -> Result<(), ReportErro
         }
     }
     Ok(())
+}
+
+impl crate::report::Render for super::Kind {
+    fn render(results: &PaperResults, dir: &Path) -> Result<Vec<FigureFile>, ReportError> {
+        render(results, dir)
+    }
 }

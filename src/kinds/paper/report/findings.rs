@@ -3,9 +3,9 @@
 //! own results, and a sentence whose premise is absent (no case at the paper's point, no
 //! paper zeros, no claim evaluated) is left out.
 
-use super::format::{num, sci_num, short};
-use crate::studies::claims::{Cause, ClaimResult, Kind};
-use crate::studies::paper::{CaseResult, ControllerKind, PaperResults};
+use crate::kinds::paper::claims::{Cause, ClaimResult, Kind};
+use crate::kinds::paper::{CaseResult, ControllerKind, PaperResults};
+use crate::report::format::{num, sci_num, short};
 
 /// Agreement with a printed zero: within this distance the zeros "agree to four decimals"
 /// (the rule of the zeros table).

@@ -23,7 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::paper::{CaseResult, ControllerKind};
+use super::{CaseResult, ControllerKind};
 use crate::metrics;
 use crate::sim::TimeResponse;
 
@@ -729,7 +729,7 @@ fn judge(c: &Claim, cases: &[Evidence]) -> ClaimResult {
                     e.case
                         .flags
                         .iter()
-                        .any(|f| matches!(f, super::paper::Flag::NearUnreachable { .. }))
+                        .any(|f| matches!(f, super::Flag::NearUnreachable { .. }))
                 }) =>
             {
                 None
