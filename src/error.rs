@@ -6,8 +6,10 @@
 
 use thiserror::Error;
 
-/// Bad input to the library: a parameter out of range, a shape mismatch. Match it through
-/// [`Error::field`], [`Error::value`] and [`Error::reason`]: more failure families may come.
+/// Why the library did not answer, one variant per failure family: a value it cannot use, a
+/// request over a documented limit, or a valid request whose computation has no answer.
+/// Read any of them through [`Error::field`], [`Error::value`] and [`Error::reason`]; match
+/// the variant for the family (more may come: the enum is `non_exhaustive`).
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum Error {
@@ -19,6 +21,34 @@ pub enum Error {
         /// The offending value, formatted for people.
         value: String,
         /// Why the value is rejected.
+        reason: String,
+    },
+    /// Values each of which is fine, asking together for more work or memory than one of the
+    /// documented limits of [`crate::sizing`] allows (fewer points or samples, or a split
+    /// into shards, would do).
+    #[error("invalid value {value} for `{field}`: {reason}")]
+    TooLarge {
+        /// The parameter named as the one to reduce, e.g. `samples` or `duration`.
+        field: String,
+        /// Its value, formatted for people.
+        value: String,
+        /// The work it asks for and the limit.
+        reason: String,
+    },
+    /// A valid request whose computation has no answer: the design it builds on (the nominal
+    /// LQR gain, the Kalman filter) has no stabilizing solution. Not a bad value: the same
+    /// request at another design point may have one.
+    #[error("{design}: {reason}")]
+    NoSolution {
+        /// The design point, e.g. `f = 2 Hz, d_cg = 0.4 m`.
+        design: String,
+        /// What has no solution, and the solver's status.
+        reason: String,
+    },
+    /// Writing what a computation hands out as it goes (a sweep's records) failed.
+    #[error("the output could not be written: {reason}")]
+    Output {
+        /// The writer's error.
         reason: String,
     },
 }
@@ -52,39 +82,87 @@ impl Error {
 }
 
 impl Error {
-    /// The path of the parameter at fault, e.g. `vehicle.mass`.
+    /// Shorthand for [`Error::TooLarge`]: `field` is the parameter to reduce.
+    pub fn too_large(
+        field: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
+        match Error::invalid(field, value, reason) {
+            Error::InvalidParameter {
+                field,
+                value,
+                reason,
+            } => Error::TooLarge {
+                field,
+                value,
+                reason,
+            },
+            other => other,
+        }
+    }
+
+    /// Shorthand for [`Error::NoSolution`] at `design`.
+    pub fn no_solution(design: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::NoSolution {
+            design: design.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The path of the parameter at fault, e.g. `vehicle.mass`; `design` for
+    /// [`Error::NoSolution`].
     pub fn field(&self) -> &str {
         match self {
-            Error::InvalidParameter { field, .. } => field,
+            Error::InvalidParameter { field, .. } | Error::TooLarge { field, .. } => field,
+            Error::NoSolution { .. } => "design",
+            Error::Output { .. } => "output",
         }
     }
 
-    /// The offending value, formatted for people.
+    /// The offending value, formatted for people (the design point for
+    /// [`Error::NoSolution`]).
     pub fn value(&self) -> &str {
         match self {
-            Error::InvalidParameter { value, .. } => value,
+            Error::InvalidParameter { value, .. } | Error::TooLarge { value, .. } => value,
+            Error::NoSolution { design, .. } => design,
+            Error::Output { .. } => "",
         }
     }
 
-    /// Why the value is rejected.
+    /// Why the value is rejected, or what has no solution.
     pub fn reason(&self) -> &str {
         match self {
-            Error::InvalidParameter { reason, .. } => reason,
+            Error::InvalidParameter { reason, .. }
+            | Error::TooLarge { reason, .. }
+            | Error::NoSolution { reason, .. }
+            | Error::Output { reason } => reason,
         }
     }
 
     /// The same error with its field inside `prefix` (`noise.sway_force_n` within
-    /// `feedback` is `feedback.noise.sway_force_n`).
+    /// `feedback` is `feedback.noise.sway_force_n`); a [`Error::NoSolution`] unchanged.
     pub fn within(self, prefix: &str) -> Self {
-        let Error::InvalidParameter {
-            field,
-            value,
-            reason,
-        } = self;
-        Error::InvalidParameter {
-            field: format!("{prefix}.{field}"),
-            value,
-            reason,
+        match self {
+            Error::InvalidParameter {
+                field,
+                value,
+                reason,
+            } => Error::InvalidParameter {
+                field: format!("{prefix}.{field}"),
+                value,
+                reason,
+            },
+            Error::TooLarge {
+                field,
+                value,
+                reason,
+            } => Error::TooLarge {
+                field: format!("{prefix}.{field}"),
+                value,
+                reason,
+            },
+            other => other,
         }
     }
 }

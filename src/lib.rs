@@ -16,7 +16,8 @@
 //!
 //! Above them, studies run as compute → store → render ([`run_study`] → [`store`] →
 //! [`write_report`]): a [`Study`] (a validated study file) becomes [`Results`] (plain numbers,
-//! one variant per kind, computed in [`studies`]), which [`report`] and [`figures`] present;
+//! one variant per kind, each kind a folder of [`kinds`]), which [`report`] and [`figures`]
+//! present;
 //! [`redraw`] re-renders a report from its stored results. `ARCHITECTURE.md` maps where each
 //! concern lives.
 //!
@@ -26,9 +27,17 @@
 //! the library computes and stores everything
 //! (`cargo build --lib --no-default-features`).
 //!
-//! ```
-//! use bauv::analysis::DesignSpec;
+//! Start with the facade re-exported here: [`DesignSpec`] → [`DesignPoint`] (one design
+//! point: the discrete model, G(z) with its zeros, the LQR gain with its status),
+//! [`DesignSummary`] (what `bauv analyze` prints), [`StepSpec`] (the set-point step and how
+//! it is judged), [`Study`] → [`run_study`] → [`Results`] → [`write_report`] / [`redraw`],
+//! and [`Error`] (one variant per failure family: a bad value, a request over a limit, a
+//! design without a stabilizing solution, an output that failed).
 //!
+//! ```
+//! use bauv::{DesignSpec, Error, Results, Study, run_study};
+//!
+//! // One design point: 6 Hz, fins at the centre of gravity, β switched every 4 fin periods.
 //! let spec = DesignSpec { freq: 6.0, d_cg: 0.0, n_s: 4, ..DesignSpec::default() };
 //! let point = spec.analyze().unwrap();
 //! let mut zeros: Vec<f64> = point.transfer.zeros.iter().map(|z| z.re).collect();
@@ -37,6 +46,19 @@
 //! assert!(!point.transfer.is_minimum_phase());
 //! let k = point.lqr.unwrap().gain;
 //! assert!((k[0] - 0.284009).abs() < 1e-5);
+//!
+//! // A value the model cannot use is an error naming the field and the value.
+//! let bad = DesignSpec { freq: -1.0, ..spec.clone() }.analyze().unwrap_err();
+//! assert!(matches!(bad, Error::InvalidParameter { .. }) && bad.field() == "freq");
+//!
+//! // A study file, validated as it is parsed, run into plain results.
+//! let text = r#"{"name": "demo", "kind": "sweep", "sweep": {
+//!     "freq": [6, 8], "d_cg": [0, 0.15], "n_s": [4], "boundary_freq_count": 3,
+//!     "trajectory_freqs": [8], "trajectory_dcgs": [0], "tradeoff_n_s": [4],
+//!     "duration": 10}}"#;
+//! let study = Study::parse(text, "demo.json".as_ref()).unwrap();
+//! let Results::Sweep(atlas) = run_study(&study).unwrap() else { unreachable!() };
+//! assert_eq!(atlas.maps.len(), 1);
 //! ```
 #![warn(missing_docs)]
 
@@ -75,13 +97,17 @@ pub mod transfer;
 pub mod tune;
 pub mod vehicle;
 
+// The facade: the types and functions most uses need. Everything else lives in the modules
+// above, named by what they hold.
 pub use analysis::{DesignPoint, DesignSpec, DesignSummary};
+pub use control::lqr::LqrWeights;
 pub use discretize::{DiscreteModel, PeriodMap, discretize};
 pub use error::{Error, Result};
 pub use fin::FinData;
-pub use kinds::Results;
+pub use kinds::{Results, StudyKind};
 #[cfg(feature = "report")]
 pub use report::{redraw, write_report};
+pub use sim::step::StepSpec;
 pub use study::{Study, run_study};
 pub use transfer::PulseTransfer;
 pub use vehicle::{Vehicle, YawModel};

@@ -29,7 +29,7 @@ pub const MAX_DISTURBED_WORK: f64 = 2e11;
 pub fn disturbed_run(samples: usize, points: f64, sinusoids: usize) -> Result<()> {
     let work = samples as f64 * points * sinusoids as f64;
     if work.is_nan() || work > MAX_DISTURBED_WORK {
-        return Err(Error::invalid(
+        return Err(Error::too_large(
             "samples",
             samples,
             format!(
@@ -47,7 +47,7 @@ pub const MAX_HARMONICS: usize = 64;
 pub fn tune(freq: f64, n_s: u32, duration: f64, points_per_period: usize) -> Result<()> {
     let points = duration * freq * points_per_period as f64;
     if points.is_nan() || points > MAX_TUNE_POINTS {
-        return Err(Error::invalid(
+        return Err(Error::too_large(
             "duration",
             duration,
             format!(
@@ -62,7 +62,7 @@ pub fn tune(freq: f64, n_s: u32, duration: f64, points_per_period: usize) -> Res
 pub fn period_maps(n_s: u32, points_per_period: usize) -> Result<()> {
     let maps = n_s as f64 * points_per_period as f64;
     if maps > MAX_PERIOD_MAPS {
-        return Err(Error::invalid(
+        return Err(Error::too_large(
             "n_s",
             n_s,
             format!(
@@ -77,7 +77,7 @@ pub fn period_maps(n_s: u32, points_per_period: usize) -> Result<()> {
 pub fn step(freq: f64, n_s: u32, horizon: f64, points_per_period: usize) -> Result<()> {
     let points = horizon * freq * points_per_period as f64;
     if points.is_nan() || points > MAX_STEP_POINTS {
-        return Err(Error::invalid(
+        return Err(Error::too_large(
             "duration",
             horizon,
             format!(
@@ -91,7 +91,7 @@ pub fn step(freq: f64, n_s: u32, horizon: f64, points_per_period: usize) -> Resu
 /// Checks the length of the fin's Fourier vectors.
 pub fn harmonics(len: usize) -> Result<()> {
     if len > 2 * MAX_HARMONICS + 1 {
-        return Err(Error::invalid(
+        return Err(Error::too_large(
             "fins.f_c",
             format!("a vector of length {len}"),
             format!(
@@ -115,7 +115,7 @@ pub fn freq(field: &str, freq: f64) -> Result<()> {
         return Err(Error::invalid(field, freq, "must be a positive number"));
     }
     if freq > MAX_FREQ_HZ {
-        return Err(Error::invalid(
+        return Err(Error::too_large(
             field,
             freq,
             format!("the fin frequency is at most {MAX_FREQ_HZ:.0} Hz"),

@@ -542,7 +542,9 @@ pub fn run_slice<T: Send>(
                     summary.failed += 1;
                 }
                 summary.nonminimum_phase += usize::from(nmp);
-                sink(t).map_err(|e| Error::invalid("output", "stream", e.to_string()))?;
+                sink(t).map_err(|e| Error::Output {
+                    reason: e.to_string(),
+                })?;
             }
         }
         progress(summary.points);

@@ -49,7 +49,13 @@ impl From<Fail> for PyErr {
 
 impl From<bauv::Error> for Fail {
     fn from(e: bauv::Error) -> Self {
-        Fail::Invalid(e.to_string())
+        match e {
+            // A valid request without an answer: RuntimeError, as the command line's exit 1.
+            bauv::Error::NoSolution { .. } | bauv::Error::Output { .. } => {
+                Fail::Failed(e.to_string())
+            }
+            e => Fail::Invalid(e.to_string()),
+        }
     }
 }
 
@@ -999,12 +1005,11 @@ fn robust_option(field: &str) -> Option<&'static str> {
 }
 
 fn robust_error(e: bauv::Error) -> Fail {
+    if matches!(e, bauv::Error::NoSolution { .. }) {
+        return Fail::Failed(e.to_string());
+    }
     let field = e.field().to_owned();
     let field = field.as_str();
-    if field == "design" {
-        let (value, reason) = (e.value().to_owned(), e.reason().to_owned());
-        return Fail::Failed(format!("{value}: {reason}"));
-    }
     if field.starts_with("feedback.") {
         return feedback_error(e);
     }

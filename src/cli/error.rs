@@ -92,6 +92,8 @@ impl CommandError {
     /// 2 for a usage or validation error, 1 for a computation or output that failed.
     pub fn exit_code(&self) -> u8 {
         match self {
+            // A valid request without an answer, or an output that failed: not a usage error.
+            CommandError::Invalid(bauv::Error::NoSolution { .. } | bauv::Error::Output { .. }) => 1,
             CommandError::Option { .. }
             | CommandError::Study(_)
             | CommandError::Invalid(_)
@@ -257,11 +259,11 @@ pub fn robust_option(field: &str) -> Option<&'static str> {
 
 pub fn robust_error(realism: &bauv::robust::Realism) -> impl Fn(bauv::Error) -> CommandError + '_ {
     move |e| {
-        let field = e.field();
-        if field == "design" {
+        if matches!(e, bauv::Error::NoSolution { .. }) {
             // No nominal design: a computation without an answer, as in `bauv simulate`.
-            return CommandError::Failed(format!("{}: {}", e.value(), e.reason()));
+            return CommandError::Failed(e.to_string());
         }
+        let field = e.field();
         if field.starts_with("feedback.") {
             return feedback_error(e);
         }

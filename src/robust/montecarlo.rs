@@ -572,8 +572,7 @@ impl Evaluator {
         req.validate()?;
         let point = req.design.analyze()?;
         let lqr = point.lqr.clone().map_err(|e| {
-            Error::invalid(
-                "design",
+            Error::no_solution(
                 format!("f = {} Hz, d_cg = {} m", req.design.freq, req.design.d_cg),
                 format!("the nominal LQR design has no stabilizing solution: {e}"),
             )
@@ -584,8 +583,7 @@ impl Evaluator {
             Some(fb) if fb.measurement == Measurement::Full => None,
             Some(fb) => {
                 let lqg = crate::feedback::design(&req.design, &point, fb)?.map_err(|e| {
-                    Error::invalid(
-                        "design",
+                    Error::no_solution(
                         format!("f = {} Hz, d_cg = {} m", req.design.freq, req.design.d_cg),
                         format!(
                             "the nominal output-feedback design has no stabilizing filter: {e}"

@@ -68,20 +68,20 @@ impl FieldError {
 
     /// A library [`crate::Error`] about a field under `prefix`.
     pub fn from_lib(prefix: &str, e: crate::Error) -> Self {
-        let crate::Error::InvalidParameter {
-            field,
-            value,
-            reason,
-        } = e;
+        let field = e.field();
         let path = if prefix.is_empty() || field.starts_with(prefix) {
-            field
+            field.to_string()
         } else {
             format!("{prefix}.{field}")
         };
-        FieldError {
-            path,
-            message: format!("invalid value {value}: {reason}"),
-        }
+        let message = match &e {
+            crate::Error::InvalidParameter { value, reason, .. }
+            | crate::Error::TooLarge { value, reason, .. } => {
+                format!("invalid value {value}: {reason}")
+            }
+            other => other.to_string(),
+        };
+        FieldError { path, message }
     }
 }
 

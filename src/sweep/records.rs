@@ -147,17 +147,11 @@ pub fn write_records(
         |text| record_text(w, &text, csv, &mut first),
         progress,
     )
-    .map_err(|e| {
-        let crate::Error::InvalidParameter {
-            ref field,
-            ref reason,
-            ..
-        } = e;
-        if field == "output" {
+    .map_err(|e| match e {
+        crate::Error::Output { reason } => {
             RunError::Failed(format!("{target}: writing the records: {reason}"))
-        } else {
-            RunError::Invalid(e)
         }
+        e => RunError::Invalid(e),
     })?;
     w.write_all(records_tail(&summary, format)?.as_bytes())
         .map_err(io)?;
