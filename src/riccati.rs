@@ -43,9 +43,15 @@
 //!    w = z + 1/z (where the reciprocal pair next to z = 1 is one simple root), and K from
 //!    them by Ackermann's formula. Its bound is a posteriori: by the determinant lemma the
 //!    computed K's closed-loop polynomial is affine in K, so its coefficient residual mapped
-//!    through the Ackermann rows, with Smith's inclusion radii of the roots and the rounding,
-//!    bounds K's error (`spectral_factor_gain`). It too is returned only at a bound of at
-//!    most [`GAIN_ERROR_TOL`].
+//!    through the Ackermann rows, with inclusion radii of the roots (Rouché, else Smith) and
+//!    running bounds of every rounding (of the polynomial's coefficients too), bounds K's
+//!    error (`spectral_factor_gain`, in `riccati/spectral.rs`). This route needs no
+//!    reachability margin: it runs wherever no Newton–Hewer gain was certified, also after
+//!    Newton–Hewer failed to converge and before a nearly unreachable mode is named. It too
+//!    is returned only at a bound of at most [`GAIN_ERROR_TOL`]; above it the refusal is
+//!    [`DareFailure::Uncertain`] with the smaller of the two routes' bounds. Only where
+//!    neither route produced a stabilizing gain is the refusal the weakest PBH test
+//!    ([`DareFailure::IllConditioned`], distance below 1e-8) or no convergence.
 //!
 //! [`gain_condition`] gives K's relative condition number for componentwise relative
 //! perturbations of the data, the floor against which a computed gain is judged.
@@ -158,9 +164,11 @@ pub enum DareFailure {
         residual: f64,
     },
     /// A gain that stabilizes was found, but its error could not be brought below
-    /// [`GAIN_ERROR_TOL`] (a nearly unreachable slow mode makes P huge and BᵀPA cancel).
+    /// [`GAIN_ERROR_TOL`] (a nearly unreachable slow mode makes P huge and BᵀPA cancel): the
+    /// smaller of the Newton–Hewer and the return-difference bounds, with its gain's ρ.
     #[error(
-        "no stabilizing solution could be certified: the best gain gives closed-loop spectral radius {spectral_radius:.9}, but its relative error is only bounded by {gain_error:.1e}"
+        "no stabilizing solution could be certified: the best gain gives closed-loop spectral radius {spectral_radius:.9} (1 − ρ = {:.1e}), but its relative error is only bounded by {gain_error:.1e}",
+        1.0 - *spectral_radius
     )]
     Uncertain {
         /// Spectral radius of A − BK at that gain.
@@ -504,9 +512,16 @@ where
             }
         }
         // Where P is too large for its gain to be certified, the gain from the stable
-        // roots of the return-difference polynomial, which never forms P.
+        // roots of the return-difference polynomial, which never forms P. Where its bound
+        // is too large as well, the smaller of the two bounds is the refusal's reason.
         if let Some(sol) = self.factored(iterations) {
-            return Ok(sol);
+            let gain_error = sol.gain_error.unwrap_or(f64::INFINITY);
+            if gain_error <= GAIN_ERROR_TOL {
+                return Ok(sol);
+            }
+            if uncertain.is_none_or(|(_, e)| gain_error < e) {
+                uncertain = Some((sol.spectral_radius(), gain_error));
+            }
         }
         if let Some((spectral_radius, gain_error)) = uncertain
             && gain_error.is_finite()
@@ -525,15 +540,12 @@ where
         })
     }
 
-    /// The gain of [`spectral_factor_gain`] as a solution, when its bound is at most
-    /// [`GAIN_ERROR_TOL`] and it stabilizes clearly; P from the closed-loop Stein equation,
-    /// the poles those of [`spectral_factor_gain`].
+    /// The gain of `spectral_factor_gain` as a solution with its bound, when it stabilizes
+    /// clearly; P from the closed-loop Stein equation, the poles those of
+    /// `spectral_factor_gain`.
     fn factored(&self, iterations: usize) -> Option<DareSolution<N, M>> {
         let (A, B, Q, R) = (self.A, self.B, self.Q, self.R);
         let (K, gain_error, poles) = spectral_factor_gain(A, B, Q, R)?;
-        if gain_error > GAIN_ERROR_TOL {
-            return None;
-        }
         let F = A - mm(B, &K);
         let W = Q + K.transpose() * R * K;
         let (P, _) = stein_direct(&F, &W)?;

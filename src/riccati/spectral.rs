@@ -43,6 +43,14 @@ impl Cd {
     }
 }
 
+/// The rounding of one double-double operation: |fl(x ± y) − (x ± y)| ≤ G (|x| + |y|) and
+/// |fl(x y) − x y| ≤ G |x y|, G = 2⁻¹⁰³ = 8u² (u = 2⁻⁵³). `Dd`'s sum (exact two-sum of the
+/// leading parts, the trailing parts added in double, renormalized) rounds by at most 4u²
+/// (|x| + |y|), its product (exact product of the leading parts, the cross terms in double)
+/// by 7u² |x y| (Joldes, Muller, Popescu 2017); the rest of 8u² covers the second-order
+/// terms that the running error bounds below drop and their own rounding in double.
+const G: f64 = 1.0 / (1u128 << 103) as f64;
+
 /// The polynomial (ascending coefficients) and its derivative at w.
 fn eval_cd(p: &[Dd], w: Cd) -> (Cd, Cd) {
     let (mut v, mut dv) = (Cd::default(), Cd::default());
@@ -69,8 +77,14 @@ fn eval_cd(p: &[Dd], w: Cd) -> (Cd, Cd) {
 /// the determinant lemma det(zI − A + BK) = φ(z) + K adj(zI − A) B is affine in K, so
 /// K − K_exact = Σ_k r_k L_k with r the residual of the rounded K's closed-loop coefficients
 /// against the exact φ_c and L_k = e_Nᵀ C⁻¹ A^{N−k} the Ackermann rows. That sum is computed
-/// signed, and to it are added Smith's inclusion radii of the w roots propagated to first
-/// order (doubled) through z and φ_c's coefficients, and the rounding of r, each times ‖L_k‖.
+/// signed, and to it are added, each times ‖L_k‖ (at most 1/(1 − τ) times the computed rows',
+/// τ = 64Nuκ(C)): the error of φ_c's coefficients (from inclusion radii of the w roots, by
+/// Rouché or else Smith, mapped through z with |dz/dw| = |z|²/|1 − z²| and a 1.03 allowance
+/// for its change over the disk, and expanded over the product), and the rounding of r and of
+/// the computed a_k and n_k. Every rounding term is a running error bound derived from the
+/// double-double operations' rounding (`G`): of Faddeev–LeVerrier's a_k, n_k and M_k, of
+/// the Laurent coefficients and q (so the radii hold for the exact q, not only the computed
+/// one), of Horner's evaluation, of z from w and of φ_c from z.
 /// `None` if M ≠ 1, a solve breaks down, a root is not well separated or lies on the circle.
 #[allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)] // NaN must fail the tests; i indexes several arrays
 pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
@@ -92,66 +106,109 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
             })
             .collect()
     };
-    // Faddeev–LeVerrier: adj(zI − A) = Σ_k z^{N−1−k} M_k, φ(z) = Σ_k a_k z^{N−k}.
+    // Faddeev–LeVerrier: adj(zI − A) = Σ_k z^{N−1−k} M_k, φ(z) = Σ_k a_k z^{N−k}; with
+    // running bounds ea, en, eM on the absolute errors of the computed a_k, n_k = M_k B and
+    // M_k against those of the data A, B (see `G`).
+    let g = G;
     let mut a = vec![d(1.0)];
+    let mut ea = vec![0.0; N + 1];
     let mut nv: Vec<Vec<Dd>> = Vec::new();
+    let mut en: Vec<Vec<f64>> = Vec::new();
     let mut Mk: Vec<Dd> = (0..N * N)
         .map(|x| d(f64::from(u8::from(x / N == x % N))))
         .collect();
+    let mut eM = vec![0.0; N * N];
+    let dot = (N as f64 + 1.0) * g;
     for k in 1..=N {
         nv.push(
             (0..N)
                 .map(|i| (0..N).fold(Dd::default(), |s, l| s.add(Mk[i * N + l].mul(d(B[(l, 0)])))))
                 .collect(),
         );
+        en.push(
+            (0..N)
+                .map(|i| {
+                    (0..N)
+                        .map(|l| (eM[i * N + l] + dot * Mk[i * N + l].abs()) * B[(l, 0)].abs())
+                        .sum()
+                })
+                .collect(),
+        );
         let AM = matmul(&Ad, &Mk);
+        let eAM: Vec<f64> = (0..N * N)
+            .map(|x| {
+                let (i, j) = (x / N, x % N);
+                (0..N)
+                    .map(|l| A[(i, l)].abs() * (eM[l * N + j] + dot * Mk[l * N + j].abs()))
+                    .sum()
+            })
+            .collect();
         let tr = (0..N).fold(Dd::default(), |s, i| s.add(AM[i * N + i]));
+        let etr: f64 = (0..N)
+            .map(|i| eAM[i * N + i] + dot * AM[i * N + i].abs())
+            .sum();
         let ak = tr.div(d(k as f64)).neg();
+        ea[k] = etr / k as f64 + 4.0 * g * ak.abs();
         a.push(ak);
         Mk = AM;
+        eM = eAM;
         for i in 0..N {
+            eM[i * N + i] += ea[k] + g * (Mk[i * N + i].abs() + ak.abs());
             Mk[i * N + i] = Mk[i * N + i].add(ak);
         }
     }
     // Laurent coefficients c_m, m = 0..N, of R φ(z)φ(1/z) + n(1/z)ᵀ Q n(z).
+    // With running error bounds ec, ecn: each term's propagated error and two products'
+    // rounding, each sum's rounding.
     let r = d(R[(0, 0)]);
+    let ra = R[(0, 0)].abs();
     let mut c = vec![Dd::default(); N + 1];
     let mut cneg = vec![Dd::default(); N + 1];
+    let (mut ec, mut ecn) = (vec![0.0; N + 1], vec![0.0; N + 1]);
+    let mut accumulate = |m: isize, v: Dd, e: f64| {
+        let (acc, err) = if m >= 0 {
+            (&mut c[m as usize], &mut ec[m as usize])
+        } else {
+            (&mut cneg[(-m) as usize], &mut ecn[(-m) as usize])
+        };
+        *err += e + g * (acc.abs() + v.abs());
+        *acc = acc.add(v);
+    };
     for k in 0..=N {
         for l in 0..=N {
-            let m = l as isize - k as isize;
             let v = r.mul(a[k]).mul(a[l]);
-            if m >= 0 {
-                c[m as usize] = c[m as usize].add(v);
-            } else {
-                cneg[(-m) as usize] = cneg[(-m) as usize].add(v);
-            }
+            let e = ra * (ea[k] * a[l].abs() + a[k].abs() * ea[l]) + 2.0 * g * v.abs();
+            accumulate(l as isize - k as isize, v, e);
         }
     }
     for k in 0..N {
         for l in 0..N {
-            let m = k as isize - l as isize;
             let mut v = Dd::default();
+            let mut e = 0.0;
             for i in 0..N {
                 for j in 0..N {
                     if Q[(i, j)] != 0.0 {
-                        v = v.add(d(Q[(i, j)]).mul(nv[k][i]).mul(nv[l][j]));
+                        let t = d(Q[(i, j)]).mul(nv[k][i]).mul(nv[l][j]);
+                        e += Q[(i, j)].abs()
+                            * (en[k][i] * nv[l][j].abs() + nv[k][i].abs() * en[l][j])
+                            + 2.0 * g * t.abs()
+                            + g * (v.abs() + t.abs());
+                        v = v.add(t);
                     }
                 }
             }
-            if m >= 0 {
-                c[m as usize] = c[m as usize].add(v);
-            } else {
-                cneg[(-m) as usize] = cneg[(-m) as usize].add(v);
-            }
+            accumulate(k as isize - l as isize, v, e);
         }
     }
     for m in 1..=N {
+        ec[m] = 0.5 * (ec[m] + ecn[m] + g * (c[m].abs() + cneg[m].abs()));
         c[m] = c[m].add(cneg[m]).mul(d(0.5));
     }
     // In w = z + 1/z: z^m + z^{−m} = D_m(w), D_0 = 2, D_1 = w, D_m = w D_{m−1} − D_{m−2}.
     let mut q = vec![Dd::default(); N + 1];
+    let mut eq = vec![0.0; N + 1];
     q[0] = c[0];
+    eq[0] = ec[0];
     let (mut dm2, mut dm1) = (vec![d(2.0)], vec![Dd::default(), d(1.0)]);
     for (m, cm) in c.iter().enumerate().skip(1) {
         let dm = if m == 1 {
@@ -169,7 +226,10 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
             x
         };
         for (i, v) in dm.iter().enumerate() {
-            q[i] = q[i].add(cm.mul(*v));
+            // D_m's coefficients are small integers, exact.
+            let t = cm.mul(*v);
+            eq[i] += v.abs() * ec[m] + g * t.abs() + g * (q[i].abs() + t.abs());
+            q[i] = q[i].add(t);
         }
     }
     let lead = q[N];
@@ -191,23 +251,54 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
             *wi = wi.sub(v.div(dv));
         }
     }
-    // Smith's inclusion radii, with the rounding of the evaluation.
-    let scale: Vec<f64> = q.iter().map(|x| x.0.abs()).collect();
+    // Inclusion radii for the roots of the exact q. |q(w_i)| is at most the computed value,
+    // plus Horner's rounding in complex double-double (each step's complex product and sum
+    // round by at most 4g times |v w| + |q_k|, so the whole by 4(N + 1)g Σ|q_k||w|^k), plus
+    // the coefficients' own error Σ eq_k |w|^k; q' likewise (its recurrence rounds twice
+    // per step: 8(N + 1)g). By Rouché, the disk |w − w_i| ≤ ρ_i = 1.01|q(w_i)|/|q'(w_i)|
+    // holds exactly one root when ½ ρ_i max|q''| ≤ 0.009|q'(w_i)| (then on its circle
+    // |q(w_i)| + ½ρ_i² max|q''| ≤ (1/1.01 + 0.009) ρ_i |q'(w_i)| < ρ_i |q'(w_i)|, the size
+    // of the linear term); where that fails at any root, Smith's radii
+    // N|q(w_i)|/(|lead| Π|w_i − w_j|), the leading coefficient at its smallest.
+    let scale: Vec<f64> = q
+        .iter()
+        .zip(&eq)
+        .map(|(x, e)| 4.0 * (N as f64 + 1.0) * g * x.abs() + e)
+        .collect();
+    let lead_min = lead.abs() - eq[N];
+    if !(lead_min > 0.0) {
+        return None;
+    }
+    let horner = |coef: &[f64], x: f64| coef.iter().rev().fold(0.0, |s, &c| s * x + c);
     let mut radius = vec![0.0; N];
+    let mut smith = vec![0.0; N];
+    let mut rouche = true;
     for i in 0..N {
-        let (v, _) = eval_cd(&q, w[i]);
+        let (v, dv) = eval_cd(&q, w[i]);
         let wn = w[i].norm();
-        let noise = 1e-30 * scale.iter().rev().fold(0.0, |s, &x| s * wn + x);
-        let mut den = lead.0.abs();
+        let noise = horner(&scale, wn);
+        let d1: Vec<f64> = (1..=N).map(|k| k as f64 * 2.0 * scale[k]).collect();
+        let slope = dv.norm() - horner(&d1, wn);
+        let rho = 1.01 * (v.norm() + noise) / slope;
+        let d2: Vec<f64> = (2..=N)
+            .map(|k| (k * (k - 1)) as f64 * (q[k].abs() + eq[k]) * (1.0 + 1e-12))
+            .collect();
+        rouche &=
+            slope > 0.0 && rho.is_finite() && 0.5 * rho * horner(&d2, wn + rho) <= 0.009 * slope;
+        radius[i] = rho;
+        let mut den = lead_min;
         for j in 0..N {
             if j != i {
                 den *= w[i].sub(w[j]).norm();
             }
         }
-        radius[i] = (N as f64) * (v.norm() + noise) / den;
-        if !radius[i].is_finite() {
+        smith[i] = (N as f64) * (v.norm() + noise) / den;
+        if !smith[i].is_finite() {
             return None;
         }
+    }
+    if !rouche {
+        radius = smith;
     }
     for i in 0..N {
         for j in 0..N {
@@ -234,10 +325,25 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
         let zi = two.div(den);
         let zc = zi.to_c();
         let gap = (Complex::new(1.0, 0.0) - zc * zc).norm();
-        if !(zc.norm() < 1.0) || radius[i] * zc.norm_sqr() / gap > 1e-3 * gap {
+        // The computed z_i is the exact root for w_i + δ, δ = z_i + 1/z_i − w_i (evaluated,
+        // with its rounding): its distance to the exact q's root is |dz/dw| = |z|²/|1 − z²|
+        // times radius + |δ|, to first order (doubled for the rest, at the separation below).
+        let back = zi.add(Cd::re(d(1.0)).div(zi)).sub(w[i]).norm()
+            + 8.0 * g * (zc.norm() + 1.0 / zc.norm() + w[i].norm());
+        // Along the segment to w_i + dw the derivative −z/s (s = 1/z − z, |s| = gap/|z|)
+        // changes little: |s²| by at most η = (2|w| + dw) dw/|s|² relative, |z| by about
+        // μ = dw/|s|. With both at most 1e-2, |dz/dw| stays within 1.03 of its value here.
+        let dw = radius[i] + back;
+        let s_abs = gap / zc.norm();
+        let eta = (2.0 * w[i].norm() + dw) * dw / (s_abs * s_abs);
+        let mu = dw / s_abs;
+        if !(zc.norm() < 1.0)
+            || dw * zc.norm_sqr() / gap > 1e-3 * gap
+            || !(eta <= 1e-2 && mu <= 1e-2)
+        {
             return None;
         }
-        zerr.push(2.0 * radius[i] * zc.norm_sqr() / gap);
+        zerr.push(1.03 * dw * zc.norm_sqr() / gap);
         z.push(zi);
     }
     // φ_c = Π (z − z_i), descending; and for each i the product without it.
@@ -254,12 +360,22 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
         p
     };
     let cc: Vec<Dd> = from_roots(&z).iter().map(|x| x.0).collect();
-    let mut dc = vec![0.0; N + 1];
-    for i in 0..N {
-        let others: Vec<Cd> = (0..N).filter(|&j| j != i).map(|j| z[j]).collect();
-        for (k, x) in from_roots(&others).iter().enumerate() {
-            dc[k + 1] += 2.0 * zerr[i] * x.norm();
-        }
+    // Forming φ_c rounds by at most 4g per root and step times the coefficients of
+    // Π (z + |z_i|).
+    let zabs: Vec<Cd> = z.iter().map(|x| Cd::re(d(-x.norm()))).collect();
+    let mut dc: Vec<f64> = from_roots(&zabs)
+        .iter()
+        .map(|x| 4.0 * (N as f64) * g * x.norm())
+        .collect();
+    // Moving each z_i by at most zerr_i moves φ_c's coefficients by at most those of
+    // Π (z + |z_i| + zerr_i) − Π (z + |z_i|) (expand the product over subsets).
+    let moved: Vec<Cd> = z
+        .iter()
+        .zip(&zerr)
+        .map(|(x, e)| Cd::re(d(-(x.norm() + e))))
+        .collect();
+    for (k, (hi, lo)) in from_roots(&moved).iter().zip(from_roots(&zabs)).enumerate() {
+        dc[k] += (hi.0.sub(lo.0)).abs() * (1.0 + 1e-12);
     }
     // Ackermann: y = e_Nᵀ C⁻¹, L_k = y A^{N−k}, K = Σ_k c_k L_k.
     let mut ctrb = vec![Dd::default(); N * N];
@@ -294,17 +410,14 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
     let kn = fro(&K);
     // The computed L_k are the exact Ackermann rows to a relative κ(C)·u (a factor 2 below).
     let u = 2f64.powi(-104);
-    if !(64.0 * (N as f64) * u * kappa <= 0.5) {
+    let tau = 64.0 * (N as f64) * u * kappa;
+    if !(tau <= 0.5) {
         return None;
     }
     // A posteriori: det(zI − A + BK) = φ(z) + K adj(zI − A) B (determinant lemma), so the
     // rounded K's closed-loop coefficients are a_k + K n_{k−1}, exactly affine in K, and
     // K − K_exact = Σ_k (a_k + K n_{k−1} − c*_k) L_k. With |c − c*| ≤ dc, and the rounding of
     // a and n (entries of powers of A times B) and of this evaluation:
-    let an = 1.0 + fro(A);
-    let bn = fro(B);
-    let data_err = 1e3 * (N as f64) * u * an.powi(N as i32) * (1.0 + bn);
-    let kabs: f64 = K.iter().map(|x| x.abs()).sum();
     let mut delta = vec![Dd::default(); N];
     let mut err = 0.0;
     for k in 1..=N {
@@ -317,8 +430,10 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
         for (x, l) in delta.iter_mut().zip(&L[k]) {
             *x = x.add(rk.mul(*l));
         }
-        let round = 8.0 * (N as f64) * u * mag + data_err * (1.0 + kabs);
-        err += 2.0 * (dc[k] + round) * norm(&L[k]);
+        let data: f64 = ea[k] + (0..N).map(|j| K[(0, j)].abs() * en[k - 1][j]).sum::<f64>();
+        let round = 8.0 * (N as f64) * u * mag + data;
+        // ‖L_k‖ of the exact rows, at most 1/(1 − τ) times the computed ones'.
+        err += (dc[k] + round) * norm(&L[k]) / (1.0 - tau);
     }
     // The residual's image, signed (its terms cancel: K's own rounding to double is in it).
     err += norm(&delta) * (1.0 + 128.0 * (N as f64) * u * kappa);

@@ -235,8 +235,8 @@ fn a_gain_next_to_the_stabilizability_line_matches_a_60_digit_solution() {
 /// point is accepted to near double precision. On the z > 1 side P grows like (1 − ρ)⁻³ and
 /// the gain cancels in BᵀPA: within about 1e-5 of d₁ the double-double Newton–Hewer gain is
 /// itself wrong beyond 1e-6, and the gain from the return-difference polynomial's stable roots
-/// takes over where its bound certifies it; the rest (26 points, all within 3.1e-5 of d₁,
-/// most within 1e-6, where a mode is nearly unreachable) are refused, saying why.
+/// takes over where its bound certifies it; the rest (2 points, at f = 6 Hz, 1e-9 and 3e-9
+/// from d₁, where that bound is 5.8e-5 and 7.2e-6) are refused, naming the bound.
 #[test]
 fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
     use bauv::analysis::DesignSpec;
@@ -306,7 +306,7 @@ fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
             None => {
                 refused += 1;
                 assert!(
-                    off < 0.0 && off > -3.1e-5,
+                    off < 0.0 && off > -3.1e-9,
                     "{spec:?} refused: {:?}",
                     s.lqr.reason
                 );
@@ -315,11 +315,13 @@ fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
                     !reason.contains("NaN") && !reason.contains("inf"),
                     "{reason}"
                 );
+                // The reference gain exists: the refusal names the bound that failed.
+                assert!(reason.contains("only bounded by"), "{reason}");
             }
         }
     }
     assert!(
-        accepted >= 102 && refused <= 26,
+        accepted >= 126 && refused <= 2,
         "{accepted} accepted, {refused} refused"
     );
 }
