@@ -17,6 +17,8 @@ pub mod trajectory;
 pub mod tuning;
 pub mod zero_map;
 
+use std::path::Path;
+
 use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
 
@@ -46,6 +48,84 @@ pub struct FigureError {
 
 /// Result alias for figures.
 pub type FigureResult<T> = std::result::Result<T, FigureError>;
+
+/// A figure of any kind with the data it draws: the one list of figure kinds, each with its
+/// size and its drawing. It serializes as its data alone (the JSON written beside the SVG).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+// A report builds its few dozen figures once and draws each: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+pub enum Figure {
+    /// Panels of bars ([`bars`]).
+    Bars(BarsData),
+    /// A loop's Bode plot ([`bode`]).
+    Bode(BodeData),
+    /// Panels of curves ([`curves`]).
+    Curves(CurvesData),
+    /// A fan of sampled responses ([`fan`]).
+    Fan(FanData),
+    /// The fin forcing over a period ([`fin_forcing`]).
+    FinForcing(FinForcingPlot),
+    /// A map of loop margins over (f, d_cg) ([`margin_map`]).
+    MarginMap(MarginMapData),
+    /// A loop's Nyquist plot ([`nyquist`]).
+    Nyquist(NyquistData),
+    /// A pole–zero map ([`pole_zero`]).
+    PoleZero(PoleZeroData),
+    /// A map of probabilities over (f, d_cg) ([`probability_map`]).
+    ProbabilityMap(ProbabilityMapData),
+    /// A time response with the intersample motion ([`response`]).
+    Response(ResponseData),
+    /// Zero trajectories ([`trajectory`]).
+    Trajectory(TrajectoryData),
+    /// A tuned step against its specs ([`tuning`]).
+    Tuning(Box<TuningData>),
+    /// A map of the zeros over (f, d_cg) ([`zero_map`]).
+    ZeroMap(ZeroMapData),
+}
+
+impl Figure {
+    /// Its display size in px: the kind's `SIZE`, or its `size(..)` of the data.
+    pub fn size(&self) -> (u32, u32) {
+        match self {
+            Figure::Bars(d) => bars::size(
+                d.panels.len(),
+                d.panels.iter().map(|p| p.labels.len()).max().unwrap_or(1),
+            ),
+            Figure::Bode(_) => bode::SIZE,
+            Figure::Curves(d) => curves::size(&d.panels),
+            Figure::Fan(_) => fan::SIZE,
+            Figure::FinForcing(_) => fin_forcing::SIZE,
+            Figure::MarginMap(_) => margin_map::SIZE,
+            Figure::Nyquist(_) => nyquist::SIZE,
+            Figure::PoleZero(_) => pole_zero::SIZE,
+            Figure::ProbabilityMap(_) => probability_map::SIZE,
+            Figure::Response(_) => response::SIZE,
+            Figure::Trajectory(_) => trajectory::SIZE,
+            Figure::Tuning(_) => tuning::SIZE,
+            Figure::ZeroMap(_) => zero_map::SIZE,
+        }
+    }
+
+    /// Draws it as the SVG `path`.
+    pub fn draw(&self, path: &Path) -> FigureResult<()> {
+        match self {
+            Figure::Bars(d) => bars_figure(d, path),
+            Figure::Bode(d) => bode_figure(d, path),
+            Figure::Curves(d) => curves_figure(d, path),
+            Figure::Fan(d) => fan_figure(d, path),
+            Figure::FinForcing(d) => fin_forcing_figure(d, path),
+            Figure::MarginMap(d) => margin_map_figure(d, path),
+            Figure::Nyquist(d) => nyquist_figure(d, path),
+            Figure::PoleZero(d) => pole_zero_figure(d, path),
+            Figure::ProbabilityMap(d) => probability_map_figure(d, path),
+            Figure::Response(d) => response_figure(d, path),
+            Figure::Trajectory(d) => trajectory_figure(d, path),
+            Figure::Tuning(d) => tuning_figure(d, path),
+            Figure::ZeroMap(d) => zero_map_figure(d, path),
+        }
+    }
+}
 
 /// One colour per signal, the same in every figure.
 pub mod palette {

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use tera::Tera;
 
-use crate::figures::FigureError;
+use crate::figures::{Figure, FigureError};
 use crate::kinds::{Kind, Results};
 use crate::store::{self, StoreError};
 
@@ -116,7 +116,7 @@ impl Placed {
     }
 
     /// Writes the data beside the figure.
-    pub(crate) fn write_data<T: Serialize>(&self, dir: &Path, data: &T) -> Result<(), ReportError> {
+    fn write_data<T: Serialize>(&self, dir: &Path, data: &T) -> Result<(), ReportError> {
         Ok(store::write_data(data, &dir.join(self.data.as_str()))?)
     }
 }
@@ -180,6 +180,13 @@ pub(crate) fn write_page<C: Serialize>(
     let path = dir.join("index.html");
     store::write_plain(&path, html).map_err(store::io_error(&path))?;
     Ok(())
+}
+
+/// Draws a placed figure and writes the data it draws beside it: the only way a report
+/// writes a figure.
+pub(crate) fn draw(fig: &Figure, file: &Placed, dir: &Path) -> Result<(), ReportError> {
+    fig.draw(&file.svg_path(dir))?;
+    file.write_data(dir, fig)
 }
 
 /// A figure on a page: its files, caption and display size (from the figure kind's size).

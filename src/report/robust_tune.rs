@@ -5,19 +5,12 @@ use serde::Serialize;
 
 use super::FigureFile;
 use super::format::{num, sci, short};
+use crate::figures::Figure;
 use crate::figures::Scale;
 use crate::figures::{CurvesData, TuningData, tuning};
 use crate::robust::Uncertainty;
 use crate::trace::Trace;
 use crate::tune::{RobustTuneOutcome, TuneOutcome, TuneSpecs, TuneStatus};
-
-/// A figure of a robust tuning, for the report that draws it.
-pub enum RobustFigure {
-    /// The two steps on the nominal plant.
-    Step(FigureFile, Box<TuningData>),
-    /// The Pareto front.
-    Front(FigureFile, CurvesData),
-}
 
 /// A robust tuning: the nominal tune's design and the robust one side by side.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -49,7 +42,7 @@ pub fn context(
     r: &RobustTuneOutcome,
     robust_trace: Option<&Trace>,
     nominal_trace: Option<&Trace>,
-) -> (RobustTuningContext, Vec<RobustFigure>) {
+) -> (RobustTuningContext, Vec<(FigureFile, Figure)>) {
     let mut figures = Vec::new();
     use crate::tune::RobustTuneStatus;
     let v = &r.validation;
@@ -263,9 +256,9 @@ pub fn context(
                 ),
                 tuning::SIZE,
             );
-            figures.push(RobustFigure::Step(
+            figures.push((
                 file.clone(),
-                Box::new(TuningData::new(
+                Figure::Tuning(Box::new(TuningData::new(
                     format!("{name}: robust and nominal tune"),
                     robust,
                     nominal,
@@ -273,7 +266,7 @@ pub fn context(
                     sp.band,
                     sp.max_bias_deg,
                     sp.settle_s,
-                )),
+                ))),
             ));
             Some(file)
         }
@@ -341,12 +334,12 @@ pub fn context(
             ),
             size,
         );
-        figures.push(RobustFigure::Front(
+        figures.push((
             file.clone(),
-            CurvesData {
+            Figure::Curves(CurvesData {
                 title: format!("{name}: nominal performance against probability"),
                 panels,
-            },
+            }),
         ));
         file
     });

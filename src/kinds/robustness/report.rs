@@ -5,14 +5,15 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::figures::Figure;
 use crate::figures::Scale;
 use crate::figures::{
-    self, BarPanel, BarsData, CurvesData, FanData, Mark, Panel, ProbabilityMapData, Series, bars,
-    curves, fan, probability_map,
+    BarPanel, BarsData, CurvesData, FanData, Mark, Panel, ProbabilityMapData, Series, bars, curves,
+    fan, probability_map,
 };
 use crate::kinds::robustness::{CDF_FIGURES, PointResults, RobustnessResults};
 use crate::report::format::{num, opt, sci_num, short};
-use crate::report::{FigureFile, ReportError, write_page};
+use crate::report::{FigureFile, ReportError, draw, write_page};
 use crate::robust::Distribution;
 use crate::robust::montecarlo::Figure as SpecFigure;
 use crate::robust::stats::Quantiles;
@@ -67,14 +68,6 @@ pub struct RobustTuningEntry {
     pub heading: String,
     /// Both designs side by side.
     pub robust: crate::report::robust_tune::RobustTuningContext,
-}
-
-enum Figure {
-    Tuning(Box<figures::TuningData>),
-    Curves(CurvesData),
-    Fan(FanData),
-    Bars(BarsData),
-    Map(ProbabilityMapData),
 }
 
 /// The template context of the robustness report.
@@ -286,29 +279,7 @@ pub fn render(r: &RobustnessResults, dir: &Path) -> Result<Vec<FigureFile>, Repo
     let (context, figures) = build(r);
     let placed = crate::report::place(figures.iter().map(|(f, _)| f))?;
     for ((_, fig), file) in figures.iter().zip(&placed) {
-        let svg = file.svg_path(dir);
-        match fig {
-            Figure::Tuning(d) => {
-                figures::tuning_figure(d, &svg)?;
-                file.write_data(dir, d)?;
-            }
-            Figure::Curves(d) => {
-                figures::curves_figure(d, &svg)?;
-                file.write_data(dir, d)?;
-            }
-            Figure::Fan(d) => {
-                figures::fan_figure(d, &svg)?;
-                file.write_data(dir, d)?;
-            }
-            Figure::Bars(d) => {
-                figures::bars_figure(d, &svg)?;
-                file.write_data(dir, d)?;
-            }
-            Figure::Map(d) => {
-                figures::probability_map_figure(d, &svg)?;
-                file.write_data(dir, d)?;
-            }
-        }
+        draw(fig, file, dir)?;
     }
     write_page(dir, "robustness.html", &context)?;
     Ok(figures.into_iter().map(|(f, _)| f).collect())
@@ -563,7 +534,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
             let files = vec![
                 add(
                     FigureFile::new("atlas-stable", caption("P(stable)"), probability_map::SIZE),
-                    Figure::Map(ProbabilityMapData {
+                    Figure::ProbabilityMap(ProbabilityMapData {
                         title: format!("P(stable), n_s = {}", a.n_s),
                         bar: "P(stable)".into(),
                         freq: a.freq.clone(),
@@ -578,7 +549,7 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
                         caption("P(nonminimum phase)"),
                         probability_map::SIZE,
                     ),
-                    Figure::Map(ProbabilityMapData {
+                    Figure::ProbabilityMap(ProbabilityMapData {
                         title: format!("P(nonminimum phase), n_s = {}", a.n_s),
                         bar: "P(NMP)".into(),
                         freq: a.freq.clone(),
@@ -612,15 +583,8 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
             t.robust_trace.as_ref(),
             t.nominal_trace.as_ref(),
         );
-        for f in more {
-            match f {
-                crate::report::robust_tune::RobustFigure::Step(file, d) => {
-                    add(file, Figure::Tuning(d))
-                }
-                crate::report::robust_tune::RobustFigure::Front(file, d) => {
-                    add(file, Figure::Curves(d))
-                }
-            };
+        for (file, fig) in more {
+            add(file, fig);
         }
         tuning.push(RobustTuningEntry {
             name: t.spec.name.clone(),

@@ -4,15 +4,16 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::figures::Figure;
 use crate::figures::Scale;
 use crate::figures::{
-    self, CurvesData, MarginMapData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves,
+    CurvesData, MarginMapData, Panel, Series, TrajectoryData, ZeroMapData, ZeroPath, curves,
     margin_map::{self, Level},
     trajectory, zero_map,
 };
 use crate::kinds::sweep::{Parameter, SweepResults, Trajectory};
 use crate::report::format::{num, opt, sci, short};
-use crate::report::{FigureFile, ReportError, write_page};
+use crate::report::{FigureFile, ReportError, draw, write_page};
 
 /// A table row of formatted values.
 pub type Row = Vec<String>;
@@ -62,13 +63,6 @@ pub struct SweepContext {
     pub tradeoff_margins: Option<FigureFile>,
     /// Trade-off margins table rows: (n_s, PM, α, delay margin, |S| peak).
     pub tradeoff_margin_rows: Vec<Row>,
-}
-
-enum Figure {
-    Map(ZeroMapData),
-    Trajectory(TrajectoryData),
-    Curves(CurvesData),
-    MarginMap(MarginMapData),
 }
 
 fn label(t: &Trajectory) -> String {
@@ -446,7 +440,7 @@ fn build(r: &SweepResults) -> (SweepContext, Vec<(FigureFile, Figure)>) {
                     ),
                     zero_map::SIZE,
                 ),
-                Figure::Map(ZeroMapData {
+                Figure::ZeroMap(ZeroMapData {
                     title: format!(
                         "Largest zero modulus of G(z), n_s = {} ({:.0} % nonminimum phase)",
                         m.n_s,
@@ -882,30 +876,6 @@ fn build(r: &SweepResults) -> (SweepContext, Vec<(FigureFile, Figure)>) {
         tradeoff_margin_rows,
     };
     (context, figures)
-}
-
-/// Draws one figure and writes its data beside it.
-fn draw(fig: &Figure, file: &crate::report::Placed, dir: &Path) -> Result<(), ReportError> {
-    let svg = file.svg_path(dir);
-    match fig {
-        Figure::Map(d) => {
-            figures::zero_map_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::Trajectory(d) => {
-            figures::trajectory_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::Curves(d) => {
-            figures::curves_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::MarginMap(d) => {
-            figures::margin_map_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-    }
-    Ok(())
 }
 
 impl crate::report::Render for super::Kind {

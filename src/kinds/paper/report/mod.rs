@@ -8,8 +8,9 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::analysis::Cx;
+use crate::figures::Figure;
 use crate::figures::{
-    self, BodeData, FinForcingPlot, NyquistData, PoleZeroData, ResponseData, TuningData, bode,
+    BodeData, FinForcingPlot, NyquistData, PoleZeroData, ResponseData, TuningData, bode,
     fin_forcing, nyquist, pole_zero, response, tuning,
 };
 use crate::kinds::paper::claims::{
@@ -23,7 +24,7 @@ use crate::margins::Margins;
 use crate::report::format::{
     factor_db, num, opt, reals, residual, root_list, roots, sci, sci_num, tiny_deg,
 };
-use crate::report::{FigureFile, ReportError, write_page};
+use crate::report::{FigureFile, ReportError, draw, write_page};
 use crate::sim::step::StepFigures;
 use crate::tune::TuneStatus;
 
@@ -242,18 +243,6 @@ pub struct MarginFigures {
     pub bode: FigureFile,
     /// Nyquist figure.
     pub nyquist: FigureFile,
-}
-
-/// A figure of the paper report with the data it draws.
-#[allow(clippy::large_enum_variant)]
-enum Figure {
-    FinForcing(FinForcingPlot),
-    Response(ResponseData),
-    PoleZero(PoleZeroData),
-    Tuning(TuningData),
-    Curves(figures::CurvesData),
-    Bode(BodeData),
-    Nyquist(NyquistData),
 }
 
 /// Where the fins are, in words (d_cg positive forward).
@@ -743,7 +732,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                     );
                     figures.push((
                         file.clone(),
-                        Figure::Tuning(TuningData::new(
+                        Figure::Tuning(Box::new(TuningData::new(
                             format!("{}: tuned and study weights", t.spec.name),
                             tuned,
                             reference,
@@ -751,7 +740,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                             sp.band,
                             sp.max_bias_deg,
                             sp.settle_s,
-                        )),
+                        ))),
                     ));
                     Some(file)
                 }
@@ -767,12 +756,7 @@ fn build(r: &PaperResults) -> (PaperContext, Vec<(FigureFile, Figure)>) {
                     t.robust_trace.as_ref(),
                     t.tuned_trace.as_ref(),
                 );
-                for f in more {
-                    figures.push(match f {
-                        crate::report::robust_tune::RobustFigure::Step(file, d) => (file, Figure::Tuning(*d)),
-                        crate::report::robust_tune::RobustFigure::Front(file, d) => (file, Figure::Curves(d)),
-                    });
-                }
+                figures.extend(more);
                 c
             });
             ctx
@@ -1646,42 +1630,6 @@ fn margins_context(r: &PaperResults, figures: &mut Vec<(FigureFile, Figure)>) ->
             "{LOOP_RESPONSE_POINTS} log-spaced frequencies over {LOOP_RESPONSE_DECADES} decades below π/T*"
         ),
     }
-}
-
-/// Draws one figure and writes its data beside it.
-fn draw(fig: &Figure, file: &crate::report::Placed, dir: &Path) -> Result<(), ReportError> {
-    let svg = file.svg_path(dir);
-    match fig {
-        Figure::FinForcing(d) => {
-            figures::fin_forcing_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::Response(d) => {
-            figures::response_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::PoleZero(d) => {
-            figures::pole_zero_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::Tuning(d) => {
-            figures::tuning_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::Curves(d) => {
-            figures::curves_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::Bode(d) => {
-            figures::bode_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-        Figure::Nyquist(d) => {
-            figures::nyquist_figure(d, &svg)?;
-            file.write_data(dir, d)?;
-        }
-    }
-    Ok(())
 }
 
 impl crate::report::Render for super::Kind {
