@@ -784,8 +784,9 @@ fn solve_two<const N: usize>(
 
 /// Solves the Stein equation Fᵀ X F − X + W = 0 for a stable F by Smith's doubling:
 /// X = Σ_k (Fᵀ)^k W F^k, summed 2^j terms at a time. `None` if F is not stable enough for the
-/// sum to converge within 64 doublings.
-pub(crate) fn solve_stein<const N: usize>(
+/// sum to converge within 64 doublings. F is dimensionless (a transition matrix); X has the
+/// units of W.
+pub fn solve_stein<const N: usize>(
     F: &SMatrix<f64, N, N>,
     W: &SMatrix<f64, N, N>,
 ) -> Option<SMatrix<f64, N, N>> {

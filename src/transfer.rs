@@ -146,11 +146,12 @@ pub fn numerator_of(c: &RowVector3<f64>, A: &Matrix3<f64>, B: &Vector3<f64>) -> 
     [n[0], n[1], n[2]]
 }
 
-/// The eigenvalues of A_d, largest modulus first, when its third column is exactly e₃: the
-/// heading integrates the yaw rate and feeds back into nothing, so A_d = [[A₂, 0], [c, 1]] and
-/// the poles are 1 and the eigenvalues of the 2×2 block A₂ (a quadratic, solved without
-/// cancellation). `None` for any other structure.
-fn integrator_poles(A: &Matrix3<f64>) -> Option<Vec<Complex<f64>>> {
+/// The eigenvalues of A_d (poles in the z-plane, dimensionless), largest modulus first, when
+/// its third column is exactly e₃: the heading integrates the yaw rate and feeds back into
+/// nothing, so A_d = [[A₂, 0], [c, 1]] and the poles are 1 and the eigenvalues of the 2×2
+/// block A₂ (a quadratic, solved without cancellation). `None` for any other structure (or a
+/// non-finite A₂), where [`crate::eig::eigenvalues_of`] applies.
+pub fn integrator_poles(A: &Matrix3<f64>) -> Option<Vec<Complex<f64>>> {
     if A[(0, 2)] != 0.0 || A[(1, 2)] != 0.0 || A[(2, 2)] != 1.0 {
         return None;
     }
@@ -374,27 +375,4 @@ pub fn zero_error_bound(
     let d = poly::eval(&derivative(num), z).norm();
     let b = GAMMA * dn / d;
     if b.is_finite() { b } else { f64::INFINITY }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn integrator_poles_agree_with_the_general_eigenvalues() {
-        let plant = crate::vehicle::Vehicle::default().model().unwrap();
-        let fins = crate::fin::FinData::default();
-        for (f, n_s) in [(2.0, 1), (6.0, 4), (8.0, 4), (11.3, 8), (4.4, 3)] {
-            let d = crate::discretize::discretize(&plant, &fins, f, n_s, 0.1).unwrap();
-            let fast = integrator_poles(&d.A_d).expect("third column e3");
-            let general = crate::eig::eigenvalues_of(&d.A_d).unwrap();
-            for (a, b) in fast.iter().zip(&general) {
-                assert!((a - b).norm() <= 1e-12, "{f} Hz, n_s {n_s}: {a} vs {b}");
-            }
-        }
-        // Any other structure takes the general route.
-        let mut m = Matrix3::identity();
-        m[(0, 2)] = 1e-300;
-        assert!(integrator_poles(&m).is_none());
-    }
 }

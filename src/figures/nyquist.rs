@@ -22,8 +22,8 @@ use crate::margins::{FrequencyResponse, Margins};
 /// Size of a Nyquist figure \[px\].
 pub const SIZE: (u32, u32) = (960, 460);
 
-/// Half-width of the window around −1 when every mark fits in it.
-const REACH: f64 = 2.0;
+/// Half-width of the overview window around −1 when every mark fits in it (units of L).
+pub const REACH: f64 = 2.0;
 
 /// What a Nyquist figure draws.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -80,8 +80,9 @@ impl NyquistData {
     }
 }
 
-/// The parts of a polyline inside the box, each segment cut at the box (Liang–Barsky).
-fn clip(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+/// The parts of a polyline inside the box x.0 ≤ x ≤ x.1, y.0 ≤ y ≤ y.1 (data units), each
+/// segment cut at the box (Liang–Barsky): the runs the figure draws.
+pub fn clip(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
     let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut current: Vec<(f64, f64)> = Vec::new();
     for w in points.windows(2) {
@@ -169,8 +170,14 @@ pub fn windows(data: &NyquistData) -> (f64, f64) {
 
 /// Arrowheads along the positive-frequency curve, pointing the way ω grows: at the points
 /// where the curve has run a quarter, a half and three quarters of its length inside the
-/// window; each a chevron of `size` (data units, equal aspect).
-fn arrows(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64), size: f64) -> Vec<Vec<(f64, f64)>> {
+/// window; each a chevron of `size` (data units, equal aspect): its three points, the tip (on
+/// the curve) in the middle.
+pub fn arrows(
+    points: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+    size: f64,
+) -> Vec<Vec<(f64, f64)>> {
     let inside = |p: &(f64, f64)| p.0 > x.0 && p.0 < x.1 && p.1 > y.0 && p.1 < y.1;
     let mut length = vec![0.0];
     for w in points.windows(2) {
@@ -360,67 +367,4 @@ pub fn nyquist_figure(data: &NyquistData, path: &Path) -> FigureResult<()> {
         }
         Ok(())
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn clipping_cuts_segments_at_the_box() {
-        let runs = clip(
-            &[(-2.0, 0.0), (0.0, 0.0), (2.0, 0.0), (2.0, 5.0), (0.5, 0.5)],
-            (-1.0, 1.0),
-            (-1.0, 1.0),
-        );
-        // (2, 5) → (0.5, 0.5) enters through y = 1 at x = 2 − 1.5·8/9.
-        assert_eq!(runs.len(), 2);
-        assert_eq!(runs[0], [(-1.0, 0.0), (0.0, 0.0), (1.0, 0.0)]);
-        assert!((runs[1][0].0 - 2.0 / 3.0).abs() < 1e-15 && runs[1][0].1 == 1.0);
-        assert_eq!(runs[1][1], (0.5, 0.5));
-    }
-
-    #[test]
-    fn the_disk_spans_the_disk_margins_gain_range() {
-        let d = NyquistData {
-            title: String::new(),
-            re: vec![],
-            im: vec![],
-            disk_margin: 0.5,
-            gain_crossover: None,
-            phase_crossovers: vec![],
-        };
-        let (c, r) = d.disk().unwrap();
-        // g_lo = 0.75/1.25 = 0.6, g_hi = 5/3.
-        assert!((c - r + 5.0 / 3.0).abs() < 1e-15 && (c + r + 0.6).abs() < 1e-15);
-    }
-
-    #[test]
-    fn the_zoom_tells_apart_what_crowds_minus_one() {
-        // A curve passing 0.01 from −1, with a disk margin of 0.02.
-        let re: Vec<f64> = (0..200).map(|i| -3.0 + 0.02 * i as f64).collect();
-        let im: Vec<f64> = re.iter().map(|_| -0.01).collect();
-        let d = NyquistData {
-            title: String::new(),
-            re,
-            im,
-            disk_margin: 0.02,
-            gain_crossover: None,
-            phase_crossovers: vec![[-1.0 / 1.01, 0.0]],
-        };
-        let (overview, zoom) = windows(&d);
-        assert_eq!(overview, REACH);
-        let (c, r) = d.disk().unwrap();
-        let reach = ((c + 1.0).abs() + r).max(0.01);
-        assert!((zoom - 2.5 * reach).abs() < 1e-12, "{zoom}");
-        // Arrows point the way the curve runs, each tip on the curve.
-        let pts: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64 * 0.01, 0.0)).collect();
-        let a = arrows(&pts, (-1.0, 2.0), (-1.0, 1.0), 0.05);
-        assert_eq!(a.len(), 3);
-        for chevron in a {
-            let tip = chevron[1];
-            assert!(chevron[0].0 < tip.0 && chevron[2].0 < tip.0 && tip.1 == 0.0);
-            assert!(chevron[0].1 > 0.0 && chevron[2].1 < 0.0);
-        }
-    }
 }

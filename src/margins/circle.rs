@@ -9,8 +9,9 @@ use nalgebra::Complex;
 
 use super::{CAP, MAX_ORDER};
 
-/// p(x) → p(x + c) in place, ascending coefficients (repeated synthetic division).
-pub(super) fn taylor_shift(p: &mut [f64], c: f64) {
+/// p(x) → p(x + c) in place, ascending coefficients (repeated synthetic division); x and c
+/// in the same (any) unit.
+pub fn taylor_shift(p: &mut [f64], c: f64) {
     let n = p.len();
     for k in 0..n.saturating_sub(1) {
         for j in (k..n - 1).rev() {
@@ -58,9 +59,10 @@ const RE_W: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = shifted_powers(false);
 
 const IM_W: [[f64; MAX_ORDER + 1]; MAX_ORDER + 1] = shifted_powers(true);
 
-/// For ascending P(w), Q(w) (equal lengths), P(w) Q(w̄) on the circle as (Re, Im / sin θ),
-/// polynomials in s (ascending).
-pub(super) fn products(p: &[f64], q: &[f64]) -> ([f64; CAP], [f64; CAP]) {
+/// For ascending P(w), Q(w) (equal lengths, at most [`MAX_ORDER`] + 1 coefficients; w = z − 1
+/// with z = e^{jθ} on the unit circle), P(w) Q(w̄) on the circle as (Re, Im / sin θ),
+/// polynomials in s = 1 − cos θ (ascending, dimensionless).
+pub fn products(p: &[f64], q: &[f64]) -> ([f64; CAP], [f64; CAP]) {
     let mut re = [0.0; CAP];
     let mut im = [0.0; CAP];
     for (j, &pj) in p.iter().enumerate() {
@@ -89,31 +91,4 @@ pub(super) fn horner_asc(p: &[f64], z: Complex<f64>) -> Complex<f64> {
     p.iter()
         .rev()
         .fold(Complex::new(0.0, 0.0), |acc, &c| acc * z + c)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shifted_power_tables() {
-        // w = e^{jθ} − 1 = (−s, sin θ): Re w³ = −s³ + 3s sin²θ, Im w³ = sin θ (3s² − sin²θ).
-        for s in [0.1f64, 0.7, 1.3, 1.9] {
-            let sin2 = s * (2.0 - s);
-            let re: f64 = (0..4).map(|i| RE_W[3][i] * s.powi(i as i32)).sum();
-            let im: f64 = (0..4).map(|i| IM_W[3][i] * s.powi(i as i32)).sum();
-            assert!((re - (-s * s * s + 3.0 * s * sin2)).abs() < 1e-14);
-            assert!((im - (3.0 * s * s - sin2)).abs() < 1e-14);
-        }
-    }
-
-    #[test]
-    fn taylor_shift_moves_the_argument() {
-        // p(x) = 1 + 2x + 3x²: p(x + 1) = 6 + 8x + 3x².
-        let mut p = [1.0, 2.0, 3.0];
-        taylor_shift(&mut p, 1.0);
-        assert_eq!(p, [6.0, 8.0, 3.0]);
-        taylor_shift(&mut p, -1.0);
-        assert_eq!(p, [1.0, 2.0, 3.0]);
-    }
 }

@@ -93,9 +93,9 @@ use crate::control::lqr::{LqrDesign, augment};
 use crate::discretize::DiscreteModel;
 use crate::error::{Error, Result, check_positive};
 
-mod circle;
+pub mod circle;
 pub mod delay;
-mod roots;
+pub mod roots;
 
 use circle::{at_s, horner_asc, products, taylor_shift};
 pub use delay::{DelayedLoop, MAX_DELAY_SAMPLES, SampledDelayMargin};
@@ -105,8 +105,10 @@ use roots::{extremum_polynomial, real_roots, roots_where, schur_stable};
 /// [`crate::control::lqg`] (plant, estimator and integral state: 7).
 pub const MAX_ORDER: usize = 7;
 
-/// Room for polynomials in s = 1 − cos θ: products of two degree-MAX_ORDER polynomials.
-const CAP: usize = 2 * MAX_ORDER + 1;
+/// Room for polynomials in s = 1 − cos θ: products of two degree-MAX_ORDER polynomials (the
+/// length of the polynomials [`circle::products`] returns and of the root buffer
+/// [`roots::real_roots`] fills).
+pub const CAP: usize = 2 * MAX_ORDER + 1;
 
 /// A sampled loop transfer L(z) = N(z)/D(z) with its sample period.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -884,30 +886,4 @@ impl Margins {
 fn wrap(a: f64) -> f64 {
     let w = a.rem_euclid(2.0 * PI);
     if w > PI { w - 2.0 * PI } else { w }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn margins_are_withheld_when_the_coefficients_cannot_carry_them() {
-        // D = z² − 10⁹ z, D + N = z² − ¼ (poles ±½): N = 10⁹ z − ¼. On the circle |D| ≈ 10⁹
-        // and |D + N| ≈ 1, so D + N formed from D and N keeps about 10⁻⁵ of its value.
-        let l = LoopTransfer::new(&[1e9, -0.25], &[1.0, -1e9, 0.0], 0.5).unwrap();
-        let m = margins(&l);
-        assert!(m.closed_loop_stable);
-        let Some(Unavailable::Inaccurate { relative_error }) = m.unavailable else {
-            panic!("{m:?}");
-        };
-        assert!(relative_error > MAX_MARGIN_UNCERTAINTY);
-        assert_eq!(
-            (m.disk_margin, m.pm_over_crossover_s, m.gain_margin_upper),
-            (0.0, None, None)
-        );
-        assert_eq!(m.sensitivity_peak, f64::MAX);
-        // The same closed loop with a well-scaled open loop: D = z² − 1.25 z, N = 1.25 z − ¼.
-        let l = LoopTransfer::new(&[1.25, -0.25], &[1.0, -1.25, 0.0], 0.5).unwrap();
-        assert_eq!(margins(&l).unavailable, None);
-    }
 }

@@ -33,7 +33,9 @@ pub(super) fn eval_with_derivative(p: &[f64], x: f64) -> (f64, f64) {
 /// a sign change brackets exactly one; it is refined by Newton steps kept inside the bracket
 /// (bisection otherwise). A root where p touches zero without changing sign (even
 /// multiplicity) is found only if p vanishes exactly there.
-pub(super) fn real_roots(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP]) -> usize {
+///
+/// `p` has at most [`CAP`] coefficients; \[lo, hi\] and the roots are in the unit of x.
+pub fn real_roots(p: &[f64], lo: f64, hi: f64, out: &mut [f64; CAP]) -> usize {
     roots_where(p, lo, hi, out, false)
 }
 
@@ -155,7 +157,11 @@ pub(super) fn bracketed_root(p: &[f64], mut a: f64, mut b: f64, fa: f64, fb: f64
 /// Schur–Cohn test: every root of the real polynomial (ascending coefficients) strictly
 /// inside the unit circle. Each step replaces p by (p_n p(z) − p₀ p̃(z))/z, p̃ the reversed
 /// polynomial, which keeps the roots inside iff |p₀| < |p_n|.
-pub(super) fn schur_stable(p: &[f64]) -> bool {
+///
+/// # Panics
+///
+/// If `p` has more than [`MAX_ORDER`] + 1 coefficients.
+pub fn schur_stable(p: &[f64]) -> bool {
     let mut a = [0.0; MAX_ORDER + 1];
     let mut len = p.len();
     a[..len].copy_from_slice(p);
@@ -178,43 +184,4 @@ pub(super) fn schur_stable(p: &[f64]) -> bool {
         }
     }
     true
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use nalgebra::Complex;
-
-    #[test]
-    fn real_roots_of_a_product() {
-        // (x − 0.3)(x + 0.7)(x − 0.9)(x² + 1): three real roots in [−1, 1].
-        let r = [
-            Complex::new(0.3, 0.0),
-            Complex::new(-0.7, 0.0),
-            Complex::new(0.9, 0.0),
-            Complex::new(0.0, 1.0),
-            Complex::new(0.0, -1.0),
-        ];
-        let mut desc = crate::poly::from_roots(&r);
-        desc.reverse();
-        let mut out = [0.0; CAP];
-        let n = real_roots(&desc, -1.0, 1.0, &mut out);
-        assert_eq!(n, 3);
-        for (x, want) in out[..3].iter().zip([-0.7, 0.3, 0.9]) {
-            assert!((x - want).abs() < 1e-15, "{x} vs {want}");
-        }
-    }
-
-    #[test]
-    fn schur_cohn_agrees_with_roots() {
-        assert!(schur_stable(&[0.25, -1.0, 1.0])); // (z − ½)²
-        assert!(!schur_stable(&[-1.1, 1.0])); // z − 1.1
-        assert!(!schur_stable(&[1.0, 0.0, 1.0])); // z² + 1: on the circle
-        assert!(
-            schur_stable(&[0.5, 0.2, 0.1, 1.0]) == {
-                let r = crate::poly::roots(&[1.0, 0.1, 0.2, 0.5]);
-                r.iter().all(|z| z.norm() < 1.0)
-            }
-        );
-    }
 }

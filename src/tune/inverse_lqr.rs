@@ -43,8 +43,11 @@ fn stein(Ac: &Matrix4<f64>, W: &Matrix4<f64>) -> Option<Matrix4<f64>> {
 }
 
 /// Diagonal Q ≥ 0 (μ = 1) whose LQR gain best reproduces `k`: non-negative least squares on
-/// the optimality condition B_aᵀ P (A_a − B_a K) = μ K.
-pub(super) fn inverse_lqr(model: &DiscreteModel, k: &RowVector4<f64>) -> Option<LqrWeights> {
+/// the optimality condition B_aᵀ P (A_a − B_a K) = μ K. `k` is a gain on the integral-augmented
+/// state x_a = (v, r, ψ, x_I) of [`lqr::augment`] (β = −k x_a, in the model's units); the
+/// weights are those of [`LqrWeights`]. `None` if A_a − B_a k is not stable or the least
+/// squares fail.
+pub fn inverse_lqr(model: &DiscreteModel, k: &RowVector4<f64>) -> Option<LqrWeights> {
     let (A, B) = lqr::augment(model);
     let Ac = A - B * k;
     if crate::riccati::spectral_radius(&Ac) >= 1.0 {
@@ -81,36 +84,4 @@ pub(super) fn inverse_lqr(model: &DiscreteModel, k: &RowVector4<f64>) -> Option<
         }
     });
     LqrWeights::new(q, 1.0).ok()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::discretize::discretize;
-    use crate::fin::FinData;
-
-    #[test]
-    fn inverse_lqr_recovers_the_weights_of_an_lqr_gain() {
-        let model = crate::vehicle::Vehicle::default().model().unwrap();
-        let fins = FinData::default();
-        let d = discretize(&model, &fins, 8.0, 4, 0.0).unwrap();
-        let w = LqrWeights {
-            q: [3.0, 700.0, 90.0, 40.0],
-            mu: 1.0,
-        };
-        let k = lqr::design(&d, &w).unwrap().gain;
-        let back = inverse_lqr(&d, &k).unwrap();
-        let k2 = lqr::design(&d, &back).unwrap().gain;
-        assert!((k2 - k).norm() < 1e-6 * k.norm(), "{k} vs {k2}");
-    }
-
-    #[test]
-    fn stein_solution_satisfies_its_equation() {
-        let Ac = Matrix4::new(
-            0.5, 0.1, 0.0, 0.2, -0.1, 0.3, 0.05, 0.0, 0.0, 0.2, 0.9, 0.1, 0.1, 0.0, -0.2, 0.4,
-        );
-        let W = Matrix4::from_diagonal(&Vector4::new(1.0, 2.0, 3.0, 4.0));
-        let P = stein(&Ac, &W).unwrap();
-        assert!((Ac.transpose() * P * Ac + W - P).norm() < 1e-12);
-    }
 }

@@ -56,7 +56,9 @@ mod sobol;
 mod verdict;
 
 pub use baseline::{RandomSearch, random_search};
+pub use inverse_lqr::inverse_lqr;
 pub use robust::{Objective, RobustTuneOutcome, RobustTuneStatus, RobustTuning, tune_robust};
+pub use sobol::sobol;
 pub use verdict::MET_TOLERANCE;
 
 use serde::{Deserialize, Serialize};
@@ -72,7 +74,7 @@ use crate::sim::{HybridPlant, TimeResponse};
 use bias_lp::BiasLp;
 use global::{Candidate, Judge};
 use grid::Grid;
-use inverse_lqr::{fit_gain, inverse_lqr};
+use inverse_lqr::fit_gain;
 use limits::Limits;
 use refine::Evaluator;
 use verdict::{Achieved, Merit, judge, meets};

@@ -19,8 +19,13 @@ const DIRECTIONS: [(u32, u32, &[u32]); 9] = [
 const BITS: usize = 32;
 
 /// The first `n` points of the `dims`-dimensional Sobol sequence in \[0, 1)^dims, the point
-/// at the origin included.
-pub(super) fn sobol(n: usize, dims: usize) -> Vec<Vec<f64>> {
+/// at the origin included (dimensionless coordinates, unscrambled: those of
+/// `scipy.stats.qmc.Sobol(dims, scramble=False)`).
+///
+/// # Panics
+///
+/// If `dims` is not 1 to 10.
+pub fn sobol(n: usize, dims: usize) -> Vec<Vec<f64>> {
     assert!(
         (1..=DIRECTIONS.len() + 1).contains(&dims),
         "1 to 10 dimensions"
@@ -64,38 +69,4 @@ fn direction_numbers(d: usize) -> [u32; BITS] {
         v[k] = w;
     }
     v
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_first_points_are_the_known_ones() {
-        let p = sobol(8, 3);
-        let axis = |d: usize| p.iter().map(|x| x[d]).collect::<Vec<f64>>();
-        // Those of scipy.stats.qmc.Sobol(d, scramble=False).
-        assert_eq!(axis(0), [0.0, 0.5, 0.75, 0.25, 0.375, 0.875, 0.625, 0.125]);
-        assert_eq!(axis(1), [0.0, 0.5, 0.25, 0.75, 0.375, 0.875, 0.125, 0.625]);
-    }
-
-    #[test]
-    fn every_block_of_a_power_of_two_fills_each_axis_evenly() {
-        let p = sobol(1024, 10);
-        for d in 0..10 {
-            let mut bins = [0usize; 64];
-            for x in &p {
-                bins[(x[d] * 64.0) as usize] += 1;
-            }
-            assert!(bins.iter().all(|&b| b == 16), "dimension {d}: {bins:?}");
-        }
-        // Pairs of axes too, on a coarser grid.
-        for (a, b) in [(0, 1), (1, 2), (2, 3), (0, 3)] {
-            let mut bins = [0usize; 16];
-            for x in &p {
-                bins[(x[a] * 4.0) as usize * 4 + (x[b] * 4.0) as usize] += 1;
-            }
-            assert!(bins.iter().all(|&c| c == 64), "axes {a}, {b}: {bins:?}");
-        }
-    }
 }

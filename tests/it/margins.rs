@@ -1234,3 +1234,89 @@ fn the_sampled_delay_margin_by_the_polynomial_matches_the_eigenvalues() {
     assert!(compared >= 150, "{compared}");
     assert!(earlier * 10 < compared, "{earlier} of {compared}");
 }
+
+#[test]
+fn margins_are_withheld_when_the_coefficients_cannot_carry_them() {
+    use bauv::margins::{MAX_MARGIN_UNCERTAINTY, Unavailable, margins};
+    // D = z² − 10⁹ z, D + N = z² − ¼ (poles ±½): N = 10⁹ z − ¼. On the circle |D| ≈ 10⁹
+    // and |D + N| ≈ 1, so D + N formed from D and N keeps about 10⁻⁵ of its value.
+    let l = LoopTransfer::new(&[1e9, -0.25], &[1.0, -1e9, 0.0], 0.5).unwrap();
+    let m = margins(&l);
+    assert!(m.closed_loop_stable);
+    let Some(Unavailable::Inaccurate { relative_error }) = m.unavailable else {
+        panic!("{m:?}");
+    };
+    assert!(relative_error > MAX_MARGIN_UNCERTAINTY);
+    assert_eq!(
+        (m.disk_margin, m.pm_over_crossover_s, m.gain_margin_upper),
+        (0.0, None, None)
+    );
+    assert_eq!(m.sensitivity_peak, f64::MAX);
+    // The same closed loop with a well-scaled open loop: D = z² − 1.25 z, N = 1.25 z − ¼.
+    let l = LoopTransfer::new(&[1.25, -0.25], &[1.0, -1.25, 0.0], 0.5).unwrap();
+    assert_eq!(margins(&l).unavailable, None);
+}
+
+/// The tables of Re w^m and Im w^m / sin θ on the circle, read through the products they
+/// build: P(w) = w³, Q = 1 gives P(w) Q(w̄) = w³.
+#[test]
+fn shifted_power_tables() {
+    use bauv::margins::circle::products;
+    // w = e^{jθ} − 1 = (−s, sin θ): Re w³ = −s³ + 3s sin²θ, Im w³ = sin θ (3s² − sin²θ).
+    let (re_w3, im_w3) = products(&[0.0, 0.0, 0.0, 1.0], &[1.0, 0.0, 0.0, 0.0]);
+    assert!(re_w3[4..].iter().chain(&im_w3[4..]).all(|&c| c == 0.0));
+    for s in [0.1f64, 0.7, 1.3, 1.9] {
+        let sin2 = s * (2.0 - s);
+        let re: f64 = (0..4).map(|i| re_w3[i] * s.powi(i as i32)).sum();
+        let im: f64 = (0..4).map(|i| im_w3[i] * s.powi(i as i32)).sum();
+        assert!((re - (-s * s * s + 3.0 * s * sin2)).abs() < 1e-14);
+        assert!((im - (3.0 * s * s - sin2)).abs() < 1e-14);
+    }
+}
+
+#[test]
+fn taylor_shift_moves_the_argument() {
+    use bauv::margins::circle::taylor_shift;
+    // p(x) = 1 + 2x + 3x²: p(x + 1) = 6 + 8x + 3x².
+    let mut p = [1.0, 2.0, 3.0];
+    taylor_shift(&mut p, 1.0);
+    assert_eq!(p, [6.0, 8.0, 3.0]);
+    taylor_shift(&mut p, -1.0);
+    assert_eq!(p, [1.0, 2.0, 3.0]);
+}
+
+#[test]
+fn real_roots_of_a_product() {
+    use bauv::margins::CAP;
+    use bauv::margins::roots::real_roots;
+    // (x − 0.3)(x + 0.7)(x − 0.9)(x² + 1): three real roots in [−1, 1].
+    let r = [
+        Complex::new(0.3, 0.0),
+        Complex::new(-0.7, 0.0),
+        Complex::new(0.9, 0.0),
+        Complex::new(0.0, 1.0),
+        Complex::new(0.0, -1.0),
+    ];
+    let mut desc = bauv::poly::from_roots(&r);
+    desc.reverse();
+    let mut out = [0.0; CAP];
+    let n = real_roots(&desc, -1.0, 1.0, &mut out);
+    assert_eq!(n, 3);
+    for (x, want) in out[..3].iter().zip([-0.7, 0.3, 0.9]) {
+        assert!((x - want).abs() < 1e-15, "{x} vs {want}");
+    }
+}
+
+#[test]
+fn schur_cohn_agrees_with_roots() {
+    use bauv::margins::roots::schur_stable;
+    assert!(schur_stable(&[0.25, -1.0, 1.0])); // (z − ½)²
+    assert!(!schur_stable(&[-1.1, 1.0])); // z − 1.1
+    assert!(!schur_stable(&[1.0, 0.0, 1.0])); // z² + 1: on the circle
+    assert!(
+        schur_stable(&[0.5, 0.2, 0.1, 1.0]) == {
+            let r = bauv::poly::roots(&[1.0, 0.1, 0.2, 0.5]);
+            r.iter().all(|z| z.norm() < 1.0)
+        }
+    );
+}

@@ -5,7 +5,9 @@ use crate::common::{bauv, code, stderr, stdout};
 use bauv::analysis::DesignSpec;
 use bauv::control::lqr::LqrController;
 use bauv::robust::montecarlo::{Figure, Spec};
-use bauv::robust::stats::{Proportion, wilson};
+use bauv::robust::stats::{
+    Proportion, binomial_tail, clopper_pearson_lower, ln_gamma, samples_to_certify, wilson,
+};
 use bauv::robust::step::StepSettings;
 use bauv::robust::uncertainty::Stream;
 use bauv::robust::{
@@ -500,5 +502,87 @@ fn progress_counts_every_sample_and_changes_nothing() {
         seen,
         [4, 8, 12],
         "one count per frequency row of four points"
+    );
+}
+
+/// P(X ≥ k) by direct summation of the binomial probabilities.
+fn tail_by_sum(k: usize, n: usize, p: f64) -> f64 {
+    let ln_choose = |n: usize, j: usize| {
+        ln_gamma(n as f64 + 1.0) - ln_gamma(j as f64 + 1.0) - ln_gamma((n - j) as f64 + 1.0)
+    };
+    (k..=n)
+        .map(|j| (ln_choose(n, j) + j as f64 * p.ln() + (n - j) as f64 * (1.0 - p).ln()).exp())
+        .sum()
+}
+
+#[test]
+fn ln_gamma_matches_factorials() {
+    let mut f = 1.0f64;
+    for n in 1..=30 {
+        f *= n as f64;
+        let rel = (ln_gamma(n as f64 + 1.0) - f.ln()).abs() / f.ln().max(1.0);
+        assert!(rel < 1e-13, "{n}: {rel}");
+    }
+    // Γ(1/2) = √π.
+    assert!((ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-14);
+}
+
+#[test]
+fn the_binomial_tail_agrees_with_the_sum() {
+    for &(k, n) in &[(1, 1), (3, 10), (15, 20), (40, 50), (95, 100), (2, 200)] {
+        for &p in &[0.01, 0.2, 0.5, 0.77, 0.99] {
+            let (a, b) = (binomial_tail(k, n, p), tail_by_sum(k, n, p));
+            assert!(
+                (a - b).abs() < 1e-12 * b.max(1e-3),
+                "{k}/{n} at {p}: {a} vs {b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_clopper_pearson_bound_solves_its_equation() {
+    for &(k, n) in &[(1, 10), (7, 10), (180, 200), (19_000, 20_000), (3, 1000)] {
+        let p = clopper_pearson_lower(k, n, 0.95);
+        assert!((binomial_tail(k, n, p) - 0.05).abs() < 1e-9, "{k}/{n}: {p}");
+        assert!(p < k as f64 / n as f64);
+    }
+    // All successes: 0.05^{1/n}; none: 0.
+    assert!((clopper_pearson_lower(20, 20, 0.95) - 0.05f64.powf(1.0 / 20.0)).abs() < 1e-15);
+    assert_eq!(clopper_pearson_lower(0, 20, 0.95), 0.0);
+    // Reference: 7 of 10 at 95 % one-sided, 0.393375783894587 (the root of
+    // I_p(7, 4) = 0.05 in 30-digit arithmetic).
+    assert!((clopper_pearson_lower(7, 10, 0.95) - 0.393_375_783_894_587).abs() < 1e-12);
+    assert_eq!(samples_to_certify(0.99, 0.95), 299);
+}
+
+#[test]
+fn the_bound_covers_a_known_probability_at_its_rate() {
+    // 2000 experiments of n = 60 Bernoulli(0.8) trials (a fixed stream): the bound at
+    // 95 % lies at or below 0.8 in at least 95 % of them, less the sampling slack.
+    let mut state = 0x1234_5678_9abc_def0u64;
+    let mut covered = 0;
+    let runs = 2000;
+    for _ in 0..runs {
+        let mut k = 0;
+        for _ in 0..60 {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            if ((z >> 11) as f64 / (1u64 << 53) as f64) < 0.8 {
+                k += 1;
+            }
+        }
+        if clopper_pearson_lower(k, 60, 0.95) <= 0.8 {
+            covered += 1;
+        }
+    }
+    let rate = covered as f64 / runs as f64;
+    // Exact: the bound is conservative, so the rate is ≥ 0.95 up to ±3σ of 2000 runs.
+    assert!(
+        rate >= 0.95 - 3.0 * (0.95f64 * 0.05 / 2000.0).sqrt(),
+        "{rate}"
     );
 }

@@ -477,3 +477,88 @@ fn records_carry_both_loops_margins_as_analyze_gives_them() {
         .unwrap();
     assert!((p.margins.unwrap().phase_margin_deg.unwrap() - 18.5837).abs() < 1e-3);
 }
+
+/// The points between two progress calls of a sweep on a pool of `threads` threads, checking
+/// on the way that every point is handed over once, in grid order, and refused (so that a
+/// million of them cost no design).
+fn windows_of(grid: &Grid, threads: usize) -> Vec<usize> {
+    let s = SweepSettings::default();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let (nn, nd) = (grid.n_s.len(), grid.d_cg.len());
+    let mut next = 0usize;
+    let mut done = vec![0];
+    let summary = pool
+        .install(|| {
+            bauv::sweep::run_mapped(
+                grid,
+                &s,
+                |r| (r.freq, r.n_s, r.d_cg, r.status),
+                |(f, n, d, status)| {
+                    let (i_f, rest) = (next / (nn * nd), next % (nn * nd));
+                    let want = (grid.freq[i_f], grid.n_s[rest / nd], grid.d_cg[rest % nd]);
+                    assert_eq!((f, n, d), want, "record {next}");
+                    assert_eq!(status, bauv::sweep::Status::Failed, "record {next}");
+                    next += 1;
+                    Ok(())
+                },
+                |points| done.push(points),
+            )
+        })
+        .unwrap();
+    assert_eq!((summary.points, next), (grid.len(), grid.len()));
+    assert_eq!(*done.last().unwrap(), grid.len());
+    done.windows(2).map(|w| w[1] - w[0]).collect()
+}
+
+/// Work is cut so that a window is bounded whatever the grid: on pools of 1 to 64 threads and
+/// d_cg axes of 1 to a million points, each window (the points between two progress calls)
+/// holds at least 4 chunks per thread unless it is the last, and at most
+/// max(2^15, 4 · threads · CHUNK_POINTS) points, however long the axis. The points are ones
+/// whose model is refused (n_s = 1000 at 2 to 8 Hz: e^{AT*} grows past its bound).
+#[test]
+fn work_is_cut_so_a_window_is_bounded_whatever_the_grid() {
+    use bauv::sweep::CHUNK_POINTS;
+    let axis =
+        |n: usize| -> Vec<f64> { (0..n).map(|i| -0.1 + 0.2 * i as f64 / n as f64).collect() };
+    for threads in [1, 2, 8, 64] {
+        for d_len in [1, 7, 200, 512, 513, 1000, 40_000, 1_000_000] {
+            let grid = Grid {
+                freq: vec![8.0],
+                d_cg: axis(d_len),
+                n_s: vec![1000],
+            };
+            let w = windows_of(&grid, threads);
+            // A chunk holds at least min(d_len, CHUNK_POINTS / 2) points (the axis cut evenly
+            // into pieces of at most CHUNK_POINTS); only the last window holds the axis's
+            // last, shorter chunk.
+            let least = 4 * threads * d_len.min(CHUNK_POINTS / 2);
+            assert!(
+                w[..w.len() - 1].iter().all(|&p| p >= least),
+                "{threads} threads, {d_len} points: {w:?}"
+            );
+            let held = (1 << 15).max(4 * threads * CHUNK_POINTS);
+            assert!(
+                w.iter().all(|&p| p <= held),
+                "{threads} threads, {d_len} points: {w:?}"
+            );
+            // A million fin positions on 2 threads: 1954 chunks of 512 (the last of 64), 64 at
+            // a time (32 768 points held).
+            if (threads, d_len) == (2, 1_000_000) {
+                let mut want = vec![64 * 512; 30];
+                want.push(33 * 512 + 64);
+                assert_eq!(w, want);
+            }
+        }
+    }
+    // The 200 × 200 × 8 sweep's d_cg axis on 2 threads: 128 whole d_cg axes per window, here
+    // over 65 frequencies × 2 n_s.
+    let grid = Grid {
+        freq: (0..65).map(|i| 2.0 + 6.0 * f64::from(i) / 64.0).collect(),
+        d_cg: axis(200),
+        n_s: vec![1000, 50_000],
+    };
+    assert_eq!(windows_of(&grid, 2), [128 * 200, 2 * 200]);
+}

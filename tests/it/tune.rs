@@ -540,3 +540,62 @@ fn an_unmet_margin_spec_returns_the_best_design_evaluated() {
         assert_eq!(same.specs, strict.specs);
     }
 }
+
+#[test]
+fn inverse_lqr_recovers_the_weights_of_an_lqr_gain() {
+    let model = bauv::vehicle::Vehicle::default().model().unwrap();
+    let fins = FinData::default();
+    let d = discretize(&model, &fins, 8.0, 4, 0.0).unwrap();
+    let w = LqrWeights {
+        q: [3.0, 700.0, 90.0, 40.0],
+        mu: 1.0,
+    };
+    let k = lqr::design(&d, &w).unwrap().gain;
+    let back = bauv::tune::inverse_lqr(&d, &k).unwrap();
+    let k2 = lqr::design(&d, &back).unwrap().gain;
+    assert!((k2 - k).norm() < 1e-6 * k.norm(), "{k} vs {k2}");
+}
+
+/// The Stein solutions the inverse LQR is written with, symmetrized as it uses them.
+#[test]
+#[allow(non_snake_case)]
+fn stein_solution_satisfies_its_equation() {
+    use nalgebra::{Matrix4, Vector4};
+    let Ac = Matrix4::new(
+        0.5, 0.1, 0.0, 0.2, -0.1, 0.3, 0.05, 0.0, 0.0, 0.2, 0.9, 0.1, 0.1, 0.0, -0.2, 0.4,
+    );
+    let W = Matrix4::from_diagonal(&Vector4::new(1.0, 2.0, 3.0, 4.0));
+    let P = bauv::riccati::solve_stein(&Ac, &W).unwrap();
+    assert!((Ac.transpose() * P * Ac + W - P).norm() < 1e-12);
+    let P = (P + P.transpose()) * 0.5;
+    assert!((Ac.transpose() * P * Ac + W - P).norm() < 1e-12);
+}
+
+#[test]
+fn the_first_points_are_the_known_ones() {
+    let p = bauv::tune::sobol(8, 3);
+    let axis = |d: usize| p.iter().map(|x| x[d]).collect::<Vec<f64>>();
+    // Those of scipy.stats.qmc.Sobol(d, scramble=False).
+    assert_eq!(axis(0), [0.0, 0.5, 0.75, 0.25, 0.375, 0.875, 0.625, 0.125]);
+    assert_eq!(axis(1), [0.0, 0.5, 0.25, 0.75, 0.375, 0.875, 0.125, 0.625]);
+}
+
+#[test]
+fn every_block_of_a_power_of_two_fills_each_axis_evenly() {
+    let p = bauv::tune::sobol(1024, 10);
+    for d in 0..10 {
+        let mut bins = [0usize; 64];
+        for x in &p {
+            bins[(x[d] * 64.0) as usize] += 1;
+        }
+        assert!(bins.iter().all(|&b| b == 16), "dimension {d}: {bins:?}");
+    }
+    // Pairs of axes too, on a coarser grid.
+    for (a, b) in [(0, 1), (1, 2), (2, 3), (0, 3)] {
+        let mut bins = [0usize; 16];
+        for x in &p {
+            bins[(x[a] * 4.0) as usize * 4 + (x[b] * 4.0) as usize] += 1;
+        }
+        assert!(bins.iter().all(|&c| c == 64), "axes {a}, {b}: {bins:?}");
+    }
+}

@@ -119,3 +119,22 @@ fn vanishing_leading_coefficient_and_complex_zeros() {
         );
     }
 }
+
+#[test]
+fn integrator_poles_agree_with_the_general_eigenvalues() {
+    use bauv::transfer::integrator_poles;
+    let plant = bauv::vehicle::Vehicle::default().model().unwrap();
+    let fins = bauv::fin::FinData::default();
+    for (f, n_s) in [(2.0, 1), (6.0, 4), (8.0, 4), (11.3, 8), (4.4, 3)] {
+        let d = bauv::discretize::discretize(&plant, &fins, f, n_s, 0.1).unwrap();
+        let fast = integrator_poles(&d.A_d).expect("third column e3");
+        let general = bauv::eig::eigenvalues_of(&d.A_d).unwrap();
+        for (a, b) in fast.iter().zip(&general) {
+            assert!((a - b).norm() <= 1e-12, "{f} Hz, n_s {n_s}: {a} vs {b}");
+        }
+    }
+    // Any other structure takes the general route.
+    let mut m = Matrix3::identity();
+    m[(0, 2)] = 1e-300;
+    assert!(integrator_poles(&m).is_none());
+}
