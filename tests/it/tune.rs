@@ -223,10 +223,17 @@ fn study_tune_entries_are_validated_with_their_path() {
 
 #[test]
 fn a_point_without_any_stabilizing_lqr_is_a_status() {
-    // 6 Hz, d_cg = 0.41793456 m: a zero sits on z = 1 (within 5e-10) and cancels the
-    // integral action, so no gain can be certified. (At 0.4178 the zero is 1.00008 and a
-    // stabilizing gain exists, with spectral radius 1/1.00008.)
-    let out = run_at(6.0, 0.41793456, &specs(4.0, 1.5), &TuneSettings::default());
+    // 6 Hz, d_cg = d₁ = 0.4179345607096842 m (tests/data/dare_walk_d1.json): a zero sits on
+    // z = 1 (within 3e-16) and cancels the integral action, so the integrator is not
+    // reachable and no weights give a stabilizing gain. (At 0.41793456, 7e-10 from d₁, the
+    // zero is 1 + 4.3e-10 and the return-difference route certifies a gain with spectral
+    // radius 1 − 4.3e-10; at 0.4178 the zero is 1.00008.)
+    let out = run_at(
+        6.0,
+        0.4179345607096842,
+        &specs(4.0, 1.5),
+        &TuneSettings::default(),
+    );
     assert_eq!(out.status, TuneStatus::NoStabilizingDesign);
     assert!(out.gain.is_none() && out.reason.is_some());
     assert!(
