@@ -236,3 +236,40 @@ fn the_studies_readme_lists_every_kind_and_only_files_that_exist() {
         }
     }
 }
+
+/// The registry's kinds are the ones users meet: each has a study file in `studies/` whose
+/// report is committed, and the message for an unknown kind names exactly them.
+#[test]
+fn every_kind_of_the_registry_has_a_study_file_with_a_committed_report() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut studies = Vec::new();
+    for e in std::fs::read_dir(root.join("studies")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "json") {
+            studies.push(bauv::Study::load(&p).unwrap());
+        }
+    }
+    assert!(bauv::kinds::TAGS.len() >= 3, "{:?}", bauv::kinds::TAGS);
+    for tag in bauv::kinds::TAGS {
+        let committed = studies.iter().any(|s| {
+            s.kind.tag() == *tag
+                && root
+                    .join("reports")
+                    .join(&s.name)
+                    .join("results.json")
+                    .is_file()
+        });
+        assert!(
+            committed,
+            "no study file of kind {tag} with a committed report"
+        );
+    }
+    let e = bauv::Study::parse(r#"{"name": "x", "kind": "nope"}"#, "x.json".as_ref())
+        .unwrap_err()
+        .to_string();
+    let named = e.matches('`').count() / 2;
+    assert_eq!(named, bauv::kinds::TAGS.len() + 1, "{e}");
+    for tag in bauv::kinds::TAGS {
+        assert!(e.contains(&format!("`{tag}`")), "{e}");
+    }
+}
