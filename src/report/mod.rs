@@ -107,6 +107,7 @@ impl FileName {
 pub struct Placed {
     svg: FileName,
     data: FileName,
+    size: (u32, u32),
 }
 
 impl Placed {
@@ -149,6 +150,7 @@ pub fn place<'a>(
         placed.push(Placed {
             svg: claim(&f.file)?,
             data: claim(&f.data)?,
+            size: (f.width, f.height),
         });
     }
     Ok(placed)
@@ -183,8 +185,19 @@ pub(crate) fn write_page<C: Serialize>(
 }
 
 /// Draws a placed figure and writes the data it draws beside it: the only way a report
-/// writes a figure.
+/// writes a figure. The size the page lists for it must be its own ([`Figure::size`]).
 pub(crate) fn draw(fig: &Figure, file: &Placed, dir: &Path) -> Result<(), ReportError> {
+    // The page shows the figure at the size it lists; it must be the size the figure draws.
+    if fig.size() != file.size {
+        return Err(ReportError::Undrawable(format!(
+            "figure {} is listed at {}×{} px but draws at {}×{}",
+            file.svg.as_str(),
+            file.size.0,
+            file.size.1,
+            fig.size().0,
+            fig.size().1
+        )));
+    }
     fig.draw(&file.svg_path(dir))?;
     file.write_data(dir, fig)
 }
