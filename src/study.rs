@@ -75,7 +75,7 @@ pub(crate) struct Header {
     /// Report title (the name when empty or absent).
     #[serde(default)]
     pub(crate) title: String,
-    /// The study's kind: `paper`, `sweep` or `robustness`.
+    /// The study's kind, one of [`crate::kinds::TAGS`] (the registry, `for_each_kind!`).
     pub(crate) kind: Option<String>,
     /// Vehicle parameters, any subset (the paper's for the others).
     #[serde(default)]

@@ -1193,6 +1193,32 @@ fn no_stabilizing_design(specs: &TuneSpecs, end: Ending, reason: String) -> Tune
     }
 }
 
+/// The set-point step of weights `w` at a tuning's design point, simulated as [`tune`] judges
+/// it and kept for drawing (`None` without a stabilizing solution): how the reports show a
+/// tuning's weights beside the ones they are compared with.
+pub fn step_trace(
+    point: &DesignSpec,
+    specs: &TuneSpecs,
+    settings: &TuneSettings,
+    w: &LqrWeights,
+) -> Result<Option<crate::trace::Trace>> {
+    let plant = point.plant()?;
+    let discrete = discretize(&plant, &point.fins, point.freq, point.n_s, point.d_cg)?;
+    let Ok(design) = lqr::design(&discrete, w) else {
+        return Ok(None);
+    };
+    let hybrid = HybridPlant::new(
+        &plant,
+        &point.fins,
+        point.freq,
+        point.n_s,
+        point.d_cg,
+        settings.points_per_period,
+    )?;
+    let (_, resp) = step_response(&hybrid, &design, &specs.step(settings))?;
+    Ok(Some(crate::trace::Trace::of(&resp)))
+}
+
 /// The simulated step of a design and its figures, as [`tune`] judges them.
 pub fn step_response(
     plant: &HybridPlant,

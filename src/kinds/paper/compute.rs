@@ -17,32 +17,6 @@ use crate::study::fields::ModelSpec;
 use crate::trace::Trace;
 use crate::tune::{self};
 
-/// The set-point step of weights `w` at a tuning's design point, judged like the tuned one and
-/// stored for drawing (`None` without a stabilizing solution).
-pub fn tuned_step(
-    point: &DesignSpec,
-    specs: &tune::TuneSpecs,
-    settings: &tune::TuneSettings,
-    w: &LqrWeights,
-) -> crate::Result<Option<Trace>> {
-    let plant = point.plant()?;
-    let discrete =
-        crate::discretize::discretize(&plant, &point.fins, point.freq, point.n_s, point.d_cg)?;
-    let Ok(design) = lqr::design(&discrete, w) else {
-        return Ok(None);
-    };
-    let hybrid = HybridPlant::new(
-        &plant,
-        &point.fins,
-        point.freq,
-        point.n_s,
-        point.d_cg,
-        settings.points_per_period,
-    )?;
-    let (_, resp) = tune::step_response(&hybrid, &design, &specs.step(settings))?;
-    Ok(Some(Trace::of(&resp)))
-}
-
 /// L(e^{jωT*}) on a log grid up to π/T* with every finite margin frequency in (0, π/T*]
 /// added, so that the crossovers and peaks lie on the drawn curve; points where L is not
 /// finite are left out (stored results hold no NaN or ∞).

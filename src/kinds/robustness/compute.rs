@@ -96,7 +96,7 @@ pub fn run(
         let point = t.point(model);
         let outcome = crate::tune::tune_robust(&point, &t.specs, &t.settings, &t.tuning(study))?;
         let trace = |w: &crate::control::lqr::LqrWeights| -> crate::Result<Option<Trace>> {
-            crate::kinds::paper::tuned_step(&point, &t.specs, &t.settings, w)
+            crate::tune::step_trace(&point, &t.specs, &t.settings, w)
         };
         tuning.push(RobustTuneResult {
             robust_trace: trace(&outcome.robust.weights())?,
