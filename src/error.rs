@@ -60,22 +60,9 @@ impl Error {
         value: impl ToString,
         reason: impl Into<String>,
     ) -> Self {
-        let value = printable(&value.to_string());
-        // A number printed in full can run to hundreds of digits: show it in short form.
-        let value = match value.parse::<f64>() {
-            Ok(x) if value.len() > 24 => format_value(x),
-            _ if value.chars().count() > 60 => {
-                format!(
-                    "{}… ({} characters)",
-                    value.chars().take(40).collect::<String>(),
-                    value.chars().count()
-                )
-            }
-            _ => value,
-        };
         Error::InvalidParameter {
             field: field.into(),
-            value,
+            value: shown(value),
             reason: reason.into(),
         }
     }
@@ -88,17 +75,10 @@ impl Error {
         value: impl ToString,
         reason: impl Into<String>,
     ) -> Self {
-        match Error::invalid(field, value, reason) {
-            Error::InvalidParameter {
-                field,
-                value,
-                reason,
-            } => Error::TooLarge {
-                field,
-                value,
-                reason,
-            },
-            other => other,
+        Error::TooLarge {
+            field: field.into(),
+            value: shown(value),
+            reason: reason.into(),
         }
     }
 
@@ -164,6 +144,23 @@ impl Error {
             },
             other => other,
         }
+    }
+}
+
+/// A value for a message: printable, and short (a number printed in full can run to hundreds
+/// of digits, a text to any length).
+fn shown(value: impl ToString) -> String {
+    let value = printable(&value.to_string());
+    match value.parse::<f64>() {
+        Ok(x) if value.len() > 24 => format_value(x),
+        _ if value.chars().count() > 60 => {
+            format!(
+                "{}… ({} characters)",
+                value.chars().take(40).collect::<String>(),
+                value.chars().count()
+            )
+        }
+        _ => value,
     }
 }
 
