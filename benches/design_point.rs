@@ -1,6 +1,7 @@
 //! One full design point: discretization, zeros, DARE, gain, closed-loop poles and C_a; and
 //! its parts.
 
+use bauv::discretize::OperatingPoint;
 use std::hint::black_box;
 
 use bauv::PulseTransfer;
@@ -91,7 +92,17 @@ fn simulation(c: &mut Criterion) {
     let plant = spec.plant().unwrap();
     let point = spec.analyze().unwrap();
     let design = point.lqr.unwrap();
-    let hp = HybridPlant::new(&plant, &spec.fins, 8.0, 4, 0.0, 50).unwrap();
+    let hp = HybridPlant::new(
+        &plant,
+        &spec.fins,
+        OperatingPoint {
+            freq: 8.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+        50,
+    )
+    .unwrap();
     c.bench_function(
         "hybrid simulation, 30 s at 8 Hz, 50 points per period",
         |b| {

@@ -36,9 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plant = HybridPlant::new(
         &spec.plant()?,
         &spec.fins,
-        spec.freq,
-        spec.n_s,
-        spec.d_cg,
+        spec.operating_point(),
         step.points_per_period,
     )?;
     let (figures, _response) =

@@ -69,6 +69,8 @@ pub struct DesignPoint {
     pub inverse: std::result::Result<inverse::InverseDesign, inverse::InverseFailure>,
 }
 
+crate::discretize::has_operating_point!(DesignSpec);
+
 impl DesignSpec {
     /// Validates the spec and analyses the design point.
     pub fn analyze(&self) -> Result<DesignPoint> {

@@ -48,6 +48,26 @@ pub struct DiscreteModel {
     pub d: Vector3<f64>,
 }
 
+/// `operating_point(&self) -> OperatingPoint` for types with `freq`, `n_s` and `d_cg`
+/// fields (a design spec, a study's case, a discrete model).
+macro_rules! has_operating_point {
+    ($($t:ty),+ $(,)?) => {
+        $(impl $t {
+            /// Its design point (f, n_s, d_cg).
+            pub fn operating_point(&self) -> $crate::discretize::OperatingPoint {
+                $crate::discretize::OperatingPoint {
+                    freq: self.freq,
+                    n_s: self.n_s,
+                    d_cg: self.d_cg,
+                }
+            }
+        })+
+    };
+}
+pub(crate) use has_operating_point;
+
+has_operating_point!(DiscreteModel);
+
 /// A vector affine in d_cg: `base + d_cg · slope`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AffineInDcg {
@@ -93,22 +113,53 @@ pub use crate::sizing::MAX_DCG;
 
 pub use crate::sizing::MAX_GROWTH;
 
-/// Checks a design point's (f, n_s, d_cg) against the model's limits: f within
-/// [`crate::sizing::MAX_FREQ_HZ`], n_s ≥ 1, |d_cg| ≤ [`MAX_DCG`].
-pub fn check_design(freq: f64, n_s: u32, d_cg: f64) -> Result<()> {
-    crate::sizing::freq("freq", freq)?;
-    if n_s == 0 {
-        return Err(Error::invalid("n_s", n_s, "must be a whole number ≥ 1"));
+/// One design point of the discrete model: fin frequency f, sampling multiple n_s (β is held
+/// over T* = n_s/f) and fin position d_cg — the triple every discretization, simulation and
+/// robustness run starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OperatingPoint {
+    /// Fin frequency f \[Hz\].
+    pub freq: f64,
+    /// Fin periods per sample, n_s ≥ 1.
+    pub n_s: u32,
+    /// Fin position d_cg \[m\] (positive: fins forward of the centre of gravity).
+    pub d_cg: f64,
+}
+
+impl OperatingPoint {
+    /// A checked design point ([`OperatingPoint::validate`]).
+    pub fn new(freq: f64, n_s: u32, d_cg: f64) -> Result<Self> {
+        let p = OperatingPoint { freq, n_s, d_cg };
+        p.validate()?;
+        Ok(p)
     }
-    check_finite("d_cg", d_cg)?;
-    if d_cg.abs() > MAX_DCG {
-        return Err(Error::invalid(
-            "d_cg",
-            crate::error::format_value(d_cg),
-            format!("must lie within ±{MAX_DCG} m"),
-        ));
+
+    /// Checks the point against the model's limits: f within [`crate::sizing::MAX_FREQ_HZ`],
+    /// n_s ≥ 1, |d_cg| ≤ [`MAX_DCG`]; the fields are named `freq`, `n_s` and `d_cg`.
+    pub fn validate(&self) -> Result<()> {
+        crate::sizing::freq("freq", self.freq)?;
+        if self.n_s == 0 {
+            return Err(Error::invalid(
+                "n_s",
+                self.n_s,
+                "must be a whole number ≥ 1",
+            ));
+        }
+        check_finite("d_cg", self.d_cg)?;
+        if self.d_cg.abs() > MAX_DCG {
+            return Err(Error::invalid(
+                "d_cg",
+                crate::error::format_value(self.d_cg),
+                format!("must lie within ±{MAX_DCG} m"),
+            ));
+        }
+        Ok(())
     }
-    Ok(())
+
+    /// The sample period T* = n_s/f \[s\].
+    pub fn sample_period(&self) -> f64 {
+        self.n_s as f64 / self.freq
+    }
 }
 
 /// Rejects a transition matrix that overflowed or grew past [`MAX_GROWTH`], naming `field`.
@@ -215,7 +266,12 @@ impl PeriodMap {
 
     /// The discrete model for `n_s` periods per sample and fins at `d_cg`.
     pub fn discrete(&self, n_s: u32, d_cg: f64) -> Result<DiscreteModel> {
-        check_design(self.freq, n_s, d_cg)?;
+        OperatingPoint {
+            freq: self.freq,
+            n_s,
+            d_cg,
+        }
+        .validate()?;
         let mp = self.multi(n_s);
         check_growth("n_s", n_s, n_s as f64 / self.freq, &mp.A_d)?;
         let model = self.discrete_with(&mp, d_cg);
@@ -302,11 +358,10 @@ pub fn harmonic_by_exponential(model: &YawModel, w: f64, tf: f64) -> Option<Harm
 pub fn discretize(
     model: &YawModel,
     fins: &FinData,
-    freq: f64,
-    n_s: u32,
-    d_cg: f64,
+    point: OperatingPoint,
 ) -> Result<DiscreteModel> {
-    check_design(freq, n_s, d_cg)?;
+    point.validate()?;
+    let OperatingPoint { freq, n_s, d_cg } = point;
     PeriodMap::new(model, fins, freq)?.discrete(n_s, d_cg)
 }
 
@@ -371,11 +426,10 @@ impl ForcedStep {
 pub fn discretize_direct(
     model: &YawModel,
     fins: &FinData,
-    freq: f64,
-    n_s: u32,
-    d_cg: f64,
+    point: OperatingPoint,
 ) -> Result<DiscreteModel> {
-    check_design(freq, n_s, d_cg)?;
+    point.validate()?;
+    let OperatingPoint { freq, n_s, d_cg } = point;
     fins.validate()?;
     let period = n_s as f64 / freq;
     let step = ForcedStep::new(model, &fins.pair(d_cg), freq, period)?;

@@ -29,7 +29,8 @@
 //!
 //! Start with the facade re-exported here: [`DesignSpec`] → [`DesignPoint`] (one design
 //! point: the discrete model, G(z) with its zeros, the LQR gain with its status),
-//! [`DesignSummary`] (what `bauv analyze` prints), [`StepSpec`] (the set-point step and how
+//! [`DesignSummary`] (what `bauv analyze` prints), [`OperatingPoint`] (the (f, n_s, d_cg)
+//! a model is discretized and simulated at), [`StepSpec`] (the set-point step and how
 //! it is judged), [`Study`] → [`run_study`] → [`Results`] → [`write_report`] / [`redraw`],
 //! and [`Error`] (one variant per failure family: a bad value, a request over a limit, a
 //! design without a stabilizing solution, an output that failed).
@@ -46,6 +47,9 @@
 //! assert!(!point.transfer.is_minimum_phase());
 //! let k = point.lqr.unwrap().gain;
 //! assert!((k[0] - 0.284009).abs() < 1e-5);
+//! // The same model from the design point alone.
+//! let model = bauv::discretize(&spec.plant().unwrap(), &spec.fins, spec.operating_point()).unwrap();
+//! assert_eq!(model.A_d, point.model.A_d);
 //!
 //! // A value the model cannot use is an error naming the field and the value.
 //! let bad = DesignSpec { freq: -1.0, ..spec.clone() }.analyze().unwrap_err();
@@ -101,7 +105,7 @@ pub mod vehicle;
 // above, named by what they hold.
 pub use analysis::{DesignPoint, DesignSpec, DesignSummary};
 pub use control::lqr::LqrWeights;
-pub use discretize::{DiscreteModel, PeriodMap, discretize};
+pub use discretize::{DiscreteModel, OperatingPoint, PeriodMap, discretize};
 pub use error::{Error, Result};
 pub use fin::FinData;
 pub use kinds::{Results, StudyKind};

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::{Cx, analyze_model};
 use crate::control::lqr::LqrWeights;
-use crate::discretize::{DiscreteModel, PeriodMap};
+use crate::discretize::{DiscreteModel, OperatingPoint, PeriodMap};
 use crate::error::{Error, Result};
 use crate::fin::FinData;
 use crate::margins::{self, Margins};
@@ -91,7 +91,7 @@ impl Grid {
             crate::sizing::freq("freq", f)?;
         }
         for &d in &self.d_cg {
-            crate::discretize::check_design(1.0, 1, d)?;
+            OperatingPoint::new(1.0, 1, d)?;
         }
         if let Some(&n) = self.n_s.iter().find(|&&n| n == 0) {
             return Err(Error::invalid("n_s", n, "must be a whole number ≥ 1"));
@@ -277,7 +277,8 @@ pub struct SweepRecord {
 
 impl SweepRecord {
     /// A point whose model is refused: status `failed`, the reason, and no number.
-    pub fn refused(freq: f64, d_cg: f64, n_s: u32, reason: String) -> Self {
+    pub fn refused(point: OperatingPoint, reason: String) -> Self {
+        let OperatingPoint { freq, n_s, d_cg } = point;
         SweepRecord {
             freq,
             d_cg,
@@ -302,8 +303,8 @@ impl SweepRecord {
 
     /// [`SweepRecord::refused`] in a sweep that designs an estimator: its output-feedback
     /// block says the same.
-    fn refused_in(freq: f64, d_cg: f64, n_s: u32, reason: String, s: &SweepSettings) -> Self {
-        let mut r = Self::refused(freq, d_cg, n_s, reason.clone());
+    fn refused_in(point: OperatingPoint, reason: String, s: &SweepSettings) -> Self {
+        let mut r = Self::refused(point, reason.clone());
         if s.estimator().is_some() {
             r.output_feedback = Some(FeedbackRecord::failed(reason));
         }
@@ -593,7 +594,11 @@ fn chunk<T>(
             .iter()
             .map(|&d| {
                 (
-                    map(SweepRecord::refused_in(freq, d, n_s, reason.clone(), s)),
+                    map(SweepRecord::refused_in(
+                        OperatingPoint { freq, n_s, d_cg: d },
+                        reason.clone(),
+                        s,
+                    )),
                     false,
                     false,
                 )

@@ -628,7 +628,7 @@ fn run_simulation(
             ),
         ));
     }
-    bauv::discretize::check_design(spec.freq, spec.n_s, spec.d_cg).map_err(design_error)?;
+    spec.operating_point().validate().map_err(design_error)?;
     bauv::sizing::step(spec.freq, spec.n_s, duration, points_per_period).map_err(|e| {
         let field = e.field().to_owned();
         let field = field.as_str();
@@ -671,9 +671,7 @@ fn run_simulation(
         .plant(
             &spec.plant()?,
             &spec.fins,
-            spec.freq,
-            spec.n_s,
-            spec.d_cg,
+            spec.operating_point(),
             points_per_period,
             args.noise_seed,
         )
@@ -1232,7 +1230,7 @@ fn run_tune(args: &TuneArgs, feedback: Option<&FeedbackSpec>) -> Out<serde_json:
         family,
         ..defaults
     };
-    bauv::discretize::check_design(args.freq, n_s, args.dcg).map_err(design_error)?;
+    bauv::discretize::OperatingPoint::new(args.freq, n_s, args.dcg).map_err(design_error)?;
     specs.validate("").map_err(tune_option)?;
     settings.validate("").map_err(tune_option)?;
     bauv::sizing::tune(

@@ -86,7 +86,7 @@ pub fn simulate(
             ),
         });
     }
-    bauv::discretize::check_design(spec.freq, spec.n_s, spec.d_cg).map_err(design_error)?;
+    spec.operating_point().validate().map_err(design_error)?;
     bauv::sizing::step(spec.freq, spec.n_s, req.duration, req.points_per_period).map_err(|e| {
         let field = e.field();
         let option = if field == "n_s" { "ns" } else { "duration" };
@@ -117,9 +117,7 @@ pub fn simulate(
         .plant(
             &spec.plant()?,
             &spec.fins,
-            spec.freq,
-            spec.n_s,
-            spec.d_cg,
+            spec.operating_point(),
             req.points_per_period,
             req.noise_seed,
         )

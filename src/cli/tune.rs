@@ -371,7 +371,7 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
         let name = field.replace('_', "-");
         CommandError::option(&name, e)
     };
-    bauv::discretize::check_design(req.freq, req.n_s, req.d_cg).map_err(design_error)?;
+    bauv::discretize::OperatingPoint::new(req.freq, req.n_s, req.d_cg).map_err(design_error)?;
     req.specs.validate("").map_err(option)?;
     req.settings.validate("").map_err(option)?;
     bauv::sizing::tune(

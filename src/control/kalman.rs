@@ -416,7 +416,6 @@ pub fn design(
 }
 
 /// The gains and covariances from the dual DARE's solution.
-#[allow(clippy::too_many_arguments)]
 fn finish<const P: usize>(
     measurement: Measurement,
     form: EstimatorForm,

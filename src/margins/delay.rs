@@ -823,7 +823,6 @@ impl LateSeries {
 
 /// False position on f over (a, b), f(a) = fa < 0 ≤ fb = f(b), with the Illinois correction
 /// and every third step a bisection, until b − a ≤ tol: (a, b, the second value of f at b).
-#[allow(clippy::too_many_arguments)]
 fn false_position(
     mut a: f64,
     mut b: f64,

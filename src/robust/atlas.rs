@@ -238,32 +238,6 @@ pub fn run_with_progress(
     ))
 }
 
-/// Computes the atlas; work is sized first against [`MAX_EVALUATIONS`].
-#[allow(clippy::too_many_arguments)]
-pub fn robust_atlas(
-    vehicle: &Vehicle,
-    fins: &FinData,
-    weights: &LqrWeights,
-    uncertainty: &Uncertainty,
-    freq: &[f64],
-    d_cg: &[f64],
-    n_s: u32,
-    samples: usize,
-    seed: u64,
-) -> Result<RobustAtlas> {
-    run(&AtlasRequest {
-        vehicle: vehicle.clone(),
-        fins: fins.clone(),
-        weights: *weights,
-        uncertainty: uncertainty.clone(),
-        freq: freq.to_vec(),
-        d_cg: d_cg.to_vec(),
-        n_s,
-        samples,
-        seed,
-    })
-}
-
 /// The `format_version` of the `bauv robust-atlas --json` object ([`RobustAtlas`], as
 /// [`crate::store::Versioned`]).
 pub const ATLAS_FORMAT_VERSION: &str = "1";

@@ -26,7 +26,7 @@ use super::uncertainty::{Param, Perturbed, Stream, Uncertainty};
 use crate::analysis::DesignSpec;
 use crate::control::kalman::{KalmanDesign, Measurement};
 use crate::control::lqr::{LqrDesign, augment};
-use crate::discretize::{DiscreteModel, PeriodMap};
+use crate::discretize::{DiscreteModel, OperatingPoint, PeriodMap};
 use crate::error::{Error, Result};
 use crate::feedback::FeedbackSpec;
 use crate::margins;
@@ -206,7 +206,7 @@ impl RobustRequest {
         self.design.weights.validate()?;
         self.design.vehicle.model()?;
         self.design.fins.validate()?;
-        crate::discretize::check_design(self.design.freq, self.design.n_s, self.design.d_cg)?;
+        self.design.operating_point().validate()?;
         if self.design.n_s == 0 || self.design.n_s > 1000 {
             return Err(Error::invalid("n_s", self.design.n_s, "must be 1 to 1000"));
         }
@@ -829,9 +829,10 @@ impl Evaluator {
             let hybrid = self.req.realism.plant(
                 plant,
                 &p.fins,
-                model.freq,
-                model.n_s,
-                p.d_cg,
+                OperatingPoint {
+                    d_cg: p.d_cg,
+                    ..model.operating_point()
+                },
                 self.req.step.points_per_period,
                 noise,
             )?;

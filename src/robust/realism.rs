@@ -32,7 +32,7 @@ use nalgebra::{RowVector4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::kalman::{Estimator, KalmanDesign, NoiseModel};
-use crate::discretize::DiscreteModel;
+use crate::discretize::{DiscreteModel, OperatingPoint};
 use crate::error::{Error, Result, check_finite};
 use crate::fin::FinData;
 use crate::robust::uncertainty::Stream;
@@ -166,23 +166,18 @@ impl Realism {
 
     /// The hybrid plant with this servo lag and disturbance; `seed` keys the disturbance
     /// noise phases.
-    #[allow(clippy::too_many_arguments)]
     pub fn plant(
         &self,
         model: &YawModel,
         fins: &FinData,
-        freq: f64,
-        n_s: u32,
-        d_cg: f64,
+        point: OperatingPoint,
         points_per_period: usize,
         seed: u64,
     ) -> Result<HybridPlant> {
         HybridPlant::with_effects(
             model,
             fins,
-            freq,
-            n_s,
-            d_cg,
+            point,
             points_per_period,
             self.servo_tau_s,
             &self.disturbance,

@@ -128,18 +128,11 @@ pub fn step_figures(
 ) -> Result<StepFigures> {
     let maps = match heading_maps(plant, fins, model, s.points_per_period) {
         Some(maps) => maps,
-        None => HybridPlant::new(
-            plant,
-            fins,
-            model.freq,
-            model.n_s,
-            model.d_cg,
-            s.points_per_period,
-        )?
-        .interval_maps()
-        .iter()
-        .map(|m| (m.state.row(2).transpose(), m.drift[2], m.bias[2]))
-        .collect(),
+        None => HybridPlant::new(plant, fins, model.operating_point(), s.points_per_period)?
+            .interval_maps()
+            .iter()
+            .map(|m| (m.state.row(2).transpose(), m.drift[2], m.bias[2]))
+            .collect(),
     };
     // The maps by component (one array each), so the headings of an interval are computed
     // in one pass the compiler can vectorize; each heading's arithmetic is unchanged.

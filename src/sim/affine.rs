@@ -17,7 +17,7 @@
 use nalgebra::{Matrix4, RowVector4, Vector4};
 
 use crate::control::lqr::augment;
-use crate::discretize::DiscreteModel;
+use crate::discretize::{DiscreteModel, OperatingPoint};
 use crate::error::Result;
 use crate::fin::FinData;
 use crate::sim::HybridPlant;
@@ -65,8 +65,13 @@ impl HeadingMaps {
         points_per_period: usize,
     ) -> Result<Self> {
         let at = |d| {
-            HybridPlant::new(model, fins, freq, n_s, d, points_per_period)
-                .map(|p| p.interval_maps())
+            HybridPlant::new(
+                model,
+                fins,
+                OperatingPoint { freq, n_s, d_cg: d },
+                points_per_period,
+            )
+            .map(|p| p.interval_maps())
         };
         let (a, b) = (at(0.0)?, at(1.0)?);
         let n = a.len();

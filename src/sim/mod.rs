@@ -26,7 +26,7 @@ use nalgebra::{DVector, Matrix3, RowVector3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 pub use crate::control::Controller;
-use crate::discretize::ForcedStep;
+use crate::discretize::{ForcedStep, OperatingPoint};
 use crate::error::{Error, Result, check_positive};
 use crate::fin::{FinData, PairCoefficients, basis};
 use crate::sim::effects::{Disturbance, EffectStep};
@@ -210,11 +210,10 @@ impl HybridPlant {
     pub fn new(
         model: &YawModel,
         fins: &FinData,
-        freq: f64,
-        n_s: u32,
-        d_cg: f64,
+        point: OperatingPoint,
         points_per_period: usize,
     ) -> Result<Self> {
+        let OperatingPoint { freq, n_s, d_cg } = point;
         check_positive("freq", freq)?;
         if n_s == 0 {
             return Err(Error::invalid("n_s", n_s, "must be a whole number ≥ 1"));
@@ -276,13 +275,10 @@ impl HybridPlant {
     ///
     /// Its [`HybridPlant::interval_maps`] and [`HybridPlant::sample_map`] include the
     /// constant current, not the lag or the time-varying disturbance.
-    #[allow(clippy::too_many_arguments)]
     pub fn with_effects(
         model: &YawModel,
         fins: &FinData,
-        freq: f64,
-        n_s: u32,
-        d_cg: f64,
+        point: OperatingPoint,
         points_per_period: usize,
         servo_tau: Option<f64>,
         disturbance: &Disturbance,
@@ -292,7 +288,8 @@ impl HybridPlant {
             check_positive("servo_tau_s", tau)?;
         }
         disturbance.validate("disturbance")?;
-        let mut plant = Self::new(model, fins, freq, n_s, d_cg, points_per_period)?;
+        let mut plant = Self::new(model, fins, point, points_per_period)?;
+        let OperatingPoint { freq, n_s, .. } = point;
         if servo_tau.is_none() && disturbance.is_off() {
             return Ok(plant);
         }
@@ -339,7 +336,6 @@ impl HybridPlant {
     /// at t = kT* under the command `command`, calling `visit(j, x, β, (Y_d, N_d))` at the
     /// output points j = 0, …, n_s·points_per_period − 1; leaves `x` and `beta` at
     /// (k+1)T*. `osc` is scratch for the oscillator states.
-    #[allow(clippy::too_many_arguments)]
     pub fn advance_interval(
         &self,
         k: usize,

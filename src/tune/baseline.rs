@@ -39,13 +39,11 @@ pub fn random_search(
     settings.validate("")?;
     let step = specs.step(settings);
     let model = point.plant()?;
-    let discrete = discretize(&model, &point.fins, point.freq, point.n_s, point.d_cg)?;
+    let discrete = discretize(&model, &point.fins, point.operating_point())?;
     let plant = HybridPlant::new(
         &model,
         &point.fins,
-        point.freq,
-        point.n_s,
-        point.d_cg,
+        point.operating_point(),
         step.points_per_period,
     )?;
     let grid = Grid::new(discrete, &plant, &step);

@@ -674,10 +674,14 @@ pub fn tune_with(
     start.validate()?;
     let step = specs.step(settings);
     let model = point.plant()?;
-    let (freq, d_cg, n_s) = (point.freq, point.d_cg, point.n_s);
-    let discrete = discretize(&model, &point.fins, freq, n_s, d_cg)?;
+    let discrete = discretize(&model, &point.fins, point.operating_point())?;
     let estimator = estimator_for(point, &discrete, feedback)?;
-    let plant = HybridPlant::new(&model, &point.fins, freq, n_s, d_cg, step.points_per_period)?;
+    let plant = HybridPlant::new(
+        &model,
+        &point.fins,
+        point.operating_point(),
+        step.points_per_period,
+    )?;
     let grid = Grid::new(discrete, &plant, &step).with_estimator(estimator.clone());
     let limits = Limits::new(specs, &grid);
     let judged = Judged {
@@ -887,14 +891,12 @@ pub fn evaluate_with(
     weights.validate()?;
     let step = specs.step(settings);
     let model = point.plant()?;
-    let discrete = discretize(&model, &point.fins, point.freq, point.n_s, point.d_cg)?;
+    let discrete = discretize(&model, &point.fins, point.operating_point())?;
     let estimator = estimator_for(point, &discrete, feedback)?;
     let plant = HybridPlant::new(
         &model,
         &point.fins,
-        point.freq,
-        point.n_s,
-        point.d_cg,
+        point.operating_point(),
         step.points_per_period,
     )?;
     let judged = Judged {
@@ -1203,16 +1205,14 @@ pub fn step_trace(
     w: &LqrWeights,
 ) -> Result<Option<crate::trace::Trace>> {
     let plant = point.plant()?;
-    let discrete = discretize(&plant, &point.fins, point.freq, point.n_s, point.d_cg)?;
+    let discrete = discretize(&plant, &point.fins, point.operating_point())?;
     let Ok(design) = lqr::design(&discrete, w) else {
         return Ok(None);
     };
     let hybrid = HybridPlant::new(
         &plant,
         &point.fins,
-        point.freq,
-        point.n_s,
-        point.d_cg,
+        point.operating_point(),
         settings.points_per_period,
     )?;
     let (_, resp) = step_response(&hybrid, &design, &specs.step(settings))?;

@@ -844,13 +844,11 @@ fn run(
 
     let step = specs.step(settings);
     let model = point.plant()?;
-    let discrete = discretize(&model, &point.fins, point.freq, point.n_s, point.d_cg)?;
+    let discrete = discretize(&model, &point.fins, point.operating_point())?;
     let plant = HybridPlant::new(
         &model,
         &point.fins,
-        point.freq,
-        point.n_s,
-        point.d_cg,
+        point.operating_point(),
         step.points_per_period,
     )?;
     let grid = Grid::new(discrete, &plant, &step).with_estimator(mc.filter().cloned());
@@ -1203,7 +1201,7 @@ impl RobustTuneRequest {
         self.point.weights.validate()?;
         self.point.vehicle.model()?;
         self.point.fins.validate()?;
-        crate::discretize::check_design(self.point.freq, self.point.n_s, self.point.d_cg)?;
+        self.point.operating_point().validate()?;
         self.specs.validate("")?;
         self.settings.validate("")?;
         self.robust.validate("robust")

@@ -2,6 +2,7 @@
 #![allow(clippy::needless_range_loop)] // matrix entries read best by (i, j)
 
 use crate::common::plant;
+use bauv::discretize::OperatingPoint;
 use bauv::discretize::{PeriodMap, discretize, discretize_direct};
 use bauv::expm::expm;
 use bauv::fin::{FinData, basis};
@@ -51,7 +52,16 @@ fn continuous_model_matches_check_values() {
 
 #[test]
 fn six_hz_discrete_model_matches_check_values() {
-    let d = discretize(&plant(), &FinData::default(), 6.0, 4, 0.0).unwrap();
+    let d = discretize(
+        &plant(),
+        &FinData::default(),
+        OperatingPoint {
+            freq: 6.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+    )
+    .unwrap();
     assert!(close(d.period, 2.0 / 3.0, 1e-15));
     let a = [
         [0.945905, -0.308014, 0.0],
@@ -90,8 +100,26 @@ fn fast_route_equals_one_exponential_over_t_star() {
         (12.0, 0.25, 8),
         (5.5, 0.1, 3),
     ] {
-        let fast = discretize(&plant(), &fins, f, ns, dcg).unwrap();
-        let direct = discretize_direct(&plant(), &fins, f, ns, dcg).unwrap();
+        let fast = discretize(
+            &plant(),
+            &fins,
+            OperatingPoint {
+                freq: f,
+                n_s: ns,
+                d_cg: dcg,
+            },
+        )
+        .unwrap();
+        let direct = discretize_direct(
+            &plant(),
+            &fins,
+            OperatingPoint {
+                freq: f,
+                n_s: ns,
+                d_cg: dcg,
+            },
+        )
+        .unwrap();
         let scale = direct.B_d.norm() + direct.d.norm();
         assert!(
             (fast.A_d - direct.A_d).norm() < 1e-12 * direct.A_d.norm(),
@@ -155,7 +183,16 @@ fn quadrature(freq: f64, ns: u32, dcg: f64, beta_part: bool) -> Vector3<f64> {
 #[test]
 fn exact_b_and_d_equal_fine_quadrature_of_their_integrals() {
     for (f, dcg, ns) in [(6.0, 0.0, 4), (8.0, 0.15, 4), (3.0, -0.25, 2)] {
-        let d = discretize(&plant(), &FinData::default(), f, ns, dcg).unwrap();
+        let d = discretize(
+            &plant(),
+            &FinData::default(),
+            OperatingPoint {
+                freq: f,
+                n_s: ns,
+                d_cg: dcg,
+            },
+        )
+        .unwrap();
         let qb = quadrature(f, ns, dcg, true);
         let qd = quadrature(f, ns, dcg, false);
         assert!(
@@ -188,23 +225,55 @@ fn b_and_d_are_affine_in_dcg_and_periods_compose() {
 #[test]
 fn invalid_design_points_are_errors_naming_the_field() {
     let fins = FinData::default();
-    let err = discretize(&plant(), &fins, 6.0, 0, 0.0)
-        .unwrap_err()
-        .to_string();
+    let err = discretize(
+        &plant(),
+        &fins,
+        OperatingPoint {
+            freq: 6.0,
+            n_s: 0,
+            d_cg: 0.0,
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("n_s") && err.contains('0'), "{err}");
-    let err = discretize(&plant(), &fins, -1.0, 4, 0.0)
-        .unwrap_err()
-        .to_string();
+    let err = discretize(
+        &plant(),
+        &fins,
+        OperatingPoint {
+            freq: -1.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("freq") && err.contains("-1"), "{err}");
-    let err = discretize(&plant(), &fins, f64::NAN, 4, 0.0)
-        .unwrap_err()
-        .to_string();
+    let err = discretize(
+        &plant(),
+        &fins,
+        OperatingPoint {
+            freq: f64::NAN,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("freq") && err.contains("NaN"), "{err}");
     let mut bad = fins.clone();
     bad.m_b.pop();
-    let err = discretize(&plant(), &bad, 6.0, 4, 0.0)
-        .unwrap_err()
-        .to_string();
+    let err = discretize(
+        &plant(),
+        &bad,
+        OperatingPoint {
+            freq: 6.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("fins.m_b"), "{err}");
     let v = bauv::Vehicle {
         y_vdot: 30.0,
@@ -251,8 +320,26 @@ fn harmonic_routes_agree_and_resonance_falls_back_to_the_exponential() {
     };
     let phi = expm(&(resonant.A * 0.2)).unwrap();
     assert!(harmonic_by_resolvent(&resonant, &phi, w).is_none());
-    let fast = discretize(&resonant, &FinData::default(), 5.0, 2, 0.1).unwrap();
-    let direct = discretize_direct(&resonant, &FinData::default(), 5.0, 2, 0.1).unwrap();
+    let fast = discretize(
+        &resonant,
+        &FinData::default(),
+        OperatingPoint {
+            freq: 5.0,
+            n_s: 2,
+            d_cg: 0.1,
+        },
+    )
+    .unwrap();
+    let direct = discretize_direct(
+        &resonant,
+        &FinData::default(),
+        OperatingPoint {
+            freq: 5.0,
+            n_s: 2,
+            d_cg: 0.1,
+        },
+    )
+    .unwrap();
     assert!((fast.B_d - direct.B_d).norm() < 1e-11 * direct.B_d.norm());
     assert!((fast.d - direct.d).norm() < 1e-11 * direct.B_d.norm());
 }

@@ -4,6 +4,7 @@ use crate::common::{plant, point};
 use bauv::FinData;
 use bauv::control::inverse::{self, InverseController, InverseFailure};
 use bauv::control::reference::CommandGenerator;
+use bauv::discretize::OperatingPoint;
 use bauv::metrics::TrackingMetrics;
 use bauv::sim::{HybridPlant, TimeResponse};
 use nalgebra::{Complex, Matrix3};
@@ -14,7 +15,17 @@ fn track(freq: f64, d_cg: f64, ns: u32, tracking: &[f64], duration: f64) -> Time
     let samples = (duration / p.model.period).ceil() as usize + 1;
     let mut c =
         InverseController::with_generator(&p.model, &design, &CommandGenerator::default(), samples);
-    let hp = HybridPlant::new(&plant(), &FinData::default(), freq, ns, d_cg, 50).unwrap();
+    let hp = HybridPlant::new(
+        &plant(),
+        &FinData::default(),
+        OperatingPoint {
+            freq,
+            n_s: ns,
+            d_cg,
+        },
+        50,
+    )
+    .unwrap();
     hp.simulate(&mut c, duration).unwrap()
 }
 

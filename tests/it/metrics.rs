@@ -1,6 +1,7 @@
 //! Figures of merit: sinusoid fits, tracking errors, and the step's elementary measures.
 
 use crate::common;
+use bauv::discretize::OperatingPoint;
 
 use bauv::metrics::{TrackingMetrics, sinusoid_fit_r2};
 use bauv::sim::step::{band_entry, peak_to_peak};
@@ -43,7 +44,17 @@ fn inverse_tracking_at_8_hz_has_exact_samples_and_the_measured_heading_error() {
     let p = common::point(8.0, 0.0, 4);
     let inv = p.inverse.as_ref().unwrap();
     let spec = common::spec(8.0, 0.0, 4);
-    let plant = bauv::sim::HybridPlant::new(&common::plant(), &spec.fins, 8.0, 4, 0.0, 50).unwrap();
+    let plant = bauv::sim::HybridPlant::new(
+        &common::plant(),
+        &spec.fins,
+        OperatingPoint {
+            freq: 8.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+        50,
+    )
+    .unwrap();
     let g = CommandGenerator {
         amplitude: 15f64.to_radians(),
         omega_r: 0.2,

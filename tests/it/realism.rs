@@ -3,6 +3,7 @@
 //! settling, the integral action against a current, reproducibility, and the CLI options.
 
 use crate::common;
+use bauv::discretize::OperatingPoint;
 
 use crate::common::{bauv, code, plant, point, setpoint, stderr, stdout};
 use bauv::FinData;
@@ -24,9 +25,11 @@ fn effects(tau: Option<f64>, d: &Disturbance, seed: u64) -> HybridPlant {
     HybridPlant::with_effects(
         &plant(),
         &FinData::default(),
-        FREQ,
-        4,
-        0.1,
+        OperatingPoint {
+            freq: FREQ,
+            n_s: 4,
+            d_cg: 0.1,
+        },
         PPP,
         tau,
         d,
@@ -191,10 +194,19 @@ fn disturbances_are_exact_against_a_fine_rk4_at_a_fin_harmonic_and_off_it() {
 
 #[test]
 fn a_vanishing_lag_recovers_the_unlagged_plant() {
-    let unlagged = HybridPlant::new(&plant(), &FinData::default(), FREQ, 4, 0.1, PPP)
-        .unwrap()
-        .simulate(&mut bias_sequence(), 5.0)
-        .unwrap();
+    let unlagged = HybridPlant::new(
+        &plant(),
+        &FinData::default(),
+        OperatingPoint {
+            freq: FREQ,
+            n_s: 4,
+            d_cg: 0.1,
+        },
+        PPP,
+    )
+    .unwrap()
+    .simulate(&mut bias_sequence(), 5.0)
+    .unwrap();
     let diff = |tau: f64| {
         let lagged = effects(Some(tau), &Disturbance::default(), 1)
             .simulate(&mut bias_sequence(), 5.0)
@@ -218,9 +230,20 @@ fn a_vanishing_lag_recovers_the_unlagged_plant() {
 
 fn lqr_step(tau: Option<f64>, d: &Disturbance) -> (Option<f64>, TimeResponse) {
     let p = point(FREQ, 0.0, 4);
-    let hybrid =
-        HybridPlant::with_effects(&plant(), &FinData::default(), FREQ, 4, 0.0, PPP, tau, d, 1)
-            .unwrap();
+    let hybrid = HybridPlant::with_effects(
+        &plant(),
+        &FinData::default(),
+        OperatingPoint {
+            freq: FREQ,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+        PPP,
+        tau,
+        d,
+        1,
+    )
+    .unwrap();
     let spec = StepSpec {
         horizon: 40.0,
         points_per_period: PPP,
@@ -273,9 +296,11 @@ fn integral_action_removes_the_sampled_error_under_a_current_and_a_pure_p_does_n
     let hybrid = HybridPlant::with_effects(
         &plant(),
         &FinData::default(),
-        FREQ,
-        4,
-        0.0,
+        OperatingPoint {
+            freq: FREQ,
+            n_s: 4,
+            d_cg: 0.0,
+        },
         PPP,
         None,
         &d,
@@ -298,10 +323,19 @@ fn integral_action_removes_the_sampled_error_under_a_current_and_a_pure_p_does_n
 
 #[test]
 fn realism_off_builds_the_plain_plant_and_the_same_noise_seed_the_same_run() {
-    let plain = HybridPlant::new(&plant(), &FinData::default(), FREQ, 4, 0.1, PPP)
-        .unwrap()
-        .simulate(&mut bias_sequence(), 3.0)
-        .unwrap();
+    let plain = HybridPlant::new(
+        &plant(),
+        &FinData::default(),
+        OperatingPoint {
+            freq: FREQ,
+            n_s: 4,
+            d_cg: 0.1,
+        },
+        PPP,
+    )
+    .unwrap()
+    .simulate(&mut bias_sequence(), 3.0)
+    .unwrap();
     let off = effects(None, &Disturbance::default(), 9)
         .simulate(&mut bias_sequence(), 3.0)
         .unwrap();
@@ -479,7 +513,17 @@ fn a_monte_carlo_sample_with_plant_effects_equals_the_hybrid_simulation() {
             let plant = p.vehicle.model().unwrap();
             let hybrid = req
                 .realism
-                .plant(&plant, &p.fins, FREQ, 4, p.d_cg, s.points_per_period, 0)
+                .plant(
+                    &plant,
+                    &p.fins,
+                    OperatingPoint {
+                        freq: FREQ,
+                        n_s: 4,
+                        d_cg: p.d_cg,
+                    },
+                    s.points_per_period,
+                    0,
+                )
                 .unwrap();
             let mut c =
                 RealisticLqr::new(ev.design().gain, spec.setpoint(), req.realism.clone(), 0);
@@ -548,7 +592,17 @@ fn cli_simulate_with_every_effect_off_is_the_plain_loop() {
     assert_eq!(stdout(&plain), stdout(&off));
     // The library's plain loop, row for row.
     let p = point(FREQ, 0.0, 4);
-    let hybrid = HybridPlant::new(&plant(), &FinData::default(), FREQ, 4, 0.0, 50).unwrap();
+    let hybrid = HybridPlant::new(
+        &plant(),
+        &FinData::default(),
+        OperatingPoint {
+            freq: FREQ,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+        50,
+    )
+    .unwrap();
     let mut c = LqrController::new(p.lqr.as_ref().unwrap(), setpoint());
     let r = hybrid.simulate(&mut c, 6.0).unwrap();
     assert_eq!(stdout(&plain), bauv::report::text::response_csv(&r));

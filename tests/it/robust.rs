@@ -4,6 +4,7 @@
 use crate::common::{bauv, code, stderr, stdout};
 use bauv::analysis::DesignSpec;
 use bauv::control::lqr::LqrController;
+use bauv::discretize::OperatingPoint;
 use bauv::robust::montecarlo::{Figure, Spec};
 use bauv::robust::stats::{
     Proportion, binomial_tail, clopper_pearson_lower, ln_gamma, samples_to_certify, wilson,
@@ -48,9 +49,7 @@ fn simulated(design: &DesignSpec, gain_from: &DesignSpec, s: &StepSettings) -> S
     let plant = HybridPlant::new(
         &design.plant().unwrap(),
         &design.fins,
-        design.freq,
-        design.n_s,
-        design.d_cg,
+        design.operating_point(),
         s.points_per_period,
     )
     .unwrap();
@@ -279,7 +278,17 @@ fn saturation_above_the_peak_bias_changes_nothing() {
     // With every effect off the law is the LQR controller's, bias for bias.
     let design = DesignSpec::default();
     let lqr = design.analyze().unwrap().lqr.unwrap();
-    let plant = HybridPlant::new(&design.plant().unwrap(), &design.fins, 8.0, 4, 0.0, 10).unwrap();
+    let plant = HybridPlant::new(
+        &design.plant().unwrap(),
+        &design.fins,
+        OperatingPoint {
+            freq: 8.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+        10,
+    )
+    .unwrap();
     let sp = 15f64.to_radians();
     let r1 = plant
         .simulate(&mut LqrController::new(&lqr, sp), 20.0)
@@ -298,7 +307,17 @@ fn saturation_above_the_peak_bias_changes_nothing() {
 fn anti_windup_keeps_the_integral_state_bounded_when_the_limit_binds() {
     let design = DesignSpec::default();
     let lqr = design.analyze().unwrap().lqr.unwrap();
-    let plant = HybridPlant::new(&design.plant().unwrap(), &design.fins, 8.0, 4, 0.0, 5).unwrap();
+    let plant = HybridPlant::new(
+        &design.plant().unwrap(),
+        &design.fins,
+        OperatingPoint {
+            freq: 8.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+        5,
+    )
+    .unwrap();
     let sp = 15f64.to_radians();
     let run_for = |limit: f64, anti_windup: bool, duration: f64| {
         let realism = Realism {

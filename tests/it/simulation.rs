@@ -2,6 +2,7 @@
 //! step figures measured on it.
 
 use crate::common;
+use bauv::discretize::OperatingPoint;
 
 use crate::common::{plant, point, setpoint};
 use bauv::FinData;
@@ -11,7 +12,13 @@ use bauv::sim::{HybridPlant, OpenLoop, TimeResponse};
 use nalgebra::Vector3;
 
 fn hybrid(freq: f64, d_cg: f64) -> HybridPlant {
-    HybridPlant::new(&plant(), &FinData::default(), freq, 4, d_cg, 50).unwrap()
+    HybridPlant::new(
+        &plant(),
+        &FinData::default(),
+        OperatingPoint { freq, n_s: 4, d_cg },
+        50,
+    )
+    .unwrap()
 }
 
 fn optimal(freq: f64, d_cg: f64, duration: f64) -> TimeResponse {
@@ -118,7 +125,17 @@ fn samples_of_the_hybrid_simulation_equal_the_discrete_model() {
         (10.0, 0.3, 1, 1),
     ] {
         let m = point(f, d, ns).model;
-        let hp = HybridPlant::new(&plant(), &FinData::default(), f, ns, d, ppp).unwrap();
+        let hp = HybridPlant::new(
+            &plant(),
+            &FinData::default(),
+            OperatingPoint {
+                freq: f,
+                n_s: ns,
+                d_cg: d,
+            },
+            ppp,
+        )
+        .unwrap();
         let betas: Vec<f64> = (0..40).map(|k| 0.05 * ((k as f64) * 0.7).sin()).collect();
         let r = hp
             .simulate(&mut OpenLoop(betas.clone()), 40.0 * m.period)
@@ -368,9 +385,7 @@ fn a_streamed_run_is_measured_and_written_as_the_recorded_one() {
         HybridPlant::with_effects(
             &plant(),
             &FinData::default(),
-            freq,
-            4,
-            d_cg,
+            OperatingPoint { freq, n_s: 4, d_cg },
             50,
             Some(0.05),
             &disturbance,

@@ -2,6 +2,7 @@
 //! failing points are recorded and counted.
 
 use crate::common;
+use bauv::discretize::OperatingPoint;
 
 use bauv::FinData;
 use bauv::control::lqr::LqrController;
@@ -111,7 +112,17 @@ fn step_figures_equal_the_hybrid_simulation() {
         let (records, _) = collect(&grid, &s);
         let step = records[0].step.unwrap();
         let p = common::point(f, d, ns);
-        let hp = HybridPlant::new(&common::plant(), &FinData::default(), f, ns, d, 20).unwrap();
+        let hp = HybridPlant::new(
+            &common::plant(),
+            &FinData::default(),
+            OperatingPoint {
+                freq: f,
+                n_s: ns,
+                d_cg: d,
+            },
+            20,
+        )
+        .unwrap();
         let sp = s.step.setpoint();
         let (m, _) = s
             .step
@@ -331,7 +342,17 @@ fn intersample_deviation_equals_the_hybrid_simulation() {
         };
         let (records, _) = collect(&grid, &s);
         let p = common::point(f, d, ns);
-        let hp = HybridPlant::new(&common::plant(), &FinData::default(), f, ns, d, 20).unwrap();
+        let hp = HybridPlant::new(
+            &common::plant(),
+            &FinData::default(),
+            OperatingPoint {
+                freq: f,
+                n_s: ns,
+                d_cg: d,
+            },
+            20,
+        )
+        .unwrap();
         let resp = hp
             .simulate(
                 &mut LqrController::new(p.lqr.as_ref().unwrap(), s.step.setpoint()),

@@ -3,6 +3,7 @@
 //! reported with nearest achievable values that are themselves achievable.
 
 use crate::common;
+use bauv::discretize::OperatingPoint;
 
 use bauv::control::lqr::{self, LqrController, LqrWeights};
 use bauv::sim::HybridPlant;
@@ -36,8 +37,27 @@ fn specs_the_paper_weights_break_are_met_between_the_samples() {
     let s = specs(4.0, 1.2);
     let plant = common::plant();
     let fins = FinData::default();
-    let discrete = discretize(&plant, &fins, 8.0, 4, 0.0).unwrap();
-    let hybrid = HybridPlant::new(&plant, &fins, 8.0, 4, 0.0, 20).unwrap();
+    let discrete = discretize(
+        &plant,
+        &fins,
+        OperatingPoint {
+            freq: 8.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+    )
+    .unwrap();
+    let hybrid = HybridPlant::new(
+        &plant,
+        &fins,
+        OperatingPoint {
+            freq: 8.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+        20,
+    )
+    .unwrap();
     let paper = lqr::design(&discrete, &LqrWeights::default()).unwrap();
     let (before, _) = step_response(&hybrid, &paper, &s.step(&TuneSettings::default())).unwrap();
     assert!(before.settling_time.unwrap() > 4.9 && before.max_abs_bias_deg > 1.4);
@@ -60,7 +80,17 @@ fn specs_the_paper_weights_break_are_met_between_the_samples() {
     assert!(design.riccati_residual < 1e-10);
 
     // An independent check on a finer intersample grid than the tuner used.
-    let fine = HybridPlant::new(&plant, &fins, 8.0, 4, 0.0, 64).unwrap();
+    let fine = HybridPlant::new(
+        &plant,
+        &fins,
+        OperatingPoint {
+            freq: 8.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+        64,
+    )
+    .unwrap();
     let step = StepSpec {
         points_per_period: 64,
         ..StepSpec::default()
@@ -552,7 +582,16 @@ fn an_unmet_margin_spec_returns_the_best_design_evaluated() {
 fn inverse_lqr_recovers_the_weights_of_an_lqr_gain() {
     let model = bauv::vehicle::Vehicle::default().model().unwrap();
     let fins = FinData::default();
-    let d = discretize(&model, &fins, 8.0, 4, 0.0).unwrap();
+    let d = discretize(
+        &model,
+        &fins,
+        OperatingPoint {
+            freq: 8.0,
+            n_s: 4,
+            d_cg: 0.0,
+        },
+    )
+    .unwrap();
     let w = LqrWeights {
         q: [3.0, 700.0, 90.0, 40.0],
         mu: 1.0,

@@ -1,6 +1,7 @@
 //! Zeros of the pulse transfer function against the paper (MODEL.md §4) and identities.
 
 use crate::common;
+use bauv::discretize::OperatingPoint;
 
 use crate::common::{point, real_zeros};
 use bauv::transfer::{PulseTransfer, ZeroLocation};
@@ -126,7 +127,16 @@ fn integrator_poles_agree_with_the_general_eigenvalues() {
     let plant = bauv::vehicle::Vehicle::default().model().unwrap();
     let fins = bauv::fin::FinData::default();
     for (f, n_s) in [(2.0, 1), (6.0, 4), (8.0, 4), (11.3, 8), (4.4, 3)] {
-        let d = bauv::discretize::discretize(&plant, &fins, f, n_s, 0.1).unwrap();
+        let d = bauv::discretize::discretize(
+            &plant,
+            &fins,
+            OperatingPoint {
+                freq: f,
+                n_s,
+                d_cg: 0.1,
+            },
+        )
+        .unwrap();
         let fast = integrator_poles(&d.A_d).expect("third column e3");
         let general = bauv::eig::eigenvalues_of(&d.A_d).unwrap();
         for (a, b) in fast.iter().zip(&general) {

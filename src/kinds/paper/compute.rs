@@ -224,12 +224,10 @@ fn run_tuning(model: &ModelSpec, t: &TuneSpec) -> crate::Result<TuningResult> {
     let hybrid = HybridPlant::new(
         &plant,
         fins,
-        t.freq,
-        t.n_s,
-        t.d_cg,
+        t.operating_point(),
         t.settings.points_per_period,
     )?;
-    let discrete = crate::discretize::discretize(&plant, fins, t.freq, t.n_s, t.d_cg)?;
+    let discrete = crate::discretize::discretize(&plant, fins, t.operating_point())?;
     type Step = Option<(lqr::LqrDesign, StepFigures, TimeResponse)>;
     let step_spec = t.specs.step(&t.settings);
     let step = |w: &LqrWeights| -> crate::Result<Step> {
@@ -351,9 +349,7 @@ fn run_case(
     let plant = HybridPlant::new(
         &spec.plant()?,
         &spec.fins,
-        c.freq,
-        c.n_s,
-        c.d_cg,
+        c.operating_point(),
         study.simulation.points_per_period,
     )?;
     let zeros = &design.zeros;

@@ -358,7 +358,7 @@ fn run_inverse_case(
     let design = case_design(model, c);
     let point = design.analyze()?;
     let yaw = design.plant()?;
-    let hybrid = HybridPlant::new(&yaw, &design.fins, c.freq, c.n_s, c.d_cg, points_per_period)?;
+    let hybrid = HybridPlant::new(&yaw, &design.fins, c.operating_point(), points_per_period)?;
     let mut out = FeedbackCase {
         name: c.name.clone(),
         figure: c.figure.clone(),
@@ -563,7 +563,7 @@ fn run_case(
     let design = case_design(model, c);
     let point = design.analyze()?;
     let yaw = design.plant()?;
-    let hybrid = HybridPlant::new(&yaw, &design.fins, c.freq, c.n_s, c.d_cg, points_per_period)?;
+    let hybrid = HybridPlant::new(&yaw, &design.fins, c.operating_point(), points_per_period)?;
     let step = StepSpec {
         setpoint_deg,
         horizon: c.duration,

@@ -9,6 +9,8 @@ use crate::sim::step::StepSpec;
 use crate::study::fields::{FieldError, at_least_one, check_name, finite, positive};
 use crate::tune::{self};
 
+crate::discretize::has_operating_point!(TuneSpec, CaseSpec);
+
 pub use crate::sizing::MAX_CASE_POINTS;
 pub use crate::sizing::MAX_ENTRIES;
 
@@ -289,7 +291,8 @@ impl PaperStudy {
         let ff = &self.fin_forcing;
         positive("fin_forcing.freq", ff.freq)?;
         finite("fin_forcing.d_cg", ff.d_cg)?;
-        crate::discretize::check_design(ff.freq, 1, ff.d_cg).map_err(|e| lib("fin_forcing", e))?;
+        crate::discretize::OperatingPoint::new(ff.freq, 1, ff.d_cg)
+            .map_err(|e| lib("fin_forcing", e))?;
         if ff.bias_deg.len() > 10 {
             return Err(FieldError::bad(
                 "fin_forcing.bias_deg",
@@ -360,7 +363,8 @@ impl PaperStudy {
             positive(&p("freq"), c.freq)?;
             finite(&p("d_cg"), c.d_cg)?;
             at_least_one(&p("n_s"), c.n_s)?;
-            crate::discretize::check_design(c.freq, c.n_s, c.d_cg)
+            c.operating_point()
+                .validate()
                 .map_err(|e| lib(&format!("cases[{i}]"), e))?;
             positive(&p("duration"), c.duration)?;
             crate::sizing::period_maps(c.n_s, ppp).map_err(|e| {
@@ -406,7 +410,8 @@ impl PaperStudy {
             positive(&p("freq"), t.freq)?;
             finite(&p("d_cg"), t.d_cg)?;
             at_least_one(&p("n_s"), t.n_s)?;
-            crate::discretize::check_design(t.freq, t.n_s, t.d_cg)
+            t.operating_point()
+                .validate()
                 .map_err(|e| lib(&format!("tune[{i}]"), e))?;
             t.specs
                 .validate(&p("specs"))

@@ -3,7 +3,7 @@
 use super::*;
 
 use crate::robust::Evaluator;
-use crate::robust::atlas::robust_atlas;
+use crate::robust::atlas::AtlasRequest;
 use crate::robust::montecarlo::Figure;
 use crate::robust::step::StepRecord;
 use crate::study::fields::ModelSpec;
@@ -78,17 +78,17 @@ pub fn run(
         });
     }
     let atlas = match &study.atlas {
-        Some(a) => Some(robust_atlas(
-            &model.vehicle,
-            &model.fins,
-            &model.weights,
-            &study.uncertainty,
-            &a.freq.values(),
-            &a.d_cg.values(),
-            a.n_s,
-            a.samples,
-            study.seed,
-        )?),
+        Some(a) => Some(crate::robust::atlas::run(&AtlasRequest {
+            vehicle: model.vehicle.clone(),
+            fins: model.fins.clone(),
+            weights: model.weights,
+            uncertainty: study.uncertainty.clone(),
+            freq: a.freq.values(),
+            d_cg: a.d_cg.values(),
+            n_s: a.n_s,
+            samples: a.samples,
+            seed: study.seed,
+        })?),
         None => None,
     };
     let mut tuning = Vec::new();

@@ -12,6 +12,8 @@ use crate::study::fields::Axis;
 use crate::study::fields::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::tune::{Objective, RobustTuning, TuneSettings, TuneSpecs};
 
+crate::discretize::has_operating_point!(RobustTuneEntry);
+
 pub use crate::sizing::MAX_FAN;
 pub use crate::sizing::MAX_ROBUSTNESS_POINTS as MAX_POINTS;
 pub use crate::sizing::MAX_ROBUSTNESS_STUDY_SAMPLES as MAX_STUDY_SAMPLES;
@@ -316,7 +318,8 @@ impl RobustnessStudy {
             positive(&at("freq"), t.freq)?;
             finite(&at("d_cg"), t.d_cg)?;
             at_least_one(&at("n_s"), t.n_s)?;
-            crate::discretize::check_design(t.freq, t.n_s, t.d_cg)
+            t.operating_point()
+                .validate()
                 .map_err(|e| lib(&format!("tune[{i}]"), e))?;
             t.specs
                 .validate(&at("specs"))
