@@ -991,7 +991,7 @@ fn robust_option(field: &str) -> Option<&'static str> {
         "d_cg" => "dcg",
         "n_s" => "ns",
         "mu" => "mu",
-        "duration" => "duration",
+        "duration" | "horizon" => "duration",
         "points_per_period" => "points-per-period",
         "setpoint_deg" => "setpoint-deg",
         f if realism_option(f).is_some() => return realism_option(f),
@@ -1087,9 +1087,9 @@ fn robust_request(
             )
         })?,
         seed: args.seed,
-        step: bauv::robust::step::StepSettings {
+        step: bauv::sim::step::StepSpec {
             setpoint_deg: args.setpoint_deg,
-            duration: args.duration,
+            horizon: args.duration,
             points_per_period: whole_usize("points-per-period", args.points_per_period)?,
             ..Default::default()
         },

@@ -242,7 +242,7 @@ pub fn robust_option(field: &str) -> Option<&'static str> {
         "n_s" => "ns",
         "mu" => "mu",
         "shard" => "shard",
-        "duration" => "duration",
+        "duration" | "horizon" => "duration",
         "points_per_period" => "points-per-period",
         "setpoint_deg" => "setpoint-deg",
         "max_bias_deg" => "max-bias-deg",

@@ -104,9 +104,9 @@ impl RobustArgs {
                 uncertainty,
                 samples: self.samples,
                 seed: self.seed,
-                step: bauv::robust::step::StepSettings {
+                step: bauv::sim::step::StepSpec {
                     setpoint_deg: self.setpoint_deg,
-                    duration: self.duration,
+                    horizon: self.duration,
                     points_per_period: self.points_per_period,
                     ..Default::default()
                 },

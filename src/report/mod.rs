@@ -9,6 +9,7 @@
 
 pub mod format;
 pub mod robust_tune;
+pub mod tables;
 pub mod text;
 
 use std::path::{Path, PathBuf};

@@ -588,7 +588,6 @@ pub fn step_summary(m: &StepFigures) -> String {
 
 /// The `bauv robust` table of a Monte Carlo summary.
 pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
-    use crate::robust::stats::Quantiles;
     let mut o = String::new();
     let mut line = |l: String| {
         o.push_str(&l);
@@ -632,60 +631,12 @@ pub fn robust_table(s: &crate::robust::RobustSummary) -> String {
         "figure", "nominal", "5 %", "50 %", "95 %", "max", "count"
     ));
     let cell = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.4}"));
-    let q = &s.quantiles;
-    let n = &s.nominal;
-    let rows: [(&str, Option<f64>, &Quantiles); 10] = [
-        (
-            "spectral radius",
-            Some(n.spectral_radius),
-            &q.spectral_radius,
-        ),
-        (
-            "settling time [s]",
-            n.step.and_then(|x| x.settling_s),
-            &q.settling_s,
-        ),
-        (
-            "max |β| [deg]",
-            n.step.map(|x| x.max_bias_deg),
-            &q.max_bias_deg,
-        ),
-        (
-            "wrong-way swing [deg]",
-            n.step.map(|x| x.wrong_way_deg),
-            &q.wrong_way_deg,
-        ),
-        ("ripple [deg]", n.step.map(|x| x.ripple_deg), &q.ripple_deg),
-        (
-            "gain margin, upper",
-            n.margins.and_then(|m| m.gain_margin_upper),
-            &q.gain_margin_upper,
-        ),
-        (
-            "gain margin, lower",
-            n.margins.and_then(|m| m.gain_margin_lower),
-            &q.gain_margin_lower,
-        ),
-        (
-            "phase margin [deg]",
-            n.margins.and_then(|m| m.phase_margin_deg),
-            &q.phase_margin_deg,
-        ),
-        (
-            "delay margin [s]",
-            n.margins.and_then(|m| m.delay_margin_s),
-            &q.delay_margin_s,
-        ),
-        (
-            "disk margin",
-            n.margins.map(|m| m.disk_margin),
-            &q.disk_margin,
-        ),
-    ];
-    for (name, nominal, x) in rows {
+    for row in super::tables::quantile_rows(s) {
+        let x = row.quantiles;
         line(format!(
-            "{name:<24} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8}",
-            cell(nominal),
+            "{:<24} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8}",
+            row.label,
+            cell(row.nominal),
             cell(x.p5),
             cell(x.p50),
             cell(x.p95),

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::realism::{Realism, RealisticLqr};
 use super::stats::{Proportion, Quantiles, spearman};
-use super::step::{StepFigures, StepRecord, StepSettings, step_figures, step_figures_on};
+use super::step::{StepFigures, StepRecord, step_figures, step_figures_on};
 use super::uncertainty::{Param, Perturbed, Stream, Uncertainty};
 use crate::analysis::DesignSpec;
 use crate::control::kalman::{KalmanDesign, Measurement};
@@ -31,6 +31,7 @@ use crate::error::{Error, Result};
 use crate::feedback::FeedbackSpec;
 use crate::margins;
 use crate::shard::ShardKind;
+use crate::sim::step::StepSpec;
 use crate::transfer::PulseTransfer;
 
 pub use crate::sizing::MAX_SAMPLES;
@@ -171,7 +172,7 @@ pub struct RobustRequest {
     /// Seed of the sample streams.
     pub seed: u64,
     /// The set-point step.
-    pub step: StepSettings,
+    pub step: StepSpec,
     /// Actuator and sensor effects in the step (not in the linear stability test).
     pub realism: Realism,
     /// Specs whose probability is estimated.
@@ -191,7 +192,7 @@ impl Default for RobustRequest {
             uncertainty: Uncertainty::none(),
             samples: 1000,
             seed: 1,
-            step: StepSettings::default(),
+            step: StepSpec::default(),
             realism: Realism::default(),
             specs: Vec::new(),
             search: SearchSettings::default(),
@@ -225,10 +226,10 @@ impl RobustRequest {
                 format!("at most {MAX_SAMPLES} samples per run; split larger runs with --shard"),
             ));
         }
-        self.step.validate(self.design.freq)?;
+        self.step.validate_per_sample("", self.design.freq)?;
         self.realism.validate()?;
         if self.realism.disturbance.varies() {
-            let points = self.step.duration * self.design.freq * self.step.points_per_period as f64;
+            let points = self.step.output_points(self.design.freq);
             crate::sizing::disturbed_run(
                 self.samples,
                 points,

@@ -1,6 +1,7 @@
 //! The set-point step of one sampled plant under a sampled controller, judged on the
-//! intersample heading — the one place the robustness code measures a step, so that it can
-//! follow the crate's shared step definition when that moves.
+//! intersample heading — the one place the robustness code measures a step. The step is
+//! the crate's one step definition, [`StepSpec`] (validated per sample by
+//! [`StepSpec::validate_per_sample`]).
 //!
 //! The definitions are those of [`crate::sim::step::StepSpec::measure`] on the hybrid
 //! simulation ([`crate::sim::HybridPlant::simulate`]), at the same output points: ±2 %
@@ -18,77 +19,11 @@ use nalgebra::{Complex, Matrix3, RowVector3, SMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::discretize::DiscreteModel;
-use crate::error::{Error, Result, check_positive};
+use crate::error::{Error, Result};
 use crate::fin::FinData;
+use crate::sim::step::StepSpec;
 use crate::sim::{Controller, HybridPlant};
 use crate::vehicle::YawModel;
-
-/// Length, resolution and set point of the step.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-#[serde(default, deny_unknown_fields)]
-pub struct StepSettings {
-    /// Heading set point ψ* \[deg\].
-    pub setpoint_deg: f64,
-    /// Simulated time \[s\], rounded up to whole samples.
-    pub duration: f64,
-    /// Output points per fin period of the intersample heading.
-    pub points_per_period: usize,
-    /// Window at the end of the run for the ripple \[s\].
-    pub ripple_window: f64,
-    /// Settling band, a fraction of |ψ*|.
-    pub band: f64,
-}
-
-impl Default for StepSettings {
-    /// 15°, 30 s, 20 points per fin period, 5 s ripple window, ±2 % (as `bauv sweep`).
-    fn default() -> Self {
-        StepSettings {
-            setpoint_deg: 15.0,
-            duration: 30.0,
-            points_per_period: 20,
-            ripple_window: 5.0,
-            band: 0.02,
-        }
-    }
-}
-
-pub use crate::sizing::MAX_SAMPLE_STEP_POINTS as MAX_STEP_POINTS;
-
-impl StepSettings {
-    /// Checks the values and the size of one step at fin frequency `freq`.
-    pub fn validate(&self, freq: f64) -> Result<()> {
-        crate::error::check_finite("setpoint_deg", self.setpoint_deg)?;
-        if self.setpoint_deg == 0.0 {
-            return Err(Error::invalid(
-                "setpoint_deg",
-                0,
-                "must not be zero (the settling band is relative to it)",
-            ));
-        }
-        check_positive("duration", self.duration)?;
-        check_positive("ripple_window", self.ripple_window)?;
-        check_positive("band", self.band)?;
-        if self.points_per_period == 0 || self.points_per_period > 1000 {
-            return Err(Error::invalid(
-                "points_per_period",
-                self.points_per_period,
-                "must be 1 to 1000",
-            ));
-        }
-        let points = self.duration * freq * self.points_per_period as f64;
-        if points > MAX_STEP_POINTS {
-            return Err(Error::invalid(
-                "duration",
-                self.duration,
-                format!(
-                    "duration × freq × points_per_period is {points:.3e} points per step, over the limit of {MAX_STEP_POINTS:.0e}"
-                ),
-            ));
-        }
-        Ok(())
-    }
-}
 
 /// What the robustness code measures on a step \[s, deg\].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -123,7 +58,7 @@ pub fn step_figures(
     fins: &FinData,
     model: &DiscreteModel,
     controller: &mut dyn Controller,
-    s: &StepSettings,
+    s: &StepSpec,
     record: Option<&mut StepRecord>,
 ) -> Result<StepFigures> {
     let maps = match heading_maps(plant, fins, model, s.points_per_period) {
@@ -164,7 +99,7 @@ pub fn step_figures_on(
     hybrid: &HybridPlant,
     model: &DiscreteModel,
     controller: &mut dyn Controller,
-    s: &StepSettings,
+    s: &StepSpec,
     record: Option<&mut StepRecord>,
 ) -> Result<StepFigures> {
     let maps: Vec<(Vector3<f64>, f64, f64)> = hybrid
@@ -202,13 +137,13 @@ fn measure(
     model: &DiscreteModel,
     maps: &[(Vector3<f64>, f64, f64)],
     controller: &mut dyn Controller,
-    s: &StepSettings,
+    s: &StepSpec,
     mut record: Option<&mut StepRecord>,
     mut interval: impl FnMut(usize, &Vector3<f64>, f64, &mut [f64]) -> Vector3<f64>,
 ) -> Result<StepFigures> {
     let per_sample = maps.len();
     let period = model.period;
-    let samples = (s.duration / period - 1e-9).ceil().max(1.0) as usize;
+    let samples = (s.horizon / period - 1e-9).ceil().max(1.0) as usize;
     let points = samples * per_sample + 1;
     let h = period / per_sample as f64;
     let sp = s.setpoint_deg.to_radians();

@@ -48,7 +48,9 @@ pub struct StepSpec {
     /// Window at the end of the horizon \[s\]: the steady-state ripple and the terminal sample
     /// error are measured over it, and a settled heading stays in the band over all of it.
     pub ripple_window: f64,
-    /// Simulated time \[s\], rounded up to whole samples T*.
+    /// Simulated time \[s\], rounded up to whole samples T* (`duration`, its name in Monte
+    /// Carlo shard files and robustness study files written before, is read as the same field).
+    #[serde(alias = "duration")]
     pub horizon: f64,
     /// Output points per fin period (≥ 1).
     pub points_per_period: usize,
@@ -97,6 +99,47 @@ impl StepSpec {
             ));
         }
         Ok(())
+    }
+
+    /// [`StepSpec::validate`] for a step run once per sample of a Monte Carlo or per
+    /// candidate (`prefix` names the fields): also a non-zero set point (the band is
+    /// relative to it), at most 1000 points per fin period, and at most
+    /// [`crate::sizing::MAX_SAMPLE_STEP_POINTS`] output points per step at fin frequency
+    /// `freq`.
+    pub fn validate_per_sample(&self, prefix: &str, freq: f64) -> Result<()> {
+        let field = |name: &str| field_path(prefix, name);
+        self.validate(prefix)?;
+        if self.setpoint_deg == 0.0 {
+            return Err(Error::invalid(
+                field("setpoint_deg"),
+                0,
+                "must not be zero (the settling band is relative to it)",
+            ));
+        }
+        if self.points_per_period > 1000 {
+            return Err(Error::invalid(
+                field("points_per_period"),
+                self.points_per_period,
+                "must be 1 to 1000",
+            ));
+        }
+        let points = self.output_points(freq);
+        let limit = crate::sizing::MAX_SAMPLE_STEP_POINTS;
+        if points > limit {
+            return Err(Error::invalid(
+                field("horizon"),
+                self.horizon,
+                format!(
+                    "duration × freq × points_per_period is {points:.3e} points per step, over the limit of {limit:.0e} (the step runs once per sample)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Output points of the step at fin frequency `freq`: horizon × f × points per period.
+    pub fn output_points(&self, freq: f64) -> f64 {
+        self.horizon * freq * self.points_per_period as f64
     }
 
     /// ψ* \[rad\].

@@ -70,7 +70,6 @@ use crate::robust::montecarlo::{
 };
 use crate::robust::realism::Realism;
 use crate::robust::stats::Certified;
-use crate::robust::step::StepSettings;
 use crate::robust::uncertainty::Uncertainty;
 use crate::shard::{Shard, ShardKind};
 use crate::sim::HybridPlant;
@@ -764,13 +763,8 @@ fn run(
             "robust tuning for the spec probability needs at least one spec",
         ));
     }
-    let step_settings = StepSettings {
-        setpoint_deg: specs.step_deg,
-        duration: settings.duration,
-        points_per_period: settings.points_per_period,
-        band: specs.band,
-        ..StepSettings::default()
-    };
+    // The Monte Carlo's step is the tuning's own.
+    let step_settings = specs.step(settings);
     let request = |weights: LqrWeights, samples: usize| RobustRequest {
         design: DesignSpec {
             weights,

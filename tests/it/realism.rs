@@ -498,14 +498,9 @@ fn a_monte_carlo_sample_with_plant_effects_equals_the_hybrid_simulation() {
     for realism in [plant_effects(), current] {
         let req = effects_request(realism);
         let ev = Evaluator::new(&req).unwrap();
-        let s = &req.step;
-        let spec = StepSpec {
-            setpoint_deg: s.setpoint_deg,
-            band: s.band,
-            ripple_window: s.ripple_window,
-            horizon: s.duration,
-            points_per_period: s.points_per_period,
-        };
+        // The Monte Carlo's step is the one step definition.
+        let spec: StepSpec = req.step;
+        let s = &spec;
         let mut settled = 0;
         for i in 0..6 {
             let rec = ev.sample(i).unwrap();

@@ -681,9 +681,9 @@ fn the_output_feedback_section_states_its_committed_results() {
         uncertainty: rb.uncertainty.clone(),
         samples: rb.samples,
         seed: rb.seed,
-        step: bauv::robust::step::StepSettings {
+        step: bauv::sim::step::StepSpec {
             setpoint_deg: c.setpoint_deg,
-            duration: 20.0,
+            horizon: 20.0,
             ..Default::default()
         },
         ..Default::default()

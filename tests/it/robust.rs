@@ -9,7 +9,6 @@ use bauv::robust::montecarlo::{Figure, Spec};
 use bauv::robust::stats::{
     Proportion, binomial_tail, clopper_pearson_lower, ln_gamma, samples_to_certify, wilson,
 };
-use bauv::robust::step::StepSettings;
 use bauv::robust::uncertainty::Stream;
 use bauv::robust::{
     Distribution, Evaluator, Realism, RealisticLqr, RobustRequest, Shard, Uncertainty, merge, run,
@@ -44,7 +43,7 @@ fn request(freq: f64, d_cg: f64, u: Uncertainty, samples: usize) -> RobustReques
 }
 
 /// The hybrid simulation's step figures of `design`'s vehicle under the gain `k_from`.
-fn simulated(design: &DesignSpec, gain_from: &DesignSpec, s: &StepSettings) -> SimStep {
+fn simulated(design: &DesignSpec, gain_from: &DesignSpec, s: &StepSpec) -> SimStep {
     let lqr = gain_from.analyze().unwrap().lqr.unwrap();
     let plant = HybridPlant::new(
         &design.plant().unwrap(),
@@ -53,14 +52,7 @@ fn simulated(design: &DesignSpec, gain_from: &DesignSpec, s: &StepSettings) -> S
         s.points_per_period,
     )
     .unwrap();
-    let spec = StepSpec {
-        setpoint_deg: s.setpoint_deg,
-        band: s.band,
-        ripple_window: s.ripple_window,
-        horizon: s.duration,
-        points_per_period: s.points_per_period,
-    };
-    spec.run(&plant, &mut LqrController::new(&lqr, spec.setpoint()))
+    s.run(&plant, &mut LqrController::new(&lqr, s.setpoint()))
         .unwrap()
         .0
 }
@@ -218,10 +210,10 @@ fn the_stable_fraction_covers_a_known_probability_of_stability() {
     // bisection, so with d_cg uniform on ±1 cm the probability of stability is known.
     let u = uncertainty("d_cg=0.01", "");
     let base = RobustRequest {
-        step: StepSettings {
-            duration: 0.5,
+        step: StepSpec {
+            horizon: 0.5,
             points_per_period: 1,
-            ..StepSettings::default()
+            ..StepSpec::default()
         },
         search: bauv::robust::montecarlo::SearchSettings {
             starts: 0,

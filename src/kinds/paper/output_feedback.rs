@@ -606,9 +606,9 @@ fn run_case(
             uncertainty: r.uncertainty.clone(),
             samples: r.samples,
             seed: r.seed,
-            step: crate::robust::step::StepSettings {
+            step: crate::sim::step::StepSpec {
                 setpoint_deg,
-                duration: c.duration,
+                horizon: c.duration,
                 ..Default::default()
             },
             feedback,

@@ -16,7 +16,6 @@ use crate::report::format::{num, opt, sci_num, short};
 use crate::report::{FigureFile, ReportError, draw, write_page};
 use crate::robust::Distribution;
 use crate::robust::montecarlo::Figure as SpecFigure;
-use crate::robust::stats::Quantiles;
 use crate::robust::uncertainty::Param;
 
 /// A table row of formatted values.
@@ -333,63 +332,14 @@ fn build(r: &RobustnessResults) -> (RobustnessContext, Vec<(FigureFile, Figure)>
             num(s.nonminimum_phase_fraction, 4),
             s.redraws.to_string(),
         ]);
-        let q = &s.quantiles;
-        let n = &s.nominal;
-        let rows: [(&str, Option<f64>, &Quantiles, usize); 8] = [
-            (
-                "spectral radius",
-                Some(n.spectral_radius),
-                &q.spectral_radius,
-                4,
-            ),
-            (
-                "settling time [s]",
-                n.step.and_then(|x| x.settling_s),
-                &q.settling_s,
-                2,
-            ),
-            (
-                "max |β| [deg]",
-                n.step.map(|x| x.max_bias_deg),
-                &q.max_bias_deg,
-                3,
-            ),
-            (
-                "wrong-way swing [deg]",
-                n.step.map(|x| x.wrong_way_deg),
-                &q.wrong_way_deg,
-                3,
-            ),
-            (
-                "ripple [deg]",
-                n.step.map(|x| x.ripple_deg),
-                &q.ripple_deg,
-                4,
-            ),
-            (
-                "upper gain margin",
-                n.margins.and_then(|m| m.gain_margin_upper),
-                &q.gain_margin_upper,
-                3,
-            ),
-            (
-                "phase margin [deg]",
-                n.margins.and_then(|m| m.phase_margin_deg),
-                &q.phase_margin_deg,
-                2,
-            ),
-            (
-                "disk margin",
-                n.margins.map(|m| m.disk_margin),
-                &q.disk_margin,
-                3,
-            ),
-        ];
-        for (name, nominal, x, d) in rows {
+        let shown =
+            crate::report::tables::quantile_rows(s).filter(|r| CDF_FIGURES.contains(&r.figure));
+        for row in shown {
+            let (x, d) = (row.quantiles, row.digits);
             quantile_rows.push(vec![
                 p.name.clone(),
-                name.to_string(),
-                opt(nominal, d),
+                row.label.to_string(),
+                opt(row.nominal, d),
                 opt(x.p5, d),
                 opt(x.p50, d),
                 opt(x.p95, d),

@@ -6,8 +6,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::DesignSpec;
 use crate::robust::montecarlo::{SearchSettings, Spec};
-use crate::robust::step::StepSettings;
 use crate::robust::{Realism, RobustRequest, Uncertainty};
+use crate::sim::step::StepSpec;
 use crate::study::fields::Axis;
 use crate::study::fields::{FieldError, ModelSpec, at_least_one, finite, positive};
 use crate::tune::{Objective, RobustTuning, TuneSettings, TuneSpecs};
@@ -168,7 +168,7 @@ pub struct RobustnessStudy {
     pub seed: u64,
     /// The set-point step (default: 15°, 30 s, 20 points per fin period).
     #[serde(default)]
-    pub step: StepSettings,
+    pub step: StepSpec,
     /// Actuator and sensor effects in the step (default: none).
     #[serde(default)]
     pub realism: Realism,
@@ -265,7 +265,9 @@ impl RobustnessStudy {
             if p.n_s > 1000 {
                 return Err(FieldError::bad(&at("n_s"), p.n_s, "at most 1000"));
             }
-            self.step.validate(p.freq).map_err(|e| lib("step", e))?;
+            self.step
+                .validate_per_sample("", p.freq)
+                .map_err(|e| lib("step", e))?;
         }
         self.realism.validate().map_err(|e| lib("realism", e))?;
         if let Some(fb) = &self.feedback {
@@ -292,7 +294,7 @@ impl RobustnessStudy {
         }
         if self.realism.disturbance.varies() {
             for p in &self.points {
-                let points = self.step.duration * p.freq * self.step.points_per_period as f64;
+                let points = self.step.output_points(p.freq);
                 crate::sizing::disturbed_run(
                     self.samples,
                     points,

@@ -1,0 +1,53 @@
+//! Table definitions shared by the report pages and the terminal: each result's table is
+//! defined once here (its rows, their labels and values), and each medium only formats it.
+
+use crate::robust::montecarlo::{Figure, RobustSummary};
+use crate::robust::stats::Quantiles;
+
+/// One row of the Monte Carlo quantile table of a [`RobustSummary`]: the figure, its label,
+/// its nominal value, its quantiles over the samples, and the decimals a report page shows.
+#[derive(Debug, Clone, Copy)]
+pub struct QuantileRow<'a> {
+    /// The figure of the row.
+    pub figure: Figure,
+    /// Its label, with its unit.
+    pub label: &'static str,
+    /// Its value on the nominal model (`None`: none, e.g. an unbounded margin).
+    pub nominal: Option<f64>,
+    /// Its quantiles over the samples.
+    pub quantiles: &'a Quantiles,
+    /// Decimals on a report page (the terminal shows four throughout).
+    pub digits: usize,
+}
+
+/// The label and the page's decimals of `figure`'s row.
+fn row_of(figure: Figure) -> (&'static str, usize) {
+    match figure {
+        Figure::SpectralRadius => ("spectral radius", 4),
+        Figure::SettlingS => ("settling time [s]", 2),
+        Figure::MaxBiasDeg => ("max |β| [deg]", 3),
+        Figure::WrongWayDeg => ("wrong-way swing [deg]", 3),
+        Figure::RippleDeg => ("ripple [deg]", 4),
+        Figure::GainMarginUpper => ("upper gain margin", 3),
+        Figure::GainMarginLower => ("lower gain margin", 3),
+        Figure::PhaseMarginDeg => ("phase margin [deg]", 2),
+        Figure::DelayMarginS => ("delay margin [s]", 4),
+        Figure::DiskMargin => ("disk margin", 3),
+    }
+}
+
+/// The quantile table of `s`: one row per figure of [`Figure::ALL`], in that order. The
+/// terminal (`bauv robust`) shows every row; a robustness report page shows the rows of the
+/// figures it also draws as CDFs.
+pub fn quantile_rows(s: &RobustSummary) -> impl Iterator<Item = QuantileRow<'_>> {
+    Figure::ALL.into_iter().map(move |figure| {
+        let (label, digits) = row_of(figure);
+        QuantileRow {
+            figure,
+            label,
+            nominal: s.nominal.value(figure),
+            quantiles: s.quantiles.of(figure),
+            digits,
+        }
+    })
+}
