@@ -384,11 +384,19 @@ fn sharded_and_merged_equals_the_whole_run() {
             .contains("missing")
     );
     assert!(
-        merge(&[s0.clone(), s0])
+        merge(&[s0.clone(), s0.clone()])
             .unwrap_err()
             .to_string()
             .contains("twice")
     );
+    // A shard written while the step's horizon was named `duration` merges with one of today.
+    let text = serde_json::to_string(&s0).unwrap();
+    assert!(text.contains(r#""horizon":30.0"#), "{text}");
+    let old: bauv::robust::montecarlo::ShardFile =
+        serde_json::from_str(&text.replace(r#""horizon":30.0"#, r#""duration":30.0"#)).unwrap();
+    assert_eq!(old, s0);
+    let s1 = run_shard(&req, Shard { k: 1, m: 2 }).unwrap();
+    assert_eq!(merge(&[old, s1]).unwrap(), whole);
 }
 
 #[test]
