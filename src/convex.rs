@@ -93,13 +93,13 @@ impl Qp {
     }
 
     /// Adds the row `a·x ≤ b` (`a` dense, of length n).
-    pub fn leq(&mut self, a: Vec<f64>, b: f64) {
+    pub(crate) fn leq(&mut self, a: Vec<f64>, b: f64) {
         let terms = self.sparse(&a);
         self.ineq.push((terms, b));
     }
 
     /// Adds the row `Σ aⱼ x_{iⱼ} ≤ b` from (i, a) terms.
-    pub fn leq_terms(&mut self, terms: Vec<(usize, f64)>, b: f64) {
+    pub(crate) fn leq_terms(&mut self, terms: Vec<(usize, f64)>, b: f64) {
         debug_assert!(terms.iter().all(|(i, _)| *i < self.n));
         self.ineq.push((terms, b));
     }
@@ -111,7 +111,7 @@ impl Qp {
     }
 
     /// Adds the row `Σ aⱼ x_{iⱼ} = b` from (i, a) terms.
-    pub fn equal_terms(&mut self, terms: Vec<(usize, f64)>, b: f64) {
+    pub(crate) fn equal_terms(&mut self, terms: Vec<(usize, f64)>, b: f64) {
         debug_assert!(terms.iter().all(|(i, _)| *i < self.n));
         self.eq.push((terms, b));
     }

@@ -282,7 +282,7 @@ impl PeriodMap {
     }
 
     /// The discrete model from precomputed powers (no validation; for sweeps).
-    pub fn discrete_with(&self, mp: &MultiPeriod, d_cg: f64) -> DiscreteModel {
+    pub(crate) fn discrete_with(&self, mp: &MultiPeriod, d_cg: f64) -> DiscreteModel {
         DiscreteModel {
             freq: self.freq,
             n_s: mp.n_s,
@@ -297,7 +297,7 @@ impl PeriodMap {
 
 /// Sine and cosine responses of both input columns over one fin period (see
 /// [`harmonic_by_resolvent`]).
-pub type HarmonicResponse = [(Vector3<f64>, Vector3<f64>); 2];
+pub(crate) type HarmonicResponse = [(Vector3<f64>, Vector3<f64>); 2];
 
 /// The resolvent route, falling back to the block exponential near a resonance.
 fn harmonic_response(
@@ -366,7 +366,7 @@ pub fn discretize(
 }
 
 /// The generator Ω of φ̇ = Ω φ for `n` harmonics at `omega` \[rad/s\].
-pub fn basis_generator(n: usize, omega: f64) -> DMatrix<f64> {
+pub(crate) fn basis_generator(n: usize, omega: f64) -> DMatrix<f64> {
     let mut om = DMatrix::zeros(2 * n + 1, 2 * n + 1);
     for h in 1..=n {
         let (s, c) = (2 * h - 1, 2 * h);

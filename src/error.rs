@@ -70,7 +70,7 @@ impl Error {
 
 impl Error {
     /// Shorthand for [`Error::TooLarge`]: `field` is the parameter to reduce.
-    pub fn too_large(
+    pub(crate) fn too_large(
         field: impl Into<String>,
         value: impl ToString,
         reason: impl Into<String>,
@@ -83,7 +83,7 @@ impl Error {
     }
 
     /// Shorthand for [`Error::NoSolution`] at `design`.
-    pub fn no_solution(design: impl Into<String>, reason: impl Into<String>) -> Self {
+    pub(crate) fn no_solution(design: impl Into<String>, reason: impl Into<String>) -> Self {
         Error::NoSolution {
             design: design.into(),
             reason: reason.into(),

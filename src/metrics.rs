@@ -37,7 +37,7 @@ impl TrackingMetrics {
 /// The streaming form of [`TrackingMetrics::measure`]: feed it the points of a run (as a
 /// [`PointSink`]) and [`TrackingMeter::finish`] it with the run's samples.
 #[derive(Debug, Clone)]
-pub struct TrackingMeter {
+pub(crate) struct TrackingMeter {
     from_sample: usize,
     t0: f64,
     heading: LineDeviation,

@@ -3,7 +3,7 @@
 use nalgebra::{Complex, DMatrix};
 
 /// Relative size below which a leading coefficient counts as zero.
-pub const LEADING_TOL: f64 = 1e-12;
+pub(crate) const LEADING_TOL: f64 = 1e-12;
 
 /// Drops leading coefficients that are zero relative to the largest one.
 pub fn trim(coeffs: &[f64]) -> &[f64] {

@@ -68,7 +68,7 @@ mod spectral;
 use spectral::spectral_factor_gain;
 
 /// Iteration limit of the doubling algorithm.
-pub const MAX_ITERATIONS: usize = 100;
+pub(crate) const MAX_ITERATIONS: usize = 100;
 
 /// Backward error at or below which an answer is accepted (the residual relative to the sum
 /// of the sizes of the equation's terms; rounding alone gives about 1e-16).
@@ -77,7 +77,7 @@ pub const BACKWARD_TOL: f64 = 1e-12;
 /// Distance below one that the fast path needs of the closed-loop spectral radius before it
 /// vouches for stability without the structural tests (about √ε: the error of an eigenvalue
 /// in a 2×2 Jordan block).
-pub const FAST_STABILITY_MARGIN: f64 = 1e-6;
+pub(crate) const FAST_STABILITY_MARGIN: f64 = 1e-6;
 
 /// Largest a posteriori relative error of K (see [`DareSolution::gain_error`]) at which the
 /// careful path still returns its gain. Above it the answer is refused as uncertain, with
@@ -87,7 +87,7 @@ pub const GAIN_ERROR_TOL: f64 = 1e-6;
 /// Relative PBH distance (smallest singular value of \[λI − A, B\] or \[λI − A; Q\] over the
 /// norm of the block) at or below which a mode counts as unreachable or unobservable: the
 /// rank deficiency is then within the rounding of the data.
-pub const PBH_TOL: f64 = 1e-13;
+pub(crate) const PBH_TOL: f64 = 1e-13;
 
 /// The stabilizing solution of the DARE.
 #[derive(Debug, Clone, PartialEq)]

@@ -179,7 +179,7 @@ pub fn check_set(headers: &[ShardHeader]) -> std::result::Result<Vec<usize>, Set
 }
 
 /// A shard file's error: `path` and what is wrong with it.
-pub fn file_error(path: &Path, reason: impl std::fmt::Display) -> RunError {
+pub(crate) fn file_error(path: &Path, reason: impl std::fmt::Display) -> RunError {
     RunError::Shards {
         path: path.display().to_string(),
         reason: reason.to_string(),

@@ -92,7 +92,7 @@ pub enum StoreError {
 }
 
 /// Result alias for storing.
-pub type StoreResult<T> = std::result::Result<T, StoreError>;
+pub(crate) type StoreResult<T> = std::result::Result<T, StoreError>;
 
 /// An I/O error at `path`, as a [`StoreError`].
 pub fn io_error(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
@@ -208,20 +208,20 @@ impl<'a, T: ?Sized> Versioned<'a, T> {
 
 /// Reads a number that JSON stores as `null` when it is not finite (NaN, ±∞) back as NaN,
 /// for fields where "no finite value" is itself the answer.
-pub fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+pub(crate) fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     use serde::Deserialize;
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// The JSON Schema of a field read with [`f64_or_nan`]: a number, or `null` for none.
 #[cfg(feature = "schema")]
-pub fn f64_or_nan_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+pub(crate) fn f64_or_nan_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
     schemars::json_schema!({"type": ["number", "null"], "format": "double"})
 }
 
 /// Reads the bytes of an input file, at most `cap` of them: a larger file, or a device that
 /// never ends (`/dev/zero`), is refused once the cap is passed, before it fills memory.
-pub fn read_capped(path: &Path, cap: u64) -> StoreResult<Vec<u8>> {
+pub(crate) fn read_capped(path: &Path, cap: u64) -> StoreResult<Vec<u8>> {
     use std::io::Read;
     let input = |message: String| StoreError::Input {
         path: path.display().to_string(),
@@ -252,7 +252,7 @@ pub fn read_capped(path: &Path, cap: u64) -> StoreResult<Vec<u8>> {
 /// Reads an input file as UTF-8 text of at most `cap` bytes ([`read_capped`]); a leading
 /// byte-order mark is skipped, bytes that are not UTF-8 are refused with their line and
 /// column.
-pub fn read_text(path: &Path, cap: u64) -> StoreResult<String> {
+pub(crate) fn read_text(path: &Path, cap: u64) -> StoreResult<String> {
     let mut bytes = read_capped(path, cap)?;
     if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
         bytes.drain(..3);
@@ -276,7 +276,7 @@ pub fn read_text(path: &Path, cap: u64) -> StoreResult<String> {
 
 /// Parses JSON text read from `path` as `T`; an error names the line, the column and the
 /// field path (`cases[0].spec.name`).
-pub fn parse_json<T: DeserializeOwned>(text: &str, path: &Path) -> StoreResult<T> {
+pub(crate) fn parse_json<T: DeserializeOwned>(text: &str, path: &Path) -> StoreResult<T> {
     let de = &mut serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let field = e.path().to_string();
@@ -300,7 +300,7 @@ pub fn parse_json<T: DeserializeOwned>(text: &str, path: &Path) -> StoreResult<T
 
 /// serde_json's message without its trailing " at line L column C" (the position is given
 /// before the path), with control characters escaped.
-pub fn json_message(e: &serde_json::Error) -> String {
+pub(crate) fn json_message(e: &serde_json::Error) -> String {
     let text = e.to_string();
     let text = match text.rfind(" at line ") {
         Some(i) => text[..i].to_string(),
@@ -460,7 +460,7 @@ const MAX_LINKS: usize = 40;
 /// The path an output is written to: symbolic links followed (an output given as a link,
 /// to a file or to a folder, is written through it, and so is a dangling link: its target
 /// is created), a trailing `.` dropped. A link that loops is refused.
-pub fn resolve_output(path: &Path) -> StoreResult<PathBuf> {
+pub(crate) fn resolve_output(path: &Path) -> StoreResult<PathBuf> {
     // `rep/.` is `rep`: components drop the trailing `.`.
     let start: PathBuf = path.components().collect();
     let is_link = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink());

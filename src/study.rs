@@ -247,7 +247,7 @@ fn deserialize<T: DeserializeOwned>(
 mod skip {
     use serde::de::{self, DeserializeSeed, IgnoredAny, IntoDeserializer, MapAccess, Visitor};
 
-    pub struct SkipKeys<D> {
+    pub(crate) struct SkipKeys<D> {
         pub inner: D,
         pub skip: &'static [&'static str],
     }

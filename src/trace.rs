@@ -110,11 +110,17 @@ pub struct Zoom {
 }
 
 /// Sample intervals shown at full resolution by [`Zoom`].
-pub const ZOOM_SAMPLES: usize = 4;
+pub(crate) const ZOOM_SAMPLES: usize = 4;
 
 /// Per fin period of `t` (from `t[0]`): (mean, min, max) of `y` over the points of each
 /// complete period in \[from, to\].
-pub fn period_stats(t: &[f64], y: &[f64], fin_period: f64, from: f64, to: f64) -> Vec<[f64; 3]> {
+pub(crate) fn period_stats(
+    t: &[f64],
+    y: &[f64],
+    fin_period: f64,
+    from: f64,
+    to: f64,
+) -> Vec<[f64; 3]> {
     let mut out: Vec<[f64; 3]> = Vec::new();
     let mut current: Option<(i64, f64, usize, f64, f64)> = None;
     let flush = |c: Option<(i64, f64, usize, f64, f64)>, out: &mut Vec<[f64; 3]>| {
@@ -258,7 +264,7 @@ impl Trace {
 }
 
 /// β_k held over \[kT*, (k+1)T*): a staircase in degrees ending at the last output time.
-pub fn bias_staircase(r: &TimeResponse) -> Curve {
+pub(crate) fn bias_staircase(r: &TimeResponse) -> Curve {
     let s = &r.samples;
     let t_end = r.t.last().copied().unwrap_or(0.0);
     let mut x = Vec::with_capacity(2 * s.t.len());

@@ -67,7 +67,7 @@ impl ZeroLocation {
 
     /// Location of a zero known to within `bound` (absolute): decided only when every point
     /// within the bound falls on the same side of the [`UNIT_CIRCLE_TOL`] band, or inside it.
-    pub fn with_bound(z: Complex<f64>, bound: f64) -> Self {
+    pub(crate) fn with_bound(z: Complex<f64>, bound: f64) -> Self {
         let d = z.norm() - 1.0;
         let bound = if bound.is_nan() { f64::INFINITY } else { bound };
         if d.abs() + bound <= UNIT_CIRCLE_TOL {
@@ -140,7 +140,7 @@ pub fn leverrier_columns(A: &Matrix3<f64>, B: &Vector3<f64>, den: &[f64; 4]) -> 
 }
 
 /// Numerator coefficients \[c N₀B, c N₁B, c N₂B\] of c (zI − A)⁻¹ B (untrimmed).
-pub fn numerator_of(c: &RowVector3<f64>, A: &Matrix3<f64>, B: &Vector3<f64>) -> [f64; 3] {
+pub(crate) fn numerator_of(c: &RowVector3<f64>, A: &Matrix3<f64>, B: &Vector3<f64>) -> [f64; 3] {
     let cols = leverrier_columns(A, B, &characteristic(A));
     let n = c * cols;
     [n[0], n[1], n[2]]
@@ -190,7 +190,7 @@ fn eig2(a: f64, b: f64, c: f64, d: f64) -> [Complex<f64>; 2] {
 /// deflation QZ performs on the Rosenbrock pencil, and unlike the numerator's coefficients it
 /// keeps its digits at long samples, where A_d and B_d grow large and the coefficients cancel.
 /// `None` when c B = 0 or the data are not finite.
-pub fn zero_dynamics_zeros(
+pub(crate) fn zero_dynamics_zeros(
     A: &Matrix3<f64>,
     B: &Vector3<f64>,
     c: &RowVector3<f64>,
@@ -252,7 +252,7 @@ impl PulseTransfer {
     }
 
     /// G(z) for an output row `c`.
-    pub fn with_output(model: &DiscreteModel, c: &RowVector3<f64>) -> Self {
+    pub(crate) fn with_output(model: &DiscreteModel, c: &RowVector3<f64>) -> Self {
         let denominator = characteristic(&model.A_d);
         let cols = leverrier_columns(&model.A_d, &model.B_d, &denominator);
         let n = c * cols;

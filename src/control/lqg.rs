@@ -63,10 +63,10 @@ use crate::error::Result;
 use crate::margins::{self, LoopTransfer, Margins};
 
 /// States of the output-feedback loop: plant (3), estimate (3), integral (1).
-pub const LOOP_ORDER: usize = 7;
+pub(crate) const LOOP_ORDER: usize = 7;
 
 /// The loop matrices (A_L, B_L, K_L) of the module docs.
-pub type LoopMatrices = (
+pub(crate) type LoopMatrices = (
     SMatrix<f64, LOOP_ORDER, LOOP_ORDER>,
     SVector<f64, LOOP_ORDER>,
     SMatrix<f64, 1, LOOP_ORDER>,

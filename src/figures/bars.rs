@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::{FONT, FigureResult, Fonts, palette, write_svg};
 
 /// Width of a bars figure \[px\].
-pub const WIDTH: u32 = 960;
+pub(crate) const WIDTH: u32 = 960;
 
 /// The size of a bars figure with `panels` panels of at most `bars` bars each \[px\].
 pub fn size(panels: usize, bars: usize) -> (u32, u32) {

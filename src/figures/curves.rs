@@ -13,11 +13,11 @@ use super::{
 };
 
 /// Width of a curves figure \[px\].
-pub const WIDTH: u32 = 960;
+pub(crate) const WIDTH: u32 = 960;
 /// Height of the title strip \[px\].
-pub const TITLE_HEIGHT: u32 = 40;
+pub(crate) const TITLE_HEIGHT: u32 = 40;
 /// Height of each row of two panels \[px\].
-pub const ROW_HEIGHT: u32 = 340;
+pub(crate) const ROW_HEIGHT: u32 = 340;
 
 /// The legend of a curves figure: one entry per series label, in order of first use; drawn
 /// once under the title, outside the panels.
@@ -143,7 +143,7 @@ pub enum Scale {
 
 impl Scale {
     /// Whether the scale is linear.
-    pub fn is_linear(&self) -> bool {
+    pub(crate) fn is_linear(&self) -> bool {
         *self == Scale::Linear
     }
 

@@ -57,7 +57,7 @@ pub struct Level {
 }
 
 /// A contour segment: two points (d_cg \[m\], f \[Hz\]).
-pub type Segment = [(f64, f64); 2];
+pub(crate) type Segment = [(f64, f64); 2];
 
 /// The contour of `values` (one row per `y`, one column per `x`) at `level` by marching
 /// squares: in each grid square whose four corners have values, a segment between the

@@ -47,7 +47,7 @@ pub struct FigureError {
 }
 
 /// Result alias for figures.
-pub type FigureResult<T> = std::result::Result<T, FigureError>;
+pub(crate) type FigureResult<T> = std::result::Result<T, FigureError>;
 
 /// A figure of any kind with the data it draws: the one list of figure kinds, each with its
 /// size and its drawing. It serializes as its data alone (the JSON written beside the SVG).
@@ -131,34 +131,34 @@ impl Figure {
 pub mod palette {
     use plotters::style::RGBColor;
     /// Heading ψ.
-    pub const HEADING: RGBColor = RGBColor(31, 119, 180);
+    pub(crate) const HEADING: RGBColor = RGBColor(31, 119, 180);
     /// Bias angle β.
-    pub const BIAS: RGBColor = RGBColor(255, 127, 14);
+    pub(crate) const BIAS: RGBColor = RGBColor(255, 127, 14);
     /// Sway force F_y.
-    pub const FORCE: RGBColor = RGBColor(44, 160, 44);
+    pub(crate) const FORCE: RGBColor = RGBColor(44, 160, 44);
     /// Yaw moment M_z.
-    pub const MOMENT: RGBColor = RGBColor(148, 103, 189);
+    pub(crate) const MOMENT: RGBColor = RGBColor(148, 103, 189);
     /// Lateral velocity v.
-    pub const SWAY: RGBColor = RGBColor(140, 86, 75);
+    pub(crate) const SWAY: RGBColor = RGBColor(140, 86, 75);
     /// Yaw rate r.
-    pub const YAW_RATE: RGBColor = RGBColor(23, 190, 207);
+    pub(crate) const YAW_RATE: RGBColor = RGBColor(23, 190, 207);
     /// Set point or reference.
-    pub const TARGET: RGBColor = RGBColor(90, 90, 90);
+    pub(crate) const TARGET: RGBColor = RGBColor(90, 90, 90);
     /// The set point ψ* or reference y_r drawn dashed over a response's signals, in a colour
     /// none of them takes.
-    pub const SETPOINT: RGBColor = RGBColor(204, 0, 122);
+    pub(crate) const SETPOINT: RGBColor = RGBColor(204, 0, 122);
     /// Sample instants.
-    pub const SAMPLES: RGBColor = RGBColor(0, 0, 0);
+    pub(crate) const SAMPLES: RGBColor = RGBColor(0, 0, 0);
     /// Modified output y_a.
-    pub const MODIFIED: RGBColor = RGBColor(214, 39, 40);
+    pub(crate) const MODIFIED: RGBColor = RGBColor(214, 39, 40);
     /// Zeros in pole–zero maps.
-    pub const ZERO: RGBColor = RGBColor(214, 39, 40);
+    pub(crate) const ZERO: RGBColor = RGBColor(214, 39, 40);
     /// Open-loop poles.
-    pub const POLE: RGBColor = RGBColor(31, 119, 180);
+    pub(crate) const POLE: RGBColor = RGBColor(31, 119, 180);
     /// Closed-loop poles.
-    pub const CLOSED_LOOP: RGBColor = RGBColor(44, 160, 44);
+    pub(crate) const CLOSED_LOOP: RGBColor = RGBColor(44, 160, 44);
     /// Curves that differ by a parameter (e.g. bias angles), in order.
-    pub const SEQUENCE: [RGBColor; 5] = [
+    pub(crate) const SEQUENCE: [RGBColor; 5] = [
         RGBColor(27, 158, 119),
         RGBColor(217, 95, 2),
         RGBColor(117, 112, 179),
@@ -190,7 +190,7 @@ impl Series {
     }
 
     /// A series from a stored curve.
-    pub fn from_curve(label: impl Into<String>, c: &crate::trace::Curve) -> Self {
+    pub(crate) fn from_curve(label: impl Into<String>, c: &crate::trace::Curve) -> Self {
         Series::new(label, c.x.clone(), c.y.clone())
     }
 
@@ -215,7 +215,7 @@ fn cell_edges(v: &[f64]) -> Vec<f64> {
 }
 
 /// Width of the map figures (zero, margin and probability maps) \[px\].
-pub const MAP_WIDTH: u32 = 820;
+pub(crate) const MAP_WIDTH: u32 = 820;
 
 /// The colour-bar tick labels of a scale from `lo` to `hi` whose values are clamped to it:
 /// "≤ lo" and "≥ hi" at the ends that values go beyond.
@@ -363,7 +363,7 @@ const SVG_FONT_SCALE: f64 = 1.24;
 pub const PRINT_WIDTH_PX: f64 = 680.0;
 
 /// Smallest printed text \[CSS px\]: 8 pt.
-pub const PRINT_MIN_TEXT_PX: f64 = 8.0 * 4.0 / 3.0;
+pub(crate) const PRINT_MIN_TEXT_PX: f64 = 8.0 * 4.0 / 3.0;
 
 /// The smallest `font-size` an SVG `width` px wide may use so that, printed across the A4
 /// text width ([`PRINT_WIDTH_PX`]), its text is at least 8 pt \[px\].
@@ -387,7 +387,7 @@ pub(crate) struct Fonts {
 impl Fonts {
     /// The fonts of a figure `width` px wide: the smallest text prints at 8 pt or more
     /// ([`min_text_px`]) and is at least `floor` on screen.
-    pub fn for_width(width: u32, floor: u32) -> Fonts {
+    pub(crate) fn for_width(width: u32, floor: u32) -> Fonts {
         let least = (min_text_px(width) * SVG_FONT_SCALE - 1e-9).ceil() as u32;
         let tick = least.max(floor);
         Fonts {

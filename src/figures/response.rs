@@ -19,7 +19,7 @@ use crate::trace::{Envelope, Trace};
 pub const SIZE: (u32, u32) = (960, 1280);
 
 /// Font size of the smallest figure text (ticks, legends) \[px\].
-pub const TEXT_PX: u32 = 19;
+pub(crate) const TEXT_PX: u32 = 19;
 
 /// A per fin period envelope as drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

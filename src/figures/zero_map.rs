@@ -33,7 +33,7 @@ pub struct ZeroMapData {
 }
 
 /// Top of the colour scale; larger moduli are drawn in its colour and the bar says "≥".
-pub const CLIP: f64 = 3.0;
+pub(crate) const CLIP: f64 = 3.0;
 
 /// Colour of a cell by max |z|: blues inside the unit disk, reds outside, white at |z| = 1.
 fn modulus_colour(m: f64) -> RGBColor {

@@ -134,7 +134,7 @@ impl LoopTransfer {
     /// As [`LoopTransfer::new`], with the closed-loop polynomial D + N given (descending,
     /// monic, of D's degree) where it is known more accurately than the sum of N and D (from
     /// the closed-loop poles or a factorization).
-    pub fn with_closed_loop(
+    pub(crate) fn with_closed_loop(
         numerator: &[f64],
         denominator: &[f64],
         closed_loop: &[f64],

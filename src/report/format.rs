@@ -17,7 +17,7 @@ pub fn num(x: f64, digits: usize) -> String {
 }
 
 /// `s` with its first letter upper-case.
-pub fn capitalize(s: &str) -> String {
+pub(crate) fn capitalize(s: &str) -> String {
     let mut c = s.chars();
     c.next()
         .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
@@ -57,7 +57,7 @@ pub fn residual(x: f64) -> String {
 /// tolerance of `eig.rs` (1e-12) on matrices of norm up to 100 (the largest closed-loop
 /// matrices here, with the fins-forward gains). A root of multiplicity m moves by up to
 /// about this to the power 1/m (a double pole at 0 comes out as ±1e-6 or ±1e-8i).
-pub const ROOT_BACKWARD_ERROR: f64 = 1e-10;
+pub(crate) const ROOT_BACKWARD_ERROR: f64 = 1e-10;
 
 /// Roots that agree to the computation's accuracy, as one value and its multiplicity.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -169,7 +169,7 @@ fn with_multiplicity(s: String, m: usize) -> String {
 }
 
 /// Computed roots (poles or zeros) as text, one entry per distinct root (`cluster_roots`).
-pub fn root_list(v: &[Cx], digits: usize) -> Vec<String> {
+pub(crate) fn root_list(v: &[Cx], digits: usize) -> Vec<String> {
     cluster_roots(v).iter().map(|r| root(r, digits)).collect()
 }
 
@@ -193,13 +193,13 @@ pub fn root_plain(r: &Root) -> String {
 }
 
 /// An optional value, "—" when absent.
-pub fn opt(v: Option<f64>, digits: usize) -> String {
+pub(crate) fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".to_string(), |x| num(x, digits))
 }
 
 /// A small or large value in scientific notation with a true minus sign ("1.3e−5"), or with
 /// three significant digits in between.
-pub fn sci_num(x: f64) -> String {
+pub(crate) fn sci_num(x: f64) -> String {
     if x == 0.0 {
         return "0".to_string();
     }
@@ -224,7 +224,7 @@ pub fn sci(x: f64, digits: usize) -> String {
 }
 
 /// A gain factor with its value in dB, e.g. "0.534 (−5.44 dB)".
-pub fn factor_db(g: f64, digits: usize) -> String {
+pub(crate) fn factor_db(g: f64, digits: usize) -> String {
     let db = 20.0 * g.log10();
     format!(
         "{} ({}{} dB)",

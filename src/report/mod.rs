@@ -81,7 +81,7 @@ pub const RESERVED_FILES: [&str; 3] = ["index.html", "results.json", store::MARK
 
 /// Whether `name` is a plain file name: it stays inside the folder it is joined to (no
 /// separator, not `.` or `..`, no leading dot, no control character) and is not too long.
-pub fn is_plain_file_name(name: &str) -> bool {
+pub(crate) fn is_plain_file_name(name: &str) -> bool {
     !name.is_empty()
         && name.len() <= 255
         && !name.starts_with('.')
@@ -158,7 +158,7 @@ pub fn place<'a>(
 }
 
 /// The templates, compiled into the binary from `templates/`.
-pub fn templates() -> Result<Tera, ReportError> {
+pub(crate) fn templates() -> Result<Tera, ReportError> {
     let mut tera = Tera::default();
     let base = ("base.html", include_str!("../../templates/base.html"));
     tera.add_raw_templates(std::iter::once(base).chain(KIND_TEMPLATES.iter().copied()))

@@ -356,7 +356,7 @@ pub fn context(
 }
 
 /// The specs of a tuning in words ("settle within ±2% by 4.5 s, |β| ≤ 1.05°").
-pub fn spec_words(sp: &TuneSpecs) -> String {
+pub(crate) fn spec_words(sp: &TuneSpecs) -> String {
     let mut specs = Vec::new();
     if let Some(v) = sp.settle_s {
         specs.push(format!("settle within ±{}% by {v} s", sp.band * 100.0));

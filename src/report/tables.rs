@@ -7,7 +7,7 @@ use crate::robust::stats::Quantiles;
 /// One row of the Monte Carlo quantile table of a [`RobustSummary`]: the figure, its label,
 /// its nominal value, its quantiles over the samples, and the decimals a report page shows.
 #[derive(Debug, Clone, Copy)]
-pub struct QuantileRow<'a> {
+pub(crate) struct QuantileRow<'a> {
     /// The figure of the row.
     pub figure: Figure,
     /// Its label, with its unit.
@@ -39,7 +39,7 @@ fn row_of(figure: Figure) -> (&'static str, usize) {
 /// The quantile table of `s`: one row per figure of [`Figure::ALL`], in that order. The
 /// terminal (`bauv robust`) shows every row; a robustness report page shows the rows of the
 /// figures it also draws as CDFs.
-pub fn quantile_rows(s: &RobustSummary) -> impl Iterator<Item = QuantileRow<'_>> {
+pub(crate) fn quantile_rows(s: &RobustSummary) -> impl Iterator<Item = QuantileRow<'_>> {
     Figure::ALL.into_iter().map(move |figure| {
         let (label, digits) = row_of(figure);
         QuantileRow {

@@ -163,7 +163,7 @@ fn small(x: f64) -> String {
 }
 
 /// The lines of the margins table of one loop; `nyquist` = π/T* \[rad/s\].
-pub fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
+pub(crate) fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
     let at = |v: Option<String>, w: Option<f64>| at(v, w, nyquist);
     let mut v = vec![if m.closed_loop_stable {
         "closed loop stable (every root of D + N inside the unit circle)".to_string()

@@ -201,7 +201,7 @@ pub fn point_counts_with_progress(
 }
 
 /// The atlas of the counts of every grid point, in grid order.
-pub fn assemble(req: &AtlasRequest, counts: &[PointCounts]) -> RobustAtlas {
+pub(crate) fn assemble(req: &AtlasRequest, counts: &[PointCounts]) -> RobustAtlas {
     let n = req.samples.max(1) as f64;
     let nd = req.d_cg.len().max(1);
     RobustAtlas {

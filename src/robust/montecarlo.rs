@@ -607,7 +607,7 @@ impl Evaluator {
 
     /// The same evaluator with the sampled-data delay margin computed or not (`false`: every
     /// sample's `delay_margin_s` is `None`, for callers whose specs never read it).
-    pub fn with_delay_margin(self, on: bool) -> Evaluator {
+    pub(crate) fn with_delay_margin(self, on: bool) -> Evaluator {
         Evaluator {
             delay_margin: on,
             ..self
@@ -719,7 +719,7 @@ impl Evaluator {
 
     /// The same request with another nominal design (a gain designed on the nominal model,
     /// as the vehicle would carry it).
-    pub fn with_design(&self, lqr: LqrDesign) -> Evaluator {
+    pub(crate) fn with_design(&self, lqr: LqrDesign) -> Evaluator {
         Evaluator {
             req: self.req.clone(),
             lqr,
@@ -729,7 +729,7 @@ impl Evaluator {
     }
 
     /// The plant of offsets `delta` prepared for many gains (`noise` keys its sensor noise).
-    pub fn scenario_of(&self, delta: &[f64], noise: u64) -> Result<Scenario> {
+    pub(crate) fn scenario_of(&self, delta: &[f64], noise: u64) -> Result<Scenario> {
         let perturbed = self.perturb(delta)?;
         let (plant, model) = self.model(&perturbed)?;
         let transfer = PulseTransfer::new(&model);
@@ -845,7 +845,7 @@ impl Evaluator {
     /// sample's figures have no step, so it is run here (under the nominal gain it diverges).
     /// A run whose bias stops being finite keeps what it recorded before; the record ends
     /// at the first non-finite heading.
-    pub fn record_step(&self, index: u64, record: &mut StepRecord) -> Result<()> {
+    pub(crate) fn record_step(&self, index: u64, record: &mut StepRecord) -> Result<()> {
         let d = &self.req.design;
         let (delta, _) =
             self.req
@@ -871,7 +871,11 @@ impl Evaluator {
     }
 
     /// Sample `index`, with its step recorded.
-    pub fn sample_with(&self, index: u64, record: Option<&mut StepRecord>) -> Result<SampleRecord> {
+    pub(crate) fn sample_with(
+        &self,
+        index: u64,
+        record: Option<&mut StepRecord>,
+    ) -> Result<SampleRecord> {
         let d = &self.req.design;
         let (delta, draws) =
             self.req
@@ -1019,7 +1023,7 @@ impl Evaluator {
     }
 
     /// The summary of `records` (every sample of the run, in index order).
-    pub fn summarize(&self, records: &[SampleRecord]) -> Result<RobustSummary> {
+    pub(crate) fn summarize(&self, records: &[SampleRecord]) -> Result<RobustSummary> {
         let req = &self.req;
         let n = records.len();
         let figs = || records.iter().map(|r| &r.figures);

@@ -88,7 +88,7 @@ pub struct Quantiles {
 
 /// The q-quantile of sorted values by linear interpolation between order statistics
 /// (Hyndman–Fan type 7, the default of R and NumPy).
-pub fn quantile_sorted(sorted: &[f64], q: f64) -> Option<f64> {
+pub(crate) fn quantile_sorted(sorted: &[f64], q: f64) -> Option<f64> {
     if sorted.is_empty() {
         return None;
     }
@@ -114,7 +114,7 @@ impl Quantiles {
 }
 
 /// Ranks 1..n with ties given their average rank.
-pub fn ranks(values: &[f64]) -> Vec<f64> {
+pub(crate) fn ranks(values: &[f64]) -> Vec<f64> {
     let mut order: Vec<usize> = (0..values.len()).collect();
     order.sort_by(|&a, &b| values[a].total_cmp(&values[b]).then(a.cmp(&b)));
     let mut r = vec![0.0; values.len()];
@@ -187,7 +187,7 @@ pub fn ln_gamma(x: f64) -> f64 {
 /// The regularized incomplete beta function I_x(a, b), a, b > 0, x in \[0, 1\]: the
 /// continued fraction of Numerical Recipes §6.4 evaluated by the modified Lentz method, on
 /// the side of x where it converges fast (I_x(a, b) = 1 − I_{1−x}(b, a)).
-pub fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
+pub(crate) fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
     if x <= 0.0 {
         return 0.0;
     }

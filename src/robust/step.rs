@@ -95,7 +95,7 @@ pub fn step_figures(
 /// d_cg). The settling rule's periodic steady state is that of the plant with its constant
 /// current and without the time-varying disturbance (the lag does not move it: the bias is
 /// constant there); the band condition over the run judges the rest.
-pub fn step_figures_on(
+pub(crate) fn step_figures_on(
     hybrid: &HybridPlant,
     model: &DiscreteModel,
     controller: &mut dyn Controller,

@@ -155,7 +155,7 @@ impl SampledLoop {
 }
 
 /// Number of sample intervals for a horizon: the hybrid simulation's rounding up.
-pub fn sample_count(horizon: f64, period: f64) -> usize {
+pub(crate) fn sample_count(horizon: f64, period: f64) -> usize {
     (horizon / period - 1e-9).ceil().max(1.0) as usize
 }
 

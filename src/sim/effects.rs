@@ -294,7 +294,7 @@ impl Disturbance {
     }
 
     /// True when something time-varying acts (waves or noise).
-    pub fn varies(&self) -> bool {
+    pub(crate) fn varies(&self) -> bool {
         !self.waves.is_empty() || !self.noise.is_empty()
     }
 
@@ -380,7 +380,7 @@ impl Disturbance {
     }
 
     /// The number of sinusoids the time-varying part expands to.
-    pub fn component_count(&self) -> usize {
+    pub(crate) fn component_count(&self) -> usize {
         self.waves.len() + self.noise.iter().map(|b| b.components).sum::<usize>()
     }
 
@@ -430,7 +430,11 @@ impl Disturbance {
     /// Fin data whose pair at `d_cg` carries the constant current in its constant terms
     /// (f_c₀ += Y/2, m_c₀ += (N − d_cg·Y)/2), so that the discrete model and the fast step
     /// evaluators of those fins include the current exactly.
-    pub fn fins_with_current(&self, fins: &crate::fin::FinData, d_cg: f64) -> crate::fin::FinData {
+    pub(crate) fn fins_with_current(
+        &self,
+        fins: &crate::fin::FinData,
+        d_cg: f64,
+    ) -> crate::fin::FinData {
         let mut f = fins.clone();
         f.f_c[0] += self.current_y / 2.0;
         f.m_c[0] += (self.current_n - d_cg * self.current_y) / 2.0;
@@ -438,7 +442,7 @@ impl Disturbance {
     }
 
     /// The fin pair's coefficients with the constant current added to their constant terms.
-    pub fn with_current(&self, pair: &PairCoefficients) -> PairCoefficients {
+    pub(crate) fn with_current(&self, pair: &PairCoefficients) -> PairCoefficients {
         let mut p = pair.clone();
         p.force_c[0] += self.current_y;
         p.moment_c[0] += self.current_n;
@@ -453,7 +457,7 @@ fn phase_key(seed: u64) -> u64 {
 
 /// ∫₀^h e^{A(h−s)} B0 P e^{(Ω − decay·I) s} ds, 3 × (2N+1), for the fin coefficients
 /// (`force`, `moment`) of P, by one Van Loan exponential.
-pub fn damped_forcing(
+pub(crate) fn damped_forcing(
     model: &YawModel,
     force: &[f64],
     moment: &[f64],
@@ -480,7 +484,12 @@ pub fn damped_forcing(
 }
 
 /// W = ∫₀^h e^{A(h−s)} B0 e_axis \[1, 0\] e^{Ω_w s} ds for one sinusoid (5 × 5 Van Loan).
-pub fn sinusoid_step(model: &YawModel, axis: Axis, omega: f64, h: f64) -> Result<Matrix3x2<f64>> {
+pub(crate) fn sinusoid_step(
+    model: &YawModel,
+    axis: Axis,
+    omega: f64,
+    h: f64,
+) -> Result<Matrix3x2<f64>> {
     let mut m = SMatrix::<f64, 5, 5>::zeros();
     m.fixed_view_mut::<3, 3>(0, 0).copy_from(&model.A);
     m.fixed_view_mut::<3, 1>(0, 3)
@@ -494,7 +503,7 @@ pub fn sinusoid_step(model: &YawModel, axis: Axis, omega: f64, h: f64) -> Result
 
 /// The exact per-output-step propagation of the plant effects (see the module docs).
 #[derive(Debug, Clone)]
-pub struct EffectStep {
+pub(crate) struct EffectStep {
     /// e^{−h/τ} (0 without a lag).
     pub decay: f64,
     /// G_b φ_j at the output phases of one fin period (empty without a lag).
@@ -545,7 +554,7 @@ impl EffectStep {
     }
 
     /// The oscillator states (sin θ, cos θ) of every sinusoid at time `t`.
-    pub fn oscillators(&self, t: f64, out: &mut Vec<Vector2<f64>>) {
+    pub(crate) fn oscillators(&self, t: f64, out: &mut Vec<Vector2<f64>>) {
         out.clear();
         out.extend(self.sinusoids.iter().map(|(c, _, _)| {
             let (sn, cs) = (c.omega * t + c.phase).sin_cos();
@@ -568,7 +577,7 @@ impl EffectStep {
 
     /// The part of one output step the effects add, from phase `phase` with actual bias
     /// `beta` and command `command`; advances the oscillators and returns the new bias.
-    pub fn advance(
+    pub(crate) fn advance(
         &self,
         phase: usize,
         beta: f64,

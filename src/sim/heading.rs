@@ -134,7 +134,7 @@ impl SteadyState {
     }
 
     /// The steady state of a discrete model with heading rows `rows`.
-    pub fn of_model(
+    pub(crate) fn of_model(
         rows: &HeadingRows,
         model: &DiscreteModel,
         setpoint: f64,

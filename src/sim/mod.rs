@@ -336,7 +336,7 @@ impl HybridPlant {
     /// at t = kT* under the command `command`, calling `visit(j, x, β, (Y_d, N_d))` at the
     /// output points j = 0, …, n_s·points_per_period − 1; leaves `x` and `beta` at
     /// (k+1)T*. `osc` is scratch for the oscillator states.
-    pub fn advance_interval(
+    pub(crate) fn advance_interval(
         &self,
         k: usize,
         x: &mut Vector3<f64>,
@@ -424,7 +424,7 @@ impl HybridPlant {
     }
 
     /// Simulates from `x0` for at least `duration` seconds.
-    pub fn simulate_from(
+    pub(crate) fn simulate_from(
         &self,
         controller: &mut dyn Controller,
         duration: f64,

@@ -156,7 +156,7 @@ impl PointSink for Recorder {
 
 impl Recorder {
     /// The recorded response with its samples.
-    pub fn into_response(self, samples: Samples) -> TimeResponse {
+    pub(crate) fn into_response(self, samples: Samples) -> TimeResponse {
         TimeResponse {
             samples,
             ..self.out
@@ -199,7 +199,7 @@ impl TimeResponse {
 
     /// Replays the response into `sink`. Every point sees all the samples, which a sink
     /// must treat as it treats the samples up to the point's interval.
-    pub fn replay<S: PointSink + ?Sized>(&self, sink: &mut S) {
+    pub(crate) fn replay<S: PointSink + ?Sized>(&self, sink: &mut S) {
         sink.start(&self.layout());
         for i in 0..self.t.len() {
             sink.point(&self.point(i), &self.samples);

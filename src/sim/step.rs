@@ -295,7 +295,7 @@ impl StepMeter {
 /// A point waits until the sample after its interval has arrived (at most one interval of
 /// points is held).
 #[derive(Debug, Clone, Default)]
-pub struct LineDeviation {
+pub(crate) struct LineDeviation {
     period: f64,
     pending: std::collections::VecDeque<(f64, f64)>,
     worst: f64,

@@ -67,7 +67,7 @@ impl FieldError {
     }
 
     /// A library [`crate::Error`] about a field under `prefix`.
-    pub fn from_lib(prefix: &str, e: crate::Error) -> Self {
+    pub(crate) fn from_lib(prefix: &str, e: crate::Error) -> Self {
         let field = e.field();
         let path = if prefix.is_empty() || field.starts_with(prefix) {
             field.to_string()

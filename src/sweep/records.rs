@@ -20,7 +20,7 @@ pub use crate::sizing::MAX_SWEEP_POINTS;
 
 /// Checks a sweep's request as `bauv sweep` checks its options (the grid, the weights, the
 /// step, the work), naming the field.
-pub fn check_run(grid: &Grid, settings: &SweepSettings) -> crate::Result<()> {
+pub(crate) fn check_run(grid: &Grid, settings: &SweepSettings) -> crate::Result<()> {
     grid.validate()?;
     settings.weights.validate()?;
     settings.fins.validate()?;

@@ -378,7 +378,7 @@ pub struct SpecReport {
 
 impl SpecReport {
     /// All imposed specs hold.
-    pub fn all_met(&self) -> bool {
+    pub(crate) fn all_met(&self) -> bool {
         [
             self.settle_s,
             self.max_bias_deg,
@@ -549,7 +549,7 @@ impl TuneOutcome {
 
     /// The account of [`Self::diagnosis`] without the status word, for a page that shows the
     /// status beside it.
-    pub fn explanation(&self) -> String {
+    pub(crate) fn explanation(&self) -> String {
         match self.status {
             TuneStatus::Met => String::new(),
             TuneStatus::NoStabilizingDesign => self

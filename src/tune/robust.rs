@@ -283,7 +283,7 @@ impl RobustTuning {
 
     /// The initial scenario count: as given, or ⌈(2/ε)(ln(1/β) + 4)⌉ (at most
     /// [`MAX_SCENARIOS`]).
-    pub fn scenario_count(&self) -> usize {
+    pub(crate) fn scenario_count(&self) -> usize {
         self.scenarios
             .unwrap_or_else(|| (self.scenario_bound().ceil() as usize).min(MAX_SCENARIOS))
     }

@@ -18,7 +18,7 @@ use crate::vehicle::Vehicle;
 
 /// Checks a stored robust tuning read back from a file (`bauv redraw`): the front's size and
 /// values, both designs' specs of one length.
-pub fn check_robust_outcome(p: &str, r: &tune::RobustTuneOutcome) -> Result<(), FieldError> {
+pub(crate) fn check_robust_outcome(p: &str, r: &tune::RobustTuneOutcome) -> Result<(), FieldError> {
     too_many(&format!("{p}.front"), r.front.len())?;
     for (j, f) in r.front.iter().enumerate() {
         for (name, v) in [
@@ -42,7 +42,7 @@ pub fn check_robust_outcome(p: &str, r: &tune::RobustTuneOutcome) -> Result<(), 
 
 /// Checks a stored trace read back from a file: each curve drawable, one sampled heading per
 /// sample time.
-pub fn check_trace(p: &str, t: &Trace) -> Result<(), FieldError> {
+pub(crate) fn check_trace(p: &str, t: &Trace) -> Result<(), FieldError> {
     use crate::study::fields::curve;
     for (name, c) in [
         ("heading_deg", &t.heading_deg),
@@ -437,15 +437,15 @@ impl CaseResult {
 }
 
 /// Sideslip above which the linear small-motion model is in doubt \[deg\].
-pub const SIDESLIP_LIMIT_DEG: f64 = 10.0;
+pub(crate) const SIDESLIP_LIMIT_DEG: f64 = 10.0;
 /// Largest bias of the CFD data the fin model is fitted to \[deg\].
-pub const CFD_BIAS_LIMIT_DEG: f64 = 20.0;
+pub(crate) const CFD_BIAS_LIMIT_DEG: f64 = 20.0;
 /// Fraction of [`CFD_BIAS_LIMIT_DEG`] from which a bias is near the edge of the data.
-pub const CFD_NEAR: f64 = 0.75;
+pub(crate) const CFD_NEAR: f64 = 0.75;
 /// Offset of the intersample mean from the set point worth saying \[deg\].
-pub const MEAN_OFFSET_DEG: f64 = 0.05;
+pub(crate) const MEAN_OFFSET_DEG: f64 = 0.05;
 /// Distance from the stabilizability line worth saying \[m\].
-pub const STABILIZABILITY_NEAR_M: f64 = 0.05;
+pub(crate) const STABILIZABILITY_NEAR_M: f64 = 0.05;
 
 /// Something a reader of a case must know, with its numbers (the report words it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -263,7 +263,7 @@ pub(super) fn too_many(path: &str, n: usize) -> Result<(), FieldError> {
 
 impl PaperStudy {
     /// The set-point step of an optimal case of this study.
-    pub fn case_step(&self, case: &CaseSpec) -> StepSpec {
+    pub(crate) fn case_step(&self, case: &CaseSpec) -> StepSpec {
         StepSpec {
             setpoint_deg: self.setpoint_deg,
             horizon: case.duration,
@@ -452,7 +452,7 @@ impl PaperStudy {
 
 /// The file stems of a case's figures in the paper report: the response, the pole–zero map,
 /// the Bode and the Nyquist plot.
-pub fn case_stems(name: &str) -> [String; 4] {
+pub(crate) fn case_stems(name: &str) -> [String; 4] {
     [
         name.to_string(),
         format!("{name}-pz"),
@@ -463,7 +463,7 @@ pub fn case_stems(name: &str) -> [String; 4] {
 
 /// The file stems of a case's output-feedback figures: the noisy steps and the recovery
 /// curves.
-pub fn feedback_stems(name: &str) -> [String; 2] {
+pub(crate) fn feedback_stems(name: &str) -> [String; 2] {
     [
         format!("feedback-{name}-step"),
         format!("feedback-{name}-recovery"),
@@ -471,18 +471,18 @@ pub fn feedback_stems(name: &str) -> [String; 2] {
 }
 
 /// The file stem of a tuning's figure in the paper report.
-pub fn tune_stem(name: &str) -> String {
+pub(crate) fn tune_stem(name: &str) -> String {
     format!("tune-{name}")
 }
 
 /// The file stems of a tuning's robust figures: the step with the robust weights and the
 /// Pareto front.
-pub fn robust_tune_stems(name: &str) -> [String; 2] {
+pub(crate) fn robust_tune_stems(name: &str) -> [String; 2] {
     [format!("tune-{name}-robust"), format!("tune-{name}-front")]
 }
 
 /// The file stem of the fin forcing figure.
-pub const FIN_FORCING_STEM: &str = "fin-forcing";
+pub(crate) const FIN_FORCING_STEM: &str = "fin-forcing";
 
 /// Checks that the figures named after cases and tunings never share a file (a case `x`
 /// and a case `x-pz` would both write `x-pz.svg`), nor take `results.json`. `at` prefixes

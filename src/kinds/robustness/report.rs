@@ -19,7 +19,7 @@ use crate::robust::montecarlo::Figure as SpecFigure;
 use crate::robust::uncertainty::Param;
 
 /// A table row of formatted values.
-pub type Row = Vec<String>;
+pub(crate) type Row = Vec<String>;
 
 /// Everything the robustness template shows.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -16,7 +16,7 @@ use crate::report::format::{num, opt, sci, short};
 use crate::report::{FigureFile, ReportError, draw, write_page};
 
 /// A table row of formatted values.
-pub type Row = Vec<String>;
+pub(crate) type Row = Vec<String>;
 
 /// Everything the atlas template shows.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -362,7 +362,7 @@ fn find<'a>(cases: &'a [Evidence<'a>], k: CaseKey) -> Option<&'a Evidence<'a>> {
 }
 
 /// The window \[from, to\] in seconds for a response of `t_end` seconds.
-pub fn window_span(w: Window, t_end: f64, period: f64, omega_r: f64) -> Option<[f64; 2]> {
+pub(crate) fn window_span(w: Window, t_end: f64, period: f64, omega_r: f64) -> Option<[f64; 2]> {
     let span = match w {
         Window::Design => return None,
         Window::Run => [0.0, t_end],

@@ -9,7 +9,7 @@ use crate::report::format::{num, sci_num, short};
 
 /// Agreement with a printed zero: within this distance the zeros "agree to four decimals"
 /// (the rule of the zeros table).
-pub const ZERO_AGREEMENT: f64 = 5e-4;
+pub(crate) const ZERO_AGREEMENT: f64 = 5e-4;
 
 /// The zeros the paper prints at 8 Hz, n_s = 4, by d_cg: they are not reproduced by the
 /// paper's published Fourier vectors (MODEL.md).

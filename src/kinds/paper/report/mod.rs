@@ -29,7 +29,7 @@ use crate::sim::step::StepFigures;
 use crate::tune::TuneStatus;
 
 /// A table row of formatted values.
-pub type Row = Vec<String>;
+pub(crate) type Row = Vec<String>;
 
 /// A parameter of the model section.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -246,7 +246,7 @@ pub struct MarginFigures {
 }
 
 /// Where the fins are, in words (d_cg positive forward).
-pub fn position_words(d_cg: f64) -> &'static str {
+pub(crate) fn position_words(d_cg: f64) -> &'static str {
     if d_cg > 0.0 {
         "fins forward of the cg"
     } else if d_cg < 0.0 {

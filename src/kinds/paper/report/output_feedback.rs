@@ -56,7 +56,7 @@ pub struct FeedbackCaseContext {
 }
 
 /// The name of a loop in tables, legends and sentences.
-pub fn loop_name(m: Measurement) -> &'static str {
+pub(crate) fn loop_name(m: Measurement) -> &'static str {
     match m {
         Measurement::Full => "full state",
         Measurement::Psi => "heading only (psi)",
