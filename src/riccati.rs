@@ -45,7 +45,10 @@
 //!    computed K's closed-loop polynomial is affine in K, so its coefficient residual mapped
 //!    through the Ackermann rows, with inclusion radii of the roots (Rouché, else Smith) and
 //!    running bounds of every rounding (of the polynomial's coefficients too), bounds K's
-//!    error (`spectral_factor_gain`, in `riccati/spectral.rs`). This route needs no
+//!    error (`spectral_factor_gain`, in `riccati/spectral.rs`). Next to w = 2, where q's
+//!    coefficients cancel, the root near 1 is polished, and its radius bounded, through the
+//!    return difference evaluated at z from φ and n themselves (which nearly vanish there,
+//!    so their errors enter only times small factors). This route needs no
 //!    reachability margin: it runs wherever no Newton–Hewer gain was certified, also after
 //!    Newton–Hewer failed to converge and before a nearly unreachable mode is named. It too
 //!    is returned only at a bound of at most [`GAIN_ERROR_TOL`]; above it the refusal is

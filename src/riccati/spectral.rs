@@ -61,6 +61,110 @@ fn eval_cd(p: &[Dd], w: Cd) -> (Cd, Cd) {
     (v, dv)
 }
 
+/// The stable root z of z² − w z + 1 = 0, z = 2/(w + s), s² = (w − 2)(w + 2), |w + s|
+/// largest; with a bound on |z + 1/z − w| (the computed value of it, plus its rounding): the
+/// computed z is the exact root for that nearby w.
+fn stable_z(w: Cd) -> Option<(Cd, f64)> {
+    let two = Cd::re(Dd::new(2.0));
+    let t = w.sub(two).mul(w.add(two));
+    let mut s = Cd::from_c(t.to_c().sqrt());
+    for _ in 0..3 {
+        if s.norm() == 0.0 {
+            return None;
+        }
+        s = s.add(t.div(s)).mul(Cd::re(Dd::new(0.5)));
+    }
+    let (p1, p2) = (w.add(s), w.sub(s));
+    let den = if p1.norm() >= p2.norm() { p1 } else { p2 };
+    let z = two.div(den);
+    let zn = z.norm();
+    let back =
+        z.add(Cd::re(Dd::new(1.0)).div(z)).sub(w).norm() + 8.0 * G * (zn + 1.0 / zn + w.norm());
+    Some((z, back))
+}
+
+/// The return-difference function at a point z, from φ and n evaluated there rather than
+/// from the coefficients in w: with φ*(z) = z^N φ(1/z) and n*(z) = z^{N−1} n(1/z),
+///
+/// ```text
+/// z^N L(z) = R φ(z) φ*(z) + z n*(z)ᵀ Q n(z)
+/// ```
+///
+/// (Q symmetrized, as in the coefficients of q). Returns the computed L(z) and an upper bound
+/// on |L(z)| for the exact a_k and n_k (errors at most ea, en), a running error bound: each
+/// polynomial's error is Σ (e_k + 4(d + 1)g|p_k|)|z|^{deg}, d its degree, as for q; each
+/// complex product of computed factors x̂, ŷ (errors ex, ey) adds |x̂|ey + ex|ŷ| + ex ey and
+/// rounds by at most 4g|x̂||ŷ| (two products here: 8g), each complex sum by 2g(|x̂| + |ŷ|).
+/// Next to z = 1, where φ(z), φ*(z) and n(z) all nearly vanish, every term of this bound is a
+/// product with one of them, so it is far below the error of q's coefficients (whose terms,
+/// of size one, cancel there).
+#[allow(clippy::too_many_arguments)]
+fn return_difference_at<const N: usize>(
+    z: Cd,
+    a: &[Dd],
+    ea: &[f64],
+    nv: &[Vec<Dd>],
+    en: &[Vec<f64>],
+    Q: &SMatrix<f64, N, N>,
+    R: f64,
+) -> (Cd, f64) {
+    let g = G;
+    let zn = z.norm();
+    let horner = |coef: &[f64], x: f64| coef.iter().rev().fold(0.0, |s, &c| s * x + c);
+    // A polynomial (ascending) at z, with its error bound.
+    let at = |p: &[Dd], e: &[f64]| -> (Cd, f64) {
+        let bound: Vec<f64> = p
+            .iter()
+            .zip(e)
+            .map(|(x, e)| e + 4.0 * p.len() as f64 * g * x.abs())
+            .collect();
+        (eval_cd(p, z).0, horner(&bound, zn))
+    };
+    let rev = |v: &[Dd]| v.iter().rev().copied().collect::<Vec<_>>();
+    let revf = |v: &[f64]| v.iter().rev().copied().collect::<Vec<_>>();
+    // φ(z) = Σ a_k z^{N−k}, φ*(z) = Σ a_k z^k.
+    let (f, ef) = at(&rev(a), &revf(ea));
+    let (fs, efs) = at(a, ea);
+    // n_j(z) = Σ_k n_{k,j} z^{N−1−k}, n*_j(z) = Σ_k n_{k,j} z^k.
+    let mut nz = Vec::with_capacity(N);
+    let mut ns = Vec::with_capacity(N);
+    for j in 0..N {
+        let col: Vec<Dd> = nv.iter().map(|x| x[j]).collect();
+        let ecol: Vec<f64> = en.iter().map(|x| x[j]).collect();
+        nz.push(at(&rev(&col), &revf(&ecol)));
+        ns.push(at(&col, &ecol));
+    }
+    let prod =
+        |x: (Cd, f64), y: (Cd, f64)| -> f64 { x.0.norm() * y.1 + x.1 * y.0.norm() + x.1 * y.1 };
+    let t1 = Cd::re(Dd::new(R)).mul(f).mul(fs);
+    let e1 = R.abs() * prod((f, ef), (fs, efs)) + 8.0 * g * t1.norm();
+    let (mut sq, mut esq) = (Cd::default(), 0.0);
+    for i in 0..N {
+        for j in 0..N {
+            if Q[(i, j)] == 0.0 && Q[(j, i)] == 0.0 {
+                continue;
+            }
+            // ½(Q_ij + Q_ji) is exact in double-double.
+            let qs = Dd::new(Q[(i, j)]).add(Dd::new(Q[(j, i)])).mul(Dd::new(0.5));
+            let t = Cd::re(qs).mul(ns[i].0).mul(nz[j].0);
+            esq += qs.abs() * prod(ns[i], nz[j])
+                + 8.0 * g * t.norm()
+                + 2.0 * g * (sq.norm() + t.norm());
+            sq = sq.add(t);
+        }
+    }
+    let t2 = z.mul(sq);
+    let e2 = zn * esq + 4.0 * g * zn * sq.norm();
+    let pz = t1.add(t2);
+    let ep = e1 + e2 + 2.0 * g * (t1.norm() + t2.norm());
+    let mut zN = Cd::re(Dd::new(1.0));
+    for _ in 0..N {
+        zN = zN.mul(z);
+    }
+    let bound = (pz.norm() + ep) / zn.powi(N as i32) * (1.0 + 1e-12);
+    (pz.div(zN), bound)
+}
+
 /// The optimal gain of a single-input problem without forming P: by the return-difference
 /// identity
 ///
@@ -85,6 +189,17 @@ fn eval_cd(p: &[Dd], w: Cd) -> (Cd, Cd) {
 /// double-double operations' rounding (`G`): of Faddeev–LeVerrier's a_k, n_k and M_k, of
 /// the Laurent coefficients and q (so the radii hold for the exact q, not only the computed
 /// one), of Horner's evaluation, of z from w and of φ_c from z.
+///
+/// Next to w = 2 (z = 1) q's coefficients, of size one, cancel in q(w): their error bound,
+/// some hundred G relative, is what limits the root there, and through |dz/dw| ≈ 1/(2|1 − z|)
+/// it grows as the pole approaches 1. There q is also evaluated as L(z) at the computed stable
+/// z of w (`return_difference_at`): from φ, φ* and n, n* evaluated at z, each of which nearly
+/// vanishes next to z = 1, so every term of its running bound is a product with a small
+/// factor. That evaluation gives the root its last Newton steps in w, wherever its bound is
+/// the smaller of the two, and the radii: |q(w_i)| is bounded by the smaller of the
+/// coefficients' bound and |L(z_i)| + β(|q'(w_i)| + its error) + ½β² max|q''|, Taylor's
+/// bound from ŵ = z_i + 1/z_i, where q(ŵ) = L(z_i), to w_i, |ŵ − w_i| ≤ β (the computed
+/// |z_i + 1/z_i − w_i| plus its rounding).
 /// `None` if M ≠ 1, a solve breaks down, a root is not well separated or lies on the circle.
 #[allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)] // NaN must fail the tests; i indexes several arrays
 pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
@@ -251,6 +366,33 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
             *wi = wi.sub(v.div(dv));
         }
     }
+    // Where evaluating q through φ and n at z bounds its error more tightly than through q's
+    // coefficients (next to w = 2), a few more Newton steps with that evaluation.
+    let scale: Vec<f64> = q
+        .iter()
+        .zip(&eq)
+        .map(|(x, e)| 4.0 * (N as f64 + 1.0) * g * x.abs() + e)
+        .collect();
+    let horner = |coef: &[f64], x: f64| coef.iter().rev().fold(0.0, |s, &c| s * x + c);
+    let ra0 = R[(0, 0)];
+    let at_z = |w: Cd| {
+        stable_z(w).map(|(z, back)| (z, back, return_difference_at(z, &a, &ea, &nv, &en, Q, ra0)))
+    };
+    for wi in w.iter_mut() {
+        for _ in 0..4 {
+            let Some((_, _, (lv, lb))) = at_z(*wi) else {
+                break;
+            };
+            if !(lb - lv.norm() < horner(&scale, wi.norm())) {
+                break;
+            }
+            let (_, dv) = eval_cd(&q, *wi);
+            if dv.norm() == 0.0 {
+                return None;
+            }
+            *wi = wi.sub(lv.div(dv));
+        }
+    }
     // Inclusion radii for the roots of the exact q. |q(w_i)| is at most the computed value,
     // plus Horner's rounding in complex double-double (each step's complex product and sum
     // round by at most 4g times |v w| + |q_k|, so the whole by 4(N + 1)g Σ|q_k||w|^k), plus
@@ -260,16 +402,11 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
     // |q(w_i)| + ½ρ_i² max|q''| ≤ (1/1.01 + 0.009) ρ_i |q'(w_i)| < ρ_i |q'(w_i)|, the size
     // of the linear term); where that fails at any root, Smith's radii
     // N|q(w_i)|/(|lead| Π|w_i − w_j|), the leading coefficient at its smallest.
-    let scale: Vec<f64> = q
-        .iter()
-        .zip(&eq)
-        .map(|(x, e)| 4.0 * (N as f64 + 1.0) * g * x.abs() + e)
-        .collect();
     let lead_min = lead.abs() - eq[N];
     if !(lead_min > 0.0) {
         return None;
     }
-    let horner = |coef: &[f64], x: f64| coef.iter().rev().fold(0.0, |s, &c| s * x + c);
+    let mut zs = Vec::with_capacity(N);
     let mut radius = vec![0.0; N];
     let mut smith = vec![0.0; N];
     let mut rouche = true;
@@ -279,10 +416,17 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
         let noise = horner(&scale, wn);
         let d1: Vec<f64> = (1..=N).map(|k| k as f64 * 2.0 * scale[k]).collect();
         let slope = dv.norm() - horner(&d1, wn);
-        let rho = 1.01 * (v.norm() + noise) / slope;
         let d2: Vec<f64> = (2..=N)
             .map(|k| (k * (k - 1)) as f64 * (q[k].abs() + eq[k]) * (1.0 + 1e-12))
             .collect();
+        // |q(w_i)| for the exact q: from the coefficients, or from L at the computed z_i,
+        // which is q at ŵ = z_i + 1/z_i, |ŵ − w_i| ≤ back, by Taylor's bound from there.
+        let (zi, back, (_, lb)) = at_z(w[i])?;
+        let via_z =
+            lb + back * (dv.norm() + horner(&d1, wn)) + 0.5 * back * back * horner(&d2, wn + back);
+        let qw = (v.norm() + noise).min(via_z);
+        zs.push((zi, back));
+        let rho = 1.01 * qw / slope;
         rouche &=
             slope > 0.0 && rho.is_finite() && 0.5 * rho * horner(&d2, wn + rho) <= 0.009 * slope;
         radius[i] = rho;
@@ -292,7 +436,7 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
                 den *= w[i].sub(w[j]).norm();
             }
         }
-        smith[i] = (N as f64) * (v.norm() + noise) / den;
+        smith[i] = (N as f64) * qw / den;
         if !smith[i].is_finite() {
             return None;
         }
@@ -307,29 +451,16 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
             }
         }
     }
-    // The stable z of z² − w z + 1 = 0: z = 2/(w + s), s² = (w − 2)(w + 2), |w + s| largest.
-    let two = Cd::re(d(2.0));
+    // The stable z of z² − w z + 1 = 0 (`stable_z`).
     let mut z: Vec<Cd> = Vec::with_capacity(N);
     let mut zerr = Vec::with_capacity(N);
     for i in 0..N {
-        let t = w[i].sub(two).mul(w[i].add(two));
-        let mut s = Cd::from_c(t.to_c().sqrt());
-        for _ in 0..3 {
-            if s.norm() == 0.0 {
-                return None;
-            }
-            s = s.add(t.div(s)).mul(Cd::re(d(0.5)));
-        }
-        let (p1, p2) = (w[i].add(s), w[i].sub(s));
-        let den = if p1.norm() >= p2.norm() { p1 } else { p2 };
-        let zi = two.div(den);
+        let (zi, back) = zs[i];
         let zc = zi.to_c();
         let gap = (Complex::new(1.0, 0.0) - zc * zc).norm();
         // The computed z_i is the exact root for w_i + δ, δ = z_i + 1/z_i − w_i (evaluated,
         // with its rounding): its distance to the exact q's root is |dz/dw| = |z|²/|1 − z²|
         // times radius + |δ|, to first order (doubled for the rest, at the separation below).
-        let back = zi.add(Cd::re(d(1.0)).div(zi)).sub(w[i]).norm()
-            + 8.0 * g * (zc.norm() + 1.0 / zc.norm() + w[i].norm());
         // Along the segment to w_i + dw the derivative −z/s (s = 1/z − z, |s| = gap/|z|)
         // changes little: |s²| by at most η = (2|w| + dw) dw/|s|² relative, |z| by about
         // μ = dw/|s|. With both at most 1e-2, |dz/dw| stays within 1.03 of its value here.

@@ -235,8 +235,9 @@ fn a_gain_next_to_the_stabilizability_line_matches_a_60_digit_solution() {
 /// point is accepted to near double precision. On the z > 1 side P grows like (1 − ρ)⁻³ and
 /// the gain cancels in BᵀPA: within about 1e-5 of d₁ the double-double Newton–Hewer gain is
 /// itself wrong beyond 1e-6, and the gain from the return-difference polynomial's stable roots
-/// takes over where its bound certifies it; the rest (2 points, at f = 6 Hz, 1e-9 and 3e-9
-/// from d₁, where that bound is 5.8e-5 and 7.2e-6) are refused, naming the bound.
+/// takes over. Its bound certifies every point, the closest ones too (f = 6 Hz, n_s = 2, 3e-9
+/// and 1e-9 from d₁: about 6e-10 and 5e-9, the errors about 2e-13 and 7e-13); a refusal, if
+/// any, must name the bound that failed.
 #[test]
 fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
     use bauv::analysis::DesignSpec;
@@ -321,7 +322,7 @@ fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
         }
     }
     assert!(
-        accepted >= 126 && refused <= 2,
+        accepted >= 128 && refused == 0,
         "{accepted} accepted, {refused} refused"
     );
 }
