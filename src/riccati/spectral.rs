@@ -98,7 +98,6 @@ fn stable_z(w: Cd) -> Option<(Cd, f64)> {
 /// Next to z = 1, where φ(z), φ*(z) and n(z) all nearly vanish, every term of this bound is a
 /// product with one of them, so it is far below the error of q's coefficients (whose terms,
 /// of size one, cancel there).
-#[allow(clippy::too_many_arguments)]
 fn return_difference_at<const N: usize>(
     z: Cd,
     a: &[Dd],

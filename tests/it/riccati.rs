@@ -297,6 +297,12 @@ fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
                 if off > 0.0 {
                     assert!(err < 1e-13, "z < 1 side, {spec:?}: error {err:e}");
                 }
+                // The summary's bound includes κ_K ε; the solver's own a posteriori bound stays
+                // small up to 1e-9 from d₁ (evaluating the return difference at z).
+                if off > -3.1e-9 && off < 0.0 {
+                    let own = point.lqr.as_ref().unwrap().gain_error.unwrap();
+                    assert!(own <= 2e-8, "{spec:?}: bound {own:e}");
+                }
                 let rho: f64 = p["rho"].as_str().unwrap().parse().unwrap();
                 // The slowest pole moves with K, by up to about 2e5 times K's error here.
                 let got = s.lqr.spectral_radius.unwrap();
