@@ -229,3 +229,65 @@ impl Axis {
         }
     }
 }
+
+/// Refuses a list of more than [`crate::sizing::MAX_ENTRIES`] entries at `path`.
+pub fn too_many(path: &str, n: usize) -> Result<(), FieldError> {
+    use crate::sizing::MAX_ENTRIES;
+    if n > MAX_ENTRIES {
+        Err(FieldError::bad(
+            path,
+            format!("a list of {n}"),
+            &format!("at most {MAX_ENTRIES} entries"),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+/// Checks a stored robust tuning read back from a file (`bauv redraw`): the front's size and
+/// values, both designs' specs of one length.
+pub fn check_robust_outcome(p: &str, r: &crate::tune::RobustTuneOutcome) -> Result<(), FieldError> {
+    too_many(&format!("{p}.front"), r.front.len())?;
+    for (j, f) in r.front.iter().enumerate() {
+        for (name, v) in [
+            ("nominal_violation", f.nominal_violation),
+            ("holds", f.holds),
+            ("stable", f.stable),
+        ] {
+            finite(&format!("{p}.front[{j}].{name}"), v)?;
+        }
+    }
+    let v = &r.validation;
+    if v.robust.specs.len() != v.nominal.specs.len() {
+        return Err(FieldError::bad(
+            &format!("{p}.validation.robust.specs"),
+            format!("{} specs", v.robust.specs.len()),
+            &format!("the nominal design has {}", v.nominal.specs.len()),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a stored trace read back from a file: each curve drawable, one sampled heading per
+/// sample time.
+pub fn check_trace(p: &str, t: &crate::trace::Trace) -> Result<(), FieldError> {
+    for (name, c) in [
+        ("heading_deg", &t.heading_deg),
+        ("bias_deg", &t.bias_deg),
+        ("force", &t.force),
+        ("moment", &t.moment),
+        ("sway", &t.sway),
+        ("yaw_rate_degps", &t.yaw_rate_degps),
+    ] {
+        curve(&format!("{p}.{name}"), c)?;
+    }
+    length(
+        &format!("{p}.sample_heading_deg"),
+        t.sample_heading_deg.len(),
+        t.sample_t.len(),
+    )?;
+    if let Some(z) = &t.zoom {
+        curve(&format!("{p}.zoom.heading_deg"), &z.heading_deg)?;
+    }
+    Ok(())
+}

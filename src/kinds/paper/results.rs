@@ -11,59 +11,10 @@ use crate::analysis::{Cx, DesignSummary};
 use crate::control::lqr::LqrWeights;
 use crate::margins::{self, FrequencyResponse, Margins};
 use crate::sim::step::StepFigures;
-use crate::study::fields::{FieldError, check_name, finite};
+use crate::study::fields::{FieldError, check_name, check_robust_outcome, check_trace, too_many};
 use crate::trace::Trace;
 use crate::tune::{self, TuneOutcome};
 use crate::vehicle::Vehicle;
-
-/// Checks a stored robust tuning read back from a file (`bauv redraw`): the front's size and
-/// values, both designs' specs of one length.
-pub(crate) fn check_robust_outcome(p: &str, r: &tune::RobustTuneOutcome) -> Result<(), FieldError> {
-    too_many(&format!("{p}.front"), r.front.len())?;
-    for (j, f) in r.front.iter().enumerate() {
-        for (name, v) in [
-            ("nominal_violation", f.nominal_violation),
-            ("holds", f.holds),
-            ("stable", f.stable),
-        ] {
-            finite(&format!("{p}.front[{j}].{name}"), v)?;
-        }
-    }
-    let v = &r.validation;
-    if v.robust.specs.len() != v.nominal.specs.len() {
-        return Err(FieldError::bad(
-            &format!("{p}.validation.robust.specs"),
-            format!("{} specs", v.robust.specs.len()),
-            &format!("the nominal design has {}", v.nominal.specs.len()),
-        ));
-    }
-    Ok(())
-}
-
-/// Checks a stored trace read back from a file: each curve drawable, one sampled heading per
-/// sample time.
-pub(crate) fn check_trace(p: &str, t: &Trace) -> Result<(), FieldError> {
-    use crate::study::fields::curve;
-    for (name, c) in [
-        ("heading_deg", &t.heading_deg),
-        ("bias_deg", &t.bias_deg),
-        ("force", &t.force),
-        ("moment", &t.moment),
-        ("sway", &t.sway),
-        ("yaw_rate_degps", &t.yaw_rate_degps),
-    ] {
-        curve(&format!("{p}.{name}"), c)?;
-    }
-    crate::study::fields::length(
-        &format!("{p}.sample_heading_deg"),
-        t.sample_heading_deg.len(),
-        t.sample_t.len(),
-    )?;
-    if let Some(z) = &t.zoom {
-        curve(&format!("{p}.zoom.heading_deg"), &z.heading_deg)?;
-    }
-    Ok(())
-}
 
 impl PaperResults {
     /// Checks results read from a file anyone may have edited (`bauv redraw`): every name

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::lqr::LqrWeights;
 use crate::control::reference::CommandGenerator;
 use crate::sim::step::StepSpec;
-use crate::study::fields::{FieldError, at_least_one, check_name, finite, positive};
+use crate::study::fields::{FieldError, at_least_one, check_name, finite, positive, too_many};
 use crate::tune::{self};
 
 crate::discretize::has_operating_point!(TuneSpec, CaseSpec);
@@ -247,18 +247,6 @@ fn default_sections() -> Vec<Section> {
         Section::Tuning,
         Section::Margins,
     ]
-}
-
-pub(super) fn too_many(path: &str, n: usize) -> Result<(), FieldError> {
-    if n > MAX_ENTRIES {
-        Err(FieldError::bad(
-            path,
-            format!("a list of {n}"),
-            &format!("at most {MAX_ENTRIES} entries"),
-        ))
-    } else {
-        Ok(())
-    }
 }
 
 impl PaperStudy {

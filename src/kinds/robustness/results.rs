@@ -199,13 +199,16 @@ impl RobustnessResults {
                 &t.spec.name,
                 self.tuning[..i].iter().map(|q| q.spec.name.as_str()),
             )?;
-            crate::kinds::paper::check_robust_outcome(&format!("tuning[{i}].outcome"), &t.outcome)?;
+            crate::study::fields::check_robust_outcome(
+                &format!("tuning[{i}].outcome"),
+                &t.outcome,
+            )?;
             for (name, tr) in [
                 ("robust_trace", &t.robust_trace),
                 ("nominal_trace", &t.nominal_trace),
             ] {
                 if let Some(tr) = tr {
-                    crate::kinds::paper::check_trace(&format!("tuning[{i}].{name}"), tr)?;
+                    crate::study::fields::check_trace(&format!("tuning[{i}].{name}"), tr)?;
                 }
             }
         }
