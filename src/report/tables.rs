@@ -51,3 +51,47 @@ pub(crate) fn quantile_rows(s: &RobustSummary) -> impl Iterator<Item = QuantileR
         }
     })
 }
+
+/// The margins table of one loop ([`crate::margins::Margins`]): its figures in order, each
+/// a column of the paper report's margins table and a line of `bauv analyze` (after the
+/// line on closed-loop stability, which is the last column on the page). The delay-margin
+/// column holds the sampled-data delay margin and PM/ω_c, which the terminal shows on two
+/// lines ("delay margin" and "delay margin PM/ω_c").
+pub const MARGIN_COLUMNS: [&str; 8] = [
+    "phase margin",
+    "gain margin, lower",
+    "gain margin, upper",
+    "delay margin",
+    "disk margin α",
+    "|S| peak",
+    "|T| peak",
+    "closed loop",
+];
+
+/// The index of each column of [`MARGIN_COLUMNS`].
+#[derive(Debug, Clone, Copy)]
+pub enum MarginColumn {
+    /// Phase margin and its gain crossover.
+    Phase,
+    /// Lower gain margin and its phase crossover.
+    GainLower,
+    /// Upper gain margin and its phase crossover.
+    GainUpper,
+    /// Sampled-data delay margin, then PM/ω_c.
+    Delay,
+    /// Disk margin α, its frequency, gain range and phase.
+    Disk,
+    /// Peak of |S|.
+    SensitivityPeak,
+    /// Peak of |T|.
+    ComplementaryPeak,
+    /// Closed-loop stability at gain 1.
+    ClosedLoop,
+}
+
+impl MarginColumn {
+    /// The column's label.
+    pub fn label(self) -> &'static str {
+        MARGIN_COLUMNS[self as usize]
+    }
+}

@@ -1,6 +1,7 @@
 //! Terminal tables and CSV for the command line: plain text from results, formatting only.
 
 use super::format::{cluster_roots, root_plain};
+use super::tables::MarginColumn;
 use crate::analysis::Cx;
 use crate::analysis::DesignSummary;
 use crate::margins::Margins;
@@ -166,30 +167,40 @@ fn small(x: f64) -> String {
 pub(crate) fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
     let at = |v: Option<String>, w: Option<f64>| at(v, w, nyquist);
     let mut v = vec![if m.closed_loop_stable {
-        "closed loop stable (every root of D + N inside the unit circle)".to_string()
+        format!(
+            "{} stable (every root of D + N inside the unit circle)",
+            MarginColumn::ClosedLoop.label()
+        )
     } else {
-        "closed loop unstable at gain 1: the margins below do not apply".to_string()
+        format!(
+            "{} unstable at gain 1: the margins below do not apply",
+            MarginColumn::ClosedLoop.label()
+        )
     }];
     if let Some(why) = m.unavailable {
         v.push(format!("{why}"));
         return v;
     }
+    let label = |c: MarginColumn| format!("{:<21}", c.label());
     v.push(format!(
-        "phase margin         {}",
+        "{}{}",
+        label(MarginColumn::Phase),
         at(
             m.phase_margin_deg.map(|p| format!("{p:.2}°")),
             m.gain_crossover_rad_s
         )
     ));
     v.push(format!(
-        "gain margin, lower   {}",
+        "{}{}",
+        label(MarginColumn::GainLower),
         at(
             m.gain_margin_lower.map(factor_db),
             m.phase_crossover_lower_rad_s
         )
     ));
     v.push(format!(
-        "gain margin, upper   {}",
+        "{}{}",
+        label(MarginColumn::GainUpper),
         at(
             m.gain_margin_upper.map(factor_db),
             m.phase_crossover_upper_rad_s
@@ -199,19 +210,22 @@ pub(crate) fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
         let t = std::f64::consts::PI / nyquist;
         v.push(match m.delay_margin_s {
             Some(d) => format!(
-                "delay margin         {} s = {} samples (the bias applied that late inside the fin \
+                "{}{} s = {} samples (the bias applied that late inside the fin \
                  stroke destabilizes the sampled loop)",
+                label(MarginColumn::Delay),
                 small(d),
                 small(d / t)
             ),
             None => format!(
-                "delay margin         none up to {searched:.4} s (no actuator delay searched \
-                 destabilizes the sampled loop)"
+                "{}none up to {searched:.4} s (no actuator delay searched \
+                 destabilizes the sampled loop)",
+                label(MarginColumn::Delay)
             ),
         });
     }
     v.push(format!(
-        "delay margin PM/ω_c  {}",
+        "{:<21}{}",
+        format!("{} PM/ω_c", MarginColumn::Delay.label()),
         match (m.pm_over_crossover_s, m.pm_over_crossover_samples) {
             (Some(s), Some(k)) => at(
                 Some(format!("{s:.4} s = {k:.4} samples")),
@@ -221,9 +235,10 @@ pub(crate) fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
         }
     ));
     v.push(format!(
-        "disk margin          {}: gain {:.4} to {}, phase ±{:.2}°",
+        "{}{}: gain {:.4} to {}, phase ±{:.2}°",
+        label(MarginColumn::Disk),
         at(
-            Some(format!("α = {:.4}", m.disk_margin)),
+            Some(format!("{:.4}", m.disk_margin)),
             Some(m.disk_margin_rad_s)
         ),
         m.disk_gain_range.0,
@@ -233,14 +248,16 @@ pub(crate) fn margin_lines(m: &Margins, nyquist: f64) -> Vec<String> {
         m.disk_phase_margin_deg
     ));
     v.push(format!(
-        "|S| peak             {}",
+        "{}{}",
+        label(MarginColumn::SensitivityPeak),
         at(
             Some(factor_db(m.sensitivity_peak)),
             Some(m.sensitivity_peak_rad_s)
         )
     ));
     v.push(format!(
-        "|T| peak             {}",
+        "{}{}",
+        label(MarginColumn::ComplementaryPeak),
         at(
             Some(factor_db(m.complementary_sensitivity_peak)),
             Some(m.complementary_sensitivity_peak_rad_s)

@@ -685,7 +685,7 @@ fn analyze_table_and_json_show_both_loops_margins() {
             &a,
         ),
         (
-            "disk margin          α = 0.2682 at 6.2832 rad/s (π/T*): gain 0.7635 to 1.3097, phase ±15.28°",
+            "disk margin α        0.2682 at 6.2832 rad/s (π/T*): gain 0.7635 to 1.3097, phase ±15.28°",
             &a,
         ),
         ("|S| peak             4.2287 (+12.52 dB)", &a),

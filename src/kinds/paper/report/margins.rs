@@ -5,7 +5,10 @@ use super::*;
 /// The margins section: one table row and two figures per case.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MarginsContext {
-    /// Rows: case, loop, then the margins (see the template's header).
+    /// The margins' column labels ([`crate::report::tables::MARGIN_COLUMNS`]), after case
+    /// and loop.
+    pub columns: Vec<&'static str>,
+    /// Rows: case, loop, then the margins in the order of `columns`.
     pub rows: Vec<Row>,
     /// Figures per case.
     pub cases: Vec<MarginFigures>,
@@ -191,6 +194,7 @@ pub(super) fn margins_context(
         });
     }
     MarginsContext {
+        columns: crate::report::tables::MARGIN_COLUMNS.to_vec(),
         rows,
         cases,
         grid: format!(
