@@ -57,7 +57,11 @@
 //!    ([`DareFailure::IllConditioned`], distance below 1e-8) or no convergence.
 //!
 //! [`gain_condition`] gives K's relative condition number for componentwise relative
-//! perturbations of the data, the floor against which a computed gain is judged.
+//! perturbations of the data, the floor against which a computed gain is judged. For a gain
+//! from the return-difference route, whose P is far too inaccurate for that formula (and
+//! whose exact P leaves the formula's Stein solve with a condition number up to 1e49), the
+//! solver measures it instead, by central differences of the route itself
+//! ([`DareSolution::measured_condition`]).
 //!
 //! The weights are scaled by a power of two first (exact), so the size of Q and R does not
 //! matter, only their ratio.
@@ -68,7 +72,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 mod spectral;
-use spectral::spectral_factor_gain;
+use spectral::{route_gain_condition, spectral_factor_gain};
 
 /// Iteration limit of the doubling algorithm.
 pub(crate) const MAX_ITERATIONS: usize = 100;
@@ -113,6 +117,12 @@ pub struct DareSolution<const N: usize, const M: usize> {
     /// converged, the largest of its steps at the noise floor where it stalled. `None` on
     /// the fast path (whose answer is certified by its backward error alone).
     pub gain_error: Option<f64>,
+    /// κ_K measured by the solver where [`gain_condition`]'s formula cannot be trusted: for
+    /// a gain from the return-difference route (next to a zero at z = 1, where P is too large
+    /// for the formula), by central differences of the route itself (see
+    /// `route_gain_condition` in `riccati/spectral.rs`). `None` elsewhere; use
+    /// [`gain_condition`] with P then.
+    pub measured_condition: Option<f64>,
     /// Doubling steps taken (plus Newton–Hewer steps on the careful path).
     pub iterations: usize,
 }
@@ -376,6 +386,7 @@ where
             },
             condition: None,
             gain_error: None,
+            measured_condition: None,
             closed_loop_poles: eigenvalues(&(self.A - mm(self.B, &K)))
                 .unwrap_or_else(|| vec![Complex::new(f64::INFINITY, 0.0); N]),
             iterations,
@@ -545,7 +556,8 @@ where
 
     /// The gain of `spectral_factor_gain` as a solution with its bound, when it stabilizes
     /// clearly; P from the closed-loop Stein equation, the poles those of
-    /// `spectral_factor_gain`.
+    /// `spectral_factor_gain`, κ_K measured by `route_gain_condition` where the gain is
+    /// returned.
     fn factored(&self, iterations: usize) -> Option<DareSolution<N, M>> {
         let (A, B, Q, R) = (self.A, self.B, self.Q, self.R);
         let (K, gain_error, poles) = spectral_factor_gain(A, B, Q, R)?;
@@ -558,7 +570,14 @@ where
         sol.gain_error = Some(gain_error);
         sol.closed_loop_poles = poles;
         let margin = closed_loop_margin(&sol.closed_loop_poles);
-        (sol.spectral_radius() < 1.0 - margin).then_some(sol)
+        // NaN fails too.
+        let stable = sol.spectral_radius() < 1.0 - margin;
+        // P here comes from a Stein equation in double and is far from the exact one, so
+        // gain_condition's formula cannot be used on it: κ_K from the route itself.
+        if stable && gain_error <= GAIN_ERROR_TOL {
+            sol.measured_condition = route_gain_condition(A, B, Q, R, &K, gain_error);
+        }
+        stable.then_some(sol)
     }
 
     /// Newton's method in Hewer's form from a stabilizing gain, P_k from the Stein equation
@@ -1400,7 +1419,10 @@ fn hewer_dd<const N: usize, const M: usize>(
 /// ```
 ///
 /// solved in double-double arithmetic (the Stein operator by its Kronecker form), since where
-/// P is huge BᵀdP cancels. `None` if a solve breaks down or K is zero.
+/// P is huge BᵀdP cancels. `None` if a solve breaks down or K is zero. It needs the exact P
+/// to about the Stein operator's condition number: next to a zero at z = 1 (the gains of the
+/// return-difference route) neither the given P nor double-double suffice, and
+/// [`DareSolution::measured_condition`] is the value to use there.
 pub fn gain_condition<const N: usize, const M: usize>(
     A: &SMatrix<f64, N, N>,
     B: &SMatrix<f64, N, M>,

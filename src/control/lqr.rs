@@ -105,6 +105,10 @@ pub struct LqrDesign {
     /// A posteriori bound on the relative error of the gain where the DARE's careful path
     /// produced it (see [`crate::riccati::DareSolution::gain_error`]); `None` on the fast path.
     pub gain_error: Option<f64>,
+    /// κ_K as the DARE solver measured it where the formula on P cannot be trusted (see
+    /// [`crate::riccati::DareSolution::measured_condition`]); `None` otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measured_condition: Option<f64>,
 }
 
 impl LqrDesign {
@@ -114,8 +118,12 @@ impl LqrDesign {
     }
 
     /// The gain's relative condition number for componentwise relative perturbations of
-    /// A_a, B_a, Q and μ ([`crate::riccati::gain_condition`]).
+    /// A_a, B_a, Q and μ ([`crate::riccati::gain_condition`]): the solver's measured value
+    /// where it has one, else the formula on P.
     pub fn gain_condition(&self, model: &DiscreteModel) -> Option<f64> {
+        if self.measured_condition.is_some() {
+            return self.measured_condition;
+        }
         let (A_a, B_a) = augment(model);
         let Q = Matrix4::from_diagonal(&Vector4::from(self.weights.q));
         let R = Matrix1::new(self.weights.mu);
@@ -140,6 +148,7 @@ pub fn design(
         riccati_residual: sol.residual,
         iterations: sol.iterations,
         gain_error: sol.gain_error,
+        measured_condition: sol.measured_condition,
     })
 }
 

@@ -592,3 +592,121 @@ pub(super) fn spectral_factor_gain<const N: usize, const M: usize>(
     (finite(&K) && kn > 0.0 && bound.is_finite() && poles.iter().all(|p| p.norm().is_finite()))
         .then_some((K, bound.max(f64::EPSILON), poles))
 }
+
+/// κ_K, the first-order condition number of [`super::gain_condition`] (every nonzero entry x
+/// of A, B, Q and R moved to x(1 + t), κ = ‖Σ_p |∂K/∂t_p|‖_F / ‖K‖_F), for a gain from
+/// [`spectral_factor_gain`], by central differences of that route itself. Next to a zero at
+/// z = 1 P is huge and both ways of reaching dK through it fail in finite precision: P from
+/// a Stein equation in double is wrong by many orders, and even the exact P leaves a Stein
+/// operator of condition number up to 1e49 for dP, so the formula's κ is off by up to 1e6
+/// either way. The route's K is known to its own bound e (about 1e-12 there), and K moves
+/// smoothly with the data while the perturbation stays well inside the distance to the
+/// crossing; so for each direction p, with x± = x(1 ± δ) rounded (the step h = x₊ − x₋
+/// exact),
+///
+/// ```text
+/// ∂K/∂t_p ≈ x (K(x₊) − K(x₋)) / h
+/// ```
+///
+/// Its error has two parts. The route's rounding, at most x (e₊‖K₊‖ + e₋‖K₋‖)/h by the
+/// route's own bounds (rigorous); summed over p it must stay below 1% of the estimate. The
+/// truncation, O(δ²) times K''' : where K behaves like c/(s − s₀) near the crossing s₀
+/// (which is what makes κ large), the relative second difference r = ‖K₊ + K₋ − 2K‖ /
+/// ‖K₊ − K₋‖ (less its rounding) is the ratio δ/|s − s₀| and the central difference's
+/// relative truncation r²/(1 − r²); r must stay below 1e-2. δ starts at 2⁻³⁰ and is
+/// adapted: divided (toward r ≈ 1e-3) when r is too large or a perturbed route fails, multiplied
+/// by 16 when the rounding part is too large, within [2⁻⁵⁰, 2⁻²⁰], for at most eight passes.
+/// An accepted estimate is within 1% + 1e-4 of κ where the model holds; it can underestimate
+/// only by that (and, beyond the model, by a third-derivative term that the check on r
+/// bounds only heuristically). `None` if no pass is accepted, the caller then uses the
+/// formula. Q is symmetrized inside the route, so an off-diagonal Q entry moves as half a
+/// symmetric pair (identical for the diagonal weights of the LQR design).
+pub(super) fn route_gain_condition<const N: usize, const M: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SMatrix<f64, N, M>,
+    Q: &SMatrix<f64, N, N>,
+    R: &SMatrix<f64, M, M>,
+    K: &SMatrix<f64, M, N>,
+    own: f64,
+) -> Option<f64> {
+    let kn = fro(K);
+    if M != 1 || !(kn > 0.0 && kn.is_finite()) {
+        return None;
+    }
+    let mut dirs: Vec<(u8, usize, usize, f64)> = Vec::new();
+    for i in 0..N {
+        for j in 0..N {
+            if A[(i, j)] != 0.0 {
+                dirs.push((0, i, j, A[(i, j)]));
+            }
+            if Q[(i, j)] != 0.0 {
+                dirs.push((2, i, j, Q[(i, j)]));
+            }
+        }
+        for j in 0..M {
+            if B[(i, j)] != 0.0 {
+                dirs.push((1, i, j, B[(i, j)]));
+            }
+        }
+    }
+    for i in 0..M {
+        for j in 0..M {
+            if R[(i, j)] != 0.0 {
+                dirs.push((3, i, j, R[(i, j)]));
+            }
+        }
+    }
+    let route = |m: u8, i: usize, j: usize, x: f64| {
+        let (mut A, mut B, mut Q, mut R) = (*A, *B, *Q, *R);
+        match m {
+            0 => A[(i, j)] = x,
+            1 => B[(i, j)] = x,
+            2 => Q[(i, j)] = x,
+            _ => R[(i, j)] = x,
+        }
+        spectral_factor_gain(&A, &B, &Q, &R).map(|(K, e, _)| (K, e))
+    };
+    let (lo, hi) = (2f64.powi(-50), 2f64.powi(-20));
+    let mut delta = 2f64.powi(-30);
+    for _ in 0..8 {
+        let mut sum = SMatrix::<f64, M, N>::zeros();
+        let (mut noise, mut r) = (0.0f64, 0.0f64);
+        let mut failed = false;
+        for &(m, i, j, x) in &dirs {
+            let (xp, xm) = (x + x * delta, x - x * delta);
+            let h = xp - xm;
+            let (Some((Kp, ep)), Some((Km, em))) = (route(m, i, j, xp), route(m, i, j, xm)) else {
+                failed = true;
+                break;
+            };
+            let s = (x / h).abs();
+            let first = fro(&(Kp - Km));
+            let round = ep * fro(&Kp) + em * fro(&Km);
+            sum += (Kp - Km).abs() * s;
+            noise += round * s;
+            let second = (fro(&(Kp + Km - K * 2.0)) - round - 2.0 * own * kn).max(0.0);
+            if first > 0.0 {
+                r = r.max(second / first);
+            }
+        }
+        let total = fro(&sum);
+        if failed || !total.is_finite() || r > 1e-2 {
+            // Too close to the crossing for this step: shrink toward r ≈ 1e-3.
+            let f = if failed || !r.is_finite() {
+                1e-3
+            } else {
+                (1e-3 / r).max(1e-4)
+            };
+            delta *= f;
+        } else if noise > 1e-2 * total {
+            delta *= 16.0;
+        } else {
+            let k = total / kn;
+            return (k.is_finite() && k > 0.0).then_some(k);
+        }
+        if !(lo..=hi).contains(&delta) {
+            return None;
+        }
+    }
+    None
+}

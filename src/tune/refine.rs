@@ -117,6 +117,7 @@ pub(super) fn design(
         riccati_residual: sol.residual,
         iterations: sol.iterations,
         gain_error: sol.gain_error,
+        measured_condition: sol.measured_condition,
     })
 }
 

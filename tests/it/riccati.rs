@@ -332,3 +332,64 @@ fn the_walk_through_the_zero_crossing_matches_a_60_digit_reference() {
         "{accepted} accepted, {refused} refused"
     );
 }
+
+/// κ_K on the walk through d₁ against its exact value (`tests/data/dare_walk_d1_kappa.json`,
+/// made by `tests/data/dare_walk_d1_kappa.py`: the definition of `gain_condition` evaluated
+/// with the stabilizing P at 120 digits, each checked by a finite difference). Next to d₁ on
+/// the z > 1 side (the return-difference route) the formula on P was off by up to 2.6e6 (too
+/// high) and 13× (too low); the route's own central differences give it within 1%, and
+/// there the solver states it (`measured_condition`). Every other point keeps the formula,
+/// within 10% (its largest deviation 7%, Newton–Hewer at 12 Hz, 1e-5 from d₁), and the fast
+/// path measures nothing.
+#[test]
+fn the_gain_condition_on_the_walk_matches_its_exact_value() {
+    use bauv::analysis::DesignSpec;
+    use bauv::control::lqr::LqrWeights;
+    let read = |name: &str| -> serde_json::Value {
+        let path = format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"));
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let walk = read("dare_walk_d1.json");
+    let exact = read("dare_walk_d1_kappa.json");
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let mut measured = 0;
+    for e in exact["points"].as_array().unwrap() {
+        let p = &walk["points"][e["index"].as_u64().unwrap() as usize];
+        assert_eq!(f(&p["d_cg"]), f(&e["d_cg"]));
+        let q: Vec<f64> = p["q"].as_array().unwrap().iter().map(f).collect();
+        let spec = DesignSpec {
+            freq: f(&p["freq"]),
+            d_cg: f(&p["d_cg"]),
+            n_s: p["n_s"].as_u64().unwrap() as u32,
+            weights: LqrWeights {
+                q: [q[0], q[1], q[2], q[3]],
+                mu: f(&p["mu"]),
+            },
+            ..DesignSpec::default()
+        };
+        let point = spec.analyze().unwrap();
+        let design = point.lqr.as_ref().expect("a design");
+        let got = point.summary(&spec.weights).lqr.gain_condition.unwrap();
+        let want: f64 = e["kappa"].as_str().unwrap().parse().unwrap();
+        let ratio = got / want;
+        let off = spec.d_cg - f(&walk["d1"]);
+        if design.measured_condition.is_some() {
+            measured += 1;
+            assert!(off < 0.0, "{spec:?}");
+            assert!(
+                (ratio - 1.0).abs() < 1e-2,
+                "{spec:?}: κ_K {got:e} against {want:e}"
+            );
+        } else {
+            assert!(
+                (ratio - 1.0).abs() < 0.1,
+                "{spec:?}: κ_K {got:e} against {want:e}"
+            );
+        }
+        if design.gain_error.is_none() {
+            // The fast path: nothing measured, the formula as before.
+            assert!(design.measured_condition.is_none(), "{spec:?}");
+        }
+    }
+    assert!(measured >= 35, "{measured} measured");
+}
