@@ -3,6 +3,7 @@
 
 use crate::robust::montecarlo::{Figure, RobustSummary};
 use crate::robust::stats::Quantiles;
+use crate::tune::TuneStatus;
 
 /// One row of the Monte Carlo quantile table of a [`RobustSummary`]: the figure, its label,
 /// its nominal value, its quantiles over the samples, and the decimals a report page shows.
@@ -93,5 +94,16 @@ impl MarginColumn {
     /// The column's label.
     pub fn label(self) -> &'static str {
         MARGIN_COLUMNS[self as usize]
+    }
+}
+
+/// A tuning's status in words, as its table's first row reads on the page and the terminal
+/// (`bauv tune`).
+pub fn tune_status_words(status: TuneStatus) -> &'static str {
+    match status {
+        TuneStatus::Met => "all specs met",
+        TuneStatus::NotMet => "specs not met",
+        TuneStatus::Infeasible => "infeasible",
+        TuneStatus::NoStabilizingDesign => "no stabilizing design",
     }
 }

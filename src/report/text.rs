@@ -419,12 +419,7 @@ pub fn estimate_summary(
 /// The `bauv tune` table of an outcome.
 pub fn tune_table(o: &TuneOutcome) -> String {
     let mut s = String::new();
-    let status = match o.status {
-        TuneStatus::Met => "all specs met",
-        TuneStatus::NotMet => "specs not met",
-        TuneStatus::Infeasible => "infeasible",
-        TuneStatus::NoStabilizingDesign => "no stabilizing design",
-    };
+    let status = super::tables::tune_status_words(o.status);
     s.push_str(&format!("status         {status}\n"));
     s.push_str(&format!(
         "weights        q = ({:.6e}, {:.6e}, {:.6e}, {:.6e}), μ = {}\n",

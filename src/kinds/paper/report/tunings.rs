@@ -34,11 +34,11 @@ pub(super) fn tuning_context(t: &TuningResult, figure: Option<FigureFile>) -> Tu
         t.spec.n_s,
         crate::report::robust_tune::spec_words(sp)
     );
-    let (status, class) = match o.status {
-        TuneStatus::Met => ("all specs met", "holds"),
-        TuneStatus::NotMet => ("specs not met", "fails"),
-        TuneStatus::Infeasible => ("infeasible", "fails"),
-        TuneStatus::NoStabilizingDesign => ("no stabilizing design", "fails"),
+    let status = crate::report::tables::tune_status_words(o.status);
+    let class = if o.status == TuneStatus::Met {
+        "holds"
+    } else {
+        "fails"
     };
     let r = &t.reference_weights;
     let settle = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("{} s", num(v, 3)));
