@@ -1320,3 +1320,43 @@ fn schur_cohn_agrees_with_roots() {
         }
     );
 }
+
+#[test]
+fn the_margins_columns_label_the_page_and_the_terminal_alike() {
+    // The page's header, from the committed paper report, and the lines of `bauv analyze`
+    // name the same figures in the same order: the one definition both render.
+    use bauv::report::tables::MARGIN_COLUMNS;
+    let page = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/paper/index.html"),
+    )
+    .unwrap();
+    let header: String = MARGIN_COLUMNS
+        .iter()
+        .map(|c| format!("<th>{c}</th>"))
+        .collect();
+    assert!(
+        page.contains(&format!("<tr><th>case</th><th>loop</th>{header}</tr>")),
+        "{header}"
+    );
+    let o = common::bauv(&["analyze"]);
+    let text = common::stdout(&o);
+    let lqr: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.contains("LQR loop"))
+        .skip(1)
+        .take_while(|l| !l.contains("inverse loop"))
+        .map(str::trim_start)
+        .collect();
+    // Closed-loop stability first, then the figures in order (the delay column on two lines).
+    let (last, figures) = MARGIN_COLUMNS.split_last().unwrap();
+    assert!(lqr[0].starts_with(&format!("{last} stable")), "{lqr:?}");
+    let mut labels: Vec<String> = figures.iter().map(|c| c.to_string()).collect();
+    labels.insert(4, format!("{} PM/ω_c", MARGIN_COLUMNS[3]));
+    assert_eq!(lqr.len(), labels.len() + 1, "{lqr:?}");
+    for (line, label) in lqr[1..].iter().zip(&labels) {
+        assert!(
+            line.starts_with(&format!("{label:<21}")) && line.len() > 21,
+            "{line:?} does not start with {label:?}"
+        );
+    }
+}
