@@ -288,14 +288,22 @@ impl DesignPoint {
 
     /// Fills the sampled-data delay margins of both loops into `summary` (a summary of this
     /// point), as `sampled_delay_margin` and as each loop's `margins.delay_margin_s`: they need
-    /// the continuous plant and the fins ([`margins::DelayedLoop`]).
+    /// the continuous plant and the fins ([`margins::DelayedLoop`]). Not for an LQR loop too
+    /// close to the unit circle for double precision ([`margins::Unavailable::Unresolved`]):
+    /// the delayed loop at zero delay is that same loop.
     pub fn add_sampled_delay_margins(
         &self,
         summary: &mut DesignSummary,
         plant: &YawModel,
         fins: &crate::fin::FinData,
     ) {
-        if let Ok(d) = &self.lqr {
+        let unresolved = matches!(
+            summary.margins.and_then(|m| m.unavailable),
+            Some(margins::Unavailable::Unresolved { .. })
+        );
+        if let Ok(d) = &self.lqr
+            && !unresolved
+        {
             let ideal = summary.margins.and_then(|m| m.pm_over_crossover_samples);
             summary.sampled_delay_margin =
                 margins::DelayedLoop::lqr(plant, fins, &self.model, d).margin(ideal);

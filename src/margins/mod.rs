@@ -477,9 +477,24 @@ pub fn inverse_loop(design: &InverseDesign, model: &DiscreteModel) -> LoopTransf
 }
 
 /// Margins of the optimal controller's loop (see [`lqr_loop`]).
+///
+/// The design's closed loop is stable (its poles are those of the DARE solution, computed
+/// and checked by the solver). Where the Schur–Cohn test on D + N in double precision says
+/// otherwise (a pole within about ε‖K‖ of the unit circle, next to a zero crossing), that
+/// test cannot resolve the loop: the margins are withheld as
+/// [`Unavailable::Unresolved`], with the closed loop stable as the design says.
 pub fn of_lqr(design: &LqrDesign, model: &DiscreteModel) -> Margins {
     let (A_a, B_a) = augment(model);
-    feedback_margins(&A_a, &B_a, &design.gain, model.period)
+    let m = feedback_margins(&A_a, &B_a, &design.gain, model.period);
+    if m.closed_loop_stable {
+        return m;
+    }
+    Margins {
+        closed_loop_stable: true,
+        ..m.withheld(Unavailable::Unresolved {
+            spectral_radius: design.spectral_radius(),
+        })
+    }
 }
 
 /// Margins of the inverse controller's feedback loop (see [`inverse_loop`]).
@@ -822,6 +837,13 @@ pub enum Unavailable {
         /// The relative error bound of |1 + L| there.
         relative_error: f64,
     },
+    /// The design's closed loop is stable, with this spectral radius, but the closed-loop
+    /// polynomial D + N in double precision places a root on or outside the unit circle:
+    /// the loop is too close to the circle for the margins' polynomials to resolve it.
+    Unresolved {
+        /// The design's closed-loop spectral radius.
+        spectral_radius: f64,
+    },
 }
 
 impl std::fmt::Display for Unavailable {
@@ -830,6 +852,11 @@ impl std::fmt::Display for Unavailable {
             Unavailable::Inaccurate { relative_error } => write!(
                 f,
                 "margins unavailable: |1 + L| is known only to {relative_error:.1e} relative where the loop comes closest to −1"
+            ),
+            Unavailable::Unresolved { spectral_radius } => write!(
+                f,
+                "margins unavailable: the closed loop's spectral radius is {spectral_radius} (1 − {:.1e}), too close to the unit circle for the loop's polynomials in double precision to resolve",
+                1.0 - spectral_radius
             ),
         }
     }

@@ -506,3 +506,44 @@ fn issue_22_reproducers_have_their_expected_status_and_value() {
         }
     }
 }
+
+#[test]
+fn a_loop_too_close_to_the_unit_circle_withholds_its_margins_not_its_stability() {
+    // 7e-10 from d₁ the LQR gain is about 3e8 and its closed loop stable with ρ = 1 − 4.3e-10;
+    // the Schur–Cohn test on D + N in double precision cannot resolve that loop. The margins
+    // are withheld with the design's ρ, the loop stays stable, and no delay margin is given.
+    let o = crate::common::bauv(&[
+        "analyze",
+        "--json",
+        "--freq",
+        "6",
+        "--dcg",
+        "0.41793456",
+        "--ns",
+        "4",
+    ]);
+    assert_eq!(crate::common::code(&o), 0, "{}", crate::common::stderr(&o));
+    let j: serde_json::Value = serde_json::from_str(&crate::common::stdout(&o)).unwrap();
+    assert_eq!(j["lqr"]["status"], "stabilizing");
+    let rho = j["lqr"]["spectral_radius"].as_f64().unwrap();
+    assert!(rho < 1.0 && rho > 1.0 - 1e-9, "{rho}");
+    let m = &j["margins"];
+    assert_eq!(m["closed_loop_stable"], true);
+    assert_eq!(
+        m["unavailable"]["unresolved"]["spectral_radius"].as_f64(),
+        Some(rho)
+    );
+    assert!(m["phase_margin_deg"].is_null() && m["delay_margin_s"].is_null());
+    assert!(
+        j["sampled_delay_margin"].is_null(),
+        "{}",
+        j["sampled_delay_margin"]
+    );
+    let o = crate::common::bauv(&["analyze", "--freq", "6", "--dcg", "0.41793456", "--ns", "4"]);
+    let text = crate::common::stdout(&o);
+    assert!(
+        text.contains("margins unavailable: the closed loop's spectral radius is 0.99999999957"),
+        "{text}"
+    );
+    assert!(!text.contains("closed loop unstable"), "{text}");
+}
