@@ -1466,30 +1466,7 @@ pub fn gain_condition<const N: usize, const M: usize>(
             .map(|x| BtPB[x].add(d(R[(x / M, x % M)])))
             .collect()
     };
-    // The perturbation directions: (which matrix, row, column) of every nonzero entry.
-    let mut dirs: Vec<(u8, usize, usize, f64)> = Vec::new();
-    for i in 0..N {
-        for j in 0..N {
-            if A[(i, j)] != 0.0 {
-                dirs.push((0, i, j, A[(i, j)]));
-            }
-            if Q[(i, j)] != 0.0 {
-                dirs.push((2, i, j, Q[(i, j)]));
-            }
-        }
-        for j in 0..M {
-            if B[(i, j)] != 0.0 {
-                dirs.push((1, i, j, B[(i, j)]));
-            }
-        }
-    }
-    for i in 0..M {
-        for j in 0..M {
-            if R[(i, j)] != 0.0 {
-                dirs.push((3, i, j, R[(i, j)]));
-            }
-        }
-    }
+    let dirs = perturbation_directions(A, B, Q, R);
     let np = dirs.len();
     if np == 0 {
         return None;
@@ -1564,4 +1541,39 @@ pub fn gain_condition<const N: usize, const M: usize>(
     }
     let k = total.sqrt() / kn;
     k.is_finite().then_some(k)
+}
+
+/// The perturbation directions of the gain's condition number: (matrix, row, column, value)
+/// of every nonzero entry of A (0), B (1), Q (2) and R (3), in the order both
+/// [`gain_condition`] and the return-difference route's measured estimate sum them.
+pub(crate) fn perturbation_directions<const N: usize, const M: usize>(
+    A: &SMatrix<f64, N, N>,
+    B: &SMatrix<f64, N, M>,
+    Q: &SMatrix<f64, N, N>,
+    R: &SMatrix<f64, M, M>,
+) -> Vec<(u8, usize, usize, f64)> {
+    let mut dirs: Vec<(u8, usize, usize, f64)> = Vec::new();
+    for i in 0..N {
+        for j in 0..N {
+            if A[(i, j)] != 0.0 {
+                dirs.push((0, i, j, A[(i, j)]));
+            }
+            if Q[(i, j)] != 0.0 {
+                dirs.push((2, i, j, Q[(i, j)]));
+            }
+        }
+        for j in 0..M {
+            if B[(i, j)] != 0.0 {
+                dirs.push((1, i, j, B[(i, j)]));
+            }
+        }
+    }
+    for i in 0..M {
+        for j in 0..M {
+            if R[(i, j)] != 0.0 {
+                dirs.push((3, i, j, R[(i, j)]));
+            }
+        }
+    }
+    dirs
 }

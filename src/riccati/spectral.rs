@@ -633,29 +633,7 @@ pub(super) fn route_gain_condition<const N: usize, const M: usize>(
     if M != 1 || !(kn > 0.0 && kn.is_finite()) {
         return None;
     }
-    let mut dirs: Vec<(u8, usize, usize, f64)> = Vec::new();
-    for i in 0..N {
-        for j in 0..N {
-            if A[(i, j)] != 0.0 {
-                dirs.push((0, i, j, A[(i, j)]));
-            }
-            if Q[(i, j)] != 0.0 {
-                dirs.push((2, i, j, Q[(i, j)]));
-            }
-        }
-        for j in 0..M {
-            if B[(i, j)] != 0.0 {
-                dirs.push((1, i, j, B[(i, j)]));
-            }
-        }
-    }
-    for i in 0..M {
-        for j in 0..M {
-            if R[(i, j)] != 0.0 {
-                dirs.push((3, i, j, R[(i, j)]));
-            }
-        }
-    }
+    let dirs = super::perturbation_directions(A, B, Q, R);
     let route = |m: u8, i: usize, j: usize, x: f64| {
         let (mut A, mut B, mut Q, mut R) = (*A, *B, *Q, *R);
         match m {
