@@ -73,6 +73,7 @@ pub mod discretize;
 pub mod eig;
 pub mod error;
 pub mod expm;
+pub mod export;
 pub mod feedback;
 #[cfg(feature = "report")]
 pub mod figures;

@@ -7,6 +7,7 @@ pub mod analyze;
 pub mod args;
 pub mod completions;
 pub mod error;
+pub mod export;
 pub mod merge;
 pub mod redraw;
 pub mod report;
@@ -25,6 +26,7 @@ use clap::{Parser, Subcommand};
 use analyze::AnalyzeArgs;
 use completions::CompletionsArgs;
 use error::CommandResult;
+use export::ExportArgs;
 use merge::MergeArgs;
 use redraw::RedrawArgs;
 use report::ReportArgs;
@@ -57,6 +59,9 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Tune the LQR weights (diagonal Q, μ) to meet step-response specs, or say why none can.
     Tune(TuneArgs),
+    /// Export the controller of a design point (or a schedule over the fin frequency) as
+    /// dependency-free C99 with test vectors from bauv's own closed loop.
+    Export(ExportArgs),
     /// Re-render a report folder from its results.json, computing nothing.
     Redraw(RedrawArgs),
     /// Monte Carlo of one design point under parameter uncertainty: the nominal LQR gain on
@@ -93,6 +98,7 @@ pub fn run(command: Command, stdout_closed: bool) -> CommandResult<()> {
         Command::Simulate(a) => simulate::run(a, stdout),
         Command::Report(a) => report::run(a),
         Command::Redraw(a) => redraw::run(a),
+        Command::Export(a) => export::run(a, stdout),
         Command::Sweep(a) => sweep::run(a, stdout),
         Command::Tune(a) => tune::run(a, stdout),
         Command::Robust(a) => robust::run(a, stdout),

@@ -267,7 +267,7 @@ pub(crate) fn sensed_heading(r: &Realism, noise: u64, k: usize, psi: f64) -> f64
 }
 
 /// The gyro of `realism` at sample k (its own stream).
-fn sensed_rate(r: &Realism, noise: u64, k: usize, rate: f64) -> f64 {
+pub(crate) fn sensed_rate(r: &Realism, noise: u64, k: usize, rate: f64) -> f64 {
     let s = r.gyro_noise_degps;
     if s > 0.0 {
         rate + s.to_radians() * Stream::new(noise ^ GYRO_STREAM, k as u64).normal()
