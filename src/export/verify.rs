@@ -123,7 +123,7 @@ pub fn verify(export: &Export) -> Result<Option<Verification>> {
             }
         };
         let rho = poles.iter().map(|z| z.norm()).fold(f64::NAN, f64::max);
-        if poles.is_empty() || !(rho < 1.0) {
+        if poles.is_empty() || rho.is_nan() || rho >= 1.0 {
             return Err(Error::no_solution(
                 format!(
                     "f = {f} Hz, d_cg = {} m, n_s = {}",

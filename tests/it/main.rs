@@ -14,6 +14,7 @@ mod discretize;
 mod edges;
 mod eig;
 mod expm;
+mod export;
 mod figures;
 mod format;
 mod fuzz;
