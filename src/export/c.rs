@@ -12,9 +12,8 @@
 
 use std::fmt::Write as _;
 
-use super::{ControllerData, Node};
+use super::{ControllerData, Node, PlantNumbers};
 use crate::control::kalman::{EstimatorForm, Measurement};
-use crate::discretize::DiscreteModel;
 use crate::error::{Error, Result};
 
 /// The files of an exported controller, by name.
@@ -76,15 +75,15 @@ fn measured_text(m: Measurement) -> &'static str {
     }
 }
 
-/// The three C files of `data`, `check.c` with `plant`, the exact discrete model at the
-/// design frequency; refuses numbers that are not finite.
-pub fn files(data: &ControllerData, plant: &DiscreteModel) -> Result<CFiles> {
+/// The three C files of `data`; refuses numbers that are not finite.
+pub fn files(data: &ControllerData) -> Result<CFiles> {
+    let plant = &data.design_model;
     let plant_numbers: Vec<f64> = plant
-        .A_d
-        .transpose()
+        .a
         .iter()
-        .chain(plant.B_d.iter())
-        .chain(plant.d.iter())
+        .flatten()
+        .chain(&plant.b)
+        .chain(&plant.d)
         .copied()
         .collect();
     if !all_finite(data) || data.nodes.is_empty() || plant_numbers.iter().any(|x| !x.is_finite()) {
@@ -485,11 +484,8 @@ double bauv_controller_step(bauv_controller *c, const double *y, double psi_ref)
 
 /// `check.c`: replays `vectors.csv` through the controller, then closes the loop of the
 /// step run on the exact discrete model `plant` with this build's controller.
-fn check(plant: &DiscreteModel) -> String {
-    let a: Vec<f64> = (0..3)
-        .flat_map(|i| (0..3).map(move |j| (i, j)))
-        .map(|(i, j)| plant.A_d[(i, j)])
-        .collect();
+fn check(plant: &PlantNumbers) -> String {
+    let a: Vec<f64> = plant.a.iter().flatten().copied().collect();
     format!(
         "{CHECK_HEAD}
 /* The exact discrete model at the design frequency, x[k+1] = A_d x[k] + B_d beta[k] + d, on
@@ -499,8 +495,8 @@ fn check(plant: &DiscreteModel) -> String {
 #define CHECK_D {d}
 {CHECK_BODY}",
         a = list(a),
-        b = list(plant.B_d.iter().copied()),
-        d = list(plant.d.iter().copied()),
+        b = list(plant.b),
+        d = list(plant.d),
     )
 }
 
@@ -583,6 +579,7 @@ int main(int argc, char **argv)
     long loop_samples = 0;
     int status;
     int finite = 1;
+    int replay_diverged = 0;
     int is_float = sizeof(bauv_real) < sizeof(double);
     int pass;
     if (f == NULL) {
@@ -608,7 +605,9 @@ int main(int argc, char **argv)
         if (fabs(want) > largest_beta) {
             largest_beta = fabs(want);
         }
-        if (!(fabs(beta - want) <= replay_dev)) {
+        if (!(fabs(beta - want) <= 1e300)) {
+            replay_diverged = 1;
+        } else if (fabs(beta - want) > replay_dev) {
             replay_dev = fabs(beta - want);
         }
         samples++;
@@ -651,11 +650,12 @@ int main(int argc, char **argv)
         beta = bauv_controller_step_at(&c, row.values[2], y, row.values[BAUV_OUTPUTS + 3]);
         if (!(fabs(beta) <= 1e300)) {
             finite = 0;
+            break;
         }
         if (fabs(want) > loop_beta) {
             loop_beta = fabs(want);
         }
-        if (!(fabs(beta - want) <= loop_dev)) {
+        if (fabs(beta - want) > loop_dev) {
             loop_dev = fabs(beta - want);
         }
         for (i = 0; i < 3; i++) {
@@ -668,9 +668,10 @@ int main(int argc, char **argv)
         loop_samples++;
     }
     fclose(f);
-    printf("%s build, replay: %ld samples in %ld runs, largest |beta| %.6e rad, largest deviation %.3e rad (%.3e relative)\n",
+    printf("%s build, replay: %ld samples in %ld runs, largest |beta| %.6e rad, largest deviation %.3e rad (%.3e relative)%s\n",
            is_float ? "float" : "double", samples, runs, largest_beta, replay_dev,
-           largest_beta > 0 ? replay_dev / largest_beta : replay_dev);
+           largest_beta > 0 ? replay_dev / largest_beta : replay_dev,
+           replay_diverged ? "; a replayed beta left double range" : "");
     printf("%s build, closed loop on the exact discrete model: %ld samples of the step run, largest deviation %.3e rad (%.3e relative)\n",
            is_float ? "float" : "double", loop_samples, loop_dev,
            loop_beta > 0 ? loop_dev / loop_beta : loop_dev);
@@ -681,7 +682,7 @@ int main(int argc, char **argv)
     if (is_float) {
         return 0;
     }
-    pass = replay_dev <= CHECK_TOLERANCE * largest_beta &&
+    pass = !replay_diverged && replay_dev <= CHECK_TOLERANCE * largest_beta &&
            loop_dev <= CHECK_LOOP_TOLERANCE * loop_beta;
     if (pass) {
         printf("pass: every beta agrees to %.0e relative (replay) and %.0e (closed loop)\n",

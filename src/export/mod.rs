@@ -32,6 +32,7 @@
 //! nearest end node's numbers are used.
 
 pub mod c;
+pub mod check;
 mod runner;
 pub mod vectors;
 pub mod verify;
@@ -44,7 +45,7 @@ use crate::discretize::{DiscreteModel, OperatingPoint};
 use crate::error::{Error, Result};
 use crate::feedback::FeedbackSpec;
 
-pub use runner::Runner;
+pub use runner::{Real, Runner};
 
 /// The format of `controller.json`.
 pub const CONTROLLER_FORMAT_VERSION: &str = "1";
@@ -389,6 +390,33 @@ pub struct ControllerData {
     pub preview: usize,
     /// The nodes, by increasing frequency (one without a schedule).
     pub nodes: Vec<Node>,
+    /// The exact discrete model at the design frequency, x\[k+1\] = A_d x\[k\] + B_d β_k + d:
+    /// the plant `check.c` closes the step run's loop on.
+    pub design_model: PlantNumbers,
+}
+
+/// A discrete model's numbers on (v \[m/s\], r \[rad/s\], ψ \[rad\]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct PlantNumbers {
+    /// A_d, row by row.
+    pub a: [[f64; 3]; 3],
+    /// B_d \[per rad of bias\].
+    pub b: [f64; 3],
+    /// d, the zero-bias fin forcing's drift over one sample.
+    pub d: [f64; 3],
+}
+
+impl PlantNumbers {
+    /// The numbers of `model`.
+    pub fn of(model: &DiscreteModel) -> Self {
+        PlantNumbers {
+            a: std::array::from_fn(|i| std::array::from_fn(|j| model.A_d[(i, j)])),
+            b: std::array::from_fn(|i| model.B_d[i]),
+            d: std::array::from_fn(|i| model.d[i]),
+        }
+    }
 }
 
 /// The names and units of the measured outputs, in the order of y.
@@ -521,6 +549,7 @@ pub fn build(spec: &ExportSpec) -> Result<Export> {
         mu: spec.design.weights.mu,
         preview,
         nodes,
+        design_model: PlantNumbers::of(&spec.model_at(spec.design.freq)?),
     };
     Ok(Export {
         spec: spec.clone(),
@@ -629,8 +658,7 @@ impl Exported {
     /// Every file of the export folder with its contents (`verification.json` only for a
     /// schedule).
     pub fn files(&self) -> Result<Vec<(&'static str, String)>> {
-        let spec = &self.export.spec;
-        let c = c::files(&self.export.data, &spec.model_at(spec.design.freq)?)?;
+        let c = c::files(&self.export.data)?;
         let mut out = vec![
             (FILES[0], c.header),
             (FILES[1], c.source),

@@ -5,16 +5,53 @@
 
 use nalgebra::Vector3;
 
-use super::{ControllerData, Node};
+use super::ControllerData;
 use crate::control::kalman::{EstimatorForm, Measurement};
 
-/// The exported controller's state and its numbers.
+/// The arithmetic type of a [`Runner`]: `f64` (the C's double build) or `f32` (its
+/// `-DBAUV_REAL=float` build). IEEE single and double operations with no extended precision
+/// and no contraction, as the C compiles on x86-64 and AArch64 with `-std=c99`.
+pub trait Real:
+    Copy
+    + PartialEq
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Neg<Output = Self>
+    + std::ops::AddAssign
+{
+    /// The nearest value of this type (C's conversion from double).
+    fn of(x: f64) -> Self;
+    /// As a double.
+    fn f64(self) -> f64;
+}
+
+impl Real for f64 {
+    fn of(x: f64) -> Self {
+        x
+    }
+    fn f64(self) -> f64 {
+        self
+    }
+}
+
+impl Real for f32 {
+    fn of(x: f64) -> Self {
+        x as f32
+    }
+    fn f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+/// The exported controller's state and its numbers, in arithmetic `T`.
 #[derive(Debug, Clone)]
-pub struct Runner<'a> {
+pub struct Runner<'a, T: Real = f64> {
     data: &'a ControllerData,
-    x_i: f64,
-    x_hat: [f64; 3],
-    y_r: [f64; 3],
+    x_i: T,
+    x_hat: [T; 3],
+    y_r: [T; 3],
     /// Fin frequency the [`crate::sim::Controller`] impl runs at.
     freq: f64,
     /// ψ_ref the [`crate::sim::Controller`] impl passes at sample k.
@@ -22,14 +59,15 @@ pub struct Runner<'a> {
     setpoint: f64,
 }
 
-impl<'a> Runner<'a> {
+impl<'a, T: Real> Runner<'a, T> {
     /// `bauv_controller_init`: integrator, estimate and reference history at zero.
     pub fn new(data: &'a ControllerData) -> Self {
+        let zero = T::of(0.0);
         Runner {
             data,
-            x_i: 0.0,
-            x_hat: [0.0; 3],
-            y_r: [0.0; 3],
+            x_i: zero,
+            x_hat: [zero; 3],
+            y_r: [zero; 3],
             freq: data.design_freq_hz,
             reference: None,
             setpoint: 0.0,
@@ -51,99 +89,110 @@ impl<'a> Runner<'a> {
         self.step_at(self.data.design_freq_hz, y, psi_ref)
     }
 
-    /// `bauv_controller_step_at`: one sample at fin frequency `freq` \[Hz\].
+    /// `bauv_controller_step_at`: one sample at fin frequency `freq` \[Hz\], every number
+    /// interpolated in `T` between the nodes as the C's `bauv_at` does.
     pub fn step_at(&mut self, freq: f64, y: &[f64], psi_ref: f64) -> f64 {
-        let node = self.data.at(freq);
-        self.step_node(&node, y, psi_ref)
-    }
-
-    fn step_node(&mut self, n: &Node, y: &[f64], psi_ref: f64) -> f64 {
-        let m = self.data.measurement;
-        // Innovation y − C_m x̂⁻: C_m picks ψ (and r).
-        let mut innov = [0.0; 2];
-        let mut x = [0.0; 3];
-        match (&n.estimator, m) {
-            (None, _) => x = [y[0], y[1], y[2]],
-            (Some(e), _) => {
-                innov[0] = y[0] - self.x_hat[2];
-                if m == Measurement::PsiR {
-                    innov[1] = y[1] - self.x_hat[1];
-                }
-                let p = m.outputs();
-                match self.data.estimator_form {
-                    Some(EstimatorForm::Current) => {
-                        for (i, xi) in x.iter_mut().enumerate() {
-                            let mut s = 0.0;
-                            for (j, v) in innov.iter().enumerate().take(p) {
-                                s += e.gain[i][j] * v;
-                            }
-                            *xi = self.x_hat[i] + s;
-                        }
-                    }
-                    _ => x = self.x_hat,
-                }
+        let d = self.data;
+        let (i, w) = d.interval(freq);
+        let w = T::of(w);
+        let zero = T::of(0.0);
+        // The number of node i (and i + 1) that `get` picks, interpolated.
+        let at = |get: &dyn Fn(&super::Node) -> f64| -> T {
+            let a = T::of(get(&d.nodes[i]));
+            if w == zero {
+                return a;
             }
-        }
-        let psi = if n.estimator.is_none() { y[2] } else { y[0] };
-        let beta = match &n.inverse {
-            None => {
-                let k = &n.gain;
-                let beta = -(k[0] * x[0] + k[1] * x[1] + k[2] * x[2] + k[3] * self.x_i);
-                self.x_i += psi_ref - psi;
-                beta
-            }
-            Some(inv) => {
-                let r = inv.p.len();
-                let hist = self.y_r;
-                let yr = |i: usize| if i < r { hist[i] } else { psi_ref };
-                let pred = |i: usize| {
-                    let c = &inv.rows[i];
-                    c[0] * x[0] + c[1] * x[1] + c[2] * x[2] + inv.drift[i]
-                };
-                let mut sum = 0.0;
-                for i in 0..r {
-                    sum += inv.p[i] * (pred(i) - yr(i));
-                }
-                let v = psi_ref - sum;
-                let beta = (v - pred(r)) / inv.markov;
-                for i in 0..r {
-                    self.y_r[i] = yr(i + 1);
-                }
-                beta
-            }
+            a + w * (T::of(get(&d.nodes[i + 1])) - a)
         };
-        if let Some(e) = &n.estimator {
-            let p = m.outputs();
-            let current = self.data.estimator_form == Some(EstimatorForm::Current);
-            // The corrected estimate (current) or the prior (predictor), then the prediction.
-            let base = if current { x } else { self.x_hat };
-            let mut next = [0.0; 3];
-            for (i, ni) in next.iter_mut().enumerate() {
-                let mut s = e.a[i][0] * base[0] + e.a[i][1] * base[1] + e.a[i][2] * base[2];
-                s += e.b[i] * beta;
-                s += e.d[i];
-                if !current {
-                    let mut c = 0.0;
+        let m = d.measurement;
+        let p = m.outputs();
+        let estimator = d.estimator_form.is_some();
+        let current = d.estimator_form == Some(EstimatorForm::Current);
+        let gain = |r: usize, j: usize| at(&|n| n.estimator.as_ref().map_or(0.0, |e| e.gain[r][j]));
+        let mut innov = [zero; 2];
+        let mut x = [zero; 3];
+        let psi;
+        if estimator {
+            innov[0] = T::of(y[0]) - self.x_hat[2];
+            if p > 1 {
+                innov[1] = T::of(y[1]) - self.x_hat[1];
+            }
+            psi = T::of(y[0]);
+            if current {
+                for (r, xr) in x.iter_mut().enumerate() {
+                    let mut s = zero;
                     for (j, v) in innov.iter().enumerate().take(p) {
-                        c += e.gain[i][j] * v;
+                        s += gain(r, j) * *v;
                     }
-                    s += c;
+                    *xr = self.x_hat[r] + s;
                 }
-                *ni = s;
+            } else {
+                x = self.x_hat;
+            }
+        } else {
+            x = [T::of(y[0]), T::of(y[1]), T::of(y[2])];
+            psi = x[2];
+        }
+        let reference = T::of(psi_ref);
+        let beta = if d.law == "inverse" {
+            let r = d.preview;
+            let inv =
+                |f: &dyn Fn(&super::InverseNode) -> f64| at(&|n| n.inverse.as_ref().map_or(0.0, f));
+            let pred = |m: usize| {
+                inv(&|v| v.rows[m][0]) * x[0]
+                    + inv(&|v| v.rows[m][1]) * x[1]
+                    + inv(&|v| v.rows[m][2]) * x[2]
+                    + inv(&|v| v.drift[m])
+            };
+            let mut yr = [zero; 4];
+            yr[..r].copy_from_slice(&self.y_r[..r]);
+            yr[r] = reference;
+            let mut sum = zero;
+            for (j, yj) in yr.iter().enumerate().take(r) {
+                sum += inv(&|v| v.p[j]) * (pred(j) - *yj);
+            }
+            let v = reference - sum;
+            let beta = (v - pred(r)) / inv(&|v| v.markov);
+            self.y_r[..r].copy_from_slice(&yr[1..=r]);
+            beta
+        } else {
+            let k = |j: usize| at(&|n| n.gain[j]);
+            let beta = -(k(0) * x[0] + k(1) * x[1] + k(2) * x[2] + k(3) * self.x_i);
+            self.x_i += reference - psi;
+            beta
+        };
+        if estimator {
+            let e = |f: &dyn Fn(&super::EstimatorNode) -> f64| {
+                at(&|n| n.estimator.as_ref().map_or(0.0, f))
+            };
+            let mut next = [zero; 3];
+            for (r, nr) in next.iter_mut().enumerate() {
+                let mut s =
+                    e(&|v| v.a[r][0]) * x[0] + e(&|v| v.a[r][1]) * x[1] + e(&|v| v.a[r][2]) * x[2];
+                s += e(&|v| v.b[r]) * beta;
+                s += e(&|v| v.d[r]);
+                if !current {
+                    let mut g = zero;
+                    for (j, v) in innov.iter().enumerate().take(p) {
+                        g += gain(r, j) * *v;
+                    }
+                    s += g;
+                }
+                *nr = s;
             }
             self.x_hat = next;
         }
-        beta
+        beta.f64()
     }
 
     /// The integral state x_I.
     pub fn integral(&self) -> f64 {
-        self.x_i
+        self.x_i.f64()
     }
 
     /// The estimator's prediction x̂\[k+1|k\] after the last sample.
     pub fn prediction(&self) -> [f64; 3] {
-        self.x_hat
+        self.x_hat.map(Real::f64)
     }
 }
 
@@ -156,7 +205,7 @@ pub(crate) fn outputs_of(m: Measurement, x: &Vector3<f64>) -> Vec<f64> {
     }
 }
 
-impl crate::sim::Controller for Runner<'_> {
+impl<T: Real> crate::sim::Controller for Runner<'_, T> {
     fn bias(&mut self, k: usize, x: &Vector3<f64>) -> f64 {
         let y = outputs_of(self.data.measurement, x);
         let psi_ref = match &self.reference {

@@ -135,7 +135,7 @@ pub fn verify(export: &Export) -> Result<Option<Verification>> {
                 ),
             ));
         }
-        let mut runner = Runner::new(data).on_plant(f, step.setpoint(), None);
+        let mut runner = Runner::<f64>::new(data).on_plant(f, step.setpoint(), None);
         let figures = crate::robust::step::step_figures(
             &plant,
             &spec.design.fins,

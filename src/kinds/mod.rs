@@ -12,6 +12,7 @@
 //!
 //! COMPUTE only: numbers, no sentences; `Serialize + Deserialize` both ways.
 
+pub mod export;
 pub mod paper;
 pub mod robustness;
 pub mod sweep;
@@ -81,6 +82,7 @@ macro_rules! for_each_kind {
             Paper paper "paper" PaperStudy PaperResults "Reproduction of the paper's figures, tables and claims.";
             Sweep sweep "sweep" SweepStudy SweepResults "Design-space atlas: zeros, gains, step figures and margins over f, d_cg and n_s.";
             Robustness robustness "robustness" RobustnessStudy RobustnessResults "Monte Carlo of design points under parameter uncertainty, with the robust atlas.";
+            Export export "export" ExportStudy ExportResults "A design's controller taken to the vehicle as dependency-free C99, verified against bauv's own loop.";
         }
     };
 }

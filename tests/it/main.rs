@@ -29,6 +29,7 @@ mod reachability;
 mod realism;
 mod redraw;
 mod report_atlas;
+mod report_export;
 mod report_paper;
 mod report_robustness;
 mod riccati;
