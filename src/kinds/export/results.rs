@@ -119,7 +119,7 @@ impl ExportResults {
             let q = |f: &str| format!("nodes[{i}].{f}");
             crate::sizing::freq(&q("freq_hz"), n.freq_hz)
                 .map_err(|e| FieldError::from_lib(p, e))?;
-            if i > 0 && !(n.freq_hz > c.nodes[i - 1].freq_hz) {
+            if i > 0 && n.freq_hz <= c.nodes[i - 1].freq_hz {
                 return Err(bad(
                     &q("freq_hz"),
                     n.freq_hz.to_string(),
@@ -208,7 +208,7 @@ impl ExportResults {
             for (i, q) in v.points.iter().enumerate() {
                 let vals = [q.freq_hz, q.spectral_radius, q.disk_margin, q.max_bias_deg];
                 if vals.iter().any(|x| !x.is_finite())
-                    || !(q.spectral_radius < 1.0)
+                    || q.spectral_radius >= 1.0
                     || q.settling_s.is_some_and(|s| !s.is_finite())
                 {
                     return Err(FieldError::bad(
