@@ -100,7 +100,7 @@ pub fn study() -> Value {
         "description": "A study file of bauv (studies/README.md): what `bauv report` computes and draws. One branch per `kind`.",
         "type": "object",
         "required": ["name", "kind"],
-        "properties": {"kind": {"enum": ["paper", "sweep", "robustness"]}},
+        "properties": {"kind": {"enum": crate::kinds::TAGS}},
         "oneOf": branches,
         "$defs": Value::Object(generator.take_definitions(true)),
     })
@@ -124,7 +124,7 @@ pub fn results() -> Value {
                 "const": RESULTS_FORMAT_VERSION,
                 "description": "The format of these results; bauv reads this one only."
             },
-            "kind": {"enum": ["paper", "sweep", "robustness"]}
+            "kind": {"enum": crate::kinds::TAGS}
         },
         "oneOf": one_of,
         "$defs": Value::Object(generator.take_definitions(true)),

@@ -55,7 +55,13 @@ typedef BAUV_REAL bauv_real;
 }
 
 /* LQR gain K per node on x_a = (v [m/s], r [rad/s], psi [rad], x_I [rad]):
- * beta = -K x_a [rad], x_I[k+1] = x_I[k] + psi_ref - psi[k]. */
+ * beta = -K x_a [rad], x_I[k+1] = x_I[k] + psi_ref - psi[k].
+ * Status and bound on |K - K_exact|/|K| per node, as bauv analyze gives them:
+ *   6.0 Hz: stabilizing, 1.7e-15
+ *   7.0 Hz: stabilizing, 1.1e-15
+ *   8.0 Hz: stabilizing, 3.1e-13
+ *   9.0 Hz: stabilizing, 1.8e-13
+ *   10.0 Hz: stabilizing, 2.6e-15 */
 #define BAUV_GAIN { \
     0.284009098102886, -0.38463931065719104, -0.3958098409888631, 0.09926138981885164, \
     0.3108886856381563, -0.4589806700850827, -0.5284710948292758, 0.12714077609239047, \

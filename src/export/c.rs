@@ -233,10 +233,24 @@ typedef BAUV_REAL bauv_real;
             h,
             "
 /* LQR gain K per node on x_a = (v [m/s], r [rad/s], psi [rad], x_I [rad]):
- * beta = -K x_a [rad], x_I[k+1] = x_I[k] + psi_ref - psi[k]. */
+ * beta = -K x_a [rad], x_I[k+1] = x_I[k] + psi_ref - psi[k].
+ * Status and bound on |K - K_exact|/|K| per node, as bauv analyze gives them:
+{status} */
 #define BAUV_GAIN {gain}
 ",
             gain = list(d.nodes.iter().flat_map(|x| x.gain.clone())),
+            status = d
+                .nodes
+                .iter()
+                .map(|x| format!(
+                    " *   {} Hz: {}, {}",
+                    lit(x.freq_hz),
+                    x.gain_status.as_deref().unwrap_or("unknown"),
+                    x.gain_error_bound
+                        .map_or("no bound".to_string(), |b| format!("{b:.1e}"))
+                ))
+                .collect::<Vec<_>>()
+                .join("\n"),
         );
     }
     if estimator {

@@ -350,6 +350,13 @@ pub struct Node {
     /// The optimal law's gain K on (v \[m/s\], r \[rad/s\], ψ \[rad\], x_I \[rad\]), β = −K x_a;
     /// empty for the inverse law.
     pub gain: Vec<f64>,
+    /// The optimal law's gain status as `bauv analyze` gives it: `stabilizing`, or
+    /// `stabilizing_uncertain` when its error bound is above what the data's rounding leaves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_status: Option<String>,
+    /// Bound on ‖K − K_exact‖/‖K‖ (`bauv analyze`'s `gain_error_bound`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_error_bound: Option<f64>,
     /// The inverse law's numbers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inverse: Option<InverseNode>,
@@ -474,6 +481,8 @@ pub fn build(spec: &ExportSpec) -> Result<Export> {
             freq_hz: f,
             sample_period_s: model.period,
             gain: Vec::new(),
+            gain_status: None,
+            gain_error_bound: None,
             inverse: None,
             estimator: None,
         };
@@ -481,6 +490,9 @@ pub fn build(spec: &ExportSpec) -> Result<Export> {
             Law::Optimal { .. } => {
                 let lqr = point.lqr.as_ref().map_err(|e| at(e.to_string()))?;
                 node.gain = lqr.gain.iter().copied().collect();
+                let summary = point.summary(&spec.design.weights).lqr;
+                node.gain_status = Some(summary.status);
+                node.gain_error_bound = summary.gain_error_bound;
             }
             Law::Inverse { .. } => {
                 let inv = point.inverse.as_ref().map_err(|e| at(e.to_string()))?;
@@ -596,6 +608,8 @@ impl ControllerData {
             freq_hz: freq,
             sample_period_s: l(a.sample_period_s, b.sample_period_s),
             gain: lv(&a.gain, &b.gain),
+            gain_status: None,
+            gain_error_bound: None,
             inverse: match (&a.inverse, &b.inverse) {
                 (Some(x), Some(y)) => Some(InverseNode {
                     rows: x.rows.iter().zip(&y.rows).map(|(p, q)| l3(p, q)).collect(),

@@ -474,6 +474,17 @@ fn build(r: &ExportResults, c: &ControllerData) -> (ExportContext, Vec<(FigureFi
             ));
         }
     }
+    for n in c
+        .nodes
+        .iter()
+        .filter(|n| n.gain_status.as_deref() == Some("stabilizing_uncertain"))
+    {
+        flags.push(format!(
+            "The LQR gain at {} Hz is stabilizing but uncertain: its relative error bound is {}, above what the data's rounding leaves.",
+            short(n.freq_hz),
+            n.gain_error_bound.map_or("unknown".to_string(), |b| sci(b, 1))
+        ));
+    }
     if !flags.is_empty() {
         answer.push(format!(
             "{} value{} of these runs lie{} outside the model (flagged below).",

@@ -143,6 +143,18 @@ impl ExportResults {
                         && e.gain.iter().all(|r| r.len() == outputs)
                 }
             };
+            if n.gain_status
+                .as_deref()
+                .is_some_and(|s| !["stabilizing", "stabilizing_uncertain"].contains(&s))
+                || n.gain_error_bound
+                    .is_some_and(|b| !(b.is_finite() && b >= 0.0))
+            {
+                return Err(bad(
+                    &q("gain_status"),
+                    format!("{:?}", n.gain_status),
+                    "stabilizing or stabilizing_uncertain, with a finite bound",
+                ));
+            }
             if !shape_ok {
                 return Err(bad(
                     &q("gain"),
