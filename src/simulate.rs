@@ -106,6 +106,14 @@ impl ClosedLoop<'_> {
     /// number of output points. A point holding inf or NaN fails the run.
     pub fn pass(&self, sink: &mut dyn PointSink) -> Result<(Measured, usize), RunError> {
         let req = self.simulation;
+        match req.controller {
+            Controller::Optimal { setpoint_deg } => {
+                crate::sizing::heading_deg("setpoint_deg", setpoint_deg)?
+            }
+            Controller::Inverse { amplitude_deg, .. } => {
+                crate::sizing::heading_deg("amplitude_deg", amplitude_deg)?
+            }
+        }
         let (mut law, mut meter): (Box<dyn crate::sim::Controller>, LoopMeter) =
             match req.controller {
                 Controller::Optimal { setpoint_deg } => {

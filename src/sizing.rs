@@ -181,6 +181,25 @@ pub const MAX_GYRO_NOISE_DEGPS: f64 = 1e4;
 /// Largest bias limit, rate limit, sensor noise σ or quantization step \[deg\]: a half turn.
 pub const MAX_ANGLE_DEG: f64 = 180.0;
 
+/// Largest heading set point or reference amplitude in magnitude \[deg\]: a half turn. A
+/// larger heading change is the same turn the other way, and beyond it the linear model's
+/// numbers grow without meaning (1e308° reaches the simulation's tables as overflow).
+pub const MAX_HEADING_DEG: f64 = 180.0;
+
+/// Checks a heading set point or reference amplitude \[deg\]: finite, |v| ≤
+/// [`MAX_HEADING_DEG`].
+pub fn heading_deg(field: &str, v: f64) -> Result<()> {
+    crate::error::check_finite(field, v)?;
+    if v.abs() > MAX_HEADING_DEG {
+        return Err(Error::invalid(
+            field,
+            crate::error::format_value(v),
+            format!("at most {MAX_HEADING_DEG}° in magnitude (a half turn)"),
+        ));
+    }
+    Ok(())
+}
+
 /// Largest fin servo time constant \[s\].
 pub const MAX_SERVO_TAU_S: f64 = 1e3;
 

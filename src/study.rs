@@ -222,7 +222,11 @@ fn deserialize<T: DeserializeOwned>(
     skip: &'static [&'static str],
 ) -> Result<T, StudyError> {
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(skip::SkipKeys { inner: de, skip }).map_err(|e| {
+    let value = serde_path_to_error::deserialize(skip::SkipKeys {
+        inner: &mut *de,
+        skip,
+    })
+    .map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
         let message = inner.to_string();
@@ -238,7 +242,16 @@ fn deserialize<T: DeserializeOwned>(
             path: (path != "." && !path.is_empty() && path != "?").then_some(path),
             message,
         }
-    })
+    })?;
+    // One JSON object and nothing after it but white space: text after the object (a
+    // second object, a stray word) is refused with its position, as results.json is.
+    de.end().map_err(|inner| StudyError {
+        file: file.to_path_buf(),
+        position: (inner.line() > 0).then(|| (inner.line(), inner.column())),
+        path: None,
+        message: "text after the study's JSON object (a study file holds one object)".into(),
+    })?;
+    Ok(value)
 }
 
 /// A deserializer adapter that hides some keys of the top-level object, so one file can

@@ -1,7 +1,14 @@
 /* bauv_controller.c: the controller of bauv_controller.h. C99, no allocation. The sums are
  * in the order bauv's own arithmetic does them, so that a double build agrees with bauv to
- * rounding (compile without fused multiply-add contraction: -std=c99 implies it in GCC). */
+ * rounding (without fused multiply-add contraction: -std=c99 implies it in GCC, and the
+ * pragma below asks clang for it). */
 #include "bauv_controller.h"
+
+#if defined(__clang__)
+/* clang contracts a*b + c into a fused multiply-add by default even in C99 mode; bauv's
+ * arithmetic does not. (GCC with -std=c99 does not contract.) */
+#pragma STDC FP_CONTRACT OFF
+#endif
 
 const size_t bauv_controller_size = sizeof(bauv_controller);
 

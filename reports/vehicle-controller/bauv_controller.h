@@ -11,12 +11,28 @@
  *
  * Call bauv_controller_step (or bauv_controller_step_at with the fin frequency flown) once per
  * sample, every T* = n_s / f seconds, right after the sample is taken; hold the bias angle
- * it returns, beta [rad], over the next T*. Units are SI, angles in radians; beta is the fins'
- * bias angle with the sign of the model (the CFD data's), psi the heading (positive as r).
- * Call bauv_controller_init before the first sample, with the vehicle at rest.
+ * it returns, beta [rad], over the next T*. Call bauv_controller_init before the first
+ * sample, with the vehicle at rest, and again before closing the loop after a sensor loss.
  *
- * C99, no allocation; the controller needs <stddef.h> only. Compile with -DBAUV_REAL=float
- * for single-precision arithmetic (the API stays double).
+ * Units and signs: SI, angles in radians. The state is the paper's yaw-plane state
+ * (v the sway velocity [m/s], r the yaw rate [rad/s], psi the heading [rad], r = dpsi/dt);
+ * beta is the fins' bias angle of the CFD parametrization (positive as in its data). At the
+ * design point a bias beta held over one sample from rest moves the heading by
+ * -0.47421599877801146 * beta [rad] (B_d's heading entry; its sign is the sign of the response).
+ * psi and psi_ref are continuous angles: unwrap psi across +-pi and give psi_ref on the
+ * same branch (psi_ref - psi is the heading error; nothing here wraps it).
+ *
+ * What the controller does not do: it does not limit beta (the CFD data end at 20 degrees
+ * of bias; saturate at the actuator, and see the report for the design's largest |beta|),
+ * has no anti-windup, and does not check its inputs: a NaN or infinite y or psi_ref makes
+ * its state non-finite until bauv_controller_init. Outside [BAUV_FREQ_MIN_HZ,
+ * BAUV_FREQ_MAX_HZ] (and for a NaN frequency) the nearest end node's numbers are used, which
+ * nothing verified there.
+ *
+ * C99, no allocation, reentrant (all state in the caller's struct); the controller needs
+ * <stddef.h> only. Compile with -DBAUV_REAL=float for single-precision arithmetic (the API
+ * stays double); the struct's layout follows BAUV_REAL, so compile the controller and every
+ * file that includes this header with the same definition.
  */
 #ifndef BAUV_CONTROLLER_H
 #define BAUV_CONTROLLER_H
@@ -41,6 +57,10 @@ typedef BAUV_REAL bauv_real;
 #define BAUV_N_S 4                /* fin periods per sample */
 #define BAUV_D_CG_M 0.0         /* fin position ahead of the centre of gravity [m] */
 #define BAUV_SAMPLE_PERIOD_S 0.5 /* T* at the design frequency [s] */
+
+/* The frequencies the numbers were designed and verified for [Hz]. */
+#define BAUV_FREQ_MIN_HZ 6.0
+#define BAUV_FREQ_MAX_HZ 10.0
 
 /* Node frequencies [Hz], increasing. */
 #define BAUV_NODE_FREQ_HZ { \

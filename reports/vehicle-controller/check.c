@@ -14,7 +14,8 @@
  *   cc -std=c99 -O2 -DBAUV_REAL=float check.c bauv_controller.c -lm -o check32 && ./check32
  *
  * The double build exits 0 when every replayed beta agrees with bauv's to 1e-12 relative to
- * the largest |beta| of the vectors and the closed loop's to 1e-9; a float build prints its
+ * the largest |beta| of the vectors and the closed loop's to 1e-9 relative, or to twice the
+ * deviation bauv computes for this build (CHECK_LOOP_EXPECTED); a float build prints its
  * largest deviations and exits 0 when the closed loop's biases are finite. */
 #include <math.h>
 #include <stdio.h>
@@ -39,6 +40,11 @@
 #define CHECK_D { \
     -0.0036431882623949147, 0.04737080765996038, 0.028233120080419765, \
 }
+
+/* bauv's own figure for the double build's closed loop: the largest |beta - beta_bauv| of
+ * the step run on the model above [rad] (the hybrid plant's samples and the discrete model
+ * differ by rounding, which a loop can amplify). The double build must reproduce it. */
+#define CHECK_LOOP_EXPECTED 1.19348975147e-15
 
 static const double check_a[9] = CHECK_A;
 static const double check_b[3] = CHECK_B;
@@ -65,7 +71,11 @@ static int check_read(FILE *f, struct check_row *row)
     strcpy(row->run, field);
     row->count = 0;
     while ((field = strtok(NULL, ",\r\n")) != NULL && row->count < 16) {
-        row->values[row->count++] = strtod(field, NULL);
+        char *end;
+        row->values[row->count++] = strtod(field, &end);
+        if (end == field || *end != '\0') {
+            return -1;
+        }
     }
     /* run, k, t_s, freq_hz, y[0..BAUV_OUTPUTS), psi_ref, beta */
     return row->count == (size_t)(BAUV_OUTPUTS + 5) ? 1 : -1;
@@ -193,13 +203,13 @@ int main(int argc, char **argv)
         return 0;
     }
     pass = !replay_diverged && replay_dev <= CHECK_TOLERANCE * largest_beta &&
-           loop_dev <= CHECK_LOOP_TOLERANCE * loop_beta;
+           (loop_dev <= CHECK_LOOP_TOLERANCE * loop_beta || loop_dev <= 2 * CHECK_LOOP_EXPECTED);
     if (pass) {
         printf("pass: every beta agrees to %.0e relative (replay) and %.0e (closed loop)\n",
                CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE);
         return 0;
     }
-    printf("FAIL: a deviation exceeds %.0e relative (replay) or %.0e (closed loop)\n",
-           CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE);
+    printf("FAIL: a deviation exceeds %.0e relative (replay) or %.0e (closed loop; bauv expects %.3e rad)\n",
+           CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE, CHECK_LOOP_EXPECTED);
     return 1;
 }

@@ -168,9 +168,7 @@ fn export_error(e: bauv::Error) -> CommandError {
         "duration" => "duration",
         "noise_deg" => "run-noise-deg",
         "gyro_noise_degps" => "run-gyro-noise-degps",
-        f if f.starts_with("noise.") || f == "ltr" || f == "measurement" => {
-            return feedback_error(e);
-        }
+        f if f.starts_with("feedback.") => return feedback_error(e),
         _ => return design_error(e),
     };
     CommandError::option(option, e)
@@ -179,6 +177,13 @@ fn export_error(e: bauv::Error) -> CommandError {
 pub fn run(a: ExportArgs, stdout: &mut dyn Write) -> CommandResult<()> {
     let spec = request(&a)?;
     spec.validate().map_err(export_error)?;
+    if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {
+        return Err(bad(
+            "out",
+            &a.out.display().to_string(),
+            "exists and is not a folder".into(),
+        ));
+    }
     // The folder is checked before the work: one bauv did not write is never replaced.
     bauv::store::may_replace(&a.out)?;
     let exported = bauv::export::run(&spec).map_err(export_error)?;
@@ -217,11 +222,24 @@ pub fn run(a: ExportArgs, stdout: &mut dyn Write) -> CommandResult<()> {
         ));
     }
     text.push_str(&format!(
-        "check: cd {} && cc -std=c99 -O2 check.c bauv_controller.c -lm -o check && ./check\n",
+        "check: cd {} && cc -std=c99 -Wall -Wextra -Werror -pedantic -O2 check.c bauv_controller.c -lm -o check && ./check\n",
         a.out.display()
     ));
     stdout
         .write_all(text.as_bytes())
         .map_err(CommandError::Stdout)?;
+    for run in ["step", "noisy"] {
+        let largest = exported
+            .rows
+            .iter()
+            .filter(|r| r.run == run)
+            .map(|r| r.beta.abs().to_degrees())
+            .fold(0.0, f64::max);
+        if largest > 20.0 {
+            super::terminal::note(&format!(
+                "the {run} run's bias reaches {largest:.1}°, beyond the CFD data's 20°: the fin model extrapolates there"
+            ));
+        }
+    }
     Ok(())
 }

@@ -86,6 +86,16 @@ pub fn simulate(
             ),
         });
     }
+    match req.controller {
+        Controller::Optimal { setpoint_deg } => {
+            bauv::sizing::heading_deg("setpoint_deg", setpoint_deg)
+                .map_err(|e| CommandError::option("setpoint-deg", e))?
+        }
+        Controller::Inverse { amplitude_deg, .. } => {
+            bauv::sizing::heading_deg("amplitude_deg", amplitude_deg)
+                .map_err(|e| CommandError::option("amplitude-deg", e))?
+        }
+    }
     spec.operating_point().validate().map_err(design_error)?;
     bauv::sizing::step(spec.freq, spec.n_s, req.duration, req.points_per_period).map_err(|e| {
         let field = e.field();

@@ -39,6 +39,7 @@ impl CommandGenerator {
     /// Checks finite values and a stable generator (roots inside the unit disk).
     pub fn validate(&self) -> Result<()> {
         check_finite("reference.amplitude", self.amplitude)?;
+        crate::sizing::heading_deg("reference.amplitude_deg", self.amplitude.to_degrees())?;
         check_finite("reference.omega_r", self.omega_r)?;
         for (i, &p) in self.p_c.iter().enumerate() {
             check_finite(&format!("reference.p_c[{i}]"), p)?;

@@ -75,8 +75,25 @@ fn measured_text(m: Measurement) -> &'static str {
     }
 }
 
-/// The three C files of `data`; refuses numbers that are not finite.
-pub fn files(data: &ControllerData) -> Result<CFiles> {
+/// Text for a C comment: printable ASCII only, and never the end of a comment (a string
+/// from a file, such as the generator's name, must not become code).
+fn comment(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || " .,:;_+-()=[]<>'".contains(c) {
+                c
+            } else {
+                '?'
+            }
+        })
+        .collect()
+}
+
+/// The three C files of `data`; `loop_deviation` is the largest |β − β_bauv| of the step
+/// run's loop closed on the exact discrete model as bauv computes it for the double build
+/// ([`super::check::deviation`]), which `check.c` expects to reproduce. Refuses numbers that
+/// are not finite.
+pub fn files(data: &ControllerData, loop_deviation: f64) -> Result<CFiles> {
     let plant = &data.design_model;
     let plant_numbers: Vec<f64> = plant
         .a
@@ -86,7 +103,11 @@ pub fn files(data: &ControllerData) -> Result<CFiles> {
         .chain(&plant.d)
         .copied()
         .collect();
-    if !all_finite(data) || data.nodes.is_empty() || plant_numbers.iter().any(|x| !x.is_finite()) {
+    if !all_finite(data)
+        || data.nodes.is_empty()
+        || plant_numbers.iter().any(|x| !x.is_finite())
+        || !(loop_deviation.is_finite() && loop_deviation >= 0.0)
+    {
         return Err(Error::invalid(
             "controller",
             "a non-finite number",
@@ -96,7 +117,7 @@ pub fn files(data: &ControllerData) -> Result<CFiles> {
     Ok(CFiles {
         header: header(data),
         source: SOURCE.to_string(),
-        check: check(plant),
+        check: check(plant, loop_deviation),
     })
 }
 
@@ -154,12 +175,28 @@ fn header(d: &ControllerData) -> String {
  *
  * Call bauv_controller_step (or bauv_controller_step_at with the fin frequency flown) once per
  * sample, every T* = n_s / f seconds, right after the sample is taken; hold the bias angle
- * it returns, beta [rad], over the next T*. Units are SI, angles in radians; beta is the fins'
- * bias angle with the sign of the model (the CFD data's), psi the heading (positive as r).
- * Call bauv_controller_init before the first sample, with the vehicle at rest.
+ * it returns, beta [rad], over the next T*. Call bauv_controller_init before the first
+ * sample, with the vehicle at rest, and again before closing the loop after a sensor loss.
  *
- * C99, no allocation; the controller needs <stddef.h> only. Compile with -DBAUV_REAL=float
- * for single-precision arithmetic (the API stays double).
+ * Units and signs: SI, angles in radians. The state is the paper's yaw-plane state
+ * (v the sway velocity [m/s], r the yaw rate [rad/s], psi the heading [rad], r = dpsi/dt);
+ * beta is the fins' bias angle of the CFD parametrization (positive as in its data). At the
+ * design point a bias beta held over one sample from rest moves the heading by
+ * {dpsi} * beta [rad] (B_d's heading entry; its sign is the sign of the response).
+ * psi and psi_ref are continuous angles: unwrap psi across +-pi and give psi_ref on the
+ * same branch (psi_ref - psi is the heading error; nothing here wraps it).
+ *
+ * What the controller does not do: it does not limit beta (the CFD data end at 20 degrees
+ * of bias; saturate at the actuator, and see the report for the design's largest |beta|),
+ * has no anti-windup, and does not check its inputs: a NaN or infinite y or psi_ref makes
+ * its state non-finite until bauv_controller_init. Outside [BAUV_FREQ_MIN_HZ,
+ * BAUV_FREQ_MAX_HZ] (and for a NaN frequency) the nearest end node's numbers are used, which
+ * nothing verified there.
+ *
+ * C99, no allocation, reentrant (all state in the caller's struct); the controller needs
+ * <stddef.h> only. Compile with -DBAUV_REAL=float for single-precision arithmetic (the API
+ * stays double); the struct's layout follows BAUV_REAL, so compile the controller and every
+ * file that includes this header with the same definition.
  */
 #ifndef BAUV_CONTROLLER_H
 #define BAUV_CONTROLLER_H
@@ -185,22 +222,29 @@ typedef BAUV_REAL bauv_real;
 #define BAUV_D_CG_M {dcg}         /* fin position ahead of the centre of gravity [m] */
 #define BAUV_SAMPLE_PERIOD_S {period} /* T* at the design frequency [s] */
 
+/* The frequencies the numbers were designed and verified for [Hz]. */
+#define BAUV_FREQ_MIN_HZ {fmin}
+#define BAUV_FREQ_MAX_HZ {fmax}
+
 /* Node frequencies [Hz], increasing. */
 #define BAUV_NODE_FREQ_HZ {freqs}
 
 /* Sample period T* = n_s / f at each node [s]. */
 #define BAUV_NODE_PERIOD_S {periods}
 ",
-        gen = d.generator,
+        gen = comment(&d.generator),
         f = lit(d.design_freq_hz),
         dcg = lit(d.d_cg_m),
         ns = d.n_s,
         period = lit(f64::from(d.n_s) / d.design_freq_hz),
+        dpsi = lit(d.design_model.b[2]),
+        fmin = lit(first.freq_hz),
+        fmax = lit(last.freq_hz),
         measured = measured_text(d.measurement),
         inv = u8::from(inverse),
         est_on = u8::from(estimator),
         cur = u8::from(d.estimator_form == Some(EstimatorForm::Current)),
-        names = d.outputs.join(", "),
+        names = comment(&d.outputs.join(", ")),
         preview = d.preview,
         freqs = list(d.nodes.iter().map(|x| x.freq_hz)),
         periods = list(d.nodes.iter().map(|x| x.sample_period_s)),
@@ -313,8 +357,15 @@ double bauv_controller_step_at(bauv_controller *c, double freq_hz, const double 
 /// `bauv_controller.c`: the same for every controller; the header's constants choose.
 const SOURCE: &str = r#"/* bauv_controller.c: the controller of bauv_controller.h. C99, no allocation. The sums are
  * in the order bauv's own arithmetic does them, so that a double build agrees with bauv to
- * rounding (compile without fused multiply-add contraction: -std=c99 implies it in GCC). */
+ * rounding (without fused multiply-add contraction: -std=c99 implies it in GCC, and the
+ * pragma below asks clang for it). */
 #include "bauv_controller.h"
+
+#if defined(__clang__)
+/* clang contracts a*b + c into a fused multiply-add by default even in C99 mode; bauv's
+ * arithmetic does not. (GCC with -std=c99 does not contract.) */
+#pragma STDC FP_CONTRACT OFF
+#endif
 
 const size_t bauv_controller_size = sizeof(bauv_controller);
 
@@ -498,7 +549,7 @@ double bauv_controller_step(bauv_controller *c, const double *y, double psi_ref)
 
 /// `check.c`: replays `vectors.csv` through the controller, then closes the loop of the
 /// step run on the exact discrete model `plant` with this build's controller.
-fn check(plant: &PlantNumbers) -> String {
+fn check(plant: &PlantNumbers, loop_deviation: f64) -> String {
     let a: Vec<f64> = plant.a.iter().flatten().copied().collect();
     format!(
         "{CHECK_HEAD}
@@ -507,7 +558,13 @@ fn check(plant: &PlantNumbers) -> String {
 #define CHECK_A {a}
 #define CHECK_B {b}
 #define CHECK_D {d}
+
+/* bauv's own figure for the double build's closed loop: the largest |beta - beta_bauv| of
+ * the step run on the model above [rad] (the hybrid plant's samples and the discrete model
+ * differ by rounding, which a loop can amplify). The double build must reproduce it. */
+#define CHECK_LOOP_EXPECTED {expected}
 {CHECK_BODY}",
+        expected = lit(loop_deviation),
         a = list(a),
         b = list(plant.b),
         d = list(plant.d),
@@ -530,7 +587,8 @@ const CHECK_HEAD: &str = r#"/* check.c: checks bauv_controller against bauv's ow
  *   cc -std=c99 -O2 -DBAUV_REAL=float check.c bauv_controller.c -lm -o check32 && ./check32
  *
  * The double build exits 0 when every replayed beta agrees with bauv's to 1e-12 relative to
- * the largest |beta| of the vectors and the closed loop's to 1e-9; a float build prints its
+ * the largest |beta| of the vectors and the closed loop's to 1e-9 relative, or to twice the
+ * deviation bauv computes for this build (CHECK_LOOP_EXPECTED); a float build prints its
  * largest deviations and exits 0 when the closed loop's biases are finite. */
 #include <math.h>
 #include <stdio.h>
@@ -569,7 +627,11 @@ static int check_read(FILE *f, struct check_row *row)
     strcpy(row->run, field);
     row->count = 0;
     while ((field = strtok(NULL, ",\r\n")) != NULL && row->count < 16) {
-        row->values[row->count++] = strtod(field, NULL);
+        char *end;
+        row->values[row->count++] = strtod(field, &end);
+        if (end == field || *end != '\0') {
+            return -1;
+        }
     }
     /* run, k, t_s, freq_hz, y[0..BAUV_OUTPUTS), psi_ref, beta */
     return row->count == (size_t)(BAUV_OUTPUTS + 5) ? 1 : -1;
@@ -697,14 +759,14 @@ int main(int argc, char **argv)
         return 0;
     }
     pass = !replay_diverged && replay_dev <= CHECK_TOLERANCE * largest_beta &&
-           loop_dev <= CHECK_LOOP_TOLERANCE * loop_beta;
+           (loop_dev <= CHECK_LOOP_TOLERANCE * loop_beta || loop_dev <= 2 * CHECK_LOOP_EXPECTED);
     if (pass) {
-        printf("pass: every beta agrees to %.0e relative (replay) and %.0e (closed loop)\n",
-               CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE);
+        printf("pass: every beta agrees to %.0e relative (replay); the closed loop to %.0e relative or to bauv's own figure for it, %.3e rad\n",
+               CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE, CHECK_LOOP_EXPECTED);
         return 0;
     }
-    printf("FAIL: a deviation exceeds %.0e relative (replay) or %.0e (closed loop)\n",
-           CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE);
+    printf("FAIL: a deviation exceeds %.0e relative (replay) or %.0e (closed loop; bauv expects %.3e rad)\n",
+           CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE, CHECK_LOOP_EXPECTED);
     return 1;
 }
 "#;

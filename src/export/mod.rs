@@ -117,7 +117,8 @@ impl FreqSchedule {
     fn validate(&self) -> Result<()> {
         crate::sizing::freq("schedule_freq", self.start)?;
         crate::sizing::freq("schedule_freq", self.stop)?;
-        let text = format!("{}:{}:{}", self.start, self.stop, self.count);
+        let v = crate::error::format_value;
+        let text = format!("{}:{}:{}", v(self.start), v(self.stop), self.count);
         if self.stop <= self.start {
             return Err(Error::invalid(
                 "schedule_freq",
@@ -162,8 +163,8 @@ impl Default for RunSpec {
     }
 }
 
-/// The most samples one test run may have.
-pub const MAX_RUN_SAMPLES: f64 = 1e5;
+/// The most samples the test runs of `vectors.csv` may have together.
+pub const MAX_RUN_SAMPLES: f64 = 2e5;
 
 /// What `bauv export` builds.
 #[derive(Debug, Clone, PartialEq)]
@@ -196,16 +197,30 @@ impl ExportSpec {
         self.design.weights.validate()?;
         self.design.operating_point().validate()?;
         if let Some(fb) = &self.feedback {
-            fb.validate_for("an exported controller")?;
+            fb.validate_for("an exported controller").map_err(|e| {
+                let field = e.field();
+                let path = match field {
+                    "ltr" | "measurement" | "form" => format!("feedback.{field}"),
+                    f => format!("feedback.noise.{f}"),
+                };
+                Error::invalid(path, e.value(), e.reason())
+            })?;
+            if fb.measurement == Measurement::Full {
+                return Err(Error::invalid(
+                    "feedback.measurement",
+                    "full",
+                    "the whole state is measured: no filter (leave the feedback out)",
+                ));
+            }
         }
         match self.law {
             Law::Optimal { setpoint_deg } => {
-                crate::error::check_finite("setpoint_deg", setpoint_deg)?;
-                if setpoint_deg.abs() > crate::sizing::MAX_ANGLE_DEG {
+                crate::sizing::heading_deg("setpoint_deg", setpoint_deg)?;
+                if let Some(p) = self.design.tracking.first() {
                     return Err(Error::invalid(
-                        "setpoint_deg",
-                        setpoint_deg,
-                        format!("at most {}° in magnitude", crate::sizing::MAX_ANGLE_DEG),
+                        "tracking",
+                        crate::error::format_value(*p),
+                        "the tracking polynomial is the inverse law's",
                     ));
                 }
             }
@@ -213,15 +228,8 @@ impl ExportSpec {
                 amplitude_deg,
                 omega_r,
             } => {
-                crate::error::check_finite("amplitude_deg", amplitude_deg)?;
+                crate::sizing::heading_deg("amplitude_deg", amplitude_deg)?;
                 crate::error::check_finite("omega_r", omega_r)?;
-                if amplitude_deg.abs() > crate::sizing::MAX_ANGLE_DEG {
-                    return Err(Error::invalid(
-                        "amplitude_deg",
-                        amplitude_deg,
-                        format!("at most {}° in magnitude", crate::sizing::MAX_ANGLE_DEG),
-                    ));
-                }
                 if !(0.0..=1e3).contains(&omega_r) {
                     return Err(Error::invalid(
                         "omega_r",
@@ -261,13 +269,19 @@ impl ExportSpec {
         }
         let r = &self.runs;
         crate::error::check_positive("duration", r.duration_s)?;
-        let lowest = self.schedule.map_or(self.design.freq, |s| s.start);
-        let samples = r.duration_s * lowest / f64::from(self.design.n_s);
-        if samples > MAX_RUN_SAMPLES {
+        // The most samples are at the highest frequency (T* = n_s/f is shortest there); the
+        // runs are the step, the noisy run and, with a schedule, one between nodes and one per
+        // node.
+        let highest = self.schedule.map_or(self.design.freq, |s| s.stop);
+        let runs = 2 + self.schedule.map_or(0, |s| 1 + s.count);
+        let samples = r.duration_s * highest / f64::from(self.design.n_s) * runs as f64;
+        if samples.is_nan() || samples > MAX_RUN_SAMPLES {
             return Err(Error::too_large(
                 "duration",
-                r.duration_s,
-                format!("{samples:.3e} samples per run, over the limit of {MAX_RUN_SAMPLES:.0e}"),
+                crate::error::format_value(r.duration_s),
+                format!(
+                    "{samples:.3e} samples in the {runs} test runs, over the limit of {MAX_RUN_SAMPLES:.0e}"
+                ),
             ));
         }
         for (name, v) in [
@@ -495,7 +509,17 @@ pub fn build(spec: &ExportSpec) -> Result<Export> {
                 node.gain_error_bound = summary.gain_error_bound;
             }
             Law::Inverse { .. } => {
-                let inv = point.inverse.as_ref().map_err(|e| at(e.to_string()))?;
+                let inv = point.inverse.as_ref().map_err(|e| match e {
+                    crate::control::inverse::InverseFailure::TrackingLength { .. }
+                    | crate::control::inverse::InverseFailure::TrackingUnstable { .. } => {
+                        Error::invalid(
+                            "tracking",
+                            format!("{:?}", spec.design.tracking),
+                            e.to_string(),
+                        )
+                    }
+                    other => at(other.to_string()),
+                })?;
                 let r = inv.relative_degree;
                 let mut rows = vec![inv.c_a];
                 let mut drift = vec![0.0];
@@ -672,7 +696,8 @@ impl Exported {
     /// Every file of the export folder with its contents (`verification.json` only for a
     /// schedule).
     pub fn files(&self) -> Result<Vec<(&'static str, String)>> {
-        let c = c::files(&self.export.data)?;
+        let expected = check::deviation::<f64>(&self.export.data, &self.rows).closed_loop;
+        let c = c::files(&self.export.data, expected)?;
         let mut out = vec![
             (FILES[0], c.header),
             (FILES[1], c.source),

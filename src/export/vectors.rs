@@ -238,14 +238,95 @@ fn run(export: &Export, name: &str, freq: f64, noisy: bool) -> Result<Vec<Row>> 
     Ok(rec.rows)
 }
 
-/// The runs of an export: `step` and `noisy` at the design frequency and, with `between`
-/// (a frequency between nodes), `between` there.
+/// The runs of an export: `step` and `noisy` at the design frequency and, for a schedule,
+/// `between` at `between` (the worst frequency between nodes) and `node-<i>`, the step at
+/// each node i, so that the replay exercises every number of the schedule.
 pub fn runs(export: &Export, between: Option<f64>) -> Result<Vec<Row>> {
     let f = export.spec.design.freq;
     let mut rows = run(export, "step", f, false)?;
     rows.extend(run(export, "noisy", f, true)?);
     if let Some(b) = between {
         rows.extend(run(export, "between", b, false)?);
+        for (i, node) in export.data.nodes.iter().enumerate() {
+            rows.extend(run(export, &format!("node-{i}"), node.freq_hz, false)?);
+        }
+    }
+    Ok(rows)
+}
+
+/// Whether `name` is a run [`runs`] writes.
+pub fn is_run_name(name: &str) -> bool {
+    matches!(name, "step" | "noisy" | "between")
+        || name
+            .strip_prefix("node-")
+            .is_some_and(|i| !i.is_empty() && i.len() <= 2 && i.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// The rows of a `vectors.csv` text whose outputs are `names`, read as hostile input: the
+/// header, the run names, the shapes and finite numbers checked; the error names the line
+/// and the column and quotes the value.
+pub fn parse(text: &str, names: &[String]) -> std::result::Result<Vec<Row>, String> {
+    let header = format!("run,k,t_s,freq_hz,{},psi_ref_rad,beta_rad", names.join(","));
+    let mut lines = text.lines();
+    if lines.next() != Some(header.as_str()) {
+        return Err(format!("line 1 must be {header}"));
+    }
+    let p = names.len();
+    let cols: Vec<String> = ["k", "t_s", "freq_hz"]
+        .into_iter()
+        .map(String::from)
+        .chain(names.iter().cloned())
+        .chain(["psi_ref_rad".to_string(), "beta_rad".to_string()])
+        .collect();
+    let quote = |s: &str| crate::error::printable(&s.chars().take(40).collect::<String>());
+    let mut rows = Vec::new();
+    for (j, line) in lines.enumerate() {
+        let at = j + 2;
+        let mut it = line.split(',');
+        let run = it.next().unwrap_or("");
+        if !is_run_name(run) {
+            return Err(format!(
+                "line {at}: run \"{}\" is not step, noisy, between or node-<i>",
+                quote(run)
+            ));
+        }
+        let fields: Vec<&str> = it.collect();
+        if fields.len() != p + 5 {
+            return Err(format!(
+                "line {at}: {} numbers after the run, expected {} ({})",
+                fields.len(),
+                p + 5,
+                cols.join(", ")
+            ));
+        }
+        let mut v = Vec::with_capacity(fields.len());
+        for (c, f) in fields.iter().enumerate() {
+            match f.parse::<f64>() {
+                Ok(x) if x.is_finite() => v.push(x),
+                _ => {
+                    return Err(format!(
+                        "line {at}, column {}: \"{}\" is not a finite number",
+                        cols[c],
+                        quote(f)
+                    ));
+                }
+            }
+        }
+        if v[0] < 0.0 || v[0].fract() != 0.0 || v[0] > 1e9 {
+            return Err(format!(
+                "line {at}, column k: {} is not a sample index",
+                v[0]
+            ));
+        }
+        rows.push(Row {
+            run: run.to_string(),
+            k: v[0] as usize,
+            t_s: v[1],
+            freq_hz: v[2],
+            y: v[3..3 + p].to_vec(),
+            psi_ref: v[3 + p],
+            beta: v[4 + p],
+        });
     }
     Ok(rows)
 }

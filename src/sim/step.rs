@@ -24,7 +24,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result, check_finite, check_positive};
+use crate::error::{Error, Result, check_positive};
 use crate::sim::heading::{HeadingRows, SteadyState};
 use crate::sim::{Controller, HybridPlant, Layout, Point, PointSink, Samples, TimeResponse};
 
@@ -84,7 +84,7 @@ impl StepSpec {
     /// Checks the values; `prefix` names the fields in messages (e.g. `sweep`).
     pub fn validate(&self, prefix: &str) -> Result<()> {
         let field = |name: &str| field_path(prefix, name);
-        check_finite(&field("setpoint_deg"), self.setpoint_deg)?;
+        crate::sizing::heading_deg(&field("setpoint_deg"), self.setpoint_deg)?;
         check_positive(&field("band"), self.band)?;
         if self.band >= 1.0 {
             return Err(Error::invalid(field("band"), self.band, "must be below 1"));

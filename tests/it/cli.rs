@@ -312,3 +312,89 @@ fn robust_progress_stays_off_a_pipe() {
         assert_eq!(quiet.stdout, plain.stdout, "{args:?}");
     }
 }
+
+#[test]
+fn set_points_beyond_a_half_turn_are_refused_everywhere() {
+    for (args, option) in [
+        (
+            vec!["simulate", "--setpoint-deg", "1e308"],
+            "--setpoint-deg",
+        ),
+        (vec!["simulate", "--setpoint-deg", "-181"], "--setpoint-deg"),
+        (
+            vec![
+                "simulate",
+                "--controller",
+                "inverse",
+                "--amplitude-deg",
+                "500",
+            ],
+            "--amplitude-deg",
+        ),
+        (
+            vec![
+                "robust",
+                "--uniform",
+                "y_v=0.1",
+                "--samples",
+                "10",
+                "--setpoint-deg",
+                "1e308",
+            ],
+            "--setpoint-deg",
+        ),
+        (
+            vec![
+                "sweep",
+                "--freq",
+                "6",
+                "--dcg",
+                "0",
+                "--ns",
+                "4",
+                "--setpoint-deg",
+                "1e308",
+            ],
+            "--setpoint-deg",
+        ),
+        (
+            vec!["export", "--out", "/nonexistent/x", "--setpoint-deg", "200"],
+            "--setpoint-deg",
+        ),
+    ] {
+        let o = bauv(&args);
+        let err = common::stderr(&o);
+        assert_eq!(common::code(&o), 2, "{args:?}: {err}");
+        assert!(
+            err.contains(option) && err.contains("180°"),
+            "{args:?}: {err}"
+        );
+        assert!(
+            common::stdout(&o).is_empty(),
+            "{args:?}: nothing on standard output"
+        );
+    }
+    // 180° itself is a heading change the model runs.
+    let o = bauv(&["simulate", "--setpoint-deg", "180", "--duration", "2"]);
+    assert_eq!(common::code(&o), 0, "{}", common::stderr(&o));
+    for (study, path) in [
+        (
+            r#"{"name": "x", "kind": "paper", "setpoint_deg": 1e308, "cases": [{"name": "a", "controller": "optimal", "freq": 8, "d_cg": 0}]}"#,
+            "setpoint_deg",
+        ),
+        (
+            r#"{"name": "x", "kind": "paper", "reference": {"amplitude_deg": -1e300}, "cases": [{"name": "a", "controller": "inverse", "freq": 8, "d_cg": 0}]}"#,
+            "reference.amplitude_deg",
+        ),
+        (
+            r#"{"name": "x", "kind": "sweep", "setpoint_deg": 400, "sweep": {"freq": [6, 8], "d_cg": [0, 0.1], "n_s": [4]}}"#,
+            "setpoint_deg",
+        ),
+    ] {
+        let e = common::parse_err(study);
+        assert!(
+            e.contains(&format!("{path}: invalid value")) && e.contains("180°"),
+            "{e}"
+        );
+    }
+}

@@ -218,12 +218,22 @@ fn the_rust_twin_chooses_bauvs_biases_on_every_run() {
         }
         let runs: std::collections::BTreeSet<&str> =
             e.rows.iter().map(|r| r.run.as_str()).collect();
-        let want: Vec<&str> = if spec.schedule.is_some() {
-            vec!["between", "noisy", "step"]
-        } else {
-            vec!["noisy", "step"]
-        };
-        assert_eq!(runs.into_iter().collect::<Vec<_>>(), want, "{name}");
+        let mut want: Vec<String> = vec!["noisy".into(), "step".into()];
+        if let Some(s) = spec.schedule {
+            want.push("between".into());
+            want.extend((0..s.count).map(|i| format!("node-{i}")));
+        }
+        want.sort();
+        let runs: Vec<String> = runs.into_iter().map(String::from).collect();
+        assert_eq!(runs, want, "{name}");
+        // Every node's numbers are exercised by a run at its frequency.
+        for n in &e.export.data.nodes {
+            assert!(
+                e.rows.iter().any(|r| r.freq_hz == n.freq_hz),
+                "{name}: {}",
+                n.freq_hz
+            );
+        }
     }
 }
 
@@ -555,6 +565,24 @@ fn the_command_writes_the_folder_and_refuses_what_it_cannot_use() {
         ),
         (vec!["--measure", "psi", "--ltr", "1,10"], "ltr"),
         (vec!["--setpoint-deg", "1e308"], "setpoint-deg"),
+        (
+            vec!["--measure", "psi", "--sensor-quantization-deg", "1e308"],
+            "sensor-quantization-deg",
+        ),
+        (
+            vec!["--measure", "psi,r", "--gyro-noise-degps", "0"],
+            "gyro-noise-degps",
+        ),
+        (
+            vec!["--measure", "psi", "--sensor-noise-deg", "-1"],
+            "sensor-noise-deg",
+        ),
+        (
+            vec!["--measure", "psi", "--process-noise", "1e308,1e308"],
+            "process-noise",
+        ),
+        (vec!["--law", "inverse", "--tracking", "0.5"], "tracking"),
+        (vec!["--tracking", "0.5,0.1"], "tracking"),
         (vec!["--duration", "1e9"], "duration"),
     ] {
         let mut all = vec!["export", "--out", o_path];
@@ -565,6 +593,17 @@ fn the_command_writes_the_folder_and_refuses_what_it_cannot_use() {
         assert!(err.contains(&format!("--{option}")), "{args:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
     }
+    // A file is not a folder to write.
+    let file = tmp.path().join("afile");
+    std::fs::write(&file, "x").unwrap();
+    let o = common::bauv(&["export", "--out", file.to_str().unwrap()]);
+    assert_eq!(common::code(&o), 2, "{}", common::stderr(&o));
+    assert!(
+        common::stderr(&o).contains("--out"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
     // The folder from before is untouched by the refusals.
     assert!(out.join("controller.json").is_file());
 }

@@ -244,6 +244,55 @@ fn tampered_export_results_are_refused_by_field_path() {
             "controller_json.design_freq_hz",
         ),
     ];
+    cases.extend([
+        (
+            controller(&|c| c["generator"] = serde_json::json!("bauv */\n#error injected\n/*")),
+            "controller_json.generator",
+        ),
+        (
+            controller(&|c| c["format_version"] = serde_json::json!("2")),
+            "controller_json.format_version",
+        ),
+        (
+            controller(&|c| c["nodes"][0]["gain"][0] = serde_json::json!(0.3)),
+            "does not choose the biases",
+        ),
+        (
+            controller(&|c| c["design_model"]["d"][0] = serde_json::json!(5.0)),
+            "double",
+        ),
+        (
+            controller(&|c| c["n_s"] = serde_json::json!(0)),
+            "controller_json.n_s",
+        ),
+        (
+            controller(&|c| c["nodes"][0]["sample_period_s"] = serde_json::json!(123.0)),
+            "controller_json.nodes[0].sample_period_s",
+        ),
+        (
+            controller(&|c| c["q"][0] = serde_json::json!(-1.0)),
+            "controller_json.q[0]",
+        ),
+        (
+            controller(&|c| {
+                c["nodes"][2]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("estimator")
+                    .map(|_| ())
+                    .unwrap()
+            }),
+            "controller_json.nodes[2].estimator",
+        ),
+        (
+            controller(&|c| c["nodes"][0]["gain_error_bound"] = serde_json::json!(-1.0)),
+            "controller_json.nodes[0].gain_error_bound",
+        ),
+    ]);
+    let mut v = base.clone();
+    v["controller_json"] =
+        serde_json::Value::String(format!("{} x", base["controller_json"].as_str().unwrap()));
+    cases.push((v, "controller_json"));
     let mut v = base.clone();
     v["vectors_csv"] = serde_json::Value::String("run,k\nstep,0\n".into());
     cases.push((v, "vectors_csv"));
@@ -253,7 +302,7 @@ fn tampered_export_results_are_refused_by_field_path() {
         .unwrap()
         .replacen("step,1,", "stepx,1,", 1);
     v["vectors_csv"] = serde_json::Value::String(csv);
-    cases.push((v, "vectors_csv, row"));
+    cases.push((v, "vectors_csv: line 3: run"));
     let mut v = base.clone();
     v["verification"]["worst_between"] = serde_json::json!(10_000);
     cases.push((v, "verification.points"));

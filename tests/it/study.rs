@@ -1,5 +1,7 @@
 //! Study files: parsing as a tagged kind, positioned errors, validation before computing.
 
+use std::path::Path;
+
 use crate::common::{committed_study, parse_err};
 use bauv::kinds::paper::ControllerKind;
 use bauv::study::StudyKind;
@@ -48,6 +50,24 @@ fn malformed_json_names_file_line_and_column() {
     let e = parse_err("{\n  \"name\": \"x\",\n  \"kind\": \"paper\"\n  \"cases\": []\n}");
     assert!(e.starts_with("bad.json:4:3"), "{e}");
     assert_eq!(e.lines().count(), 1);
+}
+
+#[test]
+fn text_after_the_study_object_is_refused_with_its_position() {
+    let good = r#"{"name": "x", "kind": "sweep", "sweep": {"freq": [6, 8], "d_cg": [0, 0.1], "n_s": [4]}}"#;
+    assert!(bauv::Study::parse(good, Path::new("ok.json")).is_ok());
+    assert!(bauv::Study::parse(&format!("{good}\n\n  "), Path::new("ok.json")).is_ok());
+    let after = good.chars().count() + 2;
+    for (tail, column) in [(" x", after), ("\n{\"name\": \"y\"}", 1), (" []", after)] {
+        let e = parse_err(&format!("{good}{tail}"));
+        let line = if tail.starts_with('\n') { 2 } else { 1 };
+        assert!(
+            e.starts_with(&format!("bad.json:{line}:{column}")),
+            "{tail:?}: {e}"
+        );
+        assert!(e.contains("text after the study's JSON object"), "{e}");
+        assert_eq!(e.lines().count(), 1);
+    }
 }
 
 #[test]

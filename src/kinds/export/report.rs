@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::results::ExportResults;
 use crate::control::kalman::{EstimatorForm, Measurement};
 use crate::export::check::Deviation;
+use crate::export::vectors::Row;
 use crate::export::{ControllerData, c};
 use crate::figures::{CurvesData, Figure, Panel, Scale, Series, curves};
 use crate::report::format::{num, sci, short};
@@ -214,22 +215,15 @@ fn panel(caption: &str, x: &str, y: &str, series: Vec<Series>, markers: bool) ->
 }
 
 /// The runs' panels: heading and bias of the step and the noisy run.
-fn run_panels(r: &ExportResults, psi_col: usize, outputs: usize) -> Vec<Panel> {
-    let rows = r.vector_rows();
-    let series = |run: &str, col: usize| {
-        let pts: Vec<(f64, f64)> = rows
+fn run_panels(rows: &[Row], psi_col: usize) -> Vec<Panel> {
+    let series = |run: &str, value: &dyn Fn(&Row) -> f64| {
+        let (x, y): (Vec<f64>, Vec<f64>) = rows
             .iter()
-            .filter(|(n, _)| *n == run)
-            .map(|(_, v)| (v[1], v[col].to_degrees()))
-            .collect();
-        Series::new(
-            run,
-            pts.iter().map(|p| p.0).collect(),
-            pts.iter().map(|p| p.1).collect(),
-        )
+            .filter(|r| r.run == run)
+            .map(|r| (r.t_s, value(r).to_degrees()))
+            .unzip();
+        Series::new(run, x, y)
     };
-    let beta_col = outputs + 4;
-    let psi_col = 3 + psi_col;
     let mut out = Vec::new();
     for (run, what) in [
         ("step", "from rest, no noise"),
@@ -239,14 +233,14 @@ fn run_panels(r: &ExportResults, psi_col: usize, outputs: usize) -> Vec<Panel> {
             &format!("Measured heading, {run} run ({what})"),
             "t [s]",
             "ψ [deg]",
-            vec![series(run, psi_col)],
+            vec![series(run, &|r| r.y[psi_col])],
             false,
         ));
         out.push(panel(
             &format!("Bias held over each sample, {run} run"),
             "t [s]",
             "β [deg]",
-            vec![series(run, beta_col)],
+            vec![series(run, &|r| r.beta)],
             true,
         ));
     }
@@ -372,19 +366,22 @@ fn schedule_context(
     })
 }
 
-fn build(r: &ExportResults, c: &ControllerData) -> (ExportContext, Vec<(FigureFile, Figure)>) {
+fn build(
+    r: &ExportResults,
+    c: &ControllerData,
+    rows: &[Row],
+) -> (ExportContext, Vec<(FigureFile, Figure)>) {
     let mut figures: Vec<(FigureFile, Figure)> = Vec::new();
     let mut add = |file: FigureFile, fig: Figure| {
         figures.push((file.clone(), fig));
         file
     };
-    let outputs = c.measurement.outputs();
     let psi_col = if c.measurement == Measurement::Full {
         2
     } else {
         0
     };
-    let panels = run_panels(r, psi_col, outputs);
+    let panels = run_panels(rows, psi_col);
     let runs = add(
         FigureFile::new(
             "runs",
@@ -582,12 +579,16 @@ pub fn render(r: &ExportResults, dir: &Path) -> Result<Vec<FigureFile>, ReportEr
     let c = r
         .controller()
         .map_err(|e| ReportError::Undrawable(format!("results at {}: {}", e.path, e.message)))?;
-    let (context, figures) = build(r, &c);
+    let rows = r
+        .rows(&c)
+        .map_err(|e| ReportError::Undrawable(format!("results at {}: {}", e.path, e.message)))?;
+    let (context, figures) = build(r, &c, &rows);
     let placed = crate::report::place(figures.iter().map(|(f, _)| f))?;
     for ((_, fig), file) in figures.iter().zip(&placed) {
         draw(fig, file, dir)?;
     }
-    let files = c::files(&c).map_err(|e| ReportError::Undrawable(e.to_string()))?;
+    let files =
+        c::files(&c, r.double.closed_loop).map_err(|e| ReportError::Undrawable(e.to_string()))?;
     for (name, text) in [
         ("bauv_controller.h", &files.header),
         ("bauv_controller.c", &files.source),

@@ -8,9 +8,12 @@ use serde::{Deserialize, Serialize};
 
 use super::spec::ExportEntry;
 use crate::control::kalman::Measurement;
-use crate::export::check::Deviation;
+use crate::export::check::{Deviation, deviation};
+use crate::export::vectors::Row;
 use crate::export::verify::Verification;
-use crate::export::{ControllerData, MAX_SCHEDULE_NODES, MAX_VERIFY_POINTS, output_names};
+use crate::export::{
+    CONTROLLER_FORMAT_VERSION, ControllerData, MAX_SCHEDULE_NODES, MAX_VERIFY_POINTS, output_names,
+};
 use crate::study::fields::{FieldError, check_name};
 
 /// The largest `controller_json` read back \[bytes\].
@@ -45,7 +48,7 @@ pub struct ExportResults {
 }
 
 impl ExportResults {
-    /// The controller, parsed.
+    /// The controller, parsed (one JSON object, nothing after it).
     pub fn controller(&self) -> Result<ControllerData, FieldError> {
         if self.controller_json.len() > MAX_CONTROLLER_JSON_BYTES {
             return Err(FieldError::bad(
@@ -55,124 +58,23 @@ impl ExportResults {
             ));
         }
         let de = &mut serde_json::Deserializer::from_str(&self.controller_json);
-        serde_path_to_error::deserialize(de).map_err(|e| FieldError {
-            path: format!("controller_json: {}", e.path()),
-            message: crate::error::printable(&e.into_inner().to_string()),
-        })
+        let c: ControllerData =
+            serde_path_to_error::deserialize(&mut *de).map_err(|e| FieldError {
+                path: format!("controller_json.{}", e.path()),
+                message: crate::error::printable(&e.into_inner().to_string()),
+            })?;
+        de.end().map_err(|_| {
+            FieldError::bad(
+                "controller_json",
+                "text after the object",
+                "one JSON object",
+            )
+        })?;
+        Ok(c)
     }
 
-    /// The rows of `vectors_csv` as (run, numbers).
-    pub fn vector_rows(&self) -> Vec<(&str, Vec<f64>)> {
-        self.vectors_csv
-            .lines()
-            .skip(1)
-            .filter_map(|l| {
-                let mut it = l.split(',');
-                let run = it.next()?;
-                Some((run, it.map(|v| v.parse().unwrap_or(f64::NAN)).collect()))
-            })
-            .collect()
-    }
-
-    /// Checks results read back from a file anyone may have edited.
-    pub fn validate(&self) -> Result<(), FieldError> {
-        check_name("name", &self.name)?;
-        let c = self.controller()?;
-        let p = "controller_json";
-        let bad =
-            |field: &str, v: String, why: &str| FieldError::bad(&format!("{p}.{field}"), v, why);
-        if c.nodes.is_empty() || c.nodes.len() > MAX_SCHEDULE_NODES {
-            return Err(bad(
-                "nodes",
-                format!("{} nodes", c.nodes.len()),
-                &format!("1 to {MAX_SCHEDULE_NODES} nodes"),
-            ));
-        }
-        if c.outputs != output_names(c.measurement) {
-            return Err(bad(
-                "outputs",
-                format!("{:?}", c.outputs),
-                "not the outputs of its measurement",
-            ));
-        }
-        if (c.measurement == Measurement::Full) != c.estimator_form.is_none() {
-            return Err(bad(
-                "estimator_form",
-                format!("{:?}", c.estimator_form),
-                "an estimator exactly when the state is not measured",
-            ));
-        }
-        let inverse = match c.law.as_str() {
-            "optimal" => false,
-            "inverse" => true,
-            other => return Err(bad("law", other.to_string(), "optimal or inverse")),
-        };
-        if inverse != (c.preview > 0) || c.preview > 3 || (inverse && c.nodes.len() > 1) {
-            return Err(bad(
-                "preview",
-                c.preview.to_string(),
-                "1 to 3 for the inverse law (one node), 0 for the optimal",
-            ));
-        }
-        let outputs = c.measurement.outputs();
-        for (i, n) in c.nodes.iter().enumerate() {
-            let q = |f: &str| format!("nodes[{i}].{f}");
-            crate::sizing::freq(&q("freq_hz"), n.freq_hz)
-                .map_err(|e| FieldError::from_lib(p, e))?;
-            if i > 0 && n.freq_hz <= c.nodes[i - 1].freq_hz {
-                return Err(bad(
-                    &q("freq_hz"),
-                    n.freq_hz.to_string(),
-                    "the nodes increase",
-                ));
-            }
-            let shape_ok = if inverse {
-                n.gain.is_empty()
-                    && n.inverse.as_ref().is_some_and(|v| {
-                        v.rows.len() == c.preview + 1
-                            && v.drift.len() == c.preview + 1
-                            && v.p.len() == c.preview
-                    })
-            } else {
-                n.gain.len() == 4 && n.inverse.is_none()
-            } && match &n.estimator {
-                None => c.estimator_form.is_none(),
-                Some(e) => {
-                    c.estimator_form.is_some()
-                        && e.gain.len() == 3
-                        && e.gain.iter().all(|r| r.len() == outputs)
-                }
-            };
-            if n.gain_status
-                .as_deref()
-                .is_some_and(|s| !["stabilizing", "stabilizing_uncertain"].contains(&s))
-                || n.gain_error_bound
-                    .is_some_and(|b| !(b.is_finite() && b >= 0.0))
-            {
-                return Err(bad(
-                    &q("gain_status"),
-                    format!("{:?}", n.gain_status),
-                    "stabilizing or stabilizing_uncertain, with a finite bound",
-                ));
-            }
-            if !shape_ok {
-                return Err(bad(
-                    &q("gain"),
-                    "a node".into(),
-                    "not the shape of its law and measurement",
-                ));
-            }
-        }
-        crate::export::c::files(&c).map_err(|e| FieldError::from_lib(p, e))?;
-        if c.design_freq_hz < c.nodes[0].freq_hz
-            || c.design_freq_hz > c.nodes[c.nodes.len() - 1].freq_hz
-        {
-            return Err(bad(
-                "design_freq_hz",
-                c.design_freq_hz.to_string(),
-                "within the nodes",
-            ));
-        }
+    /// The rows of `vectors_csv` (checked as [`crate::export::vectors::parse`] does).
+    pub fn rows(&self, c: &ControllerData) -> Result<Vec<Row>, FieldError> {
         if self.vectors_csv.len() > MAX_VECTORS_CSV_BYTES {
             return Err(FieldError::bad(
                 "vectors_csv",
@@ -180,75 +82,289 @@ impl ExportResults {
                 &format!("at most {MAX_VECTORS_CSV_BYTES} bytes"),
             ));
         }
-        let header = format!(
-            "run,k,t_s,freq_hz,{},psi_ref_rad,beta_rad",
-            c.outputs.join(",")
-        );
-        if self.vectors_csv.lines().next() != Some(header.as_str()) {
+        crate::export::vectors::parse(&self.vectors_csv, &c.outputs).map_err(|m| FieldError {
+            path: "vectors_csv".into(),
+            message: m,
+        })
+    }
+
+    /// Checks results read back from a file anyone may have edited: the controller's shape
+    /// and values, and that its numbers, run in Rust as the C runs them, choose the biases
+    /// `vectors_csv` records and reproduce the stored deviations (so that a redraw never
+    /// writes C files that fail their own check).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        check_name("name", &self.name)?;
+        let c = self.controller()?;
+        check_controller(&c)?;
+        let rows = self.rows(&c)?;
+        if !rows.iter().any(|r| r.run == "step") {
             return Err(FieldError::bad(
                 "vectors_csv",
-                "its first line",
-                &format!("must be {header}"),
+                "no step run",
+                "the runs start with the step",
             ));
         }
-        for (j, (run, v)) in self.vector_rows().iter().enumerate() {
-            if !["step", "noisy", "between"].contains(run)
-                || v.len() != outputs + 5
-                || v.iter().any(|x| !x.is_finite())
-            {
-                return Err(FieldError::bad(
-                    &format!("vectors_csv, row {}", j + 2),
-                    crate::error::printable(&run.chars().take(40).collect::<String>()),
-                    "a row is run (step, noisy or between), k, t_s, freq_hz, the outputs, psi_ref and beta, all finite",
-                ));
-            }
-        }
-        if let Some(v) = &self.verification {
-            let between = v.points.iter().filter(|p| !p.node).count();
-            if v.points.is_empty()
-                || v.points.len() > MAX_SCHEDULE_NODES * (MAX_VERIFY_POINTS + 1)
-                || v.worst_between >= v.points.len()
-                || between == 0
-                || v.points[v.worst_between].node
-            {
-                return Err(FieldError::bad(
-                    "verification.points",
-                    format!("{} points", v.points.len()),
-                    "the nodes and the frequencies between them, the worst one between nodes",
-                ));
-            }
-            for (i, q) in v.points.iter().enumerate() {
-                let vals = [q.freq_hz, q.spectral_radius, q.disk_margin, q.max_bias_deg];
-                if vals.iter().any(|x| !x.is_finite())
-                    || q.spectral_radius >= 1.0
-                    || q.settling_s.is_some_and(|s| !s.is_finite())
-                {
+        if c.nodes.len() > 1 {
+            for i in 0..c.nodes.len() {
+                if !rows.iter().any(|r| r.run == format!("node-{i}")) {
                     return Err(FieldError::bad(
-                        &format!("verification.points[{i}]"),
-                        q.freq_hz,
-                        "finite figures of a stable loop",
+                        "vectors_csv",
+                        format!("no run node-{i}"),
+                        "a schedule's vectors hold a run at every node",
                     ));
                 }
             }
         }
-        for (name, d) in [("double", &self.double), ("float", &self.float)] {
-            let vals = [d.largest_beta, d.replay, d.loop_largest_beta, d.closed_loop];
-            if vals.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+        if let Some(v) = &self.verification {
+            check_verification(v, c.nodes.len())?;
+        } else if c.nodes.len() > 1 {
+            return Err(FieldError::bad(
+                "verification",
+                "none",
+                "a schedule is verified between its nodes",
+            ));
+        }
+        let double = deviation::<f64>(&c, &rows);
+        if double.replay_diverged || double.replay > 1e-12 * double.largest_beta {
+            return Err(FieldError::bad(
+                "vectors_csv",
+                format!("a deviation of {:.3e} rad", double.replay),
+                "the controller does not choose the biases its vectors record",
+            ));
+        }
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-300;
+        for (name, stored, computed) in [
+            ("double", &self.double, double),
+            ("float", &self.float, deviation::<f32>(&c, &rows)),
+        ] {
+            let pairs = [
+                (stored.replay, computed.replay),
+                (stored.closed_loop, computed.closed_loop),
+                (stored.largest_beta, computed.largest_beta),
+                (stored.loop_largest_beta, computed.loop_largest_beta),
+            ];
+            if stored.samples != computed.samples
+                || stored.loop_samples != computed.loop_samples
+                || stored.replay_diverged != computed.replay_diverged
+                || stored.closed_loop_diverged != computed.closed_loop_diverged
+                || pairs.iter().any(|(a, b)| !same(*a, *b))
+            {
                 return Err(FieldError::bad(
                     name,
-                    "a deviation",
-                    "finite and non-negative",
+                    "the stored deviations",
+                    "not those of the controller on its vectors",
                 ));
             }
         }
-        for (name, v) in [
-            ("step_max_bias_deg", self.step_max_bias_deg),
-            ("noisy_max_bias_deg", self.noisy_max_bias_deg),
+        let largest = |run: &str| {
+            rows.iter()
+                .filter(|r| r.run == run)
+                .map(|r| r.beta.abs().to_degrees())
+                .fold(0.0, f64::max)
+        };
+        for (name, v, want) in [
+            ("step_max_bias_deg", self.step_max_bias_deg, largest("step")),
+            (
+                "noisy_max_bias_deg",
+                self.noisy_max_bias_deg,
+                largest("noisy"),
+            ),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(FieldError::bad(name, v, "finite and non-negative"));
+            if !same(v, want) {
+                return Err(FieldError::bad(name, v, "not the largest |β| of its run"));
             }
         }
         Ok(())
     }
+}
+
+/// The controller's shape and values.
+fn check_controller(c: &ControllerData) -> Result<(), FieldError> {
+    let p = "controller_json";
+    let bad = |field: &str, v: String, why: &str| FieldError::bad(&format!("{p}.{field}"), v, why);
+    let lib = |e: crate::Error| FieldError::from_lib(p, e);
+    if c.format_version != CONTROLLER_FORMAT_VERSION {
+        return Err(bad(
+            "format_version",
+            c.format_version.clone(),
+            "this bauv writes and reads format 1",
+        ));
+    }
+    let version_ok = c.generator.strip_prefix("bauv ").is_some_and(|v| {
+        !v.is_empty()
+            && v.len() <= 40
+            && v.chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || ".+-".contains(ch))
+    });
+    if !version_ok {
+        return Err(bad(
+            "generator",
+            crate::error::printable(&c.generator.chars().take(40).collect::<String>()),
+            "bauv and its version",
+        ));
+    }
+    if c.nodes.is_empty() || c.nodes.len() > MAX_SCHEDULE_NODES {
+        return Err(bad(
+            "nodes",
+            format!("{} nodes", c.nodes.len()),
+            &format!("1 to {MAX_SCHEDULE_NODES} nodes"),
+        ));
+    }
+    if c.outputs != output_names(c.measurement) {
+        return Err(bad(
+            "outputs",
+            format!("{:?}", c.outputs),
+            "not the outputs of its measurement",
+        ));
+    }
+    if (c.measurement == Measurement::Full) != c.estimator_form.is_none() {
+        return Err(bad(
+            "estimator_form",
+            format!("{:?}", c.estimator_form),
+            "an estimator exactly when the state is not measured",
+        ));
+    }
+    let inverse = match c.law.as_str() {
+        "optimal" => false,
+        "inverse" => true,
+        other => {
+            return Err(bad(
+                "law",
+                crate::error::printable(other),
+                "optimal or inverse",
+            ));
+        }
+    };
+    if inverse != (c.preview > 0) || c.preview > 3 || (inverse && c.nodes.len() > 1) {
+        return Err(bad(
+            "preview",
+            c.preview.to_string(),
+            "1 to 3 for the inverse law (one node), 0 for the optimal",
+        ));
+    }
+    crate::control::lqr::LqrWeights { q: c.q, mu: c.mu }
+        .validate()
+        .map_err(lib)?;
+    crate::discretize::OperatingPoint {
+        freq: c.design_freq_hz,
+        n_s: c.n_s,
+        d_cg: c.d_cg_m,
+    }
+    .validate()
+    .map_err(lib)?;
+    let outputs = c.measurement.outputs();
+    for (i, n) in c.nodes.iter().enumerate() {
+        let q = |f: &str| format!("nodes[{i}].{f}");
+        crate::sizing::freq(&format!("{p}.{}", q("freq_hz")), n.freq_hz).map_err(lib)?;
+        if i > 0 && n.freq_hz <= c.nodes[i - 1].freq_hz {
+            return Err(bad(
+                &q("freq_hz"),
+                n.freq_hz.to_string(),
+                "the nodes increase",
+            ));
+        }
+        let period = f64::from(c.n_s) / n.freq_hz;
+        if (n.sample_period_s - period).abs() > 1e-12 * period {
+            return Err(bad(
+                &q("sample_period_s"),
+                n.sample_period_s.to_string(),
+                "must be n_s / f",
+            ));
+        }
+        let law_ok = if inverse {
+            n.gain.is_empty()
+                && n.inverse.as_ref().is_some_and(|v| {
+                    v.rows.len() == c.preview + 1
+                        && v.drift.len() == c.preview + 1
+                        && v.p.len() == c.preview
+                })
+        } else {
+            n.gain.len() == 4 && n.inverse.is_none()
+        };
+        if !law_ok {
+            let field = if inverse { "inverse" } else { "gain" };
+            return Err(bad(
+                &q(field),
+                "this node".into(),
+                &format!("not the shape of the {} law", c.law),
+            ));
+        }
+        let estimator_ok = match &n.estimator {
+            None => c.estimator_form.is_none(),
+            Some(e) => {
+                c.estimator_form.is_some()
+                    && e.gain.len() == 3
+                    && e.gain.iter().all(|r| r.len() == outputs)
+            }
+        };
+        if !estimator_ok {
+            return Err(bad(
+                &q("estimator"),
+                "this node".into(),
+                "an estimator of 3 rows × one column per measured output, exactly when the state is not measured",
+            ));
+        }
+        if n.gain_status
+            .as_deref()
+            .is_some_and(|s| !["stabilizing", "stabilizing_uncertain"].contains(&s))
+        {
+            return Err(bad(
+                &q("gain_status"),
+                crate::error::printable(n.gain_status.as_deref().unwrap_or("")),
+                "stabilizing or stabilizing_uncertain",
+            ));
+        }
+        if let Some(b) = n.gain_error_bound.filter(|b| !(b.is_finite() && *b >= 0.0)) {
+            return Err(bad(
+                &q("gain_error_bound"),
+                b.to_string(),
+                "a finite bound ≥ 0",
+            ));
+        }
+    }
+    let (first, last) = (c.nodes[0].freq_hz, c.nodes[c.nodes.len() - 1].freq_hz);
+    if c.design_freq_hz < first || c.design_freq_hz > last {
+        return Err(bad(
+            "design_freq_hz",
+            c.design_freq_hz.to_string(),
+            "within the nodes",
+        ));
+    }
+    crate::export::c::files(c, 0.0).map_err(lib)?;
+    Ok(())
+}
+
+/// A schedule's verification: its shape and finite figures of stable loops.
+fn check_verification(v: &Verification, nodes: usize) -> Result<(), FieldError> {
+    let between = v.points.iter().filter(|p| !p.node).count();
+    let node_points = v.points.len() - between;
+    if v.points.len() > MAX_SCHEDULE_NODES * (MAX_VERIFY_POINTS + 1)
+        || v.worst_between >= v.points.len()
+        || between == 0
+        || node_points != nodes
+        || v.points[v.worst_between].node
+    {
+        return Err(FieldError::bad(
+            "verification.points",
+            format!("{} points", v.points.len()),
+            "the nodes and the frequencies between them, the worst one between nodes",
+        ));
+    }
+    for (i, q) in v.points.iter().enumerate() {
+        let vals = [q.freq_hz, q.spectral_radius, q.disk_margin, q.max_bias_deg];
+        if vals.iter().any(|x| !x.is_finite())
+            || q.spectral_radius >= 1.0
+            || q.settling_s.is_some_and(|s| !s.is_finite())
+            || q.phase_margin_deg.is_some_and(|s| !s.is_finite())
+        {
+            return Err(FieldError::bad(
+                &format!("verification.points[{i}]"),
+                q.freq_hz,
+                "finite figures of a stable loop",
+            ));
+        }
+    }
+    v.step
+        .validate("verification.step")
+        .map_err(|e| FieldError::from_lib("", e))
 }

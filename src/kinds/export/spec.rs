@@ -88,10 +88,7 @@ fn path_of(field: &str) -> String {
         "freq" | "d_cg" | "n_s" | "setpoint_deg" | "amplitude_deg" | "omega_r" | "tracking"
         | "verify_points" => field,
         f => {
-            return format!(
-                "export.feedback.{}",
-                f.strip_prefix("feedback.").unwrap_or(f)
-            );
+            return format!("export.{f}");
         }
     };
     format!("export.{f}")
@@ -141,10 +138,7 @@ impl ExportStudy {
                 "applies to a schedule (export.schedule)",
             ));
         }
-        let feedback = e
-            .feedback
-            .clone()
-            .filter(|f| f.measurement != crate::control::kalman::Measurement::Full);
+        let feedback = e.feedback.clone();
         Ok(ExportSpec {
             design: DesignSpec {
                 vehicle: model.vehicle.clone(),

@@ -263,7 +263,8 @@ impl PaperStudy {
     /// Checks every value the study will use, before anything is computed.
     pub fn validate(&self) -> Result<(), FieldError> {
         let lib = FieldError::from_lib;
-        finite("setpoint_deg", self.setpoint_deg)?;
+        crate::sizing::heading_deg("setpoint_deg", self.setpoint_deg)
+            .map_err(|e| FieldError::from_lib("", e))?;
         self.reference
             .generator()
             .validate()

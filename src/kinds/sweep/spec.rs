@@ -104,7 +104,8 @@ impl SweepStudy {
     /// Checks every value the atlas will use, before anything is computed.
     pub fn validate(&self) -> Result<(), FieldError> {
         let a = &self.sweep;
-        finite("setpoint_deg", self.setpoint_deg)?;
+        crate::sizing::heading_deg("setpoint_deg", self.setpoint_deg)
+            .map_err(|e| FieldError::from_lib("", e))?;
         if let Some(fb) = &self.feedback {
             fb.validate_for("an atlas")
                 .map_err(|e| FieldError::from_lib("feedback", e))?;
