@@ -244,10 +244,12 @@ pub fn read_header(path: &Path) -> std::result::Result<ShardHeader, RunError> {
 
 /// Reads every shard file of a set, in order; the first file's request is checked by
 /// `validate` before any size it declares is trusted (the set check has made every request
-/// the same).
+/// the same), and every file's records by `records` against that request before they are
+/// believed (the error names the file and the record's path).
 pub fn read_set<'a, T: serde::de::DeserializeOwned>(
     paths: impl Iterator<Item = &'a Path>,
     validate: impl Fn(&T) -> Result<()>,
+    records: impl Fn(&T) -> Result<()>,
 ) -> std::result::Result<Vec<T>, RunError> {
     let mut shards = Vec::new();
     for path in paths {
@@ -255,6 +257,7 @@ pub fn read_set<'a, T: serde::de::DeserializeOwned>(
         if shards.is_empty() {
             validate(&shard).map_err(|e| file_error(path, format!("its request: {e}")))?;
         }
+        records(&shard).map_err(|e| file_error(path, e))?;
         shards.push(shard);
     }
     Ok(shards)

@@ -72,16 +72,20 @@ pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option
     let in_order = || order.iter().map(|&i| files[i].as_path());
     match kind {
         ShardKind::Robust => {
-            let shards = shard::read_set(in_order(), |s: &bauv::robust::ShardFile| {
-                s.request.validate()
-            })?;
+            let shards = shard::read_set(
+                in_order(),
+                |s: &bauv::robust::ShardFile| s.request.validate(),
+                bauv::robust::ShardFile::check_records,
+            )?;
             let s = bauv::robust::merge(&shards).map_err(shard::merge_error)?;
             out(stdout, &summary_text(&s, req.json)?).map(|_| None)
         }
         ShardKind::RobustAtlas => {
-            let shards = shard::read_set(in_order(), |s: &bauv::robust::atlas::AtlasShardFile| {
-                s.request.validate()
-            })?;
+            let shards = shard::read_set(
+                in_order(),
+                |s: &bauv::robust::atlas::AtlasShardFile| s.request.validate(),
+                |_| Ok(()),
+            )?;
             let a = bauv::robust::atlas::merge(&shards).map_err(shard::merge_error)?;
             out(stdout, &atlas_text(&a, req.json)?).map(|_| None)
         }
@@ -100,10 +104,11 @@ pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option
             }
         }
         ShardKind::RobustTune => {
-            let shards =
-                shard::read_set(in_order(), |s: &bauv::tune::robust::RobustTuneShardFile| {
-                    s.request.validate()
-                })?;
+            let shards = shard::read_set(
+                in_order(),
+                |s: &bauv::tune::robust::RobustTuneShardFile| s.request.validate(),
+                |_| Ok(()),
+            )?;
             let o = bauv::tune::robust::merge(&shards).map_err(shard::merge_error)?;
             robust_tune_output(&o, req.json, stdout).map(|_| None)
         }

@@ -1164,6 +1164,77 @@ pub struct ShardFile {
     pub records: Vec<SampleRecord>,
 }
 
+impl ShardFile {
+    /// Checks every record against the request before it is believed: its offsets (one per
+    /// uncertain parameter, each within its distribution's support), its draws (1 to
+    /// [`crate::sizing::MAX_DRAWS`]) and its figures (finite, stability agreeing with the
+    /// spectral radius, the step and margins only on a stable sample); the error names the
+    /// record's path (`records[3].delta`).
+    pub fn check_records(&self) -> Result<()> {
+        let u = &self.request.uncertainty.0;
+        let bad = |path: String, v: String, why: &str| Err(Error::invalid(path, v, why));
+        for (j, r) in self.records.iter().enumerate() {
+            let p = |f: &str| format!("records[{j}].{f}");
+            if r.delta.len() != u.len() {
+                return bad(
+                    p("delta"),
+                    format!("{} offsets", r.delta.len()),
+                    &format!("one offset per uncertain parameter ({})", u.len()),
+                );
+            }
+            for (i, (d, q)) in r.delta.iter().zip(u).enumerate() {
+                if !(d.is_finite() && d.abs() <= q.bound() * (1.0 + 1e-12)) {
+                    return bad(
+                        p(&format!("delta[{i}]")),
+                        crate::error::format_value(*d),
+                        &format!("outside its distribution (|δ| ≤ {})", q.bound()),
+                    );
+                }
+            }
+            if r.draws == 0 || r.draws > crate::sizing::MAX_DRAWS {
+                return bad(
+                    p("draws"),
+                    r.draws.to_string(),
+                    &format!("1 to {} draws", crate::sizing::MAX_DRAWS),
+                );
+            }
+            let f = &r.figures;
+            let rho = f.spectral_radius;
+            if !(rho.is_finite() && rho >= 0.0) || f.stable != (rho < 1.0) {
+                return bad(
+                    p("figures.spectral_radius"),
+                    crate::error::format_value(rho),
+                    "a finite radius ≥ 0, with `stable` exactly when it is below 1",
+                );
+            }
+            if !(f.max_zero_modulus.is_finite() && f.max_zero_modulus >= 0.0) {
+                return bad(
+                    p("figures.max_zero_modulus"),
+                    crate::error::format_value(f.max_zero_modulus),
+                    "a finite modulus ≥ 0",
+                );
+            }
+            if !f.stable && (f.step.is_some() || f.margins.is_some()) {
+                return bad(
+                    p("figures"),
+                    "a step or margins".into(),
+                    "an unstable sample has neither",
+                );
+            }
+            for fig in Figure::ALL {
+                if let Some(v) = f.value(fig).filter(|v| !v.is_finite()) {
+                    return bad(
+                        p(&format!("figures ({})", fig.name())),
+                        crate::error::format_value(v),
+                        "must be finite",
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Evaluates one shard of the request.
 pub fn run_shard(req: &RobustRequest, shard: Shard) -> Result<ShardFile> {
     run_shard_with_progress(req, shard, &|_| {})
@@ -1240,6 +1311,9 @@ pub fn merge(shards: &[ShardFile]) -> Result<RobustSummary> {
             format!("shard {k}/{m}"),
             "is missing",
         ));
+    }
+    for s in shards {
+        s.check_records()?;
     }
     let ev = Evaluator::new(&first.request)?;
     let records: Vec<SampleRecord> = by_k

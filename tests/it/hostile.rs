@@ -930,3 +930,80 @@ fn tune_over_its_horizon_limit_names_what_was_given() {
         "invalid value 10000 for `--freq`: the fin frequency is at most 1000 Hz",
     );
 }
+
+#[test]
+fn merge_refuses_crafted_monte_carlo_records_by_file_and_path() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = |n: &str| tmp.path().join(n).to_str().unwrap().to_string();
+    for k in 0..4 {
+        let o = bauv(&[
+            "robust",
+            "--samples",
+            "40",
+            "--uniform",
+            "y_v=0.1,n_r=0.05",
+            "--seed",
+            "3",
+            "--shard",
+            &format!("{k}/4"),
+            "--out",
+            &d(&format!("r{k}.json")),
+        ]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+    }
+    let original = std::fs::read_to_string(d("r1.json")).unwrap();
+    let at = original.find("\"records\"").unwrap();
+    // The value of the first `"key":` after "records" (the first record's) replaced.
+    let edit = |key: &str, value: &str| {
+        let tail = &original[at..];
+        let k = tail.find(&format!("\"{key}\":")).unwrap() + key.len() + 3;
+        let end = if tail[k..].starts_with('[') {
+            k + tail[k..].find(']').unwrap() + 1
+        } else {
+            k + tail[k..].find([',', '}']).unwrap()
+        };
+        format!("{}{}{value}{}", &original[..at], &tail[..k], &tail[end..])
+    };
+    for (key, value, path) in [
+        ("delta", "[0.1]", "records[0].delta"),
+        ("delta", "[]", "records[0].delta"),
+        ("delta", "[5,0.0]", "records[0].delta[0]"),
+        ("draws", "0", "records[0].draws"),
+        (
+            "spectral_radius",
+            "-1",
+            "records[0].figures.spectral_radius",
+        ),
+        ("stable", "false", "records[0].figures.spectral_radius"),
+        (
+            "max_zero_modulus",
+            "-2",
+            "records[0].figures.max_zero_modulus",
+        ),
+    ] {
+        std::fs::write(d("r1.json"), edit(key, value)).unwrap();
+        let o = bauv(&[
+            "merge",
+            &d("r0.json"),
+            &d("r1.json"),
+            &d("r2.json"),
+            &d("r3.json"),
+        ]);
+        let err = stderr(&o);
+        assert_eq!(code(&o), 2, "{key} = {value}: {err}");
+        assert!(
+            err.contains("r1.json") && err.contains(path),
+            "{key} = {value}: {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    std::fs::write(d("r1.json"), &original).unwrap();
+    let o = bauv(&[
+        "merge",
+        &d("r0.json"),
+        &d("r1.json"),
+        &d("r2.json"),
+        &d("r3.json"),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+}
