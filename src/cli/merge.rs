@@ -84,7 +84,7 @@ pub fn merge(req: &MergeRequest, stdout: &mut dyn Write) -> CommandResult<Option
             let shards = shard::read_set(
                 in_order(),
                 |s: &bauv::robust::atlas::AtlasShardFile| s.request.validate(),
-                |_| Ok(()),
+                bauv::robust::atlas::AtlasShardFile::check_records,
             )?;
             let a = bauv::robust::atlas::merge(&shards).map_err(shard::merge_error)?;
             out(stdout, &atlas_text(&a, req.json)?).map(|_| None)

@@ -260,6 +260,29 @@ pub struct AtlasShardFile {
     pub points: Vec<PointCounts>,
 }
 
+impl AtlasShardFile {
+    /// Checks every grid point's counts against the request before they are believed: at
+    /// most the request's samples each; the error names the point's path (`points[2].stable`).
+    pub fn check_records(&self) -> Result<()> {
+        let n = self.request.samples;
+        for (j, c) in self.points.iter().enumerate() {
+            for (name, v) in [
+                ("stable", c.stable),
+                ("nonminimum_phase", Some(c.nonminimum_phase)),
+            ] {
+                if let Some(v) = v.filter(|v| *v > n) {
+                    return Err(Error::invalid(
+                        format!("points[{j}].{name}"),
+                        v,
+                        format!("a count of at most the request's {n} samples"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Evaluates one shard of the atlas.
 pub fn run_shard(req: &AtlasRequest, shard: Shard) -> Result<AtlasShardFile> {
     run_shard_with_progress(req, shard, &|_| {})
@@ -307,6 +330,7 @@ pub fn merge(shards: &[AtlasShardFile]) -> Result<RobustAtlas> {
                 format!("does not hold exactly points {}..{}", r.start, r.end),
             ));
         }
+        s.check_records()?;
         counts.extend_from_slice(&s.points);
     }
     Ok(assemble(&first.request, &counts))

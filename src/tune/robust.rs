@@ -1288,7 +1288,12 @@ pub fn merge(shards: &[RobustTuneShardFile]) -> Result<RobustTuneOutcome> {
             let counts = [p.stable.of, p.joint.of]
                 .into_iter()
                 .chain(p.specs.iter().map(|x| x.holds.of));
+            let within = [&p.stable, &p.joint]
+                .into_iter()
+                .chain(p.specs.iter().map(|x| &x.holds))
+                .all(|c| c.count <= c.of);
             if counts.into_iter().any(|of| of != len)
+                || !within
                 || p.worst.iter().any(|w| !r.contains(&w.index))
             {
                 return Err(bad(format!(

@@ -1007,3 +1007,41 @@ fn merge_refuses_crafted_monte_carlo_records_by_file_and_path() {
     ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
 }
+
+#[test]
+fn merge_refuses_atlas_counts_beyond_their_samples() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = |n: &str| tmp.path().join(n).to_str().unwrap().to_string();
+    for k in 0..2 {
+        let o = bauv(&[
+            "robust-atlas",
+            "--freq",
+            "4:8:2",
+            "--dcg",
+            "0:0.1:2",
+            "--samples",
+            "5",
+            "--uniform",
+            "y_v=0.1",
+            "--shard",
+            &format!("{k}/2"),
+            "--out",
+            &d(&format!("a{k}.json")),
+        ]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+    }
+    let original = std::fs::read_to_string(d("a1.json")).unwrap();
+    let at = original.find("\"points\"").unwrap();
+    let tail = &original[at..];
+    let k = tail.find("\"nonminimum_phase\":").unwrap() + "\"nonminimum_phase\":".len();
+    let end = k + tail[k..].find([',', '}']).unwrap();
+    let crafted = format!("{}{}1000000{}", &original[..at], &tail[..k], &tail[end..]);
+    std::fs::write(d("a1.json"), crafted).unwrap();
+    let o = bauv(&["merge", &d("a0.json"), &d("a1.json")]);
+    let err = stderr(&o);
+    assert_eq!(code(&o), 2, "{err}");
+    assert!(
+        err.contains("a1.json") && err.contains("points[0].nonminimum_phase"),
+        "{err}"
+    );
+}
