@@ -499,12 +499,24 @@ fn canonical(path: &Path) -> Option<PathBuf> {
     if let Ok(c) = std::fs::canonicalize(&p) {
         return Some(c);
     }
-    let name = p.file_name()?;
-    let dir = p
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    Some(std::fs::canonicalize(dir).ok()?.join(name))
+    // A path that does not exist yet (an output folder, with folders above it that writing
+    // will create): its nearest existing ancestor, links resolved, and the names below it.
+    let mut rest = Vec::new();
+    let mut at = p.as_path();
+    loop {
+        let name = at.file_name()?;
+        if name == ".." {
+            return None;
+        }
+        rest.push(name.to_os_string());
+        at = at
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if let Ok(c) = std::fs::canonicalize(at) {
+            return Some(rest.iter().rev().fold(c, |acc, n| acc.join(n)));
+        }
+    }
 }
 
 /// The (device, inode) of the file a path leads to, where it exists.

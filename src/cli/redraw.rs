@@ -23,7 +23,7 @@ pub fn redraw(report_dir: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, 
     // In place is the usual redraw; another folder must not hold the report being read.
     if let Some(out) = out
         && !store::same_file(out, report_dir)
-        && store::inside(report_dir, out)
+        && (store::inside(report_dir, out) || store::inside(out, report_dir))
     {
         return Err(CommandError::OutputIsInput {
             output: "the output folder".into(),

@@ -93,3 +93,36 @@ fn the_committed_output_feedback_report_redraws_to_its_bytes() {
     bauv::redraw(&root.join("reports/output-feedback"), Some(&again)).unwrap();
     assert_same_folders(&root.join("reports/output-feedback"), &again);
 }
+
+#[test]
+fn a_redraw_into_a_folder_inside_the_report_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let za = tmp.path().join("za");
+    let committed =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reports/vehicle-controller");
+    std::fs::create_dir(&za).unwrap();
+    for f in crate::common::files(&committed) {
+        std::fs::copy(committed.join(&f), za.join(&f)).unwrap();
+    }
+    for sub in ["sub", "a/b"] {
+        let out = za.join(sub);
+        let o = crate::common::bauv(&[
+            "redraw",
+            za.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            crate::common::code(&o),
+            2,
+            "{sub}: {}",
+            crate::common::stderr(&o)
+        );
+        assert!(
+            !out.exists() && !za.join("a").exists(),
+            "{sub}: nothing written inside the report"
+        );
+    }
+    let o = crate::common::bauv(&["redraw", za.to_str().unwrap()]);
+    assert_eq!(crate::common::code(&o), 0, "{}", crate::common::stderr(&o));
+}
