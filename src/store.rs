@@ -236,10 +236,26 @@ pub(crate) fn read_capped(path: &Path, cap: u64) -> StoreResult<Vec<u8>> {
         return Err(input("is a folder, not a file".into()));
     }
     let file = std::fs::File::open(path).map_err(|e| input(reason(e)))?;
+    // Read in chunks so that what is no text (a device such as /dev/zero, a binary file)
+    // is refused at its first NUL byte, not after the cap's worth of it.
     let mut bytes = Vec::new();
-    file.take(cap + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| input(reason(e)))?;
+    let mut reader = file.take(cap + 1);
+    let mut chunk = vec![0u8; 1 << 16];
+    loop {
+        let n = match reader.read(&mut chunk) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(input(reason(e))),
+        };
+        if let Some(i) = chunk[..n].iter().position(|&b| b == 0) {
+            return Err(input(format!(
+                "holds a NUL byte at byte {}: not a text file",
+                bytes.len() + i
+            )));
+        }
+        bytes.extend_from_slice(&chunk[..n]);
+    }
     if bytes.len() as u64 > cap {
         return Err(input(format!(
             "larger than the limit of {} MiB for this kind of file",

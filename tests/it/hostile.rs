@@ -422,8 +422,8 @@ fn extreme_values_are_refused_or_finite() {
             "no stabilizing solution",
         ),
         (vec!["simulate", "--duration", "1e308"], 2, "1e308"),
-        (vec!["report", "/dev/zero"], 2, "limit"),
-        (vec!["merge", "/dev/zero"], 2, "limit"),
+        (vec!["report", "/dev/zero"], 2, "NUL byte at byte 0"),
+        (vec!["merge", "/dev/zero"], 2, "NUL byte at byte 0"),
         (vec!["merge", "/nonexistent/x.json"], 2, "no such file"),
         (vec!["merge", "/tmp"], 2, "folder"),
         (vec!["report"], 2, "<STUDY>"),
@@ -1044,4 +1044,35 @@ fn merge_refuses_atlas_counts_beyond_their_samples() {
         err.contains("a1.json") && err.contains("points[0].nonminimum_phase"),
         "{err}"
     );
+}
+
+#[test]
+fn text_over_its_size_limit_and_binary_input_are_refused_early() {
+    let tmp = tempfile::tempdir().unwrap();
+    let big = tmp.path().join("big.json");
+    let limit = bauv::sizing::MAX_STUDY_BYTES as usize;
+    std::fs::write(&big, " ".repeat(limit + 1)).unwrap();
+    let o = bauv(&[
+        "report",
+        big.to_str().unwrap(),
+        "--out",
+        tmp.path().join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("larger than the limit of 16 MiB"),
+        "{}",
+        stderr(&o)
+    );
+    let bin = tmp.path().join("bin.json");
+    std::fs::write(&bin, b"{\"name\": \"x\"\0}").unwrap();
+    let o = bauv(&[
+        "report",
+        bin.to_str().unwrap(),
+        "--out",
+        tmp.path().join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("NUL byte at byte 12"), "{}", stderr(&o));
+    assert!(!tmp.path().join("o").exists());
 }
