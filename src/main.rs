@@ -19,7 +19,10 @@ fn main() -> ExitCode {
             if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
                 return match e.print() {
                     Ok(()) => ExitCode::SUCCESS,
-                    Err(_) => ExitCode::FAILURE,
+                    Err(err) => {
+                        cli::terminal::note(&format!("error: writing to standard output: {err}"));
+                        ExitCode::FAILURE
+                    }
                 };
             }
             if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {

@@ -62,6 +62,12 @@ pub enum StoreError {
         /// The folder.
         path: String,
     },
+    /// The output path exists and is not a folder (exit status 2: the request names it).
+    #[error("{path}: exists and is not a folder; choose another --out")]
+    NotAFolder {
+        /// The path.
+        path: String,
+    },
     /// An input file cannot be used: missing, unreadable, a folder, too large, not UTF-8
     /// text, or not what it claims to be (exit status 2, as for any bad input).
     #[error("{path}: {message}")]
@@ -632,9 +638,8 @@ pub fn may_replace(dir: &Path) -> StoreResult<()> {
     let dir = &resolve_output(dir)?;
     match std::fs::symlink_metadata(dir) {
         Err(_) => Ok(()),
-        Ok(m) if !m.is_dir() => Err(StoreError::Io {
+        Ok(m) if !m.is_dir() => Err(StoreError::NotAFolder {
             path: dir.display().to_string(),
-            message: "exists and is not a folder".into(),
         }),
         Ok(_) => {
             let empty = std::fs::read_dir(dir)

@@ -138,7 +138,8 @@ fn store_error(e: StoreError) -> Fail {
     match e {
         StoreError::NotAReport { .. }
         | StoreError::Input { .. }
-        | StoreError::ForeignFile { .. } => Fail::Invalid(e.to_string()),
+        | StoreError::ForeignFile { .. }
+        | StoreError::NotAFolder { .. } => Fail::Invalid(e.to_string()),
         other => failed(other),
     }
 }

@@ -104,11 +104,14 @@ impl CommandError {
                 StoreError::NotAReport { .. } | StoreError::Input { .. },
             ))
             | CommandError::Report(ReportError::FileName { .. } | ReportError::Undrawable(_))
-            | CommandError::Report(ReportError::Store(StoreError::ForeignFile { .. }))
+            | CommandError::Report(ReportError::Store(
+                StoreError::ForeignFile { .. } | StoreError::NotAFolder { .. },
+            ))
             | CommandError::Store(
                 StoreError::NotAReport { .. }
                 | StoreError::Input { .. }
-                | StoreError::ForeignFile { .. },
+                | StoreError::ForeignFile { .. }
+                | StoreError::NotAFolder { .. },
             ) => 2,
             _ => 1,
         }

@@ -177,13 +177,6 @@ fn export_error(e: bauv::Error) -> CommandError {
 pub fn run(a: ExportArgs, stdout: &mut dyn Write) -> CommandResult<()> {
     let spec = request(&a)?;
     spec.validate().map_err(export_error)?;
-    if std::fs::metadata(&a.out).is_ok_and(|m| !m.is_dir()) {
-        return Err(bad(
-            "out",
-            &a.out.display().to_string(),
-            "exists and is not a folder".into(),
-        ));
-    }
     // The folder is checked before the work: one bauv did not write is never replaced.
     bauv::store::may_replace(&a.out)?;
     let exported = bauv::export::run(&spec).map_err(export_error)?;

@@ -29,7 +29,6 @@ pub fn report(study: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, usize
     );
     // Refuse before computing: the folder must be one bauv may replace, and replacing it
     // must not remove the study file.
-    store::may_replace(&dir)?;
     if store::inside(study_file, &dir) {
         return Err(CommandError::OutputIsInput {
             output: "the report folder".into(),
@@ -37,6 +36,7 @@ pub fn report(study: &Path, out: Option<&Path>) -> CommandResult<(PathBuf, usize
             path: dir.display().to_string(),
         });
     }
+    store::may_replace(&dir)?;
     let results = bauv::study::run_study(&study)
         .map_err(|e| CommandError::Failed(format!("{}: {e}", study_file.display())))?;
     let written = report::write_report(&results, &dir)?;

@@ -398,3 +398,53 @@ fn set_points_beyond_a_half_turn_are_refused_everywhere() {
         );
     }
 }
+
+#[test]
+fn an_output_that_is_a_file_or_the_input_is_a_usage_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = tmp.path().join("s.json");
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/vehicle-controller.json"),
+        &study,
+    )
+    .unwrap();
+    let file = tmp.path().join("afile");
+    std::fs::write(&file, "keep").unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    for args in [
+        vec!["report".to_string(), s(&study), "--out".into(), s(&study)],
+        vec!["report".to_string(), s(&study), "--out".into(), s(&file)],
+        vec!["export".to_string(), "--out".into(), s(&file)],
+    ] {
+        let o = common::bauv_command(&args).output().unwrap();
+        assert_eq!(common::code(&o), 2, "{args:?}: {}", common::stderr(&o));
+        assert_eq!(common::stderr(&o).trim().lines().count(), 1);
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+    assert!(
+        std::fs::read_to_string(&study)
+            .unwrap()
+            .contains("\"export\"")
+    );
+}
+
+#[test]
+fn help_into_a_full_device_says_why_it_failed() {
+    if !std::path::Path::new("/dev/full").exists() {
+        return;
+    }
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = common::bauv_command(&["--help"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(common::code(&o), 1);
+    assert!(
+        common::stderr(&o).contains("writing to standard output"),
+        "{}",
+        common::stderr(&o)
+    );
+}
