@@ -205,8 +205,8 @@ int main(int argc, char **argv)
     pass = !replay_diverged && replay_dev <= CHECK_TOLERANCE * largest_beta &&
            (loop_dev <= CHECK_LOOP_TOLERANCE * loop_beta || loop_dev <= 2 * CHECK_LOOP_EXPECTED);
     if (pass) {
-        printf("pass: every beta agrees to %.0e relative (replay) and %.0e (closed loop)\n",
-               CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE);
+        printf("pass: every beta agrees to %.0e relative (replay); the closed loop to %.0e relative or to bauv's own figure for it, %.3e rad\n",
+               CHECK_TOLERANCE, CHECK_LOOP_TOLERANCE, CHECK_LOOP_EXPECTED);
         return 0;
     }
     printf("FAIL: a deviation exceeds %.0e relative (replay) or %.0e (closed loop; bauv expects %.3e rad)\n",
