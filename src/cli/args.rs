@@ -19,7 +19,7 @@ pub struct DesignArgs {
     #[arg(long, value_name = "M", default_value = "0", value_parser = finite, allow_hyphen_values = true)]
     pub dcg: f64,
     /// Fin periods per sample n_s (T* = n_s / f) [whole number ≥ 1]
-    #[arg(long, value_name = "N", default_value = "4", value_parser = whole)]
+    #[arg(long, value_name = "N", default_value = "4", value_parser = whole, allow_hyphen_values = true)]
     pub ns: u32,
     /// Diagonal of the LQR state weight Q on (v, r, ψ, x_I) [four non-negative numbers]
     #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4, allow_hyphen_values = true)]

@@ -37,7 +37,7 @@ pub struct ExportArgs {
     schedule_freq: Option<String>,
     /// Verification frequencies strictly between two nodes of the schedule [1 to 64;
     /// default 8]
-    #[arg(long, value_name = "N", value_parser = whole_usize)]
+    #[arg(long, value_name = "N", value_parser = whole_usize, allow_hyphen_values = true)]
     verify_points: Option<usize>,
     /// Heading set point ψ* of the optimal law's test runs [deg]
     #[arg(long, value_name = "DEG", value_parser = finite, allow_hyphen_values = true)]
@@ -58,7 +58,12 @@ pub struct ExportArgs {
     #[arg(long, value_name = "DEGPS", value_parser = finite, allow_hyphen_values = true)]
     run_gyro_noise_degps: Option<f64>,
     /// Seed of the noisy test run's noise
-    #[arg(long, value_name = "S", default_value = "1")]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value = "1",
+        allow_hyphen_values = true
+    )]
     seed: u64,
 }
 

@@ -32,7 +32,12 @@ pub struct RobustArgs {
     #[arg(long, value_name = "N", default_value = "1000")]
     samples: usize,
     /// Seed of the sample streams (each sample's stream depends on the seed and its index)
-    #[arg(long, value_name = "S", default_value = "1")]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value = "1",
+        allow_hyphen_values = true
+    )]
     seed: u64,
     /// Specs whose probability is estimated, FIGURE=BOUND,...: upper bounds on
     /// spectral_radius, settling_s, max_bias_deg, wrong_way_deg, ripple_deg,
@@ -47,7 +52,7 @@ pub struct RobustArgs {
     #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_negative_numbers = true)]
     duration: f64,
     /// Intersample points per fin period for the step figures [whole number ≥ 1]
-    #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
+    #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize, allow_hyphen_values = true)]
     points_per_period: usize,
     #[command(flatten)]
     realism: RealismArgs,

@@ -34,7 +34,7 @@ pub struct RobustAtlasArgs {
     )]
     dcg: String,
     /// Fin periods per sample n_s (T* = n_s / f) [whole number ≥ 1]
-    #[arg(long, value_name = "N", default_value = "4", value_parser = whole)]
+    #[arg(long, value_name = "N", default_value = "4", value_parser = whole, allow_hyphen_values = true)]
     ns: u32,
     /// Diagonal of the LQR state weight Q on (v, r, ψ, x_I) [four non-negative numbers]
     #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4, allow_hyphen_values = true)]
@@ -49,10 +49,15 @@ pub struct RobustAtlasArgs {
     #[arg(long, value_name = "NAME=S,..")]
     normal: Option<String>,
     /// Samples per grid point (every point sees the same samples) [whole number ≥ 1]
-    #[arg(long, value_name = "N", default_value = "500", value_parser = whole_usize)]
+    #[arg(long, value_name = "N", default_value = "500", value_parser = whole_usize, allow_hyphen_values = true)]
     samples: usize,
     /// Seed of the sample streams
-    #[arg(long, value_name = "S", default_value = "1")]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value = "1",
+        allow_hyphen_values = true
+    )]
     seed: u64,
     /// Print one JSON object instead of a table
     #[arg(long)]

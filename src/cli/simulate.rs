@@ -40,7 +40,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "RAD_PER_S", default_value = "0.2", value_parser = finite, allow_hyphen_values = true)]
     omega_r: f64,
     /// Output points per fin period [whole number ≥ 1]
-    #[arg(long, value_name = "N", default_value = "50", value_parser = whole_usize)]
+    #[arg(long, value_name = "N", default_value = "50", value_parser = whole_usize, allow_hyphen_values = true)]
     points_per_period: usize,
     /// Write the CSV to FILE instead of standard output
     #[arg(long, value_name = "FILE")]
@@ -48,7 +48,12 @@ pub struct SimulateArgs {
     #[command(flatten)]
     realism: RealismArgs,
     /// Seed of the sensor noise and of the disturbance noise phases
-    #[arg(long, value_name = "S", default_value = "1")]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value = "1",
+        allow_hyphen_values = true
+    )]
     noise_seed: u64,
     #[command(flatten)]
     estimator: EstimatorArgs,

@@ -36,7 +36,12 @@ pub struct SweepArgs {
     )]
     dcg: String,
     /// Fin periods per sample n_s: a comma-separated list of whole numbers ≥ 1
-    #[arg(long, value_name = "N,..", default_value = "1,2,4,8")]
+    #[arg(
+        long,
+        value_name = "N,..",
+        default_value = "1,2,4,8",
+        allow_hyphen_values = true
+    )]
     ns: String,
     /// Diagonal of the LQR state weight Q [four non-negative numbers]
     #[arg(long, value_name = "Q1,Q2,Q3,Q4", default_value = "1000,1000,1000,1000", value_parser = weights4, allow_hyphen_values = true)]
@@ -51,7 +56,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "S", default_value = "30", value_parser = positive, allow_hyphen_values = true)]
     duration: f64,
     /// Intersample points per fin period for the step figures [whole number ≥ 1]
-    #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize)]
+    #[arg(long, value_name = "N", default_value = "20", value_parser = whole_usize, allow_hyphen_values = true)]
     points_per_period: usize,
     /// Write the records as JSON to FILE
     #[arg(long, value_name = "FILE", conflicts_with = "csv")]

@@ -29,7 +29,7 @@ pub struct TuneArgs {
     #[arg(long, value_name = "M", default_value = "0", value_parser = finite, allow_hyphen_values = true)]
     dcg: f64,
     /// Fin periods per sample n_s (T* = n_s / f) [whole number ≥ 1]
-    #[arg(long, value_name = "N", default_value = "4", value_parser = whole)]
+    #[arg(long, value_name = "N", default_value = "4", value_parser = whole, allow_hyphen_values = true)]
     ns: u32,
     /// Largest |β| allowed [deg]
     #[arg(long, value_name = "DEG", value_parser = finite, allow_hyphen_values = true)]
@@ -56,7 +56,7 @@ pub struct TuneArgs {
     #[arg(long, value_name = "S", value_parser = finite, allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Intersample points per fin period [whole number ≥ 1] [default: 20]
-    #[arg(long, value_name = "N", value_parser = whole_usize)]
+    #[arg(long, value_name = "N", value_parser = whole_usize, allow_hyphen_values = true)]
     points_per_period: Option<usize>,
     /// LQR weight family: diagonal Q, or also a full positive definite Q
     #[arg(long, value_name = "FAMILY", default_value = "diagonal", value_parser = ["diagonal", "full"])]

@@ -448,3 +448,31 @@ fn help_into_a_full_device_says_why_it_failed() {
         common::stderr(&o)
     );
 }
+
+#[test]
+fn a_negative_count_or_seed_is_named_with_its_option() {
+    for (args, option) in [
+        (vec!["analyze", "--ns", "-1"], "--ns"),
+        (vec!["simulate", "--noise-seed", "-1"], "--noise-seed"),
+        (
+            vec!["robust", "--uniform", "y_v=0.1", "--seed", "-1"],
+            "--seed",
+        ),
+        (
+            vec!["export", "--out", "/nonexistent/x", "--seed", "-1"],
+            "--seed",
+        ),
+        (
+            vec!["sweep", "--freq", "6,8", "--dcg", "0,0.1", "--ns", "-4"],
+            "--ns",
+        ),
+    ] {
+        let o = bauv(&args);
+        let err = common::stderr(&o);
+        assert_eq!(common::code(&o), 2, "{args:?}: {err}");
+        assert!(
+            err.contains(option) && err.contains("'-"),
+            "{args:?}: {err}"
+        );
+    }
+}
