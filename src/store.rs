@@ -627,6 +627,26 @@ pub fn atomic_file<T, E: From<StoreError>>(
     result
 }
 
+/// Checks, before any work, that `path` can be written as [`atomic_file`] writes it: not a
+/// folder, in a folder that exists.
+pub fn check_output_file(path: &Path) -> StoreResult<()> {
+    let path = &resolve_output(path)?;
+    if std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+        return Err(StoreError::Io {
+            path: path.display().to_string(),
+            message: "is a folder; name a file to write".into(),
+        });
+    }
+    let (dir, _) = parent_and_name(path)?;
+    if !std::fs::metadata(&dir).is_ok_and(|m| m.is_dir()) {
+        return Err(StoreError::Io {
+            path: path.display().to_string(),
+            message: format!("the folder {} does not exist", dir.display()),
+        });
+    }
+    Ok(())
+}
+
 /// Writes `bytes` as [`atomic_file`] does.
 pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> StoreResult<()> {
     atomic_file(path, |w| w.write_all(bytes).map_err(io_error(path)))

@@ -161,6 +161,7 @@ pub fn robust(req: &RobustCommand, stdout: &mut dyn Write) -> CommandResult<Opti
     match &req.shard {
         Some((shard, path)) => {
             shard.validate().map_err(&robust_error)?;
+            store::check_output_file(path)?;
             let bar = Progress::new(
                 req.progress,
                 {

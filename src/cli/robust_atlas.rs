@@ -141,6 +141,7 @@ pub fn robust_atlas(req: &AtlasCommand, stdout: &mut dyn Write) -> CommandResult
     match &req.shard {
         Some((shard, path)) => {
             shard.validate().map_err(atlas_error)?;
+            store::check_output_file(path)?;
             let bar = Progress::new(
                 req.progress,
                 {

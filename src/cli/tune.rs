@@ -429,6 +429,8 @@ pub fn tune(req: &TuneRequest, stdout: &mut dyn Write) -> CommandResult<Option<S
             shard
                 .validate()
                 .map_err(|e| CommandError::option("shard", e))?;
+            // The output is checked before the tuning, which takes seconds to minutes.
+            store::check_output_file(path)?;
             let request = bauv::tune::robust::RobustTuneRequest {
                 point,
                 specs: req.specs,

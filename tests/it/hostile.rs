@@ -1076,3 +1076,59 @@ fn text_over_its_size_limit_and_binary_input_are_refused_early() {
     assert!(stderr(&o).contains("NUL byte at byte 12"), "{}", stderr(&o));
     assert!(!tmp.path().join("o").exists());
 }
+
+#[test]
+fn a_shard_output_in_a_missing_folder_is_refused_before_the_work() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("nodir").join("x.json");
+    let out = out.to_str().unwrap();
+    for args in [
+        vec![
+            "robust",
+            "--uniform",
+            "y_v=0.1",
+            "--samples",
+            "100",
+            "--shard",
+            "0/2",
+            "--out",
+            out,
+        ],
+        vec![
+            "robust-atlas",
+            "--freq",
+            "4:8:2",
+            "--dcg",
+            "0:0.1:2",
+            "--samples",
+            "5",
+            "--uniform",
+            "y_v=0.1",
+            "--shard",
+            "0/2",
+            "--out",
+            out,
+        ],
+        vec![
+            "tune",
+            "--robust",
+            "--settle-s",
+            "4.5",
+            "--uniform",
+            "y_v=0.2",
+            "--shard",
+            "0/1",
+            "--out",
+            out,
+        ],
+    ] {
+        // The check before the work names the folder (the write after it would not).
+        let o = bauv(&args);
+        assert_eq!(code(&o), 1, "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("nodir does not exist"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
