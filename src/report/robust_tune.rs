@@ -97,10 +97,19 @@ pub fn context(
         dm(&r.nominal),
         dm(&r.robust),
     ]);
+    // NaN is the tuner's word for an infeasible tuning: no weights meet the specs, so no
+    // violation is measured.
+    let violation = |o: &TuneOutcome| {
+        if o.worst_violation.is_finite() {
+            num(o.worst_violation, 4)
+        } else {
+            "— (infeasible)".to_string()
+        }
+    };
     rows.push([
         "nominal largest normalized violation".into(),
-        num(r.nominal.worst_violation, 4),
-        num(r.robust.worst_violation, 4),
+        violation(&r.nominal),
+        violation(&r.robust),
     ]);
     rows.push([
         format!("P(stable) ({conf}% lower bound)"),

@@ -537,3 +537,34 @@ fn a_robust_tuning_with_the_estimator_in_the_loop() {
             .contains("estimator      both designs on the Kalman estimate (current form) from psi")
     );
 }
+
+#[test]
+fn an_infeasible_robust_tuning_shows_no_nan_on_its_page() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut study: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("studies/robust-tuning.json")).unwrap(),
+    )
+    .unwrap();
+    study["name"] = serde_json::json!("rt-infeasible");
+    study["tune"][0]["specs"]["settle_s"] = serde_json::json!(0.5);
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("s.json");
+    std::fs::write(&file, study.to_string()).unwrap();
+    let out = tmp.path().join("r");
+    let o = crate::common::bauv(&[
+        "report",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(crate::common::code(&o), 0, "{}", crate::common::stderr(&o));
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        !html.contains("NaN") && !html.contains("inf<"),
+        "a non-number on the page"
+    );
+    assert!(
+        html.contains("— (infeasible)"),
+        "the violation row says why it has no value"
+    );
+}
