@@ -115,6 +115,18 @@ pub fn request(a: &ExportArgs) -> CommandResult<ExportSpec> {
             }
         }
     };
+    // y's order is the measurement's: an exported controller reads y[0] as ψ, so the order
+    // typed must be the order wired.
+    if let Some(m) = &a.estimator.measure {
+        let typed: String = m.chars().filter(|c| !c.is_whitespace()).collect();
+        if typed == "r,psi" {
+            return Err(bad(
+                "measure",
+                m,
+                "the controller's y is (psi, r) in that order: write psi,r".into(),
+            ));
+        }
+    }
     let feedback = a.estimator.spec()?;
     if feedback.as_ref().is_some_and(|f| !f.ltr.is_empty()) {
         let q = &feedback.as_ref().expect("checked").ltr;

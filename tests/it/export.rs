@@ -583,6 +583,7 @@ fn the_command_writes_the_folder_and_refuses_what_it_cannot_use() {
         ),
         (vec!["--law", "inverse", "--tracking", "0.5"], "tracking"),
         (vec!["--tracking", "0.5,0.1"], "tracking"),
+        (vec!["--measure", "r,psi"], "measure"),
         (vec!["--duration", "1e9"], "duration"),
     ] {
         let mut all = vec!["export", "--out", o_path];
