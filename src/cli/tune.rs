@@ -149,13 +149,14 @@ pub struct RobustTuneArgs {
     #[arg(long, value_name = "P", value_parser = finite, allow_negative_numbers = true, requires = "robust", help_heading = "Robust tuning")]
     min_probability: Option<f64>,
     /// Confidence of the one-sided Clopper–Pearson lower bounds
-    #[arg(long, value_name = "C", default_value = "0.95", value_parser = finite, allow_negative_numbers = true, help_heading = "Robust tuning")]
+    #[arg(long, value_name = "C", default_value = "0.95", value_parser = finite, allow_negative_numbers = true, requires = "robust", help_heading = "Robust tuning")]
     confidence: f64,
     /// Validation samples, drawn from the stream of --seed (the samples of `bauv robust --seed`)
     #[arg(
         long,
         value_name = "N",
         default_value = "20000",
+        requires = "robust",
         help_heading = "Robust tuning"
     )]
     validation_samples: usize,
@@ -164,6 +165,7 @@ pub struct RobustTuneArgs {
         long,
         value_name = "S",
         default_value = "1",
+        requires = "robust",
         help_heading = "Robust tuning"
     )]
     seed: u64,
@@ -172,17 +174,24 @@ pub struct RobustTuneArgs {
         long,
         value_name = "S",
         default_value = "2",
+        requires = "robust",
         help_heading = "Robust tuning"
     )]
     tuning_seed: u64,
     /// Initial scenarios [default: from the scenario bound (2/ε)(ln(1/β) + 4)]
-    #[arg(long, value_name = "N", help_heading = "Robust tuning")]
+    #[arg(
+        long,
+        value_name = "N",
+        requires = "robust",
+        help_heading = "Robust tuning"
+    )]
     scenarios: Option<usize>,
     /// Analysis samples per round
     #[arg(
         long,
         value_name = "N",
         default_value = "1000",
+        requires = "robust",
         help_heading = "Robust tuning"
     )]
     analysis_samples: usize,
@@ -191,6 +200,7 @@ pub struct RobustTuneArgs {
         long,
         value_name = "N",
         default_value = "4",
+        requires = "robust",
         help_heading = "Robust tuning"
     )]
     rounds: usize,

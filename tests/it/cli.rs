@@ -476,3 +476,23 @@ fn a_negative_count_or_seed_is_named_with_its_option() {
         );
     }
 }
+
+#[test]
+fn tune_refuses_the_robust_options_without_robust() {
+    for option in [
+        vec!["--seed", "3"],
+        vec!["--rounds", "2"],
+        vec!["--validation-samples", "100"],
+        vec!["--analysis-samples", "100"],
+        vec!["--tuning-seed", "5"],
+        vec!["--confidence", "0.9"],
+        vec!["--scenarios", "10"],
+    ] {
+        let mut args = vec!["tune", "--settle-s", "4", "--max-bias-deg", "1.2"];
+        args.extend(&option);
+        let o = bauv(&args);
+        let err = common::stderr(&o);
+        assert_eq!(common::code(&o), 2, "{option:?}: {err}");
+        assert!(err.contains("--robust"), "{option:?}: {err}");
+    }
+}
