@@ -17,7 +17,8 @@
  * Units and signs: SI, angles in radians. The state is the paper's yaw-plane state
  * (v the sway velocity [m/s], r the yaw rate [rad/s], psi the heading [rad], r = dpsi/dt);
  * beta is the fins' bias angle of the CFD parametrization (positive as in its data). At the
- * design point a bias beta held over one sample from rest moves the heading by
+ * design point a bias beta held over one sample from rest changes the heading, beyond the
+ * drift of the zero-bias fin forcing (d's heading entry, 0.028233120080419765 rad), by
  * -0.47421599877801146 * beta [rad] (B_d's heading entry; its sign is the sign of the response).
  * psi and psi_ref are continuous angles: unwrap psi across +-pi and give psi_ref on the
  * same branch (psi_ref - psi is the heading error; nothing here wraps it).

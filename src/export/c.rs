@@ -181,7 +181,8 @@ fn header(d: &ControllerData) -> String {
  * Units and signs: SI, angles in radians. The state is the paper's yaw-plane state
  * (v the sway velocity [m/s], r the yaw rate [rad/s], psi the heading [rad], r = dpsi/dt);
  * beta is the fins' bias angle of the CFD parametrization (positive as in its data). At the
- * design point a bias beta held over one sample from rest moves the heading by
+ * design point a bias beta held over one sample from rest changes the heading, beyond the
+ * drift of the zero-bias fin forcing (d's heading entry, {dpsi0} rad), by
  * {dpsi} * beta [rad] (B_d's heading entry; its sign is the sign of the response).
  * psi and psi_ref are continuous angles: unwrap psi across +-pi and give psi_ref on the
  * same branch (psi_ref - psi is the heading error; nothing here wraps it).
@@ -238,6 +239,7 @@ typedef BAUV_REAL bauv_real;
         ns = d.n_s,
         period = lit(f64::from(d.n_s) / d.design_freq_hz),
         dpsi = lit(d.design_model.b[2]),
+        dpsi0 = lit(d.design_model.d[2]),
         fmin = lit(first.freq_hz),
         fmax = lit(last.freq_hz),
         measured = measured_text(d.measurement),
