@@ -171,12 +171,32 @@ pub fn design(
     // A coefficient past it proves a root of modulus ≥ (|p_{r−k}| / C(r, k))^{1/k} > 1, and
     // is refused before the root finder, which drops a monic leading 1 that is negligible
     // against the rest.
+    let mut monic = vec![1.0];
+    monic.extend_from_slice(&tracking);
+    let largest_root = || {
+        poly::roots(&monic)
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max)
+    };
     let mut binomial = 1.0;
     for (j, &p) in tracking.iter().enumerate() {
         let k = j + 1;
         binomial = binomial * (relative_degree + 1 - k) as f64 / k as f64;
         if !p.is_finite() || p.abs() > binomial {
-            let modulus = (p.abs() / binomial).powf(1.0 / k as f64);
+            // The bound is a root's modulus at least; where the coefficients are finite the
+            // root finder's largest modulus is the figure (never below the bound).
+            let bound = (p.abs() / binomial).powf(1.0 / k as f64);
+            let found = if tracking.iter().all(|x| x.is_finite()) {
+                largest_root()
+            } else {
+                0.0
+            };
+            let modulus = if found.is_finite() {
+                bound.max(found)
+            } else {
+                bound
+            };
             return Err(InverseFailure::TrackingUnstable {
                 modulus: if modulus.is_finite() {
                     modulus
@@ -186,12 +206,7 @@ pub fn design(
             });
         }
     }
-    let mut monic = vec![1.0];
-    monic.extend_from_slice(&tracking);
-    let modulus = poly::roots(&monic)
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max);
+    let modulus = largest_root();
     if modulus >= 1.0 {
         return Err(InverseFailure::TrackingUnstable { modulus });
     }

@@ -209,3 +209,26 @@ fn inverse_closed_loop_poles_are_tracking_roots_and_kept_zeros() {
         );
     }
 }
+
+#[test]
+fn an_unstable_tracking_polynomial_is_refused_with_its_largest_root() {
+    let m = point(8.0, 0.0, 4).model;
+    let tf = bauv::PulseTransfer::new(&m);
+    // z² + 3z + 2 = (z + 1)(z + 2); z² + 0.5z + 2 has roots of modulus √2; z² − 0.5z − 0.5 =
+    // (z − 1)(z + 0.5) has one on the circle.
+    for (p, want) in [
+        ([3.0, 2.0], 2.0),
+        ([0.5, 2.0], 2f64.sqrt()),
+        ([-0.5, -0.5], 1.0),
+    ] {
+        match inverse::design(&m, &tf, &p).unwrap_err() {
+            InverseFailure::TrackingUnstable { modulus } => {
+                assert!(
+                    (modulus - want).abs() < 1e-9,
+                    "{p:?}: {modulus} against {want}"
+                );
+            }
+            other => panic!("{p:?}: {other:?}"),
+        }
+    }
+}
