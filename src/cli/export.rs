@@ -239,12 +239,7 @@ pub fn run(a: ExportArgs, stdout: &mut dyn Write) -> CommandResult<()> {
         .write_all(text.as_bytes())
         .map_err(CommandError::Stdout)?;
     for run in ["step", "noisy"] {
-        let largest = exported
-            .rows
-            .iter()
-            .filter(|r| r.run == run)
-            .map(|r| r.beta.abs().to_degrees())
-            .fold(0.0, f64::max);
+        let largest = bauv::export::vectors::largest_bias_deg(&exported.rows, run);
         if largest > 20.0 {
             super::terminal::note(&format!(
                 "the {run} run's bias reaches {largest:.1}°, beyond the CFD data's 20°: the fin model extrapolates there"

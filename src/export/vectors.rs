@@ -254,6 +254,14 @@ pub fn runs(export: &Export, between: Option<f64>) -> Result<Vec<Row>> {
     Ok(rows)
 }
 
+/// The largest |β| of run `run` among `rows` \[deg\] (0 without it).
+pub fn largest_bias_deg(rows: &[Row], run: &str) -> f64 {
+    rows.iter()
+        .filter(|r| r.run == run)
+        .map(|r| r.beta.abs().to_degrees())
+        .fold(0.0, f64::max)
+}
+
 /// Whether `name` is a run [`runs`] writes.
 pub fn is_run_name(name: &str) -> bool {
     matches!(name, "step" | "noisy" | "between")

@@ -25,13 +25,7 @@ pub fn run(
             .map(|(_, t)| t.clone())
             .unwrap_or_default()
     };
-    let largest = |run: &str| {
-        e.rows
-            .iter()
-            .filter(|r| r.run == run)
-            .map(|r| r.beta.abs().to_degrees())
-            .fold(0.0, f64::max)
-    };
+    let largest = |run: &str| crate::export::vectors::largest_bias_deg(&e.rows, run);
     Ok(ExportResults {
         name: name.to_string(),
         title: title.to_string(),

@@ -156,12 +156,7 @@ impl ExportResults {
                 ));
             }
         }
-        let largest = |run: &str| {
-            rows.iter()
-                .filter(|r| r.run == run)
-                .map(|r| r.beta.abs().to_degrees())
-                .fold(0.0, f64::max)
-        };
+        let largest = |run: &str| crate::export::vectors::largest_bias_deg(&rows, run);
         for (name, v, want) in [
             ("step_max_bias_deg", self.step_max_bias_deg, largest("step")),
             (
